@@ -1,0 +1,1 @@
+//! imp-grammar: the pest grammar of imp and the owned AST it is lowered into.

@@ -1,0 +1,3 @@
+//! imp-runtime: the program format, robot models, fields, controller and simulator.
+
+pub mod robot;

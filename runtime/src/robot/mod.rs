@@ -1,0 +1,1 @@
+//! Robot models: serial chains of revolute and prismatic joints, kinematics and dynamics.
