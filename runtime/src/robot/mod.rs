@@ -1,1 +1,49 @@
 //! Robot models: serial chains of revolute and prismatic joints, kinematics and dynamics.
+//!
+//! A [`Chain`] is an immutable model, built by [`Chain::planar`], [`Chain::spherical`],
+//! [`Chain::from_urdf_str`] or [`Chain::new`]. A [`Workspace`] holds every buffer the
+//! algorithms write; it is allocated once per chain, and no algorithm allocates after.
+//! Each algorithm is a function `(chain, workspace, inputs)` in a file of its own and
+//! returns a reference to its result inside the workspace. All quantities are SI and in
+//! the world frame (the chain's base frame) unless a doc comment says otherwise.
+//!
+//! The equation of motion is the paper's eq. (11),
+//! `I(θ) dω/dt + C(θ, ω) + V(ω) + S(θ) = T`, with I from [`mass_matrix`], C from
+//! [`coriolis`], V from [`friction_torque`] and S from [`gravity_torque`].
+
+mod body;
+mod chain;
+mod cholesky;
+mod energy;
+mod error;
+mod forward_dynamics;
+mod forward_kinematics;
+mod friction;
+mod jacobian;
+mod jdot_qd;
+mod mass_matrix;
+mod mobility;
+mod planar;
+mod rnea;
+mod spherical;
+mod tick;
+mod urdf;
+mod velocity;
+mod workspace;
+
+pub use body::RigidBody;
+pub use chain::{Chain, Joint, JointKind, JointLimits};
+pub use energy::{kinetic_energy, potential_energy};
+pub use error::RobotError;
+pub use forward_dynamics::{forward_dynamics, solve_mass_matrix};
+pub use forward_kinematics::forward_kinematics;
+pub use friction::friction_torque;
+pub use jacobian::jacobian;
+pub use jdot_qd::jdot_qd;
+pub use mass_matrix::mass_matrix;
+pub use mobility::{gyration, mobility};
+pub use planar::PlanarLink;
+pub use rnea::{coriolis, gravity_torque, inverse_dynamics};
+pub use spherical::SphericalArm;
+pub use tick::tick;
+pub use workspace::{Gyration, Workspace};

@@ -1,0 +1,139 @@
+//! Errors of robot models and of the algorithms that run on them (codes E0801–E0899).
+
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// Everything that can go wrong while building a robot model or evaluating it.
+///
+/// Codes are stable: a code is never renumbered or reused.
+#[derive(Debug, Clone, PartialEq, Error, Diagnostic)]
+pub enum RobotError {
+    /// A link name that the robot description does not contain.
+    #[error("unknown link `{name}`")]
+    #[diagnostic(code(E0801), help("the robot's links are: {known}"))]
+    UnknownLink {
+        /// The name that was asked for.
+        name: String,
+        /// The link names that exist, comma separated.
+        known: String,
+    },
+
+    /// The URDF text could not be parsed, or describes something impossible.
+    #[error("malformed URDF: {reason}")]
+    #[diagnostic(
+        code(E0802),
+        help(
+            "check the file against the URDF specification (a `<robot>` of `<link>` and `<joint>` elements forming a tree)"
+        )
+    )]
+    MalformedUrdf {
+        /// What is wrong, in words.
+        reason: String,
+    },
+
+    /// A joint-space vector with the wrong number of entries.
+    #[error("expected {expected} {what} values, got {got}")]
+    #[diagnostic(code(E0803), help("give one value per movable joint, in chain order"))]
+    WrongJointCount {
+        /// Which vector: `q`, `q̇`, `τ`, …
+        what: &'static str,
+        /// The number of movable joints of the chain.
+        expected: usize,
+        /// The number of values given.
+        got: usize,
+    },
+
+    /// The tip link does not hang below the base link.
+    #[error("link `{tip}` is not below link `{base}`")]
+    #[diagnostic(
+        code(E0804),
+        help(
+            "choose a base link that is an ancestor of the tip link, or omit the base to start at the root"
+        )
+    )]
+    TipNotBelowBase {
+        /// The tip link asked for.
+        tip: String,
+        /// The base link asked for.
+        base: String,
+    },
+
+    /// No movable joint lies between the base and the tip.
+    #[error("no movable joint between `{base}` and `{tip}`")]
+    #[diagnostic(
+        code(E0805),
+        help(
+            "a robot needs at least one revolute, continuous or prismatic joint on the path from its base to its tip"
+        )
+    )]
+    NoMovableJoint {
+        /// The base link.
+        base: String,
+        /// The tip link.
+        tip: String,
+    },
+
+    /// A joint type that a serial chain cannot represent lies on the path.
+    #[error("joint `{joint}` of type `{kind}` cannot be part of a serial chain")]
+    #[diagnostic(
+        code(E0806),
+        help(
+            "only revolute, continuous, prismatic and fixed joints may lie between the base and the tip"
+        )
+    )]
+    UnsupportedJoint {
+        /// The joint name.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
+
+    /// A physical parameter that is not finite, or out of its range.
+    #[error("invalid parameter: {reason}")]
+    #[diagnostic(
+        code(E0807),
+        help(
+            "masses must be finite and non-negative, lengths and inertias finite, joint axes non-zero"
+        )
+    )]
+    InvalidParameter {
+        /// What is wrong, in words.
+        reason: String,
+    },
+
+    /// A workspace used with a chain it was not built for.
+    #[error("workspace built for {workspace} joints used with a chain of {chain} joints")]
+    #[diagnostic(
+        code(E0808),
+        help("build one `Workspace::new(&chain)` per chain and keep it with that chain")
+    )]
+    WorkspaceMismatch {
+        /// Joints the workspace was sized for.
+        workspace: usize,
+        /// Joints of the chain.
+        chain: usize,
+    },
+
+    /// The joint-space inertia is not positive definite, so it cannot be inverted.
+    #[error("the joint-space inertia is not positive definite at this state")]
+    #[diagnostic(
+        code(E0809),
+        help(
+            "every movable joint must move some mass or inertia; check for massless links at the end of the chain and for non-finite joint values"
+        )
+    )]
+    SingularInertia,
+
+    /// A joint value that is NaN or infinite.
+    #[error("{what} value {index} is not finite")]
+    #[diagnostic(
+        code(E0810),
+        help("joint positions and velocities must be finite numbers")
+    )]
+    NonFinite {
+        /// Which vector.
+        what: &'static str,
+        /// The zero-based index of the offending value.
+        index: usize,
+    },
+}

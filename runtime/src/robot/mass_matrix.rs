@@ -1,0 +1,85 @@
+//! The joint-space inertia I(q) of eq. (11) by the composite-rigid-body algorithm (CRBA).
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+use super::forward_kinematics::update_position;
+use super::workspace::fresh;
+use super::{Chain, RobotError, Workspace};
+
+/// Computes the symmetric positive (semi)definite joint-space inertia I(q), n × n, in
+/// kg·m² (revolute–revolute), kg·m (mixed) or kg (prismatic–prismatic).
+///
+/// The kinetic co-energy is ½ q̇ᵀ I(q) q̇ (Appendix I). Entry (i, j) with j ≤ i is the
+/// power that joint j's unit motion does against the momentum of the composite body
+/// i…n moving with joint i's unit motion; all spatial quantities are taken about the
+/// world origin, in world axes.
+///
+/// # Errors
+///
+/// As [`forward_kinematics`](super::forward_kinematics).
+pub fn mass_matrix<'w>(
+    chain: &Chain,
+    ws: &'w mut Workspace,
+    q: &[f64],
+) -> Result<&'w DMatrix<f64>, RobotError> {
+    update_position(chain, ws, q)?;
+    if !ws.is_fresh(fresh::MASS_MATRIX) {
+        compute(chain, ws);
+        ws.fresh |= fresh::MASS_MATRIX;
+    }
+    Ok(&ws.mass_matrix)
+}
+
+fn compute(chain: &Chain, ws: &mut Workspace) {
+    let n = ws.n;
+
+    // Backward pass: the composite body i…n as total mass, first moment of mass and
+    // rotational inertia about the world origin.
+    let mut mass = 0.0;
+    let mut first_moment = Vector3::zeros();
+    let mut inertia = Matrix3::zeros();
+    for i in (0..n).rev() {
+        let m = chain.bodies()[i].mass;
+        let c = ws.com[i];
+        mass += m;
+        first_moment += c * m;
+        inertia += ws.inertia[i] + (Matrix3::identity() * c.dot(&c) - c * c.transpose()) * m;
+        ws.composite_mass[i] = mass;
+        ws.composite_first_moment[i] = first_moment;
+        ws.composite_inertia[i] = inertia;
+    }
+
+    // For each joint i, the momentum (L about the origin, P) of composite body i moving
+    // with joint i's unit motion, then its projection on the motion of every joint j ≤ i.
+    let constants = chain.constants();
+    for i in 0..n {
+        let (angular, linear) = unit_motion(constants[i].revolute, ws.axis[i], ws.origin[i]);
+        let m = ws.composite_mass[i];
+        let h = ws.composite_first_moment[i];
+        let angular_momentum = ws.composite_inertia[i] * angular + h.cross(&linear);
+        let linear_momentum = linear * m + angular.cross(&h);
+        for j in 0..=i {
+            let (angular_j, linear_j) =
+                unit_motion(constants[j].revolute, ws.axis[j], ws.origin[j]);
+            let value = angular_j.dot(&angular_momentum) + linear_j.dot(&linear_momentum);
+            ws.mass_matrix[(i, j)] = value;
+            ws.mass_matrix[(j, i)] = value;
+        }
+    }
+}
+
+/// The spatial motion of a joint at unit speed: angular velocity and the velocity of the
+/// body point that is at the world origin.
+#[inline]
+fn unit_motion(
+    revolute: bool,
+    axis: Vector3<f64>,
+    origin: Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    if revolute {
+        // v(0) = a × (0 − p) = p × a.
+        (axis, origin.cross(&axis))
+    } else {
+        (Vector3::zeros(), axis)
+    }
+}

@@ -1,0 +1,261 @@
+//! The workspace: every buffer the algorithms write, allocated once per chain.
+//!
+//! Following Pinocchio's model/data split, a [`Chain`] holds constant parameters and a
+//! [`Workspace`] holds all scratch and results, so no algorithm allocates after
+//! [`Workspace::new`]. The workspace also remembers the joint state its stages were last
+//! evaluated at: asking for the Jacobian, the mass matrix and the gravity torque at the
+//! same `q` runs the forward-kinematics stage once.
+
+use nalgebra::{
+    DMatrix, DVector, Dyn, Isometry3, Matrix3, Matrix6xX, OMatrix, U3, Vector3, Vector6,
+};
+
+use super::{Chain, RobotError};
+
+/// Which cached results are up to date (bit flags).
+pub(crate) mod fresh {
+    pub const POSITION: u32 = 1 << 0;
+    pub const VELOCITY: u32 = 1 << 1;
+    pub const JACOBIAN: u32 = 1 << 2;
+    pub const JDOT_QD: u32 = 1 << 3;
+    pub const MASS_MATRIX: u32 = 1 << 4;
+    pub const CHOLESKY: u32 = 1 << 5;
+    pub const CORIOLIS: u32 = 1 << 6;
+    pub const GRAVITY: u32 = 1 << 7;
+    pub const MOBILITY: u32 = 1 << 8;
+    pub const GYRATION: u32 = 1 << 9;
+    /// Everything that depends on q̇ (and on q).
+    pub const VELOCITY_DEPENDENT: u32 = VELOCITY | JDOT_QD | CORIOLIS;
+}
+
+/// The ellipsoid of gyration of the paper's Appendix I: the eigen-decomposition of the
+/// end-point mobility W.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gyration {
+    /// Eigenvalues of W in ascending order, 1/kg: the inverse apparent masses along the axes.
+    pub eigenvalues: Vector3<f64>,
+    /// Unit eigenvectors, world axes; column `i` belongs to `eigenvalues[i]`. Each column's
+    /// largest-magnitude component is positive.
+    pub axes: Matrix3<f64>,
+}
+
+/// All buffers for one [`Chain`]: sized at construction, never resized.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    pub(crate) n: usize,
+    pub(crate) chain_id: u64,
+    pub(crate) fresh: u32,
+    pub(crate) q: DVector<f64>,
+    pub(crate) qd: DVector<f64>,
+
+    // Position stage (forward kinematics), world frame.
+    /// Orientation of each body, world ← body.
+    pub(crate) rotation: Vec<Matrix3<f64>>,
+    /// Origin of each body (on its joint axis), m.
+    pub(crate) origin: Vec<Vector3<f64>>,
+    /// Unit axis of each joint, world axes.
+    pub(crate) axis: Vec<Vector3<f64>>,
+    /// Centre of mass of each body, m.
+    pub(crate) com: Vec<Vector3<f64>>,
+    /// Rotational inertia of each body about its centre of mass, world axes, kg·m².
+    pub(crate) inertia: Vec<Matrix3<f64>>,
+    pub(crate) tip: Isometry3<f64>,
+    pub(crate) tip_rotation: Matrix3<f64>,
+
+    // Velocity stage, world frame, at q̈ = 0 and without gravity.
+    /// Angular velocity of each body, rad/s.
+    pub(crate) omega: Vec<Vector3<f64>>,
+    /// Angular acceleration of each body at q̈ = 0, rad/s².
+    pub(crate) omega_dot: Vec<Vector3<f64>>,
+    /// Acceleration of each body origin at q̈ = 0, m/s².
+    pub(crate) acceleration: Vec<Vector3<f64>>,
+
+    // Results.
+    pub(crate) jacobian: Matrix6xX<f64>,
+    pub(crate) jdot_qd: Vector6<f64>,
+    pub(crate) mass_matrix: DMatrix<f64>,
+    pub(crate) cholesky: DMatrix<f64>,
+    pub(crate) coriolis: DVector<f64>,
+    pub(crate) gravity: DVector<f64>,
+    pub(crate) friction: DVector<f64>,
+    pub(crate) inverse_dynamics: DVector<f64>,
+    pub(crate) qdd: DVector<f64>,
+    pub(crate) mobility: Matrix3<f64>,
+    pub(crate) gyration: Gyration,
+
+    // Scratch.
+    pub(crate) composite_mass: Vec<f64>,
+    pub(crate) composite_first_moment: Vec<Vector3<f64>>,
+    pub(crate) composite_inertia: Vec<Matrix3<f64>>,
+    pub(crate) scratch_omega_dot: Vec<Vector3<f64>>,
+    pub(crate) scratch_acceleration: Vec<Vector3<f64>>,
+    pub(crate) mobility_factor: OMatrix<f64, Dyn, U3>,
+}
+
+impl Workspace {
+    /// Allocates every buffer the algorithms need for `chain`.
+    pub fn new(chain: &Chain) -> Self {
+        let n = chain.n_joints();
+        let vectors = vec![Vector3::zeros(); n];
+        let matrices = vec![Matrix3::zeros(); n];
+        Self {
+            n,
+            chain_id: chain.id(),
+            fresh: 0,
+            q: DVector::zeros(n),
+            qd: DVector::zeros(n),
+            rotation: matrices.clone(),
+            origin: vectors.clone(),
+            axis: vectors.clone(),
+            com: vectors.clone(),
+            inertia: matrices.clone(),
+            tip: Isometry3::identity(),
+            tip_rotation: Matrix3::identity(),
+            omega: vectors.clone(),
+            omega_dot: vectors.clone(),
+            acceleration: vectors.clone(),
+            jacobian: Matrix6xX::zeros(n),
+            jdot_qd: Vector6::zeros(),
+            mass_matrix: DMatrix::zeros(n, n),
+            cholesky: DMatrix::zeros(n, n),
+            coriolis: DVector::zeros(n),
+            gravity: DVector::zeros(n),
+            friction: DVector::zeros(n),
+            inverse_dynamics: DVector::zeros(n),
+            qdd: DVector::zeros(n),
+            mobility: Matrix3::zeros(),
+            gyration: Gyration {
+                eigenvalues: Vector3::zeros(),
+                axes: Matrix3::identity(),
+            },
+            composite_mass: vec![0.0; n],
+            composite_first_moment: vectors.clone(),
+            composite_inertia: matrices,
+            scratch_omega_dot: vectors.clone(),
+            scratch_acceleration: vectors,
+            mobility_factor: OMatrix::<f64, Dyn, U3>::zeros(n),
+        }
+    }
+
+    /// Number of joints this workspace was sized for.
+    pub fn n_joints(&self) -> usize {
+        self.n
+    }
+
+    /// Forgets every cached result, so the next call recomputes from scratch.
+    pub fn invalidate(&mut self) {
+        self.fresh = 0;
+    }
+
+    /// Pose of the tip frame in the world frame, from the last [`forward_kinematics`](super::forward_kinematics).
+    pub fn tip(&self) -> &Isometry3<f64> {
+        &self.tip
+    }
+
+    /// Position of the tip origin X = L(q) in m, world frame.
+    pub fn tip_position(&self) -> Vector3<f64> {
+        self.tip.translation.vector
+    }
+
+    /// The 6 × n spatial Jacobian of the tip: rows 0–2 map q̇ to the tip-origin linear
+    /// velocity (m/s), rows 3–5 to the tip angular velocity (rad/s), world axes.
+    pub fn jacobian(&self) -> &Matrix6xX<f64> {
+        &self.jacobian
+    }
+
+    /// The 3 × n translational Jacobian J(q) of the tip origin, world axes.
+    pub fn linear_jacobian(
+        &self,
+    ) -> nalgebra::MatrixView<'_, f64, U3, Dyn, nalgebra::U1, nalgebra::U6> {
+        self.jacobian.fixed_rows::<3>(0)
+    }
+
+    /// J̇q̇ as a 6-vector: tip-origin linear acceleration (m/s², rows 0–2) and angular
+    /// acceleration (rad/s², rows 3–5) at q̈ = 0, world axes.
+    pub fn jdot_qd(&self) -> &Vector6<f64> {
+        &self.jdot_qd
+    }
+
+    /// The joint-space inertia I(q) of eq. (11), n × n.
+    pub fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass_matrix
+    }
+
+    /// The velocity-product torque C(q, q̇) of eq. (11) (that is, C(q, q̇)q̇), N·m or N.
+    pub fn coriolis(&self) -> &DVector<f64> {
+        &self.coriolis
+    }
+
+    /// The gravity torque S(q) of eq. (11), N·m or N.
+    pub fn gravity(&self) -> &DVector<f64> {
+        &self.gravity
+    }
+
+    /// The friction torque V(q̇) of eq. (11), N·m or N.
+    pub fn friction(&self) -> &DVector<f64> {
+        &self.friction
+    }
+
+    /// The joint acceleration q̈ from the last [`forward_dynamics`](super::forward_dynamics).
+    pub fn qdd(&self) -> &DVector<f64> {
+        &self.qdd
+    }
+
+    /// The end-point mobility W = J I⁻¹ Jᵀ (Appendix I), 1/kg, world axes.
+    pub fn mobility(&self) -> &Matrix3<f64> {
+        &self.mobility
+    }
+
+    /// The ellipsoid of gyration from the last [`gyration`](super::gyration).
+    pub fn gyration(&self) -> &Gyration {
+        &self.gyration
+    }
+
+    /// Checks that this workspace fits `chain` and forgets its cache if `chain` is not the
+    /// chain it last served.
+    pub(crate) fn adopt(&mut self, chain: &Chain) -> Result<(), RobotError> {
+        if chain.n_joints() != self.n {
+            return Err(RobotError::WorkspaceMismatch {
+                workspace: self.n,
+                chain: chain.n_joints(),
+            });
+        }
+        if chain.id() != self.chain_id {
+            self.chain_id = chain.id();
+            self.fresh = 0;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn is_fresh(&self, flag: u32) -> bool {
+        self.fresh & flag == flag
+    }
+}
+
+/// Checks a joint-space input: length `n`, every entry finite.
+pub(crate) fn check_joint_vector(
+    what: &'static str,
+    values: &[f64],
+    n: usize,
+) -> Result<(), RobotError> {
+    if values.len() != n {
+        return Err(RobotError::WrongJointCount {
+            what,
+            expected: n,
+            got: values.len(),
+        });
+    }
+    if let Some(index) = values.iter().position(|x| !x.is_finite()) {
+        return Err(RobotError::NonFinite { what, index });
+    }
+    Ok(())
+}
+
+/// Whether `values` equals `cached` bit for bit.
+pub(crate) fn same_values(values: &[f64], cached: &DVector<f64>) -> bool {
+    values.len() == cached.len()
+        && values
+            .iter()
+            .zip(cached.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+}
