@@ -29,8 +29,8 @@ pub fn forward_dynamics<'w>(
     friction_torque(chain, ws, qd)?;
 
     // The right-hand side τ − C q̇ − S − V, then two triangular solves.
-    for i in 0..ws.n {
-        ws.qdd[i] = tau[i] - ws.coriolis[i] - ws.gravity[i] - ws.friction[i];
+    for (i, torque) in tau.iter().enumerate() {
+        ws.qdd[i] = torque - ws.coriolis[i] - ws.gravity[i] - ws.friction[i];
     }
     forward_substitute(&ws.cholesky, ws.qdd.as_mut_slice());
     backward_substitute(&ws.cholesky, ws.qdd.as_mut_slice());

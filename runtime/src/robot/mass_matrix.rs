@@ -49,19 +49,25 @@ fn compute(chain: &Chain, ws: &mut Workspace) {
         ws.composite_inertia[i] = inertia;
     }
 
+    // The spatial motion of every joint at unit speed.
+    for (i, constants) in chain.constants().iter().enumerate() {
+        let (angular, linear) = unit_motion(constants.revolute, ws.axis[i], ws.origin[i]);
+        ws.motion_angular[i] = angular;
+        ws.motion_linear[i] = linear;
+    }
+
     // For each joint i, the momentum (L about the origin, P) of composite body i moving
     // with joint i's unit motion, then its projection on the motion of every joint j ≤ i.
-    let constants = chain.constants();
     for i in 0..n {
-        let (angular, linear) = unit_motion(constants[i].revolute, ws.axis[i], ws.origin[i]);
+        let angular = ws.motion_angular[i];
+        let linear = ws.motion_linear[i];
         let m = ws.composite_mass[i];
         let h = ws.composite_first_moment[i];
         let angular_momentum = ws.composite_inertia[i] * angular + h.cross(&linear);
         let linear_momentum = linear * m + angular.cross(&h);
         for j in 0..=i {
-            let (angular_j, linear_j) =
-                unit_motion(constants[j].revolute, ws.axis[j], ws.origin[j]);
-            let value = angular_j.dot(&angular_momentum) + linear_j.dot(&linear_momentum);
+            let value = ws.motion_angular[j].dot(&angular_momentum)
+                + ws.motion_linear[j].dot(&linear_momentum);
             ws.mass_matrix[(i, j)] = value;
             ws.mass_matrix[(j, i)] = value;
         }

@@ -88,6 +88,10 @@ pub struct Workspace {
     pub(crate) composite_first_moment: Vec<Vector3<f64>>,
     pub(crate) composite_inertia: Vec<Matrix3<f64>>,
     pub(crate) scratch_omega_dot: Vec<Vector3<f64>>,
+    /// Angular part of each joint's unit spatial motion, world axes.
+    pub(crate) motion_angular: Vec<Vector3<f64>>,
+    /// Velocity of the body point at the world origin under each joint's unit motion.
+    pub(crate) motion_linear: Vec<Vector3<f64>>,
     pub(crate) scratch_acceleration: Vec<Vector3<f64>>,
     pub(crate) mobility_factor: OMatrix<f64, Dyn, U3>,
 }
@@ -132,6 +136,8 @@ impl Workspace {
             composite_first_moment: vectors.clone(),
             composite_inertia: matrices,
             scratch_omega_dot: vectors.clone(),
+            motion_angular: vectors.clone(),
+            motion_linear: vectors.clone(),
             scratch_acceleration: vectors,
             mobility_factor: OMatrix::<f64, Dyn, U3>::zeros(n),
         }
