@@ -1,1 +1,13 @@
-//! imp-compiler: resolves names, checks units and task structure, lowers to the program.
+//! imp-compiler: resolves names, checks units and task structure, and (in
+//! later phases) lowers a checked task to the runtime's program.
+//!
+//! Pure: takes source text, returns data. No IO.
+
+mod check;
+pub mod diag;
+pub mod eval;
+pub mod schema;
+pub mod units;
+
+pub use check::{check, check_file, line_of};
+pub use diag::Diag;

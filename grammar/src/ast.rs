@@ -437,6 +437,7 @@ pub const KEYWORDS: &[&str] = &[
     "bound",
     "box",
     "com",
+    "core",
     "damper",
     "damping",
     "def",

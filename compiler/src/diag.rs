@@ -1,0 +1,441 @@
+//! Every diagnostic the compiler reports, with its stable code.
+//!
+//! Codes are grouped by phase and never renumbered: E01xx syntax (from
+//! imp-grammar), E02xx names, E03xx units, E04xx task structure; W04xx are
+//! warnings. E05xx–E07xx are left for the compiler's later checks, E08xx for
+//! robot models. Each code has a long explanation in `docs/diagnostics/`.
+
+use imp_grammar::SyntaxError;
+use imp_grammar::ast::Span;
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// A diagnostic from checking one file.
+#[derive(Clone, Debug, Error, Diagnostic, PartialEq)]
+pub enum Diag {
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Syntax(#[from] SyntaxError),
+
+    // ------------------------------------------------------------ E02xx names
+    #[error("unknown name `{name}`")]
+    #[diagnostic(code(E0201), help("{help}"))]
+    UnknownName {
+        name: String,
+        help: String,
+        #[label("not defined")]
+        span: Span,
+    },
+    #[error("`{name}` is defined more than once")]
+    #[diagnostic(code(E0202), help("rename one of them; names of {what} must be unique"))]
+    Duplicate {
+        name: String,
+        what: &'static str,
+        #[label("redefined here")]
+        span: Span,
+        #[label("first defined here")]
+        first: Span,
+    },
+    #[error("unknown definition `{name}`")]
+    #[diagnostic(code(E0203), help("{help}"))]
+    UnknownDef {
+        name: String,
+        help: String,
+        #[label("no `def` of this name")]
+        span: Span,
+    },
+    #[error("`{name}` takes {expected} argument{plural}, but {found} {were} given")]
+    #[diagnostic(code(E0204), help("the definition is `{signature}`"))]
+    Arity {
+        name: String,
+        expected: usize,
+        plural: &'static str,
+        found: usize,
+        were: &'static str,
+        signature: String,
+        #[label("{found} argument{found_plural}")]
+        span: Span,
+        found_plural: &'static str,
+    },
+    #[error("unknown function `{name}`")]
+    #[diagnostic(code(E0205), help("{help}"))]
+    UnknownFunction {
+        name: String,
+        help: String,
+        #[label("not a built-in function")]
+        span: Span,
+    },
+    #[error("unknown {what} `{name}`")]
+    #[diagnostic(code(E0206), help("{help}"))]
+    UnknownReference {
+        name: String,
+        what: &'static str,
+        help: String,
+        #[label("no {what} of this name")]
+        span: Span,
+    },
+    #[error("`{name}` is only defined inside a field expression")]
+    #[diagnostic(
+        code(E0207),
+        help("`{name}` stands for the end-point's {what}; it can be used in `potential` and `force` expressions of `spring`, `field` and `damper`")
+    )]
+    ContextVariable {
+        name: String,
+        what: &'static str,
+        #[label("used outside a field expression")]
+        span: Span,
+    },
+
+    // ------------------------------------------------------------ E03xx units
+    #[error("`{slot}` needs {expected}, found {found}")]
+    #[diagnostic(code(E0301), help("{help}"))]
+    DimensionMismatch {
+        slot: String,
+        expected: String,
+        found: String,
+        help: String,
+        #[label("this is {found}")]
+        span: Span,
+    },
+    #[error("`{slot}` needs {expected}, found a plain number")]
+    #[diagnostic(code(E0302), help("add a unit: `{suggestion}`"))]
+    MissingUnit {
+        slot: String,
+        expected: String,
+        suggestion: String,
+        #[label("no unit")]
+        span: Span,
+    },
+    #[error("unknown unit `{word}`")]
+    #[diagnostic(code(E0303), help("{help}"))]
+    UnknownUnit {
+        word: String,
+        help: String,
+        #[label("not a unit")]
+        span: Span,
+    },
+    #[error("cannot {verb} {lhs} and {rhs}")]
+    #[diagnostic(
+        code(E0304),
+        help("both sides of `{op}` must have the same dimension; convert one of them")
+    )]
+    IncompatibleOperands {
+        verb: &'static str,
+        op: &'static str,
+        lhs: String,
+        rhs: String,
+        #[label("{lhs}")]
+        lhs_span: Span,
+        #[label("{rhs}")]
+        rhs_span: Span,
+    },
+    #[error("invalid exponent: {reason}")]
+    #[diagnostic(
+        code(E0305),
+        help("an exponent is a constant plain number; a quantity with a dimension can only be raised to a whole number")
+    )]
+    BadExponent {
+        reason: String,
+        #[label("{reason}")]
+        span: Span,
+    },
+    #[error("`{func}` needs {expected}, found {found}")]
+    #[diagnostic(code(E0306), help("{help}"))]
+    FunctionArgument {
+        func: String,
+        expected: String,
+        found: String,
+        help: String,
+        #[label("this is {found}")]
+        span: Span,
+    },
+    #[error("the square root of {found} has no dimension")]
+    #[diagnostic(
+        code(E0307),
+        help("every exponent of the dimension under `sqrt` must be even, as in `sqrt(2 * k * m)` with k in N/m and m in kg")
+    )]
+    OddRoot {
+        found: String,
+        #[label("this is {found}")]
+        span: Span,
+    },
+    #[error("{what}")]
+    #[diagnostic(code(E0308), help("{help}"))]
+    ShapeMismatch {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+
+    // ------------------------------------------------------------ E04xx structure
+    #[error("unknown statement `{head}` in {context}")]
+    #[diagnostic(code(E0401), help("{help}"))]
+    UnknownStatement {
+        head: String,
+        context: String,
+        help: String,
+        #[label("not allowed here")]
+        span: Span,
+    },
+    #[error("unknown property `{name}` for `{head}`")]
+    #[diagnostic(code(E0402), help("{help}"))]
+    UnknownProperty {
+        name: String,
+        head: String,
+        help: String,
+        #[label("not a property of `{head}`")]
+        span: Span,
+    },
+    #[error("`{head}` needs {missing}")]
+    #[diagnostic(code(E0403), help("{help}"))]
+    MissingProperty {
+        head: String,
+        missing: String,
+        help: String,
+        #[label("{missing} missing")]
+        span: Span,
+    },
+    #[error("`{name}` is given more than once")]
+    #[diagnostic(code(E0404), help("remove one of them"))]
+    RepeatedProperty {
+        name: String,
+        #[label("given again here")]
+        span: Span,
+        #[label("first given here")]
+        first: Span,
+    },
+    #[error("`{head}` needs a name")]
+    #[diagnostic(code(E0405), help("name it, e.g. `{head} {example} …`; names appear in diagnostics, traces and plots"))]
+    MissingName {
+        head: String,
+        example: &'static str,
+        #[label("name missing after `{head}`")]
+        span: Span,
+    },
+    #[error("{what}")]
+    #[diagnostic(code(E0406), help("{help}"))]
+    ValueArity {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+    #[error("`{slot}` needs {expected}, found {found}")]
+    #[diagnostic(code(E0407), help("{help}"))]
+    WrongKind {
+        slot: String,
+        expected: String,
+        found: String,
+        help: String,
+        #[label("this is {found}")]
+        span: Span,
+    },
+    #[error("`{a}` and `{b}` cannot both be given")]
+    #[diagnostic(code(E0408), help("{help}"))]
+    Conflict {
+        a: String,
+        b: String,
+        help: String,
+        #[label("`{b}` here")]
+        span: Span,
+        #[label("`{a}` here")]
+        first: Span,
+    },
+    #[error("{what}")]
+    #[diagnostic(code(E0409), help("{help}"))]
+    MissingItem {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+    #[error("more than one `{item}`")]
+    #[diagnostic(code(E0410), help("a file has at most one `{item}`; merge them"))]
+    RepeatedItem {
+        item: &'static str,
+        #[label("another `{item}`")]
+        span: Span,
+        #[label("first `{item}` here")]
+        first: Span,
+    },
+    #[error("phase `{name}` never ends, but phase `{next}` follows it")]
+    #[diagnostic(
+        code(E0411),
+        help("give it a duration (`phase {name} for 2 s`) or a condition (`until reached within 1 mm`); only the last phase may run to the end")
+    )]
+    EndlessPhase {
+        name: String,
+        next: String,
+        #[label("no `for` or `until`")]
+        span: Span,
+    },
+    #[error("`{slot}` needs {expected} component{plural}, found {found}")]
+    #[diagnostic(code(E0412), help("{help}"))]
+    ComponentCount {
+        slot: String,
+        expected: usize,
+        plural: &'static str,
+        found: usize,
+        help: String,
+        #[label("{found} component{found_plural}")]
+        span: Span,
+        found_plural: &'static str,
+    },
+    #[error("`reached` needs a valley to reach, but phase `{phase}` has none")]
+    #[diagnostic(
+        code(E0413),
+        help("add a valley to the phase or the task, or name one: `until reached seat within 1 mm`")
+    )]
+    NothingToReach {
+        phase: String,
+        #[label("no valley in scope")]
+        span: Span,
+    },
+    #[error("{what}")]
+    #[diagnostic(code(E0414), help("{help}"))]
+    OutOfRange {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+
+    // ------------------------------------------------------------ warnings
+    #[error("the commanded end-point inertia is not isotropic")]
+    #[diagnostic(
+        code(W0401),
+        severity(Warning),
+        help("with unequal masses along the axes an applied force and the acceleration it causes are no longer co-linear (eq. 4), so the fields no longer act as drawn; use one mass unless the task needs it")
+    )]
+    AnisotropicMass {
+        #[label("different masses per axis")]
+        span: Span,
+    },
+    #[error("`{name}` is never used")]
+    #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
+    Unused {
+        name: String,
+        #[label("defined here")]
+        span: Span,
+    },
+}
+
+impl Diag {
+    /// The primary span: where the diagnostic is labelled first.
+    pub fn span(&self) -> Span {
+        use Diag::*;
+        match self {
+            Syntax(e) => e.span(),
+            UnknownName { span, .. }
+            | Duplicate { span, .. }
+            | UnknownDef { span, .. }
+            | Arity { span, .. }
+            | UnknownFunction { span, .. }
+            | UnknownReference { span, .. }
+            | ContextVariable { span, .. }
+            | DimensionMismatch { span, .. }
+            | MissingUnit { span, .. }
+            | UnknownUnit { span, .. }
+            | BadExponent { span, .. }
+            | FunctionArgument { span, .. }
+            | OddRoot { span, .. }
+            | ShapeMismatch { span, .. }
+            | UnknownStatement { span, .. }
+            | UnknownProperty { span, .. }
+            | MissingProperty { span, .. }
+            | RepeatedProperty { span, .. }
+            | MissingName { span, .. }
+            | ValueArity { span, .. }
+            | WrongKind { span, .. }
+            | Conflict { span, .. }
+            | MissingItem { span, .. }
+            | RepeatedItem { span, .. }
+            | EndlessPhase { span, .. }
+            | ComponentCount { span, .. }
+            | NothingToReach { span, .. }
+            | OutOfRange { span, .. }
+            | AnisotropicMass { span }
+            | Unused { span, .. } => *span,
+            IncompatibleOperands { lhs_span, .. } => *lhs_span,
+        }
+    }
+
+    /// Whether this is an error (as opposed to a warning).
+    pub fn is_error(&self) -> bool {
+        !matches!(self, Diag::AnisotropicMass { .. } | Diag::Unused { .. })
+    }
+}
+
+/// "s" when `n` is not one.
+pub fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
+/// The closest of `candidates` to `word`, if close enough to be a likely typo.
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, c)| *d <= limit && *c != word)
+        .min_by_key(|(d, c)| (*d, c.len()))
+        .map(|(_, c)| c)
+}
+
+/// Levenshtein distance, counting a swap of two neighbours as one edit.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for j in 0..=b.len() {
+        d[0][j] = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            d[i][j] = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                d[i][j] = d[i][j].min(d[i - 2][j - 2] + 1);
+            }
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+/// "did you mean `x`?" or a fallback.
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    fallback: impl FnOnce() -> String,
+) -> String {
+    match closest(word, candidates) {
+        Some(c) => format!("did you mean `{c}`?"),
+        None => fallback(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_catch_typos_only() {
+        assert_eq!(
+            closest("stifness", ["stiffness", "damping"]),
+            Some("stiffness")
+        );
+        assert_eq!(closest("vally", ["valley", "hill"]), Some("valley"));
+        assert_eq!(closest("xyz", ["valley", "hill"]), None);
+        assert_eq!(closest("hlil", ["hill"]), Some("hill"));
+    }
+}

@@ -1,0 +1,584 @@
+//! The schema of the language: which statements each block allows, which
+//! properties each statement takes, and the kind and dimension of every slot.
+//!
+//! The grammar accepts any `head [name] [value] {property [value]}` line; this
+//! table is what gives it meaning, and `docs/language.md` documents it.
+
+use crate::eval::Context;
+use crate::units::Dim;
+
+/// The kind of value a slot needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A scalar quantity of this dimension.
+    Quantity(Dim),
+    /// A position: a task-space vector in metres.
+    Position,
+    /// A direction: a task-space vector of plain numbers (normalised later).
+    Direction,
+    /// A task-space vector of this dimension (force, velocity, acceleration).
+    SpaceVector(Dim),
+    /// A gain: a scalar, a per-axis task-space vector or a task-space matrix.
+    Gain(Dim),
+    /// A scalar or a per-axis task-space vector.
+    ScalarOrVector(Dim),
+    /// One value per joint: angles for revolute joints, lengths for prismatic ones.
+    JointPositions,
+    /// One value per joint: rad/s for revolute joints, m/s for prismatic ones.
+    JointVelocities,
+    /// A scalar or one value per joint, of this dimension for revolute joints.
+    JointGain(Dim),
+    /// `(min, max)` of this dimension.
+    Range(Dim),
+    /// A whole number from 1 (a joint index).
+    Index,
+    /// A string literal.
+    Str,
+    /// `on` or `off`.
+    Bool,
+    /// A property with no value.
+    Flag,
+    /// `line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`.
+    Path,
+    /// `(name value, …)` with these sub-properties.
+    Group(&'static [Prop]),
+    /// An expression over the end-point's state.
+    Field(Context, FieldResult),
+    /// A relative change such as `+20 %`.
+    Ratio,
+    /// The name of something declared elsewhere (an invader).
+    Reference,
+}
+
+/// What a field expression must evaluate to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FieldResult {
+    /// A potential energy U(x), in J.
+    Potential,
+    /// A force vector, in N.
+    Force,
+}
+
+impl Kind {
+    /// What the slot needs, in words, for messages.
+    pub fn phrase(self, space: usize) -> String {
+        match self {
+            Kind::Quantity(d) => d.phrase(),
+            Kind::Position => format!("a position (a {space}-vector in m)"),
+            Kind::Direction => format!("a direction (a {space}-vector of plain numbers)"),
+            Kind::SpaceVector(d) => format!("a {space}-vector in {}", d.unit_name()),
+            Kind::Gain(d) => format!(
+                "{} (a scalar, a {space}-vector or a {space}×{space} matrix)",
+                d.phrase()
+            ),
+            Kind::ScalarOrVector(d) => format!("{} (a scalar or a {space}-vector)", d.phrase()),
+            Kind::JointPositions => "joint positions (one angle or length per joint)".to_string(),
+            Kind::JointVelocities => "joint velocities (one per joint)".to_string(),
+            Kind::JointGain(d) => format!("{} (a scalar or one per joint)", d.phrase()),
+            Kind::Range(d) => format!("a range `(min, max)` in {}", d.unit_name()),
+            Kind::Index => "a joint number (1, 2, …)".to_string(),
+            Kind::Str => "a string".to_string(),
+            Kind::Bool => "`on` or `off`".to_string(),
+            Kind::Flag => "no value".to_string(),
+            Kind::Path => "a path (`line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`)"
+                .to_string(),
+            Kind::Group(_) => "a group `(name value, …)`".to_string(),
+            Kind::Field(_, FieldResult::Potential) => "a potential energy (J)".to_string(),
+            Kind::Field(_, FieldResult::Force) => format!("a force (a {space}-vector in N)"),
+            Kind::Ratio => "a relative change such as `+20 %`".to_string(),
+            Kind::Reference => "the name of an invader".to_string(),
+        }
+    }
+}
+
+/// A property of a statement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prop {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub required: bool,
+}
+
+const fn req(name: &'static str, kind: Kind) -> Prop {
+    Prop {
+        name,
+        kind,
+        required: true,
+    }
+}
+
+const fn opt(name: &'static str, kind: Kind) -> Prop {
+    Prop {
+        name,
+        kind,
+        required: false,
+    }
+}
+
+/// A statement head and its shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Head {
+    pub name: &'static str,
+    /// Whether the statement names a thing (`valley seat …`).
+    pub named: bool,
+    /// The value written right after the head (or name), if any.
+    pub value: Option<Kind>,
+    pub value_required: bool,
+    pub props: &'static [Prop],
+    /// One line of what the statement means, for help texts.
+    pub doc: &'static str,
+}
+
+const fn head(
+    name: &'static str,
+    named: bool,
+    value: Option<Kind>,
+    props: &'static [Prop],
+    doc: &'static str,
+) -> Head {
+    Head {
+        name,
+        named,
+        value,
+        value_required: value.is_some(),
+        props,
+        doc,
+    }
+}
+
+/// Where a statement is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Block {
+    Planar,
+    Spherical,
+    Urdf,
+    Endpoint,
+    Task,
+    Phase,
+    World,
+}
+
+impl Block {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Block::Planar => "a planar robot",
+            Block::Spherical => "a spherical robot",
+            Block::Urdf => "a URDF robot",
+            Block::Endpoint => "`endpoint`",
+            Block::Task => "a task",
+            Block::Phase => "a phase",
+            Block::World => "`world`",
+        }
+    }
+
+    pub fn heads(self) -> &'static [Head] {
+        match self {
+            Block::Planar => PLANAR,
+            Block::Spherical => SPHERICAL,
+            Block::Urdf => URDF_BLOCK,
+            Block::Endpoint => ENDPOINT,
+            Block::Task => TASK,
+            Block::Phase => PRIMITIVES,
+            Block::World => WORLD,
+        }
+    }
+
+    pub fn find(self, name: &str) -> Option<&'static Head> {
+        self.heads().iter().find(|h| h.name == name)
+    }
+}
+
+/// All blocks, to say where a misplaced statement belongs.
+pub const BLOCKS: &[Block] = &[
+    Block::Planar,
+    Block::Spherical,
+    Block::Urdf,
+    Block::Endpoint,
+    Block::Task,
+    Block::World,
+];
+
+const GRAVITY: Head = head(
+    "gravity",
+    false,
+    Some(Kind::SpaceVector(Dim::ACCELERATION)),
+    &[],
+    "the gravitational acceleration in world axes",
+);
+
+const PLANAR: &[Head] = &[
+    head(
+        "link",
+        true,
+        None,
+        &[
+            req("length", Kind::Quantity(Dim::LENGTH)),
+            req("mass", Kind::Quantity(Dim::MASS)),
+            opt("com", Kind::Quantity(Dim::LENGTH)),
+            opt("inertia", Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+            opt("friction", Kind::Quantity(Dim::JOINT_DAMPING)),
+            opt("effort", Kind::Quantity(Dim::TORQUE)),
+            opt("range", Kind::Range(Dim::ANGLE)),
+        ],
+        "a link and the revolute joint that drives it, from the base outwards",
+    ),
+    GRAVITY,
+    head(
+        "base",
+        false,
+        Some(Kind::Position),
+        &[],
+        "where the first joint is, in world axes",
+    ),
+];
+
+const SPHERICAL: &[Head] = &[
+    head(
+        "height",
+        false,
+        Some(Kind::Quantity(Dim::LENGTH)),
+        &[],
+        "the height of the shoulder above the base",
+    ),
+    head(
+        "travel",
+        false,
+        Some(Kind::Range(Dim::LENGTH)),
+        &[],
+        "the range of the prismatic reach, `(min, max)`",
+    ),
+    head(
+        "column",
+        false,
+        None,
+        &[
+            req("mass", Kind::Quantity(Dim::MASS)),
+            opt("inertia", Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+        ],
+        "the base column that turns about the vertical (yaw)",
+    ),
+    head(
+        "boom",
+        false,
+        None,
+        &[
+            req("mass", Kind::Quantity(Dim::MASS)),
+            req("length", Kind::Quantity(Dim::LENGTH)),
+            opt("inertia", Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+        ],
+        "the sliding boom (shoulder pitch and prismatic reach)",
+    ),
+    head(
+        "friction",
+        false,
+        Some(Kind::JointGain(Dim::JOINT_DAMPING)),
+        &[],
+        "viscous joint friction",
+    ),
+    head(
+        "effort",
+        false,
+        Some(Kind::JointGain(Dim::TORQUE)),
+        &[],
+        "joint torque (or force) limits",
+    ),
+    GRAVITY,
+    head(
+        "base",
+        false,
+        Some(Kind::Position),
+        &[],
+        "where the base is, in world axes",
+    ),
+];
+
+/// Properties written after `urdf "FILE"`.
+pub const URDF_CLAUSES: &[Prop] = &[req("tip", Kind::Str), opt("base", Kind::Str)];
+
+const URDF_BLOCK: &[Head] = &[GRAVITY];
+
+const ENDPOINT: &[Head] = &[
+    head(
+        "mass",
+        false,
+        Some(Kind::ScalarOrVector(Dim::MASS)),
+        &[],
+        "the commanded apparent mass of the end-point (M of eq. 4)",
+    ),
+    head(
+        "inertia",
+        false,
+        Some(Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+        &[],
+        "the commanded rotational inertia (spatial tasks with orientation)",
+    ),
+];
+
+const TOLERANCE: &[Prop] = &[
+    req("force", Kind::ScalarOrVector(Dim::FORCE)),
+    req("position", Kind::ScalarOrVector(Dim::LENGTH)),
+];
+
+/// The primitives: each a force field on the end-point.
+const PRIMITIVES: &[Head] = &[
+    head(
+        "valley",
+        true,
+        None,
+        &[
+            opt("at", Kind::Position),
+            opt("path", Kind::Path),
+            opt("over", Kind::Quantity(Dim::TIME)),
+            opt("period", Kind::Quantity(Dim::TIME)),
+            opt("stiffness", Kind::Gain(Dim::STIFFNESS)),
+            opt("damping", Kind::Gain(Dim::DAMPING)),
+            opt("tolerance", Kind::Group(TOLERANCE)),
+            opt("bound", Kind::Quantity(Dim::FORCE)),
+        ],
+        "an attractive elastic field with its bottom at a target",
+    ),
+    head(
+        "hill",
+        true,
+        None,
+        &[
+            opt("point", Kind::Flag),
+            opt("sphere", Kind::Flag),
+            opt("segment", Kind::Flag),
+            opt("box", Kind::Flag),
+            opt("halfspace", Kind::Flag),
+            opt("at", Kind::Position),
+            opt("follows", Kind::Reference),
+            opt("core", Kind::Quantity(Dim::LENGTH)),
+            opt("from", Kind::Position),
+            opt("to", Kind::Position),
+            opt("size", Kind::SpaceVector(Dim::LENGTH)),
+            opt("normal", Kind::Direction),
+            opt("through", Kind::Position),
+            req("radius", Kind::Quantity(Dim::LENGTH)),
+            req("height", Kind::Quantity(Dim::ENERGY)),
+        ],
+        "a bounded repulsive field around an obstacle",
+    ),
+    head(
+        "damper",
+        true,
+        Some(Kind::Gain(Dim::DAMPING)),
+        &[
+            opt("damping", Kind::Gain(Dim::DAMPING)),
+            opt(
+                "force",
+                Kind::Field(Context::Velocity, FieldResult::Force),
+            ),
+            opt("reference", Kind::SpaceVector(Dim::VELOCITY)),
+        ],
+        "a dissipative field D(v0 - v)",
+    ),
+    head(
+        "spring",
+        true,
+        None,
+        &[req(
+            "potential",
+            Kind::Field(Context::Position, FieldResult::Potential),
+        )],
+        "a user potential U(x), curl-free by construction",
+    ),
+    head(
+        "field",
+        true,
+        None,
+        &[req(
+            "force",
+            Kind::Field(Context::Position, FieldResult::Force),
+        )],
+        "a user force field F(x), which must be curl-free",
+    ),
+    head(
+        "force",
+        true,
+        Some(Kind::SpaceVector(Dim::FORCE)),
+        &[],
+        "a constant bias force (an active source)",
+    ),
+    head(
+        "posture",
+        true,
+        None,
+        &[
+            req("q", Kind::JointPositions),
+            req("stiffness", Kind::JointGain(Dim::JOINT_STIFFNESS)),
+            opt("damping", Kind::JointGain(Dim::JOINT_DAMPING)),
+        ],
+        "a joint-space valley at a posture (acts in the null space of redundant arms)",
+    ),
+    head(
+        "barrier",
+        true,
+        None,
+        &[
+            opt("joints", Kind::Flag),
+            opt("joint", Kind::Index),
+            opt("range", Kind::Range(Dim::ANGLE)),
+            req("margin", Kind::Quantity(Dim::ANGLE)),
+            req("height", Kind::Quantity(Dim::ENERGY)),
+        ],
+        "joint-limit hills: repulsion within `margin` of a joint's limits",
+    ),
+];
+
+const TASK: &[Head] = &[
+    PRIMITIVES[0],
+    PRIMITIVES[1],
+    PRIMITIVES[2],
+    PRIMITIVES[3],
+    PRIMITIVES[4],
+    PRIMITIVES[5],
+    PRIMITIVES[6],
+    PRIMITIVES[7],
+    head(
+        "limit",
+        false,
+        None,
+        &[
+            opt("speed", Kind::Quantity(Dim::VELOCITY)),
+            opt("force", Kind::Quantity(Dim::FORCE)),
+        ],
+        "limits the task must respect",
+    ),
+    head(
+        "workspace",
+        false,
+        None,
+        &[req("from", Kind::Position), req("to", Kind::Position)],
+        "the box the task works in (bounds the energy valleys can release)",
+    ),
+];
+
+const WORLD: &[Head] = &[
+    head(
+        "start",
+        false,
+        None,
+        &[req("q", Kind::JointPositions), opt("qd", Kind::JointVelocities)],
+        "the initial joint state",
+    ),
+    head(
+        "wall",
+        true,
+        None,
+        &[
+            req("normal", Kind::Direction),
+            req("through", Kind::Position),
+            req("stiffness", Kind::Quantity(Dim::STIFFNESS)),
+            opt("damping", Kind::Quantity(Dim::DAMPING)),
+        ],
+        "a stiff spring–damper surface that pushes the end-point along its normal",
+    ),
+    head(
+        "workpiece",
+        true,
+        None,
+        &[
+            req("mass", Kind::Quantity(Dim::MASS)),
+            opt("inertia", Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+        ],
+        "a grasped workpiece (eqs. 9–10)",
+    ),
+    head(
+        "noise",
+        false,
+        None,
+        &[
+            req("strength", Kind::Quantity(Dim::NOISE_STRENGTH)),
+            opt("seed", Kind::Index),
+        ],
+        "zero-mean white-noise force on the end-point",
+    ),
+    head(
+        "invader",
+        true,
+        None,
+        &[
+            req("path", Kind::Path),
+            opt("over", Kind::Quantity(Dim::TIME)),
+            opt("period", Kind::Quantity(Dim::TIME)),
+            opt("radius", Kind::Quantity(Dim::LENGTH)),
+        ],
+        "an object that moves through the workspace along a path",
+    ),
+    head(
+        "model",
+        false,
+        None,
+        &[
+            req("error", Kind::Flag),
+            opt("mass", Kind::Ratio),
+            opt("length", Kind::Ratio),
+            opt("friction", Kind::Ratio),
+        ],
+        "errors of the controller's model against the simulated arm",
+    ),
+    head(
+        "sensing",
+        false,
+        None,
+        &[req("force", Kind::Bool)],
+        "whether the controller measures the interface force",
+    ),
+    head(
+        "duration",
+        false,
+        Some(Kind::Quantity(Dim::TIME)),
+        &[],
+        "how long `imp run` simulates",
+    ),
+    head(
+        "dt",
+        false,
+        Some(Kind::Quantity(Dim::TIME)),
+        &[],
+        "the control and integration step",
+    ),
+];
+
+/// Where statements of a head are allowed, for "belongs in" help.
+pub fn blocks_allowing(name: &str) -> Vec<Block> {
+    BLOCKS
+        .iter()
+        .copied()
+        .filter(|b| b.find(name).is_some())
+        .collect()
+}
+
+/// Every property name used anywhere, for checks against the keyword list.
+pub fn all_property_names() -> Vec<&'static str> {
+    let mut names: Vec<&'static str> = BLOCKS
+        .iter()
+        .flat_map(|b| b.heads())
+        .flat_map(|h| h.props.iter())
+        .map(|p| p.name)
+        .chain(TOLERANCE.iter().map(|p| p.name))
+        .chain(URDF_CLAUSES.iter().map(|p| p.name))
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_property_is_a_reserved_word() {
+        // A property that is not reserved could be read as the value of a flag
+        // before it (`sphere core 2 mm` would read `core` as a name).
+        for name in all_property_names() {
+            assert!(
+                imp_grammar::ast::is_keyword(name),
+                "property `{name}` must be in the keyword list"
+            );
+        }
+    }
+}
