@@ -22,7 +22,9 @@ fn main() {
         })
         .unwrap_or_default();
     entries.sort();
-    let mut out = String::from("/// Every explanation, by code, sorted.\npub static EXPLANATIONS: &[(&str, &str)] = &[\n");
+    let mut out = String::from(
+        "/// Every explanation, by code, sorted.\npub static EXPLANATIONS: &[(&str, &str)] = &[\n",
+    );
     for (code, path) in entries {
         writeln!(out, "    ({code:?}, include_str!({path:?})),").unwrap();
     }

@@ -54,7 +54,10 @@ pub fn json(diag: &Diag, file: &str, source: &str) -> String {
     let line_start = source[..span.start.min(source.len())]
         .rfind('\n')
         .map_or(0, |n| n + 1);
-    let column = source[line_start..span.start.min(source.len())].chars().count() + 1;
+    let column = source[line_start..span.start.min(source.len())]
+        .chars()
+        .count()
+        + 1;
     let labels: Vec<serde_json::Value> = diag
         .labels()
         .into_iter()

@@ -2,6 +2,7 @@
 //! statement's structure, and reports every error it finds in one run.
 
 use std::collections::{HashMap, HashSet};
+use std::ops::{Div, Mul};
 
 use imp_grammar::ast::{self, Condition, DefBody, Expr, ExprKind, ItemKind, Span, Stmt, Value};
 
@@ -76,6 +77,10 @@ impl<'a> Checker<'a> {
             match &item.kind {
                 ItemKind::Let { name, value } => {
                     let v = self.eval(value, Context::Constant);
+                    if v == Val::Error {
+                        // Its error is reported; "unused" would be noise.
+                        self.used.push(name.name.clone());
+                    }
                     self.lets.insert(name.name.clone(), v);
                 }
                 ItemKind::Robot { robot, .. } => self.robot(robot),
@@ -211,8 +216,9 @@ impl<'a> Checker<'a> {
                     self.diags.push(Diag::MissingProperty {
                         head: "planar".to_string(),
                         missing: "at least one `link`".to_string(),
-                        help: "add links from the base outwards: `link upper length 0.5 m, mass 2 kg`"
-                            .to_string(),
+                        help:
+                            "add links from the base outwards: `link upper length 0.5 m, mass 2 kg`"
+                                .to_string(),
                         span: *keyword,
                     });
                 }
@@ -323,7 +329,8 @@ impl<'a> Checker<'a> {
         if let Some(c) = &phase.until {
             self.condition(c, &phase.name.name, &valleys);
         }
-        if phase.duration.is_none() && phase.until.is_none()
+        if phase.duration.is_none()
+            && phase.until.is_none()
             && let Some(next) = next
         {
             self.diags.push(Diag::EndlessPhase {
@@ -354,9 +361,10 @@ impl<'a> Checker<'a> {
                 self.expect_kind(&v, Kind::Quantity(Dim::LENGTH), "within", within);
                 match target {
                     Some(t) if !valleys.contains(&t.name) => {
-                        let help = did_you_mean(&t.name, valleys.iter().map(String::as_str), || {
-                            "name a valley of this phase or of its task".to_string()
-                        });
+                        let help =
+                            did_you_mean(&t.name, valleys.iter().map(String::as_str), || {
+                                "name a valley of this phase or of its task".to_string()
+                            });
                         self.diags.push(Diag::UnknownReference {
                             name: t.name.clone(),
                             what: "valley",
@@ -443,7 +451,7 @@ impl<'a> Checker<'a> {
         let mut bound = self.lets.clone();
         let mut spans = HashMap::new();
         for (param, arg) in params.iter().zip(&u.args) {
-            let v = self.eval(arg, Context::Constant);
+            let mut v = self.eval(arg, Context::Constant);
             if let (Some(unit), Some(ty)) = (&param.unit, v.ty()) {
                 let (_, want) = crate::units::resolve_unit(unit);
                 let dims = match &ty {
@@ -452,8 +460,10 @@ impl<'a> Checker<'a> {
                     Ty::Path => vec![Dim::LENGTH],
                 };
                 if let Some(found) = dims.iter().find(|d| **d != want) {
-                    let slot = format!("parameter `{}` of `{}`", param.name.name, u.def.name);
+                    let slot = format!("{}({})", u.def.name, param.name.name);
                     self.dim_error(&slot, want, *found, arg);
+                    // Reported here; the body would only repeat it.
+                    v = Val::Error;
                 }
             }
             bound.insert(param.name.name.clone(), v);
@@ -511,8 +521,11 @@ impl<'a> Checker<'a> {
             } else {
                 let names = block.heads().iter().map(|h| h.name);
                 did_you_mean(&s.head.name, names, || {
-                    let names: Vec<String> =
-                        block.heads().iter().map(|h| format!("`{}`", h.name)).collect();
+                    let names: Vec<String> = block
+                        .heads()
+                        .iter()
+                        .map(|h| format!("`{}`", h.name))
+                        .collect();
                     format!("{} may contain {}", block.describe(), names.join(", "))
                 })
             };
@@ -613,11 +626,7 @@ impl<'a> Checker<'a> {
                 self.diags.push(Diag::MissingProperty {
                     head: head_name.to_string(),
                     missing: format!("`{}`", prop.name),
-                    help: format!(
-                        "add `{} …`: {}",
-                        prop.name,
-                        prop.kind.phrase(self.space)
-                    ),
+                    help: format!("add `{} …`: {}", prop.name, prop.kind.phrase(self.space)),
                     span: head_span,
                 });
             }
@@ -625,14 +634,31 @@ impl<'a> Checker<'a> {
         given
     }
 
-    fn unknown_property(&mut self, head_name: &str, head: &Head, c: &ast::Clause, prev: Option<&Value>) {
+    fn unknown_property(
+        &mut self,
+        head_name: &str,
+        head: &Head,
+        c: &ast::Clause,
+        prev: Option<&Value>,
+    ) {
         // A unit written wrongly after a number (`100 Nm`) parses as a property.
         let after_number = prev.is_some_and(|v| {
             let end = v.span().end;
-            matches!(v, Value::Expr(Expr { kind: ExprKind::Number { unit: None, .. } | ExprKind::Vector { unit: None, .. }, .. }))
-                && self.source[end..c.name.span.start].chars().all(|ch| ch == ' ' || ch == '\t')
+            matches!(
+                v,
+                Value::Expr(Expr {
+                    kind: ExprKind::Number { unit: None, .. } | ExprKind::Vector { unit: None, .. },
+                    ..
+                })
+            ) && self.source[end..c.name.span.start]
+                .chars()
+                .all(|ch| ch == ' ' || ch == '\t')
         });
-        if after_number && (looks_like_unit(&c.name.name) || head.props.iter().all(|p| p.name != c.name.name)) && c.value.is_none() && looks_like_unit(&c.name.name) {
+        if after_number
+            && (looks_like_unit(&c.name.name) || head.props.iter().all(|p| p.name != c.name.name))
+            && c.value.is_none()
+            && looks_like_unit(&c.name.name)
+        {
             let help = match suggest_unit(&c.name.name) {
                 Some(s) => format!("did you mean `{s}`? Units are joined with `*` and `/`, as in `N*m`"),
                 None => "the units are m, g, s, N, J, W, Hz, Pa, rad, deg and % with SI prefixes (k, m, u, …), joined with `*`, `/` and `^`".to_string(),
@@ -692,7 +718,8 @@ impl<'a> Checker<'a> {
                 self.expect_kind(&val, want, slot, e);
                 Some(val)
             }
-            (Kind::Str | Kind::Bool | Kind::Group(_) | Kind::Reference, _) | (_, Value::Str(_) | Value::Bool(..) | Value::Group(..)) => {
+            (Kind::Str | Kind::Bool | Kind::Group(_) | Kind::Reference, _)
+            | (_, Value::Str(_) | Value::Bool(..) | Value::Group(..)) => {
                 let found = match v {
                     Value::Str(_) => "a string".to_string(),
                     Value::Bool(..) => "`on`/`off`".to_string(),
@@ -704,7 +731,8 @@ impl<'a> Checker<'a> {
                     Kind::Bool => format!("write `{slot} on` or `{slot} off`"),
                     Kind::Reference => format!("write the name alone: `{slot} ball`"),
                     Kind::Group(props) => {
-                        let names: Vec<String> = props.iter().map(|p| format!("{} …", p.name)).collect();
+                        let names: Vec<String> =
+                            props.iter().map(|p| format!("{} …", p.name)).collect();
                         format!("write `{slot} ({})`", names.join(", "))
                     }
                     other => format!("write {}", other.phrase(self.space)),
@@ -858,7 +886,13 @@ impl<'a> Checker<'a> {
                 match self.joints.clone() {
                     Some(joints) => {
                         if dims.len() != joints.len() {
-                            self.count_error(slot, joints.len(), dims.len(), e, "the robot has this many joints");
+                            self.count_error(
+                                slot,
+                                joints.len(),
+                                dims.len(),
+                                e,
+                                "the robot has this many joints",
+                            );
                             return;
                         }
                         for (i, (found, joint)) in dims.iter().zip(&joints).enumerate() {
@@ -874,7 +908,13 @@ impl<'a> Checker<'a> {
                                 .iter()
                                 .any(|j| joint_dim(*j, velocity) == *found);
                             if !ok {
-                                self.component_error(slot, i, joint_dim(JointKind::Revolute, velocity), *found, e);
+                                self.component_error(
+                                    slot,
+                                    i,
+                                    joint_dim(JointKind::Revolute, velocity),
+                                    *found,
+                                    e,
+                                );
                             }
                         }
                     }
@@ -901,7 +941,7 @@ impl<'a> Checker<'a> {
                             .and_then(|j| j.get(i))
                             .is_some_and(|j| *j == JointKind::Prismatic);
                         let want = if prismatic {
-                            d.div(Dim::LENGTH.powi(2)).mul(Dim::ANGLE)
+                            prismatic_counterpart(d)
                         } else {
                             d
                         };
@@ -921,7 +961,9 @@ impl<'a> Checker<'a> {
                         self.dim_error(slot, d, *found, e);
                     } else if c[0].value >= c[1].value {
                         self.diags.push(Diag::OutOfRange {
-                            what: format!("`{slot}` is empty: its minimum is not below its maximum"),
+                            what: format!(
+                                "`{slot}` is empty: its minimum is not below its maximum"
+                            ),
                             help: "write the range as `(min, max)` with min < max".to_string(),
                             span: self.blame(e),
                             label: "min ≥ max".to_string(),
@@ -938,7 +980,13 @@ impl<'a> Checker<'a> {
                         PathVal::Circle { center, .. } => vec![center.len()],
                     };
                     if let Some(n) = dims.iter().find(|n| **n != space) {
-                        self.count_error(slot, space, *n, e, "path points are task-space positions");
+                        self.count_error(
+                            slot,
+                            space,
+                            *n,
+                            e,
+                            "path points are task-space positions",
+                        );
                     }
                 } else {
                     wrong(self);
@@ -955,7 +1003,13 @@ impl<'a> Checker<'a> {
 
     fn vector_dims(&mut self, slot: &str, dims: &[Dim], space: usize, d: Dim, e: &Expr) {
         if dims.len() != space {
-            self.count_error(slot, space, dims.len(), e, "the task space has this many coordinates");
+            self.count_error(
+                slot,
+                space,
+                dims.len(),
+                e,
+                "the task space has this many coordinates",
+            );
             return;
         }
         for (i, found) in dims.iter().enumerate() {
@@ -1050,16 +1104,42 @@ impl<'a> Checker<'a> {
         for (name, (span, val)) in given {
             let positive = matches!(
                 *name,
-                "length" | "mass" | "radius" | "height" | "margin" | "over" | "period" | "core" | "size" | "bound" | "strength"
-            ) || (matches!(*name, "" ) && matches!(head.name, "duration" | "dt" | "height"));
-            if positive && let Some(v) = val {
+                "length"
+                    | "mass"
+                    | "radius"
+                    | "height"
+                    | "margin"
+                    | "over"
+                    | "period"
+                    | "core"
+                    | "size"
+                    | "bound"
+                    | "strength"
+            ) || (matches!(*name, "")
+                && matches!(head.name, "duration" | "dt" | "height"));
+            if positive
+                && head.name != "model"
+                && let Some(v) = val
+            {
                 let value_span = value_span(s, name).unwrap_or(*span);
-                self.positive(v, if name.is_empty() { head.name } else { name }, value_span, "sizes, masses, energies and times are positive");
+                self.positive(
+                    v,
+                    if name.is_empty() { head.name } else { name },
+                    value_span,
+                    "sizes, masses, energies and times are positive",
+                );
             }
         }
         match head.name {
             "valley" => {
-                self.one_of(&["at", "path"], given, head_span, "valley", "a target: `at POSITION` or `path PATH`");
+                self.one_of(
+                    &["at", "path"],
+                    given,
+                    head_span,
+                    "valley",
+                    "a target",
+                    "give `at POSITION`, or `path PATH` for a moving target",
+                );
                 if has("path") && !has("over") && !has("period") {
                     self.missing("valley", "`over` or `period`", "say how fast the target moves along the path: `over 2 s` (line, polyline) or `period 4 s` (circle)", span_of("path"));
                 }
@@ -1093,14 +1173,21 @@ impl<'a> Checker<'a> {
                     _ => (&["normal", "through"], &["normal", "through"]),
                 };
                 if matches!(shape, "point" | "sphere") {
-                    self.one_of(&["at", "follows"], given, head_span, "hill", "a centre: `at POSITION`, or `follows INVADER` for a moving hill");
+                    self.one_of(&["at", "follows"], given, head_span, "hill", "a centre", "give `at POSITION`, or `follows INVADER` for a hill that moves with an invader");
                 }
                 for need in needs {
                     if !has(need) {
-                        self.missing("hill", &format!("`{need}`"), &format!("a {shape} hill is given by {}", allowed.join(", ")), head_span);
+                        self.missing(
+                            "hill",
+                            &format!("`{need}`"),
+                            &format!("a {shape} hill is given by {}", allowed.join(", ")),
+                            head_span,
+                        );
                     }
                 }
-                for geometric in ["at", "follows", "core", "from", "to", "size", "normal", "through"] {
+                for geometric in [
+                    "at", "follows", "core", "from", "to", "size", "normal", "through",
+                ] {
                     if has(geometric) && !allowed.contains(&geometric) {
                         let clause_span = span_of(geometric);
                         self.diags.push(Diag::UnknownProperty {
@@ -1116,30 +1203,54 @@ impl<'a> Checker<'a> {
                 }
             }
             "damper" => {
-                let forms: Vec<&str> = ["", "damping", "force"].into_iter().filter(|n| has(n)).collect();
+                let forms: Vec<&str> = ["", "damping", "force"]
+                    .into_iter()
+                    .filter(|n| has(n))
+                    .collect();
                 if forms.is_empty() {
                     self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, or a nonlinear `force EXPR` of the velocity `v`", head_span);
                 } else if forms.len() > 1 {
-                    let name = |n: &str| if n.is_empty() { "value".to_string() } else { n.to_string() };
+                    let name = |n: &str| {
+                        if n.is_empty() {
+                            "value".to_string()
+                        } else {
+                            n.to_string()
+                        }
+                    };
                     self.diags.push(Diag::Conflict {
                         a: name(forms[0]),
                         b: name(forms[1]),
-                        help: "a damper is either linear (a damping value) or nonlinear (`force`)".to_string(),
+                        help: "a damper is either linear (a damping value) or nonlinear (`force`)"
+                            .to_string(),
                         span: span_of(forms[1]),
                         first: span_of(forms[0]),
                     });
                 }
             }
-            "barrier" => self.one_of(&["joints", "joint"], given, head_span, "barrier", "which joints: `joints` (all) or `joint 2`"),
+            "barrier" => self.one_of(
+                &["joints", "joint"],
+                given,
+                head_span,
+                "barrier",
+                "its joints",
+                "write `joints` for every joint, or `joint 2` for one",
+            ),
             "limit" if !has("speed") && !has("force") => {
-                self.missing("limit", "`speed` or `force`", "write `limit speed 0.5 m/s` or `limit force 20 N`", head_span);
+                self.missing(
+                    "limit",
+                    "`speed` or `force`",
+                    "write `limit speed 0.5 m/s` or `limit force 20 N`",
+                    head_span,
+                );
             }
             "invader" if has("path") && !has("over") && !has("period") => {
                 self.missing("invader", "`over` or `period`", "say how fast it moves: `over 2 s` along a line or polyline, `period 4 s` around a circle", span_of("path"));
             }
             "mass" if block == Block::Endpoint => {
                 if let Some((_, Some(Val::Vector(c)))) = given.get("")
-                    && c.windows(2).any(|w| (w[0].value - w[1].value).abs() > 1e-12 * w[0].value.abs().max(1.0))
+                    && c.windows(2).any(|w| {
+                        (w[0].value - w[1].value).abs() > 1e-12 * w[0].value.abs().max(1.0)
+                    })
                 {
                     self.diags.push(Diag::AnisotropicMass {
                         span: s.value.as_ref().map_or(head_span, Value::span),
@@ -1172,15 +1283,31 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn one_of(&mut self, names: &[&str], given: &Given, head_span: Span, head: &str, what: &str) {
+    #[allow(clippy::too_many_arguments)]
+    fn one_of(
+        &mut self,
+        names: &[&str],
+        given: &Given,
+        head_span: Span,
+        head: &str,
+        what: &str,
+        help: &str,
+    ) {
         let present: Vec<&&str> = names.iter().filter(|n| given.contains_key(**n)).collect();
         match present.as_slice() {
-            [] => self.missing(head, what.split(':').next().unwrap_or(what), what, head_span),
+            [] => self.missing(head, what, help, head_span),
             [_] => {}
             [a, b, ..] => self.diags.push(Diag::Conflict {
                 a: a.to_string(),
                 b: b.to_string(),
-                help: format!("give only one of {}", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(" and ")),
+                help: format!(
+                    "give only one of {}",
+                    names
+                        .iter()
+                        .map(|n| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ),
                 span: given[**b].0,
                 first: given[**a].0,
             }),
@@ -1219,11 +1346,21 @@ fn valleys_of(stmts: &[Stmt]) -> Vec<String> {
     stmts
         .iter()
         .filter_map(|s| match s {
-            Stmt::Statement(s) if s.head.name == "valley" => s.name.as_ref().map(|n| n.name.clone()),
+            Stmt::Statement(s) if s.head.name == "valley" => {
+                s.name.as_ref().map(|n| n.name.clone())
+            }
             Stmt::Use(u) => Some(u.name.name.clone()),
             _ => None,
         })
         .collect()
+}
+
+/// The prismatic counterpart of a revolute joint quantity: "per radian"
+/// becomes "per metre" and a moment becomes a force, so N*m/rad → N/m,
+/// N*m*s/rad → N*s/m and N*m → N.
+fn prismatic_counterpart(d: Dim) -> Dim {
+    let a = i32::from(d.angle);
+    d.mul(Dim::ANGLE.powi(-a)).mul(Dim::LENGTH.powi(-(1 - a)))
 }
 
 fn joint_dim(joint: JointKind, velocity: bool) -> Dim {
@@ -1239,7 +1376,9 @@ fn is_bare_literal(e: &Expr) -> bool {
     match &e.kind {
         ExprKind::Number { unit, .. } => unit.is_none(),
         ExprKind::Vector { elems, unit } => unit.is_none() && elems.iter().all(is_bare_literal),
-        ExprKind::Matrix { rows, unit } => unit.is_none() && rows.iter().flatten().all(is_bare_literal),
+        ExprKind::Matrix { rows, unit } => {
+            unit.is_none() && rows.iter().flatten().all(is_bare_literal)
+        }
         ExprKind::Unary { operand, .. } => is_bare_literal(operand),
         _ => false,
     }
@@ -1266,7 +1405,11 @@ fn property_help(head: &Head) -> String {
     if head.props.is_empty() {
         return format!("`{}` is written `{} VALUE`", head.name, head.name);
     }
-    let names: Vec<String> = head.props.iter().map(|p: &Prop| format!("`{}`", p.name)).collect();
+    let names: Vec<String> = head
+        .props
+        .iter()
+        .map(|p: &Prop| format!("`{}`", p.name))
+        .collect();
     format!("the properties of `{}` are {}", head.name, names.join(", "))
 }
 

@@ -27,7 +27,10 @@ pub enum Diag {
         span: Span,
     },
     #[error("`{name}` is defined more than once")]
-    #[diagnostic(code(E0202), help("rename one of them; names of {what} must be unique"))]
+    #[diagnostic(
+        code(E0202),
+        help("rename one of them; names of {what} must be unique")
+    )]
     Duplicate {
         name: String,
         what: &'static str,
@@ -77,7 +80,9 @@ pub enum Diag {
     #[error("`{name}` is only defined inside a field expression")]
     #[diagnostic(
         code(E0207),
-        help("`{name}` stands for the end-point's {what}; it can be used in `potential` and `force` expressions of `spring`, `field` and `damper`")
+        help(
+            "`{name}` stands for the end-point's {what}; it can be used in `potential` and `force` expressions of `spring`, `field` and `damper`"
+        )
     )]
     ContextVariable {
         name: String,
@@ -132,7 +137,9 @@ pub enum Diag {
     #[error("invalid exponent: {reason}")]
     #[diagnostic(
         code(E0305),
-        help("an exponent is a constant plain number; a quantity with a dimension can only be raised to a whole number")
+        help(
+            "an exponent is a constant plain number; a quantity with a dimension can only be raised to a whole number"
+        )
     )]
     BadExponent {
         reason: String,
@@ -152,7 +159,9 @@ pub enum Diag {
     #[error("the square root of {found} has no dimension")]
     #[diagnostic(
         code(E0307),
-        help("every exponent of the dimension under `sqrt` must be even, as in `sqrt(2 * k * m)` with k in N/m and m in kg")
+        help(
+            "every exponent of the dimension under `sqrt` must be even, as in `sqrt(2 * k * m)` with k in N/m and m in kg"
+        )
     )]
     OddRoot {
         found: String,
@@ -194,7 +203,7 @@ pub enum Diag {
         head: String,
         missing: String,
         help: String,
-        #[label("{missing} missing")]
+        #[label("needs {missing}")]
         span: Span,
     },
     #[error("`{name}` is given more than once")]
@@ -207,7 +216,10 @@ pub enum Diag {
         first: Span,
     },
     #[error("`{head}` needs a name")]
-    #[diagnostic(code(E0405), help("name it, e.g. `{head} {example} …`; names appear in diagnostics, traces and plots"))]
+    #[diagnostic(
+        code(E0405),
+        help("name it, e.g. `{head} {example} …`; names appear in diagnostics, traces and plots")
+    )]
     MissingName {
         head: String,
         example: &'static str,
@@ -265,7 +277,9 @@ pub enum Diag {
     #[error("phase `{name}` never ends, but phase `{next}` follows it")]
     #[diagnostic(
         code(E0411),
-        help("give it a duration (`phase {name} for 2 s`) or a condition (`until reached within 1 mm`); only the last phase may run to the end")
+        help(
+            "give it a duration (`phase {name} for 2 s`) or a condition (`until reached within 1 mm`); only the last phase may run to the end"
+        )
     )]
     EndlessPhase {
         name: String,
@@ -288,7 +302,9 @@ pub enum Diag {
     #[error("`reached` needs a valley to reach, but phase `{phase}` has none")]
     #[diagnostic(
         code(E0413),
-        help("add a valley to the phase or the task, or name one: `until reached seat within 1 mm`")
+        help(
+            "add a valley to the phase or the task, or name one: `until reached seat within 1 mm`"
+        )
     )]
     NothingToReach {
         phase: String,
@@ -310,7 +326,9 @@ pub enum Diag {
     #[diagnostic(
         code(W0401),
         severity(Warning),
-        help("with unequal masses along the axes an applied force and the acceleration it causes are no longer co-linear (eq. 4), so the fields no longer act as drawn; use one mass unless the task needs it")
+        help(
+            "with unequal masses along the axes an applied force and the acceleration it causes are no longer co-linear (eq. 4), so the fields no longer act as drawn; use one mass unless the task needs it"
+        )
     )]
     AnisotropicMass {
         #[label("different masses per axis")]
@@ -395,8 +413,8 @@ fn edit_distance(a: &str, b: &str) -> usize {
     for (i, row) in d.iter_mut().enumerate() {
         row[0] = i;
     }
-    for j in 0..=b.len() {
-        d[0][j] = j;
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
     }
     for i in 1..=a.len() {
         for j in 1..=b.len() {

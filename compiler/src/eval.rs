@@ -8,6 +8,7 @@
 //! one mistake gives one diagnostic.
 
 use std::collections::HashMap;
+use std::ops::Mul;
 
 use imp_grammar::ast::{BinaryOp, Expr, ExprKind, Span, UnaryOp};
 
@@ -231,7 +232,11 @@ impl Evaluator<'_> {
                                 row.len()
                             ),
                             "every row of a matrix has the same number of entries",
-                            &format!("{} entr{}", row.len(), if row.len() == 1 { "y" } else { "ies" }),
+                            &format!(
+                                "{} entr{}",
+                                row.len(),
+                                if row.len() == 1 { "y" } else { "ies" }
+                            ),
                         );
                         failed = true;
                     }
@@ -264,7 +269,7 @@ impl Evaluator<'_> {
             ExprKind::Name(name) => self.name(name, e.span, env),
             ExprKind::Call { func, args } => {
                 let vals: Vec<Val> = args.iter().map(|a| self.eval(a, env)).collect();
-                if vals.iter().any(|v| *v == Val::Error) {
+                if vals.contains(&Val::Error) {
                     return Val::Error;
                 }
                 self.call(&func.name, func.span, e.span, args, vals)
@@ -330,9 +335,16 @@ impl Evaluator<'_> {
             return v.clone();
         }
         let candidates = env.names.keys().map(String::as_str);
-        let help = did_you_mean(name, candidates, || {
-            "define it first with `let NAME = …`, or pass it as a parameter of a `def`".to_string()
-        });
+        let help = if crate::units::is_unit_word(name) {
+            format!(
+                "`{name}` is a unit here read as a name: write units right after their number with no spaces inside, e.g. `4 N*s/m`"
+            )
+        } else {
+            did_you_mean(name, candidates, || {
+                "define it first with `let NAME = …`, or pass it as a parameter of a `def`"
+                    .to_string()
+            })
+        };
         self.diags.push(Diag::UnknownName {
             name: name.to_string(),
             help,
@@ -415,13 +427,20 @@ impl Evaluator<'_> {
                             }
                             (Ty::Matrix(_, c, md), Ty::Vector(vd), false) if *c == vd.len() => {
                                 let rows = md.len() / c.max(&1);
-                                let d = md.first().copied().unwrap_or(Dim::NONE)
+                                let d = md
+                                    .first()
+                                    .copied()
+                                    .unwrap_or(Dim::NONE)
                                     .mul(vd.first().copied().unwrap_or(Dim::NONE));
                                 match (&a, &b) {
                                     (Val::Matrix(m), Val::Vector(v)) => Val::Vector(
                                         m.iter()
                                             .map(|row| Q {
-                                                value: row.iter().zip(v).map(|(x, y)| x.value * y.value).sum(),
+                                                value: row
+                                                    .iter()
+                                                    .zip(v)
+                                                    .map(|(x, y)| x.value * y.value)
+                                                    .sum(),
                                                 dim: d,
                                             })
                                             .collect(),
@@ -490,7 +509,14 @@ impl Evaluator<'_> {
         }
     }
 
-    fn call(&mut self, name: &str, name_span: Span, span: Span, args: &[Expr], vals: Vec<Val>) -> Val {
+    fn call(
+        &mut self,
+        name: &str,
+        name_span: Span,
+        span: Span,
+        args: &[Expr],
+        vals: Vec<Val>,
+    ) -> Val {
         let arity = |n: usize| n;
         let expect = |this: &mut Self, n: usize| -> bool {
             if vals.len() != n {
@@ -537,7 +563,12 @@ impl Evaluator<'_> {
                     }
                     _ => {
                         if !d.is_none() {
-                            return self.fn_arg(name, "a plain number", &Ty::Scalar(d), args[0].span);
+                            return self.fn_arg(
+                                name,
+                                "a plain number",
+                                &Ty::Scalar(d),
+                                args[0].span,
+                            );
                         }
                         Dim::NONE
                     }
@@ -564,7 +595,11 @@ impl Evaluator<'_> {
                 }
                 let (ta, tb) = (arg_ty(0), arg_ty(1));
                 let (Ty::Scalar(da), Ty::Scalar(db)) = (&ta, &tb) else {
-                    let (bad, i) = if matches!(ta, Ty::Scalar(_)) { (tb, 1) } else { (ta, 0) };
+                    let (bad, i) = if matches!(ta, Ty::Scalar(_)) {
+                        (tb, 1)
+                    } else {
+                        (ta, 0)
+                    };
                     return self.fn_arg(name, "a scalar", &bad, args[i].span);
                 };
                 if da != db {
@@ -599,7 +634,12 @@ impl Evaluator<'_> {
                     return self.fn_arg(name, "a vector", &arg_ty(0), args[0].span);
                 };
                 let Some(d) = uniform(&dims) else {
-                    return self.fn_arg(name, "a vector of one dimension", &arg_ty(0), args[0].span);
+                    return self.fn_arg(
+                        name,
+                        "a vector of one dimension",
+                        &arg_ty(0),
+                        args[0].span,
+                    );
                 };
                 match &vals[0] {
                     Val::Vector(v) => Val::Num(Q {
@@ -615,7 +655,11 @@ impl Evaluator<'_> {
                 }
                 let (ta, tb) = (arg_ty(0), arg_ty(1));
                 let (Ty::Vector(da), Ty::Vector(db)) = (&ta, &tb) else {
-                    let (bad, i) = if matches!(ta, Ty::Vector(_)) { (tb, 1) } else { (ta, 0) };
+                    let (bad, i) = if matches!(ta, Ty::Vector(_)) {
+                        (tb, 1)
+                    } else {
+                        (ta, 0)
+                    };
                     return self.fn_arg(name, "a vector", &bad, args[i].span);
                 };
                 if da.len() != db.len() {
@@ -673,7 +717,12 @@ impl Evaluator<'_> {
                     Some(v.iter().map(|q| q.value).collect())
                 }
                 other => {
-                    this.fn_arg(name, "a constant position (a vector in m)", &other.ty()?, args[i].span);
+                    this.fn_arg(
+                        name,
+                        "a constant position (a vector in m)",
+                        &other.ty()?,
+                        args[i].span,
+                    );
                     None
                 }
             }
@@ -685,9 +734,16 @@ impl Evaluator<'_> {
         if !count_ok {
             self.shape_error(
                 span,
-                format!("`{name}` takes {}, but {} argument{} were given",
-                    if name == "polyline" { "two or more points".to_string() } else { "2 arguments".to_string() },
-                    vals.len(), plural(vals.len())),
+                format!(
+                    "`{name}` takes {}, but {} argument{} were given",
+                    if name == "polyline" {
+                        "two or more points".to_string()
+                    } else {
+                        "2 arguments".to_string()
+                    },
+                    vals.len(),
+                    plural(vals.len())
+                ),
                 &format!("call it as `{}`", signature(name)),
                 "wrong number of arguments",
             );
@@ -695,7 +751,9 @@ impl Evaluator<'_> {
         }
         match name {
             "circle" => {
-                let Some(center) = point(self, 0) else { return Val::Error };
+                let Some(center) = point(self, 0) else {
+                    return Val::Error;
+                };
                 match &vals[1] {
                     Val::Num(q) if q.dim == Dim::LENGTH => Val::Path(PathVal::Circle {
                         center,
@@ -750,7 +808,8 @@ pub fn signature(name: &str) -> &'static str {
 }
 
 fn phrase(v: &Val) -> String {
-    v.ty().map_or_else(|| "an invalid value".to_string(), |t| t.phrase())
+    v.ty()
+        .map_or_else(|| "an invalid value".to_string(), |t| t.phrase())
 }
 
 impl Q {
@@ -796,7 +855,9 @@ fn zip_values(a: Val, b: Val, f: impl Fn(f64, f64) -> f64) -> Option<Val> {
     };
     Some(match (a, b) {
         (Val::Num(x), Val::Num(y)) => Val::Num(z(&x, &y)),
-        (Val::Vector(x), Val::Vector(y)) => Val::Vector(x.iter().zip(&y).map(|(p, q)| z(p, q)).collect()),
+        (Val::Vector(x), Val::Vector(y)) => {
+            Val::Vector(x.iter().zip(&y).map(|(p, q)| z(p, q)).collect())
+        }
         (Val::Matrix(x), Val::Matrix(y)) => Val::Matrix(
             x.iter()
                 .zip(&y)

@@ -80,8 +80,9 @@ impl Kind {
             Kind::Str => "a string".to_string(),
             Kind::Bool => "`on` or `off`".to_string(),
             Kind::Flag => "no value".to_string(),
-            Kind::Path => "a path (`line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`)"
-                .to_string(),
+            Kind::Path => {
+                "a path (`line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`)".to_string()
+            }
             Kind::Group(_) => "a group `(name value, …)`".to_string(),
             Kind::Field(_, FieldResult::Potential) => "a potential energy (J)".to_string(),
             Kind::Field(_, FieldResult::Force) => format!("a force (a {space}-vector in N)"),
@@ -366,10 +367,7 @@ const PRIMITIVES: &[Head] = &[
         Some(Kind::Gain(Dim::DAMPING)),
         &[
             opt("damping", Kind::Gain(Dim::DAMPING)),
-            opt(
-                "force",
-                Kind::Field(Context::Velocity, FieldResult::Force),
-            ),
+            opt("force", Kind::Field(Context::Velocity, FieldResult::Force)),
             opt("reference", Kind::SpaceVector(Dim::VELOCITY)),
         ],
         "a dissipative field D(v0 - v)",
@@ -460,7 +458,10 @@ const WORLD: &[Head] = &[
         "start",
         false,
         None,
-        &[req("q", Kind::JointPositions), opt("qd", Kind::JointVelocities)],
+        &[
+            req("q", Kind::JointPositions),
+            opt("qd", Kind::JointVelocities),
+        ],
         "the initial joint state",
     ),
     head(

@@ -4,6 +4,7 @@
 //! Units exist only in the compiler: everything after lowering is SI `f64`.
 
 use std::fmt;
+use std::ops::{Div, Mul};
 
 use imp_grammar::ast::Unit;
 
@@ -50,19 +51,6 @@ impl Dim {
             time,
             angle,
         }
-    }
-
-    pub fn mul(self, o: Dim) -> Dim {
-        Dim::new(
-            self.mass.saturating_add(o.mass),
-            self.length.saturating_add(o.length),
-            self.time.saturating_add(o.time),
-            self.angle.saturating_add(o.angle),
-        )
-    }
-
-    pub fn div(self, o: Dim) -> Dim {
-        self.mul(o.powi(-1))
     }
 
     pub fn powi(self, n: i32) -> Dim {
@@ -146,6 +134,29 @@ fn article(word: &str) -> &'static str {
     }
 }
 
+impl Mul for Dim {
+    type Output = Dim;
+
+    /// The dimension of a product: exponents add.
+    fn mul(self, o: Dim) -> Dim {
+        Dim::new(
+            self.mass.saturating_add(o.mass),
+            self.length.saturating_add(o.length),
+            self.time.saturating_add(o.time),
+            self.angle.saturating_add(o.angle),
+        )
+    }
+}
+
+impl Div for Dim {
+    type Output = Dim;
+
+    /// The dimension of a quotient: exponents subtract.
+    fn div(self, o: Dim) -> Dim {
+        self * o.powi(-1)
+    }
+}
+
 impl fmt::Display for Dim {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.unit_name())
@@ -216,11 +227,7 @@ pub fn resolve_unit(unit: &Unit) -> (f64, Dim) {
     let mut dim = Dim::NONE;
     for term in &unit.terms {
         // The grammar admits only known prefixes and bases, so lookups succeed.
-        let prefix = term
-            .prefix
-            .as_deref()
-            .and_then(prefix_scale)
-            .unwrap_or(1.0);
+        let prefix = term.prefix.as_deref().and_then(prefix_scale).unwrap_or(1.0);
         let (base_scale, base_dim) = base_unit(&term.base).unwrap_or((1.0, Dim::NONE));
         scale *= (prefix * base_scale).powi(term.power);
         dim = dim.mul(base_dim.powi(term.power));
@@ -228,23 +235,32 @@ pub fn resolve_unit(unit: &Unit) -> (f64, Dim) {
     (scale, dim)
 }
 
+/// Whether `word` is exactly a unit of the vocabulary (`s`, `mm`, `kN`).
+pub fn is_unit_word(word: &str) -> bool {
+    let prefixes = ["G", "M", "k", "c", "m", "u", "µ", "n"];
+    base_unit(word).is_some_and(|_| word != "%")
+        || prefixes.iter().any(|p| {
+            word.strip_prefix(p)
+                .is_some_and(|rest| rest != "%" && base_unit(rest).is_some())
+        })
+}
+
 /// Whether `word` could be meant as a unit (used to tell a misspelt unit such
 /// as `Nm` from a misspelt property).
 pub fn looks_like_unit(word: &str) -> bool {
-    let letters = ["m", "g", "s", "N", "J", "W", "Hz", "rad", "deg", "Pa", "k", "M"];
-    !word.is_empty()
-        && word.len() <= 5
-        && word.chars().any(|c| c.is_ascii_uppercase())
-        && {
-            let mut rest = word;
-            while !rest.is_empty() {
-                match letters.iter().find(|l| rest.starts_with(*l)) {
-                    Some(l) => rest = &rest[l.len()..],
-                    None => return false,
-                }
+    let letters = [
+        "m", "g", "s", "N", "J", "W", "Hz", "rad", "deg", "Pa", "k", "M",
+    ];
+    !word.is_empty() && word.len() <= 5 && word.chars().any(|c| c.is_ascii_uppercase()) && {
+        let mut rest = word;
+        while !rest.is_empty() {
+            match letters.iter().find(|l| rest.starts_with(*l)) {
+                Some(l) => rest = &rest[l.len()..],
+                None => return false,
             }
-            true
         }
+        true
+    }
 }
 
 /// A suggested spelling for a unit word written without `*`, e.g. `Nm` → `N*m`.

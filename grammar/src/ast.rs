@@ -286,9 +286,15 @@ pub enum ExprKind {
         unit: Option<Unit>,
     },
     /// `(a, b, c) [unit]`: a vector of two or more components.
-    Vector { elems: Vec<Expr>, unit: Option<Unit> },
+    Vector {
+        elems: Vec<Expr>,
+        unit: Option<Unit>,
+    },
     /// `(a) [unit]`: parentheses around one expression.
-    Paren { inner: Box<Expr>, unit: Option<Unit> },
+    Paren {
+        inner: Box<Expr>,
+        unit: Option<Unit>,
+    },
     /// `[[a, b], [c, d]] [unit]`: a matrix, by rows.
     Matrix {
         rows: Vec<Vec<Expr>>,
@@ -297,8 +303,14 @@ pub enum ExprKind {
     /// A name: a `let`, a `def` parameter or a context variable such as `x`.
     Name(String),
     /// `f(a, b)`: a built-in function or path constructor.
-    Call { func: Ident, args: Vec<Expr> },
-    Unary { op: UnaryOp, operand: Box<Expr> },
+    Call {
+        func: Ident,
+        args: Vec<Expr>,
+    },
+    Unary {
+        op: UnaryOp,
+        operand: Box<Expr>,
+    },
     Binary {
         op: BinaryOp,
         lhs: Box<Expr>,
@@ -429,7 +441,6 @@ fn write_leading_negative(unit: &Unit, f: &mut fmt::Formatter<'_>) -> fmt::Resul
 /// parameter, and cannot appear inside an expression. The same list is the
 /// `keyword` rule of `imp.pest`; a test keeps the two equal.
 pub const KEYWORDS: &[&str] = &[
-    "admittance",
     "and",
     "at",
     "barrier",
@@ -441,7 +452,6 @@ pub const KEYWORDS: &[&str] = &[
     "damper",
     "damping",
     "def",
-    "distance",
     "dt",
     "duration",
     "effort",
@@ -472,7 +482,6 @@ pub const KEYWORDS: &[&str] = &[
     "noise",
     "normal",
     "off",
-    "offset",
     "on",
     "or",
     "over",
@@ -482,8 +491,8 @@ pub const KEYWORDS: &[&str] = &[
     "planar",
     "point",
     "position",
-    "potential",
     "posture",
+    "potential",
     "q",
     "qd",
     "radius",
@@ -491,7 +500,6 @@ pub const KEYWORDS: &[&str] = &[
     "reached",
     "reference",
     "robot",
-    "rule",
     "seed",
     "segment",
     "sensing",
@@ -503,10 +511,8 @@ pub const KEYWORDS: &[&str] = &[
     "start",
     "stiffness",
     "strength",
-    "target",
     "task",
     "through",
-    "time",
     "tip",
     "to",
     "tolerance",
@@ -516,7 +522,6 @@ pub const KEYWORDS: &[&str] = &[
     "urdf",
     "use",
     "valley",
-    "velocity",
     "wall",
     "within",
     "workpiece",
@@ -527,4 +532,38 @@ pub const KEYWORDS: &[&str] = &[
 /// Whether `word` is reserved.
 pub fn is_keyword(word: &str) -> bool {
     KEYWORDS.binary_search(&word).is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keywords_are_sorted_and_match_the_grammar() {
+        let mut sorted = KEYWORDS.to_vec();
+        sorted.sort();
+        assert_eq!(
+            sorted, KEYWORDS,
+            "KEYWORDS must stay sorted for binary search"
+        );
+        let grammar = include_str!("imp.pest");
+        let start = grammar.find("keyword = {").expect("keyword rule");
+        let end = start + grammar[start..].find('}').expect("end of keyword rule");
+        let mut in_grammar: Vec<&str> = grammar[start..end].split('"').skip(1).step_by(2).collect();
+        in_grammar.sort();
+        assert_eq!(in_grammar, KEYWORDS);
+    }
+
+    #[test]
+    fn every_keyword_is_rejected_as_a_name() {
+        for word in KEYWORDS {
+            let src = format!("let {word} = 1");
+            assert!(
+                crate::parse(&src).is_err(),
+                "`{word}` was accepted as a name"
+            );
+        }
+        assert!(crate::parse("let forces = 1").is_ok());
+        assert!(crate::parse("let format = 1").is_ok());
+    }
 }

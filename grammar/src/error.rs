@@ -22,7 +22,9 @@ pub enum SyntaxError {
     #[error("`{word}` is a reserved word and cannot be used as a name")]
     #[diagnostic(
         code(E0102),
-        help("choose another name, for example `{word}_1`; `imp explain E0102` lists the reserved words")
+        help(
+            "choose another name, for example `{word}_1`; `imp explain E0102` lists the reserved words"
+        )
     )]
     ReservedWord {
         word: String,
@@ -92,8 +94,8 @@ fn describe(rule: Rule) -> Option<&'static str> {
         kw_within => "`within`",
         kw_reached | reached => "`reached`",
         name | ident => "a name",
-        named_head | named_stmt | plain_stmt | word => "a statement",
-        clause => "a property",
+        named_head | named_stmt | plain_stmt => "a statement",
+        clause | word => "a property",
         keyword_word | group_entry => "a property name",
         value | expr | primary | paren | matrix | call => "a value",
         quantity | number => "a number",
@@ -125,19 +127,19 @@ pub(crate) fn syntax_error(source: &str, error: pest::error::Error<Rule>) -> Syn
     let (found, span) = token_at(source, pos);
 
     // An unclosed delimiter shows at the end of the file: point at the opener.
-    if pos >= source.trim_end().len() {
-        if let Some((open, at)) = unclosed_delimiter(source) {
-            let close = match open {
-                '(' => ')',
-                '[' => ']',
-                _ => '}',
-            };
-            return SyntaxError::Unclosed {
-                open,
-                close,
-                span: Span::new(at, at + 1),
-            };
-        }
+    if pos >= source.trim_end().len()
+        && let Some((open, at)) = unclosed_delimiter(source)
+    {
+        let close = match open {
+            '(' => ')',
+            '[' => ']',
+            _ => '}',
+        };
+        return SyntaxError::Unclosed {
+            open,
+            close,
+            span: Span::new(at, at + 1),
+        };
     }
     // An unterminated string: a `"` with no partner on its line.
     if let Some(at) = unterminated_string(source, pos) {
@@ -192,6 +194,9 @@ fn help_for(positives: &[Rule], found: &str) -> String {
     if has(Rule::kw_robot) && has(Rule::kw_task) {
         return "a file is a list of items: `robot`, `endpoint`, `let`, `def`, `task` and `world`"
             .to_string();
+    }
+    if has(Rule::word) || has(Rule::clause) {
+        return "after a value comes another property, such as `stiffness 100 N/m`, or the end of the line".to_string();
     }
     if has(Rule::unit) || has(Rule::unit_term) {
         return "units are written right after the number with no spaces inside, e.g. `10 N*s/m`"

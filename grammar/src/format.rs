@@ -123,7 +123,10 @@ impl Writer<'_> {
             self.out.push('\n');
             first = false;
         }
-        self.last_end = self.last_end.max(end).max(if first { end } else { line_end });
+        self.last_end = self
+            .last_end
+            .max(end)
+            .max(if first { end } else { line_end });
     }
 
     fn item(&mut self, item: &Item) {
@@ -376,9 +379,21 @@ pub fn expr(e: &Expr) -> String {
             format!("{sign}{}", expr(operand))
         }
         ExprKind::Binary { op, lhs, rhs } => match op {
+            // `2 m^2` would read as the unit m^2: a base with a unit keeps spaces.
+            BinaryOp::Pow if ends_with_unit(lhs) => format!("{} ^ {}", expr(lhs), expr(rhs)),
             BinaryOp::Pow => format!("{}^{}", expr(lhs), expr(rhs)),
             _ => format!("{} {} {}", expr(lhs), op.as_str(), expr(rhs)),
         },
+    }
+}
+
+fn ends_with_unit(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number { unit, .. }
+        | ExprKind::Vector { unit, .. }
+        | ExprKind::Paren { unit, .. }
+        | ExprKind::Matrix { unit, .. } => unit.is_some(),
+        _ => false,
     }
 }
 

@@ -59,7 +59,11 @@ fn shift_expr(expr: Expr, by: usize) -> Expr {
         })
     }
     let kind = match expr.kind {
-        ExprKind::Number { value, text, unit: u } => ExprKind::Number {
+        ExprKind::Number {
+            value,
+            text,
+            unit: u,
+        } => ExprKind::Number {
             value,
             text,
             unit: unit(u, by),
@@ -103,9 +107,41 @@ fn shift_expr(expr: Expr, by: usize) -> Expr {
     }
 }
 
+/// The span of a pair, without the whitespace and comment that pest's
+/// implicit skipping leaves at the end of a rule whose last part is optional
+/// (`number ~ unit?` spans `100 // note` when the unit is absent).
 fn span_of(pair: &Pair<'_, Rule>) -> Span {
     let s = pair.as_span();
-    Span::new(s.start(), s.end())
+    Span::new(s.start(), s.start() + trimmed_len(pair.as_str()))
+}
+
+fn trimmed_len(text: &str) -> usize {
+    let mut t = text;
+    loop {
+        t = t.trim_end_matches([' ', '\t']);
+        let line_start = t.rfind('\n').map_or(0, |n| n + 1);
+        match comment_start(&t[line_start..]) {
+            Some(at) => t = &t[..line_start + at],
+            None => return t.len(),
+        }
+    }
+}
+
+/// Where a `//` comment starts in one line, outside string literals.
+fn comment_start(line: &str) -> Option<usize> {
+    let bytes = line.as_bytes();
+    let mut in_string = false;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'\\' if in_string => i += 1,
+            b'"' => in_string = !in_string,
+            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => return Some(i),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
 }
 
 fn ident(pair: Pair<'_, Rule>) -> Ident {
@@ -302,10 +338,7 @@ fn lower_value(pair: Pair<'_, Rule>) -> Value {
     let inner = pair.into_inner().next().expect("value content");
     match inner.as_rule() {
         Rule::string => Value::Str(lower_string(inner)),
-        Rule::boolean => Value::Bool(
-            matches!(inner.as_str(), "on" | "true"),
-            span_of(&inner),
-        ),
+        Rule::boolean => Value::Bool(matches!(inner.as_str(), "on" | "true"), span_of(&inner)),
         Rule::group => {
             let span = span_of(&inner);
             let entries = inner.into_inner().map(|e| lower_clause(e, false)).collect();
@@ -657,4 +690,17 @@ fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
         }
     }
     Unit { terms, span }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::trimmed_len;
+
+    #[test]
+    fn spans_exclude_trailing_space_and_comments() {
+        assert_eq!(trimmed_len("100 //~ E0302"), 3);
+        assert_eq!(trimmed_len("100 N  "), 5);
+        assert_eq!(trimmed_len("(1,\n // c\n 2) // d"), 13);
+        assert_eq!(trimmed_len("tip \"a//b\""), 10);
+    }
 }
