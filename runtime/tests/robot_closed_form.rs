@@ -343,3 +343,77 @@ fn spherical_urdf_equals_spherical_constructor() {
         assert_relative_eq!(ws_urdf.gravity(), ws_built.gravity(), epsilon = 1e-13);
     }
 }
+
+/// A chain with oblique axes and rotated placements, built directly.
+fn skew_chain() -> Chain {
+    use imp_runtime::robot::{Joint, JointKind};
+    use nalgebra::{Isometry3, Unit};
+    let body = |mass: f64, com: [f64; 3], diagonal: [f64; 3]| RigidBody {
+        mass,
+        com: Vector3::from(com),
+        inertia: Matrix3::from_diagonal(&Vector3::from(diagonal)),
+    };
+    let joints = vec![
+        Joint::new(
+            "a",
+            JointKind::Revolute,
+            Isometry3::new(Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.3, -0.5, 0.2)),
+            Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+        ),
+        Joint::new(
+            "b",
+            JointKind::Prismatic,
+            Isometry3::new(Vector3::new(0.0, 0.4, 0.1), Vector3::new(-0.4, 0.1, 0.9)),
+            Unit::new_normalize(Vector3::new(-0.3, 0.2, 1.0)),
+        ),
+        Joint::new(
+            "c",
+            JointKind::Revolute,
+            Isometry3::new(Vector3::new(0.25, 0.0, -0.1), Vector3::new(0.0, 1.1, 0.0)),
+            Unit::new_normalize(Vector3::new(0.0, -1.0, 1.0)),
+        ),
+    ];
+    let bodies = vec![
+        body(1.5, [0.1, 0.0, 0.05], [0.02, 0.03, 0.01]),
+        body(0.8, [0.0, 0.1, 0.0], [0.005, 0.004, 0.006]),
+        body(1.1, [0.05, -0.02, 0.1], [0.01, 0.012, 0.008]),
+    ];
+    let tip = Isometry3::new(Vector3::new(0.1, 0.05, 0.2), Vector3::new(0.2, 0.3, -0.1));
+    Chain::new(joints, bodies, tip, Vector3::new(0.5, -1.0, -9.7), "tool").unwrap()
+}
+
+#[test]
+fn oblique_axes_compose_like_isometries() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+    let chain = skew_chain();
+    let mut ws = Workspace::new(&chain);
+    for q in [[0.0, 0.0, 0.0], [0.7, 0.15, -1.3], [-2.4, -0.3, 2.9]] {
+        // Compose with nalgebra's own axis-angle rotations and translations.
+        let mut pose = Isometry3::identity();
+        for (joint, &value) in chain.joints().iter().zip(&q) {
+            let motion = match joint.kind {
+                imp_runtime::robot::JointKind::Revolute => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&joint.axis, value),
+                ),
+                imp_runtime::robot::JointKind::Prismatic => Isometry3::from_parts(
+                    Translation3::from(joint.axis.into_inner() * value),
+                    UnitQuaternion::identity(),
+                ),
+            };
+            pose = pose * joint.placement * motion;
+        }
+        let expected = pose * chain.tip();
+        let got = forward_kinematics(&chain, &mut ws, &q).unwrap();
+        assert_relative_eq!(
+            got.translation.vector,
+            expected.translation.vector,
+            epsilon = 1e-14
+        );
+        assert_relative_eq!(
+            got.rotation.to_rotation_matrix().matrix(),
+            expected.rotation.to_rotation_matrix().matrix(),
+            epsilon = 1e-14
+        );
+    }
+}

@@ -104,7 +104,7 @@ fn compare(file: &str) {
         let qd_oracle = p.spread(&qd);
 
         // Tip pose.
-        let pose = *forward_kinematics(&p.chain, &mut p.ws, &q).unwrap();
+        let pose = forward_kinematics(&p.chain, &mut p.ws, &q).unwrap();
         let oracle_pose = p.oracle.forward_kinematics(&q_oracle, p.tip).unwrap();
         let t = oracle_pose.translation.vector;
         for (k, expected) in [t.x, t.y, t.z].into_iter().enumerate() {

@@ -4,10 +4,10 @@
 //! C q̇ from the Lagrangian identity C(q, q̇)q̇ = İ q̇ − ½ ∂(q̇ᵀ I q̇)/∂q.
 
 use imp_runtime::robot::{
-    Chain, PlanarLink, Workspace, coriolis, forward_kinematics, gravity_torque, jacobian, jdot_qd,
-    mass_matrix, potential_energy,
+    Chain, Joint, JointKind, PlanarLink, RigidBody, Workspace, coriolis, forward_kinematics,
+    gravity_torque, jacobian, jdot_qd, mass_matrix, potential_energy,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Unit, Vector3};
 
 /// Central-difference step; errors are O(h²) ≈ 1e-10 relative.
 const H: f64 = 1e-5;
@@ -15,6 +15,7 @@ const H: f64 = 1e-5;
 fn robots() -> Vec<(&'static str, Chain)> {
     let urdf = |text: &str, tip: &str| Chain::from_urdf_str(text, tip, None).unwrap();
     vec![
+        ("oblique", oblique_chain()),
         (
             "planar3",
             Chain::planar(
@@ -54,6 +55,49 @@ fn robots() -> Vec<(&'static str, Chain)> {
             .unwrap(),
         ),
     ]
+}
+
+/// A chain with oblique revolute and prismatic axes and rotated placements.
+fn oblique_chain() -> Chain {
+    let body = |mass: f64, com: [f64; 3], diagonal: [f64; 3]| RigidBody {
+        mass,
+        com: Vector3::from(com),
+        inertia: Matrix3::from_diagonal(&Vector3::from(diagonal)),
+    };
+    let joints = vec![
+        Joint::new(
+            "a",
+            JointKind::Revolute,
+            Isometry3::new(Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.3, -0.5, 0.2)),
+            Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+        ),
+        Joint::new(
+            "b",
+            JointKind::Prismatic,
+            Isometry3::new(Vector3::new(0.0, 0.4, 0.1), Vector3::new(-0.4, 0.1, 0.9)),
+            Unit::new_normalize(Vector3::new(-0.3, 0.2, 1.0)),
+        ),
+        Joint::new(
+            "c",
+            JointKind::Revolute,
+            Isometry3::new(Vector3::new(0.25, 0.0, -0.1), Vector3::new(0.0, 1.1, 0.0)),
+            Unit::new_normalize(Vector3::new(0.0, -1.0, 1.0)),
+        ),
+        Joint::new(
+            "d",
+            JointKind::Revolute,
+            Isometry3::new(Vector3::new(0.0, 0.1, 0.2), Vector3::new(0.2, 0.0, 0.4)),
+            Vector3::x_axis(),
+        ),
+    ];
+    let bodies = vec![
+        body(1.5, [0.1, 0.0, 0.05], [0.02, 0.03, 0.01]),
+        body(0.8, [0.0, 0.1, 0.0], [0.005, 0.004, 0.006]),
+        body(1.1, [0.05, -0.02, 0.1], [0.01, 0.012, 0.008]),
+        body(0.6, [0.0, 0.03, 0.07], [0.004, 0.002, 0.003]),
+    ];
+    let tip = Isometry3::new(Vector3::new(0.1, 0.05, 0.2), Vector3::new(0.2, 0.3, -0.1));
+    Chain::new(joints, bodies, tip, Vector3::new(0.5, -1.0, -9.7), "tool").unwrap()
 }
 
 /// Deterministic pseudo-random states in a box that avoids the joint limits' extremes.
@@ -106,8 +150,8 @@ fn jacobian_is_the_derivative_of_the_tip_pose() {
                 .matrix();
             for i in 0..n {
                 let e = unit(n, i);
-                let plus = *forward_kinematics(&chain, &mut ws, &shifted(&q, &e, H)).unwrap();
-                let minus = *forward_kinematics(&chain, &mut ws, &shifted(&q, &e, -H)).unwrap();
+                let plus = forward_kinematics(&chain, &mut ws, &shifted(&q, &e, H)).unwrap();
+                let minus = forward_kinematics(&chain, &mut ws, &shifted(&q, &e, -H)).unwrap();
                 let velocity = (plus.translation.vector - minus.translation.vector) / (2.0 * H);
                 // Ṙ Rᵀ = [ω]×.
                 let r_dot = (plus.rotation.to_rotation_matrix().matrix()

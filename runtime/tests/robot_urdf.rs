@@ -67,7 +67,7 @@ fn panda_chain_has_seven_joints_and_franka_limits() {
     // At q = 0 the Panda stands straight up: the flange is 0.088 m forward, 0.333 + 0.316 +
     // 0.384 − 0.107 − 0.1034 m up (the hand points down), from Franka's DH table.
     let mut ws = Workspace::new(&chain);
-    let tip = *forward_kinematics(&chain, &mut ws, &[0.0; 7]).unwrap();
+    let tip = forward_kinematics(&chain, &mut ws, &[0.0; 7]).unwrap();
     assert_relative_eq!(
         tip.translation.vector,
         Vector3::new(0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107 - 0.1034),

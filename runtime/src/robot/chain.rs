@@ -18,6 +18,8 @@ fn next_chain_id() -> u64 {
 pub(crate) struct JointConstants {
     /// Rotation of the placement, parent body frame ← joint frame.
     pub placement_rotation: Matrix3<f64>,
+    /// Whether the placement rotation differs from the identity.
+    pub placement_rotates: bool,
     /// Translation of the placement, m, parent body frame.
     pub placement_translation: Vector3<f64>,
     /// Unit joint axis, joint frame.
@@ -28,19 +30,28 @@ pub(crate) struct JointConstants {
     pub axis_cross_squared: Matrix3<f64>,
     /// Whether the joint is revolute.
     pub revolute: bool,
+    /// The axis as a coordinate axis, when it is one (the usual case), for a cheaper rotation.
+    pub coordinate_axis: Option<(usize, f64)>,
 }
 
 impl JointConstants {
     fn of(joint: &Joint) -> Self {
         let axis = joint.axis.into_inner();
         let axis_cross = axis.cross_matrix();
+        let placement_rotation = *joint.placement.rotation.to_rotation_matrix().matrix();
         Self {
-            placement_rotation: *joint.placement.rotation.to_rotation_matrix().matrix(),
+            placement_rotation,
+            placement_rotates: placement_rotation != Matrix3::identity(),
             placement_translation: joint.placement.translation.vector,
             axis,
             axis_cross,
             axis_cross_squared: axis_cross * axis_cross,
             revolute: joint.kind == JointKind::Revolute,
+            coordinate_axis: (0..3).find_map(|k| {
+                let mut unit = Vector3::zeros();
+                unit[k] = axis[k].signum();
+                (axis == unit).then_some((k, axis[k]))
+            }),
         }
     }
 }
@@ -142,6 +153,7 @@ pub struct Chain {
     id: u64,
     constants: Vec<JointConstants>,
     tip_rotation: Matrix3<f64>,
+    tip_rotates: bool,
 }
 
 impl Chain {
@@ -223,6 +235,7 @@ impl Chain {
             id: next_chain_id(),
             constants,
             tip_rotation: *tip.rotation.to_rotation_matrix().matrix(),
+            tip_rotates: *tip.rotation.to_rotation_matrix().matrix() != Matrix3::identity(),
         })
     }
 
@@ -309,5 +322,9 @@ impl Chain {
 
     pub(crate) fn tip_rotation(&self) -> &Matrix3<f64> {
         &self.tip_rotation
+    }
+
+    pub(crate) fn tip_rotates(&self) -> bool {
+        self.tip_rotates
     }
 }

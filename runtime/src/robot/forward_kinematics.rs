@@ -1,7 +1,8 @@
 //! Forward kinematics X = L(q): the pose of every body and of the tip in the world frame.
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
+use super::chain::JointConstants;
 use super::workspace::{check_joint_vector, fresh, same_values};
 use super::{Chain, RobotError, Workspace};
 
@@ -15,13 +16,13 @@ use super::{Chain, RobotError, Workspace};
 ///
 /// [`RobotError::WrongJointCount`] or [`RobotError::NonFinite`] for a bad `q`,
 /// [`RobotError::WorkspaceMismatch`] for a workspace of another size.
-pub fn forward_kinematics<'w>(
+pub fn forward_kinematics(
     chain: &Chain,
-    ws: &'w mut Workspace,
+    ws: &mut Workspace,
     q: &[f64],
-) -> Result<&'w Isometry3<f64>, RobotError> {
+) -> Result<Isometry3<f64>, RobotError> {
     update_position(chain, ws, q)?;
-    Ok(&ws.tip)
+    Ok(ws.tip())
 }
 
 /// Runs the position stage unless it is already up to date for `chain` and `q`.
@@ -42,16 +43,16 @@ pub(crate) fn update_position(
     let mut parent_rotation = Matrix3::identity();
     let mut parent_origin = Vector3::zeros();
     for (i, (constants, body)) in chain.constants().iter().zip(chain.bodies()).enumerate() {
-        let joint_rotation = parent_rotation * constants.placement_rotation;
+        // Most placements (every planar one) do not rotate: skip the product then.
+        let joint_rotation = if constants.placement_rotates {
+            parent_rotation * constants.placement_rotation
+        } else {
+            parent_rotation
+        };
         let joint_origin = parent_origin + parent_rotation * constants.placement_translation;
         let axis = joint_rotation * constants.axis;
         let (rotation, origin) = if constants.revolute {
-            // Rodrigues' formula: exp([a]× θ) = I + sin θ [a]× + (1 − cos θ) [a]×².
-            let (sin, cos) = q[i].sin_cos();
-            let motion = Matrix3::identity()
-                + constants.axis_cross * sin
-                + constants.axis_cross_squared * (1.0 - cos);
-            (joint_rotation * motion, joint_origin)
+            (rotate(&joint_rotation, constants, q[i]), joint_origin)
         } else {
             (joint_rotation, joint_origin + axis * q[i])
         };
@@ -59,19 +60,53 @@ pub(crate) fn update_position(
         ws.origin[i] = origin;
         ws.axis[i] = axis;
         ws.com[i] = origin + rotation * body.com;
-        ws.inertia[i] = rotation * body.inertia * rotation.transpose();
+        ws.inertia[i] = congruence(&rotation, &body.inertia);
         parent_rotation = rotation;
         parent_origin = origin;
     }
 
     // The tip frame is fixed in the last body.
-    let tip_rotation = parent_rotation * chain.tip_rotation();
-    let tip_origin = parent_origin + parent_rotation * chain.tip().translation.vector;
-    ws.tip_rotation = tip_rotation;
-    ws.tip = Isometry3::from_parts(
-        Translation3::from(tip_origin),
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(tip_rotation)),
-    );
+    ws.tip_rotation = if chain.tip_rotates() {
+        parent_rotation * chain.tip_rotation()
+    } else {
+        parent_rotation
+    };
+    ws.tip_position = parent_origin + parent_rotation * chain.tip().translation.vector;
     ws.fresh = fresh::POSITION;
     Ok(())
+}
+
+/// `frame · exp([a]× θ)`: the joint frame turned by θ about its axis `a`.
+#[inline]
+fn rotate(frame: &Matrix3<f64>, constants: &JointConstants, angle: f64) -> Matrix3<f64> {
+    let (sin, cos) = angle.sin_cos();
+    match constants.coordinate_axis {
+        // About a coordinate axis only two columns of the frame mix.
+        Some((axis, sign)) => {
+            let sin = sin * sign;
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let (column_a, column_b) = (frame.column(a), frame.column(b));
+            let mut turned = *frame;
+            turned.set_column(a, &(column_a * cos + column_b * sin));
+            turned.set_column(b, &(column_b * cos - column_a * sin));
+            turned
+        }
+        // Rodrigues' formula: exp([a]× θ) = I + sin θ [a]× + (1 − cos θ) [a]×².
+        None => {
+            frame
+                * (Matrix3::identity()
+                    + constants.axis_cross * sin
+                    + constants.axis_cross_squared * (1.0 - cos))
+        }
+    }
+}
+
+/// `R I Rᵀ` for a symmetric `I`, computing each of the six distinct entries once.
+#[inline]
+fn congruence(rotation: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
+    let ri = rotation * inertia;
+    let entry = |r: usize, c: usize| ri.row(r).dot(&rotation.row(c));
+    let (xx, yy, zz) = (entry(0, 0), entry(1, 1), entry(2, 2));
+    let (xy, xz, yz) = (entry(0, 1), entry(0, 2), entry(1, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }

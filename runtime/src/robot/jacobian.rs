@@ -23,7 +23,7 @@ pub fn jacobian<'w>(
 ) -> Result<&'w Matrix6xX<f64>, RobotError> {
     update_position(chain, ws, q)?;
     if !ws.is_fresh(fresh::JACOBIAN) {
-        let tip = ws.tip.translation.vector;
+        let tip = ws.tip_position;
         for (i, constants) in chain.constants().iter().enumerate() {
             let axis = ws.axis[i];
             let (linear, angular) = if constants.revolute {

@@ -26,7 +26,7 @@ pub fn jdot_qd<'w>(
         let last = ws.n - 1;
         let omega = ws.omega[last];
         let omega_dot = ws.omega_dot[last];
-        let lever = ws.tip.translation.vector - ws.origin[last];
+        let lever = ws.tip_position - ws.origin[last];
         let linear =
             ws.acceleration[last] + omega_dot.cross(&lever) + omega.cross(&omega.cross(&lever));
         ws.jdot_qd.fixed_rows_mut::<3>(0).copy_from(&linear);

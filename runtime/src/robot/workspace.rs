@@ -7,7 +7,8 @@
 //! same `q` runs the forward-kinematics stage once.
 
 use nalgebra::{
-    DMatrix, DVector, Dyn, Isometry3, Matrix3, Matrix6xX, OMatrix, U3, Vector3, Vector6,
+    DMatrix, DVector, Dyn, Isometry3, Matrix3, Matrix6xX, OMatrix, Rotation3, Translation3, U3,
+    UnitQuaternion, Vector3, Vector6,
 };
 
 use super::{Chain, RobotError};
@@ -59,8 +60,10 @@ pub struct Workspace {
     pub(crate) com: Vec<Vector3<f64>>,
     /// Rotational inertia of each body about its centre of mass, world axes, kg·m².
     pub(crate) inertia: Vec<Matrix3<f64>>,
-    pub(crate) tip: Isometry3<f64>,
+    /// Orientation of the tip frame, world ← tip.
     pub(crate) tip_rotation: Matrix3<f64>,
+    /// Origin of the tip frame X = L(q), m.
+    pub(crate) tip_position: Vector3<f64>,
 
     // Velocity stage, world frame, at q̈ = 0 and without gravity.
     /// Angular velocity of each body, rad/s.
@@ -113,8 +116,8 @@ impl Workspace {
             axis: vectors.clone(),
             com: vectors.clone(),
             inertia: matrices.clone(),
-            tip: Isometry3::identity(),
             tip_rotation: Matrix3::identity(),
+            tip_position: Vector3::zeros(),
             omega: vectors.clone(),
             omega_dot: vectors.clone(),
             acceleration: vectors.clone(),
@@ -153,14 +156,24 @@ impl Workspace {
         self.fresh = 0;
     }
 
-    /// Pose of the tip frame in the world frame, from the last [`forward_kinematics`](super::forward_kinematics).
-    pub fn tip(&self) -> &Isometry3<f64> {
-        &self.tip
+    /// Pose of the tip frame in the world frame, from the last evaluation at some q.
+    pub fn tip(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.tip_position),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                self.tip_rotation,
+            )),
+        )
     }
 
     /// Position of the tip origin X = L(q) in m, world frame.
     pub fn tip_position(&self) -> Vector3<f64> {
-        self.tip.translation.vector
+        self.tip_position
+    }
+
+    /// Orientation of the tip frame as a rotation matrix, world ← tip.
+    pub fn tip_rotation(&self) -> &Matrix3<f64> {
+        &self.tip_rotation
     }
 
     /// The 6 × n spatial Jacobian of the tip: rows 0–2 map q̇ to the tip-origin linear
