@@ -1,0 +1,137 @@
+//! Every diagnostic code has a long explanation, `imp explain` prints it, and
+//! the explanation's examples are themselves tests: the first ```imp block
+//! must produce the code, the second (the fix) must not.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+
+/// The codes declared in the diagnostic enums of the libraries.
+fn declared_codes() -> BTreeSet<String> {
+    let mut codes = BTreeSet::new();
+    for file in ["grammar/src/error.rs", "compiler/src/diag.rs"] {
+        let text = std::fs::read_to_string(file).expect("read diagnostic source");
+        for part in text.split("code(").skip(1) {
+            let code: String = part.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
+            if code.len() == 5 {
+                codes.insert(code);
+            }
+        }
+    }
+    codes
+}
+
+fn explanation(code: &str) -> Option<String> {
+    std::fs::read_to_string(Path::new("docs/diagnostics").join(format!("{code}.md"))).ok()
+}
+
+/// The ```imp code blocks of a markdown text, in order.
+fn imp_blocks(markdown: &str) -> Vec<String> {
+    let mut blocks = Vec::new();
+    let mut rest = markdown;
+    while let Some(start) = rest.find("```imp\n") {
+        let body = &rest[start + "```imp\n".len()..];
+        let Some(end) = body.find("```") else { break };
+        blocks.push(body[..end].to_string());
+        rest = &body[end..];
+    }
+    blocks
+}
+
+fn codes_reported(source: &str) -> Vec<String> {
+    imp_compiler::check(source)
+        .iter()
+        .filter_map(|d| miette::Diagnostic::code(d).map(|c| c.to_string()))
+        .collect()
+}
+
+#[test]
+fn every_declared_code_is_explained() {
+    let missing: Vec<String> = declared_codes()
+        .into_iter()
+        .filter(|c| explanation(c).is_none())
+        .collect();
+    assert!(missing.is_empty(), "no docs/diagnostics/CODE.md for {missing:?}");
+}
+
+#[test]
+fn every_explanation_is_of_a_declared_code() {
+    let declared = declared_codes();
+    for entry in std::fs::read_dir("docs/diagnostics").expect("docs/diagnostics exists") {
+        let path = entry.expect("dir entry").path();
+        let code = path.file_stem().and_then(|s| s.to_str()).unwrap_or("").to_string();
+        if path.extension().is_some_and(|e| e == "md") && code != "README" {
+            assert!(declared.contains(&code), "{} explains no declared code", path.display());
+        }
+    }
+}
+
+#[test]
+fn erroneous_examples_produce_their_code_and_fixes_do_not() {
+    let mut problems = Vec::new();
+    for code in declared_codes() {
+        let Some(text) = explanation(&code) else { continue };
+        let blocks = imp_blocks(&text);
+        let Some(bad) = blocks.first() else {
+            problems.push(format!("{code}: no ```imp example"));
+            continue;
+        };
+        let reported = codes_reported(bad);
+        if !reported.contains(&code) {
+            problems.push(format!("{code}: the example reports {reported:?}"));
+        }
+        if let Some(fixed) = blocks.get(1) {
+            let reported = codes_reported(fixed);
+            if reported.contains(&code) {
+                problems.push(format!("{code}: the fixed example still reports it"));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn every_code_used_in_the_ui_suite_is_explained() {
+    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("read dir").flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|e| e == "imp") {
+                out.push(path);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(Path::new("tests/ui"), &mut files);
+    let mut used = BTreeSet::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).expect("read ui case");
+        for line in text.lines() {
+            if let Some(at) = line.find("//~") {
+                used.extend(line[at + 3..].split_whitespace().map(str::to_string));
+            }
+        }
+    }
+    for code in used {
+        let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+            .args(["explain", &code])
+            .output()
+            .expect("run imp explain");
+        assert!(out.status.success(), "`imp explain {code}` failed");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains(&code),
+            "`imp explain {code}` does not mention the code"
+        );
+    }
+}
+
+#[test]
+fn explain_rejects_an_unknown_code() {
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["explain", "E9999"])
+        .output()
+        .expect("run imp explain");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("E9999"));
+}
