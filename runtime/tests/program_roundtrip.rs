@@ -1,0 +1,312 @@
+//! RON → Program → RON is exact, and the loader rejects what it must.
+
+use imp_runtime::program::*;
+use proptest::prelude::*;
+
+fn num() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -1e6..1e6f64,
+        Just(0.1),
+        Just(1.0 / 3.0),
+        Just(1e-300),
+        Just(-2.5e17),
+        Just(f64::MAX),
+        Just(f64::MIN_POSITIVE),
+    ]
+}
+
+fn vector(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    proptest::collection::vec(num(), n)
+}
+
+fn matrix(n: usize) -> impl Strategy<Value = Matrix> {
+    proptest::collection::vec(vector(n), n)
+}
+
+fn name() -> impl Strategy<Value = String> {
+    "[a-z_][a-z0-9_]{0,8}"
+}
+
+fn expr() -> impl Strategy<Value = Expr> {
+    let leaf = prop_oneof![
+        num().prop_map(Expr::Const),
+        prop_oneof![Just(Var::X), Just(Var::Y), Just(Var::Z), Just(Var::Vx)].prop_map(Expr::Var),
+    ];
+    leaf.prop_recursive(4, 24, 2, |inner| {
+        prop_oneof![
+            inner.clone().prop_map(|e| Expr::Neg(Box::new(e))),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| Expr::Add(Box::new(a), Box::new(b))),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| Expr::Mul(Box::new(a), Box::new(b))),
+            (inner.clone(), num()).prop_map(|(a, p)| Expr::Pow(Box::new(a), p)),
+            inner.prop_map(|a| Expr::Call(Func::Sqrt, vec![a])),
+        ]
+    })
+}
+
+fn motion(n: usize) -> impl Strategy<Value = Motion> {
+    let path = prop_oneof![
+        (vector(n), vector(n)).prop_map(|(from, to)| Path::Line { from, to }),
+        proptest::collection::vec(vector(n), 2..5).prop_map(|points| Path::Polyline { points }),
+        (vector(n), num()).prop_map(|(center, radius)| Path::Circle { center, radius }),
+    ];
+    (path, num()).prop_map(|(path, time)| Motion { path, time })
+}
+
+fn field(n: usize) -> impl Strategy<Value = Field> {
+    prop_oneof![
+        (
+            prop_oneof![
+                vector(n).prop_map(Target::Fixed),
+                motion(n).prop_map(Target::Moving)
+            ],
+            matrix(n),
+            proptest::option::of(matrix(n)),
+            proptest::option::of(num())
+        )
+            .prop_map(|(target, stiffness, damping, bound)| Field::Valley {
+                target,
+                stiffness,
+                damping,
+                bound
+            }),
+        (
+            prop_oneof![
+                vector(n).prop_map(|c| Shape::Point {
+                    center: Anchor::Fixed(c)
+                }),
+                (name(), num()).prop_map(|(i, core)| Shape::Sphere {
+                    center: Anchor::Invader(i),
+                    core
+                }),
+                (vector(n), vector(n)).prop_map(|(from, to)| Shape::Segment { from, to }),
+                (vector(n), vector(n)).prop_map(|(center, size)| Shape::Box { center, size }),
+                (vector(n), vector(n))
+                    .prop_map(|(normal, through)| Shape::HalfSpace { normal, through }),
+            ],
+            num(),
+            num()
+        )
+            .prop_map(|(shape, radius, height)| Field::Hill {
+                shape,
+                radius,
+                height
+            }),
+        (matrix(n), vector(n))
+            .prop_map(|(damping, reference)| Field::Damper { damping, reference }),
+        proptest::collection::vec(expr(), n).prop_map(|force| Field::NonlinearDamper { force }),
+        (expr(), proptest::collection::vec(expr(), n))
+            .prop_map(|(potential, force)| Field::Potential { potential, force }),
+        vector(n).prop_map(|force| Field::Bias { force }),
+        (vector(3), vector(3), vector(3)).prop_map(|(q, stiffness, damping)| Field::Posture {
+            q,
+            stiffness,
+            damping
+        }),
+        (
+            proptest::collection::vec(0usize..7, 1..4),
+            proptest::option::of((num(), num())),
+            num(),
+            num()
+        )
+            .prop_map(|(joints, range, margin, height)| Field::Barrier {
+                joints,
+                range,
+                margin,
+                height
+            }),
+    ]
+}
+
+fn condition() -> impl Strategy<Value = Condition> {
+    let leaf = prop_oneof![
+        (proptest::option::of(name()), num())
+            .prop_map(|(valley, within)| Condition::Reached { valley, within }),
+        (
+            prop_oneof![
+                Just(Metric::Force),
+                Just(Metric::Speed),
+                Just(Metric::Time),
+                Just(Metric::Distance)
+            ],
+            prop_oneof![Just(Comparison::Gt), Just(Comparison::Le)],
+            num()
+        )
+            .prop_map(|(metric, op, value)| Condition::Compare { metric, op, value }),
+    ];
+    leaf.prop_recursive(2, 6, 2, |inner| {
+        (inner.clone(), inner).prop_map(|(a, b)| Condition::And(Box::new(a), Box::new(b)))
+    })
+}
+
+fn location() -> impl Strategy<Value = Location> {
+    ("[a-z/]{1,10}\\.imp", 1usize..500, 1usize..80).prop_map(|(file, line, column)| Location {
+        file,
+        line,
+        column,
+    })
+}
+
+fn program() -> impl Strategy<Value = Program> {
+    (2usize..=3).prop_flat_map(|n| {
+        let primitive =
+            (name(), field(n), location()).prop_map(|(name, field, location)| Primitive {
+                name,
+                field,
+                location,
+            });
+        let phase = (
+            name(),
+            proptest::collection::vec(primitive, 0..5),
+            proptest::option::of(num()),
+            proptest::option::of(condition()),
+            location(),
+        )
+            .prop_map(|(name, primitives, duration, until, location)| Phase {
+                name,
+                primitives,
+                duration,
+                until,
+                location,
+            });
+        (
+            proptest::collection::vec(phase, 1..4),
+            vector(n),
+            proptest::collection::vec(motion(n), 0..2),
+            any::<u64>(),
+            num(),
+        )
+            .prop_map(move |(phases, mass, motions, seed, x)| Program {
+                version: VERSION,
+                source: "examples/x.imp".to_string(),
+                task: "t".to_string(),
+                space: n,
+                robot: RobotSpec::Planar {
+                    name: "arm".to_string(),
+                    links: vec![PlanarLinkSpec {
+                        name: "upper".to_string(),
+                        length: x,
+                        mass: 2.0,
+                        com: Some(0.1),
+                        inertia: None,
+                        friction: 0.0,
+                        effort: f64::INFINITY,
+                        range: Some((-1.0, 1.0)),
+                    }],
+                    gravity: [0.0, -9.81, 0.0],
+                    base: [0.0; 3],
+                },
+                endpoint: Endpoint {
+                    mass,
+                    inertia: None,
+                },
+                phases,
+                limits: Limits {
+                    speed: Some(x),
+                    force: None,
+                    workspace: None,
+                },
+                world: World {
+                    start_q: vec![0.1],
+                    start_qd: vec![0.0],
+                    walls: vec![Wall {
+                        name: "floor".to_string(),
+                        normal: vec![0.0, 1.0],
+                        through: vec![0.0, x],
+                        stiffness: 5e4,
+                        damping: 100.0,
+                    }],
+                    workpiece: Some(Workpiece {
+                        name: "part".to_string(),
+                        mass: 0.3,
+                    }),
+                    noise: Some(Noise {
+                        strength: 0.01,
+                        seed,
+                    }),
+                    invaders: motions
+                        .into_iter()
+                        .map(|motion| Invader {
+                            name: "ball".to_string(),
+                            motion,
+                            radius: 0.03,
+                        })
+                        .collect(),
+                    model_error: ModelError {
+                        mass: 0.2,
+                        length: 0.0,
+                        friction: -0.1,
+                    },
+                    force_sensing: true,
+                    duration: 2.0,
+                    dt: 1e-3,
+                },
+                certificates: Certificates {
+                    passive: false,
+                    reasons: vec!["`push` is a bias force".to_string()],
+                    speed_bounds: vec![SpeedBound {
+                        phase: "t".to_string(),
+                        speed: Some(x),
+                        energy: None,
+                        dominant: Some("seat".to_string()),
+                    }],
+                    active_sources: vec![ActiveSource {
+                        primitive: "push".to_string(),
+                        kind: "bias force".to_string(),
+                        energy: None,
+                        power: Some(x),
+                        note: "F · travel".to_string(),
+                    }],
+                    hill_peaks: vec![("rock".to_string(), x)],
+                },
+                derivations: vec![Derivation {
+                    quantity: "seat.stiffness".to_string(),
+                    rule: "F_tol / X_tol".to_string(),
+                    inputs: vec![("F_tol".to_string(), 10.0, "N".to_string())],
+                    value: vec![x, 1e4],
+                    unit: "N/m".to_string(),
+                    equation: "eq. 32".to_string(),
+                    overridden_by: Some(x),
+                }],
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn ron_round_trip_is_exact(p in program()) {
+        let text = p.to_ron();
+        let options = ron::Options::default();
+        let back: Program = options.from_str(&text).expect("parses back");
+        prop_assert_eq!(&back, &p);
+        prop_assert_eq!(back.to_ron(), text);
+    }
+}
+
+#[test]
+fn an_unknown_version_is_rejected_with_its_code() {
+    let text = "(version: 7, anything: [1, 2])";
+    let err = Program::from_ron(text).unwrap_err();
+    assert_eq!(err, ProgramError::UnknownVersion { found: 7 });
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0902");
+}
+
+#[test]
+fn malformed_programs_are_rejected_not_panicked_on() {
+    for text in [
+        "",
+        "(",
+        "(version: 1)",
+        "(version: \"one\")",
+        "garbage",
+        "(version: 1, source: 3)",
+    ] {
+        let err = Program::from_ron(text).unwrap_err();
+        assert_eq!(
+            miette::Diagnostic::code(&err).unwrap().to_string(),
+            "E0901",
+            "{text}"
+        );
+    }
+}
