@@ -21,13 +21,17 @@ pub fn comments(source: &str) -> Vec<Comment> {
         if in_string {
             match b {
                 b'\\' => i += 1,
-                b'"' | b'\n' => in_string = false,
+                // A string cannot span lines; `\r` alone is a line break too.
+                b'"' | b'\n' | b'\r' => in_string = false,
                 _ => {}
             }
         } else if b == b'"' {
             in_string = true;
         } else if b == b'/' && bytes.get(i + 1) == Some(&b'/') {
-            let end = source[i..].find('\n').map_or(source.len(), |n| i + n);
+            // A comment ends where the grammar's NEWLINE starts: at `\n` or `\r`.
+            let end = source[i..]
+                .find(['\n', '\r'])
+                .map_or(source.len(), |n| i + n);
             let text = source[i..end].trim_end();
             found.push(Comment {
                 text: text.to_string(),
@@ -50,5 +54,17 @@ mod tests {
         let src = "let a = 1 // one\nrobot r = urdf \"a//b.urdf\" // two\n";
         let texts: Vec<_> = comments(src).into_iter().map(|c| c.text).collect();
         assert_eq!(texts, ["// one", "// two"]);
+    }
+
+    #[test]
+    fn a_lone_carriage_return_ends_a_comment() {
+        // Found by fuzzing: the grammar ends a comment at `\r`, so the scan must
+        // too, or `imp fmt` writes the code after it into the comment.
+        let src = "let a = 1 // one\rlet b = 2 // two\r\n";
+        let texts: Vec<_> = comments(src).into_iter().map(|c| c.text).collect();
+        assert_eq!(texts, ["// one", "// two"]);
+        let formatted = crate::format::format_source(src).unwrap();
+        assert_eq!(crate::format::format_source(&formatted).unwrap(), formatted);
+        assert!(formatted.contains("let b = 2"), "{formatted:?}");
     }
 }
