@@ -22,6 +22,12 @@ pub fn jacobian<'w>(
     q: &[f64],
 ) -> Result<&'w Matrix6xX<f64>, RobotError> {
     update_position(chain, ws, q)?;
+    fill_jacobian(chain, ws);
+    Ok(&ws.jacobian)
+}
+
+/// Fills the result from the stages already in the workspace, unless it is fresh.
+pub(crate) fn fill_jacobian(chain: &Chain, ws: &mut Workspace) {
     if !ws.is_fresh(fresh::JACOBIAN) {
         let tip = ws.tip_position;
         for (i, constants) in chain.constants().iter().enumerate() {
@@ -37,5 +43,4 @@ pub fn jacobian<'w>(
         }
         ws.fresh |= fresh::JACOBIAN;
     }
-    Ok(&ws.jacobian)
 }

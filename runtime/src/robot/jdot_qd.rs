@@ -22,6 +22,12 @@ pub fn jdot_qd<'w>(
     qd: &[f64],
 ) -> Result<&'w Vector6<f64>, RobotError> {
     update_velocity(chain, ws, q, qd)?;
+    fill_jdot_qd(ws);
+    Ok(&ws.jdot_qd)
+}
+
+/// Fills the result from the stages already in the workspace, unless it is fresh.
+pub(crate) fn fill_jdot_qd(ws: &mut Workspace) {
     if !ws.is_fresh(fresh::JDOT_QD) {
         let last = ws.n - 1;
         let omega = ws.omega[last];
@@ -33,5 +39,4 @@ pub fn jdot_qd<'w>(
         ws.jdot_qd.fixed_rows_mut::<3>(3).copy_from(&omega_dot);
         ws.fresh |= fresh::JDOT_QD;
     }
-    Ok(&ws.jdot_qd)
 }

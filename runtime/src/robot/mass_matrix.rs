@@ -23,10 +23,7 @@ pub fn mass_matrix<'w>(
     q: &[f64],
 ) -> Result<&'w DMatrix<f64>, RobotError> {
     update_position(chain, ws, q)?;
-    if !ws.is_fresh(fresh::MASS_MATRIX) {
-        compute(chain, ws);
-        ws.fresh |= fresh::MASS_MATRIX;
-    }
+    fill_mass_matrix(chain, ws);
     Ok(&ws.mass_matrix)
 }
 
@@ -87,5 +84,13 @@ fn unit_motion(
         (axis, origin.cross(&axis))
     } else {
         (Vector3::zeros(), axis)
+    }
+}
+
+/// Fills the result from the stages already in the workspace, unless it is fresh.
+pub(crate) fn fill_mass_matrix(chain: &Chain, ws: &mut Workspace) {
+    if !ws.is_fresh(fresh::MASS_MATRIX) {
+        compute(chain, ws);
+        ws.fresh |= fresh::MASS_MATRIX;
     }
 }

@@ -22,34 +22,7 @@ pub fn coriolis<'w>(
     qd: &[f64],
 ) -> Result<&'w DVector<f64>, RobotError> {
     update_velocity(chain, ws, q, qd)?;
-    if !ws.is_fresh(fresh::CORIOLIS) {
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        for i in (0..ws.n).rev() {
-            // Newton and Euler for body i: the force and the moment about the world
-            // origin that produce its motion.
-            let lever = ws.com[i] - ws.origin[i];
-            let omega = ws.omega[i];
-            let com_acceleration = ws.acceleration[i]
-                + ws.omega_dot[i].cross(&lever)
-                + omega.cross(&omega.cross(&lever));
-            let body_force = com_acceleration * chain.bodies()[i].mass;
-            let inertia = &ws.inertia[i];
-            let body_moment = inertia * ws.omega_dot[i]
-                + omega.cross(&(inertia * omega))
-                + ws.com[i].cross(&body_force);
-            force += body_force;
-            moment += body_moment;
-            ws.coriolis[i] = project(
-                chain.constants()[i].revolute,
-                ws.axis[i],
-                ws.origin[i],
-                &force,
-                &moment,
-            );
-        }
-        ws.fresh |= fresh::CORIOLIS;
-    }
+    fill_coriolis(chain, ws);
     Ok(&ws.coriolis)
 }
 
@@ -65,25 +38,7 @@ pub fn gravity_torque<'w>(
     q: &[f64],
 ) -> Result<&'w DVector<f64>, RobotError> {
     update_position(chain, ws, q)?;
-    if !ws.is_fresh(fresh::GRAVITY) {
-        let gravity = *chain.gravity();
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        for i in (0..ws.n).rev() {
-            // The support force −m g at the centre of mass, and its moment about the origin.
-            let body_force = -gravity * chain.bodies()[i].mass;
-            force += body_force;
-            moment += ws.com[i].cross(&body_force);
-            ws.gravity[i] = project(
-                chain.constants()[i].revolute,
-                ws.axis[i],
-                ws.origin[i],
-                &force,
-                &moment,
-            );
-        }
-        ws.fresh |= fresh::GRAVITY;
-    }
+    fill_gravity(chain, ws);
     Ok(&ws.gravity)
 }
 
@@ -172,5 +127,60 @@ fn project(
         axis.dot(&(moment - origin.cross(force)))
     } else {
         axis.dot(force)
+    }
+}
+
+/// Fills the result from the stages already in the workspace, unless it is fresh.
+pub(crate) fn fill_coriolis(chain: &Chain, ws: &mut Workspace) {
+    if !ws.is_fresh(fresh::CORIOLIS) {
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for i in (0..ws.n).rev() {
+            // Newton and Euler for body i: the force and the moment about the world
+            // origin that produce its motion.
+            let lever = ws.com[i] - ws.origin[i];
+            let omega = ws.omega[i];
+            let com_acceleration = ws.acceleration[i]
+                + ws.omega_dot[i].cross(&lever)
+                + omega.cross(&omega.cross(&lever));
+            let body_force = com_acceleration * chain.bodies()[i].mass;
+            let inertia = &ws.inertia[i];
+            let body_moment = inertia * ws.omega_dot[i]
+                + omega.cross(&(inertia * omega))
+                + ws.com[i].cross(&body_force);
+            force += body_force;
+            moment += body_moment;
+            ws.coriolis[i] = project(
+                chain.constants()[i].revolute,
+                ws.axis[i],
+                ws.origin[i],
+                &force,
+                &moment,
+            );
+        }
+        ws.fresh |= fresh::CORIOLIS;
+    }
+}
+
+/// Fills the result from the stages already in the workspace, unless it is fresh.
+pub(crate) fn fill_gravity(chain: &Chain, ws: &mut Workspace) {
+    if !ws.is_fresh(fresh::GRAVITY) {
+        let gravity = *chain.gravity();
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        for i in (0..ws.n).rev() {
+            // The support force −m g at the centre of mass, and its moment about the origin.
+            let body_force = -gravity * chain.bodies()[i].mass;
+            force += body_force;
+            moment += ws.com[i].cross(&body_force);
+            ws.gravity[i] = project(
+                chain.constants()[i].revolute,
+                ws.axis[i],
+                ws.origin[i],
+                &force,
+                &moment,
+            );
+        }
+        ws.fresh |= fresh::GRAVITY;
     }
 }

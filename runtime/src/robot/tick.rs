@@ -1,12 +1,15 @@
 //! The per-tick bundle: everything the controller of eq. (12) needs at one state.
 
-use super::{
-    Chain, RobotError, Workspace, coriolis, gravity_torque, jacobian, jdot_qd, mass_matrix,
-};
+use super::jacobian::fill_jacobian;
+use super::jdot_qd::fill_jdot_qd;
+use super::mass_matrix::fill_mass_matrix;
+use super::rnea::{fill_coriolis, fill_gravity};
+use super::velocity::update_velocity;
+use super::{Chain, RobotError, Workspace};
 
 /// Computes, at state (`q`, `qd`), the tip pose X = L(q), the Jacobian J(q), J̇q̇ = G(θ, ω),
-/// the inertia I(q), C(q, q̇)q̇ and S(q) of eqs. (11)–(12), sharing the kinematic stages.
-/// Read the results from the workspace accessors ([`Workspace::tip`],
+/// the inertia I(q), C(q, q̇)q̇ and S(q) of eqs. (11)–(12), running each kinematic stage once.
+/// Read the results from the workspace accessors ([`Workspace::tip_position`],
 /// [`Workspace::jacobian`], [`Workspace::jdot_qd`], [`Workspace::mass_matrix`],
 /// [`Workspace::coriolis`], [`Workspace::gravity`]).
 ///
@@ -14,10 +17,11 @@ use super::{
 ///
 /// As [`forward_kinematics`](super::forward_kinematics), for both `q` and `qd`.
 pub fn tick(chain: &Chain, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<(), RobotError> {
-    jacobian(chain, ws, q)?;
-    jdot_qd(chain, ws, q, qd)?;
-    mass_matrix(chain, ws, q)?;
-    coriolis(chain, ws, q, qd)?;
-    gravity_torque(chain, ws, q)?;
+    update_velocity(chain, ws, q, qd)?;
+    fill_jacobian(chain, ws);
+    fill_jdot_qd(ws);
+    fill_mass_matrix(chain, ws);
+    fill_coriolis(chain, ws);
+    fill_gravity(chain, ws);
     Ok(())
 }
