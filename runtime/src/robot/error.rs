@@ -136,4 +136,17 @@ pub enum RobotError {
         /// The zero-based index of the offending value.
         index: usize,
     },
+
+    /// An eigen-decomposition that did not converge (non-finite or enormous values).
+    #[error("the {what} eigen-decomposition did not converge")]
+    #[diagnostic(
+        code(E0811),
+        help(
+            "this happens only with non-finite or astronomically large robot parameters; check the model's lengths and inertias"
+        )
+    )]
+    NoConvergence {
+        /// Which decomposition.
+        what: &'static str,
+    },
 }

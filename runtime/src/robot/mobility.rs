@@ -46,7 +46,7 @@ pub fn mobility<'w>(
 ///
 /// # Errors
 ///
-/// As [`mobility`].
+/// As [`mobility`]; [`RobotError::NoConvergence`] when W is not finite.
 pub fn gyration<'w>(
     chain: &Chain,
     ws: &'w mut Workspace,
@@ -54,15 +54,20 @@ pub fn gyration<'w>(
 ) -> Result<&'w Gyration, RobotError> {
     mobility(chain, ws, q)?;
     if !ws.is_fresh(fresh::GYRATION) {
-        ws.gyration = decompose(&ws.mobility);
+        ws.gyration =
+            decompose(&ws.mobility).ok_or(RobotError::NoConvergence { what: "mobility" })?;
         ws.fresh |= fresh::GYRATION;
     }
     Ok(&ws.gyration)
 }
 
-/// The eigen-decomposition of a symmetric 3 × 3 matrix, sorted and with signs fixed.
-fn decompose(matrix: &Matrix3<f64>) -> Gyration {
-    let eigen = SymmetricEigen::new(*matrix);
+/// The eigen-decomposition of a symmetric 3 × 3 matrix, sorted and with signs fixed;
+/// `None` when the iteration does not converge.
+fn decompose(matrix: &Matrix3<f64>) -> Option<Gyration> {
+    if !matrix.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let eigen = SymmetricEigen::try_new(*matrix, f64::EPSILON, 10_000)?;
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     let mut eigenvalues = Vector3::zeros();
@@ -76,5 +81,5 @@ fn decompose(matrix: &Matrix3<f64>) -> Gyration {
         }
         axes.set_column(slot, &axis);
     }
-    Gyration { eigenvalues, axes }
+    Some(Gyration { eigenvalues, axes })
 }
