@@ -10,6 +10,26 @@
 //! The equation of motion is the paper's eq. (11),
 //! `I(θ) dω/dt + C(θ, ω) + V(ω) + S(θ) = T`, with I from [`mass_matrix`], C from
 //! [`coriolis`], V from [`friction_torque`] and S from [`gravity_torque`].
+//!
+//! ```
+//! use imp_runtime::robot::{self, Chain, PlanarLink, Workspace};
+//! use nalgebra::Vector3;
+//!
+//! // The paper's two-link arm in a vertical plane.
+//! let arm = Chain::planar(
+//!     &[PlanarLink::uniform(0.5, 2.0), PlanarLink::uniform(0.4, 1.5)],
+//!     Vector3::new(0.0, -9.81, 0.0),
+//! )?;
+//! let mut ws = Workspace::new(&arm);
+//! robot::tick(&arm, &mut ws, &[0.3, -0.7], &[0.5, 1.1])?;
+//! let x = ws.tip_position(); // m, world frame
+//! let j = ws.linear_jacobian(); // 3 × 2
+//! let s = ws.gravity(); // N·m, holds the arm still
+//! assert!((x.x - (0.5 * 0.3f64.cos() + 0.4 * (-0.4f64).cos())).abs() < 1e-12);
+//! assert_eq!(j.ncols(), 2);
+//! assert!(s[0] > 0.0);
+//! # Ok::<(), imp_runtime::robot::RobotError>(())
+//! ```
 
 mod body;
 mod chain;
