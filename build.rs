@@ -12,6 +12,7 @@ fn main() {
             rd.filter_map(Result::ok)
                 .map(|e| e.path())
                 .filter(|p| p.extension().is_some_and(|x| x == "md"))
+                .filter(|p| p.file_stem().is_some_and(|s| s != "README"))
                 .filter_map(|p| {
                     let code = p.file_stem()?.to_str()?.to_string();
                     let abs = std::fs::canonicalize(&p).ok()?;

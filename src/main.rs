@@ -146,6 +146,9 @@ fn explain(code: Option<&str>) -> ExitCode {
     let Some(code) = code else {
         for (code, text) in all {
             let title = text.lines().next().unwrap_or("").trim_start_matches("# ");
+            let title = title
+                .strip_prefix(code)
+                .map_or(title, |t| t.trim_start_matches(':').trim_start());
             println!("{code}  {title}");
         }
         return ExitCode::SUCCESS;

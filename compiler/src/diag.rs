@@ -77,17 +77,16 @@ pub enum Diag {
         #[label("no {what} of this name")]
         span: Span,
     },
-    #[error("`{name}` is only defined inside a field expression")]
+    #[error("`{name}` cannot be used here")]
     #[diagnostic(
         code(E0207),
-        help(
-            "`{name}` stands for the end-point's {what}; it can be used in `potential` and `force` expressions of `spring`, `field` and `damper`"
-        )
+        help("`{name}` stands for the end-point's {what}; {where_allowed}")
     )]
     ContextVariable {
         name: String,
         what: &'static str,
-        #[label("used outside a field expression")]
+        where_allowed: &'static str,
+        #[label("the end-point's {what} is not available here")]
         span: Span,
     },
 
@@ -122,7 +121,7 @@ pub enum Diag {
     #[error("cannot {verb} {lhs} and {rhs}")]
     #[diagnostic(
         code(E0304),
-        help("both sides of `{op}` must have the same dimension; convert one of them")
+        help("both operands of `{op}` must have the same dimension; convert one of them")
     )]
     IncompatibleOperands {
         verb: &'static str,

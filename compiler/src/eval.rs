@@ -322,9 +322,15 @@ impl Evaluator<'_> {
                 };
             }
             if !env.names.contains_key(name) {
+                let where_allowed = if ctx == Context::Position {
+                    "the position (`x`, `y`, `z`, `p`) can be used in a `spring … potential` or a `field … force` expression"
+                } else {
+                    "the velocity (`vx`, `vy`, `vz`, `v`) can be used in a `damper … force` expression"
+                };
                 self.diags.push(Diag::ContextVariable {
                     name: name.to_string(),
                     what,
+                    where_allowed,
                     span,
                 });
                 return Val::Error;
@@ -408,7 +414,7 @@ impl Evaluator<'_> {
                         self.shape_error(
                             sb,
                             "division by zero".to_string(),
-                            "the divisor is zero",
+                            "divide by a quantity that is not zero",
                             "zero",
                         );
                         Val::Error
@@ -605,7 +611,7 @@ impl Evaluator<'_> {
                 if da != db {
                     self.diags.push(Diag::IncompatibleOperands {
                         verb: "compare",
-                        op: ",",
+                        op: name_static(name),
                         lhs: da.phrase(),
                         rhs: db.phrase(),
                         lhs_span: args[0].span,
@@ -783,6 +789,15 @@ impl Evaluator<'_> {
             }
         }
     }
+}
+
+/// A built-in function's name with a static lifetime, for diagnostics.
+fn name_static(name: &str) -> &'static str {
+    FUNCTIONS
+        .iter()
+        .find(|f| **f == name)
+        .copied()
+        .unwrap_or("the function")
 }
 
 /// How a built-in function is called.

@@ -7,6 +7,7 @@ mod check;
 pub mod diag;
 pub mod eval;
 pub mod schema;
+pub mod symbolic;
 pub mod units;
 
 pub use check::{check, check_file, line_of};
