@@ -293,20 +293,20 @@ pub fn simplify(e: E) -> E {
         },
         E::Add(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x + y),
-            (E::Const(z), o) | (o, E::Const(z)) if z == 0.0 => o,
+            (E::Const(0.0), o) | (o, E::Const(0.0)) => o,
             (a, b) => add(a, b),
         },
         E::Sub(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x - y),
-            (o, E::Const(z)) if z == 0.0 => o,
-            (E::Const(z), o) if z == 0.0 => simplify(neg(o)),
+            (o, E::Const(0.0)) => o,
+            (E::Const(0.0), o) => simplify(neg(o)),
             (a, b) if a == b => E::Const(0.0),
             (a, b) => sub(a, b),
         },
         E::Mul(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x * y),
-            (E::Const(z), _) | (_, E::Const(z)) if z == 0.0 => E::Const(0.0),
-            (E::Const(one), o) | (o, E::Const(one)) if one == 1.0 => o,
+            (E::Const(0.0), _) | (_, E::Const(0.0)) => E::Const(0.0),
+            (E::Const(1.0), o) | (o, E::Const(1.0)) => o,
             (E::Const(x), E::Mul(c, o)) if matches!(*c, E::Const(_)) => {
                 let E::Const(y) = *c else { unreachable!() };
                 simplify(mul(E::Const(x * y), *o))
@@ -315,8 +315,8 @@ pub fn simplify(e: E) -> E {
         },
         E::Div(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) if y != 0.0 => E::Const(x / y),
-            (E::Const(z), _) if z == 0.0 => E::Const(0.0),
-            (o, E::Const(one)) if one == 1.0 => o,
+            (E::Const(0.0), _) => E::Const(0.0),
+            (o, E::Const(1.0)) => o,
             (a, b) => div(a, b),
         },
         E::Pow(a, p) => match simplify(*a) {
