@@ -1,4 +1,9 @@
 //! imp-runtime: the program format, robot models, fields, controller and simulator.
 
+pub mod controller;
+pub mod expr;
+pub mod field;
 pub mod program;
 pub mod robot;
+pub mod sim;
+pub mod world;

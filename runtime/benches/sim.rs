@@ -1,0 +1,2 @@
+//! Simulator benchmarks (placeholder until written).
+fn main() {}

@@ -1,0 +1,114 @@
+//! Damped inversion of the small symmetric matrices of the controller (J Jᵀ and the
+//! end-point mobility W), so that a singular configuration never produces NaN.
+
+use nalgebra::Matrix3;
+
+/// Damping starts when the smallest eigenvalue of J Jᵀ (or of W) falls below this
+/// fraction of the largest: a condition number of J above 100.
+///
+/// Above the threshold the matrix is inverted exactly, so eq. (12) holds as
+/// written. Below it, `μ² = ε − λ_min` (with `ε = DAMPING_THRESHOLD · λ_max`) is
+/// added to the diagonal before inverting: the effective smallest eigenvalue is held
+/// at ε, which bounds the joint rates (for J Jᵀ) and the apparent mass `W⁻¹` (for W)
+/// that the controller may command, and makes the inverse continuous across the
+/// threshold (μ² = 0 there).
+pub const DAMPING_THRESHOLD: f64 = 1e-4;
+
+/// The smallest and largest eigenvalues of a symmetric 3 × 3 matrix, in closed form
+/// (the trigonometric method of O. K. Smith, 1961): no iteration, no allocation.
+pub fn eigenvalue_range(a: &Matrix3<f64>) -> (f64, f64) {
+    let p1 = a[(0, 1)].powi(2) + a[(0, 2)].powi(2) + a[(1, 2)].powi(2);
+    if p1 == 0.0 {
+        let d = [a[(0, 0)], a[(1, 1)], a[(2, 2)]];
+        return (d[0].min(d[1]).min(d[2]), d[0].max(d[1]).max(d[2]));
+    }
+    let q = a.trace() / 3.0;
+    let p2 = (a[(0, 0)] - q).powi(2) + (a[(1, 1)] - q).powi(2) + (a[(2, 2)] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let b = (a - Matrix3::identity() * q) / p;
+    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let largest = q + 2.0 * p * phi.cos();
+    let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    (smallest, largest)
+}
+
+/// The diagonal shift μ² ≥ 0 for a symmetric positive semidefinite `a`, per
+/// [`DAMPING_THRESHOLD`]. Zero when `a` is well conditioned.
+pub fn damping_shift(a: &Matrix3<f64>) -> f64 {
+    let (smallest, largest) = eigenvalue_range(a);
+    if !(largest > 0.0) || !largest.is_finite() {
+        // A zero (or broken) matrix: shift by one so the inverse stays finite.
+        return 1.0;
+    }
+    let floor = DAMPING_THRESHOLD * largest;
+    if smallest >= floor {
+        0.0
+    } else {
+        floor - smallest.max(0.0)
+    }
+}
+
+/// `(a + μ² 1)⁻¹ b` for symmetric positive semidefinite `a`, by a closed-form 3 × 3
+/// inverse; returns zero rather than NaN if the shifted matrix is still singular.
+pub fn shifted_solve(
+    a: &Matrix3<f64>,
+    shift: f64,
+    b: &nalgebra::Vector3<f64>,
+) -> nalgebra::Vector3<f64> {
+    let shifted = a + Matrix3::identity() * shift;
+    match shifted.try_inverse() {
+        Some(inverse) => {
+            let x = inverse * b;
+            if x.iter().all(|v| v.is_finite()) {
+                x
+            } else {
+                nalgebra::Vector3::zeros()
+            }
+        }
+        None => nalgebra::Vector3::zeros(),
+    }
+}
+
+/// Makes a matrix whose rows and columns beyond `space` are zero (a planar task in
+/// 3-D storage) invertible without changing its spectrum's range: the unused
+/// diagonal entries become the mean eigenvalue of the used block.
+pub fn pad_unused(a: &mut Matrix3<f64>, space: usize) {
+    if space >= 3 {
+        return;
+    }
+    let mean = (0..space).map(|i| a[(i, i)]).sum::<f64>() / space as f64;
+    for i in space..3 {
+        for j in 0..3 {
+            a[(i, j)] = 0.0;
+            a[(j, i)] = 0.0;
+        }
+        a[(i, i)] = mean;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::SymmetricEigen;
+
+    #[test]
+    fn closed_form_eigenvalues_match_an_iterative_solver() {
+        let m = nalgebra::Matrix3::new(2.0, 0.3, -0.1, 0.3, 1.0, 0.05, -0.1, 0.05, 0.001);
+        let (lo, hi) = eigenvalue_range(&m);
+        let e = SymmetricEigen::new(m).eigenvalues;
+        assert!((lo - e.min()).abs() < 1e-12);
+        assert!((hi - e.max()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_shift_is_zero_when_well_conditioned_and_bounds_the_inverse_otherwise() {
+        let good = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 0.5, 0.2));
+        assert_eq!(damping_shift(&good), 0.0);
+        let singular = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 0.5, 0.0));
+        let shift = damping_shift(&singular);
+        assert!((shift - DAMPING_THRESHOLD).abs() < 1e-15);
+        let x = shifted_solve(&singular, shift, &nalgebra::Vector3::new(0.0, 0.0, 1.0));
+        assert!((x[2] - 1.0 / DAMPING_THRESHOLD).abs() < 1e-6);
+    }
+}
