@@ -38,6 +38,24 @@ enum Command {
         #[arg(long, value_enum, default_value = "human")]
         message_format: MessageFormat,
     },
+    /// Compile a task to a program (RON): check it, derive its gains and prove
+    /// what can be proved before anything moves.
+    Compile {
+        /// The `.imp` file.
+        file: PathBuf,
+        /// Where to write the program (default: FILE with the extension `.ron`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Print every derived value with its rule, inputs and equation, and the certificates.
+        #[arg(long)]
+        explain: bool,
+        /// The task to compile, when the file has several.
+        #[arg(long)]
+        task: Option<String>,
+        /// How to print diagnostics.
+        #[arg(long, value_enum, default_value = "human")]
+        message_format: MessageFormat,
+    },
     /// Print the long explanation of a diagnostic code, e.g. `imp explain E0301`.
     Explain {
         /// The code (E0301, W0401, …); without one, list all codes.
@@ -68,6 +86,19 @@ fn main() -> ExitCode {
             files,
             message_format,
         } => check(&files, message_format),
+        Command::Compile {
+            file,
+            output,
+            explain,
+            task,
+            message_format,
+        } => compile(
+            &file,
+            output.as_deref(),
+            explain,
+            task.as_deref(),
+            message_format,
+        ),
         Command::Explain { code } => explain(code.as_deref()),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Inspect(args) => inspect::run(args),
@@ -108,7 +139,7 @@ fn check(files: &[PathBuf], format: MessageFormat) -> ExitCode {
             continue;
         };
         let name = path.display().to_string();
-        let diags = imp_compiler::check(&source);
+        let diags = imp_compiler::compile(&source, &name, &FsFiles).diags;
         let errors = diags.iter().filter(|d| d.is_error()).count();
         let warnings = diags.len() - errors;
         any_errors |= errors > 0;
@@ -129,6 +160,86 @@ fn check(files: &[PathBuf], format: MessageFormat) -> ExitCode {
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// Files a task names, read from the file system.
+struct FsFiles;
+
+impl imp_compiler::Files for FsFiles {
+    fn read(&self, path: &str) -> Result<String, String> {
+        std::fs::read_to_string(path).map_err(|e| e.to_string())
+    }
+}
+
+fn print_diagnostics(
+    diags: &[imp_compiler::Diag],
+    name: &str,
+    source: &str,
+    format: MessageFormat,
+) {
+    for d in diags {
+        match format {
+            MessageFormat::Human => eprint!("{}", report::human(d, name, source)),
+            MessageFormat::Json => println!("{}", report::json(d, name, source)),
+        }
+    }
+}
+
+fn compile(
+    path: &Path,
+    output: Option<&Path>,
+    explain: bool,
+    task: Option<&str>,
+    format: MessageFormat,
+) -> ExitCode {
+    let Some(source) = read_source(path) else {
+        return ExitCode::from(2);
+    };
+    let name = path.display().to_string();
+    let compiled = imp_compiler::compile(&source, &name, &FsFiles);
+    print_diagnostics(&compiled.diags, &name, &source, format);
+    if compiled.has_errors() {
+        let errors = compiled.diags.iter().filter(|d| d.is_error()).count();
+        let warnings = compiled.diags.len() - errors;
+        if format == MessageFormat::Human {
+            eprintln!("{}", summary(&name, errors, warnings));
+        }
+        return ExitCode::from(1);
+    }
+    let program = match (task, compiled.programs.as_slice()) {
+        (None, [one]) => one,
+        (None, []) => {
+            eprintln!("error: `{name}` has no task to compile");
+            return ExitCode::from(1);
+        }
+        (None, several) => {
+            let names: Vec<&str> = several.iter().map(|p| p.task.as_str()).collect();
+            eprintln!("error: `{name}` has several tasks: {}", names.join(", "));
+            eprintln!("help: choose one with `--task NAME`");
+            return ExitCode::from(2);
+        }
+        (Some(t), all) => match all.iter().find(|p| p.task == t) {
+            Some(p) => p,
+            None => {
+                let names: Vec<&str> = all.iter().map(|p| p.task.as_str()).collect();
+                eprintln!(
+                    "error: `{name}` has no task `{t}`; its tasks are: {}",
+                    names.join(", ")
+                );
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let out = output.map_or_else(|| path.with_extension("ron"), Path::to_path_buf);
+    if let Err(e) = std::fs::write(&out, program.to_ron()) {
+        eprintln!("error: cannot write `{}`: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    if explain {
+        print!("{}", imp_compiler::explain::explain(program));
+    }
+    eprintln!("{name}: wrote {}", out.display());
+    ExitCode::SUCCESS
 }
 
 fn summary(name: &str, errors: usize, warnings: usize) -> String {

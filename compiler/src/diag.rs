@@ -320,6 +320,166 @@ pub enum Diag {
         label: String,
     },
 
+    // ------------------------------------------------------------ E05xx physics
+    #[error("the {what} of `{name}` is not symmetric: K[{i}][{j}] = {ij} but K[{j}][{i}] = {ji}")]
+    #[diagnostic(
+        code(E0501),
+        help(
+            "a {what} matrix must equal its transpose: a stiffness that does not has curl and can pump energy into the end-point (the elastic field must be curl-free, eq. 8), and the antisymmetric part of a damping does no dissipation; make K[{i}][{j}] and K[{j}][{i}] equal"
+        )
+    )]
+    NotSymmetric {
+        name: String,
+        what: String,
+        i: usize,
+        j: usize,
+        ij: String,
+        ji: String,
+        #[label("K[{i}][{j}] ≠ K[{j}][{i}]")]
+        span: Span,
+    },
+    #[error("the force field `{name}` is not curl-free: {component} = {curl} at {point}")]
+    #[diagnostic(
+        code(E0502),
+        help(
+            "a field with curl is not the gradient of any potential: moving the end-point around a loop gains energy, so the task is not passive; write the field as a potential (`spring NAME potential U`), whose force is curl-free by construction"
+        )
+    )]
+    Curl {
+        name: String,
+        component: String,
+        curl: String,
+        point: String,
+        #[label("this field has curl {curl} at {point}")]
+        span: Span,
+    },
+    #[error(
+        "the damper `{name}` is not positive semidefinite: eigenvalue {eigenvalue} along {direction}"
+    )]
+    #[diagnostic(
+        code(E0503),
+        help(
+            "a damper with a negative eigenvalue pushes the end-point along its motion in that direction and injects energy; every eigenvalue of the damping must be ≥ 0"
+        )
+    )]
+    NotSemidefinite {
+        name: String,
+        eigenvalue: String,
+        direction: String,
+        #[label("negative along {direction}")]
+        span: Span,
+    },
+    #[error("the damper `{name}` injects energy: at v = {velocity}, v · F = {power} > 0")]
+    #[diagnostic(
+        code(E0504),
+        help(
+            "a dissipative field must satisfy v · F(v) ≤ 0 for every velocity; check the sign of the force (it should oppose v)"
+        )
+    )]
+    ActiveDamper {
+        name: String,
+        velocity: String,
+        power: String,
+        #[label("positive power at {velocity}")]
+        span: Span,
+    },
+    #[error(
+        "the stiffness of `{name}` is not positive definite: eigenvalue {eigenvalue} along {direction}"
+    )]
+    #[diagnostic(
+        code(E0505),
+        help(
+            "a valley's bottom must be a minimum in every direction; every eigenvalue of its stiffness must be > 0"
+        )
+    )]
+    NotPositiveDefinite {
+        name: String,
+        eigenvalue: String,
+        direction: String,
+        #[label("not positive along {direction}")]
+        span: Span,
+    },
+    #[error("in phase `{phase}` the fields can reach {bound} m/s, above the limit of {limit} m/s")]
+    #[diagnostic(
+        code(E0506),
+        help(
+            "from rest, the fields can release {energy} J, most of it from `{dominant}`; lower its stiffness, bound its force with `bound`, or declare a smaller `workspace` (½ m v² cannot exceed the energy released)"
+        )
+    )]
+    SpeedLimit {
+        phase: String,
+        bound: f64,
+        limit: f64,
+        energy: f64,
+        dominant: String,
+        #[label("the fields can exceed this")]
+        span: Span,
+    },
+    #[error(
+        "the target of `{name}` at {point} is {what}: {distance} m from {center}, the limit is {limit} m"
+    )]
+    #[diagnostic(
+        code(E0507),
+        help("move the target into the workspace, or move the robot's base")
+    )]
+    Unreachable {
+        name: String,
+        point: String,
+        distance: f64,
+        what: &'static str,
+        limit: f64,
+        center: String,
+        #[label("unreachable")]
+        span: Span,
+    },
+    #[error("cannot read the robot file `{path}`: {reason}")]
+    #[diagnostic(code(E0508), help("the path is relative to the .imp file's directory"))]
+    RobotFile {
+        path: String,
+        reason: String,
+        #[label("this file")]
+        span: Span,
+    },
+    #[error("the robot in `{path}` cannot be used: {reason}")]
+    #[diagnostic(
+        code(E0509),
+        help(
+            "check the `tip` and `base` link names and the file; `imp inspect --urdf FILE --tip LINK --q …` shows the chain it finds"
+        )
+    )]
+    RobotModel {
+        path: String,
+        reason: String,
+        #[label("this robot")]
+        span: Span,
+    },
+    #[error("`{slot}` needs {expected} joint values, found {found}")]
+    #[diagnostic(
+        code(E0510),
+        help("give one value per movable joint of the robot, from the base out")
+    )]
+    JointCount {
+        slot: String,
+        expected: usize,
+        found: usize,
+        #[label("{found} values")]
+        span: Span,
+    },
+    #[error("phase `{phase}` has no damping along {direction}: sustained oscillation is possible")]
+    #[diagnostic(
+        code(W0501),
+        severity(Warning),
+        help(
+            "\"the complete impedance must be planned, not just the elastic behavior\" (Hogan): add a damper, or a `tolerance` to the valley so its damping is derived (eq. 33)"
+        )
+    )]
+    Undamped {
+        phase: String,
+        direction: String,
+        #[label("an elastic field with nothing to dissipate its energy along {direction}")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ warnings
     #[error("the commanded end-point inertia is not isotropic")]
     #[diagnostic(
@@ -377,14 +537,28 @@ impl Diag {
             | NothingToReach { span, .. }
             | OutOfRange { span, .. }
             | AnisotropicMass { span }
-            | Unused { span, .. } => *span,
+            | Unused { span, .. }
+            | NotSymmetric { span, .. }
+            | Curl { span, .. }
+            | NotSemidefinite { span, .. }
+            | ActiveDamper { span, .. }
+            | NotPositiveDefinite { span, .. }
+            | SpeedLimit { span, .. }
+            | Unreachable { span, .. }
+            | RobotFile { span, .. }
+            | RobotModel { span, .. }
+            | JointCount { span, .. }
+            | Undamped { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
 
     /// Whether this is an error (as opposed to a warning).
     pub fn is_error(&self) -> bool {
-        !matches!(self, Diag::AnisotropicMass { .. } | Diag::Unused { .. })
+        !matches!(
+            self,
+            Diag::AnisotropicMass { .. } | Diag::Unused { .. } | Diag::Undamped { .. }
+        )
     }
 }
 

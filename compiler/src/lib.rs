@@ -3,12 +3,16 @@
 //!
 //! Pure: takes source text, returns data. No IO.
 
+mod analysis;
 mod check;
 pub mod diag;
 pub mod eval;
+pub mod explain;
+mod lower;
 pub mod schema;
 pub mod symbolic;
 pub mod units;
 
 pub use check::{check, check_file, line_of};
 pub use diag::Diag;
+pub use lower::{Compiled, Files, NoFiles, compile};

@@ -528,6 +528,7 @@ impl Program {
     pub fn to_ron(&self) -> String {
         let config = ron::ser::PrettyConfig::new()
             .struct_names(true)
+            .compact_arrays(true)
             .indentor("  ".to_string());
         ron::ser::to_string_pretty(self, config).expect("a program always serialises")
     }

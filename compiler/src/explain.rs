@@ -1,0 +1,157 @@
+//! `imp compile --explain`: every derived value with its rule, inputs, result
+//! and the paper's equation, then the certificates, as text.
+
+use std::fmt::Write as _;
+
+use imp_runtime::program::{Derivation, Program};
+
+use crate::analysis::round;
+
+/// A quantity in a readable unit: `10 kN/m`, `1 mm`, `200 N*s/m`.
+pub fn quantity(value: f64, unit: &str) -> String {
+    let scaled = |factor: f64, prefixed: &str| format!("{} {prefixed}", round(value / factor));
+    let a = value.abs();
+    match unit {
+        "m" if a > 0.0 && a < 0.1 => scaled(1e-3, "mm"),
+        "N/m" if a >= 1e3 => scaled(1e3, "kN/m"),
+        "N" if a >= 1e3 => scaled(1e3, "kN"),
+        "N*s/m" if a >= 1e4 => scaled(1e3, "kN*s/m"),
+        _ => format!("{} {unit}", round(value)),
+    }
+}
+
+/// A derived value, per axis when the axes differ.
+fn values(d: &Derivation) -> String {
+    let all_equal = d
+        .value
+        .windows(2)
+        .all(|w| (w[0] - w[1]).abs() <= 1e-12 * w[0].abs().max(1.0));
+    match d.value.first() {
+        Some(v) if all_equal => quantity(*v, &d.unit),
+        _ => {
+            let parts: Vec<String> = d.value.iter().map(|v| quantity(*v, &d.unit)).collect();
+            format!("({})", parts.join(", "))
+        }
+    }
+}
+
+/// `seat.stiffness = F_tol / X_tol = 10 N / 1 mm = 10 kN/m (eq. 32)`.
+pub fn derivation_line(d: &Derivation) -> String {
+    let input = |i: usize| {
+        d.inputs
+            .get(i)
+            .map_or_else(String::new, |(_, v, u)| quantity(*v, u))
+    };
+    let substituted = if d.rule.starts_with("F_tol / X_tol") {
+        format!("{} / {}", input(0), input(1))
+    } else if d.rule.starts_with("sqrt(2 k m)") {
+        format!("sqrt(2 · {} · {})", input(0), input(1))
+    } else {
+        let parts: Vec<String> = d
+            .inputs
+            .iter()
+            .map(|(n, v, u)| format!("{n} = {}", quantity(*v, u)))
+            .collect();
+        parts.join(", ")
+    };
+    let mut line = format!(
+        "{} = {} = {} = {} ({})",
+        d.quantity,
+        d.rule,
+        substituted,
+        values(d),
+        d.equation
+    );
+    if let Some(written) = d.overridden_by {
+        let _ = write!(
+            line,
+            "; overridden by the written value {}",
+            quantity(written, &d.unit)
+        );
+    }
+    line
+}
+
+/// The whole explanation of a program.
+pub fn explain(p: &Program) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "task `{}` ({})", p.task, p.source);
+    let _ = writeln!(out);
+    let _ = writeln!(out, "derived values");
+    if p.derivations.is_empty() {
+        let _ = writeln!(out, "  none: every gain is written explicitly");
+    }
+    for d in &p.derivations {
+        let _ = writeln!(out, "  {}", derivation_line(d));
+    }
+    let _ = writeln!(out);
+    let c = &p.certificates;
+    let _ = writeln!(out, "certificates");
+    let _ = writeln!(out, "  passive: {}", if c.passive { "yes" } else { "no" });
+    for r in &c.reasons {
+        let _ = writeln!(out, "    - {r}");
+    }
+    for b in &c.speed_bounds {
+        match (b.speed, b.energy) {
+            (Some(v), Some(e)) => {
+                let _ = writeln!(
+                    out,
+                    "  speed bound in phase `{}`: {} m/s (from rest the fields release at most {} J{})",
+                    b.phase,
+                    round(v),
+                    round(e),
+                    b.dominant
+                        .as_ref()
+                        .map_or_else(String::new, |d| format!(", most from `{d}`"))
+                );
+            }
+            _ => {
+                let _ = writeln!(out, "  speed bound in phase `{}`: none", b.phase);
+            }
+        }
+    }
+    if let Some(limit) = p.limits.speed {
+        let _ = writeln!(
+            out,
+            "  speed limit: {} m/s, respected in every phase",
+            round(limit)
+        );
+    }
+    for a in &c.active_sources {
+        let mut bounds = Vec::new();
+        if let Some(e) = a.energy {
+            bounds.push(format!("at most {} J", round(e)));
+        }
+        if let Some(w) = a.power {
+            bounds.push(format!("at most {} W", round(w)));
+        }
+        let _ = writeln!(
+            out,
+            "  active source `{}` ({}): {}",
+            a.primitive,
+            a.kind,
+            if bounds.is_empty() {
+                "unbounded".to_string()
+            } else {
+                bounds.join(", ")
+            }
+        );
+    }
+    for (name, peak) in &c.hill_peaks {
+        let _ = writeln!(out, "  hill `{name}`: peak force {}", quantity(*peak, "N"));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantities_use_readable_prefixes() {
+        assert_eq!(quantity(10_000.0, "N/m"), "10 kN/m");
+        assert_eq!(quantity(0.001, "m"), "1 mm");
+        assert_eq!(quantity(200.0, "N*s/m"), "200 N*s/m");
+        assert_eq!(quantity(2.0, "kg"), "2 kg");
+    }
+}
