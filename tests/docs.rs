@@ -17,7 +17,10 @@ fn blocks(markdown: &str) -> Vec<String> {
 fn every_example_in_the_language_reference_parses() {
     let text = std::fs::read_to_string("docs/language.md").expect("docs/language.md");
     let blocks = blocks(&text);
-    assert!(blocks.len() >= 15, "the reference has an example per construct");
+    assert!(
+        blocks.len() >= 15,
+        "the reference has an example per construct"
+    );
     for (i, b) in blocks.iter().enumerate() {
         if let Err(e) = imp_grammar::parse(b) {
             panic!("example {} does not parse: {e}\n{b}", i + 1);
@@ -28,5 +31,8 @@ fn every_example_in_the_language_reference_parses() {
         .filter(|d| d.is_error())
         .map(|d| d.to_string())
         .collect();
-    assert!(errors.is_empty(), "the opening example has errors: {errors:?}");
+    assert!(
+        errors.is_empty(),
+        "the opening example has errors: {errors:?}"
+    );
 }

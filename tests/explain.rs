@@ -12,7 +12,10 @@ fn declared_codes() -> BTreeSet<String> {
     for file in ["grammar/src/error.rs", "compiler/src/diag.rs"] {
         let text = std::fs::read_to_string(file).expect("read diagnostic source");
         for part in text.split("code(").skip(1) {
-            let code: String = part.chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
+            let code: String = part
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric())
+                .collect();
             if code.len() == 5 {
                 codes.insert(code);
             }
@@ -51,7 +54,10 @@ fn every_declared_code_is_explained() {
         .into_iter()
         .filter(|c| explanation(c).is_none())
         .collect();
-    assert!(missing.is_empty(), "no docs/diagnostics/CODE.md for {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "no docs/diagnostics/CODE.md for {missing:?}"
+    );
 }
 
 #[test]
@@ -59,9 +65,17 @@ fn every_explanation_is_of_a_declared_code() {
     let declared = declared_codes();
     for entry in std::fs::read_dir("docs/diagnostics").expect("docs/diagnostics exists") {
         let path = entry.expect("dir entry").path();
-        let code = path.file_stem().and_then(|s| s.to_str()).unwrap_or("").to_string();
+        let code = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("")
+            .to_string();
         if path.extension().is_some_and(|e| e == "md") && code != "README" {
-            assert!(declared.contains(&code), "{} explains no declared code", path.display());
+            assert!(
+                declared.contains(&code),
+                "{} explains no declared code",
+                path.display()
+            );
         }
     }
 }
@@ -70,7 +84,9 @@ fn every_explanation_is_of_a_declared_code() {
 fn erroneous_examples_produce_their_code_and_fixes_do_not() {
     let mut problems = Vec::new();
     for code in declared_codes() {
-        let Some(text) = explanation(&code) else { continue };
+        let Some(text) = explanation(&code) else {
+            continue;
+        };
         let blocks = imp_blocks(&text);
         let Some(bad) = blocks.first() else {
             problems.push(format!("{code}: no ```imp example"));
