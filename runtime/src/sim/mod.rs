@@ -1,1 +1,591 @@
-//! placeholder
+//! The simulator: a program's phases run by the controller of eq. (12) on a
+//! simulated arm in a simulated world, with a per-phase summary and an optional trace.
+//!
+//! One control step of `dt` s, at run time t:
+//!
+//! 1. the world moves its invaders to their positions at t and draws the noise force;
+//! 2. the force sensor reads the true interface force on the end-point (below);
+//! 3. the supervisor ends the phase if its duration elapsed or its condition holds;
+//! 4. the controller ticks (on its own model of the arm) and produces torques;
+//! 5. the sample is recorded (summary, trace);
+//! 6. the plant advances by `dt` under those torques ([`plant`]).
+//!
+//! **The force sensor** sits at the wrist, between the arm and whatever it holds.
+//! It reads `F_int = F_walls + F_noise − m_w (a − g)`: the wall contacts and noise
+//! that act on the end-point, and the reaction of a grasped workpiece of mass `m_w`
+//! accelerating at `a` under gravity `g` (eq. 9: `M_e dV/dt = F_ext + F_int` seen
+//! from the other side). The workpiece's `a` is the end-point acceleration over the
+//! previous step, a one-step delay that breaks the algebraic loop between the torque
+//! and the acceleration it causes. With force sensing on, the commanded end-point then
+//! behaves as `(M + m_w) dV/dt = F + F_ext + m_w g` (eq. 10).
+
+mod error;
+pub mod plant;
+mod summary;
+mod supervisor;
+mod trace;
+
+pub use error::RuntimeError;
+pub use plant::Plant;
+pub use summary::{
+    ENERGY_FLOOR, ENERGY_TOLERANCE, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
+    SETTLING_FRACTION, ValleySummary,
+};
+pub use supervisor::{Observation, Until};
+pub use trace::Trace;
+
+use nalgebra::Vector3;
+
+use crate::controller::{ControlInput, Controller};
+use crate::field::{FieldSet, FieldState};
+use crate::program::{Program, RobotSpec};
+use crate::robot::RobotError;
+use crate::world::{Environment, Scaling, build_arm};
+use summary::PhaseAccumulator;
+
+/// How to run a program.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunOptions {
+    /// Simulated time, s; the program's `world.duration` when `None`.
+    pub duration: Option<f64>,
+    /// Control step, s; the program's `world.dt` when `None`.
+    pub dt: Option<f64>,
+    /// Replaces the noise seed of the program.
+    pub seed: Option<u64>,
+    /// Record a trace.
+    pub trace: bool,
+    /// Record every `trace_every`-th step (0 and 1: every step).
+    pub trace_every: usize,
+    /// The URDF text for a URDF robot; read from the program's path when `None`.
+    pub urdf: Option<String>,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    pub summary: RunSummary,
+    pub trace: Option<Trace>,
+}
+
+/// Where a run is, for a progress bar.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Simulated time so far, s.
+    pub t: f64,
+    /// Simulated time of the whole run, s.
+    pub duration: f64,
+    /// Index of the active phase.
+    pub phase: usize,
+}
+
+/// Runs `program` to the end and returns the summary (and the trace if asked).
+///
+/// # Errors
+///
+/// [`RuntimeError`] when the program cannot be set up or the run diverges.
+pub fn run(program: &Program, options: &RunOptions) -> Result<RunResult, RuntimeError> {
+    run_with_progress(program, options, &mut |_| {})
+}
+
+/// As [`run`], calling `progress` about a hundred times along the way and once at the end.
+///
+/// # Errors
+///
+/// As [`run`].
+pub fn run_with_progress(
+    program: &Program,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunResult, RuntimeError> {
+    let mut sim = Simulation::new(program, options)?;
+    let every = (sim.total_steps / 100).max(1);
+    while sim.step()? {
+        if sim.step_index % every == 0 {
+            progress(sim.progress());
+        }
+    }
+    progress(sim.progress());
+    Ok(sim.finish())
+}
+
+/// One phase, compiled.
+#[derive(Clone, Debug)]
+struct CompiledPhase {
+    fields: FieldSet,
+    duration: Option<f64>,
+    until: Option<Until>,
+}
+
+/// A run in progress: step it with [`Simulation::step`], end it with [`Simulation::finish`].
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    space: usize,
+    dt: f64,
+    duration: f64,
+    total_steps: u64,
+    step_index: u64,
+    controller: Controller,
+    plant: Plant,
+    env: Environment,
+    endpoint_mass: Vector3<f64>,
+    phases: Vec<CompiledPhase>,
+    accumulators: Vec<PhaseAccumulator>,
+    finished: Vec<PhaseSummary>,
+    phase: usize,
+    phase_start: f64,
+    invaders: Vec<Vector3<f64>>,
+    /// The real end-point state at the current step.
+    x: Vector3<f64>,
+    v: Vector3<f64>,
+    /// End-point acceleration over the previous step, m/s².
+    acceleration: Vector3<f64>,
+    interface_force: Vector3<f64>,
+    trace: Option<Trace>,
+    trace_every: u64,
+    task: String,
+    done: bool,
+}
+
+impl Simulation {
+    /// Sets a run up: the plant, the controller's model (with the program's model
+    /// error), the world, and every phase's fields.
+    ///
+    /// # Errors
+    ///
+    /// [`RuntimeError`] codes E1001–E1005.
+    pub fn new(program: &Program, options: &RunOptions) -> Result<Self, RuntimeError> {
+        let world = &program.world;
+        let dt = options.dt.unwrap_or(world.dt);
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(RuntimeError::Options {
+                message: format!("time step {dt} s"),
+            });
+        }
+        let mut duration = options.duration.unwrap_or(world.duration);
+        if !(duration.is_finite() && duration >= 0.0) {
+            return Err(RuntimeError::Options {
+                message: format!("duration {duration} s"),
+            });
+        }
+        if duration == 0.0 && options.duration.is_none() {
+            // No world duration: the phases' own durations, else ten seconds.
+            let total: Option<f64> = program.phases.iter().map(|p| p.duration).sum();
+            duration = total.unwrap_or(10.0);
+        }
+        let space = program.space;
+        let (robot_name, gravity) = match &program.robot {
+            RobotSpec::Planar { name, gravity, .. }
+            | RobotSpec::Spherical { name, gravity, .. }
+            | RobotSpec::Urdf { name, gravity, .. } => (name.clone(), Vector3::from(*gravity)),
+        };
+        let robot_error = |e: RobotError| RuntimeError::Robot {
+            robot: robot_name.clone(),
+            message: e.to_string(),
+        };
+        let urdf_text = match (&program.robot, &options.urdf) {
+            (_, Some(text)) => Some(text.clone()),
+            (RobotSpec::Urdf { path, .. }, None) => {
+                Some(std::fs::read_to_string(path).map_err(|e| RuntimeError::Robot {
+                    robot: robot_name.clone(),
+                    message: format!("cannot read `{path}`: {e}"),
+                })?)
+            }
+            _ => None,
+        };
+        let workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+        let plant_arm = build_arm(
+            &program.robot,
+            Scaling::default(),
+            workpiece,
+            urdf_text.as_deref(),
+        )
+        .map_err(robot_error)?;
+        let model_arm = build_arm(
+            &program.robot,
+            Scaling::from(&world.model_error),
+            0.0,
+            urdf_text.as_deref(),
+        )
+        .map_err(robot_error)?;
+        let n = plant_arm.chain.n_joints();
+        if world.start_q.len() != n || world.start_qd.len() != n {
+            return Err(RuntimeError::Mismatch {
+                message: format!(
+                    "the robot has {n} joints but the start state has {} positions and {} velocities",
+                    world.start_q.len(),
+                    world.start_qd.len()
+                ),
+            });
+        }
+        let controller = Controller::new(
+            model_arm.chain,
+            space,
+            model_arm.base,
+            model_arm.effort.clone(),
+            &program.endpoint.mass,
+            world.force_sensing,
+        )
+        .map_err(|e| RuntimeError::Mismatch {
+            message: e.to_string(),
+        })?;
+        let mut plant = Plant::new(
+            plant_arm.chain,
+            plant_arm.base,
+            space,
+            &world.start_q,
+            &world.start_qd,
+        );
+        let env = Environment::new(world, dt, space, gravity, options.seed);
+        plant
+            .choose_substeps(dt, env.max_wall_stiffness())
+            .map_err(robot_error)?;
+
+        // Every phase's fields, conditions and summary slots, before anything moves.
+        let invader_names: Vec<String> = world.invaders.iter().map(|i| i.name.clone()).collect();
+        let mut phases = Vec::with_capacity(program.phases.len());
+        let mut accumulators = Vec::with_capacity(program.phases.len());
+        for phase in &program.phases {
+            let fields = FieldSet::new(phase, &invader_names, &plant_arm.limits).map_err(
+                |(primitive, e)| {
+                    let location = phase
+                        .primitives
+                        .iter()
+                        .find(|p| p.name == primitive)
+                        .map(|p| p.location.clone())
+                        .unwrap_or_default();
+                    RuntimeError::Primitive {
+                        phase: phase.name.clone(),
+                        primitive,
+                        message: e.to_string(),
+                        location: format!("{}:{}:{}", location.file, location.line, location.column),
+                    }
+                },
+            )?;
+            let until = phase
+                .until
+                .as_ref()
+                .map(|c| Until::new(c, &fields, &phase.name))
+                .transpose()?;
+            let mut active_sources: Vec<String> = fields
+                .task
+                .iter()
+                .filter(|(_, f)| f.is_active())
+                .map(|(name, _)| name.clone())
+                .collect();
+            if world.noise.as_ref().is_some_and(|n| n.strength > 0.0) {
+                active_sources.push("noise".to_string());
+            }
+            let e = &world.model_error;
+            if e.mass != 0.0 || e.length != 0.0 || e.friction != 0.0 {
+                active_sources.push("model error".to_string());
+            }
+            if workpiece > 0.0 && gravity != Vector3::zeros() {
+                active_sources.push("workpiece weight".to_string());
+            }
+            let speed_bound = program
+                .certificates
+                .speed_bounds
+                .iter()
+                .find(|b| b.phase == phase.name)
+                .and_then(|b| b.speed);
+            let summary = PhaseSummary {
+                name: phase.name.clone(),
+                start: 0.0,
+                end: 0.0,
+                ended_by: PhaseEnd::RunEnd,
+                valleys: fields
+                    .valleys()
+                    .map(|(name, _)| ValleySummary {
+                        name: name.to_string(),
+                        initial_error: 0.0,
+                        final_error: 0.0,
+                        settling_time: None,
+                    })
+                    .collect(),
+                peak_interface_force: 0.0,
+                peak_speed: 0.0,
+                speed_bound,
+                speed_bound_exceeded: false,
+                hills: fields
+                    .hills()
+                    .map(|(name, h)| HillSummary {
+                        name: name.to_string(),
+                        min_clearance: f64::INFINITY,
+                        radius: h.radius,
+                    })
+                    .collect(),
+                energy_rise: 0.0,
+                energy_peak: f64::NEG_INFINITY,
+                active_sources,
+                energy_never_rose: None,
+                saturated_ticks: 0,
+            };
+            accumulators.push(PhaseAccumulator::new(summary));
+            phases.push(CompiledPhase {
+                fields,
+                duration: phase.duration,
+                until,
+            });
+        }
+
+        let total_steps = (duration / dt).round() as u64;
+        let trace_every = options.trace_every.max(1) as u64;
+        let trace = options.trace.then(|| {
+            Trace::new(space, n, (total_steps / trace_every + 1) as usize)
+        });
+        let (x, v) = plant.end_point().map_err(robot_error)?;
+        let mut invaders = vec![Vector3::zeros(); env.invaders.len()];
+        env.invader_positions(0.0, &mut invaders);
+        Ok(Self {
+            space,
+            dt,
+            duration,
+            total_steps,
+            step_index: 0,
+            controller,
+            plant,
+            env,
+            endpoint_mass: Vector3::from_fn(|i, _| {
+                program.endpoint.mass.get(i).copied().unwrap_or(0.0)
+            }),
+            phases,
+            accumulators,
+            finished: Vec::with_capacity(program.phases.len()),
+            phase: 0,
+            phase_start: 0.0,
+            invaders,
+            x,
+            v,
+            acceleration: Vector3::zeros(),
+            interface_force: Vector3::zeros(),
+            trace,
+            trace_every,
+            task: program.task.clone(),
+            done: false,
+        })
+    }
+
+    /// Run time now, s.
+    pub fn time(&self) -> f64 {
+        self.step_index as f64 * self.dt
+    }
+
+    /// The controller (its model, torques and saturation counts).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The plant (the real arm's state).
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The real end-point position (m) and velocity (m/s) now.
+    pub fn end_point(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.x, self.v)
+    }
+
+    /// The interface force the sensor read at the last step, N.
+    pub fn interface_force(&self) -> Vector3<f64> {
+        self.interface_force
+    }
+
+    /// Where the run is.
+    pub fn progress(&self) -> Progress {
+        Progress {
+            t: self.time(),
+            duration: self.duration,
+            phase: self.phase,
+        }
+    }
+
+    fn closing_summary(&mut self, ended_by: PhaseEnd) {
+        let t = self.time();
+        let summary = self.accumulators[self.phase].finish(t, ended_by, self.dt);
+        self.finished.push(summary);
+    }
+
+    /// Advances the run by one control step. Returns `false` once the run is over
+    /// (the duration elapsed or the last phase ended). Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// [`RuntimeError::Model`] when a robot algorithm fails,
+    /// [`RuntimeError::Diverged`] when the state stops being finite.
+    pub fn step(&mut self) -> Result<bool, RuntimeError> {
+        if self.done {
+            return Ok(false);
+        }
+        let t = self.time();
+        if self.step_index >= self.total_steps {
+            self.closing_summary(PhaseEnd::RunEnd);
+            self.done = true;
+            return Ok(false);
+        }
+        let model_error = |e: RobotError| RuntimeError::Model {
+            t,
+            message: e.to_string(),
+        };
+
+        // 1. The world at t.
+        self.env.invader_positions(t, &mut self.invaders);
+        let noise = self
+            .env
+            .noise
+            .as_mut()
+            .map_or_else(Vector3::zeros, |n| n.sample());
+
+        // 2. The force sensor.
+        let walls = self.env.wall_force(&self.x, &self.v);
+        let workpiece = -(self.acceleration - self.env.gravity) * self.env.workpiece_mass;
+        let mut interface_force = walls + noise;
+        if self.env.workpiece_mass > 0.0 {
+            interface_force += workpiece;
+        }
+        for i in self.space..3 {
+            interface_force[i] = 0.0;
+        }
+        self.interface_force = interface_force;
+
+        // 3. The supervisor.
+        let phase_time = t - self.phase_start;
+        let current = &self.phases[self.phase];
+        let by_duration = current
+            .duration
+            .is_some_and(|d| phase_time + 0.5 * self.dt >= d);
+        let by_condition = !by_duration
+            && self.accumulators[self.phase].entered
+            && current.until.as_ref().is_some_and(|u| {
+                u.holds(
+                    &Observation {
+                        phase_time,
+                        x: self.x,
+                        v: self.v,
+                        interface_force,
+                    },
+                    &current.fields,
+                )
+            });
+        if by_duration || by_condition {
+            self.closing_summary(if by_duration {
+                PhaseEnd::Duration
+            } else {
+                PhaseEnd::Condition
+            });
+            if self.phase + 1 >= self.phases.len() {
+                self.done = true;
+                return Ok(false);
+            }
+            self.phase += 1;
+            self.phase_start = t;
+            self.accumulators[self.phase].summary.start = t;
+        }
+        let phase_time = t - self.phase_start;
+        let fields = &self.phases[self.phase].fields;
+
+        // 4. The controller.
+        let report = *self
+            .controller
+            .tick(
+                fields,
+                &ControlInput {
+                    q: &self.plant.q,
+                    qd: &self.plant.qd,
+                    interface_force,
+                    phase_time,
+                    invaders: &self.invaders,
+                },
+            )
+            .map_err(model_error)?;
+
+        // 5. The sample: energy of the commanded impedance on the controller's
+        // estimate of the end-point, plus the walls' stored energy.
+        let kinetic = 0.5 * report.v.dot(&report.v.component_mul(&self.endpoint_mass));
+        let energy = kinetic + report.field_potential + self.env.wall_potential(&self.x);
+        let state = FieldState {
+            phase_time,
+            x: self.x,
+            v: self.v,
+            invaders: &self.invaders,
+        };
+        let accumulator = &mut self.accumulators[self.phase];
+        accumulator.record(
+            t,
+            fields
+                .valleys()
+                .map(|(_, v)| (self.x - v.target_at(phase_time).0).norm()),
+            fields.hills().map(|(_, h)| h.distance(&state).0),
+            interface_force.norm(),
+            self.v.norm(),
+            energy,
+        );
+        if report.saturated {
+            accumulator.summary.saturated_ticks += 1;
+        }
+        if let Some(trace) = &mut self.trace
+            && self.step_index % self.trace_every == 0
+        {
+            let s = self.space;
+            let torque = self.controller.torque();
+            trace.push(
+                std::iter::once(t)
+                    .chain(self.x.iter().take(s).copied())
+                    .chain(self.v.iter().take(s).copied())
+                    .chain(interface_force.iter().take(s).copied())
+                    .chain(report.field_force.iter().take(s).copied())
+                    .chain(std::iter::once(energy))
+                    .chain(self.plant.q.iter().copied())
+                    .chain(self.plant.qd.iter().copied())
+                    .chain(torque.iter().copied()),
+            );
+        }
+
+        // 6. The plant.
+        let torque = self.controller.torque();
+        self.plant
+            .step(self.dt, torque, &self.env, noise)
+            .map_err(model_error)?;
+        self.step_index += 1;
+        let t_next = self.time();
+        if !self
+            .plant
+            .q
+            .iter()
+            .chain(self.plant.qd.iter())
+            .all(|v| v.is_finite())
+        {
+            return Err(RuntimeError::Diverged {
+                t: t_next,
+                message: "the joint state is not finite".to_string(),
+            });
+        }
+        let (x, v) = self.plant.end_point().map_err(|e| RuntimeError::Model {
+            t: t_next,
+            message: e.to_string(),
+        })?;
+        self.acceleration = (v - self.v) / self.dt;
+        self.x = x;
+        self.v = v;
+        Ok(true)
+    }
+
+    /// Ends the run (closing the active phase if the run was cut short) and returns
+    /// the summary and trace.
+    pub fn finish(mut self) -> RunResult {
+        if !self.done {
+            self.closing_summary(PhaseEnd::RunEnd);
+        }
+        RunResult {
+            summary: RunSummary {
+                task: self.task,
+                duration: self.step_index as f64 * self.dt,
+                dt: self.dt,
+                substeps: self.plant.substeps(),
+                steps: self.step_index,
+                saturated_ticks: self.controller.saturation_count().to_vec(),
+                phases: self.finished,
+            },
+            trace: self.trace,
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! Errors of a simulated run (codes E1001–E1099). Codes are never renumbered or reused.
+
+use miette::Diagnostic;
+use thiserror::Error;
+
+/// Everything that can stop a run before or while it runs. The simulator never panics.
+#[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
+pub enum RuntimeError {
+    /// The robot of the program cannot be turned into a model.
+    #[error("the robot `{robot}` cannot be built: {message}")]
+    #[diagnostic(
+        code(E1001),
+        help("check the robot's parameters (and, for a URDF robot, that the file and tip link exist)")
+    )]
+    Robot { robot: String, message: String },
+
+    /// The program does not fit its robot or task space.
+    #[error("the program does not fit its robot: {message}")]
+    #[diagnostic(
+        code(E1002),
+        help("recompile the .imp file; give `start q` one value per joint of the robot")
+    )]
+    Mismatch { message: String },
+
+    /// A primitive that cannot be turned into a field.
+    #[error("primitive `{primitive}` of phase `{phase}` cannot be run: {message}")]
+    #[diagnostic(
+        code(E1003),
+        help("hills that follow an invader need an `invader` of that name in the world; joint indices must exist")
+    )]
+    Primitive {
+        phase: String,
+        primitive: String,
+        message: String,
+        /// Where the primitive was written: `file:line:column`.
+        location: String,
+    },
+
+    /// An `until reached` condition names a valley its phase does not have.
+    #[error("phase `{phase}` waits to reach valley `{valley}`, which is not active in it")]
+    #[diagnostic(
+        code(E1004),
+        help("name a valley of the same phase, or leave the name out to wait for all of them")
+    )]
+    UnknownValley { phase: String, valley: String },
+
+    /// A run option out of range.
+    #[error("invalid run option: {message}")]
+    #[diagnostic(
+        code(E1005),
+        help("`--dt` must be positive and finite (1 ms is typical), `--duration` non-negative")
+    )]
+    Options { message: String },
+
+    /// The state became non-finite: the integration went unstable.
+    #[error("the simulation diverged at t = {t} s: {message}")]
+    #[diagnostic(
+        code(E1006),
+        help("a smaller `--dt` resolves stiff walls and stiff valleys; check that every elastic field has damping")
+    )]
+    Diverged { t: f64, message: String },
+
+    /// A robot algorithm failed during the run.
+    #[error("the robot model failed at t = {t} s: {message}")]
+    #[diagnostic(
+        code(E1007),
+        help("every joint must move some mass; a URDF with massless end links cannot be simulated")
+    )]
+    Model { t: f64, message: String },
+
+    /// The trace could not be written.
+    #[error("cannot write the trace: {message}")]
+    #[diagnostic(code(E1008), help("check that the output path is writable"))]
+    Io { message: String },
+}

@@ -1,0 +1,182 @@
+//! What a run reports per phase: errors, peaks, clearances, settling and the energy verdict.
+
+use serde::Serialize;
+
+/// The settling band: a valley has settled once the end-point stays within this
+/// fraction of its initial distance from the target (the usual 2 % criterion).
+pub const SETTLING_FRACTION: f64 = 0.02;
+
+/// The energy verdict tolerates rises up to this fraction of the phase's largest
+/// total energy (plus [`ENERGY_FLOOR`]): the integration error of a symplectic step.
+pub const ENERGY_TOLERANCE: f64 = 0.01;
+
+/// Absolute slack of the energy verdict, J.
+pub const ENERGY_FLOOR: f64 = 1e-9;
+
+/// The whole run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    pub task: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control step, s.
+    pub dt: f64,
+    /// Plant sub-steps per control step.
+    pub substeps: usize,
+    /// Control ticks run.
+    pub steps: u64,
+    /// Per joint, the ticks in which its torque was clamped at its effort limit.
+    pub saturated_ticks: Vec<u64>,
+    /// The phases entered, in order.
+    pub phases: Vec<PhaseSummary>,
+}
+
+/// Why a phase ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhaseEnd {
+    /// Its duration elapsed.
+    Duration,
+    /// Its `until` condition held.
+    Condition,
+    /// The run ended while it was active.
+    RunEnd,
+}
+
+/// One phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PhaseSummary {
+    pub name: String,
+    /// Run time at which the phase began and ended, s.
+    pub start: f64,
+    pub end: f64,
+    pub ended_by: PhaseEnd,
+    /// Per valley of the phase.
+    pub valleys: Vec<ValleySummary>,
+    /// Peak |F_int| on the end-point, N.
+    pub peak_interface_force: f64,
+    /// Peak end-point speed, m/s.
+    pub peak_speed: f64,
+    /// The compiler's speed bound for this phase, m/s, when it has one.
+    pub speed_bound: Option<f64>,
+    /// Whether the peak speed exceeded the bound.
+    pub speed_bound_exceeded: bool,
+    /// Per hill of the phase.
+    pub hills: Vec<HillSummary>,
+    /// Largest rise of total energy within the phase, J: max over t₁ < t₂ of E(t₂) − E(t₁).
+    pub energy_rise: f64,
+    /// Largest total energy in the phase, J.
+    pub energy_peak: f64,
+    /// What can inject energy in this phase (empty: the phase is passive).
+    pub active_sources: Vec<String>,
+    /// For a passive phase, whether energy never rose beyond tolerance
+    /// ([`ENERGY_TOLERANCE`]); `None` when the phase has active sources.
+    pub energy_never_rose: Option<bool>,
+    /// Ticks with at least one saturated joint torque.
+    pub saturated_ticks: u64,
+}
+
+/// One valley of a phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ValleySummary {
+    pub name: String,
+    /// Distance from the end-point to the target at the phase's start and end, m.
+    pub initial_error: f64,
+    pub final_error: f64,
+    /// Time from the phase's start until the error stays within
+    /// [`SETTLING_FRACTION`] of its initial value, s; `None` if it never settled.
+    pub settling_time: Option<f64>,
+}
+
+/// One hill of a phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HillSummary {
+    pub name: String,
+    /// Smallest distance from the end-point to the hill's shape, m (zero inside it).
+    pub min_clearance: f64,
+    /// The hill's radius of influence, m.
+    pub radius: f64,
+}
+
+/// The running accumulation for one phase (allocated before the run starts).
+#[derive(Clone, Debug)]
+pub(crate) struct PhaseAccumulator {
+    pub summary: PhaseSummary,
+    pub entered: bool,
+    /// Per valley: the last time the error was outside the band.
+    pub last_outside: Vec<Option<f64>>,
+    pub energy_min: f64,
+}
+
+impl PhaseAccumulator {
+    pub fn new(summary: PhaseSummary) -> Self {
+        let n = summary.valleys.len();
+        Self {
+            summary,
+            entered: false,
+            last_outside: vec![None; n],
+            energy_min: f64::INFINITY,
+        }
+    }
+
+    /// Records one sample at run time `t`: per-valley errors, per-hill distances,
+    /// |F_int|, speed and total energy.
+    pub fn record(
+        &mut self,
+        t: f64,
+        valley_errors: impl Iterator<Item = f64>,
+        hill_distances: impl Iterator<Item = f64>,
+        force: f64,
+        speed: f64,
+        energy: f64,
+    ) {
+        let s = &mut self.summary;
+        for ((valley, last), error) in s
+            .valleys
+            .iter_mut()
+            .zip(self.last_outside.iter_mut())
+            .zip(valley_errors)
+        {
+            if !self.entered {
+                valley.initial_error = error;
+            }
+            valley.final_error = error;
+            if error > SETTLING_FRACTION * valley.initial_error {
+                *last = Some(t);
+            }
+        }
+        for (hill, d) in s.hills.iter_mut().zip(hill_distances) {
+            hill.min_clearance = hill.min_clearance.min(d);
+        }
+        s.peak_interface_force = s.peak_interface_force.max(force);
+        s.peak_speed = s.peak_speed.max(speed);
+        if energy.is_finite() {
+            self.energy_min = self.energy_min.min(energy);
+            s.energy_rise = s.energy_rise.max(energy - self.energy_min);
+            s.energy_peak = s.energy_peak.max(energy);
+        }
+        self.entered = true;
+    }
+
+    /// Closes the phase at run time `end`.
+    pub fn finish(&mut self, end: f64, ended_by: PhaseEnd, dt: f64) -> PhaseSummary {
+        let s = &mut self.summary;
+        s.end = end;
+        s.ended_by = ended_by;
+        for (valley, last) in s.valleys.iter_mut().zip(&self.last_outside) {
+            let settled = valley.final_error <= SETTLING_FRACTION * valley.initial_error;
+            valley.settling_time = if settled {
+                Some(last.map_or(0.0, |t| t + dt - s.start))
+            } else {
+                None
+            };
+        }
+        if let Some(bound) = s.speed_bound {
+            s.speed_bound_exceeded = s.peak_speed > bound;
+        }
+        s.energy_never_rose = s.active_sources.is_empty().then(|| {
+            s.energy_rise <= ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR
+        });
+        s.clone()
+    }
+}
