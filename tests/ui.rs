@@ -7,6 +7,8 @@
 //!   and 0 otherwise, and that the rendered output equals `NAME.stderr` beside
 //!   the input. All mismatches of a file are reported together.
 //! - `tests/fmt/*.imp`: `imp fmt` output equals `NAME.fmt`, and is idempotent.
+//! - `tests/compile/*.imp`: `imp compile --explain` writes `NAME.ron` (the
+//!   program) and prints `NAME.explain` (derived values and certificates).
 //! - every `.imp` under `examples/` and `tests/ui/`: formatting is idempotent
 //!   and the formatted file parses to the same AST.
 //!
@@ -139,6 +141,46 @@ fn fmt_case(path: &Path, source: String) -> datatest_stable::Result<()> {
     }
 }
 
+fn compile_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
+    let file = path.to_str().expect("UTF-8 path");
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
+    let out = std::env::temp_dir().join(format!("imp-compile-{}-{stem}.ron", std::process::id()));
+    let run = imp(&[
+        "compile",
+        file,
+        "--explain",
+        "-o",
+        out.to_str().expect("UTF-8 temp path"),
+    ]);
+    let mut problems = Vec::new();
+    if !run.status.success() {
+        problems.push(format!(
+            "imp compile failed:\n{}",
+            String::from_utf8_lossy(&run.stderr)
+        ));
+    } else {
+        let program = std::fs::read_to_string(&out)?;
+        let _ = std::fs::remove_file(&out);
+        golden(&path.with_extension("ron"), &program, &mut problems);
+        golden(
+            &path.with_extension("explain"),
+            &String::from_utf8_lossy(&run.stdout),
+            &mut problems,
+        );
+        // The program the runtime reads back is the one the compiler wrote.
+        match imp_runtime::program::Program::from_ron(&program) {
+            Ok(p) if p.to_ron() == program => {}
+            Ok(_) => problems.push("RON → Program → RON is not exact".to_string()),
+            Err(e) => problems.push(format!("the runtime rejects the program: {e}")),
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{file}:\n  {}", problems.join("\n  ")).into())
+    }
+}
+
 /// The AST with every span removed, for comparing trees parsed from different text.
 fn shape(file: &imp_grammar::ast::File) -> String {
     let debug = format!("{file:?}");
@@ -193,6 +235,7 @@ fn fmt_idempotent(path: &Path, source: String) -> datatest_stable::Result<()> {
 datatest_stable::harness! {
     { test = ui, root = "tests/ui", pattern = r"\.imp$" },
     { test = fmt_case, root = "tests/fmt", pattern = r"\.imp$" },
+    { test = compile_case, root = "tests/compile", pattern = r"\.imp$" },
     { test = fmt_idempotent, root = "examples", pattern = r"\.imp$" },
     { test = fmt_idempotent, root = "tests/ui", pattern = r"\.imp$" },
 }

@@ -207,17 +207,19 @@ pub(crate) fn analyse(
                             derivations.push(Derivation {
                                 quantity: format!("{name}.stiffness"),
                                 rule: "F_tol / X_tol".to_string(),
-                                inputs: vec![
-                                    ("F_tol".to_string(), f_tol[0], "N".to_string()),
-                                    ("X_tol".to_string(), x_tol[0], "m".to_string()),
-                                ],
+                                inputs: per_axis_inputs("F_tol", f_tol, "N")
+                                    .into_iter()
+                                    .chain(per_axis_inputs("X_tol", x_tol, "m"))
+                                    .collect(),
                                 value: derived_k.clone(),
                                 unit: "N/m".to_string(),
                                 equation: "eq. 32".to_string(),
                                 overridden_by: written_k.then(|| stiffness[0][0]),
                             });
-                            let mut inputs = vec![("k".to_string(), k_used[0], "N/m".to_string())];
-                            inputs.push(("m".to_string(), m[0], "kg".to_string()));
+                            let inputs = per_axis_inputs("k", &k_used, "N/m")
+                                .into_iter()
+                                .chain(per_axis_inputs("m", &m, "kg"))
+                                .collect();
                             derivations.push(Derivation {
                                 quantity: format!("{name}.damping"),
                                 rule: if workpiece > 0.0 {
@@ -381,8 +383,18 @@ pub(crate) fn analyse(
 
     // Per phase: dynamic stability and the speed bound.
     let mut speed_bounds = Vec::new();
+    // An indefinite or active damper is already an error; warning that it
+    // leaves a direction undamped would only repeat it.
+    let dampers_valid = !lw.diags.iter().any(|d| {
+        matches!(
+            d,
+            Diag::NotSemidefinite { .. } | Diag::ActiveDamper { .. } | Diag::NotSymmetric { .. }
+        )
+    });
     for (phase, lowered) in &phases {
-        stability(lw, phase, lowered, space);
+        if dampers_valid {
+            stability(lw, phase, lowered, space);
+        }
         let bound = speed_bound(phase, lowered, &region, info, &endpoint);
         if let (Some(limit), Some(v)) = (limits.speed, bound.speed)
             && v > limit * (1.0 + 1e-9)
@@ -468,6 +480,21 @@ fn checked_names<'p>(
         }
     }
     names
+}
+
+/// A derivation's input: one entry when every axis has the same value, else
+/// one entry per axis under the same name.
+fn per_axis_inputs(name: &str, values: &[f64], unit: &str) -> Vec<(String, f64, String)> {
+    let uniform = values.windows(2).all(|w| w[0] == w[1]);
+    let values = if uniform {
+        &values[..values.len().min(1)]
+    } else {
+        values
+    };
+    values
+        .iter()
+        .map(|v| (name.to_string(), *v, unit.to_string()))
+        .collect()
 }
 
 /// The task's `limit` and `workspace` statements, and the span of the speed limit.
@@ -608,7 +635,10 @@ fn check_curl(lw: &mut Lowerer<'_>, name: &str, force: &[E], region: &Region, sp
         return;
     }
     let per_axis = if n == 2 { 41 } else { 13 };
-    let points = region.grid(per_axis);
+    // Nearest the centre first, so a uniform curl is reported at the centre.
+    let center = region.center();
+    let mut points = region.grid(per_axis);
+    points.sort_by(|a, b| distance(a, &center).total_cmp(&distance(b, &center)));
     // The scale of the field's gradient, to tell curl from rounding.
     let mut worst: Option<(f64, Vec<f64>, usize, usize)> = None;
     let h = 1e-6 * region.diagonal().max(1e-3);

@@ -37,10 +37,28 @@ fn values(d: &Derivation) -> String {
 
 /// `seat.stiffness = F_tol / X_tol = 10 N / 1 mm = 10 kN/m (eq. 32)`.
 pub fn derivation_line(d: &Derivation) -> String {
+    // Inputs in order of first appearance; a name given per axis is a vector.
+    let mut names: Vec<&str> = Vec::new();
+    for (n, _, _) in &d.inputs {
+        if !names.contains(&n.as_str()) {
+            names.push(n);
+        }
+    }
     let input = |i: usize| {
-        d.inputs
-            .get(i)
-            .map_or_else(String::new, |(_, v, u)| quantity(*v, u))
+        let Some(name) = names.get(i) else {
+            return String::new();
+        };
+        let parts: Vec<String> = d
+            .inputs
+            .iter()
+            .filter(|(n, _, _)| n == name)
+            .map(|(_, v, u)| quantity(*v, u))
+            .collect();
+        if parts.len() == 1 {
+            parts[0].clone()
+        } else {
+            format!("({})", parts.join(", "))
+        }
     };
     let substituted = if d.rule.starts_with("F_tol / X_tol") {
         format!("{} / {}", input(0), input(1))

@@ -769,7 +769,10 @@ impl<'a> Lowerer<'a> {
             }
             "damper" => {
                 if let Some(Value::Expr(e)) = clause(s, "force") {
-                    let force = symbolic::lower(e, &self.lets, n)?;
+                    let force = symbolic::lower(e, &self.lets, n)?
+                        .into_iter()
+                        .map(symbolic::simplify)
+                        .collect();
                     Field::NonlinearDamper { force }
                 } else {
                     let d = s.value.as_ref().or_else(|| clause(s, "damping"));

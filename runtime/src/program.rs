@@ -502,7 +502,9 @@ impl Program {
     /// Reads a program, checking its version first so that a program from
     /// another version of imp gets a clear error rather than a parse error.
     pub fn from_ron(text: &str) -> Result<Program, ProgramError> {
+        // Named like the real type: pretty RON writes `Program(…)`.
         #[derive(Deserialize)]
+        #[serde(rename = "Program")]
         struct VersionOnly {
             version: u32,
         }

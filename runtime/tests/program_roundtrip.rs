@@ -2,6 +2,7 @@
 
 use imp_runtime::program::*;
 use proptest::prelude::*;
+use proptest::strategy::ValueTree;
 
 fn num() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -282,6 +283,21 @@ proptest! {
         prop_assert_eq!(&back, &p);
         prop_assert_eq!(back.to_ron(), text);
     }
+}
+
+#[test]
+fn a_written_program_loads_back() {
+    let p = program()
+        .new_tree(&mut proptest::test_runner::TestRunner::deterministic())
+        .unwrap()
+        .current();
+    // Only the loader's own reading is tested here, not validation.
+    let text = p.to_ron();
+    let version_checked = Program::from_ron(&text);
+    assert!(
+        !matches!(version_checked, Err(ProgramError::Malformed { .. })),
+        "{version_checked:?}"
+    );
 }
 
 #[test]
