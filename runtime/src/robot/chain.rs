@@ -32,10 +32,12 @@ pub(crate) struct JointConstants {
     pub revolute: bool,
     /// The axis as a coordinate axis, when it is one (the usual case), for a cheaper rotation.
     pub coordinate_axis: Option<(usize, f64)>,
+    /// Whether the moved body's inertia is diagonal in its frame (rods, most URDF links).
+    pub inertia_diagonal: bool,
 }
 
 impl JointConstants {
-    fn of(joint: &Joint) -> Self {
+    fn of(joint: &Joint, body: &RigidBody) -> Self {
         let axis = joint.axis.into_inner();
         let axis_cross = axis.cross_matrix();
         let placement_rotation = *joint.placement.rotation.to_rotation_matrix().matrix();
@@ -47,6 +49,7 @@ impl JointConstants {
             axis_cross,
             axis_cross_squared: axis_cross * axis_cross,
             revolute: joint.kind == JointKind::Revolute,
+            inertia_diagonal: body.inertia == Matrix3::from_diagonal(&body.inertia.diagonal()),
             coordinate_axis: (0..3).find_map(|k| {
                 let mut unit = Vector3::zeros();
                 unit[k] = axis[k].signum();
@@ -225,7 +228,11 @@ impl Chain {
                 reason: "gravity must be finite".into(),
             });
         }
-        let constants = joints.iter().map(JointConstants::of).collect();
+        let constants = joints
+            .iter()
+            .zip(&bodies)
+            .map(|(joint, body)| JointConstants::of(joint, body))
+            .collect();
         Ok(Self {
             joints,
             bodies,

@@ -60,7 +60,11 @@ pub(crate) fn update_position(
         ws.origin[i] = origin;
         ws.axis[i] = axis;
         ws.com[i] = origin + rotation * body.com;
-        ws.inertia[i] = congruence(&rotation, &body.inertia);
+        ws.inertia[i] = if constants.inertia_diagonal {
+            diagonal_congruence(&rotation, &body.inertia)
+        } else {
+            congruence(&rotation, &body.inertia)
+        };
         parent_rotation = rotation;
         parent_origin = origin;
     }
@@ -108,5 +112,26 @@ fn congruence(rotation: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
     let entry = |r: usize, c: usize| ri.row(r).dot(&rotation.row(c));
     let (xx, yy, zz) = (entry(0, 0), entry(1, 1), entry(2, 2));
     let (xy, xz, yz) = (entry(0, 1), entry(0, 2), entry(1, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
+/// `R I Rᵀ` for a diagonal `I = diag(λ)`: the sum of `λₖ rₖ rₖᵀ` over the columns `rₖ` of
+/// `R` whose moment is not zero.
+#[inline]
+fn diagonal_congruence(rotation: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
+    let (mut xx, mut yy, mut zz, mut xy, mut xz, mut yz) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..3 {
+        let moment = inertia[(k, k)];
+        if moment != 0.0 {
+            let r = rotation.column(k);
+            let scaled = r * moment;
+            xx += scaled.x * r.x;
+            yy += scaled.y * r.y;
+            zz += scaled.z * r.z;
+            xy += scaled.x * r.y;
+            xz += scaled.x * r.z;
+            yz += scaled.y * r.z;
+        }
+    }
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }

@@ -40,7 +40,11 @@ fn compute(chain: &Chain, ws: &mut Workspace) {
         let c = ws.com[i];
         mass += m;
         first_moment += c * m;
-        inertia += ws.inertia[i] + (Matrix3::identity() * c.dot(&c) - c * c.transpose()) * m;
+        // Parallel axis: m (|c|² E − c cᵀ), written out for its six distinct entries.
+        let mc = c * m;
+        let (xx, yy, zz) = (mc.x * c.x, mc.y * c.y, mc.z * c.z);
+        let (xy, xz, yz) = (-mc.x * c.y, -mc.x * c.z, -mc.y * c.z);
+        inertia += ws.inertia[i] + Matrix3::new(yy + zz, xy, xz, xy, xx + zz, yz, xz, yz, xx + yy);
         ws.composite_mass[i] = mass;
         ws.composite_first_moment[i] = first_moment;
         ws.composite_inertia[i] = inertia;
