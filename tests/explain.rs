@@ -41,8 +41,21 @@ fn imp_blocks(markdown: &str) -> Vec<String> {
     blocks
 }
 
-fn codes_reported(source: &str) -> Vec<String> {
-    imp_compiler::check(source)
+/// Reads the files an example names, relative to docs/diagnostics/.
+struct FsFiles;
+
+impl imp_compiler::Files for FsFiles {
+    fn read(&self, path: &str) -> Result<String, String> {
+        std::fs::read_to_string(path).map_err(|e| e.to_string())
+    }
+}
+
+/// The codes `imp check` reports for an example, as if it were a file in
+/// docs/diagnostics/ (so a URDF it names is found relative to that folder).
+fn codes_reported(code: &str, source: &str) -> Vec<String> {
+    let file = format!("docs/diagnostics/{code}.md");
+    imp_compiler::compile(source, &file, &FsFiles)
+        .diags
         .iter()
         .filter_map(|d| miette::Diagnostic::code(d).map(|c| c.to_string()))
         .collect()
@@ -92,12 +105,12 @@ fn erroneous_examples_produce_their_code_and_fixes_do_not() {
             problems.push(format!("{code}: no ```imp example"));
             continue;
         };
-        let reported = codes_reported(bad);
+        let reported = codes_reported(&code, bad);
         if !reported.contains(&code) {
             problems.push(format!("{code}: the example reports {reported:?}"));
         }
         if let Some(fixed) = blocks.get(1) {
-            let reported = codes_reported(fixed);
+            let reported = codes_reported(&code, fixed);
             if reported.contains(&code) {
                 problems.push(format!("{code}: the fixed example still reports it"));
             }
