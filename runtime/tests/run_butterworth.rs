@@ -47,7 +47,10 @@ fn tolerance_tuned_valley_overshoots_like_a_butterworth_filter() {
             )
             .unwrap();
             let trace = r.trace.unwrap();
-            let (ix, iy) = (trace.column_index("x").unwrap(), trace.column_index("y").unwrap());
+            let (ix, iy) = (
+                trace.column_index("x").unwrap(),
+                trace.column_index("y").unwrap(),
+            );
             let mut overshoot: f64 = 0.0;
             let mut worst: f64 = 0.0;
             for i in 0..trace.len() {

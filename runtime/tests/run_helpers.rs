@@ -115,7 +115,13 @@ pub fn phase(name: &str, primitives: Vec<Primitive>) -> Phase {
 }
 
 /// A program with one phase per entry, end-point mass `mass` kg on every axis.
-pub fn program(robot: RobotSpec, space: usize, mass: f64, phases: Vec<Phase>, world: World) -> Program {
+pub fn program(
+    robot: RobotSpec,
+    space: usize,
+    mass: f64,
+    phases: Vec<Phase>,
+    world: World,
+) -> Program {
     Program {
         version: VERSION,
         source: "test.imp".into(),
