@@ -88,12 +88,11 @@ fn rotate(frame: &Matrix3<f64>, constants: &JointConstants, angle: f64) -> Matri
         // About a coordinate axis only two columns of the frame mix.
         Some((axis, sign)) => {
             let sin = sin * sign;
-            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
-            let (column_a, column_b) = (frame.column(a), frame.column(b));
-            let mut turned = *frame;
-            turned.set_column(a, &(column_a * cos + column_b * sin));
-            turned.set_column(b, &(column_b * cos - column_a * sin));
-            turned
+            match axis {
+                0 => turn::<1, 2>(frame, cos, sin),
+                1 => turn::<2, 0>(frame, cos, sin),
+                _ => turn::<0, 1>(frame, cos, sin),
+            }
         }
         // Rodrigues' formula: exp([a]× θ) = I + sin θ [a]× + (1 − cos θ) [a]×².
         None => {
@@ -103,6 +102,19 @@ fn rotate(frame: &Matrix3<f64>, constants: &JointConstants, angle: f64) -> Matri
                     + constants.axis_cross_squared * (1.0 - cos))
         }
     }
+}
+
+/// `frame` turned by the angle (cos, sin) about its third axis, the one that is neither
+/// `A` nor `B`: column A becomes `cos·a + sin·b`, column B becomes `cos·b − sin·a`.
+#[inline(always)]
+fn turn<const A: usize, const B: usize>(frame: &Matrix3<f64>, cos: f64, sin: f64) -> Matrix3<f64> {
+    let mut turned = *frame;
+    for row in 0..3 {
+        let (a, b) = (frame[(row, A)], frame[(row, B)]);
+        turned[(row, A)] = cos * a + sin * b;
+        turned[(row, B)] = cos * b - sin * a;
+    }
+    turned
 }
 
 /// `R I Rᵀ` for a symmetric `I`, computing each of the six distinct entries once.
