@@ -165,21 +165,29 @@ pub(crate) fn fill_coriolis(chain: &Chain, ws: &mut Workspace) {
 /// Fills the result from the stages already in the workspace, unless it is fresh.
 pub(crate) fn fill_gravity(chain: &Chain, ws: &mut Workspace) {
     if !ws.is_fresh(fresh::GRAVITY) {
-        let gravity = *chain.gravity();
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
+        // The supports must give every body the acceleration −g.
+        let support = -*chain.gravity();
+        // The mass-matrix pass leaves the composite masses and first moments behind.
+        let composites_fresh = ws.is_fresh(fresh::MASS_MATRIX);
+        let mut mass = 0.0;
+        let mut first_moment = Vector3::zeros();
         for i in (0..ws.n).rev() {
-            // The support force −m g at the centre of mass, and its moment about the origin.
-            let body_force = -gravity * chain.bodies()[i].mass;
-            force += body_force;
-            moment += ws.com[i].cross(&body_force);
-            ws.gravity[i] = project(
-                chain.constants()[i].revolute,
-                ws.axis[i],
-                ws.origin[i],
-                &force,
-                &moment,
-            );
+            if composites_fresh {
+                mass = ws.composite_mass[i];
+                first_moment = ws.composite_first_moment[i];
+            } else {
+                let m = chain.bodies()[i].mass;
+                mass += m;
+                first_moment += ws.com[i] * m;
+            }
+            // The composite body i…n needs the force M·(−g) at its centre of mass h / M:
+            // about the joint axis that is the moment (h − M p) × (−g).
+            let axis = ws.axis[i];
+            ws.gravity[i] = if chain.constants()[i].revolute {
+                axis.dot(&(first_moment - ws.origin[i] * mass).cross(&support))
+            } else {
+                axis.dot(&support) * mass
+            };
         }
         ws.fresh |= fresh::GRAVITY;
     }
