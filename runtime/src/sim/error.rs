@@ -10,7 +10,9 @@ pub enum RuntimeError {
     #[error("the robot `{robot}` cannot be built: {message}")]
     #[diagnostic(
         code(E1001),
-        help("check the robot's parameters (and, for a URDF robot, that the file and tip link exist)")
+        help(
+            "check the robot's parameters (and, for a URDF robot, that the file and tip link exist)"
+        )
     )]
     Robot { robot: String, message: String },
 
@@ -26,7 +28,9 @@ pub enum RuntimeError {
     #[error("primitive `{primitive}` of phase `{phase}` cannot be run: {message}")]
     #[diagnostic(
         code(E1003),
-        help("hills that follow an invader need an `invader` of that name in the world; joint indices must exist")
+        help(
+            "hills that follow an invader need an `invader` of that name in the world; joint indices must exist"
+        )
     )]
     Primitive {
         phase: String,
@@ -56,7 +60,9 @@ pub enum RuntimeError {
     #[error("the simulation diverged at t = {t} s: {message}")]
     #[diagnostic(
         code(E1006),
-        help("a smaller `--dt` resolves stiff walls and stiff valleys; check that every elastic field has damping")
+        help(
+            "a smaller `--dt` resolves stiff walls and stiff valleys; check that every elastic field has damping"
+        )
     )]
     Diverged { t: f64, message: String },
 
@@ -64,7 +70,9 @@ pub enum RuntimeError {
     #[error("the robot model failed at t = {t} s: {message}")]
     #[diagnostic(
         code(E1007),
-        help("every joint must move some mass; a URDF with massless end links cannot be simulated")
+        help(
+            "every joint must move some mass; a URDF with massless end links cannot be simulated"
+        )
     )]
     Model { t: f64, message: String },
 

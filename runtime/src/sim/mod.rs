@@ -184,12 +184,12 @@ impl Simulation {
         };
         let urdf_text = match (&program.robot, &options.urdf) {
             (_, Some(text)) => Some(text.clone()),
-            (RobotSpec::Urdf { path, .. }, None) => {
-                Some(std::fs::read_to_string(path).map_err(|e| RuntimeError::Robot {
+            (RobotSpec::Urdf { path, .. }, None) => Some(std::fs::read_to_string(path).map_err(
+                |e| RuntimeError::Robot {
                     robot: robot_name.clone(),
                     message: format!("cannot read `{path}`: {e}"),
-                })?)
-            }
+                },
+            )?),
             _ => None,
         };
         let workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
@@ -257,7 +257,10 @@ impl Simulation {
                         phase: phase.name.clone(),
                         primitive,
                         message: e.to_string(),
-                        location: format!("{}:{}:{}", location.file, location.line, location.column),
+                        location: format!(
+                            "{}:{}:{}",
+                            location.file, location.line, location.column
+                        ),
                     }
                 },
             )?;
@@ -319,6 +322,7 @@ impl Simulation {
                 active_sources,
                 energy_never_rose: None,
                 saturated_ticks: 0,
+                damped_ticks: 0,
             };
             accumulators.push(PhaseAccumulator::new(summary));
             phases.push(CompiledPhase {
@@ -330,9 +334,9 @@ impl Simulation {
 
         let total_steps = (duration / dt).round() as u64;
         let trace_every = options.trace_every.max(1) as u64;
-        let trace = options.trace.then(|| {
-            Trace::new(space, n, (total_steps / trace_every + 1) as usize)
-        });
+        let trace = options
+            .trace
+            .then(|| Trace::new(space, n, (total_steps / trace_every + 1) as usize));
         let (x, v) = plant.end_point().map_err(robot_error)?;
         let mut invaders = vec![Vector3::zeros(); env.invaders.len()];
         env.invader_positions(0.0, &mut invaders);
@@ -521,6 +525,9 @@ impl Simulation {
         );
         if report.saturated {
             accumulator.summary.saturated_ticks += 1;
+        }
+        if report.damping_shift > 0.0 {
+            accumulator.summary.damped_ticks += 1;
         }
         if let Some(trace) = &mut self.trace
             && self.step_index % self.trace_every == 0

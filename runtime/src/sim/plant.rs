@@ -36,13 +36,7 @@ pub struct Plant {
 
 impl Plant {
     /// The plant `chain` at state (`q`, `qd`).
-    pub fn new(
-        chain: Chain,
-        base: Vector3<f64>,
-        space: usize,
-        q: &[f64],
-        qd: &[f64],
-    ) -> Self {
+    pub fn new(chain: Chain, base: Vector3<f64>, space: usize, q: &[f64], qd: &[f64]) -> Self {
         let n = chain.n_joints();
         Self {
             ws: Workspace::new(&chain),

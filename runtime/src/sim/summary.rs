@@ -74,6 +74,9 @@ pub struct PhaseSummary {
     pub energy_never_rose: Option<bool>,
     /// Ticks with at least one saturated joint torque.
     pub saturated_ticks: u64,
+    /// Ticks in which the controller was near a singular configuration and inverted
+    /// with damping (there the commanded impedance is only approximated).
+    pub damped_ticks: u64,
 }
 
 /// One valley of a phase.
@@ -174,9 +177,10 @@ impl PhaseAccumulator {
         if let Some(bound) = s.speed_bound {
             s.speed_bound_exceeded = s.peak_speed > bound;
         }
-        s.energy_never_rose = s.active_sources.is_empty().then(|| {
-            s.energy_rise <= ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR
-        });
+        s.energy_never_rose = s
+            .active_sources
+            .is_empty()
+            .then(|| s.energy_rise <= ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR);
         s.clone()
     }
 }

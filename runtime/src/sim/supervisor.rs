@@ -12,7 +12,10 @@ use super::RuntimeError;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Until {
     /// Within `within` m of valley `valley`, or of every valley when `None`.
-    Reached { valley: Option<usize>, within: f64 },
+    Reached {
+        valley: Option<usize>,
+        within: f64,
+    },
     Compare {
         metric: Metric,
         op: Comparison,
@@ -40,20 +43,21 @@ impl Until {
     /// # Errors
     ///
     /// [`RuntimeError::UnknownValley`] for a valley name the phase lacks.
-    pub fn new(condition: &Condition, fields: &FieldSet, phase: &str) -> Result<Self, RuntimeError> {
+    pub fn new(
+        condition: &Condition,
+        fields: &FieldSet,
+        phase: &str,
+    ) -> Result<Self, RuntimeError> {
         Ok(match condition {
             Condition::Reached { valley, within } => Until::Reached {
                 valley: match valley {
                     None => None,
-                    Some(name) => Some(
-                        fields
-                            .valleys()
-                            .position(|(n, _)| n == name)
-                            .ok_or_else(|| RuntimeError::UnknownValley {
-                                phase: phase.to_string(),
-                                valley: name.clone(),
-                            })?,
-                    ),
+                    Some(name) => Some(fields.valleys().position(|(n, _)| n == name).ok_or_else(
+                        || RuntimeError::UnknownValley {
+                            phase: phase.to_string(),
+                            valley: name.clone(),
+                        },
+                    )?),
                 },
                 within: *within,
             },
@@ -76,10 +80,9 @@ impl Until {
     /// Whether the condition holds for `obs`, with `fields` the phase's fields.
     pub fn holds(&self, obs: &Observation, fields: &FieldSet) -> bool {
         let distance = |index: usize| {
-            fields
-                .valleys()
-                .nth(index)
-                .map_or(f64::INFINITY, |(_, v)| (obs.x - v.target_at(obs.phase_time).0).norm())
+            fields.valleys().nth(index).map_or(f64::INFINITY, |(_, v)| {
+                (obs.x - v.target_at(obs.phase_time).0).norm()
+            })
         };
         match self {
             Until::Reached { valley, within } => match valley {
