@@ -321,16 +321,31 @@ pub(crate) fn analyse(
                         }
                     }
                 }
-                Field::Damper { damping, .. } => {
+                Field::Damper { damping, reference } => {
                     if first {
-                        let s = span("").min(span("damping"));
                         let s = if l.props.contains_key("") {
                             span("")
                         } else {
-                            s
+                            span("damping")
                         };
                         check_symmetric(lw, &name, "damping", "N*s/m", damping, s);
                         check_semidefinite(lw, &name, damping, s);
+                        // D (v₀ − v) with v₀ ≠ 0 drives the end-point towards
+                        // v₀, like a conveyor: it can inject energy.
+                        if norm(reference) > 0.0 {
+                            let v0 = nalgebra::DVector::from_column_slice(reference);
+                            let push = matrix(damping) * &v0;
+                            active.push(ActiveSource {
+                                primitive: name.clone(),
+                                kind: "moving reference".to_string(),
+                                energy: None,
+                                power: Some(0.25 * push.dot(&v0)),
+                                note: format!(
+                                    "drags the end-point towards {}; at most D v₀ · v₀ / 4 of power",
+                                    show(reference, "m/s")
+                                ),
+                            });
+                        }
                     }
                 }
                 Field::NonlinearDamper { force } => {
@@ -395,6 +410,9 @@ pub(crate) fn analyse(
         if dampers_valid {
             stability(lw, phase, lowered, space);
         }
+        if !lw.diags.iter().any(Diag::is_error) {
+            rest_points(lw, phase, lowered, &world, space, &region);
+        }
         let bound = speed_bound(phase, lowered, &region, info, &endpoint);
         if let (Some(limit), Some(v)) = (limits.speed, bound.speed)
             && v > limit * (1.0 + 1e-9)
@@ -416,7 +434,8 @@ pub(crate) fn analyse(
     let passive = active.is_empty();
     if passive {
         reasons.push(
-            "no active sources: no bias force, no moving target, no moving invader".to_string(),
+            "no active sources: no bias force, no moving target, no moving invader, no moving damper reference"
+                .to_string(),
         );
     }
     for a in &active {
@@ -480,6 +499,68 @@ fn checked_names<'p>(
         }
     }
     names
+}
+
+/// Warns when hills shift a valley's rest point by more than its position
+/// tolerance, and when the workspace holds another rest point where the
+/// end-point can be trapped (Fig. 3c).
+fn rest_points(
+    lw: &mut Lowerer<'_>,
+    phase: &Phase,
+    lowered: &[Lowered],
+    world: &World,
+    space: usize,
+    region: &Region,
+) {
+    let tolerance = |name: &str| {
+        lowered
+            .iter()
+            .find(|l| l.primitive.name == name)
+            .and_then(|l| l.tolerance.as_ref())
+            .map(|(_, x)| x.iter().copied().fold(0.0, f64::max))
+    };
+    let separation = lowered
+        .iter()
+        .filter_map(|l| l.tolerance.as_ref())
+        .map(|(_, x)| 2.0 * x.iter().copied().fold(0.0, f64::max))
+        .fold(0.01 * region.diagonal(), f64::max);
+    let Some(found) =
+        crate::equilibrium::equilibria(phase, world, space, &region.lo, &region.hi, separation)
+    else {
+        return;
+    };
+    let head = |name: &str| {
+        lowered
+            .iter()
+            .find(|l| l.primitive.name == name)
+            .map_or(Span::default(), |l| l.head)
+    };
+    for (name, target, rest) in &found.near_targets {
+        let shift = distance(target, rest);
+        if let Some(tol) = tolerance(name)
+            && shift > tol
+        {
+            lw.diags.push(Diag::ShiftedRest {
+                name: name.clone(),
+                phase: phase.name.clone(),
+                shift: crate::explain::quantity(shift, "m"),
+                tolerance: crate::explain::quantity(tol, "m"),
+                rest: show(rest, "m"),
+                span: head(name),
+            });
+        }
+    }
+    if let Some(trap) = found.traps.first() {
+        let first_valley = found
+            .near_targets
+            .first()
+            .map_or_else(String::new, |t| t.0.clone());
+        lw.diags.push(Diag::Trap {
+            phase: phase.name.clone(),
+            point: show(trap, "m"),
+            span: head(&first_valley),
+        });
+    }
 }
 
 /// A derivation's input: one entry when every axis has the same value, else

@@ -537,7 +537,21 @@ impl<'a> Checker<'a> {
             });
             return;
         };
-        if head.named && s.name.is_none() && use_name.is_none() {
+        // `hill wall …`: a reserved word where the name goes parses as a property.
+        let reserved_name = (head.named && s.name.is_none() && s.value.is_none())
+            .then(|| s.clauses.first())
+            .flatten()
+            .filter(|c| {
+                imp_grammar::ast::is_keyword(&c.name.name)
+                    && head.props.iter().all(|p| p.name != c.name.name)
+            });
+        if let Some(c) = reserved_name {
+            self.diags
+                .push(Diag::Syntax(imp_grammar::SyntaxError::ReservedWord {
+                    word: c.name.name.clone(),
+                    span: c.name.span,
+                }));
+        } else if head.named && s.name.is_none() && use_name.is_none() {
             self.diags.push(Diag::MissingName {
                 head: head.name.to_string(),
                 example: example_name(head.name),
@@ -566,7 +580,12 @@ impl<'a> Checker<'a> {
             }
             _ => {}
         }
-        let more = self.clauses(head.name, head, &s.clauses, s.head.span, s.value.as_ref());
+        let clauses = if reserved_name.is_some() {
+            &s.clauses[1..]
+        } else {
+            &s.clauses[..]
+        };
+        let more = self.clauses(head.name, head, clauses, s.head.span, s.value.as_ref());
         given.extend(more);
         self.validate(head, &given, s, block);
     }

@@ -480,6 +480,42 @@ pub enum Diag {
         span: Span,
     },
 
+    #[error(
+        "in phase `{phase}` the rest point of `{name}` is {shift} from its target, more than its tolerance of {tolerance}"
+    )]
+    #[diagnostic(
+        code(W0502),
+        severity(Warning),
+        help(
+            "the end-point settles where all the fields balance, at {rest}, not at the target (Fig. 3c): move the hill away from the target, or stiffen the valley"
+        )
+    )]
+    ShiftedRest {
+        name: String,
+        phase: String,
+        shift: String,
+        tolerance: String,
+        rest: String,
+        #[label("comes to rest at {rest}")]
+        span: Span,
+    },
+    #[error(
+        "in phase `{phase}` the end-point can be trapped at {point}, away from every valley's target"
+    )]
+    #[diagnostic(
+        code(W0503),
+        severity(Warning),
+        help(
+            "the summed potential has another local minimum there, where a valley's pull and a hill's push balance (Fig. 3c); lower or move the hill, or raise the valley's `bound`"
+        )
+    )]
+    Trap {
+        phase: String,
+        point: String,
+        #[label("the valley's target is not the only rest point")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ warnings
     #[error("the commanded end-point inertia is not isotropic")]
     #[diagnostic(
@@ -548,7 +584,9 @@ impl Diag {
             | RobotFile { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }
-            | Undamped { span, .. } => *span,
+            | Undamped { span, .. }
+            | ShiftedRest { span, .. }
+            | Trap { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
@@ -557,7 +595,11 @@ impl Diag {
     pub fn is_error(&self) -> bool {
         !matches!(
             self,
-            Diag::AnisotropicMass { .. } | Diag::Unused { .. } | Diag::Undamped { .. }
+            Diag::AnisotropicMass { .. }
+                | Diag::Unused { .. }
+                | Diag::Undamped { .. }
+                | Diag::ShiftedRest { .. }
+                | Diag::Trap { .. }
         )
     }
 }

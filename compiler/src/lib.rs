@@ -6,6 +6,7 @@
 mod analysis;
 mod check;
 pub mod diag;
+pub mod equilibrium;
 pub mod eval;
 pub mod explain;
 mod lower;
