@@ -4,16 +4,24 @@
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::{Anchor, Comparison, Condition, Invader, Metric, Motion, Noise, Path, Wall, Workpiece};
+use imp_runtime::program::{
+    Anchor, Comparison, Condition, Invader, Metric, Motion, Noise, Path, Wall, Workpiece,
+};
 use imp_runtime::sim::{PhaseEnd, RunOptions, run};
 
 fn busy_program() -> imp_runtime::program::Program {
     let q0 = [deg(30.0), deg(80.0)];
     let x0 = planar_tip(&[0.5, 0.4], &q0);
     let mut w = world(&q0, 3.0);
-    w.noise = Some(Noise { strength: 1e-4, seed: 7 });
+    w.noise = Some(Noise {
+        strength: 1e-4,
+        seed: 7,
+    });
     w.force_sensing = true;
-    w.workpiece = Some(Workpiece { name: "part".into(), mass: 0.3 });
+    w.workpiece = Some(Workpiece {
+        name: "part".into(),
+        mass: 0.3,
+    });
     w.walls.push(Wall {
         name: "floor".into(),
         normal: vec![0.0, 1.0],
@@ -23,7 +31,13 @@ fn busy_program() -> imp_runtime::program::Program {
     });
     w.invaders.push(Invader {
         name: "ball".into(),
-        motion: Motion { path: Path::Circle { center: vec![x0[0], x0[1]], radius: 0.15 }, time: 2.0 },
+        motion: Motion {
+            path: Path::Circle {
+                center: vec![x0[0], x0[1]],
+                radius: 0.15,
+            },
+            time: 2.0,
+        },
         radius: 0.02,
     });
     let mut approach = phase(
@@ -33,35 +47,80 @@ fn busy_program() -> imp_runtime::program::Program {
             sphere_hill("keepout", Anchor::Invader("ball".into()), 0.02, 0.06, 0.3),
         ],
     );
-    approach.until = Some(Condition::Reached { valley: Some("above".into()), within: 0.015 });
-    let mut press = phase("press", vec![valley("below", &[x0[0] + 0.05, x0[1] - 0.08], 300.0, 35.0)]);
-    press.until = Some(Condition::Compare { metric: Metric::Force, op: Comparison::Gt, value: 5.0 });
+    approach.until = Some(Condition::Reached {
+        valley: Some("above".into()),
+        within: 0.015,
+    });
+    let mut press = phase(
+        "press",
+        vec![valley("below", &[x0[0] + 0.05, x0[1] - 0.08], 300.0, 35.0)],
+    );
+    press.until = Some(Condition::Compare {
+        metric: Metric::Force,
+        op: Comparison::Gt,
+        value: 5.0,
+    });
     let mut hold = phase("hold", vec![valley("rest", &[x0[0], x0[1]], 300.0, 35.0)]);
     hold.duration = Some(0.5);
-    program(two_link([0.0, -9.81, 0.0]), 2, 2.0, vec![approach, press, hold], w)
+    program(
+        two_link([0.0, -9.81, 0.0]),
+        2,
+        2.0,
+        vec![approach, press, hold],
+        w,
+    )
 }
 
 #[test]
 fn same_seed_same_trace_bit_for_bit() {
     let p = busy_program();
-    let options = RunOptions { trace: true, ..Default::default() };
+    let options = RunOptions {
+        trace: true,
+        ..Default::default()
+    };
     let a = run(&p, &options).unwrap().trace.unwrap();
     let b = run(&p, &options).unwrap().trace.unwrap();
     assert_eq!(a.len(), b.len());
-    assert!(a.data().iter().zip(b.data()).all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(
+        a.data()
+            .iter()
+            .zip(b.data())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
     let mut csv_a = Vec::new();
     let mut csv_b = Vec::new();
     a.write_csv(&mut csv_a).unwrap();
     b.write_csv(&mut csv_b).unwrap();
     assert_eq!(csv_a, csv_b);
-    let other = run(&p, &RunOptions { seed: Some(8), ..options.clone() }).unwrap().trace.unwrap();
-    assert!(a.data().iter().zip(other.data()).any(|(x, y)| x.to_bits() != y.to_bits()));
+    let other = run(
+        &p,
+        &RunOptions {
+            seed: Some(8),
+            ..options.clone()
+        },
+    )
+    .unwrap()
+    .trace
+    .unwrap();
+    assert!(
+        a.data()
+            .iter()
+            .zip(other.data())
+            .any(|(x, y)| x.to_bits() != y.to_bits())
+    );
 }
 
 #[test]
 fn phases_follow_their_conditions_and_the_csv_has_its_header() {
     let p = busy_program();
-    let r = run(&p, &RunOptions { trace: true, ..Default::default() }).unwrap();
+    let r = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let phases = &r.summary.phases;
     let names: Vec<&str> = phases.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["approach", "press", "hold"], "{:#?}", r.summary);

@@ -154,3 +154,100 @@ pub fn planar_tip(lengths: &[f64], q: &[f64]) -> [f64; 2] {
 pub fn deg(d: f64) -> f64 {
     d.to_radians()
 }
+
+/// The Franka Panda of `examples/robots/panda.urdf`, tip `panda_hand_tcp`.
+pub fn panda_robot() -> RobotSpec {
+    RobotSpec::Urdf {
+        name: "panda".into(),
+        path: concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/panda.urdf").into(),
+        tip: "panda_hand_tcp".into(),
+        base: None,
+        gravity: [0.0, 0.0, -9.81],
+    }
+}
+
+fn bx(e: Expr) -> Box<Expr> {
+    Box::new(e)
+}
+
+/// Ten primitives of every kind for a task in `space` coordinates around `center`:
+/// valley, four hills (sphere, segment, box, half-space), damper, nonlinear damper,
+/// user potential and, for an arm of `n_joints`, posture valley and joint barrier.
+pub fn ten_primitives(center: &[f64], n_joints: usize, q_rest: &[f64]) -> Vec<Primitive> {
+    let space = center.len();
+    let offset = |d: &[f64]| -> Vec<f64> { center.iter().zip(d).map(|(c, d)| c + d).collect() };
+    let vars = [Var::X, Var::Y, Var::Z];
+    let vels = [Var::Vx, Var::Vy, Var::Vz];
+    let target = offset(&[0.05, 0.03, -0.02]);
+    // U = 20 Σ (xᵢ − tᵢ)⁴, F = −80 (xᵢ − tᵢ)³.
+    let d = |i: usize| Expr::Sub(bx(Expr::Var(vars[i])), bx(Expr::Const(target[i])));
+    let mut potential = Expr::Const(0.0);
+    for i in 0..space {
+        potential = Expr::Add(bx(potential), bx(Expr::Mul(bx(Expr::Const(20.0)), bx(Expr::Pow(bx(d(i)), 4.0)))));
+    }
+    let force = (0..space)
+        .map(|i| Expr::Mul(bx(Expr::Const(-80.0)), bx(Expr::Pow(bx(d(i)), 3.0))))
+        .collect();
+    let drag = (0..space)
+        .map(|i| {
+            Expr::Mul(
+                bx(Expr::Const(-2.0)),
+                bx(Expr::Mul(bx(Expr::Var(vels[i])), bx(Expr::Call(Func::Abs, vec![Expr::Var(vels[i])])))),
+            )
+        })
+        .collect();
+    let mut normal = vec![0.0; space];
+    normal[space - 1] = 1.0;
+    vec![
+        valley("goal", &target, 400.0, 2.0 * (400.0f64 * 3.0).sqrt()),
+        sphere_hill("ball", Anchor::Fixed(offset(&[-0.1, 0.1, 0.05])), 0.02, 0.08, 0.5),
+        prim("post", Field::Hill {
+            shape: Shape::Segment { from: offset(&[0.15, -0.1, -0.2]), to: offset(&[0.15, -0.1, 0.2]) },
+            radius: 0.06,
+            height: 0.4,
+        }),
+        prim("crate", Field::Hill {
+            shape: Shape::Box { center: offset(&[-0.2, -0.15, -0.1]), size: vec![0.1; space] },
+            radius: 0.05,
+            height: 0.3,
+        }),
+        prim("floor", Field::Hill {
+            shape: Shape::HalfSpace { normal, through: offset(&[0.0, -0.25, -0.25]) },
+            radius: 0.04,
+            height: 0.5,
+        }),
+        damper("air", space, 10.0),
+        prim("drag", Field::NonlinearDamper { force: drag }),
+        prim("bowl", Field::Potential { potential, force }),
+        prim("rest", Field::Posture { q: q_rest.to_vec(), stiffness: vec![2.0; n_joints], damping: vec![0.5; n_joints] }),
+        prim("limits", Field::Barrier { joints: (0..n_joints).collect(), range: None, margin: 0.1, height: 0.2 }),
+    ]
+}
+
+/// The Panda holding a point over its base with the ten primitives, force sensing on.
+pub fn panda_program() -> Program {
+    let q0 = [0.0, -0.5, 0.0, -2.1, 0.0, 1.7, 0.785];
+    let p = program(
+        panda_robot(),
+        3,
+        3.0,
+        vec![phase("reach", ten_primitives(&[0.45, 0.1, 0.4], 7, &q0))],
+        world(&q0, 2.0),
+    );
+    Program {
+        world: World { force_sensing: true, ..p.world.clone() },
+        ..p
+    }
+}
+
+/// The 2-link arm with the ten primitives.
+pub fn planar_ten_program() -> Program {
+    let q0 = [deg(40.0), deg(60.0)];
+    let x0 = planar_tip(&[0.5, 0.4], &q0);
+    let mut primitives = ten_primitives(&x0, 2, &q0);
+    // A planar arm has no joint limits: give the barrier its own range.
+    if let Field::Barrier { range, .. } = &mut primitives[9].field {
+        *range = Some((-3.0, 3.0));
+    }
+    program(two_link([0.0, -9.81, 0.0]), 2, 2.0, vec![phase("hold", primitives)], world(&q0, 10.0))
+}

@@ -41,15 +41,29 @@ fn an_invader_crossing_the_target_is_avoided_and_the_end_point_returns() {
         )],
         w,
     );
-    let r = run(&p, &RunOptions { trace: true, ..Default::default() }).unwrap();
+    let r = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let phase = &r.summary.phases[0];
     let hill = &phase.hills[0];
     let valley = &phase.valleys[0];
     // The clearance (distance from the core's surface) never reached zero.
-    assert!(hill.min_clearance > 0.0, "clearance {} m", hill.min_clearance);
+    assert!(
+        hill.min_clearance > 0.0,
+        "clearance {} m",
+        hill.min_clearance
+    );
     // The end-point really was pushed away (the hill acted) …
     let trace = r.trace.unwrap();
-    let (ix, iy) = (trace.column_index("x").unwrap(), trace.column_index("y").unwrap());
+    let (ix, iy) = (
+        trace.column_index("x").unwrap(),
+        trace.column_index("y").unwrap(),
+    );
     let farthest = (0..trace.len())
         .map(|i| {
             let row = trace.row(i);
@@ -59,7 +73,11 @@ fn an_invader_crossing_the_target_is_avoided_and_the_end_point_returns() {
     assert!(farthest > 0.03, "the end-point moved only {farthest} m");
     // … and is back on its target after the ball left (it rests at the path's end,
     // 0.3 m away, beyond the hill's reach).
-    assert!(valley.final_error < 1e-3, "final error {} m", valley.final_error);
+    assert!(
+        valley.final_error < 1e-3,
+        "final error {} m",
+        valley.final_error
+    );
     eprintln!(
         "min clearance {:.4} m, farthest excursion {:.4} m, final error {:.2e} m",
         hill.min_clearance, farthest, valley.final_error

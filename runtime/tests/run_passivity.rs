@@ -24,9 +24,7 @@ fn quartic(a: f64, c: [f64; 2]) -> Field {
             b(Expr::Pow(b(d(Var::Y, c[1])), 4.0)),
         )),
     );
-    let force = |v: Var, c: f64| {
-        Expr::Mul(b(Expr::Const(-4.0 * a)), b(Expr::Pow(b(d(v, c)), 3.0)))
-    };
+    let force = |v: Var, c: f64| Expr::Mul(b(Expr::Const(-4.0 * a)), b(Expr::Pow(b(d(v, c)), 3.0)));
     Field::Potential {
         potential,
         force: vec![force(Var::X, c[0]), force(Var::Y, c[1])],

@@ -35,16 +35,36 @@ fn the_redundant_arm_converges_with_bounded_joints() {
         3.0,
         vec![phase(
             "reach",
-            vec![valley("target", &target, 300.0, 0.0), damper("air", 2, 60.0), posture, barrier],
+            vec![
+                valley("target", &target, 300.0, 0.0),
+                damper("air", 2, 60.0),
+                posture,
+                barrier,
+            ],
         )],
         world(&q0, 6.0),
     );
-    let r = run(&p, &RunOptions { trace: true, ..Default::default() }).unwrap();
+    let r = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let phase = &r.summary.phases[0];
-    assert!(phase.valleys[0].final_error < 1e-4, "final error {}", phase.valleys[0].final_error);
+    assert!(
+        phase.valleys[0].final_error < 1e-4,
+        "final error {}",
+        phase.valleys[0].final_error
+    );
     let trace = r.trace.unwrap();
-    let qd_columns: Vec<usize> = (1..=3).map(|i| trace.column_index(&format!("qd{i}")).unwrap()).collect();
-    let q_columns: Vec<usize> = (1..=3).map(|i| trace.column_index(&format!("q{i}")).unwrap()).collect();
+    let qd_columns: Vec<usize> = (1..=3)
+        .map(|i| trace.column_index(&format!("qd{i}")).unwrap())
+        .collect();
+    let q_columns: Vec<usize> = (1..=3)
+        .map(|i| trace.column_index(&format!("q{i}")).unwrap())
+        .collect();
     let mut fastest: f64 = 0.0;
     for i in 0..trace.len() {
         let row = trace.row(i);
@@ -57,7 +77,11 @@ fn the_redundant_arm_converges_with_bounded_joints() {
     // At the end the null-space motion has stopped too.
     let last = trace.row(trace.len() - 1);
     for &c in &qd_columns {
-        assert!(last[c].abs() < 1e-3, "joint still moving at {} rad/s", last[c]);
+        assert!(
+            last[c].abs() < 1e-3,
+            "joint still moving at {} rad/s",
+            last[c]
+        );
     }
 }
 
@@ -77,27 +101,41 @@ fn the_two_link_arm_through_its_singularity_produces_no_nan() {
         2.0,
         vec![phase(
             "stretch",
-            vec![
-                prim(
-                    "follow",
-                    Field::Valley {
-                        target: Target::Moving(motion),
-                        stiffness: diag(&[400.0, 400.0]),
-                        damping: Some(diag(&[40.0, 40.0])),
-                        bound: None,
-                    },
-                ),
-            ],
+            vec![prim(
+                "follow",
+                Field::Valley {
+                    target: Target::Moving(motion),
+                    stiffness: diag(&[400.0, 400.0]),
+                    damping: Some(diag(&[40.0, 40.0])),
+                    bound: None,
+                },
+            )],
         )],
         world(&q0, 5.0),
     );
-    let r = run(&p, &RunOptions { trace: true, ..Default::default() }).unwrap();
+    let r = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let trace = r.trace.unwrap();
-    assert!(trace.data().iter().all(|v| v.is_finite()), "a NaN or infinity in the trace");
+    assert!(
+        trace.data().iter().all(|v| v.is_finite()),
+        "a NaN or infinity in the trace"
+    );
     // The arm did reach (nearly) straight: |q2| small at some point.
     let iq2 = trace.column_index("q2").unwrap();
-    let straightest = (0..trace.len()).map(|i| trace.row(i)[iq2].abs()).fold(f64::INFINITY, f64::min);
-    assert!(straightest < deg(5.0), "closest to straight: {} deg", straightest.to_degrees());
+    let straightest = (0..trace.len())
+        .map(|i| trace.row(i)[iq2].abs())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        straightest < deg(5.0),
+        "closest to straight: {} deg",
+        straightest.to_degrees()
+    );
     // And it came back to the final target.
     assert!(r.summary.phases[0].valleys[0].final_error < 1e-3);
 }

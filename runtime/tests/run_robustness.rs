@@ -37,7 +37,9 @@ fn mass_errors_of_twenty_percent_still_converge() {
     assert!(exact < 1e-6);
     for error in [-0.2, 0.2] {
         let (final_error, peak_speed, initial) = reach(error, [0.0; 3]);
-        eprintln!("horizontal, mass error {error:+}: final error {final_error:.2e} m, peak speed {peak_speed:.3} m/s");
+        eprintln!(
+            "horizontal, mass error {error:+}: final error {final_error:.2e} m, peak speed {peak_speed:.3} m/s"
+        );
         assert!(final_error < 1e-4 * initial, "final error {final_error} m");
     }
     // In a vertical plane the gravity model is off by 20 % too: the end-point settles
@@ -48,7 +50,9 @@ fn mass_errors_of_twenty_percent_still_converge() {
         let (final_error, _, _) = reach(error, [0.0, -9.81, 0.0]);
         // The weight of the arm is 3.5 kg · 9.81 m/s²; 20 % of it over k = 2000 N/m.
         let bound = 0.2 * 3.5 * 9.81 / 2000.0;
-        eprintln!("vertical, mass error {error:+}: final error {final_error:.2e} m (bound {bound:.2e} m)");
+        eprintln!(
+            "vertical, mass error {error:+}: final error {final_error:.2e} m (bound {bound:.2e} m)"
+        );
         assert!(final_error < bound, "final error {final_error} m");
     }
 }

@@ -129,8 +129,8 @@ pub struct Simulation {
     env: Environment,
     endpoint_mass: Vector3<f64>,
     phases: Vec<CompiledPhase>,
+    /// One per phase; phases `0..=phase` have been entered.
     accumulators: Vec<PhaseAccumulator>,
-    finished: Vec<PhaseSummary>,
     phase: usize,
     phase_start: f64,
     invaders: Vec<Vector3<f64>>,
@@ -354,7 +354,6 @@ impl Simulation {
             }),
             phases,
             accumulators,
-            finished: Vec::with_capacity(program.phases.len()),
             phase: 0,
             phase_start: 0.0,
             invaders,
@@ -405,8 +404,7 @@ impl Simulation {
 
     fn closing_summary(&mut self, ended_by: PhaseEnd) {
         let t = self.time();
-        let summary = self.accumulators[self.phase].finish(t, ended_by, self.dt);
-        self.finished.push(summary);
+        self.accumulators[self.phase].close(t, ended_by, self.dt);
     }
 
     /// Advances the run by one control step. Returns `false` once the run is over
@@ -590,7 +588,12 @@ impl Simulation {
                 substeps: self.plant.substeps(),
                 steps: self.step_index,
                 saturated_ticks: self.controller.saturation_count().to_vec(),
-                phases: self.finished,
+                phases: self
+                    .accumulators
+                    .into_iter()
+                    .take(self.phase + 1)
+                    .map(|a| a.summary)
+                    .collect(),
             },
             trace: self.trace,
         }

@@ -161,8 +161,8 @@ impl PhaseAccumulator {
         self.entered = true;
     }
 
-    /// Closes the phase at run time `end`.
-    pub fn finish(&mut self, end: f64, ended_by: PhaseEnd, dt: f64) -> PhaseSummary {
+    /// Closes the phase at run time `end` (in place: no allocation).
+    pub fn close(&mut self, end: f64, ended_by: PhaseEnd, dt: f64) {
         let s = &mut self.summary;
         s.end = end;
         s.ended_by = ended_by;
@@ -181,6 +181,5 @@ impl PhaseAccumulator {
             .active_sources
             .is_empty()
             .then(|| s.energy_rise <= ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR);
-        s.clone()
     }
 }
