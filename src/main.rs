@@ -5,6 +5,7 @@
 
 mod inspect;
 mod report;
+mod run;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -70,6 +71,8 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Simulate a task on imp's own arm and print what happened in each phase.
+    Run(run::RunArgs),
     /// Print kinematics and dynamics of a robot at a joint state.
     Inspect(inspect::InspectArgs),
     /// Print a shell completion script, e.g. `imp completions bash > imp.bash`.
@@ -101,6 +104,7 @@ fn main() -> ExitCode {
         ),
         Command::Explain { code } => explain(code.as_deref()),
         Command::Fmt { files, check } => fmt(&files, check),
+        Command::Run(args) => run::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), "imp", &mut std::io::stdout());
@@ -206,29 +210,9 @@ fn compile(
         }
         return ExitCode::from(1);
     }
-    let program = match (task, compiled.programs.as_slice()) {
-        (None, [one]) => one,
-        (None, []) => {
-            eprintln!("error: `{name}` has no task to compile");
-            return ExitCode::from(1);
-        }
-        (None, several) => {
-            let names: Vec<&str> = several.iter().map(|p| p.task.as_str()).collect();
-            eprintln!("error: `{name}` has several tasks: {}", names.join(", "));
-            eprintln!("help: choose one with `--task NAME`");
-            return ExitCode::from(2);
-        }
-        (Some(t), all) => match all.iter().find(|p| p.task == t) {
-            Some(p) => p,
-            None => {
-                let names: Vec<&str> = all.iter().map(|p| p.task.as_str()).collect();
-                eprintln!(
-                    "error: `{name}` has no task `{t}`; its tasks are: {}",
-                    names.join(", ")
-                );
-                return ExitCode::from(2);
-            }
-        },
+    let program = match choose_task(&name, compiled.programs, task) {
+        Ok(p) => p,
+        Err(code) => return code,
     };
     let out = output.map_or_else(|| path.with_extension("ron"), Path::to_path_buf);
     if let Err(e) = std::fs::write(&out, program.to_ron()) {
@@ -236,10 +220,38 @@ fn compile(
         return ExitCode::from(2);
     }
     if explain {
-        print!("{}", imp_compiler::explain::explain(program));
+        print!("{}", imp_compiler::explain::explain(&program));
     }
     eprintln!("{name}: wrote {}", out.display());
     ExitCode::SUCCESS
+}
+
+/// The program of the task asked for, or of the only task.
+fn choose_task(
+    name: &str,
+    programs: Vec<imp_runtime::program::Program>,
+    task: Option<&str>,
+) -> Result<imp_runtime::program::Program, ExitCode> {
+    let names: Vec<String> = programs.iter().map(|p| p.task.clone()).collect();
+    match task {
+        Some(t) => programs.into_iter().find(|p| p.task == t).ok_or_else(|| {
+            eprintln!(
+                "error: `{name}` has no task `{t}`; its tasks are: {}",
+                names.join(", ")
+            );
+            ExitCode::from(2)
+        }),
+        None if programs.len() == 1 => Ok(programs.into_iter().next().expect("one program")),
+        None if programs.is_empty() => {
+            eprintln!("error: `{name}` has no task");
+            Err(ExitCode::from(1))
+        }
+        None => {
+            eprintln!("error: `{name}` has several tasks: {}", names.join(", "));
+            eprintln!("help: choose one with `--task NAME`");
+            Err(ExitCode::from(2))
+        }
+    }
 }
 
 fn summary(name: &str, errors: usize, warnings: usize) -> String {
