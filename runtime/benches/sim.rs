@@ -6,7 +6,6 @@
 //! so that no robot-model cache can be reused between iterations.
 
 #[path = "../tests/run_helpers.rs"]
-#[allow(dead_code)]
 mod helpers;
 
 use divan::{Bencher, black_box};

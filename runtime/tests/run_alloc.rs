@@ -47,10 +47,20 @@ fn busy_planar() -> Program {
     let q0 = [deg(30.0), deg(80.0)];
     let x0 = planar_tip(&[0.5, 0.4], &q0);
     let mut w = world(&q0, 3.0);
-    w.noise = Some(Noise { strength: 1e-3, seed: 3 });
+    w.noise = Some(Noise {
+        strength: 1e-3,
+        seed: 3,
+    });
     w.force_sensing = true;
-    w.workpiece = Some(Workpiece { name: "part".into(), mass: 0.3 });
-    w.model_error = ModelError { mass: 0.1, length: 0.02, friction: 0.1 };
+    w.workpiece = Some(Workpiece {
+        name: "part".into(),
+        mass: 0.3,
+    });
+    w.model_error = ModelError {
+        mass: 0.1,
+        length: 0.02,
+        friction: 0.1,
+    };
     w.walls.push(Wall {
         name: "floor".into(),
         normal: vec![0.0, 1.0],
@@ -60,40 +70,88 @@ fn busy_planar() -> Program {
     });
     w.invaders.push(Invader {
         name: "ball".into(),
-        motion: Motion { path: Path::Circle { center: vec![x0[0], x0[1]], radius: 0.15 }, time: 2.0 },
+        motion: Motion {
+            path: Path::Circle {
+                center: vec![x0[0], x0[1]],
+                radius: 0.15,
+            },
+            time: 2.0,
+        },
         radius: 0.02,
     });
     let mut first = phase(
         "first",
         vec![
-            prim("moving", Field::Valley {
-                target: Target::Moving(Motion {
-                    path: Path::Polyline { points: vec![x0.to_vec(), vec![x0[0] + 0.05, x0[1]], vec![x0[0] + 0.05, x0[1] - 0.1]] },
-                    time: 0.5,
-                }),
-                stiffness: diag(&[300.0, 300.0]),
-                damping: Some(diag(&[35.0, 35.0])),
-                bound: Some(8.0),
-            }),
+            prim(
+                "moving",
+                Field::Valley {
+                    target: Target::Moving(Motion {
+                        path: Path::Polyline {
+                            points: vec![
+                                x0.to_vec(),
+                                vec![x0[0] + 0.05, x0[1]],
+                                vec![x0[0] + 0.05, x0[1] - 0.1],
+                            ],
+                        },
+                        time: 0.5,
+                    }),
+                    stiffness: diag(&[300.0, 300.0]),
+                    damping: Some(diag(&[35.0, 35.0])),
+                    bound: Some(8.0),
+                },
+            ),
             sphere_hill("keepout", Anchor::Invader("ball".into()), 0.02, 0.06, 0.3),
-            prim("push", Field::Bias { force: vec![0.5, 0.0] }),
-            prim("field", Field::ForceField { force: vec![Expr::Mul(Box::new(Expr::Const(-5.0)), Box::new(Expr::Var(Var::X))), Expr::Const(0.0)] }),
+            prim(
+                "push",
+                Field::Bias {
+                    force: vec![0.5, 0.0],
+                },
+            ),
+            prim(
+                "field",
+                Field::ForceField {
+                    force: vec![
+                        Expr::Mul(Box::new(Expr::Const(-5.0)), Box::new(Expr::Var(Var::X))),
+                        Expr::Const(0.0),
+                    ],
+                },
+            ),
         ],
     );
     first.duration = Some(0.2);
-    let mut second = phase("second", vec![valley("press", &[x0[0], x0[1] - 0.1], 300.0, 35.0)]);
+    let mut second = phase(
+        "second",
+        vec![valley("press", &[x0[0], x0[1] - 0.1], 300.0, 35.0)],
+    );
     second.until = Some(Condition::Or(
-        Box::new(Condition::Compare { metric: Metric::Force, op: Comparison::Gt, value: 5.0 }),
+        Box::new(Condition::Compare {
+            metric: Metric::Force,
+            op: Comparison::Gt,
+            value: 5.0,
+        }),
         Box::new(Condition::And(
-            Box::new(Condition::Reached { valley: None, within: 0.001 }),
-            Box::new(Condition::Compare { metric: Metric::Speed, op: Comparison::Lt, value: 0.01 }),
+            Box::new(Condition::Reached {
+                valley: None,
+                within: 0.001,
+            }),
+            Box::new(Condition::Compare {
+                metric: Metric::Speed,
+                op: Comparison::Lt,
+                value: 0.01,
+            }),
         )),
     ));
     let mut third = phase("third", vec![valley("back", &x0, 300.0, 35.0)]);
     third.duration = Some(0.3);
     let mut fourth = phase("fourth", planar_ten_program().phases[0].primitives.clone());
     fourth.duration = Some(1.0);
-    program(two_link([0.0, -9.81, 0.0]), 2, 2.0, vec![first, second, third, fourth], w)
+    program(
+        two_link([0.0, -9.81, 0.0]),
+        2,
+        2.0,
+        vec![first, second, third, fourth],
+        w,
+    )
 }
 
 fn spherical() -> Program {
@@ -112,7 +170,16 @@ fn spherical() -> Program {
         base: [0.0; 3],
     };
     let q0 = [0.0, deg(20.0), 0.5];
-    program(robot, 3, 4.0, vec![phase("place", vec![valley("drop", &[0.5, 0.3, 0.6], 400.0, 80.0)])], world(&q0, 3.0))
+    program(
+        robot,
+        3,
+        4.0,
+        vec![phase(
+            "place",
+            vec![valley("drop", &[0.5, 0.3, 0.6], 400.0, 80.0)],
+        )],
+        world(&q0, 3.0),
+    )
 }
 
 fn redundant() -> Program {
@@ -121,7 +188,13 @@ fn redundant() -> Program {
     if let Field::Barrier { range, .. } = &mut p[9].field {
         *range = Some((-2.5, 2.5));
     }
-    program(three_link(), 2, 3.0, vec![phase("reach", p)], world(&q0, 3.0))
+    program(
+        three_link(),
+        2,
+        3.0,
+        vec![phase("reach", p)],
+        world(&q0, 3.0),
+    )
 }
 
 #[test]
@@ -139,7 +212,14 @@ fn the_tick_allocates_nothing() {
         ("spherical", spherical()),
         ("panda", panda_program()),
     ] {
-        let mut sim = Simulation::new(&program, &RunOptions { trace: true, ..Default::default() }).unwrap();
+        let mut sim = Simulation::new(
+            &program,
+            &RunOptions {
+                trace: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         ALLOCATIONS.store(0, Ordering::Relaxed);
         ARMED.with(|a| a.set(true));
         let mut steps = 0;

@@ -183,7 +183,13 @@ pub fn ten_primitives(center: &[f64], n_joints: usize, q_rest: &[f64]) -> Vec<Pr
     let d = |i: usize| Expr::Sub(bx(Expr::Var(vars[i])), bx(Expr::Const(target[i])));
     let mut potential = Expr::Const(0.0);
     for i in 0..space {
-        potential = Expr::Add(bx(potential), bx(Expr::Mul(bx(Expr::Const(20.0)), bx(Expr::Pow(bx(d(i)), 4.0)))));
+        potential = Expr::Add(
+            bx(potential),
+            bx(Expr::Mul(
+                bx(Expr::Const(20.0)),
+                bx(Expr::Pow(bx(d(i)), 4.0)),
+            )),
+        );
     }
     let force = (0..space)
         .map(|i| Expr::Mul(bx(Expr::Const(-80.0)), bx(Expr::Pow(bx(d(i)), 3.0))))
@@ -192,7 +198,10 @@ pub fn ten_primitives(center: &[f64], n_joints: usize, q_rest: &[f64]) -> Vec<Pr
         .map(|i| {
             Expr::Mul(
                 bx(Expr::Const(-2.0)),
-                bx(Expr::Mul(bx(Expr::Var(vels[i])), bx(Expr::Call(Func::Abs, vec![Expr::Var(vels[i])])))),
+                bx(Expr::Mul(
+                    bx(Expr::Var(vels[i])),
+                    bx(Expr::Call(Func::Abs, vec![Expr::Var(vels[i])])),
+                )),
             )
         })
         .collect();
@@ -200,27 +209,66 @@ pub fn ten_primitives(center: &[f64], n_joints: usize, q_rest: &[f64]) -> Vec<Pr
     normal[space - 1] = 1.0;
     vec![
         valley("goal", &target, 400.0, 2.0 * (400.0f64 * 3.0).sqrt()),
-        sphere_hill("ball", Anchor::Fixed(offset(&[-0.1, 0.1, 0.05])), 0.02, 0.08, 0.5),
-        prim("post", Field::Hill {
-            shape: Shape::Segment { from: offset(&[0.15, -0.1, -0.2]), to: offset(&[0.15, -0.1, 0.2]) },
-            radius: 0.06,
-            height: 0.4,
-        }),
-        prim("crate", Field::Hill {
-            shape: Shape::Box { center: offset(&[-0.2, -0.15, -0.1]), size: vec![0.1; space] },
-            radius: 0.05,
-            height: 0.3,
-        }),
-        prim("floor", Field::Hill {
-            shape: Shape::HalfSpace { normal, through: offset(&[0.0, -0.25, -0.25]) },
-            radius: 0.04,
-            height: 0.5,
-        }),
+        sphere_hill(
+            "ball",
+            Anchor::Fixed(offset(&[-0.1, 0.1, 0.05])),
+            0.02,
+            0.08,
+            0.5,
+        ),
+        prim(
+            "post",
+            Field::Hill {
+                shape: Shape::Segment {
+                    from: offset(&[0.15, -0.1, -0.2]),
+                    to: offset(&[0.15, -0.1, 0.2]),
+                },
+                radius: 0.06,
+                height: 0.4,
+            },
+        ),
+        prim(
+            "crate",
+            Field::Hill {
+                shape: Shape::Box {
+                    center: offset(&[-0.2, -0.15, -0.1]),
+                    size: vec![0.1; space],
+                },
+                radius: 0.05,
+                height: 0.3,
+            },
+        ),
+        prim(
+            "floor",
+            Field::Hill {
+                shape: Shape::HalfSpace {
+                    normal,
+                    through: offset(&[0.0, -0.25, -0.25]),
+                },
+                radius: 0.04,
+                height: 0.5,
+            },
+        ),
         damper("air", space, 10.0),
         prim("drag", Field::NonlinearDamper { force: drag }),
         prim("bowl", Field::Potential { potential, force }),
-        prim("rest", Field::Posture { q: q_rest.to_vec(), stiffness: vec![2.0; n_joints], damping: vec![0.5; n_joints] }),
-        prim("limits", Field::Barrier { joints: (0..n_joints).collect(), range: None, margin: 0.1, height: 0.2 }),
+        prim(
+            "rest",
+            Field::Posture {
+                q: q_rest.to_vec(),
+                stiffness: vec![2.0; n_joints],
+                damping: vec![0.5; n_joints],
+            },
+        ),
+        prim(
+            "limits",
+            Field::Barrier {
+                joints: (0..n_joints).collect(),
+                range: None,
+                margin: 0.1,
+                height: 0.2,
+            },
+        ),
     ]
 }
 
@@ -235,7 +283,10 @@ pub fn panda_program() -> Program {
         world(&q0, 2.0),
     );
     Program {
-        world: World { force_sensing: true, ..p.world.clone() },
+        world: World {
+            force_sensing: true,
+            ..p.world.clone()
+        },
         ..p
     }
 }
@@ -249,5 +300,11 @@ pub fn planar_ten_program() -> Program {
     if let Field::Barrier { range, .. } = &mut primitives[9].field {
         *range = Some((-3.0, 3.0));
     }
-    program(two_link([0.0, -9.81, 0.0]), 2, 2.0, vec![phase("hold", primitives)], world(&q0, 10.0))
+    program(
+        two_link([0.0, -9.81, 0.0]),
+        2,
+        2.0,
+        vec![phase("hold", primitives)],
+        world(&q0, 10.0),
+    )
 }

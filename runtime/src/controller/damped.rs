@@ -37,7 +37,7 @@ pub fn eigenvalue_range(a: &Matrix3<f64>) -> (f64, f64) {
 /// [`DAMPING_THRESHOLD`]. Zero when `a` is well conditioned.
 pub fn damping_shift(a: &Matrix3<f64>) -> f64 {
     let (smallest, largest) = eigenvalue_range(a);
-    if !(largest > 0.0) || !largest.is_finite() {
+    if largest.is_nan() || largest <= 0.0 || largest.is_infinite() {
         // A zero (or broken) matrix: shift by one so the inverse stays finite.
         return 1.0;
     }

@@ -226,9 +226,9 @@ impl Controller {
             }
         }
         let mut v = Vector3::zeros();
-        for j in 0..n {
+        for (j, rate) in qd.iter().enumerate().take(n) {
             for i in 0..self.space {
-                v[i] += self.jacobian[(i, j)] * qd[j];
+                v[i] += self.jacobian[(i, j)] * rate;
             }
         }
         let mut x = self.ws.tip_position() + self.base;

@@ -172,7 +172,7 @@ impl Hill {
     pub fn force(&self, s: &FieldState) -> Vector3<f64> {
         let (d, gradient) = self.distance(s);
         let sigma = d / self.radius;
-        if !(sigma < 1.0) {
+        if sigma.is_nan() || sigma >= 1.0 {
             return Vector3::zeros();
         }
         gradient * (4.0 * self.height * sigma * (1.0 - sigma * sigma) / self.radius)
@@ -182,7 +182,7 @@ impl Hill {
     pub fn potential(&self, s: &FieldState) -> f64 {
         let (d, _) = self.distance(s);
         let sigma = d / self.radius;
-        if !(sigma < 1.0) {
+        if sigma.is_nan() || sigma >= 1.0 {
             return 0.0;
         }
         let w = 1.0 - sigma * sigma;

@@ -57,7 +57,12 @@ impl MovingPoint {
         match &self.kind {
             Kind::Polyline { points, arc } => {
                 let total = *arc.last().unwrap_or(&0.0);
-                if points.len() < 2 || total <= 0.0 || !(self.time > 0.0) || t >= self.time {
+                if points.len() < 2
+                    || total <= 0.0
+                    || self.time.is_nan()
+                    || self.time <= 0.0
+                    || t >= self.time
+                {
                     let end = points.last().copied().unwrap_or_else(Vector3::zeros);
                     return (end, Vector3::zeros());
                 }
@@ -77,7 +82,7 @@ impl MovingPoint {
                 (points[i] + direction * (s - arc[i]), direction * speed)
             }
             Kind::Circle { center, radius } => {
-                if !(self.time > 0.0) {
+                if self.time.is_nan() || self.time <= 0.0 {
                     return (center + Vector3::new(*radius, 0.0, 0.0), Vector3::zeros());
                 }
                 let omega = std::f64::consts::TAU / self.time;

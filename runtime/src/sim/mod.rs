@@ -528,7 +528,7 @@ impl Simulation {
             accumulator.summary.damped_ticks += 1;
         }
         if let Some(trace) = &mut self.trace
-            && self.step_index % self.trace_every == 0
+            && self.step_index.is_multiple_of(self.trace_every)
         {
             let s = self.space;
             let torque = self.controller.torque();
