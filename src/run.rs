@@ -64,9 +64,33 @@ pub fn load_program(path: &Path, task: Option<&str>) -> Result<Program, ExitCode
     crate::choose_task(&name, compiled.programs, task)
 }
 
+/// The text of a URDF robot's file: at the path the compiler resolved, or,
+/// for a program moved since, beside the program file.
+pub fn urdf_text(program: &Program, program_file: &Path) -> Result<Option<String>, ExitCode> {
+    let imp_runtime::program::RobotSpec::Urdf { path, .. } = &program.robot else {
+        return Ok(None);
+    };
+    let beside = program_file
+        .parent()
+        .map(|d| d.join(Path::new(path).file_name().unwrap_or_default()));
+    match std::fs::read_to_string(path)
+        .or_else(|e| beside.as_ref().map_or(Err(e), std::fs::read_to_string))
+    {
+        Ok(text) => Ok(Some(text)),
+        Err(e) => {
+            eprintln!("error: cannot read the robot file `{path}`: {e}");
+            Err(ExitCode::from(2))
+        }
+    }
+}
+
 pub fn run(args: RunArgs) -> ExitCode {
     let program = match load_program(&args.file, args.task.as_deref()) {
         Ok(p) => p,
+        Err(code) => return code,
+    };
+    let urdf = match urdf_text(&program, &args.file) {
+        Ok(u) => u,
         Err(code) => return code,
     };
     let options = RunOptions {
@@ -75,7 +99,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         seed: args.seed,
         trace: args.trace.is_some(),
         trace_every: 1,
-        urdf: None,
+        urdf,
     };
     if let Some(bad) = [("--duration", args.duration), ("--dt", args.dt)]
         .into_iter()

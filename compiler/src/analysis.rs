@@ -255,20 +255,13 @@ pub(crate) fn analyse(
                             check_symmetric(lw, &name, "damping", "N*s/m", d, span("damping"));
                             check_semidefinite(lw, &name, d, span("damping"));
                         }
-                        let points = target_points(target);
-                        for p in &points {
-                            check_reachable(
-                                lw,
-                                info,
-                                &name,
-                                p,
-                                span(if matches!(target, Target::Fixed(_)) {
-                                    "at"
-                                } else {
-                                    "path"
-                                }),
-                            );
-                        }
+                        let at = span(if matches!(target, Target::Fixed(_)) {
+                            "at"
+                        } else {
+                            "path"
+                        });
+                        check_reachable(lw, info, &name, target, at);
+                        check_in_workspace(lw, &name, target, &limits.workspace, at);
                         if let Target::Moving(motion) = target {
                             let speed = motion_speed(motion);
                             let force = bound.unwrap_or_else(|| {
@@ -414,6 +407,14 @@ pub(crate) fn analyse(
             rest_points(lw, phase, lowered, &world, space, &region);
         }
         let bound = speed_bound(phase, lowered, &region, info, &endpoint);
+        if let (Some(limit), None) = (limits.speed, bound.speed) {
+            lw.diags.push(Diag::SpeedUnprovable {
+                phase: phase.name.clone(),
+                limit: round(limit),
+                active: bound.dominant.clone().unwrap_or_default(),
+                span: speed_span.unwrap_or(body.span),
+            });
+        }
         if let (Some(limit), Some(v)) = (limits.speed, bound.speed)
             && v > limit * (1.0 + 1e-9)
         {
@@ -883,23 +884,123 @@ fn motion_speed(m: &Motion) -> f64 {
     }
 }
 
-fn check_reachable(lw: &mut Lowerer<'_>, info: &RobotInfo, name: &str, p: &[f64], span: Span) {
-    let r = distance(p, &info.center);
+/// The nearest and farthest points of a target's set (a point, or every point
+/// along its path) from `c`: (distance, point) each.
+fn distance_range(t: &Target, c: &[f64]) -> ((f64, Vec<f64>), (f64, Vec<f64>)) {
+    let segment_nearest = |a: &[f64], b: &[f64]| -> Vec<f64> {
+        let ab: Vec<f64> = b.iter().zip(a).map(|(x, y)| x - y).collect();
+        let len2: f64 = ab.iter().map(|x| x * x).sum();
+        let t = if len2 > 0.0 {
+            (c.iter()
+                .zip(a)
+                .zip(&ab)
+                .map(|((ci, ai), d)| (ci - ai) * d)
+                .sum::<f64>()
+                / len2)
+                .clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        a.iter().zip(&ab).map(|(ai, d)| ai + t * d).collect()
+    };
+    let mut near = (f64::INFINITY, Vec::new());
+    let mut far = (f64::NEG_INFINITY, Vec::new());
+    let mut consider = |p: Vec<f64>| {
+        let d = distance(&p, c);
+        if d < near.0 {
+            near = (d, p.clone());
+        }
+        if d > far.0 {
+            far = (d, p);
+        }
+    };
+    match t {
+        Target::Fixed(x) => consider(x.clone()),
+        Target::Moving(m) => match &m.path {
+            Path::Line { from, to } => {
+                consider(from.clone());
+                consider(to.clone());
+                consider(segment_nearest(from, to));
+            }
+            Path::Polyline { points } => {
+                for w in points.windows(2) {
+                    consider(w[0].clone());
+                    consider(w[1].clone());
+                    consider(segment_nearest(&w[0], &w[1]));
+                }
+            }
+            Path::Circle { center, radius } => {
+                // The circle lies in the horizontal plane through its centre:
+                // its nearest and farthest points lie along the horizontal
+                // direction from `c` to the centre.
+                let (dx, dy) = (
+                    center[0] - c[0],
+                    center.get(1).copied().unwrap_or(0.0) - c.get(1).copied().unwrap_or(0.0),
+                );
+                let h = (dx * dx + dy * dy).sqrt();
+                let (ux, uy) = if h > 0.0 {
+                    (dx / h, dy / h)
+                } else {
+                    (1.0, 0.0)
+                };
+                for sign in [-1.0, 1.0] {
+                    let mut p = center.clone();
+                    p[0] += sign * radius * ux;
+                    if p.len() > 1 {
+                        p[1] += sign * radius * uy;
+                    }
+                    consider(p);
+                }
+            }
+        },
+    }
+    (near, far)
+}
+
+fn check_reachable(lw: &mut Lowerer<'_>, info: &RobotInfo, name: &str, t: &Target, span: Span) {
+    let ((near, near_point), (far, far_point)) = distance_range(t, &info.center);
     let (inner, outer) = info.reach;
     let tol = 1e-9 * outer.max(1.0);
-    if r > outer + tol || r < inner - tol {
-        let (what, limit) = if r > outer + tol {
-            ("beyond the arm's reach", outer)
-        } else {
-            ("inside the arm's inner limit", inner)
-        };
-        lw.diags.push(Diag::Unreachable {
+    let (what, limit, r, p) = if far > outer + tol {
+        ("beyond the arm's reach", outer, far, far_point)
+    } else if near < inner - tol {
+        ("inside the arm's inner limit", inner, near, near_point)
+    } else {
+        return;
+    };
+    lw.diags.push(Diag::Unreachable {
+        name: name.to_string(),
+        point: show(&p, "m"),
+        distance: round(r),
+        what,
+        limit: round(limit),
+        center: show(&info.center, "m"),
+        span,
+    });
+}
+
+/// A target outside the declared workspace: the speed bound, the traps and
+/// the curl checks all assume the task stays in it.
+fn check_in_workspace(
+    lw: &mut Lowerer<'_>,
+    name: &str,
+    t: &Target,
+    workspace: &Option<(Vec<f64>, Vec<f64>)>,
+    span: Span,
+) {
+    let Some((a, b)) = workspace else { return };
+    let points = target_points(t);
+    let outside = points.iter().find(|p| {
+        p.iter()
+            .zip(a.iter().zip(b))
+            .any(|(x, (lo, hi))| *x < lo.min(*hi) - 1e-12 || *x > lo.max(*hi) + 1e-12)
+    });
+    if let Some(p) = outside {
+        lw.diags.push(Diag::OutsideWorkspace {
             name: name.to_string(),
             point: show(p, "m"),
-            distance: round(r),
-            what,
-            limit: round(limit),
-            center: show(&info.center, "m"),
+            from: show(a, "m"),
+            to: show(b, "m"),
             span,
         });
     }
@@ -1048,6 +1149,31 @@ fn speed_bound(
         if energy > 0.0 {
             parts.push((name, energy));
         }
+    }
+    // A moving target, a hill carried by an invader and a damper with a
+    // moving reference keep injecting energy: from rest, nothing bounds the
+    // speed they can build up.
+    let unbounded = lowered.iter().find(|l| match &l.primitive.field {
+        Field::Valley { target, .. } => matches!(target, Target::Moving(_)),
+        Field::Hill { shape, .. } => matches!(
+            shape,
+            Shape::Point {
+                center: Anchor::Invader(_)
+            } | Shape::Sphere {
+                center: Anchor::Invader(_),
+                ..
+            }
+        ),
+        Field::Damper { reference, .. } => norm(reference) > 0.0,
+        _ => false,
+    });
+    if let Some(source) = unbounded {
+        return SpeedBound {
+            phase: phase.name.clone(),
+            speed: None,
+            energy: None,
+            dominant: Some(source.primitive.name.clone()),
+        };
     }
     let total: f64 = parts.iter().map(|p| p.1).sum();
     let mass = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);

@@ -416,11 +416,27 @@ pub enum Diag {
         span: Span,
     },
     #[error(
+        "in phase `{phase}` the speed limit of {limit} m/s cannot be proved: `{active}` keeps injecting energy"
+    )]
+    #[diagnostic(
+        code(E0506),
+        help(
+            "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: from rest the energy they inject has no bound, so no speed can be promised; remove the limit, or drive the motion from a phase with fixed targets"
+        )
+    )]
+    SpeedUnprovable {
+        phase: String,
+        limit: f64,
+        active: String,
+        #[label("not provable in phase `{phase}`")]
+        span: Span,
+    },
+    #[error(
         "the target of `{name}` at {point} is {what}: {distance} m from {center}, the limit is {limit} m"
     )]
     #[diagnostic(
         code(E0507),
-        help("move the target into the workspace, or move the robot's base")
+        help("move the target within the arm's reach, or move the robot's base")
     )]
     Unreachable {
         name: String,
@@ -430,6 +446,21 @@ pub enum Diag {
         limit: f64,
         center: String,
         #[label("unreachable")]
+        span: Span,
+    },
+    #[error("the target of `{name}` at {point} is outside the declared workspace {from} – {to}")]
+    #[diagnostic(
+        code(E0511),
+        help(
+            "the speed bound, the trap search and the curl checks cover the declared `workspace`; move the target into it, or widen the workspace"
+        )
+    )]
+    OutsideWorkspace {
+        name: String,
+        point: String,
+        from: String,
+        to: String,
+        #[label("outside the workspace")]
         span: Span,
     },
     #[error("cannot read the robot file `{path}`: {reason}")]
@@ -580,8 +611,10 @@ impl Diag {
             | ActiveDamper { span, .. }
             | NotPositiveDefinite { span, .. }
             | SpeedLimit { span, .. }
+            | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
             | RobotFile { span, .. }
+            | OutsideWorkspace { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }
             | Undamped { span, .. }

@@ -124,7 +124,10 @@ pub fn explain(p: &Program) -> String {
                 );
             }
             _ => {
-                let _ = writeln!(out, "  speed bound in phase `{}`: none", b.phase);
+                let why = b.dominant.as_ref().map_or_else(String::new, |d| {
+                    format!(" (`{d}` is an active source that keeps injecting energy)")
+                });
+                let _ = writeln!(out, "  speed bound in phase `{}`: none{why}", b.phase);
             }
         }
     }
