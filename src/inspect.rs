@@ -103,35 +103,9 @@ struct GyrationReport {
 
 /// Runs `imp inspect`.
 pub fn run(args: InspectArgs) -> ExitCode {
-    if let Some(file) = &args.file {
-        let report = miette::miette!(
-            help = "use `imp inspect --urdf FILE --tip LINK --q …` meanwhile",
-            "inspecting a .imp file needs the compiler (not yet available): `{}`",
-            file.display()
-        );
-        eprintln!("{report:?}");
-        return ExitCode::from(2);
-    }
-    // The argument group guarantees --urdf (and with it --tip) when there is no FILE.
-    let (Some(urdf), Some(tip)) = (&args.urdf, &args.tip) else {
-        eprintln!("error: `imp inspect` needs FILE.imp or --urdf FILE --tip LINK");
-        return ExitCode::from(2);
-    };
-    let text = match std::fs::read_to_string(urdf) {
-        Ok(text) => text,
-        Err(error) => {
-            let report = miette::miette!(
-                help = "check the path given to --urdf",
-                "cannot read `{}`: {error}",
-                urdf.display()
-            );
-            eprintln!("{report:?}");
-            return ExitCode::from(2);
-        }
-    };
-    let gravity = match args.gravity.as_deref() {
-        None => Vector3::new(0.0, 0.0, -9.81),
-        Some(&[x, y, z]) => Vector3::new(x, y, z),
+    let gravity_override = match args.gravity.as_deref() {
+        None => None,
+        Some(&[x, y, z]) => Some(Vector3::new(x, y, z)),
         Some(values) => {
             let report = miette::miette!(
                 help = "give three components in m/s², for example `--gravity 0,-9.81,0`",
@@ -142,9 +116,59 @@ pub fn run(args: InspectArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let chain = match Chain::from_urdf_str(&text, tip, args.base.as_deref())
-        .and_then(|chain| chain.with_gravity(gravity))
-    {
+    // The robot: the one a task file declares, or a URDF named on the command line.
+    let (chain, base, label, tip) = if let Some(file) = &args.file {
+        let program = match crate::run::load_program(file, None)
+            .or_else(|_| crate::run::load_program_any_task(file))
+        {
+            Ok(p) => p,
+            Err(code) => return code,
+        };
+        let urdf = match crate::run::urdf_text(&program, file) {
+            Ok(u) => u,
+            Err(code) => return code,
+        };
+        let arm = match imp_runtime::world::build_arm(
+            &program.robot,
+            imp_runtime::world::Scaling::default(),
+            0.0,
+            urdf.as_deref(),
+        ) {
+            Ok(arm) => arm,
+            Err(error) => return robot_error(error),
+        };
+        let tip = arm.chain.tip_name().to_string();
+        (arm.chain, arm.base, file.display().to_string(), tip)
+    } else {
+        // The argument group guarantees --urdf (and with it --tip) when there is no FILE.
+        let (Some(urdf), Some(tip)) = (&args.urdf, &args.tip) else {
+            eprintln!("error: `imp inspect` needs FILE.imp or --urdf FILE --tip LINK");
+            return ExitCode::from(2);
+        };
+        let text = match std::fs::read_to_string(urdf) {
+            Ok(text) => text,
+            Err(error) => {
+                let report = miette::miette!(
+                    help = "check the path given to --urdf",
+                    "cannot read `{}`: {error}",
+                    urdf.display()
+                );
+                eprintln!("{report:?}");
+                return ExitCode::from(2);
+            }
+        };
+        match Chain::from_urdf_str(&text, tip, args.base.as_deref()) {
+            Ok(chain) => (
+                chain,
+                Vector3::zeros(),
+                urdf.display().to_string(),
+                tip.clone(),
+            ),
+            Err(error) => return robot_error(error),
+        }
+    };
+    let gravity = gravity_override.unwrap_or(*chain.gravity());
+    let chain = match chain.with_gravity(gravity) {
         Ok(chain) => chain,
         Err(error) => return robot_error(error),
     };
@@ -152,10 +176,14 @@ pub fn run(args: InspectArgs) -> ExitCode {
         .qd
         .clone()
         .unwrap_or_else(|| vec![0.0; chain.n_joints()]);
-    let inspection = match inspect(&chain, &args.q, &qd) {
+    let mut inspection = match inspect(&chain, &args.q, &qd) {
         Ok(inspection) => inspection,
         Err(error) => return robot_error(error),
     };
+    // A task's arm may stand on a base away from the world origin.
+    for (p, b) in inspection.position.iter_mut().zip(base.iter()) {
+        *p += b;
+    }
     if args.json {
         match serde_json::to_string(&inspection) {
             Ok(json) => println!("{json}"),
@@ -167,14 +195,7 @@ pub fn run(args: InspectArgs) -> ExitCode {
     } else {
         print!(
             "{}",
-            render(
-                &inspection,
-                &urdf.display().to_string(),
-                tip,
-                &gravity,
-                &args.q,
-                &qd
-            )
+            render(&inspection, &label, &tip, &gravity, &args.q, &qd)
         );
     }
     ExitCode::SUCCESS

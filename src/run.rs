@@ -84,6 +84,20 @@ pub fn urdf_text(program: &Program, program_file: &Path) -> Result<Option<String
     }
 }
 
+/// The first task's program, for commands that only need the robot.
+pub fn load_program_any_task(path: &Path) -> Result<Program, ExitCode> {
+    let Some(source) = crate::read_source(path) else {
+        return Err(ExitCode::from(2));
+    };
+    let name = path.display().to_string();
+    let compiled = imp_compiler::compile(&source, &name, &crate::FsFiles);
+    compiled
+        .programs
+        .into_iter()
+        .next()
+        .ok_or(ExitCode::from(1))
+}
+
 pub fn run(args: RunArgs) -> ExitCode {
     let program = match load_program(&args.file, args.task.as_deref()) {
         Ok(p) => p,

@@ -293,7 +293,7 @@ fn errors_are_coded_with_the_right_exit_status() {
             2,
             "invalid value",
         ),
-        (&["task.imp", "--q", "0.3,0.1"], 2, "needs the compiler"),
+        (&["no/such/task.imp", "--q", "0.3,0.1"], 2, "cannot read"),
     ];
     for (args, status, needle) in cases {
         let mut full = vec!["inspect"];
@@ -312,5 +312,44 @@ fn errors_are_coded_with_the_right_exit_status() {
             stderr_of(&output)
         );
         assert!(!stderr_of(&output).contains("panicked"), "{args:?}");
+    }
+}
+
+#[test]
+fn a_task_file_inspects_the_robot_it_declares() {
+    // examples/target_acquisition.imp declares the same two rods as
+    // examples/robots/planar2.urdf: both routes must give the same numbers.
+    let args = [
+        "--q",
+        "0.3,-0.7",
+        "--qd",
+        "0.5,1.1",
+        "--gravity",
+        "0,-9.81,0",
+        "--json",
+    ];
+    let mut from_task = vec!["inspect", "examples/target_acquisition.imp"];
+    from_task.extend_from_slice(&args);
+    let mut from_urdf = vec![
+        "inspect",
+        "--urdf",
+        "examples/robots/planar2.urdf",
+        "--tip",
+        "tip",
+    ];
+    from_urdf.extend_from_slice(&args);
+    let a: Value = serde_json::from_slice(&imp(&from_task).stdout).expect("JSON from the task");
+    let b: Value = serde_json::from_slice(&imp(&from_urdf).stdout).expect("JSON from the URDF");
+    for key in ["position", "jdot_qd", "coriolis", "gravity"] {
+        for (x, y) in numbers(&a[key]).iter().zip(numbers(&b[key])) {
+            assert_close(key, *x, y);
+        }
+    }
+    for key in ["jacobian", "mass_matrix", "mobility"] {
+        for (r, s) in matrix(&a[key]).iter().zip(matrix(&b[key])) {
+            for (x, y) in r.iter().zip(s) {
+                assert_close(key, *x, y);
+            }
+        }
     }
 }
