@@ -4,8 +4,10 @@
 //! prints. Exit codes: 0 success, 1 the input has errors, 2 usage or IO error.
 
 mod inspect;
+mod plot;
 mod report;
 mod run;
+mod serve;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -73,6 +75,10 @@ enum Command {
     },
     /// Simulate a task on imp's own arm and print what happened in each phase.
     Run(run::RunArgs),
+    /// Draw the paper's figures for a task: potential, trajectory, gyration, time series.
+    Plot(plot::PlotArgs),
+    /// Run a task's controller as a process driving an external plant (JSON lines on stdin/stdout).
+    Serve(serve::ServeArgs),
     /// Print kinematics and dynamics of a robot at a joint state.
     Inspect(inspect::InspectArgs),
     /// Print a shell completion script, e.g. `imp completions bash > imp.bash`.
@@ -105,6 +111,8 @@ fn main() -> ExitCode {
         Command::Explain { code } => explain(code.as_deref()),
         Command::Fmt { files, check } => fmt(&files, check),
         Command::Run(args) => run::run(args),
+        Command::Plot(args) => plot::run(args),
+        Command::Serve(args) => serve::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), "imp", &mut std::io::stdout());
