@@ -9,6 +9,9 @@
 //! - `tests/fmt/*.imp`: `imp fmt` output equals `NAME.fmt`, and is idempotent.
 //! - `tests/compile/*.imp`: `imp compile --explain` writes `NAME.ron` (the
 //!   program) and prints `NAME.explain` (derived values and certificates).
+//! - every `.imp` under `examples/` and `tests/run/`: `imp run --json` gives the
+//!   summary in `tests/run/NAME.json`, every number rounded to 4 significant
+//!   digits (so the goldens pin behaviour, not the last bits of libm).
 //! - every `.imp` under `examples/` and `tests/ui/`: formatting is idempotent
 //!   and the formatted file parses to the same AST.
 //!
@@ -181,6 +184,61 @@ fn compile_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
     }
 }
 
+/// Rounds every number in a JSON value to 4 significant digits.
+fn round_json(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Number(n) => {
+            if let Some(x) = n.as_f64()
+                && !n.is_i64()
+                && !n.is_u64()
+            {
+                let r = if x == 0.0 || !x.is_finite() {
+                    x
+                } else {
+                    let digits = 3 - x.abs().log10().floor() as i32;
+                    let scale = 10f64.powi(digits);
+                    (x * scale).round() / scale
+                };
+                // -0 and 0 print alike.
+                let r = if r == 0.0 { 0.0 } else { r };
+                if let Some(m) = serde_json::Number::from_f64(r) {
+                    *n = m;
+                }
+            }
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(round_json),
+        serde_json::Value::Object(map) => map.values_mut().for_each(round_json),
+        _ => {}
+    }
+}
+
+fn run_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
+    let file = path.to_str().expect("UTF-8 path");
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
+    let out = imp(&["run", file, "--json"]);
+    let mut problems = Vec::new();
+    if !out.status.success() {
+        problems.push(format!(
+            "imp run failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    } else {
+        let mut summary: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+        round_json(&mut summary);
+        let text = serde_json::to_string_pretty(&summary)? + "\n";
+        golden(
+            &Path::new("tests/run").join(format!("{stem}.json")),
+            &text,
+            &mut problems,
+        );
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{file}:\n  {}", problems.join("\n  ")).into())
+    }
+}
+
 /// The AST with every span removed, for comparing trees parsed from different text.
 fn shape(file: &imp_grammar::ast::File) -> String {
     let debug = format!("{file:?}");
@@ -236,6 +294,8 @@ datatest_stable::harness! {
     { test = ui, root = "tests/ui", pattern = r"\.imp$" },
     { test = fmt_case, root = "tests/fmt", pattern = r"\.imp$" },
     { test = compile_case, root = "tests/compile", pattern = r"\.imp$" },
+    { test = run_case, root = "examples", pattern = r"\.imp$" },
+    { test = run_case, root = "tests/run", pattern = r"\.imp$" },
     { test = fmt_idempotent, root = "examples", pattern = r"\.imp$" },
     { test = fmt_idempotent, root = "tests/ui", pattern = r"\.imp$" },
 }

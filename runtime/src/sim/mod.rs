@@ -469,6 +469,14 @@ impl Simulation {
                 )
             });
         if by_duration || by_condition {
+            // The state that ends a phase belongs to it: a phase that ends
+            // when `force > 5 N` saw that force.
+            if by_condition {
+                let closing = &mut self.accumulators[self.phase].summary;
+                closing.peak_interface_force =
+                    closing.peak_interface_force.max(interface_force.norm());
+                closing.peak_speed = closing.peak_speed.max(self.v.norm());
+            }
             self.closing_summary(if by_duration {
                 PhaseEnd::Duration
             } else {
