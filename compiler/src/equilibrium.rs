@@ -30,6 +30,9 @@ pub struct Equilibria {
 /// compiling a task with thousands of primitives stays fast.
 const EVALUATION_BUDGET: usize = 4_000_000;
 
+/// At most this many distinct valley targets are searched from, per phase.
+const MAX_TARGETS: usize = 32;
+
 /// Finds the equilibria of a phase over the box `lo`–`hi`. `None` when the
 /// phase has no fixed valley or its fields cannot be built.
 pub fn equilibria(
@@ -150,8 +153,17 @@ pub fn equilibria(
         None
     };
     let mut result = Equilibria::default();
-    let steps_near = 2_000;
+    // Valleys sharing a target share its rest point; the search from each
+    // distinct target shares the evaluation budget.
+    let mut distinct: Vec<(String, Vec<f64>)> = Vec::new();
     for (name, target) in &targets {
+        if !distinct.iter().any(|(_, t)| t == target) {
+            distinct.push((name.clone(), target.clone()));
+        }
+    }
+    distinct.truncate(MAX_TARGETS);
+    let steps_near = (EVALUATION_BUDGET / (distinct.len().max(1) * n_fields)).clamp(50, 2_000);
+    for (name, target) in &distinct {
         if let Some(rest) = descend(target, steps_near) {
             result
                 .near_targets
