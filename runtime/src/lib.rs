@@ -5,5 +5,6 @@ pub mod expr;
 pub mod field;
 pub mod program;
 pub mod robot;
+pub mod session;
 pub mod sim;
 pub mod world;

@@ -1,0 +1,554 @@
+//! A controller session: a program's controller (eq. 12), fields and supervisor,
+//! ticked with states measured on a plant that imp did not write.
+//!
+//! [`Simulation`](crate::sim::Simulation) owns a plant and a world; a [`Session`]
+//! owns neither. Each [`Session::tick`] takes the measured joint state (and,
+//! optionally, the measured interface force) at the client's time `t` and returns
+//! the joint torques to apply until the next tick, with what the controller saw.
+//! The session knows nothing of any wire format: `imp serve` speaks JSON lines on
+//! top of it.
+//!
+//! One tick, at client time t, follows [`Simulation::step`](crate::sim::Simulation::step)
+//! without the plant:
+//!
+//! 1. the measured state is checked (lengths, finiteness, time order); a state
+//!    that fails changes nothing and the last good torque stays valid;
+//! 2. the invaders move to their positions at `t − t₀` (t₀: the first tick's time);
+//! 3. the controller's kinematics stage gives the end-point position and velocity
+//!    on the controller's model (the received state is all there is to observe);
+//! 4. the supervisor ends the phase if its duration elapsed or its condition holds,
+//!    by the rule the simulator uses ([`PhaseRule`]);
+//! 5. the remaining stages of the controller (fields, eq. 12, saturation) give the
+//!    torque.
+//!
+//! What a session takes from the program: the robot (the controller's model, with
+//! no model error: the client's plant is the real arm), the end-point mass, force
+//! sensing, the control step, the phases and the invaders' prescribed motions.
+//! What it leaves: the start state, walls, noise, workpiece, model error and
+//! duration, which describe imp's own simulated plant and world.
+//!
+//! After the last phase ends, its fields stay commanded (an arm must not go limp
+//! because a task finished); the client decides when to stop. A tick allocates
+//! nothing.
+
+use miette::Diagnostic;
+use nalgebra::Vector3;
+use thiserror::Error;
+
+use crate::controller::{ControlInput, Controller};
+use crate::field::{FieldSet, MovingPoint};
+use crate::program::{Phase, Program, RobotSpec};
+use crate::robot::RobotError;
+use crate::sim::{Observation, PhaseEnd, RuntimeError, Until};
+use crate::world::{Scaling, build_arm};
+
+/// Why a received state was refused (codes E1102–E1199; E1101 belongs to the wire
+/// format of `imp serve`). Codes are never renumbered or reused.
+#[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
+pub enum SessionError {
+    /// A vector with the wrong number of values.
+    #[error("expected {expected} values in `{what}`, got {got}")]
+    #[diagnostic(
+        code(E1102),
+        help(
+            "send `q` and `qd` with one value per joint, in the hello's order, and `f_int` with one value per task coordinate"
+        )
+    )]
+    WrongLength {
+        /// Which vector: `q`, `qd` or `f_int`.
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+
+    /// A value that is NaN or infinite.
+    #[error("`{}` is not a finite number", Slot(.what, *.index))]
+    #[diagnostic(
+        code(E1103),
+        help("send finite numbers only; a sensor that has no reading should not be ticked")
+    )]
+    NotFinite {
+        /// Which value: `t`, `q`, `qd` or `f_int`.
+        what: &'static str,
+        /// The index within the vector (none for `t`).
+        index: Option<usize>,
+    },
+
+    /// A time earlier than the last accepted one.
+    #[error("time ran backwards: t = {t} s after t = {last} s")]
+    #[diagnostic(
+        code(E1104),
+        help("send the plant's time, never decreasing; phases are timed with it")
+    )]
+    TimeBackwards { t: f64, last: f64 },
+
+    /// The controller's robot model failed on the received state.
+    #[error("the controller's robot model failed: {error}")]
+    #[diagnostic(
+        code(E1105),
+        help(
+            "every joint must move some mass; a URDF with massless end links cannot be controlled"
+        )
+    )]
+    Model { error: RobotError },
+}
+
+/// A value's name with its index, for messages: `q[2]`.
+struct Slot<'a>(&'a str, Option<usize>);
+
+impl std::fmt::Display for Slot<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.1 {
+            Some(i) => write!(f, "{}[{i}]", self.0),
+            None => f.write_str(self.0),
+        }
+    }
+}
+
+/// Something that happened at a tick, besides the torque.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// Phase `from` ended (`by` its duration or its condition) and phase `to`
+    /// began, at client time `t` s.
+    PhaseChange {
+        from: usize,
+        to: usize,
+        by: PhaseEnd,
+        t: f64,
+    },
+    /// The last phase, `phase`, ended at client time `t` s; its fields stay
+    /// commanded.
+    Done { phase: usize, by: PhaseEnd, t: f64 },
+}
+
+/// What one tick produced. Read it through its methods; it is overwritten by the
+/// next tick that succeeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TickOutput {
+    space: usize,
+    /// Joint torques, N·m or N; zero before the first tick.
+    tau: Vec<f64>,
+    phase: usize,
+    x: Vector3<f64>,
+    v: Vector3<f64>,
+    f: Vector3<f64>,
+    saturated: bool,
+    event: Option<Event>,
+}
+
+impl TickOutput {
+    /// Joint torques to apply until the next tick, in chain order, N·m or N.
+    pub fn tau(&self) -> &[f64] {
+        &self.tau
+    }
+
+    /// Index of the phase the torque belongs to.
+    pub fn phase(&self) -> usize {
+        self.phase
+    }
+
+    /// End-point position on the controller's model, m, world frame, one value per
+    /// task coordinate.
+    pub fn x(&self) -> &[f64] {
+        &self.x.as_slice()[..self.space]
+    }
+
+    /// End-point velocity on the controller's model, m/s, world frame.
+    pub fn v(&self) -> &[f64] {
+        &self.v.as_slice()[..self.space]
+    }
+
+    /// The commanded end-point force (the sum of the phase's fields), N, world frame.
+    pub fn f(&self) -> &[f64] {
+        &self.f.as_slice()[..self.space]
+    }
+
+    /// Whether any joint torque was clamped at its effort limit.
+    pub fn saturated(&self) -> bool {
+        self.saturated
+    }
+
+    /// What happened at this tick (at most one event).
+    pub fn events(&self) -> &[Event] {
+        self.event.as_slice()
+    }
+}
+
+/// When a phase ends: the rule of the simulator's supervisor (`Simulation::step`,
+/// step 3), kept here beside the compiled phase it reads.
+#[derive(Clone, Debug)]
+struct PhaseRule {
+    fields: FieldSet,
+    duration: Option<f64>,
+    until: Option<Until>,
+}
+
+impl PhaseRule {
+    /// Builds `phase`'s fields and resolves its condition, with the simulator's
+    /// error for a primitive that cannot be run.
+    fn new(
+        phase: &Phase,
+        invaders: &[String],
+        limits: &[(f64, f64)],
+    ) -> Result<Self, RuntimeError> {
+        let fields = FieldSet::new(phase, invaders, limits).map_err(|(primitive, e)| {
+            let location = phase
+                .primitives
+                .iter()
+                .find(|p| p.name == primitive)
+                .map(|p| p.location.clone())
+                .unwrap_or_default();
+            RuntimeError::Primitive {
+                phase: phase.name.clone(),
+                primitive,
+                message: e.to_string(),
+                location: format!("{}:{}:{}", location.file, location.line, location.column),
+            }
+        })?;
+        let until = phase
+            .until
+            .as_ref()
+            .map(|c| Until::new(c, &fields, &phase.name))
+            .transpose()?;
+        Ok(Self {
+            fields,
+            duration: phase.duration,
+            until,
+        })
+    }
+
+    /// Whether the phase ends at a tick observing `obs`. The duration is met half a
+    /// step early, so a whole number of steps ends on its step despite rounding; the
+    /// condition is read only once the phase has commanded its fields (`entered`).
+    fn ends(&self, obs: &Observation, entered: bool, dt: f64) -> Option<PhaseEnd> {
+        if self
+            .duration
+            .is_some_and(|d| obs.phase_time + 0.5 * dt >= d)
+        {
+            Some(PhaseEnd::Duration)
+        } else if entered
+            && self
+                .until
+                .as_ref()
+                .is_some_and(|u| u.holds(obs, &self.fields))
+        {
+            Some(PhaseEnd::Condition)
+        } else {
+            None
+        }
+    }
+}
+
+/// A program's controller, waiting for measured states. Build it once with
+/// [`Session::new`], then call [`Session::tick`] at every control period.
+#[derive(Clone, Debug)]
+pub struct Session {
+    task: String,
+    dt: f64,
+    controller: Controller,
+    joint_names: Vec<String>,
+    phase_names: Vec<String>,
+    phases: Vec<PhaseRule>,
+    invaders: Vec<MovingPoint>,
+    invader_positions: Vec<Vector3<f64>>,
+    /// The active phase, when it began (client time, s) and whether it has ticked.
+    phase: usize,
+    phase_start: f64,
+    entered: bool,
+    /// The last phase has ended.
+    done: bool,
+    /// Client time of the first accepted tick, and of the last one, s.
+    start: Option<f64>,
+    last_t: Option<f64>,
+    output: TickOutput,
+}
+
+impl Session {
+    /// A session for `program`: the controller's model of its robot (`urdf` is the
+    /// URDF text of a URDF robot), every phase's fields, and the control step `dt`
+    /// s (the program's `world.dt` when `None`).
+    ///
+    /// # Errors
+    ///
+    /// [`RuntimeError`] E1001–E1005, as for a simulated run.
+    pub fn new(
+        program: &Program,
+        urdf: Option<&str>,
+        dt: Option<f64>,
+    ) -> Result<Self, RuntimeError> {
+        let world = &program.world;
+        let dt = dt.unwrap_or(world.dt);
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(RuntimeError::Options {
+                message: format!("time step {dt} s"),
+            });
+        }
+        let robot_name = match &program.robot {
+            RobotSpec::Planar { name, .. }
+            | RobotSpec::Spherical { name, .. }
+            | RobotSpec::Urdf { name, .. } => name.clone(),
+        };
+        let arm = build_arm(&program.robot, Scaling::default(), 0.0, urdf).map_err(|e| {
+            RuntimeError::Robot {
+                robot: robot_name.clone(),
+                message: e.to_string(),
+            }
+        })?;
+        if program.phases.is_empty() {
+            return Err(RuntimeError::Mismatch {
+                message: format!("task `{}` has no phase", program.task),
+            });
+        }
+        let invader_names: Vec<String> = world.invaders.iter().map(|i| i.name.clone()).collect();
+        let phases = program
+            .phases
+            .iter()
+            .map(|p| PhaseRule::new(p, &invader_names, &arm.limits))
+            .collect::<Result<Vec<_>, _>>()?;
+        let joint_names = arm.chain.joint_names().map(str::to_string).collect();
+        let n = arm.chain.n_joints();
+        let controller = Controller::new(
+            arm.chain,
+            program.space,
+            arm.base,
+            arm.effort.clone(),
+            &program.endpoint.mass,
+            world.force_sensing,
+        )
+        .map_err(|e| RuntimeError::Mismatch {
+            message: e.to_string(),
+        })?;
+        let invaders: Vec<MovingPoint> = world
+            .invaders
+            .iter()
+            .map(|i| MovingPoint::new(&i.motion))
+            .collect();
+        Ok(Self {
+            task: program.task.clone(),
+            dt,
+            joint_names,
+            phase_names: program.phases.iter().map(|p| p.name.clone()).collect(),
+            phases,
+            invader_positions: vec![Vector3::zeros(); invaders.len()],
+            invaders,
+            phase: 0,
+            phase_start: 0.0,
+            entered: false,
+            done: false,
+            start: None,
+            last_t: None,
+            output: TickOutput {
+                space: program.space,
+                tau: vec![0.0; n],
+                phase: 0,
+                x: Vector3::zeros(),
+                v: Vector3::zeros(),
+                f: Vector3::zeros(),
+                saturated: false,
+                event: None,
+            },
+            controller,
+        })
+    }
+
+    /// The task's name.
+    pub fn task(&self) -> &str {
+        &self.task
+    }
+
+    /// The control step the phases are timed with, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Number of joints.
+    pub fn n_joints(&self) -> usize {
+        self.joint_names.len()
+    }
+
+    /// Joint names in chain order (the order of `q`, `qd` and `tau`).
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Task-space coordinates, 2 (x–y) or 3 (x–y–z).
+    pub fn space(&self) -> usize {
+        self.controller.space()
+    }
+
+    /// Whether a measured interface force enters eq. (12).
+    pub fn force_sensing(&self) -> bool {
+        self.controller.force_sensing()
+    }
+
+    /// Phase names, in order.
+    pub fn phase_names(&self) -> &[String] {
+        &self.phase_names
+    }
+
+    /// Index of the active phase.
+    pub fn phase(&self) -> usize {
+        self.phase
+    }
+
+    /// Whether the last phase has ended (its fields stay commanded).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The controller (its model and saturation counts).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// What the last successful tick produced; its torque is the one to hold when a
+    /// tick fails (zero before the first).
+    pub fn output(&self) -> &TickOutput {
+        &self.output
+    }
+
+    /// One control tick at client time `t` s with measured joint positions `q`
+    /// (rad or m), velocities `qd` (rad/s or m/s) and, optionally, the measured
+    /// interface force `f_int` on the end-point (N, world frame, one value per task
+    /// coordinate; zero when `None`). Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// [`SessionError`] for a state of the wrong size, not finite or earlier than
+    /// the last one (nothing changes), or when the model fails (the phase may have
+    /// advanced; the torque of [`Session::output`] is the last good one).
+    pub fn tick(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        f_int: Option<&[f64]>,
+    ) -> Result<&TickOutput, SessionError> {
+        // 1. The state.
+        let n = self.n_joints();
+        let space = self.space();
+        check_length("q", q, n)?;
+        check_length("qd", qd, n)?;
+        if let Some(f) = f_int {
+            check_length("f_int", f, space)?;
+        }
+        if !t.is_finite() {
+            return Err(SessionError::NotFinite {
+                what: "t",
+                index: None,
+            });
+        }
+        check_finite("q", q)?;
+        check_finite("qd", qd)?;
+        if let Some(f) = f_int {
+            check_finite("f_int", f)?;
+        }
+        if let Some(last) = self.last_t
+            && t < last
+        {
+            return Err(SessionError::TimeBackwards { t, last });
+        }
+        let start = *self.start.get_or_insert(t);
+        if self.last_t.is_none() {
+            self.phase_start = t;
+        }
+        self.last_t = Some(t);
+        let mut interface_force = Vector3::zeros();
+        if let Some(f) = f_int {
+            for (i, value) in f.iter().enumerate() {
+                interface_force[i] = *value;
+            }
+        }
+        let model = |error: RobotError| SessionError::Model { error };
+
+        // 2. The invaders.
+        for (slot, path) in self.invader_positions.iter_mut().zip(&self.invaders) {
+            *slot = path.at(t - start).0;
+        }
+
+        // 3. The end-point on the controller's model.
+        self.controller.stage_kinematics(q, qd).map_err(model)?;
+        let report = *self.controller.report();
+
+        // 4. The supervisor.
+        let mut event = None;
+        if !self.done {
+            let observation = Observation {
+                phase_time: t - self.phase_start,
+                x: report.x,
+                v: report.v,
+                interface_force,
+            };
+            let ended = self.phases[self.phase].ends(&observation, self.entered, self.dt);
+            if let Some(by) = ended {
+                if self.phase + 1 < self.phases.len() {
+                    event = Some(Event::PhaseChange {
+                        from: self.phase,
+                        to: self.phase + 1,
+                        by,
+                        t,
+                    });
+                    self.phase += 1;
+                    self.phase_start = t;
+                    self.entered = false;
+                } else {
+                    event = Some(Event::Done {
+                        phase: self.phase,
+                        by,
+                        t,
+                    });
+                    self.done = true;
+                }
+            }
+        }
+
+        // 5. Fields, eq. (12) and saturation (`Controller::tick` after its first stage).
+        let fields = &self.phases[self.phase].fields;
+        let input = ControlInput {
+            q,
+            qd,
+            interface_force,
+            phase_time: t - self.phase_start,
+            invaders: &self.invader_positions,
+        };
+        self.controller.stage_fields(fields, &input);
+        self.controller
+            .stage_impedance(q, interface_force)
+            .map_err(model)?;
+        self.controller.stage_saturate();
+        self.entered = true;
+
+        let report = self.controller.report();
+        let out = &mut self.output;
+        out.tau.copy_from_slice(self.controller.torque());
+        out.phase = self.phase;
+        out.x = report.x;
+        out.v = report.v;
+        out.f = report.field_force;
+        out.saturated = report.saturated;
+        out.event = event;
+        Ok(&self.output)
+    }
+}
+
+fn check_length(what: &'static str, values: &[f64], expected: usize) -> Result<(), SessionError> {
+    if values.len() == expected {
+        Ok(())
+    } else {
+        Err(SessionError::WrongLength {
+            what,
+            expected,
+            got: values.len(),
+        })
+    }
+}
+
+fn check_finite(what: &'static str, values: &[f64]) -> Result<(), SessionError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(SessionError::NotFinite {
+            what,
+            index: Some(index),
+        }),
+    }
+}
