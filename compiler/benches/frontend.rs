@@ -1,4 +1,5 @@
-//! Speed of the front end: parse alone and parse + check over generated files
+//! Speed of the front end: parse alone, check alone (of a parsed file) and
+//! parse + check over generated files
 //! of 1 k, 10 k and 100 k primitives, in bytes of source per second.
 //!
 //! Run with `cargo bench -p imp-compiler --bench frontend`; the figures are
@@ -76,4 +77,13 @@ fn parse_and_check(bencher: Bencher, primitives: usize) {
     bencher
         .counter(BytesCount::of_str(&source))
         .bench(|| imp_compiler::check(divan::black_box(&source)));
+}
+
+#[divan::bench(args = SIZES, sample_count = 20)]
+fn check_only(bencher: Bencher, primitives: usize) {
+    let source = clean_source(primitives);
+    let file = imp_grammar::parse(&source).expect("generated file parses");
+    bencher
+        .counter(BytesCount::of_str(&source))
+        .bench(|| imp_compiler::check_file(divan::black_box(&file), &source));
 }
