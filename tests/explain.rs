@@ -164,3 +164,17 @@ fn explain_rejects_an_unknown_code() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("E9999"));
 }
+
+#[test]
+fn the_reserved_words_listed_in_e0102_are_the_grammars() {
+    let text = explanation("E0102").expect("E0102.md");
+    let listed: Vec<&str> = text
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|w| imp_grammar::ast::is_keyword(w))
+        .collect();
+    for word in imp_grammar::ast::KEYWORDS {
+        assert!(listed.contains(word), "E0102.md does not list `{word}`");
+    }
+}

@@ -33,14 +33,33 @@ fn generate(primitives: usize) -> String {
     for i in 0..primitives {
         let a = (i % 40) as f64 * 0.005;
         let line = match i % 8 {
-            0 => format!("    valley v{i} at ({:.3} m, 0.3 m) stiffness 200 N/m bound 2 N\n", 0.4 + a),
-            1 => format!("    valley t{i} at ({:.3} m, 0.35 m) tolerance (force 5 N, position 2 mm)\n", 0.4 + a),
-            2 => format!("    hill h{i} at (0.2 m, {:.3} m) radius 30 mm height 0.1 J\n", 0.05 + a),
-            3 => format!("    hill s{i} segment from (0.7 m, {:.3} m) to (0.75 m, {:.3} m) radius 20 mm height 0.1 J\n", a, a + 0.02),
+            0 => format!(
+                "    valley v{i} at ({:.3} m, 0.3 m) stiffness 200 N/m bound 2 N\n",
+                0.4 + a
+            ),
+            1 => format!(
+                "    valley t{i} at ({:.3} m, 0.35 m) tolerance (force 5 N, position 2 mm)\n",
+                0.4 + a
+            ),
+            2 => format!(
+                "    hill h{i} at (0.2 m, {:.3} m) radius 30 mm height 0.1 J\n",
+                0.05 + a
+            ),
+            3 => format!(
+                "    hill s{i} segment from (0.7 m, {:.3} m) to (0.75 m, {:.3} m) radius 20 mm height 0.1 J\n",
+                a,
+                a + 0.02
+            ),
             4 => format!("    damper d{i} 2 N*s/m\n"),
             5 => format!("    damper n{i} force -(0.5 N*s^2/m^2) * norm(v) * v\n"),
-            6 => format!("    spring p{i} potential 0.5 * 10 N/m * ((x - {:.3} m)^2 + (y - 0.3 m)^2)\n", 0.4 + a),
-            _ => format!("    field f{i} force -(5 N/m) * (p - ({:.3} m, 0.3 m))\n", 0.4 + a),
+            6 => format!(
+                "    spring p{i} potential 0.5 * 10 N/m * ((x - {:.3} m)^2 + (y - 0.3 m)^2)\n",
+                0.4 + a
+            ),
+            _ => format!(
+                "    field f{i} force -(5 N/m) * (p - ({:.3} m, 0.3 m))\n",
+                0.4 + a
+            ),
         };
         source.push_str(&line);
     }
@@ -57,7 +76,10 @@ fn clean(primitives: usize) -> String {
         .filter(|d| d.is_error())
         .map(|d| d.to_string())
         .collect();
-    assert!(errors.is_empty(), "the generated task has errors: {errors:?}");
+    assert!(
+        errors.is_empty(),
+        "the generated task has errors: {errors:?}"
+    );
     assert_eq!(compiled.programs.len(), 1);
     source
 }
@@ -65,5 +87,11 @@ fn clean(primitives: usize) -> String {
 #[divan::bench(args = SIZES, sample_count = 10, sample_size = 1)]
 fn compile(bencher: Bencher, primitives: usize) {
     let source = clean(primitives);
-    bencher.bench(|| imp_compiler::compile(divan::black_box(&source), "bench.imp", &imp_compiler::NoFiles));
+    bencher.bench(|| {
+        imp_compiler::compile(
+            divan::black_box(&source),
+            "bench.imp",
+            &imp_compiler::NoFiles,
+        )
+    });
 }

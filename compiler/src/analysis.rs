@@ -315,6 +315,35 @@ pub(crate) fn analyse(
                     }
                 }
                 Field::Damper { damping, reference } => {
+                    if first && let Some((y, weight)) = l.admittance {
+                        let written = l.props.contains_key("") || l.props.contains_key("damping");
+                        let (rule, equation, value, inputs) = match weight {
+                            None => (
+                                "1 / Y",
+                                "eq. 26",
+                                1.0 / y,
+                                vec![("Y".to_string(), y, "m/N/s".to_string())],
+                            ),
+                            Some(p2) => (
+                                "p² Y",
+                                "eq. 30",
+                                p2 * y,
+                                vec![
+                                    ("p²".to_string(), p2, "N^2*s^2/m^2".to_string()),
+                                    ("Y".to_string(), y, "m/N/s".to_string()),
+                                ],
+                            ),
+                        };
+                        derivations.push(Derivation {
+                            quantity: format!("{name}.damping"),
+                            rule: rule.to_string(),
+                            inputs,
+                            value: vec![value; space],
+                            unit: "N*s/m".to_string(),
+                            equation: equation.to_string(),
+                            overridden_by: written.then(|| damping[0][0]),
+                        });
+                    }
                     if first {
                         let s = if l.props.contains_key("") {
                             span("")
@@ -487,10 +516,7 @@ pub(crate) fn analyse(
     })
 }
 
-fn checked_names<'p>(
-    phases: &'p [(Phase, Vec<Lowered>)],
-    pick: impl Fn(&Field) -> bool,
-) -> Vec<&'p str> {
+fn checked_names(phases: &[(Phase, Vec<Lowered>)], pick: impl Fn(&Field) -> bool) -> Vec<&str> {
     let mut names: Vec<&str> = Vec::new();
     for (p, _) in phases {
         for prim in &p.primitives {
@@ -634,6 +660,8 @@ fn check_symmetric(
         .flatten()
         .fold(0.0f64, |a, x| a.max(x.abs()))
         .max(f64::MIN_POSITIVE);
+    // Index loops: both m[i][j] and m[j][i] are read.
+    #[allow(clippy::needless_range_loop)]
     for i in 0..n {
         for j in i + 1..n {
             if (m[i][j] - m[j][i]).abs() > 1e-9 * scale {

@@ -1222,12 +1222,22 @@ impl<'a> Checker<'a> {
                 }
             }
             "damper" => {
+                // A damping written out overrides one derived from an admittance.
                 let forms: Vec<&str> = ["", "damping", "force"]
                     .into_iter()
                     .filter(|n| has(n))
                     .collect();
-                if forms.is_empty() {
-                    self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, or a nonlinear `force EXPR` of the velocity `v`", head_span);
+                if has("admittance") {
+                    self.admittance_rule(given, head_span, &span_of);
+                } else {
+                    for flag in ["power", "manipulation", "weight"] {
+                        if has(flag) {
+                            self.missing("damper", "`admittance`", &format!("`{flag}` chooses how the damping follows from the environment's admittance: write `admittance 0.01 m/N/s {flag}`"), span_of(flag));
+                        }
+                    }
+                }
+                if forms.is_empty() && !has("admittance") {
+                    self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, a nonlinear `force EXPR` of the velocity `v`, or an environment `admittance` with a rule (`power` or `manipulation`)", head_span);
                 } else if forms.len() > 1 {
                     let name = |n: &str| {
                         if n.is_empty() {
@@ -1278,6 +1288,42 @@ impl<'a> Checker<'a> {
             }
             _ => {}
         }
+    }
+
+    /// `admittance Y` needs its rule: `power` (Z = 1/Y, eq. 26) or
+    /// `manipulation` with a `weight` p² (Z = p² Y, eq. 30).
+    fn admittance_rule(&mut self, given: &Given, head_span: Span, span_of: &dyn Fn(&str) -> Span) {
+        let has = |n: &str| given.contains_key(n);
+        match (has("power"), has("manipulation")) {
+            (false, false) => self.missing(
+                "damper",
+                "a rule for its admittance",
+                "add `power` to match the environment for the most power transfer (Z = 1/Y, eq. 26), or `manipulation weight P2` for precise motion with small forces (Z = p² Y, eq. 30)",
+                span_of("admittance"),
+            ),
+            (true, true) => self.diags.push(Diag::Conflict {
+                a: "power".to_string(),
+                b: "manipulation".to_string(),
+                help: "the two rules are the paper's conflicting objectives (eqs. 23 and 27); choose one per phase".to_string(),
+                span: span_of("manipulation"),
+                first: span_of("power"),
+            }),
+            (false, true) if !has("weight") => self.missing(
+                "damper",
+                "`weight`",
+                "the manipulation rule Z = p² Y (eq. 30) needs the weight p² of motion error against force, in N^2*s^2/m^2",
+                span_of("manipulation"),
+            ),
+            (true, false) if has("weight") => self.diags.push(Diag::Conflict {
+                a: "power".to_string(),
+                b: "weight".to_string(),
+                help: "the power rule Z = 1/Y (eq. 26) has no weight; the weight belongs to `manipulation`".to_string(),
+                span: span_of("weight"),
+                first: span_of("power"),
+            }),
+            _ => {}
+        }
+        let _ = head_span;
     }
 
     fn follows(&mut self, s: &ast::Statement) {

@@ -64,6 +64,10 @@ pub fn derivation_line(d: &Derivation) -> String {
         format!("{} / {}", input(0), input(1))
     } else if d.rule.starts_with("sqrt(2 k m)") {
         format!("sqrt(2 · {} · {})", input(0), input(1))
+    } else if d.rule == "1 / Y" {
+        format!("1 / {}", input(0))
+    } else if d.rule == "p² Y" {
+        format!("{} · {}", input(0), input(1))
     } else {
         let parts: Vec<String> = d
             .inputs

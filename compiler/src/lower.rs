@@ -111,6 +111,9 @@ pub(crate) struct Lowered {
     pub props: HashMap<String, Span>,
     /// A valley's tolerance: force (N) and position (m) per axis.
     pub tolerance: Option<(Vec<f64>, Vec<f64>)>,
+    /// A damper's environment admittance Y (m/(N·s)) and, for the manipulation
+    /// rule, its weight p² ((N·s/m)²).
+    pub admittance: Option<(f64, Option<f64>)>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -679,6 +682,7 @@ impl<'a> Lowerer<'a> {
             .chain(s.value.as_ref().map(|v| (String::new(), v.span())))
             .collect();
         let mut tolerance_given = None;
+        let mut admittance = None;
         let field = match s.head.name.as_str() {
             "valley" => {
                 let target = if let Some(at) = clause(s, "at") {
@@ -776,7 +780,18 @@ impl<'a> Lowerer<'a> {
                     Field::NonlinearDamper { force }
                 } else {
                     let d = s.value.as_ref().or_else(|| clause(s, "damping"));
-                    let damping = gain(&self.value(d), n);
+                    // Z from the environment's admittance (eqs. 26, 30), unless written.
+                    if let Some(y) =
+                        clause(s, "admittance").and_then(|v| scalar(&self.value(Some(v))))
+                    {
+                        let weight = clause(s, "weight").and_then(|v| scalar(&self.value(Some(v))));
+                        admittance = Some((y, weight));
+                    }
+                    let damping = match (d, admittance) {
+                        (None, Some((y, Some(p2)))) => diagonal(&vec![p2 * y; n]),
+                        (None, Some((y, None))) => diagonal(&vec![1.0 / y; n]),
+                        _ => gain(&self.value(d), n),
+                    };
                     let reference = clause(s, "reference")
                         .map_or_else(|| vec![0.0; n], |v| vector(&self.value(Some(v))));
                     Field::Damper { damping, reference }
@@ -855,6 +870,7 @@ impl<'a> Lowerer<'a> {
             head: s.head.span,
             props,
             tolerance: tolerance_given,
+            admittance,
         })
     }
 }
@@ -865,6 +881,7 @@ fn clone_lowered(l: &Lowered) -> Lowered {
         head: l.head,
         props: l.props.clone(),
         tolerance: l.tolerance.clone(),
+        admittance: l.admittance,
     }
 }
 

@@ -441,6 +441,7 @@ fn write_leading_negative(unit: &Unit, f: &mut fmt::Formatter<'_>) -> fmt::Resul
 /// parameter, and cannot appear inside an expression. The same list is the
 /// `keyword` rule of `imp.pest`; a test keeps the two equal.
 pub const KEYWORDS: &[&str] = &[
+    "admittance",
     "and",
     "at",
     "barrier",
@@ -476,6 +477,7 @@ pub const KEYWORDS: &[&str] = &[
     "let",
     "limit",
     "link",
+    "manipulation",
     "margin",
     "mass",
     "model",
@@ -493,6 +495,7 @@ pub const KEYWORDS: &[&str] = &[
     "position",
     "posture",
     "potential",
+    "power",
     "q",
     "qd",
     "radius",
@@ -523,6 +526,7 @@ pub const KEYWORDS: &[&str] = &[
     "use",
     "valley",
     "wall",
+    "weight",
     "within",
     "workpiece",
     "workspace",
