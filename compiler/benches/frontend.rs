@@ -1,6 +1,6 @@
 //! Speed of the front end: parse alone, check alone (of a parsed file) and
-//! parse + check over generated files
-//! of 1 k, 10 k and 100 k primitives, in bytes of source per second.
+//! parse + check, over generated files of 1 k, 10 k and 100 k primitives, in
+//! bytes of source per second.
 //!
 //! Run with `cargo bench -p imp-compiler --bench frontend`; the figures are
 //! recorded in `BENCHMARKS.md` under "Front end".
