@@ -9,7 +9,13 @@ use std::process::Command;
 /// The codes declared in the diagnostic enums of the libraries.
 fn declared_codes() -> BTreeSet<String> {
     let mut codes = BTreeSet::new();
-    for file in ["grammar/src/error.rs", "compiler/src/diag.rs"] {
+    for file in [
+        "grammar/src/error.rs",
+        "compiler/src/diag.rs",
+        "runtime/src/robot/error.rs",
+        "runtime/src/program.rs",
+        "runtime/src/sim/error.rs",
+    ] {
         let text = std::fs::read_to_string(file).expect("read diagnostic source");
         for part in text.split("code(").skip(1) {
             let code: String = part
@@ -101,8 +107,15 @@ fn erroneous_examples_produce_their_code_and_fixes_do_not() {
             continue;
         };
         let blocks = imp_blocks(&text);
+        // Codes raised by the compiler have a task file as their example;
+        // robot, program and run errors show a command and its output.
+        let compiler_code = matches!(&code[1..3], "01" | "02" | "03" | "04" | "05");
         let Some(bad) = blocks.first() else {
-            problems.push(format!("{code}: no ```imp example"));
+            if compiler_code {
+                problems.push(format!("{code}: no ```imp example"));
+            } else if !text.contains("## Example") {
+                problems.push(format!("{code}: no example"));
+            }
             continue;
         };
         let reported = codes_reported(&code, bad);
