@@ -15,6 +15,8 @@ fn declared_codes() -> BTreeSet<String> {
         "runtime/src/robot/error.rs",
         "runtime/src/program.rs",
         "runtime/src/sim/error.rs",
+        "runtime/src/session.rs",
+        "src/serve/protocol.rs",
     ] {
         let text = std::fs::read_to_string(file).expect("read diagnostic source");
         for part in text.split("code(").skip(1) {

@@ -62,13 +62,14 @@ pub enum SessionError {
     },
 
     /// A value that is NaN or infinite.
-    #[error("`{}` is not a finite number", Slot(.what, *.index))]
+    #[error("{} is not a finite number", Slot(.what, *.index))]
     #[diagnostic(
         code(E1103),
         help("send finite numbers only; a sensor that has no reading should not be ticked")
     )]
     NotFinite {
-        /// Which value: `t`, `q`, `qd` or `f_int`.
+        /// Which value: `t`, `q`, `qd` or `f_int` (or words, when the wire format
+        /// cannot tell which value it was).
         what: &'static str,
         /// The index within the vector (none for `t`).
         index: Option<usize>,
@@ -93,14 +94,15 @@ pub enum SessionError {
     Model { error: RobotError },
 }
 
-/// A value's name with its index, for messages: `q[2]`.
+/// A value's name with its index, for messages: `` `q[2]` ``; words stay plain.
 struct Slot<'a>(&'a str, Option<usize>);
 
 impl std::fmt::Display for Slot<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.1 {
-            Some(i) => write!(f, "{}[{i}]", self.0),
-            None => f.write_str(self.0),
+            Some(i) => write!(f, "`{}[{i}]`", self.0),
+            None if self.0.contains(' ') => f.write_str(self.0),
+            None => write!(f, "`{}`", self.0),
         }
     }
 }

@@ -119,7 +119,7 @@ impl State {
             }
             if message.starts_with("number out of range") {
                 return Err(SessionError::NotFinite {
-                    what: "number",
+                    what: "a number beyond the range of f64",
                     index: None,
                 }
                 .into());

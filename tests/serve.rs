@@ -1,0 +1,690 @@
+//! `imp serve` as a child process: a reference client that closes the loop with
+//! imp's own plant reproduces `imp run` to 1e-9, every refused line gets its code,
+//! its line number and the held torque without stopping the server, and a session
+//! tick allocates nothing.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::process::{Child, ChildStdin, ChildStdout, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::thread::JoinHandle;
+
+use imp_runtime::program::{Program, RobotSpec};
+use imp_runtime::session::{Event, Session};
+use imp_runtime::sim::{PhaseEnd, Plant, RunOptions};
+use imp_runtime::world::{Environment, Scaling, build_arm};
+use nalgebra::Vector3;
+use serde_json::{Value, json};
+
+/// Counts allocations on the threads that arm it.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+// SAFETY: defers to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// A running `imp serve`, spoken to line by line.
+struct Server {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    stdout: BufReader<ChildStdout>,
+    stderr: Option<JoinHandle<String>>,
+    hello: Value,
+}
+
+impl Server {
+    /// Starts `imp serve FILE ARGS…` and reads its hello.
+    fn start(file: &str, args: &[&str]) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_imp"))
+            .arg("serve")
+            .arg(file)
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start imp serve");
+        let stdin = child.stdin.take();
+        let stdout = BufReader::new(child.stdout.take().expect("stdout"));
+        // The log is drained on its own thread so it can never fill its pipe.
+        let mut err = child.stderr.take().expect("stderr");
+        let stderr = std::thread::spawn(move || {
+            let mut s = String::new();
+            let _ = err.read_to_string(&mut s);
+            s
+        });
+        let mut server = Self {
+            child,
+            stdin,
+            stdout,
+            stderr: Some(stderr),
+            hello: Value::Null,
+        };
+        server.hello = server.read();
+        server
+    }
+
+    /// Reads one line and parses it; every line imp writes is JSON.
+    fn read(&mut self) -> Value {
+        let mut line = String::new();
+        let n = self.stdout.read_line(&mut line).expect("read a line");
+        assert!(n > 0, "imp serve closed its output");
+        assert!(line.ends_with('\n'), "a line ends with a newline: {line:?}");
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line:?}"))
+    }
+
+    /// Sends raw bytes (a line without its newline) and reads the answer.
+    fn send_raw(&mut self, bytes: &[u8]) -> Value {
+        let stdin = self.stdin.as_mut().expect("stdin open");
+        stdin.write_all(bytes).expect("write");
+        stdin.write_all(b"\n").expect("write");
+        stdin.flush().expect("flush");
+        self.read()
+    }
+
+    fn send(&mut self, line: &str) -> Value {
+        self.send_raw(line.as_bytes())
+    }
+
+    /// Closes the input and waits: the exit status, the log, and what was left on stdout.
+    fn finish(mut self) -> (ExitStatus, String, String) {
+        drop(self.stdin.take());
+        let status = self.child.wait().expect("wait for imp serve");
+        let mut rest = String::new();
+        let _ = self.stdout.read_to_string(&mut rest);
+        let log = self
+            .stderr
+            .take()
+            .map(|h| h.join().unwrap_or_default())
+            .unwrap_or_default();
+        (status, log, rest)
+    }
+}
+
+/// Reads the files a task names.
+struct FsFiles;
+
+impl imp_compiler::Files for FsFiles {
+    fn read(&self, path: &str) -> Result<String, String> {
+        std::fs::read_to_string(path).map_err(|e| e.to_string())
+    }
+}
+
+/// The program of a task file, and its URDF text for a URDF robot.
+fn compile(file: &str) -> (Program, Option<String>) {
+    let source = std::fs::read_to_string(file).expect("read the task");
+    let compiled = imp_compiler::compile(&source, file, &FsFiles);
+    assert!(!compiled.has_errors(), "{file} has errors");
+    let program = compiled.programs.into_iter().next().expect("a task");
+    let urdf = match &program.robot {
+        RobotSpec::Urdf { path, .. } => Some(std::fs::read_to_string(path).expect("read URDF")),
+        _ => None,
+    };
+    (program, urdf)
+}
+
+fn as_vec(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
+/// A good state line: the start state of a two-joint arm at time `t`.
+fn state(t: f64) -> String {
+    json!({"t": t, "q": [0.1071, 1.331], "qd": [0.0, 0.0]}).to_string()
+}
+
+/// The reference client: runs `file` through `imp serve` with imp's own plant and
+/// world in the loop (the force sensor of `Simulation::step`), for as many steps as
+/// `imp run` takes (at most `duration` s), and compares q, q̇ and τ at every step
+/// with the trace of `imp_runtime::sim::run`.
+fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
+    let (program, urdf) = compile(file);
+    let expected = imp_runtime::sim::run(
+        &program,
+        &RunOptions {
+            duration,
+            trace: true,
+            urdf: urdf.clone(),
+            ..RunOptions::default()
+        },
+    )
+    .expect("imp run");
+    let trace = expected.trace.as_ref().expect("a trace");
+
+    // imp's plant and world, built as the simulator builds them.
+    let world = &program.world;
+    let dt = world.dt;
+    let space = program.space;
+    let gravity = match &program.robot {
+        RobotSpec::Planar { gravity, .. }
+        | RobotSpec::Spherical { gravity, .. }
+        | RobotSpec::Urdf { gravity, .. } => Vector3::from(*gravity),
+    };
+    let workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+    let arm = build_arm(
+        &program.robot,
+        Scaling::default(),
+        workpiece,
+        urdf.as_deref(),
+    )
+    .expect("plant arm");
+    let n = arm.chain.n_joints();
+    let mut plant = Plant::new(arm.chain, arm.base, space, &world.start_q, &world.start_qd);
+    let mut env = Environment::new(world, dt, space, gravity, None);
+    plant
+        .choose_substeps(dt, env.max_wall_stiffness())
+        .expect("substeps");
+
+    let mut server = Server::start(file, &[]);
+    assert_eq!(server.hello["protocol"], "imp-serve");
+    assert_eq!(server.hello["joints"].as_array().map(Vec::len), Some(n));
+    assert_eq!(server.hello["dt"].as_f64(), Some(dt));
+
+    let column = |name: &str| trace.column_index(name).expect("a trace column");
+    let (q0, qd0, tau0) = (column("q1"), column("qd1"), column("tau1"));
+    let (mut x, mut v) = plant.end_point().expect("end-point");
+    let mut acceleration = Vector3::zeros();
+    let mut worst = 0.0_f64;
+    let mut changes = Vec::new();
+    let ended_early = expected
+        .summary
+        .phases
+        .last()
+        .is_some_and(|p| p.ended_by != PhaseEnd::RunEnd);
+    for k in 0..=trace.len() {
+        let t = k as f64 * dt;
+        // The force sensor of `Simulation::step`: walls, noise and the workpiece.
+        let noise = env
+            .noise
+            .as_mut()
+            .map_or_else(Vector3::zeros, |noise| noise.sample());
+        let mut f_int = env.wall_force(&x, &v) + noise;
+        if env.workpiece_mass > 0.0 {
+            f_int += -(acceleration - env.gravity) * env.workpiece_mass;
+        }
+        let reply = server.send(
+            &json!({
+                "t": t,
+                "q": plant.q,
+                "qd": plant.qd,
+                "f_int": f_int.as_slice()[..space],
+            })
+            .to_string(),
+        );
+        assert!(reply.get("error").is_none(), "{file}: step {k}: {reply}");
+        if k == trace.len() {
+            // `imp run` stopped here: its last phase ended (the session goes on).
+            if ended_early {
+                assert_eq!(reply["events"][0]["event"], "done", "{file}: {reply}");
+            }
+            break;
+        }
+        let tau = as_vec(&reply["tau"]);
+        let row = trace.row(k);
+        for j in 0..n {
+            worst = worst
+                .max((row[q0 + j] - plant.q[j]).abs())
+                .max((row[qd0 + j] - plant.qd[j]).abs())
+                .max((row[tau0 + j] - tau[j]).abs());
+        }
+        for event in reply["events"].as_array().expect("events") {
+            changes.push((event["event"].clone(), event["t"].as_f64().expect("t")));
+        }
+        plant.step(dt, &tau, &env, noise).expect("plant step");
+        let (x_next, v_next) = plant.end_point().expect("end-point");
+        acceleration = (v_next - v) / dt;
+        (x, v) = (x_next, v_next);
+    }
+    eprintln!("{file}: largest difference from `imp run` {worst:e}");
+    assert!(
+        worst <= 1e-9,
+        "{file}: served trajectory differs from `imp run` by {worst:e}"
+    );
+
+    // The phases began when `imp run` began them, to the bit.
+    let phases = &expected.summary.phases;
+    let starts: Vec<f64> = changes
+        .iter()
+        .filter(|(kind, _)| kind == "phase")
+        .map(|(_, t)| *t)
+        .collect();
+    let expected_starts: Vec<f64> = phases.iter().skip(1).map(|p| p.start).collect();
+    assert_eq!(starts, expected_starts, "{file}: phase changes");
+    let (status, log, rest) = server.finish();
+    assert!(status.success(), "{file}: {status}\n{log}");
+    assert!(rest.is_empty(), "nothing after the last answer: {rest:?}");
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_with_walls_workpiece_and_conditions() {
+    reference_client_matches_imp_run("examples/bearing_insertion.imp", None);
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_across_four_phases() {
+    reference_client_matches_imp_run("tests/run/phases.imp", None);
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_with_noise() {
+    reference_client_matches_imp_run("tests/run/noise_seeded.imp", None);
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_with_a_moving_invader() {
+    reference_client_matches_imp_run("examples/moving_invader.imp", Some(2.0));
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_on_a_redundant_arm() {
+    reference_client_matches_imp_run("examples/redundant_arm.imp", Some(1.0));
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_on_a_urdf_panda() {
+    reference_client_matches_imp_run("examples/panda_reach.imp", Some(0.5));
+}
+
+/// Sends `bad` between two good lines and checks the error line and that the
+/// server goes on; returns the error line.
+fn refused(bad: &[u8], code: &str) -> Value {
+    let mut server = Server::start("examples/bearing_insertion.imp", &[]);
+    let good = server.send(&state(0.0));
+    let held = as_vec(&good["tau"]);
+    let error = server.send_raw(bad);
+    assert_eq!(
+        error["error"],
+        code,
+        "{}: {error}",
+        String::from_utf8_lossy(bad)
+    );
+    assert_eq!(error["line"], 2, "the input line number: {error}");
+    assert!(
+        error["message"].as_str().is_some_and(|m| !m.is_empty()),
+        "{error}"
+    );
+    assert_eq!(as_vec(&error["tau"]), held, "the last good torque is held");
+    let next = server.send(&state(0.001));
+    assert!(
+        next.get("tau").is_some() && next.get("error").is_none(),
+        "{next}"
+    );
+    let (status, log, _) = server.finish();
+    assert!(status.success(), "{status}\n{log}");
+    assert!(log.contains(&format!("line 2: {code}")), "logged: {log}");
+    error
+}
+
+#[test]
+fn a_line_that_is_not_json_is_e1101() {
+    refused(b"{\"t\": 0.001, \"q\": [0.1, 1.3", "E1101");
+    refused(b"hello", "E1101");
+}
+
+#[test]
+fn a_missing_unknown_repeated_or_mistyped_field_is_e1101() {
+    refused(br#"{"t": 0.001, "q": [0.1, 1.3]}"#, "E1101");
+    refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [0, 0], "qdd": [0, 0]}"#,
+        "E1101",
+    );
+    refused(
+        br#"{"t": 0.001, "t": 0.002, "q": [0.1, 1.3], "qd": [0, 0]}"#,
+        "E1101",
+    );
+    refused(br#"{"t": "now", "q": [0.1, 1.3], "qd": [0, 0]}"#, "E1101");
+    refused(br#"[0.001, [0.1, 1.3], [0, 0]]"#, "E1101");
+}
+
+#[test]
+fn an_empty_line_bad_utf8_and_an_overlong_line_are_e1101() {
+    refused(b"", "E1101");
+    refused(
+        b"{\"t\": 0.001, \"q\": [0.1, 1.3], \"qd\": [0, \xff]}",
+        "E1101",
+    );
+    let long = vec![b' '; (1 << 20) + 10];
+    let e = refused(&long, "E1101");
+    assert!(e["message"].as_str().is_some_and(|m| m.contains("longer")));
+}
+
+#[test]
+fn a_vector_of_the_wrong_length_is_e1102() {
+    refused(br#"{"t": 0.001, "q": [0.1], "qd": [0, 0]}"#, "E1102");
+    refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [0, 0, 0]}"#,
+        "E1102",
+    );
+    let e = refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [0, 0], "f_int": [1, 2, 3]}"#,
+        "E1102",
+    );
+    assert!(e["message"].as_str().is_some_and(|m| m.contains("f_int")));
+}
+
+#[test]
+fn nan_and_infinite_values_are_e1103() {
+    let e = refused(br#"{"t": 0.001, "q": [0.1, NaN], "qd": [0, 0]}"#, "E1103");
+    assert!(
+        e["message"].as_str().is_some_and(|m| m.contains("q[1]")),
+        "{e}"
+    );
+    refused(
+        br#"{"t": Infinity, "q": [0.1, 1.3], "qd": [0, 0]}"#,
+        "E1103",
+    );
+    refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [-Infinity, 0]}"#,
+        "E1103",
+    );
+    refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [0, 1e999]}"#,
+        "E1103",
+    );
+    refused(
+        br#"{"t": 0.001, "q": [0.1, 1.3], "qd": [0, 0], "f_int": [0, NaN]}"#,
+        "E1103",
+    );
+}
+
+#[test]
+fn time_running_backwards_is_e1104_and_a_repeated_time_is_not() {
+    refused(br#"{"t": -0.001, "q": [0.1, 1.3], "qd": [0, 0]}"#, "E1104");
+    let mut server = Server::start("examples/bearing_insertion.imp", &[]);
+    let a = server.send(&state(0.5));
+    let b = server.send(&state(0.5));
+    assert_eq!(a["tau"], b["tau"], "the same state at the same time");
+    server.finish();
+}
+
+#[test]
+fn before_the_first_good_state_the_held_torque_is_zero() {
+    let mut server = Server::start("examples/bearing_insertion.imp", &[]);
+    let e = server.send("{}");
+    assert_eq!(e["error"], "E1101");
+    assert_eq!(e["line"], 1);
+    assert_eq!(as_vec(&e["tau"]), vec![0.0, 0.0]);
+    server.finish();
+}
+
+#[test]
+fn many_refused_lines_in_a_row_do_not_stop_the_server() {
+    let mut server = Server::start("examples/bearing_insertion.imp", &[]);
+    for (i, bad) in ["x", "{}", r#"{"t": NaN, "q": [], "qd": []}"#, "[]"]
+        .iter()
+        .cycle()
+        .take(200)
+        .enumerate()
+    {
+        let e = server.send(bad);
+        assert_eq!(e["line"], i + 1);
+    }
+    assert!(server.send(&state(0.0)).get("tau").is_some());
+    let (status, log, _) = server.finish();
+    assert!(status.success());
+    assert!(log.contains("201 lines (200 refused)"), "{log}");
+}
+
+#[test]
+fn the_hello_describes_the_task_and_stdout_carries_only_the_protocol() {
+    let mut server = Server::start("tests/run/phases.imp", &["--dt", "0.002"]);
+    let hello = server.hello.clone();
+    assert_eq!(hello["protocol"], "imp-serve");
+    assert_eq!(hello["version"], 1);
+    assert_eq!(hello["task"], "press");
+    assert_eq!(hello["joints"], json!(["joint1", "joint2"]));
+    assert_eq!(hello["dt"], 0.002);
+    assert_eq!(hello["space"], 2);
+    assert_eq!(hello["phases"], json!(["wait", "approach", "push", "hold"]));
+    assert_eq!(hello["force_sensing"], true);
+    let reply = server.send(&state(0.0));
+    for key in ["tau", "phase", "x", "f", "saturated", "events"] {
+        assert!(reply.get(key).is_some(), "`{key}` in {reply}");
+    }
+    assert_eq!(reply["phase"], "wait");
+    assert_eq!(reply["x"].as_array().map(Vec::len), Some(2));
+    // A last line without a newline is answered too.
+    let stdin = server.stdin.as_mut().expect("stdin");
+    stdin.write_all(state(0.001).as_bytes()).expect("write");
+    drop(server.stdin.take());
+    let last = server.read();
+    assert!(last.get("tau").is_some(), "{last}");
+    let (status, _, rest) = server.finish();
+    assert!(status.success());
+    assert!(rest.is_empty());
+}
+
+#[test]
+fn end_of_input_before_any_state_exits_zero() {
+    let server = Server::start("examples/bearing_insertion.imp", &[]);
+    let (status, log, rest) = server.finish();
+    assert!(status.success(), "{log}");
+    assert!(rest.is_empty());
+    assert!(log.contains("end of input after 0 lines"), "{log}");
+}
+
+#[test]
+fn a_bad_program_or_flag_stops_before_the_hello() {
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["serve", "examples/bearing_insertion.imp", "--dt", "-1"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("run imp serve");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["serve", "no/such/file.imp"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("run imp serve");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+}
+
+/// Two phases of 0.1 s each.
+const TWO_PHASES: &str = "
+robot arm = planar {
+    link upper length 0.5 m, mass 2 kg
+    link fore length 0.4 m, mass 1.5 kg
+}
+
+endpoint {
+    mass 2 kg
+}
+
+task two {
+    damper air 30 N*s/m
+    phase first for 0.1 s {
+        valley here at (0.55 m, 0.45 m) stiffness 300 N/m
+    }
+    phase second for 0.1 s {
+        valley there at (0.50 m, 0.40 m) stiffness 300 N/m
+    }
+}
+
+world {
+    start q (6.14 deg, 76.26 deg)
+}
+";
+
+#[test]
+fn after_the_last_phase_ends_its_fields_stay_commanded() {
+    let compiled = imp_compiler::compile(TWO_PHASES, "two.imp", &FsFiles);
+    assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+    let program = compiled.programs.into_iter().next().expect("a task");
+    let mut session = Session::new(&program, None, None).expect("a session");
+    let (q, qd) = (program.world.start_q.clone(), vec![0.0; 2]);
+    let mut events = Vec::new();
+    let mut last_tau = Vec::new();
+    for k in 0..=300 {
+        let out = session
+            .tick(10.0 + k as f64 * 1e-3, &q, &qd, None)
+            .expect("a tick");
+        events.extend(out.events().iter().map(|e| (k, *e)));
+        last_tau = out.tau().to_vec();
+    }
+    // Time is the client's: the first tick (t = 10 s) starts the first phase.
+    assert!(
+        matches!(
+            events.as_slice(),
+            [
+                (
+                    100,
+                    Event::PhaseChange {
+                        from: 0,
+                        to: 1,
+                        by: PhaseEnd::Duration,
+                        ..
+                    }
+                ),
+                (
+                    200,
+                    Event::Done {
+                        phase: 1,
+                        by: PhaseEnd::Duration,
+                        ..
+                    }
+                )
+            ]
+        ),
+        "{events:?}"
+    );
+    assert!(session.is_done());
+    assert_eq!(session.phase(), 1);
+    assert!(
+        last_tau.iter().any(|t| t.abs() > 1e-3),
+        "the second valley still pulls: {last_tau:?}"
+    );
+}
+
+#[test]
+fn a_session_tick_allocates_nothing() {
+    for file in [
+        "examples/bearing_insertion.imp",
+        "examples/moving_invader.imp",
+        "examples/redundant_arm.imp",
+        "examples/panda_reach.imp",
+    ] {
+        let (program, urdf) = compile(file);
+        let mut session = Session::new(&program, urdf.as_deref(), None).expect("a session");
+        let q = program.world.start_q.clone();
+        let qd = vec![0.01; q.len()];
+        let f = vec![0.5; program.space];
+        let _ = session.tick(0.0, &q, &qd, Some(&f));
+        ARMED.with(|a| a.set(true));
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        for k in 1..2000 {
+            let _ = session.tick(k as f64 * 1e-3, &q, &qd, Some(&f));
+        }
+        // Refused states allocate nothing either.
+        let _ = session.tick(0.0, &q, &qd, None);
+        let _ = session.tick(f64::NAN, &q, &qd, None);
+        let _ = session.tick(3.0, &q[1..], &qd, None);
+        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        ARMED.with(|a| a.set(false));
+        assert_eq!(after - before, 0, "{file}: allocations during ticks");
+    }
+}
+
+/// The ```text blocks of a markdown text that start with `$ imp serve`, as
+/// (arguments, exchange) with the exchange's `>` sent and `<` received lines.
+fn serve_examples(markdown: &str) -> Vec<(Vec<String>, Vec<(char, String)>)> {
+    let mut examples = Vec::new();
+    let mut rest = markdown;
+    while let Some(start) = rest.find("```text\n") {
+        let body = &rest[start + "```text\n".len()..];
+        let Some(end) = body.find("```") else { break };
+        let mut lines = body[..end].lines();
+        if let Some(args) = lines.next().and_then(|l| l.strip_prefix("$ imp serve ")) {
+            let exchange = lines
+                .filter_map(|l| {
+                    let (side, text) = l.split_at_checked(2)?;
+                    let side = side.trim_end().chars().next()?;
+                    matches!(side, '>' | '<').then(|| (side, text.to_string()))
+                })
+                .collect();
+            examples.push((
+                args.split_whitespace().map(str::to_string).collect(),
+                exchange,
+            ));
+        }
+        rest = &body[end + 3..];
+    }
+    examples
+}
+
+#[test]
+fn the_explanations_of_e11xx_show_real_exchanges() {
+    let mut checked = 0;
+    for code in ["E1101", "E1102", "E1103", "E1104"] {
+        let text =
+            std::fs::read_to_string(format!("docs/diagnostics/{code}.md")).expect("an explanation");
+        let examples = serve_examples(&text);
+        assert_eq!(examples.len(), 2, "{code}: an example and a fix");
+        for (i, (args, exchange)) in examples.iter().enumerate() {
+            let mut server = Server::start(
+                &args[0],
+                &args[1..].iter().map(String::as_str).collect::<Vec<_>>(),
+            );
+            let mut codes = Vec::new();
+            let mut pending: Option<Value> = None;
+            for (side, line) in exchange {
+                if *side == '>' {
+                    pending = Some(server.send(line));
+                    continue;
+                }
+                let got = pending.take().expect("a `<` line answers a `>` line");
+                let shown: Value = serde_json::from_str(line).expect("the doc shows JSON");
+                // The doc's lines are real answers: the same kind, code and line number.
+                assert_eq!(got.get("error"), shown.get("error"), "{code}: {line}");
+                assert_eq!(got.get("line"), shown.get("line"), "{code}: {line}");
+                assert_eq!(got.get("phase"), shown.get("phase"), "{code}: {line}");
+                if let Some(c) = got["error"].as_str() {
+                    codes.push(c.to_string());
+                }
+            }
+            let (status, _, _) = server.finish();
+            assert!(status.success());
+            if i == 0 {
+                assert!(
+                    codes.contains(&code.to_string()),
+                    "{code}: the example shows {codes:?}"
+                );
+            } else {
+                assert!(codes.is_empty(), "{code}: the fix still shows {codes:?}");
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 8);
+}
