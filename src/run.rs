@@ -46,8 +46,8 @@ pub fn load_program(path: &Path, task: Option<&str>) -> Result<Program, ExitCode
     let name = path.display().to_string();
     if path.extension().is_some_and(|e| e == "ron") {
         return Program::from_ron(&source).map_err(|e| {
-            let report = miette::Report::new(e);
-            eprintln!("error: `{name}`: {report:?}");
+            eprintln!("error: cannot load the program `{name}`");
+            eprintln!("{:?}", miette::Report::new(e));
             ExitCode::from(1)
         });
     }

@@ -367,6 +367,20 @@ impl<'a> Lowerer<'a> {
                     }
                 };
                 let joints = chain.joints();
+                // A URDF task has three coordinates: a chain of fewer joints
+                // cannot place the end-point in all of them.
+                if joints.len() < 3 {
+                    self.diags.push(Diag::RobotModel {
+                        path: resolved,
+                        reason: format!(
+                            "the chain from the base to `{tip}` has {} movable joint{}, but a task in 3-D space needs at least 3",
+                            joints.len(),
+                            if joints.len() == 1 { "" } else { "s" }
+                        ),
+                        span: path.span,
+                    });
+                    return None;
+                }
                 let reach: f64 = joints
                     .iter()
                     .skip(1)

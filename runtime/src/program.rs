@@ -475,7 +475,7 @@ pub struct Derivation {
 /// Why a program could not be loaded.
 #[derive(Clone, Debug, PartialEq, thiserror::Error, miette::Diagnostic)]
 pub enum ProgramError {
-    #[error("the program is not valid RON: {message}")]
+    #[error("the program is not valid RON at line {line}, column {column}: {message}")]
     #[diagnostic(
         code(E0901),
         help(
