@@ -118,9 +118,7 @@ fn bad_input_gets_a_clear_error_and_no_panic() {
     assert_eq!(out.status.code(), Some(2));
     let out = imp(&["run", "no/such/file.imp"]);
     assert_eq!(out.status.code(), Some(2));
-    for o in [&out] {
-        assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
-    }
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
 }
 
 #[test]
