@@ -1,0 +1,355 @@
+//! Drawing: the embedded font, the output backends (SVG or PNG), and the pieces every
+//! figure of the plane shares — the chart with equal scales, shaded regions, the arm,
+//! markers and labels. Colours are fixed here so that figures agree with each other.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+
+use super::geometry::{self, Bounds, Point};
+use super::scene::{Plane, Region};
+use super::{Failure, Format, gyration, potential, timeseries, trajectory};
+
+/// The family every text is set in; it is registered with the embedded font.
+pub const FONT: &str = "sans-serif";
+
+/// DejaVu Sans (see `assets/fonts/DejaVuSans-LICENSE.txt`).
+static FONT_DATA: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The arm's links. Used for nothing else, so an SVG's arm snapshots can be counted
+/// by their stroke colour.
+pub const ARM: RGBColor = RGBColor(31, 58, 147);
+/// The end-point path.
+pub const PATH: RGBColor = RGBColor(200, 30, 45);
+/// Hills: shading and outlines.
+pub const HILL: RGBColor = RGBColor(214, 96, 24);
+/// Walls.
+pub const WALL: RGBColor = RGBColor(70, 70, 70);
+/// Invaders.
+pub const INVADER: RGBColor = RGBColor(120, 40, 160);
+/// Valley targets.
+pub const TARGET: RGBColor = RGBColor(0, 110, 60);
+/// Ellipses of gyration.
+pub const ELLIPSE: RGBColor = RGBColor(0, 130, 150);
+
+/// Chart margins and label areas, px; figures size their views from these.
+pub const MARGIN: u32 = 10;
+pub const X_LABELS: u32 = 42;
+pub const Y_LABELS: u32 = 58;
+pub const CAPTION: u32 = 16;
+
+/// A failed drawing operation.
+#[derive(Debug)]
+pub struct DrawError(pub String);
+
+impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
+    fn from(e: DrawingAreaErrorKind<E>) -> Self {
+        DrawError(e.to_string())
+    }
+}
+
+/// A chart whose coordinates are metres (or seconds) on both axes.
+pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A figure of any kind, computed and ready to draw.
+pub enum Figure {
+    Potential(potential::Figure),
+    Trajectory(trajectory::Figure),
+    Gyration(gyration::Figure),
+    Timeseries(timeseries::Figure),
+}
+
+impl Figure {
+    fn size(&self) -> (u32, u32) {
+        match self {
+            Figure::Potential(f) => f.size(),
+            Figure::Trajectory(f) => f.size(),
+            Figure::Gyration(f) => f.size(),
+            Figure::Timeseries(f) => f.size(),
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+        root.fill(&WHITE)?;
+        match self {
+            Figure::Potential(f) => f.draw(root),
+            Figure::Trajectory(f) => f.draw(root),
+            Figure::Gyration(f) => f.draw(root),
+            Figure::Timeseries(f) => f.draw(root),
+        }
+    }
+}
+
+/// Registers the embedded font once for the whole process.
+fn register_font() -> Result<(), Failure> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED
+        .get_or_init(|| plotters::style::register_font(FONT, FontStyle::Normal, FONT_DATA).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(Failure::Usage(
+            "the embedded font cannot be read".to_string(),
+        ))
+    }
+}
+
+/// Draws `figure` and writes it to `path` as SVG or PNG.
+pub fn save(figure: &Figure, path: &Path, format: Format) -> Result<(), Failure> {
+    register_font()?;
+    let size = figure.size();
+    let failed = |e: DrawError| Failure::Usage(format!("cannot draw the figure: {}", e.0));
+    match format {
+        Format::Svg => {
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+                figure.draw(&root).map_err(failed)?;
+                root.present().map_err(|e| failed(e.into()))?;
+            }
+            std::fs::write(path, text)
+                .map_err(|e| Failure::Usage(format!("cannot write `{}`: {e}", path.display())))
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            figure.draw(&root).map_err(failed)?;
+            root.present()
+                .map_err(|e| Failure::Usage(format!("cannot write `{}`: {e}", path.display())))
+        }
+    }
+}
+
+/// A text style of the embedded font.
+pub fn text(size: u32, colour: &RGBColor) -> TextStyle<'static> {
+    let mut style = TextStyle::from((FONT, size).into_font());
+    style.color = colour.to_backend_color();
+    style
+}
+
+/// The plotting area (px) of a chart built by [`plane_chart`] on a panel of `size` px.
+pub fn plot_area(size: (u32, u32)) -> (f64, f64) {
+    let w = size.0.saturating_sub(2 * MARGIN + Y_LABELS).max(10);
+    let h = size
+        .1
+        .saturating_sub(2 * MARGIN + X_LABELS + CAPTION + 10)
+        .max(10);
+    (f64::from(w), f64::from(h))
+}
+
+/// A chart of the plot plane over `view` (which should already have the panel's
+/// aspect, see [`plot_area`]), axes labelled with units.
+pub fn plane_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    view: &Bounds,
+    plane: Plane,
+) -> Result<Chart<'a, DB>, DrawError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, text(CAPTION, &BLACK))
+        .margin(MARGIN)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
+        .build_cartesian_2d(view.x0..view.x1, view.y0..view.y1)?;
+    let (across, up, _) = plane.names();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(format!("{across} (m)"))
+        .y_desc(format!("{up} (m)"))
+        .x_labels(7)
+        .y_labels(7)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(text(12, &BLACK))
+        .axis_desc_style(text(13, &BLACK))
+        .draw()?;
+    Ok(chart)
+}
+
+/// A tick label: the value to at most four decimals, never `-0`.
+pub fn tick(value: &f64) -> String {
+    let rounded = (value * 1e4).round() / 1e4;
+    if rounded == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{rounded}")
+    }
+}
+
+/// A filled polygon clipped to the view.
+pub fn fill<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    outline: &[Point],
+    view: &Bounds,
+    style: ShapeStyle,
+) -> Result<(), DrawError> {
+    let clipped = geometry::clip_polygon(outline, view);
+    if clipped.len() >= 3 {
+        chart.draw_series(std::iter::once(Polygon::new(clipped, style)))?;
+    }
+    Ok(())
+}
+
+/// A polyline clipped to the view.
+pub fn stroke<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    line: &[Point],
+    view: &Bounds,
+    style: ShapeStyle,
+) -> Result<(), DrawError> {
+    let pieces = geometry::clip_polyline(line, view);
+    chart.draw_series(
+        pieces
+            .into_iter()
+            .filter(|p| p.len() > 1)
+            .map(|p| PathElement::new(p, style)),
+    )?;
+    Ok(())
+}
+
+/// A name written beside a point inside the view.
+pub fn label<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    name: &str,
+    at: Point,
+    view: &Bounds,
+    colour: &RGBColor,
+) -> Result<(), DrawError> {
+    if view.contains(at) {
+        let offset = 0.012 * view.width();
+        chart.draw_series(std::iter::once(Text::new(
+            name.to_string(),
+            (at.0 + offset, at.1 + offset),
+            text(13, colour),
+        )))?;
+    }
+    Ok(())
+}
+
+/// A hill or wall: its reach shaded lightly, its body strongly, its edge stroked and,
+/// when `labelled`, its name at its centre with a cross.
+pub fn region<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    region: &Region,
+    view: &Bounds,
+    colour: &RGBColor,
+    labelled: bool,
+) -> Result<(), DrawError> {
+    if !region.reach.is_empty() {
+        fill(chart, &region.reach, view, colour.mix(0.14).filled())?;
+        let mut outline = region.reach.clone();
+        outline.push(region.reach[0]);
+        stroke(chart, &outline, view, colour.mix(0.6).stroke_width(1))?;
+    }
+    if !region.body.is_empty() {
+        fill(chart, &region.body, view, colour.mix(0.45).filled())?;
+    }
+    if region.edge.len() > 1 {
+        stroke(chart, &region.edge, view, colour.stroke_width(3))?;
+    }
+    if labelled && let Some(c) = region.center {
+        mark(chart, c, view, colour)?;
+        label(chart, &region.name, c, view, colour)?;
+    }
+    Ok(())
+}
+
+/// A cross at a point inside the view.
+pub fn mark<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    at: Point,
+    view: &Bounds,
+    colour: &RGBColor,
+) -> Result<(), DrawError> {
+    if view.contains(at) {
+        chart.draw_series(std::iter::once(Cross::new(at, 5, colour.stroke_width(2))))?;
+    }
+    Ok(())
+}
+
+/// The arm: links as one polyline in [`ARM`], joints as small circles, the end-point
+/// as a dot; `opacity` fades older snapshots.
+pub fn arm<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    points: &[Point],
+    opacity: f64,
+) -> Result<(), DrawError> {
+    chart.draw_series(std::iter::once(PathElement::new(
+        points.to_vec(),
+        ARM.mix(opacity).stroke_width(3),
+    )))?;
+    let joints = &points[..points.len().saturating_sub(1)];
+    chart.draw_series(
+        joints
+            .iter()
+            .map(|p| Circle::new(*p, 3, WHITE.mix(opacity).filled())),
+    )?;
+    chart.draw_series(
+        joints
+            .iter()
+            .map(|p| Circle::new(*p, 3, BLACK.mix(opacity).stroke_width(1))),
+    )?;
+    if let Some(tip) = points.last() {
+        chart.draw_series(std::iter::once(Circle::new(
+            *tip,
+            3,
+            PATH.mix(opacity).filled(),
+        )))?;
+    }
+    Ok(())
+}
+
+/// The base of the arm: a filled square.
+pub fn base<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, at: Point) -> Result<(), DrawError> {
+    chart.draw_series(std::iter::once(TriangleMarker::new(
+        at,
+        7,
+        BLACK.mix(0.8).filled(),
+    )))?;
+    Ok(())
+}
+
+/// The reach boundary: dashed circles (outer, and inner when non-zero).
+pub fn reach<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    reach: Option<(Point, f64, f64)>,
+    view: &Bounds,
+    style: ShapeStyle,
+) -> Result<(), DrawError> {
+    let Some((center, outer, inner)) = reach else {
+        return Ok(());
+    };
+    for r in [outer, inner] {
+        if r > 0.0 {
+            let circle = geometry::circle(center, r, 240);
+            // Every other short arc: a dashed circle without a dashed style.
+            for piece in circle.chunks(4).step_by(2) {
+                stroke(chart, piece, view, style)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A legend of plain lines of text in the upper left corner of the plotting area.
+pub fn notes<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    view: &Bounds,
+    lines: &[(String, RGBColor)],
+) -> Result<(), DrawError> {
+    let step = 0.045 * view.height();
+    for (i, (line, colour)) in lines.iter().enumerate() {
+        chart.draw_series(std::iter::once(Text::new(
+            line.clone(),
+            (
+                view.x0 + 0.02 * view.width(),
+                view.y1 - 0.02 * view.height() - step * i as f64,
+            ),
+            text(12, colour),
+        )))?;
+    }
+    Ok(())
+}

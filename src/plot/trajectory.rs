@@ -1,0 +1,303 @@
+//! `imp plot --kind trajectory`: the motion of a run as in the paper's Fig. 4 — the arm
+//! drawn at fixed intervals (100 ms by default), the end-point path, the invaders at the
+//! same instants, hills shaded and walls drawn.
+
+use imp_runtime::sim::RunResult;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::Failure;
+use super::canvas::{self, DrawError};
+use super::geometry::{self, Bounds, Point};
+use super::scene::{Plane, Region, Scene};
+
+/// The figure, px.
+const SIZE: (u32, u32) = (820, 760);
+/// At most this many snapshots (an SVG of thousands of arms helps nobody).
+pub const MAX_SNAPSHOTS: usize = 600;
+
+/// The arm and the invaders at one instant.
+pub struct Snapshot {
+    /// Run time, s.
+    pub t: f64,
+    /// The arm's points in the plane: base, joints, end-point.
+    pub arm: Vec<Point>,
+    /// Each invader: centre and radius, m.
+    pub invaders: Vec<(Point, f64)>,
+}
+
+/// The whole figure.
+pub struct Figure {
+    pub task: String,
+    pub interval: f64,
+    pub snapshots: Vec<Snapshot>,
+    /// The end-point path, every recorded step (thinned to at most 2000 points).
+    pub path: Vec<Point>,
+    pub hills: Vec<Region>,
+    pub walls: Vec<Region>,
+    pub valleys: Vec<(String, Point)>,
+    pub invader_names: Vec<String>,
+    pub view: Bounds,
+    plane: Plane,
+}
+
+/// The run's times and joint values, row by row.
+pub struct Samples {
+    pub t: Vec<f64>,
+    pub q: Vec<Vec<f64>>,
+    /// The end-point, world frame, m.
+    pub x: Vec<nalgebra::Vector3<f64>>,
+}
+
+impl Samples {
+    /// Reads the trace's `t`, `q1…qn` and `x, y[, z]` columns.
+    pub fn of(scene: &Scene, result: &RunResult) -> Result<Samples, Failure> {
+        let trace = result
+            .trace
+            .as_ref()
+            .ok_or_else(|| Failure::Task("the run kept no trace".to_string()))?;
+        let column = |name: &str| -> Result<Vec<f64>, Failure> {
+            trace
+                .column(name)
+                .map(|c| c.collect())
+                .ok_or_else(|| Failure::Task(format!("the trace has no column `{name}`")))
+        };
+        let t = column("t")?;
+        let n = scene.arm.chain.n_joints();
+        let joints = (1..=n)
+            .map(|i| column(&format!("q{i}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let axes = ["x", "y", "z"];
+        let coordinates = axes[..scene.program.space]
+            .iter()
+            .map(|a| column(a))
+            .collect::<Result<Vec<_>, _>>()?;
+        let q = (0..t.len())
+            .map(|row| joints.iter().map(|c| c[row]).collect())
+            .collect();
+        let x = (0..t.len())
+            .map(|row| {
+                nalgebra::Vector3::from_fn(|i, _| coordinates.get(i).map_or(0.0, |c| c[row]))
+            })
+            .collect();
+        Ok(Samples { t, q, x })
+    }
+
+    /// The row nearest run time `t`.
+    pub fn row_at(&self, t: f64) -> usize {
+        let after = self.t.partition_point(|&s| s < t);
+        if after == 0 {
+            0
+        } else if after >= self.t.len() {
+            self.t.len() - 1
+        } else if (self.t[after] - t) < (t - self.t[after - 1]) {
+            after
+        } else {
+            after - 1
+        }
+    }
+
+    /// Instants every `interval` s from the first sample to the last.
+    pub fn instants(&self, interval: f64) -> Vec<f64> {
+        let (first, last) = (self.t[0], self.t[self.t.len() - 1]);
+        let count = ((last - first) / interval + 1e-9).floor() as usize + 1;
+        (0..count).map(|k| first + k as f64 * interval).collect()
+    }
+}
+
+impl Figure {
+    pub fn new(scene: &Scene, result: &RunResult, interval: f64) -> Result<Self, Failure> {
+        let samples = Samples::of(scene, result)?;
+        let instants = samples.instants(interval);
+        if instants.len() > MAX_SNAPSHOTS {
+            return Err(Failure::Usage(format!(
+                "--interval {interval} s gives {} snapshots; at most {MAX_SNAPSHOTS} can be drawn",
+                instants.len()
+            )));
+        }
+        let snapshots: Vec<Snapshot> = instants
+            .iter()
+            .map(|&t| {
+                let row = samples.row_at(t);
+                let q = samples.q[row].clone();
+                let arm = scene
+                    .skeleton(&q)
+                    .iter()
+                    .map(|p| scene.project(p))
+                    .collect();
+                let invaders = scene
+                    .invaders_at(samples.t[row])
+                    .iter()
+                    .zip(&scene.invaders)
+                    .map(|(p, (_, _, r))| (scene.project(p), *r))
+                    .collect();
+                Snapshot {
+                    t: samples.t[row],
+                    arm,
+                    invaders,
+                }
+            })
+            .collect();
+        let stride = samples.x.len().div_ceil(2000).max(1);
+        let mut path: Vec<Point> = samples
+            .x
+            .iter()
+            .step_by(stride)
+            .map(|p| scene.project(p))
+            .collect();
+        if let Some(last) = samples.x.last() {
+            path.push(scene.project(last));
+        }
+        let all: Vec<usize> = (0..scene.program.phases.len()).collect();
+        let valleys = valley_targets(scene, &all);
+
+        // The view holds the arm, the path, the invaders and the targets.
+        let mut points: Vec<Point> = path.clone();
+        for s in &snapshots {
+            points.extend(&s.arm);
+            for &((x, y), r) in &s.invaders {
+                points.extend([(x - r, y - r), (x + r, y + r)]);
+            }
+        }
+        points.extend(valleys.iter().map(|(_, p)| *p));
+        let (width, height) = canvas::plot_area(SIZE);
+        let view = Bounds::around(points)
+            .ok_or_else(|| {
+                Failure::Task("nothing to draw: the run has no finite positions".into())
+            })?
+            .padded(0.08, 0.2)
+            .with_aspect(width, height);
+        let hills = scene.hill_regions(&all, &[], &view, None, false);
+        Ok(Self {
+            task: scene.program.task.clone(),
+            interval,
+            snapshots,
+            path,
+            hills,
+            walls: scene.wall_regions(&view, None),
+            valleys,
+            invader_names: scene.invaders.iter().map(|(n, _, _)| n.clone()).collect(),
+            view,
+            plane: scene.plane,
+        })
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        SIZE
+    }
+
+    pub fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
+        let (across, up, _) = self.plane.names();
+        let caption = format!(
+            "task `{}`: the arm every {} ({across}–{up} plane)",
+            self.task,
+            imp_compiler::explain::quantity(self.interval, "s")
+        );
+        let view = &self.view;
+        let mut chart = canvas::plane_chart(root, &caption, view, self.plane)?;
+        for hill in &self.hills {
+            canvas::region(&mut chart, hill, view, &canvas::HILL, true)?;
+        }
+        for wall in &self.walls {
+            canvas::region(&mut chart, wall, view, &canvas::WALL, true)?;
+        }
+        draw_invaders(&mut chart, &self.snapshots, &self.invader_names, view)?;
+        for (name, target) in &self.valleys {
+            canvas::mark(&mut chart, *target, view, &canvas::TARGET)?;
+            canvas::label(&mut chart, name, *target, view, &canvas::TARGET)?;
+        }
+        draw_snapshots(&mut chart, &self.snapshots)?;
+        canvas::stroke(&mut chart, &self.path, view, canvas::PATH.stroke_width(2))?;
+        if let Some(first) = self.snapshots.first().and_then(|s| s.arm.first()) {
+            canvas::base(&mut chart, *first)?;
+        }
+        let mut notes = vec![
+            (
+                format!(
+                    "arm: {} snapshots, faint = early, dark = late",
+                    self.snapshots.len()
+                ),
+                canvas::ARM,
+            ),
+            ("end-point path".to_string(), canvas::PATH),
+        ];
+        if !self.hills.is_empty() {
+            notes.push(("hills: shaded to their radius".to_string(), canvas::HILL));
+        }
+        if !self.invader_names.is_empty() {
+            notes.push(("invaders at the same instants".to_string(), canvas::INVADER));
+        }
+        canvas::notes(&mut chart, view, &notes)?;
+        Ok(())
+    }
+}
+
+/// Every valley's target at t = 0 in the given phases, once each by name.
+pub fn valley_targets(scene: &Scene, phases: &[usize]) -> Vec<(String, Point)> {
+    let mut out: Vec<(String, Point)> = Vec::new();
+    for &k in phases {
+        for (name, valley) in scene.fields[k].valleys() {
+            if !out.iter().any(|(n, _)| n == name) {
+                out.push((name.to_string(), scene.project(&valley.target_at(0.0).0)));
+            }
+        }
+    }
+    out
+}
+
+/// The arm at each snapshot, early ones faint, with the first and last times written.
+pub fn draw_snapshots<DB: DrawingBackend>(
+    chart: &mut canvas::Chart<'_, DB>,
+    snapshots: &[Snapshot],
+) -> Result<(), DrawError> {
+    let n = snapshots.len();
+    for (i, snapshot) in snapshots.iter().enumerate() {
+        let opacity = if n > 1 {
+            0.2 + 0.8 * i as f64 / (n - 1) as f64
+        } else {
+            1.0
+        };
+        canvas::arm(chart, &snapshot.arm, opacity)?;
+    }
+    for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
+        if let Some(tip) = snapshot.arm.last() {
+            chart.draw_series(std::iter::once(Text::new(
+                format!("t = {}", imp_compiler::explain::quantity(snapshot.t, "s")),
+                (tip.0, tip.1),
+                canvas::text(12, &canvas::ARM),
+            )))?;
+        }
+        if n == 1 {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// The invaders at each snapshot, outlined, named at the first.
+fn draw_invaders<DB: DrawingBackend>(
+    chart: &mut canvas::Chart<'_, DB>,
+    snapshots: &[Snapshot],
+    names: &[String],
+    view: &Bounds,
+) -> Result<(), DrawError> {
+    for snapshot in snapshots {
+        for &(center, radius) in &snapshot.invaders {
+            let radius = radius.max(0.004);
+            let outline = geometry::circle(center, radius, 32);
+            canvas::fill(chart, &outline, view, canvas::INVADER.mix(0.08).filled())?;
+            canvas::stroke(
+                chart,
+                &outline,
+                view,
+                canvas::INVADER.mix(0.7).stroke_width(1),
+            )?;
+        }
+    }
+    if let Some(first) = snapshots.first() {
+        for ((center, _), name) in first.invaders.iter().zip(names) {
+            canvas::label(chart, name, *center, view, &canvas::INVADER)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,332 @@
+//! `imp plot`: every kind renders for every example, and the SVGs hold what the
+//! figures promise — well-formed XML, one arm per snapshot, contour levels with their
+//! values, the names of valleys and hills, the stacked time panels.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Every example with the valley and hill names its potential map must label.
+const EXAMPLES: &[(&str, &[&str])] = &[
+    (
+        "bearing_insertion",
+        &["above", "bottom", "left_lip", "right_lip"],
+    ),
+    ("moving_invader", &["home", "ball_keepout"]),
+    ("obstacle_avoidance", &["obstacle"]),
+    ("panda_reach", &["grasp", "fixture"]),
+    ("redundant_arm", &["target"]),
+    ("spherical_arm", &["drop", "post"]),
+    ("target_acquisition", &["target"]),
+    ("target_and_obstacle", &["goal", "rock"]),
+    ("tolerance_gains", &["hold"]),
+];
+
+/// The stroke colour of the arm's links (`canvas::ARM`) and of ellipses (`canvas::ELLIPSE`).
+const ARM: &str = "#1F3A93";
+const ELLIPSE: &str = "#008296";
+
+/// Simulated time for the kinds that run the task, s: short, to keep the tests quick.
+const DURATION: &str = "0.5";
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(format!("{name}.imp"))
+}
+
+fn out(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("plot-{name}"))
+}
+
+fn imp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(args)
+        .output()
+        .expect("imp runs")
+}
+
+/// Plots `kind` of example `name` to an SVG and returns its text.
+fn plot(name: &str, kind: &str, extra: &[&str]) -> String {
+    let output = out(&format!("{name}-{kind}.svg"));
+    let file = example(name);
+    let mut args = vec![
+        "plot",
+        file.to_str().expect("utf-8 path"),
+        "--kind",
+        kind,
+        "-o",
+        output.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    let result = imp(&args);
+    assert!(
+        result.status.success(),
+        "imp plot {name} --kind {kind} failed:\n{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    std::fs::read_to_string(&output).expect("the SVG was written")
+}
+
+/// The SVG's elements, after checking it parses as XML with an `svg` root.
+fn parse(svg: &str) -> roxmltree::Document<'_> {
+    let doc = roxmltree::Document::parse(svg).expect("well-formed XML");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc
+}
+
+fn texts(doc: &roxmltree::Document) -> Vec<String> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect()
+}
+
+fn count(doc: &roxmltree::Document, tag: &str, stroke: &str) -> usize {
+    doc.descendants()
+        .filter(|n| n.has_tag_name(tag) && n.attribute("stroke") == Some(stroke))
+        .count()
+}
+
+#[test]
+fn potential_maps_have_levels_and_named_targets_and_hills() {
+    for (name, labels) in EXAMPLES {
+        let svg = plot(name, "potential", &["--arrows"]);
+        let doc = parse(&svg);
+        let texts = texts(&doc);
+        // Thirteen level values on each colour bar (twelve filled levels).
+        let levels = texts.iter().filter(|t| t.ends_with(" J")).count();
+        let phases = texts.iter().filter(|t| t.starts_with("phase `")).count();
+        assert!(phases >= 1, "{name}: no panel caption");
+        assert_eq!(levels, 13 * phases, "{name}: level labels {texts:?}");
+        let polygons = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polygon"))
+            .count();
+        assert!(polygons >= 12, "{name}: only {polygons} filled levels");
+        let lines = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some("#000000"))
+            .count();
+        assert!(lines >= 11, "{name}: only {lines} contour lines");
+        for label in *labels {
+            assert!(
+                texts.iter().any(|t| t == label),
+                "{name}: `{label}` is not labelled; texts: {texts:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn trajectories_draw_one_arm_per_snapshot() {
+    for (name, _) in EXAMPLES {
+        // A 0.5 s run at 1 ms steps records t = 0 … 0.499 s: snapshots at 0, 0.1, … 0.4.
+        let svg = plot(name, "trajectory", &["--duration", DURATION]);
+        let doc = parse(&svg);
+        assert_eq!(count(&doc, "polyline", ARM), 5, "{name}: arm snapshots");
+        let texts = texts(&doc);
+        assert!(texts.iter().any(|t| t == "end-point path"), "{name}");
+        assert!(texts.iter().any(|t| t == "t = 0 s"), "{name}: {texts:?}");
+    }
+    // The default interval is Fig. 4's 100 ms; another interval changes the count.
+    let svg = plot(
+        "moving_invader",
+        "trajectory",
+        &["--duration", "1", "--interval", "0.25"],
+    );
+    let doc = parse(&svg);
+    assert_eq!(count(&doc, "polyline", ARM), 4);
+    assert!(
+        texts(&doc).iter().any(|t| t == "ball"),
+        "the invader is named"
+    );
+}
+
+#[test]
+fn gyration_draws_ellipses_and_the_self_motion_of_the_redundant_arm() {
+    for (name, _) in EXAMPLES {
+        let svg = plot(
+            name,
+            "gyration",
+            &["--duration", DURATION, "--interval", "0.1"],
+        );
+        let doc = parse(&svg);
+        let ellipses = count(&doc, "polyline", ELLIPSE);
+        let texts = texts(&doc);
+        if *name == "redundant_arm" {
+            // Five along the motion and Fig. 5 b–d: three configurations, one end-point.
+            assert_eq!(ellipses, 5 + 3, "{name}");
+            for panel in ["(b) q = (", "(c) q = (", "(d) q = ("] {
+                assert!(texts.iter().any(|t| t.starts_with(panel)), "{texts:?}");
+            }
+            assert_eq!(count(&doc, "polyline", ARM), 5 + 3);
+        } else {
+            assert_eq!(ellipses, 5, "{name}");
+        }
+        assert!(
+            texts.iter().any(|t| t.contains("semi-axes ∝ 1/√λ")),
+            "{name}: the convention is stated"
+        );
+    }
+}
+
+#[test]
+fn time_series_stack_four_panels_with_the_speed_bound() {
+    for (name, _) in EXAMPLES {
+        let svg = plot(name, "timeseries", &["--duration", DURATION]);
+        let doc = parse(&svg);
+        let texts = texts(&doc);
+        for quantity in [
+            "position error",
+            "interface force",
+            "speed |v| (m/s)",
+            "total energy (J)",
+        ] {
+            assert!(
+                texts.iter().any(|t| t.starts_with(quantity)),
+                "{name}: no `{quantity}` panel in {texts:?}"
+            );
+        }
+        assert!(texts.iter().any(|t| t.starts_with("phase `")), "{name}");
+    }
+    let bounded = texts(&parse(&plot(
+        "target_acquisition",
+        "timeseries",
+        &["--duration", DURATION],
+    )));
+    assert!(
+        bounded.iter().any(|t| t.starts_with("compiler's bound")),
+        "{bounded:?}"
+    );
+    assert!(bounded.iter().any(|t| t.starts_with("declared limit")));
+}
+
+#[test]
+fn phases_get_a_panel_each_and_one_can_be_chosen() {
+    let all = texts(&parse(&plot("bearing_insertion", "potential", &[])));
+    let captions: Vec<&String> = all.iter().filter(|t| t.starts_with("phase `")).collect();
+    assert_eq!(captions.len(), 2, "{captions:?}");
+    let one = texts(&parse(&plot(
+        "bearing_insertion",
+        "potential",
+        &["--phase", "seat"],
+    )));
+    assert!(one.iter().any(|t| t.starts_with("phase `seat`")));
+    assert!(!one.iter().any(|t| t.starts_with("phase `approach`")));
+}
+
+#[test]
+fn output_is_deterministic() {
+    let first = plot("target_and_obstacle", "trajectory", &["--duration", "0.3"]);
+    let second = plot("target_and_obstacle", "trajectory", &["--duration", "0.3"]);
+    assert!(first == second, "two renders differ");
+}
+
+#[test]
+fn png_is_written_when_the_output_says_so() {
+    let output = out("png-potential.png");
+    let file = example("target_and_obstacle");
+    let result = imp(&[
+        "plot",
+        file.to_str().expect("utf-8"),
+        "--kind",
+        "potential",
+        "-o",
+        output.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let bytes = std::fs::read(&output).expect("written");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn bad_requests_are_usage_errors() {
+    let file = example("target_acquisition");
+    let file = file.to_str().expect("utf-8");
+    let svg = out("bad.svg");
+    let svg = svg.to_str().expect("utf-8");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["plot", file, "--kind", "potential", "-o", "out.pdf"],
+            "cannot tell the format",
+        ),
+        (
+            &[
+                "plot",
+                file,
+                "--kind",
+                "potential",
+                "--phase",
+                "nope",
+                "-o",
+                svg,
+            ],
+            "has no phase `nope`",
+        ),
+        (
+            &[
+                "plot",
+                file,
+                "--kind",
+                "trajectory",
+                "--interval",
+                "0",
+                "-o",
+                svg,
+            ],
+            "--interval must be a positive",
+        ),
+        (
+            &[
+                "plot",
+                file,
+                "--kind",
+                "trajectory",
+                "--plane",
+                "xz",
+                "-o",
+                svg,
+            ],
+            "is planar",
+        ),
+        (
+            &["plot", "no/such/file.imp", "--kind", "potential", "-o", svg],
+            "cannot read",
+        ),
+        (
+            &[
+                "plot",
+                file,
+                "--kind",
+                "potential",
+                "-o",
+                "no/such/dir/out.svg",
+            ],
+            "cannot write",
+        ),
+    ];
+    for (args, message) in cases {
+        let result = imp(args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn three_dimensional_tasks_can_be_drawn_in_other_planes() {
+    let svg = plot(
+        "spherical_arm",
+        "trajectory",
+        &["--duration", "0.2", "--plane", "xz"],
+    );
+    let side = texts(&parse(&svg));
+    assert!(side.iter().any(|t| t == "z (m)"), "{side:?}");
+    let svg = plot("panda_reach", "potential", &["--slice-z", "0.05"]);
+    let low = texts(&parse(&svg));
+    assert!(low.iter().any(|t| t.contains("z = 50 mm")), "{low:?}");
+}
