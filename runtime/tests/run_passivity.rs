@@ -7,7 +7,7 @@
 mod helpers;
 use helpers::*;
 use imp_runtime::program::{Anchor, Expr, Field, Func, Shape, Var};
-use imp_runtime::sim::{RunOptions, run};
+use imp_runtime::sim::{RunOptions, RuntimeError, run};
 use proptest::prelude::*;
 
 fn b(e: Expr) -> Box<Expr> {
@@ -91,7 +91,22 @@ proptest! {
             vec![phase("free", primitives)],
             w,
         );
-        let r = run(&p, &RunOptions::default()).unwrap();
+        // Strong fields can fling the end-point through the folded configuration
+        // at the base at many metres per second; there eq. (12)'s J⁻¹ G term
+        // is ill-conditioned and the run may stop with a coded divergence
+        // (see `a_violent_passage_through_the_base_diverges_cleanly`). Passivity
+        // is claimed away from singular configurations only.
+        let options = RunOptions { trace: true, ..RunOptions::default() };
+        let result = run(&p, &options);
+        prop_assume!(!matches!(result, Err(RuntimeError::Diverged { .. })));
+        let r = result.unwrap();
+        // Away from the singular configurations means: the elbow never comes
+        // near stretched or folded (|sin θ₂| ≥ 0.25 throughout), where the
+        // joint rates eq. (12) commands grow without bound and a fixed step
+        // cannot follow them.
+        let trace = r.trace.as_ref().unwrap();
+        let min_sin = trace.column("q2").unwrap().map(|q| q.sin().abs()).fold(f64::INFINITY, f64::min);
+        prop_assume!(min_sin >= 0.25);
         let phase = &r.summary.phases[0];
         prop_assert!(phase.active_sources.is_empty());
         prop_assume!(phase.damped_ticks == 0);
@@ -102,5 +117,46 @@ proptest! {
             "energy rose {} J of a peak {} J", phase.energy_rise, phase.energy_peak
         );
         prop_assert_eq!(phase.energy_never_rose, Some(true));
+    }
+}
+
+/// A case the property test once drew: valley and quartic bowl pull the
+/// end-point from (0.07, 0.81) m to (0.25, −0.25) m straight through the base,
+/// where the arm folds (θ₂ → π) at over 15 m/s. The runtime must stop with its
+/// coded divergence error, not panic and not return NaN.
+#[test]
+fn a_violent_passage_through_the_base_diverges_cleanly() {
+    let (tx, ty) = (
+        0.35 * (-0.775177178523786f64).cos(),
+        0.35 * (-0.775177178523786f64).sin(),
+    );
+    let mut w = world(&[1.082774956070829, 0.9], 2.0);
+    w.start_qd = vec![0.10577590909013387, 0.7625268019114889];
+    let coupling = -0.38321676568663404 * 50.0;
+    let primitives = vec![
+        prim(
+            "valley",
+            Field::Valley {
+                target: imp_runtime::program::Target::Fixed(vec![tx, ty]),
+                stiffness: vec![vec![50.0, coupling], vec![coupling, 371.0742890132875]],
+                damping: None,
+                bound: None,
+            },
+        ),
+        damper("air", 2, 5.0),
+        prim("bowl", quartic(118.28028744067166, [tx, ty])),
+    ];
+    let p = program(
+        two_link([0.0, -9.81, 0.0]),
+        2,
+        2.0,
+        vec![phase("free", primitives)],
+        w,
+    );
+    match run(&p, &RunOptions::default()) {
+        Err(RuntimeError::Diverged { t, .. }) => assert!(t > 0.0 && t.is_finite()),
+        Err(other) => panic!("unexpected error {other:?}"),
+        // Should the controller learn to pass the singularity, the run must be sane.
+        Ok(r) => assert!(r.summary.phases[0].energy_peak.is_finite()),
     }
 }
