@@ -616,9 +616,12 @@ fn a_session_tick_allocates_nothing() {
     }
 }
 
-/// The ```text blocks of a markdown text that start with `$ imp serve`, as
-/// (arguments, exchange) with the exchange's `>` sent and `<` received lines.
-fn serve_examples(markdown: &str) -> Vec<(Vec<String>, Vec<(char, String)>)> {
+/// An example of a doc: the arguments of `imp serve` and the exchange, `>` for
+/// a line sent and `<` for a line received.
+type Example = (Vec<String>, Vec<(char, String)>);
+
+/// The ```text blocks of a markdown text that start with `$ imp serve`.
+fn serve_examples(markdown: &str) -> Vec<Example> {
     let mut examples = Vec::new();
     let mut rest = markdown;
     while let Some(start) = rest.find("```text\n") {

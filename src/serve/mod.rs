@@ -164,14 +164,16 @@ fn log_event(log: &mut impl Write, session: &Session, event: &Event) {
     let _ = match *event {
         Event::PhaseChange { from, to, by, t } => writeln!(
             log,
-            "imp serve: t = {t} s: phase `{}` ended ({by:?}), phase `{}` began",
+            "imp serve: t = {t} s: phase `{}` ended by its {}, phase `{}` began",
             name(from),
+            protocol::ended_by(by),
             name(to)
         ),
         Event::Done { phase, by, t } => writeln!(
             log,
-            "imp serve: t = {t} s: the last phase `{}` ended ({by:?}); its fields stay commanded",
-            name(phase)
+            "imp serve: t = {t} s: the last phase `{}` ended by its {}; its fields stay commanded",
+            name(phase),
+            protocol::ended_by(by)
         ),
     };
 }

@@ -382,8 +382,8 @@ struct Events<'a> {
     phases: &'a [String],
 }
 
-/// How a phase ended, as written.
-fn ended_by(by: PhaseEnd) -> &'static str {
+/// How a phase ended, as written (and logged).
+pub fn ended_by(by: PhaseEnd) -> &'static str {
     match by {
         PhaseEnd::Duration => "duration",
         PhaseEnd::Condition => "condition",
