@@ -406,6 +406,15 @@ fn arrow<DB: DrawingBackend>(
     Ok(())
 }
 
+/// `x` rounded to `digits` significant digits.
+fn significant(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
 /// The colour bar: one swatch per level with the level values, J.
 fn draw_bar<DB: DrawingBackend>(
     panel: &Panel,
@@ -432,7 +441,7 @@ fn draw_bar<DB: DrawingBackend>(
         let value = if panel.flat {
             String::new()
         } else {
-            imp_compiler::explain::quantity(level, "J")
+            imp_compiler::explain::quantity(significant(level, 3), "J")
         };
         Text::new(value, (0.28, level), style.clone())
     }))?;

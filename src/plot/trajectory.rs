@@ -206,7 +206,7 @@ impl Figure {
             canvas::mark(&mut chart, *target, view, &canvas::TARGET)?;
             canvas::label(&mut chart, name, *target, view, &canvas::TARGET)?;
         }
-        draw_snapshots(&mut chart, &self.snapshots)?;
+        draw_snapshots(&mut chart, &self.snapshots, view)?;
         canvas::stroke(&mut chart, &self.path, view, canvas::PATH.stroke_width(2))?;
         if let Some(first) = self.snapshots.first().and_then(|s| s.arm.first()) {
             canvas::base(&mut chart, *first)?;
@@ -249,6 +249,7 @@ pub fn valley_targets(scene: &Scene, phases: &[usize]) -> Vec<(String, Point)> {
 pub fn draw_snapshots<DB: DrawingBackend>(
     chart: &mut canvas::Chart<'_, DB>,
     snapshots: &[Snapshot],
+    view: &Bounds,
 ) -> Result<(), DrawError> {
     let n = snapshots.len();
     for (i, snapshot) in snapshots.iter().enumerate() {
@@ -261,11 +262,8 @@ pub fn draw_snapshots<DB: DrawingBackend>(
     }
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
         if let Some(tip) = snapshot.arm.last() {
-            chart.draw_series(std::iter::once(Text::new(
-                format!("t = {}", imp_compiler::explain::quantity(snapshot.t, "s")),
-                (tip.0, tip.1),
-                canvas::text(12, &canvas::ARM),
-            )))?;
+            let time = format!("t = {}", imp_compiler::explain::quantity(snapshot.t, "s"));
+            canvas::label(chart, &time, *tip, view, &canvas::ARM)?;
         }
         if n == 1 {
             break;
