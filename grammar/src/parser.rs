@@ -15,7 +15,19 @@ use crate::error::{SyntaxError, syntax_error};
 pub(crate) struct ImpParser;
 
 /// Parses a whole file. Syntax errors stop at the first one.
+///
+/// The hand-written parser of `fast` runs first; when it gives up, the pest
+/// grammar decides, so syntax errors always come from `imp.pest`.
 pub fn parse(source: &str) -> Result<File, SyntaxError> {
+    match crate::fast::parse(source) {
+        Ok(file) => Ok(file),
+        Err(_) => parse_reference(source),
+    }
+}
+
+/// Parses a whole file with the pest grammar alone: the reference that the
+/// fast path of [`parse`] must agree with, and the only source of syntax errors.
+pub fn parse_reference(source: &str) -> Result<File, SyntaxError> {
     let mut pairs = ImpParser::parse(Rule::file, source).map_err(|e| syntax_error(source, e))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     let items = file
@@ -352,6 +364,14 @@ fn lower_value(pair: Pair<'_, Rule>) -> Value {
 fn lower_string(pair: Pair<'_, Rule>) -> StringLit {
     let span = span_of(&pair);
     let raw = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
+    StringLit {
+        value: unescape(raw),
+        span,
+    }
+}
+
+/// The value of a string literal's inside: `\n`, `\t`, `\"` and `\\` resolved.
+pub(crate) fn unescape(raw: &str) -> String {
     let mut value = String::with_capacity(raw.len());
     let mut chars = raw.chars();
     while let Some(c) = chars.next() {
@@ -366,7 +386,7 @@ fn lower_string(pair: Pair<'_, Rule>) -> StringLit {
             value.push(c);
         }
     }
-    StringLit { value, span }
+    value
 }
 
 fn lower_phase(pair: Pair<'_, Rule>) -> Phase {
@@ -423,11 +443,21 @@ fn lower_condition(pair: Pair<'_, Rule>) -> Condition {
     // `and` binds tighter than `or`; both are left-associative.
     let mut parts = pair.into_inner();
     let first = lower_cond_atom(parts.next().expect("condition"));
-    let mut ors: Vec<Condition> = Vec::new();
-    let mut current = first;
+    let mut rest = Vec::new();
     while let Some(join) = parts.next() {
         let rhs = lower_cond_atom(parts.next().expect("condition after join"));
-        if join.as_str() == "and" {
+        rest.push((join.as_str() == "and", rhs));
+    }
+    join_conditions(first, rest)
+}
+
+/// Joins `first (and|or) c1 (and|or) c2 …` (`true` for `and`) into one tree:
+/// `and` binds tighter than `or`; both are left-associative. Shared with the fast path.
+pub(crate) fn join_conditions(first: Condition, rest: Vec<(bool, Condition)>) -> Condition {
+    let mut ors: Vec<Condition> = Vec::new();
+    let mut current = first;
+    for (and, rhs) in rest {
+        if and {
             current = Condition::And(Box::new(current), Box::new(rhs));
         } else {
             ors.push(current);
@@ -497,9 +527,9 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Condition {
 // ---------------------------------------------------------------- expressions
 
 /// One operand with its prefix operators, as they appear in the flat `expr` rule.
-struct Operand {
-    prefixes: Vec<(UnaryOp, Span)>,
-    expr: Expr,
+pub(crate) struct Operand {
+    pub(crate) prefixes: Vec<(UnaryOp, Span)>,
+    pub(crate) expr: Expr,
 }
 
 /// Lowers the flat `prefix* primary (infix prefix* primary)*` sequence by
@@ -523,6 +553,12 @@ fn lower_expr(pair: Pair<'_, Rule>) -> Expr {
             }),
         }
     }
+    climb(operands, ops)
+}
+
+/// Builds the tree of a flat operand/operator sequence (`ops` has one fewer
+/// element than `operands`). Shared with the fast path so both build the same tree.
+pub(crate) fn climb(operands: Vec<Operand>, ops: Vec<BinaryOp>) -> Expr {
     let mut climber = Climber {
         operands: operands.into_iter(),
         ops: ops.into_iter().peekable(),
@@ -682,7 +718,8 @@ fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
                 terms.push(UnitTerm {
                     prefix,
                     base,
-                    power: if divide { -power } else { power },
+                    // Wrapping: `^-2147483648` after `/` must not overflow.
+                    power: if divide { power.wrapping_neg() } else { power },
                     span: term_span,
                 });
             }
