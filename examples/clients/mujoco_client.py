@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""An `imp serve` client with MuJoCo as the plant (protocol imp-serve 1, docs/protocol.md).
+
+MuJoCo simulates the arm; imp computes the torques. Each control period the client
+sends MuJoCo's joint state to `imp serve`, reads one line back, applies `tau` as
+generalized forces (`qfrc_applied`) and steps MuJoCo once at the program's `dt`. At
+every phase change and at the end it prints the end-point error: the distance from
+MuJoCo's tip to `--target` (when given) and the largest disagreement between the
+end-point imp's model computed and the one MuJoCo measured.
+
+    pip install mujoco
+    cargo build --release
+    python examples/clients/mujoco_client.py examples/panda_reach.imp \\
+        --model examples/robots/panda.urdf --tip panda_hand_tcp \\
+        --start-q 0 -30 0 -120 0 100 45 --degrees --target 0.45 0.20 0.30 --duration 3
+
+`--model` is a URDF or an MJCF file. A URDF is loaded with MuJoCo's URDF importer with
+static bodies kept (so the tip link exists as a body) and visual geometry discarded.
+Joints MuJoCo has but imp does not control (the Panda's fingers) are held where they
+start. MuJoCo's gravity is its default, (0, 0, -9.81) m/s^2;
+give `--gravity` when the task's robot declares another. Not run by CI.
+"""
+
+import argparse
+import json
+import math
+import pathlib
+import re
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+
+
+def load_model(path, timestep, gravity):
+    """The MuJoCo model of a URDF or MJCF file, stepping at `timestep` s."""
+    text = pathlib.Path(path).read_text()
+    if path.endswith(".urdf"):
+        # MuJoCo's URDF importer reads a <mujoco> extension element: keep fixed
+        # links (the tip) as bodies; no meshes are needed for dynamics.
+        extension = '<mujoco><compiler discardvisual="true" fusestatic="false"/></mujoco>'
+        text = re.sub(r"(<robot[^>]*>)", r"\1" + extension, text, count=1)
+        model = mujoco.MjModel.from_xml_string(text)
+    else:
+        model = mujoco.MjModel.from_xml_path(path)
+    model.opt.timestep = timestep
+    if gravity is not None:
+        model.opt.gravity[:] = gravity
+    return model
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("task", help="the .imp or .ron file to serve")
+    parser.add_argument("--model", required=True, help="the arm as URDF or MJCF")
+    parser.add_argument("--tip", required=True, help="the body of the end-point")
+    parser.add_argument("--start-q", type=float, nargs="+", help="start joint positions")
+    parser.add_argument("--degrees", action="store_true", help="--start-q is in degrees")
+    parser.add_argument("--target", type=float, nargs="+", help="where the tip should end, m")
+    parser.add_argument("--gravity", type=float, nargs=3, help="m/s^2, world frame")
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated time, s")
+    parser.add_argument("--imp", default="target/release/imp", help="the imp binary")
+    args = parser.parse_args()
+
+    imp = subprocess.Popen(
+        [args.imp, "serve", args.task],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        bufsize=1,
+    )
+    hello = json.loads(imp.stdout.readline() or "{}")
+    if hello.get("protocol") != "imp-serve" or hello.get("version") != 1:
+        sys.exit(f"not an imp-serve 1 server: {hello} (see imp's stderr above)")
+    dt, space = hello["dt"], hello["space"]
+    print(f"task `{hello['task']}`: joints {hello['joints']}, dt = {dt} s, phases {hello['phases']}")
+
+    model = load_model(args.model, dt, args.gravity)
+    data = mujoco.MjData(model)
+    # imp's joint order (the hello's) onto MuJoCo's position and velocity addresses.
+    served = [model.joint(name) for name in hello["joints"]]
+    qadr = [int(j.qposadr[0]) for j in served]
+    vadr = [int(j.dofadr[0]) for j in served]
+    others = [j for j in range(model.njnt) if j not in {int(s.id) for s in served}]
+    if args.start_q:
+        start = [math.radians(v) if args.degrees else v for v in args.start_q]
+        data.qpos[qadr] = start
+    mujoco.mj_forward(model, data)
+    held = {j: data.qpos[model.jnt_qposadr[j]].copy() for j in others}
+    tip = model.body(args.tip).id
+
+    def report(label):
+        x = data.xpos[tip][:space]
+        line = f"{label}: t = {data.time:.3f} s, tip {np.round(x, 4).tolist()}"
+        if args.target:
+            line += f", error to target {np.linalg.norm(x - np.array(args.target)) * 1e3:.2f} mm"
+        line += f", largest |x_imp - x_mujoco| {worst * 1e3:.3f} mm"
+        print(line)
+
+    worst = 0.0
+    steps = round(args.duration / dt)
+    for _ in range(steps):
+        # Joints imp does not serve are held where they started.
+        for j, q0 in held.items():
+            data.qpos[model.jnt_qposadr[j]] = q0
+            data.qvel[model.jnt_dofadr[j]] = 0.0
+        # The first half of a step computes the kinematics at the current state,
+        # the second integrates under the torque: imp's tick sits between them.
+        mujoco.mj_step1(model, data)
+        state = {
+            "t": data.time,
+            "q": data.qpos[qadr].tolist(),
+            "qd": data.qvel[vadr].tolist(),
+        }
+        imp.stdin.write(json.dumps(state, allow_nan=False) + "\n")
+        answer = json.loads(imp.stdout.readline())
+        if "error" in answer:
+            print(f"imp refused line {answer['line']}: {answer['error']}: {answer['message']}")
+        else:
+            x_mujoco = data.xpos[tip][:space]
+            worst = max(worst, float(np.linalg.norm(np.array(answer["x"]) - x_mujoco)))
+            for event in answer["events"]:
+                if event["event"] == "phase":
+                    report(f"phase `{event['from']}` ended by its {event['by']}")
+                elif event["event"] == "done":
+                    report(f"last phase `{event['phase']}` ended by its {event['by']}")
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[vadr] = answer["tau"]
+        mujoco.mj_step2(model, data)
+    report("end")
+    imp.stdin.close()
+    sys.exit(imp.wait())
+
+
+if __name__ == "__main__":
+    main()
