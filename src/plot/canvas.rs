@@ -245,7 +245,9 @@ pub fn region<DB: DrawingBackend>(
         stroke(chart, &outline, view, colour.mix(0.6).stroke_width(1))?;
     }
     if !region.body.is_empty() {
-        fill(chart, &region.body, view, colour.mix(0.45).filled())?;
+        // A wall's solid side is large: shade it lightly so the arm shows through.
+        let strength = if *colour == WALL { 0.18 } else { 0.45 };
+        fill(chart, &region.body, view, colour.mix(strength).filled())?;
     }
     if region.edge.len() > 1 {
         stroke(chart, &region.edge, view, colour.stroke_width(3))?;

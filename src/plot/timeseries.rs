@@ -15,6 +15,15 @@ use super::scene::Scene;
 const SIZE: (u32, u32) = (900, 940);
 /// At most this many points per curve.
 const POINTS: usize = 1500;
+/// Curve colours (no red: red is the compiler's bound).
+const CURVES: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+];
 
 /// One curve: a name and (t, value) points.
 pub type Curve = (String, Vec<(f64, f64)>);
@@ -265,15 +274,19 @@ fn panel<DB: DrawingBackend>(
         }
     }
     for (i, (name, points)) in curves.iter().enumerate() {
-        let colour = Palette99::pick(i).to_rgba();
-        let style = colour.stroke_width(2);
+        let style = CURVES[i % CURVES.len()].stroke_width(2);
         chart
             .draw_series(LineSeries::new(points.iter().copied(), style))?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
     }
     for (name, start, end, value) in bounds {
-        let style = canvas::PATH.stroke_width(2);
+        let colour = if name.starts_with("declared") {
+            canvas::WALL
+        } else {
+            canvas::PATH
+        };
+        let style = colour.stroke_width(2);
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(*start, *value), (*end, *value)],
