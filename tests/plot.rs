@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Every example with the valley and hill names its potential map must label.
 const EXAMPLES: &[(&str, &[&str])] = &[
@@ -47,7 +48,10 @@ fn imp(args: &[&str]) -> Output {
 
 /// Plots `kind` of example `name` to an SVG and returns its text.
 fn plot(name: &str, kind: &str, extra: &[&str]) -> String {
-    let output = out(&format!("{name}-{kind}.svg"));
+    // Tests run in parallel: every render gets a file of its own.
+    static RENDERS: AtomicUsize = AtomicUsize::new(0);
+    let n = RENDERS.fetch_add(1, Ordering::Relaxed);
+    let output = out(&format!("{name}-{kind}-{n}.svg"));
     let file = example(name);
     let mut args = vec![
         "plot",
@@ -329,4 +333,37 @@ fn three_dimensional_tasks_can_be_drawn_in_other_planes() {
     let svg = plot("panda_reach", "potential", &["--slice-z", "0.05"]);
     let low = texts(&parse(&svg));
     assert!(low.iter().any(|t| t.contains("z = 50 mm")), "{low:?}");
+}
+
+#[test]
+fn a_compiled_program_plots_like_its_source() {
+    let ron = out("program.ron");
+    let file = example("target_and_obstacle");
+    let compiled = imp(&[
+        "compile",
+        file.to_str().expect("utf-8"),
+        "-o",
+        ron.to_str().expect("utf-8"),
+    ]);
+    assert!(compiled.status.success());
+    let from_ron = out("from-ron.svg");
+    let result = imp(&[
+        "plot",
+        ron.to_str().expect("utf-8"),
+        "--kind",
+        "potential",
+        "-o",
+        from_ron.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let from_source = plot("target_and_obstacle", "potential", &[]);
+    let from_ron = std::fs::read_to_string(&from_ron).expect("written");
+    assert!(
+        from_ron == from_source,
+        "the .ron and the .imp draw differently"
+    );
 }
