@@ -157,8 +157,10 @@ fn panel(
             *v = hi;
         }
     }
+    // Levels spaced as squares: a quadratic valley's contours come out evenly spaced,
+    // as in Fig. 3a, and the low ground near targets gets the most lines.
     let levels: Vec<f64> = (0..=LEVELS)
-        .map(|i| lo + (hi - lo) * i as f64 / LEVELS as f64)
+        .map(|i| lo + (hi - lo) * (i as f64 / LEVELS as f64).powi(2))
         .collect();
 
     let builder = contour::ContourBuilder::new(nx, ny, true)
@@ -415,35 +417,35 @@ fn significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
-/// The colour bar: one swatch per level with the level values, J.
+/// The colour bar: one swatch of equal height per level, with the level values, J
+/// (the levels are not evenly spaced, so the bar is drawn by level, not by value).
 fn draw_bar<DB: DrawingBackend>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
 ) -> Result<(), DrawError> {
-    let (lo, hi) = (panel.levels[0], panel.levels[LEVELS]);
     let top = canvas::MARGIN + canvas::CAPTION + 14;
     let mut chart = ChartBuilder::on(area)
         .margin_top(top)
         .margin_bottom(canvas::MARGIN + canvas::X_LABELS)
         .margin_left(6)
         .margin_right(4)
-        .build_cartesian_2d(0.0..1.0, lo..hi)?;
+        .build_cartesian_2d(0.0..1.0, 0.0..LEVELS as f64)?;
     let colour = |i: usize| ViridisRGB::get_color((i as f64 + 0.5) / LEVELS as f64);
     chart.draw_series((0..LEVELS).map(|i| {
         Rectangle::new(
-            [(0.0, panel.levels[i]), (0.22, panel.levels[i + 1])],
+            [(0.0, i as f64), (0.22, i as f64 + 1.0)],
             colour(i).filled(),
         )
     }))?;
     let style = canvas::text(11, &BLACK).pos(Pos::new(HPos::Left, VPos::Center));
     let unit = if panel.flat { "(none)" } else { "J" };
-    chart.draw_series(panel.levels.iter().map(|&level| {
+    chart.draw_series(panel.levels.iter().enumerate().map(|(i, &level)| {
         let value = if panel.flat {
             String::new()
         } else {
             imp_compiler::explain::quantity(significant(level, 3), "J")
         };
-        Text::new(value, (0.28, level), style.clone())
+        Text::new(value, (0.28, i as f64), style.clone())
     }))?;
     area.draw(&Text::new(
         format!("U ({unit})"),
