@@ -601,6 +601,17 @@ mod tests {
         assert!(s.q[0].is_nan());
     }
 
+    proptest::proptest! {
+        #[test]
+        fn no_line_makes_the_parser_panic(line in "\\PC*", prefix in "[{}\\[\\]\",:tq_dfin0-9.eE+-]{0,40}") {
+            let mut s = State::default();
+            let _ = s.parse(&line);
+            let _ = s.parse(&format!("{prefix}{line}"));
+            let mut quoted = String::new();
+            quote_non_finite(&format!("{prefix}NaN{line}Infinity"), &mut quoted);
+        }
+    }
+
     #[test]
     fn lines_are_read_whole_capped_and_without_their_end() {
         let mut input = io::Cursor::new(b"ab\r\ncdefgh\nlast".to_vec());
