@@ -34,6 +34,7 @@ pub fn check_file(file: &ast::File, source: &str) -> Vec<Diag> {
         joints: None,
         invaders: HashSet::new(),
         params: HashMap::new(),
+        expanding: Vec::new(),
     };
     checker.file(file);
     let mut diags = checker.diags;
@@ -65,6 +66,8 @@ struct Checker<'a> {
     invaders: HashSet<String>,
     /// While checking a `def` body at a `use`: each parameter's argument span.
     params: HashMap<String, Span>,
+    /// The definitions being expanded, outermost first (to refuse recursion).
+    expanding: Vec<String>,
 }
 
 /// The properties given on one statement, by name.
@@ -400,6 +403,19 @@ impl<'a> Checker<'a> {
     /// `use NAME = DEF(ARGS)`: checks the arguments against the parameters,
     /// then the definition's body with the parameters bound.
     fn use_def(&mut self, u: &ast::Use, block: Block) {
+        // A definition that uses itself, directly or through others, would
+        // expand for ever.
+        if self.expanding.contains(&u.def.name) {
+            let mut cycle = self.expanding.clone();
+            cycle.push(u.def.name.clone());
+            let start = cycle.iter().position(|d| *d == u.def.name).unwrap_or(0);
+            self.diags.push(Diag::RecursiveDef {
+                name: u.def.name.clone(),
+                cycle: cycle[start..].join(" → "),
+                span: u.def.span,
+            });
+            return;
+        }
         let Some(item) = self.defs.get(&u.def.name).copied() else {
             let help = did_you_mean(&u.def.name, self.defs.keys().map(String::as_str), || {
                 if self.defs.is_empty() {
@@ -471,10 +487,12 @@ impl<'a> Checker<'a> {
         }
         let saved_lets = std::mem::replace(&mut self.lets, bound);
         let saved_params = std::mem::replace(&mut self.params, spans);
+        self.expanding.push(u.def.name.clone());
         match body {
             DefBody::Statement(s) => self.statement(s, block, Some(&u.name)),
             DefBody::Block(b) => self.block(b, block, None),
         }
+        self.expanding.pop();
         self.lets = saved_lets;
         self.params = saved_params;
     }

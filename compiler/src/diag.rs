@@ -77,6 +77,19 @@ pub enum Diag {
         #[label("no {what} of this name")]
         span: Span,
     },
+    #[error("the definition `{name}` uses itself: {cycle}")]
+    #[diagnostic(
+        code(E0208),
+        help(
+            "a `def` is expanded where it is used, so it cannot use itself, directly or through other definitions; write the primitives out"
+        )
+    )]
+    RecursiveDef {
+        name: String,
+        cycle: String,
+        #[label("`{name}` is already being expanded here")]
+        span: Span,
+    },
     #[error("`{name}` cannot be used here")]
     #[diagnostic(
         code(E0207),
@@ -582,6 +595,7 @@ impl Diag {
             | UnknownFunction { span, .. }
             | UnknownReference { span, .. }
             | ContextVariable { span, .. }
+            | RecursiveDef { span, .. }
             | DimensionMismatch { span, .. }
             | MissingUnit { span, .. }
             | UnknownUnit { span, .. }
