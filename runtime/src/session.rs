@@ -17,7 +17,7 @@
 //! 3. the controller's kinematics stage gives the end-point position and velocity
 //!    on the controller's model (the received state is all there is to observe);
 //! 4. the supervisor ends the phase if its duration elapsed or its condition holds,
-//!    by the rule the simulator uses ([`PhaseRule`]);
+//!    by the very rule the simulator uses (`sim::PhaseRule`);
 //! 5. the remaining stages of the controller (fields, eq. 12, saturation) give the
 //!    torque.
 //!
@@ -36,10 +36,10 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::controller::{ControlInput, Controller};
-use crate::field::{FieldSet, MovingPoint};
-use crate::program::{Phase, Program, RobotSpec};
+use crate::field::MovingPoint;
+use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
-use crate::sim::{Observation, PhaseEnd, RuntimeError, Until};
+use crate::sim::{Observation, PhaseEnd, PhaseRule, RuntimeError};
 use crate::world::{Scaling, build_arm};
 
 /// Why a received state was refused (codes E1102–E1199; E1101 belongs to the wire
@@ -173,71 +173,6 @@ impl TickOutput {
     /// What happened at this tick (at most one event).
     pub fn events(&self) -> &[Event] {
         self.event.as_slice()
-    }
-}
-
-/// When a phase ends: the rule of the simulator's supervisor (`Simulation::step`,
-/// step 3), kept here beside the compiled phase it reads.
-#[derive(Clone, Debug)]
-struct PhaseRule {
-    fields: FieldSet,
-    duration: Option<f64>,
-    until: Option<Until>,
-}
-
-impl PhaseRule {
-    /// Builds `phase`'s fields and resolves its condition, with the simulator's
-    /// error for a primitive that cannot be run.
-    fn new(
-        phase: &Phase,
-        invaders: &[String],
-        limits: &[(f64, f64)],
-    ) -> Result<Self, RuntimeError> {
-        let fields = FieldSet::new(phase, invaders, limits).map_err(|(primitive, e)| {
-            let location = phase
-                .primitives
-                .iter()
-                .find(|p| p.name == primitive)
-                .map(|p| p.location.clone())
-                .unwrap_or_default();
-            RuntimeError::Primitive {
-                phase: phase.name.clone(),
-                primitive,
-                message: e.to_string(),
-                location: format!("{}:{}:{}", location.file, location.line, location.column),
-            }
-        })?;
-        let until = phase
-            .until
-            .as_ref()
-            .map(|c| Until::new(c, &fields, &phase.name))
-            .transpose()?;
-        Ok(Self {
-            fields,
-            duration: phase.duration,
-            until,
-        })
-    }
-
-    /// Whether the phase ends at a tick observing `obs`. The duration is met half a
-    /// step early, so a whole number of steps ends on its step despite rounding; the
-    /// condition is read only once the phase has commanded its fields (`entered`).
-    fn ends(&self, obs: &Observation, entered: bool, dt: f64) -> Option<PhaseEnd> {
-        if self
-            .duration
-            .is_some_and(|d| obs.phase_time + 0.5 * dt >= d)
-        {
-            Some(PhaseEnd::Duration)
-        } else if entered
-            && self
-                .until
-                .as_ref()
-                .is_some_and(|u| u.holds(obs, &self.fields))
-        {
-            Some(PhaseEnd::Condition)
-        } else {
-            None
-        }
     }
 }
 

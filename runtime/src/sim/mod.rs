@@ -108,12 +108,69 @@ pub fn run_with_progress(
     Ok(sim.finish())
 }
 
-/// One phase, compiled.
+/// One phase, compiled: its fields and the rule that ends it. The simulator
+/// and `imp serve`'s session both step phases by this one rule.
 #[derive(Clone, Debug)]
-struct CompiledPhase {
-    fields: FieldSet,
-    duration: Option<f64>,
-    until: Option<Until>,
+pub(crate) struct PhaseRule {
+    pub(crate) fields: FieldSet,
+    pub(crate) duration: Option<f64>,
+    pub(crate) until: Option<Until>,
+}
+
+impl PhaseRule {
+    /// Builds `phase`'s fields and resolves its condition; a primitive that
+    /// cannot be run is an error that names it and where it was written.
+    pub(crate) fn new(
+        phase: &crate::program::Phase,
+        invaders: &[String],
+        limits: &[(f64, f64)],
+    ) -> Result<Self, RuntimeError> {
+        let fields = FieldSet::new(phase, invaders, limits).map_err(|(primitive, e)| {
+            let location = phase
+                .primitives
+                .iter()
+                .find(|p| p.name == primitive)
+                .map(|p| p.location.clone())
+                .unwrap_or_default();
+            RuntimeError::Primitive {
+                phase: phase.name.clone(),
+                primitive,
+                message: e.to_string(),
+                location: format!("{}:{}:{}", location.file, location.line, location.column),
+            }
+        })?;
+        let until = phase
+            .until
+            .as_ref()
+            .map(|c| Until::new(c, &fields, &phase.name))
+            .transpose()?;
+        Ok(Self {
+            fields,
+            duration: phase.duration,
+            until,
+        })
+    }
+
+    /// Whether the phase ends at a tick observing `obs`. The duration is met half a
+    /// step early, so a whole number of steps ends on its step despite rounding; the
+    /// condition is read only once the phase has commanded its fields (`entered`).
+    pub(crate) fn ends(&self, obs: &Observation, entered: bool, dt: f64) -> Option<PhaseEnd> {
+        if self
+            .duration
+            .is_some_and(|d| obs.phase_time + 0.5 * dt >= d)
+        {
+            Some(PhaseEnd::Duration)
+        } else if entered
+            && self
+                .until
+                .as_ref()
+                .is_some_and(|u| u.holds(obs, &self.fields))
+        {
+            Some(PhaseEnd::Condition)
+        } else {
+            None
+        }
+    }
 }
 
 /// A run in progress: step it with [`Simulation::step`], end it with [`Simulation::finish`].
@@ -128,7 +185,7 @@ pub struct Simulation {
     plant: Plant,
     env: Environment,
     endpoint_mass: Vector3<f64>,
-    phases: Vec<CompiledPhase>,
+    phases: Vec<PhaseRule>,
     /// One per phase; phases `0..=phase` have been entered.
     accumulators: Vec<PhaseAccumulator>,
     phase: usize,
@@ -245,30 +302,8 @@ impl Simulation {
         let mut phases = Vec::with_capacity(program.phases.len());
         let mut accumulators = Vec::with_capacity(program.phases.len());
         for phase in &program.phases {
-            let fields = FieldSet::new(phase, &invader_names, &plant_arm.limits).map_err(
-                |(primitive, e)| {
-                    let location = phase
-                        .primitives
-                        .iter()
-                        .find(|p| p.name == primitive)
-                        .map(|p| p.location.clone())
-                        .unwrap_or_default();
-                    RuntimeError::Primitive {
-                        phase: phase.name.clone(),
-                        primitive,
-                        message: e.to_string(),
-                        location: format!(
-                            "{}:{}:{}",
-                            location.file, location.line, location.column
-                        ),
-                    }
-                },
-            )?;
-            let until = phase
-                .until
-                .as_ref()
-                .map(|c| Until::new(c, &fields, &phase.name))
-                .transpose()?;
+            let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?;
+            let fields = &rule.fields;
             let mut active_sources: Vec<String> = fields
                 .task
                 .iter()
@@ -325,11 +360,7 @@ impl Simulation {
                 damped_ticks: 0,
             };
             accumulators.push(PhaseAccumulator::new(summary));
-            phases.push(CompiledPhase {
-                fields,
-                duration: phase.duration,
-                until,
-            });
+            phases.push(rule);
         }
 
         let total_steps = (duration / dt).round() as u64;
@@ -451,37 +482,26 @@ impl Simulation {
 
         // 3. The supervisor.
         let phase_time = t - self.phase_start;
-        let current = &self.phases[self.phase];
-        let by_duration = current
-            .duration
-            .is_some_and(|d| phase_time + 0.5 * self.dt >= d);
-        let by_condition = !by_duration
-            && self.accumulators[self.phase].entered
-            && current.until.as_ref().is_some_and(|u| {
-                u.holds(
-                    &Observation {
-                        phase_time,
-                        x: self.x,
-                        v: self.v,
-                        interface_force,
-                    },
-                    &current.fields,
-                )
-            });
-        if by_duration || by_condition {
+        let ended = self.phases[self.phase].ends(
+            &Observation {
+                phase_time,
+                x: self.x,
+                v: self.v,
+                interface_force,
+            },
+            self.accumulators[self.phase].entered,
+            self.dt,
+        );
+        if let Some(end) = ended {
             // The state that ends a phase belongs to it: a phase that ends
             // when `force > 5 N` saw that force.
-            if by_condition {
+            if end == PhaseEnd::Condition {
                 let closing = &mut self.accumulators[self.phase].summary;
                 closing.peak_interface_force =
                     closing.peak_interface_force.max(interface_force.norm());
                 closing.peak_speed = closing.peak_speed.max(self.v.norm());
             }
-            self.closing_summary(if by_duration {
-                PhaseEnd::Duration
-            } else {
-                PhaseEnd::Condition
-            });
+            self.closing_summary(end);
             if self.phase + 1 >= self.phases.len() {
                 self.done = true;
                 return Ok(false);
