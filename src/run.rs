@@ -158,7 +158,10 @@ pub fn run(args: RunArgs) -> ExitCode {
         let written =
             std::fs::File::create(path).and_then(|f| trace.write_csv(std::io::BufWriter::new(f)));
         if let Err(e) = written {
-            eprintln!("error: cannot write `{}`: {e}", path.display());
+            let error = imp_runtime::sim::RuntimeError::Io {
+                message: format!("`{}`: {e}", path.display()),
+            };
+            eprintln!("{:?}", miette::Report::new(error));
             return ExitCode::from(2);
         }
     }
