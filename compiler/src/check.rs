@@ -26,7 +26,7 @@ pub fn check_file(file: &ast::File, source: &str) -> Vec<Diag> {
     let mut checker = Checker {
         source,
         diags: Vec::new(),
-        used: Vec::new(),
+        used: HashSet::new(),
         lets: HashMap::new(),
         let_order: Vec::new(),
         defs: HashMap::new(),
@@ -55,7 +55,7 @@ enum JointKind {
 struct Checker<'a> {
     source: &'a str,
     diags: Vec<Diag>,
-    used: Vec<String>,
+    used: HashSet<String>,
     lets: HashMap<String, Val>,
     /// Lets in source order, with their spans, for "defined later" and unused checks.
     let_order: Vec<(String, Span)>,
@@ -71,7 +71,55 @@ struct Checker<'a> {
 }
 
 /// The properties given on one statement, by name.
-type Given = HashMap<&'static str, (Span, Option<Val>)>;
+/// The properties given on one statement, by name: a handful, so a vector
+/// searched in order beats a hash map (one allocation per statement, not two).
+#[derive(Default)]
+struct Given(Vec<(&'static str, (Span, Option<Val>))>);
+
+impl Given {
+    fn new() -> Given {
+        Given(Vec::new())
+    }
+
+    fn get(&self, name: &str) -> Option<&(Span, Option<Val>)> {
+        self.0.iter().find(|(n, _)| *n == name).map(|(_, v)| v)
+    }
+
+    fn contains_key(&self, name: &str) -> bool {
+        self.0.iter().any(|(n, _)| *n == name)
+    }
+
+    fn insert(&mut self, name: &'static str, value: (Span, Option<Val>)) {
+        match self.0.iter_mut().find(|(n, _)| *n == name) {
+            Some(slot) => slot.1 = value,
+            None => self.0.push((name, value)),
+        }
+    }
+
+    fn extend(&mut self, other: Given) {
+        for (name, value) in other.0 {
+            self.insert(name, value);
+        }
+    }
+}
+
+impl<'a> IntoIterator for &'a Given {
+    type Item = &'a (&'static str, (Span, Option<Val>));
+    type IntoIter = std::slice::Iter<'a, (&'static str, (Span, Option<Val>))>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+impl std::ops::Index<&str> for Given {
+    type Output = (Span, Option<Val>);
+
+    fn index(&self, name: &str) -> &Self::Output {
+        self.get(name)
+            .expect("a property looked up by index is present")
+    }
+}
 
 impl<'a> Checker<'a> {
     fn file(&mut self, file: &'a ast::File) {
@@ -82,7 +130,7 @@ impl<'a> Checker<'a> {
                     let v = self.eval(value, Context::Constant);
                     if v == Val::Error {
                         // Its error is reported; "unused" would be noise.
-                        self.used.push(name.name.clone());
+                        self.used.insert(name.name.clone());
                     }
                     self.lets.insert(name.name.clone(), v);
                 }
@@ -436,7 +484,7 @@ impl<'a> Checker<'a> {
             }
             return;
         };
-        self.used.push(u.def.name.clone());
+        self.used.insert(u.def.name.clone());
         let ItemKind::Def { params, body, .. } = &item.kind else {
             return;
         };
@@ -1407,7 +1455,7 @@ impl<'a> Checker<'a> {
     }
 
     fn unused(&mut self, file: &ast::File) {
-        let used: HashSet<&str> = self.used.iter().map(String::as_str).collect();
+        let used = &self.used;
         for item in &file.items {
             match &item.kind {
                 ItemKind::Let { name, .. } | ItemKind::Def { name, .. }

@@ -145,7 +145,7 @@ pub struct Evaluator<'a> {
     pub source: &'a str,
     pub diags: &'a mut Vec<Diag>,
     /// Names looked up, to find unused lets.
-    pub used: &'a mut Vec<String>,
+    pub used: &'a mut std::collections::HashSet<String>,
 }
 
 impl Evaluator<'_> {
@@ -337,7 +337,9 @@ impl Evaluator<'_> {
             }
         }
         if let Some(v) = env.names.get(name) {
-            self.used.push(name.to_string());
+            if !self.used.contains(name) {
+                self.used.insert(name.to_string());
+            }
             return v.clone();
         }
         let candidates = env.names.keys().map(String::as_str);

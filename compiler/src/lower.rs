@@ -196,7 +196,7 @@ impl<'a> Lowerer<'a> {
             space: self.space,
         };
         let mut sink = Vec::new();
-        let mut used = Vec::new();
+        let mut used = std::collections::HashSet::new();
         let mut ev = Evaluator {
             source: self.source,
             diags: &mut sink,
