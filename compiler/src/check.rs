@@ -1424,7 +1424,7 @@ impl<'a> Checker<'a> {
         what: &str,
         help: &str,
     ) {
-        let present: Vec<&&str> = names.iter().filter(|n| given.contains_key(**n)).collect();
+        let present: Vec<&&str> = names.iter().filter(|n| given.contains_key(n)).collect();
         match present.as_slice() {
             [] => self.missing(head, what, help, head_span),
             [_] => {}
