@@ -228,8 +228,8 @@ pub fn resolve_unit(unit: &Unit) -> (f64, Dim) {
     let mut dim = Dim::NONE;
     for term in &unit.terms {
         // The grammar admits only known prefixes and bases, so lookups succeed.
-        let prefix = term.prefix.as_deref().and_then(prefix_scale).unwrap_or(1.0);
-        let (base_scale, base_dim) = base_unit(&term.base).unwrap_or((1.0, Dim::NONE));
+        let prefix = term.prefix.and_then(prefix_scale).unwrap_or(1.0);
+        let (base_scale, base_dim) = base_unit(term.base).unwrap_or((1.0, Dim::NONE));
         scale *= (prefix * base_scale).powi(term.power);
         dim = dim.mul(base_dim.powi(term.power));
     }

@@ -378,10 +378,25 @@ impl Unit {
 /// `kN` is prefix `k`, base `N`; `/s^2` is base `s` with power −2.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UnitTerm {
-    pub prefix: Option<String>,
-    pub base: String,
+    /// One of [`UNIT_PREFIXES`].
+    pub prefix: Option<&'static str>,
+    /// One of [`UNIT_BASES`].
+    pub base: &'static str,
     pub power: i32,
     pub span: Span,
+}
+
+/// The SI prefixes a unit may carry, as the grammar's `unit_prefix` rule has them.
+pub const UNIT_PREFIXES: &[&str] = &["G", "M", "k", "c", "m", "u", "µ", "n"];
+
+/// The unit words, as the grammar's `unit_base` rule has them, and the percent sign.
+pub const UNIT_BASES: &[&str] = &["rad", "deg", "Hz", "Pa", "m", "g", "s", "N", "J", "W", "%"];
+
+/// The vocabulary's own copy of a unit word, so the AST owns no string per
+/// unit term. Words outside the vocabulary (which the grammar never lets
+/// through) map to the empty string.
+pub fn unit_word(table: &'static [&'static str], word: &str) -> &'static str {
+    table.iter().find(|w| **w == word).copied().unwrap_or("")
 }
 
 impl fmt::Display for Unit {
@@ -412,10 +427,10 @@ impl fmt::Display for Unit {
 }
 
 fn write_term(term: &UnitTerm, power: i32, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-    if let Some(prefix) = &term.prefix {
+    if let Some(prefix) = term.prefix {
         f.write_str(prefix)?;
     }
-    f.write_str(&term.base)?;
+    f.write_str(term.base)?;
     if power != 1 {
         write!(f, "^{power}")?;
     }
@@ -556,6 +571,28 @@ mod tests {
         let mut in_grammar: Vec<&str> = grammar[start..end].split('"').skip(1).step_by(2).collect();
         in_grammar.sort();
         assert_eq!(in_grammar, KEYWORDS);
+    }
+
+    #[test]
+    fn every_unit_word_of_the_grammar_is_in_the_vocabulary() {
+        for base in UNIT_BASES {
+            for prefix in std::iter::once("").chain(UNIT_PREFIXES.iter().copied()) {
+                if *base == "%" && !prefix.is_empty() {
+                    continue;
+                }
+                let src = format!("let a = 1 {prefix}{base}");
+                let file = crate::parse(&src).unwrap_or_else(|e| panic!("{src}: {e}"));
+                let ItemKind::Let { value, .. } = &file.items[0].kind else {
+                    panic!("not a let")
+                };
+                let ExprKind::Number { unit: Some(u), .. } = &value.kind else {
+                    panic!("{src}: no unit")
+                };
+                assert_eq!(u.terms[0].base, *base, "{src}");
+                let want = (!prefix.is_empty()).then_some(prefix);
+                assert_eq!(u.terms[0].prefix, want, "{src}");
+            }
+        }
     }
 
     #[test]

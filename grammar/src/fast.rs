@@ -994,8 +994,8 @@ impl<'s> P<'s> {
             power = power.wrapping_neg();
         }
         Some(UnitTerm {
-            prefix: prefix.map(str::to_string),
-            base: base.to_string(),
+            prefix: prefix.map(|p| unit_word(UNIT_PREFIXES, p)),
+            base: unit_word(UNIT_BASES, base),
             power,
             span: Span::new(start, self.pos),
         })

@@ -696,16 +696,18 @@ fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
             Rule::unit_term => {
                 let term_span = span_of(&part);
                 let mut prefix = None;
-                let mut base = String::new();
+                let mut base = "";
                 let mut power = 1i32;
                 for piece in part.into_inner() {
                     match piece.as_rule() {
-                        Rule::percent => base = "%".to_string(),
+                        Rule::percent => base = "%",
                         Rule::unit_word => {
                             for w in piece.into_inner() {
                                 match w.as_rule() {
-                                    Rule::unit_prefix => prefix = Some(w.as_str().to_string()),
-                                    _ => base = w.as_str().to_string(),
+                                    Rule::unit_prefix => {
+                                        prefix = Some(unit_word(UNIT_PREFIXES, w.as_str()));
+                                    }
+                                    _ => base = unit_word(UNIT_BASES, w.as_str()),
                                 }
                             }
                         }
