@@ -525,7 +525,6 @@ impl Evaluator<'_> {
         args: &[Expr],
         vals: Vec<Val>,
     ) -> Val {
-        let arity = |n: usize| n;
         let expect = |this: &mut Self, n: usize| -> bool {
             if vals.len() != n {
                 this.diags.push(Diag::ShapeMismatch {
@@ -545,7 +544,7 @@ impl Evaluator<'_> {
         let arg_ty = |i: usize| vals[i].ty().expect("not an error");
         match name {
             "sqrt" | "abs" | "sin" | "cos" | "tan" | "exp" | "ln" => {
-                if !expect(self, arity(1)) {
+                if !expect(self, 1) {
                     return Val::Error;
                 }
                 let Ty::Scalar(d) = arg_ty(0) else {
@@ -598,7 +597,7 @@ impl Evaluator<'_> {
                 }
             }
             "min" | "max" | "atan2" => {
-                if !expect(self, arity(2)) {
+                if !expect(self, 2) {
                     return Val::Error;
                 }
                 let (ta, tb) = (arg_ty(0), arg_ty(1));
@@ -635,7 +634,7 @@ impl Evaluator<'_> {
                 }
             }
             "norm" => {
-                if !expect(self, arity(1)) {
+                if !expect(self, 1) {
                     return Val::Error;
                 }
                 let Ty::Vector(dims) = arg_ty(0) else {
@@ -658,7 +657,7 @@ impl Evaluator<'_> {
                 }
             }
             "dot" => {
-                if !expect(self, arity(2)) {
+                if !expect(self, 2) {
                     return Val::Error;
                 }
                 let (ta, tb) = (arg_ty(0), arg_ty(1));
