@@ -16,15 +16,8 @@ use crate::report::MessageFormat;
 pub struct RunArgs {
     /// A `.imp` task file (compiled first) or a `.ron` program from `imp compile`.
     pub file: PathBuf,
-    /// Simulated time, s (default: the world's `duration`).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Control and integration step, s (default: the world's `dt`, 1 ms).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Seed of the random force (default: the world's `noise … seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub simulation: SimulationArgs,
     /// Write the trace (one row per step) as CSV to this file.
     #[arg(long, value_name = "OUT.csv")]
     pub trace: Option<PathBuf>,
@@ -34,6 +27,43 @@ pub struct RunArgs {
     /// The task to run, when the file has several.
     #[arg(long)]
     pub task: Option<String>,
+}
+
+/// How long, how finely and with which seed to simulate: the flags `imp run`
+/// and `imp plot` share.
+#[derive(clap::Args)]
+pub struct SimulationArgs {
+    /// Simulated time, s (default: the world's `duration`).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Control and integration step, s (default: the world's `dt`, 1 ms).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Seed of the random force (default: the world's `noise … seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl SimulationArgs {
+    /// The first flag that is not a positive number of seconds, if any.
+    pub fn invalid(&self) -> Option<&'static str> {
+        [("--duration", self.duration), ("--dt", self.dt)]
+            .into_iter()
+            .find(|(_, v)| v.is_some_and(|v| !v.is_finite() || v <= 0.0))
+            .map(|(flag, _)| flag)
+    }
+
+    /// The run options these flags ask for.
+    pub fn options(&self, trace: bool, urdf: Option<String>) -> RunOptions {
+        RunOptions {
+            duration: self.duration,
+            dt: self.dt,
+            seed: self.seed,
+            trace,
+            trace_every: 1,
+            urdf,
+        }
+    }
 }
 
 /// Loads the program a path names: compiles a `.imp`, reads a `.ron`.
@@ -107,19 +137,9 @@ pub fn run(args: RunArgs) -> ExitCode {
         Ok(u) => u,
         Err(code) => return code,
     };
-    let options = RunOptions {
-        duration: args.duration,
-        dt: args.dt,
-        seed: args.seed,
-        trace: args.trace.is_some(),
-        trace_every: 1,
-        urdf,
-    };
-    if let Some(bad) = [("--duration", args.duration), ("--dt", args.dt)]
-        .into_iter()
-        .find(|(_, v)| v.is_some_and(|v| !v.is_finite() || v <= 0.0))
-    {
-        eprintln!("error: {} must be a positive number of seconds", bad.0);
+    let options = args.simulation.options(args.trace.is_some(), urdf);
+    if let Some(flag) = args.simulation.invalid() {
+        eprintln!("error: {flag} must be a positive number of seconds");
         return ExitCode::from(2);
     }
 

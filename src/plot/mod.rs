@@ -18,7 +18,7 @@ mod trajectory;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use imp_runtime::sim::{RunOptions, RunResult};
+use imp_runtime::sim::RunResult;
 
 pub use scene::Plane;
 
@@ -56,15 +56,8 @@ pub struct PlotArgs {
     /// Time between arm snapshots, s (trajectory: 0.1 as in Fig. 4; gyration: an eighth of the run).
     #[arg(long)]
     pub interval: Option<f64>,
-    /// Simulated time, s (default: the world's `duration`).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Control and integration step, s (default: the world's `dt`).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Seed of the random force (default: the world's `noise … seed`).
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub simulation: crate::run::SimulationArgs,
     /// The plane drawn: x–y (default), x–z or y–z; planar arms have only x–y.
     #[arg(long, value_enum)]
     pub plane: Option<Plane>,
@@ -180,16 +173,14 @@ fn output_format(args: &PlotArgs) -> Result<Format, Failure> {
 
 /// Durations and steps must be positive, the slice height finite.
 fn check_numbers(args: &PlotArgs) -> Result<(), Failure> {
-    for (flag, value) in [
-        ("--duration", args.duration),
-        ("--dt", args.dt),
-        ("--interval", args.interval),
-    ] {
-        if value.is_some_and(|v| !v.is_finite() || v <= 0.0) {
-            return Err(Failure::Usage(format!(
-                "{flag} must be a positive number of seconds"
-            )));
-        }
+    let interval = args
+        .interval
+        .is_some_and(|v| !v.is_finite() || v <= 0.0)
+        .then_some("--interval");
+    if let Some(flag) = args.simulation.invalid().or(interval) {
+        return Err(Failure::Usage(format!(
+            "{flag} must be a positive number of seconds"
+        )));
     }
     if args.slice_z.is_some_and(|z| !z.is_finite()) {
         return Err(Failure::Usage(
@@ -226,14 +217,7 @@ fn simulate(
     urdf: Option<String>,
     args: &PlotArgs,
 ) -> Result<RunResult, Failure> {
-    let options = RunOptions {
-        duration: args.duration,
-        dt: args.dt,
-        seed: args.seed,
-        trace: true,
-        trace_every: 1,
-        urdf,
-    };
+    let options = args.simulation.options(true, urdf);
     let result = imp_runtime::sim::run(program, &options)
         .map_err(|e| Failure::Task(format!("{:?}", miette::Report::new(e))))?;
     match &result.trace {
