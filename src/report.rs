@@ -3,7 +3,7 @@
 
 use std::io::IsTerminal;
 
-use imp_compiler::{Diag, line_of};
+use imp_compiler::{Diag, line_column};
 use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, NamedSource};
 
 /// How diagnostics are printed.
@@ -50,14 +50,7 @@ fn terminal_width() -> Option<usize> {
 /// Renders one diagnostic as a single-line JSON object.
 pub fn json(diag: &Diag, file: &str, source: &str) -> String {
     let span = diag.span();
-    let line = line_of(source, span.start);
-    let line_start = source[..span.start.min(source.len())]
-        .rfind('\n')
-        .map_or(0, |n| n + 1);
-    let column = source[line_start..span.start.min(source.len())]
-        .chars()
-        .count()
-        + 1;
+    let (line, column) = line_column(source, span.start);
     let labels: Vec<serde_json::Value> = diag
         .labels()
         .into_iter()

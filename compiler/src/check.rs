@@ -1566,3 +1566,13 @@ fn example_name(head: &str) -> &'static str {
 pub fn line_of(source: &str, offset: usize) -> usize {
     source[..offset.min(source.len())].matches('\n').count() + 1
 }
+
+/// The 1-based line and column (in characters) of a byte offset.
+pub fn line_column(source: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(source.len());
+    let line_start = source[..offset].rfind('\n').map_or(0, |n| n + 1);
+    (
+        line_of(source, offset),
+        source[line_start..offset].chars().count() + 1,
+    )
+}

@@ -14,6 +14,6 @@ pub mod schema;
 pub mod symbolic;
 pub mod units;
 
-pub use check::{check, check_file, line_of};
+pub use check::{check, check_file, line_column, line_of};
 pub use diag::Diag;
 pub use lower::{Compiled, Files, NoFiles, compile};

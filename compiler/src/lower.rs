@@ -174,14 +174,7 @@ impl<'a> Lowerer<'a> {
     }
 
     pub fn location(&self, span: Span) -> Location {
-        let line = crate::line_of(self.source, span.start);
-        let line_start = self.source[..span.start.min(self.source.len())]
-            .rfind('\n')
-            .map_or(0, |n| n + 1);
-        let column = self.source[line_start..span.start.min(self.source.len())]
-            .chars()
-            .count()
-            + 1;
+        let (line, column) = crate::line_column(self.source, span.start);
         Location {
             file: self.file.to_string(),
             line,
