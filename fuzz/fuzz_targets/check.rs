@@ -2,9 +2,8 @@
 //!
 //! Valid UTF-8 input goes to `imp_compiler::check` and to the formatter; when
 //! the formatter succeeds its output must parse to the same AST (spans aside)
-//! and formatting it again must change nothing. The fast parser must agree with
-//! the pest grammar: equal ASTs (spans included) when both accept, and it may
-//! only give up where pest rejects (or where nesting is too deep for it).
+//! and formatting it again must change nothing. The parser is the pest grammar
+//! alone; a crash anywhere in it, the checker or the formatter is a finding.
 
 #![no_main]
 
@@ -14,15 +13,6 @@ fuzz_target!(|data: &[u8]| {
     let Ok(source) = std::str::from_utf8(data) else {
         return;
     };
-    let reference = imp_grammar::parse_reference(source);
-    match (imp_grammar::fast::parse(source), &reference) {
-        (Ok(fast), Ok(reference)) => assert_eq!(&fast, reference, "the parsers' ASTs differ"),
-        (Ok(_), Err(error)) => panic!("the fast parser accepts what pest rejects: {error}"),
-        (Err(imp_grammar::fast::Fallback::Rejected), Ok(_)) => {
-            panic!("the fast parser rejects what pest accepts")
-        }
-        (Err(_), _) => {}
-    }
     let _ = imp_compiler::check(source);
     let Ok(formatted) = imp_grammar::format::format_source(source) else {
         return;

@@ -14,20 +14,9 @@ use crate::error::{SyntaxError, syntax_error};
 #[grammar = "imp.pest"]
 pub(crate) struct ImpParser;
 
-/// Parses a whole file. Syntax errors stop at the first one.
-///
-/// The hand-written parser of `fast` runs first; when it gives up, the pest
-/// grammar decides, so syntax errors always come from `imp.pest`.
+/// Parses a whole file with the grammar of `imp.pest`. Syntax errors stop at
+/// the first one.
 pub fn parse(source: &str) -> Result<File, SyntaxError> {
-    match crate::fast::parse(source) {
-        Ok(file) => Ok(file),
-        Err(_) => parse_reference(source),
-    }
-}
-
-/// Parses a whole file with the pest grammar alone: the reference that the
-/// fast path of [`parse`] must agree with, and the only source of syntax errors.
-pub fn parse_reference(source: &str) -> Result<File, SyntaxError> {
     let mut pairs = ImpParser::parse(Rule::file, source).map_err(|e| syntax_error(source, e))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     let items = file
@@ -452,7 +441,7 @@ fn lower_condition(pair: Pair<'_, Rule>) -> Condition {
 }
 
 /// Joins `first (and|or) c1 (and|or) c2 …` (`true` for `and`) into one tree:
-/// `and` binds tighter than `or`; both are left-associative. Shared with the fast path.
+/// `and` binds tighter than `or`; both are left-associative.
 pub(crate) fn join_conditions(first: Condition, rest: Vec<(bool, Condition)>) -> Condition {
     let mut ors: Vec<Condition> = Vec::new();
     let mut current = first;
@@ -557,7 +546,7 @@ fn lower_expr(pair: Pair<'_, Rule>) -> Expr {
 }
 
 /// Builds the tree of a flat operand/operator sequence (`ops` has one fewer
-/// element than `operands`). Shared with the fast path so both build the same tree.
+/// element than `operands`).
 pub(crate) fn climb(operands: Vec<Operand>, ops: Vec<BinaryOp>) -> Expr {
     let mut climber = Climber {
         operands: operands.into_iter(),
