@@ -1,0 +1,190 @@
+//! `Controller`: a program's controller for a plant outside imp, in-process. It
+//! is the runtime's `Session`, the one `imp serve` runs, without the wire format.
+
+use imp_runtime::session::{Event, Session};
+use imp_runtime::sim::PhaseEnd;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::Vector;
+use crate::errors::{StateError, coded, run_error};
+use crate::program::program_of;
+
+/// A program's controller (eq. 12, its fields and its phases) driving a plant
+/// imp did not write. Call `tick` once per control period with the measured
+/// state; apply the returned torque until the next tick.
+///
+/// The semantics are `imp serve`'s (docs/protocol.md): phases are timed with the
+/// client's `t` from the first tick; after the last phase ends its fields stay
+/// commanded; a refused state (`StateError`, with its code) changes nothing and
+/// the last good torque (`Controller.tau`) stays valid.
+#[pyclass(module = "imp_robot")]
+pub struct Controller {
+    session: Session,
+}
+
+fn ended_by(by: PhaseEnd) -> &'static str {
+    match by {
+        PhaseEnd::Duration => "duration",
+        PhaseEnd::Condition => "condition",
+        PhaseEnd::RunEnd => "run_end",
+    }
+}
+
+#[pymethods]
+impl Controller {
+    /// A controller for `program` (a `Program`, or a task file's text or path),
+    /// timing its phases with the control step `dt` s (the world's `dt` when
+    /// `None`). Raises `RunError` (E10xx) when the program cannot be controlled.
+    #[new]
+    #[pyo3(signature = (program, dt=None))]
+    fn new(py: Python<'_>, program: &Bound<'_, PyAny>, dt: Option<f64>) -> PyResult<Self> {
+        let program = program_of(py, program)?;
+        let session = Session::new(&program.inner, program.urdf.as_deref(), dt)
+            .map_err(|e| run_error(py, &e))?;
+        Ok(Self { session })
+    }
+
+    /// One control tick at the plant's time `t` s with joint positions `q` (rad
+    /// or m), velocities `qd` (rad/s or m/s), in the order of `joint_names`, and
+    /// optionally the measured interface force `f_int` on the end-point (N, world
+    /// frame, one value per task coordinate). Returns the joint torques (N·m or
+    /// N) as a float64 numpy array.
+    ///
+    /// Raises `StateError` (code E1102 wrong length, E1103 not finite, E1104
+    /// time ran backwards, E1105 model failure) when the state is refused.
+    #[pyo3(signature = (t, q, qd, f_int=None))]
+    fn tick<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        q: Vector<'py>,
+        qd: Vector<'py>,
+        f_int: Option<Vector<'py>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (mut sq, mut sqd, mut sf) = (Vec::new(), Vec::new(), Vec::new());
+        let f = f_int.as_ref().map(|f| f.slice(&mut sf));
+        let output = self
+            .session
+            .tick(t, q.slice(&mut sq), qd.slice(&mut sqd), f)
+            .map_err(|e| coded::<StateError>(py, &e))?;
+        Ok(PyArray1::from_slice(py, output.tau()))
+    }
+
+    /// The torque of the last successful tick (zero before the first), N·m or N.
+    #[getter]
+    fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.session.output().tau())
+    }
+
+    /// The name of the active phase.
+    #[getter]
+    fn phase(&self) -> String {
+        self.session.phase_names()[self.session.phase()].clone()
+    }
+
+    /// The index of the active phase.
+    #[getter]
+    fn phase_index(&self) -> usize {
+        self.session.phase()
+    }
+
+    /// What happened at the last successful tick: a list of at most one dict,
+    /// `{"kind": "phase_change", "from": name, "to": name, "by": "duration" |
+    /// "condition", "t": s}` or `{"kind": "done", "phase": name, "by": …, "t": s}`.
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let names = self.session.phase_names();
+        let list = PyList::empty(py);
+        for event in self.session.output().events() {
+            let dict = PyDict::new(py);
+            match *event {
+                Event::PhaseChange { from, to, by, t } => {
+                    dict.set_item("kind", "phase_change")?;
+                    dict.set_item("from", &names[from])?;
+                    dict.set_item("to", &names[to])?;
+                    dict.set_item("by", ended_by(by))?;
+                    dict.set_item("t", t)?;
+                }
+                Event::Done { phase, by, t } => {
+                    dict.set_item("kind", "done")?;
+                    dict.set_item("phase", &names[phase])?;
+                    dict.set_item("by", ended_by(by))?;
+                    dict.set_item("t", t)?;
+                }
+            }
+            list.append(dict)?;
+        }
+        Ok(list)
+    }
+
+    /// Whether a joint torque was clamped at its effort limit at the last tick.
+    #[getter]
+    fn saturated(&self) -> bool {
+        self.session.output().saturated()
+    }
+
+    /// Whether the last phase has ended (its fields stay commanded).
+    #[getter]
+    fn done(&self) -> bool {
+        self.session.is_done()
+    }
+
+    /// End-point position on the controller's model at the last tick, m, world frame.
+    #[getter]
+    fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.session.output().x())
+    }
+
+    /// End-point velocity on the controller's model at the last tick, m/s.
+    #[getter]
+    fn v<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.session.output().v())
+    }
+
+    /// The commanded end-point force (sum of the phase's fields) at the last tick, N.
+    #[getter]
+    fn f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.session.output().f())
+    }
+
+    /// Joint names in chain order (the order of `q`, `qd` and the torque).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.session.joint_names().to_vec()
+    }
+
+    /// The phase names, in order.
+    #[getter]
+    fn phases(&self) -> Vec<String> {
+        self.session.phase_names().to_vec()
+    }
+
+    /// The control step phases are timed with, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.session.dt()
+    }
+
+    /// Task-space coordinates, 2 or 3.
+    #[getter]
+    fn space(&self) -> usize {
+        self.session.space()
+    }
+
+    /// Whether `f_int` enters eq. (12) (the program declares force sensing).
+    #[getter]
+    fn force_sensing(&self) -> bool {
+        self.session.force_sensing()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller(task={:?}, phase={:?}, dt={})",
+            self.session.task(),
+            self.phase(),
+            self.session.dt()
+        )
+    }
+}
