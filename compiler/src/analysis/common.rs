@@ -1,0 +1,130 @@
+//! What the analyses share: the workspace box they examine, vector helpers,
+//! and the formatting of numbers and vectors in messages.
+
+use imp_runtime::program::*;
+
+use crate::symbolic::State;
+
+/// U = h (1 − s²)² has its steepest slope 8/(3√3) · h/r at s = 1/√3.
+pub(crate) fn hill_peak_force(height: f64, radius: f64) -> f64 {
+    8.0 / (3.0 * 3f64.sqrt()) * height / radius
+}
+
+/// The box the analyses sample: the declared workspace, or the box around
+/// the robot's reachable set.
+#[derive(Clone, Debug)]
+pub(crate) struct Region {
+    pub(crate) lo: Vec<f64>,
+    pub(crate) hi: Vec<f64>,
+}
+
+impl Region {
+    pub(crate) fn corners(&self) -> Vec<Vec<f64>> {
+        let n = self.lo.len();
+        (0..1usize << n)
+            .map(|mask| {
+                (0..n)
+                    .map(|i| {
+                        if mask >> i & 1 == 1 {
+                            self.hi[i]
+                        } else {
+                            self.lo[i]
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    pub(crate) fn center(&self) -> Vec<f64> {
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect()
+    }
+
+    pub(crate) fn diagonal(&self) -> f64 {
+        distance(&self.lo, &self.hi)
+    }
+
+    /// A grid of `per_axis` points along each axis.
+    pub(crate) fn grid(&self, per_axis: usize) -> Vec<Vec<f64>> {
+        let n = self.lo.len();
+        let total = per_axis.pow(n as u32);
+        (0..total)
+            .map(|mut k| {
+                (0..n)
+                    .map(|i| {
+                        let step = k % per_axis;
+                        k /= per_axis;
+                        self.lo[i] + (self.hi[i] - self.lo[i]) * step as f64 / (per_axis - 1) as f64
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+pub(crate) fn norm(a: &[f64]) -> f64 {
+    a.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+pub(crate) fn state_at(x: &[f64]) -> State {
+    let mut s = State::default();
+    for (d, v) in s.x.iter_mut().zip(x) {
+        *d = *v;
+    }
+    s
+}
+
+pub(crate) fn velocity_state(v: &[f64]) -> State {
+    let mut s = State::default();
+    for (d, x) in s.v.iter_mut().zip(v) {
+        *d = *x;
+    }
+    s
+}
+
+/// A vector for messages: `(0.5, 0.3)` with a unit.
+pub(crate) fn show(v: &[f64], unit: &str) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{}", round(*x))).collect();
+    if unit.is_empty() {
+        format!("({})", parts.join(", "))
+    } else {
+        format!("({}) {unit}", parts.join(", "))
+    }
+}
+
+/// A number rounded to four significant digits, for messages.
+pub fn round(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let digits = 4 - x.abs().log10().floor() as i32 - 1;
+    let scale = 10f64.powi(digits);
+    let r = (x * scale).round() / scale;
+    if r == 0.0 { 0.0 } else { r }
+}
+
+/// The highest speed along a motion, m/s.
+pub(crate) fn motion_speed(m: &Motion) -> f64 {
+    let length = match &m.path {
+        Path::Line { from, to } => distance(from, to),
+        Path::Polyline { points } => points.windows(2).map(|w| distance(&w[0], &w[1])).sum(),
+        Path::Circle { radius, .. } => std::f64::consts::TAU * radius,
+    };
+    if m.time > 0.0 {
+        length / m.time
+    } else {
+        f64::INFINITY
+    }
+}

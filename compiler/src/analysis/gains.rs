@@ -1,0 +1,127 @@
+//! Gains derived from tolerances (eqs. 32–33) and admittances (eqs. 26, 30):
+//! the one place where they are computed.
+
+use imp_runtime::program::*;
+
+use crate::lower::diagonal;
+
+/// A valley's gains from its tolerance: stiffness F_tol / X_tol per axis
+/// (eq. 32) unless written, damping sqrt(2 k m) per axis with m the end-point
+/// mass plus any workpiece, kg (eq. 33) unless written. Fills the gains the
+/// valley does not write and, for the first occurrence of the primitive,
+/// records both derivations.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn tolerance_gains(
+    name: &str,
+    (f_tol, x_tol): &(Vec<f64>, Vec<f64>),
+    written_k: bool,
+    stiffness: &mut Matrix,
+    damping: &mut Option<Matrix>,
+    endpoint: &Endpoint,
+    workpiece: f64,
+    space: usize,
+    first: bool,
+    derivations: &mut Vec<Derivation>,
+) {
+    let derived_k: Vec<f64> = f_tol.iter().zip(x_tol).map(|(f, x)| f / x).collect();
+    let k_used: Vec<f64> = if written_k {
+        (0..space).map(|i| stiffness[i][i]).collect()
+    } else {
+        derived_k.clone()
+    };
+    let m: Vec<f64> = endpoint.mass.iter().map(|m| m + workpiece).collect();
+    let derived_b: Vec<f64> = k_used
+        .iter()
+        .zip(&m)
+        .map(|(k, m)| (2.0 * k * m).sqrt())
+        .collect();
+    if first {
+        derivations.push(Derivation {
+            quantity: format!("{name}.stiffness"),
+            rule: "F_tol / X_tol".to_string(),
+            inputs: per_axis_inputs("F_tol", f_tol, "N")
+                .into_iter()
+                .chain(per_axis_inputs("X_tol", x_tol, "m"))
+                .collect(),
+            value: derived_k.clone(),
+            unit: "N/m".to_string(),
+            equation: "eq. 32".to_string(),
+            overridden_by: written_k.then(|| stiffness[0][0]),
+        });
+        let inputs = per_axis_inputs("k", &k_used, "N/m")
+            .into_iter()
+            .chain(per_axis_inputs("m", &m, "kg"))
+            .collect();
+        derivations.push(Derivation {
+            quantity: format!("{name}.damping"),
+            rule: if workpiece > 0.0 {
+                "sqrt(2 k m), m = end-point + workpiece".to_string()
+            } else {
+                "sqrt(2 k m)".to_string()
+            },
+            inputs,
+            value: derived_b.clone(),
+            unit: "N*s/m".to_string(),
+            equation: "eq. 33".to_string(),
+            overridden_by: damping.as_ref().map(|d| d[0][0]),
+        });
+    }
+    if !written_k {
+        *stiffness = diagonal(&derived_k);
+    }
+    if damping.is_none() {
+        *damping = Some(diagonal(&derived_b));
+    }
+}
+
+/// A damper's damping from its admittance Y, m/(N·s): 1 / Y (eq. 26), or
+/// p² Y with a weight p², N²·s²/m² (eq. 30).
+pub(crate) fn admittance_derivation(
+    name: &str,
+    y: f64,
+    weight: Option<f64>,
+    written: Option<f64>,
+    space: usize,
+) -> Derivation {
+    let (rule, equation, value, inputs) = match weight {
+        None => (
+            "1 / Y",
+            "eq. 26",
+            1.0 / y,
+            vec![("Y".to_string(), y, "m/N/s".to_string())],
+        ),
+        Some(p2) => (
+            "p² Y",
+            "eq. 30",
+            p2 * y,
+            vec![
+                ("p²".to_string(), p2, "N^2*s^2/m^2".to_string()),
+                ("Y".to_string(), y, "m/N/s".to_string()),
+            ],
+        ),
+    };
+    Derivation {
+        quantity: format!("{name}.damping"),
+        rule: rule.to_string(),
+        inputs,
+        value: vec![value; space],
+        unit: "N*s/m".to_string(),
+        equation: equation.to_string(),
+        overridden_by: written,
+    }
+}
+
+/// A derivation's input: one entry when every axis has the same value, else
+/// one entry per axis under the same name.
+fn per_axis_inputs(name: &str, values: &[f64], unit: &str) -> Vec<(String, f64, String)> {
+    let uniform = values.windows(2).all(|w| w[0] == w[1]);
+    let values = if uniform {
+        &values[..values.len().min(1)]
+    } else {
+        values
+    };
+    values
+        .iter()
+        .map(|v| (name.to_string(), *v, unit.to_string()))
+        .collect()
+}

@@ -1,0 +1,71 @@
+//! Rest points: hills that shift a valley's rest point beyond its tolerance,
+//! and traps (Fig. 3c).
+
+use imp_grammar::ast::Span;
+use imp_runtime::program::*;
+
+use super::common::{Region, distance, show};
+use crate::diag::Diag;
+use crate::lower::{Lowered, Lowerer};
+
+/// Warns when hills shift a valley's rest point by more than its position
+/// tolerance, and when the workspace holds another rest point where the
+/// end-point can be trapped (Fig. 3c).
+pub(crate) fn rest_points(
+    lw: &mut Lowerer<'_>,
+    phase: &Phase,
+    lowered: &[Lowered],
+    world: &World,
+    space: usize,
+    region: &Region,
+) {
+    let tolerance = |name: &str| {
+        lowered
+            .iter()
+            .find(|l| l.primitive.name == name)
+            .and_then(|l| l.tolerance.as_ref())
+            .map(|(_, x)| x.iter().copied().fold(0.0, f64::max))
+    };
+    let separation = lowered
+        .iter()
+        .filter_map(|l| l.tolerance.as_ref())
+        .map(|(_, x)| 2.0 * x.iter().copied().fold(0.0, f64::max))
+        .fold(0.01 * region.diagonal(), f64::max);
+    let Some(found) =
+        crate::equilibrium::equilibria(phase, world, space, &region.lo, &region.hi, separation)
+    else {
+        return;
+    };
+    let head = |name: &str| {
+        lowered
+            .iter()
+            .find(|l| l.primitive.name == name)
+            .map_or(Span::default(), |l| l.head)
+    };
+    for (name, target, rest) in &found.near_targets {
+        let shift = distance(target, rest);
+        if let Some(tol) = tolerance(name)
+            && shift > tol
+        {
+            lw.diags.push(Diag::ShiftedRest {
+                name: name.clone(),
+                phase: phase.name.clone(),
+                shift: crate::explain::quantity(shift, "m"),
+                tolerance: crate::explain::quantity(tol, "m"),
+                rest: show(rest, "m"),
+                span: head(name),
+            });
+        }
+    }
+    if let Some(trap) = found.traps.first() {
+        let first_valley = found
+            .near_targets
+            .first()
+            .map_or_else(String::new, |t| t.0.clone());
+        lw.diags.push(Diag::Trap {
+            phase: phase.name.clone(),
+            point: show(trap, "m"),
+            span: head(&first_valley),
+        });
+    }
+}

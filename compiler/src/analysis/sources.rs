@@ -1,0 +1,95 @@
+//! Active sources: primitives that can inject energy (a moving target, a hill
+//! carried by a moving invader, a damper with a moving reference, a bias
+//! force), for the passivity certificate.
+
+use imp_runtime::program::*;
+
+use super::common::{Region, hill_peak_force, motion_speed, norm, round, show};
+use super::definiteness::{largest_eigenvalue, matrix};
+
+/// A valley whose target moves: its power is at most its force times the
+/// target's speed, W.
+pub(crate) fn moving_target(
+    name: &str,
+    motion: &Motion,
+    stiffness: &Matrix,
+    bound: Option<f64>,
+    region: &Region,
+) -> ActiveSource {
+    let speed = motion_speed(motion);
+    let force = bound.unwrap_or_else(|| largest_eigenvalue(stiffness) * region.diagonal());
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "moving target".to_string(),
+        energy: None,
+        power: Some(force * speed),
+        note: format!(
+            "the target moves at {} m/s; the valley's force is at most {} N{}",
+            round(speed),
+            round(force),
+            if bound.is_some() {
+                " (its bound)"
+            } else {
+                " over the workspace"
+            }
+        ),
+    }
+}
+
+/// A hill that follows a moving invader: its power is at most its peak force
+/// times the invader's speed, W.
+pub(crate) fn moving_invader(
+    name: &str,
+    invader: &Invader,
+    height: f64,
+    radius: f64,
+) -> ActiveSource {
+    let speed = motion_speed(&invader.motion);
+    let peak = hill_peak_force(height, radius);
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "moving invader".to_string(),
+        energy: None,
+        power: Some(peak * speed),
+        note: format!(
+            "follows `{}` at up to {} m/s; its force is at most {} N",
+            invader.name,
+            round(speed),
+            round(peak)
+        ),
+    }
+}
+
+/// D (v₀ − v) with v₀ ≠ 0 drives the end-point towards v₀, like a conveyor:
+/// it can inject at most D v₀ · v₀ / 4 of power, W.
+pub(crate) fn moving_reference(name: &str, damping: &Matrix, reference: &[f64]) -> ActiveSource {
+    let v0 = nalgebra::DVector::from_column_slice(reference);
+    let push = matrix(damping) * &v0;
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "moving reference".to_string(),
+        energy: None,
+        power: Some(0.25 * push.dot(&v0)),
+        note: format!(
+            "drags the end-point towards {}; at most D v₀ · v₀ / 4 of power",
+            show(reference, "m/s")
+        ),
+    }
+}
+
+/// A constant bias force: the work it does is at most its magnitude times the
+/// workspace diagonal, J.
+pub(crate) fn bias(name: &str, force: &[f64], region: &Region) -> ActiveSource {
+    let f = norm(force);
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "bias force".to_string(),
+        energy: Some(f * region.diagonal()),
+        power: None,
+        note: format!(
+            "{} N times the distance travelled, at most the {} m diagonal of the workspace",
+            round(f),
+            round(region.diagonal())
+        ),
+    }
+}
