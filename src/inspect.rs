@@ -4,21 +4,27 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use imp_compiler::units::{Dim, resolve_unit};
+use imp_grammar::ast::{ExprKind, UnaryOp};
 use imp_runtime::robot::{
-    self, Chain, RobotError, Workspace, coriolis, gravity_torque, gyration, jacobian, jdot_qd,
-    mass_matrix, mobility,
+    self, Chain, JointKind, RobotError, Workspace, coriolis, gravity_torque, gyration, jacobian,
+    jdot_qd, mass_matrix, mobility,
 };
 use nalgebra::Vector3;
 use serde::Serialize;
+
+use crate::error::CliError;
+use crate::report;
 
 /// Flags of `imp inspect`.
 #[derive(clap::Args)]
 #[command(
     group(clap::ArgGroup::new("robot").required(true).args(["file", "urdf"])),
-    after_help = "Units are SI: rad or m for joint values, N·m or N for torques, 1/kg for \
-                  the mobility. With --json, matrices are arrays of rows, and \
-                  gyration.axes[i] is the unit eigenvector of gyration.eigenvalues[i] \
-                  (ascending)."
+    after_help = "Joint values may carry a unit (`30deg`, `0.5rad`, `120mm`, `90deg/s`); \
+                  without one they are rad or m (deg with --degrees). Results are SI: rad \
+                  or m for joint values, N·m or N for torques, 1/kg for the mobility. With \
+                  --json, matrices are arrays of rows, and gyration.axes[i] is the unit \
+                  eigenvector of gyration.eigenvalues[i] (ascending)."
 )]
 pub struct InspectArgs {
     /// A task file whose declared robot to inspect.
@@ -46,7 +52,7 @@ pub struct InspectArgs {
     )]
     gravity: Option<Vec<f64>>,
 
-    /// Joint positions in rad or m, in chain order.
+    /// Joint positions in chain order: `0.5rad`, `30deg`, `0.1m`, or bare rad or m.
     #[arg(
         long,
         value_name = "Q1,Q2,…",
@@ -54,16 +60,21 @@ pub struct InspectArgs {
         allow_hyphen_values = true,
         required = true
     )]
-    q: Vec<f64>,
+    q: Vec<String>,
 
-    /// Joint velocities in rad/s or m/s, in chain order [default: all zero].
+    /// Joint velocities in chain order: `1rad/s`, `90deg/s`, or bare rad/s or m/s
+    /// [default: all zero].
     #[arg(
         long,
         value_name = "QD1,QD2,…",
         value_delimiter = ',',
         allow_hyphen_values = true
     )]
-    qd: Option<Vec<f64>>,
+    qd: Option<Vec<String>>,
+
+    /// Bare numbers in --q and --qd are degrees (and deg/s) for revolute joints.
+    #[arg(long)]
+    degrees: bool,
 
     /// Print one JSON object instead of tables.
     #[arg(long)]
@@ -107,15 +118,22 @@ pub fn run(args: InspectArgs) -> ExitCode {
         None => None,
         Some(&[x, y, z]) => Some(Vector3::new(x, y, z)),
         Some(values) => {
-            let report = miette::miette!(
-                help = "give three components in m/s², for example `--gravity 0,-9.81,0`",
-                "--gravity needs 3 values, got {}",
-                values.len()
-            );
-            eprintln!("{report:?}");
-            return ExitCode::from(2);
+            return report::fail(&CliError::BadValue {
+                message: format!("`--gravity` needs 3 values, got {}", values.len()),
+                help: "give three components in m/s², for example `--gravity 0,-9.81,0`"
+                    .to_string(),
+            });
         }
     };
+    if let Some(g) = gravity_override
+        && !g.iter().all(|v| v.is_finite())
+    {
+        return report::fail(&CliError::BadValue {
+            message: format!("`--gravity {},{},{}` is not finite", g.x, g.y, g.z),
+            help: "give three finite components in m/s², for example `--gravity 0,-9.81,0`"
+                .to_string(),
+        });
+    }
     // The robot: the one a task file declares, or a URDF named on the command line.
     let (chain, base, label, tip) = if let Some(file) = &args.file {
         let program = match crate::run::load_program(file, None)
@@ -142,20 +160,14 @@ pub fn run(args: InspectArgs) -> ExitCode {
     } else {
         // The argument group guarantees --urdf (and with it --tip) when there is no FILE.
         let (Some(urdf), Some(tip)) = (&args.urdf, &args.tip) else {
-            eprintln!("error: `imp inspect` needs FILE.imp or --urdf FILE --tip LINK");
-            return ExitCode::from(2);
+            return report::fail(&CliError::Usage {
+                message: "`imp inspect` needs FILE.imp or --urdf FILE --tip LINK".to_string(),
+                help: None,
+            });
         };
-        let text = match std::fs::read_to_string(urdf) {
+        let text = match crate::read_text(urdf) {
             Ok(text) => text,
-            Err(error) => {
-                let report = miette::miette!(
-                    help = "check the path given to --urdf",
-                    "cannot read `{}`: {error}",
-                    urdf.display()
-                );
-                eprintln!("{report:?}");
-                return ExitCode::from(2);
-            }
+            Err(error) => return report::fail(&error),
         };
         match Chain::from_urdf_str(&text, tip, args.base.as_deref()) {
             Ok(chain) => (
@@ -172,11 +184,19 @@ pub fn run(args: InspectArgs) -> ExitCode {
         Ok(chain) => chain,
         Err(error) => return robot_error(error),
     };
-    let qd = args
-        .qd
-        .clone()
-        .unwrap_or_else(|| vec![0.0; chain.n_joints()]);
-    let mut inspection = match inspect(&chain, &args.q, &qd) {
+    let kinds: Vec<JointKind> = chain.joints().iter().map(|j| j.kind).collect();
+    let q = match joint_values("--q", &args.q, &kinds, args.degrees, false) {
+        Ok(q) => q,
+        Err(error) => return report::fail(&error),
+    };
+    let qd = match &args.qd {
+        Some(qd) => match joint_values("--qd", qd, &kinds, args.degrees, true) {
+            Ok(qd) => qd,
+            Err(error) => return report::fail(&error),
+        },
+        None => vec![0.0; chain.n_joints()],
+    };
+    let mut inspection = match inspect(&chain, &q, &qd) {
         Ok(inspection) => inspection,
         Err(error) => return robot_error(error),
     };
@@ -184,26 +204,126 @@ pub fn run(args: InspectArgs) -> ExitCode {
     for (p, b) in inspection.position.iter_mut().zip(base.iter()) {
         *p += b;
     }
-    if args.json {
-        match serde_json::to_string(&inspection) {
-            Ok(json) => println!("{json}"),
-            Err(error) => {
-                eprintln!("error: cannot write JSON: {error}");
-                return ExitCode::from(1);
-            }
-        }
-    } else {
-        print!(
-            "{}",
-            render(&inspection, &label, &tip, &gravity, &args.q, &qd)
-        );
+    // Finite joint values can still overflow the model's arithmetic (`--qd 1e308`):
+    // such a result is refused, never printed as NaN or `null`.
+    if let Some(what) = inspection.first_non_finite() {
+        return report::fail(&CliError::NotFinite {
+            what: what.to_string(),
+        });
     }
-    ExitCode::SUCCESS
+    let text = if args.json {
+        // Finite numbers, names and arrays: this always serializes.
+        let mut json = serde_json::to_string(&inspection).unwrap_or_default();
+        json.push('\n');
+        json
+    } else {
+        render(&inspection, &label, &tip, &gravity, &q, &qd)
+    };
+    match report::out(&text) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
+    }
 }
 
 fn robot_error(error: RobotError) -> ExitCode {
-    eprintln!("{:?}", miette::Report::new(error));
-    ExitCode::from(1)
+    report::fail_with(&error, 1)
+}
+
+/// Joint values as given to `flag`, in SI (rad or m, per second when `rate`):
+/// each a number with an optional unit of the joint's kind (`30deg`, `0.5rad`,
+/// `120mm`, `90deg/s`); bare numbers are rad or m, or deg for revolute joints with
+/// `--degrees`. The count is checked by the robot model (E0803).
+fn joint_values(
+    flag: &str,
+    texts: &[String],
+    kinds: &[JointKind],
+    degrees: bool,
+    rate: bool,
+) -> Result<Vec<f64>, CliError> {
+    let per = if rate { "/s" } else { "" };
+    texts
+        .iter()
+        .enumerate()
+        .map(|(i, text)| {
+            let kind = kinds.get(i).copied().unwrap_or(JointKind::Revolute);
+            let (base, expected) = match (kind, rate) {
+                (JointKind::Revolute, false) => ("rad", Dim::ANGLE),
+                (JointKind::Revolute, true) => ("rad", Dim::new(0, 0, -1, 1)),
+                (JointKind::Prismatic, false) => ("m", Dim::LENGTH),
+                (JointKind::Prismatic, true) => ("m", Dim::VELOCITY),
+            };
+            let bad = |why: String| CliError::BadValue {
+                message: format!("invalid value `{text}` for `{flag}` (joint {}): {why}", i + 1),
+                help: format!(
+                    "give a number with a unit such as `30deg{per}` or `0.5rad{per}` (`0.1m{per}` for a prismatic joint), or a bare number in {base}{per}"
+                ),
+            };
+            let (value, unit) = number_with_unit(text).ok_or_else(|| bad("not a number".into()))?;
+            let value = match unit {
+                Some(unit) => {
+                    let (scale, dim) = resolve_unit(&unit);
+                    if dim != expected {
+                        return Err(bad(format!(
+                            "{} where {} is expected",
+                            dim.phrase(),
+                            expected.phrase()
+                        )));
+                    }
+                    value * scale
+                }
+                None if degrees && kind == JointKind::Revolute => value.to_radians(),
+                None => value,
+            };
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(bad("not a finite number".into()))
+            }
+        })
+        .collect()
+}
+
+/// `text` as a signed number with an optional unit (`-30 deg`), by the grammar.
+fn number_with_unit(text: &str) -> Option<(f64, Option<imp_grammar::ast::Unit>)> {
+    let mut expr = imp_grammar::parse_expr(text.trim()).ok()?;
+    let mut sign = 1.0;
+    while let ExprKind::Unary { op, operand } = expr.kind {
+        if op == UnaryOp::Neg {
+            sign = -sign;
+        }
+        expr = *operand;
+    }
+    match expr.kind {
+        ExprKind::Number { value, unit, .. } => Some((sign * value, unit)),
+        _ => None,
+    }
+}
+
+impl Inspection {
+    /// The name of the first quantity with a value that is not finite, if any.
+    fn first_non_finite(&self) -> Option<&'static str> {
+        fn finite<'a>(mut values: impl Iterator<Item = &'a f64>) -> bool {
+            values.all(|v| v.is_finite())
+        }
+        let checks: [(&'static str, bool); 8] = [
+            ("the tip position", finite(self.position.iter())),
+            ("the Jacobian", finite(self.jacobian.iter().flatten())),
+            ("J̇q̇", finite(self.jdot_qd.iter())),
+            (
+                "the inertia I(q)",
+                finite(self.mass_matrix.iter().flatten()),
+            ),
+            ("the Coriolis torque C(q, q̇)q̇", finite(self.coriolis.iter())),
+            ("the gravity torque S(q)", finite(self.gravity.iter())),
+            ("the mobility W", finite(self.mobility.iter().flatten())),
+            (
+                "the ellipsoid of gyration",
+                finite(self.gyration.eigenvalues.iter())
+                    && finite(self.gyration.axes.iter().flatten()),
+            ),
+        ];
+        checks.iter().find(|(_, ok)| !ok).map(|(what, _)| *what)
+    }
 }
 
 /// Evaluates every reported quantity at (`q`, `qd`).

@@ -1,8 +1,15 @@
 //! The `imp` command line: parses flags, calls the libraries, prints.
 //!
 //! This is the only code in the workspace that reads files, writes files or
-//! prints. Exit codes: 0 success, 1 the input has errors, 2 usage or IO error.
+//! prints, and it prints only through `report`, which checks every write.
+//! Exit codes: 0 success, 1 the input has errors, 2 usage or IO error, 141 the
+//! reader closed standard output.
 
+// `println!` and friends panic when the write fails (a full disk, a closed pipe):
+// everything goes through `report::out` and `report::err` instead.
+#![deny(clippy::print_stdout, clippy::print_stderr, clippy::dbg_macro)]
+
+mod error;
 mod inspect;
 mod plot;
 mod report;
@@ -14,6 +21,7 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
+use error::CliError;
 use report::MessageFormat;
 
 mod explanations {
@@ -89,7 +97,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage(&e),
+    };
     match cli.command {
         Command::Check {
             files,
@@ -115,54 +126,88 @@ fn main() -> ExitCode {
         Command::Serve(args) => serve::run(args),
         Command::Inspect(args) => inspect::run(args),
         Command::Completions { shell } => {
-            clap_complete::generate(shell, &mut Cli::command(), "imp", &mut std::io::stdout());
-            ExitCode::SUCCESS
+            // Generated into memory: clap_complete panics on a failed write.
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "imp", &mut script);
+            match report::out(&String::from_utf8_lossy(&script)) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(code) => code,
+            }
         }
     }
 }
 
-/// Reads a source file, or prints why it cannot be read.
-fn read_source(path: &Path) -> Option<String> {
-    match std::fs::read(path) {
-        Ok(bytes) => match String::from_utf8(bytes) {
-            Ok(text) => Some(text),
-            Err(e) => {
-                eprintln!(
-                    "error: `{}` is not UTF-8 text (invalid byte at offset {})",
-                    path.display(),
-                    e.utf8_error().valid_up_to()
-                );
-                None
-            }
-        },
-        Err(e) => {
-            eprintln!("error: cannot read `{}`: {e}", path.display());
-            None
-        }
+/// Prints what clap found: help and version on stdout (exit 0), anything else
+/// as the usage error E1201 (exit 2).
+fn usage(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let text = e.render().to_string();
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        return match report::out(&text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(code) => code,
+        };
     }
+    // clap's text is `error: MESSAGE` and then tips and the usage: the message
+    // becomes the diagnostic's, the rest its help.
+    let text = text.trim();
+    let (first, rest) = text.split_once('\n').unwrap_or((text, ""));
+    let message = first.trim().trim_start_matches("error:").trim().to_string();
+    let help: Vec<&str> = rest
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(|l| l.trim_start_matches("tip:").trim())
+        .collect();
+    let help = (!help.is_empty()).then(|| help.join("\n"));
+    let message = if message.is_empty() {
+        "the command line is not valid".to_string()
+    } else {
+        message
+    };
+    report::fail(&CliError::Usage { message, help })
+}
+
+/// Reads a source file as UTF-8 text.
+fn read_text(path: &Path) -> Result<String, CliError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| CliError::read(&name, &e))?;
+    String::from_utf8(bytes).map_err(|e| CliError::NotUtf8 {
+        path: name.to_string(),
+        offset: e.utf8_error().valid_up_to(),
+    })
+}
+
+/// Reads a source file, or reports why it cannot be read.
+fn read_source(path: &Path) -> Option<String> {
+    read_text(path).map_err(|e| report::fail(&e)).ok()
 }
 
 fn check(files: &[PathBuf], format: MessageFormat) -> ExitCode {
     let mut io_error = false;
     let mut any_errors = false;
     for path in files {
-        let Some(source) = read_source(path) else {
-            io_error = true;
-            continue;
-        };
         let name = path.display().to_string();
+        let source = match read_text(path) {
+            Ok(source) => source,
+            Err(e) => {
+                let code = report::fail_as(&e, format, Some(&name));
+                if code != ExitCode::from(2) {
+                    return code;
+                }
+                io_error = true;
+                continue;
+            }
+        };
         let diags = imp_compiler::compile(&source, &name, &FsFiles).diags;
         let errors = diags.iter().filter(|d| d.is_error()).count();
         let warnings = diags.len() - errors;
         any_errors |= errors > 0;
-        for d in &diags {
-            match format {
-                MessageFormat::Human => eprint!("{}", report::human(d, &name, &source)),
-                MessageFormat::Json => println!("{}", report::json(d, &name, &source)),
-            }
+        if let Err(code) = print_diagnostics(&diags, &name, &source, format) {
+            return code;
         }
         if format == MessageFormat::Human {
-            eprintln!("{}", summary(&name, errors, warnings));
+            report::err(&format!("{}\n", summary(&name, errors, warnings)));
         }
     }
     if io_error {
@@ -183,18 +228,32 @@ impl imp_compiler::Files for FsFiles {
     }
 }
 
+/// Prints diagnostics: rendered on stderr, or one JSON object per line on stdout.
+///
+/// # Errors
+///
+/// The exit code to stop with when stdout cannot be written.
 fn print_diagnostics(
     diags: &[imp_compiler::Diag],
     name: &str,
     source: &str,
     format: MessageFormat,
-) {
+) -> Result<(), ExitCode> {
+    let mut text = String::new();
     for d in diags {
         match format {
-            MessageFormat::Human => eprint!("{}", report::human(d, name, source)),
-            MessageFormat::Json => println!("{}", report::json(d, name, source)),
+            MessageFormat::Human => text.push_str(&report::human(d, name, source)),
+            MessageFormat::Json => {
+                text.push_str(&report::json(d, name, source));
+                text.push('\n');
+            }
         }
     }
+    match format {
+        MessageFormat::Human => report::err(&text),
+        MessageFormat::Json => report::out(&text)?,
+    }
+    Ok(())
 }
 
 fn compile(
@@ -204,34 +263,66 @@ fn compile(
     task: Option<&str>,
     format: MessageFormat,
 ) -> ExitCode {
-    let Some(source) = read_source(path) else {
-        return ExitCode::from(2);
-    };
     let name = path.display().to_string();
+    let source = match read_text(path) {
+        Ok(source) => source,
+        Err(e) => return report::fail_as(&e, format, Some(&name)),
+    };
+    let out = output.map_or_else(|| path.with_extension("ron"), Path::to_path_buf);
+    if same_file(path, &out) {
+        let default = path.with_extension("ron");
+        let help = if same_file(path, &default) {
+            "name the program's file with `-o FILE.ron`".to_string()
+        } else {
+            format!(
+                "name the program's file with `-o FILE.ron`, or leave `-o` out to write `{}`",
+                default.display()
+            )
+        };
+        let error = CliError::OverwriteInput {
+            path: name.clone(),
+            help,
+        };
+        return report::fail_as(&error, format, Some(&name));
+    }
     let compiled = imp_compiler::compile(&source, &name, &FsFiles);
-    print_diagnostics(&compiled.diags, &name, &source, format);
+    if let Err(code) = print_diagnostics(&compiled.diags, &name, &source, format) {
+        return code;
+    }
     if compiled.has_errors() {
         let errors = compiled.diags.iter().filter(|d| d.is_error()).count();
         let warnings = compiled.diags.len() - errors;
         if format == MessageFormat::Human {
-            eprintln!("{}", summary(&name, errors, warnings));
+            report::err(&format!("{}\n", summary(&name, errors, warnings)));
         }
         return ExitCode::from(1);
     }
     let program = match choose_task(&name, compiled.programs, task) {
         Ok(p) => p,
-        Err(code) => return code,
+        Err(e) => return report::fail_as(&e, format, Some(&name)),
     };
-    let out = output.map_or_else(|| path.with_extension("ron"), Path::to_path_buf);
-    if let Err(e) = std::fs::write(&out, program.to_ron()) {
-        eprintln!("error: cannot write `{}`: {e}", out.display());
-        return ExitCode::from(2);
+    if let Err(e) = write_file(&out, program.to_ron().as_bytes()) {
+        return report::fail_as(&e, format, Some(&name));
     }
-    if explain {
-        print!("{}", imp_compiler::explain::explain(&program));
+    if explain && let Err(code) = report::out(&imp_compiler::explain::explain(&program)) {
+        return code;
     }
-    eprintln!("{name}: wrote {}", out.display());
+    report::err(&format!("{name}: wrote {}\n", out.display()));
     ExitCode::SUCCESS
+}
+
+/// Whether two paths name one file: equal after resolving, or the same inode.
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        // `b` does not exist yet, so it is not `a`.
+        _ => a == b,
+    }
+}
+
+/// Writes `bytes` to the file at `path`, naming it in the error.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    std::fs::write(path, bytes).map_err(|e| CliError::write(path.display(), &e))
 }
 
 /// The program of the task asked for, or of the only task.
@@ -239,25 +330,34 @@ fn choose_task(
     name: &str,
     programs: Vec<imp_runtime::program::Program>,
     task: Option<&str>,
-) -> Result<imp_runtime::program::Program, ExitCode> {
-    let names: Vec<String> = programs.iter().map(|p| p.task.clone()).collect();
+) -> Result<imp_runtime::program::Program, CliError> {
+    let names: Vec<String> = programs.iter().map(|p| format!("`{}`", p.task)).collect();
+    let names = names.join(", ");
     match task {
-        Some(t) => programs.into_iter().find(|p| p.task == t).ok_or_else(|| {
-            eprintln!(
-                "error: `{name}` has no task `{t}`; its tasks are: {}",
-                names.join(", ")
-            );
-            ExitCode::from(2)
-        }),
-        None if programs.len() == 1 => Ok(programs.into_iter().next().expect("one program")),
-        None if programs.is_empty() => {
-            eprintln!("error: `{name}` has no task");
-            Err(ExitCode::from(1))
-        }
+        Some(t) => programs
+            .into_iter()
+            .find(|p| p.task == t)
+            .ok_or_else(|| CliError::NoSuchTask {
+                file: name.to_string(),
+                task: t.to_string(),
+                help: if names.is_empty() {
+                    "the file declares no task".to_string()
+                } else {
+                    format!("its tasks are: {names}")
+                },
+            }),
         None => {
-            eprintln!("error: `{name}` has several tasks: {}", names.join(", "));
-            eprintln!("help: choose one with `--task NAME`");
-            Err(ExitCode::from(2))
+            let mut programs = programs.into_iter();
+            match (programs.next(), programs.next()) {
+                (Some(only), None) => Ok(only),
+                (None, _) => Err(CliError::NoTask {
+                    file: name.to_string(),
+                }),
+                (Some(_), Some(_)) => Err(CliError::SeveralTasks {
+                    file: name.to_string(),
+                    tasks: names,
+                }),
+            }
         }
     }
 }
@@ -274,27 +374,33 @@ fn summary(name: &str, errors: usize, warnings: usize) -> String {
 
 fn explain(code: Option<&str>) -> ExitCode {
     let all = explanations::EXPLANATIONS;
-    let Some(code) = code else {
-        for (code, text) in all {
-            let title = text.lines().next().unwrap_or("").trim_start_matches("# ");
-            let title = title
-                .strip_prefix(code)
-                .map_or(title, |t| t.trim_start_matches(':').trim_start());
-            println!("{code}  {title}");
-        }
-        return ExitCode::SUCCESS;
-    };
-    let wanted = code.trim().to_ascii_uppercase();
-    match all.iter().find(|(c, _)| *c == wanted) {
-        Some((_, text)) => {
-            print!("{text}");
-            ExitCode::SUCCESS
-        }
+    let text = match code {
         None => {
-            eprintln!("error: no diagnostic has the code `{code}`");
-            eprintln!("help: `imp explain` with no code lists every code");
-            ExitCode::from(2)
+            let mut list = String::new();
+            for (code, text) in all {
+                let title = text.lines().next().unwrap_or("").trim_start_matches("# ");
+                let title = title
+                    .strip_prefix(code)
+                    .map_or(title, |t| t.trim_start_matches(':').trim_start());
+                list.push_str(&format!("{code}  {title}\n"));
+            }
+            list
         }
+        Some(code) => {
+            let wanted = code.trim().to_ascii_uppercase();
+            match all.iter().find(|(c, _)| *c == wanted) {
+                Some((_, text)) => text.to_string(),
+                None => {
+                    return report::fail(&CliError::UnknownCode {
+                        code: code.to_string(),
+                    });
+                }
+            }
+        }
+    };
+    match report::out(&text) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
     }
 }
 
@@ -309,19 +415,19 @@ fn fmt(files: &[PathBuf], check_only: bool) -> ExitCode {
         match imp_grammar::format::format_source(&source) {
             Ok(formatted) if formatted == source => {}
             Ok(_) if check_only => {
-                eprintln!("{name}: not formatted (run `imp fmt {name}`)");
+                report::err(&format!("{name}: not formatted (run `imp fmt {name}`)\n"));
                 status = status.max(1);
             }
             Ok(formatted) => {
-                if let Err(e) = std::fs::write(path, formatted) {
-                    eprintln!("error: cannot write `{name}`: {e}");
+                if let Err(e) = write_file(path, formatted.as_bytes()) {
+                    report::fail(&e);
                     status = 2;
                 }
             }
             Err(e) => {
                 // The file is left as it is.
                 let diag = imp_compiler::Diag::Syntax(e);
-                eprint!("{}", report::human(&diag, &name, &source));
+                report::err(&report::human(&diag, &name, &source));
                 status = status.max(1);
             }
         }

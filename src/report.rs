@@ -1,10 +1,14 @@
-//! Rendering diagnostics: miette's graphical report for people, one JSON
-//! object per diagnostic for tools.
+//! Rendering diagnostics (miette's graphical report for people, one JSON object
+//! per diagnostic for tools) and the only writes to stdout and stderr: a failed
+//! write is an error, never a panic.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
+use std::process::ExitCode;
 
 use imp_compiler::{Diag, line_column};
 use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, NamedSource};
+
+use crate::error::{CliError, STDOUT};
 
 /// How diagnostics are printed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -19,8 +23,72 @@ pub enum MessageFormat {
 /// golden files do not depend on the terminal.
 pub const FIXED_WIDTH: usize = 100;
 
-/// Renders one diagnostic as a human-readable report.
-pub fn human(diag: &Diag, file: &str, source: &str) -> String {
+/// The exit status of a command whose reader closed its standard output: 128 +
+/// SIGPIPE, what a shell reports for a program stopped by a closed pipe.
+pub const BROKEN_PIPE: u8 = 141;
+
+/// Writes `text` to standard output and flushes it.
+///
+/// # Errors
+///
+/// The exit code to stop with: [`BROKEN_PIPE`], quietly, when the reader has gone
+/// (`imp … | head -1`); 2 after reporting E1204 for any other failure (a full disk).
+pub fn out(text: &str) -> Result<(), ExitCode> {
+    let mut stdout = std::io::stdout().lock();
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        Ok(()) => Ok(()),
+        Err(e) => Err(stdout_failed(&e)),
+    }
+}
+
+/// The exit code for a failed write to standard output, reported (E1204) unless
+/// the pipe was closed.
+pub fn stdout_failed(error: &std::io::Error) -> ExitCode {
+    if error.kind() == std::io::ErrorKind::BrokenPipe {
+        ExitCode::from(BROKEN_PIPE)
+    } else {
+        fail(&CliError::write(STDOUT, error))
+    }
+}
+
+/// Writes `text` to standard error. A failure is ignored: there is nowhere left
+/// to report it, and the exit status still says how the command went.
+pub fn err(text: &str) {
+    let mut stderr = std::io::stderr().lock();
+    let _ = stderr
+        .write_all(text.as_bytes())
+        .and_then(|()| stderr.flush());
+}
+
+/// Reports a CLI error on standard error; returns the exit code it ends with.
+pub fn fail(error: &CliError) -> ExitCode {
+    err(&render(error));
+    ExitCode::from(error.exit_code())
+}
+
+/// Reports any diagnostic without source (a run, robot or program error) on
+/// standard error; returns `code`.
+pub fn fail_with(error: &dyn Diagnostic, code: u8) -> ExitCode {
+    err(&render(error));
+    ExitCode::from(code)
+}
+
+/// Reports a CLI error in the chosen format: rendered on stderr, or one JSON
+/// object on stdout (naming `file` when there is one); returns its exit code.
+pub fn fail_as(error: &CliError, format: MessageFormat, file: Option<&str>) -> ExitCode {
+    match format {
+        MessageFormat::Human => fail(error),
+        MessageFormat::Json => match out(&format!("{}\n", json_plain(error, file))) {
+            Ok(()) => ExitCode::from(error.exit_code()),
+            Err(code) => code,
+        },
+    }
+}
+
+fn handler() -> GraphicalReportHandler {
     let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     let theme = if colour {
         GraphicalTheme::unicode()
@@ -32,14 +100,26 @@ pub fn human(diag: &Diag, file: &str, source: &str) -> String {
     } else {
         FIXED_WIDTH
     };
-    let handler = GraphicalReportHandler::new_themed(theme)
+    GraphicalReportHandler::new_themed(theme)
         .with_width(width)
-        .with_links(false);
+        .with_links(false)
+}
+
+/// Renders a diagnostic that has no source text as a human-readable report.
+pub fn render(diag: &dyn Diagnostic) -> String {
+    let mut out = String::new();
+    // Rendering into a String cannot fail.
+    let _ = handler().render_report(&mut out, diag);
+    out
+}
+
+/// Renders one diagnostic as a human-readable report.
+pub fn human(diag: &Diag, file: &str, source: &str) -> String {
     let report = miette::Report::new(diag.clone())
         .with_source_code(NamedSource::new(file, source.to_string()));
     let mut out = String::new();
     // Rendering into a String cannot fail.
-    let _ = handler.render_report(&mut out, report.as_ref());
+    let _ = handler().render_report(&mut out, report.as_ref());
     out
 }
 
@@ -76,4 +156,21 @@ pub fn json(diag: &Diag, file: &str, source: &str) -> String {
         "labels": labels,
     })
     .to_string()
+}
+
+/// Renders a diagnostic without source as a single-line JSON object with the
+/// fields of [`json`] but `line`, `column` and `span`, which it has not (and
+/// `file` when it names none).
+pub fn json_plain(diag: &dyn Diagnostic, file: Option<&str>) -> String {
+    let mut object = serde_json::json!({
+        "code": diag.code().map_or_else(String::new, |c| c.to_string()),
+        "severity": "error",
+        "message": diag.to_string(),
+        "help": diag.help().map_or_else(String::new, |h| h.to_string()),
+        "labels": [],
+    });
+    if let (Some(file), Some(map)) = (file, object.as_object_mut()) {
+        map.insert("file".to_string(), file.into());
+    }
+    object.to_string()
 }

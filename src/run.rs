@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use imp_runtime::program::Program;
-use imp_runtime::sim::{Progress, RunOptions, run_with_progress};
+use imp_runtime::sim::{Progress, RunOptions, RuntimeError, run_with_progress};
 
 use crate::report::MessageFormat;
 
@@ -34,10 +34,10 @@ pub struct RunArgs {
 #[derive(clap::Args)]
 pub struct SimulationArgs {
     /// Simulated time, s (default: the world's `duration`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Control and integration step, s (default: the world's `dt`, 1 ms).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Seed of the random force (default: the world's `noise … seed`).
     #[arg(long)]
@@ -45,12 +45,13 @@ pub struct SimulationArgs {
 }
 
 impl SimulationArgs {
-    /// The first flag that is not a positive number of seconds, if any.
-    pub fn invalid(&self) -> Option<&'static str> {
-        [("--duration", self.duration), ("--dt", self.dt)]
-            .into_iter()
-            .find(|(_, v)| v.is_some_and(|v| !v.is_finite() || v <= 0.0))
-            .map(|(flag, _)| flag)
+    /// E1005 for the first flag that is not a positive, finite number of seconds.
+    ///
+    /// # Errors
+    ///
+    /// [`RuntimeError::Options`] naming the flag and its value.
+    pub fn check(&self) -> Result<(), RuntimeError> {
+        check_seconds(&[("--duration", self.duration), ("--dt", self.dt)])
     }
 
     /// The run options these flags ask for.
@@ -66,6 +67,24 @@ impl SimulationArgs {
     }
 }
 
+/// E1005 for the first of `flags` whose value is not a positive, finite number
+/// of seconds.
+///
+/// # Errors
+///
+/// [`RuntimeError::Options`] naming the flag and its value.
+pub fn check_seconds(flags: &[(&str, Option<f64>)]) -> Result<(), RuntimeError> {
+    match flags
+        .iter()
+        .find(|(_, v)| v.is_some_and(|v| !v.is_finite() || v <= 0.0))
+    {
+        Some((flag, Some(value))) => Err(RuntimeError::Options {
+            message: format!("`{flag} {value}`: give a positive, finite number of seconds"),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Loads the program a path names: compiles a `.imp`, reads a `.ron`.
 /// Diagnostics are printed; `None` means the caller should stop with the
 /// returned exit code.
@@ -75,23 +94,19 @@ pub fn load_program(path: &Path, task: Option<&str>) -> Result<Program, ExitCode
     };
     let name = path.display().to_string();
     if path.extension().is_some_and(|e| e == "ron") {
-        return Program::from_ron(&source).map_err(|e| {
-            eprintln!("error: cannot load the program `{name}`");
-            eprintln!("{:?}", miette::Report::new(e));
-            ExitCode::from(1)
-        });
+        return Program::from_ron(&source).map_err(|e| crate::report::fail_with(&e, 1));
     }
     let compiled = imp_compiler::compile(&source, &name, &crate::FsFiles);
-    crate::print_diagnostics(&compiled.diags, &name, &source, MessageFormat::Human);
+    crate::print_diagnostics(&compiled.diags, &name, &source, MessageFormat::Human)?;
     if compiled.has_errors() {
         let errors = compiled.diags.iter().filter(|d| d.is_error()).count();
-        eprintln!(
-            "{}",
+        crate::report::err(&format!(
+            "{}\n",
             crate::summary(&name, errors, compiled.diags.len() - errors)
-        );
+        ));
         return Err(ExitCode::from(1));
     }
-    crate::choose_task(&name, compiled.programs, task)
+    crate::choose_task(&name, compiled.programs, task).map_err(|e| crate::report::fail(&e))
 }
 
 /// The text of a URDF robot's file: at the path the compiler resolved, or,
@@ -107,10 +122,7 @@ pub fn urdf_text(program: &Program, program_file: &Path) -> Result<Option<String
         .or_else(|e| beside.as_ref().map_or(Err(e), std::fs::read_to_string))
     {
         Ok(text) => Ok(Some(text)),
-        Err(e) => {
-            eprintln!("error: cannot read the robot file `{path}`: {e}");
-            Err(ExitCode::from(2))
-        }
+        Err(e) => Err(crate::report::fail(&crate::error::CliError::read(path, &e))),
     }
 }
 
@@ -125,7 +137,7 @@ pub fn load_program_any_task(path: &Path) -> Result<Program, ExitCode> {
         .programs
         .into_iter()
         .next()
-        .ok_or(ExitCode::from(1))
+        .ok_or_else(|| crate::report::fail(&crate::error::CliError::NoTask { file: name.clone() }))
 }
 
 pub fn run(args: RunArgs) -> ExitCode {
@@ -137,11 +149,10 @@ pub fn run(args: RunArgs) -> ExitCode {
         Ok(u) => u,
         Err(code) => return code,
     };
-    let options = args.simulation.options(args.trace.is_some(), urdf);
-    if let Some(flag) = args.simulation.invalid() {
-        eprintln!("error: {flag} must be a positive number of seconds");
-        return ExitCode::from(2);
+    if let Err(e) = args.simulation.check() {
+        return crate::report::fail_with(&e, 2);
     }
+    let options = args.simulation.options(args.trace.is_some(), urdf);
 
     // A progress bar on stderr, shown only when the run takes over a second
     // and stderr is a terminal.
@@ -169,34 +180,30 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
     let result = match result {
         Ok(r) => r,
-        Err(e) => {
-            eprintln!("{:?}", miette::Report::new(e));
-            return ExitCode::from(1);
-        }
+        Err(e) => return crate::report::fail_with(&e, 1),
     };
     if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
         let written =
             std::fs::File::create(path).and_then(|f| trace.write_csv(std::io::BufWriter::new(f)));
         if let Err(e) = written {
-            let error = imp_runtime::sim::RuntimeError::Io {
-                message: format!("`{}`: {e}", path.display()),
+            let error = RuntimeError::Io {
+                message: format!("`{}`: {}", path.display(), crate::error::reason(&e)),
             };
-            eprintln!("{:?}", miette::Report::new(error));
-            return ExitCode::from(2);
+            return crate::report::fail_with(&error, 2);
         }
     }
-    if args.json {
-        match serde_json::to_string(&result.summary) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("error: cannot print the summary: {e}");
-                return ExitCode::from(2);
-            }
-        }
+    let text = if args.json {
+        // A summary is numbers and names: it always serializes.
+        let mut s = serde_json::to_string(&result.summary).unwrap_or_default();
+        s.push('\n');
+        s
     } else {
-        print!("{}", human_summary(&program, &result.summary));
+        human_summary(&program, &result.summary)
+    };
+    match crate::report::out(&text) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
     }
-    ExitCode::SUCCESS
 }
 
 fn mm(x: f64) -> String {

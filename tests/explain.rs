@@ -17,6 +17,7 @@ fn declared_codes() -> BTreeSet<String> {
         "runtime/src/sim/error.rs",
         "runtime/src/session.rs",
         "src/serve/protocol.rs",
+        "src/error.rs",
     ] {
         let text = std::fs::read_to_string(file).expect("read diagnostic source");
         for part in text.split("code(").skip(1) {

@@ -282,7 +282,7 @@ fn bad_requests_are_usage_errors() {
                 "-o",
                 svg,
             ],
-            "--interval must be a positive",
+            "E1005",
         ),
         (
             &[

@@ -111,14 +111,36 @@ pub fn save(figure: &Figure, path: &Path, format: Format) -> Result<(), Failure>
                 root.present().map_err(|e| failed(e.into()))?;
             }
             std::fs::write(path, text)
-                .map_err(|e| Failure::Usage(format!("cannot write `{}`: {e}", path.display())))
+                .map_err(|e| Failure::Cli(crate::error::CliError::write(path.display(), &e)))
         }
         Format::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();
             figure.draw(&root).map_err(failed)?;
-            root.present()
-                .map_err(|e| Failure::Usage(format!("cannot write `{}`: {e}", path.display())))
+            root.present().map_err(|e| {
+                Failure::Cli(crate::error::CliError::Write {
+                    path: path.display().to_string(),
+                    reason: png_reason(&e),
+                })
+            })
         }
+    }
+}
+
+/// Why the PNG encoder failed, in the operating system's words (its own
+/// `Display` is a debug dump).
+fn png_reason(
+    error: &plotters::drawing::DrawingAreaErrorKind<plotters_bitmap::BitMapBackendError>,
+) -> String {
+    use plotters::drawing::DrawingAreaErrorKind;
+    use plotters_backend::DrawingErrorKind;
+    use plotters_bitmap::BitMapBackendError;
+    match error {
+        DrawingAreaErrorKind::BackendError(DrawingErrorKind::DrawingError(e)) => match e {
+            BitMapBackendError::IOError(io) => crate::error::reason(io),
+            BitMapBackendError::ImageError(image) => crate::error::reason(image),
+            BitMapBackendError::InvalidBuffer => "the image buffer is invalid".to_string(),
+        },
+        other => other.to_string(),
     }
 }
 

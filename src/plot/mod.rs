@@ -54,7 +54,7 @@ pub struct PlotArgs {
     #[arg(long)]
     pub phase: Option<String>,
     /// Time between arm snapshots, s (trajectory: 0.1 as in Fig. 4; gyration: an eighth of the run).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub interval: Option<f64>,
     #[command(flatten)]
     pub simulation: crate::run::SimulationArgs,
@@ -77,6 +77,8 @@ pub(crate) enum Failure {
     Usage(String),
     /// The task cannot be plotted (its robot or a run fails): exit 1.
     Task(String),
+    /// A coded CLI error (an output that cannot be written).
+    Cli(crate::error::CliError),
     /// Already printed (compiler diagnostics, unreadable files) with this exit code.
     Reported(ExitCode),
 }
@@ -90,19 +92,18 @@ pub(crate) enum Format {
 
 /// Runs `imp plot`.
 pub fn run(args: PlotArgs) -> ExitCode {
+    use crate::error::CliError;
     match plot(&args) {
-        Ok(done) => {
-            println!("{done}");
-            ExitCode::SUCCESS
-        }
-        Err(Failure::Usage(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(2)
-        }
-        Err(Failure::Task(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(1)
-        }
+        Ok(done) => match crate::report::out(&format!("{done}\n")) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(code) => code,
+        },
+        Err(Failure::Usage(message)) => crate::report::fail(&CliError::BadValue {
+            message,
+            help: "see `imp plot --help`".to_string(),
+        }),
+        Err(Failure::Task(message)) => crate::report::fail(&CliError::Plot { message }),
+        Err(Failure::Cli(e)) => crate::report::fail(&e),
         Err(Failure::Reported(code)) => code,
     }
 }
@@ -173,14 +174,12 @@ fn output_format(args: &PlotArgs) -> Result<Format, Failure> {
 
 /// Durations and steps must be positive, the slice height finite.
 fn check_numbers(args: &PlotArgs) -> Result<(), Failure> {
-    let interval = args
-        .interval
-        .is_some_and(|v| !v.is_finite() || v <= 0.0)
-        .then_some("--interval");
-    if let Some(flag) = args.simulation.invalid().or(interval) {
-        return Err(Failure::Usage(format!(
-            "{flag} must be a positive number of seconds"
-        )));
+    let seconds = args
+        .simulation
+        .check()
+        .and_then(|()| crate::run::check_seconds(&[("--interval", args.interval)]));
+    if let Err(e) = seconds {
+        return Err(Failure::Reported(crate::report::fail_with(&e, 2)));
     }
     if args.slice_z.is_some_and(|z| !z.is_finite()) {
         return Err(Failure::Usage(
@@ -219,7 +218,7 @@ fn simulate(
 ) -> Result<RunResult, Failure> {
     let options = args.simulation.options(true, urdf);
     let result = imp_runtime::sim::run(program, &options)
-        .map_err(|e| Failure::Task(format!("{:?}", miette::Report::new(e))))?;
+        .map_err(|e| Failure::Reported(crate::report::fail_with(&e, 1)))?;
     match &result.trace {
         Some(trace) if !trace.is_empty() => Ok(result),
         _ => Err(Failure::Task(

@@ -19,7 +19,7 @@ pub struct ServeArgs {
     /// A `.imp` task file (compiled first) or a `.ron` program from `imp compile`.
     pub file: PathBuf,
     /// Control step the phases are timed with, s (default: the world's `dt`, 1 ms).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// The task to serve, when the file has several.
     #[arg(long)]
@@ -29,9 +29,8 @@ pub struct ServeArgs {
 /// Runs `imp serve`: exit 0 at the end of the input, 1 when the program cannot be
 /// loaded or controlled, 2 on a usage or IO error.
 pub fn run(args: ServeArgs) -> ExitCode {
-    if args.dt.is_some_and(|dt| !dt.is_finite() || dt <= 0.0) {
-        eprintln!("error: --dt must be a positive number of seconds");
-        return ExitCode::from(2);
+    if let Err(e) = crate::run::check_seconds(&[("--dt", args.dt)]) {
+        return crate::report::fail_with(&e, 2);
     }
     let program = match crate::run::load_program(&args.file, args.task.as_deref()) {
         Ok(p) => p,
@@ -43,20 +42,17 @@ pub fn run(args: ServeArgs) -> ExitCode {
     };
     let mut session = match Session::new(&program, urdf.as_deref(), args.dt) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("{:?}", miette::Report::new(e));
-            return ExitCode::from(1);
-        }
+        Err(e) => return crate::report::fail_with(&e, 1),
     };
-    eprintln!(
-        "imp serve: task `{}`, {} joints, {} task coordinates, dt = {} s, protocol {} {}; reading states from stdin",
+    crate::report::err(&format!(
+        "imp serve: task `{}`, {} joints, {} task coordinates, dt = {} s, protocol {} {}; reading states from stdin\n",
         session.task(),
         session.n_joints(),
         session.space(),
         session.dt(),
         protocol::PROTOCOL,
         protocol::VERSION,
-    );
+    ));
     let stdin = io::stdin().lock();
     let stdout = io::stdout().lock();
     let mut log = io::stderr().lock();

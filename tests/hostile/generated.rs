@@ -1,0 +1,1 @@
+//! Generated hostile inputs: huge and tiny numbers in every slot.
