@@ -10,6 +10,7 @@ pub mod equilibrium;
 pub mod eval;
 pub mod explain;
 mod lower;
+pub mod prove;
 pub mod schema;
 pub mod symbolic;
 pub mod units;

@@ -10,6 +10,7 @@
 use std::collections::HashMap;
 
 use imp_grammar::ast::{BinaryOp, Expr, ExprKind, UnaryOp};
+use imp_runtime::expr::CompiledExpr;
 use imp_runtime::program::{Expr as E, Func, Var};
 
 use crate::eval::{Q, Val};
@@ -194,41 +195,20 @@ pub struct State {
     pub v: [f64; 3],
 }
 
-/// Evaluates a tree at a state.
+/// Evaluates a tree at a state with the controller's evaluator
+/// (`imp_runtime::expr::CompiledExpr`), so that every sample the analyses take
+/// is the value the controller will compute, to the bit. A tree the runtime
+/// refuses (wrong arity, too deep) evaluates to NaN.
 pub fn evaluate(e: &E, s: &State) -> f64 {
-    match e {
-        E::Const(c) => *c,
-        E::Var(v) => match v {
-            Var::X => s.x[0],
-            Var::Y => s.x[1],
-            Var::Z => s.x[2],
-            Var::Vx => s.v[0],
-            Var::Vy => s.v[1],
-            Var::Vz => s.v[2],
-        },
-        E::Neg(a) => -evaluate(a, s),
-        E::Add(a, b) => evaluate(a, s) + evaluate(b, s),
-        E::Sub(a, b) => evaluate(a, s) - evaluate(b, s),
-        E::Mul(a, b) => evaluate(a, s) * evaluate(b, s),
-        E::Div(a, b) => evaluate(a, s) / evaluate(b, s),
-        E::Pow(a, p) => evaluate(a, s).powf(*p),
-        E::Call(f, args) => {
-            let a = args.first().map_or(f64::NAN, |x| evaluate(x, s));
-            let b = args.get(1).map_or(f64::NAN, |x| evaluate(x, s));
-            match f {
-                Func::Sqrt => a.sqrt(),
-                Func::Abs => a.abs(),
-                Func::Sin => a.sin(),
-                Func::Cos => a.cos(),
-                Func::Tan => a.tan(),
-                Func::Exp => a.exp(),
-                Func::Ln => a.ln(),
-                Func::Min => a.min(b),
-                Func::Max => a.max(b),
-                Func::Atan2 => a.atan2(b),
-            }
-        }
-    }
+    let state = [s.x[0], s.x[1], s.x[2], s.v[0], s.v[1], s.v[2]];
+    CompiledExpr::compile(e).map_or(f64::NAN, |c| c.eval(&state))
+}
+
+/// The value of a constant tree as the runtime computes it, when finite:
+/// folding a constant never changes the bits the controller would compute.
+fn fold(e: &E) -> Option<f64> {
+    let c = CompiledExpr::compile(e).ok()?.eval(&[0.0; 6]);
+    c.is_finite().then_some(c)
 }
 
 /// The partial derivative of `e` with respect to `var`, simplified. `None`
@@ -300,12 +280,12 @@ pub fn simplify(e: E) -> E {
             (E::Const(x), E::Const(y)) => E::Const(x - y),
             (o, E::Const(0.0)) => o,
             (E::Const(0.0), o) => simplify(neg(o)),
-            (a, b) if a == b => E::Const(0.0),
+            (a, b) if a == b && has_var(&a) => E::Const(0.0),
             (a, b) => sub(a, b),
         },
         E::Mul(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x * y),
-            (E::Const(0.0), _) | (_, E::Const(0.0)) => E::Const(0.0),
+            (E::Const(0.0), o) | (o, E::Const(0.0)) if has_var(&o) => E::Const(0.0),
             (E::Const(1.0), o) | (o, E::Const(1.0)) => o,
             (E::Const(x), E::Mul(c, o)) if matches!(*c, E::Const(_)) => {
                 let E::Const(y) = *c else { unreachable!() };
@@ -314,28 +294,44 @@ pub fn simplify(e: E) -> E {
             (a, b) => mul(a, b),
         },
         E::Div(a, b) => match (simplify(*a), simplify(*b)) {
-            (E::Const(x), E::Const(y)) if y != 0.0 => E::Const(x / y),
-            (E::Const(0.0), _) => E::Const(0.0),
+            (E::Const(x), E::Const(y)) if (x / y).is_finite() => E::Const(x / y),
+            (E::Const(0.0), o) if has_var(&o) => E::Const(0.0),
             (o, E::Const(1.0)) => o,
             (a, b) => div(a, b),
         },
         E::Pow(a, p) => match simplify(*a) {
             _ if p == 0.0 => E::Const(1.0),
             a if p == 1.0 => a,
-            E::Const(c) => E::Const(c.powf(p)),
+            E::Const(c) => match fold(&pow(E::Const(c), p)) {
+                Some(v) => E::Const(v),
+                None => pow(E::Const(c), p),
+            },
             a => pow(a, p),
         },
         E::Call(f, args) => {
             let args: Vec<E> = args.into_iter().map(simplify).collect();
-            if args.iter().all(|a| matches!(a, E::Const(_))) {
-                let c = evaluate(&E::Call(f, args.clone()), &State::default());
-                if c.is_finite() {
-                    return E::Const(c);
-                }
+            if args.iter().all(|a| matches!(a, E::Const(_)))
+                && let Some(c) = fold(&E::Call(f, args.clone()))
+            {
+                return E::Const(c);
             }
             E::Call(f, args)
         }
         other => other,
+    }
+}
+
+/// Whether a tree reads a state variable. The identities `0 · a = 0`,
+/// `0 / a = 0` and `a − a = 0` are applied only to such trees: on a constant
+/// tree they could hide a NaN the runtime would compute (`0 · ∞`), and a
+/// constant tree is folded or kept as the runtime would evaluate it.
+fn has_var(e: &E) -> bool {
+    match e {
+        E::Const(_) => false,
+        E::Var(_) => true,
+        E::Neg(a) | E::Pow(a, _) => has_var(a),
+        E::Add(a, b) | E::Sub(a, b) | E::Mul(a, b) | E::Div(a, b) => has_var(a) || has_var(b),
+        E::Call(_, args) => args.iter().any(has_var),
     }
 }
 
@@ -407,6 +403,78 @@ mod tests {
             derivative(&gradient[0], Var::Y).unwrap(),
         ));
         assert_eq!(curl, E::Const(0.0));
+    }
+
+    /// Replaces every variable of a tree by a constant.
+    fn constants_only(e: E, c: f64) -> E {
+        let go = |a: Box<E>| Box::new(constants_only(*a, c));
+        match e {
+            E::Var(_) => E::Const(c),
+            E::Const(_) => e,
+            E::Neg(a) => E::Neg(go(a)),
+            E::Pow(a, p) => E::Pow(go(a), p),
+            E::Add(a, b) => E::Add(go(a), go(b)),
+            E::Sub(a, b) => E::Sub(go(a), go(b)),
+            E::Mul(a, b) => E::Mul(go(a), go(b)),
+            E::Div(a, b) => E::Div(go(a), go(b)),
+            E::Call(f, args) => {
+                E::Call(f, args.into_iter().map(|a| constants_only(a, c)).collect())
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(500))]
+
+        /// Folding never changes what the controller computes: a constant
+        /// tree simplifies to the bits `CompiledExpr` gives for it unfolded
+        /// (or stays a tree that evaluates to the same bits).
+        #[test]
+        fn folding_is_bit_equal_to_the_runtime(seed in proptest::prelude::any::<u64>(), c in -3.0f64..3.0) {
+            let mut rng = crate::prove::tests::Rng(seed);
+            let e = constants_only(crate::prove::tests::random_expr(&mut rng, 5), c);
+            let Ok(direct) = CompiledExpr::compile(&e) else { return Ok(()) };
+            let direct = direct.eval(&[0.0; 6]);
+            let folded = simplify(e.clone());
+            let Ok(after) = CompiledExpr::compile(&folded) else { return Ok(()) };
+            let after = after.eval(&[0.0; 6]);
+            proptest::prop_assert!(
+                direct.to_bits() == after.to_bits() || (direct.is_nan() && after.is_nan()),
+                "{e:?}: {direct} unfolded, {after} folded to {folded:?}"
+            );
+        }
+
+        /// The symbolic derivative agrees with central differences of the
+        /// controller's evaluator on random smooth trees.
+        #[test]
+        fn derivatives_agree_with_the_runtime_on_random_trees(seed in proptest::prelude::any::<u64>()) {
+            let mut rng = crate::prove::tests::Rng(seed);
+            let e = crate::prove::tests::random_expr(&mut rng, 4);
+            let Some(de) = derivative(&e, Var::X) else { return Ok(()) };
+            let (Ok(f), Ok(df)) = (CompiledExpr::compile(&e), CompiledExpr::compile(&de)) else {
+                return Ok(());
+            };
+            let s = [0.37, -0.61, 0.23, 0.52, -0.44, 0.71];
+            let central = |h: f64| {
+                let (mut a, mut b) = (s, s);
+                a[0] += h;
+                b[0] -= h;
+                (f.eval(&a) - f.eval(&b)) / (2.0 * h)
+            };
+            let (coarse, fine) = (central(1e-5), central(1e-6));
+            let exact = df.eval(&s);
+            let scale = 1.0 + exact.abs() + f.eval(&s).abs();
+            // Where two step sizes disagree the tree is not smooth enough near
+            // s (a pole, a kink of the generator's choosing) for differences
+            // to be a truth; elsewhere they must match the derivative.
+            let smooth = (coarse - fine).abs() <= 1e-5 * scale;
+            if exact.is_finite() && fine.is_finite() && scale < 1e6 && smooth {
+                proptest::prop_assert!(
+                    (fine - exact).abs() <= 1e-4 * scale,
+                    "{e:?}: d/dx {exact} vs {fine}"
+                );
+            }
+        }
     }
 
     #[test]
