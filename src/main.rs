@@ -11,6 +11,7 @@
 
 mod error;
 mod inspect;
+mod number;
 mod plot;
 mod report;
 mod run;

@@ -7,8 +7,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use imp_runtime::program::Program;
-use imp_runtime::sim::{Progress, RunOptions, RuntimeError, run_with_progress};
+use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, run_with_progress};
 
+use crate::number::{self, Scale};
 use crate::report::MessageFormat;
 
 /// Flags of `imp run`.
@@ -154,25 +155,32 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
     let options = args.simulation.options(args.trace.is_some(), urdf);
 
-    // A progress bar on stderr, shown only when the run takes over a second
-    // and stderr is a terminal.
+    // A progress bar on stderr, shown only when the run takes over a second and
+    // stderr is a terminal; its first frame already has its text.
     let started = Instant::now();
     let show_bar = std::io::stderr().is_terminal();
     let mut bar: Option<indicatif::ProgressBar> = None;
     let mut progress = |p: Progress| {
-        if !show_bar || started.elapsed() < Duration::from_secs(1) {
+        let elapsed = started.elapsed();
+        if !show_bar || elapsed < Duration::from_secs(1) {
             return;
         }
+        let message = progress_text(p.t, p.duration, elapsed.as_secs_f64());
+        let position = (1000.0 * p.t / p.duration.max(f64::MIN_POSITIVE)) as u64;
         let b = bar.get_or_insert_with(|| {
-            let b = indicatif::ProgressBar::new(1000);
+            let b = indicatif::ProgressBar::hidden();
+            b.set_length(1000);
             b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% simulated {msg}")
+                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg}")
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
+            b.set_message(message.clone());
+            b.set_position(position);
+            b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             b
         });
-        b.set_position((1000.0 * p.t / p.duration.max(f64::MIN_POSITIVE)) as u64);
-        b.set_message(format!("{:.2} s of {:.2} s", p.t, p.duration));
+        b.set_message(message);
+        b.set_position(position);
     };
     let result = run_with_progress(&program, &options, &mut progress);
     if let Some(b) = bar {
@@ -198,7 +206,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         s.push('\n');
         s
     } else {
-        human_summary(&program, &result.summary)
+        human_summary(&result.summary)
     };
     match crate::report::out(&text) {
         Ok(()) => ExitCode::SUCCESS,
@@ -206,99 +214,305 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
 }
 
-fn mm(x: f64) -> String {
-    if x.abs() < 0.1 {
-        format!("{:.3} mm", x * 1e3)
+/// The progress bar's text: simulated time, the rate against the wall clock and the
+/// time left, e.g. `1.2 s of 26 s simulated, 3.4 × real time, about 7 s left`.
+fn progress_text(t: f64, duration: f64, wall: f64) -> String {
+    let time = Scale::for_values("s", &[t, duration]);
+    let rate = if wall > 0.0 { t / wall } else { 0.0 };
+    let left = if rate > 0.0 {
+        format!(
+            "about {} left",
+            number::quantity((duration - t).max(0.0) / rate, "s")
+        )
     } else {
-        format!("{x:.4} m")
-    }
+        "time left unknown".to_string()
+    };
+    format!(
+        "{} of {} simulated, {} × real time, {left}",
+        time.quantity(t),
+        time.quantity(duration),
+        number::number(rate)
+    )
 }
 
-/// The summary as a readable report.
-fn human_summary(program: &Program, s: &imp_runtime::sim::RunSummary) -> String {
+/// The summary as a readable report: every phase in order with how it ended, each
+/// line's quantities in one unit (see [`crate::number`]).
+fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
+    let time = Scale::for_values("s", &[s.duration, s.dt]);
     let _ = writeln!(
         out,
-        "task `{}`: {:.3} s simulated at dt = {} ms ({} steps, {} plant sub-steps per step)",
+        "task `{}`: {} simulated at dt = {} ({} steps, {} plant sub-steps per step)",
         s.task,
-        s.duration,
-        s.dt * 1e3,
+        time.quantity(s.duration),
+        time.quantity(s.dt),
         s.steps,
         s.substeps
     );
-    for p in &s.phases {
-        let ended = match p.ended_by {
-            imp_runtime::sim::PhaseEnd::Duration => "its duration elapsed",
-            imp_runtime::sim::PhaseEnd::Condition => "its condition held",
-            imp_runtime::sim::PhaseEnd::RunEnd => "the run ended",
-        };
+    let count = s.phases.len();
+    for (i, p) in s.phases.iter().enumerate() {
         let _ = writeln!(out);
-        let _ = writeln!(
-            out,
-            "phase `{}`  {:.3} s → {:.3} s  (ended: {ended})",
-            p.name, p.start, p.end
-        );
-        for v in &p.valleys {
-            let settle = v.settling_time.map_or_else(
-                || "not settled".to_string(),
-                |t| format!("settled in {t:.3} s"),
-            );
-            let _ = writeln!(
-                out,
-                "  valley `{}`: error {} → {}, {settle}",
-                v.name,
-                mm(v.initial_error),
-                mm(v.final_error)
-            );
+        let heading = format!("phase {} of {count} `{}`", i + 1, p.name);
+        if p.ended_by == PhaseEnd::NotEntered {
+            let _ = writeln!(out, "{heading}: never entered (the run ended before it)");
+            continue;
         }
-        for h in &p.hills {
-            let _ = writeln!(
-                out,
-                "  hill `{}`: closest approach {} (radius {})",
-                h.name,
-                mm(h.min_clearance),
-                mm(h.radius)
-            );
-        }
-        let _ = writeln!(
-            out,
-            "  peak interface force: {:.4} N",
-            p.peak_interface_force
-        );
-        let bound = match p.speed_bound {
-            Some(b) if p.speed_bound_exceeded => format!(" — EXCEEDS the bound of {b:.4} m/s"),
-            Some(b) => format!(" (compiler's bound {b:.4} m/s)"),
-            None => String::new(),
+        let ended = match p.ended_by {
+            PhaseEnd::Duration => "its duration elapsed",
+            PhaseEnd::Condition => "its condition held",
+            PhaseEnd::RunEnd | PhaseEnd::NotEntered => "the run ended",
         };
-        let _ = writeln!(out, "  peak speed: {:.4} m/s{bound}", p.peak_speed);
-        let verdict = match p.energy_never_rose {
-            Some(true) => format!(
-                "passive: total energy never rose (largest rise {:.3e} J)",
-                p.energy_rise
-            ),
-            Some(false) => format!(
-                "PASSIVITY VIOLATED: total energy rose by {:.3e} J with no active source",
-                p.energy_rise
-            ),
+        let time = Scale::for_values("s", &[p.start, p.end]);
+        let _ = writeln!(
+            out,
+            "{heading}: {} → {} ({}), ended: {ended}",
+            time.quantity(p.start),
+            time.quantity(p.end),
+            time.quantity(p.end - p.start),
+        );
+        if p.samples == 0 {
+            let _ = writeln!(out, "  no step ran in this phase: nothing was measured");
+            continue;
+        }
+        phase_lines(&mut out, p);
+    }
+    out
+}
+
+/// The measured lines of a phase that ran at least one step.
+fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
+    use imp_runtime::sim::{ENERGY_TOLERANCE, SETTLING_HOLD};
+    use std::fmt::Write as _;
+    for v in &p.valleys {
+        let length = Scale::for_values("m", &[v.initial_error, v.final_error, v.settling_band]);
+        let band = length.quantity(v.settling_band);
+        let settle = match v.settling_time {
+            Some(t) => {
+                let held = p.end - p.start - t;
+                let time = Scale::for_values("s", &[t, held]);
+                format!(
+                    "settled after {}: within the band {band} for the last {}",
+                    time.quantity(t),
+                    time.quantity(held)
+                )
+            }
             None => format!(
-                "active sources ({}): energy rose by up to {:.3e} J",
-                p.active_sources.join(", "),
-                p.energy_rise
+                "not settled: not within the band {band} for the last {}",
+                number::quantity(SETTLING_HOLD, "s")
             ),
         };
-        let _ = writeln!(out, "  energy: {verdict}");
-        if p.saturated_ticks > 0 {
-            let _ = writeln!(out, "  torque saturated in {} steps", p.saturated_ticks);
+        let _ = writeln!(
+            out,
+            "  valley `{}`: error {} → {}; {settle}",
+            v.name,
+            length.quantity(v.initial_error),
+            length.quantity(v.final_error),
+        );
+    }
+    for h in &p.hills {
+        let length = Scale::for_values("m", &[h.min_clearance, h.radius]);
+        let inside = if h.min_clearance <= 0.0 {
+            " (it entered the hill's shape)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  hill `{}`: closest approach {}, radius {}{inside}",
+            h.name,
+            length.quantity(h.min_clearance),
+            length.quantity(h.radius)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  peak interface force: {}",
+        number::quantity(p.peak_interface_force, "N")
+    );
+    let speeds = Scale::for_values("m/s", &[p.peak_speed, p.speed_bound.unwrap_or(0.0)]);
+    let bound = match p.speed_bound {
+        Some(b) if p.speed_bound_exceeded => {
+            format!(" — EXCEEDS the compiler's bound of {}", speeds.quantity(b))
         }
-        if p.damped_ticks > 0 {
-            let _ = writeln!(
-                out,
-                "  near a singular configuration in {} steps (damped inversion)",
-                p.damped_ticks
-            );
+        Some(b) => format!(" (compiler's bound {})", speeds.quantity(b)),
+        None => String::new(),
+    };
+    let _ = writeln!(
+        out,
+        "  peak speed: {}{bound}",
+        speeds.quantity(p.peak_speed)
+    );
+    let energy = Scale::for_values("J", &[p.energy_rise, p.energy_tolerance, p.energy_peak]);
+    let tolerance = format!(
+        "tolerance {} = {} % of the peak {} + {}",
+        energy.quantity(p.energy_tolerance),
+        number::number(100.0 * ENERGY_TOLERANCE),
+        energy.quantity(p.energy_peak),
+        energy.quantity(imp_runtime::sim::ENERGY_FLOOR),
+    );
+    let verdict = match p.energy_never_rose {
+        Some(true) if p.energy_rise <= 0.0 => {
+            format!("passive: total energy never rose ({tolerance})")
+        }
+        Some(true) => format!(
+            "passive: total energy rose by at most {}, within the {tolerance}",
+            energy.quantity(p.energy_rise)
+        ),
+        Some(false) => format!(
+            "PASSIVITY VIOLATED: total energy rose by {} with no active source, above the {tolerance}",
+            energy.quantity(p.energy_rise)
+        ),
+        None => format!(
+            "not judged, active sources ({}): total energy rose by up to {} (peak {})",
+            p.active_sources.join(", "),
+            energy.quantity(p.energy_rise),
+            energy.quantity(p.energy_peak)
+        ),
+    };
+    let _ = writeln!(out, "  energy: {verdict}");
+    if p.saturated_ticks > 0 {
+        let _ = writeln!(out, "  torque saturated in {} steps", p.saturated_ticks);
+    }
+    if p.damped_ticks > 0 {
+        let _ = writeln!(
+            out,
+            "  near a singular configuration in {} steps (damped inversion)",
+            p.damped_ticks
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs `task` (a source text) with its world's duration and returns the report.
+    fn report(source: &str) -> (imp_runtime::sim::RunSummary, String) {
+        let compiled = imp_compiler::compile(source, "t.imp", &crate::FsFiles);
+        assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+        let program = compiled.programs.into_iter().next().expect("one task");
+        let options = SimulationArgs {
+            duration: None,
+            dt: None,
+            seed: None,
+        }
+        .options(false, None);
+        let result = imp_runtime::sim::run(&program, &options).expect("the run");
+        let text = human_summary(&result.summary);
+        (result.summary, text)
+    }
+
+    const ARM: &str = "robot arm = planar {\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\n";
+
+    #[test]
+    fn the_progress_text_has_time_rate_and_time_left() {
+        assert_eq!(
+            progress_text(1.2, 26.0, 0.5),
+            "1.2 s of 26 s simulated, 2.4 × real time, about 10.33 s left"
+        );
+        assert_eq!(
+            progress_text(0.0, 26.0, 1.0),
+            "0 s of 26 s simulated, 0 × real time, time left unknown"
+        );
+    }
+
+    #[test]
+    fn every_phase_is_listed_with_how_it_ended_even_one_never_entered() {
+        let source = format!(
+            "{ARM}task t {{\n    damper air 30 N*s/m\n    phase blink for 1 ns {{\n        valley far at (0.2 m, 0.6 m) stiffness 300 N/m\n    }}\n    phase go for 0.3 s {{\n        valley near at (0.55 m, 0.45 m) stiffness 300 N/m\n    }}\n    phase later for 1 s {{\n        valley rest at (0.5 m, 0.4 m) stiffness 300 N/m\n    }}\n}}\nworld {{\n    start q (6.14 deg, 76.26 deg)\n    duration 0.5 s\n}}\n"
+        );
+        let (summary, text) = report(&source);
+        let names: Vec<(&str, PhaseEnd)> = summary
+            .phases
+            .iter()
+            .map(|p| (p.name.as_str(), p.ended_by))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("blink", PhaseEnd::Duration),
+                ("go", PhaseEnd::Duration),
+                ("later", PhaseEnd::RunEnd),
+            ]
+        );
+        // A phase of 1 ns runs no step: it must not claim to have settled with zero error
+        // when the end-point was half a metre away.
+        assert_eq!(summary.phases[0].samples, 0);
+        assert!(
+            text.contains("phase 1 of 3 `blink`: 0 s → 0 s (0 s), ended: its duration elapsed\n  no step ran in this phase: nothing was measured\n"),
+            "{text}"
+        );
+        assert!(!text.contains("settled after"), "{text}");
+        assert!(
+            text.contains("phase 3 of 3 `later`: 0.3 s → 0.5 s (0.2 s), ended: the run ended"),
+            "{text}"
+        );
+        let (summary, text) = report(&source.replace("duration 0.5 s", "duration 0.2 s"));
+        assert_eq!(summary.phases[2].ended_by, PhaseEnd::NotEntered);
+        assert!(
+            text.contains("phase 3 of 3 `later`: never entered (the run ended before it)"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn settling_needs_the_error_held_in_its_band() {
+        let source = format!(
+            "{ARM}task t {{\n    damper air 30 N*s/m\n    phase go for 2 s {{\n        valley near at (0.55 m, 0.40 m) stiffness 300 N/m\n    }}\n}}\nworld {{\n    start q (6.14 deg, 76.26 deg)\n}}\n"
+        );
+        let (summary, text) = report(&source);
+        let valley = &summary.phases[0].valleys[0];
+        let settled = valley
+            .settling_time
+            .expect("a damped valley settles in 2 s");
+        assert!(valley.final_error <= valley.settling_band, "{valley:?}");
+        assert!(
+            2.0 - settled >= imp_runtime::sim::SETTLING_HOLD,
+            "{valley:?}"
+        );
+        assert!(text.contains("settled after"), "{text}");
+        // The same motion cut short of the hold is not settled, whatever its error.
+        let short = source.replace("for 2 s", &format!("for {} s", settled + 0.05));
+        let (summary, text) = report(&short);
+        assert_eq!(summary.phases[0].valleys[0].settling_time, None);
+        assert!(text.contains("not settled: not within the band"), "{text}");
+    }
+
+    #[test]
+    fn the_energy_verdict_states_its_tolerance_and_agrees_with_it() {
+        let source = format!(
+            "{ARM}task t {{\n    damper air 30 N*s/m\n    valley near at (0.55 m, 0.40 m) stiffness 300 N/m\n}}\nworld {{\n    start q (6.14 deg, 76.26 deg)\n    duration 1 s\n}}\n"
+        );
+        let (summary, text) = report(&source);
+        let phase = &summary.phases[0];
+        assert_eq!(
+            phase.energy_never_rose,
+            Some(phase.energy_rise <= phase.energy_tolerance)
+        );
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("  energy: "))
+            .expect("an energy line");
+        assert!(line.contains("tolerance "), "{line}");
+        if phase.energy_rise > 0.0 {
+            assert!(!line.contains("never rose"), "{line}");
         }
     }
-    let _ = program;
-    out
+
+    #[test]
+    fn every_line_speaks_one_unit() {
+        let source = format!(
+            "{ARM}task t {{\n    damper air 30 N*s/m\n    valley near at (0.55 m, 0.40 m) stiffness 300 N/m\n    hill rock at (0.5 m, 0.3 m) radius 0.1 m height 0.2 J\n}}\nworld {{\n    start q (6.14 deg, 76.26 deg)\n    duration 1 s\n}}\n"
+        );
+        let (_, text) = report(&source);
+        for line in text.lines() {
+            let units: Vec<&str> = line
+                .split([' ', ',', ';', '(', ')'])
+                .filter(|w| ["m", "mm", "µm"].contains(w))
+                .collect();
+            assert!(units.windows(2).all(|w| w[0] == w[1]), "{line}");
+            assert!(!line.contains("-0 "), "{line}");
+        }
+    }
 }

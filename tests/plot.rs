@@ -98,7 +98,10 @@ fn potential_maps_have_levels_and_named_targets_and_hills() {
         let doc = parse(&svg);
         let texts = texts(&doc);
         // Thirteen level values on each colour bar (twelve filled levels).
-        let levels = texts.iter().filter(|t| t.ends_with(" J")).count();
+        let levels = texts
+            .iter()
+            .filter(|t| t.ends_with('J') && !t.starts_with("U ("))
+            .count();
         let phases = texts.iter().filter(|t| t.starts_with("phase `")).count();
         assert!(phases >= 1, "{name}: no panel caption");
         assert_eq!(levels, 13 * phases, "{name}: level labels {texts:?}");

@@ -29,6 +29,7 @@ fn ended_by(by: PhaseEnd) -> &'static str {
         PhaseEnd::Duration => "duration",
         PhaseEnd::Condition => "condition",
         PhaseEnd::RunEnd => "run_end",
+        PhaseEnd::NotEntered => "not_entered",
     }
 }
 

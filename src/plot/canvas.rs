@@ -191,14 +191,9 @@ pub fn plane_chart<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
-/// A tick label: the value to at most four decimals, never `-0`.
+/// A tick label in the one number style (four significant digits, never `-0`).
 pub fn tick(value: &f64) -> String {
-    let rounded = (value * 1e4).round() / 1e4;
-    if rounded == 0.0 {
-        "0".to_string()
-    } else {
-        format!("{rounded}")
-    }
+    crate::number::number(*value)
 }
 
 /// A filled polygon clipped to the view.

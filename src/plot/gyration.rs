@@ -93,7 +93,7 @@ impl Figure {
         let along = Panel {
             title: format!(
                 "(a) along the motion, every {}",
-                imp_compiler::explain::quantity(interval, "s")
+                crate::number::quantity(interval, "s")
             ),
             arms,
             ellipses,
@@ -199,8 +199,8 @@ impl Figure {
                 (
                     format!(
                         "semi-axis {} ≙ apparent mass {}",
-                        imp_compiler::explain::quantity(length, "m"),
-                        imp_compiler::explain::quantity(mass, "kg")
+                        crate::number::quantity(length, "m"),
+                        crate::number::quantity(mass, "kg")
                     ),
                     canvas::ELLIPSE,
                 ),
@@ -244,7 +244,7 @@ fn round_length(x: f64) -> f64 {
 
 fn mass_text(m: f64) -> String {
     if m.is_finite() {
-        imp_compiler::explain::quantity(m, "kg")
+        crate::number::quantity(m, "kg")
     } else {
         "∞ (singular)".to_string()
     }

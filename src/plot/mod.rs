@@ -130,7 +130,7 @@ fn plot(args: &PlotArgs) -> Result<String, Failure> {
             let note = format!(
                 "{} snapshots every {}",
                 figure.snapshots.len(),
-                imp_compiler::explain::quantity(interval, "s")
+                crate::number::quantity(interval, "s")
             );
             (canvas::Figure::Trajectory(figure), note)
         }

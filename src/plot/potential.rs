@@ -319,7 +319,7 @@ fn draw_map<DB: DrawingBackend>(
 ) -> Result<(), DrawError> {
     let (across, up, out) = plane.names();
     let slice = panel.slice.map_or(String::new(), |w| {
-        format!(", {out} = {}", imp_compiler::explain::quantity(w, "m"))
+        format!(", {out} = {}", crate::number::quantity(w, "m"))
     });
     let caption = format!(
         "phase `{}`: U({across}, {up}) at v = 0, t = 0{slice}",
@@ -379,7 +379,7 @@ fn draw_map<DB: DrawingBackend>(
         notes.push((
             format!(
                 "dashed: the arm's reach ({})",
-                imp_compiler::explain::quantity(outer, "m")
+                crate::number::quantity(outer, "m")
             ),
             WHITE,
         ));
@@ -408,15 +408,6 @@ fn arrow<DB: DrawingBackend>(
     Ok(())
 }
 
-/// `x` rounded to `digits` significant digits.
-fn significant(x: f64, digits: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * scale).round() / scale
-}
-
 /// The colour bar: one swatch of equal height per level, with the level values, J
 /// (the levels are not evenly spaced, so the bar is drawn by level, not by value).
 fn draw_bar<DB: DrawingBackend>(
@@ -438,12 +429,14 @@ fn draw_bar<DB: DrawingBackend>(
         )
     }))?;
     let style = canvas::text(11, &BLACK).pos(Pos::new(HPos::Left, VPos::Center));
-    let unit = if panel.flat { "(none)" } else { "J" };
+    // One unit for the whole bar, three significant digits (levels are close).
+    let scale = crate::number::Scale::for_values("J", &panel.levels);
+    let unit = if panel.flat { "none" } else { scale.unit() };
     chart.draw_series(panel.levels.iter().enumerate().map(|(i, &level)| {
         let value = if panel.flat {
             String::new()
         } else {
-            imp_compiler::explain::quantity(significant(level, 3), "J")
+            format!("{} {}", scale.number_with(level, 3), scale.unit())
         };
         Text::new(value, (0.28, i as f64), style.clone())
     }))?;

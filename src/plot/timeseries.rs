@@ -252,6 +252,8 @@ fn panel<DB: DrawingBackend>(
         .bold_line_style(BLACK.mix(0.12))
         .x_desc("t (s)")
         .y_desc(quantity)
+        .x_label_formatter(&canvas::tick)
+        .y_label_formatter(&canvas::tick)
         .label_style(canvas::text(12, &BLACK))
         .axis_desc_style(canvas::text(13, &BLACK))
         .draw()?;
@@ -294,7 +296,7 @@ fn panel<DB: DrawingBackend>(
             )))?
             .label(format!(
                 "{name}: {}",
-                imp_compiler::explain::quantity(*value, "m/s")
+                crate::number::quantity(*value, "m/s")
             ))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
     }

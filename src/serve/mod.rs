@@ -45,11 +45,11 @@ pub fn run(args: ServeArgs) -> ExitCode {
         Err(e) => return crate::report::fail_with(&e, 1),
     };
     crate::report::err(&format!(
-        "imp serve: task `{}`, {} joints, {} task coordinates, dt = {} s, protocol {} {}; reading states from stdin\n",
+        "imp serve: task `{}`, {} joints, {} task coordinates, dt = {}, protocol {} {}; reading states from stdin\n",
         session.task(),
         session.n_joints(),
         session.space(),
-        session.dt(),
+        crate::number::quantity(session.dt(), "s"),
         protocol::PROTOCOL,
         protocol::VERSION,
     ));

@@ -387,7 +387,7 @@ pub fn ended_by(by: PhaseEnd) -> &'static str {
     match by {
         PhaseEnd::Duration => "duration",
         PhaseEnd::Condition => "condition",
-        PhaseEnd::RunEnd => "end",
+        PhaseEnd::RunEnd | PhaseEnd::NotEntered => "end",
     }
 }
 

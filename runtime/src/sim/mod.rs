@@ -29,7 +29,7 @@ pub use error::RuntimeError;
 pub use plant::Plant;
 pub use summary::{
     ENERGY_FLOOR, ENERGY_TOLERANCE, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
-    SETTLING_FRACTION, ValleySummary,
+    SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
 };
 pub use supervisor::{Observation, Until};
 pub use trace::Trace;
@@ -331,12 +331,14 @@ impl Simulation {
                 start: 0.0,
                 end: 0.0,
                 ended_by: PhaseEnd::RunEnd,
+                samples: 0,
                 valleys: fields
                     .valleys()
                     .map(|(name, _)| ValleySummary {
                         name: name.to_string(),
                         initial_error: 0.0,
                         final_error: 0.0,
+                        settling_band: 0.0,
                         settling_time: None,
                     })
                     .collect(),
@@ -354,6 +356,7 @@ impl Simulation {
                     .collect(),
                 energy_rise: 0.0,
                 energy_peak: f64::NEG_INFINITY,
+                energy_tolerance: 0.0,
                 active_sources,
                 energy_never_rose: None,
                 saturated_ticks: 0,
@@ -608,6 +611,11 @@ impl Simulation {
         if !self.done {
             self.closing_summary(PhaseEnd::RunEnd);
         }
+        // The phases the run never reached are listed too, as not entered.
+        let end = self.time();
+        for later in self.accumulators.iter_mut().skip(self.phase + 1) {
+            later.never_entered(end, self.dt);
+        }
         RunResult {
             summary: RunSummary {
                 task: self.task,
@@ -616,12 +624,7 @@ impl Simulation {
                 substeps: self.plant.substeps(),
                 steps: self.step_index,
                 saturated_ticks: self.controller.saturation_count().to_vec(),
-                phases: self
-                    .accumulators
-                    .into_iter()
-                    .take(self.phase + 1)
-                    .map(|a| a.summary)
-                    .collect(),
+                phases: self.accumulators.into_iter().map(|a| a.summary).collect(),
             },
             trace: self.trace,
         }

@@ -3,8 +3,16 @@
 use serde::Serialize;
 
 /// The settling band: a valley has settled once the end-point stays within this
-/// fraction of its initial distance from the target (the usual 2 % criterion).
+/// fraction of its initial distance from the target (the usual 2 % criterion), or
+/// within [`SETTLING_FLOOR`] when that is wider.
 pub const SETTLING_FRACTION: f64 = 0.02;
+
+/// The narrowest settling band, m (an end-point that starts on its target).
+pub const SETTLING_FLOOR: f64 = 1e-6;
+
+/// A valley has settled only if its error stayed in the band for at least this long
+/// before the phase ended, s: a phase too short to hold proves nothing.
+pub const SETTLING_HOLD: f64 = 0.1;
 
 /// The energy verdict tolerates rises up to this fraction of the phase's largest
 /// total energy (plus [`ENERGY_FLOOR`]): the integration error of a symplectic step.
@@ -41,6 +49,8 @@ pub enum PhaseEnd {
     Condition,
     /// The run ended while it was active.
     RunEnd,
+    /// The run ended before the phase began (its fields never commanded anything).
+    NotEntered,
 }
 
 /// One phase.
@@ -51,6 +61,8 @@ pub struct PhaseSummary {
     pub start: f64,
     pub end: f64,
     pub ended_by: PhaseEnd,
+    /// Control steps run in the phase (zero: it ended as soon as it began).
+    pub samples: u64,
     /// Per valley of the phase.
     pub valleys: Vec<ValleySummary>,
     /// Peak |F_int| on the end-point, N.
@@ -69,8 +81,11 @@ pub struct PhaseSummary {
     pub energy_peak: f64,
     /// What can inject energy in this phase (empty: the phase is passive).
     pub active_sources: Vec<String>,
-    /// For a passive phase, whether energy never rose beyond tolerance
-    /// ([`ENERGY_TOLERANCE`]); `None` when the phase has active sources.
+    /// The rise the energy verdict tolerates, J: [`ENERGY_TOLERANCE`] of the phase's
+    /// largest total energy plus [`ENERGY_FLOOR`].
+    pub energy_tolerance: f64,
+    /// For a passive phase, whether the largest rise stayed within
+    /// `energy_tolerance`; `None` when the phase has active sources.
     pub energy_never_rose: Option<bool>,
     /// Ticks with at least one saturated joint torque.
     pub saturated_ticks: u64,
@@ -86,8 +101,11 @@ pub struct ValleySummary {
     /// Distance from the end-point to the target at the phase's start and end, m.
     pub initial_error: f64,
     pub final_error: f64,
-    /// Time from the phase's start until the error stays within
-    /// [`SETTLING_FRACTION`] of its initial value, s; `None` if it never settled.
+    /// The settling band, m: [`SETTLING_FRACTION`] of the initial error, at least
+    /// [`SETTLING_FLOOR`].
+    pub settling_band: f64,
+    /// Time from the phase's start until the error stays within `settling_band`, s;
+    /// `None` unless it then stayed there for [`SETTLING_HOLD`] before the phase ended.
     pub settling_time: Option<f64>,
 }
 
@@ -142,9 +160,11 @@ impl PhaseAccumulator {
         {
             if !self.entered {
                 valley.initial_error = error;
+                valley.settling_band = (SETTLING_FRACTION * error).max(SETTLING_FLOOR);
             }
             valley.final_error = error;
-            if error > SETTLING_FRACTION * valley.initial_error {
+            // A NaN error counts as outside.
+            if error > valley.settling_band || error.is_nan() {
                 *last = Some(t);
             }
         }
@@ -158,6 +178,7 @@ impl PhaseAccumulator {
             s.energy_rise = s.energy_rise.max(energy - self.energy_min);
             s.energy_peak = s.energy_peak.max(energy);
         }
+        s.samples += 1;
         self.entered = true;
     }
 
@@ -167,19 +188,29 @@ impl PhaseAccumulator {
         s.end = end;
         s.ended_by = ended_by;
         for (valley, last) in s.valleys.iter_mut().zip(&self.last_outside) {
-            let settled = valley.final_error <= SETTLING_FRACTION * valley.initial_error;
-            valley.settling_time = if settled {
-                Some(last.map_or(0.0, |t| t + dt - s.start))
-            } else {
-                None
-            };
+            // In the band from `since` (the step after the last one outside) to the end.
+            let since = last.map_or(s.start, |t| t + dt);
+            let held = self.entered && end - since >= SETTLING_HOLD - 1e-9 * dt;
+            valley.settling_time = held.then_some(since - s.start);
         }
         if let Some(bound) = s.speed_bound {
             s.speed_bound_exceeded = s.peak_speed > bound;
         }
+        if !self.entered {
+            // Nothing was measured: no peak and no rise (the clearances stay infinite,
+            // which JSON writes as null).
+            s.energy_peak = 0.0;
+        }
+        s.energy_tolerance = ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR;
         s.energy_never_rose = s
             .active_sources
             .is_empty()
-            .then(|| s.energy_rise <= ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR);
+            .then_some(s.energy_rise <= s.energy_tolerance);
+    }
+
+    /// Marks a phase the run never reached, at run time `end`.
+    pub fn never_entered(&mut self, end: f64, dt: f64) {
+        self.summary.start = end;
+        self.close(end, PhaseEnd::NotEntered, dt);
     }
 }
