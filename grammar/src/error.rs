@@ -45,6 +45,31 @@ pub enum SyntaxError {
         #[label("this `{open}` is never closed")]
         span: Span,
     },
+    #[error("brackets nested more than {limit} deep")]
+    #[diagnostic(
+        code(E0105),
+        help(
+            "`(`, `[` and `{{` may nest at most {limit} deep together; name inner values with `let` and use the names"
+        )
+    )]
+    TooDeeplyNested {
+        open: char,
+        limit: usize,
+        #[label("this `{open}` is nested more than {limit} deep")]
+        span: Span,
+    },
+    #[error("expression nested more than {limit} levels deep")]
+    #[diagnostic(
+        code(E0106),
+        help(
+            "every operator, sign, bracket and call is one level, and a long sum or chain of `^` is as deep as it is long; split it into `let` bindings (`let s1 = a + b + c`, then `s1 + d + e`)"
+        )
+    )]
+    ExpressionTooDeep {
+        limit: usize,
+        #[label("the expression passes {limit} levels here")]
+        span: Span,
+    },
 }
 
 impl SyntaxError {
@@ -54,21 +79,9 @@ impl SyntaxError {
             SyntaxError::Unexpected { span, .. }
             | SyntaxError::ReservedWord { span, .. }
             | SyntaxError::UnterminatedString { span }
-            | SyntaxError::Unclosed { span, .. } => *span,
-        }
-    }
-
-    /// Moves the error's span by `by` bytes (used when parsing a wrapped input).
-    pub(crate) fn shift(&mut self, by: isize) {
-        let shift = |s: &mut Span| {
-            s.start = s.start.saturating_add_signed(by);
-            s.end = s.end.saturating_add_signed(by);
-        };
-        match self {
-            SyntaxError::Unexpected { span, .. }
-            | SyntaxError::ReservedWord { span, .. }
-            | SyntaxError::UnterminatedString { span }
-            | SyntaxError::Unclosed { span, .. } => shift(span),
+            | SyntaxError::Unclosed { span, .. }
+            | SyntaxError::TooDeeplyNested { span, .. }
+            | SyntaxError::ExpressionTooDeep { span, .. } => *span,
         }
     }
 }
@@ -97,7 +110,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         named_head | named_stmt | plain_stmt => "a statement",
         clause | word => "a property",
         keyword_word | group_entry => "a property name",
-        value | expr | primary | paren | matrix | call => "a value",
+        value | expr | primary | paren | paren_body | matrix | matrix_body | call => "a value",
         quantity | number => "a number",
         unit | unit_term | unit_word | unit_base | unit_prefix | percent => "a unit",
         unit_power => "a power",
@@ -108,7 +121,9 @@ fn describe(rule: Rule) -> Option<&'static str> {
         args => "`(`",
         param => "a parameter",
         one => "`1`",
-        condition | compare | metric => "a condition (`reached within …`, `force > …`)",
+        condition | cond_paren | compare | metric => {
+            "a condition (`reached within …`, `force > …`)"
+        }
         cond_join => "`and` or `or`",
         cmp_op => "a comparison (`>`, `>=`, `<`, `<=`)",
         add | sub | mul | div | pow => "an operator",

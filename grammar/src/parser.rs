@@ -14,135 +14,95 @@ use crate::error::{SyntaxError, syntax_error};
 #[grammar = "imp.pest"]
 pub(crate) struct ImpParser;
 
+/// How deep brackets and braces may nest: `(`, `[` and `{` together, counted
+/// outside strings and comments. Checked by a scan before pest runs (whose
+/// parser is recursive descent), so nesting never decides whether parsing
+/// overflows the stack; deeper input is refused with E0105.
+pub const MAX_NESTING: usize = 64;
+
+/// How deep an expression tree (or a phase condition) may be: every operator,
+/// sign, bracket and call counts one level. Sums, products, powers and signs
+/// are repetitions in the grammar and are built with an explicit stack, so
+/// the only recursion over user input left is in the walkers that later read
+/// the tree (checker, evaluator, lowering, formatter), and this limit bounds
+/// it. Deeper expressions are refused with E0106.
+pub const MAX_EXPR_DEPTH: usize = 100;
+
+type Lowered<T> = Result<T, SyntaxError>;
+
 /// Parses a whole file with the grammar of `imp.pest`. Syntax errors stop at
 /// the first one.
 pub fn parse(source: &str) -> Result<File, SyntaxError> {
+    check_nesting(source)?;
     let mut pairs = ImpParser::parse(Rule::file, source).map_err(|e| syntax_error(source, e))?;
     let file = pairs.next().expect("the file rule always yields one pair");
     let items = file
         .into_inner()
         .filter(|p| p.as_rule() != Rule::EOI)
         .map(lower_item)
-        .collect();
+        .collect::<Lowered<_>>()?;
     Ok(File { items })
 }
 
 /// Parses one expression (the whole input must be the expression).
 pub fn parse_expr(source: &str) -> Result<Expr, SyntaxError> {
-    // The grammar has no expression entry point with EOI, so wrap it in a let.
-    let wrapped = format!("let __ = {source}");
-    let file = parse(&wrapped).map_err(|mut e| {
-        e.shift(-(("let __ = ").len() as isize));
-        e
-    })?;
-    match file.items.into_iter().next().map(|i| i.kind) {
-        Some(ItemKind::Let { value, .. }) => Ok(shift_expr(value, "let __ = ".len())),
-        _ => unreachable!("a let was parsed"),
-    }
+    check_nesting(source)?;
+    let mut pairs =
+        ImpParser::parse(Rule::expr_input, source).map_err(|e| syntax_error(source, e))?;
+    let input = pairs
+        .next()
+        .expect("the expr_input rule always yields one pair");
+    let expr = input
+        .into_inner()
+        .find(|p| p.as_rule() == Rule::expr)
+        .expect("expr_input holds an expression");
+    Ok(lower_expr(expr)?.expr)
 }
 
-fn shift_expr(expr: Expr, by: usize) -> Expr {
-    // Only spans need shifting; rebuild by reparsing is wasteful, so walk.
-    fn sh(span: Span, by: usize) -> Span {
-        Span::new(span.start - by, span.end - by)
-    }
-    fn unit(u: Option<Unit>, by: usize) -> Option<Unit> {
-        u.map(|u| Unit {
-            span: sh(u.span, by),
-            terms: u
-                .terms
-                .into_iter()
-                .map(|t| UnitTerm {
-                    span: sh(t.span, by),
-                    ..t
-                })
-                .collect(),
-        })
-    }
-    let kind = match expr.kind {
-        ExprKind::Number {
-            value,
-            text,
-            unit: u,
-        } => ExprKind::Number {
-            value,
-            text,
-            unit: unit(u, by),
-        },
-        ExprKind::Vector { elems, unit: u } => ExprKind::Vector {
-            elems: elems.into_iter().map(|e| shift_expr(e, by)).collect(),
-            unit: unit(u, by),
-        },
-        ExprKind::Paren { inner, unit: u } => ExprKind::Paren {
-            inner: Box::new(shift_expr(*inner, by)),
-            unit: unit(u, by),
-        },
-        ExprKind::Matrix { rows, unit: u } => ExprKind::Matrix {
-            rows: rows
-                .into_iter()
-                .map(|r| r.into_iter().map(|e| shift_expr(e, by)).collect())
-                .collect(),
-            unit: unit(u, by),
-        },
-        ExprKind::Name(n) => ExprKind::Name(n),
-        ExprKind::Call { func, args } => ExprKind::Call {
-            func: Ident {
-                name: func.name,
-                span: sh(func.span, by),
-            },
-            args: args.into_iter().map(|e| shift_expr(e, by)).collect(),
-        },
-        ExprKind::Unary { op, operand } => ExprKind::Unary {
-            op,
-            operand: Box::new(shift_expr(*operand, by)),
-        },
-        ExprKind::Binary { op, lhs, rhs } => ExprKind::Binary {
-            op,
-            lhs: Box::new(shift_expr(*lhs, by)),
-            rhs: Box::new(shift_expr(*rhs, by)),
-        },
-    };
-    Expr {
-        kind,
-        span: sh(expr.span, by),
-    }
-}
-
-/// The span of a pair, without the whitespace and comment that pest's
-/// implicit skipping leaves at the end of a rule whose last part is optional
-/// (`number ~ unit?` spans `100 // note` when the unit is absent).
-fn span_of(pair: &Pair<'_, Rule>) -> Span {
-    let s = pair.as_span();
-    Span::new(s.start(), s.start() + trimmed_len(pair.as_str()))
-}
-
-fn trimmed_len(text: &str) -> usize {
-    let mut t = text;
-    loop {
-        t = t.trim_end_matches([' ', '\t']);
-        let line_start = t.rfind('\n').map_or(0, |n| n + 1);
-        match comment_start(&t[line_start..]) {
-            Some(at) => t = &t[..line_start + at],
-            None => return t.len(),
-        }
-    }
-}
-
-/// Where a `//` comment starts in one line, outside string literals.
-fn comment_start(line: &str) -> Option<usize> {
-    let bytes = line.as_bytes();
-    let mut in_string = false;
+/// Refuses brackets and braces nested deeper than [`MAX_NESTING`], pointing
+/// at the first opener past the limit. Strings and comments are skipped as
+/// the grammar skips them (a string ends at `"` or at a line break).
+fn check_nesting(source: &str) -> Lowered<()> {
+    let bytes = source.as_bytes();
+    let mut depth = 0usize;
     let mut i = 0;
     while i < bytes.len() {
         match bytes[i] {
-            b'\\' if in_string => i += 1,
-            b'"' => in_string = !in_string,
-            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => return Some(i),
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && !matches!(bytes[i], b'"' | b'\n' | b'\r') {
+                    i += if bytes[i] == b'\\' { 2 } else { 1 };
+                }
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && !matches!(bytes[i], b'\n' | b'\r') {
+                    i += 1;
+                }
+            }
+            open @ (b'(' | b'[' | b'{') => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Err(SyntaxError::TooDeeplyNested {
+                        open: open as char,
+                        limit: MAX_NESTING,
+                        span: Span::new(i, i + 1),
+                    });
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
             _ => {}
         }
         i += 1;
     }
-    None
+    Ok(())
+}
+
+/// The span of a pair whose rule ends in a token (a word, a number, a closing
+/// bracket) or is compound-atomic: exact, with nothing skipped after it.
+/// Rules that end in an optional part get their spans from their parts.
+fn span_of(pair: &Pair<'_, Rule>) -> Span {
+    let s = pair.as_span();
+    Span::new(s.start(), s.end())
 }
 
 fn ident(pair: Pair<'_, Rule>) -> Ident {
@@ -178,30 +138,38 @@ fn inner(pair: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
     pair.into_inner().filter(|p| !is_keyword_token(p.as_rule()))
 }
 
-fn lower_item(pair: Pair<'_, Rule>) -> Item {
-    let span = span_of(&pair);
+fn lower_item(pair: Pair<'_, Rule>) -> Lowered<Item> {
     let rule = pair.as_rule();
+    let start = pair.as_span().start();
     let mut parts = inner(pair);
-    let kind = match rule {
+    let (kind, end) = match rule {
         Rule::robot => {
             let name = ident(parts.next().expect("robot name"));
-            let robot = lower_robot(parts.next().expect("robot kind"));
-            ItemKind::Robot { name, robot }
+            let (robot, end) = lower_robot(parts.next().expect("robot kind"))?;
+            (ItemKind::Robot { name, robot }, end)
         }
-        Rule::endpoint => ItemKind::Endpoint {
-            body: lower_block(parts.next().expect("endpoint block")),
-        },
-        Rule::world => ItemKind::World {
-            body: lower_block(parts.next().expect("world block")),
-        },
-        Rule::task => ItemKind::Task {
-            name: ident(parts.next().expect("task name")),
-            body: lower_block(parts.next().expect("task block")),
-        },
-        Rule::let_item => ItemKind::Let {
-            name: ident(parts.next().expect("let name")),
-            value: lower_expr(parts.next().expect("let value")),
-        },
+        Rule::endpoint => {
+            let body = lower_block(parts.next().expect("endpoint block"))?;
+            let end = body.span.end;
+            (ItemKind::Endpoint { body }, end)
+        }
+        Rule::world => {
+            let body = lower_block(parts.next().expect("world block"))?;
+            let end = body.span.end;
+            (ItemKind::World { body }, end)
+        }
+        Rule::task => {
+            let name = ident(parts.next().expect("task name"));
+            let body = lower_block(parts.next().expect("task block"))?;
+            let end = body.span.end;
+            (ItemKind::Task { name, body }, end)
+        }
+        Rule::let_item => {
+            let name = ident(parts.next().expect("let name"));
+            let value = lower_expr(parts.next().expect("let value"))?.expr;
+            let end = value.span.end;
+            (ItemKind::Let { name, value }, end)
+        }
         Rule::def => {
             let name = ident(parts.next().expect("def name"));
             let mut params = Vec::new();
@@ -209,83 +177,101 @@ fn lower_item(pair: Pair<'_, Rule>) -> Item {
             for part in parts {
                 match part.as_rule() {
                     Rule::param => params.push(lower_param(part)),
-                    Rule::block => body = Some(DefBody::Block(lower_block(part))),
-                    Rule::def_stmt => body = Some(DefBody::Statement(lower_statement(part))),
+                    Rule::block => body = Some(DefBody::Block(lower_block(part)?)),
+                    Rule::def_stmt => body = Some(DefBody::Statement(lower_statement(part)?)),
                     other => unreachable!("unexpected {other:?} in def"),
                 }
             }
-            ItemKind::Def {
-                name,
-                params,
-                body: body.expect("def body"),
-            }
+            let body = body.expect("def body");
+            let end = match &body {
+                DefBody::Block(b) => b.span.end,
+                DefBody::Statement(s) => s.span.end,
+            };
+            (ItemKind::Def { name, params, body }, end)
         }
         other => unreachable!("unexpected item {other:?}"),
     };
-    Item { kind, span }
+    Ok(Item {
+        kind,
+        span: Span::new(start, end),
+    })
 }
 
-fn lower_robot(pair: Pair<'_, Rule>) -> Robot {
+/// A robot's kind and description, and where it ends.
+fn lower_robot(pair: Pair<'_, Rule>) -> Lowered<(Robot, usize)> {
     let rule = pair.as_rule();
     let mut all = pair.into_inner();
     let keyword = span_of(&all.next().expect("robot kind keyword"));
-    match rule {
-        Rule::planar_robot => Robot::Planar {
-            body: lower_block(all.next().expect("planar block")),
-            keyword,
-        },
-        Rule::spherical_robot => Robot::Spherical {
-            body: lower_block(all.next().expect("spherical block")),
-            keyword,
-        },
+    Ok(match rule {
+        Rule::planar_robot => {
+            let body = lower_block(all.next().expect("planar block"))?;
+            let end = body.span.end;
+            (Robot::Planar { body, keyword }, end)
+        }
+        Rule::spherical_robot => {
+            let body = lower_block(all.next().expect("spherical block"))?;
+            let end = body.span.end;
+            (Robot::Spherical { body, keyword }, end)
+        }
         Rule::urdf_robot => {
             let path = lower_string(all.next().expect("urdf path"));
             let mut rest: Vec<_> = all.collect();
             let body = match rest.last() {
-                Some(p) if p.as_rule() == Rule::block => rest.pop().map(lower_block),
+                Some(p) if p.as_rule() == Rule::block => rest.pop().map(lower_block).transpose()?,
                 _ => None,
             };
-            let clauses = lower_clauses(rest.into_iter());
-            Robot::Urdf {
+            let clauses = lower_clauses(rest.into_iter())?;
+            let end = match (&body, clauses.last()) {
+                (Some(b), _) => b.span.end,
+                (None, Some(c)) => c.span.end,
+                (None, None) => path.span.end,
+            };
+            let robot = Robot::Urdf {
                 path,
                 clauses,
                 body,
                 keyword,
-            }
+            };
+            (robot, end)
         }
         other => unreachable!("unexpected robot kind {other:?}"),
-    }
+    })
 }
 
 fn lower_param(pair: Pair<'_, Rule>) -> Param {
-    let span = span_of(&pair);
+    let start = pair.as_span().start();
     let mut parts = pair.into_inner();
     let name = ident(parts.next().expect("param name"));
     let unit = parts.next().map(|p| match p.as_rule() {
         Rule::one => Unit::one(span_of(&p)),
         _ => lower_unit(p),
     });
-    Param { name, unit, span }
-}
-
-fn lower_block(pair: Pair<'_, Rule>) -> Block {
-    let span = span_of(&pair);
-    let stmts = pair.into_inner().map(lower_stmt).collect();
-    Block { stmts, span }
-}
-
-fn lower_stmt(pair: Pair<'_, Rule>) -> Stmt {
-    match pair.as_rule() {
-        Rule::named_stmt | Rule::plain_stmt => Stmt::Statement(lower_statement(pair)),
-        Rule::phase => Stmt::Phase(lower_phase(pair)),
-        Rule::use_stmt => Stmt::Use(lower_use(pair)),
-        other => unreachable!("unexpected statement {other:?}"),
+    let end = unit.as_ref().map_or(name.span.end, |u| u.span.end);
+    Param {
+        name,
+        unit,
+        span: Span::new(start, end),
     }
 }
 
-/// Lowers `named_stmt`, `plain_stmt` and `def_stmt`, which share one shape.
-fn lower_statement(pair: Pair<'_, Rule>) -> Statement {
+fn lower_block(pair: Pair<'_, Rule>) -> Lowered<Block> {
     let span = span_of(&pair);
+    let stmts = pair.into_inner().map(lower_stmt).collect::<Lowered<_>>()?;
+    Ok(Block { stmts, span })
+}
+
+fn lower_stmt(pair: Pair<'_, Rule>) -> Lowered<Stmt> {
+    Ok(match pair.as_rule() {
+        Rule::named_stmt | Rule::plain_stmt => Stmt::Statement(lower_statement(pair)?),
+        Rule::phase => Stmt::Phase(lower_phase(pair)?),
+        Rule::use_stmt => Stmt::Use(lower_use(pair)?),
+        other => unreachable!("unexpected statement {other:?}"),
+    })
+}
+
+/// Lowers `named_stmt`, `plain_stmt` and `def_stmt`, which share one shape.
+fn lower_statement(pair: Pair<'_, Rule>) -> Lowered<Statement> {
+    let start = pair.as_span().start();
     let named = pair.as_rule() == Rule::named_stmt;
     let mut parts = pair.into_inner().peekable();
     let head = ident(parts.next().expect("statement head"));
@@ -296,58 +282,71 @@ fn lower_statement(pair: Pair<'_, Rule>) -> Statement {
     };
     let value = parts
         .next_if(|p| p.as_rule() == Rule::value)
-        .map(lower_value);
-    let clauses = lower_clauses(parts);
-    Statement {
+        .map(lower_value)
+        .transpose()?;
+    let clauses = lower_clauses(parts)?;
+    // The statement ends where its last part ends (pest's span would include
+    // the spaces and comment skipped before the properties it did not find).
+    let end = clauses
+        .last()
+        .map(|c| c.span.end)
+        .or(value.as_ref().map(|v| v.span().end))
+        .or(name.as_ref().map(|n| n.span.end))
+        .unwrap_or(head.span.end);
+    Ok(Statement {
         head,
         name,
         value,
         clauses,
-        span,
-    }
+        span: Span::new(start, end),
+    })
 }
 
 /// Lowers a run of `comma? clause` pairs.
-fn lower_clauses<'a>(parts: impl Iterator<Item = Pair<'a, Rule>>) -> Vec<Clause> {
+fn lower_clauses<'a>(parts: impl Iterator<Item = Pair<'a, Rule>>) -> Lowered<Vec<Clause>> {
     let mut clauses = Vec::new();
     let mut comma = false;
     for part in parts {
         if part.as_rule() == Rule::comma {
             comma = true;
         } else {
-            clauses.push(lower_clause(part, comma));
+            clauses.push(lower_clause(part, comma)?);
             comma = false;
         }
     }
-    clauses
+    Ok(clauses)
 }
 
-fn lower_clause(pair: Pair<'_, Rule>, comma: bool) -> Clause {
-    let span = span_of(&pair);
+fn lower_clause(pair: Pair<'_, Rule>, comma: bool) -> Lowered<Clause> {
     let mut parts = pair.into_inner();
     let name = ident(parts.next().expect("clause name"));
-    let value = parts.next().map(lower_value);
-    Clause {
+    let value = parts.next().map(lower_value).transpose()?;
+    let end = value.as_ref().map_or(name.span.end, |v| v.span().end);
+    let span = Span::new(name.span.start, end);
+    Ok(Clause {
         name,
         value,
         comma,
         span,
-    }
+    })
 }
 
-fn lower_value(pair: Pair<'_, Rule>) -> Value {
+fn lower_value(pair: Pair<'_, Rule>) -> Lowered<Value> {
     let inner = pair.into_inner().next().expect("value content");
-    match inner.as_rule() {
+    Ok(match inner.as_rule() {
         Rule::string => Value::Str(lower_string(inner)),
         Rule::boolean => Value::Bool(matches!(inner.as_str(), "on" | "true"), span_of(&inner)),
         Rule::group => {
             let span = span_of(&inner);
-            let entries = inner.into_inner().map(|e| lower_clause(e, false)).collect();
+            let entries = inner
+                .into_inner()
+                .map(|e| lower_clause(e, false))
+                .collect::<Lowered<_>>()?;
             Value::Group(entries, span)
         }
-        Rule::expr => Value::Expr(lower_expr(inner)),
+        Rule::expr => Value::Expr(lower_expr(inner)?.expr),
         other => unreachable!("unexpected value {other:?}"),
-    }
+    })
 }
 
 fn lower_string(pair: Pair<'_, Rule>) -> StringLit {
@@ -378,7 +377,7 @@ pub(crate) fn unescape(raw: &str) -> String {
     value
 }
 
-fn lower_phase(pair: Pair<'_, Rule>) -> Phase {
+fn lower_phase(pair: Pair<'_, Rule>) -> Lowered<Phase> {
     let span = span_of(&pair);
     let mut name = None;
     let mut duration = None;
@@ -387,62 +386,70 @@ fn lower_phase(pair: Pair<'_, Rule>) -> Phase {
     for part in pair.into_inner() {
         match part.as_rule() {
             Rule::name => name = Some(ident(part)),
-            Rule::expr => duration = Some(lower_expr(part)),
-            Rule::condition => until = Some(lower_condition(part)),
-            Rule::block => body = Some(lower_block(part)),
+            Rule::expr => duration = Some(lower_expr(part)?.expr),
+            Rule::condition => until = Some(lower_condition(part)?),
+            Rule::block => body = Some(lower_block(part)?),
             _ => {}
         }
     }
-    Phase {
+    Ok(Phase {
         name: name.expect("phase name"),
         duration,
         until,
         body: body.expect("phase block"),
         span,
-    }
+    })
 }
 
-fn lower_use(pair: Pair<'_, Rule>) -> Use {
+fn lower_use(pair: Pair<'_, Rule>) -> Lowered<Use> {
     let span = span_of(&pair);
     let mut parts = inner(pair);
     let name = ident(parts.next().expect("use name"));
     let call = parts.next().expect("use call");
-    let (def, args) = lower_call_parts(call);
-    Use {
+    let (def, args, _) = lower_call_parts(call)?;
+    Ok(Use {
         name,
         def,
         args,
         span,
-    }
+    })
 }
 
-fn lower_call_parts(pair: Pair<'_, Rule>) -> (Ident, Vec<Expr>) {
+/// A call's name, its arguments and the depth of the deepest argument.
+fn lower_call_parts(pair: Pair<'_, Rule>) -> Lowered<(Ident, Vec<Expr>, usize)> {
     let mut parts = pair.into_inner();
     let func = ident(parts.next().expect("call name"));
-    let args = parts
-        .next()
-        .expect("call arguments")
-        .into_inner()
-        .map(lower_expr)
-        .collect();
-    (func, args)
+    let mut args = Vec::new();
+    let mut depth = 0;
+    for arg in parts.next().expect("call arguments").into_inner() {
+        let node = lower_expr(arg)?;
+        depth = depth.max(node.depth);
+        args.push(node.expr);
+    }
+    Ok((func, args, depth))
 }
 
-fn lower_condition(pair: Pair<'_, Rule>) -> Condition {
-    // `and` binds tighter than `or`; both are left-associative.
+fn lower_condition(pair: Pair<'_, Rule>) -> Lowered<Condition> {
     let mut parts = pair.into_inner();
-    let first = lower_cond_atom(parts.next().expect("condition"));
+    let first = lower_cond_atom(parts.next().expect("condition"))?;
     let mut rest = Vec::new();
     while let Some(join) = parts.next() {
-        let rhs = lower_cond_atom(parts.next().expect("condition after join"));
+        let rhs = lower_cond_atom(parts.next().expect("condition after join"))?;
+        // A chain of `and`/`or` becomes a tree about as deep as it is long.
+        if rest.len() + 2 > MAX_EXPR_DEPTH {
+            return Err(SyntaxError::ExpressionTooDeep {
+                limit: MAX_EXPR_DEPTH,
+                span: rhs.span(),
+            });
+        }
         rest.push((join.as_str() == "and", rhs));
     }
-    join_conditions(first, rest)
+    Ok(join_conditions(first, rest))
 }
 
 /// Joins `first (and|or) c1 (and|or) c2 …` (`true` for `and`) into one tree:
 /// `and` binds tighter than `or`; both are left-associative.
-pub(crate) fn join_conditions(first: Condition, rest: Vec<(bool, Condition)>) -> Condition {
+fn join_conditions(first: Condition, rest: Vec<(bool, Condition)>) -> Condition {
     let mut ors: Vec<Condition> = Vec::new();
     let mut current = first;
     for (and, rhs) in rest {
@@ -463,22 +470,24 @@ pub(crate) fn join_conditions(first: Condition, rest: Vec<(bool, Condition)>) ->
     result.expect("at least one condition")
 }
 
-fn lower_cond_atom(pair: Pair<'_, Rule>) -> Condition {
-    let span = span_of(&pair);
-    match pair.as_rule() {
+fn lower_cond_atom(pair: Pair<'_, Rule>) -> Lowered<Condition> {
+    let start = pair.as_span().start();
+    Ok(match pair.as_rule() {
         Rule::reached => {
             let mut target = None;
             let mut within = None;
             for part in inner(pair) {
                 match part.as_rule() {
                     Rule::name => target = Some(ident(part)),
-                    Rule::expr => within = Some(lower_expr(part)),
+                    Rule::expr => within = Some(lower_expr(part)?.expr),
                     _ => {}
                 }
             }
+            let within = within.expect("reached distance");
+            let span = Span::new(start, within.span.end);
             Condition::Reached {
                 target,
-                within: within.expect("reached distance"),
+                within,
                 span,
             }
         }
@@ -491,7 +500,8 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Condition {
                 "<" => CmpOp::Lt,
                 _ => CmpOp::Le,
             };
-            let value = lower_expr(parts.next().expect("compared value"));
+            let value = lower_expr(parts.next().expect("compared value"))?.expr;
+            let span = Span::new(start, value.span.end);
             Condition::Compare {
                 metric,
                 op,
@@ -499,180 +509,220 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Condition {
                 span,
             }
         }
-        Rule::condition => {
-            // A parenthesised condition: the pair spans the inside only, so
-            // widen by the parentheses around it.
-            let inner_span = span_of(&pair);
-            let c = lower_condition(pair);
-            Condition::Paren(
-                Box::new(c),
-                Span::new(inner_span.start.saturating_sub(1), inner_span.end + 1),
-            )
+        Rule::cond_paren => {
+            let span = span_of(&pair);
+            let inside = pair.into_inner().next().expect("parenthesised condition");
+            Condition::Paren(Box::new(lower_condition(inside)?), span)
         }
         other => unreachable!("unexpected condition {other:?}"),
-    }
+    })
 }
 
 // ---------------------------------------------------------------- expressions
 
-/// One operand with its prefix operators, as they appear in the flat `expr` rule.
-pub(crate) struct Operand {
-    pub(crate) prefixes: Vec<(UnaryOp, Span)>,
-    pub(crate) expr: Expr,
+/// An expression with the depth of its tree (a leaf is 1).
+struct Node {
+    expr: Expr,
+    depth: usize,
 }
 
-/// Lowers the flat `prefix* primary (infix prefix* primary)*` sequence by
-/// precedence climbing. `^` is right-associative, the rest left.
-fn lower_expr(pair: Pair<'_, Rule>) -> Expr {
-    let mut operands: Vec<Operand> = Vec::new();
-    let mut ops: Vec<BinaryOp> = Vec::new();
-    let mut prefixes = Vec::new();
-    for part in pair.into_inner() {
-        match part.as_rule() {
-            Rule::neg => prefixes.push((UnaryOp::Neg, span_of(&part))),
-            Rule::pos => prefixes.push((UnaryOp::Pos, span_of(&part))),
-            Rule::add => ops.push(BinaryOp::Add),
-            Rule::sub => ops.push(BinaryOp::Sub),
-            Rule::mul => ops.push(BinaryOp::Mul),
-            Rule::div => ops.push(BinaryOp::Div),
-            Rule::pow => ops.push(BinaryOp::Pow),
-            _ => operands.push(Operand {
-                prefixes: std::mem::take(&mut prefixes),
-                expr: lower_primary(part),
-            }),
+impl Node {
+    /// A node over children whose deepest is `child_depth` deep, refused when
+    /// the tree would pass [`MAX_EXPR_DEPTH`]; the error points at `at`.
+    fn new(kind: ExprKind, span: Span, child_depth: usize, at: Span) -> Lowered<Node> {
+        let depth = child_depth + 1;
+        if depth > MAX_EXPR_DEPTH {
+            return Err(SyntaxError::ExpressionTooDeep {
+                limit: MAX_EXPR_DEPTH,
+                span: at,
+            });
+        }
+        Ok(Node {
+            expr: Expr { kind, span },
+            depth,
+        })
+    }
+}
+
+/// An operator waiting on the stack of [`lower_expr`].
+#[derive(Clone, Copy)]
+enum Pending {
+    Prefix(UnaryOp, Span),
+    Infix(BinaryOp, Span),
+}
+
+impl Pending {
+    fn precedence(self) -> u8 {
+        match self {
+            Pending::Prefix(..) => UNARY_PRECEDENCE,
+            Pending::Infix(op, _) => op.precedence(),
         }
     }
-    climb(operands, ops)
 }
 
-/// Builds the tree of a flat operand/operator sequence (`ops` has one fewer
-/// element than `operands`).
-pub(crate) fn climb(operands: Vec<Operand>, ops: Vec<BinaryOp>) -> Expr {
-    let mut climber = Climber {
-        operands: operands.into_iter(),
-        ops: ops.into_iter().peekable(),
-    };
-    climber.expr(0)
-}
-
-/// Precedence climbing over the operands and operators of one `expr` pair.
-struct Climber<O: Iterator<Item = Operand>, P: Iterator<Item = BinaryOp>> {
-    operands: O,
-    ops: std::iter::Peekable<P>,
-}
-
-impl<O: Iterator<Item = Operand>, P: Iterator<Item = BinaryOp>> Climber<O, P> {
-    /// An expression whose operators all bind at least as tightly as `min_precedence`.
-    fn expr(&mut self, min_precedence: u8) -> Expr {
-        let mut lhs = self.unary();
-        while let Some(&op) = self.ops.peek() {
-            if op.precedence() < min_precedence {
+/// Lowers the flat `prefix* primary (infix prefix* primary)*` sequence into a
+/// tree by operator precedence, with explicit stacks (shunting-yard), so that
+/// a chain of any length never recurses. `^` is right-associative, the other
+/// binary operators left-associative; a sign binds looser than `^` and
+/// tighter than `*`, so `-x^2` is `-(x^2)` and `-x*y` is `(-x)*y`.
+fn lower_expr(pair: Pair<'_, Rule>) -> Lowered<Node> {
+    let mut operands: Vec<Node> = Vec::new();
+    let mut pending: Vec<Pending> = Vec::new();
+    for part in pair.into_inner() {
+        let at = span_of(&part);
+        let op = match part.as_rule() {
+            Rule::neg | Rule::pos => {
+                let sign = if part.as_rule() == Rule::neg {
+                    UnaryOp::Neg
+                } else {
+                    UnaryOp::Pos
+                };
+                push_pending(&mut pending, Pending::Prefix(sign, at))?;
+                continue;
+            }
+            Rule::add => BinaryOp::Add,
+            Rule::sub => BinaryOp::Sub,
+            Rule::mul => BinaryOp::Mul,
+            Rule::div => BinaryOp::Div,
+            Rule::pow => BinaryOp::Pow,
+            _ => {
+                operands.push(lower_primary(part)?);
+                continue;
+            }
+        };
+        // Apply what binds at least as tightly as `op` (strictly more for `^`).
+        while let Some(&top) = pending.last() {
+            let before = top.precedence() > op.precedence()
+                || (top.precedence() == op.precedence() && op != BinaryOp::Pow);
+            if !before {
                 break;
             }
-            self.ops.next();
-            // `^` is right-associative; the others are left-associative.
-            let next_min = if op == BinaryOp::Pow {
-                op.precedence()
-            } else {
-                op.precedence() + 1
-            };
-            let rhs = self.expr(next_min);
-            lhs = binary(op, lhs, rhs);
+            pending.pop();
+            reduce(top, &mut operands)?;
         }
-        lhs
+        push_pending(&mut pending, Pending::Infix(op, at))?;
     }
-
-    /// One operand with its prefix operators. A prefix binds looser than `^`,
-    /// so `-x^2` is `-(x^2)`: the `^` chain is absorbed before the prefix.
-    fn unary(&mut self) -> Expr {
-        let operand = self.operands.next().expect("an operator has an operand");
-        let mut expr = operand.expr;
-        if !operand.prefixes.is_empty() {
-            while self.ops.peek() == Some(&BinaryOp::Pow) {
-                self.ops.next();
-                let rhs = self.expr(BinaryOp::Pow.precedence());
-                expr = binary(BinaryOp::Pow, expr, rhs);
-            }
-        }
-        for (op, span) in operand.prefixes.into_iter().rev() {
-            let span = span.to(expr.span);
-            expr = Expr {
-                kind: ExprKind::Unary {
-                    op,
-                    operand: Box::new(expr),
-                },
-                span,
-            };
-        }
-        expr
+    while let Some(top) = pending.pop() {
+        reduce(top, &mut operands)?;
     }
+    Ok(operands.pop().expect("an expression has an operand"))
 }
 
-fn binary(op: BinaryOp, lhs: Expr, rhs: Expr) -> Expr {
-    let span = lhs.span.to(rhs.span);
-    Expr {
-        kind: ExprKind::Binary {
-            op,
-            lhs: Box::new(lhs),
-            rhs: Box::new(rhs),
-        },
-        span,
+/// Pushes an operator that waits for its right operand. Each waiting operator
+/// takes the result of those above it as (part of) its right operand, so the
+/// finished tree is at least as deep as this stack is high: refusing here
+/// points at the operator in the source (not at the end of a long chain) and
+/// keeps the stack itself bounded.
+fn push_pending(pending: &mut Vec<Pending>, op: Pending) -> Lowered<()> {
+    if pending.len() >= MAX_EXPR_DEPTH {
+        let (Pending::Prefix(_, span) | Pending::Infix(_, span)) = op;
+        return Err(SyntaxError::ExpressionTooDeep {
+            limit: MAX_EXPR_DEPTH,
+            span,
+        });
     }
+    pending.push(op);
+    Ok(())
 }
 
-fn lower_primary(pair: Pair<'_, Rule>) -> Expr {
+/// Applies one operator to the operands on top of the stack.
+fn reduce(op: Pending, operands: &mut Vec<Node>) -> Lowered<()> {
+    let node = match op {
+        Pending::Prefix(op, at) => {
+            let operand = operands.pop().expect("a sign has an operand");
+            let span = at.to(operand.expr.span);
+            let kind = ExprKind::Unary {
+                op,
+                operand: Box::new(operand.expr),
+            };
+            Node::new(kind, span, operand.depth, at)?
+        }
+        Pending::Infix(op, at) => {
+            let rhs = operands.pop().expect("an operator has a right operand");
+            let lhs = operands.pop().expect("an operator has a left operand");
+            let span = lhs.expr.span.to(rhs.expr.span);
+            let depth = lhs.depth.max(rhs.depth);
+            let kind = ExprKind::Binary {
+                op,
+                lhs: Box::new(lhs.expr),
+                rhs: Box::new(rhs.expr),
+            };
+            Node::new(kind, span, depth, at)?
+        }
+    };
+    operands.push(node);
+    Ok(())
+}
+
+/// The unit after a bracketed value, if any.
+fn trailing_unit<'a>(parts: &mut impl Iterator<Item = Pair<'a, Rule>>) -> Option<Unit> {
+    parts.next().map(lower_unit)
+}
+
+fn lower_primary(pair: Pair<'_, Rule>) -> Lowered<Node> {
     let span = span_of(&pair);
     let rule = pair.as_rule();
-    let kind = match rule {
+    match rule {
         Rule::quantity => {
             let mut parts = pair.into_inner();
             let number = parts.next().expect("number");
             let text = number.as_str().to_string();
             let value = text.parse::<f64>().unwrap_or(f64::NAN);
-            let unit = parts.next().map(lower_unit);
-            ExprKind::Number { value, text, unit }
+            let unit = trailing_unit(&mut parts);
+            Node::new(ExprKind::Number { value, text, unit }, span, 0, span)
         }
         Rule::paren => {
+            let mut parts = pair.into_inner();
+            let body = parts.next().expect("parenthesised body");
+            let unit = trailing_unit(&mut parts);
             let mut elems = Vec::new();
-            let mut unit = None;
+            let mut depth = 0;
             let mut trailing = false;
-            for part in pair.into_inner() {
+            for part in body.into_inner() {
                 match part.as_rule() {
-                    Rule::expr => elems.push(lower_expr(part)),
-                    Rule::unit => unit = Some(lower_unit(part)),
+                    Rule::expr => {
+                        let node = lower_expr(part)?;
+                        depth = depth.max(node.depth);
+                        elems.push(node.expr);
+                    }
                     Rule::trailing_comma => trailing = true,
                     _ => {}
                 }
             }
-            if elems.len() == 1 && !trailing {
+            let kind = if elems.len() == 1 && !trailing {
                 ExprKind::Paren {
                     inner: Box::new(elems.pop().expect("one element")),
                     unit,
                 }
             } else {
                 ExprKind::Vector { elems, unit }
-            }
+            };
+            Node::new(kind, span, depth, span)
         }
         Rule::matrix => {
+            let mut parts = pair.into_inner();
+            let body = parts.next().expect("matrix body");
+            let unit = trailing_unit(&mut parts);
             let mut rows = Vec::new();
-            let mut unit = None;
-            for part in pair.into_inner() {
-                match part.as_rule() {
-                    Rule::row => rows.push(part.into_inner().map(lower_expr).collect()),
-                    Rule::unit => unit = Some(lower_unit(part)),
-                    _ => {}
+            let mut depth = 0;
+            for row in body.into_inner() {
+                let mut elems = Vec::new();
+                for part in row.into_inner() {
+                    let node = lower_expr(part)?;
+                    depth = depth.max(node.depth);
+                    elems.push(node.expr);
                 }
+                rows.push(elems);
             }
-            ExprKind::Matrix { rows, unit }
+            Node::new(ExprKind::Matrix { rows, unit }, span, depth, span)
         }
         Rule::call => {
-            let (func, args) = lower_call_parts(pair);
-            ExprKind::Call { func, args }
+            let (func, args, depth) = lower_call_parts(pair)?;
+            Node::new(ExprKind::Call { func, args }, span, depth, span)
         }
-        Rule::ident => ExprKind::Name(pair.as_str().to_string()),
+        Rule::ident => Node::new(ExprKind::Name(pair.as_str().to_string()), span, 0, span),
         other => unreachable!("unexpected primary {other:?}"),
-    };
-    Expr { kind, span }
+    }
 }
 
 fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
@@ -722,13 +772,161 @@ fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
 
 #[cfg(test)]
 mod tests {
-    use super::trimmed_len;
+    use super::*;
+    use crate::format::format_source;
+
+    /// An expression written with every operation parenthesised.
+    fn grouped(e: &Expr) -> String {
+        match &e.kind {
+            ExprKind::Number { text, .. } => text.clone(),
+            ExprKind::Name(n) => n.clone(),
+            ExprKind::Paren { inner, .. } => format!("[{}]", grouped(inner)),
+            ExprKind::Unary { op, operand } => {
+                let sign = if *op == UnaryOp::Neg { "-" } else { "+" };
+                format!("({sign}{})", grouped(operand))
+            }
+            ExprKind::Binary { op, lhs, rhs } => {
+                format!("({}{}{})", grouped(lhs), op.as_str(), grouped(rhs))
+            }
+            other => format!("{other:?}"),
+        }
+    }
 
     #[test]
-    fn spans_exclude_trailing_space_and_comments() {
-        assert_eq!(trimmed_len("100 //~ E0302"), 3);
-        assert_eq!(trimmed_len("100 N  "), 5);
-        assert_eq!(trimmed_len("(1,\n // c\n 2) // d"), 13);
-        assert_eq!(trimmed_len("tip \"a//b\""), 10);
+    fn precedence_and_associativity() {
+        let cases = [
+            ("-x^2", "(-(x^2))"),
+            ("-x*y", "((-x)*y)"),
+            ("a-b-c", "((a-b)-c)"),
+            ("a/b*c", "((a/b)*c)"),
+            ("a^b^c", "(a^(b^c))"),
+            ("-a^b^c", "(-(a^(b^c)))"),
+            ("2^-x*3", "((2^(-x))*3)"),
+            ("2^-x^2", "(2^(-(x^2)))"),
+            ("a*-b+c", "((a*(-b))+c)"),
+            ("--x", "(-(-x))"),
+            ("-+x^2*y", "((-(+(x^2)))*y)"),
+            ("a+b*c^d-e", "((a+(b*(c^d)))-e)"),
+            ("-(a+b)^2", "(-([(a+b)]^2))"),
+        ];
+        for (source, want) in cases {
+            let e = parse_expr(source).unwrap_or_else(|e| panic!("{source}: {e}"));
+            assert_eq!(grouped(&e), want, "{source}");
+            assert_eq!(e.span, Span::new(0, source.len()), "{source}");
+        }
+    }
+
+    #[test]
+    fn spans_end_at_the_last_token() {
+        let src = "let a = 100 // note\ntask t {\n    damper d 4 N*s/m  // c\n    valley v at (1 m, 2 m)   \n}\n";
+        let file = parse(src).unwrap();
+        let ItemKind::Let { value, .. } = &file.items[0].kind else {
+            panic!("not a let")
+        };
+        assert_eq!(
+            &src[file.items[0].span.start..file.items[0].span.end],
+            "let a = 100"
+        );
+        assert_eq!(&src[value.span.start..value.span.end], "100");
+        let ItemKind::Task { body, .. } = &file.items[1].kind else {
+            panic!("not a task")
+        };
+        let texts: Vec<&str> = body
+            .stmts
+            .iter()
+            .map(|s| &src[s.span().start..s.span().end])
+            .collect();
+        assert_eq!(texts, ["damper d 4 N*s/m", "valley v at (1 m, 2 m)"]);
+    }
+
+    #[test]
+    fn a_parenthesised_condition_spans_its_parentheses() {
+        let src = "task t {\n    phase a until ( time > 1 s ) or force > 2 N {\n    }\n}\n";
+        let file = parse(src).unwrap();
+        let ItemKind::Task { body, .. } = &file.items[0].kind else {
+            panic!("not a task")
+        };
+        let Stmt::Phase(phase) = &body.stmts[0] else {
+            panic!("not a phase")
+        };
+        let Some(Condition::Or(lhs, _)) = &phase.until else {
+            panic!("not an or")
+        };
+        let span = lhs.span();
+        assert_eq!(&src[span.start..span.end], "( time > 1 s )");
+    }
+
+    fn code(error: &SyntaxError) -> String {
+        miette::Diagnostic::code(error)
+            .map(|c| c.to_string())
+            .unwrap_or_default()
+    }
+
+    /// The four inputs that overflowed the stack before chains became
+    /// repetitions: each is refused with a code, by `parse` and by `imp fmt`'s
+    /// `format_source`, on the test thread's default stack.
+    #[test]
+    fn deep_and_long_expressions_are_refused_with_a_code() {
+        let sum = format!("let a = {}\n", vec!["1 m"; 10_000].join("+"));
+        let parens = format!("let a = {}1 m{}\n", "(".repeat(8_000), ")".repeat(8_000));
+        let signs = format!("let a = {}1 m\n", "-".repeat(100_000));
+        let powers = format!("let a = 2{}\n", "^2".repeat(100_000));
+        for (source, want, at) in [
+            (&sum, "E0106", 8 + 4 * MAX_EXPR_DEPTH - 1),
+            (&parens, "E0105", 8 + MAX_NESTING),
+            (&signs, "E0106", 8 + MAX_EXPR_DEPTH),
+            (&powers, "E0106", 9 + 2 * MAX_EXPR_DEPTH),
+        ] {
+            let error = parse(source).unwrap_err();
+            assert_eq!(code(&error), want, "{error}");
+            assert_eq!(error.span().start, at, "{error}");
+            assert_eq!(code(&format_source(source).unwrap_err()), want);
+        }
+    }
+
+    /// Just inside the limits, every chain parses and formats to text that
+    /// parses again.
+    #[test]
+    fn expressions_at_the_limit_parse_and_format() {
+        let n = MAX_EXPR_DEPTH;
+        let nest = MAX_NESTING - 1;
+        let sources = [
+            format!("let a = {}\n", vec!["1 m"; n].join(" + ")),
+            format!("let a = {}1 m{}\n", "(".repeat(nest), ")".repeat(nest)),
+            format!("let a = {}1 m\n", "-".repeat(n - 1)),
+            format!("let a = 2{}\n", "^2".repeat(n - 1)),
+            format!("let a = {}1{}\n", "sqrt(".repeat(nest), ")".repeat(nest)),
+        ];
+        for source in &sources {
+            parse(source).unwrap_or_else(|e| panic!("{e}"));
+            let formatted = format_source(source).unwrap();
+            assert_eq!(format_source(&formatted).unwrap(), formatted);
+        }
+        // One more level is refused.
+        let over = format!("let a = {}\n", vec!["1 m"; n + 1].join(" + "));
+        assert_eq!(code(&parse(&over).unwrap_err()), "E0106");
+        let over = format!(
+            "let a = {}1 m{}\n",
+            "(".repeat(nest + 2),
+            ")".repeat(nest + 2)
+        );
+        assert_eq!(code(&parse(&over).unwrap_err()), "E0105");
+    }
+
+    #[test]
+    fn long_conditions_are_refused_with_a_code() {
+        let atoms = vec!["time > 1 s"; MAX_EXPR_DEPTH + 1].join(" or ");
+        let src = format!("task t {{\n    phase a until {atoms} {{\n    }}\n}}\n");
+        assert_eq!(code(&parse(&src).unwrap_err()), "E0106");
+        let atoms = vec!["time > 1 s"; MAX_EXPR_DEPTH].join(" and ");
+        let src = format!("task t {{\n    phase a until {atoms} {{\n    }}\n}}\n");
+        parse(&src).unwrap();
+    }
+
+    #[test]
+    fn brackets_inside_strings_and_comments_do_not_count() {
+        let deep = "(".repeat(MAX_NESTING + 1);
+        let src = format!("robot r = urdf \"{deep}\" tip \"a\" // {deep}\n");
+        parse(&src).unwrap();
     }
 }
