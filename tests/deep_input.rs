@@ -3,7 +3,7 @@
 //! never a signal or a panic, on the inputs that used to overflow the stack
 //! and on tasks whose fields sit just inside the front end's depth limits.
 
-use std::path::PathBuf;
+use std::path::Path;
 use std::process::Command;
 
 use imp_grammar::{MAX_EXPR_DEPTH, MAX_NESTING};
@@ -24,7 +24,7 @@ fn task(line: &str) -> String {
 }
 
 /// Runs `imp COMMAND FILE` and returns the exit code and the codes it printed.
-fn run(command: &str, path: &PathBuf) -> (Option<i32>, String) {
+fn run(command: &str, path: &Path) -> (Option<i32>, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_imp"))
         .args([command, path.to_str().unwrap()])
         .env("NO_COLOR", "1")
