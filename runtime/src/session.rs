@@ -35,7 +35,7 @@ use miette::Diagnostic;
 use nalgebra::Vector3;
 use thiserror::Error;
 
-use crate::controller::{ControlInput, Controller};
+use crate::controller::{ControlInput, Controller, Fault};
 use crate::field::MovingPoint;
 use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
@@ -83,6 +83,25 @@ pub enum SessionError {
     )]
     TimeBackwards { t: f64, last: f64 },
 
+    /// A time that is out of range, or that jumps ahead by more than
+    /// [`MAX_TIME_GAP`]: refused without changing anything, so one bad line never
+    /// makes later good ones errors.
+    #[error("`t` is out of range: {reason}")]
+    #[diagnostic(
+        code(E1012),
+        help(
+            "send the plant's clock in seconds (|t| ≤ 1e10 s), advancing by about one control step per tick; after a pause longer than a second start a new session"
+        )
+    )]
+    TimeOutOfRange { t: f64, reason: String },
+
+    /// The controller refused a number (a state beyond its limits, a field or torque
+    /// that is not finite or absurdly large: E1009–E1011) and commanded its safe
+    /// torque, which [`Session::output`] now holds. The session carries on.
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    Unsafe(RuntimeError),
+
     /// The controller's robot model failed on the received state.
     #[error("the controller's robot model failed: {error}")]
     #[diagnostic(
@@ -93,6 +112,15 @@ pub enum SessionError {
     )]
     Model { error: RobotError },
 }
+
+/// The largest |t| a session accepts, s: enough for Unix time, and small enough
+/// that `t − t₀` keeps a resolution of microseconds.
+pub const TIME_LIMIT: f64 = 1e10;
+
+/// The largest step of the client's time between accepted ticks, s. The controller
+/// is a sampled-data system at period `dt`: after a silence a thousand periods long
+/// the loop was not closed, and phases timed across the gap would be skipped.
+pub const MAX_TIME_GAP: f64 = 1.0;
 
 /// A value's name with its index, for messages: `` `q[2]` ``; words stay plain.
 struct Slot<'a>(&'a str, Option<usize>);
@@ -351,9 +379,11 @@ impl Session {
     ///
     /// # Errors
     ///
-    /// [`SessionError`] for a state of the wrong size, not finite or earlier than
-    /// the last one (nothing changes), or when the model fails (the phase may have
-    /// advanced; the torque of [`Session::output`] is the last good one).
+    /// [`SessionError`] for a state of the wrong size, not finite, earlier than the
+    /// last one or out of time range (nothing changes), when the model fails (the
+    /// phase may have advanced; the torque of [`Session::output`] is the last good
+    /// one), or [`SessionError::Unsafe`] when the controller refused a number (the
+    /// torque of [`Session::output`] is then the safe command).
     pub fn tick(
         &mut self,
         t: f64,
@@ -380,10 +410,25 @@ impl Session {
         if let Some(f) = f_int {
             check_finite("f_int", f)?;
         }
-        if let Some(last) = self.last_t
-            && t < last
-        {
-            return Err(SessionError::TimeBackwards { t, last });
+        if t.abs() > TIME_LIMIT {
+            return Err(SessionError::TimeOutOfRange {
+                t,
+                reason: format!("{t:e} s is beyond ±{TIME_LIMIT:e} s"),
+            });
+        }
+        if let Some(last) = self.last_t {
+            if t < last {
+                return Err(SessionError::TimeBackwards { t, last });
+            }
+            if t - last > MAX_TIME_GAP {
+                return Err(SessionError::TimeOutOfRange {
+                    t,
+                    reason: format!(
+                        "{t} s is {:e} s after the last tick, more than {MAX_TIME_GAP} s",
+                        t - last
+                    ),
+                });
+            }
         }
         let start = *self.start.get_or_insert(t);
         if self.last_t.is_none() {
@@ -403,8 +448,20 @@ impl Session {
             *slot = path.at(t - start).0;
         }
 
-        // 3. The end-point on the controller's model.
-        self.controller.stage_kinematics(q, qd).map_err(model)?;
+        // 3. The end-point on the controller's model (after the controller's checks
+        // of the state).
+        let input = ControlInput {
+            q,
+            qd,
+            interface_force,
+            phase_time: t - self.phase_start,
+            invaders: &self.invader_positions,
+        };
+        if !self.controller.begin_tick(&input).map_err(model)?
+            && let Some(fault) = self.controller.report().fault
+        {
+            return Err(self.refused(fault, t));
+        }
         let report = *self.controller.report();
 
         // 4. The supervisor.
@@ -439,21 +496,18 @@ impl Session {
             }
         }
 
-        // 5. Fields, eq. (12) and saturation (`Controller::tick` after its first stage).
+        // 5. Fields, eq. (12) and saturation (`Controller::finish_tick`).
         let fields = &self.phases[self.phase].fields;
         let input = ControlInput {
-            q,
-            qd,
-            interface_force,
             phase_time: t - self.phase_start,
-            invaders: &self.invader_positions,
+            ..input
         };
-        self.controller.stage_fields(fields, &input);
-        self.controller
-            .stage_impedance(q, interface_force)
-            .map_err(model)?;
-        self.controller.stage_saturate();
+        self.controller.finish_tick(fields, &input).map_err(model)?;
         self.entered = true;
+        if let Some(fault) = self.controller.report().fault {
+            self.output.event = event;
+            return Err(self.refused(fault, t));
+        }
 
         let report = self.controller.report();
         let out = &mut self.output;
@@ -465,6 +519,16 @@ impl Session {
         out.saturated = report.saturated;
         out.event = event;
         Ok(&self.output)
+    }
+}
+
+impl Session {
+    /// After a tick whose number the controller refused: the safe torque becomes the
+    /// one to hold, and the error says what was refused.
+    fn refused(&mut self, fault: Fault, t: f64) -> SessionError {
+        self.output.tau.copy_from_slice(self.controller.torque());
+        self.output.saturated = self.controller.report().saturated;
+        SessionError::Unsafe(self.phases[self.phase].fault_error(fault, t))
     }
 }
 

@@ -122,8 +122,9 @@ proptest! {
 
 /// A case the property test once drew: valley and quartic bowl pull the
 /// end-point from (0.07, 0.81) m to (0.25, −0.25) m straight through the base,
-/// where the arm folds (θ₂ → π) at over 15 m/s. The runtime must stop with its
-/// coded divergence error, not panic and not return NaN.
+/// where the arm folds (θ₂ → π) at over 15 m/s. The runtime must stop with a
+/// coded error (divergence, or the controller's refusal of a number, E1009–E1011),
+/// not panic and not return NaN.
 #[test]
 fn a_violent_passage_through_the_base_diverges_cleanly() {
     let (tx, ty) = (
@@ -154,7 +155,10 @@ fn a_violent_passage_through_the_base_diverges_cleanly() {
         w,
     );
     match run(&p, &RunOptions::default()) {
-        Err(RuntimeError::Diverged { t, .. }) => assert!(t > 0.0 && t.is_finite()),
+        Err(RuntimeError::Diverged { t, .. })
+        | Err(RuntimeError::UnsafeState { t, .. })
+        | Err(RuntimeError::UnsafeTorque { t, .. })
+        | Err(RuntimeError::UnsafeField { t, .. }) => assert!(t > 0.0 && t.is_finite()),
         Err(other) => panic!("unexpected error {other:?}"),
         // Should the controller learn to pass the singularity, the run must be sane.
         Ok(r) => assert!(r.summary.phases[0].energy_peak.is_finite()),

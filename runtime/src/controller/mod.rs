@@ -11,14 +11,21 @@
 //!    `M dV/dt = F + F_int` (eq. 8 with the paper's sign of `F_int` in eq. 12);
 //! 4. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
 //!
+//! Between the stages the tick checks every number it is about to use (the measured
+//! state, the field force, the torque): a value that is not finite or absurdly large
+//! makes the tick command the passive safe torque of [`safety`] instead and report a
+//! [`Fault`] with where the value came from.
+//!
 //! No inverse kinematics is ever solved. Sign convention: `F_int` is the force the
 //! environment applies to the end-point (N, world frame), the quantity that enters
 //! eq. (12) as `+ I J⁻¹ M⁻¹ F_int − Jᵀ F_int`; with force sensing off it is taken as
 //! zero. The tick allocates nothing.
 
 mod damped;
+pub mod safety;
 
 pub use damped::{DAMPING_THRESHOLD, damping_shift, eigenvalue_range};
+pub use safety::{FORCE_LIMIT, Fault, SAFE_DAMPING_RATE, STATE_LIMIT, StateSlot, TORQUE_LIMIT};
 
 use nalgebra::{Dyn, Matrix3, OMatrix, U3, Vector3};
 
@@ -71,7 +78,8 @@ pub struct TickReport {
     /// End-point velocity `J q̇` on the model, m/s, world frame.
     pub v: Vector3<f64>,
     /// The commanded end-point force: Σ of the task fields, plus for a
-    /// non-redundant arm the joint-space fields mapped as `J⁻ᵀ τ`, N, world frame.
+    /// non-redundant arm the joint-space fields mapped as `J⁻ᵀ τ`, N, world frame;
+    /// zero in a tick that commanded the safe torque.
     pub field_force: Vector3<f64>,
     /// Potential energy of the active fields (cartesian and joint-space), J.
     pub field_potential: f64,
@@ -80,6 +88,9 @@ pub struct TickReport {
     pub damping_shift: f64,
     /// Whether any joint torque was clamped at its effort limit this tick.
     pub saturated: bool,
+    /// The number this tick refused, if any: the torque is then the safe command of
+    /// [`safety`], not eq. (12).
+    pub fault: Option<Fault>,
 }
 
 /// The controller: an immutable model of the arm, the commanded apparent inertia M
@@ -100,6 +111,9 @@ pub struct Controller {
     joint_field_torque: Vec<f64>,
     scratch: Vec<f64>,
     torque: Vec<f64>,
+    /// The gravity torque S(q) of the last state that passed the checks, N·m or N:
+    /// the command held when a measured state is refused.
+    hold: Vec<f64>,
     saturation_count: Vec<u64>,
     report: TickReport,
 }
@@ -149,6 +163,7 @@ impl Controller {
             joint_field_torque: vec![0.0; n],
             scratch: vec![0.0; n],
             torque: vec![0.0; n],
+            hold: vec![0.0; n],
             saturation_count: vec![0; n],
             report: TickReport::default(),
             chain,
@@ -190,23 +205,150 @@ impl Controller {
         &self.report
     }
 
-    /// One control tick: all four stages. Returns the report; read the torque from
-    /// [`Controller::torque`].
+    /// One control tick: all four stages with their checks. Returns the report;
+    /// read the torque from [`Controller::torque`]. A refused number is not an error:
+    /// the tick commands the safe torque and reports the [`Fault`].
     ///
     /// # Errors
     ///
-    /// [`RobotError`] for joint values of the wrong length or not finite, or a model
-    /// whose inertia is not positive definite.
+    /// [`RobotError`] for joint values of the wrong length, or a model whose inertia
+    /// is not positive definite.
     pub fn tick(
         &mut self,
         fields: &FieldSet,
         input: &ControlInput,
     ) -> Result<&TickReport, RobotError> {
-        self.stage_kinematics(input.q, input.qd)?;
-        self.stage_fields(fields, input);
-        self.stage_impedance(input.q, input.interface_force)?;
-        self.stage_saturate();
+        if self.begin_tick(input)? {
+            self.finish_tick(fields, input)?;
+        }
         Ok(&self.report)
+    }
+
+    /// The first half of a tick: checks the measured state and runs stage 1. Returns
+    /// whether the state was accepted; when it was not, the report carries the
+    /// [`Fault`], the torque is the held gravity torque (see [`safety`]) and the tick
+    /// is over.
+    ///
+    /// # Errors
+    ///
+    /// As [`Controller::stage_kinematics`].
+    pub fn begin_tick(&mut self, input: &ControlInput) -> Result<bool, RobotError> {
+        self.report.fault = None;
+        let n = self.n_joints();
+        for (what, values) in [("q", input.q), ("q̇", input.qd)] {
+            if values.len() != n {
+                return Err(RobotError::WrongJointCount {
+                    what,
+                    expected: n,
+                    got: values.len(),
+                });
+            }
+        }
+        // The interface force is read only with force sensing on.
+        let sensed =
+            &input.interface_force.as_slice()[..if self.force_sensing { self.space } else { 0 }];
+        let fault =
+            [
+                (StateSlot::Q, input.q),
+                (StateSlot::Qd, input.qd),
+                (StateSlot::InterfaceForce, sensed),
+            ]
+            .into_iter()
+            .find_map(|(slot, values)| {
+                safety::first_inadmissible(values, slot.limit())
+                    .map(|(index, value)| Fault::State { slot, index, value })
+            });
+        if let Some(fault) = fault {
+            self.torque.copy_from_slice(&self.hold);
+            self.report.fault = Some(fault);
+            self.stage_saturate();
+            return Ok(false);
+        }
+        self.stage_kinematics(input.q, input.qd)?;
+        self.hold.copy_from_slice(self.ws.gravity().as_slice());
+        Ok(true)
+    }
+
+    /// The second half of a tick, after [`Controller::begin_tick`] accepted the
+    /// state: stages 2–4, with the field force and the torque checked. On a fault
+    /// the torque is the safe command `S(q) − λ I(q) q̇` (see [`safety`]).
+    ///
+    /// # Errors
+    ///
+    /// As [`Controller::stage_impedance`].
+    pub fn finish_tick(
+        &mut self,
+        fields: &FieldSet,
+        input: &ControlInput,
+    ) -> Result<(), RobotError> {
+        self.stage_fields(fields, input);
+        if let Some(fault) = self.check_fields(fields, input) {
+            self.command_safe(input.qd, fault);
+            return Ok(());
+        }
+        self.stage_impedance(input.q, input.interface_force)?;
+        if let Some((joint, value)) = safety::first_inadmissible(&self.torque, TORQUE_LIMIT) {
+            self.command_safe(input.qd, Fault::Torque { joint, value });
+            return Ok(());
+        }
+        self.stage_saturate();
+        Ok(())
+    }
+
+    /// The fault in the fields stage's output, if any, traced to the primitive that
+    /// produced it (only evaluated when the sums fail the check).
+    fn check_fields(&mut self, fields: &FieldSet, input: &ControlInput) -> Option<Fault> {
+        let force_ok = self
+            .report
+            .field_force
+            .iter()
+            .all(|f| safety::admissible(*f, FORCE_LIMIT));
+        let torque_ok =
+            safety::first_inadmissible(&self.joint_field_torque, TORQUE_LIMIT).is_none();
+        if force_ok && torque_ok {
+            return None;
+        }
+        let state = FieldState {
+            phase_time: input.phase_time,
+            x: self.report.x,
+            v: self.report.v,
+            invaders: input.invaders,
+        };
+        let space = self.space;
+        let mut worst = None;
+        for (index, (_, field)) in fields.task.iter().enumerate() {
+            let value = safety::worst_component(field.force(&state).iter().take(space).copied());
+            if !safety::admissible(value, FORCE_LIMIT) {
+                return Some(Fault::TaskField { index, value });
+            }
+            if worst.is_none_or(|(_, w): (usize, f64)| value.abs() > w.abs()) {
+                worst = Some((index, value));
+            }
+        }
+        for (index, (_, field)) in fields.joint.iter().enumerate() {
+            self.scratch.iter_mut().for_each(|t| *t = 0.0);
+            field.add_torque(input.q, input.qd, &mut self.scratch);
+            let value = safety::worst_component(self.scratch.iter().copied());
+            if !safety::admissible(value, TORQUE_LIMIT) {
+                return Some(Fault::JointField { index, value });
+            }
+        }
+        // Each field is admissible but their sum is not (overflow in the sum):
+        // blame the largest.
+        let (index, _) = worst.unwrap_or((0, 0.0));
+        let value = safety::worst_component(self.report.field_force.iter().copied());
+        Some(Fault::TaskField { index, value })
+    }
+
+    /// Replaces the torque by the safe command and records `fault`.
+    /// The report's field force and potential become zero: the safe command commands
+    /// no end-point force, and a refused number never reaches an output.
+    fn command_safe(&mut self, qd: &[f64], fault: Fault) {
+        safety::safe_torque(&self.ws, qd, &mut self.torque);
+        self.report.field_force = Vector3::zeros();
+        self.report.field_potential = 0.0;
+        self.report.fault = Some(fault);
+        self.stage_saturate();
     }
 
     /// Stage 1: X = L(q), V = J q̇, J, G = J̇ q̇, I, C q̇, S and V(q̇) on the model.
@@ -418,18 +560,15 @@ impl Controller {
         Ok(())
     }
 
-    /// Stage 4: clamps each torque to ±its effort limit and records the clamping. A
-    /// non-finite torque (which the stages above never produce) becomes zero.
+    /// Stage 4: clamps each torque to ±its effort limit and records the clamping.
+    /// The checks of [`Controller::finish_tick`] run before it, so every torque it
+    /// sees is finite.
     pub fn stage_saturate(&mut self) {
         let mut saturated = false;
         for i in 0..self.torque.len() {
             let limit = self.effort[i];
             let t = self.torque[i];
-            let clamped = if t.is_nan() {
-                0.0
-            } else {
-                t.clamp(-limit, limit)
-            };
+            let clamped = t.clamp(-limit, limit);
             if clamped != t {
                 saturated = true;
                 self.saturation_count[i] += 1;

@@ -80,4 +80,66 @@ pub enum RuntimeError {
     #[error("cannot write the trace: {message}")]
     #[diagnostic(code(E1008), help("check that the output path is writable"))]
     Io { message: String },
+
+    /// A primitive's field produced a force (or joint torque) that is not finite or
+    /// absurdly large; the controller commanded its safe torque instead.
+    #[error("primitive `{primitive}` of phase `{phase}` produced {what} at t = {t} s")]
+    #[diagnostic(
+        code(E1009),
+        help(
+            "the controller held gravity compensation and joint damping instead; look in the primitive's expression for a division by zero, a root or logarithm of a negative value, or an overflow at the state it was evaluated in"
+        )
+    )]
+    UnsafeField {
+        t: f64,
+        phase: String,
+        primitive: String,
+        /// What it produced: `a non-finite force (NaN N)`, `a force of 1e12 N`, …
+        what: String,
+        /// Where the primitive was written: `file:line:column`.
+        location: String,
+    },
+
+    /// The torque of eq. (12) was not finite or absurdly large although every field
+    /// was fine; the controller commanded its safe torque instead.
+    #[error("the commanded torque of joint {joint} was {what} at t = {t} s")]
+    #[diagnostic(
+        code(E1010),
+        help(
+            "the controller held gravity compensation and joint damping instead; the robot model or the state is out of the range eq. (12) can be computed in (a mass or inertia near zero, a speed near the limit of `f64`)"
+        )
+    )]
+    UnsafeTorque {
+        t: f64,
+        /// 1-based, as in the trace's `tau1…` columns.
+        joint: usize,
+        what: String,
+    },
+
+    /// A state the controller was given is not finite or absurdly large (beyond
+    /// `controller::STATE_LIMIT` or `controller::FORCE_LIMIT`).
+    #[error("the state at t = {t} s is unusable: `{slot}[{index}]` is {what}")]
+    #[diagnostic(
+        code(E1011),
+        help(
+            "the controller held the gravity torque of the last good state; joint values must stay within 1e6 (rad, m, rad/s, m/s) and forces within 1e9 N"
+        )
+    )]
+    UnsafeState {
+        t: f64,
+        /// `q`, `qd` or `f_int`.
+        slot: &'static str,
+        /// 0-based index within the vector.
+        index: usize,
+        what: String,
+    },
+}
+
+/// A refused value in words: `not finite (NaN)`, `1e300, beyond the limit 1e6`.
+pub(crate) fn describe(value: f64, limit: f64, unit: &str) -> String {
+    if value.is_finite() {
+        format!("{value:e} {unit}, beyond the limit of {limit:e} {unit}")
+    } else {
+        format!("not finite ({value} {unit})")
+    }
 }

@@ -36,7 +36,7 @@ pub use trace::Trace;
 
 use nalgebra::Vector3;
 
-use crate::controller::{ControlInput, Controller};
+use crate::controller::{ControlInput, Controller, FORCE_LIMIT, Fault, StateSlot, TORQUE_LIMIT};
 use crate::field::{FieldSet, FieldState};
 use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
@@ -112,7 +112,10 @@ pub fn run_with_progress(
 /// and `imp serve`'s session both step phases by this one rule.
 #[derive(Clone, Debug)]
 pub(crate) struct PhaseRule {
+    pub(crate) name: String,
     pub(crate) fields: FieldSet,
+    /// Per primitive name, where it was written: `file:line:column`.
+    pub(crate) locations: Vec<(String, String)>,
     pub(crate) duration: Option<f64>,
     pub(crate) until: Option<Until>,
 }
@@ -144,11 +147,79 @@ impl PhaseRule {
             .as_ref()
             .map(|c| Until::new(c, &fields, &phase.name))
             .transpose()?;
+        let locations = phase
+            .primitives
+            .iter()
+            .map(|p| {
+                let l = &p.location;
+                (
+                    p.name.clone(),
+                    format!("{}:{}:{}", l.file, l.line, l.column),
+                )
+            })
+            .collect();
         Ok(Self {
+            name: phase.name.clone(),
             fields,
+            locations,
             duration: phase.duration,
             until,
         })
+    }
+
+    /// The run error that reports a controller [`Fault`] found at run (or client)
+    /// time `t` s while this phase was active. Allocates (it is the error path).
+    pub(crate) fn fault_error(&self, fault: Fault, t: f64) -> RuntimeError {
+        let location_of = |name: &str| {
+            self.locations
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, l)| l.clone())
+                .unwrap_or_default()
+        };
+        let field = |name: &str, what: String| RuntimeError::UnsafeField {
+            t,
+            phase: self.name.clone(),
+            primitive: name.to_string(),
+            what,
+            location: location_of(name),
+        };
+        let quantity = |value: f64, limit: f64, noun: &str, unit: &str| {
+            if value.is_finite() {
+                format!("a {noun} of {value:e} {unit}, beyond the limit of {limit:e} {unit}")
+            } else {
+                format!("a non-finite {noun} ({value} {unit})")
+            }
+        };
+        match fault {
+            Fault::TaskField { index, value } => {
+                let name = self.fields.task.get(index).map_or("", |(n, _)| n.as_str());
+                field(name, quantity(value, FORCE_LIMIT, "force", "N"))
+            }
+            Fault::JointField { index, value } => {
+                let name = self.fields.joint.get(index).map_or("", |(n, _)| n.as_str());
+                field(name, quantity(value, TORQUE_LIMIT, "joint torque", "N·m"))
+            }
+            Fault::Torque { joint, value } => RuntimeError::UnsafeTorque {
+                t,
+                joint: joint + 1,
+                what: error::describe(value, TORQUE_LIMIT, "N·m"),
+            },
+            Fault::State { slot, index, value } => RuntimeError::UnsafeState {
+                t,
+                slot: slot.name(),
+                index,
+                what: error::describe(
+                    value,
+                    slot.limit(),
+                    match slot {
+                        StateSlot::Q => "rad (or m)",
+                        StateSlot::Qd => "rad/s (or m/s)",
+                        StateSlot::InterfaceForce => "N",
+                    },
+                ),
+            },
+        }
     }
 
     /// Whether the phase ends at a tick observing `obs`. The duration is met half a
@@ -447,7 +518,11 @@ impl Simulation {
     /// # Errors
     ///
     /// [`RuntimeError::Model`] when a robot algorithm fails,
-    /// [`RuntimeError::Diverged`] when the state stops being finite.
+    /// [`RuntimeError::Diverged`] when the state stops being finite, and
+    /// [`RuntimeError::UnsafeField`], [`RuntimeError::UnsafeTorque`] or
+    /// [`RuntimeError::UnsafeState`] (E1009–E1011) when the controller refused a
+    /// number and commanded its safe torque: the run ends there, and
+    /// [`Simulation::finish`] still gives the summary and trace up to that step.
     pub fn step(&mut self) -> Result<bool, RuntimeError> {
         if self.done {
             return Ok(false);
@@ -574,6 +649,13 @@ impl Simulation {
                     .chain(self.plant.qd.iter().copied())
                     .chain(torque.iter().copied()),
             );
+        }
+
+        // A refused number ends the run, with the safe torque in the last sample.
+        if let Some(fault) = report.fault {
+            self.closing_summary(PhaseEnd::RunEnd);
+            self.done = true;
+            return Err(self.phases[self.phase].fault_error(fault, t));
         }
 
         // 6. The plant.
