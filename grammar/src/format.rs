@@ -3,8 +3,11 @@
 //! The layout: four-space indentation, one statement per line, blocks opened
 //! on the line of their header, binary operators spaced except `^`, units
 //! written tight after their number, at most one blank line kept where the
-//! source had any. Comments stay before the statement they preceded, or at the
-//! end of the line they ended. Formatting is idempotent and the output parses
+//! source had any. Comments stay before the statement they preceded, at the
+//! end of the line they ended (a closing brace's line too), or inside the
+//! vector, matrix, call or group they were written in, which is then laid out
+//! one element per line. Line endings are kept: a file whose first line ends
+//! in CRLF is written with CRLF. Formatting is idempotent and the output parses
 //! to the same AST (tests check both over every example).
 
 use crate::ast::*;
@@ -27,6 +30,7 @@ pub fn format_file(file: &File, source: &str) -> String {
         next_comment: 0,
         source,
         last_end: 0,
+        close: source.len(),
     };
     for item in &file.items {
         w.leading(item.span.start);
@@ -44,7 +48,17 @@ pub fn format_file(file: &File, source: &str) -> String {
     if !out.ends_with('\n') {
         out.push('\n');
     }
+    if uses_crlf(source) {
+        out = out.replace('\n', "\r\n");
+    }
     out
+}
+
+/// Whether the source's lines end in CRLF (judged by its first line break).
+fn uses_crlf(source: &str) -> bool {
+    source
+        .find('\n')
+        .is_some_and(|at| source[..at].ends_with('\r'))
 }
 
 struct Writer<'a> {
@@ -55,6 +69,9 @@ struct Writer<'a> {
     source: &'a str,
     /// End of the last source text accounted for (for blank-line detection).
     last_end: usize,
+    /// Where the innermost block being written closes: a comment after its
+    /// `}` on the same line belongs to the brace, not to the last statement.
+    close: usize,
 }
 
 impl Writer<'_> {
@@ -105,7 +122,8 @@ impl Writer<'_> {
     fn trailing(&mut self, end: usize) {
         let line_end = self.source[end..]
             .find('\n')
-            .map_or(self.source.len(), |n| end + n);
+            .map_or(self.source.len(), |n| end + n)
+            .min(self.close.max(end));
         let mut first = true;
         while let Some(c) = self.comments.get(self.next_comment) {
             if c.span.start >= line_end {
@@ -182,7 +200,7 @@ impl Writer<'_> {
                 self.out.push_str("let ");
                 self.out.push_str(&name.name);
                 self.out.push_str(" = ");
-                self.out.push_str(&expr(value));
+                self.expr(value);
                 self.out.push('\n');
             }
             ItemKind::Def { name, params, body } => {
@@ -214,10 +232,12 @@ impl Writer<'_> {
         if block.stmts.is_empty() && !self.has_comment_before(block.span.end) {
             self.out.push_str("{}\n");
             self.last_end = block.span.end;
+            self.trailing(block.span.end);
             return;
         }
         self.out.push_str("{\n");
         self.last_end = block.span.start + 1;
+        let outer_close = std::mem::replace(&mut self.close, block.span.end.saturating_sub(1));
         self.indent += 1;
         for stmt in &block.stmts {
             self.leading(stmt.span().start);
@@ -232,9 +252,11 @@ impl Writer<'_> {
             self.leading(c.span.start + 1);
         }
         self.indent -= 1;
+        self.close = outer_close;
         self.pad();
         self.out.push_str("}\n");
         self.last_end = block.span.end;
+        self.trailing(block.span.end);
     }
 
     fn has_comment_before(&self, offset: usize) -> bool {
@@ -288,7 +310,7 @@ impl Writer<'_> {
         }
         if let Some(v) = &s.value {
             self.out.push(' ');
-            self.out.push_str(&value(v));
+            self.value(v);
         }
         self.clauses(&s.clauses);
     }
@@ -296,7 +318,191 @@ impl Writer<'_> {
     fn clauses(&mut self, clauses: &[Clause]) {
         for c in clauses {
             self.out.push_str(if c.comma { ", " } else { " " });
-            self.out.push_str(&clause(c));
+            self.clause(c);
+        }
+    }
+
+    fn clause(&mut self, c: &Clause) {
+        self.out.push_str(&c.name.name);
+        if let Some(v) = &c.value {
+            self.out.push(' ');
+            self.value(v);
+        }
+    }
+
+    /// Whether a comment not yet written starts inside `span`.
+    fn has_comment_in(&self, span: Span) -> bool {
+        self.comments[self.next_comment..]
+            .iter()
+            .take_while(|c| c.span.start < span.end)
+            .any(|c| c.span.start >= span.start)
+    }
+
+    fn value(&mut self, v: &Value) {
+        match v {
+            Value::Expr(e) => self.expr(e),
+            Value::Group(entries, span) if self.has_comment_in(*span) => {
+                let items: Vec<Element<'_>> = entries.iter().map(Element::Clause).collect();
+                self.list("(", &items, false, *span);
+                self.out.push(')');
+            }
+            other => self.out.push_str(&value(other)),
+        }
+    }
+
+    /// Writes an expression: on one line, unless a comment was written inside
+    /// one of its brackets, which is then laid out one element per line with
+    /// each comment where it was (depth is bounded by the parser's limits).
+    fn expr(&mut self, e: &Expr) {
+        if !self.has_comment_in(e.span) {
+            self.out.push_str(&expr(e));
+            return;
+        }
+        match &e.kind {
+            ExprKind::Vector { elems, unit } => {
+                let items: Vec<Element<'_>> = elems.iter().map(Element::Expr).collect();
+                self.list("(", &items, elems.len() == 1, e.span);
+                self.out.push(')');
+                self.unit(unit);
+            }
+            ExprKind::Paren { inner, unit } => {
+                self.list("(", &[Element::Expr(inner)], false, e.span);
+                self.out.push(')');
+                self.unit(unit);
+            }
+            ExprKind::Matrix { rows, unit } => {
+                let items: Vec<Element<'_>> = rows.iter().map(|r| Element::Row(r)).collect();
+                self.list("[", &items, false, e.span);
+                self.out.push(']');
+                self.unit(unit);
+            }
+            ExprKind::Call { func, args } => {
+                self.out.push_str(&func.name);
+                let items: Vec<Element<'_>> = args.iter().map(Element::Expr).collect();
+                self.list("(", &items, false, e.span);
+                self.out.push(')');
+            }
+            ExprKind::Unary { op, operand } => {
+                self.out.push_str(match op {
+                    UnaryOp::Neg => "-",
+                    UnaryOp::Pos => "+",
+                });
+                self.expr(operand);
+            }
+            ExprKind::Binary { op, lhs, rhs } => {
+                self.expr(lhs);
+                match op {
+                    BinaryOp::Pow if ends_with_unit(lhs) => self.out.push_str(" ^ "),
+                    BinaryOp::Pow => self.out.push('^'),
+                    _ => {
+                        self.out.push(' ');
+                        self.out.push_str(op.as_str());
+                        self.out.push(' ');
+                    }
+                }
+                self.expr(rhs);
+            }
+            ExprKind::Number { .. } | ExprKind::Name(_) => self.out.push_str(&expr(e)),
+        }
+    }
+
+    fn unit(&mut self, unit: &Option<Unit>) {
+        if let Some(u) = unit {
+            self.out.push(' ');
+            self.out.push_str(&u.to_string());
+        }
+    }
+
+    /// Writes `open`, then one element per line one level deeper, each
+    /// preceded by the comments written before it and followed by those on
+    /// its own line, then the comments before the closer on lines of their
+    /// own; the caller writes the closer. `trailing_comma` keeps the comma of
+    /// a one-element vector.
+    fn list(&mut self, open: &str, items: &[Element<'_>], trailing_comma: bool, span: Span) {
+        self.out.push_str(open);
+        self.out.push('\n');
+        self.indent += 1;
+        for (i, item) in items.iter().enumerate() {
+            let item_span = item.span();
+            self.own_line_comments(item_span.start);
+            self.pad();
+            match item {
+                Element::Expr(e) => self.expr(e),
+                Element::Clause(c) => self.clause(c),
+                Element::Row(row) => {
+                    let inner: Vec<Element<'_>> = row.iter().map(Element::Expr).collect();
+                    let row_span = row
+                        .first()
+                        .zip(row.last())
+                        .map_or(item_span, |(a, b)| a.span.to(b.span));
+                    if self.has_comment_in(row_span) {
+                        self.list("[", &inner, false, row_span);
+                        self.out.push(']');
+                    } else {
+                        let texts: Vec<String> = row.iter().map(expr).collect();
+                        self.out.push_str(&format!("[{}]", texts.join(", ")));
+                    }
+                }
+            }
+            if i + 1 < items.len() || trailing_comma {
+                self.out.push(',');
+            }
+            // Comments on the element's own source line stay at its end.
+            let next = items.get(i + 1).map_or(span.end, |n| n.span().start);
+            let line_end = self.source[item_span.end..]
+                .find('\n')
+                .map_or(self.source.len(), |n| item_span.end + n)
+                .min(next);
+            let mut first = true;
+            while let Some(c) = self.comments.get(self.next_comment) {
+                if c.span.start >= line_end {
+                    break;
+                }
+                let text = c.text.clone();
+                self.next_comment += 1;
+                self.out.push_str(if first { "  " } else { " " });
+                self.out.push_str(&text);
+                first = false;
+            }
+            self.out.push('\n');
+        }
+        self.own_line_comments(span.end);
+        self.indent -= 1;
+        self.pad();
+        self.last_end = span.end;
+    }
+
+    /// Writes the comments that start before `offset`, each on its own line.
+    fn own_line_comments(&mut self, offset: usize) {
+        while let Some(c) = self.comments.get(self.next_comment) {
+            if c.span.start >= offset {
+                break;
+            }
+            let text = c.text.clone();
+            self.next_comment += 1;
+            self.pad();
+            self.out.push_str(&text);
+            self.out.push('\n');
+        }
+    }
+}
+
+/// One element of a bracketed list being laid out over several lines.
+enum Element<'a> {
+    Expr(&'a Expr),
+    Clause(&'a Clause),
+    Row(&'a [Expr]),
+}
+
+impl Element<'_> {
+    fn span(&self) -> Span {
+        match self {
+            Element::Expr(e) => e.span,
+            Element::Clause(c) => c.span,
+            Element::Row(row) => row
+                .first()
+                .zip(row.last())
+                .map_or(Span::default(), |(a, b)| a.span.to(b.span)),
         }
     }
 }
@@ -410,5 +616,68 @@ pub fn condition(c: &Condition) -> String {
         Condition::And(a, b) => format!("{} and {}", condition(a), condition(b)),
         Condition::Or(a, b) => format!("{} or {}", condition(a), condition(b)),
         Condition::Paren(inner, _) => format!("({})", condition(inner)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_source;
+
+    /// Formats, and checks that formatting again changes nothing and that
+    /// the result parses to the same tree (spans aside).
+    fn fmt(source: &str) -> String {
+        let once = format_source(source).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(format_source(&once).unwrap(), once, "not idempotent");
+        let strip = |s: &str| {
+            let debug = format!("{:?}", crate::parse(s).unwrap());
+            let mut out = String::new();
+            for (i, part) in debug.split("Span { start: ").enumerate() {
+                out.push_str(if i == 0 {
+                    part
+                } else {
+                    &part[part.find('}').unwrap() + 1..]
+                });
+            }
+            out
+        };
+        assert_eq!(strip(source), strip(&once), "the tree changed");
+        once
+    }
+
+    #[test]
+    fn a_comment_inside_a_multi_line_vector_stays_inside_it() {
+        let src = "task t {\n    valley v at (\n        0.5 m,  // x\n        // then y\n        0.3 m\n        // last\n    ) stiffness 100 N/m\n}\n";
+        assert_eq!(fmt(src), src);
+        let messy = "task t {\n  valley v at (0.5 m, // x\n   // then y\n  0.3 m\n  // last\n  )   stiffness 100 N/m\n}\n";
+        assert_eq!(fmt(messy), src);
+    }
+
+    #[test]
+    fn comments_inside_matrices_calls_groups_and_lets_stay_inside() {
+        let src = "let m = [\n    [1, 0],  // first row\n    [0, 1]\n] N/m\nlet d = max(\n    1 m,  // a\n    2 m\n)\ntask t {\n    valley v at (0 m, 0 m) tolerance (\n        force 10 N,  // f\n        position 1 mm\n    )\n    valley w at (\n        1 m,  // one\n    )\n}\n";
+        assert_eq!(fmt(src), src);
+        let nested = "let a = (\n    [\n        [1, 0],\n        [0, 1]  // inner\n    ] N/m,\n    2 N/m\n)\n";
+        assert_eq!(fmt(nested), nested);
+    }
+
+    #[test]
+    fn a_comment_after_a_closing_brace_stays_there() {
+        let src = "endpoint { mass 2 kg } // e\ntask t {\n    phase a for 1 s {\n    } // empty\n    phase b for 1 s { damper d 1 N*s/m } // one line\n    phase c for 1 s {\n        damper d 1 N*s/m // inside\n    } // end c\n} // end\n";
+        let want = "endpoint {\n    mass 2 kg\n}  // e\ntask t {\n    phase a for 1 s {}  // empty\n    phase b for 1 s {\n        damper d 1 N*s/m\n    }  // one line\n    phase c for 1 s {\n        damper d 1 N*s/m  // inside\n    }  // end c\n}  // end\n";
+        assert_eq!(fmt(src), want);
+    }
+
+    #[test]
+    fn line_endings_are_kept() {
+        let crlf = "let a = 1 m // one\r\n\r\nlet b = (\r\n    1 m, // x\r\n    2 m\r\n)\r\n";
+        let out = fmt(crlf);
+        assert_eq!(
+            out,
+            "let a = 1 m  // one\r\n\r\nlet b = (\r\n    1 m,  // x\r\n    2 m\r\n)\r\n"
+        );
+        assert_eq!(
+            fmt("let a = 1 m\nlet b = 2 m\n"),
+            "let a = 1 m\nlet b = 2 m\n"
+        );
     }
 }
