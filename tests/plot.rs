@@ -370,3 +370,147 @@ fn a_compiled_program_plots_like_its_source() {
         "the .ron and the .imp draw differently"
     );
 }
+
+/// The box of every horizontal text of an SVG, px: left, top, right, bottom. The width
+/// is estimated as the placer does (0.62 of the font size per character, which errs
+/// wide for DejaVu Sans), the height as 1.2 font sizes; `dy` says where `y` sits.
+fn text_boxes(doc: &roxmltree::Document) -> Vec<(String, [f64; 4])> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("transform").is_none())
+        .filter_map(|n| {
+            let text = n.text()?.trim().to_string();
+            let number = |name: &str| n.attribute(name)?.parse::<f64>().ok();
+            let (x, y, size) = (number("x")?, number("y")?, number("font-size")?);
+            let width = 0.62 * size * text.chars().count() as f64;
+            let height = 1.2 * size;
+            let left = match n.attribute("text-anchor") {
+                Some("middle") => x - width / 2.0,
+                Some("end") => x - width,
+                _ => x,
+            };
+            let top = match n.attribute("dy") {
+                Some("0.76em") => y,
+                Some("0.5ex") => y - height / 2.0,
+                _ => y - height,
+            };
+            Some((text, [left, top, left + width, top + height]))
+        })
+        .collect()
+}
+
+/// The first two texts whose boxes intersect (by more than a pixel each way).
+fn overlapping(doc: &roxmltree::Document) -> Option<(String, String)> {
+    let boxes = text_boxes(doc);
+    for (i, (a, p)) in boxes.iter().enumerate() {
+        for (b, q) in &boxes[i + 1..] {
+            if p[0] + 1.0 < q[2] && q[0] + 1.0 < p[2] && p[1] + 1.0 < q[3] && q[1] + 1.0 < p[3] {
+                return Some((a.clone(), b.clone()));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn no_two_labels_of_a_map_or_a_trajectory_overlap() {
+    for (name, _) in EXAMPLES {
+        for (kind, extra) in [
+            ("potential", &[][..]),
+            ("trajectory", &["--duration", "2"][..]),
+        ] {
+            let svg = plot(name, kind, extra);
+            let doc = parse(&svg);
+            assert_eq!(overlapping(&doc), None, "{name} {kind}");
+        }
+    }
+}
+
+#[test]
+fn many_phases_make_a_grid_not_a_strip() {
+    let mut source = String::from(
+        "robot arm = planar {\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\ntask many {\n    damper air 30 N*s/m\n",
+    );
+    for i in 0..7 {
+        source.push_str(&format!(
+            "    phase p{i} for 0.1 s {{\n        valley v{i} at ({} m, 0.4 m) stiffness 300 N/m\n    }}\n",
+            0.3 + 0.04 * f64::from(i)
+        ));
+    }
+    source.push_str("}\nworld {\n    start q (6.14 deg, 76.26 deg)\n}\n");
+    let file = out("many_phases.imp");
+    std::fs::write(&file, source).expect("written");
+    let svg = out("many_phases.svg");
+    let result = imp(&[
+        "plot",
+        file.to_str().expect("utf-8"),
+        "--kind",
+        "potential",
+        "-o",
+        svg.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).expect("written");
+    let doc = parse(&text);
+    let size = |name: &str| -> f64 {
+        doc.root_element()
+            .attribute(name)
+            .and_then(|v| v.parse().ok())
+            .expect("a size")
+    };
+    let aspect = size("width") / size("height");
+    assert!((0.5..=2.6).contains(&aspect), "7 panels at {aspect}:1");
+    assert_eq!(
+        texts(&doc)
+            .iter()
+            .filter(|t| t.starts_with("phase `"))
+            .count(),
+        7
+    );
+    assert_eq!(overlapping(&doc), None);
+}
+
+#[test]
+fn a_view_can_be_asked_for_and_a_bad_one_is_refused() {
+    let svg = plot(
+        "target_and_obstacle",
+        "potential",
+        &["--view", "-0.1,0.1,0.6,0.6"],
+    );
+    let ticks: Vec<f64> = texts(&parse(&svg))
+        .iter()
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    // The view is widened to the map's aspect about its centre, never beyond it by much.
+    assert!(ticks.len() >= 8, "{ticks:?}");
+    assert!(
+        ticks.iter().all(|t| (-0.25..=0.75).contains(t)),
+        "{ticks:?}"
+    );
+    assert!(svg != plot("target_and_obstacle", "potential", &[]));
+    let file = example("target_and_obstacle");
+    for bad in ["1,2,3", "0,0,0,1", "a,b,c,d", "0,0,1,inf"] {
+        let result = imp(&[
+            "plot",
+            file.to_str().expect("utf-8"),
+            "--kind",
+            "potential",
+            "--view",
+            bad,
+            "-o",
+            out("bad-view.svg").to_str().expect("utf-8"),
+        ]);
+        assert_eq!(result.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&result.stderr).contains("is not a region"));
+    }
+}
+
+#[test]
+fn a_long_run_gets_a_readable_number_of_snapshots() {
+    let svg = plot("moving_invader", "trajectory", &["--duration", "8"]);
+    let arms = count(&parse(&svg), "polyline", ARM);
+    assert!((5..=17).contains(&arms), "{arms} arms for 8 s");
+}

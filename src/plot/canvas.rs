@@ -5,9 +5,10 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::{ReverseCoordTranslate, Shift};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::geometry::{self, Bounds, Point};
 use super::scene::{Plane, Region};
@@ -193,7 +194,9 @@ pub fn plane_chart<'a, DB: DrawingBackend>(
 
 /// A tick label in the one number style (four significant digits, never `-0`).
 pub fn tick(value: &f64) -> String {
-    crate::number::number(*value)
+    // Plotters' steps leave rounding dust where zero should be (-27.76e-18).
+    let value = if value.abs() < 1e-12 { 0.0 } else { *value };
+    crate::number::number(value)
 }
 
 /// A filled polygon clipped to the view.
@@ -227,23 +230,117 @@ pub fn stroke<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A name written beside a point inside the view.
-pub fn label<DB: DrawingBackend>(
-    chart: &mut Chart<'_, DB>,
-    name: &str,
-    at: Point,
-    view: &Bounds,
-    colour: &RGBColor,
-) -> Result<(), DrawError> {
-    if view.contains(at) {
-        let offset = 0.012 * view.width();
-        chart.draw_series(std::iter::once(Text::new(
-            name.to_string(),
-            (at.0 + offset, at.1 + offset),
-            text(13, colour),
-        )))?;
+/// The size text is set in by [`Labels`], px (before plotters' 1/1.24 scaling).
+pub const LABEL_SIZE: u32 = 13;
+
+/// The width and height of a line of text of `size`, px, as the SVG draws it: an
+/// estimate from the character count that errs wide (DejaVu Sans averages about 0.55
+/// of the font size per character).
+pub fn text_box(text: &str, size: u32) -> (f64, f64) {
+    let font = f64::from(size) / 1.24;
+    (0.62 * font * text.chars().count() as f64, 1.2 * font)
+}
+
+/// A pixel box: left, top, right, bottom.
+type PixelBox = (f64, f64, f64, f64);
+
+fn overlaps(a: &PixelBox, b: &PixelBox) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// The names of a chart, placed together so that no two overlap, none covers a
+/// marked point, and none leaves the plotting area: each is tried at positions
+/// around its point, nearest first, and the first free one wins.
+#[derive(Default)]
+pub struct Labels {
+    pending: Vec<(String, Point, RGBColor)>,
+    /// Boxes already taken (the notes) and points to keep clear (markers), px.
+    taken: Vec<PixelBox>,
+    marks: Vec<Point>,
+}
+
+impl Labels {
+    /// A name for the point `at` (m), if it is inside the view.
+    pub fn add(&mut self, name: &str, at: Point, view: &Bounds, colour: &RGBColor) {
+        if view.contains(at) {
+            self.pending.push((name.to_string(), at, *colour));
+            self.marks.push(at);
+        }
     }
-    Ok(())
+
+    /// Places and draws every name.
+    pub fn draw<DB: DrawingBackend>(mut self, chart: &mut Chart<'_, DB>) -> Result<(), DrawError> {
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let area = (
+            f64::from(xs.start),
+            f64::from(ys.start),
+            f64::from(xs.end),
+            f64::from(ys.end),
+        );
+        let pixel = |p: Point| {
+            let (x, y) = chart.backend_coord(&p);
+            (f64::from(x), f64::from(y))
+        };
+        let marks: Vec<PixelBox> = self
+            .marks
+            .iter()
+            .map(|&m| {
+                let (x, y) = pixel(m);
+                (x - 5.0, y - 5.0, x + 5.0, y + 5.0)
+            })
+            .collect();
+        let mut placed: Vec<(String, PixelBox, RGBColor)> = Vec::new();
+        for (name, at, colour) in std::mem::take(&mut self.pending) {
+            let (w, h) = text_box(&name, LABEL_SIZE);
+            let (x, y) = pixel(at);
+            let free = |b: &PixelBox| {
+                b.0 >= area.0
+                    && b.1 >= area.1
+                    && b.2 <= area.2
+                    && b.3 <= area.3
+                    && !self.taken.iter().any(|t| overlaps(t, b))
+                    && !marks.iter().any(|m| overlaps(m, b))
+            };
+            // Rings of candidate corners about the point, nearest first.
+            let mut chosen = None;
+            'search: for ring in 1..=12 {
+                let d = 7.0 * f64::from(ring);
+                for (dx, dy) in [
+                    (d, -d - h),
+                    (d, d),
+                    (-d - w, -d - h),
+                    (-d - w, d),
+                    (-w / 2.0, -d - h),
+                    (-w / 2.0, d),
+                    (d, -h / 2.0),
+                    (-d - w, -h / 2.0),
+                ] {
+                    let candidate = (x + dx, y + dy, x + dx + w, y + dy + h);
+                    if free(&candidate) {
+                        chosen = Some(candidate);
+                        break 'search;
+                    }
+                }
+            }
+            // A name with no free place is left out rather than drawn over another.
+            if let Some(b) = chosen {
+                self.taken.push(b);
+                placed.push((name, b, colour));
+            }
+        }
+        let spec = chart.as_coord_spec().clone();
+        for (name, b, colour) in placed {
+            let corner = spec.reverse_translate((b.0.round() as i32, b.1.round() as i32));
+            if let Some(corner) = corner {
+                chart.draw_series(std::iter::once(Text::new(
+                    name,
+                    corner,
+                    text(LABEL_SIZE, &colour).pos(Pos::new(HPos::Left, VPos::Top)),
+                )))?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A hill or wall: its reach shaded lightly, its body strongly, its edge stroked and,
@@ -253,7 +350,7 @@ pub fn region<DB: DrawingBackend>(
     region: &Region,
     view: &Bounds,
     colour: &RGBColor,
-    labelled: bool,
+    labels: Option<&mut Labels>,
 ) -> Result<(), DrawError> {
     if !region.reach.is_empty() {
         fill(chart, &region.reach, view, colour.mix(0.14).filled())?;
@@ -269,9 +366,9 @@ pub fn region<DB: DrawingBackend>(
     if region.edge.len() > 1 {
         stroke(chart, &region.edge, view, colour.stroke_width(3))?;
     }
-    if labelled && let Some(c) = region.center {
+    if let (Some(labels), Some(c)) = (labels, region.center) {
         mark(chart, c, view, colour)?;
-        label(chart, &region.name, c, view, colour)?;
+        labels.add(&region.name, c, view, colour);
     }
     Ok(())
 }
@@ -353,22 +450,30 @@ pub fn reach<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A legend of plain lines of text in the upper left corner of the plotting area.
+/// A legend of plain lines of text in the upper left corner of the plotting area;
+/// the space it takes is kept free of `labels`.
 pub fn notes<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     view: &Bounds,
     lines: &[(String, RGBColor)],
+    labels: &mut Labels,
 ) -> Result<(), DrawError> {
-    let step = 0.045 * view.height();
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    let (left, top) = (f64::from(xs.start) + 8.0, f64::from(ys.start) + 6.0);
+    let step = 18.0;
+    let spec = chart.as_coord_spec().clone();
     for (i, (line, colour)) in lines.iter().enumerate() {
-        chart.draw_series(std::iter::once(Text::new(
-            line.clone(),
-            (
-                view.x0 + 0.02 * view.width(),
-                view.y1 - 0.02 * view.height() - step * i as f64,
-            ),
-            text(12, colour),
-        )))?;
+        let y = top + step * i as f64;
+        let (w, h) = text_box(line, 12);
+        labels.taken.push((left, y, left + w, y + h));
+        if let Some(at) = spec.reverse_translate((left.round() as i32, y.round() as i32)) {
+            chart.draw_series(std::iter::once(Text::new(
+                line.clone(),
+                at,
+                text(12, colour).pos(Pos::new(HPos::Left, VPos::Top)),
+            )))?;
+        }
     }
+    let _ = view;
     Ok(())
 }

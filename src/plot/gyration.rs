@@ -209,6 +209,7 @@ impl Figure {
                     canvas::ELLIPSE,
                 ),
             ],
+            &mut canvas::Labels::default(),
         )?;
         if !self.redundant.is_empty() {
             let areas = rest.split_evenly((1, self.redundant.len()));
@@ -221,7 +222,12 @@ impl Figure {
                         mass_text(e.masses.0),
                         mass_text(e.masses.1)
                     );
-                    canvas::notes(&mut chart, &panel.view, &[(text, canvas::ELLIPSE)])?;
+                    canvas::notes(
+                        &mut chart,
+                        &panel.view,
+                        &[(text, canvas::ELLIPSE)],
+                        &mut canvas::Labels::default(),
+                    )?;
                 }
             }
         }

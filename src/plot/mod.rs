@@ -53,7 +53,8 @@ pub struct PlotArgs {
     /// Only this phase (potential: one panel; timeseries: errors of its valleys).
     #[arg(long)]
     pub phase: Option<String>,
-    /// Time between arm snapshots, s (trajectory: 0.1 as in Fig. 4; gyration: an eighth of the run).
+    /// Time between arm snapshots, s (trajectory: 0.1 as in Fig. 4, longer for long runs
+    /// so that about 16 snapshots are drawn; gyration: an eighth of the run).
     #[arg(long, allow_negative_numbers = true)]
     pub interval: Option<f64>,
     #[command(flatten)]
@@ -65,6 +66,10 @@ pub struct PlotArgs {
     /// x–y plane; default: the first valley target's).
     #[arg(long, value_name = "M")]
     pub slice_z: Option<f64>,
+    /// The region drawn, m: `x0,y0,x1,y1` in the plot plane (potential, trajectory;
+    /// default: framed on the task's targets, hills, paths, walls and motion).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", allow_hyphen_values = true)]
+    pub view: Option<String>,
     /// Potential: draw the force field as arrows too.
     #[arg(long)]
     pub arrows: bool,
@@ -117,16 +122,19 @@ fn plot(args: &PlotArgs) -> Result<String, Failure> {
     let urdf = crate::run::urdf_text(&program, &args.file).map_err(Failure::Reported)?;
     let scene = scene::Scene::new(&program, urdf.as_deref(), args.plane)?;
     let phases = chosen_phases(&program, args.phase.as_deref())?;
+    let view = args.view.as_deref().map(parse_view).transpose()?;
     let (figure, note) = match args.kind {
         Kind::Potential => {
-            let figure = potential::Figure::new(&scene, &phases, args.slice_z, args.arrows)?;
+            let figure = potential::Figure::new(&scene, &phases, args.slice_z, args.arrows, view)?;
             let note = format!("{} phase panel(s)", figure.panels.len());
             (canvas::Figure::Potential(figure), note)
         }
         Kind::Trajectory => {
             let result = simulate(&program, urdf, args)?;
-            let interval = args.interval.unwrap_or(0.1);
-            let figure = trajectory::Figure::new(&scene, &result, interval)?;
+            let interval = args
+                .interval
+                .unwrap_or_else(|| trajectory::default_interval(result.summary.duration));
+            let figure = trajectory::Figure::new(&scene, &result, interval, view)?;
             let note = format!(
                 "{} snapshots every {}",
                 figure.snapshots.len(),
@@ -187,6 +195,26 @@ fn check_numbers(args: &PlotArgs) -> Result<(), Failure> {
         ));
     }
     Ok(())
+}
+
+/// `--view x0,y0,x1,y1`: four finite numbers of metres with x0 < x1 and y0 < y1.
+fn parse_view(text: &str) -> Result<geometry::Bounds, Failure> {
+    let bad = || {
+        Failure::Usage(format!(
+            "--view `{text}` is not a region: give `x0,y0,x1,y1` in metres with x0 < x1 and y0 < y1"
+        ))
+    };
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    match values[..] {
+        [x0, y0, x1, y1] if values.iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1 => {
+            Ok(geometry::Bounds { x0, x1, y0, y1 })
+        }
+        _ => Err(bad()),
+    }
 }
 
 /// The indices of the phases to draw: all, or the one `--phase` names.

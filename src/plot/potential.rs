@@ -67,9 +67,14 @@ impl Figure {
         phases: &[usize],
         slice_z: Option<f64>,
         arrows: bool,
+        view: Option<Bounds>,
     ) -> Result<Self, Failure> {
         let (width, height) = canvas::plot_area(MAP);
-        let view = scene.workspace_view().with_aspect(width, height);
+        // `--view`, else the task's features, else the arm's workspace.
+        let view = view
+            .or_else(|| scene.feature_view(phases))
+            .unwrap_or_else(|| scene.workspace_view())
+            .with_aspect(width, height);
         let invaders = scene.invaders_at(0.0);
         let panels = phases
             .iter()
@@ -81,12 +86,22 @@ impl Figure {
         })
     }
 
+    /// Columns and rows of the panel grid: as square as the panels allow, so many
+    /// phases make a block, not a strip.
+    pub fn grid(&self) -> (usize, usize) {
+        let n = self.panels.len().max(1);
+        let columns = (n as f64).sqrt().ceil() as usize;
+        (columns, n.div_ceil(columns))
+    }
+
     pub fn size(&self) -> (u32, u32) {
-        ((MAP.0 + BAR) * self.panels.len().max(1) as u32, MAP.1)
+        let (columns, rows) = self.grid();
+        ((MAP.0 + BAR) * columns as u32, MAP.1 * rows as u32)
     }
 
     pub fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let areas = root.split_evenly((1, self.panels.len().max(1)));
+        let (columns, rows) = self.grid();
+        let areas = root.split_evenly((rows, columns));
         for (panel, area) in self.panels.iter().zip(&areas) {
             let (map, bar) = area.split_horizontally(MAP.0);
             draw_map(panel, &map, self.plane)?;
@@ -343,8 +358,9 @@ fn draw_map<DB: DrawingBackend>(
         }
     }
 
+    let mut labels = canvas::Labels::default();
     for wall in &panel.walls {
-        canvas::region(&mut chart, wall, view, &canvas::WALL, true)?;
+        canvas::region(&mut chart, wall, view, &canvas::WALL, Some(&mut labels))?;
     }
     canvas::reach(
         &mut chart,
@@ -363,12 +379,12 @@ fn draw_map<DB: DrawingBackend>(
             canvas::stroke(&mut chart, path, view, WHITE.mix(0.9).stroke_width(2))?;
         }
         canvas::mark(&mut chart, *target, view, &WHITE)?;
-        canvas::label(&mut chart, name, *target, view, &WHITE)?;
+        labels.add(name, *target, view, &WHITE);
     }
     for hill in &panel.hills {
         if let Some(c) = hill.center {
             canvas::mark(&mut chart, c, view, &BLACK)?;
-            canvas::label(&mut chart, &hill.name, c, view, &BLACK)?;
+            labels.add(&hill.name, c, view, &BLACK);
         }
     }
     let mut notes = Vec::new();
@@ -384,7 +400,8 @@ fn draw_map<DB: DrawingBackend>(
             WHITE,
         ));
     }
-    canvas::notes(&mut chart, view, &notes)?;
+    canvas::notes(&mut chart, view, &notes, &mut labels)?;
+    labels.draw(&mut chart)?;
     Ok(())
 }
 

@@ -274,6 +274,71 @@ impl<'p> Scene<'p> {
         .padded(0.03, 0.0)
     }
 
+    /// The view framed on the task's features in the given phases: valley targets and
+    /// their paths, the reach of every hill, the invaders' motion over the run, and
+    /// where the walls pass; padded by a fifth. `None` when there is nothing to frame.
+    pub fn feature_view(&self, phases: &[usize]) -> Option<Bounds> {
+        let mut points: Vec<Point> = Vec::new();
+        let duration = self.program.world.duration;
+        let samples = |total: f64, at: &dyn Fn(f64) -> Vector3<f64>| -> Vec<Vector3<f64>> {
+            (0..=48).map(|i| at(total * i as f64 / 48.0)).collect()
+        };
+        for &k in phases {
+            let Some(fields) = self.fields.get(k) else {
+                continue;
+            };
+            let length = self.program.phases[k].duration.unwrap_or(duration);
+            for (_, valley) in fields.valleys() {
+                for p in samples(length, &|t| valley.target_at(t).0) {
+                    points.push(self.project(&p));
+                }
+            }
+            for (_, hill) in fields.hills() {
+                let r = hill.radius;
+                let mut extent = |c: Point, half: (f64, f64)| {
+                    points.push((c.0 - half.0, c.1 - half.1));
+                    points.push((c.0 + half.0, c.1 + half.1));
+                };
+                match &hill.shape {
+                    HillShape::Sphere {
+                        center,
+                        invader,
+                        core,
+                    } if invader.is_none() => {
+                        extent(self.project(center), (core + r, core + r));
+                    }
+                    HillShape::Segment { from, to } => {
+                        extent(self.project(from), (r, r));
+                        extent(self.project(to), (r, r));
+                    }
+                    HillShape::Box { center, half_size } => {
+                        let (a, b, _) = self.plane.axes();
+                        extent(self.project(center), (half_size[a] + r, half_size[b] + r));
+                    }
+                    HillShape::HalfSpace { through, .. } => {
+                        extent(self.project(through), (r, r));
+                    }
+                    HillShape::Sphere { .. } => {}
+                }
+            }
+        }
+        for (_, motion, r) in &self.invaders {
+            for p in samples(duration, &|t| motion.at(t).0) {
+                let c = self.project(&p);
+                points.extend([(c.0 - r, c.1 - r), (c.0 + r, c.1 + r)]);
+            }
+        }
+        for wall in &self.program.world.walls {
+            let (a, b, _) = self.plane.axes();
+            let get = |i: usize| wall.through.get(i).copied().unwrap_or(0.0);
+            points.push((get(a), get(b)));
+        }
+        let bounds = Bounds::around(points)?;
+        // A lone target gets a tenth of the reach around it.
+        let minimum = 0.2 * self.reach().outer.max(0.1);
+        Some(bounds.padded(0.2, minimum))
+    }
+
     /// Invader positions at run time `t` s, world frame, in the program's order.
     pub fn invaders_at(&self, t: f64) -> Vec<Vector3<f64>> {
         self.invaders.iter().map(|(_, m, _)| m.at(t).0).collect()

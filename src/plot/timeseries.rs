@@ -229,11 +229,19 @@ fn panel<DB: DrawingBackend>(
     names: bool,
 ) -> Result<(), DrawError> {
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-    let high = curves
+    let data_high = curves
         .iter()
         .flat_map(|(_, p)| p.iter().map(|(_, v)| finite(*v)))
-        .chain(bounds.iter().map(|b| finite(b.3)))
         .fold(0.0, f64::max);
+    // The range comes from the data; a bound joins it only when it is near (within
+    // twice the data's peak), else it is named in the legend as off the scale, so a
+    // 129 m/s bound does not flatten a 2 m/s curve.
+    let on_scale = |b: f64| b.is_finite() && b <= 2.0 * data_high.max(1e-12);
+    let high = bounds
+        .iter()
+        .map(|b| b.3)
+        .filter(|&b| on_scale(b))
+        .fold(data_high, f64::max);
     let low = curves
         .iter()
         .flat_map(|(_, p)| p.iter().map(|(_, v)| finite(*v)))
@@ -289,16 +297,24 @@ fn panel<DB: DrawingBackend>(
             canvas::PATH
         };
         let style = colour.stroke_width(2);
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(*start, *value), (*end, *value)],
-                style,
-            )))?
-            .label(format!(
-                "{name}: {}",
-                crate::number::quantity(*value, "m/s")
-            ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        let text = format!("{name}: {}", crate::number::quantity(*value, "m/s"));
+        if on_scale(*value) {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(*start, *value), (*end, *value)],
+                    style,
+                )))?
+                .label(text)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        } else {
+            // Off the scale: named in the legend with an upward arrow, no line.
+            chart
+                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
+                .label(format!("{text} (off the scale ↑)"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x + 9, y + 5), (x + 9, y - 5)], style)
+                });
+        }
     }
     chart
         .configure_series_labels()

@@ -16,6 +16,26 @@ const SIZE: (u32, u32) = (820, 760);
 /// At most this many snapshots (an SVG of thousands of arms helps nobody).
 pub const MAX_SNAPSHOTS: usize = 600;
 
+/// About this many snapshots by default: enough to see the motion, few enough that
+/// the arms do not merge into a blot.
+pub const READABLE_SNAPSHOTS: f64 = 16.0;
+
+/// The default time between snapshots for a run of `duration` s: Fig. 4's 0.1 s, or
+/// for longer runs the smallest of 0.2, 0.5, 1, 2, 5, … s that gives at most
+/// [`READABLE_SNAPSHOTS`] intervals.
+pub fn default_interval(duration: f64) -> f64 {
+    let wanted = duration / READABLE_SNAPSHOTS;
+    if !wanted.is_finite() || wanted <= 0.1 {
+        return 0.1;
+    }
+    let decade = 10f64.powf(wanted.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * decade)
+        .find(|&step| step >= wanted * (1.0 - 1e-12))
+        .unwrap_or(10.0 * decade)
+}
+
 /// The arm and the invaders at one instant.
 pub struct Snapshot {
     /// Run time, s.
@@ -106,7 +126,13 @@ impl Samples {
 }
 
 impl Figure {
-    pub fn new(scene: &Scene, result: &RunResult, interval: f64) -> Result<Self, Failure> {
+    /// The figure of a run, snapshots every `interval` s, over `view` when given.
+    pub fn new(
+        scene: &Scene,
+        result: &RunResult,
+        interval: f64,
+        view: Option<Bounds>,
+    ) -> Result<Self, Failure> {
         let samples = Samples::of(scene, result)?;
         let instants = samples.instants(interval);
         if instants.len() > MAX_SNAPSHOTS {
@@ -160,13 +186,20 @@ impl Figure {
             }
         }
         points.extend(valleys.iter().map(|(_, p)| *p));
+        // And the hills, paths and walls the task is about, so none is cut at the edge.
+        if let Some(features) = scene.feature_view(&all) {
+            points.extend(features.corners());
+        }
         let (width, height) = canvas::plot_area(SIZE);
-        let view = Bounds::around(points)
-            .ok_or_else(|| {
-                Failure::Task("nothing to draw: the run has no finite positions".into())
-            })?
-            .padded(0.08, 0.2)
-            .with_aspect(width, height);
+        let framed = match view {
+            Some(view) => view,
+            None => Bounds::around(points)
+                .ok_or_else(|| {
+                    Failure::Task("nothing to draw: the run has no finite positions".into())
+                })?
+                .padded(0.08, 0.2),
+        };
+        let view = framed.with_aspect(width, height);
         let hills = scene.hill_regions(&all, &[], &view, None, false);
         Ok(Self {
             task: scene.program.task.clone(),
@@ -195,18 +228,25 @@ impl Figure {
         );
         let view = &self.view;
         let mut chart = canvas::plane_chart(root, &caption, view, self.plane)?;
+        let mut labels = canvas::Labels::default();
         for hill in &self.hills {
-            canvas::region(&mut chart, hill, view, &canvas::HILL, true)?;
+            canvas::region(&mut chart, hill, view, &canvas::HILL, Some(&mut labels))?;
         }
         for wall in &self.walls {
-            canvas::region(&mut chart, wall, view, &canvas::WALL, true)?;
+            canvas::region(&mut chart, wall, view, &canvas::WALL, Some(&mut labels))?;
         }
-        draw_invaders(&mut chart, &self.snapshots, &self.invader_names, view)?;
+        draw_invaders(
+            &mut chart,
+            &self.snapshots,
+            &self.invader_names,
+            view,
+            &mut labels,
+        )?;
         for (name, target) in &self.valleys {
             canvas::mark(&mut chart, *target, view, &canvas::TARGET)?;
-            canvas::label(&mut chart, name, *target, view, &canvas::TARGET)?;
+            labels.add(name, *target, view, &canvas::TARGET);
         }
-        draw_snapshots(&mut chart, &self.snapshots, view)?;
+        draw_snapshots(&mut chart, &self.snapshots, view, &mut labels)?;
         canvas::stroke(&mut chart, &self.path, view, canvas::PATH.stroke_width(2))?;
         if let Some(first) = self.snapshots.first().and_then(|s| s.arm.first()) {
             canvas::base(&mut chart, *first)?;
@@ -227,7 +267,8 @@ impl Figure {
         if !self.invader_names.is_empty() {
             notes.push(("invaders at the same instants".to_string(), canvas::INVADER));
         }
-        canvas::notes(&mut chart, view, &notes)?;
+        canvas::notes(&mut chart, view, &notes, &mut labels)?;
+        labels.draw(&mut chart)?;
         Ok(())
     }
 }
@@ -250,6 +291,7 @@ pub fn draw_snapshots<DB: DrawingBackend>(
     chart: &mut canvas::Chart<'_, DB>,
     snapshots: &[Snapshot],
     view: &Bounds,
+    labels: &mut canvas::Labels,
 ) -> Result<(), DrawError> {
     let n = snapshots.len();
     for (i, snapshot) in snapshots.iter().enumerate() {
@@ -263,7 +305,7 @@ pub fn draw_snapshots<DB: DrawingBackend>(
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
         if let Some(tip) = snapshot.arm.last() {
             let time = format!("t = {}", crate::number::quantity(snapshot.t, "s"));
-            canvas::label(chart, &time, *tip, view, &canvas::ARM)?;
+            labels.add(&time, *tip, view, &canvas::ARM);
         }
         if n == 1 {
             break;
@@ -278,6 +320,7 @@ fn draw_invaders<DB: DrawingBackend>(
     snapshots: &[Snapshot],
     names: &[String],
     view: &Bounds,
+    labels: &mut canvas::Labels,
 ) -> Result<(), DrawError> {
     for snapshot in snapshots {
         for &(center, radius) in &snapshot.invaders {
@@ -294,8 +337,35 @@ fn draw_invaders<DB: DrawingBackend>(
     }
     if let Some(first) = snapshots.first() {
         for ((center, _), name) in first.invaders.iter().zip(names) {
-            canvas::label(chart, name, *center, view, &canvas::INVADER)?;
+            labels.add(name, *center, view, &canvas::INVADER);
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_runs_get_longer_intervals_and_a_readable_count() {
+        assert_eq!(default_interval(0.5), 0.1);
+        assert_eq!(default_interval(1.6), 0.1);
+        assert_eq!(default_interval(3.0), 0.2);
+        assert_eq!(default_interval(26.0), 2.0);
+        assert_eq!(default_interval(8.0), 0.5);
+        for duration in [0.01, 0.7, 2.0, 5.5, 26.0, 99.0, 1000.0, 12345.0] {
+            let interval = default_interval(duration);
+            let snapshots = (duration / interval).floor() + 1.0;
+            assert!(
+                snapshots <= READABLE_SNAPSHOTS + 1.0,
+                "{duration}: {snapshots}"
+            );
+            assert!(
+                interval == 0.1 || snapshots > READABLE_SNAPSHOTS / 2.5,
+                "{duration}: {snapshots}"
+            );
+        }
+        assert_eq!(default_interval(f64::NAN), 0.1);
+    }
 }
