@@ -524,6 +524,21 @@ pub enum Diag {
         span: Span,
     },
 
+    #[error("not proved: {property}")]
+    #[diagnostic(
+        code(W0520),
+        severity(Warning),
+        help(
+            "{reason}; the task is not certified for this property: write the field so that it can be settled (a `spring NAME potential U` is curl-free by construction, a polynomial damper is proved exactly), declare a smaller `workspace`, or add a `limit speed`"
+        )
+    )]
+    NotProved {
+        property: String,
+        reason: String,
+        #[label("could not be proved over the whole workspace")]
+        span: Span,
+    },
+
     #[error(
         "in phase `{phase}` the rest point of `{name}` is {shift} from its target, more than its tolerance of {tolerance}"
     )]
@@ -632,6 +647,7 @@ impl Diag {
             | RobotModel { span, .. }
             | JointCount { span, .. }
             | Undamped { span, .. }
+            | NotProved { span, .. }
             | ShiftedRest { span, .. }
             | Trap { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
@@ -645,6 +661,7 @@ impl Diag {
             Diag::AnisotropicMass { .. }
                 | Diag::Unused { .. }
                 | Diag::Undamped { .. }
+                | Diag::NotProved { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
         )

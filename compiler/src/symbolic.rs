@@ -212,13 +212,19 @@ fn fold(e: &E) -> Option<f64> {
 }
 
 /// The partial derivative of `e` with respect to `var`, simplified. `None`
-/// where the derivative does not exist symbolically (`abs`, `min`, `max` at
-/// their kinks are handled by the sampled check instead).
+/// where the derivative does not exist symbolically: `abs`, `min` and `max`
+/// of arguments that read `var` (the analyses then say the property is not
+/// proved).
 pub fn derivative(e: &E, var: Var) -> Option<E> {
     Some(simplify(d(e, var)?))
 }
 
 fn d(e: &E, var: Var) -> Option<E> {
+    // A subtree that does not read `var` has derivative zero, kinks or not
+    // (`abs(y)` differentiated by x).
+    if free_of(e, var) {
+        return Some(E::Const(0.0));
+    }
     Some(match e {
         E::Const(_) => E::Const(0.0),
         E::Var(v) => E::Const(if *v == var { 1.0 } else { 0.0 }),

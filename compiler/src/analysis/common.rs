@@ -36,33 +36,8 @@ impl Region {
             .collect()
     }
 
-    pub(crate) fn center(&self) -> Vec<f64> {
-        self.lo
-            .iter()
-            .zip(&self.hi)
-            .map(|(a, b)| 0.5 * (a + b))
-            .collect()
-    }
-
     pub(crate) fn diagonal(&self) -> f64 {
         distance(&self.lo, &self.hi)
-    }
-
-    /// A grid of `per_axis` points along each axis.
-    pub(crate) fn grid(&self, per_axis: usize) -> Vec<Vec<f64>> {
-        let n = self.lo.len();
-        let total = per_axis.pow(n as u32);
-        (0..total)
-            .map(|mut k| {
-                (0..n)
-                    .map(|i| {
-                        let step = k % per_axis;
-                        k /= per_axis;
-                        self.lo[i] + (self.hi[i] - self.lo[i]) * step as f64 / (per_axis - 1) as f64
-                    })
-                    .collect()
-            })
-            .collect()
     }
 }
 
@@ -76,14 +51,6 @@ pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
 
 pub(crate) fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-pub(crate) fn state_at(x: &[f64]) -> State {
-    let mut s = State::default();
-    for (d, v) in s.x.iter_mut().zip(x) {
-        *d = *v;
-    }
-    s
 }
 
 pub(crate) fn velocity_state(v: &[f64]) -> State {

@@ -1,116 +1,126 @@
 //! Curl-free force fields: a `force` field is conservative only when its
-//! crossed partial derivatives agree.
+//! crossed partial derivatives agree (footnote to eq. 8) at every point of the
+//! workspace, not only at samples.
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
-use super::common::{Region, distance, round, show, state_at};
+use super::common::{Region, round, show};
 use crate::diag::Diag;
 use crate::lower::Lowerer;
-use crate::symbolic::{self, State};
+use crate::prove::{self, Budget, Objective, PolyObjective, Verdict};
+use crate::symbolic;
 
-/// Proves a force field curl-free: its crossed partial derivatives are
-/// compared symbolically; where they do not simplify to the same tree they
-/// are compared on a dense sample of the workspace.
+/// A field is curl-free when every crossed difference
+/// |∂Fj/∂xi − ∂Fi/∂xj| stays within this, N/m, over the whole workspace: an
+/// absolute threshold in the field's own units (a loop of 1 m² gains at most
+/// 1 mJ), far above the rounding of any field the runtime can hold and far
+/// below a curl that matters.
+pub(crate) const CURL_TOLERANCE: f64 = 1e-3;
+
+/// Boxes the branch and bound may enclose per crossed difference.
+const CURL_BUDGET: Budget = Budget { boxes: 6_000 };
+
+/// How a field's curl was settled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CurlProof {
+    /// Every crossed difference is zero as a tree or as an exact polynomial.
+    Exact,
+    /// Bounded within [`CURL_TOLERANCE`] by interval branch and bound.
+    Bounded,
+    /// Refuted (E0502) or not settled (W0520).
+    Failed,
+}
+
+/// Proves a force field curl-free over the workspace: each crossed
+/// difference is zero symbolically (its tree, or its polynomial expansion
+/// within rounding), or is bounded by interval branch and bound over the
+/// workspace box; a state where it exceeds the tolerance is E0502, and a
+/// difference neither proved nor refuted within the budget is W0520.
 pub(crate) fn check_curl(
     lw: &mut Lowerer<'_>,
     name: &str,
     force: &[E],
     region: &Region,
     span: Span,
-) {
+) -> CurlProof {
     let vars = [Var::X, Var::Y, Var::Z];
+    let axes = ["x", "y", "z"];
     let n = force.len();
-    let pairs: Vec<(usize, usize)> = (0..n)
-        .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
-        .collect();
-    let mut residual: Vec<(usize, usize, E)> = Vec::new();
-    for (i, j) in pairs {
-        // curl component: ∂F_j/∂x_i − ∂F_i/∂x_j
-        let a = symbolic::derivative(&force[j], vars[i]);
-        let b = symbolic::derivative(&force[i], vars[j]);
-        match (a, b) {
-            (Some(a), Some(b)) => {
-                let c = symbolic::simplify(E::Sub(Box::new(a), Box::new(b)));
-                if c != E::Const(0.0) {
-                    residual.push((i, j, c));
+    let mut proof = CurlProof::Exact;
+    let region_box = prove::state_box(&region.lo, &region.hi, &[], &[]);
+    for i in 0..n {
+        for j in i + 1..n {
+            let component = format!("∂F{}/∂{} − ∂F{}/∂{}", axes[j], axes[i], axes[i], axes[j]);
+            // curl component: ∂F_j/∂x_i − ∂F_i/∂x_j
+            let (Some(a), Some(b)) = (
+                symbolic::derivative(&force[j], vars[i]),
+                symbolic::derivative(&force[i], vars[j]),
+            ) else {
+                lw.diags.push(Diag::NotProved {
+                    property: format!("the force field `{name}` is curl-free"),
+                    reason: format!(
+                        "{component} has no symbolic form (`abs`, `min` or `max` of a coordinate it is differentiated by)"
+                    ),
+                    span,
+                });
+                return CurlProof::Failed;
+            };
+            let residual = symbolic::simplify(E::Sub(Box::new(a), Box::new(b)));
+            if residual == E::Const(0.0) {
+                continue;
+            }
+            let Ok(objective) = PolyObjective::new(&E::Call(Func::Abs, vec![residual.clone()]))
+            else {
+                lw.diags.push(Diag::NotProved {
+                    property: format!("the force field `{name}` is curl-free"),
+                    reason: format!("{component} is too deep to evaluate"),
+                    span,
+                });
+                return CurlProof::Failed;
+            };
+            // A polynomial difference: its exact expansion settles it at once
+            // when it cancels (and the search below when it does not).
+            let poly = prove::Poly::from_expr(&residual);
+            let b = prove::restrict(region_box, &[&residual]);
+            if let Some(p) = &poly
+                && p.bound(&b).mag() <= CURL_TOLERANCE
+            {
+                continue;
+            }
+            match prove::prove_at_most(&objective, &b, CURL_TOLERANCE, CURL_BUDGET) {
+                Verdict::Proved { .. } => {
+                    if proof == CurlProof::Exact {
+                        proof = CurlProof::Bounded;
+                    }
+                }
+                Verdict::Refuted { at, .. } => {
+                    // The signed difference at the state, as the controller's
+                    // evaluator computes the derivative trees.
+                    let value =
+                        prove::ExprObjective::new(&residual).map_or(f64::NAN, |r| r.at(&at));
+                    lw.diags.push(Diag::Curl {
+                        name: name.to_string(),
+                        component,
+                        curl: format!("{} N/m", round(value)),
+                        point: show(&at[..n], "m"),
+                        span,
+                    });
+                    return CurlProof::Failed;
+                }
+                Verdict::Unsettled { upper, .. } => {
+                    lw.diags.push(Diag::NotProved {
+                        property: format!("the force field `{name}` is curl-free"),
+                        reason: format!(
+                            "|{component}| is bounded by {} N/m over the workspace, not within the tolerance of {CURL_TOLERANCE} N/m, and no point above the tolerance was found",
+                            round(upper)
+                        ),
+                        span,
+                    });
+                    return CurlProof::Failed;
                 }
             }
-            _ => {
-                // Not differentiable symbolically: finite differences on the sample.
-                residual.push((i, j, E::Const(f64::NAN)));
-            }
         }
     }
-    if residual.is_empty() {
-        return;
-    }
-    let per_axis = if n == 2 { 41 } else { 13 };
-    // Nearest the centre first, so a uniform curl is reported at the centre.
-    let center = region.center();
-    let mut points = region.grid(per_axis);
-    points.sort_by(|a, b| distance(a, &center).total_cmp(&distance(b, &center)));
-    // The scale of the field's gradient, to tell curl from rounding.
-    let mut worst: Option<(f64, Vec<f64>, usize, usize)> = None;
-    let h = 1e-6 * region.diagonal().max(1e-3);
-    for p in &points {
-        let s = state_at(p);
-        for (i, j, c) in &residual {
-            let value = if c.is_nan_marker() {
-                let fd = |k: usize, axis: usize| {
-                    let (mut a, mut b) = (s, s);
-                    a.x[axis] += h;
-                    b.x[axis] -= h;
-                    (symbolic::evaluate(&force[k], &a) - symbolic::evaluate(&force[k], &b))
-                        / (2.0 * h)
-                };
-                fd(*j, *i) - fd(*i, *j)
-            } else {
-                symbolic::evaluate(c, &s)
-            };
-            let scale = gradient_scale(force, &s, h);
-            if value.is_finite()
-                && value.abs() > 1e-6 * scale.max(1e-9)
-                && worst.as_ref().is_none_or(|w| value.abs() > w.0.abs())
-            {
-                worst = Some((value, p.clone(), *i, *j));
-            }
-        }
-    }
-    if let Some((value, point, i, j)) = worst {
-        let axes = ["x", "y", "z"];
-        lw.diags.push(Diag::Curl {
-            name: name.to_string(),
-            component: format!("∂F{}/∂{} − ∂F{}/∂{}", axes[j], axes[i], axes[i], axes[j]),
-            curl: format!("{} N/m", round(value)),
-            point: show(&point, "m"),
-            span,
-        });
-    }
-}
-
-trait NanMarker {
-    fn is_nan_marker(&self) -> bool;
-}
-
-impl NanMarker for E {
-    fn is_nan_marker(&self) -> bool {
-        matches!(self, E::Const(c) if c.is_nan())
-    }
-}
-
-fn gradient_scale(force: &[E], s: &State, h: f64) -> f64 {
-    let mut scale: f64 = 0.0;
-    for f in force {
-        for axis in 0..force.len() {
-            let (mut a, mut b) = (*s, *s);
-            a.x[axis] += h;
-            b.x[axis] -= h;
-            let d = (symbolic::evaluate(f, &a) - symbolic::evaluate(f, &b)) / (2.0 * h);
-            if d.is_finite() {
-                scale = scale.max(d.abs());
-            }
-        }
-    }
-    scale
+    proof
 }

@@ -58,6 +58,8 @@ pub(crate) fn analyse(
         },
     };
     let mut derivations: Vec<Derivation> = Vec::new();
+    let mut nonlinear_dampers: Vec<(String, ast::Span)> = Vec::new();
+    let mut unproved_fields: HashSet<String> = HashSet::new();
     let mut checked: HashSet<String> = HashSet::new();
     let mut active: Vec<ActiveSource> = Vec::new();
     let mut hill_peaks: Vec<(String, f64)> = Vec::new();
@@ -161,20 +163,18 @@ pub(crate) fn analyse(
                         }
                     }
                 }
-                Field::NonlinearDamper { force } => {
+                Field::NonlinearDamper { .. } => {
+                    // Proved after the speed bounds, up to the largest of them.
                     if first {
-                        passivity::check_nonlinear_damper(
-                            lw,
-                            &name,
-                            force,
-                            limits.speed,
-                            span("force"),
-                        );
+                        nonlinear_dampers.push((name.clone(), span("force")));
                     }
                 }
                 Field::ForceField { force } => {
-                    if first {
-                        curl::check_curl(lw, &name, force, &region, span("force"));
+                    if first
+                        && curl::check_curl(lw, &name, force, &region, span("force"))
+                            == curl::CurlProof::Failed
+                    {
+                        unproved_fields.insert(name.clone());
                     }
                 }
                 Field::Bias { force } => {
@@ -204,6 +204,34 @@ pub(crate) fn analyse(
         phase.primitives = lowered.iter().map(|l| l.primitive.clone()).collect();
     }
 
+    // Nonlinear dampers are proved passive for every speed up to the largest
+    // proved speed bound of the phases they are in (by induction on time: the
+    // bound holds as long as the dampers are passive below it).
+    let bounds: Vec<SpeedBound> = phases
+        .iter()
+        .map(|(phase, lowered)| speed::speed_bound(phase, lowered, &region, info, &endpoint))
+        .collect();
+    for (name, at) in &nonlinear_dampers {
+        let mut top: Option<f64> = Some(0.0);
+        let mut force: Option<Vec<Expr>> = None;
+        for ((_, lowered), bound) in phases.iter().zip(&bounds) {
+            for l in lowered {
+                if &l.primitive.name == name
+                    && let Field::NonlinearDamper { force: f } = &l.primitive.field
+                {
+                    force.get_or_insert_with(|| f.clone());
+                    top = match (top, bound.speed) {
+                        (Some(t), Some(v)) => Some(t.max(v)),
+                        _ => None,
+                    };
+                }
+            }
+        }
+        if let Some(force) = force {
+            passivity::check_nonlinear_damper(lw, name, &force, top, &region, *at);
+        }
+    }
+
     // Per phase: dynamic stability and the speed bound.
     let mut speed_bounds = Vec::new();
     // An indefinite or active damper is already an error; warning that it
@@ -214,14 +242,13 @@ pub(crate) fn analyse(
             Diag::NotSemidefinite { .. } | Diag::ActiveDamper { .. } | Diag::NotSymmetric { .. }
         )
     });
-    for (phase, lowered) in &phases {
+    for ((phase, lowered), bound) in phases.iter().zip(bounds) {
         if dampers_valid {
             stability::stability(lw, phase, lowered, space);
         }
         if !lw.diags.iter().any(Diag::is_error) {
             rest::rest_points(lw, phase, lowered, &world, space, &region);
         }
-        let bound = speed::speed_bound(phase, lowered, &region, info, &endpoint);
         if let (Some(limit), None) = (limits.speed, bound.speed) {
             lw.diags.push(Diag::SpeedUnprovable {
                 phase: phase.name.clone(),
@@ -264,15 +291,19 @@ pub(crate) fn analyse(
         "every stiffness is symmetric positive definite and every damper positive semidefinite"
             .to_string(),
     );
-    let fields: Vec<&str> = checked_names(&phases, |f| matches!(f, Field::ForceField { .. }));
+    let fields: Vec<&str> = checked_names(&phases, |f| matches!(f, Field::ForceField { .. }))
+        .into_iter()
+        .filter(|n| !unproved_fields.contains(*n))
+        .collect();
     if !fields.is_empty() {
         reasons.push(format!(
-            "the force fields {} are curl-free",
+            "the force fields {} are proved curl-free: every crossed difference of partial derivatives is within {} N/m at every point of the workspace",
             fields
                 .iter()
                 .map(|n| format!("`{n}`"))
                 .collect::<Vec<_>>()
-                .join(", ")
+                .join(", "),
+            curl::CURL_TOLERANCE
         ));
     }
 

@@ -1,13 +1,15 @@
 //! The energy and speed bound of each phase: from rest, ½ m v² cannot exceed
-//! the energy the fields release.
+//! the energy the fields release, bounded rigorously (closed forms for
+//! valleys, hills and joint fields; interval branch and bound for user
+//! potentials and force fields), never from samples.
 
 use imp_runtime::program::{Expr as E, *};
 
-use super::common::{Region, distance, norm, state_at};
+use super::common::{Region, distance, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
 use crate::lower::{Lowered, RobotInfo};
-use crate::symbolic;
+use crate::prove::{self, Budget, Objective, PolyObjective};
 
 /// From rest, ½ m v² cannot exceed the energy the fields can release: valleys
 /// over the workspace (or up to their force bound), hills by their height,
@@ -63,18 +65,7 @@ pub(crate) fn speed_bound(
                 }
             }
             Field::Hill { height, .. } => *height,
-            Field::Potential { potential, .. } => {
-                let per_axis = if region.lo.len() == 2 { 41 } else { 13 };
-                let values: Vec<f64> = region
-                    .grid(per_axis)
-                    .iter()
-                    .map(|p| symbolic::evaluate(potential, &state_at(p)))
-                    .filter(|u| u.is_finite())
-                    .collect();
-                let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-                if values.is_empty() { 0.0 } else { max - min }
-            }
+            Field::Potential { potential, .. } => potential_range(potential, region),
             Field::ForceField { force } => field_energy_range(force, region),
             Field::Bias { force } => norm(force) * region.diagonal(),
             Field::Posture { q, stiffness, .. } => q
@@ -138,36 +129,54 @@ pub(crate) fn speed_bound(
     }
 }
 
-/// The range of the potential of a curl-free force field over the region:
-/// U(p) = −∫ F · dl along the straight line from the region's centre.
-fn field_energy_range(force: &[E], region: &Region) -> f64 {
-    let c = region.center();
-    let per_axis = if c.len() == 2 { 21 } else { 9 };
-    let mut min: f64 = 0.0;
-    let mut max: f64 = 0.0;
-    for p in region.grid(per_axis) {
-        let steps = 32;
-        let mut u = 0.0;
-        for k in 0..steps {
-            // Midpoint rule along the segment.
-            let t = (k as f64 + 0.5) / steps as f64;
-            let x: Vec<f64> = c.iter().zip(&p).map(|(a, b)| a + t * (b - a)).collect();
-            let s = state_at(&x);
-            let dl: Vec<f64> = c
-                .iter()
-                .zip(&p)
-                .map(|(a, b)| (b - a) / steps as f64)
-                .collect();
-            u -= force
-                .iter()
-                .zip(&dl)
-                .map(|(f, d)| symbolic::evaluate(f, &s) * d)
-                .sum::<f64>();
-        }
-        if u.is_finite() {
-            min = min.min(u);
-            max = max.max(u);
-        }
+/// Boxes the branch and bound may enclose per bound.
+const ENERGY_BUDGET: Budget = Budget { boxes: 4_000 };
+
+/// A rigorous upper bound of max − min of a user potential over the region,
+/// J (interval branch and bound; +∞ where it cannot be bounded).
+fn potential_range(potential: &E, region: &Region) -> f64 {
+    let b = prove::restrict(
+        prove::state_box(&region.lo, &region.hi, &[], &[]),
+        &[potential],
+    );
+    let upper = |e: &E| -> f64 {
+        let Ok(f) = PolyObjective::new(e) else {
+            return f64::INFINITY;
+        };
+        let m = prove::maximize(&f, &b, 1e-3 * region.diagonal().max(1e-3), ENERGY_BUDGET);
+        m.upper.max(m.lower)
+    };
+    let max = upper(potential);
+    let neg_min = upper(&E::Neg(Box::new(potential.clone())));
+    let range = max + neg_min;
+    if range.is_nan() {
+        f64::INFINITY
+    } else {
+        range.max(0.0)
     }
-    max - min
+}
+
+/// A rigorous upper bound of the energy a curl-free force field can release
+/// in the region, J: |U(p) − U(q)| = |∫ F · dl| ≤ max |F| · |p − q| along the
+/// straight segment, so at most the largest |F| over the box times its diagonal.
+fn field_energy_range(force: &[E], region: &Region) -> f64 {
+    let squares = force
+        .iter()
+        .map(|f| E::Pow(Box::new(f.clone()), 2.0))
+        .reduce(|a, b| E::Add(Box::new(a), Box::new(b)));
+    let Some(squares) = squares else { return 0.0 };
+    let norm = E::Call(Func::Sqrt, vec![squares]);
+    let b = prove::restrict(prove::state_box(&region.lo, &region.hi, &[], &[]), &[&norm]);
+    let Ok(f) = PolyObjective::new(&norm) else {
+        return f64::INFINITY;
+    };
+    let m = prove::maximize(&f, &b, 1e-3 * m_scale(&f, &b), ENERGY_BUDGET);
+    m.upper.max(m.lower) * region.diagonal()
+}
+
+/// A scale for a tolerance: the value at the box's centre, or 1.
+fn m_scale(f: &PolyObjective, b: &prove::StateBox) -> f64 {
+    let c = b.map(|i| i.mid());
+    let v = f.at(&c).abs();
+    if v.is_finite() && v > 0.0 { v } else { 1.0 }
 }

@@ -12,10 +12,12 @@
 mod bnb;
 mod enclose;
 mod interval;
+mod poly;
 
 pub use bnb::{Budget, Maximum, Objective, Verdict, maximize, prove_at_most};
 pub use enclose::{StateBox, enclose};
 pub use interval::Interval;
+pub use poly::Poly;
 
 use imp_runtime::expr::{CompiledExpr, ExprError, ExprState};
 use imp_runtime::program::Expr;
@@ -47,6 +49,93 @@ impl Objective for ExprObjective {
     fn at(&self, s: &ExprState) -> f64 {
         self.compiled.eval(s)
     }
+}
+
+/// One expression as an [`Objective`] whose enclosure is the bound of its
+/// exact polynomial expansion ([`Poly`]) where it has one, else the interval
+/// extension of its tree; values at states are the controller's.
+#[derive(Clone, Debug)]
+pub struct PolyObjective {
+    poly: Option<Poly>,
+    expr: ExprObjective,
+}
+
+impl PolyObjective {
+    /// # Errors
+    ///
+    /// The runtime's refusal of the tree (wrong arity, too deep).
+    pub fn new(expr: &Expr) -> Result<Self, ExprError> {
+        Ok(Self {
+            poly: Poly::from_expr(expr),
+            expr: ExprObjective::new(expr)?,
+        })
+    }
+
+    /// Whether the expression expanded to a polynomial.
+    pub fn is_polynomial(&self) -> bool {
+        self.poly.is_some()
+    }
+}
+
+impl Objective for PolyObjective {
+    fn enclose(&self, b: &StateBox) -> Interval {
+        match &self.poly {
+            // Both enclose the function: their intersection does too.
+            Some(p) => {
+                let a = p.bound(b);
+                let t = self.expr.enclose(b);
+                if t.nan {
+                    a
+                } else {
+                    Interval {
+                        lo: a.lo.max(t.lo),
+                        hi: a.hi.min(t.hi),
+                        nan: false,
+                    }
+                }
+            }
+            None => self.expr.enclose(b),
+        }
+    }
+    fn at(&self, s: &ExprState) -> f64 {
+        self.expr.at(s)
+    }
+}
+
+/// Whether `e` reads the state variable with index `k` (0–5: x, y, z, vx,
+/// vy, vz).
+pub fn reads(e: &Expr, k: usize) -> bool {
+    use imp_runtime::program::Var;
+    match e {
+        Expr::Const(_) => false,
+        Expr::Var(v) => {
+            let i = match v {
+                Var::X => 0,
+                Var::Y => 1,
+                Var::Z => 2,
+                Var::Vx => 3,
+                Var::Vy => 4,
+                Var::Vz => 5,
+            };
+            i == k
+        }
+        Expr::Neg(a) | Expr::Pow(a, _) => reads(a, k),
+        Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+            reads(a, k) || reads(b, k)
+        }
+        Expr::Call(_, args) => args.iter().any(|a| reads(a, k)),
+    }
+}
+
+/// `b` with every variable that none of `exprs` reads pinned to the middle
+/// of its side, so that the search never splits a side that cannot matter.
+pub fn restrict(mut b: StateBox, exprs: &[&Expr]) -> StateBox {
+    for (k, side) in b.iter_mut().enumerate() {
+        if !exprs.iter().any(|e| reads(e, k)) {
+            *side = Interval::point(side.mid());
+        }
+    }
+    b
 }
 
 /// The box `lo ≤ p ≤ hi` (m, task space, world frame; unused axes 0) times
