@@ -279,13 +279,13 @@ pub fn simplify(e: E) -> E {
         },
         E::Add(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x + y),
-            (E::Const(0.0), o) | (o, E::Const(0.0)) => o,
+            (E::Const(0.0), o) | (o, E::Const(0.0)) if has_var(&o) => o,
             (a, b) => add(a, b),
         },
         E::Sub(a, b) => match (simplify(*a), simplify(*b)) {
             (E::Const(x), E::Const(y)) => E::Const(x - y),
-            (o, E::Const(0.0)) => o,
-            (E::Const(0.0), o) => simplify(neg(o)),
+            (o, E::Const(0.0)) if has_var(&o) => o,
+            (E::Const(0.0), o) if has_var(&o) => simplify(neg(o)),
             (a, b) if a == b && has_var(&a) => E::Const(0.0),
             (a, b) => sub(a, b),
         },
@@ -293,7 +293,7 @@ pub fn simplify(e: E) -> E {
             (E::Const(x), E::Const(y)) => E::Const(x * y),
             (E::Const(0.0), o) | (o, E::Const(0.0)) if has_var(&o) => E::Const(0.0),
             (E::Const(1.0), o) | (o, E::Const(1.0)) => o,
-            (E::Const(x), E::Mul(c, o)) if matches!(*c, E::Const(_)) => {
+            (E::Const(x), E::Mul(c, o)) if matches!(*c, E::Const(_)) && has_var(&o) => {
                 let E::Const(y) = *c else { unreachable!() };
                 simplify(mul(E::Const(x * y), *o))
             }
@@ -328,8 +328,10 @@ pub fn simplify(e: E) -> E {
 }
 
 /// Whether a tree reads a state variable. The identities `0 · a = 0`,
-/// `0 / a = 0` and `a − a = 0` are applied only to such trees: on a constant
-/// tree they could hide a NaN the runtime would compute (`0 · ∞`), and a
+/// `0 / a = 0`, `a − a = 0`, `0 + a = a` and `0 − a = −a` are applied only to
+/// such trees: on a constant
+/// tree they could hide a NaN the runtime would compute (`0 · ∞`) or flip the
+/// sign of a zero, and a
 /// constant tree is folded or kept as the runtime would evaluate it.
 fn has_var(e: &E) -> bool {
     match e {
@@ -474,6 +476,14 @@ mod tests {
             // s (a pole, a kink of the generator's choosing) for differences
             // to be a truth; elsewhere they must match the derivative.
             let smooth = (coarse - fine).abs() <= 1e-5 * scale;
+            // A step lost to rounding (x added to 1e48) measures nothing.
+            let resolved = {
+                let (mut a, mut b) = (s, s);
+                a[0] += 1e-6;
+                b[0] -= 1e-6;
+                f.eval(&a) != f.eval(&b)
+            };
+            let smooth = smooth && resolved;
             if exact.is_finite() && fine.is_finite() && scale < 1e6 && smooth {
                 proptest::prop_assert!(
                     (fine - exact).abs() <= 1e-4 * scale,

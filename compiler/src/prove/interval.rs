@@ -284,6 +284,12 @@ impl Interval {
     /// zero at run time, which IEEE makes NaN: the result is then entire.
     fn product(self, b: Self) -> Self {
         let nan = self.nan || b.nan;
+        // 0 × ∞ is NaN at run time, and a zero may lie inside an interval
+        // whose ends multiply to numbers.
+        let infinite = |i: &Interval| i.lo.is_infinite() || i.hi.is_infinite();
+        if (self.contains_zero() && infinite(&b)) || (b.contains_zero() && infinite(&self)) {
+            return Self::ENTIRE;
+        }
         let products = [
             mul_round(self.lo, b.lo),
             mul_round(self.lo, b.hi),
@@ -590,7 +596,12 @@ impl Interval {
         let nan = self.nan || self.lo < 0.0;
         let lo = self.lo.max(0.0);
         let (a, b) = (lo.powf(p), self.hi.powf(p));
-        Self::widened(a.min(b), a.max(b), LIBM_ULPS, nan).clamp_below(0.0)
+        let r = Self::widened(a.min(b), a.max(b), LIBM_ULPS, nan).clamp_below(0.0);
+        // IEEE pow(−∞, p) of a non-integer p is +∞ for p > 0 and +0 for p < 0.
+        if self.lo == f64::NEG_INFINITY {
+            return r.hull(&Self::point(if p > 0.0 { f64::INFINITY } else { 0.0 }));
+        }
+        r
     }
 }
 
