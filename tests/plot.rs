@@ -417,6 +417,7 @@ fn no_two_labels_of_a_map_or_a_trajectory_overlap() {
         for (kind, extra) in [
             ("potential", &[][..]),
             ("trajectory", &["--duration", "2"][..]),
+            ("timeseries", &["--duration", "1"][..]),
         ] {
             let svg = plot(name, kind, extra);
             let doc = parse(&svg);
@@ -471,6 +472,60 @@ fn many_phases_make_a_grid_not_a_strip() {
         7
     );
     assert_eq!(overlapping(&doc), None);
+    // Seven phases of 0.1 s: their names share three rows above the panels, and
+    // still no two texts overlap.
+    let series = out("many_phases-timeseries.svg");
+    let result = imp(&[
+        "plot",
+        file.to_str().expect("utf-8"),
+        "--kind",
+        "timeseries",
+        "-o",
+        series.to_str().expect("utf-8"),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let text = std::fs::read_to_string(&series).expect("written");
+    let doc = parse(&text);
+    assert_eq!(overlapping(&doc), None);
+    let named = texts(&doc)
+        .iter()
+        .filter(|t| (0..7).any(|i| t.contains(&format!("`p{i}`")) || **t == format!("{}", i + 1)))
+        .count();
+    assert!(
+        named >= 7,
+        "every phase is named or numbered: {:?}",
+        texts(&doc)
+    );
+}
+
+#[test]
+fn time_series_show_force_components_and_hill_distances_with_radii() {
+    let texts = texts(&parse(&plot(
+        "target_and_obstacle",
+        "timeseries",
+        &["--duration", DURATION],
+    )));
+    for wanted in ["|F_int|", "F_x", "F_y", "rock", "hill surface (core): 0 m"] {
+        assert!(
+            texts.iter().any(|t| t == wanted),
+            "no `{wanted}` in {texts:?}"
+        );
+    }
+    assert!(
+        texts.iter().any(|t| t.starts_with("distance to hills (")),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("radius of `rock`: 0.12 m")
+                || t.starts_with("radius of `rock`: 120 mm")),
+        "{texts:?}"
+    );
 }
 
 #[test]

@@ -32,7 +32,8 @@ pub enum Kind {
     /// Ellipses of gyration of W = J I⁻¹ Jᵀ along the motion, and for a redundant
     /// planar arm at several configurations with the same end-point (Fig. 5).
     Gyration,
-    /// Position error, interface force, speed (with the compiler's bound) and energy.
+    /// Position error, interface force and components, speed (with the compiler's
+    /// bound), distance to each hill (with its radius) and energy.
     Timeseries,
 }
 

@@ -1,18 +1,30 @@
 //! `imp plot --kind timeseries`: a run against time, in stacked panels on one time
-//! axis — each valley's position error, the interface force, the speed with the
-//! compiler's bound for each phase drawn as a line, and the total energy. Phases are
-//! shaded and named.
+//! axis — each valley's position error, the interface force with its components, the
+//! speed with the compiler's bound for each phase, the distance to each hill with its
+//! radius, and the total energy. Phases are shaded in every panel and named in a strip
+//! above them; legends sit beside the panels, outside the data.
 
+use imp_runtime::field::FieldState;
 use imp_runtime::sim::RunResult;
+use plotters::coord::ReverseCoordTranslate;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::Failure;
 use super::canvas::{self, DrawError};
 use super::scene::Scene;
 
-/// The figure, px.
-const SIZE: (u32, u32) = (900, 940);
+/// The figure's width, px, and each panel's height.
+const WIDTH: u32 = 1200;
+const PANEL: u32 = 210;
+/// The title, and the strip of phase names under it, px.
+const TITLE: u32 = 34;
+const STRIP: u32 = 50;
+/// The legend column right of the panels, px.
+const LEGEND: u32 = 330;
+/// The y-label area left of each panel, px.
+const Y_AREA: u32 = 70;
 /// At most this many points per curve.
 const POINTS: usize = 1500;
 /// Curve colours (no red: red is the compiler's bound).
@@ -28,6 +40,9 @@ const CURVES: [RGBColor; 6] = [
 /// One curve: a name and (t, value) points.
 pub type Curve = (String, Vec<(f64, f64)>);
 
+/// A horizontal reference line: its name, the time span it covers (s) and its value.
+pub type Reference = (String, f64, f64, f64);
+
 /// The whole figure.
 pub struct Figure {
     task: String,
@@ -35,10 +50,14 @@ pub struct Figure {
     pub t: Vec<f64>,
     /// Position error |x − x₀(t)| per valley and phase, m.
     pub errors: Vec<Curve>,
-    /// |F_int|, N.
-    pub force: Vec<(f64, f64)>,
+    /// |F_int| and its components, N.
+    pub force: Vec<Curve>,
     /// |v|, m/s.
     pub speed: Vec<(f64, f64)>,
+    /// Distance from the end-point to each hill's shape (zero inside it), m.
+    pub distances: Vec<Curve>,
+    /// Each hill's radius of influence, m, over the phases it is in.
+    pub radii: Vec<Reference>,
     /// Total energy, J.
     pub energy: Vec<(f64, f64)>,
     /// Each phase entered: name, start s, end s, the compiler's speed bound m/s.
@@ -76,6 +95,7 @@ impl Figure {
         let series = |value: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
             rows.iter().map(|&r| (t[r], value(r))).collect()
         };
+        let position = |r: usize| nalgebra::Vector3::from_fn(|i, _| x.get(i).map_or(0.0, |c| c[r]));
 
         let phases: Vec<(String, f64, f64, Option<f64>)> = result
             .summary
@@ -84,31 +104,36 @@ impl Figure {
             .filter(|p| p.end > p.start)
             .map(|p| (p.name.clone(), p.start, p.end, p.speed_bound))
             .collect();
+        let entered = |k: usize| {
+            result
+                .summary
+                .phases
+                .get(k)
+                .filter(|p| p.end > p.start && k < scene.fields.len())
+        };
+        let times = &t;
+        let in_phase = |start: f64, end: f64| {
+            rows.iter()
+                .copied()
+                .filter(move |&r| times[r] >= start && times[r] <= end)
+        };
+        let several = result.summary.phases.len() > 1;
         let mut errors = Vec::new();
         for &k in chosen {
-            let Some(summary) = result.summary.phases.get(k) else {
+            let Some(summary) = entered(k) else {
                 continue;
             };
-            if summary.end <= summary.start {
-                continue;
-            }
             for (name, valley) in scene.fields[k].valleys() {
-                let points: Vec<(f64, f64)> = rows
-                    .iter()
-                    .filter(|&&r| t[r] >= summary.start && t[r] <= summary.end)
-                    .map(|&r| {
+                let points: Vec<(f64, f64)> = in_phase(summary.start, summary.end)
+                    .map(|r| {
                         let target = valley.target_at(t[r] - summary.start).0;
-                        let error = (0..axes.len())
-                            .map(|i| (x[i][r] - target[i]).powi(2))
-                            .sum::<f64>()
-                            .sqrt();
-                        (t[r], error)
+                        (t[r], (position(r) - target).norm())
                     })
                     .collect();
                 if points.is_empty() {
                     continue;
                 }
-                let label = if result.summary.phases.len() > 1 {
+                let label = if several {
                     format!("{name} ({})", summary.name)
                 } else {
                     name.to_string()
@@ -116,76 +141,133 @@ impl Figure {
                 errors.push((label, points));
             }
         }
+
+        // Distances to every hill of every phase, one curve per hill name; each
+        // hill's radius over the phases it is in.
+        let mut distances: Vec<Curve> = Vec::new();
+        let mut radii: Vec<Reference> = Vec::new();
+        for k in 0..result.summary.phases.len() {
+            let Some(summary) = entered(k) else {
+                continue;
+            };
+            for (name, hill) in scene.fields[k].hills() {
+                let points = in_phase(summary.start, summary.end).map(|r| {
+                    let invaders = scene.invaders_at(t[r]);
+                    let state = FieldState {
+                        phase_time: t[r] - summary.start,
+                        x: position(r),
+                        v: nalgebra::Vector3::zeros(),
+                        invaders: &invaders,
+                    };
+                    (t[r], hill.distance(&state).0)
+                });
+                match distances.iter_mut().find(|(n, _)| n == name) {
+                    Some((_, curve)) => curve.extend(points),
+                    None => distances.push((name.to_string(), points.collect())),
+                }
+                radii.push((
+                    format!("radius of `{name}`"),
+                    summary.start,
+                    summary.end,
+                    hill.radius,
+                ));
+            }
+        }
+
+        let mut force = vec![("|F_int|".to_string(), series(&|r| norm(&f, r)))];
+        for (i, axis) in axes.iter().enumerate() {
+            force.push((format!("F_{axis}"), series(&|r| f[i][r])));
+        }
         Ok(Self {
             task: scene.program.task.clone(),
-            force: series(&|r| norm(&f, r)),
+            force,
             speed: series(&|r| norm(&v, r)),
             energy: series(&|r| energy[r]),
             t,
             errors,
+            distances,
+            radii,
             phases,
             limit: scene.program.limits.speed,
         })
     }
 
+    /// The panels drawn: error, force, speed, hill distances (when there are hills),
+    /// energy.
+    fn panel_count(&self) -> u32 {
+        if self.distances.is_empty() { 4 } else { 5 }
+    }
+
     pub fn size(&self) -> (u32, u32) {
-        SIZE
+        (WIDTH, TITLE + STRIP + PANEL * self.panel_count())
     }
 
     pub fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let (title, body) = root.split_vertically(34);
+        let (title, body) = root.split_vertically(TITLE);
         title.draw(&Text::new(
             format!("task `{}`: the run against time", self.task),
             (canvas::MARGIN as i32 + 50, 10),
             canvas::text(17, &BLACK),
         ))?;
-        let panels = body.split_evenly((4, 1));
+        let (strip, body) = body.split_vertically(STRIP);
+        let panels = body.split_evenly((self.panel_count() as usize, 1));
         let t_end = self.t.last().copied().unwrap_or(1.0).max(1e-6);
         let t_start = self.t.first().copied().unwrap_or(0.0).min(t_end);
+        let span = (t_start, t_end);
+        phase_strip(&strip, span, &self.phases)?;
 
-        // Position error, in mm when it stays under 10 cm.
-        let largest = self
-            .errors
-            .iter()
-            .flat_map(|(_, p)| p.iter().map(|(_, e)| *e))
-            .fold(0.0, f64::max);
-        let (factor, unit) = if largest < 0.1 {
-            (1e3, "mm")
-        } else {
-            (1.0, "m")
+        // Lengths in one unit per panel: mm when they stay under 10 cm.
+        let length = |curves: &[Curve], extra: &[f64]| {
+            let values: Vec<f64> = curves
+                .iter()
+                .flat_map(|(_, p)| p.iter().map(|(_, e)| *e))
+                .chain(extra.iter().copied())
+                .filter(|v| v.is_finite())
+                .collect();
+            let largest = values.iter().copied().fold(0.0, f64::max);
+            if largest < 0.1 {
+                (1e3, "mm")
+            } else {
+                (1.0, "m")
+            }
         };
-        let errors: Vec<Curve> = self
-            .errors
-            .iter()
-            .map(|(n, p)| (n.clone(), p.iter().map(|&(t, e)| (t, e * factor)).collect()))
-            .collect();
-        let no_valley = errors.is_empty();
+        let scaled = |curves: &[Curve], factor: f64| -> Vec<Curve> {
+            curves
+                .iter()
+                .map(|(n, p)| (n.clone(), p.iter().map(|&(t, e)| (t, e * factor)).collect()))
+                .collect()
+        };
+        let (factor, unit) = length(&self.errors, &[]);
+        let mut panel_index = 0;
+        let mut next = || {
+            panel_index += 1;
+            &panels[panel_index - 1]
+        };
+        let area = next();
         panel(
-            &panels[0],
+            area,
             &format!("position error ({unit})"),
-            (t_start, t_end),
-            &errors,
+            span,
+            &scaled(&self.errors, factor),
             &[],
             &self.phases,
-            true,
         )?;
-        if no_valley {
-            panels[0].draw(&Text::new(
+        if self.errors.is_empty() {
+            area.draw(&Text::new(
                 "no valley in the phases shown",
                 (120, 40),
                 canvas::text(13, &BLACK),
             ))?;
         }
         panel(
-            &panels[1],
-            "interface force |F_int| (N)",
-            (t_start, t_end),
-            &[("|F_int|".to_string(), self.force.clone())],
+            next(),
+            "interface force (N)",
+            span,
+            &self.force,
             &[],
             &self.phases,
-            false,
         )?;
-        let mut bounds: Vec<(String, f64, f64, f64)> = self
+        let mut bounds: Vec<Reference> = self
             .phases
             .iter()
             .filter_map(|(name, start, end, bound)| {
@@ -196,64 +278,150 @@ impl Figure {
             bounds.push(("declared limit".to_string(), t_start, t_end, limit));
         }
         panel(
-            &panels[2],
+            next(),
             "speed |v| (m/s)",
-            (t_start, t_end),
+            span,
             &[("|v|".to_string(), self.speed.clone())],
             &bounds,
             &self.phases,
-            false,
         )?;
+        if !self.distances.is_empty() {
+            let radii: Vec<f64> = self.radii.iter().map(|r| r.3).collect();
+            let (factor, unit) = length(&self.distances, &radii);
+            let mut references: Vec<Reference> = self
+                .radii
+                .iter()
+                .map(|(n, a, b, r)| (n.clone(), *a, *b, r * factor))
+                .collect();
+            references.push(("hill surface (core)".to_string(), t_start, t_end, 0.0));
+            panel(
+                next(),
+                &format!("distance to hills ({unit})"),
+                span,
+                &scaled(&self.distances, factor),
+                &references,
+                &self.phases,
+            )?;
+        }
         panel(
-            &panels[3],
+            next(),
             "total energy (J)",
-            (t_start, t_end),
+            span,
             &[("energy".to_string(), self.energy.clone())],
             &[],
             &self.phases,
-            false,
         )?;
         Ok(())
     }
 }
 
-/// One stacked panel: the curves, horizontal bound lines over their time spans, the
-/// phases shaded (and named when `names`), the time axis in s.
+/// The time chart of an area, with the layout every panel shares (so the phase strip
+/// lines up with the panels).
+fn time_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    (t0, t1): (f64, f64),
+    (y0, y1): (f64, f64),
+    x_labels: u32,
+) -> Result<canvas::Chart<'a, DB>, DrawError> {
+    Ok(ChartBuilder::on(area)
+        .margin(canvas::MARGIN)
+        .margin_right(canvas::MARGIN + LEGEND)
+        .x_label_area_size(x_labels)
+        .y_label_area_size(Y_AREA)
+        .build_cartesian_2d(t0..t1, y0..y1)?)
+}
+
+/// The phases' names above the panels, each at its phase's start, on the first of
+/// three rows where it overlaps no other name; one that fits nowhere is written by its
+/// number, or left out.
+fn phase_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    span: (f64, f64),
+    phases: &[(String, f64, f64, Option<f64>)],
+) -> Result<(), DrawError> {
+    let mut chart = time_chart(area, span, (0.0, 1.0), 0)?;
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    let right = f64::from(xs.end);
+    let row_height = 14.0;
+    let mut rows: Vec<f64> = vec![f64::NEG_INFINITY; 3];
+    let spec = chart.as_coord_spec().clone();
+    let mut placed = Vec::new();
+    for (i, (name, start, _, _)) in phases.iter().enumerate() {
+        let (x, _) = chart.backend_coord(&(*start, 0.0));
+        let x = f64::from(x) + 2.0;
+        let candidates = [
+            format!("phase `{name}`"),
+            format!("`{name}`"),
+            format!("{}", i + 1),
+        ];
+        let choice = candidates.iter().find_map(|text| {
+            let (w, _) = canvas::text_box(text, 12);
+            rows.iter()
+                .position(|&end| x > end + 6.0 && x + w <= right)
+                .map(|row| (text.clone(), row, w))
+        });
+        if let Some((text, row, w)) = choice {
+            rows[row] = x + w;
+            let y = f64::from(ys.start) + row as f64 * row_height;
+            placed.push((text, x, y));
+        }
+    }
+    for (text, x, y) in placed {
+        if let Some(at) = spec.reverse_translate((x.round() as i32, y.round() as i32)) {
+            chart.draw_series(std::iter::once(Text::new(
+                text,
+                at,
+                canvas::text(12, &BLACK).pos(Pos::new(HPos::Left, VPos::Top)),
+            )))?;
+        }
+    }
+    // Tick marks at each phase's start, down to the first panel.
+    for (_, start, _, _) in phases {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(*start, 0.0), (*start, 1.0)],
+            BLACK.mix(0.3).stroke_width(1),
+        )))?;
+    }
+    Ok(())
+}
+
+/// One stacked panel: the curves, horizontal reference lines over their time spans,
+/// the phases shaded, the time axis in s, and the legend beside it.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     quantity: &str,
     (t0, t1): (f64, f64),
     curves: &[Curve],
-    bounds: &[(String, f64, f64, f64)],
+    references: &[Reference],
     phases: &[(String, f64, f64, Option<f64>)],
-    names: bool,
 ) -> Result<(), DrawError> {
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-    let data_high = curves
-        .iter()
-        .flat_map(|(_, p)| p.iter().map(|(_, v)| finite(*v)))
-        .fold(0.0, f64::max);
-    // The range comes from the data; a bound joins it only when it is near (within
-    // twice the data's peak), else it is named in the legend as off the scale, so a
+    let values = || {
+        curves
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|(_, v)| finite(*v)))
+    };
+    let data_high = values().fold(0.0, f64::max);
+    let data_low = values().fold(0.0, f64::min);
+    // The range comes from the data; a reference joins it only when it is near (within
+    // twice the data's spread), else it is named in the legend as off the scale, so a
     // 129 m/s bound does not flatten a 2 m/s curve.
-    let on_scale = |b: f64| b.is_finite() && b <= 2.0 * data_high.max(1e-12);
-    let high = bounds
+    let spread = (data_high - data_low).max(1e-12);
+    let on_scale = |b: f64| b.is_finite() && b <= data_high + spread && b >= data_low - spread;
+    let high = references
         .iter()
         .map(|b| b.3)
         .filter(|&b| on_scale(b))
         .fold(data_high, f64::max);
-    let low = curves
+    let low = references
         .iter()
-        .flat_map(|(_, p)| p.iter().map(|(_, v)| finite(*v)))
-        .fold(0.0, f64::min);
+        .map(|b| b.3)
+        .filter(|&b| on_scale(b))
+        .fold(data_low, f64::min);
     // A curve that stays at zero still gets a readable axis.
     let span = if high - low > 1e-12 { high - low } else { 1.0 };
-    let (y0, y1) = (low - 0.02 * span, high + 0.12 * span);
-    let mut chart = ChartBuilder::on(area)
-        .margin(canvas::MARGIN)
-        .x_label_area_size(34)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t0..t1, y0..y1)?;
+    let (y0, y1) = (low - 0.04 * span, high + 0.06 * span);
+    let mut chart = time_chart(area, (t0, t1), (y0, y1), 34)?;
     chart
         .configure_mesh()
         .light_line_style(BLACK.mix(0.05))
@@ -265,7 +433,7 @@ fn panel<DB: DrawingBackend>(
         .label_style(canvas::text(12, &BLACK))
         .axis_desc_style(canvas::text(13, &BLACK))
         .draw()?;
-    for (i, (name, start, end, _)) in phases.iter().enumerate() {
+    for (i, (_, start, end, _)) in phases.iter().enumerate() {
         let shade = if i % 2 == 0 {
             RGBColor(120, 140, 200).mix(0.10)
         } else {
@@ -275,53 +443,74 @@ fn panel<DB: DrawingBackend>(
             [(*start, y0), (*end, y1)],
             shade.filled(),
         )))?;
-        if names {
-            chart.draw_series(std::iter::once(Text::new(
-                format!("phase `{name}`"),
-                (*start + 0.01 * (t1 - t0), y1 - 0.02 * (y1 - y0)),
-                canvas::text(12, &BLACK),
-            )))?;
-        }
     }
+    let mut legend: Vec<(String, ShapeStyle, bool)> = Vec::new();
     for (i, (name, points)) in curves.iter().enumerate() {
         let style = CURVES[i % CURVES.len()].stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(points.iter().copied(), style))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        let clipped = points.iter().map(|&(t, v)| (t, v.clamp(y0, y1)));
+        chart.draw_series(LineSeries::new(clipped, style))?;
+        legend.push((name.clone(), style, true));
     }
-    for (name, start, end, value) in bounds {
-        let colour = if name.starts_with("declared") {
+    for (i, (name, start, end, value)) in references.iter().enumerate() {
+        let colour = if name.starts_with("declared") || name.starts_with("hill surface") {
             canvas::WALL
+        } else if name.starts_with("radius") {
+            canvas::HILL
         } else {
             canvas::PATH
         };
         let style = colour.stroke_width(2);
-        let text = format!("{name}: {}", crate::number::quantity(*value, "m/s"));
+        // The panel's unit is the one in its axis title, e.g. `speed |v| (m/s)`.
+        let unit = quantity
+            .rsplit_once('(')
+            .and_then(|(_, u)| u.strip_suffix(')'))
+            .unwrap_or("");
+        let unit = format!("{} {unit}", crate::number::number(*value));
         if on_scale(*value) {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(*start, *value), (*end, *value)],
-                    style,
-                )))?
-                .label(text)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        } else {
-            // Off the scale: named in the legend with an upward arrow, no line.
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
-                .label(format!("{text} (off the scale ↑)"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x + 9, y + 5), (x + 9, y - 5)], style)
-                });
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(*start, *value), (*end, *value)],
+                style,
+            )))?;
+            // The same reference over several phases is named once.
+            if !references[..i].iter().any(|r| r.0 == *name) {
+                legend.push((format!("{name}: {unit}"), style, true));
+            }
+        } else if !references[..i].iter().any(|r| r.0 == *name) {
+            legend.push((format!("{name}: {unit}, off scale"), style, false));
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(canvas::text(12, &BLACK))
-        .draw()?;
+    // The legend, beside the plotting area: a short line (or a tick for what is off
+    // the scale) and the name; what does not fit in the panel's height is counted.
+    let (xs, ys) = chart.plotting_area().get_pixel_range();
+    let (origin_x, origin_y) = area.get_base_pixel();
+    let left = xs.end - origin_x + 12;
+    let top = ys.start - origin_y;
+    let rows = ((ys.end - ys.start) / 16).max(1) as usize;
+    let shown = if legend.len() > rows {
+        rows - 1
+    } else {
+        legend.len()
+    };
+    for (i, (name, style, line)) in legend.iter().take(shown).enumerate() {
+        let y = top + 8 + 16 * i as i32;
+        let mark = if *line {
+            vec![(left, y), (left + 18, y)]
+        } else {
+            vec![(left + 9, y - 5), (left + 9, y + 5)]
+        };
+        area.draw(&PathElement::new(mark, *style))?;
+        area.draw(&Text::new(
+            name.clone(),
+            (left + 24, y),
+            canvas::text(12, &BLACK).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+    }
+    if shown < legend.len() {
+        area.draw(&Text::new(
+            format!("and {} more", legend.len() - shown),
+            (left + 24, top + 8 + 16 * shown as i32),
+            canvas::text(12, &BLACK).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+    }
     Ok(())
 }
