@@ -412,6 +412,26 @@ pub enum Diag {
         #[label("not positive along {direction}")]
         span: Span,
     },
+    #[error(
+        "in phase `{phase}` the fields can push with up to {bound} N, above the limit of {limit} N"
+    )]
+    #[diagnostic(
+        code(E0530),
+        help(
+            "`{dominant}` alone can push with {contribution} N somewhere in the workspace; bound a valley's force with `bound`, lower its stiffness or a hill's height, or declare a smaller `workspace` (the limit is proved over every point of it)"
+        )
+    )]
+    ForceLimit {
+        phase: String,
+        bound: f64,
+        limit: f64,
+        dominant: String,
+        contribution: f64,
+        #[label("contributes up to {contribution} N")]
+        span: Span,
+        #[label("the fields can exceed this")]
+        limit_span: Span,
+    },
     #[error("in phase `{phase}` the fields can reach {bound} m/s, above the limit of {limit} m/s")]
     #[diagnostic(
         code(E0506),
@@ -640,6 +660,7 @@ impl Diag {
             | ActiveDamper { span, .. }
             | NotPositiveDefinite { span, .. }
             | SpeedLimit { span, .. }
+            | ForceLimit { span, .. }
             | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
             | RobotFile { span, .. }

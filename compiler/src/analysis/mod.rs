@@ -13,6 +13,7 @@
 mod common;
 mod curl;
 mod definiteness;
+mod force;
 mod gains;
 mod limits;
 mod passivity;
@@ -269,6 +270,10 @@ pub(crate) fn analyse(
                 dominant,
                 span: speed_span.unwrap_or(body.span),
             });
+        }
+        if let Some(limit) = limits.force {
+            let at = force::force_limit_span(body).unwrap_or(body.span);
+            force::check_force_limit(&mut lw.diags, phase, lowered, &region, limit, at);
         }
         speed_bounds.push(bound);
     }

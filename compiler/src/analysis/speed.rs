@@ -9,7 +9,7 @@ use super::common::{Region, distance, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
 use crate::lower::{Lowered, RobotInfo};
-use crate::prove::{self, Budget, Objective, PolyObjective};
+use crate::prove::{self, Budget, PolyObjective};
 
 /// From rest, ½ m v² cannot exceed the energy the fields can release: valleys
 /// over the workspace (or up to their force bound), hills by their height,
@@ -160,23 +160,5 @@ fn potential_range(potential: &E, region: &Region) -> f64 {
 /// in the region, J: |U(p) − U(q)| = |∫ F · dl| ≤ max |F| · |p − q| along the
 /// straight segment, so at most the largest |F| over the box times its diagonal.
 fn field_energy_range(force: &[E], region: &Region) -> f64 {
-    let squares = force
-        .iter()
-        .map(|f| E::Pow(Box::new(f.clone()), 2.0))
-        .reduce(|a, b| E::Add(Box::new(a), Box::new(b)));
-    let Some(squares) = squares else { return 0.0 };
-    let norm = E::Call(Func::Sqrt, vec![squares]);
-    let b = prove::restrict(prove::state_box(&region.lo, &region.hi, &[], &[]), &[&norm]);
-    let Ok(f) = PolyObjective::new(&norm) else {
-        return f64::INFINITY;
-    };
-    let m = prove::maximize(&f, &b, 1e-3 * m_scale(&f, &b), ENERGY_BUDGET);
-    m.upper.max(m.lower) * region.diagonal()
-}
-
-/// A scale for a tolerance: the value at the box's centre, or 1.
-fn m_scale(f: &PolyObjective, b: &prove::StateBox) -> f64 {
-    let c = b.map(|i| i.mid());
-    let v = f.at(&c).abs();
-    if v.is_finite() && v > 0.0 { v } else { 1.0 }
+    super::force::max_force(force, region) * region.diagonal()
 }

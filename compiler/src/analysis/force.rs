@@ -1,0 +1,118 @@
+//! `limit force F`: the summed elastic field force of each phase is proved to
+//! stay within F at every point of the workspace, or the task is refused.
+
+use imp_grammar::ast::{self, Span, Stmt};
+use imp_runtime::program::{Expr as E, *};
+
+use super::common::{Region, distance, hill_peak_force, norm, round};
+use super::definiteness::largest_eigenvalue;
+use super::reach::target_points;
+use crate::diag::Diag;
+use crate::lower::{Lowered, clause};
+use crate::prove::{self, Budget, Objective, PolyObjective};
+
+/// Boxes the branch and bound may enclose per user field.
+const FORCE_BUDGET: Budget = Budget { boxes: 4_000 };
+
+/// The span of the (smallest) `limit force` value in a task body.
+pub(crate) fn force_limit_span(body: &ast::Block) -> Option<Span> {
+    body.stmts.iter().find_map(|stmt| match stmt {
+        Stmt::Statement(s) if s.head.name == "limit" => clause(s, "force").map(|v| v.span()),
+        _ => None,
+    })
+}
+
+/// A rigorous upper bound of |F(x)| over the region for a force given per
+/// component, N (+∞ where it cannot be bounded).
+pub(crate) fn max_force(force: &[E], region: &Region) -> f64 {
+    let squares = force
+        .iter()
+        .map(|f| E::Pow(Box::new(f.clone()), 2.0))
+        .reduce(|a, b| E::Add(Box::new(a), Box::new(b)));
+    let Some(squares) = squares else { return 0.0 };
+    let norm = E::Call(Func::Sqrt, vec![squares]);
+    let b = prove::restrict(prove::state_box(&region.lo, &region.hi, &[], &[]), &[&norm]);
+    let Ok(f) = PolyObjective::new(&norm) else {
+        return f64::INFINITY;
+    };
+    let centre = f.at(&b.map(|i| i.mid())).abs();
+    let scale = if centre.is_finite() && centre > 0.0 {
+        centre
+    } else {
+        1.0
+    };
+    let m = prove::maximize(&f, &b, 1e-3 * scale, FORCE_BUDGET);
+    let upper = m.upper.max(m.lower);
+    if upper.is_nan() { f64::INFINITY } else { upper }
+}
+
+/// The largest elastic force each primitive of a phase can exert anywhere in
+/// the region, N: a valley its `bound`, or its largest stiffness eigenvalue
+/// times the farthest distance from its target; a hill its peak force; a
+/// potential or force field the interval bound of |F|; a bias force its size.
+/// Dampers (velocity-dependent) and joint-space fields (torques) are not
+/// end-point field forces and contribute nothing.
+pub(crate) fn force_parts(lowered: &[Lowered], region: &Region) -> Vec<(String, f64)> {
+    let corners = region.corners();
+    let mut parts = Vec::new();
+    for l in lowered {
+        let f = match &l.primitive.field {
+            Field::Valley {
+                target,
+                stiffness,
+                bound,
+                ..
+            } => {
+                let d = target_points(target)
+                    .iter()
+                    .flat_map(|t| corners.iter().map(move |c| distance(c, t)))
+                    .fold(0.0, f64::max);
+                let linear = largest_eigenvalue(stiffness) * d;
+                bound.map_or(linear, |b| b.min(linear))
+            }
+            Field::Hill { height, radius, .. } => hill_peak_force(*height, *radius),
+            Field::Potential { force, .. } | Field::ForceField { force } => {
+                max_force(force, region)
+            }
+            Field::Bias { force } => norm(force),
+            _ => 0.0,
+        };
+        if f > 0.0 {
+            parts.push((l.primitive.name.clone(), f));
+        }
+    }
+    parts
+}
+
+/// E0530 when the summed bound of a phase's field forces exceeds the limit:
+/// |Σ Fᵢ| ≤ Σ max |Fᵢ|, so a sum within the limit is a proof.
+pub(crate) fn check_force_limit(
+    diags: &mut Vec<Diag>,
+    phase: &Phase,
+    lowered: &[Lowered],
+    region: &Region,
+    limit: f64,
+    limit_span: Span,
+) {
+    let parts = force_parts(lowered, region);
+    let total: f64 = parts.iter().map(|p| p.1).sum();
+    if total <= limit * (1.0 + 1e-9) {
+        return;
+    }
+    let Some((name, most)) = parts.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return;
+    };
+    let span = lowered
+        .iter()
+        .find(|l| &l.primitive.name == name)
+        .map_or(limit_span, |l| l.head);
+    diags.push(Diag::ForceLimit {
+        phase: phase.name.clone(),
+        bound: round(total),
+        limit: round(limit),
+        dominant: name.clone(),
+        contribution: round(*most),
+        span,
+        limit_span,
+    });
+}
