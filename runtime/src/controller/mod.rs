@@ -390,14 +390,14 @@ impl Controller {
             v: self.report.v,
             invaders: input.invaders,
         };
-        let mut force = fields.task_force(&state);
+        let (mut force, task_potential) = fields.task_force_and_potential(&state);
         for i in self.space..3 {
             force[i] = 0.0;
         }
         self.report.field_force = force;
-        self.report.field_potential =
-            fields.task_potential(&state) + fields.joint_potential(input.q);
-        fields.joint_torque(input.q, input.qd, &mut self.joint_field_torque);
+        let joint_potential =
+            fields.joint_torque_and_potential(input.q, input.qd, &mut self.joint_field_torque);
+        self.report.field_potential = task_potential + joint_potential;
     }
 
     /// Stage 3: eq. (12).

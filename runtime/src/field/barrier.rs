@@ -25,6 +25,25 @@ impl Barrier {
         }
     }
 
+    /// Adds the barrier torque at `q` into `torque` (N·m or N) and returns the
+    /// potential (J), each joint's distance computed once.
+    pub fn add_torque_and_potential(&self, q: &[f64], torque: &mut [f64]) -> f64 {
+        let mut total = 0.0;
+        for &(j, lower, upper) in &self.joints {
+            let (Some(qj), Some(tj)) = (q.get(j), torque.get_mut(j)) else {
+                continue;
+            };
+            let (delta, slope) = Self::distance(*qj, lower, upper);
+            let s = delta / self.margin;
+            if s < 1.0 {
+                let w = 1.0 - s * s;
+                *tj += slope * 4.0 * self.height * s * w / self.margin;
+                total += self.height * w * w;
+            }
+        }
+        total
+    }
+
     /// Adds the barrier torque at `q` into `torque`, N·m or N.
     pub fn add_torque(&self, q: &[f64], torque: &mut [f64]) {
         for &(j, lower, upper) in &self.joints {

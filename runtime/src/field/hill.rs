@@ -170,23 +170,26 @@ impl Hill {
 
     /// Force on the end-point, N, world frame.
     pub fn force(&self, s: &FieldState) -> Vector3<f64> {
-        let (d, gradient) = self.distance(s);
-        let sigma = d / self.radius;
-        if sigma.is_nan() || sigma >= 1.0 {
-            return Vector3::zeros();
-        }
-        gradient * (4.0 * self.height * sigma * (1.0 - sigma * sigma) / self.radius)
+        self.force_and_potential(s).0
     }
 
     /// Potential, J.
     pub fn potential(&self, s: &FieldState) -> f64 {
-        let (d, _) = self.distance(s);
+        self.force_and_potential(s).1
+    }
+
+    /// Force (N, world frame) and potential (J) from one distance computation.
+    pub fn force_and_potential(&self, s: &FieldState) -> (Vector3<f64>, f64) {
+        let (d, gradient) = self.distance(s);
         let sigma = d / self.radius;
         if sigma.is_nan() || sigma >= 1.0 {
-            return 0.0;
+            return (Vector3::zeros(), 0.0);
         }
         let w = 1.0 - sigma * sigma;
-        self.height * w * w
+        (
+            gradient * (4.0 * self.height * sigma * w / self.radius),
+            self.height * w * w,
+        )
     }
 }
 

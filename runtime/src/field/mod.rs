@@ -140,6 +140,20 @@ impl TaskField {
         }
     }
 
+    /// Force (N, world frame) and stored energy (J) together, sharing the work the
+    /// two have in common (a hill's distance, a valley's error).
+    pub fn force_and_potential(&self, s: &FieldState) -> (Vector3<f64>, f64) {
+        match self {
+            TaskField::Valley(f) => f.force_and_potential(s),
+            TaskField::Hill(f) => f.force_and_potential(s),
+            TaskField::Damper(f) => (f.force(s), 0.0),
+            TaskField::NonlinearDamper(f) => (f.force(s), 0.0),
+            TaskField::Potential(f) => f.force_and_potential(s),
+            TaskField::ForceField(f) => (f.force(s), f.potential(s)),
+            TaskField::Bias(f) => (f.force(s), f.potential(s)),
+        }
+    }
+
     /// Whether the field can inject energy: a bias, a moving target, a hill
     /// carried by an invader, a damper towards a non-zero reference velocity.
     pub fn is_active(&self) -> bool {
@@ -166,6 +180,18 @@ impl JointField {
         match self {
             JointField::Posture(f) => f.add_torque(q, qd, torque),
             JointField::Barrier(f) => f.add_torque(q, torque),
+        }
+    }
+
+    /// Adds the joint torque at (`q`, `qd`) into `torque` (N·m or N) and returns the
+    /// stored energy at `q` (J).
+    pub fn add_torque_and_potential(&self, q: &[f64], qd: &[f64], torque: &mut [f64]) -> f64 {
+        match self {
+            JointField::Posture(f) => {
+                f.add_torque(q, qd, torque);
+                f.potential(q)
+            }
+            JointField::Barrier(f) => f.add_torque_and_potential(q, torque),
         }
     }
 
@@ -287,12 +313,37 @@ impl FieldSet {
         self.task.iter().map(|(_, f)| f.potential(s)).sum()
     }
 
+    /// [`FieldSet::task_force`] and [`FieldSet::task_potential`] in one pass over the
+    /// fields, each field's shared work done once; the same sums, to the bit.
+    pub fn task_force_and_potential(&self, s: &FieldState) -> (Vector3<f64>, f64) {
+        // `Sum for f64` starts from −0.0; so does this, so that the sums agree.
+        let mut force = Vector3::zeros();
+        let mut potential = -0.0;
+        for (_, f) in &self.task {
+            let (fi, ui) = f.force_and_potential(s);
+            force += fi;
+            potential += ui;
+        }
+        (force, potential)
+    }
+
     /// Writes the summed joint-space torque at (`q`, `qd`) into `torque` (zeroed first).
     pub fn joint_torque(&self, q: &[f64], qd: &[f64], torque: &mut [f64]) {
         torque.iter_mut().for_each(|t| *t = 0.0);
         for (_, f) in &self.joint {
             f.add_torque(q, qd, torque);
         }
+    }
+
+    /// [`FieldSet::joint_torque`] into `torque` and, returned,
+    /// [`FieldSet::joint_potential`], in one pass; the same sums, to the bit.
+    pub fn joint_torque_and_potential(&self, q: &[f64], qd: &[f64], torque: &mut [f64]) -> f64 {
+        torque.iter_mut().for_each(|t| *t = 0.0);
+        let mut potential = -0.0;
+        for (_, f) in &self.joint {
+            potential += f.add_torque_and_potential(q, qd, torque);
+        }
+        potential
     }
 
     /// The summed joint-space potential, J.

@@ -37,4 +37,13 @@ impl PotentialField {
     pub fn potential(&self, s: &FieldState) -> f64 {
         self.potential.eval(&s.expr_state())
     }
+
+    /// Force (N, world frame) and potential (J) from one expression state.
+    pub fn force_and_potential(&self, s: &FieldState) -> (Vector3<f64>, f64) {
+        let state = s.expr_state();
+        (
+            Vector3::from_fn(|i, _| self.force.get(i).map_or(0.0, |e| e.eval(&state))),
+            self.potential.eval(&state),
+        )
+    }
 }

@@ -91,18 +91,46 @@ impl Valley {
     pub fn potential(&self, s: &FieldState) -> f64 {
         let (x0, _) = self.target_at(s.phase_time);
         let e = s.x - x0;
-        let quadratic = 0.5 * e.dot(&(self.stiffness * e));
-        let Some(bound) = self.bound else {
+        Self::potential_of(&e, &(self.stiffness * e), self.bound)
+    }
+
+    /// The potential for the error `e` with `K e` already formed.
+    fn potential_of(e: &Vector3<f64>, ke: &Vector3<f64>, bound: Option<f64>) -> f64 {
+        let along = e.dot(ke); // eᵀ K e
+        let quadratic = 0.5 * along;
+        let Some(bound) = bound else {
             return quadratic;
         };
-        let ke = (self.stiffness * e).norm();
+        let ke = ke.norm();
         if ke <= bound || ke == 0.0 {
             return quadratic;
         }
         // Along the ray e(σ) = σ e, σ ∈ [0, 1], the force is linear until σ* = b / |K e|.
         let knee = bound / ke;
-        let along = e.dot(&(self.stiffness * e)); // eᵀ K e
         0.5 * along * knee * knee + bound * (along / ke) * (1.0 - knee)
+    }
+
+    /// Force (N, world frame) and potential (J), the target and `K e` formed once.
+    pub fn force_and_potential(&self, s: &FieldState) -> (Vector3<f64>, f64) {
+        let (x0, v0) = self.target_at(s.phase_time);
+        let e = s.x - x0;
+        let ke = self.stiffness * e;
+        let linear = -ke;
+        let elastic = match self.bound {
+            Some(bound) => {
+                let magnitude = linear.norm();
+                if magnitude > bound {
+                    linear * (bound / magnitude)
+                } else {
+                    linear
+                }
+            }
+            None => linear,
+        };
+        (
+            elastic - self.damping * (s.v - v0),
+            Self::potential_of(&e, &ke, self.bound),
+        )
     }
 }
 
