@@ -175,6 +175,17 @@ impl Controller {
         &self.chain
     }
 
+    /// The model's workspace: the robot results of the last tick, at its state.
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
+    /// Takes over the results `source` holds when it belongs to the same chain (see
+    /// [`Workspace::copy_results_from`]); returns whether it did.
+    pub fn copy_results_from(&mut self, source: &Workspace) -> bool {
+        self.ws.copy_results_from(source)
+    }
+
     /// Number of joints.
     pub fn n_joints(&self) -> usize {
         self.chain.n_joints()

@@ -319,6 +319,18 @@ impl Chain {
 }
 
 impl Chain {
+    /// Whether `other` has the same parameters (joints, bodies, tip frame, gravity), so
+    /// that every algorithm gives both the same results to the bit. A clone of either
+    /// can then stand for both, and their workspaces can share results
+    /// ([`Workspace::copy_results_from`](super::Workspace::copy_results_from)).
+    pub fn same_model(&self, other: &Chain) -> bool {
+        self.id == other.id
+            || (self.joints == other.joints
+                && self.bodies == other.bodies
+                && self.tip == other.tip
+                && self.gravity == other.gravity)
+    }
+
     pub(crate) fn id(&self) -> u64 {
         self.id
     }

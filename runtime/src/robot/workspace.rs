@@ -156,6 +156,59 @@ impl Workspace {
         self.fresh = 0;
     }
 
+    /// Copies every result `source` holds, with the joint state it was evaluated at,
+    /// into this workspace, so that calls at that state are served from the copy
+    /// instead of being recomputed. Copies only when both workspaces belong to the
+    /// same chain (the same [`Chain`] or a clone of it: equal parameters, hence
+    /// bit-identical results); returns whether it copied. Allocates nothing.
+    ///
+    /// The simulator uses this when the controller's model and the plant are one arm:
+    /// the plant's forward dynamics at the state the controller just ticked at needs
+    /// exactly the I(q), its Cholesky factor, C(q, q̇)q̇ and S(q) the controller formed.
+    pub fn copy_results_from(&mut self, source: &Workspace) -> bool {
+        if source.chain_id != self.chain_id || source.n != self.n {
+            return false;
+        }
+        self.fresh = source.fresh;
+        self.q.copy_from(&source.q);
+        self.qd.copy_from(&source.qd);
+        self.rotation.copy_from_slice(&source.rotation);
+        self.origin.copy_from_slice(&source.origin);
+        self.axis.copy_from_slice(&source.axis);
+        self.com.copy_from_slice(&source.com);
+        self.inertia.copy_from_slice(&source.inertia);
+        self.tip_rotation = source.tip_rotation;
+        self.tip_position = source.tip_position;
+        self.omega.copy_from_slice(&source.omega);
+        self.omega_dot.copy_from_slice(&source.omega_dot);
+        self.acceleration.copy_from_slice(&source.acceleration);
+        self.jacobian.copy_from(&source.jacobian);
+        self.jdot_qd = source.jdot_qd;
+        self.mass_matrix.copy_from(&source.mass_matrix);
+        self.cholesky.copy_from(&source.cholesky);
+        self.coriolis.copy_from(&source.coriolis);
+        self.gravity.copy_from(&source.gravity);
+        self.friction.copy_from(&source.friction);
+        self.inverse_dynamics.copy_from(&source.inverse_dynamics);
+        self.qdd.copy_from(&source.qdd);
+        self.mobility = source.mobility;
+        self.gyration = source.gyration;
+        // Scratch that later stages may read as the intermediate of an earlier one.
+        self.composite_mass.copy_from_slice(&source.composite_mass);
+        self.composite_first_moment
+            .copy_from_slice(&source.composite_first_moment);
+        self.composite_inertia
+            .copy_from_slice(&source.composite_inertia);
+        self.scratch_omega_dot
+            .copy_from_slice(&source.scratch_omega_dot);
+        self.motion_angular.copy_from_slice(&source.motion_angular);
+        self.motion_linear.copy_from_slice(&source.motion_linear);
+        self.scratch_acceleration
+            .copy_from_slice(&source.scratch_acceleration);
+        self.mobility_factor.copy_from(&source.mobility_factor);
+        true
+    }
+
     /// Pose of the tip frame in the world frame, from the last evaluation at some q.
     pub fn tip(&self) -> Isometry3<f64> {
         Isometry3::from_parts(

@@ -345,8 +345,17 @@ impl Simulation {
                 ),
             });
         }
+        // When the model is the real arm, the controller runs on a clone of the plant's
+        // chain, so that the two can share robot results at one state (each step's
+        // plant dynamics at the state the controller just ticked at, each tick's
+        // kinematics at the state the plant just reached): bit-identical, computed once.
+        let model_chain = if model_arm.chain.same_model(&plant_arm.chain) {
+            plant_arm.chain.clone()
+        } else {
+            model_arm.chain
+        };
         let controller = Controller::new(
-            model_arm.chain,
+            model_chain,
             space,
             model_arm.base,
             model_arm.effort.clone(),
@@ -658,7 +667,8 @@ impl Simulation {
             return Err(self.phases[self.phase].fault_error(fault, t));
         }
 
-        // 6. The plant.
+        // 6. The plant, from the controller's results when it is the same arm.
+        self.plant.copy_results_from(self.controller.workspace());
         let torque = self.controller.torque();
         self.plant
             .step(self.dt, torque, &self.env, noise)
@@ -681,6 +691,7 @@ impl Simulation {
             t: t_next,
             message: e.to_string(),
         })?;
+        self.controller.copy_results_from(self.plant.workspace());
         self.acceleration = (v - self.v) / self.dt;
         self.x = x;
         self.v = v;

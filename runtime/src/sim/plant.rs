@@ -77,6 +77,17 @@ impl Plant {
         self.substeps
     }
 
+    /// The real arm's workspace: the robot results of the last evaluation.
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
+    /// Takes over the results `source` holds when it belongs to the same chain (see
+    /// [`Workspace::copy_results_from`]); returns whether it did.
+    pub fn copy_results_from(&mut self, source: &Workspace) -> bool {
+        self.ws.copy_results_from(source)
+    }
+
     /// The real end-point position (m) and velocity (m/s) at the current state.
     ///
     /// # Errors
