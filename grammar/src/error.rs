@@ -110,7 +110,8 @@ fn describe(rule: Rule) -> Option<&'static str> {
         named_head | named_stmt | plain_stmt => "a statement",
         clause | word => "a property",
         keyword_word | group_entry => "a property name",
-        value | expr | primary | paren | paren_body | matrix | matrix_body | call => "a value",
+        value | expr | primary | paren | paren_body | matrix | matrix_body | call
+        | name_or_call => "a value",
         quantity | number => "a number",
         unit | unit_term | unit_word | unit_base | unit_prefix | percent => "a unit",
         unit_power => "a power",
@@ -126,8 +127,8 @@ fn describe(rule: Rule) -> Option<&'static str> {
         }
         cond_join => "`and` or `or`",
         cmp_op => "a comparison (`>`, `>=`, `<`, `<=`)",
-        add | sub | mul | div | pow => "an operator",
-        neg | pos => "a sign",
+        infix => "an operator",
+        prefix => "a sign",
         trailing_comma => "`,`",
         _ => return None,
     })

@@ -571,8 +571,8 @@ fn lower_expr(pair: Pair<'_, Rule>) -> Lowered<Node> {
     for part in pair.into_inner() {
         let at = span_of(&part);
         let op = match part.as_rule() {
-            Rule::neg | Rule::pos => {
-                let sign = if part.as_rule() == Rule::neg {
+            Rule::prefix => {
+                let sign = if part.as_str() == "-" {
                     UnaryOp::Neg
                 } else {
                     UnaryOp::Pos
@@ -580,11 +580,13 @@ fn lower_expr(pair: Pair<'_, Rule>) -> Lowered<Node> {
                 push_pending(&mut pending, Pending::Prefix(sign, at))?;
                 continue;
             }
-            Rule::add => BinaryOp::Add,
-            Rule::sub => BinaryOp::Sub,
-            Rule::mul => BinaryOp::Mul,
-            Rule::div => BinaryOp::Div,
-            Rule::pow => BinaryOp::Pow,
+            Rule::infix => match part.as_str() {
+                "+" => BinaryOp::Add,
+                "-" => BinaryOp::Sub,
+                "*" => BinaryOp::Mul,
+                "/" => BinaryOp::Div,
+                _ => BinaryOp::Pow,
+            },
             _ => {
                 operands.push(lower_primary(part)?);
                 continue;
@@ -716,11 +718,25 @@ fn lower_primary(pair: Pair<'_, Rule>) -> Lowered<Node> {
             }
             Node::new(ExprKind::Matrix { rows, unit }, span, depth, span)
         }
-        Rule::call => {
-            let (func, args, depth) = lower_call_parts(pair)?;
-            Node::new(ExprKind::Call { func, args }, span, depth, span)
+        Rule::name_or_call => {
+            let mut parts = pair.into_inner();
+            let name = parts.next().expect("a name");
+            match parts.next() {
+                Some(args) => {
+                    let func = ident(name);
+                    let mut elems = Vec::new();
+                    let mut depth = 0;
+                    for arg in args.into_inner() {
+                        let node = lower_expr(arg)?;
+                        depth = depth.max(node.depth);
+                        elems.push(node.expr);
+                    }
+                    let kind = ExprKind::Call { func, args: elems };
+                    Node::new(kind, span, depth, span)
+                }
+                None => Node::new(ExprKind::Name(name.as_str().to_string()), span, 0, span),
+            }
         }
-        Rule::ident => Node::new(ExprKind::Name(pair.as_str().to_string()), span, 0, span),
         other => unreachable!("unexpected primary {other:?}"),
     }
 }
