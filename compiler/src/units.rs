@@ -6,7 +6,7 @@
 use std::fmt;
 use std::ops::{Div, Mul};
 
-use imp_grammar::ast::Unit;
+use imp_grammar::ast::{UNIT_BASES, UNIT_PREFIXES, Unit};
 
 /// A physical dimension: integer exponents of mass (kg), length (m), time (s)
 /// and plane angle (rad).
@@ -238,9 +238,8 @@ pub fn resolve_unit(unit: &Unit) -> (f64, Dim) {
 
 /// Whether `word` is exactly a unit of the vocabulary (`s`, `mm`, `kN`).
 pub fn is_unit_word(word: &str) -> bool {
-    let prefixes = ["G", "M", "k", "c", "m", "u", "µ", "n"];
     base_unit(word).is_some_and(|_| word != "%")
-        || prefixes.iter().any(|p| {
+        || UNIT_PREFIXES.iter().any(|p| {
             word.strip_prefix(p)
                 .is_some_and(|rest| rest != "%" && base_unit(rest).is_some())
         })
@@ -266,7 +265,8 @@ pub fn looks_like_unit(word: &str) -> bool {
 
 /// A suggested spelling for a unit word written without `*`, e.g. `Nm` → `N*m`.
 pub fn suggest_unit(word: &str) -> Option<String> {
-    let bases = ["rad", "deg", "Hz", "Pa", "m", "g", "s", "N", "J", "W"];
+    // The unit words of the grammar's vocabulary, longest first as it lists them.
+    let bases: Vec<&str> = UNIT_BASES.iter().copied().filter(|b| *b != "%").collect();
     let mut parts = Vec::new();
     let mut rest = word;
     while !rest.is_empty() {
@@ -300,6 +300,23 @@ mod tests {
             } => u,
             other => panic!("not a quantity: {other:?}"),
         }
+    }
+
+    #[test]
+    fn every_word_of_the_vocabulary_has_a_meaning() {
+        // The grammar's unit words (imp_grammar::ast) are the one list; this
+        // file gives each a scale and a dimension, and no word is left out.
+        for base in UNIT_BASES {
+            assert!(base_unit(base).is_some(), "`{base}` has no meaning");
+        }
+        for prefix in UNIT_PREFIXES {
+            assert!(
+                prefix_scale(prefix).is_some(),
+                "prefix `{prefix}` has no scale"
+            );
+            assert!(is_unit_word(&format!("{prefix}m")), "`{prefix}m`");
+        }
+        assert!(!is_unit_word("%") && !is_unit_word("k%") && !is_unit_word("x"));
     }
 
     #[test]

@@ -452,6 +452,23 @@ fn write_leading_negative(unit: &Unit, f: &mut fmt::Formatter<'_>) -> fmt::Resul
     Ok(())
 }
 
+/// The statement heads that introduce a named thing (`valley seat at …`), as
+/// the grammar's `named_head` rule has them; a test keeps the two equal.
+pub const NAMED_HEADS: &[&str] = &[
+    "barrier",
+    "damper",
+    "field",
+    "force",
+    "hill",
+    "invader",
+    "link",
+    "posture",
+    "spring",
+    "valley",
+    "wall",
+    "workpiece",
+];
+
 /// The reserved words of the language: they cannot name a `let`, a `def` or a
 /// parameter, and cannot appear inside an expression. The same list is the
 /// `keyword` rule of `imp.pest`; a test keeps the two equal.
@@ -571,6 +588,34 @@ mod tests {
         let mut in_grammar: Vec<&str> = grammar[start..end].split('"').skip(1).step_by(2).collect();
         in_grammar.sort();
         assert_eq!(in_grammar, KEYWORDS);
+    }
+
+    /// The quoted words of one rule of `imp.pest`, sorted.
+    fn rule_words(rule: &str, close: char) -> Vec<&'static str> {
+        let grammar = include_str!("imp.pest");
+        let start = grammar
+            .match_indices(&format!("\n{rule} "))
+            .map(|(at, _)| at)
+            .find(|&at| grammar[at + rule.len() + 1..].trim_start().starts_with('='))
+            .expect("rule");
+        let end = start + grammar[start..].find(close).expect("end of rule");
+        let mut words: Vec<&str> = grammar[start..end].split('"').skip(1).step_by(2).collect();
+        words.sort();
+        words
+    }
+
+    #[test]
+    fn named_heads_and_unit_words_match_the_grammar() {
+        assert_eq!(rule_words("named_head", '~'), NAMED_HEADS);
+        let mut bases = rule_words("unit_base", '}');
+        bases.push("%");
+        let mut want = UNIT_BASES.to_vec();
+        want.sort();
+        bases.sort();
+        assert_eq!(bases, want);
+        let mut prefixes = UNIT_PREFIXES.to_vec();
+        prefixes.sort();
+        assert_eq!(rule_words("unit_prefix", '}'), prefixes);
     }
 
     #[test]
