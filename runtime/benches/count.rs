@@ -92,6 +92,13 @@ fn measure_tick(
     }
 }
 
+/// One whole run (setup included): its count is divided by [`ITERATIONS`] like the
+/// others, so `count.sh` prints it per 1/640 of a run; multiply back.
+#[inline(never)]
+fn measure_run(program: &Program) {
+    black_box(imp_runtime::sim::run(program, &Default::default()).unwrap());
+}
+
 #[inline(never)]
 fn measure_step(sims: &mut [Simulation]) {
     for sim in sims {
@@ -125,6 +132,7 @@ fn names() -> Vec<String> {
         .iter()
         .map(|s| s.to_string())
         .collect();
+    names.push("run_planar2_10s".to_string());
     for robot in ["planar2", "panda"] {
         names.push(format!("bundle_{robot}"));
         names.push(format!("tick_{robot}"));
@@ -152,6 +160,7 @@ fn main() {
         "add_chain_1000" => {
             black_box(measure_add_chain());
         }
+        "run_planar2_10s" => measure_run(&helpers::planar_ten_program()),
         "matvec_7" => {
             let a = DMatrix::from_fn(7, 7, |i, j| 1.0 / (1.0 + i as f64 + 2.0 * j as f64));
             let x = DVector::from_fn(7, |i, _| 0.1 * i as f64);

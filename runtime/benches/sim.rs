@@ -160,3 +160,20 @@ fn run_planar2_10s(bencher: Bencher) {
     let program = helpers::planar_ten_program();
     bencher.bench_local(|| black_box(run(&program, &RunOptions::default()).unwrap()));
 }
+
+/// The same run with a trace of every step, then its CSV written to `io::sink` (the
+/// formatting, not the disk): the cost of `imp run --trace` beside the untraced run.
+#[divan::bench(sample_count = 20)]
+fn run_planar2_10s_traced_csv(bencher: Bencher) {
+    let program = helpers::planar_ten_program();
+    let options = RunOptions {
+        trace: true,
+        ..Default::default()
+    };
+    bencher.bench_local(|| {
+        let result = run(&program, &options).unwrap();
+        let trace = result.trace.as_ref().expect("a trace");
+        trace.write_csv(std::io::sink()).unwrap();
+        black_box(result)
+    });
+}
