@@ -282,7 +282,7 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
 
 /// The measured lines of a phase that ran at least one step.
 fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
-    use imp_runtime::sim::{ENERGY_TOLERANCE, SETTLING_HOLD};
+    use imp_runtime::sim::SETTLING_HOLD;
     use std::fmt::Write as _;
     for v in &p.valleys {
         let length = Scale::for_values("m", &[v.initial_error, v.final_error, v.settling_band]);
@@ -345,11 +345,8 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
     );
     let energy = Scale::for_values("J", &[p.energy_rise, p.energy_tolerance, p.energy_peak]);
     let tolerance = format!(
-        "tolerance {} = {} % of the peak {} + {}",
+        "tolerance {}, the estimated integration and sample-and-hold error",
         energy.quantity(p.energy_tolerance),
-        number::number(100.0 * ENERGY_TOLERANCE),
-        energy.quantity(p.energy_peak),
-        energy.quantity(imp_runtime::sim::ENERGY_FLOOR),
     );
     let verdict = match p.energy_never_rose {
         Some(true) if p.energy_rise <= 0.0 => {

@@ -42,7 +42,7 @@ fn the_trace_has_the_documented_header_and_one_row_per_step() {
         );
     }
     let rows: Vec<&str> = lines.collect();
-    assert_eq!(rows.len(), 250, "0.25 s at 1 ms");
+    assert_eq!(rows.len(), 251, "0.25 s at 1 ms, and the final state");
     let width = header.split(',').count();
     assert!(rows.iter().all(|r| r.split(',').count() == width));
 }

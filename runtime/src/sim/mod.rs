@@ -8,7 +8,13 @@
 //! 3. the supervisor ends the phase if its duration elapsed or its condition holds;
 //! 4. the controller ticks (on its own model of the arm) and produces torques;
 //! 5. the sample is recorded (summary, trace);
-//! 6. the plant advances by `dt` under those torques ([`plant`]).
+//! 6. the plant advances by `dt` under those torques, held (RK4, [`plant`]).
+//!
+//! After the last step one more sample records the final state (t = duration)
+//! without moving it. The energy of a sample is the commanded end-point's and the
+//! workpiece's kinetic energy plus the potentials of the fields, walls and joint
+//! stops; each phase's verdict tolerance sums, per step, the plant's integration error
+//! estimate and the energy the sample-and-hold can inject (see `step`), in joules.
 //!
 //! **The force sensor** sits at the wrist, between the arm and whatever it holds.
 //! It reads `F_int = F_walls + F_noise − m_w (a − g)`: the wall contacts and noise
@@ -28,8 +34,8 @@ mod trace;
 pub use error::RuntimeError;
 pub use plant::Plant;
 pub use summary::{
-    ENERGY_FLOOR, ENERGY_TOLERANCE, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
-    SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
+    ENERGY_FLOOR, HillSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR,
+    SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
 };
 pub use supervisor::{Observation, Until};
 pub use trace::Trace;
@@ -268,6 +274,11 @@ pub struct Simulation {
     /// End-point acceleration over the previous step, m/s².
     acceleration: Vector3<f64>,
     interface_force: Vector3<f64>,
+    /// The commanded field force and the end-point position of the last sample, and
+    /// the plant's integration error estimate of the step since, J.
+    last_force: Vector3<f64>,
+    last_x: Vector3<f64>,
+    pending_error: f64,
     trace: Option<Trace>,
     trace_every: u64,
     task: String,
@@ -371,7 +382,8 @@ impl Simulation {
             space,
             &world.start_q,
             &world.start_qd,
-        );
+        )
+        .with_limits(&plant_arm.limits);
         let env = Environment::new(world, dt, space, gravity, options.seed);
         plant
             .choose_substeps(dt, env.max_wall_stiffness())
@@ -475,6 +487,9 @@ impl Simulation {
             v,
             acceleration: Vector3::zeros(),
             interface_force: Vector3::zeros(),
+            last_force: Vector3::zeros(),
+            last_x: x,
+            pending_error: 0.0,
             trace,
             trace_every,
             task: program.task.clone(),
@@ -537,11 +552,8 @@ impl Simulation {
             return Ok(false);
         }
         let t = self.time();
-        if self.step_index >= self.total_steps {
-            self.closing_summary(PhaseEnd::RunEnd);
-            self.done = true;
-            return Ok(false);
-        }
+        // The last call samples the final state (t = duration) without moving it.
+        let last = self.step_index >= self.total_steps;
         let model_error = |e: RobotError| RuntimeError::Model {
             t,
             message: e.to_string(),
@@ -567,18 +579,22 @@ impl Simulation {
         }
         self.interface_force = interface_force;
 
-        // 3. The supervisor.
+        // 3. The supervisor (not at the final sample, which closes the run).
         let phase_time = t - self.phase_start;
-        let ended = self.phases[self.phase].ends(
-            &Observation {
-                phase_time,
-                x: self.x,
-                v: self.v,
-                interface_force,
-            },
-            self.accumulators[self.phase].entered,
-            self.dt,
-        );
+        let ended = if last {
+            None
+        } else {
+            self.phases[self.phase].ends(
+                &Observation {
+                    phase_time,
+                    x: self.x,
+                    v: self.v,
+                    interface_force,
+                },
+                self.accumulators[self.phase].entered,
+                self.dt,
+            )
+        };
         if let Some(end) = ended {
             // The state that ends a phase belongs to it: a phase that ends
             // when `force > 5 N` saw that force.
@@ -616,9 +632,29 @@ impl Simulation {
             .map_err(model_error)?;
 
         // 5. The sample: energy of the commanded impedance on the controller's
-        // estimate of the end-point, plus the walls' stored energy.
-        let kinetic = 0.5 * report.v.dot(&report.v.component_mul(&self.endpoint_mass));
-        let energy = kinetic + report.field_potential + self.env.wall_potential(&self.x);
+        // estimate of the end-point, the workpiece's kinetic energy, and the energy
+        // stored in wall contacts and joint stops.
+        let kinetic = 0.5 * report.v.dot(&report.v.component_mul(&self.endpoint_mass))
+            + 0.5 * self.env.workpiece_mass * self.v.norm_squared();
+        let energy = kinetic
+            + report.field_potential
+            + self.env.wall_potential(&self.x)
+            + self.plant.stop_potential();
+        // The energy error of the last step: the plant's integration estimate
+        // (pending since the plant step) and the energy the sample-and-hold can
+        // inject. Holding F_k over the step does the work F_k · Δx where the
+        // continuous field does ½ (F_k + F_k+1) · Δx (trapezoid, second order):
+        // the hold injects −½ (F_k+1 − F_k) · Δx when that is positive (for a
+        // spring, ½ k |Δx|², the negative damping of a half-step delay).
+        let hold =
+            (-0.5 * (report.field_force - self.last_force).dot(&(self.x - self.last_x))).max(0.0);
+        let step_error = if self.step_index == 0 {
+            0.0
+        } else {
+            self.pending_error + hold
+        };
+        self.last_force = report.field_force;
+        self.last_x = self.x;
         let state = FieldState {
             phase_time,
             x: self.x,
@@ -626,6 +662,9 @@ impl Simulation {
             invaders: &self.invaders,
         };
         let accumulator = &mut self.accumulators[self.phase];
+        if step_error.is_finite() {
+            accumulator.energy_error += step_error;
+        }
         accumulator.record(
             t,
             fields
@@ -643,7 +682,7 @@ impl Simulation {
             accumulator.summary.damped_ticks += 1;
         }
         if let Some(trace) = &mut self.trace
-            && self.step_index.is_multiple_of(self.trace_every)
+            && (last || self.step_index.is_multiple_of(self.trace_every))
         {
             let s = self.space;
             let torque = self.controller.torque();
@@ -665,6 +704,11 @@ impl Simulation {
             self.closing_summary(PhaseEnd::RunEnd);
             self.done = true;
             return Err(self.phases[self.phase].fault_error(fault, t));
+        }
+        if last {
+            self.closing_summary(PhaseEnd::RunEnd);
+            self.done = true;
+            return Ok(false);
         }
 
         // 6. The plant, from the controller's results when it is the same arm.
@@ -691,6 +735,19 @@ impl Simulation {
             t: t_next,
             message: e.to_string(),
         })?;
+        // The integration error estimate in joules, to first order: the sensitivity
+        // of the energy to the end-point state, the commanded force F (−∂U/∂x) and
+        // the momenta (∂T/∂v), times the estimated error of position and velocity.
+        let (dx, dv) = self
+            .plant
+            .error_estimate()
+            .map_err(|e| RuntimeError::Model {
+                t: t_next,
+                message: e.to_string(),
+            })?;
+        let momentum = v.component_mul(&self.endpoint_mass) + v * self.env.workpiece_mass;
+        let walls = self.env.wall_force(&x, &v);
+        self.pending_error = (self.last_force + walls).dot(&dx).abs() + momentum.dot(&dv).abs();
         self.controller.copy_results_from(self.plant.workspace());
         self.acceleration = (v - self.v) / self.dt;
         self.x = x;

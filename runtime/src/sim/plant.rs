@@ -1,13 +1,31 @@
-//! The plant: the real arm (its own parameters, the workpiece at its tip), integrated
-//! at a fixed step by semi-implicit (symplectic) Euler, sub-stepped for stiff walls.
+//! The plant: the real arm (its own parameters, the workpiece at its tip), a continuous
+//! system sampled by the controller, integrated by the classical fourth-order
+//! Runge–Kutta method with the controller's torque held over each control period
+//! (zero-order hold), sub-stepped for stiff walls; joint ranges are stiff, damped
+//! stops that the plant enforces.
 //!
-//! Why semi-implicit Euler: it is symplectic, so on conservative fields it has no
-//! secular energy drift (the energy verdict then measures the controller and the task,
-//! not the integrator); it needs one forward-dynamics evaluation per (sub)step, which
-//! keeps a Panda step within its budget; and the torque is held over each control
-//! period exactly as a digital controller's zero-order hold holds it. RK4 would be
-//! more accurate per step but is not symplectic, costs four evaluations, and would
-//! re-sample the environment at instants the controller never sees.
+//! Why RK4 with a held torque: a digital controller computes its torque once per
+//! period `dt` and holds it; between ticks the arm moves as the continuous system
+//! `I(q) q̈ + c(q, q̇) + S(q) + V(q̇) = τ_k + Jᵀ F_ext + τ_stops` (eq. 11 with the
+//! environment through Jᵀ, Appendix I). Integrating that system accurately, rather
+//! than at the control period by a first-order method, keeps the simulator from
+//! moving the paper's results: its local error is O(h⁵), so on the paper's step the
+//! path agrees with an independent RK4 reference to far below a micrometre
+//! (`runtime/tests/run_plant.rs`). Walls and joint stops are re-evaluated at every
+//! stage; the noise force is held over the period like the torque.
+//!
+//! **Joint stops.** A joint with a finite range `[lower, upper]` meets a one-sided
+//! spring–damper beyond it: with penetration `δ = q − upper > 0` (or `lower − q`) the
+//! stop applies `τ = −(k δ + c q̇)⁺` towards the range (it pushes, never pulls), with
+//! stored energy `½ k δ²`. Its stiffness is chosen from the sub-step `h` and the
+//! joint's inertia `I_jj` (the mass-matrix diagonal at the start): `k = I_jj (Ω/h)²`
+//! with `Ω = STOP_OMEGA_STEP`, critically damped, `c = 2 √(k I_jj)`, so that the stop
+//! is as stiff as RK4 integrates faithfully at that step (RK4 is stable to ωh ≈ 2.8).
+//!
+//! **Error estimate.** Each sub-step also forms the second-order midpoint solution
+//! `y + h k₂` from the same stages; the difference to the RK4 result, mapped to the
+//! end-point by J (`δx = J δq`, `δv = J δq̇`), is an upper estimate of the step's
+//! error (it is O(h³), RK4's is O(h⁵)), which the energy verdict turns into joules.
 
 use nalgebra::Vector3;
 
@@ -20,6 +38,9 @@ pub const WALL_OMEGA_STEP: f64 = 0.1;
 /// At most this many sub-steps per control step.
 pub const MAX_SUBSTEPS: usize = 64;
 
+/// The ω·h of a joint stop at the sub-step h (see the module documentation).
+pub const STOP_OMEGA_STEP: f64 = 0.3;
+
 /// The real arm and its state.
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -30,14 +51,28 @@ pub struct Plant {
     /// Joint positions and velocities, rad (m) and rad/s (m/s).
     pub q: Vec<f64>,
     pub qd: Vec<f64>,
+    /// Joint ranges (lower, upper), rad or m; infinite when none.
+    limits: Vec<(f64, f64)>,
+    /// Per joint, the stop stiffness (N·m/rad or N/m) and damping (N·m·s/rad or N·s/m).
+    stops: Vec<(f64, f64)>,
     total_torque: Vec<f64>,
+    // RK4 stages: rates of q and q̇ at each stage, and the stage state.
+    kq: [Vec<f64>; 4],
+    kv: [Vec<f64>; 4],
+    stage_q: Vec<f64>,
+    stage_qd: Vec<f64>,
+    /// RK4 minus midpoint over the last control step, summed over sub-steps.
+    error_q: Vec<f64>,
+    error_qd: Vec<f64>,
     substeps: usize,
 }
 
 impl Plant {
-    /// The plant `chain` at state (`q`, `qd`).
+    /// The plant `chain` at state (`q`, `qd`), without joint stops (see
+    /// [`Plant::with_limits`]).
     pub fn new(chain: Chain, base: Vector3<f64>, space: usize, q: &[f64], qd: &[f64]) -> Self {
         let n = chain.n_joints();
+        let zeros = || vec![0.0; n];
         Self {
             ws: Workspace::new(&chain),
             chain,
@@ -45,15 +80,33 @@ impl Plant {
             space,
             q: q.to_vec(),
             qd: qd.to_vec(),
-            total_torque: vec![0.0; n],
+            limits: vec![(f64::NEG_INFINITY, f64::INFINITY); n],
+            stops: vec![(0.0, 0.0); n],
+            total_torque: zeros(),
+            kq: [zeros(), zeros(), zeros(), zeros()],
+            kv: [zeros(), zeros(), zeros(), zeros()],
+            stage_q: zeros(),
+            stage_qd: zeros(),
+            error_q: zeros(),
+            error_qd: zeros(),
             substeps: 1,
         }
+    }
+
+    /// Gives the joints their ranges (lower, upper), rad or m, enforced as stops once
+    /// [`Plant::choose_substeps`] has sized them.
+    pub fn with_limits(mut self, limits: &[(f64, f64)]) -> Self {
+        for (slot, limit) in self.limits.iter_mut().zip(limits) {
+            *slot = *limit;
+        }
+        self
     }
 
     /// Chooses the number of sub-steps per control step of `dt` s so that the
     /// stiffest wall (N/m) is resolved: `ω h ≤ WALL_OMEGA_STEP` with
     /// `ω = √(k · 2 λ_max(W))` at the current configuration (the factor 2 is
-    /// margin for configurations where the arm is lighter at the tip).
+    /// margin for configurations where the arm is lighter at the tip); then sizes
+    /// the joint stops for that sub-step.
     ///
     /// # Errors
     ///
@@ -68,6 +121,18 @@ impl Plant {
             if needed.is_finite() && needed > 1.0 {
                 self.substeps = (needed as usize).min(MAX_SUBSTEPS);
             }
+        }
+        let h = dt / self.substeps as f64;
+        let inertia = robot::mass_matrix(&self.chain, &mut self.ws, &self.q)?;
+        for (j, stop) in self.stops.iter_mut().enumerate() {
+            let (lower, upper) = self.limits[j];
+            *stop = if lower.is_finite() || upper.is_finite() {
+                let i = inertia[(j, j)].max(f64::MIN_POSITIVE);
+                let k = i * (STOP_OMEGA_STEP / h).powi(2);
+                (k, 2.0 * (k * i).sqrt())
+            } else {
+                (0.0, 0.0)
+            };
         }
         Ok(self.substeps)
     }
@@ -86,6 +151,11 @@ impl Plant {
     /// [`Workspace::copy_results_from`]); returns whether it did.
     pub fn copy_results_from(&mut self, source: &Workspace) -> bool {
         self.ws.copy_results_from(source)
+    }
+
+    /// The stop stiffness and damping of each joint (zero for a joint without range).
+    pub fn stops(&self) -> &[(f64, f64)] {
+        &self.stops
     }
 
     /// The real end-point position (m) and velocity (m/s) at the current state.
@@ -108,10 +178,96 @@ impl Plant {
         Ok((x, v))
     }
 
+    /// The elastic energy stored in the joint stops at the current state, J.
+    pub fn stop_potential(&self) -> f64 {
+        self.q
+            .iter()
+            .zip(&self.limits)
+            .zip(&self.stops)
+            .map(|((q, (lower, upper)), (k, _))| {
+                let depth = (q - upper).max(lower - q).max(0.0);
+                0.5 * k * depth * depth
+            })
+            .sum()
+    }
+
+    /// The error estimate of the last [`Plant::step`] mapped to the end-point at the
+    /// current state: (`δx` m, `δv` m/s), world frame (see the module documentation).
+    ///
+    /// # Errors
+    ///
+    /// As [`robot::jacobian`].
+    pub fn error_estimate(&mut self) -> Result<(Vector3<f64>, Vector3<f64>), RobotError> {
+        let j = robot::jacobian(&self.chain, &mut self.ws, &self.q)?;
+        let (mut dx, mut dv) = (Vector3::zeros(), Vector3::zeros());
+        for c in 0..self.q.len() {
+            for r in 0..self.space {
+                dx[r] += j[(r, c)] * self.error_q[c];
+                dv[r] += j[(r, c)] * self.error_qd[c];
+            }
+        }
+        Ok((dx, dv))
+    }
+
+    /// The rates at the stage state (`stage_q`, `stage_qd`) into stage `k`: q̇ and
+    /// q̈ under the held `torque` and `extra` force, the walls and the stops.
+    fn rates(
+        &mut self,
+        k: usize,
+        torque: &[f64],
+        env: &Environment,
+        extra: Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let n = self.q.len();
+        robot::jacobian(&self.chain, &mut self.ws, &self.stage_q)?;
+        let external = if env.walls.is_empty() {
+            extra
+        } else {
+            let j = self.ws.jacobian();
+            let mut x = self.ws.tip_position() + self.base;
+            let mut v = Vector3::zeros();
+            for c in 0..n {
+                for r in 0..self.space {
+                    v[r] += j[(r, c)] * self.stage_qd[c];
+                }
+            }
+            for i in self.space..3 {
+                x[i] = 0.0;
+            }
+            env.wall_force(&x, &v) + extra
+        };
+        // τ + Jᵀ F_ext (Appendix I) + the stops.
+        let j = self.ws.jacobian();
+        for c in 0..n {
+            let mut t = torque[c];
+            for r in 0..self.space {
+                t += j[(r, c)] * external[r];
+            }
+            let (lower, upper) = self.limits[c];
+            let (stiffness, damping) = self.stops[c];
+            let (q, qd) = (self.stage_q[c], self.stage_qd[c]);
+            if q > upper {
+                t -= (stiffness * (q - upper) + damping * qd).max(0.0);
+            } else if q < lower {
+                t += (stiffness * (lower - q) - damping * qd).max(0.0);
+            }
+            self.total_torque[c] = t;
+        }
+        let qdd = robot::forward_dynamics(
+            &self.chain,
+            &mut self.ws,
+            &self.stage_q,
+            &self.stage_qd,
+            &self.total_torque,
+        )?;
+        self.kq[k].copy_from_slice(&self.stage_qd);
+        self.kv[k].copy_from_slice(qdd.as_slice());
+        Ok(())
+    }
+
     /// Advances the state by `dt` s under joint torques `torque` (held constant) and
-    /// an external end-point force: the walls of `env` (re-evaluated every sub-step)
-    /// plus `extra` (held constant, e.g. the noise force). Semi-implicit Euler:
-    /// `q̇ ← q̇ + h q̈(q, q̇)`, then `q ← q + h q̇`.
+    /// an external end-point force: the walls of `env` (re-evaluated at every stage)
+    /// plus `extra` (held constant, e.g. the noise force). Classical RK4 per sub-step.
     ///
     /// # Errors
     ///
@@ -125,34 +281,33 @@ impl Plant {
     ) -> Result<(), RobotError> {
         let h = dt / self.substeps as f64;
         let n = self.q.len();
+        self.error_q.iter_mut().for_each(|e| *e = 0.0);
+        self.error_qd.iter_mut().for_each(|e| *e = 0.0);
         for _ in 0..self.substeps {
-            let external = if env.walls.is_empty() {
-                extra
-            } else {
-                let (x, v) = self.end_point()?;
-                env.wall_force(&x, &v) + extra
-            };
-            // τ + Jᵀ F_ext: the environment's force acts on the arm through Jᵀ (Appendix I).
-            let j = robot::jacobian(&self.chain, &mut self.ws, &self.q)?;
-            for c in 0..n {
-                let mut t = torque[c];
-                for r in 0..self.space {
-                    t += j[(r, c)] * external[r];
+            // Stage k's state is y + a_k h k_{k−1}, with a = (0, ½, ½, 1).
+            for (k, a) in [0.0, 0.5, 0.5, 1.0].into_iter().enumerate() {
+                for c in 0..n {
+                    let (dq, dv) = if k == 0 {
+                        (0.0, 0.0)
+                    } else {
+                        (self.kq[k - 1][c], self.kv[k - 1][c])
+                    };
+                    self.stage_q[c] = self.q[c] + a * h * dq;
+                    self.stage_qd[c] = self.qd[c] + a * h * dv;
                 }
-                self.total_torque[c] = t;
-            }
-            let qdd = robot::forward_dynamics(
-                &self.chain,
-                &mut self.ws,
-                &self.q,
-                &self.qd,
-                &self.total_torque,
-            )?;
-            for c in 0..n {
-                self.qd[c] += h * qdd[c];
+                self.rates(k, torque, env, extra)?;
             }
             for c in 0..n {
-                self.q[c] += h * self.qd[c];
+                let dq =
+                    (self.kq[0][c] + 2.0 * self.kq[1][c] + 2.0 * self.kq[2][c] + self.kq[3][c])
+                        / 6.0;
+                let dv =
+                    (self.kv[0][c] + 2.0 * self.kv[1][c] + 2.0 * self.kv[2][c] + self.kv[3][c])
+                        / 6.0;
+                self.error_q[c] += h * (dq - self.kq[1][c]);
+                self.error_qd[c] += h * (dv - self.kv[1][c]);
+                self.q[c] += h * dq;
+                self.qd[c] += h * dv;
             }
         }
         Ok(())

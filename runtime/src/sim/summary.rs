@@ -14,10 +14,6 @@ pub const SETTLING_FLOOR: f64 = 1e-6;
 /// before the phase ended, s: a phase too short to hold proves nothing.
 pub const SETTLING_HOLD: f64 = 0.1;
 
-/// The energy verdict tolerates rises up to this fraction of the phase's largest
-/// total energy (plus [`ENERGY_FLOOR`]): the integration error of a symplectic step.
-pub const ENERGY_TOLERANCE: f64 = 0.01;
-
 /// Absolute slack of the energy verdict, J.
 pub const ENERGY_FLOOR: f64 = 1e-9;
 
@@ -81,8 +77,11 @@ pub struct PhaseSummary {
     pub energy_peak: f64,
     /// What can inject energy in this phase (empty: the phase is passive).
     pub active_sources: Vec<String>,
-    /// The rise the energy verdict tolerates, J: [`ENERGY_TOLERANCE`] of the phase's
-    /// largest total energy plus [`ENERGY_FLOOR`].
+    /// The rise the energy verdict tolerates, J: the phase's summed estimate of the
+    /// energy error of the discretisation (the plant's integration error and the
+    /// controller's sample-and-hold, see `sim` module documentation) plus
+    /// [`ENERGY_FLOOR`]. Built from energy differences only, so independent of
+    /// where a potential's zero lies.
     pub energy_tolerance: f64,
     /// For a passive phase, whether the largest rise stayed within
     /// `energy_tolerance`; `None` when the phase has active sources.
@@ -127,6 +126,8 @@ pub(crate) struct PhaseAccumulator {
     /// Per valley: the last time the error was outside the band.
     pub last_outside: Vec<Option<f64>>,
     pub energy_min: f64,
+    /// The summed energy error estimates of the phase's steps, J.
+    pub energy_error: f64,
 }
 
 impl PhaseAccumulator {
@@ -137,6 +138,7 @@ impl PhaseAccumulator {
             entered: false,
             last_outside: vec![None; n],
             energy_min: f64::INFINITY,
+            energy_error: 0.0,
         }
     }
 
@@ -201,7 +203,7 @@ impl PhaseAccumulator {
             // which JSON writes as null).
             s.energy_peak = 0.0;
         }
-        s.energy_tolerance = ENERGY_TOLERANCE * s.energy_peak.abs() + ENERGY_FLOOR;
+        s.energy_tolerance = self.energy_error + ENERGY_FLOOR;
         s.energy_never_rose = s
             .active_sources
             .is_empty()
