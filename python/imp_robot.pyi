@@ -39,7 +39,7 @@ class RunError(ImpError):
     """A run cannot be set up or failed while running (E10xx)."""
 
 class DivergedError(RunError):
-    """The simulated state became non-finite (E1006)."""
+    """The run became unusable: it diverged (E1006) or met a non-finite torque (E1010) or state (E1011)."""
 
 class StateError(ImpError):
     """A state given to `Controller.tick` was refused (E11xx); the last good torque stays valid."""
@@ -166,3 +166,34 @@ def inspect(
     gravity: Optional[Sequence[float]] = None,
 ) -> dict[str, Any]:
     """Kinematics and dynamics at a joint state, with the keys of `imp inspect --json`."""
+
+class Study:
+    """The runs of a study (or of one shard) and their report."""
+
+    @property
+    def report(self) -> dict[str, Any]:
+        """As `imp study --json`: per phase the success rate and quantiles; `worst` with its exact parameters."""
+    @property
+    def runs(self) -> list[dict[str, Any]]:
+        """Every run: `run`, `draws`, `phases`, `failure`."""
+    @property
+    def shard(self) -> tuple[int, int]: ...
+    def to_json(self) -> str:
+        """The partial result `merge` and `imp study merge` read."""
+    def program(self, run: Optional[int] = None) -> Program:
+        """The program run `run` (default: the worst) simulated; `run()` on it gives its numbers."""
+
+def study(
+    program: Union[Program, SourceOrPath],
+    vary: Union[dict[str, Union[str, tuple[float, float]]], Sequence[tuple[str, Union[str, tuple[float, float]]]], None] = None,
+    runs: int = 100,
+    seed: int = 0,
+    duration: Optional[float] = None,
+    dt: Optional[float] = None,
+    threads: Optional[int] = None,
+    shard: Optional[tuple[int, int]] = None,
+) -> Study:
+    """Runs a robustness study as `imp study` does; raises `StudyError` (E13xx)."""
+
+def merge(partials: list[Union[Study, str]]) -> dict[str, Any]:
+    """The report of the whole study from all its shards (equal to the unsharded report)."""

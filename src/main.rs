@@ -16,6 +16,7 @@ mod plot;
 mod report;
 mod run;
 mod serve;
+mod study;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -90,6 +91,8 @@ enum Command {
     Serve(serve::ServeArgs),
     /// Print kinematics and dynamics of a robot at a joint state.
     Inspect(inspect::InspectArgs),
+    /// Run a task many times under perturbations and report how each phase fares.
+    Study(study::StudyArgs),
     /// Print a shell completion script, e.g. `imp completions bash > imp.bash`.
     Completions {
         /// The shell to generate completions for.
@@ -126,6 +129,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot::run(args),
         Command::Serve(args) => serve::run(args),
         Command::Inspect(args) => inspect::run(args),
+        Command::Study(args) => study::run(args),
         Command::Completions { shell } => {
             // Generated into memory: clap_complete panics on a failed write.
             let mut script = Vec::new();

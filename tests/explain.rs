@@ -16,6 +16,7 @@ fn declared_codes() -> BTreeSet<String> {
         "runtime/src/program.rs",
         "runtime/src/sim/error.rs",
         "runtime/src/session.rs",
+        "runtime/src/study/error.rs",
         "src/serve/protocol.rs",
         "src/error.rs",
     ] {

@@ -40,7 +40,7 @@ create_exception!(
     imp_robot,
     DivergedError,
     RunError,
-    "The simulated state became non-finite (E1006)."
+    "The run became unusable: the state diverged (E1006), or the controller met a non-finite or absurd torque (E1010) or state (E1011)."
 );
 create_exception!(
     imp_robot,
@@ -72,10 +72,14 @@ pub fn coded<E: pyo3::PyTypeInfo>(py: Python<'_>, diagnostic: &dyn Diagnostic) -
     error
 }
 
-/// A run error, as `DivergedError` for E1006 and `RunError` otherwise.
+/// A run error, as `DivergedError` for a run that became unusable (E1006,
+/// E1010, E1011) and `RunError` otherwise.
 pub fn run_error(py: Python<'_>, error: &imp_runtime::sim::RuntimeError) -> PyErr {
+    use imp_runtime::sim::RuntimeError as E;
     match error {
-        imp_runtime::sim::RuntimeError::Diverged { .. } => coded::<DivergedError>(py, error),
+        E::Diverged { .. } | E::UnsafeTorque { .. } | E::UnsafeState { .. } => {
+            coded::<DivergedError>(py, error)
+        }
         _ => coded::<RunError>(py, error),
     }
 }

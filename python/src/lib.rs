@@ -5,7 +5,8 @@
 //! `imp-runtime`, as the `imp` command line is: `check` and `compile` call
 //! [`imp_compiler::compile`], `run` calls [`imp_runtime::sim::run`], `Controller`
 //! wraps the runtime's [`imp_runtime::session::Session`] (the implementation `imp
-//! serve` uses). Values are SI, world frame.
+//! serve` uses), `study` calls [`imp_runtime::study::run_study`]. Values are
+//! SI, world frame.
 //! Errors with a diagnostic code raise a subclass of `ImpError` carrying `code`
 //! and `help`.
 
@@ -17,6 +18,7 @@ mod errors;
 mod inspect;
 mod program;
 mod simulate;
+mod study;
 
 /// The Python module `imp_robot`.
 #[pymodule]
@@ -34,9 +36,12 @@ fn imp_robot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<program::Program>()?;
     m.add_class::<simulate::RunResult>()?;
     m.add_class::<controller::Controller>()?;
+    m.add_class::<study::Study>()?;
     m.add_function(wrap_pyfunction!(program::check, m)?)?;
     m.add_function(wrap_pyfunction!(program::compile, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::run, m)?)?;
     m.add_function(wrap_pyfunction!(inspect::inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study, m)?)?;
+    m.add_function(wrap_pyfunction!(study::merge, m)?)?;
     Ok(())
 }

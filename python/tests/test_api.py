@@ -138,7 +138,8 @@ def test_a_diverging_run_raises_its_code():
     # 10 kN/m on 2 kg: omega dt = 70.7 rad/s * 0.1 s, far past the integrator's limit.
     with pytest.raises(imp.DivergedError) as caught:
         imp.run("examples/tolerance_gains.imp", dt=0.1, duration=20)
-    assert caught.value.code == "E1006"
+    # Diverged (E1006), or caught by the controller's checks first (E1010, E1011).
+    assert caught.value.code in {"E1006", "E1010", "E1011"}
     assert isinstance(caught.value, imp.RunError)
 
 

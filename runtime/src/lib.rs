@@ -7,4 +7,5 @@ pub mod program;
 pub mod robot;
 pub mod session;
 pub mod sim;
+pub mod study;
 pub mod world;
