@@ -445,8 +445,10 @@ pub enum Diag {
         limit: f64,
         energy: f64,
         dominant: String,
-        #[label("the fields can exceed this")]
+        #[label("releases most of the {energy} J")]
         span: Span,
+        #[label("the fields can exceed this")]
+        limit_span: Span,
     },
     #[error(
         "in phase `{phase}` the speed limit of {limit} m/s cannot be proved: `{active}` keeps injecting energy"

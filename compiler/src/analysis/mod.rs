@@ -262,13 +262,21 @@ pub(crate) fn analyse(
             && v > limit * (1.0 + 1e-9)
         {
             let dominant = bound.dominant.clone().unwrap_or_default();
+            let limit_span = speed_span.unwrap_or(body.span);
+            // Labelled at the primitive that releases most of the energy, with
+            // a second label at the limit it breaks.
+            let span = lowered
+                .iter()
+                .find(|l| l.primitive.name == dominant)
+                .map_or(limit_span, |l| l.head);
             lw.diags.push(Diag::SpeedLimit {
                 phase: phase.name.clone(),
                 bound: round(v),
                 limit: round(limit),
                 energy: round(bound.energy.unwrap_or(0.0)),
                 dominant,
-                span: speed_span.unwrap_or(body.span),
+                span,
+                limit_span,
             });
         }
         if let Some(limit) = limits.force {
