@@ -4,7 +4,8 @@
 The arm is the URDF imp loads, with the fingers fixed to the hand (imp lumps them the
 same way), contacts off (the URDF has no geometry), gravity on, timestep 1 ms. The
 integrator is chosen on the command line so that the comparison with imp's plant is
-like with like (`euler`: MuJoCo's semi-implicit Euler, imp's integrator today; `rk4`).
+like with like (`rk4` with `--limits`: imp's plant since fb1a07d, RK4 with the torque
+held and joint stops; `euler`: MuJoCo's semi-implicit Euler, imp's plant before it).
 Each sample resets the arm to one of 16 seeded states around imp's benchmark start
 (q = q0 + 0.1 u, qd = 0.3 u, as runtime/benches/common/states.rs), applies a constant
 joint torque and times 100 steps in one `mj_step(m, d, nstep=100)` call, so the Python
