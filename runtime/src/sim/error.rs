@@ -133,6 +133,55 @@ pub enum RuntimeError {
         index: usize,
         what: String,
     },
+
+    /// The start state puts the end-point inside a wall: the first step would meet a
+    /// contact force the task never asked for (the world preflight, `world::preflight`).
+    #[error("the end-point starts {depth_mm:.3} mm inside wall `{wall}`")]
+    #[diagnostic(
+        code(E1013),
+        help(
+            "choose a `start q` whose end-point is on the free side of the wall (its normal points into free space), or move the wall"
+        )
+    )]
+    StartInsideWall { wall: String, depth_mm: f64 },
+
+    /// The start state puts the end-point inside the shape of a hill of the first
+    /// phase, where its force is at its peak and its potential undefined in meaning.
+    #[error("the end-point starts inside hill `{hill}` of phase `{phase}`")]
+    #[diagnostic(
+        code(E1014),
+        help("choose a `start q` whose end-point is outside the hill's shape, or move the hill")
+    )]
+    StartInsideHill { phase: String, hill: String },
+
+    /// A model error that makes the controller's arm impossible.
+    #[error("model error {what} {percent} % is outside (−100 %, +∞)")]
+    #[diagnostic(
+        code(E1015),
+        help(
+            "a model error scales a parameter by 1 + error: it must be finite and above −100 % (a mass or length of zero or less does not exist)"
+        )
+    )]
+    ModelErrorRange { what: &'static str, percent: f64 },
+
+    /// A wall too stiff to integrate faithfully at the control step and the most
+    /// sub-steps the plant takes.
+    #[error(
+        "wall `{wall}` of {stiffness:e} N/m cannot be integrated at dt = {dt} s: it needs {needed} sub-steps, more than {max}"
+    )]
+    #[diagnostic(
+        code(E1016),
+        help(
+            "the plant resolves a contact of stiffness k when ω·h ≤ 0.1 with ω = √(2 k λ_max(W)) and h = dt / sub-steps; use a smaller `--dt` or a softer wall"
+        )
+    )]
+    WallTooStiff {
+        wall: String,
+        stiffness: f64,
+        dt: f64,
+        needed: f64,
+        max: usize,
+    },
 }
 
 /// A refused value in words: `not finite (NaN)`, `1e300, beyond the limit 1e6`.

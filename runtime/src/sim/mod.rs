@@ -339,6 +339,7 @@ impl Simulation {
             urdf_text.as_deref(),
         )
         .map_err(robot_error)?;
+        crate::world::preflight::check_model_error(&world.model_error)?;
         let model_arm = build_arm(
             &program.robot,
             Scaling::from(&world.model_error),
@@ -388,6 +389,19 @@ impl Simulation {
         plant
             .choose_substeps(dt, env.max_wall_stiffness())
             .map_err(robot_error)?;
+        if plant.substeps_needed() > plant::MAX_SUBSTEPS as f64 {
+            let stiffest = env
+                .walls
+                .iter()
+                .max_by(|a, b| a.stiffness.total_cmp(&b.stiffness));
+            return Err(RuntimeError::WallTooStiff {
+                wall: stiffest.map_or_else(String::new, |w| w.name.clone()),
+                stiffness: env.max_wall_stiffness(),
+                dt,
+                needed: plant.substeps_needed(),
+                max: plant::MAX_SUBSTEPS,
+            });
+        }
 
         // Every phase's fields, conditions and summary slots, before anything moves.
         let invader_names: Vec<String> = world.invaders.iter().map(|i| i.name.clone()).collect();
@@ -466,6 +480,9 @@ impl Simulation {
         let (x, v) = plant.end_point().map_err(robot_error)?;
         let mut invaders = vec![Vector3::zeros(); env.invaders.len()];
         env.invader_positions(0.0, &mut invaders);
+        if let (Some(first), Some(spec)) = (phases.first(), program.phases.first()) {
+            crate::world::preflight::check_start(&env, x, &spec.name, &first.fields, &invaders)?;
+        }
         Ok(Self {
             space,
             dt,

@@ -65,6 +65,8 @@ pub struct Plant {
     error_q: Vec<f64>,
     error_qd: Vec<f64>,
     substeps: usize,
+    /// The sub-steps the stiffest wall asked for before the [`MAX_SUBSTEPS`] cap.
+    substeps_needed: f64,
 }
 
 impl Plant {
@@ -90,6 +92,7 @@ impl Plant {
             error_q: zeros(),
             error_qd: zeros(),
             substeps: 1,
+            substeps_needed: 1.0,
         }
     }
 
@@ -118,6 +121,7 @@ impl Plant {
             let mobility = g.eigenvalues.max().max(0.0);
             let omega = (wall_stiffness * 2.0 * mobility).sqrt();
             let needed = (omega * dt / WALL_OMEGA_STEP).ceil();
+            self.substeps_needed = needed;
             if needed.is_finite() && needed > 1.0 {
                 self.substeps = (needed as usize).min(MAX_SUBSTEPS);
             }
@@ -140,6 +144,12 @@ impl Plant {
     /// Sub-steps per control step.
     pub fn substeps(&self) -> usize {
         self.substeps
+    }
+
+    /// The sub-steps per control step the stiffest wall needs by the criterion of
+    /// [`Plant::choose_substeps`], before the cap of [`MAX_SUBSTEPS`].
+    pub fn substeps_needed(&self) -> f64 {
+        self.substeps_needed
     }
 
     /// The real arm's workspace: the robot results of the last evaluation.

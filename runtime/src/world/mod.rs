@@ -3,6 +3,7 @@
 
 mod arm;
 mod noise;
+pub mod preflight;
 mod wall;
 
 pub use arm::{Arm, Scaling, build_arm, with_tip_mass};
