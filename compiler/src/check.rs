@@ -8,6 +8,7 @@ use imp_grammar::ast::{self, Condition, DefBody, Expr, ExprKind, ItemKind, Span,
 
 use crate::diag::{Diag, did_you_mean, plural};
 use crate::eval::{Context, Env, Evaluator, PathVal, Ty, Val, uniform};
+use crate::lines::line_of;
 use crate::schema::{self, Block, FieldResult, Head, Kind, Prop};
 use crate::units::{Dim, looks_like_unit, suggest_unit};
 
@@ -1560,19 +1561,4 @@ fn example_name(head: &str) -> &'static str {
         "workpiece" => "part",
         _ => "name",
     }
-}
-
-/// The 1-based line of a byte offset.
-pub fn line_of(source: &str, offset: usize) -> usize {
-    source[..offset.min(source.len())].matches('\n').count() + 1
-}
-
-/// The 1-based line and column (in characters) of a byte offset.
-pub fn line_column(source: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(source.len());
-    let line_start = source[..offset].rfind('\n').map_or(0, |n| n + 1);
-    (
-        line_of(source, offset),
-        source[line_start..offset].chars().count() + 1,
-    )
 }

@@ -498,6 +498,40 @@ pub enum Diag {
         #[label("outside the workspace")]
         span: Span,
     },
+    #[error("{what} is infinite")]
+    #[diagnostic(
+        code(E0512),
+        help(
+            "every value must be a finite number: check for an exponent that is too large, an `exp` of a large argument, or a division by zero"
+        )
+    )]
+    Overflow {
+        what: String,
+        #[label("overflows to infinity")]
+        span: Span,
+    },
+    #[error("{what} is not a number")]
+    #[diagnostic(
+        code(E0513),
+        help(
+            "`sqrt` and `ln` of a negative value, `0/0` and `∞ − ∞` have no real value; check the signs and units of the expression"
+        )
+    )]
+    NotANumber {
+        what: String,
+        #[label("not a number")]
+        span: Span,
+    },
+    #[error("the compiled program would not run: {message}")]
+    #[diagnostic(
+        code(E0908),
+        help("the checker should have refused this earlier; please report it with the file")
+    )]
+    Unrunnable {
+        message: String,
+        #[label("here")]
+        span: Span,
+    },
     #[error("cannot read the robot file `{path}`: {reason}")]
     #[diagnostic(code(E0508), help("the path is relative to the .imp file's directory"))]
     RobotFile {
@@ -667,6 +701,9 @@ impl Diag {
             | Unreachable { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }
+            | Overflow { span, .. }
+            | NotANumber { span, .. }
+            | Unrunnable { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }
             | Undamped { span, .. }

@@ -5,7 +5,16 @@ use std::fmt::Write as _;
 
 use imp_runtime::program::{Derivation, Program};
 
-use crate::analysis::round;
+/// A number rounded to four significant digits, for messages.
+pub fn round(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let digits = 4 - x.abs().log10().floor() as i32 - 1;
+    let scale = 10f64.powi(digits);
+    let r = (x * scale).round() / scale;
+    if r == 0.0 { 0.0 } else { r }
+}
 
 /// A quantity in a readable unit: `10 kN/m`, `1 mm`, `200 N*s/m`.
 pub fn quantity(value: f64, unit: &str) -> String {

@@ -1,5 +1,6 @@
-//! imp-compiler: resolves names, checks units and task structure, and (in
-//! later phases) lowers a checked task to the runtime's program.
+//! imp-compiler: resolves names, checks units and task structure, lowers a
+//! checked task to the runtime's program and proves what can be proved about
+//! it (`pipeline::compile`: parse, check, lower, analyse).
 //!
 //! Pure: takes source text, returns data. No IO.
 
@@ -9,12 +10,18 @@ pub mod diag;
 pub mod equilibrium;
 pub mod eval;
 pub mod explain;
+mod lines;
 mod lower;
+mod pipeline;
 pub mod prove;
 pub mod schema;
 pub mod symbolic;
+mod task;
 pub mod units;
+mod validate;
 
-pub use check::{check, check_file, line_column, line_of};
+pub use check::{check, check_file};
 pub use diag::Diag;
-pub use lower::{Compiled, Files, NoFiles, compile};
+pub use lines::{LineIndex, line_column, line_of};
+pub use lower::{Files, NoFiles};
+pub use pipeline::{Compiled, compile};

@@ -1,6 +1,7 @@
 //! Lowering: a checked file becomes one `Program` per task — SI values, every
-//! gain derived, every phase with its full list of primitives — and the
-//! physics checks of `analysis` run on the result.
+//! gain derived (by `analysis::gains`, the one place), every phase with its
+//! full list of primitives — and a span table for the analyses, which then
+//! read the finished program and change nothing.
 //!
 //! Lowering runs only on files the checker accepted, so a value it cannot
 //! evaluate is a bug in the checker, reported as an internal error rather than
@@ -11,10 +12,13 @@ use std::collections::HashMap;
 use imp_grammar::ast::{self, DefBody, ItemKind, Span, Stmt, Value};
 use imp_runtime::program::*;
 
-use crate::analysis;
+use crate::analysis::gains::{self, diagonal};
 use crate::diag::Diag;
 use crate::eval::{Context, Env, Evaluator, PathVal, Val};
+use crate::lines::LineIndex;
 use crate::symbolic;
+pub(crate) use crate::task::RobotInfo;
+use crate::task::{LoweredTask, PrimSpans};
 
 /// Reads the files a task names (URDFs). The command line implements it over
 /// the file system; tests hand files from memory. Paths are as the compiler
@@ -32,92 +36,62 @@ impl Files for NoFiles {
     }
 }
 
-/// The result of compiling a file: a program per task (when there are no
-/// errors) and every diagnostic.
-pub struct Compiled {
-    pub programs: Vec<Program>,
-    pub diags: Vec<Diag>,
-}
-
-impl Compiled {
-    pub fn has_errors(&self) -> bool {
-        self.diags.iter().any(Diag::is_error)
-    }
-}
-
-/// What lowering knows about the robot.
-#[derive(Clone, Debug)]
-pub(crate) struct RobotInfo {
-    pub spec: RobotSpec,
-    /// Joint kinds, revolute = false.
-    pub prismatic: Vec<bool>,
-    /// Joint ranges where known.
-    pub ranges: Vec<Option<(f64, f64)>>,
-    /// Where the reachable set is centred, and its inner and outer radius, m.
-    pub center: Vec<f64>,
-    pub reach: (f64, f64),
-}
-
-/// Compiles source text: checks it, lowers every task and proves what can be
-/// proved. `file` names the source for locations and for resolving the paths
-/// it names.
-pub fn compile(source: &str, file: &str, files: &dyn Files) -> Compiled {
-    let mut diags = crate::check(source);
-    if diags.iter().any(Diag::is_error) {
-        return Compiled {
-            programs: Vec::new(),
-            diags,
-        };
-    }
-    let Ok(ast) = imp_grammar::parse(source) else {
-        return Compiled {
-            programs: Vec::new(),
-            diags,
-        };
-    };
+/// Lowers a file the checker accepted: one task per `task` item, and the
+/// diagnostics lowering itself finds (robot models, joint counts).
+pub(crate) fn lower(
+    ast: &ast::File,
+    source: &str,
+    file: &str,
+    files: &dyn Files,
+) -> (Vec<(LoweredTask, RobotInfo)>, Vec<Diag>) {
     let mut lowerer = Lowerer {
         source,
         file,
+        lines: LineIndex::new(source),
         diags: Vec::new(),
         lets: HashMap::new(),
         space: 2,
+        endpoint_mass: Vec::new(),
+        derivations: Vec::new(),
+        workpiece: 0.0,
+        n_joints: 0,
+        items: HashMap::new(),
+        phase_spans: Vec::new(),
     };
-    let programs = lowerer.file(&ast, files);
-    diags.extend(lowerer.diags);
-    let mut seen = std::collections::HashSet::new();
-    diags.retain(|d| seen.insert((d.to_string(), d.span())));
-    diags.sort_by_key(|d| (d.span().start, d.span().end));
-    let programs = if diags.iter().any(Diag::is_error) {
-        Vec::new()
-    } else {
-        programs
-    };
-    Compiled { programs, diags }
+    let tasks = lowerer.file(ast, files);
+    (tasks, lowerer.diags)
 }
 
 pub(crate) struct Lowerer<'a> {
     pub source: &'a str,
     pub file: &'a str,
+    lines: LineIndex,
     pub diags: Vec<Diag>,
     pub lets: HashMap<String, Val>,
     pub space: usize,
+    /// The mass the derived damping assumes per axis: end-point plus
+    /// workpiece, kg (eq. 33).
+    endpoint_mass: Vec<f64>,
+    /// The task's derivations so far (eqs. 26, 30, 32–33).
+    derivations: Vec<Derivation>,
+    /// The workpiece's mass, kg (zero without one).
+    workpiece: f64,
+    n_joints: usize,
+    /// Item spans for the validator's places (see `LoweredTask::items`).
+    items: HashMap<String, Span>,
+    /// The current task's phase-name spans.
+    phase_spans: Vec<Span>,
 }
 
-/// A primitive with the span it came from, for analysis diagnostics.
+/// A primitive with the spans it came from, for analysis diagnostics.
+#[derive(Clone)]
 pub(crate) struct Lowered {
     pub primitive: Primitive,
-    /// The statement's head, and the spans of its properties by name.
-    pub head: Span,
-    pub props: HashMap<String, Span>,
-    /// A valley's tolerance: force (N) and position (m) per axis.
-    pub tolerance: Option<(Vec<f64>, Vec<f64>)>,
-    /// A damper's environment admittance Y (m/(N·s)) and, for the manipulation
-    /// rule, its weight p² ((N·s/m)²).
-    pub admittance: Option<(f64, Option<f64>)>,
+    pub spans: PrimSpans,
 }
 
 impl<'a> Lowerer<'a> {
-    fn file(&mut self, ast: &ast::File, files: &dyn Files) -> Vec<Program> {
+    fn file(&mut self, ast: &ast::File, files: &dyn Files) -> Vec<(LoweredTask, RobotInfo)> {
         let mut robot = None;
         let mut endpoint = None;
         let mut world_body = None;
@@ -140,9 +114,10 @@ impl<'a> Lowerer<'a> {
                 ItemKind::Task { .. } => {}
             }
         }
-        let Some((robot_name, robot, _)) = robot else {
+        let Some((robot_name, robot, robot_span)) = robot else {
             return Vec::new();
         };
+        self.items.insert("robot".to_string(), robot_span);
         let Some(info) = self.robot(&robot_name.name, robot, files) else {
             return Vec::new();
         };
@@ -151,30 +126,97 @@ impl<'a> Lowerer<'a> {
             _ => 3,
         };
         let endpoint = self.endpoint(endpoint);
-        let world = self.world(world_body, &info);
-        let mut programs = Vec::new();
+        let mut world = self.world(world_body, &info);
+        if world.start_qd.len() != world.start_q.len() {
+            world.start_qd = vec![0.0; world.start_q.len()];
+        }
+        self.workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+        self.endpoint_mass = endpoint.mass.iter().map(|m| m + self.workpiece).collect();
+        self.n_joints = info.prismatic.len();
+        let mut tasks = Vec::new();
         for item in &ast.items {
             if let ItemKind::Task { name, body } = &item.kind {
+                self.derivations.clear();
+                self.phase_spans.clear();
                 let lowered = self.task(&name.name, body, &defs);
-                let program = analysis::analyse(
-                    self,
-                    &name.name,
-                    &info,
-                    endpoint.clone(),
-                    world.clone(),
-                    lowered,
-                    body,
-                );
-                if let Some(p) = program {
-                    programs.push(p);
+                let (limits, speed_span) = self.limits(body);
+                let mut phases = Vec::new();
+                let mut spans = Vec::new();
+                for (phase, prims) in lowered {
+                    spans.push(prims.into_iter().map(|l| l.spans).collect());
+                    phases.push(phase);
                 }
+                let program = Program {
+                    version: VERSION,
+                    source: self.file.to_string(),
+                    task: name.name.clone(),
+                    space: self.space,
+                    robot: info.spec.clone(),
+                    endpoint: endpoint.clone(),
+                    phases,
+                    limits,
+                    world: world.clone(),
+                    certificates: Certificates::default(),
+                    derivations: std::mem::take(&mut self.derivations),
+                };
+                let mut items = self.items.clone();
+                items.insert("task".to_string(), body.span);
+                if let Some(s) = speed_span {
+                    items.insert("limit.speed".to_string(), s);
+                }
+                let task = LoweredTask {
+                    program,
+                    spans,
+                    speed_span,
+                    body: body.span,
+                    phases: std::mem::take(&mut self.phase_spans),
+                    items,
+                };
+                tasks.push((task, info.clone()));
             }
         }
-        programs
+        tasks
+    }
+
+    /// The task's `limit` and `workspace` statements, and the span of the
+    /// speed limit.
+    fn limits(&mut self, body: &ast::Block) -> (Limits, Option<Span>) {
+        let mut limits = Limits::default();
+        let mut span = None;
+        for s in statements(body) {
+            match s.head.name.as_str() {
+                "limit" => {
+                    if let Some(v) = clause(s, "speed")
+                        && let Some(x) = scalar(&self.value(Some(v)))
+                        && limits.speed.is_none_or(|old| x < old)
+                    {
+                        limits.speed = Some(x);
+                        span = Some(v.span());
+                    }
+                    if let Some(v) = clause(s, "force")
+                        && let Some(x) = scalar(&self.value(Some(v)))
+                    {
+                        self.items.insert("limit.force".to_string(), v.span());
+                        limits.force = Some(limits.force.map_or(x, |old: f64| old.min(x)));
+                    }
+                }
+                "workspace" => {
+                    let from = clause(s, "from").map(|v| vector(&self.value(Some(v))));
+                    let to = clause(s, "to").map(|v| vector(&self.value(Some(v))));
+                    if let (Some(a), Some(b)) = (from, to) {
+                        self.items
+                            .insert("limit.workspace".to_string(), s.head.span);
+                        limits.workspace = Some((a, b));
+                    }
+                }
+                _ => {}
+            }
+        }
+        (limits, span)
     }
 
     pub fn location(&self, span: Span) -> Location {
-        let (line, column) = crate::line_column(self.source, span.start);
+        let (line, column) = self.lines.line_column(self.source, span.start);
         Location {
             file: self.file.to_string(),
             line,
@@ -413,7 +455,12 @@ impl<'a> Lowerer<'a> {
         let mut mass = vec![1.0; self.space];
         let mut inertia = None;
         if let Some(body) = body {
+            self.items.insert("endpoint".to_string(), body.span);
             for s in statements(body) {
+                self.items.insert(
+                    format!("endpoint.{}", s.head.name),
+                    s.value.as_ref().map_or(s.head.span, Value::span),
+                );
                 let v = self.value(s.value.as_ref());
                 match s.head.name.as_str() {
                     "mass" => match &v {
@@ -444,7 +491,11 @@ impl<'a> Lowerer<'a> {
             dt: 1e-3,
         };
         let Some(body) = body else { return world };
+        self.items.insert("world".to_string(), body.span);
         for s in statements(body) {
+            let head = format!("world.{}", s.head.name);
+            let span = s.value.as_ref().map_or(s.head.span, Value::span);
+            self.items.entry(head).or_insert(span);
             let name = s.name.as_ref().map_or_else(String::new, |n| n.name.clone());
             match s.head.name.as_str() {
                 "start" => {
@@ -563,6 +614,7 @@ impl<'a> Lowerer<'a> {
         let mut phases = Vec::new();
         for stmt in &body.stmts {
             if let Stmt::Phase(p) = stmt {
+                self.phase_spans.push(p.name.span);
                 let mut own = Vec::new();
                 for inner in &p.body.stmts {
                     match inner {
@@ -576,7 +628,7 @@ impl<'a> Lowerer<'a> {
                     .as_ref()
                     .and_then(|d| scalar(&self.eval(d, Context::Constant)));
                 let until = p.until.as_ref().and_then(|c| self.condition(c));
-                let mut all: Vec<Lowered> = common.iter().map(clone_lowered).collect();
+                let mut all: Vec<Lowered> = common.to_vec();
                 all.extend(own);
                 phases.push((
                     Phase {
@@ -689,7 +741,6 @@ impl<'a> Lowerer<'a> {
             .chain(s.value.as_ref().map(|v| (String::new(), v.span())))
             .collect();
         let mut tolerance_given = None;
-        let mut admittance = None;
         let field = match s.head.name.as_str() {
             "valley" => {
                 let target = if let Some(at) = clause(s, "at") {
@@ -715,20 +766,25 @@ impl<'a> Lowerer<'a> {
                     }
                     _ => None,
                 };
+                let written_k = stiffness.is_some();
+                let mut stiffness = stiffness.unwrap_or_else(|| diagonal(&vec![0.0; n]));
+                let mut damping = damping;
+                if let Some(tolerance) = &tolerance {
+                    gains::tolerance_gains(
+                        &name,
+                        tolerance,
+                        written_k,
+                        &mut stiffness,
+                        &mut damping,
+                        &self.endpoint_mass,
+                        self.workpiece > 0.0,
+                        &mut self.derivations,
+                    );
+                }
                 tolerance_given.clone_from(&tolerance);
                 Field::Valley {
                     target,
-                    // Placeholders until gains are derived from the tolerance
-                    // in `analysis` (eqs. 32–33); the written value, if any,
-                    // overrides there.
-                    stiffness: stiffness.unwrap_or_else(|| {
-                        tolerance
-                            .as_ref()
-                            .map(|(f, x)| {
-                                diagonal(&f.iter().zip(x).map(|(f, x)| f / x).collect::<Vec<_>>())
-                            })
-                            .unwrap_or_else(|| diagonal(&vec![0.0; n]))
-                    }),
+                    stiffness,
                     damping,
                     bound,
                 }
@@ -788,16 +844,23 @@ impl<'a> Lowerer<'a> {
                 } else {
                     let d = s.value.as_ref().or_else(|| clause(s, "damping"));
                     // Z from the environment's admittance (eqs. 26, 30), unless written.
-                    if let Some(y) =
+                    let written = d.map(|d| gain(&self.value(Some(d)), n));
+                    let damping = if let Some(y) =
                         clause(s, "admittance").and_then(|v| scalar(&self.value(Some(v))))
                     {
                         let weight = clause(s, "weight").and_then(|v| scalar(&self.value(Some(v))));
-                        admittance = Some((y, weight));
-                    }
-                    let damping = match (d, admittance) {
-                        (None, Some((y, Some(p2)))) => diagonal(&vec![p2 * y; n]),
-                        (None, Some((y, None))) => diagonal(&vec![1.0 / y; n]),
-                        _ => gain(&self.value(d), n),
+                        let derivation = gains::admittance_derivation(
+                            &name,
+                            y,
+                            weight,
+                            written.as_ref().map(|m| m[0][0]),
+                            n,
+                        );
+                        let derived = diagonal(&derivation.value);
+                        gains::record(&mut self.derivations, derivation);
+                        written.unwrap_or(derived)
+                    } else {
+                        written.unwrap_or_else(|| diagonal(&vec![0.0; n]))
                     };
                     let reference = clause(s, "reference")
                         .map_or_else(|| vec![0.0; n], |v| vector(&self.value(Some(v))));
@@ -856,7 +919,7 @@ impl<'a> Lowerer<'a> {
             "barrier" => {
                 let joints = match clause(s, "joint").map(|v| self.value(Some(v))) {
                     Some(Val::Num(q)) => vec![(q.value as usize).saturating_sub(1)],
-                    _ => Vec::new(), // all joints: filled in by analysis, which knows the robot
+                    _ => (0..self.n_joints).collect(),
                 };
                 Field::Barrier {
                     joints,
@@ -874,21 +937,12 @@ impl<'a> Lowerer<'a> {
                 field,
                 location,
             },
-            head: s.head.span,
-            props,
-            tolerance: tolerance_given,
-            admittance,
+            spans: PrimSpans {
+                head: s.head.span,
+                props,
+                tolerance: tolerance_given,
+            },
         })
-    }
-}
-
-fn clone_lowered(l: &Lowered) -> Lowered {
-    Lowered {
-        primitive: l.primitive.clone(),
-        head: l.head,
-        props: l.props.clone(),
-        tolerance: l.tolerance.clone(),
-        admittance: l.admittance,
     }
 }
 
@@ -948,16 +1002,6 @@ fn per_joint(dest: &mut [f64; 3], v: &Val) {
         Val::Num(q) => *dest = [q.value; 3],
         other => copy_into(dest, &vector(other)),
     }
-}
-
-pub(crate) fn diagonal(d: &[f64]) -> Matrix {
-    (0..d.len())
-        .map(|i| {
-            (0..d.len())
-                .map(|j| if i == j { d[i] } else { 0.0 })
-                .collect()
-        })
-        .collect()
 }
 
 /// A gain as a full matrix: a scalar is k·1, a vector the diagonal.

@@ -496,6 +496,36 @@ pub enum ProgramError {
         help("recompile the .imp file; programs are not meant to be edited by hand")
     )]
     Inconsistent { message: String },
+    #[error("the program holds a number that is not finite: {message}")]
+    #[diagnostic(
+        code(E0904),
+        help(
+            "recompile the .imp file; the compiler refuses values that overflow or are not numbers"
+        )
+    )]
+    NotFinite { message: String },
+    #[error("the program holds a value out of its range: {message}")]
+    #[diagnostic(
+        code(E0905),
+        help(
+            "recompile the .imp file; masses, lengths, radii, heights and time steps are positive"
+        )
+    )]
+    OutOfRange { message: String },
+    #[error("the program holds a gain matrix the language does not allow: {message}")]
+    #[diagnostic(
+        code(E0906),
+        help(
+            "recompile the .imp file; stiffness must be symmetric positive definite and damping symmetric positive semidefinite"
+        )
+    )]
+    NotDefinite { message: String },
+    #[error("the program holds an expression too deep to evaluate: {message}")]
+    #[diagnostic(
+        code(E0907),
+        help("recompile the .imp file; programs are not meant to be edited by hand")
+    )]
+    TooDeep { message: String },
 }
 
 impl Program {
@@ -535,88 +565,650 @@ impl Program {
         ron::ser::to_string_pretty(self, config).expect("a program always serialises")
     }
 
-    /// Checks what the type cannot: sizes agree with the task space and the
-    /// joint count, numbers are finite.
+    /// The single definition of a runnable program, applied to every loaded
+    /// program (and by the compiler to every program it writes): the first
+    /// violation as an error with its code.
     pub fn validate(&self) -> Result<(), ProgramError> {
-        let bad = |message: String| Err(ProgramError::Inconsistent { message });
+        match self.violations().into_iter().next() {
+            None => Ok(()),
+            Some(v) => Err(v.into_error()),
+        }
+    }
+
+    /// Every way this program is not runnable, in program order: sizes agree
+    /// with the task space and the joint count; every number is finite
+    /// (effort limits may be infinite); masses, lengths, inertias, radii,
+    /// heights, margins, dt and phase durations are positive; a valley's
+    /// stiffness is symmetric positive definite and every damping matrix
+    /// symmetric positive semidefinite; joint-space gains, wall gains,
+    /// friction and noise are not negative; expression trees are at most
+    /// [`MAX_EXPR_DEPTH`] deep.
+    pub fn violations(&self) -> Vec<Violation> {
+        let mut v = Validator {
+            n: self.space,
+            out: Vec::new(),
+        };
         if !(self.space == 2 || self.space == 3) {
-            return bad(format!("task space of {} coordinates", self.space));
+            v.push(
+                Place::Program,
+                "the task space",
+                Problem::Size(format!("{} coordinates", self.space)),
+            );
+            return v.out;
         }
         if self.phases.is_empty() {
-            return bad("no phases".to_string());
+            v.push(
+                Place::Program,
+                "the program",
+                Problem::Size("no phases".to_string()),
+            );
         }
-        if self.endpoint.mass.len() != self.space
-            || self
-                .endpoint
-                .mass
-                .iter()
-                .any(|m| !m.is_finite() || *m <= 0.0)
-        {
-            return bad("the end-point mass must be positive on every axis".to_string());
+        let endpoint = |slot: &str| Place::Item {
+            section: "endpoint",
+            slot: slot.to_string(),
+        };
+        v.vector(endpoint("mass"), "the end-point mass", &self.endpoint.mass);
+        for m in &self.endpoint.mass {
+            v.positive(endpoint("mass"), "the end-point mass", *m);
         }
-        if !self.world.dt.is_finite() || self.world.dt <= 0.0 {
-            return bad(format!("time step {}", self.world.dt));
+        if let Some(i) = self.endpoint.inertia {
+            v.positive(endpoint("inertia"), "the end-point inertia", i);
         }
-        if !self.world.duration.is_finite() || self.world.duration < 0.0 {
-            return bad(format!("duration {}", self.world.duration));
+        let joints = v.robot(&self.robot);
+        v.world(&self.world, joints);
+        v.limits(&self.limits);
+        for (pi, phase) in self.phases.iter().enumerate() {
+            let place = |slot: &'static str| Place::Phase { phase: pi, slot };
+            if let Some(d) = phase.duration {
+                v.positive(place("for"), "the phase duration", d);
+            }
+            if let Some(c) = &phase.until {
+                v.condition(place("until"), c);
+            }
+            for (index, p) in phase.primitives.iter().enumerate() {
+                v.primitive(pi, index, p, joints);
+            }
         }
-        if self.world.start_q.len() != self.world.start_qd.len() {
-            return bad("start q and qd differ in length".to_string());
+        v.out
+    }
+}
+
+/// The deepest expression tree a program may hold (the loader's RON reader
+/// stops at 128 levels of nesting in all; the evaluator recurses per level).
+pub const MAX_EXPR_DEPTH: usize = 96;
+
+/// Where in a program a violation is, for the compiler to find its source.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Place {
+    /// The program as a whole.
+    Program,
+    /// A statement of the end-point, world, robot or limits:
+    /// `section` is `endpoint`, `world`, `robot` or `limit`, `slot` the
+    /// statement's head or property (`mass`, `dt`, `wall`, `link`, `speed`).
+    Item { section: &'static str, slot: String },
+    /// A phase's own slot (`for`, `until`).
+    Phase { phase: usize, slot: &'static str },
+    /// A property of a primitive of a phase, by its name in the language
+    /// (`stiffness`, `damping`, `at`, `radius`).
+    Primitive {
+        phase: usize,
+        index: usize,
+        slot: &'static str,
+    },
+}
+
+/// What is wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Problem {
+    /// A size or a count does not match.
+    Size(String),
+    /// Infinite or NaN.
+    NotFinite(f64),
+    /// Zero or negative where only positive values mean something.
+    NotPositive(f64),
+    /// Negative where zero is allowed.
+    Negative(f64),
+    /// A matrix differs from its transpose: row, column (1-based), both values.
+    NotSymmetric(usize, usize, f64, f64),
+    /// A matrix's smallest eigenvalue is not positive (definite) or is
+    /// negative (semidefinite).
+    NotDefinite(f64),
+    NotSemidefinite(f64),
+    /// An expression tree deeper than [`MAX_EXPR_DEPTH`].
+    TooDeep(usize),
+}
+
+/// One way a program is not runnable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violation {
+    pub place: Place,
+    /// What it concerns, for messages: "`hold`: stiffness", "the end-point mass".
+    pub what: String,
+    pub problem: Problem,
+}
+
+impl Violation {
+    /// A sentence: "`hold`: stiffness is not finite (inf)".
+    pub fn message(&self) -> String {
+        let w = &self.what;
+        match &self.problem {
+            Problem::Size(m) => format!("{w}: {m}"),
+            Problem::NotFinite(x) => format!("{w} is not finite ({x})"),
+            Problem::NotPositive(x) => format!("{w} must be positive, not {x}"),
+            Problem::Negative(x) => format!("{w} must not be negative, not {x}"),
+            Problem::NotSymmetric(i, j, a, b) => {
+                format!("{w} is not symmetric: [{i}][{j}] = {a} but [{j}][{i}] = {b}")
+            }
+            Problem::NotDefinite(l) => {
+                format!("{w} is not positive definite (smallest eigenvalue {l})")
+            }
+            Problem::NotSemidefinite(l) => {
+                format!("{w} is not positive semidefinite (smallest eigenvalue {l})")
+            }
+            Problem::TooDeep(d) => {
+                format!("{w} is an expression {d} levels deep (at most {MAX_EXPR_DEPTH})")
+            }
         }
-        let n = self.space;
-        for phase in &self.phases {
-            for p in &phase.primitives {
-                let vectors: Vec<&Vec<f64>> = match &p.field {
-                    Field::Valley {
-                        target, stiffness, ..
-                    } => {
-                        if stiffness.len() != n || stiffness.iter().any(|r| r.len() != n) {
-                            return bad(format!("`{}`: stiffness is not {n}×{n}", p.name));
-                        }
-                        match target {
-                            Target::Fixed(x) => vec![x],
-                            Target::Moving(_) => vec![],
-                        }
-                    }
-                    Field::Damper {
-                        damping, reference, ..
-                    } => {
-                        if damping.len() != n || damping.iter().any(|r| r.len() != n) {
-                            return bad(format!("`{}`: damping is not {n}×{n}", p.name));
-                        }
-                        vec![reference]
-                    }
-                    Field::Bias { force } => vec![force],
-                    Field::NonlinearDamper { force } | Field::ForceField { force } => {
-                        if force.len() != n {
-                            return bad(format!(
-                                "`{}`: force has {} components",
-                                p.name,
-                                force.len()
-                            ));
-                        }
-                        vec![]
-                    }
-                    Field::Potential { force, .. } => {
-                        if force.len() != n {
-                            return bad(format!(
-                                "`{}`: gradient has {} components",
-                                p.name,
-                                force.len()
-                            ));
-                        }
-                        vec![]
-                    }
-                    _ => vec![],
-                };
-                if vectors
-                    .iter()
-                    .any(|v| v.len() != n || v.iter().any(|x| !x.is_finite()))
-                {
-                    return bad(format!("`{}`: a vector is not a finite {n}-vector", p.name));
+    }
+
+    /// The loader's error for this violation, with its code.
+    pub fn into_error(self) -> ProgramError {
+        let message = self.message();
+        match self.problem {
+            Problem::Size(_) => ProgramError::Inconsistent { message },
+            Problem::NotFinite(_) => ProgramError::NotFinite { message },
+            Problem::NotPositive(_) | Problem::Negative(_) => ProgramError::OutOfRange { message },
+            Problem::NotSymmetric(..) | Problem::NotDefinite(_) | Problem::NotSemidefinite(_) => {
+                ProgramError::NotDefinite { message }
+            }
+            Problem::TooDeep(_) => ProgramError::TooDeep { message },
+        }
+    }
+}
+
+struct Validator {
+    n: usize,
+    out: Vec<Violation>,
+}
+
+impl Validator {
+    fn push(&mut self, place: Place, what: &str, problem: Problem) {
+        self.out.push(Violation {
+            place,
+            what: what.to_string(),
+            problem,
+        });
+    }
+
+    /// A finite number; false (and a violation) otherwise.
+    fn finite(&mut self, place: Place, what: &str, x: f64) -> bool {
+        if x.is_finite() {
+            true
+        } else {
+            self.push(place, what, Problem::NotFinite(x));
+            false
+        }
+    }
+
+    fn positive(&mut self, place: Place, what: &str, x: f64) {
+        if self.finite(place.clone(), what, x) && x <= 0.0 {
+            self.push(place, what, Problem::NotPositive(x));
+        }
+    }
+
+    fn not_negative(&mut self, place: Place, what: &str, x: f64) {
+        if self.finite(place.clone(), what, x) && x < 0.0 {
+            self.push(place, what, Problem::Negative(x));
+        }
+    }
+
+    /// Finite components, any length.
+    fn numbers(&mut self, place: Place, what: &str, v: &[f64]) {
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            self.push(place, what, Problem::NotFinite(*x));
+        }
+    }
+
+    /// A finite task-space vector.
+    fn vector(&mut self, place: Place, what: &str, v: &[f64]) {
+        if v.len() != self.n {
+            self.push(
+                place,
+                what,
+                Problem::Size(format!(
+                    "{} components in a {}-coordinate task",
+                    v.len(),
+                    self.n
+                )),
+            );
+        } else {
+            self.numbers(place, what, v);
+        }
+    }
+
+    /// A finite n×n matrix, symmetric, and definite (`strict`) or
+    /// semidefinite.
+    fn matrix(&mut self, place: Place, what: &str, m: &Matrix, strict: bool) {
+        let n = self.n;
+        if m.len() != n || m.iter().any(|r| r.len() != n) {
+            self.push(place, what, Problem::Size(format!("not {n}×{n}")));
+            return;
+        }
+        if let Some(x) = m.iter().flatten().find(|x| !x.is_finite()) {
+            self.push(place, what, Problem::NotFinite(*x));
+            return;
+        }
+        let scale = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        // Index loops: both m[i][j] and m[j][i] are read.
+        #[allow(clippy::needless_range_loop)]
+        for i in 0..n {
+            for j in i + 1..n {
+                if (m[i][j] - m[j][i]).abs() > 1e-9 * scale {
+                    self.push(
+                        place,
+                        what,
+                        Problem::NotSymmetric(i + 1, j + 1, m[i][j], m[j][i]),
+                    );
+                    return;
                 }
             }
         }
-        Ok(())
+        let smallest = nalgebra::DMatrix::from_fn(n, n, |i, j| 0.5 * (m[i][j] + m[j][i]))
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if strict && smallest <= 0.0 {
+            self.push(place, what, Problem::NotDefinite(smallest));
+        } else if !strict && smallest < -1e-12 * scale.max(1.0) {
+            self.push(place, what, Problem::NotSemidefinite(smallest));
+        }
+    }
+
+    /// An expression: finite constants and at most [`MAX_EXPR_DEPTH`] deep,
+    /// walked with an explicit stack (a hostile tree cannot overflow it).
+    fn expr(&mut self, place: Place, what: &str, e: &Expr) {
+        let mut stack = vec![(e, 1usize)];
+        while let Some((e, depth)) = stack.pop() {
+            if depth > MAX_EXPR_DEPTH {
+                self.push(place, what, Problem::TooDeep(depth));
+                return;
+            }
+            match e {
+                Expr::Const(c) | Expr::Pow(_, c) if !c.is_finite() => {
+                    self.push(place, what, Problem::NotFinite(*c));
+                    return;
+                }
+                _ => {}
+            }
+            match e {
+                Expr::Const(_) | Expr::Var(_) => {}
+                Expr::Neg(a) | Expr::Pow(a, _) => stack.push((a, depth + 1)),
+                Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
+                    stack.push((a, depth + 1));
+                    stack.push((b, depth + 1));
+                }
+                Expr::Call(_, args) => stack.extend(args.iter().map(|a| (a, depth + 1))),
+            }
+        }
+    }
+
+    fn exprs(&mut self, place: Place, what: &str, force: &[Expr]) {
+        if force.len() != self.n {
+            self.push(
+                place,
+                what,
+                Problem::Size(format!(
+                    "{} components in a {}-coordinate task",
+                    force.len(),
+                    self.n
+                )),
+            );
+            return;
+        }
+        for e in force {
+            self.expr(place.clone(), what, e);
+        }
+    }
+
+    fn motion(&mut self, place: Place, what: &str, m: &Motion) {
+        match &m.path {
+            Path::Line { from, to } => {
+                self.vector(place.clone(), what, from);
+                self.vector(place.clone(), what, to);
+            }
+            Path::Polyline { points } => {
+                if points.is_empty() {
+                    self.push(place.clone(), what, Problem::Size("no points".to_string()));
+                }
+                for p in points {
+                    self.vector(place.clone(), what, p);
+                }
+            }
+            Path::Circle { center, radius } => {
+                self.vector(place.clone(), what, center);
+                self.positive(place.clone(), what, *radius);
+            }
+        }
+        self.positive(place, what, m.time);
+    }
+
+    /// Checks the robot's parameters; returns its joint count where known.
+    fn robot(&mut self, robot: &RobotSpec) -> Option<usize> {
+        let place = |slot: &str| Place::Item {
+            section: "robot",
+            slot: slot.to_string(),
+        };
+        match robot {
+            RobotSpec::Planar {
+                links,
+                gravity,
+                base,
+                ..
+            } => {
+                if links.is_empty() {
+                    self.push(
+                        place("link"),
+                        "the robot",
+                        Problem::Size("no links".to_string()),
+                    );
+                }
+                for l in links {
+                    let what = format!("link `{}`", l.name);
+                    self.positive(place("link"), &format!("the length of {what}"), l.length);
+                    self.positive(place("link"), &format!("the mass of {what}"), l.mass);
+                    if let Some(c) = l.com {
+                        self.finite(place("link"), &format!("the centre of mass of {what}"), c);
+                    }
+                    if let Some(i) = l.inertia {
+                        self.positive(place("link"), &format!("the inertia of {what}"), i);
+                    }
+                    self.not_negative(
+                        place("link"),
+                        &format!("the friction of {what}"),
+                        l.friction,
+                    );
+                    if l.effort.is_nan() || l.effort <= 0.0 {
+                        self.push(
+                            place("link"),
+                            &format!("the effort limit of {what}"),
+                            Problem::NotPositive(l.effort),
+                        );
+                    }
+                    if let Some((lo, hi)) = l.range {
+                        self.range(place("link"), &format!("the range of {what}"), lo, hi);
+                    }
+                }
+                self.numbers(place("gravity"), "the gravity", gravity);
+                self.numbers(place("base"), "the base", base);
+                Some(links.len())
+            }
+            RobotSpec::Spherical {
+                height,
+                travel,
+                column_mass,
+                column_inertia,
+                boom_mass,
+                boom_length,
+                boom_inertia,
+                friction,
+                effort,
+                gravity,
+                base,
+                ..
+            } => {
+                self.finite(place("height"), "the shoulder height", *height);
+                self.range(place("travel"), "the travel", travel.0, travel.1);
+                self.positive(place("column"), "the column mass", *column_mass);
+                self.positive(place("column"), "the column inertia", *column_inertia);
+                self.positive(place("boom"), "the boom mass", *boom_mass);
+                self.positive(place("boom"), "the boom length", *boom_length);
+                if let Some(i) = boom_inertia {
+                    self.positive(place("boom"), "the boom inertia", *i);
+                }
+                for f in friction {
+                    self.not_negative(place("friction"), "the joint friction", *f);
+                }
+                for e in effort {
+                    if e.is_nan() || *e <= 0.0 {
+                        self.push(
+                            place("effort"),
+                            "the effort limit",
+                            Problem::NotPositive(*e),
+                        );
+                    }
+                }
+                self.numbers(place("gravity"), "the gravity", gravity);
+                self.numbers(place("base"), "the base", base);
+                Some(3)
+            }
+            RobotSpec::Urdf { gravity, .. } => {
+                self.numbers(place("gravity"), "the gravity", gravity);
+                None
+            }
+        }
+    }
+
+    fn range(&mut self, place: Place, what: &str, lo: f64, hi: f64) {
+        if self.finite(place.clone(), what, lo) && self.finite(place.clone(), what, hi) && lo >= hi
+        {
+            self.push(place, what, Problem::Size(format!("({lo}, {hi}) is empty")));
+        }
+    }
+
+    fn world(&mut self, w: &World, joints: Option<usize>) {
+        let place = |slot: &str| Place::Item {
+            section: "world",
+            slot: slot.to_string(),
+        };
+        self.positive(place("dt"), "the time step `dt`", w.dt);
+        self.not_negative(place("duration"), "the duration", w.duration);
+        if w.start_q.len() != w.start_qd.len() {
+            self.push(
+                place("start"),
+                "the start state",
+                Problem::Size("q and qd differ in length".to_string()),
+            );
+        }
+        if let Some(n) = joints
+            && w.start_q.len() != n
+        {
+            self.push(
+                place("start"),
+                "the start state",
+                Problem::Size(format!(
+                    "{} joint positions for {n} joints",
+                    w.start_q.len()
+                )),
+            );
+        }
+        self.numbers(place("start"), "the start state", &w.start_q);
+        self.numbers(place("start"), "the start state", &w.start_qd);
+        for wall in &w.walls {
+            let what = format!("wall `{}`", wall.name);
+            self.vector(place("wall"), &what, &wall.normal);
+            self.vector(place("wall"), &what, &wall.through);
+            self.not_negative(
+                place("wall"),
+                &format!("the stiffness of {what}"),
+                wall.stiffness,
+            );
+            self.not_negative(
+                place("wall"),
+                &format!("the damping of {what}"),
+                wall.damping,
+            );
+        }
+        if let Some(p) = &w.workpiece {
+            self.positive(
+                place("workpiece"),
+                &format!("the mass of workpiece `{}`", p.name),
+                p.mass,
+            );
+        }
+        if let Some(noise) = &w.noise {
+            self.not_negative(place("noise"), "the noise strength", noise.strength);
+        }
+        for i in &w.invaders {
+            let what = format!("invader `{}`", i.name);
+            self.motion(place("invader"), &what, &i.motion);
+            self.not_negative(place("invader"), &format!("the radius of {what}"), i.radius);
+        }
+        let e = &w.model_error;
+        self.numbers(
+            place("model"),
+            "the model error",
+            &[e.mass, e.length, e.friction],
+        );
+    }
+
+    fn limits(&mut self, l: &Limits) {
+        let place = |slot: &str| Place::Item {
+            section: "limit",
+            slot: slot.to_string(),
+        };
+        if let Some(s) = l.speed {
+            self.positive(place("speed"), "the speed limit", s);
+        }
+        if let Some(f) = l.force {
+            self.positive(place("force"), "the force limit", f);
+        }
+        if let Some((a, b)) = &l.workspace {
+            self.vector(place("workspace"), "the workspace", a);
+            self.vector(place("workspace"), "the workspace", b);
+        }
+    }
+
+    fn condition(&mut self, place: Place, c: &Condition) {
+        match c {
+            Condition::Reached { within, .. } => {
+                self.positive(place, "the `reached within` distance", *within)
+            }
+            Condition::Compare { value, .. } => {
+                self.finite(place, "the compared value", *value);
+            }
+            Condition::And(a, b) | Condition::Or(a, b) => {
+                self.condition(place.clone(), a);
+                self.condition(place, b);
+            }
+        }
+    }
+
+    fn primitive(&mut self, phase: usize, index: usize, p: &Primitive, joints: Option<usize>) {
+        let at = |slot: &'static str| Place::Primitive { phase, index, slot };
+        let name = &p.name;
+        let what = |slot: &str| format!("the {slot} of `{name}`");
+        match &p.field {
+            Field::Valley {
+                target,
+                stiffness,
+                damping,
+                bound,
+            } => {
+                self.matrix(at("stiffness"), &what("stiffness"), stiffness, true);
+                if let Some(d) = damping {
+                    self.matrix(at("damping"), &what("damping"), d, false);
+                }
+                if let Some(b) = bound {
+                    self.positive(at("bound"), &what("bound"), *b);
+                }
+                match target {
+                    Target::Fixed(x) => self.vector(at("at"), &what("target"), x),
+                    Target::Moving(m) => self.motion(at("path"), &what("path"), m),
+                }
+            }
+            Field::Hill {
+                shape,
+                radius,
+                height,
+            } => {
+                self.positive(at("radius"), &what("radius"), *radius);
+                self.positive(at("height"), &what("height"), *height);
+                match shape {
+                    Shape::Point { center } | Shape::Sphere { center, .. } => {
+                        if let Anchor::Fixed(c) = center {
+                            self.vector(at("at"), &what("centre"), c);
+                        }
+                        if let Shape::Sphere { core, .. } = shape {
+                            self.not_negative(at("core"), &what("core"), *core);
+                        }
+                    }
+                    Shape::Segment { from, to } => {
+                        self.vector(at("from"), &what("segment"), from);
+                        self.vector(at("to"), &what("segment"), to);
+                    }
+                    Shape::Box { center, size } => {
+                        self.vector(at("at"), &what("box"), center);
+                        self.vector(at("size"), &what("box size"), size);
+                        for s in size {
+                            self.not_negative(at("size"), &what("box size"), *s);
+                        }
+                    }
+                    Shape::HalfSpace { normal, through } => {
+                        self.vector(at("normal"), &what("normal"), normal);
+                        self.vector(at("through"), &what("plane"), through);
+                        if normal.iter().all(|x| *x == 0.0) {
+                            self.push(at("normal"), &what("normal"), Problem::NotPositive(0.0));
+                        }
+                    }
+                }
+            }
+            Field::Damper { damping, reference } => {
+                self.matrix(at("damping"), &what("damping"), damping, false);
+                self.vector(at("reference"), &what("reference"), reference);
+            }
+            Field::NonlinearDamper { force } | Field::ForceField { force } => {
+                self.exprs(at("force"), &what("force"), force);
+            }
+            Field::Potential { potential, force } => {
+                self.expr(at("potential"), &what("potential"), potential);
+                self.exprs(at("potential"), &what("gradient"), force);
+            }
+            Field::Bias { force } => self.vector(at(""), &what("force"), force),
+            Field::Posture {
+                q,
+                stiffness,
+                damping,
+            } => {
+                let n = joints.unwrap_or(q.len());
+                for (slot, v) in [("q", q), ("stiffness", stiffness), ("damping", damping)] {
+                    if v.len() != n {
+                        self.push(
+                            at(slot),
+                            &what(slot),
+                            Problem::Size(format!("{} values for {n} joints", v.len())),
+                        );
+                    }
+                }
+                self.numbers(at("q"), &what("posture"), q);
+                for k in stiffness {
+                    self.not_negative(at("stiffness"), &what("stiffness"), *k);
+                }
+                for d in damping {
+                    self.not_negative(at("damping"), &what("damping"), *d);
+                }
+            }
+            Field::Barrier {
+                joints: listed,
+                range,
+                margin,
+                height,
+            } => {
+                if let Some(n) = joints
+                    && let Some(j) = listed.iter().find(|j| **j >= n)
+                {
+                    self.push(
+                        at("joint"),
+                        &what("joint"),
+                        Problem::Size(format!("joint {} of {n}", j + 1)),
+                    );
+                }
+                if let Some((lo, hi)) = range {
+                    self.range(at("range"), &what("range"), *lo, *hi);
+                }
+                self.positive(at("margin"), &what("margin"), *margin);
+                self.positive(at("height"), &what("height"), *height);
+            }
+        }
     }
 }

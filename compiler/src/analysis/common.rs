@@ -3,6 +3,7 @@
 
 use imp_runtime::program::*;
 
+pub(crate) use crate::explain::round;
 use crate::symbolic::State;
 
 /// U = h (1 − s²)² has its steepest slope 8/(3√3) · h/r at s = 1/√3.
@@ -69,17 +70,6 @@ pub(crate) fn show(v: &[f64], unit: &str) -> String {
     } else {
         format!("({}) {unit}", parts.join(", "))
     }
-}
-
-/// A number rounded to four significant digits, for messages.
-pub fn round(x: f64) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let digits = 4 - x.abs().log10().floor() as i32 - 1;
-    let scale = 10f64.powi(digits);
-    let r = (x * scale).round() / scale;
-    if r == 0.0 { 0.0 } else { r }
 }
 
 /// The highest speed along a motion, m/s.

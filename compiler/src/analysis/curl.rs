@@ -5,9 +5,9 @@
 use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
+use super::Sink;
 use super::common::{Region, round, show};
 use crate::diag::Diag;
-use crate::lower::Lowerer;
 use crate::prove::{self, Budget, Objective, PolyObjective, Verdict};
 use crate::symbolic;
 
@@ -38,7 +38,7 @@ pub(crate) enum CurlProof {
 /// workspace box; a state where it exceeds the tolerance is E0502, and a
 /// difference neither proved nor refuted within the budget is W0520.
 pub(crate) fn check_curl(
-    lw: &mut Lowerer<'_>,
+    lw: &mut Sink,
     name: &str,
     force: &[E],
     region: &Region,

@@ -6,9 +6,9 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 use nalgebra::DMatrix;
 
+use super::Sink;
 use super::common::{round, show};
 use crate::diag::Diag;
-use crate::lower::Lowerer;
 
 pub(crate) fn matrix(m: &Matrix) -> DMatrix<f64> {
     let n = m.len();
@@ -33,7 +33,7 @@ pub(crate) fn largest_eigenvalue(m: &Matrix) -> f64 {
 }
 
 pub(crate) fn check_symmetric(
-    lw: &mut Lowerer<'_>,
+    lw: &mut Sink,
     name: &str,
     what: &str,
     unit: &str,
@@ -73,7 +73,7 @@ pub(crate) fn symmetric_part(m: &Matrix) -> Matrix {
         .collect()
 }
 
-pub(crate) fn check_definite(lw: &mut Lowerer<'_>, name: &str, k: &Matrix, span: Span) {
+pub(crate) fn check_definite(lw: &mut Sink, name: &str, k: &Matrix, span: Span) {
     if let Some((l, dir)) = eigen(&symmetric_part(k)).into_iter().next()
         && l <= 0.0
     {
@@ -86,7 +86,7 @@ pub(crate) fn check_definite(lw: &mut Lowerer<'_>, name: &str, k: &Matrix, span:
     }
 }
 
-pub(crate) fn check_semidefinite(lw: &mut Lowerer<'_>, name: &str, d: &Matrix, span: Span) {
+pub(crate) fn check_semidefinite(lw: &mut Sink, name: &str, d: &Matrix, span: Span) {
     let scale = d.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     if let Some((l, dir)) = eigen(&symmetric_part(d)).into_iter().next()
         && l < -1e-12 * scale.max(1.0)

@@ -1,26 +1,18 @@
 //! `limit force F`: the summed elastic field force of each phase is proved to
 //! stay within F at every point of the workspace, or the task is refused.
 
-use imp_grammar::ast::{self, Span, Stmt};
+use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
+use super::Lowered;
 use super::common::{Region, distance, hill_peak_force, norm, round};
 use super::definiteness::largest_eigenvalue;
 use super::reach::target_points;
 use crate::diag::Diag;
-use crate::lower::{Lowered, clause};
 use crate::prove::{self, Budget, Objective, PolyObjective};
 
 /// Boxes the branch and bound may enclose per user field.
 const FORCE_BUDGET: Budget = Budget { boxes: 4_000 };
-
-/// The span of the (smallest) `limit force` value in a task body.
-pub(crate) fn force_limit_span(body: &ast::Block) -> Option<Span> {
-    body.stmts.iter().find_map(|stmt| match stmt {
-        Stmt::Statement(s) if s.head.name == "limit" => clause(s, "force").map(|v| v.span()),
-        _ => None,
-    })
-}
 
 /// A rigorous upper bound of |F(x)| over the region for a force given per
 /// component, N (+∞ where it cannot be bounded).
@@ -52,7 +44,7 @@ pub(crate) fn max_force(force: &[E], region: &Region) -> f64 {
 /// potential or force field the interval bound of |F|; a bias force its size.
 /// Dampers (velocity-dependent) and joint-space fields (torques) are not
 /// end-point field forces and contribute nothing.
-pub(crate) fn force_parts(lowered: &[Lowered], region: &Region) -> Vec<(String, f64)> {
+pub(crate) fn force_parts(lowered: &[Lowered<'_>], region: &Region) -> Vec<(String, f64)> {
     let corners = region.corners();
     let mut parts = Vec::new();
     for l in lowered {
@@ -89,7 +81,7 @@ pub(crate) fn force_parts(lowered: &[Lowered], region: &Region) -> Vec<(String, 
 pub(crate) fn check_force_limit(
     diags: &mut Vec<Diag>,
     phase: &Phase,
-    lowered: &[Lowered],
+    lowered: &[Lowered<'_>],
     region: &Region,
     limit: f64,
     limit_span: Span,

@@ -3,13 +3,11 @@
 
 use imp_runtime::program::*;
 
-use crate::lower::diagonal;
-
 /// A valley's gains from its tolerance: stiffness F_tol / X_tol per axis
-/// (eq. 32) unless written, damping sqrt(2 k m) per axis with m the end-point
-/// mass plus any workpiece, kg (eq. 33) unless written. Fills the gains the
-/// valley does not write and, for the first occurrence of the primitive,
-/// records both derivations.
+/// (eq. 32) unless written, damping sqrt(2 k m) per axis with `mass` the
+/// end-point mass plus any workpiece, kg (eq. 33) unless written. Fills the
+/// gains the valley does not write and records both derivations (once per
+/// primitive name).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn tolerance_gains(
     name: &str,
@@ -17,26 +15,25 @@ pub(crate) fn tolerance_gains(
     written_k: bool,
     stiffness: &mut Matrix,
     damping: &mut Option<Matrix>,
-    endpoint: &Endpoint,
-    workpiece: f64,
-    space: usize,
-    first: bool,
+    mass: &[f64],
+    with_workpiece: bool,
     derivations: &mut Vec<Derivation>,
 ) {
+    let space = f_tol.len();
     let derived_k: Vec<f64> = f_tol.iter().zip(x_tol).map(|(f, x)| f / x).collect();
     let k_used: Vec<f64> = if written_k {
         (0..space).map(|i| stiffness[i][i]).collect()
     } else {
         derived_k.clone()
     };
-    let m: Vec<f64> = endpoint.mass.iter().map(|m| m + workpiece).collect();
     let derived_b: Vec<f64> = k_used
         .iter()
-        .zip(&m)
+        .zip(mass)
         .map(|(k, m)| (2.0 * k * m).sqrt())
         .collect();
-    if first {
-        derivations.push(Derivation {
+    record(
+        derivations,
+        Derivation {
             quantity: format!("{name}.stiffness"),
             rule: "F_tol / X_tol".to_string(),
             inputs: per_axis_inputs("F_tol", f_tol, "N")
@@ -47,14 +44,17 @@ pub(crate) fn tolerance_gains(
             unit: "N/m".to_string(),
             equation: "eq. 32".to_string(),
             overridden_by: written_k.then(|| stiffness[0][0]),
-        });
-        let inputs = per_axis_inputs("k", &k_used, "N/m")
-            .into_iter()
-            .chain(per_axis_inputs("m", &m, "kg"))
-            .collect();
-        derivations.push(Derivation {
+        },
+    );
+    let inputs = per_axis_inputs("k", &k_used, "N/m")
+        .into_iter()
+        .chain(per_axis_inputs("m", mass, "kg"))
+        .collect();
+    record(
+        derivations,
+        Derivation {
             quantity: format!("{name}.damping"),
-            rule: if workpiece > 0.0 {
+            rule: if with_workpiece {
                 "sqrt(2 k m), m = end-point + workpiece".to_string()
             } else {
                 "sqrt(2 k m)".to_string()
@@ -64,14 +64,30 @@ pub(crate) fn tolerance_gains(
             unit: "N*s/m".to_string(),
             equation: "eq. 33".to_string(),
             overridden_by: damping.as_ref().map(|d| d[0][0]),
-        });
-    }
+        },
+    );
     if !written_k {
         *stiffness = diagonal(&derived_k);
     }
     if damping.is_none() {
         *damping = Some(diagonal(&derived_b));
     }
+}
+
+/// Records a derivation unless one for the same quantity is already there (a
+/// primitive lowered more than once is derived once).
+pub(crate) fn record(derivations: &mut Vec<Derivation>, d: Derivation) {
+    if !derivations.iter().any(|old| old.quantity == d.quantity) {
+        derivations.push(d);
+    }
+}
+
+/// A diagonal matrix.
+pub(crate) fn diagonal(d: &[f64]) -> Matrix {
+    let n = d.len();
+    (0..n)
+        .map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect())
+        .collect()
 }
 
 /// A damper's damping from its admittance Y, m/(N·s): 1 / Y (eq. 26), or

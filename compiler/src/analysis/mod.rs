@@ -14,7 +14,7 @@ mod common;
 mod curl;
 mod definiteness;
 mod force;
-mod gains;
+pub(crate) mod gains;
 mod limits;
 mod passivity;
 mod reach;
@@ -25,29 +25,62 @@ mod stability;
 
 use std::collections::HashSet;
 
-use imp_grammar::ast;
+use std::collections::HashMap;
+
+use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
-pub use common::round;
-use common::{Region, hill_peak_force, norm};
+use common::{Region, hill_peak_force, norm, round};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
 
 use crate::diag::Diag;
-use crate::lower::{Lowered, Lowerer, RobotInfo};
+use crate::task::{LoweredTask, RobotInfo};
 
-pub(crate) fn analyse(
-    lw: &mut Lowerer<'_>,
-    task: &str,
-    info: &RobotInfo,
-    endpoint: Endpoint,
-    world: World,
-    mut phases: Vec<(Phase, Vec<Lowered>)>,
-    body: &ast::Block,
-) -> Option<Program> {
-    let space = lw.space;
+/// Where the analyses put what they find.
+pub(crate) struct Sink {
+    pub diags: Vec<Diag>,
+}
+
+/// One primitive of a phase as the analyses see it: the program's primitive
+/// with its spans from the span table.
+pub(crate) struct Lowered<'p> {
+    pub primitive: &'p Primitive,
+    pub head: Span,
+    pub props: &'p HashMap<String, Span>,
+    /// A valley's tolerance: force (N) and position (m) per axis.
+    pub tolerance: &'p Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// Proves what can be proved about a finished program: reads it and its span
+/// table, changes nothing, and returns the diagnostics and the certificates.
+pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certificates) {
+    let program = &task.program;
+    let mut sink = Sink { diags: Vec::new() };
+    let lw = &mut sink;
+    let space = program.space;
     let n_joints = info.prismatic.len();
-    let workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
-    let (limits, speed_span) = limits::limits(lw, body);
+    let world = &program.world;
+    let limits = &program.limits;
+    let speed_span = task.speed_span;
+    let phases: Vec<(&Phase, Vec<Lowered<'_>>)> = program
+        .phases
+        .iter()
+        .zip(&task.spans)
+        .map(|(phase, spans)| {
+            let lowered = phase
+                .primitives
+                .iter()
+                .zip(spans)
+                .map(|(primitive, s)| Lowered {
+                    primitive,
+                    head: s.head,
+                    props: &s.props,
+                    tolerance: &s.tolerance,
+                })
+                .collect();
+            (phase, lowered)
+        })
+        .collect();
     let region = match &limits.workspace {
         Some((lo, hi)) => Region {
             lo: lo.iter().zip(hi).map(|(a, b)| a.min(*b)).collect(),
@@ -58,40 +91,25 @@ pub(crate) fn analyse(
             hi: info.center.iter().map(|c| c + info.reach.1).collect(),
         },
     };
-    let mut derivations: Vec<Derivation> = Vec::new();
-    let mut nonlinear_dampers: Vec<(String, ast::Span)> = Vec::new();
+    let mut nonlinear_dampers: Vec<(String, Span)> = Vec::new();
     let mut unproved_fields: HashSet<String> = HashSet::new();
     let mut checked: HashSet<String> = HashSet::new();
     let mut active: Vec<ActiveSource> = Vec::new();
     let mut hill_peaks: Vec<(String, f64)> = Vec::new();
     let mut reasons: Vec<String> = Vec::new();
 
-    for (phase, lowered) in &mut phases {
-        for l in lowered.iter_mut() {
+    for (_, lowered) in &phases {
+        for l in lowered {
             let first = checked.insert(l.primitive.name.clone());
             let name = l.primitive.name.clone();
             let span = |p: &str| l.props.get(p).copied().unwrap_or(l.head);
-            match &mut l.primitive.field {
+            match &l.primitive.field {
                 Field::Valley {
                     target,
                     stiffness,
                     damping,
                     bound,
                 } => {
-                    if let Some(tolerance) = &l.tolerance {
-                        gains::tolerance_gains(
-                            &name,
-                            tolerance,
-                            l.props.contains_key("stiffness"),
-                            stiffness,
-                            damping,
-                            &endpoint,
-                            workpiece,
-                            space,
-                            first,
-                            &mut derivations,
-                        );
-                    }
                     if first {
                         check_symmetric(
                             lw,
@@ -141,16 +159,6 @@ pub(crate) fn analyse(
                     }
                 }
                 Field::Damper { damping, reference } => {
-                    if first && let Some((y, weight)) = l.admittance {
-                        let written = l.props.contains_key("") || l.props.contains_key("damping");
-                        derivations.push(gains::admittance_derivation(
-                            &name,
-                            y,
-                            weight,
-                            written.then(|| damping[0][0]),
-                            space,
-                        ));
-                    }
                     if first {
                         let s = if l.props.contains_key("") {
                             span("")
@@ -183,12 +191,7 @@ pub(crate) fn analyse(
                         active.push(sources::bias(&name, force, &region));
                     }
                 }
-                Field::Barrier { joints, .. } => {
-                    if joints.is_empty() {
-                        *joints = (0..n_joints).collect();
-                    }
-                }
-                Field::Potential { .. } | Field::Posture { .. } => {}
+                Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
             }
             if first
                 && let Field::Posture { q, .. } = &l.primitive.field
@@ -202,7 +205,6 @@ pub(crate) fn analyse(
                 });
             }
         }
-        phase.primitives = lowered.iter().map(|l| l.primitive.clone()).collect();
     }
 
     // Nonlinear dampers are proved passive for every speed up to the largest
@@ -210,7 +212,9 @@ pub(crate) fn analyse(
     // bound holds as long as the dampers are passive below it).
     let bounds: Vec<SpeedBound> = phases
         .iter()
-        .map(|(phase, lowered)| speed::speed_bound(phase, lowered, &region, info, &endpoint))
+        .map(|(phase, lowered)| {
+            speed::speed_bound(phase, lowered, &region, info, &program.endpoint)
+        })
         .collect();
     for (name, at) in &nonlinear_dampers {
         let mut top: Option<f64> = Some(0.0);
@@ -248,21 +252,21 @@ pub(crate) fn analyse(
             stability::stability(lw, phase, lowered, space);
         }
         if !lw.diags.iter().any(Diag::is_error) {
-            rest::rest_points(lw, phase, lowered, &world, space, &region);
+            rest::rest_points(lw, phase, lowered, world, space, &region);
         }
         if let (Some(limit), None) = (limits.speed, bound.speed) {
             lw.diags.push(Diag::SpeedUnprovable {
                 phase: phase.name.clone(),
                 limit: round(limit),
                 active: bound.dominant.clone().unwrap_or_default(),
-                span: speed_span.unwrap_or(body.span),
+                span: speed_span.unwrap_or(task.body),
             });
         }
         if let (Some(limit), Some(v)) = (limits.speed, bound.speed)
             && v > limit * (1.0 + 1e-9)
         {
             let dominant = bound.dominant.clone().unwrap_or_default();
-            let limit_span = speed_span.unwrap_or(body.span);
+            let limit_span = speed_span.unwrap_or(task.body);
             // Labelled at the primitive that releases most of the energy, with
             // a second label at the limit it breaks.
             let span = lowered
@@ -280,7 +284,7 @@ pub(crate) fn analyse(
             });
         }
         if let Some(limit) = limits.force {
-            let at = force::force_limit_span(body).unwrap_or(body.span);
+            let at = task.items.get("limit.force").copied().unwrap_or(task.body);
             force::check_force_limit(&mut lw.diags, phase, lowered, &region, limit, at);
         }
         speed_bounds.push(bound);
@@ -320,33 +324,20 @@ pub(crate) fn analyse(
         ));
     }
 
-    let mut world_final = world;
-    if world_final.start_qd.len() != world_final.start_q.len() {
-        world_final.start_qd = vec![0.0; world_final.start_q.len()];
-    }
-
-    Some(Program {
-        version: VERSION,
-        source: lw.file.to_string(),
-        task: task.to_string(),
-        space,
-        robot: info.spec.clone(),
-        endpoint,
-        phases: phases.into_iter().map(|(p, _)| p).collect(),
-        limits,
-        world: world_final,
-        certificates: Certificates {
-            passive,
-            reasons,
-            speed_bounds,
-            active_sources: active,
-            hill_peaks,
-        },
-        derivations,
-    })
+    let certificates = Certificates {
+        passive,
+        reasons,
+        speed_bounds,
+        active_sources: active,
+        hill_peaks,
+    };
+    (sink.diags, certificates)
 }
 
-fn checked_names(phases: &[(Phase, Vec<Lowered>)], pick: impl Fn(&Field) -> bool) -> Vec<&str> {
+fn checked_names<'p>(
+    phases: &[(&'p Phase, Vec<Lowered<'p>>)],
+    pick: impl Fn(&Field) -> bool,
+) -> Vec<&'p str> {
     let mut names: Vec<&str> = Vec::new();
     for (p, _) in phases {
         for prim in &p.primitives {

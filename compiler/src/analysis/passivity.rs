@@ -6,9 +6,9 @@ use imp_grammar::ast::Span;
 use imp_runtime::expr::ExprState;
 use imp_runtime::program::{Expr as E, Func, Var};
 
+use super::Sink;
 use super::common::{Region, round, show};
 use crate::diag::Diag;
-use crate::lower::Lowerer;
 use crate::prove::{self, Budget, Interval, Objective, PolyObjective, StateBox, Verdict};
 
 /// The power a passive damper may inject by rounding, W: v · F ≤ this is
@@ -60,7 +60,7 @@ impl Objective for Power {
 /// E0504; a damper neither proved nor refuted within the budget, or one in a
 /// phase whose speed has no bound, is W0520.
 pub(crate) fn check_nonlinear_damper(
-    lw: &mut Lowerer<'_>,
+    lw: &mut Sink,
     name: &str,
     force: &[E],
     top: Option<f64>,

@@ -3,9 +3,10 @@
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
+use super::Sink;
 use super::common::{distance, round, show};
 use crate::diag::Diag;
-use crate::lower::{Lowerer, RobotInfo};
+use crate::task::RobotInfo;
 
 pub(crate) fn target_points(t: &Target) -> Vec<Vec<f64>> {
     match t {
@@ -105,13 +106,7 @@ fn distance_range(t: &Target, c: &[f64]) -> ((f64, Vec<f64>), (f64, Vec<f64>)) {
     (near, far)
 }
 
-pub(crate) fn check_reachable(
-    lw: &mut Lowerer<'_>,
-    info: &RobotInfo,
-    name: &str,
-    t: &Target,
-    span: Span,
-) {
+pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &Target, span: Span) {
     let ((near, near_point), (far, far_point)) = distance_range(t, &info.center);
     let (inner, outer) = info.reach;
     let tol = 1e-9 * outer.max(1.0);

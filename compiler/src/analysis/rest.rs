@@ -5,16 +5,16 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
 use super::common::{Region, distance, show};
+use super::{Lowered, Sink};
 use crate::diag::Diag;
-use crate::lower::{Lowered, Lowerer};
 
 /// Warns when hills shift a valley's rest point by more than its position
 /// tolerance, and when the workspace holds another rest point where the
 /// end-point can be trapped (Fig. 3c).
 pub(crate) fn rest_points(
-    lw: &mut Lowerer<'_>,
+    lw: &mut Sink,
     phase: &Phase,
-    lowered: &[Lowered],
+    lowered: &[Lowered<'_>],
     world: &World,
     space: usize,
     region: &Region,

@@ -5,11 +5,12 @@
 
 use imp_runtime::program::{Expr as E, *};
 
+use super::Lowered;
 use super::common::{Region, distance, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
-use crate::lower::{Lowered, RobotInfo};
 use crate::prove::{self, Budget, PolyObjective};
+use crate::task::RobotInfo;
 
 /// From rest, ½ m v² cannot exceed the energy the fields can release: valleys
 /// over the workspace (or up to their force bound), hills by their height,
@@ -18,7 +19,7 @@ use crate::prove::{self, Budget, PolyObjective};
 /// workspace.
 pub(crate) fn speed_bound(
     phase: &Phase,
-    lowered: &[Lowered],
+    lowered: &[Lowered<'_>],
     region: &Region,
     info: &RobotInfo,
     endpoint: &Endpoint,

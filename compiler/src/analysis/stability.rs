@@ -5,14 +5,14 @@ use imp_runtime::program::*;
 
 use super::common::{show, velocity_state};
 use super::definiteness::{eigen, symmetric_part};
+use super::{Lowered, Sink};
 use crate::diag::Diag;
-use crate::lower::{Lowered, Lowerer};
 use crate::symbolic;
 
 /// Warns when an elastic field has no dissipation along some direction: the
 /// end-point can oscillate without end (Hogan: "the complete impedance must
 /// be planned, not just the elastic behavior").
-pub(crate) fn stability(lw: &mut Lowerer<'_>, phase: &Phase, lowered: &[Lowered], space: usize) {
+pub(crate) fn stability(lw: &mut Sink, phase: &Phase, lowered: &[Lowered<'_>], space: usize) {
     let mut d = vec![vec![0.0; space]; space];
     let mut elastic: Option<Span> = None;
     for l in lowered {
