@@ -333,6 +333,19 @@ pub enum Diag {
         label: String,
     },
 
+    #[error("{what} is not supported yet: tasks have no orientation, so nothing would use it")]
+    #[diagnostic(
+        code(E0415),
+        help(
+            "remove it; a rotational inertia will mean something once tasks control orientation (the end-point's translational `mass` and the workpiece's `mass` are used)"
+        )
+    )]
+    NoOrientation {
+        what: String,
+        #[label("would be ignored")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ E05xx physics
     #[error("the {what} of `{name}` is not symmetric: K[{i}][{j}] = {ij} but K[{j}][{i}] = {ji}")]
     #[diagnostic(
@@ -704,6 +717,7 @@ impl Diag {
             | Overflow { span, .. }
             | NotANumber { span, .. }
             | Unrunnable { span, .. }
+            | NoOrientation { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }
             | Undamped { span, .. }

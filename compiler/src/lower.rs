@@ -468,7 +468,15 @@ impl<'a> Lowerer<'a> {
                         Val::Vector(c) => mass = c.iter().map(|q| q.value).collect(),
                         _ => {}
                     },
-                    "inertia" => inertia = scalar(&v),
+                    "inertia" => {
+                        // Accepted by the schema for the orientation tasks to
+                        // come; refused until something reads it.
+                        self.diags.push(Diag::NoOrientation {
+                            what: "the end-point `inertia`".to_string(),
+                            span: s.value.as_ref().map_or(s.head.span, Value::span),
+                        });
+                        inertia = scalar(&v);
+                    }
                     _ => {}
                 }
             }
@@ -529,6 +537,12 @@ impl<'a> Lowerer<'a> {
                     });
                 }
                 "workpiece" => {
+                    if let Some(c) = s.clauses.iter().find(|c| c.name.name == "inertia") {
+                        self.diags.push(Diag::NoOrientation {
+                            what: "a workpiece's `inertia`".to_string(),
+                            span: c.value.as_ref().map_or(c.name.span, Value::span),
+                        });
+                    }
                     world.workpiece = Some(Workpiece {
                         name,
                         mass: scalar(&self.value(clause(s, "mass"))).unwrap_or(0.0),
