@@ -347,11 +347,13 @@ pub enum Diag {
     },
 
     // ------------------------------------------------------------ E05xx physics
-    #[error("the {what} of `{name}` is not symmetric: K[{i}][{j}] = {ij} but K[{j}][{i}] = {ji}")]
+    #[error(
+        "the {what} of `{name}` is not symmetric: {sym}[{i}][{j}] = {ij} but {sym}[{j}][{i}] = {ji}"
+    )]
     #[diagnostic(
         code(E0501),
         help(
-            "a {what} matrix must equal its transpose: a stiffness that does not has curl and can pump energy into the end-point (the elastic field must be curl-free, eq. 8), and the antisymmetric part of a damping does no dissipation; make K[{i}][{j}] and K[{j}][{i}] equal"
+            "a {what} matrix must equal its transpose: a stiffness that does not has curl and can pump energy into the end-point (the elastic field must be curl-free, eq. 8), and the antisymmetric part of a damping does no dissipation; make {sym}[{i}][{j}] and {sym}[{j}][{i}] equal"
         )
     )]
     NotSymmetric {
@@ -361,7 +363,9 @@ pub enum Diag {
         j: usize,
         ij: String,
         ji: String,
-        #[label("K[{i}][{j}] ≠ K[{j}][{i}]")]
+        /// `K` for a stiffness, `D` for a damping.
+        sym: &'static str,
+        #[label("{sym}[{i}][{j}] ≠ {sym}[{j}][{i}]")]
         span: Span,
     },
     #[error("the force field `{name}` is not curl-free: {component} = {curl} at {point}")]

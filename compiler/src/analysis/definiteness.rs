@@ -58,6 +58,7 @@ pub(crate) fn check_symmetric(
                     j: j + 1,
                     ij: format!("{} {unit}", round(m[i][j])),
                     ji: format!("{} {unit}", round(m[j][i])),
+                    sym: if what == "damping" { "D" } else { "K" },
                     span,
                 });
                 return;
