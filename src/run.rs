@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use imp_runtime::program::Program;
-use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, run_with_progress};
+use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, run_streaming};
 
 use crate::number::{self, Scale};
 use crate::report::MessageFormat;
@@ -43,6 +43,10 @@ pub struct SimulationArgs {
     /// Seed of the random force (default: the world's `noise … seed`).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The most control steps the run may take; a longer run is refused at once
+    /// (E1005) [default: 10⁸].
+    #[arg(long, value_name = "N")]
+    pub max_steps: Option<u64>,
 }
 
 impl SimulationArgs {
@@ -64,6 +68,7 @@ impl SimulationArgs {
             trace,
             trace_every: 1,
             urdf,
+            max_steps: self.max_steps,
         }
     }
 }
@@ -153,7 +158,12 @@ pub fn run(args: RunArgs) -> ExitCode {
     if let Err(e) = args.simulation.check() {
         return crate::report::fail_with(&e, 2);
     }
-    let options = args.simulation.options(args.trace.is_some(), urdf);
+    // The trace is streamed to its file row by row, never kept in memory.
+    let options = args.simulation.options(false, urdf);
+    let mut trace = args
+        .trace
+        .as_deref()
+        .map(|path| TraceFile::new(path, &program));
 
     // A progress bar on stderr, shown only when the run takes over a second and
     // stderr is a terminal; its first frame already has its text.
@@ -182,24 +192,30 @@ pub fn run(args: RunArgs) -> ExitCode {
         b.set_message(message);
         b.set_position(position);
     };
-    let result = run_with_progress(&program, &options, &mut progress);
+    let mut rows = trace.as_mut().map(|t| move |row: &[f64]| t.row(row));
+    let result = run_streaming(
+        &program,
+        &options,
+        &mut progress,
+        rows.as_mut()
+            .map(|r| r as &mut imp_runtime::sim::RowSink<'_>),
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let result = result.and_then(|r| match trace {
+        Some(t) => t.finish().map(|()| r),
+        None => Ok(r),
+    });
     let result = match result {
-        Ok(r) => r,
-        Err(e) => return crate::report::fail_with(&e, 1),
-    };
-    if let (Some(path), Some(trace)) = (&args.trace, &result.trace) {
-        let written =
-            std::fs::File::create(path).and_then(|f| trace.write_csv(std::io::BufWriter::new(f)));
-        if let Err(e) = written {
-            let error = RuntimeError::Io {
-                message: format!("`{}`: {}", path.display(), crate::error::reason(&e)),
-            };
-            return crate::report::fail_with(&error, 2);
+        // Options out of range (E1005) and an unwritable trace (E1008) are the
+        // command line's fault: exit 2, as for every usage and IO error.
+        Err(e @ (RuntimeError::Io { .. } | RuntimeError::Options { .. })) => {
+            return crate::report::fail_with(&e, 2);
         }
-    }
+        Err(e) => return crate::report::fail_with(&e, 1),
+        Ok(r) => r,
+    };
     let text = if args.json {
         // A summary is numbers and names: it always serializes.
         let mut s = serde_json::to_string(&result.summary).unwrap_or_default();
@@ -211,6 +227,67 @@ pub fn run(args: RunArgs) -> ExitCode {
     match crate::report::out(&text) {
         Ok(()) => ExitCode::SUCCESS,
         Err(code) => code,
+    }
+}
+
+/// A trace being written, row by row: the file is created at the first row, so a
+/// run refused before it starts leaves no file behind.
+struct TraceFile {
+    path: PathBuf,
+    columns: Vec<String>,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl TraceFile {
+    /// The trace of `program`'s columns at `path` (the simulator refuses a start
+    /// state without one value per joint, so its length is the joint count).
+    fn new(path: &Path, program: &Program) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            columns: imp_runtime::sim::Trace::columns_for(
+                program.space,
+                program.world.start_q.len(),
+            ),
+            out: None,
+        }
+    }
+
+    /// Writes one row (after creating the file and its header, the first time).
+    fn row(&mut self, row: &[f64]) -> Result<(), RuntimeError> {
+        let path = &self.path;
+        let out = match &mut self.out {
+            Some(out) => out,
+            None => self.out.insert(create(path, &self.columns)?),
+        };
+        imp_runtime::sim::write_csv_row(out, row).map_err(|e| io_error(path, &e))
+    }
+
+    /// Flushes the file (creating it, with its header, for a run with no rows).
+    fn finish(self) -> Result<(), RuntimeError> {
+        use std::io::Write as _;
+        let mut out = match self.out {
+            Some(out) => out,
+            None => create(&self.path, &self.columns)?,
+        };
+        out.flush().map_err(|e| io_error(&self.path, &e))
+    }
+}
+
+/// Creates the trace file and writes its header.
+fn create(
+    path: &Path,
+    columns: &[String],
+) -> Result<std::io::BufWriter<std::fs::File>, RuntimeError> {
+    let file = std::fs::File::create(path).map_err(|e| io_error(path, &e))?;
+    let mut out = std::io::BufWriter::new(file);
+    imp_runtime::sim::write_csv_header(&mut out, columns).map_err(|e| io_error(path, &e))?;
+    Ok(out)
+}
+
+/// E1008 for the trace file at `path`.
+fn io_error(path: &Path, e: &std::io::Error) -> RuntimeError {
+    RuntimeError::Io {
+        message: format!("`{}`: {}", path.display(), crate::error::reason(e)),
     }
 }
 
@@ -393,6 +470,7 @@ mod tests {
             duration: None,
             dt: None,
             seed: None,
+            max_steps: None,
         }
         .options(false, None);
         let result = imp_runtime::sim::run(&program, &options).expect("the run");

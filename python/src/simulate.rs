@@ -35,6 +35,7 @@ pub fn run(
         trace,
         trace_every: 1,
         urdf: program.urdf.clone(),
+        max_steps: None,
     };
     // The simulation holds no Python object: let other threads run meanwhile.
     let result = py

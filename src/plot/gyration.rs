@@ -73,14 +73,12 @@ impl Figure {
         let samples = Samples::of(scene, result)?;
         let span = result.summary.duration;
         let interval = interval.unwrap_or(if span > 0.0 { span / 8.0 } else { 1.0 });
-        let instants = samples.instants(interval);
-        if instants.len() > super::trajectory::MAX_SNAPSHOTS {
-            return Err(Failure::Usage(format!(
-                "--interval {interval} s gives {} ellipses; at most {} can be drawn",
-                instants.len(),
+        let instants = samples.instants(interval).map_err(|count| {
+            Failure::Usage(format!(
+                "--interval {interval} s gives {count:e} ellipses; at most {} can be drawn",
                 super::trajectory::MAX_SNAPSHOTS
-            )));
-        }
+            ))
+        })?;
         let mut ws = Workspace::new(&scene.arm.chain);
         let mut arms = Vec::new();
         let mut ellipses = Vec::new();

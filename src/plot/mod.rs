@@ -246,8 +246,10 @@ fn simulate(
     args: &PlotArgs,
 ) -> Result<RunResult, Failure> {
     let options = args.simulation.options(true, urdf);
-    let result = imp_runtime::sim::run(program, &options)
-        .map_err(|e| Failure::Reported(crate::report::fail_with(&e, 1)))?;
+    let result = imp_runtime::sim::run(program, &options).map_err(|e| {
+        let usage = matches!(e, imp_runtime::sim::RuntimeError::Options { .. });
+        Failure::Reported(crate::report::fail_with(&e, if usage { 2 } else { 1 }))
+    })?;
     match &result.trace {
         Some(trace) if !trace.is_empty() => Ok(result),
         _ => Err(Failure::Task(

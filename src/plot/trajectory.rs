@@ -117,11 +117,18 @@ impl Samples {
         }
     }
 
-    /// Instants every `interval` s from the first sample to the last.
-    pub fn instants(&self, interval: f64) -> Vec<f64> {
+    /// Instants every `interval` s from the first sample to the last; `Err` with
+    /// their number when there would be more than [`MAX_SNAPSHOTS`], counted before
+    /// any is made (`--interval 1e-9` must not build billions).
+    pub fn instants(&self, interval: f64) -> Result<Vec<f64>, f64> {
         let (first, last) = (self.t[0], self.t[self.t.len() - 1]);
-        let count = ((last - first) / interval + 1e-9).floor() as usize + 1;
-        (0..count).map(|k| first + k as f64 * interval).collect()
+        let count = ((last - first) / interval + 1e-9).floor() + 1.0;
+        if count.is_nan() || count > MAX_SNAPSHOTS as f64 {
+            return Err(count);
+        }
+        Ok((0..count as usize)
+            .map(|k| first + k as f64 * interval)
+            .collect())
     }
 }
 
@@ -134,13 +141,11 @@ impl Figure {
         view: Option<Bounds>,
     ) -> Result<Self, Failure> {
         let samples = Samples::of(scene, result)?;
-        let instants = samples.instants(interval);
-        if instants.len() > MAX_SNAPSHOTS {
-            return Err(Failure::Usage(format!(
-                "--interval {interval} s gives {} snapshots; at most {MAX_SNAPSHOTS} can be drawn",
-                instants.len()
-            )));
-        }
+        let instants = samples.instants(interval).map_err(|count| {
+            Failure::Usage(format!(
+                "--interval {interval} s gives {count:e} snapshots; at most {MAX_SNAPSHOTS} can be drawn"
+            ))
+        })?;
         let snapshots: Vec<Snapshot> = instants
             .iter()
             .map(|&t| {

@@ -8,6 +8,7 @@
 
 mod cases;
 mod generated;
+mod memory;
 
 use std::io::{Read, Write};
 use std::process::{Command, ExitStatus, Stdio};

@@ -52,7 +52,9 @@ pub enum RuntimeError {
     #[error("invalid run option: {message}")]
     #[diagnostic(
         code(E1005),
-        help("`--dt` must be positive and finite (1 ms is typical), `--duration` non-negative")
+        help(
+            "`--dt` must be positive and finite (1 ms is typical), `--duration` positive, and the run at most 10⁸ steps unless `--max-steps` raises the cap"
+        )
     )]
     Options { message: String },
 

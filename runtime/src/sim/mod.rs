@@ -38,7 +38,7 @@ pub use summary::{
     SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
 };
 pub use supervisor::{Observation, Until};
-pub use trace::Trace;
+pub use trace::{MAX_TRACE_ROWS, Trace, write_csv_header, write_csv_row};
 
 use nalgebra::Vector3;
 
@@ -64,7 +64,15 @@ pub struct RunOptions {
     pub trace_every: usize,
     /// The URDF text for a URDF robot; read from the program's path when `None`.
     pub urdf: Option<String>,
+    /// The most control steps the run may take; [`MAX_STEPS`] when `None`.
+    pub max_steps: Option<u64>,
 }
+
+/// The most control steps a run takes unless [`RunOptions::max_steps`] raises it
+/// (`imp run --max-steps`): 10⁸ steps, 28 hours of simulated time at 1 ms, minutes
+/// of computing. A run that needs more (`--dt 1e-300`, `--duration 1e12`) is
+/// refused before anything is built (E1005), with the step count it would take.
+pub const MAX_STEPS: u64 = 100_000_000;
 
 /// What a run produced.
 #[derive(Clone, Debug, PartialEq)]
@@ -103,15 +111,49 @@ pub fn run_with_progress(
     options: &RunOptions,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunResult, RuntimeError> {
+    run_streaming(program, options, progress, None)
+}
+
+/// Where [`run_streaming`] hands each sample: an error stops the run.
+pub type RowSink<'a> = dyn FnMut(&[f64]) -> Result<(), RuntimeError> + 'a;
+
+/// As [`run_with_progress`], handing every `trace_every`-th sample to `rows` as it
+/// is taken (the columns of [`Trace::columns_for`]), so that a trace of any length
+/// is written in constant memory. The result's trace is kept only if `options.trace`.
+///
+/// # Errors
+///
+/// As [`run`], and the first error `rows` returns (the run stops there).
+pub fn run_streaming(
+    program: &Program,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(Progress),
+    mut rows: Option<&mut RowSink<'_>>,
+) -> Result<RunResult, RuntimeError> {
     let mut sim = Simulation::new(program, options)?;
+    if rows.is_some() {
+        sim.take_samples();
+    }
     let every = (sim.total_steps / 100).max(1);
     while sim.step()? {
+        if let (Some(rows), Some(row)) = (rows.as_mut(), sim.last_sample()) {
+            rows(row)?;
+        }
         if sim.step_index % every == 0 {
             progress(sim.progress());
         }
     }
     progress(sim.progress());
     Ok(sim.finish())
+}
+
+/// `x` in plain decimals when that is short, else in scientific notation.
+fn short(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// One phase, compiled: its fields and the rule that ends it. The simulator
@@ -281,6 +323,11 @@ pub struct Simulation {
     pending_error: f64,
     trace: Option<Trace>,
     trace_every: u64,
+    /// Whether samples are taken (for the trace or a stream), into `sample`.
+    sampling: bool,
+    sample: Vec<f64>,
+    /// Whether the last step took a sample.
+    sampled: bool,
     task: String,
     done: bool,
 }
@@ -310,6 +357,25 @@ impl Simulation {
             // No world duration: the phases' own durations, else ten seconds.
             let total: Option<f64> = program.phases.iter().map(|p| p.duration).sum();
             duration = total.unwrap_or(10.0);
+        }
+        // The step count, before anything is built: a run too long to finish is
+        // refused now rather than hanging (or allocating its trace).
+        let steps = (duration / dt).round();
+        let max_steps = options.max_steps.unwrap_or(MAX_STEPS);
+        // NaN cannot occur (both are finite, dt > 0); infinity is over any cap.
+        if steps.is_nan() || steps > max_steps as f64 {
+            return Err(RuntimeError::Options {
+                message: format!(
+                    "{} s at dt = {} s is {} steps, more than the cap of {max_steps:e} steps (raise it with `--max-steps`)",
+                    short(duration),
+                    short(dt),
+                    if steps.is_finite() {
+                        format!("{steps:.2e}")
+                    } else {
+                        "over 1e308".to_string()
+                    }
+                ),
+            });
         }
         let space = program.space;
         let (robot_name, gravity) = match &program.robot {
@@ -472,11 +538,17 @@ impl Simulation {
             phases.push(rule);
         }
 
-        let total_steps = (duration / dt).round() as u64;
-        let trace_every = options.trace_every.max(1) as u64;
+        let total_steps = steps as u64;
+        // A trace kept in memory holds at most MAX_TRACE_ROWS rows: a longer run
+        // keeps every k-th step (a stream takes every row in constant memory).
+        let mut trace_every = options.trace_every.max(1) as u64;
+        if options.trace {
+            trace_every = trace_every.max(total_steps.div_ceil(MAX_TRACE_ROWS as u64));
+        }
         let trace = options
             .trace
             .then(|| Trace::new(space, n, (total_steps / trace_every + 1) as usize));
+        let sample = Vec::with_capacity(Trace::columns_for(space, n).len());
         let (x, v) = plant.end_point().map_err(robot_error)?;
         let mut invaders = vec![Vector3::zeros(); env.invaders.len()];
         env.invader_positions(0.0, &mut invaders);
@@ -509,6 +581,9 @@ impl Simulation {
             pending_error: 0.0,
             trace,
             trace_every,
+            sampling: options.trace,
+            sample,
+            sampled: false,
             task: program.task.clone(),
             done: false,
         })
@@ -537,6 +612,18 @@ impl Simulation {
     /// The interface force the sensor read at the last step, N.
     pub fn interface_force(&self) -> Vector3<f64> {
         self.interface_force
+    }
+
+    /// The sample the last [`Simulation::step`] took for the trace (columns of
+    /// [`Trace::columns_for`]), if it took one.
+    pub fn last_sample(&self) -> Option<&[f64]> {
+        self.sampled.then_some(self.sample.as_slice())
+    }
+
+    /// Takes a sample every `trace_every`-th step from now on, for
+    /// [`Simulation::last_sample`], with or without a trace kept in memory.
+    pub fn take_samples(&mut self) {
+        self.sampling = true;
     }
 
     /// Where the run is.
@@ -698,12 +785,13 @@ impl Simulation {
         if report.damping_shift > 0.0 {
             accumulator.summary.damped_ticks += 1;
         }
-        if let Some(trace) = &mut self.trace
-            && (last || self.step_index.is_multiple_of(self.trace_every))
-        {
+        self.sampled =
+            self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));
+        if self.sampled {
             let s = self.space;
             let torque = self.controller.torque();
-            trace.push(
+            self.sample.clear();
+            self.sample.extend(
                 std::iter::once(t)
                     .chain(self.x.iter().take(s).copied())
                     .chain(self.v.iter().take(s).copied())
@@ -714,6 +802,9 @@ impl Simulation {
                     .chain(self.plant.qd.iter().copied())
                     .chain(torque.iter().copied()),
             );
+            if let Some(trace) = &mut self.trace {
+                trace.push(&self.sample);
+            }
         }
 
         // A refused number ends the run, with the safe torque in the last sample.

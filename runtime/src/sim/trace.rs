@@ -2,6 +2,15 @@
 
 use std::io::{self, Write};
 
+/// The most rows a trace kept in memory holds; a longer run keeps every k-th step
+/// so that it fits (about 40 MB for a 2-joint arm). A trace streamed to a file with
+/// `sim::run_streaming` has every row and needs no memory for them.
+pub const MAX_TRACE_ROWS: usize = 1 << 18;
+
+/// Rows reserved up front, so that the steps of a short run do not allocate; a
+/// longer trace grows as it is filled.
+const RESERVED_ROWS: usize = 1 << 16;
+
 /// Samples of a run, row-major, with named columns.
 ///
 /// Columns, in order (SI, world frame): `t`; end-point position `x, y[, z]` (m);
@@ -17,8 +26,19 @@ pub struct Trace {
 }
 
 impl Trace {
-    /// An empty trace for `space` coordinates and `n` joints, with room for `rows` rows.
+    /// An empty trace for `space` coordinates and `n` joints, with room for `rows`
+    /// rows (at most 65 536 are reserved; the trace grows past them).
     pub fn new(space: usize, n: usize, rows: usize) -> Self {
+        let columns = Self::columns_for(space, n);
+        let width = columns.len();
+        Self {
+            columns,
+            data: Vec::with_capacity(rows.min(RESERVED_ROWS).saturating_mul(width)),
+        }
+    }
+
+    /// The column names of a trace for `space` coordinates and `n` joints.
+    pub fn columns_for(space: usize, n: usize) -> Vec<String> {
         let axes = ["x", "y", "z"];
         let mut columns = vec!["t".to_string()];
         columns.extend(axes[..space].iter().map(|a| a.to_string()));
@@ -29,11 +49,7 @@ impl Trace {
         columns.extend((1..=n).map(|i| format!("q{i}")));
         columns.extend((1..=n).map(|i| format!("qd{i}")));
         columns.extend((1..=n).map(|i| format!("tau{i}")));
-        let width = columns.len();
-        Self {
-            columns,
-            data: Vec::with_capacity(rows.saturating_mul(width)),
-        }
+        columns
     }
 
     /// The column names.
@@ -80,8 +96,8 @@ impl Trace {
 
     /// Appends one row; `row` must have [`Trace::width`] values. Does not allocate
     /// while the capacity given to [`Trace::new`] lasts.
-    pub(crate) fn push(&mut self, row: impl Iterator<Item = f64>) {
-        self.data.extend(row);
+    pub(crate) fn push(&mut self, row: &[f64]) {
+        self.data.extend_from_slice(row);
     }
 
     /// Writes the header and every row as CSV. Numbers are written in Rust's
@@ -91,17 +107,34 @@ impl Trace {
     ///
     /// Any error of `out`.
     pub fn write_csv(&self, mut out: impl Write) -> io::Result<()> {
-        writeln!(out, "{}", self.columns.join(","))?;
+        write_csv_header(&mut out, &self.columns)?;
         for i in 0..self.len() {
-            let row = self.row(i);
-            for (j, value) in row.iter().enumerate() {
-                if j > 0 {
-                    out.write_all(b",")?;
-                }
-                write!(out, "{value}")?;
-            }
-            out.write_all(b"\n")?;
+            write_csv_row(&mut out, self.row(i))?;
         }
         out.flush()
     }
+}
+
+/// Writes the CSV header line of `columns`.
+///
+/// # Errors
+///
+/// Any error of `out`.
+pub fn write_csv_header(out: &mut impl Write, columns: &[String]) -> io::Result<()> {
+    writeln!(out, "{}", columns.join(","))
+}
+
+/// Writes one CSV row, numbers in Rust's shortest round-trip form.
+///
+/// # Errors
+///
+/// Any error of `out`.
+pub fn write_csv_row(out: &mut impl Write, row: &[f64]) -> io::Result<()> {
+    for (j, value) in row.iter().enumerate() {
+        if j > 0 {
+            out.write_all(b",")?;
+        }
+        write!(out, "{value}")?;
+    }
+    out.write_all(b"\n")
 }
