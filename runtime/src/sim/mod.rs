@@ -135,9 +135,15 @@ pub fn run_streaming(
         sim.take_samples();
     }
     let every = (sim.total_steps / 100).max(1);
-    while sim.step()? {
+    loop {
+        // A step that ends the run with an error (a refused number) still took
+        // its sample, with the safe torque: it is handed on first.
+        let more = sim.step();
         if let (Some(rows), Some(row)) = (rows.as_mut(), sim.last_sample()) {
             rows(row)?;
+        }
+        if !more? {
+            break;
         }
         if sim.step_index % every == 0 {
             progress(sim.progress());
@@ -652,6 +658,7 @@ impl Simulation {
     /// number and commanded its safe torque: the run ends there, and
     /// [`Simulation::finish`] still gives the summary and trace up to that step.
     pub fn step(&mut self) -> Result<bool, RuntimeError> {
+        self.sampled = false;
         if self.done {
             return Ok(false);
         }

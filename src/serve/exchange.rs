@@ -1,0 +1,107 @@
+//! The exchange of `imp serve`: the hello, then one answer line per input line,
+//! over any reader and writer. No file, terminal or process here, so that the
+//! fuzz target (`fuzz/fuzz_targets/serve.rs`) runs this very code.
+
+use std::io::{self, BufRead, Write};
+
+use imp_runtime::session::{Event, Session};
+
+use super::protocol::{self, Line, MAX_LINE, ProtocolError, State};
+
+/// How a session went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Input lines read.
+    pub lines: u64,
+    /// Input lines answered with an error.
+    pub errors: u64,
+}
+
+/// Serves `session`: writes the hello, then answers every input line with exactly
+/// one line, until the end of `input`. Refused lines are logged to `log`.
+///
+/// # Errors
+///
+/// Errors of reading `input` or writing `output` (the log's are ignored).
+pub fn serve(
+    session: &mut Session,
+    mut input: impl BufRead,
+    mut output: impl Write,
+    log: &mut impl Write,
+) -> io::Result<Stats> {
+    let mut out = Vec::with_capacity(1024);
+    protocol::write_hello(&mut out, session).map_err(io::Error::other)?;
+    output.write_all(&out)?;
+    output.flush()?;
+    let mut state = State::with_capacity(session.n_joints(), session.space());
+    let mut line = Vec::with_capacity(1024);
+    let mut stats = Stats::default();
+    loop {
+        let read = protocol::read_line(&mut input, &mut line, MAX_LINE)?;
+        if read == Line::End {
+            return Ok(stats);
+        }
+        stats.lines += 1;
+        out.clear();
+        match answer(session, &mut state, &line, read) {
+            Ok(()) => {
+                let output = session.output();
+                protocol::write_reply(&mut out, session, output).map_err(io::Error::other)?;
+                for event in output.events() {
+                    log_event(log, session, event);
+                }
+            }
+            Err(e) => {
+                stats.errors += 1;
+                let _ = writeln!(log, "imp serve: line {}: {}: {e}", stats.lines, e.code());
+                protocol::write_error(&mut out, stats.lines, &e, session.output().tau())
+                    .map_err(io::Error::other)?;
+            }
+        }
+        output.write_all(&out)?;
+        output.flush()?;
+    }
+}
+
+/// Parses one input line and ticks the session with it.
+fn answer(
+    session: &mut Session,
+    state: &mut State,
+    line: &[u8],
+    read: Line,
+) -> Result<(), ProtocolError> {
+    if read == Line::TooLong {
+        return Err(ProtocolError::Malformed {
+            message: format!("the line is longer than {MAX_LINE} bytes"),
+        });
+    }
+    let text = std::str::from_utf8(line).map_err(|e| ProtocolError::Malformed {
+        message: format!(
+            "the line is not UTF-8 (invalid byte at {})",
+            e.valid_up_to()
+        ),
+    })?;
+    state.parse(text)?;
+    session.tick(state.t, &state.q, &state.qd, state.f_int())?;
+    Ok(())
+}
+
+/// Logs a phase change to stderr.
+fn log_event(log: &mut impl Write, session: &Session, event: &Event) {
+    let name = |i: usize| session.phase_names().get(i).map_or("", String::as_str);
+    let _ = match *event {
+        Event::PhaseChange { from, to, by, t } => writeln!(
+            log,
+            "imp serve: t = {t} s: phase `{}` ended by its {}, phase `{}` began",
+            name(from),
+            protocol::ended_by(by),
+            name(to)
+        ),
+        Event::Done { phase, by, t } => writeln!(
+            log,
+            "imp serve: t = {t} s: the last phase `{}` ended by its {}; its fields stay commanded",
+            name(phase),
+            protocol::ended_by(by)
+        ),
+    };
+}
