@@ -57,7 +57,10 @@ fn trace_memory_is_flat_in_duration() {
     let rows = std::fs::read_to_string(&trace).map_or(0, |t| t.lines().count());
     let _ = std::fs::remove_file(&trace);
     println!("peak RSS: 10 s run {short} kB, 200 s run {long} kB ({rows} trace lines)");
-    assert_eq!(rows, 200_001, "a header and one row per step");
+    assert_eq!(
+        rows, 200_002,
+        "a header, one row per step and the final state"
+    );
     assert!(
         long <= short + 4096,
         "peak RSS grew from {short} kB to {long} kB"

@@ -792,8 +792,7 @@ impl Simulation {
         if report.damping_shift > 0.0 {
             accumulator.summary.damped_ticks += 1;
         }
-        self.sampled =
-            self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));
+        self.sampled = self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));
         if self.sampled {
             let s = self.space;
             let torque = self.controller.torque();
