@@ -86,6 +86,7 @@ impl StudySpec {
             trace: false,
             trace_every: 1,
             urdf: urdf.map(str::to_string),
+            max_steps: None,
         }
     }
 }
