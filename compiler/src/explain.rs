@@ -123,20 +123,22 @@ pub fn explain(p: &Program) -> String {
         let _ = writeln!(out, "    - {r}");
     }
     for b in &c.speed_bounds {
-        match (b.speed, b.energy) {
-            (Some(v), Some(e)) => {
+        match b.speed {
+            Some(v) => {
                 let _ = writeln!(
                     out,
-                    "  speed bound in phase `{}`: {} m/s (from rest the fields release at most {} J{})",
+                    "  speed bound in phase `{}`: {} m/s{}",
                     b.phase,
                     round(v),
-                    round(e),
                     b.dominant
                         .as_ref()
-                        .map_or_else(String::new, |d| format!(", most from `{d}`"))
+                        .map_or_else(String::new, |d| format!(" (most from `{d}`)"))
                 );
+                if !b.rule.is_empty() {
+                    let _ = writeln!(out, "    - {}", b.rule);
+                }
             }
-            _ => {
+            None => {
                 let why = b.dominant.as_ref().map_or_else(String::new, |d| {
                     format!(" (`{d}` is an active source that keeps injecting energy)")
                 });

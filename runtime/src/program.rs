@@ -439,6 +439,9 @@ pub struct SpeedBound {
     pub energy: Option<f64>,
     /// The primitive that contributes most.
     pub dominant: Option<String>,
+    /// Which bound held and why, in words (empty when there is none).
+    #[serde(default)]
+    pub rule: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -249,6 +249,7 @@ fn program() -> impl Strategy<Value = Program> {
                         speed: Some(x),
                         energy: None,
                         dominant: Some("seat".to_string()),
+                        rule: "energy".to_string(),
                     }],
                     active_sources: vec![ActiveSource {
                         primitive: "push".to_string(),

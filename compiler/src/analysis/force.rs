@@ -55,9 +55,9 @@ pub(crate) fn force_parts(lowered: &[Lowered<'_>], region: &Region) -> Vec<(Stri
                 bound,
                 ..
             } => {
-                let d = target_points(target)
+                let d = corners
                     .iter()
-                    .flat_map(|t| corners.iter().map(move |c| distance(c, t)))
+                    .map(|c| farthest(target, c))
                     .fold(0.0, f64::max);
                 let linear = largest_eigenvalue(stiffness) * d;
                 bound.map_or(linear, |b| b.min(linear))
@@ -74,6 +74,22 @@ pub(crate) fn force_parts(lowered: &[Lowered<'_>], region: &Region) -> Vec<(Stri
         }
     }
     parts
+}
+
+/// The farthest a valley's target gets from a point, m: a fixed target's
+/// distance, a line's or polyline's farthest vertex (distance to a point is
+/// convex along a segment), a circle's centre distance plus its radius.
+pub(crate) fn farthest(target: &Target, c: &[f64]) -> f64 {
+    match target {
+        Target::Moving(m) => match &m.path {
+            Path::Circle { center, radius } => distance(c, center) + radius,
+            _ => target_points(target)
+                .iter()
+                .map(|t| distance(c, t))
+                .fold(0.0, f64::max),
+        },
+        Target::Fixed(t) => distance(c, t),
+    }
 }
 
 /// E0530 when the summed bound of a phase's field forces exceeds the limit:

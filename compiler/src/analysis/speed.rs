@@ -6,7 +6,7 @@
 use imp_runtime::program::{Expr as E, *};
 
 use super::Lowered;
-use super::common::{Region, distance, norm};
+use super::common::{Region, distance, norm, round};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
 use crate::prove::{self, Budget, PolyObjective};
@@ -92,8 +92,8 @@ pub(crate) fn speed_bound(
         }
     }
     // A moving target, a hill carried by an invader and a damper with a
-    // moving reference keep injecting energy: from rest, nothing bounds the
-    // speed they can build up.
+    // moving reference keep injecting energy: from rest, the energy bound
+    // does not hold for them.
     let unbounded = lowered.iter().find(|l| match &l.primitive.field {
         Field::Valley { target, .. } => matches!(target, Target::Moving(_)),
         Field::Hill { shape, .. } => matches!(
@@ -108,25 +108,153 @@ pub(crate) fn speed_bound(
         Field::Damper { reference, .. } => norm(reference) > 0.0,
         _ => false,
     });
-    if let Some(source) = unbounded {
-        return SpeedBound {
-            phase: phase.name.clone(),
-            speed: None,
-            energy: None,
-            dominant: Some(source.primitive.name.clone()),
-        };
-    }
     let total: f64 = parts.iter().map(|p| p.1).sum();
-    let mass = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
+    let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
+    let m_max = endpoint.mass.iter().copied().fold(0.0, f64::max);
     let dominant = parts
         .iter()
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|p| p.0.clone());
-    SpeedBound {
-        phase: phase.name.clone(),
-        speed: (total.is_finite() && mass > 0.0).then(|| (2.0 * total / mass).sqrt()),
-        energy: total.is_finite().then_some(total),
+    let by_energy = (unbounded.is_none() && total.is_finite() && m_min > 0.0)
+        .then(|| (2.0 * total / m_min).sqrt());
+    let by_dissipation = dissipation_bound(lowered, region, m_min, m_max);
+    match (by_energy, by_dissipation) {
+        (Some(v), d) if d.as_ref().is_none_or(|d| v <= d.speed) => SpeedBound {
+            phase: phase.name.clone(),
+            speed: Some(v),
+            energy: Some(total),
+            dominant,
+            rule: format!(
+                "energy: from rest, 1/2 m v^2 <= {} J released by the fields (m = {} kg)",
+                round(total),
+                round(m_min)
+            ),
+        },
+        (_, Some(d)) => SpeedBound {
+            phase: phase.name.clone(),
+            speed: Some(d.speed),
+            energy: (unbounded.is_none() && total.is_finite()).then_some(total),
+            dominant: Some(d.dominant),
+            rule: format!(
+                "dissipation: from rest, |v| <= sqrt(m_max/m_min) F/lambda = {} m/s with F = {} N \
+                 the largest conservative, bias and reference-damping force and lambda = {} N*s/m \
+                 the smallest damping eigenvalue (d/dt 1/2 m|v|^2 <= |v| F - lambda |v|^2)",
+                round(d.speed),
+                round(d.force),
+                round(d.lambda)
+            ),
+        },
+        _ => SpeedBound {
+            phase: phase.name.clone(),
+            speed: None,
+            energy: None,
+            dominant: unbounded.map(|u| u.primitive.name.clone()).or(dominant),
+            rule: String::new(),
+        },
+    }
+}
+
+/// The dissipation bound of a phase, with what it was made of.
+struct Dissipation {
+    /// m/s.
+    speed: f64,
+    /// N.
+    force: f64,
+    /// N·s/m.
+    lambda: f64,
+    /// The primitive whose force contributes most.
+    dominant: String,
+}
+
+/// A speed bound from dissipation: the commanded end-point obeys
+/// M dv/dt = F (eq. 12 with no interface force), and when every direction is
+/// damped with smallest eigenvalue λ of the summed linear damping and the
+/// remaining force is bounded by F over the workspace,
+/// d/dt ½ vᵀMv ≤ |v| F − λ |v|², which is negative whenever |v| > F/λ. The
+/// kinetic energy from rest therefore never exceeds ½ m_max (F/λ)², so
+/// |v| ≤ √(m_max/m_min) F/λ. Dampers with a moving reference v₀ and valleys
+/// whose target moves add |D v₀| to F (their damping acts on v − v₀); hills,
+/// invaders included, add their peak force. Nonlinear dampers are passive
+/// (proved up to this bound, by induction on time) and only help. Joint-space
+/// fields exert torques the bound does not see: phases with them get none.
+fn dissipation_bound(
+    lowered: &[Lowered<'_>],
+    region: &Region,
+    m_min: f64,
+    m_max: f64,
+) -> Option<Dissipation> {
+    if !(m_min > 0.0 && m_max.is_finite()) {
+        return None;
+    }
+    let n = region.lo.len();
+    let mut damping = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let mut parts = super::force::force_parts(lowered, region);
+    for l in lowered {
+        match &l.primitive.field {
+            Field::Posture { .. } | Field::Barrier { .. } => return None,
+            Field::Damper {
+                damping: d,
+                reference,
+            } => {
+                let d = matrix(d);
+                if d.nrows() != n {
+                    return None;
+                }
+                let v0 = nalgebra::DVector::from_column_slice(reference);
+                if v0.len() == n {
+                    parts.push((l.primitive.name.clone(), (&d * v0).norm()));
+                }
+                damping += d;
+            }
+            Field::Valley {
+                damping: Some(d),
+                target,
+                ..
+            } => {
+                let d = matrix(d);
+                if d.nrows() != n {
+                    return None;
+                }
+                if let Target::Moving(m) = target {
+                    let speed = path_length(&m.path) / m.time;
+                    if !speed.is_finite() {
+                        return None;
+                    }
+                    parts.push((l.primitive.name.clone(), largest_eigenvalue_of(&d) * speed));
+                }
+                damping += d;
+            }
+            _ => {}
+        }
+    }
+    let lambda = damping.symmetric_eigen().eigenvalues.min();
+    let force: f64 = parts.iter().map(|p| p.1).sum();
+    if !(lambda > 0.0 && force.is_finite()) {
+        return None;
+    }
+    let dominant = parts
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or_else(String::new, |p| p.0.clone());
+    let speed = (m_max / m_min).sqrt() * force / lambda;
+    speed.is_finite().then_some(Dissipation {
+        speed,
+        force,
+        lambda,
         dominant,
+    })
+}
+
+fn largest_eigenvalue_of(d: &nalgebra::DMatrix<f64>) -> f64 {
+    d.clone().symmetric_eigen().eigenvalues.max()
+}
+
+/// The length of a path, m (a circle's circumference).
+fn path_length(p: &Path) -> f64 {
+    match p {
+        Path::Line { from, to } => distance(from, to),
+        Path::Polyline { points } => points.windows(2).map(|w| distance(&w[0], &w[1])).sum(),
+        Path::Circle { radius, .. } => 2.0 * std::f64::consts::PI * radius,
     }
 }
 
