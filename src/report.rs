@@ -113,8 +113,43 @@ pub fn render(diag: &dyn Diagnostic) -> String {
     out
 }
 
+/// The longest source line a snippet is drawn from, in bytes. miette's
+/// graphical renderer panics on labels past about column 65,535 ("Formatting
+/// argument out of range"), and a snippet of such a line is unreadable anyway:
+/// beyond this length the report names the place instead of quoting it.
+const MAX_SNIPPET_LINE: usize = 4096;
+
+/// Whether any line that a label of `diag` touches is longer than `MAX_SNIPPET_LINE`.
+fn touches_long_line(diag: &Diag, source: &str) -> bool {
+    let line_len = |offset: usize| {
+        let offset = offset.min(source.len());
+        let start = source[..offset].rfind('\n').map_or(0, |i| i + 1);
+        let end = source[offset..]
+            .find('\n')
+            .map_or(source.len(), |i| offset + i);
+        end - start
+    };
+    let span = diag.span();
+    std::iter::once((span.start, span.end))
+        .chain(
+            diag.labels()
+                .into_iter()
+                .flatten()
+                .map(|l| (l.offset(), l.offset() + l.len())),
+        )
+        .any(|(a, b)| line_len(a) > MAX_SNIPPET_LINE || line_len(b) > MAX_SNIPPET_LINE)
+}
+
 /// Renders one diagnostic as a human-readable report.
 pub fn human(diag: &Diag, file: &str, source: &str) -> String {
+    if touches_long_line(diag, source) {
+        let (line, column) = line_column(source, diag.span().start);
+        let mut out = render(diag);
+        out.push_str(&format!(
+            "  --> {file}:{line}:{column} (the line is too long to quote)\n"
+        ));
+        return out;
+    }
     let report = miette::Report::new(diag.clone())
         .with_source_code(NamedSource::new(file, source.to_string()));
     let mut out = String::new();

@@ -308,3 +308,27 @@ fn inspect_refuses_non_finite_results_and_takes_units() {
         }
     }
 }
+
+/// miette's graphical renderer panics on a label past about column 65,535; a
+/// diagnostic on such a line names its place instead of quoting the line.
+#[test]
+fn a_diagnostic_on_a_very_long_line_names_its_place() {
+    let source = format!(
+        "robot arm = planar {{\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}}\nendpoint {{\n    mass 2 kg\n}}\ntask t {{\n    valley a at (0.5 m, 0.3 m) stiffness 200 N/m{} bogus 3 m\n}}\n",
+        " ".repeat(70_000)
+    );
+    let path = temp("long_line.imp");
+    std::fs::write(&path, source).unwrap();
+    let outcome = imp(&["check", path.to_str().unwrap()]);
+    assert_sound(&outcome, &[]);
+    assert_eq!(outcome.code(), Some(1), "{}", outcome.stderr);
+    assert!(outcome.stderr.contains("E0402"), "{}", outcome.stderr);
+    assert!(
+        outcome
+            .stderr
+            .contains(":9:70050 (the line is too long to quote)"),
+        "{}",
+        outcome.stderr
+    );
+    let _ = std::fs::remove_file(&path);
+}
