@@ -541,7 +541,7 @@ impl Program {
         struct VersionOnly {
             version: u32,
         }
-        let options = ron::Options::default();
+        let options = ron::Options::default().with_recursion_limit(RON_NESTING_LIMIT);
         let malformed = |e: ron::error::SpannedError| ProgramError::Malformed {
             message: e.code.to_string(),
             line: e.span.start.line,
@@ -565,7 +565,12 @@ impl Program {
             .struct_names(true)
             .compact_arrays(true)
             .indentor("  ".to_string());
-        ron::ser::to_string_pretty(self, config).expect("a program always serialises")
+        // A validated program nests at most MAX_EXPR_DEPTH + a few levels, far
+        // below the writer's limit.
+        ron::Options::default()
+            .with_recursion_limit(RON_NESTING_LIMIT)
+            .to_string_pretty(self, config)
+            .expect("a program always serialises")
     }
 
     /// The single definition of a runnable program, applied to every loaded
@@ -636,9 +641,19 @@ impl Program {
     }
 }
 
-/// The deepest expression tree a program may hold (the loader's RON reader
-/// stops at 128 levels of nesting in all; the evaluator recurses per level).
-pub const MAX_EXPR_DEPTH: usize = 96;
+/// The deepest expression tree a program may hold. The front end allows 100
+/// levels in a source expression (`imp_grammar::MAX_EXPR_DEPTH`), and lowering
+/// and differentiation (−∇U, the product rule) can make a derived tree deeper
+/// than its source, so the program allows a generous multiple; RON reads and
+/// writes programs with a nesting limit above it (`RON_NESTING_LIMIT`), and
+/// the validator walks trees without recursion.
+pub const MAX_EXPR_DEPTH: usize = 384;
+
+/// The nesting limit of the RON reader and writer: RON counts two levels per
+/// expression node (the enum and its variant's contents), so twice
+/// `MAX_EXPR_DEPTH` plus a program's structs and lists (about ten levels),
+/// with room to spare. A deeper document is malformed (E0903), never a stack overflow.
+pub const RON_NESTING_LIMIT: usize = 1024;
 
 /// Where in a program a violation is, for the compiler to find its source.
 #[derive(Clone, Debug, PartialEq)]

@@ -179,3 +179,48 @@ fn a_deep_expression_is_refused_without_overflowing() {
         }
     }
 }
+
+/// A program with an expression just within `MAX_EXPR_DEPTH` is written and
+/// read back; one level deeper is written but refused with E0907; and RON
+/// nested beyond the reader's limit is a malformed program, never a stack
+/// overflow. On a thread with the 8 MiB stack of a program's main thread.
+#[test]
+fn expressions_up_to_the_depth_limit_round_trip_through_ron() {
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(|| {
+            let with_depth = |depth: usize| {
+                let mut e = Expr::Const(1.0);
+                for _ in 1..depth {
+                    e = Expr::Neg(Box::new(e));
+                }
+                let mut p = compiled();
+                p.phases[0].primitives.push(Primitive {
+                    name: "deep".to_string(),
+                    field: Field::ForceField {
+                        force: vec![e, Expr::Const(0.0)],
+                    },
+                    location: Location::default(),
+                });
+                p
+            };
+            let at_limit = with_depth(imp_runtime::program::MAX_EXPR_DEPTH);
+            assert!(
+                at_limit
+                    .violations()
+                    .iter()
+                    .all(|v| !matches!(v.problem, Problem::TooDeep(_)))
+            );
+            let text = at_limit.to_ron();
+            let back = Program::from_ron(&text).map(|_| ());
+            assert!(back.is_ok(), "{back:?}");
+            let over = with_depth(imp_runtime::program::MAX_EXPR_DEPTH + 1);
+            let err = Program::from_ron(&over.to_ron()).expect_err("one level too deep");
+            assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0907");
+            let nested = text.replacen("Const(", &"Neg(".repeat(5_000), 1);
+            assert!(Program::from_ron(&nested).is_err());
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+}
