@@ -128,10 +128,11 @@ fn potential_maps_have_levels_and_named_targets_and_hills() {
 #[test]
 fn trajectories_draw_one_arm_per_snapshot() {
     for (name, _) in EXAMPLES {
-        // A 0.5 s run at 1 ms steps records t = 0 … 0.499 s: snapshots at 0, 0.1, … 0.4.
+        // A 0.5 s run records t = 0 … 0.5 s (the trace ends with the final
+        // state): snapshots at 0, 0.1, … 0.5.
         let svg = plot(name, "trajectory", &["--duration", DURATION]);
         let doc = parse(&svg);
-        assert_eq!(count(&doc, "polyline", ARM), 5, "{name}: arm snapshots");
+        assert_eq!(count(&doc, "polyline", ARM), 6, "{name}: arm snapshots");
         let texts = texts(&doc);
         assert!(texts.iter().any(|t| t == "end-point path"), "{name}");
         assert!(texts.iter().any(|t| t == "t = 0 s"), "{name}: {texts:?}");
@@ -143,7 +144,8 @@ fn trajectories_draw_one_arm_per_snapshot() {
         &["--duration", "1", "--interval", "0.25"],
     );
     let doc = parse(&svg);
-    assert_eq!(count(&doc, "polyline", ARM), 4);
+    // 0, 0.25, 0.5, 0.75 and the final state at 1 s.
+    assert_eq!(count(&doc, "polyline", ARM), 5);
     assert!(
         texts(&doc).iter().any(|t| t == "ball"),
         "the invader is named"
@@ -162,14 +164,15 @@ fn gyration_draws_ellipses_and_the_self_motion_of_the_redundant_arm() {
         let ellipses = count(&doc, "polyline", ELLIPSE);
         let texts = texts(&doc);
         if *name == "redundant_arm" {
-            // Five along the motion and Fig. 5 b–d: three configurations, one end-point.
-            assert_eq!(ellipses, 5 + 3, "{name}");
+            // Six along the motion (0 … 0.5 s) and Fig. 5 b–d: three
+            // configurations, one end-point.
+            assert_eq!(ellipses, 6 + 3, "{name}");
             for panel in ["(b) q = (", "(c) q = (", "(d) q = ("] {
                 assert!(texts.iter().any(|t| t.starts_with(panel)), "{texts:?}");
             }
-            assert_eq!(count(&doc, "polyline", ARM), 5 + 3);
+            assert_eq!(count(&doc, "polyline", ARM), 6 + 3);
         } else {
-            assert_eq!(ellipses, 5, "{name}");
+            assert_eq!(ellipses, 6, "{name}");
         }
         assert!(
             texts.iter().any(|t| t.contains("semi-axes ∝ 1/√λ")),
