@@ -71,7 +71,8 @@ pub fn step_templates(program: &Program) -> Vec<Simulation> {
     (0..STEP_TEMPLATES)
         .map(|k| {
             let mut p = program.clone();
-            p.world.duration = 1.0e6;
+            // Long enough that no template ends, within the step cap (10⁸ steps).
+            p.world.duration = 1.0e4;
             for q in &mut p.world.start_q {
                 *q += 0.1 * rng.next_signed();
             }
