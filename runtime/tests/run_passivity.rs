@@ -98,11 +98,14 @@ proptest! {
         // is claimed away from singular configurations only.
         let options = RunOptions { trace: true, ..RunOptions::default() };
         let result = run(&p, &options);
+        // A start inside a hill's shape is refused up front by the world's
+        // preflight (E1014): such a task never runs, so it claims nothing.
         prop_assume!(!matches!(
             result,
             Err(RuntimeError::Diverged { .. }
                 | RuntimeError::UnsafeTorque { .. }
-                | RuntimeError::UnsafeState { .. })
+                | RuntimeError::UnsafeState { .. }
+                | RuntimeError::StartInsideHill { .. })
         ));
         let r = result.unwrap();
         // Away from the singular configurations means: the elbow never comes

@@ -67,7 +67,15 @@ fn a_closed_pipe_ends_imp_quietly_with_status_141() {
     ] {
         let outcome = closed(&args);
         assert_sound(&outcome, &[]);
-        assert_eq!(outcome.code(), Some(141), "{args:?}: {}", outcome.stderr);
+        // The reader closes its end as soon as imp starts; an output that
+        // fits in the pipe's buffer may be written in full before that and
+        // end with 0. Either way the end is quiet: never a panic or a message.
+        assert!(
+            matches!(outcome.code(), Some(141) | Some(0)),
+            "{args:?}: {:?} {}",
+            outcome.code(),
+            outcome.stderr
+        );
         assert!(outcome.stderr.is_empty(), "{args:?}: {}", outcome.stderr);
     }
 }
