@@ -6,7 +6,7 @@
 use imp_runtime::program::{Expr as E, *};
 
 use super::Lowered;
-use super::common::{Region, distance, norm, round};
+use super::common::{Region, distance, motion_speed, norm, round};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
 use crate::prove::{self, Budget, PolyObjective};
@@ -207,20 +207,23 @@ fn dissipation_bound(
                 damping += d;
             }
             Field::Valley {
-                damping: Some(d),
+                damping: Some(matrix_rows),
                 target,
                 ..
             } => {
-                let d = matrix(d);
+                let d = matrix(matrix_rows);
                 if d.nrows() != n {
                     return None;
                 }
                 if let Target::Moving(m) = target {
-                    let speed = path_length(&m.path) / m.time;
+                    let speed = motion_speed(m);
                     if !speed.is_finite() {
                         return None;
                     }
-                    parts.push((l.primitive.name.clone(), largest_eigenvalue_of(&d) * speed));
+                    parts.push((
+                        l.primitive.name.clone(),
+                        largest_eigenvalue(matrix_rows) * speed,
+                    ));
                 }
                 damping += d;
             }
@@ -243,19 +246,6 @@ fn dissipation_bound(
         lambda,
         dominant,
     })
-}
-
-fn largest_eigenvalue_of(d: &nalgebra::DMatrix<f64>) -> f64 {
-    d.clone().symmetric_eigen().eigenvalues.max()
-}
-
-/// The length of a path, m (a circle's circumference).
-fn path_length(p: &Path) -> f64 {
-    match p {
-        Path::Line { from, to } => distance(from, to),
-        Path::Polyline { points } => points.windows(2).map(|w| distance(&w[0], &w[1])).sum(),
-        Path::Circle { radius, .. } => 2.0 * std::f64::consts::PI * radius,
-    }
 }
 
 /// Boxes the branch and bound may enclose per bound.
