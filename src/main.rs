@@ -11,7 +11,6 @@
 
 mod error;
 mod inspect;
-mod number;
 mod plot;
 mod report;
 mod run;

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use imp_runtime::program::Program;
 use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, run_streaming};
 
-use crate::number::{self, Scale};
 use crate::report::MessageFormat;
+use imp_compiler::number::{self, Scale};
 
 /// Flags of `imp run`.
 #[derive(clap::Args)]
@@ -313,7 +313,7 @@ fn progress_text(t: f64, duration: f64, wall: f64) -> String {
 }
 
 /// The summary as a readable report: every phase in order with how it ended, each
-/// line's quantities in one unit (see [`crate::number`]).
+/// line's quantities in one unit (see [`imp_compiler::number`]).
 fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();

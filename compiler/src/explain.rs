@@ -5,6 +5,8 @@ use std::fmt::Write as _;
 
 use imp_runtime::program::{Derivation, Program};
 
+use crate::number::quantity;
+
 /// A number rounded to four significant digits, for messages.
 pub fn round(x: f64) -> f64 {
     if x == 0.0 || !x.is_finite() {
@@ -14,19 +16,6 @@ pub fn round(x: f64) -> f64 {
     let scale = 10f64.powi(digits);
     let r = (x * scale).round() / scale;
     if r == 0.0 { 0.0 } else { r }
-}
-
-/// A quantity in a readable unit: `10 kN/m`, `1 mm`, `200 N*s/m`.
-pub fn quantity(value: f64, unit: &str) -> String {
-    let scaled = |factor: f64, prefixed: &str| format!("{} {prefixed}", round(value / factor));
-    let a = value.abs();
-    match unit {
-        "m" if a > 0.0 && a < 0.1 => scaled(1e-3, "mm"),
-        "N/m" if a >= 1e3 => scaled(1e3, "kN/m"),
-        "N" if a >= 1e3 => scaled(1e3, "kN"),
-        "N*s/m" if a >= 1e4 => scaled(1e3, "kN*s/m"),
-        _ => format!("{} {unit}", round(value)),
-    }
 }
 
 /// A derived value, per axis when the axes differ.
@@ -177,17 +166,4 @@ pub fn explain(p: &Program) -> String {
         let _ = writeln!(out, "  hill `{name}`: peak force {}", quantity(*peak, "N"));
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantities_use_readable_prefixes() {
-        assert_eq!(quantity(10_000.0, "N/m"), "10 kN/m");
-        assert_eq!(quantity(0.001, "m"), "1 mm");
-        assert_eq!(quantity(200.0, "N*s/m"), "200 N*s/m");
-        assert_eq!(quantity(2.0, "kg"), "2 kg");
-    }
 }

@@ -12,6 +12,7 @@ pub mod eval;
 pub mod explain;
 mod lines;
 mod lower;
+pub mod number;
 mod pipeline;
 pub mod prove;
 pub mod schema;

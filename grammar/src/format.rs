@@ -206,15 +206,25 @@ impl Writer<'_> {
             ItemKind::Def { name, params, body } => {
                 self.out.push_str("def ");
                 self.out.push_str(&name.name);
-                self.out.push('(');
-                let params: Vec<String> = params
-                    .iter()
-                    .map(|p| match &p.unit {
-                        Some(u) => format!("{}: {u}", p.name.name),
-                        None => p.name.name.clone(),
-                    })
-                    .collect();
-                self.out.push_str(&params.join(", "));
+                // The parameter list runs from the name to the `)` before `=`; a
+                // comment inside it lays the list out one parameter per line.
+                let body_start = match body {
+                    DefBody::Statement(s) => s.span.start,
+                    DefBody::Block(b) => b.span.start,
+                };
+                let close = self.source[..body_start].rfind(')').unwrap_or(body_start);
+                let list = Span {
+                    start: name.span.end,
+                    end: close,
+                };
+                if self.has_comment_in(list) {
+                    let items: Vec<Element<'_>> = params.iter().map(Element::Param).collect();
+                    self.list("(", &items, false, list);
+                } else {
+                    let params: Vec<String> = params.iter().map(param).collect();
+                    self.out.push('(');
+                    self.out.push_str(&params.join(", "));
+                }
                 self.out.push_str(") = ");
                 match body {
                     DefBody::Statement(s) => {
@@ -275,26 +285,36 @@ impl Writer<'_> {
             }
             Stmt::Use(u) => {
                 self.pad();
-                let args: Vec<String> = u.args.iter().map(expr).collect();
-                self.out.push_str(&format!(
-                    "use {} = {}({})\n",
-                    u.name.name,
-                    u.def.name,
-                    args.join(", ")
-                ));
+                self.out
+                    .push_str(&format!("use {} = {}", u.name.name, u.def.name));
+                // The arguments run from the definition's name to the closing `)`.
+                let list = Span {
+                    start: u.def.span.end,
+                    end: u.span.end.saturating_sub(1),
+                };
+                if self.has_comment_in(list) {
+                    let items: Vec<Element<'_>> = u.args.iter().map(Element::Expr).collect();
+                    self.list("(", &items, false, list);
+                    self.out.push_str(")\n");
+                } else {
+                    let args: Vec<String> = u.args.iter().map(expr).collect();
+                    self.out.push_str(&format!("({})\n", args.join(", ")));
+                }
                 self.trailing(u.span.end);
             }
             Stmt::Phase(p) => {
                 self.pad();
                 self.out.push_str("phase ");
                 self.out.push_str(&p.name.name);
+                // Durations and conditions go through `expr`, so a comment inside
+                // one of their brackets stays there instead of moving into the body.
                 if let Some(d) = &p.duration {
                     self.out.push_str(" for ");
-                    self.out.push_str(&expr(d));
+                    self.expr(d);
                 }
                 if let Some(c) = &p.until {
                     self.out.push_str(" until ");
-                    self.out.push_str(&condition(c));
+                    self.condition(c);
                 }
                 self.out.push(' ');
                 self.block(&p.body);
@@ -406,6 +426,42 @@ impl Writer<'_> {
         }
     }
 
+    /// Writes a phase condition; its quantities go through [`Writer::expr`].
+    fn condition(&mut self, c: &Condition) {
+        match c {
+            Condition::Reached { target, within, .. } => {
+                self.out.push_str("reached ");
+                if let Some(t) = target {
+                    self.out.push_str(&t.name);
+                    self.out.push(' ');
+                }
+                self.out.push_str("within ");
+                self.expr(within);
+            }
+            Condition::Compare {
+                metric, op, value, ..
+            } => {
+                self.out
+                    .push_str(&format!("{} {} ", metric.name, op.as_str()));
+                self.expr(value);
+            }
+            Condition::And(a, b) | Condition::Or(a, b) => {
+                self.condition(a);
+                self.out.push_str(if matches!(c, Condition::And(..)) {
+                    " and "
+                } else {
+                    " or "
+                });
+                self.condition(b);
+            }
+            Condition::Paren(inner, _) => {
+                self.out.push('(');
+                self.condition(inner);
+                self.out.push(')');
+            }
+        }
+    }
+
     fn unit(&mut self, unit: &Option<Unit>) {
         if let Some(u) = unit {
             self.out.push(' ');
@@ -429,6 +485,7 @@ impl Writer<'_> {
             match item {
                 Element::Expr(e) => self.expr(e),
                 Element::Clause(c) => self.clause(c),
+                Element::Param(p) => self.out.push_str(&param(p)),
                 Element::Row(row) => {
                     let inner: Vec<Element<'_>> = row.iter().map(Element::Expr).collect();
                     let row_span = row
@@ -491,6 +548,7 @@ impl Writer<'_> {
 enum Element<'a> {
     Expr(&'a Expr),
     Clause(&'a Clause),
+    Param(&'a Param),
     Row(&'a [Expr]),
 }
 
@@ -499,11 +557,20 @@ impl Element<'_> {
         match self {
             Element::Expr(e) => e.span,
             Element::Clause(c) => c.span,
+            Element::Param(p) => p.span,
             Element::Row(row) => row
                 .first()
                 .zip(row.last())
                 .map_or(Span::default(), |(a, b)| a.span.to(b.span)),
         }
+    }
+}
+
+/// A `def` parameter: `p` or `r: m`.
+fn param(p: &Param) -> String {
+    match &p.unit {
+        Some(u) => format!("{}: {u}", p.name.name),
+        None => p.name.name.clone(),
     }
 }
 
@@ -665,6 +732,33 @@ mod tests {
         let src = "endpoint { mass 2 kg } // e\ntask t {\n    phase a for 1 s {\n    } // empty\n    phase b for 1 s { damper d 1 N*s/m } // one line\n    phase c for 1 s {\n        damper d 1 N*s/m // inside\n    } // end c\n} // end\n";
         let want = "endpoint {\n    mass 2 kg\n}  // e\ntask t {\n    phase a for 1 s {}  // empty\n    phase b for 1 s {\n        damper d 1 N*s/m\n    }  // one line\n    phase c for 1 s {\n        damper d 1 N*s/m  // inside\n    }  // end c\n}  // end\n";
         assert_eq!(fmt(src), want);
+    }
+
+    #[test]
+    fn comments_inside_def_parameters_stay_inside() {
+        let src = "def keepout(\n    p: m,  // the centre\n    // the reach\n    r: m\n    // no more\n) = hill sphere at p radius r height 1 J\ndef pair(p: m) = {\n    valley a at p stiffness 1 N/m\n}\n";
+        assert_eq!(fmt(src), src);
+        let messy = "def keepout(p: m, // the centre\n  // the reach\n r : m\n // no more\n ) = hill sphere at p radius r height 1 J\ndef pair( p : m ) = {\n valley a at p stiffness 1 N/m\n}\n";
+        assert_eq!(fmt(messy), src);
+        // A block body: the comment is not moved into the block.
+        let block = "def pair(\n    p: m  // where\n) = {\n    valley a at p stiffness 1 N/m\n}\n";
+        assert_eq!(fmt(block), block);
+    }
+
+    #[test]
+    fn comments_inside_use_arguments_stay_inside() {
+        let src = "task t {\n    use a = keepout(\n        (0.4 m, 0.2 m),  // where\n        // how far\n        80 mm\n    )\n    use b = keepout((0 m, 0 m), 1 mm)  // after\n    damper d 1 N*s/m\n}\n";
+        assert_eq!(fmt(src), src);
+        let messy = "task t {\n  use a = keepout((0.4 m, 0.2 m), // where\n  // how far\n  80 mm)\n  use b = keepout( (0 m,0 m) , 1 mm ) // after\n  damper d 1 N*s/m\n}\n";
+        assert_eq!(fmt(messy), src);
+    }
+
+    #[test]
+    fn comments_inside_phase_durations_and_conditions_stay_inside() {
+        let src = "task t {\n    phase go for (\n        1 s  // settle\n    ) {\n        damper d 1 N*s/m\n    }\n    phase hold until reached within (\n        1 mm  // tight\n    ) or force > max(\n        5 N,  // pushing\n        6 N\n    ) {\n        damper d 1 N*s/m\n    }\n}\n";
+        assert_eq!(fmt(src), src);
+        let messy = "task t {\nphase go for (1 s // settle\n) {\ndamper d 1 N*s/m\n}\nphase hold until reached within (1 mm // tight\n) or force > max(5 N, // pushing\n6 N) {\ndamper d 1 N*s/m\n}\n}\n";
+        assert_eq!(fmt(messy), src);
     }
 
     #[test]

@@ -196,7 +196,7 @@ pub fn plane_chart<'a, DB: DrawingBackend>(
 pub fn tick(value: &f64) -> String {
     // Plotters' steps leave rounding dust where zero should be (-27.76e-18).
     let value = if value.abs() < 1e-12 { 0.0 } else { *value };
-    crate::number::number(value)
+    imp_compiler::number::number(value)
 }
 
 /// A filled polygon clipped to the view.

@@ -91,7 +91,7 @@ impl Figure {
         let along = Panel {
             title: format!(
                 "(a) along the motion, every {}",
-                crate::number::quantity(interval, "s")
+                imp_compiler::number::quantity(interval, "s")
             ),
             arms,
             ellipses,
@@ -197,8 +197,8 @@ impl Figure {
                 (
                     format!(
                         "semi-axis {} ≙ apparent mass {}",
-                        crate::number::quantity(length, "m"),
-                        crate::number::quantity(mass, "kg")
+                        imp_compiler::number::quantity(length, "m"),
+                        imp_compiler::number::quantity(mass, "kg")
                     ),
                     canvas::ELLIPSE,
                 ),
@@ -248,7 +248,7 @@ fn round_length(x: f64) -> f64 {
 
 fn mass_text(m: f64) -> String {
     if m.is_finite() {
-        crate::number::quantity(m, "kg")
+        imp_compiler::number::quantity(m, "kg")
     } else {
         "∞ (singular)".to_string()
     }

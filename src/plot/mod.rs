@@ -139,7 +139,7 @@ fn plot(args: &PlotArgs) -> Result<String, Failure> {
             let note = format!(
                 "{} snapshots every {}",
                 figure.snapshots.len(),
-                crate::number::quantity(interval, "s")
+                imp_compiler::number::quantity(interval, "s")
             );
             (canvas::Figure::Trajectory(figure), note)
         }

@@ -334,7 +334,7 @@ fn draw_map<DB: DrawingBackend>(
 ) -> Result<(), DrawError> {
     let (across, up, out) = plane.names();
     let slice = panel.slice.map_or(String::new(), |w| {
-        format!(", {out} = {}", crate::number::quantity(w, "m"))
+        format!(", {out} = {}", imp_compiler::number::quantity(w, "m"))
     });
     let caption = format!(
         "phase `{}`: U({across}, {up}) at v = 0, t = 0{slice}",
@@ -395,7 +395,7 @@ fn draw_map<DB: DrawingBackend>(
         notes.push((
             format!(
                 "dashed: the arm's reach ({})",
-                crate::number::quantity(outer, "m")
+                imp_compiler::number::quantity(outer, "m")
             ),
             WHITE,
         ));
@@ -447,7 +447,7 @@ fn draw_bar<DB: DrawingBackend>(
     }))?;
     let style = canvas::text(11, &BLACK).pos(Pos::new(HPos::Left, VPos::Center));
     // One unit for the whole bar, three significant digits (levels are close).
-    let scale = crate::number::Scale::for_values("J", &panel.levels);
+    let scale = imp_compiler::number::Scale::for_values("J", &panel.levels);
     let unit = if panel.flat { "none" } else { scale.unit() };
     chart.draw_series(panel.levels.iter().enumerate().map(|(i, &level)| {
         let value = if panel.flat {

@@ -465,7 +465,7 @@ fn panel<DB: DrawingBackend>(
             .rsplit_once('(')
             .and_then(|(_, u)| u.strip_suffix(')'))
             .unwrap_or("");
-        let unit = format!("{} {unit}", crate::number::number(*value));
+        let unit = format!("{} {unit}", imp_compiler::number::number(*value));
         if on_scale(*value) {
             chart.draw_series(std::iter::once(PathElement::new(
                 vec![(*start, *value), (*end, *value)],

@@ -229,7 +229,7 @@ impl Figure {
         let caption = format!(
             "task `{}`: the arm every {} ({across}–{up} plane)",
             self.task,
-            crate::number::quantity(self.interval, "s")
+            imp_compiler::number::quantity(self.interval, "s")
         );
         let view = &self.view;
         let mut chart = canvas::plane_chart(root, &caption, view, self.plane)?;
@@ -309,7 +309,7 @@ pub fn draw_snapshots<DB: DrawingBackend>(
     }
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
         if let Some(tip) = snapshot.arm.last() {
-            let time = format!("t = {}", crate::number::quantity(snapshot.t, "s"));
+            let time = format!("t = {}", imp_compiler::number::quantity(snapshot.t, "s"));
             labels.add(&time, *tip, view, &canvas::ARM);
         }
         if n == 1 {

@@ -50,7 +50,7 @@ pub fn run(args: ServeArgs) -> ExitCode {
         session.task(),
         session.n_joints(),
         session.space(),
-        crate::number::quantity(session.dt(), "s"),
+        imp_compiler::number::quantity(session.dt(), "s"),
         protocol::PROTOCOL,
         protocol::VERSION,
     ));

@@ -50,8 +50,8 @@ pub(crate) fn rest_points(
             lw.diags.push(Diag::ShiftedRest {
                 name: name.clone(),
                 phase: phase.name.clone(),
-                shift: crate::explain::quantity(shift, "m"),
-                tolerance: crate::explain::quantity(tol, "m"),
+                shift: crate::number::quantity(shift, "m"),
+                tolerance: crate::number::quantity(tol, "m"),
                 rest: show(rest, "m"),
                 span: head(name),
             });

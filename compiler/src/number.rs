@@ -1,4 +1,5 @@
-//! The one number style of imp's figures and summaries: at most four significant
+//! The one number style of imp's figures, summaries and `--explain` (the CLI and the
+//! compiler both write numbers through it): at most four significant
 //! digits, never `-0`, huge and tiny values in engineering notation, and one unit per
 //! line — every quantity written with [`Scale`] chosen once for a group of values.
 //!
@@ -248,6 +249,9 @@ mod tests {
         assert_eq!(quantity(10_000.0, "N/m"), "10 kN/m");
         assert_eq!(quantity(2.429e-2, "J"), "24.29 mJ");
         assert_eq!(quantity(3.0, "kg"), "3 kg");
+        assert_eq!(quantity(200.0, "N*s/m"), "200 N*s/m");
+        assert_eq!(quantity(2500.0, "N*s/m"), "2.5 kN*s/m");
+        assert_eq!(quantity(0.001, "m"), "1 mm");
         assert_eq!(quantity(0.0, "m"), "0 m");
         // Far below the smallest prefix: the base unit in engineering notation.
         assert_eq!(quantity(1e-12, "m"), "1e-12 m");
