@@ -613,6 +613,26 @@ pub enum Diag {
     },
 
     #[error(
+        "the damping of `{name}` ({equation}) assumes the interface force is measured, but the world does not sense force"
+    )]
+    #[diagnostic(
+        code(W0521),
+        severity(Warning),
+        help(
+            "{rule} assumes that external forces act on the commanded mass m of eq. (12), which holds only when the controller measures the interface force; with `sensing force off` they act through the arm's own mobility (its joint inertia seen at the end-point), so the response to them, and Appendix III's variances, are not what the derivation promises: add `sensing force on` to the world, or write the damping explicitly"
+        )
+    )]
+    SensingOff {
+        name: String,
+        equation: String,
+        rule: String,
+        #[label("derived for the commanded mass")]
+        span: Span,
+        #[label("acts through the arm's own mobility")]
+        force_span: Span,
+    },
+
+    #[error(
         "in phase `{phase}` the rest point of `{name}` is {shift} from its target, more than its tolerance of {tolerance}"
     )]
     #[diagnostic(
@@ -726,6 +746,7 @@ impl Diag {
             | JointCount { span, .. }
             | Undamped { span, .. }
             | NotProved { span, .. }
+            | SensingOff { span, .. }
             | ShiftedRest { span, .. }
             | Trap { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
@@ -740,6 +761,7 @@ impl Diag {
                 | Diag::Unused { .. }
                 | Diag::Undamped { .. }
                 | Diag::NotProved { .. }
+                | Diag::SensingOff { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
         )

@@ -3,8 +3,7 @@
 
 use imp_runtime::program::*;
 
-pub(crate) use crate::explain::round;
-use crate::symbolic::State;
+pub(crate) use crate::explain::{apart, round};
 
 /// U = h (1 − s²)² has its steepest slope 8/(3√3) · h/r at s = 1/√3.
 pub(crate) fn hill_peak_force(height: f64, radius: f64) -> f64 {
@@ -52,14 +51,6 @@ pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
 
 pub(crate) fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-pub(crate) fn velocity_state(v: &[f64]) -> State {
-    let mut s = State::default();
-    for (d, x) in s.v.iter_mut().zip(v) {
-        *d = *x;
-    }
-    s
 }
 
 /// A vector for messages: `(0.5, 0.3)` with a unit.

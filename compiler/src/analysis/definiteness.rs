@@ -7,7 +7,7 @@ use imp_runtime::program::*;
 use nalgebra::DMatrix;
 
 use super::Sink;
-use super::common::{round, show};
+use super::common::{apart, round, show};
 use crate::diag::Diag;
 
 pub(crate) fn matrix(m: &Matrix) -> DMatrix<f64> {
@@ -51,13 +51,14 @@ pub(crate) fn check_symmetric(
     for i in 0..n {
         for j in i + 1..n {
             if (m[i][j] - m[j][i]).abs() > 1e-9 * scale {
+                let (ij, ji) = apart(m[i][j], m[j][i]);
                 lw.diags.push(Diag::NotSymmetric {
                     name: name.to_string(),
                     what: what.to_string(),
                     i: i + 1,
                     j: j + 1,
-                    ij: format!("{} {unit}", round(m[i][j])),
-                    ji: format!("{} {unit}", round(m[j][i])),
+                    ij: format!("{ij} {unit}"),
+                    ji: format!("{ji} {unit}"),
                     sym: if what == "damping" { "D" } else { "K" },
                     span,
                 });

@@ -5,7 +5,7 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
 use super::Lowered;
-use super::common::{Region, distance, hill_peak_force, norm, round};
+use super::common::{Region, apart, distance, hill_peak_force, norm, round};
 use super::definiteness::largest_eigenvalue;
 use super::reach::target_points;
 use crate::diag::Diag;
@@ -114,10 +114,11 @@ pub(crate) fn check_force_limit(
         .iter()
         .find(|l| &l.primitive.name == name)
         .map_or(limit_span, |l| l.head);
+    let (bound, limit) = apart(total, limit);
     diags.push(Diag::ForceLimit {
         phase: phase.name.clone(),
-        bound: round(total),
-        limit: round(limit),
+        bound,
+        limit,
         dominant: name.clone(),
         contribution: round(*most),
         span,

@@ -10,6 +10,7 @@
 //! `speed` (energy and speed bound), `reach` (reachability), `limits`
 //! (`limit` and `workspace`); `common` holds what they share.
 
+mod assumptions;
 mod common;
 mod curl;
 mod definiteness;
@@ -30,7 +31,7 @@ use std::collections::HashMap;
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
-use common::{Region, hill_peak_force, norm, round};
+use common::{Region, apart, hill_peak_force, norm, round};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
 
 use crate::diag::Diag;
@@ -216,6 +217,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             speed::speed_bound(phase, lowered, &region, info, &program.endpoint)
         })
         .collect();
+    let mut passive_dampers: Vec<(String, f64)> = Vec::new();
     for (name, at) in &nonlinear_dampers {
         let mut top: Option<f64> = Some(0.0);
         let mut force: Option<Vec<Expr>> = None;
@@ -232,8 +234,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 }
             }
         }
-        if let Some(force) = force {
-            passivity::check_nonlinear_damper(lw, name, &force, top, &region, *at);
+        if let Some(force) = force
+            && let Some(up_to) =
+                passivity::check_nonlinear_damper(lw, name, &force, top, &region, *at)
+        {
+            passive_dampers.push((name.clone(), up_to));
         }
     }
 
@@ -247,13 +252,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             Diag::NotSemidefinite { .. } | Diag::ActiveDamper { .. } | Diag::NotSymmetric { .. }
         )
     });
+    let mut damped: Vec<stability::Damped> = Vec::new();
+    let mut rest_searched = true;
     for ((phase, lowered), bound) in phases.iter().zip(bounds) {
         if dampers_valid {
-            stability::stability(lw, phase, lowered, space);
+            damped.push(stability::stability(lw, phase, lowered, space, &region));
         }
-        if !lw.diags.iter().any(Diag::is_error) {
-            rest::rest_points(lw, phase, lowered, world, space, &region);
-        }
+        let searched = !lw.diags.iter().any(Diag::is_error)
+            && rest::rest_points(lw, phase, lowered, world, space, &region);
+        rest_searched &= searched;
         if let (Some(limit), None) = (limits.speed, bound.speed) {
             lw.diags.push(Diag::SpeedUnprovable {
                 phase: phase.name.clone(),
@@ -273,10 +280,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 .iter()
                 .find(|l| l.primitive.name == dominant)
                 .map_or(limit_span, |l| l.head);
+            let (bound_shown, limit_shown) = apart(v, limit);
             lw.diags.push(Diag::SpeedLimit {
                 phase: phase.name.clone(),
-                bound: round(v),
-                limit: round(limit),
+                bound: bound_shown,
+                limit: limit_shown,
                 energy: round(bound.energy.unwrap_or(0.0)),
                 dominant,
                 span,
@@ -290,11 +298,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         speed_bounds.push(bound);
     }
 
-    // The certificate.
+    assumptions::check_sensing(lw, &program.derivations, &phases, world, &task.items);
+
+    // The certificate: each line says how it was settled, "proved" (closed
+    // form, exact symbolic or interval bound over the whole workspace) or
+    // "checked on samples".
     let passive = active.is_empty();
     if passive {
         reasons.push(
-            "no active sources: no bias force, no moving target, no moving invader, no moving damper reference"
+            "proved (exact): no active sources: no bias force, no moving target, no moving invader, no moving damper reference"
                 .to_string(),
         );
     }
@@ -305,16 +317,46 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         ));
     }
     reasons.push(
-        "every stiffness is symmetric positive definite and every damper positive semidefinite"
+        "proved (closed form, eigenvalues): every stiffness is symmetric positive definite and every linear damper positive semidefinite"
             .to_string(),
     );
+    if !passive_dampers.is_empty() {
+        let list: Vec<String> = passive_dampers
+            .iter()
+            .map(|(n, v)| {
+                if v.is_finite() {
+                    format!("`{n}` up to {} m/s", round(*v))
+                } else {
+                    format!("`{n}` at every speed")
+                }
+            })
+            .collect();
+        reasons.push(format!(
+            "proved (interval branch and bound): the nonlinear dampers are passive, v · F <= {:e} W at every point of the workspace: {}",
+            passivity::POWER_TOLERANCE,
+            list.join(", ")
+        ));
+    }
+    if !damped.is_empty() && !damped.contains(&stability::Damped::Failed) {
+        if damped.contains(&stability::Damped::Bounded) {
+            reasons.push(
+                "proved (interval bound of the damping at small speeds): every phase with an elastic field damps every direction"
+                    .to_string(),
+            );
+        } else if damped.contains(&stability::Damped::Exact) {
+            reasons.push(
+                "proved (closed form, eigenvalues): every phase with an elastic field damps every direction"
+                    .to_string(),
+            );
+        }
+    }
     let fields: Vec<&str> = checked_names(&phases, |f| matches!(f, Field::ForceField { .. }))
         .into_iter()
         .filter(|n| !unproved_fields.contains(*n))
         .collect();
     if !fields.is_empty() {
         reasons.push(format!(
-            "the force fields {} are proved curl-free: every crossed difference of partial derivatives is within {} N/m at every point of the workspace",
+            "proved (symbolic or interval branch and bound): the force fields {} are curl-free: every crossed difference of partial derivatives is within {} N/m at every point of the workspace",
             fields
                 .iter()
                 .map(|n| format!("`{n}`"))
@@ -324,6 +366,17 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         ));
     }
 
+    if rest_searched
+        && !lw
+            .diags
+            .iter()
+            .any(|d| matches!(d, Diag::ShiftedRest { .. } | Diag::Trap { .. }))
+    {
+        reasons.push(
+            "checked on samples: no trap and no shifted rest point, found by following the static field from starts spread over the workspace"
+                .to_string(),
+        );
+    }
     let certificates = Certificates {
         passive,
         reasons,

@@ -58,7 +58,9 @@ impl Objective for Power {
 /// in; 1 m/s for a force homogeneous in v, which then covers every speed)
 /// and every x of the workspace. A state where it injects power is
 /// E0504; a damper neither proved nor refuted within the budget, or one in a
-/// phase whose speed has no bound, is W0520.
+/// phase whose speed has no bound, is W0520. Returns the speed up to which
+/// the damper was proved passive (m/s; infinite for a homogeneous force),
+/// or `None` when it was not.
 pub(crate) fn check_nonlinear_damper(
     lw: &mut Sink,
     name: &str,
@@ -66,7 +68,7 @@ pub(crate) fn check_nonlinear_damper(
     top: Option<f64>,
     region: &Region,
     span: Span,
-) {
+) -> Option<f64> {
     let n = force.len();
     let property = format!("the damper `{name}` is passive");
     // A force positively homogeneous in v (F(x, s v) = sᵏ F(x, v) for s > 0,
@@ -82,6 +84,7 @@ pub(crate) fn check_nonlinear_damper(
                 _ => Some(Some(k)),
             }
         });
+    let is_homogeneous = matches!(homogeneous, Some(Some(_)));
     let top = match (top.filter(|t| t.is_finite()), homogeneous) {
         (_, Some(Some(_))) => Some(1.0),
         (t, _) => t,
@@ -92,7 +95,7 @@ pub(crate) fn check_nonlinear_damper(
             reason: "its phase has no proved speed bound, so no range of velocities covers every speed it may see".to_string(),
             span,
         });
-        return;
+        return None;
     };
     let top = top.max(1e-3);
     // v · F, summed in the order the controller's power would be.
@@ -102,14 +105,14 @@ pub(crate) fn check_nonlinear_damper(
         .zip(vel)
         .map(|(f, v)| E::Mul(Box::new(E::Var(v)), Box::new(f.clone())))
         .reduce(|a, b| E::Add(Box::new(a), Box::new(b)));
-    let Some(power) = power else { return };
+    let power = power?;
     let Ok(inner) = PolyObjective::new(&power) else {
         lw.diags.push(Diag::NotProved {
             property,
             reason: "its force is too deep to evaluate".to_string(),
             span,
         });
-        return;
+        return None;
     };
     let limit = vec![top; n];
     let low: Vec<f64> = limit.iter().map(|t| -t).collect();
@@ -119,7 +122,9 @@ pub(crate) fn check_nonlinear_damper(
     );
     let objective = Power { inner, top, n };
     match prove::prove_at_most(&objective, &b, POWER_TOLERANCE, PASSIVITY_BUDGET) {
-        Verdict::Proved { .. } => {}
+        Verdict::Proved { .. } => {
+            return Some(if is_homogeneous { f64::INFINITY } else { top });
+        }
         Verdict::Refuted { at, value } => lw.diags.push(Diag::ActiveDamper {
             name: name.to_string(),
             velocity: show(&at[3..3 + n], "m/s"),
@@ -136,6 +141,7 @@ pub(crate) fn check_nonlinear_damper(
             span,
         }),
     }
+    None
 }
 
 /// The degree k of positive homogeneity of `e` in the velocity (positions and

@@ -4,7 +4,7 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
 use super::Sink;
-use super::common::{distance, round, show};
+use super::common::{apart, distance, show};
 use crate::diag::Diag;
 use crate::task::RobotInfo;
 
@@ -117,12 +117,13 @@ pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &T
     } else {
         return;
     };
+    let (distance, limit) = apart(r, limit);
     lw.diags.push(Diag::Unreachable {
         name: name.to_string(),
         point: show(&p, "m"),
-        distance: round(r),
+        distance,
         what,
-        limit: round(limit),
+        limit,
         center: show(&info.center, "m"),
         span,
     });

@@ -10,7 +10,8 @@ use crate::diag::Diag;
 
 /// Warns when hills shift a valley's rest point by more than its position
 /// tolerance, and when the workspace holds another rest point where the
-/// end-point can be trapped (Fig. 3c).
+/// end-point can be trapped (Fig. 3c). Returns whether the search ran (a
+/// phase with no valley has no rest point to look for).
 pub(crate) fn rest_points(
     lw: &mut Sink,
     phase: &Phase,
@@ -18,7 +19,7 @@ pub(crate) fn rest_points(
     world: &World,
     space: usize,
     region: &Region,
-) {
+) -> bool {
     let tolerance = |name: &str| {
         lowered
             .iter()
@@ -34,7 +35,7 @@ pub(crate) fn rest_points(
     let Some(found) =
         crate::equilibrium::equilibria(phase, world, space, &region.lo, &region.hi, separation)
     else {
-        return;
+        return false;
     };
     let head = |name: &str| {
         lowered
@@ -68,4 +69,5 @@ pub(crate) fn rest_points(
             span: head(&first_valley),
         });
     }
+    true
 }
