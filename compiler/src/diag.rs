@@ -346,6 +346,33 @@ pub enum Diag {
         span: Span,
     },
 
+    #[error("`{slot}` cannot be compiled into an expression the controller evaluates")]
+    #[diagnostic(
+        code(E0416),
+        help(
+            "a field is compiled per task-space component: write it with scalars and vectors (no matrices), `+ - * /`, powers with a constant exponent and the functions `sqrt`, `abs`, `sin`, `cos`, `tan`, `exp`, `ln`, `min`, `max`, `atan2`, `norm`, `dot`"
+        )
+    )]
+    NotCompilable {
+        slot: String,
+        #[label("not compilable")]
+        span: Span,
+    },
+    #[error(
+        "the potential of `{name}` cannot be differentiated: `abs`, `min` and `max` have kinks"
+    )]
+    #[diagnostic(
+        code(E0417),
+        help(
+            "a spring's force is the negative gradient of its potential; smooth the kink (`sqrt(x^2 + (1 mm)^2)` for `abs(x)`), or write the force itself with `field NAME force …`"
+        )
+    )]
+    NotDifferentiable {
+        name: String,
+        #[label("not differentiable")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ E05xx physics
     #[error(
         "the {what} of `{name}` is not symmetric: {sym}[{i}][{j}] = {ij} but {sym}[{j}][{i}] = {ji}"
@@ -742,6 +769,8 @@ impl Diag {
             | NotANumber { span, .. }
             | Unrunnable { span, .. }
             | NoOrientation { span, .. }
+            | NotCompilable { span, .. }
+            | NotDifferentiable { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }
             | Undamped { span, .. }

@@ -18,6 +18,7 @@ pub mod prove;
 pub mod schema;
 pub mod symbolic;
 mod task;
+mod tree;
 pub mod units;
 mod validate;
 

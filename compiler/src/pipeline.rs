@@ -1,6 +1,7 @@
-//! The compiler's one straight pipeline: parse once, check, lower to a
-//! `Program` per task, validate it with the runtime's validator, then
-//! analyse each finished program.
+//! The compiler's one straight pipeline: parse once, check (which resolves
+//! the file into the checked tree), lower the tree to a `Program` per task,
+//! validate it with the runtime's validator, then analyse each finished
+//! program.
 
 use imp_runtime::program::Program;
 
@@ -33,14 +34,14 @@ pub fn compile(source: &str, file: &str, files: &dyn Files) -> Compiled {
             };
         }
     };
-    let mut diags = crate::check_file(&ast, source);
+    let (tree, mut diags) = crate::check::check_tree(&ast, source);
     if diags.iter().any(Diag::is_error) {
         return Compiled {
             programs: Vec::new(),
             diags,
         };
     }
-    let (tasks, lowering) = crate::lower::lower(&ast, source, file, files);
+    let (tasks, lowering) = crate::lower::lower(&tree, source, file, files);
     diags.extend(lowering);
     let mut programs = Vec::new();
     for (mut task, info) in tasks {

@@ -1,0 +1,696 @@
+//! The checker: resolves names, checks every slot's dimension and every
+//! statement's structure, and reports every error it finds in one run.
+
+use std::collections::{HashMap, HashSet};
+use std::ops::{Div, Mul};
+
+use imp_grammar::ast::{self, Condition, DefBody, Expr, ExprKind, ItemKind, Span, Stmt, Value};
+use imp_runtime::program;
+
+use crate::diag::{Diag, did_you_mean, plural};
+use crate::eval::{Context, Env, Evaluator, PathVal, Ty, Val, uniform};
+use crate::lines::line_of;
+use crate::schema::{self, Block, FieldResult, Head, Kind, Prop};
+
+mod given;
+mod names;
+mod primitives;
+mod resolve;
+mod structure;
+mod units;
+
+use crate::tree::{CheckedFile, PhaseNode, PrimNode, TaskNode};
+use crate::units::{Dim, looks_like_unit, suggest_unit};
+use given::{Entry, Given, Got};
+use names::{example_name, valleys_of};
+
+/// Checks source text and returns every diagnostic, errors and warnings,
+/// in source order.
+pub fn check(source: &str) -> Vec<Diag> {
+    let file = match imp_grammar::parse(source) {
+        Ok(file) => file,
+        Err(e) => return vec![Diag::Syntax(e)],
+    };
+    check_file(&file, source)
+}
+
+/// Checks a parsed file.
+pub fn check_file(file: &ast::File, source: &str) -> Vec<Diag> {
+    check_tree(file, source).1
+}
+
+/// Checks a parsed file and resolves it: the checked tree (complete when
+/// there are no errors) and every diagnostic, in source order.
+pub(crate) fn check_tree(file: &ast::File, source: &str) -> (CheckedFile, Vec<Diag>) {
+    let mut checker = Checker {
+        tree: CheckedFile::default(),
+        prims: Vec::new(),
+        task: None,
+        prefix: Vec::new(),
+        source,
+        diags: Vec::new(),
+        used: HashSet::new(),
+        lets: HashMap::new(),
+        let_order: Vec::new(),
+        defs: HashMap::new(),
+        space: 3,
+        joints: None,
+        invaders: HashSet::new(),
+        params: HashMap::new(),
+        expanding: Vec::new(),
+    };
+    checker.file(file);
+    let mut diags = checker.diags;
+    // One mistake reached twice (a `def` used twice) is reported once.
+    let mut seen = HashSet::new();
+    diags.retain(|d| seen.insert((d.to_string(), d.span())));
+    diags.sort_by_key(|d| (d.span().start, d.span().end));
+    (checker.tree, diags)
+}
+
+/// One statement as checked: its schema head and what it was given, and
+/// whether checking it reported no error (else its node may be left out:
+/// the error says why).
+struct Checked<'s> {
+    s: &'s ast::Statement,
+    head: &'static Head,
+    given: Given,
+    /// The properties written (`""` for the head's value), before any is taken.
+    written: Vec<&'static str>,
+    clean: bool,
+}
+
+/// The joints of the declared robot, when the compiler knows them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum JointKind {
+    Revolute,
+    Prismatic,
+}
+
+struct Checker<'a> {
+    /// What the checker has resolved so far.
+    tree: CheckedFile,
+    /// The primitives of the task or phase being checked, in order.
+    prims: Vec<PrimNode>,
+    /// The task being checked (its limits and workspace).
+    task: Option<TaskNode>,
+    /// The names of the `use`s being expanded, outermost first: a primitive
+    /// of a `def` block is named `use.inner`.
+    prefix: Vec<String>,
+    source: &'a str,
+    diags: Vec<Diag>,
+    used: HashSet<String>,
+    lets: HashMap<String, Val>,
+    /// Lets in source order, with their spans, for "defined later" and unused checks.
+    let_order: Vec<(String, Span)>,
+    defs: HashMap<String, &'a ast::Item>,
+    /// Task-space coordinates: 2 for planar arms, 3 otherwise.
+    space: usize,
+    joints: Option<Vec<JointKind>>,
+    invaders: HashSet<String>,
+    /// While checking a `def` body at a `use`: each parameter's argument span.
+    params: HashMap<String, Span>,
+    /// The definitions being expanded, outermost first (to refuse recursion).
+    expanding: Vec<String>,
+}
+
+impl<'a> Checker<'a> {
+    fn file(&mut self, file: &'a ast::File) {
+        self.items_and_names(file);
+        for item in &file.items {
+            match &item.kind {
+                ItemKind::Let { name, value } => {
+                    let v = self.eval(value, Context::Constant);
+                    if v == Val::Error {
+                        // Its error is reported; "unused" would be noise.
+                        self.used.insert(name.name.clone());
+                    }
+                    self.lets.insert(name.name.clone(), v);
+                }
+                ItemKind::Robot { robot, name } => self.robot(&name.name, robot, item.span),
+                ItemKind::Endpoint { body } => {
+                    let stmts = self.block(body, Block::Endpoint);
+                    let node = self.endpoint(body, stmts);
+                    self.tree.endpoint = self.tree.endpoint.take().or(node);
+                }
+                ItemKind::World { body } => {
+                    let stmts = self.block(body, Block::World);
+                    let node = self.world(body, stmts);
+                    self.tree.world = self.tree.world.take().or(Some(node));
+                }
+                ItemKind::Def { .. } => {}
+                ItemKind::Task { name, body } => self.task(&name.name, body),
+            }
+        }
+        self.unused(file);
+    }
+
+    /// Records the task-space size and the joints the robot has.
+    fn robot_shape(&mut self, robot: &ast::Robot) {
+        match robot {
+            ast::Robot::Planar { body, .. } => {
+                self.space = 2;
+                let links = body
+                    .stmts
+                    .iter()
+                    .filter(|s| matches!(s, Stmt::Statement(s) if s.head.name == "link"))
+                    .count();
+                self.joints = Some(vec![JointKind::Revolute; links]);
+            }
+            ast::Robot::Spherical { .. } => {
+                self.space = 3;
+                self.joints = Some(vec![
+                    JointKind::Revolute,
+                    JointKind::Revolute,
+                    JointKind::Prismatic,
+                ]);
+            }
+            ast::Robot::Urdf { .. } => {
+                self.space = 3;
+                self.joints = None;
+            }
+        }
+    }
+
+    fn robot(&mut self, name: &str, robot: &ast::Robot, span: Span) {
+        let node = match robot {
+            ast::Robot::Planar { body, keyword } => {
+                let stmts = self.block(body, Block::Planar);
+                let links = body
+                    .stmts
+                    .iter()
+                    .filter(|s| matches!(s, Stmt::Statement(s) if s.head.name == "link"))
+                    .count();
+                if links == 0 {
+                    self.diags.push(Diag::MissingProperty {
+                        head: "planar".to_string(),
+                        missing: "at least one `link`".to_string(),
+                        help:
+                            "add links from the base outwards: `link upper length 0.5 m, mass 2 kg`"
+                                .to_string(),
+                        span: *keyword,
+                    });
+                }
+                self.planar(stmts)
+            }
+            ast::Robot::Spherical { body, keyword } => {
+                let stmts = self.block(body, Block::Spherical);
+                self.spherical(stmts, *keyword)
+            }
+            ast::Robot::Urdf {
+                path,
+                clauses,
+                body,
+                keyword,
+            } => {
+                if path.value.trim().is_empty() {
+                    self.diags.push(Diag::WrongKind {
+                        slot: "urdf".to_string(),
+                        expected: "the path of a URDF file".to_string(),
+                        found: "an empty string".to_string(),
+                        help: "write the path relative to this file, e.g. `urdf \"robots/panda.urdf\"`".to_string(),
+                        span: path.span,
+                    });
+                }
+                let pseudo = Head {
+                    name: "urdf",
+                    named: false,
+                    value: None,
+                    value_required: false,
+                    props: schema::URDF_CLAUSES,
+                    doc: "a serial chain read from a URDF file",
+                };
+                let errors = self.errors();
+                let given = self.clauses("urdf", &pseudo, clauses, *keyword, None);
+                let clean = self.errors() == errors;
+                let stmts = match body {
+                    Some(body) => self.block(body, Block::Urdf),
+                    None => Vec::new(),
+                };
+                self.urdf(path, given, clean, *keyword, stmts)
+            }
+        };
+        if self.tree.robot.is_none()
+            && let Some(kind) = node
+        {
+            self.tree.robot = Some(crate::tree::RobotNode {
+                name: name.to_string(),
+                span,
+                kind,
+            });
+        }
+    }
+
+    /// How many errors are reported so far.
+    fn errors(&self) -> usize {
+        self.diags.iter().filter(|d| d.is_error()).count()
+    }
+
+    fn task(&mut self, task: &str, body: &'a ast::Block) {
+        self.task = Some(TaskNode {
+            name: task.to_string(),
+            body: body.span,
+            primitives: Vec::new(),
+            phases: Vec::new(),
+            speed: Vec::new(),
+            force: Vec::new(),
+            workspace: None,
+        });
+        let outer = std::mem::take(&mut self.prims);
+        // Names of primitives, uses and phases are unique within a task.
+        let mut names: HashMap<String, Span> = HashMap::new();
+        let mut check_name = |this: &mut Self, name: &ast::Ident| {
+            if let Some(first) = names.get(&name.name) {
+                this.diags.push(Diag::Duplicate {
+                    name: name.name.clone(),
+                    what: "primitives and phases in a task",
+                    span: name.span,
+                    first: *first,
+                });
+            } else {
+                names.insert(name.name.clone(), name.span);
+            }
+        };
+        let task_valleys = valleys_of(&body.stmts);
+        let phases: Vec<&ast::Phase> = body
+            .stmts
+            .iter()
+            .filter_map(|s| match s {
+                Stmt::Phase(p) => Some(p),
+                _ => None,
+            })
+            .collect();
+        for stmt in &body.stmts {
+            match stmt {
+                Stmt::Statement(s) => {
+                    if let Some(n) = &s.name {
+                        check_name(self, n);
+                    }
+                    if let Some(c) = self.statement(s, Block::Task, None) {
+                        self.task_statement(c, None);
+                    }
+                }
+                Stmt::Use(u) => {
+                    check_name(self, &u.name);
+                    self.use_def(u, Block::Task);
+                }
+                Stmt::Phase(p) => {
+                    check_name(self, &p.name);
+                    for inner in &p.body.stmts {
+                        match inner {
+                            Stmt::Statement(s) => {
+                                if let Some(n) = &s.name {
+                                    check_name(self, n);
+                                }
+                            }
+                            Stmt::Use(u) => check_name(self, &u.name),
+                            Stmt::Phase(_) => {}
+                        }
+                    }
+                }
+            }
+        }
+        let primitives = std::mem::take(&mut self.prims);
+        let mut nodes = Vec::new();
+        for (i, phase) in phases.iter().enumerate() {
+            nodes.push(self.phase(task, phase, &task_valleys, phases.get(i + 1).copied()));
+        }
+        self.prims = outer;
+        if let Some(mut node) = self.task.take() {
+            node.primitives = primitives;
+            node.phases = nodes;
+            self.tree.tasks.push(node);
+        }
+    }
+
+    fn phase(
+        &mut self,
+        _task: &str,
+        phase: &'a ast::Phase,
+        task_valleys: &[String],
+        next: Option<&ast::Phase>,
+    ) -> PhaseNode {
+        let mut duration = None;
+        if let Some(d) = &phase.duration {
+            let v = self.eval(d, Context::Constant);
+            self.expect_kind(&v, Kind::Quantity(Dim::TIME), "for", d);
+            self.positive(&v, "for", d.span, "a phase lasts a positive time");
+            if let Val::Num(q) = v {
+                duration = Some(q.value);
+            }
+        }
+        let mut valleys = task_valleys.to_vec();
+        valleys.extend(valleys_of(&phase.body.stmts));
+        let until = match &phase.until {
+            Some(c) => self.condition(c, &phase.name.name, &valleys),
+            None => None,
+        };
+        if phase.duration.is_none()
+            && phase.until.is_none()
+            && let Some(next) = next
+        {
+            self.diags.push(Diag::EndlessPhase {
+                name: phase.name.name.clone(),
+                next: next.name.name.clone(),
+                span: phase.name.span,
+            });
+        }
+        for stmt in &phase.body.stmts {
+            match stmt {
+                Stmt::Statement(s) => {
+                    if let Some(c) = self.statement(s, Block::Phase, None) {
+                        self.task_statement(c, None);
+                    }
+                }
+                Stmt::Use(u) => self.use_def(u, Block::Phase),
+                Stmt::Phase(p) => self.diags.push(Diag::UnknownStatement {
+                    head: "phase".to_string(),
+                    context: "a phase".to_string(),
+                    help: "phases do not nest; write them one after another in the task"
+                        .to_string(),
+                    span: p.name.span,
+                }),
+            }
+        }
+        PhaseNode {
+            name: phase.name.name.clone(),
+            name_span: phase.name.span,
+            duration,
+            until,
+            primitives: std::mem::take(&mut self.prims),
+        }
+    }
+
+    /// Checks a phase's condition and resolves it.
+    fn condition(
+        &mut self,
+        c: &Condition,
+        phase: &str,
+        valleys: &[String],
+    ) -> Option<program::Condition> {
+        match c {
+            Condition::Reached { target, within, .. } => {
+                let v = self.eval(within, Context::Constant);
+                self.expect_kind(&v, Kind::Quantity(Dim::LENGTH), "within", within);
+                match target {
+                    Some(t) if !valleys.contains(&t.name) => {
+                        let help =
+                            did_you_mean(&t.name, valleys.iter().map(String::as_str), || {
+                                "name a valley of this phase or of its task".to_string()
+                            });
+                        self.diags.push(Diag::UnknownReference {
+                            name: t.name.clone(),
+                            what: "valley",
+                            help,
+                            span: t.span,
+                        });
+                    }
+                    None if valleys.is_empty() => self.diags.push(Diag::NothingToReach {
+                        phase: phase.to_string(),
+                        span: c.span(),
+                    }),
+                    _ => {}
+                }
+                Some(program::Condition::Reached {
+                    valley: target.as_ref().map(|t| t.name.clone()),
+                    within: scalar(&v)?,
+                })
+            }
+            Condition::Compare {
+                metric, op, value, ..
+            } => {
+                let (dim, metric_kind) = match metric.name.as_str() {
+                    "force" => (Dim::FORCE, program::Metric::Force),
+                    "speed" => (Dim::VELOCITY, program::Metric::Speed),
+                    "time" => (Dim::TIME, program::Metric::Time),
+                    _ => (Dim::LENGTH, program::Metric::Distance),
+                };
+                let v = self.eval(value, Context::Constant);
+                self.expect_kind(&v, Kind::Quantity(dim), &metric.name, value);
+                Some(program::Condition::Compare {
+                    metric: metric_kind,
+                    op: match op {
+                        ast::CmpOp::Gt => program::Comparison::Gt,
+                        ast::CmpOp::Ge => program::Comparison::Ge,
+                        ast::CmpOp::Lt => program::Comparison::Lt,
+                        ast::CmpOp::Le => program::Comparison::Le,
+                    },
+                    value: scalar(&v)?,
+                })
+            }
+            Condition::And(a, b) => {
+                let a = self.condition(a, phase, valleys);
+                let b = self.condition(b, phase, valleys);
+                Some(program::Condition::And(Box::new(a?), Box::new(b?)))
+            }
+            Condition::Or(a, b) => {
+                let a = self.condition(a, phase, valleys);
+                let b = self.condition(b, phase, valleys);
+                Some(program::Condition::Or(Box::new(a?), Box::new(b?)))
+            }
+            Condition::Paren(inner, _) => self.condition(inner, phase, valleys),
+        }
+    }
+
+    /// Checks a block's statements. A task's or phase's (a `def` block used
+    /// there) become nodes at once; the others are returned for their item
+    /// to resolve.
+    fn block<'s>(&mut self, block: &'s ast::Block, kind: Block) -> Vec<Checked<'s>> {
+        let mut out = Vec::new();
+        for stmt in &block.stmts {
+            match stmt {
+                Stmt::Statement(s) => {
+                    if let Some(c) = self.statement(s, kind, None) {
+                        if matches!(kind, Block::Task | Block::Phase) {
+                            self.task_statement(c, None);
+                        } else {
+                            out.push(c);
+                        }
+                    }
+                }
+                Stmt::Use(u) => {
+                    if matches!(kind, Block::Task | Block::Phase) {
+                        self.use_def(u, kind);
+                    } else {
+                        self.misplaced("use", u.span, kind);
+                    }
+                }
+                Stmt::Phase(p) => {
+                    let span = Span::new(p.span.start, p.span.start + "phase".len());
+                    self.misplaced("phase", span, kind);
+                }
+            }
+        }
+        out
+    }
+
+    fn misplaced(&mut self, head: &str, span: Span, kind: Block) {
+        let help = match head {
+            "phase" | "use" => format!("`{head}` belongs in a task"),
+            _ => format!("`{head}` cannot be written in {}", kind.describe()),
+        };
+        self.diags.push(Diag::UnknownStatement {
+            head: head.to_string(),
+            context: kind.describe().to_string(),
+            help,
+            span,
+        });
+    }
+
+    /// Checks one `head [name] [value] {property [value]}` line.
+    /// `use_name` is the name a `def` body takes from its `use`.
+    fn statement<'s>(
+        &mut self,
+        s: &'s ast::Statement,
+        block: Block,
+        use_name: Option<&ast::Ident>,
+    ) -> Option<Checked<'s>> {
+        let errors = self.errors();
+        let Some(head) = block.find(&s.head.name) else {
+            let elsewhere = schema::blocks_allowing(&s.head.name);
+            let help = if let Some(b) = elsewhere.first() {
+                format!("`{}` belongs in {}", s.head.name, b.describe())
+            } else {
+                let names = block.heads().iter().map(|h| h.name);
+                did_you_mean(&s.head.name, names, || {
+                    let names: Vec<String> = block
+                        .heads()
+                        .iter()
+                        .map(|h| format!("`{}`", h.name))
+                        .collect();
+                    format!("{} may contain {}", block.describe(), names.join(", "))
+                })
+            };
+            self.diags.push(Diag::UnknownStatement {
+                head: s.head.name.clone(),
+                context: block.describe().to_string(),
+                help,
+                span: s.head.span,
+            });
+            return None;
+        };
+        // `hill wall …`: a reserved word where the name goes parses as a property.
+        let reserved_name = (head.named && s.name.is_none() && s.value.is_none())
+            .then(|| s.clauses.first())
+            .flatten()
+            .filter(|c| {
+                imp_grammar::ast::is_keyword(&c.name.name)
+                    && head.props.iter().all(|p| p.name != c.name.name)
+            });
+        if let Some(c) = reserved_name {
+            self.diags
+                .push(Diag::Syntax(imp_grammar::SyntaxError::ReservedWord {
+                    word: c.name.name.clone(),
+                    span: c.name.span,
+                }));
+        } else if head.named && s.name.is_none() && use_name.is_none() {
+            self.diags.push(Diag::MissingName {
+                head: head.name.to_string(),
+                example: example_name(head.name),
+                span: s.head.span,
+            });
+        }
+        let mut given = Given::new();
+        match (&s.value, head.value) {
+            (Some(v), Some(kind)) => {
+                let got = self.value(v, kind, head.name);
+                given.insert(
+                    "",
+                    Entry {
+                        span: v.span(),
+                        value_span: v.span(),
+                        got,
+                    },
+                );
+            }
+            (Some(v), None) => self.diags.push(Diag::ValueArity {
+                what: format!("`{}` takes no value of its own", head.name),
+                help: property_help(head),
+                span: v.span(),
+                label: "unexpected value".to_string(),
+            }),
+            (None, Some(kind)) if head.value_required && !allows_value_as_property(head) => {
+                self.diags.push(Diag::MissingProperty {
+                    head: head.name.to_string(),
+                    missing: "a value".to_string(),
+                    help: format!("write {} after `{}`", kind.phrase(self.space), head.name),
+                    span: s.head.span,
+                });
+            }
+            _ => {}
+        }
+        let clauses = if reserved_name.is_some() {
+            &s.clauses[1..]
+        } else {
+            &s.clauses[..]
+        };
+        let more = self.clauses(head.name, head, clauses, s.head.span, s.value.as_ref());
+        given.extend(more);
+        self.validate(head, &given, s, block);
+        Some(Checked {
+            s,
+            head,
+            written: given.names(),
+            given,
+            clean: self.errors() == errors,
+        })
+    }
+
+    /// Checks the properties of a statement; returns what was given.
+    fn clauses(
+        &mut self,
+        head_name: &str,
+        head: &Head,
+        clauses: &[ast::Clause],
+        head_span: Span,
+        value_before: Option<&Value>,
+    ) -> Given {
+        let mut given = Given::new();
+        let mut previous_value: Option<&Value> = value_before;
+        for c in clauses {
+            let prev = previous_value;
+            previous_value = c.value.as_ref();
+            let Some(prop) = head.props.iter().find(|p| p.name == c.name.name) else {
+                self.unknown_property(head_name, head, c, prev);
+                continue;
+            };
+            if let Some(first) = given.get(prop.name) {
+                self.diags.push(Diag::RepeatedProperty {
+                    name: prop.name.to_string(),
+                    span: c.name.span,
+                    first: first.span,
+                });
+                continue;
+            }
+            let val = match (&c.value, prop.kind) {
+                (Some(v), Kind::Flag) => {
+                    self.diags.push(Diag::ValueArity {
+                        what: format!("`{}` takes no value", prop.name),
+                        help: format!("write `{}` alone", prop.name),
+                        span: v.span(),
+                        label: "unexpected value".to_string(),
+                    });
+                    Got::Nothing
+                }
+                (None, Kind::Flag) => Got::Nothing,
+                (None, kind) => {
+                    self.diags.push(Diag::ValueArity {
+                        what: format!("`{}` needs a value", prop.name),
+                        help: format!("write {} after `{}`", kind.phrase(self.space), prop.name),
+                        span: c.name.span,
+                        label: "no value".to_string(),
+                    });
+                    Got::Nothing
+                }
+                (Some(v), kind) => self.value(v, kind, prop.name),
+            };
+            let value_span = c.value.as_ref().map_or(c.name.span, Value::span);
+            given.insert(
+                prop.name,
+                Entry {
+                    span: c.name.span,
+                    value_span,
+                    got: val,
+                },
+            );
+        }
+        for prop in head.props.iter().filter(|p| p.required) {
+            if !given.contains_key(prop.name) {
+                self.diags.push(Diag::MissingProperty {
+                    head: head_name.to_string(),
+                    missing: format!("`{}`", prop.name),
+                    help: format!("add `{} …`: {}", prop.name, prop.kind.phrase(self.space)),
+                    span: head_span,
+                });
+            }
+        }
+        given
+    }
+}
+
+fn allows_value_as_property(head: &Head) -> bool {
+    // `damper air damping 4 N*s/m` and `damper drag force …` need no value.
+    head.name == "damper"
+}
+
+fn property_help(head: &Head) -> String {
+    if head.props.is_empty() {
+        return format!("`{}` is written `{} VALUE`", head.name, head.name);
+    }
+    let names: Vec<String> = head
+        .props
+        .iter()
+        .map(|p: &Prop| format!("`{}`", p.name))
+        .collect();
+    format!("the properties of `{}` are {}", head.name, names.join(", "))
+}
+
+/// A scalar's SI value.
+fn scalar(v: &Val) -> Option<f64> {
+    match v {
+        Val::Num(q) => Some(q.value),
+        _ => None,
+    }
+}
+#[cfg(test)]
+mod tests;

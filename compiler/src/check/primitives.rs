@@ -1,0 +1,265 @@
+//! Resolving a task's statements: each primitive becomes a `PrimNode` of the
+//! checked tree, `limit` and `workspace` the task's limits. Each node takes
+//! every property its statement was given.
+
+use imp_runtime::program::{Anchor, Shape, Target, Var};
+
+use super::*;
+use crate::tree::{Admittance, DamperGain, PrimKind};
+
+impl<'a> Checker<'a> {
+    /// A checked statement of a task or phase (or of a `def` body used
+    /// there); `use_name` is the name a `def` statement takes from its `use`.
+    pub(super) fn task_statement(&mut self, mut c: Checked<'_>, use_name: Option<&str>) {
+        match c.head.name {
+            "limit" => {
+                let speed = c.given.take_num_at("speed");
+                let force = c.given.take_num_at("force");
+                if let Some(task) = &mut self.task {
+                    task.speed.extend(speed);
+                    task.force.extend(force);
+                }
+            }
+            "workspace" => {
+                let from = c.given.take_vector("from");
+                let to = c.given.take_vector("to");
+                let from = self.need(&c, "from", from);
+                let to = self.need(&c, "to", to);
+                if let (Some(task), Some(from), Some(to)) = (&mut self.task, from, to) {
+                    task.workspace = Some((from, to, c.s.head.span));
+                }
+            }
+            _ => {
+                if let Some(p) = self.primitive(&mut c, use_name) {
+                    self.prims.push(p);
+                }
+            }
+        }
+        self.drained(&c);
+    }
+
+    /// One primitive statement (a valley, a hill, …).
+    fn primitive(&mut self, c: &mut Checked<'_>, use_name: Option<&str>) -> Option<PrimNode> {
+        let own = use_name.or(c.s.name.as_ref().map(|n| n.name.as_str()));
+        let mut name = self.prefix.join(".");
+        if let Some(own) = own {
+            if !name.is_empty() {
+                name.push('.');
+            }
+            name.push_str(own);
+        }
+        let props = (&c.given)
+            .into_iter()
+            .map(|(n, e)| (n.to_string(), e.value_span))
+            .collect();
+        let kind = match c.head.name {
+            "valley" => self.valley(c),
+            "hill" => self.hill(c),
+            "damper" => self.damper(c),
+            "spring" => self.spring(c, &name),
+            "field" => {
+                let force = c.given.take_field("force");
+                self.need(c, "force", force)
+                    .map(|force| PrimKind::ForceField {
+                        force: force.into_iter().map(crate::symbolic::simplify).collect(),
+                    })
+            }
+            "force" => {
+                let force = c.given.take_vector("");
+                self.need(c, "", force)
+                    .map(|force| PrimKind::Bias { force })
+            }
+            "posture" => {
+                let q = c.given.take_vector("q");
+                let stiffness = c.given.take_each("stiffness");
+                let damping = c.given.take_each("damping");
+                let q = self.need(c, "q", q);
+                let stiffness = self.need(c, "stiffness", stiffness);
+                q.zip(stiffness).map(|(q, stiffness)| PrimKind::Posture {
+                    q,
+                    stiffness,
+                    damping,
+                })
+            }
+            "barrier" => {
+                c.given.take_flag("joints");
+                let joint = c
+                    .given
+                    .take_num_at("joint")
+                    .map(|(j, span)| ((j as usize).saturating_sub(1), span));
+                let range = c.given.take_pair("range");
+                let margin = c.given.take_num("margin");
+                let height = c.given.take_num("height");
+                let margin = self.need(c, "margin", margin);
+                let height = self.need(c, "height", height);
+                margin
+                    .zip(height)
+                    .map(|(margin, height)| PrimKind::Barrier {
+                        joint,
+                        range,
+                        margin,
+                        height,
+                    })
+            }
+            _ => None,
+        }?;
+        // A statement with no name has its error (E0406) reported.
+        own?;
+        Some(PrimNode {
+            name,
+            at: c.s.name.as_ref().map_or(c.s.head.span, |n| n.span),
+            head_span: c.s.head.span,
+            props,
+            kind,
+        })
+    }
+
+    fn valley(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
+        let n = self.space;
+        let at = c.given.take_vector("at");
+        let motion = self.motion(c, at.is_none());
+        // The checker allows one of `at` and `path` (E0408).
+        let target = at.map(Target::Fixed).or(motion.map(Target::Moving));
+        let stiffness = c.given.take_gain("stiffness", n);
+        let damping = c.given.take_gain("damping", n);
+        let bound = c.given.take_num("bound");
+        let tolerance = match c.given.take_group("tolerance") {
+            Some(mut g) => {
+                let per_axis = |e: Option<crate::tree::Each>| e.map(|e| e.expand(n));
+                let force = per_axis(g.take_each("force"));
+                let position = per_axis(g.take_each("position"));
+                debug_assert!(g.is_empty(), "tolerance {:?} unresolved", g.names());
+                let tolerance = force.zip(position);
+                Some(self.need(c, "tolerance", tolerance)?)
+            }
+            None => None,
+        };
+        Some(PrimKind::Valley {
+            target: target?,
+            stiffness,
+            damping,
+            tolerance,
+            bound,
+        })
+    }
+
+    fn hill(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
+        let radius = c.given.take_num("radius");
+        let height = c.given.take_num("height");
+        let radius = self.need(c, "radius", radius);
+        let height = self.need(c, "height", height);
+        let [point, sphere, segment, boxed, halfspace] =
+            ["point", "sphere", "segment", "box", "halfspace"].map(|f| c.given.take_flag(f));
+        let at = c.given.take_vector("at");
+        let follows = c.given.take_name("follows");
+        let core = c.given.take_num("core");
+        let from = c.given.take_vector("from");
+        let to = c.given.take_vector("to");
+        let size = c.given.take_vector("size");
+        let normal = c.given.take_vector("normal");
+        let through = c.given.take_vector("through");
+        let anchor = match follows {
+            Some(invader) => Some(Anchor::Invader(invader)),
+            None => at.clone().map(Anchor::Fixed),
+        };
+        // The checker allows one shape and what it needs; a point is the
+        // shape when none is written.
+        let _ = point;
+        let shape = if sphere {
+            let center = self.need(c, "at", anchor);
+            let core = self.need(c, "core", core);
+            Shape::Sphere {
+                center: center?,
+                core: core?,
+            }
+        } else if segment {
+            let (from, to) = (self.need(c, "from", from), self.need(c, "to", to));
+            Shape::Segment {
+                from: from?,
+                to: to?,
+            }
+        } else if boxed {
+            let (at, size) = (self.need(c, "at", at), self.need(c, "size", size));
+            Shape::Box {
+                center: at?,
+                size: size?,
+            }
+        } else if halfspace {
+            let normal = self.need(c, "normal", normal);
+            let through = self.need(c, "through", through);
+            Shape::HalfSpace {
+                normal: super::resolve::unit(&normal?),
+                through: through?,
+            }
+        } else {
+            Shape::Point {
+                center: self.need(c, "at", anchor)?,
+            }
+        };
+        Some(PrimKind::Hill {
+            shape,
+            radius: radius?,
+            height: height?,
+        })
+    }
+
+    fn damper(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
+        let n = self.space;
+        let force = c.given.take_field("force");
+        let value = c.given.take_gain("", n);
+        let damping = c.given.take_gain("damping", n);
+        let reference = c.given.take_vector("reference");
+        let y = c.given.take_num("admittance");
+        let power = c.given.take_flag("power");
+        let manipulation = c.given.take_flag("manipulation");
+        let weight = c.given.take_num("weight");
+        if let Some(force) = force {
+            return Some(PrimKind::NonlinearDamper {
+                force: force.into_iter().map(crate::symbolic::simplify).collect(),
+            });
+        }
+        // The checker allows one rule: `power`, or `manipulation` with a weight.
+        let _ = power;
+        let admittance = y.map(|y| Admittance {
+            y,
+            weight: if manipulation { weight } else { None },
+        });
+        if manipulation && weight.is_none() {
+            return self.need(c, "weight", None);
+        }
+        let written = value.or(damping);
+        let damping = match (admittance, written) {
+            (Some(a), written) => DamperGain::Admittance(a, written),
+            (None, Some(d)) => DamperGain::Written(d),
+            (None, None) => return self.need(c, "damping", None),
+        };
+        Some(PrimKind::Damper { damping, reference })
+    }
+
+    fn spring(&mut self, c: &mut Checked<'_>, name: &str) -> Option<PrimKind> {
+        let span = c.given.get("potential").map(|e| e.value_span);
+        let potential = c.given.take_field("potential");
+        let potential = self.need(c, "potential", potential)?.into_iter().next()?;
+        let vars = [Var::X, Var::Y, Var::Z];
+        let force = vars[..self.space]
+            .iter()
+            .map(|v| {
+                crate::symbolic::derivative(&potential, *v).map(|d| {
+                    crate::symbolic::simplify(imp_runtime::program::Expr::Neg(Box::new(d)))
+                })
+            })
+            .collect::<Option<Vec<_>>>();
+        let Some(force) = force else {
+            let span = span.unwrap_or(c.s.head.span);
+            self.diags.push(Diag::NotDifferentiable {
+                name: name.to_string(),
+                span,
+            });
+            return None;
+        };
+        Some(PrimKind::Spring {
+            potential: crate::symbolic::simplify(potential),
+            force,
+        })
+    }
+}

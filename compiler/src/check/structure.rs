@@ -1,0 +1,283 @@
+//! Structure: the rules between the properties of one statement (E04xx): one
+//! of `at` and `path`, a hill's shape and what it needs, a damper's forms and
+//! admittance rule, what a `limit` needs.
+
+use super::*;
+
+impl<'a> Checker<'a> {
+    /// Rules between the properties of one statement.
+    pub(super) fn validate(
+        &mut self,
+        head: &Head,
+        given: &Given,
+        s: &ast::Statement,
+        block: Block,
+    ) {
+        let has = |n: &str| given.contains_key(n);
+        let span_of = |n: &str| given.get(n).map(|e| e.span).unwrap_or(s.head.span);
+        let head_span = s.head.span;
+        // Sizes, masses and times are positive.
+        for (name, entry) in given {
+            let (span, val) = (&entry.span, entry.val());
+            let positive = matches!(
+                *name,
+                "length"
+                    | "mass"
+                    | "radius"
+                    | "height"
+                    | "margin"
+                    | "over"
+                    | "period"
+                    | "core"
+                    | "size"
+                    | "bound"
+                    | "strength"
+            ) || (matches!(*name, "")
+                && matches!(head.name, "duration" | "dt" | "height"));
+            if positive
+                && head.name != "model"
+                && let Some(v) = val
+            {
+                let value_span = value_span(s, name).unwrap_or(*span);
+                self.positive(
+                    v,
+                    if name.is_empty() { head.name } else { name },
+                    value_span,
+                    "sizes, masses, energies and times are positive",
+                );
+            }
+        }
+        match head.name {
+            "valley" => {
+                self.one_of(
+                    &["at", "path"],
+                    given,
+                    head_span,
+                    "valley",
+                    "a target",
+                    "give `at POSITION`, or `path PATH` for a moving target",
+                );
+                if has("path") && !has("over") && !has("period") {
+                    self.missing("valley", "`over` or `period`", "say how fast the target moves along the path: `over 2 s` (line, polyline) or `period 4 s` (circle)", span_of("path"));
+                }
+                for t in ["over", "period"] {
+                    if has(t) && !has("path") {
+                        self.missing("valley", "`path`", &format!("`{t}` is how long the target takes along a path; give the path with `path line(a, b)`"), span_of(t));
+                    }
+                }
+                if !has("stiffness") && !has("tolerance") {
+                    self.missing("valley", "a stiffness", "give `stiffness 200 N/m`, or let the compiler derive it from `tolerance (force 10 N, position 1 mm)` (eq. 32)", head_span);
+                }
+            }
+            "hill" => {
+                let shapes = ["point", "sphere", "segment", "box", "halfspace"];
+                let chosen: Vec<&str> = shapes.iter().copied().filter(|n| has(n)).collect();
+                if chosen.len() > 1 {
+                    self.diags.push(Diag::Conflict {
+                        a: chosen[0].to_string(),
+                        b: chosen[1].to_string(),
+                        help: "a hill has one shape".to_string(),
+                        span: span_of(chosen[1]),
+                        first: span_of(chosen[0]),
+                    });
+                }
+                let shape = chosen.first().copied().unwrap_or("point");
+                let (needs, allowed): (&[&str], &[&str]) = match shape {
+                    "point" => (&[], &["at", "follows"]),
+                    "sphere" => (&["core"], &["at", "follows", "core"]),
+                    "segment" => (&["from", "to"], &["from", "to"]),
+                    "box" => (&["at", "size"], &["at", "size"]),
+                    _ => (&["normal", "through"], &["normal", "through"]),
+                };
+                if matches!(shape, "point" | "sphere") {
+                    self.one_of(&["at", "follows"], given, head_span, "hill", "a centre", "give `at POSITION`, or `follows INVADER` for a hill that moves with an invader");
+                }
+                for need in needs {
+                    if !has(need) {
+                        self.missing(
+                            "hill",
+                            &format!("`{need}`"),
+                            &format!("a {shape} hill is given by {}", allowed.join(", ")),
+                            head_span,
+                        );
+                    }
+                }
+                for geometric in [
+                    "at", "follows", "core", "from", "to", "size", "normal", "through",
+                ] {
+                    if has(geometric) && !allowed.contains(&geometric) {
+                        let clause_span = span_of(geometric);
+                        self.diags.push(Diag::UnknownProperty {
+                            name: geometric.to_string(),
+                            head: format!("hill ({shape})"),
+                            help: format!("a {shape} hill is given by {}; choose the shape with one of `point`, `sphere`, `segment`, `box`, `halfspace`", allowed.join(", ")),
+                            span: clause_span,
+                        });
+                    }
+                }
+                if has("follows") {
+                    self.follows(s);
+                }
+            }
+            "damper" => {
+                // A damping written out overrides one derived from an admittance.
+                let forms: Vec<&str> = ["", "damping", "force"]
+                    .into_iter()
+                    .filter(|n| has(n))
+                    .collect();
+                if has("admittance") {
+                    self.admittance_rule(given, head_span, &span_of);
+                } else {
+                    for flag in ["power", "manipulation", "weight"] {
+                        if has(flag) {
+                            self.missing("damper", "`admittance`", &format!("`{flag}` chooses how the damping follows from the environment's admittance: write `admittance 0.01 m/N/s {flag}`"), span_of(flag));
+                        }
+                    }
+                }
+                if forms.is_empty() && !has("admittance") {
+                    self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, a nonlinear `force EXPR` of the velocity `v`, or an environment `admittance` with a rule (`power` or `manipulation`)", head_span);
+                } else if forms.len() > 1 {
+                    let name = |n: &str| {
+                        if n.is_empty() {
+                            "value".to_string()
+                        } else {
+                            n.to_string()
+                        }
+                    };
+                    self.diags.push(Diag::Conflict {
+                        a: name(forms[0]),
+                        b: name(forms[1]),
+                        help: "a damper is either linear (a damping value) or nonlinear (`force`)"
+                            .to_string(),
+                        span: span_of(forms[1]),
+                        first: span_of(forms[0]),
+                    });
+                }
+            }
+            "barrier" => self.one_of(
+                &["joints", "joint"],
+                given,
+                head_span,
+                "barrier",
+                "its joints",
+                "write `joints` for every joint, or `joint 2` for one",
+            ),
+            "limit" if !has("speed") && !has("force") => {
+                self.missing(
+                    "limit",
+                    "`speed` or `force`",
+                    "write `limit speed 0.5 m/s` or `limit force 20 N`",
+                    head_span,
+                );
+            }
+            "invader" if has("path") && !has("over") && !has("period") => {
+                self.missing("invader", "`over` or `period`", "say how fast it moves: `over 2 s` along a line or polyline, `period 4 s` around a circle", span_of("path"));
+            }
+            "mass" if block == Block::Endpoint => {
+                if let Some(Val::Vector(c)) = given.get("").and_then(Entry::val)
+                    && c.windows(2).any(|w| {
+                        (w[0].value - w[1].value).abs() > 1e-12 * w[0].value.abs().max(1.0)
+                    })
+                {
+                    self.diags.push(Diag::AnisotropicMass {
+                        span: s.value.as_ref().map_or(head_span, Value::span),
+                    });
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// `admittance Y` needs its rule: `power` (Z = 1/Y, eq. 26) or
+    /// `manipulation` with a `weight` p² (Z = p² Y, eq. 30).
+    pub(super) fn admittance_rule(
+        &mut self,
+        given: &Given,
+        head_span: Span,
+        span_of: &dyn Fn(&str) -> Span,
+    ) {
+        let has = |n: &str| given.contains_key(n);
+        match (has("power"), has("manipulation")) {
+            (false, false) => self.missing(
+                "damper",
+                "a rule for its admittance",
+                "add `power` to match the environment for the most power transfer (Z = 1/Y, eq. 26), or `manipulation weight P2` for precise motion with small forces (Z = p² Y, eq. 30)",
+                span_of("admittance"),
+            ),
+            (true, true) => self.diags.push(Diag::Conflict {
+                a: "power".to_string(),
+                b: "manipulation".to_string(),
+                help: "the two rules are the paper's conflicting objectives (eqs. 23 and 27); choose one per phase".to_string(),
+                span: span_of("manipulation"),
+                first: span_of("power"),
+            }),
+            (false, true) if !has("weight") => self.missing(
+                "damper",
+                "`weight`",
+                "the manipulation rule Z = p² Y (eq. 30) needs the weight p² of motion error against force, in N^2*s^2/m^2",
+                span_of("manipulation"),
+            ),
+            (true, false) if has("weight") => self.diags.push(Diag::Conflict {
+                a: "power".to_string(),
+                b: "weight".to_string(),
+                help: "the power rule Z = 1/Y (eq. 26) has no weight; the weight belongs to `manipulation`".to_string(),
+                span: span_of("weight"),
+                first: span_of("power"),
+            }),
+            _ => {}
+        }
+        let _ = head_span;
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn one_of(
+        &mut self,
+        names: &[&str],
+        given: &Given,
+        head_span: Span,
+        head: &str,
+        what: &str,
+        help: &str,
+    ) {
+        let present: Vec<&&str> = names.iter().filter(|n| given.contains_key(n)).collect();
+        match present.as_slice() {
+            [] => self.missing(head, what, help, head_span),
+            [_] => {}
+            [a, b, ..] => self.diags.push(Diag::Conflict {
+                a: a.to_string(),
+                b: b.to_string(),
+                help: format!(
+                    "give only one of {}",
+                    names
+                        .iter()
+                        .map(|n| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ),
+                span: given[**b].span,
+                first: given[**a].span,
+            }),
+        }
+    }
+
+    pub(super) fn missing(&mut self, head: &str, missing: &str, help: &str, span: Span) {
+        self.diags.push(Diag::MissingProperty {
+            head: head.to_string(),
+            missing: missing.to_string(),
+            help: help.to_string(),
+            span,
+        });
+    }
+}
+
+/// The span of a property's value (or the statement's own value for `""`).
+pub(super) fn value_span(s: &ast::Statement, name: &str) -> Option<Span> {
+    if name.is_empty() {
+        return s.value.as_ref().map(Value::span);
+    }
+    s.clauses
+        .iter()
+        .find(|c| c.name.name == name)
+        .and_then(|c| c.value.as_ref())
+        .map(Value::span)
+}

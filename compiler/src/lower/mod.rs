@@ -1,0 +1,254 @@
+//! Lowering: the checked tree (`tree.rs`) becomes one `Program` per task —
+//! SI values, every gain derived (by `analysis::gains`, the one place), every
+//! phase with its full list of primitives — and a span table for the
+//! analyses, which then read the finished program and change nothing.
+//!
+//! Lowering maps the tree mechanically: it looks nothing up by name,
+//! evaluates nothing, and destructures every node without `..` (a field it
+//! ignored would be an unused variable). The defaults it applies are those of
+//! optional values, each documented where it is applied. What it can find
+//! only now (a URDF's joints) it reports with a code.
+
+mod primitives;
+mod robot;
+mod world;
+
+use std::collections::HashMap;
+
+use imp_grammar::ast::Span;
+use imp_runtime::program::*;
+
+use crate::diag::Diag;
+use crate::lines::LineIndex;
+pub(crate) use crate::task::RobotInfo;
+use crate::task::{LoweredTask, PrimSpans};
+use crate::tree::{CheckedFile, PrimNode, TaskNode};
+
+/// Reads the files a task names (URDFs). The command line implements it over
+/// the file system; tests hand files from memory. Paths are as the compiler
+/// resolved them: relative to the `.imp` file's directory.
+pub trait Files {
+    fn read(&self, path: &str) -> Result<String, String>;
+}
+
+/// No files at all (for sources that name none).
+pub struct NoFiles;
+
+impl Files for NoFiles {
+    fn read(&self, path: &str) -> Result<String, String> {
+        Err(format!("no file `{path}` is available"))
+    }
+}
+
+/// Lowers a checked file: one task per `task` item, and the diagnostics
+/// lowering itself finds (robot models, joint counts of URDF arms).
+pub(crate) fn lower(
+    tree: &CheckedFile,
+    source: &str,
+    file: &str,
+    files: &dyn Files,
+) -> (Vec<(LoweredTask, RobotInfo)>, Vec<Diag>) {
+    let mut lowerer = Lowerer {
+        source,
+        file,
+        lines: LineIndex::new(source),
+        diags: Vec::new(),
+        space: 2,
+        endpoint_mass: Vec::new(),
+        derivations: Vec::new(),
+        workpiece: 0.0,
+        n_joints: 0,
+        items: HashMap::new(),
+    };
+    let tasks = lowerer.file(tree, files);
+    (tasks, lowerer.diags)
+}
+
+pub(crate) struct Lowerer<'a> {
+    source: &'a str,
+    file: &'a str,
+    lines: LineIndex,
+    diags: Vec<Diag>,
+    space: usize,
+    /// The mass the derived damping assumes per axis: end-point plus
+    /// workpiece, kg (eq. 33).
+    endpoint_mass: Vec<f64>,
+    /// The task's derivations so far (eqs. 26, 30, 32–33).
+    derivations: Vec<Derivation>,
+    /// The workpiece's mass, kg (zero without one).
+    workpiece: f64,
+    n_joints: usize,
+    /// Item spans for the validator's places (see `LoweredTask::items`).
+    items: HashMap<String, Span>,
+}
+
+impl Lowerer<'_> {
+    fn file(&mut self, tree: &CheckedFile, files: &dyn Files) -> Vec<(LoweredTask, RobotInfo)> {
+        let CheckedFile {
+            robot,
+            endpoint,
+            world,
+            tasks,
+        } = tree;
+        // A file with tasks has a robot and an endpoint, or the checker said
+        // it has not (E0412); a file without tasks lowers to nothing.
+        let (Some(robot), Some(endpoint)) = (robot, endpoint) else {
+            return Vec::new();
+        };
+        self.items.insert("robot".to_string(), robot.span);
+        let Some(info) = self.robot(robot, files) else {
+            return Vec::new();
+        };
+        self.space = match info.spec {
+            RobotSpec::Planar { .. } => 2,
+            _ => 3,
+        };
+        let endpoint = self.endpoint(endpoint);
+        let world = self.world(world.as_ref(), &info);
+        self.workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+        self.endpoint_mass = endpoint.mass.iter().map(|m| m + self.workpiece).collect();
+        self.n_joints = info.prismatic.len();
+        tasks
+            .iter()
+            .map(|task| {
+                let lowered = self.task(task, &info, &endpoint, &world);
+                (lowered, info.clone())
+            })
+            .collect()
+    }
+
+    fn task(
+        &mut self,
+        task: &TaskNode,
+        info: &RobotInfo,
+        endpoint: &Endpoint,
+        world: &World,
+    ) -> LoweredTask {
+        let TaskNode {
+            name,
+            body,
+            primitives,
+            phases: phase_nodes,
+            speed,
+            force,
+            workspace,
+        } = task;
+        self.derivations.clear();
+        let common: Vec<(Primitive, PrimSpans)> =
+            primitives.iter().map(|p| self.primitive(p)).collect();
+        let mut phases = Vec::new();
+        let mut spans = Vec::new();
+        let mut phase_spans = Vec::new();
+        for p in phase_nodes {
+            let crate::tree::PhaseNode {
+                name,
+                name_span,
+                duration,
+                until,
+                primitives,
+            } = p;
+            phase_spans.push(*name_span);
+            let mut all = common.clone();
+            all.extend(primitives.iter().map(|p| self.primitive(p)));
+            phases.push(Phase {
+                name: name.clone(),
+                primitives: all.iter().map(|(p, _)| p.clone()).collect(),
+                duration: *duration,
+                until: until.clone(),
+                location: self.location(*name_span),
+            });
+            spans.push(all.into_iter().map(|(_, s)| s).collect());
+        }
+        if phases.is_empty() {
+            // A task without phases is one phase of its own primitives.
+            phases.push(Phase {
+                name: name.clone(),
+                primitives: common.iter().map(|(p, _)| p.clone()).collect(),
+                duration: None,
+                until: None,
+                location: self.location(*body),
+            });
+            spans.push(common.into_iter().map(|(_, s)| s).collect());
+        }
+        let mut items = self.items.clone();
+        items.insert("task".to_string(), *body);
+        // The smallest of several limits is the one that binds.
+        let smallest = |all: &[(f64, Span)]| {
+            all.iter()
+                .copied()
+                .reduce(|a, b| if b.0 < a.0 { b } else { a })
+        };
+        let speed = smallest(speed);
+        let force = smallest(force);
+        if let Some((_, s)) = speed {
+            items.insert("limit.speed".to_string(), s);
+        }
+        if let Some((_, s)) = force {
+            items.insert("limit.force".to_string(), s);
+        }
+        if let Some((_, _, s)) = workspace {
+            items.insert("limit.workspace".to_string(), *s);
+        }
+        let limits = Limits {
+            speed: speed.map(|(x, _)| x),
+            force: force.map(|(x, _)| x),
+            workspace: workspace.as_ref().map(|(a, b, _)| (a.clone(), b.clone())),
+        };
+        let program = Program {
+            version: VERSION,
+            source: self.file.to_string(),
+            task: name.clone(),
+            space: self.space,
+            robot: info.spec.clone(),
+            endpoint: endpoint.clone(),
+            phases,
+            limits,
+            world: world.clone(),
+            certificates: Certificates::default(),
+            derivations: std::mem::take(&mut self.derivations),
+        };
+        LoweredTask {
+            program,
+            spans,
+            speed_span: speed.map(|(_, s)| s),
+            body: *body,
+            phases: phase_spans,
+            items,
+        }
+    }
+
+    fn location(&self, span: Span) -> Location {
+        let (line, column) = self.lines.line_column(self.source, span.start);
+        Location {
+            file: self.file.to_string(),
+            line,
+            column,
+        }
+    }
+
+    /// One primitive and its span table.
+    fn primitive(&mut self, p: &PrimNode) -> (Primitive, PrimSpans) {
+        let PrimNode {
+            name,
+            at,
+            head_span,
+            props,
+            kind,
+        } = p;
+        let (field, tolerance) = self.field(name, kind);
+        (
+            Primitive {
+                name: name.clone(),
+                field,
+                location: self.location(*at),
+            },
+            PrimSpans {
+                head: *head_span,
+                props: props.clone(),
+                tolerance,
+            },
+        )
+    }
+}
+#[cfg(test)]
+mod tests;

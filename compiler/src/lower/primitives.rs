@@ -1,0 +1,144 @@
+//! Lowering the primitives: each node of the checked tree becomes the
+//! runtime's `Field`, with the gains a tolerance or an admittance derives
+//! (eqs. 26, 30, 32–33) computed by `analysis::gains`, the one place.
+
+use imp_runtime::program::{Field, Matrix};
+
+use super::Lowerer;
+use crate::analysis::gains::{self, diagonal};
+use crate::tree::{Admittance, DamperGain, PrimKind};
+
+/// A valley's tolerance as given: force (N) and position (m) per axis.
+type Tolerance = Option<(Vec<f64>, Vec<f64>)>;
+
+impl Lowerer<'_> {
+    /// The field of one primitive, and the tolerance it was derived from.
+    pub(super) fn field(&mut self, name: &str, kind: &PrimKind) -> (Field, Tolerance) {
+        let field = match kind {
+            PrimKind::Valley {
+                target,
+                stiffness,
+                damping,
+                tolerance,
+                bound,
+            } => {
+                return (
+                    self.valley(name, target, stiffness, damping, tolerance, *bound),
+                    tolerance.clone(),
+                );
+            }
+            PrimKind::Hill {
+                shape,
+                radius,
+                height,
+            } => Field::Hill {
+                shape: shape.clone(),
+                radius: *radius,
+                height: *height,
+            },
+            PrimKind::Damper { damping, reference } => self.damper(name, damping, reference),
+            PrimKind::NonlinearDamper { force } => Field::NonlinearDamper {
+                force: force.clone(),
+            },
+            PrimKind::Spring { potential, force } => Field::Potential {
+                potential: potential.clone(),
+                force: force.clone(),
+            },
+            PrimKind::ForceField { force } => Field::ForceField {
+                force: force.clone(),
+            },
+            PrimKind::Bias { force } => Field::Bias {
+                force: force.clone(),
+            },
+            PrimKind::Posture {
+                q,
+                stiffness,
+                damping,
+            } => Field::Posture {
+                q: q.clone(),
+                stiffness: stiffness.expand(q.len()),
+                // No damping written: the posture valley is purely elastic.
+                damping: damping
+                    .as_ref()
+                    .map_or_else(|| vec![0.0; q.len()], |d| d.expand(q.len())),
+            },
+            PrimKind::Barrier {
+                joint,
+                range,
+                margin,
+                height,
+            } => Field::Barrier {
+                // `joints` (no index) is every joint.
+                joints: match joint {
+                    Some((j, _)) => vec![*j],
+                    None => (0..self.n_joints).collect(),
+                },
+                range: *range,
+                margin: *margin,
+                height: *height,
+            },
+        };
+        (field, None)
+    }
+
+    fn valley(
+        &mut self,
+        name: &str,
+        target: &imp_runtime::program::Target,
+        stiffness: &Option<Matrix>,
+        damping: &Option<Matrix>,
+        tolerance: &Tolerance,
+        bound: Option<f64>,
+    ) -> Field {
+        let n = self.space;
+        let written_k = stiffness.is_some();
+        // The checker requires a stiffness or a tolerance (E0403); with only
+        // a tolerance, the stiffness is derived into this zero (eq. 32).
+        let mut stiffness = stiffness.clone().unwrap_or_else(|| diagonal(&vec![0.0; n]));
+        let mut damping = damping.clone();
+        if let Some(tolerance) = tolerance {
+            gains::tolerance_gains(
+                name,
+                tolerance,
+                written_k,
+                &mut stiffness,
+                &mut damping,
+                &self.endpoint_mass,
+                self.workpiece > 0.0,
+                &mut self.derivations,
+            );
+        }
+        Field::Valley {
+            target: target.clone(),
+            stiffness,
+            damping,
+            bound,
+        }
+    }
+
+    fn damper(&mut self, name: &str, damping: &DamperGain, reference: &Option<Vec<f64>>) -> Field {
+        let n = self.space;
+        let damping = match damping {
+            DamperGain::Written(d) => d.clone(),
+            // A damping written out overrides one derived from an
+            // admittance (eqs. 26, 30); the derivation is recorded either way.
+            DamperGain::Admittance(Admittance { y, weight }, written) => {
+                let derivation = gains::admittance_derivation(
+                    name,
+                    *y,
+                    *weight,
+                    written.as_ref().map(|m| m[0][0]),
+                    n,
+                );
+                let derived = diagonal(&derivation.value);
+                gains::record(&mut self.derivations, derivation);
+                written.clone().unwrap_or(derived)
+            }
+        };
+        Field::Damper {
+            damping,
+            // No reference written: the damper resists all motion (v₀ = 0).
+            reference: reference.clone().unwrap_or_else(|| vec![0.0; n]),
+        }
+    }
+}
