@@ -373,6 +373,17 @@ pub enum Diag {
         span: Span,
     },
 
+    #[error("`{word}` does not fit a {path} path: {why}")]
+    #[diagnostic(code(E0418), help("{help}"))]
+    PathTiming {
+        word: &'static str,
+        path: &'static str,
+        why: &'static str,
+        help: String,
+        #[label("on a {path}")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ E05xx physics
     #[error(
         "the {what} of `{name}` is not symmetric: {sym}[{i}][{j}] = {ij} but {sym}[{j}][{i}] = {ji}"
@@ -770,6 +781,7 @@ impl Diag {
             | Unrunnable { span, .. }
             | NoOrientation { span, .. }
             | NotCompilable { span, .. }
+            | PathTiming { span, .. }
             | NotDifferentiable { span, .. }
             | RobotModel { span, .. }
             | JointCount { span, .. }

@@ -65,6 +65,7 @@ impl<'a> Checker<'a> {
                         self.missing("valley", "`path`", &format!("`{t}` is how long the target takes along a path; give the path with `path line(a, b)`"), span_of(t));
                     }
                 }
+                self.timing(given);
                 if !has("stiffness") && !has("tolerance") {
                     self.missing("valley", "a stiffness", "give `stiffness 200 N/m`, or let the compiler derive it from `tolerance (force 10 N, position 1 mm)` (eq. 32)", head_span);
                 }
@@ -170,8 +171,11 @@ impl<'a> Checker<'a> {
                     head_span,
                 );
             }
-            "invader" if has("path") && !has("over") && !has("period") => {
-                self.missing("invader", "`over` or `period`", "say how fast it moves: `over 2 s` along a line or polyline, `period 4 s` around a circle", span_of("path"));
+            "invader" => {
+                if has("path") && !has("over") && !has("period") {
+                    self.missing("invader", "`over` or `period`", "say how fast it moves: `over 2 s` along a line or polyline, `period 4 s` around a circle", span_of("path"));
+                }
+                self.timing(given);
             }
             "mass" if block == Block::Endpoint => {
                 if let Some(Val::Vector(c)) = given.get("").and_then(Entry::val)
@@ -186,6 +190,57 @@ impl<'a> Checker<'a> {
             }
             _ => {}
         }
+    }
+
+    /// A path's time fits its kind: a line or polyline is travelled once in
+    /// `over`, a circle again and again once every `period` (the runtime's
+    /// `MovingPoint`); one time per path.
+    fn timing(&mut self, given: &Given) {
+        if let (Some(over), Some(period)) = (given.get("over"), given.get("period")) {
+            self.diags.push(Diag::Conflict {
+                a: "over".to_string(),
+                b: "period".to_string(),
+                help: "a path takes one time: `over` for a line or polyline, `period` for a circle"
+                    .to_string(),
+                span: period.span,
+                first: over.span,
+            });
+            return;
+        }
+        let Some(Val::Path(path)) = given.get("path").and_then(Entry::val) else {
+            return;
+        };
+        let (word, entry, kind, why, fix) = match (path, given.get("over"), given.get("period")) {
+            (PathVal::Circle { .. }, Some(e), _) => (
+                "over",
+                e,
+                "circle",
+                "a circle is travelled again and again, once every period",
+                "write `period T`: the time of one revolution",
+            ),
+            (PathVal::Line(..), _, Some(e)) => (
+                "period",
+                e,
+                "line",
+                "a line is travelled once and the point then rests at its end",
+                "write `over T`: the time to travel it once",
+            ),
+            (PathVal::Polyline(_), _, Some(e)) => (
+                "period",
+                e,
+                "polyline",
+                "a polyline is travelled once and the point then rests at its end",
+                "write `over T`: the time to travel it once",
+            ),
+            _ => return,
+        };
+        self.diags.push(Diag::PathTiming {
+            word,
+            path: kind,
+            why,
+            help: fix.to_string(),
+            span: entry.span,
+        });
     }
 
     /// `admittance Y` needs its rule: `power` (Z = 1/Y, eq. 26) or

@@ -302,3 +302,31 @@ fn a_field_the_controller_cannot_evaluate_is_refused() {
         assert!(tree.tasks[0].primitives.is_empty());
     }
 }
+
+#[test]
+fn a_path_takes_the_time_that_fits_it() {
+    // The runtime travels a line once and a circle again and again: `period`
+    // on a line, or `over` on a circle, once meant something else than it said.
+    let (_, diags) = check(
+        "task t { valley v path line((0.3 m, 0.2 m), (0.6 m, 0.3 m)) period 2 s stiffness 100 N/m }",
+    );
+    assert_eq!(
+        diags,
+        [
+            "E0418 `period` does not fit a line path: a line is travelled once and the point then rests at its end"
+        ]
+    );
+    let (_, diags) = check(
+        "task t { valley v at (0.5 m, 0.3 m) stiffness 100 N/m }\nworld { invader ball path circle((0.4 m, 0.3 m), 0.1 m) over 4 s }",
+    );
+    assert_eq!(
+        diags,
+        [
+            "E0418 `over` does not fit a circle path: a circle is travelled again and again, once every period"
+        ]
+    );
+    let (_, diags) = check(
+        "task t { valley v path circle((0.4 m, 0.3 m), 50 mm) over 4 s period 4 s stiffness 100 N/m }",
+    );
+    assert_eq!(diags, ["E0408 `over` and `period` cannot both be given"]);
+}
