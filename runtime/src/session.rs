@@ -235,7 +235,8 @@ impl Session {
     ///
     /// # Errors
     ///
-    /// [`RuntimeError`] E1001–E1005, as for a simulated run.
+    /// [`RuntimeError`] E1001–E1005, as for a simulated run, and the controller's
+    /// preflight E1023–E1024 (`world::preflight::check_controller`).
     pub fn new(
         program: &Program,
         urdf: Option<&str>,
@@ -259,6 +260,7 @@ impl Session {
                 message: e.to_string(),
             }
         })?;
+        crate::world::preflight::check_controller(program, dt)?;
         if program.phases.is_empty() {
             return Err(RuntimeError::Mismatch {
                 message: format!("task `{}` has no phase", program.task),

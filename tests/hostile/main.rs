@@ -9,6 +9,7 @@
 mod cases;
 mod generated;
 mod memory;
+mod world;
 
 use std::io::{Read, Write};
 use std::process::{Command, ExitStatus, Stdio};

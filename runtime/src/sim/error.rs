@@ -184,6 +184,49 @@ pub enum RuntimeError {
         needed: f64,
         max: usize,
     },
+
+    /// An invader moves farther in one control step than a tenth of the radius of a
+    /// hill that follows it (`world::preflight::INVADER_STEP_FRACTION`): the
+    /// controller, which sees it once per tick, would let the hill jump over the
+    /// end-point between ticks.
+    #[error(
+        "invader `{invader}` moves {step_mm:.3} mm per control step (dt = {dt} s), more than a tenth of the {radius_mm:.3} mm radius of hill `{hill}` of phase `{phase}`"
+    )]
+    #[diagnostic(
+        code(E1023),
+        help(
+            "the controller samples the invader once per step: speed · dt must be at most r / 10 for the hill to be felt as it passes; slow the invader (a longer `over` or `period`), widen the hill's `radius`, or use a smaller `--dt`"
+        )
+    )]
+    InvaderTooFast {
+        invader: String,
+        hill: String,
+        phase: String,
+        step_mm: f64,
+        radius_mm: f64,
+        dt: f64,
+    },
+
+    /// A phase's `until` condition is decided before the run by the ranges of its
+    /// metrics alone (`world::preflight::decide`): `time > -1 s` holds at once,
+    /// `speed < 0 m/s` never does.
+    #[error(
+        "the `until` condition of phase `{phase}` is {} ({location})",
+        if *always { "true from the start: the phase would end at its first tick" } else { "never true: it can never end the phase" }
+    )]
+    #[diagnostic(
+        code(E1024),
+        help(
+            "force, speed, time and distance are never negative, and a phase's time never exceeds its `for` duration: compare with a value inside that range, or remove the condition"
+        )
+    )]
+    DecidedCondition {
+        phase: String,
+        /// True from the start (else never true).
+        always: bool,
+        /// Where the phase was written: `file:line:column`.
+        location: String,
+    },
 }
 
 /// A refused value in words: `not finite (NaN)`, `1e300, beyond the limit 1e6`.

@@ -412,6 +412,7 @@ impl Simulation {
         )
         .map_err(robot_error)?;
         crate::world::preflight::check_model_error(&world.model_error)?;
+        crate::world::preflight::check_controller(program, dt)?;
         let model_arm = build_arm(
             &program.robot,
             Scaling::from(&world.model_error),
