@@ -22,7 +22,7 @@ use crate::diag::Diag;
 use crate::lines::LineIndex;
 pub(crate) use crate::task::RobotInfo;
 use crate::task::{LoweredTask, PrimSpans};
-use crate::tree::{CheckedFile, PrimNode, TaskNode};
+use crate::tree::{CheckedFile, PrimKind, PrimNode, TaskNode};
 
 /// Reads the files a task names (URDFs). The command line implements it over
 /// the file system; tests hand files from memory. Paths are as the compiler
@@ -58,6 +58,7 @@ pub(crate) fn lower(
         derivations: Vec::new(),
         workpiece: 0.0,
         n_joints: 0,
+        ranges: Vec::new(),
         items: HashMap::new(),
     };
     let tasks = lowerer.file(tree, files);
@@ -78,6 +79,8 @@ pub(crate) struct Lowerer<'a> {
     /// The workpiece's mass, kg (zero without one).
     workpiece: f64,
     n_joints: usize,
+    /// The joints' own ranges, where the robot gives them (rad, or m).
+    ranges: Vec<Option<(f64, f64)>>,
     /// Item spans for the validator's places (see `LoweredTask::items`).
     items: HashMap<String, Span>,
 }
@@ -108,6 +111,7 @@ impl Lowerer<'_> {
         self.workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
         self.endpoint_mass = endpoint.mass.iter().map(|m| m + self.workpiece).collect();
         self.n_joints = info.prismatic.len();
+        self.ranges.clone_from(&info.ranges);
         tasks
             .iter()
             .map(|task| {
@@ -217,6 +221,39 @@ impl Lowerer<'_> {
         }
     }
 
+    /// A barrier's joints exist (the checker knows only built-in arms'), and
+    /// each has a range to keep away from: the barrier's own, or the joint's.
+    fn barrier_joints(&mut self, joint: Option<(usize, Span)>, own_range: bool, head: Span) {
+        let n = self.n_joints;
+        if let Some((j, span)) = joint
+            && j >= n
+        {
+            self.diags.push(Diag::OutOfRange {
+                what: format!("joint {} does not exist", j + 1),
+                help: format!("the robot has {n} joints, numbered from 1"),
+                span,
+                label: format!("the robot has {n} joints"),
+            });
+            return;
+        }
+        let joints: Vec<usize> = joint.map_or_else(|| (0..n).collect(), |(j, _)| vec![j]);
+        if !own_range
+            && let Some(j) = joints
+                .iter()
+                .find(|j| self.ranges.get(**j).is_none_or(Option::is_none))
+        {
+            self.diags.push(Diag::MissingProperty {
+                head: "barrier".to_string(),
+                missing: "`range`".to_string(),
+                help: format!(
+                    "joint {} has no range of its own, so the barrier would never act: give the barrier one, `range (-120 deg, 120 deg)`, or the joint its limits",
+                    j + 1
+                ),
+                span: head,
+            });
+        }
+    }
+
     fn location(&self, span: Span) -> Location {
         let (line, column) = self.lines.line_column(self.source, span.start);
         Location {
@@ -235,6 +272,9 @@ impl Lowerer<'_> {
             props,
             kind,
         } = p;
+        if let PrimKind::Barrier { joint, range, .. } = kind {
+            self.barrier_joints(*joint, range.is_some(), *head_span);
+        }
         let (field, tolerance) = self.field(name, kind);
         (
             Primitive {

@@ -171,3 +171,24 @@ world { start q (0 deg, -30 deg, 0 deg, -120 deg, 0 deg, 100 deg, 45 deg) qd (0 
     assert_eq!(text.len(), 1, "{text:?}");
     assert!(text[0].contains("start qd"), "{text:?}");
 }
+
+#[test]
+fn a_barrier_needs_a_joint_and_a_range() {
+    // Both once compiled: a barrier on joints without a range is never
+    // active, and a joint the URDF arm lacks failed only when run.
+    let source = format!(
+        "{ROBOT}task t {{ valley v at (0.5 m, 0.3 m) stiffness 100 N/m\n damper air 10 N*s/m\n barrier b joints margin 10 deg height 0.2 J }}"
+    );
+    let c = crate::compile(&source, "t.imp", &super::NoFiles);
+    let text: Vec<String> = c.diags.iter().map(ToString::to_string).collect();
+    assert_eq!(text, ["`barrier` needs `range`"], "{text:?}");
+    let source = "robot panda = urdf \"robots/panda.urdf\" tip \"panda_hand_tcp\"
+endpoint { mass 3 kg }
+task t { valley v at (0.45 m, 0.2 m, 0.3 m) stiffness 100 N/m\n damper air 60 N*s/m\n barrier b joint 9 margin 5 deg height 0.1 J }";
+    let c = crate::compile(source, "t.imp", &Panda);
+    let text: Vec<String> = c.diags.iter().map(ToString::to_string).collect();
+    assert_eq!(text, ["joint 9 does not exist"], "{text:?}");
+    // With a joint of the arm, whose URDF gives it limits, it compiles.
+    let source = source.replace("joint 9", "joint 4");
+    assert!(!crate::compile(&source, "t.imp", &Panda).has_errors());
+}
