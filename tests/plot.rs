@@ -573,3 +573,325 @@ fn a_long_run_gets_a_readable_number_of_snapshots() {
     let arms = count(&parse(&svg), "polyline", ARM);
     assert!((5..=17).contains(&arms), "{arms} arms for 8 s");
 }
+
+/// The kind of a horizontal text, from how the figures set it: names placed by the
+/// label placer (13 px, top-left anchored), legend lines (12 px, top-left anchored,
+/// below the chart), or anything else (ticks, captions, axis names, colour bars).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Role {
+    Label,
+    Legend,
+    Other,
+}
+
+fn role(node: &roxmltree::Node) -> Role {
+    let size: f64 = node
+        .attribute("font-size")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    let top_left =
+        node.attribute("text-anchor") == Some("start") && node.attribute("dy") == Some("0.76em");
+    let text = node.text().unwrap_or("").trim();
+    if !top_left || text.starts_with("U (") {
+        Role::Other
+    } else if (size - 13.0 / 1.24).abs() < 1e-6 {
+        Role::Label
+    } else if (size - 12.0 / 1.24).abs() < 1e-6 {
+        Role::Legend
+    } else {
+        Role::Other
+    }
+}
+
+/// The boxes of the texts of one role, px.
+fn boxes_of(doc: &roxmltree::Document, wanted: Role) -> Vec<(String, [f64; 4])> {
+    let roles: Vec<Role> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("transform").is_none())
+        .filter(|n| n.text().is_some())
+        .filter(|n| {
+            let number = |name: &str| n.attribute(name).and_then(|v| v.parse::<f64>().ok());
+            number("x").is_some() && number("y").is_some() && number("font-size").is_some()
+        })
+        .map(|n| role(&n))
+        .collect();
+    text_boxes(doc)
+        .into_iter()
+        .zip(roles)
+        .filter(|(_, r)| *r == wanted)
+        .map(|(b, _)| b)
+        .collect()
+}
+
+/// The stroke colours of drawn data: arm, path, hills, invaders, walls, targets.
+const DATA_STROKES: &[&str] = &[
+    "#1F3A93", "#C81E2D", "#D66018", "#7828A0", "#464646", "#006E3C",
+];
+
+/// Every segment of a drawn data line, px: the strokes above, and the contour lines
+/// (black at 0.55 opacity; the axes are black at full opacity).
+fn data_segments(doc: &roxmltree::Document) -> Vec<[f64; 4]> {
+    let mut out = Vec::new();
+    for n in doc.descendants().filter(|n| n.has_tag_name("polyline")) {
+        let stroke = n.attribute("stroke").unwrap_or("");
+        let contour = stroke == "#000000" && n.attribute("opacity") == Some("0.55");
+        if !(contour || DATA_STROKES.contains(&stroke)) {
+            continue;
+        }
+        let points: Vec<(f64, f64)> = n
+            .attribute("points")
+            .unwrap_or("")
+            .split_whitespace()
+            .filter_map(|p| {
+                let (x, y) = p.split_once(',')?;
+                Some((x.parse().ok()?, y.parse().ok()?))
+            })
+            .collect();
+        for w in points.windows(2) {
+            out.push([w[0].0, w[0].1, w[1].0, w[1].1]);
+        }
+    }
+    out
+}
+
+/// Whether a segment passes through the inside of a box shrunk by a pixel each way
+/// (sampled finely: an independent check of the placer's clipping).
+fn segment_in_box(s: &[f64; 4], b: &[f64; 4]) -> bool {
+    let inner = [b[0] + 1.0, b[1] + 1.0, b[2] - 1.0, b[3] - 1.0];
+    let length = (s[2] - s[0]).hypot(s[3] - s[1]);
+    let steps = (length * 2.0).ceil().max(1.0) as usize;
+    (0..=steps).any(|i| {
+        let t = i as f64 / steps as f64;
+        let (x, y) = (s[0] + t * (s[2] - s[0]), s[1] + t * (s[3] - s[1]));
+        x > inner[0] && x < inner[2] && y > inner[1] && y < inner[3]
+    })
+}
+
+/// The first label or legend line drawn over data, if any.
+fn text_over_data(doc: &roxmltree::Document) -> Option<String> {
+    let segments = data_segments(doc);
+    for (text, b) in boxes_of(doc, Role::Label)
+        .into_iter()
+        .chain(boxes_of(doc, Role::Legend))
+    {
+        if let Some(s) = segments.iter().find(|s| segment_in_box(s, &b)) {
+            return Some(format!("`{text}` at {b:?} crosses {s:?}"));
+        }
+    }
+    None
+}
+
+/// The bounding boxes of filled polygons (shaded levels, hills, walls), px.
+fn fills(doc: &roxmltree::Document) -> Vec<[f64; 4]> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("polygon"))
+        .filter_map(|n| {
+            let points: Vec<(f64, f64)> = n
+                .attribute("points")?
+                .split_whitespace()
+                .filter_map(|p| {
+                    let (x, y) = p.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect();
+            let fold = |f: fn(f64, f64) -> f64, start: f64, pick: fn(&(f64, f64)) -> f64| {
+                points.iter().map(pick).fold(start, f)
+            };
+            Some([
+                fold(f64::min, f64::INFINITY, |p| p.0),
+                fold(f64::min, f64::INFINITY, |p| p.1),
+                fold(f64::max, f64::NEG_INFINITY, |p| p.0),
+                fold(f64::max, f64::NEG_INFINITY, |p| p.1),
+            ])
+        })
+        .collect()
+}
+
+fn aspect(doc: &roxmltree::Document) -> f64 {
+    let size = |name: &str| -> f64 {
+        doc.root_element()
+            .attribute(name)
+            .and_then(|v| v.parse().ok())
+            .expect("a size")
+    };
+    size("width") / size("height")
+}
+
+/// The layout rules of issue 15 §1 on one figure: a bounded aspect ratio, no two
+/// texts overlapping, no label or legend line over a data line, legends outside
+/// every shaded area.
+fn assert_layout(doc: &roxmltree::Document, what: &str) {
+    let ratio = aspect(doc);
+    assert!((1.0 / 3.0..=3.0).contains(&ratio), "{what}: aspect {ratio}");
+    assert_eq!(overlapping(doc), None, "{what}: overlapping texts");
+    assert_eq!(text_over_data(doc), None, "{what}");
+    let shaded = fills(doc);
+    for (text, b) in boxes_of(doc, Role::Legend) {
+        let (cx, cy) = ((b[0] + b[2]) / 2.0, (b[1] + b[3]) / 2.0);
+        assert!(
+            !shaded
+                .iter()
+                .any(|f| cx > f[0] && cx < f[2] && cy > f[1] && cy < f[3]),
+            "{what}: the legend line `{text}` sits on shaded data"
+        );
+    }
+}
+
+#[test]
+fn every_example_keeps_labels_off_the_data_and_legends_outside_it() {
+    for (name, _) in EXAMPLES {
+        for (kind, extra) in [
+            ("potential", &[][..]),
+            ("trajectory", &["--duration", "2"][..]),
+            ("gyration", &["--duration", "1"][..]),
+        ] {
+            let svg = plot(name, kind, extra);
+            let doc = parse(&svg);
+            assert_layout(&doc, &format!("{name} {kind}"));
+            let legends = boxes_of(&doc, Role::Legend);
+            assert!(!legends.is_empty(), "{name} {kind}: no legend");
+        }
+        // Time series: the aspect and no overlap (their names sit in strips of their own).
+        let svg = plot(name, "timeseries", &["--duration", "1"]);
+        let doc = parse(&svg);
+        let ratio = aspect(&doc);
+        assert!((1.0 / 3.0..=3.0).contains(&ratio), "{name}: aspect {ratio}");
+    }
+}
+
+/// Writes a generated task and plots `kind` of it with `extra` flags.
+fn plot_source(name: &str, source: &str, kind: &str, extra: &[&str]) -> String {
+    let file = out(&format!("{name}.imp"));
+    std::fs::write(&file, source).expect("written");
+    let svg = out(&format!("{name}-{kind}.svg"));
+    let mut args = vec![
+        "plot",
+        file.to_str().expect("utf-8"),
+        "--kind",
+        kind,
+        "-o",
+        svg.to_str().expect("utf-8"),
+    ];
+    args.extend_from_slice(extra);
+    let result = imp(&args);
+    assert!(
+        result.status.success(),
+        "{name} {kind}: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    std::fs::read_to_string(&svg).expect("written")
+}
+
+/// A planar arm's task: a header, then `body` inside the task, then the world.
+fn planar_task(body: &str, world: &str) -> String {
+    format!(
+        "robot arm = planar {{\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}}\nendpoint {{\n    mass 2 kg\n}}\ntask generated {{\n    damper air 30 N*s/m\n{body}}}\nworld {{\n    start q (6.14 deg, 76.26 deg)\n{world}}}\n"
+    )
+}
+
+#[test]
+fn a_generated_task_of_nine_phases_keeps_the_layout_rules() {
+    let mut body = String::new();
+    for i in 0..9 {
+        body.push_str(&format!(
+            "    phase step_{i} for 0.3 s {{\n        valley v{i} at ({} m, {} m) stiffness 400 N/m\n    }}\n",
+            0.35 + 0.03 * f64::from(i),
+            0.35 + 0.02 * f64::from(i % 3)
+        ));
+    }
+    body.push_str("    hill rock at (0.45 m, 0.5 m) radius 50 mm height 0.5 J\n");
+    let source = planar_task(&body, "");
+    for kind in ["potential", "trajectory", "gyration"] {
+        let svg = plot_source("nine_phases", &source, kind, &[]);
+        let doc = parse(&svg);
+        assert_layout(&doc, &format!("nine phases {kind}"));
+    }
+    let svg = plot_source("nine_phases", &source, "timeseries", &[]);
+    let doc = parse(&svg);
+    assert_eq!(overlapping(&doc), None);
+    let ratio = aspect(&doc);
+    assert!(
+        (1.0 / 3.0..=3.0).contains(&ratio),
+        "timeseries aspect {ratio}"
+    );
+}
+
+#[test]
+fn a_generated_run_of_thirty_seconds_draws_a_bounded_number_of_snapshots() {
+    let body = "    phase out for 10 s {\n        valley far at (0.3 m, 0.5 m) stiffness 200 N/m\n    }\n    phase back for 20 s {\n        valley near at (0.6 m, 0.3 m) stiffness 200 N/m\n    }\n";
+    let source = planar_task(body, "    duration 30 s\n");
+    let svg = plot_source("long_run", &source, "trajectory", &[]);
+    let doc = parse(&svg);
+    let arms = count(&doc, "polyline", ARM);
+    assert!((6..=17).contains(&arms), "{arms} arms for 30 s");
+    assert_layout(&doc, "30 s trajectory");
+    let svg = plot_source("long_run", &source, "gyration", &[]);
+    let doc = parse(&svg);
+    let ellipses = count(&doc, "polyline", ELLIPSE);
+    assert!((2..=17).contains(&ellipses), "{ellipses} ellipses for 30 s");
+    assert_layout(&doc, "30 s gyration");
+}
+
+#[test]
+fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
+    // A peg's target at the bottom of a 10 mm gap between two box-shaped lips.
+    let body = "    valley bottom at (0.5 m, 0.3 m) stiffness 500 N/m\n    hill left_lip box at (0.49 m, 0.31 m) size (10 mm, 20 mm) radius 2 mm height 0.2 J\n    hill right_lip box at (0.51 m, 0.31 m) size (10 mm, 20 mm) radius 2 mm height 0.2 J\n";
+    let source = planar_task(body, "");
+    let svg = plot_source("tiny_hole", &source, "potential", &[]);
+    let doc = parse(&svg);
+    assert_layout(&doc, "10 mm hole potential");
+    // The lips' bodies (thick hill strokes): the gap between them is wide on the page.
+    let mut bodies: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| {
+            n.has_tag_name("polyline")
+                && n.attribute("stroke") == Some("#D66018")
+                && n.attribute("stroke-width") == Some("3")
+        })
+        .map(|n| {
+            let xs: Vec<f64> = n
+                .attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| p.split_once(',')?.0.parse().ok())
+                .collect();
+            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
+        })
+        .collect();
+    bodies.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(bodies.len(), 2, "two lips outlined: {bodies:?}");
+    let gap = bodies[1].0 - bodies[0].1;
+    // Framed on the features (a fifth of the reach across at least), the hole is
+    // about 27 px wide, where the arm's whole reach would make it 6 px.
+    assert!(gap >= 20.0, "the 10 mm hole is {gap} px wide");
+}
+
+#[test]
+fn a_hill_at_another_height_than_the_goal_gets_a_slice_of_its_own() {
+    // The goal at z = 0.6 m; a post whose field spans z 0.89 … 1.01 m, and a box
+    // hill cut by the goal's slice.
+    let source = "robot boom = spherical {\n    height 0.5 m\n    travel (0.3 m, 1.0 m)\n    column mass 8 kg, inertia 0.2 kg*m^2\n    boom mass 4 kg, length 1.0 m\n}\nendpoint {\n    mass 4 kg\n}\ntask t {\n    valley goal at (0.5 m, 0.3 m, 0.6 m) stiffness 400 N/m\n    hill post at (0.3 m, 0.4 m, 0.95 m) radius 60 mm height 0.5 J\n    hill crate box at (0.6 m, 0 m, 0.6 m) size (0.1 m, 0.1 m, 0.1 m) radius 30 mm height 0.5 J\n    damper air 80 N*s/m\n}\nworld {\n    start q (0 deg, 20 deg, 0.5 m)\n}\n";
+    let svg = plot_source("high_post", source, "potential", &[]);
+    let doc = parse(&svg);
+    let texts = texts(&doc);
+    let captions: Vec<&String> = texts.iter().filter(|t| t.starts_with("phase `")).collect();
+    assert_eq!(captions.len(), 2, "{captions:?}");
+    assert!(captions[0].ends_with("z = 0.6 m"), "{captions:?}");
+    assert!(captions[1].ends_with("z = 0.95 m"), "{captions:?}");
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("not cut by this slice: `post` (z 0.89 to 1.01 m)")),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t == "a slice through `post`, which the goal's slice misses"),
+        "{texts:?}"
+    );
+    assert!(texts.iter().any(|t| t == "post") && texts.iter().any(|t| t == "crate"));
+    assert_layout(&doc, "high post");
+}

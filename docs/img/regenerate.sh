@@ -4,8 +4,13 @@
 # diff after regenerating means the figures changed.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cargo build --release --quiet --bin imp
-imp=target/release/imp
+# The figures do not depend on the build profile (no fast-math: the same floating-point
+# operations either way), so the debug binary of the test command serves; set IMP to
+# use another, e.g. `IMP=target/release/imp` after a release build.
+if [ -z "${IMP:-}" ]; then
+    cargo build --quiet --bin imp
+fi
+imp=${IMP:-target/debug/imp}
 for example in moving_invader redundant_arm pick_and_place panda_place; do
     for kind in potential trajectory gyration timeseries; do
         extra=()

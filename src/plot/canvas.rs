@@ -23,6 +23,8 @@ static FONT_DATA: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The arm's links. Used for nothing else, so an SVG's arm snapshots can be counted
 /// by their stroke colour.
 pub const ARM: RGBColor = RGBColor(31, 58, 147);
+/// Leader lines of names set in [`ARM`]'s colour.
+pub const ARM_LEADER: RGBColor = RGBColor(96, 116, 176);
 /// The end-point path.
 pub const PATH: RGBColor = RGBColor(200, 30, 45);
 /// Hills: shading and outlines.
@@ -152,27 +154,34 @@ pub fn text(size: u32, colour: &RGBColor) -> TextStyle<'static> {
     style
 }
 
-/// The plotting area (px) of a chart built by [`plane_chart`] on a panel of `size` px.
-pub fn plot_area(size: (u32, u32)) -> (f64, f64) {
+/// One row of a legend strip below a chart, px.
+pub const LEGEND_ROW: u32 = 18;
+
+/// The plotting area (px) of a chart built by [`plane_chart`] on a panel of `size` px
+/// with a legend strip of `legend_rows` rows below it.
+pub fn plot_area(size: (u32, u32), legend_rows: u32) -> (f64, f64) {
     let w = size.0.saturating_sub(2 * MARGIN + Y_LABELS).max(10);
     let h = size
         .1
-        .saturating_sub(2 * MARGIN + X_LABELS + CAPTION + 10)
+        .saturating_sub(2 * MARGIN + X_LABELS + CAPTION + 10 + legend_rows * LEGEND_ROW)
         .max(10);
     (f64::from(w), f64::from(h))
 }
 
 /// A chart of the plot plane over `view` (which should already have the panel's
-/// aspect, see [`plot_area`]), axes labelled with units.
+/// aspect, see [`plot_area`]), axes labelled with units, with room for a legend of
+/// `legend_rows` rows below it (see [`legend`]).
 pub fn plane_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     view: &Bounds,
     plane: Plane,
+    legend_rows: u32,
 ) -> Result<Chart<'a, DB>, DrawError> {
     let mut chart = ChartBuilder::on(area)
         .caption(caption, text(CAPTION, &BLACK))
         .margin(MARGIN)
+        .margin_bottom(MARGIN + legend_rows * LEGEND_ROW)
         .x_label_area_size(X_LABELS)
         .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(view.x0..view.x1, view.y0..view.y1)?;
@@ -243,20 +252,57 @@ pub fn text_box(text: &str, size: u32) -> (f64, f64) {
 
 /// A pixel box: left, top, right, bottom.
 type PixelBox = (f64, f64, f64, f64);
+/// A point in pixels.
+type Pixel = (f64, f64);
+/// A drawn line's segment in pixels, with the cost of a label crossing it.
+type Segment = (Pixel, Pixel, f64);
 
 fn overlaps(a: &PixelBox, b: &PixelBox) -> bool {
     a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
 }
 
-/// The names of a chart, placed together so that no two overlap, none covers a
-/// marked point, and none leaves the plotting area: each is tried at positions
-/// around its point, nearest first, and the first free one wins.
+/// Whether the segment from `p` to `q` passes through the box (Liang–Barsky).
+fn crosses(p: (f64, f64), q: (f64, f64), b: &PixelBox) -> bool {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (step, room) in [
+        (-dx, p.0 - b.0),
+        (dx, b.2 - p.0),
+        (-dy, p.1 - b.1),
+        (dy, b.3 - p.1),
+    ] {
+        if step == 0.0 {
+            if room < 0.0 {
+                return false;
+            }
+        } else {
+            let t = room / step;
+            if step < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The names of a chart, placed together: none leaves the plotting area, overlaps
+/// another or covers a marked point, and each keeps off the drawn data (contour
+/// lines, arms, paths, outlines) where any place near its point allows. Each is
+/// tried at positions around its point; one that crosses no data line wins over any
+/// that does, then fewer light marks (arrows) and nearness decide; a name set away
+/// from its point gets a thin leader line to it.
 #[derive(Default)]
 pub struct Labels {
     pending: Vec<(String, Point, RGBColor)>,
-    /// Boxes already taken (the notes) and points to keep clear (markers), px.
-    taken: Vec<PixelBox>,
+    /// Points to keep clear (markers), m.
     marks: Vec<Point>,
+    /// Drawn lines to keep labels off, m, each with the cost of crossing one segment.
+    data: Vec<(Vec<Point>, f64)>,
 }
 
 impl Labels {
@@ -265,6 +311,14 @@ impl Labels {
         if view.contains(at) {
             self.pending.push((name.to_string(), at, *colour));
             self.marks.push(at);
+        }
+    }
+
+    /// A drawn polyline (m) that labels should keep off; `weight` is what crossing
+    /// one of its segments costs (an arm more than a contour line).
+    pub fn avoid(&mut self, line: &[Point], weight: f64) {
+        if line.len() > 1 {
+            self.data.push((line.to_vec(), weight));
         }
     }
 
@@ -289,7 +343,20 @@ impl Labels {
                 (x - 5.0, y - 5.0, x + 5.0, y + 5.0)
             })
             .collect();
+        let mut segments: Vec<Segment> = self
+            .data
+            .iter()
+            .flat_map(|(line, weight)| {
+                line.windows(2)
+                    .map(move |w| (pixel(w[0]), pixel(w[1]), *weight))
+            })
+            .filter(|(p, q, _)| {
+                p.0.is_finite() && p.1.is_finite() && q.0.is_finite() && q.1.is_finite()
+            })
+            .collect();
+        let mut taken: Vec<PixelBox> = Vec::new();
         let mut placed: Vec<(String, PixelBox, RGBColor)> = Vec::new();
+        let mut leaders: Vec<(Pixel, Pixel, RGBColor)> = Vec::new();
         for (name, at, colour) in std::mem::take(&mut self.pending) {
             let (w, h) = text_box(&name, LABEL_SIZE);
             let (x, y) = pixel(at);
@@ -298,37 +365,97 @@ impl Labels {
                     && b.1 >= area.1
                     && b.2 <= area.2
                     && b.3 <= area.3
-                    && !self.taken.iter().any(|t| overlaps(t, b))
+                    && !taken.iter().any(|t| overlaps(t, b))
                     && !marks.iter().any(|m| overlaps(m, b))
             };
-            // Rings of candidate corners about the point, nearest first.
-            let mut chosen = None;
-            'search: for ring in 1..=12 {
-                let d = 7.0 * f64::from(ring);
-                for (dx, dy) in [
-                    (d, -d - h),
-                    (d, d),
-                    (-d - w, -d - h),
-                    (-d - w, d),
-                    (-w / 2.0, -d - h),
-                    (-w / 2.0, d),
-                    (d, -h / 2.0),
-                    (-d - w, -h / 2.0),
-                ] {
+            // Only the segments that can reach a candidate are looked at.
+            let reach = RING_STEP * f64::from(RINGS) + w + h;
+            let near: Vec<&Segment> = segments
+                .iter()
+                .filter(|(p, q, _)| {
+                    p.0.min(q.0) <= x + reach
+                        && p.0.max(q.0) >= x - reach
+                        && p.1.min(q.1) <= y + reach
+                        && p.1.max(q.1) >= y - reach
+                })
+                .collect();
+            // The weights of the data lines a box crosses: (data, light marks).
+            let cost = |b: &PixelBox| -> (f64, f64) {
+                let grown = (b.0 - 1.0, b.1 - 1.0, b.2 + 1.0, b.3 + 1.0);
+                near.iter()
+                    .filter(|(p, q, _)| crosses(*p, *q, &grown))
+                    .fold((0.0, 0.0), |(hard, soft), (_, _, weight)| {
+                        if *weight >= 1.0 {
+                            (hard + weight, soft)
+                        } else {
+                            (hard, soft + weight)
+                        }
+                    })
+            };
+            // Rings of candidate corners about the point, nearest first. Crossing a
+            // data line (weight 1 or more) rules a place out unless every place
+            // crosses one; light marks (arrows) and distance only break ties, a
+            // tenth of a crossing per 7 px.
+            let mut best: Option<(f64, PixelBox, u32)> = None;
+            for ring in 1..=RINGS {
+                let d = RING_STEP * f64::from(ring);
+                // Sixteen directions; the box's corner or edge nearest the point
+                // sits at distance d from it.
+                for k in 0..16 {
+                    let angle = std::f64::consts::TAU * f64::from(k) / 16.0;
+                    let (cx, cy) = (d * angle.cos(), -d * angle.sin());
+                    let dx = if cx > 0.5 {
+                        cx
+                    } else if cx < -0.5 {
+                        cx - w
+                    } else {
+                        -w / 2.0
+                    };
+                    let dy = if cy > 0.5 {
+                        cy
+                    } else if cy < -0.5 {
+                        cy - h
+                    } else {
+                        -h / 2.0
+                    };
                     let candidate = (x + dx, y + dy, x + dx + w, y + dy + h);
-                    if free(&candidate) {
-                        chosen = Some(candidate);
-                        break 'search;
+                    if !free(&candidate) {
+                        continue;
+                    }
+                    let (mut hard, soft) = cost(&candidate);
+                    // Its leader must not cross a name already placed.
+                    if let Some((start, end)) = leader(x, y, &candidate, ring) {
+                        hard += taken.iter().filter(|t| crosses(start, end, t)).count() as f64;
+                    }
+                    let c = 1000.0 * hard + soft + 0.1 * d / 7.0;
+                    if best.is_none_or(|(b, _, _)| c < b) {
+                        best = Some((c, candidate, ring));
                     }
                 }
             }
             // A name with no free place is left out rather than drawn over another.
-            if let Some(b) = chosen {
-                self.taken.push(b);
+            if let Some((_, b, ring)) = best {
+                taken.push(b);
+                if let Some((start, end)) = leader(x, y, &b, ring) {
+                    // The arm's colour marks arms alone (tests count them by it).
+                    let shade = if colour == ARM { ARM_LEADER } else { colour };
+                    leaders.push((start, end, shade));
+                    // Later names keep off this leader as off any data line.
+                    segments.push((start, end, 1.0));
+                }
                 placed.push((name, b, colour));
             }
         }
         let spec = chart.as_coord_spec().clone();
+        let at = |p: (f64, f64)| spec.reverse_translate((p.0.round() as i32, p.1.round() as i32));
+        for (from, to, colour) in leaders {
+            if let (Some(from), Some(to)) = (at(from), at(to)) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![from, to],
+                    colour.mix(0.7).stroke_width(1),
+                )))?;
+            }
+        }
         for (name, b, colour) in placed {
             let corner = spec.reverse_translate((b.0.round() as i32, b.1.round() as i32));
             if let Some(corner) = corner {
@@ -342,6 +469,29 @@ impl Labels {
         Ok(())
     }
 }
+
+/// The leader from a point (px) to its name's box placed on `ring`: `None` when the
+/// name sits close enough to need none.
+fn leader(x: f64, y: f64, b: &PixelBox, ring: u32) -> Option<((f64, f64), (f64, f64))> {
+    if RING_STEP * f64::from(ring) <= 14.0 {
+        return None;
+    }
+    let near = (x.clamp(b.0, b.2), y.clamp(b.1, b.3));
+    let (dx, dy) = (near.0 - x, near.1 - y);
+    let length = dx.hypot(dy);
+    if length <= 10.0 {
+        return None;
+    }
+    let (ux, uy) = (dx / length, dy / length);
+    Some((
+        (x + 6.0 * ux, y + 6.0 * uy),
+        (near.0 - 3.0 * ux, near.1 - 3.0 * uy),
+    ))
+}
+
+/// Rings of candidate places a label is tried at, [`RING_STEP`] px apart.
+const RINGS: u32 = 40;
+const RING_STEP: f64 = 4.0;
 
 /// A hill or wall: its reach shaded lightly, its body strongly, its edge stroked and,
 /// when `labelled`, its name at its centre with a cross.
@@ -366,9 +516,13 @@ pub fn region<DB: DrawingBackend>(
     if region.edge.len() > 1 {
         stroke(chart, &region.edge, view, colour.stroke_width(3))?;
     }
-    if let (Some(labels), Some(c)) = (labels, region.center) {
-        mark(chart, c, view, colour)?;
-        labels.add(&region.name, c, view, colour);
+    if let Some(labels) = labels {
+        labels.avoid(&region.reach, 1.0);
+        labels.avoid(&region.edge, 3.0);
+        if let Some(c) = region.center {
+            mark(chart, c, view, colour)?;
+            labels.add(&region.name, c, view, colour);
+        }
     }
     Ok(())
 }
@@ -450,30 +604,40 @@ pub fn reach<DB: DrawingBackend>(
     Ok(())
 }
 
-/// A legend of plain lines of text in the upper left corner of the plotting area;
-/// the space it takes is kept free of `labels`.
-pub fn notes<DB: DrawingBackend>(
-    chart: &mut Chart<'_, DB>,
-    view: &Bounds,
+/// A legend of plain lines of text in the strip below a chart that
+/// [`plane_chart`] left free (`legend_rows` rows): in columns when they fit, so it
+/// never covers the data.
+pub fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     lines: &[(String, RGBColor)],
-    labels: &mut Labels,
+    legend_rows: u32,
 ) -> Result<(), DrawError> {
-    let (xs, ys) = chart.plotting_area().get_pixel_range();
-    let (left, top) = (f64::from(xs.start) + 8.0, f64::from(ys.start) + 6.0);
-    let step = 18.0;
-    let spec = chart.as_coord_spec().clone();
-    for (i, (line, colour)) in lines.iter().enumerate() {
-        let y = top + step * i as f64;
-        let (w, h) = text_box(line, 12);
-        labels.taken.push((left, y, left + w, y + h));
-        if let Some(at) = spec.reverse_translate((left.round() as i32, y.round() as i32)) {
-            chart.draw_series(std::iter::once(Text::new(
-                line.clone(),
-                at,
-                text(12, colour).pos(Pos::new(HPos::Left, VPos::Top)),
-            )))?;
-        }
+    if lines.is_empty() || legend_rows == 0 {
+        return Ok(());
     }
-    let _ = view;
+    let (width, height) = area.dim_in_pixel();
+    let left = MARGIN + Y_LABELS;
+    let room = f64::from(width.saturating_sub(left + MARGIN));
+    let widest = lines
+        .iter()
+        .map(|(line, _)| text_box(line, 12).0 + 24.0)
+        .fold(0.0, f64::max);
+    let needed_columns = (lines.len() as u32).div_ceil(legend_rows).max(1);
+    let columns = ((room / widest).floor() as u32).clamp(1, needed_columns);
+    let column_width = room / f64::from(columns);
+    let top = height.saturating_sub(MARGIN + legend_rows * LEGEND_ROW) + 4;
+    for (i, (line, colour)) in lines.iter().enumerate() {
+        let (row, column) = (i as u32 / columns, i as u32 % columns);
+        if row >= legend_rows {
+            break;
+        }
+        let x = f64::from(left) + column_width * f64::from(column);
+        let y = (top + row * LEGEND_ROW) as i32;
+        area.draw(&Text::new(
+            line.clone(),
+            (x.round() as i32, y),
+            text(12, colour).pos(Pos::new(HPos::Left, VPos::Top)),
+        ))?;
+    }
     Ok(())
 }

@@ -26,9 +26,11 @@ use super::scene::{Plane, Scene};
 use super::trajectory::Samples;
 
 /// Panel (a), px.
-const MAIN: (u32, u32) = (700, 640);
+const MAIN: (u32, u32) = (700, 694);
 /// Each of panels (b)–(d), px.
-const SIDE: (u32, u32) = (440, 640);
+const SIDE: (u32, u32) = (440, 694);
+/// Rows of the legend below each chart.
+const LEGEND_ROWS: u32 = 3;
 /// The largest semi-axis drawn, as a fraction of the larger side of the view.
 const LARGEST: f64 = 0.06;
 /// Configurations at one end-point for a redundant arm.
@@ -147,7 +149,7 @@ impl Figure {
                 }
             }
             Bounds::around(points).map(|b| {
-                let (w, h) = canvas::plot_area(SIDE);
+                let (w, h) = canvas::plot_area(SIDE, LEGEND_ROWS);
                 b.padded(0.06, 0.2).with_aspect(w, h)
             })
         };
@@ -181,14 +183,14 @@ impl Figure {
             &format!("task `{}`: {}", self.task, self.along.title),
             &self.along.view,
             self.plane,
+            LEGEND_ROWS,
         )?;
         draw_panel(&mut chart, &self.along, self.scale, self.cap)?;
         // The scale, in words: what a semi-axis of a tenth of the view's side means.
         let length = round_length(0.1 * self.along.view.width());
         let mass = (length / self.scale).powi(2);
-        canvas::notes(
-            &mut chart,
-            &self.along.view,
+        canvas::legend(
+            &main,
             &[
                 (
                     "ellipse of gyration of W = J I⁻¹ Jᵀ: semi-axes ∝ 1/√λ".to_string(),
@@ -207,12 +209,13 @@ impl Figure {
                     canvas::ELLIPSE,
                 ),
             ],
-            &mut canvas::Labels::default(),
+            LEGEND_ROWS,
         )?;
         if !self.redundant.is_empty() {
             let areas = rest.split_evenly((1, self.redundant.len()));
             for (panel, area) in self.redundant.iter().zip(&areas) {
-                let mut chart = canvas::plane_chart(area, &panel.title, &panel.view, self.plane)?;
+                let mut chart =
+                    canvas::plane_chart(area, &panel.title, &panel.view, self.plane, LEGEND_ROWS)?;
                 draw_panel(&mut chart, panel, self.scale, self.cap)?;
                 if let Some(e) = panel.ellipses.first() {
                     let text = format!(
@@ -220,12 +223,7 @@ impl Figure {
                         mass_text(e.masses.0),
                         mass_text(e.masses.1)
                     );
-                    canvas::notes(
-                        &mut chart,
-                        &panel.view,
-                        &[(text, canvas::ELLIPSE)],
-                        &mut canvas::Labels::default(),
-                    )?;
+                    canvas::legend(area, &[(text, canvas::ELLIPSE)], LEGEND_ROWS)?;
                 }
             }
         }
@@ -288,7 +286,7 @@ fn panel_view(panel: &Panel, scale: f64, cap: f64, size: (u32, u32)) -> Bounds {
     for e in &panel.ellipses {
         points.extend(outline(e, scale, cap));
     }
-    let (w, h) = canvas::plot_area(size);
+    let (w, h) = canvas::plot_area(size, LEGEND_ROWS);
     Bounds::around(points)
         .unwrap_or(Bounds {
             x0: -1.0,

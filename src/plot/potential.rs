@@ -5,10 +5,16 @@
 //! squares give the level sets. Filled levels are painted from the lowest up, each as
 //! the region above its level with the holes cut out (joined to the outline by a
 //! zero-width slit, so a plain polygon fill leaves them empty); contour lines are drawn
-//! over them. Valley targets and hill centres are marked and named; the arm's reach
-//! and the walls are drawn; `--arrows` adds the force field −∇U.
+//! over them. Valley targets and hill centres are marked and named; each hill's
+//! reach and body are outlined (level sets of the runtime's own distance, so every
+//! shape is cut as the controller sees it); the arm's reach and the walls are drawn;
+//! `--arrows` adds the force field −∇U.
+//!
+//! A 3-D task is cut at the goal's height; a bounded hill that slice misses gets a
+//! panel of its own at its height, and every hill a panel does not cut is named in
+//! its legend, so no obstacle is hidden.
 
-use imp_runtime::field::FieldState;
+use imp_runtime::field::{FieldState, Hill, HillShape};
 use nalgebra::Vector3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -16,7 +22,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::Failure;
 use super::canvas::{self, DrawError};
-use super::geometry::{Bounds, Point};
+use super::geometry::{self, Bounds, Point};
 use super::scene::{Plane, Region, Scene};
 
 /// Filled levels per panel.
@@ -26,9 +32,14 @@ const CELLS: usize = 140;
 /// Arrows along the longer side of the view.
 const ARROWS: usize = 16;
 /// One panel's map, px.
-const MAP: (u32, u32) = (620, 580);
+const MAP: (u32, u32) = (620, 634);
+/// Rows of the legend below each map: the reach, a flat phase, hills off the slice.
+const LEGEND_ROWS: u32 = 3;
 /// The colour bar beside each map, px.
 const BAR: u32 = 110;
+
+/// Polylines of the plot plane, m.
+type Lines = Vec<Vec<Point>>;
 
 /// One phase's map.
 pub struct Panel {
@@ -50,6 +61,14 @@ pub struct Panel {
     pub arrows: Vec<(Point, Point)>,
     /// The slice's out-of-plane coordinate (3-D tasks), m.
     pub slice: Option<f64>,
+    /// The hills this panel's slice was added for (they miss the goal's slice).
+    pub through: Vec<String>,
+    /// Each hill's outlines in the slice: where its field ends (d = radius) and its
+    /// body (d = 0), m.
+    pub sections: Vec<(Lines, Lines)>,
+    /// The hills the slice does not cut, with where they are along the axis out of
+    /// the page (for the legend).
+    pub missed: Vec<String>,
     /// Set when the phase has no elastic field to draw.
     pub flat: bool,
 }
@@ -69,17 +88,19 @@ impl Figure {
         arrows: bool,
         view: Option<Bounds>,
     ) -> Result<Self, Failure> {
-        let (width, height) = canvas::plot_area(MAP);
+        let (width, height) = canvas::plot_area(MAP, LEGEND_ROWS);
         // `--view`, else the task's features, else the arm's workspace.
         let view = view
             .or_else(|| scene.feature_view(phases))
             .unwrap_or_else(|| scene.workspace_view())
             .with_aspect(width, height);
         let invaders = scene.invaders_at(0.0);
-        let panels = phases
-            .iter()
-            .map(|&k| panel(scene, k, view, slice_z, arrows, &invaders))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut panels = Vec::new();
+        for &k in phases {
+            for (slice, through) in slices(scene, k, slice_z, &invaders) {
+                panels.push(panel(scene, k, view, slice, through, arrows, &invaders)?);
+            }
+        }
         Ok(Self {
             panels,
             plane: scene.plane,
@@ -111,27 +132,173 @@ impl Figure {
     }
 }
 
-/// Samples the potential of phase `k` over `view` and extracts its levels.
+/// Where along the axis out of the page a hill's field reaches, m: `None` for a
+/// half-space (unbounded).
+fn out_extent(scene: &Scene, hill: &Hill, invaders: &[Vector3<f64>]) -> Option<(f64, f64)> {
+    let (_, _, out) = scene.plane.axes();
+    let r = hill.radius;
+    match &hill.shape {
+        HillShape::Sphere {
+            center,
+            invader,
+            core,
+        } => {
+            let c = invader
+                .and_then(|i| invaders.get(i).copied())
+                .unwrap_or(*center);
+            Some((c[out] - core - r, c[out] + core + r))
+        }
+        HillShape::Segment { from, to } => {
+            Some((from[out].min(to[out]) - r, from[out].max(to[out]) + r))
+        }
+        HillShape::Box { center, half_size } => Some((
+            center[out] - half_size[out] - r,
+            center[out] + half_size[out] + r,
+        )),
+        HillShape::HalfSpace { .. } => None,
+    }
+}
+
+/// The slices phase `k` is drawn at, each with the hills it was added for: for a
+/// planar task none (one map); with `--slice-z`, that one; else the goal's height
+/// (the first valley's target at t = 0, or the reach centre), then one more at the
+/// middle of each bounded hill that no slice so far cuts, shared by the hills it cuts.
+fn slices(
+    scene: &Scene,
+    k: usize,
+    slice_z: Option<f64>,
+    invaders: &[Vector3<f64>],
+) -> Vec<(Option<f64>, Vec<String>)> {
+    if scene.program.space != 3 {
+        return vec![(None, Vec::new())];
+    }
+    if let Some(z) = slice_z {
+        return vec![(Some(z), Vec::new())];
+    }
+    let fields = &scene.fields[k];
+    let (_, _, out) = scene.plane.axes();
+    let goal = fields
+        .valleys()
+        .next()
+        .map_or(scene.reach().center[out], |(_, v)| v.target_at(0.0).0[out]);
+    let mut chosen: Vec<(Option<f64>, Vec<String>)> = vec![(Some(goal), Vec::new())];
+    let cuts = |z: f64, (lo, hi): (f64, f64)| lo < z && z < hi;
+    for (name, hill) in fields.hills() {
+        let Some(extent) = out_extent(scene, hill, invaders) else {
+            continue;
+        };
+        let cut = chosen
+            .iter()
+            .any(|(z, _)| z.is_some_and(|z| cuts(z, extent)));
+        if !cut {
+            let middle = (extent.0 + extent.1) / 2.0;
+            chosen.push((Some(middle), vec![name.to_string()]));
+        }
+    }
+    // A later slice may cut hills an earlier extra slice was made for: name them all.
+    for (slice, names) in chosen.iter_mut().skip(1) {
+        let Some(z) = *slice else { continue };
+        *names = fields
+            .hills()
+            .filter(|(_, h)| out_extent(scene, h, invaders).is_some_and(|e| cuts(z, e)))
+            .filter(|(_, h)| out_extent(scene, h, invaders).is_some_and(|e| !cuts(goal, e)))
+            .map(|(n, _)| n.to_string())
+            .collect();
+    }
+    chosen
+}
+
+/// Isolines with the pieces that run along the grid's frame removed: marching
+/// squares close a level set at the edge of the samples, which is no contour of
+/// the field (a hill whose distance exceeds its radius everywhere came out as a
+/// frame around the map).
+fn off_frame(lines: Vec<Vec<Point>>, view: &Bounds, cell: (f64, f64)) -> Vec<Vec<Point>> {
+    let (mx, my) = (0.51 * cell.0, 0.51 * cell.1);
+    let inside = |p: &Point| {
+        p.0 > view.x0 + mx && p.0 < view.x1 - mx && p.1 > view.y0 + my && p.1 < view.y1 - my
+    };
+    let mut out = Vec::new();
+    for line in lines {
+        let mut run: Vec<Point> = Vec::new();
+        for p in line {
+            if inside(&p) {
+                run.push(p);
+            } else if run.len() > 1 {
+                out.push(std::mem::take(&mut run));
+            } else {
+                run.clear();
+            }
+        }
+        if run.len() > 1 {
+            out.push(run);
+        }
+    }
+    out
+}
+
+/// The outlines of `hill` in the slice over the grid: the level set d = radius of
+/// its distance, and d = 0 (its body) for shapes with a body.
+fn section(
+    hill: &Hill,
+    builder: &contour::ContourBuilder,
+    points: &[Vector3<f64>],
+    invaders: &[Vector3<f64>],
+    frame: (&Bounds, (f64, f64)),
+) -> (Vec<Vec<Point>>, Vec<Vec<Point>>) {
+    let distance: Vec<f64> = points
+        .iter()
+        .map(|&x| {
+            let state = FieldState {
+                phase_time: 0.0,
+                x,
+                v: Vector3::zeros(),
+                invaders,
+            };
+            hill.distance(&state).0
+        })
+        .collect();
+    let lines = |level: f64| -> Vec<Vec<Point>> {
+        let lines = builder
+            .lines(&distance, &[level])
+            .map(|ls| {
+                ls.iter()
+                    .flat_map(|l| {
+                        l.geometry()
+                            .0
+                            .iter()
+                            .map(|ls| ls.0.iter().map(|c| (c.x, c.y)).collect())
+                            .collect::<Vec<Vec<Point>>>()
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        off_frame(lines, frame.0, frame.1)
+    };
+    let has_body = match &hill.shape {
+        HillShape::Sphere { core, .. } => *core > 0.0,
+        HillShape::Segment { .. } => false,
+        HillShape::Box { .. } | HillShape::HalfSpace { .. } => true,
+    };
+    let body = if has_body {
+        lines(1e-9 * hill.radius)
+    } else {
+        Vec::new()
+    };
+    (lines(hill.radius), body)
+}
+
+/// Samples the potential of phase `k` over `view` at `slice` and extracts its levels.
 fn panel(
     scene: &Scene,
     k: usize,
     view: Bounds,
-    slice_z: Option<f64>,
+    slice: Option<f64>,
+    through: Vec<String>,
     arrows: bool,
     invaders: &[Vector3<f64>],
 ) -> Result<Panel, Failure> {
     let fields = &scene.fields[k];
     let phase = &scene.program.phases[k];
-    let (_, _, out) = scene.plane.axes();
-    // A 3-D task is cut at the first valley's target (or the reach centre).
-    let slice = (scene.program.space == 3).then(|| {
-        slice_z.unwrap_or_else(|| {
-            fields
-                .valleys()
-                .next()
-                .map_or(scene.reach().center[out], |(_, v)| v.target_at(0.0).0[out])
-        })
-    });
     let at = |p: Point| scene.unproject(p, slice.unwrap_or(0.0));
     let state = |x: Vector3<f64>| FieldState {
         phase_time: 0.0,
@@ -146,16 +313,20 @@ fn panel(
     let nx = ((view.width() / step).round() as usize).max(2);
     let ny = ((view.height() / step).round() as usize).max(2);
     let (sx, sy) = (view.width() / nx as f64, view.height() / ny as f64);
-    let mut values = Vec::with_capacity(nx * ny);
+    let mut points = Vec::with_capacity(nx * ny);
     for j in 0..ny {
         for i in 0..nx {
             let p = (
                 view.x0 + (i as f64 + 0.5) * sx,
                 view.y0 + (j as f64 + 0.5) * sy,
             );
-            values.push(fields.task_potential(&state(at(p))));
+            points.push(at(p));
         }
     }
+    let mut values: Vec<f64> = points
+        .iter()
+        .map(|&x| fields.task_potential(&state(x)))
+        .collect();
     let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -212,16 +383,47 @@ fn panel(
         let lines = isolines
             .iter()
             .map(|l| {
-                l.geometry()
+                let lines = l
+                    .geometry()
                     .0
                     .iter()
                     .map(|ls| ls.0.iter().map(|c| (c.x, c.y)).collect())
-                    .collect()
+                    .collect();
+                off_frame(lines, &view, (sx, sy))
             })
             .collect();
         (fills, lines)
     };
 
+    // Each hill cut by the slice, outlined; the others named in the legend.
+    let middle = at(((view.x0 + view.x1) / 2.0, (view.y0 + view.y1) / 2.0));
+    let mut sections = Vec::new();
+    let mut cut_names: Vec<String> = Vec::new();
+    let mut missed = Vec::new();
+    for (name, hill) in fields.hills() {
+        let (reach, body) = section(hill, &builder, &points, invaders, (&view, (sx, sy)));
+        let inside = hill.distance(&state(middle)).0 < hill.radius;
+        if reach.is_empty() && body.is_empty() && !inside {
+            if slice.is_some() {
+                let axis = scene.plane.names().2;
+                missed.push(match out_extent(scene, hill, invaders) {
+                    Some((lo, hi)) => {
+                        let scale = imp_compiler::number::Scale::for_values("m", &[lo, hi]);
+                        format!(
+                            "`{name}` ({axis} {} to {} {})",
+                            scale.number(lo),
+                            scale.number(hi),
+                            scale.unit()
+                        )
+                    }
+                    None => format!("`{name}`"),
+                });
+            }
+            continue;
+        }
+        cut_names.push(name.to_string());
+        sections.push((reach, body));
+    }
     let duration = phase.duration.unwrap_or(scene.program.world.duration);
     let valleys = fields
         .valleys()
@@ -248,12 +450,19 @@ fn panel(
         fills,
         lines,
         valleys,
-        hills: scene.hill_regions(&[k], invaders, &view, slice, true),
+        hills: scene
+            .hill_regions(&[k], invaders, &view, slice, true)
+            .into_iter()
+            .filter(|h| cut_names.contains(&h.name))
+            .collect(),
         walls: scene.wall_regions(&view, slice),
         reach: scene.reach_in_plane(slice),
         base: scene.project(&scene.arm.base),
         arrows,
         slice,
+        through,
+        sections,
+        missed,
         flat,
     })
 }
@@ -341,7 +550,8 @@ fn draw_map<DB: DrawingBackend>(
         panel.phase
     );
     let view = &panel.view;
-    let mut chart = canvas::plane_chart(area, &caption, view, plane)?;
+    let mut chart = canvas::plane_chart(area, &caption, view, plane, LEGEND_ROWS)?;
+    let mut labels = canvas::Labels::default();
 
     // Filled levels from the lowest up, then the contour lines.
     let colour = |i: usize| ViridisRGB::get_color((i as f64 + 0.5) / LEVELS as f64);
@@ -355,10 +565,20 @@ fn draw_map<DB: DrawingBackend>(
     for lines in &panel.lines {
         for line in lines {
             canvas::stroke(&mut chart, line, view, BLACK.mix(0.55).stroke_width(1))?;
+            labels.avoid(line, 1.0);
         }
     }
-
-    let mut labels = canvas::Labels::default();
+    // Each hill's section: where its field ends, thin; its body, strong.
+    for (reach, body) in &panel.sections {
+        for line in reach {
+            canvas::stroke(&mut chart, line, view, canvas::HILL.stroke_width(1))?;
+            labels.avoid(line, 1.0);
+        }
+        for line in body {
+            canvas::stroke(&mut chart, line, view, canvas::HILL.stroke_width(3))?;
+            labels.avoid(line, 3.0);
+        }
+    }
     for wall in &panel.walls {
         canvas::region(&mut chart, wall, view, &canvas::WALL, Some(&mut labels))?;
     }
@@ -368,15 +588,24 @@ fn draw_map<DB: DrawingBackend>(
         view,
         WHITE.mix(0.8).stroke_width(2),
     )?;
+    if let Some((center, outer, inner)) = panel.reach {
+        for r in [outer, inner] {
+            if r > 0.0 {
+                labels.avoid(&geometry::circle(center, r, 240), 1.0);
+            }
+        }
+    }
     if view.contains(panel.base) {
         canvas::base(&mut chart, panel.base)?;
     }
     for (tail, head) in &panel.arrows {
         arrow(&mut chart, *tail, *head, view)?;
+        labels.avoid(&[*tail, *head], 0.05);
     }
     for (name, target, path) in &panel.valleys {
         if path.len() > 1 {
             canvas::stroke(&mut chart, path, view, WHITE.mix(0.9).stroke_width(2))?;
+            labels.avoid(path, 3.0);
         }
         canvas::mark(&mut chart, *target, view, &WHITE)?;
         labels.add(name, *target, view, &WHITE);
@@ -389,7 +618,7 @@ fn draw_map<DB: DrawingBackend>(
     }
     let mut notes = Vec::new();
     if panel.flat {
-        notes.push(("no elastic field in this phase".to_string(), WHITE));
+        notes.push(("no elastic field in this phase".to_string(), BLACK));
     }
     if let Some((_, outer, _)) = panel.reach {
         notes.push((
@@ -397,11 +626,27 @@ fn draw_map<DB: DrawingBackend>(
                 "dashed: the arm's reach ({})",
                 imp_compiler::number::quantity(outer, "m")
             ),
-            WHITE,
+            BLACK,
         ));
     }
-    canvas::notes(&mut chart, view, &notes, &mut labels)?;
+    if !panel.through.is_empty() {
+        let names: Vec<String> = panel.through.iter().map(|n| format!("`{n}`")).collect();
+        notes.push((
+            format!(
+                "a slice through {}, which the goal's slice misses",
+                names.join(", ")
+            ),
+            BLACK,
+        ));
+    }
+    if !panel.missed.is_empty() {
+        notes.push((
+            format!("not cut by this slice: {}", panel.missed.join(", ")),
+            BLACK,
+        ));
+    }
     labels.draw(&mut chart)?;
+    canvas::legend(area, &notes, LEGEND_ROWS)?;
     Ok(())
 }
 

@@ -12,7 +12,9 @@ use super::geometry::{self, Bounds, Point};
 use super::scene::{Plane, Region, Scene};
 
 /// The figure, px.
-const SIZE: (u32, u32) = (820, 760);
+const SIZE: (u32, u32) = (820, 796);
+/// Rows of the legend below the chart.
+const LEGEND_ROWS: u32 = 2;
 /// At most this many snapshots (an SVG of thousands of arms helps nobody).
 pub const MAX_SNAPSHOTS: usize = 600;
 
@@ -195,7 +197,7 @@ impl Figure {
         if let Some(features) = scene.feature_view(&all) {
             points.extend(features.corners());
         }
-        let (width, height) = canvas::plot_area(SIZE);
+        let (width, height) = canvas::plot_area(SIZE, LEGEND_ROWS);
         let framed = match view {
             Some(view) => view,
             None => Bounds::around(points)
@@ -232,7 +234,7 @@ impl Figure {
             imp_compiler::number::quantity(self.interval, "s")
         );
         let view = &self.view;
-        let mut chart = canvas::plane_chart(root, &caption, view, self.plane)?;
+        let mut chart = canvas::plane_chart(root, &caption, view, self.plane, LEGEND_ROWS)?;
         let mut labels = canvas::Labels::default();
         for hill in &self.hills {
             canvas::region(&mut chart, hill, view, &canvas::HILL, Some(&mut labels))?;
@@ -272,8 +274,9 @@ impl Figure {
         if !self.invader_names.is_empty() {
             notes.push(("invaders at the same instants".to_string(), canvas::INVADER));
         }
-        canvas::notes(&mut chart, view, &notes, &mut labels)?;
+        labels.avoid(&self.path, 5.0);
         labels.draw(&mut chart)?;
+        canvas::legend(root, &notes, LEGEND_ROWS)?;
         Ok(())
     }
 }
@@ -306,6 +309,7 @@ pub fn draw_snapshots<DB: DrawingBackend>(
             1.0
         };
         canvas::arm(chart, &snapshot.arm, opacity)?;
+        labels.avoid(&snapshot.arm, 5.0);
     }
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
         if let Some(tip) = snapshot.arm.last() {
@@ -338,6 +342,7 @@ fn draw_invaders<DB: DrawingBackend>(
                 view,
                 canvas::INVADER.mix(0.7).stroke_width(1),
             )?;
+            labels.avoid(&outline, 1.0);
         }
     }
     if let Some(first) = snapshots.first() {
