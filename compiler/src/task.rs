@@ -17,6 +17,9 @@ pub(crate) struct RobotInfo {
     /// Where the reachable set is centred, and its inner and outer radius, m.
     pub center: Vec<f64>,
     pub reach: (f64, f64),
+    /// The URDF text of a URDF robot, for the analyses that build the arm
+    /// (the start state's end-point).
+    pub urdf: Option<String>,
 }
 
 /// Where one primitive of a phase came from.

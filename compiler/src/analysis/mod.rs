@@ -211,10 +211,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     // Nonlinear dampers are proved passive for every speed up to the largest
     // proved speed bound of the phases they are in (by induction on time: the
     // bound holds as long as the dampers are passive below it).
+    let start = speed::start_state(info, world, task.items.contains_key("world.start"));
     let bounds: Vec<SpeedBound> = phases
         .iter()
-        .map(|(phase, lowered)| {
-            speed::speed_bound(phase, lowered, &region, info, &program.endpoint)
+        .enumerate()
+        .map(|(i, (phase, lowered))| {
+            // The declared start is where the first phase begins; a later
+            // phase begins wherever the one before it ended.
+            let start = start.as_ref().filter(|_| i == 0);
+            speed::speed_bound(phase, lowered, &region, info, &program.endpoint, start)
         })
         .collect();
     let mut passive_dampers: Vec<(String, f64)> = Vec::new();

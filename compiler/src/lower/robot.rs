@@ -83,6 +83,7 @@ impl Lowerer<'_> {
                     ranges: links.iter().map(|l| l.range).collect(),
                     center: base[..2].to_vec(),
                     reach: (inner, total),
+                    urdf: None,
                     spec: RobotSpec::Planar {
                         name,
                         links,
@@ -112,6 +113,7 @@ impl Lowerer<'_> {
                     ranges: vec![None, None, Some(*travel)],
                     center: vec![base[0], base[1], base[2] + height],
                     reach: *travel,
+                    urdf: None,
                     spec: RobotSpec::Spherical {
                         name,
                         height,
@@ -212,6 +214,7 @@ impl Lowerer<'_> {
                 .collect(),
             center,
             reach: (0.0, reach),
+            urdf: Some(text),
             spec: RobotSpec::Urdf {
                 name,
                 path: resolved,
