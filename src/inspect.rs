@@ -6,12 +6,9 @@ use std::process::ExitCode;
 
 use imp_compiler::units::{Dim, resolve_unit};
 use imp_grammar::ast::{ExprKind, UnaryOp};
-use imp_runtime::robot::{
-    self, Chain, JointKind, RobotError, Workspace, coriolis, gravity_torque, gyration, jacobian,
-    jdot_qd, mass_matrix, mobility,
-};
+use imp_runtime::inspect::{Inspection, inspect};
+use imp_runtime::robot::{Chain, JointKind, RobotError};
 use nalgebra::Vector3;
-use serde::Serialize;
 
 use crate::error::CliError;
 use crate::report;
@@ -79,37 +76,6 @@ pub struct InspectArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     json: bool,
-}
-
-/// Everything `imp inspect` reports, in SI units, world frame; matrices are rows.
-#[derive(Serialize)]
-struct Inspection {
-    /// Joint names in chain order.
-    joints: Vec<String>,
-    /// Tip origin X = L(q), m.
-    position: [f64; 3],
-    /// Translational Jacobian J(q), 3 × n.
-    jacobian: Vec<Vec<f64>>,
-    /// J̇q̇ at the tip origin, m/s².
-    jdot_qd: [f64; 3],
-    /// Joint-space inertia I(q), n × n.
-    mass_matrix: Vec<Vec<f64>>,
-    /// C(q, q̇)q̇.
-    coriolis: Vec<f64>,
-    /// S(q), the torque that holds the arm still against gravity.
-    gravity: Vec<f64>,
-    /// W = J I⁻¹ Jᵀ, 1/kg.
-    mobility: [[f64; 3]; 3],
-    /// The ellipsoid of gyration.
-    gyration: GyrationReport,
-}
-
-#[derive(Serialize)]
-struct GyrationReport {
-    /// Eigenvalues of W, ascending, 1/kg.
-    eigenvalues: [f64; 3],
-    /// `axes[i]` is the unit eigenvector of `eigenvalues[i]`.
-    axes: [[f64; 3]; 3],
 }
 
 /// Runs `imp inspect`.
@@ -196,14 +162,11 @@ pub fn run(args: InspectArgs) -> ExitCode {
         },
         None => vec![0.0; chain.n_joints()],
     };
-    let mut inspection = match inspect(&chain, &q, &qd) {
+    // A task's arm may stand on a base away from the world origin.
+    let inspection = match inspect(&chain, &base, &q, &qd) {
         Ok(inspection) => inspection,
         Err(error) => return robot_error(error),
     };
-    // A task's arm may stand on a base away from the world origin.
-    for (p, b) in inspection.position.iter_mut().zip(base.iter()) {
-        *p += b;
-    }
     // Finite joint values can still overflow the model's arithmetic (`--qd 1e308`):
     // such a result is refused, never printed as NaN or `null`.
     if let Some(what) = inspection.first_non_finite() {
@@ -297,75 +260,6 @@ fn number_with_unit(text: &str) -> Option<(f64, Option<imp_grammar::ast::Unit>)>
         ExprKind::Number { value, unit, .. } => Some((sign * value, unit)),
         _ => None,
     }
-}
-
-impl Inspection {
-    /// The name of the first quantity with a value that is not finite, if any.
-    fn first_non_finite(&self) -> Option<&'static str> {
-        fn finite<'a>(mut values: impl Iterator<Item = &'a f64>) -> bool {
-            values.all(|v| v.is_finite())
-        }
-        let checks: [(&'static str, bool); 8] = [
-            ("the tip position", finite(self.position.iter())),
-            ("the Jacobian", finite(self.jacobian.iter().flatten())),
-            ("J̇q̇", finite(self.jdot_qd.iter())),
-            (
-                "the inertia I(q)",
-                finite(self.mass_matrix.iter().flatten()),
-            ),
-            ("the Coriolis torque C(q, q̇)q̇", finite(self.coriolis.iter())),
-            ("the gravity torque S(q)", finite(self.gravity.iter())),
-            ("the mobility W", finite(self.mobility.iter().flatten())),
-            (
-                "the ellipsoid of gyration",
-                finite(self.gyration.eigenvalues.iter())
-                    && finite(self.gyration.axes.iter().flatten()),
-            ),
-        ];
-        checks.iter().find(|(_, ok)| !ok).map(|(what, _)| *what)
-    }
-}
-
-/// Evaluates every reported quantity at (`q`, `qd`).
-fn inspect(chain: &Chain, q: &[f64], qd: &[f64]) -> Result<Inspection, RobotError> {
-    let mut ws = Workspace::new(chain);
-    let tip = robot::forward_kinematics(chain, &mut ws, q)?
-        .translation
-        .vector;
-    let j = jacobian(chain, &mut ws, q)?.fixed_rows::<3>(0).into_owned();
-    let a = jdot_qd(chain, &mut ws, q, qd)?
-        .fixed_rows::<3>(0)
-        .into_owned();
-    let m = mass_matrix(chain, &mut ws, q)?.clone();
-    let c = coriolis(chain, &mut ws, q, qd)?.clone();
-    let s = gravity_torque(chain, &mut ws, q)?.clone();
-    let w = *mobility(chain, &mut ws, q)?;
-    let g = *gyration(chain, &mut ws, q)?;
-    let rows = |rows: usize, cols: usize, at: &dyn Fn(usize, usize) -> f64| {
-        (0..rows)
-            .map(|r| (0..cols).map(|c| positive_zero(at(r, c))).collect())
-            .collect()
-    };
-    let n = chain.n_joints();
-    Ok(Inspection {
-        joints: chain.joint_names().map(str::to_string).collect(),
-        position: [tip.x, tip.y, tip.z].map(positive_zero),
-        jacobian: rows(3, n, &|r, c| j[(r, c)]),
-        jdot_qd: [a.x, a.y, a.z].map(positive_zero),
-        mass_matrix: rows(n, n, &|r, c| m[(r, c)]),
-        coriolis: c.iter().copied().map(positive_zero).collect(),
-        gravity: s.iter().copied().map(positive_zero).collect(),
-        mobility: std::array::from_fn(|r| std::array::from_fn(|c| positive_zero(w[(r, c)]))),
-        gyration: GyrationReport {
-            eigenvalues: std::array::from_fn(|k| positive_zero(g.eigenvalues[k])),
-            axes: std::array::from_fn(|k| std::array::from_fn(|r| positive_zero(g.axes[(r, k)]))),
-        },
-    })
-}
-
-/// `x` with a negative zero turned positive, so that reports never show `-0`.
-fn positive_zero(x: f64) -> f64 {
-    x + 0.0
 }
 
 /// The human-readable report: a header, a joint table and one block per quantity.

@@ -211,7 +211,10 @@ fn check(files: &[PathBuf], format: MessageFormat) -> ExitCode {
             return code;
         }
         if format == MessageFormat::Human {
-            report::err(&format!("{}\n", summary(&name, errors, warnings)));
+            report::err(&format!(
+                "{}\n",
+                imp_compiler::report::summary_line(&name, errors, warnings)
+            ));
         }
     }
     if io_error {
@@ -297,7 +300,10 @@ fn compile(
         let errors = compiled.diags.iter().filter(|d| d.is_error()).count();
         let warnings = compiled.diags.len() - errors;
         if format == MessageFormat::Human {
-            report::err(&format!("{}\n", summary(&name, errors, warnings)));
+            report::err(&format!(
+                "{}\n",
+                imp_compiler::report::summary_line(&name, errors, warnings)
+            ));
         }
         return ExitCode::from(1);
     }
@@ -363,16 +369,6 @@ fn choose_task(
                 }),
             }
         }
-    }
-}
-
-fn summary(name: &str, errors: usize, warnings: usize) -> String {
-    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
-    match (errors, warnings) {
-        (0, 0) => format!("{name}: ok"),
-        (0, w) => format!("{name}: ok, {}", count(w, "warning")),
-        (e, 0) => format!("{name}: {}", count(e, "error")),
-        (e, w) => format!("{name}: {}, {}", count(e, "error"), count(w, "warning")),
     }
 }
 

@@ -5,8 +5,8 @@
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 
-use imp_compiler::{Diag, line_column};
-use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, NamedSource};
+use imp_compiler::Diag;
+use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme};
 
 use crate::error::{CliError, STDOUT};
 
@@ -21,7 +21,7 @@ pub enum MessageFormat {
 
 /// The width reports are wrapped at when stderr is not a terminal, so that
 /// golden files do not depend on the terminal.
-pub const FIXED_WIDTH: usize = 100;
+pub const FIXED_WIDTH: usize = imp_compiler::report::PLAIN_WIDTH;
 
 /// The exit status of a command whose reader closed its standard output: 128 +
 /// SIGPIPE, what a shell reports for a program stopped by a closed pipe.
@@ -90,18 +90,11 @@ pub fn fail_as(error: &CliError, format: MessageFormat, file: Option<&str>) -> E
 
 fn handler() -> GraphicalReportHandler {
     let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
-    let theme = if colour {
-        GraphicalTheme::unicode()
-    } else {
-        GraphicalTheme::unicode_nocolor()
-    };
-    let width = if colour {
-        terminal_width().unwrap_or(FIXED_WIDTH)
-    } else {
-        FIXED_WIDTH
-    };
-    GraphicalReportHandler::new_themed(theme)
-        .with_width(width)
+    if !colour {
+        return imp_compiler::report::plain_handler(FIXED_WIDTH);
+    }
+    GraphicalReportHandler::new_themed(GraphicalTheme::unicode())
+        .with_width(terminal_width().unwrap_or(FIXED_WIDTH))
         .with_links(false)
 }
 
@@ -113,84 +106,21 @@ pub fn render(diag: &dyn Diagnostic) -> String {
     out
 }
 
-/// The longest source line a snippet is drawn from, in bytes. miette's
-/// graphical renderer panics on labels past about column 65,535 ("Formatting
-/// argument out of range"), and a snippet of such a line is unreadable anyway:
-/// beyond this length the report names the place instead of quoting it.
-const MAX_SNIPPET_LINE: usize = 4096;
-
-/// Whether any line that a label of `diag` touches is longer than `MAX_SNIPPET_LINE`.
-fn touches_long_line(diag: &Diag, source: &str) -> bool {
-    let line_len = |offset: usize| {
-        let offset = offset.min(source.len());
-        let start = source[..offset].rfind('\n').map_or(0, |i| i + 1);
-        let end = source[offset..]
-            .find('\n')
-            .map_or(source.len(), |i| offset + i);
-        end - start
-    };
-    let span = diag.span();
-    std::iter::once((span.start, span.end))
-        .chain(
-            diag.labels()
-                .into_iter()
-                .flatten()
-                .map(|l| (l.offset(), l.offset() + l.len())),
-        )
-        .any(|(a, b)| line_len(a) > MAX_SNIPPET_LINE || line_len(b) > MAX_SNIPPET_LINE)
-}
-
-/// Renders one diagnostic as a human-readable report.
+/// Renders one diagnostic as a human-readable report (`imp_compiler::report::render`,
+/// which the Python package shares).
 pub fn human(diag: &Diag, file: &str, source: &str) -> String {
-    if touches_long_line(diag, source) {
-        let (line, column) = line_column(source, diag.span().start);
-        let mut out = render(diag);
-        out.push_str(&format!(
-            "  --> {file}:{line}:{column} (the line is too long to quote)\n"
-        ));
-        return out;
-    }
-    let report = miette::Report::new(diag.clone())
-        .with_source_code(NamedSource::new(file, source.to_string()));
-    let mut out = String::new();
-    // Rendering into a String cannot fail.
-    let _ = handler().render_report(&mut out, report.as_ref());
-    out
+    imp_compiler::report::render(&handler(), diag, file, source)
 }
 
 fn terminal_width() -> Option<usize> {
     std::env::var("COLUMNS").ok()?.parse().ok()
 }
 
-/// Renders one diagnostic as a single-line JSON object.
+/// Renders one diagnostic as a single-line JSON object: its
+/// `imp_compiler::report::Record`, the Python package's `check` dicts.
 pub fn json(diag: &Diag, file: &str, source: &str) -> String {
-    let span = diag.span();
-    let (line, column) = line_column(source, span.start);
-    let labels: Vec<serde_json::Value> = diag
-        .labels()
-        .into_iter()
-        .flatten()
-        .map(|l| {
-            serde_json::json!({
-                "label": l.label(),
-                "start": l.offset(),
-                "end": l.offset() + l.len(),
-            })
-        })
-        .collect();
-    let severity = if diag.is_error() { "error" } else { "warning" };
-    serde_json::json!({
-        "code": diag.code().map(|c| c.to_string()),
-        "severity": severity,
-        "message": diag.to_string(),
-        "file": file,
-        "line": line,
-        "column": column,
-        "span": { "start": span.start, "end": span.end },
-        "help": diag.help().map(|h| h.to_string()),
-        "labels": labels,
-    })
-    .to_string()
+    // Strings and whole numbers: this always serializes.
+    serde_json::to_string(&imp_compiler::report::Record::of(diag, file, source)).unwrap_or_default()
 }
 
 /// Renders a diagnostic without source as a single-line JSON object with the

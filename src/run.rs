@@ -108,7 +108,7 @@ pub fn load_program(path: &Path, task: Option<&str>) -> Result<Program, ExitCode
         let errors = compiled.diags.iter().filter(|d| d.is_error()).count();
         crate::report::err(&format!(
             "{}\n",
-            crate::summary(&name, errors, compiled.diags.len() - errors)
+            imp_compiler::report::summary_line(&name, errors, compiled.diags.len() - errors)
         ));
         return Err(ExitCode::from(1));
     }

@@ -147,3 +147,93 @@ fn refusals_have_codes_and_exit_2() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("E1309"), "{stderr}");
 }
+
+/// `imp plot --kind study` of a partial result: one row of five histograms per
+/// phase, each with the report's three quantile lines, and a success panel per
+/// varied parameter; the bars count each run once in every histogram.
+#[test]
+fn the_study_plot_has_a_histogram_per_quantity_and_the_success_over_the_parameter() {
+    let partial = temp("plot.json");
+    let svg = temp("plot.svg");
+    let out = imp(&[&STUDY[..], &["--partial", partial.to_str().unwrap()]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = imp(&[
+        "plot",
+        partial.to_str().unwrap(),
+        "--kind",
+        "study",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).expect("the SVG was written");
+    let _ = std::fs::remove_file(&svg);
+    let doc = roxmltree::Document::parse(&text).expect("well-formed XML");
+    let texts: Vec<String> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect();
+    let has = |prefix: &str| texts.iter().filter(|t| t.starts_with(prefix)).count();
+    assert_eq!(
+        has("task `regulate`: robustness study, 6 runs"),
+        1,
+        "{texts:?}"
+    );
+    assert_eq!(has("phase `regulate`: "), 1, "{texts:?}");
+    for quantity in ["final error", "peak force", "peak speed", "energy rise"] {
+        assert_eq!(
+            has(&format!("{quantity}: median ")),
+            1,
+            "{quantity}: {texts:?}"
+        );
+    }
+    assert_eq!(has("model error mass (%)"), 1, "{texts:?}");
+    assert_eq!(has("success rate"), 2, "{texts:?}");
+    // Bars: filled rectangles of the bar colour, at most six runs in each of the
+    // histograms that have values; quantile lines: three per such histogram.
+    let report = json(&imp(&[&STUDY[..], &["--json"]].concat()));
+    let with_values = [
+        "final_error",
+        "peak_force",
+        "peak_speed",
+        "settling_time",
+        "energy_rise",
+    ]
+    .iter()
+    .filter(|q| !report["phases"][0][**q].is_null())
+    .count();
+    let bars = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect") && n.attribute("fill") == Some("#1F77B4"))
+        .count();
+    assert!(
+        bars >= with_values && bars <= 6 * with_values,
+        "{bars} bars"
+    );
+    let quantile_lines = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some("#C81E2D"))
+        .count();
+    assert_eq!(quantile_lines, 3 * with_values);
+    // A file that is not a partial study is refused with its code.
+    let out = imp(&[
+        "plot",
+        "examples/tolerance_gains.imp",
+        "--kind",
+        "study",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    let _ = std::fs::remove_file(&partial);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("E1308"));
+}

@@ -15,6 +15,7 @@ mod lower;
 pub mod number;
 mod pipeline;
 pub mod prove;
+pub mod report;
 pub mod schema;
 pub mod symbolic;
 mod task;

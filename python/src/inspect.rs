@@ -1,10 +1,9 @@
 //! `inspect`: kinematics and dynamics of a robot at a joint state, with the keys
-//! and values of `imp inspect --json` (as numpy arrays).
+//! and values of `imp inspect --json` (as numpy arrays): the runtime's
+//! `inspect::Inspection`, which the command line prints.
 
-use imp_runtime::robot::{
-    self, Chain, Workspace, coriolis, gravity_torque, gyration, jacobian, jdot_qd, mass_matrix,
-    mobility,
-};
+use imp_runtime::inspect::inspect as inspect_at;
+use imp_runtime::robot::Chain;
 use imp_runtime::world::{Scaling, build_arm};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -14,11 +13,6 @@ use pyo3::types::PyDict;
 
 use crate::errors::{RobotError, coded};
 use crate::program::program_of;
-
-/// `x` with a negative zero turned positive, as `imp inspect` reports it.
-fn positive_zero(x: f64) -> f64 {
-    x + 0.0
-}
 
 /// Kinematics and dynamics of a robot at joint positions `q` (rad or m) and
 /// velocities `qd` (default zero), as `imp inspect --json` reports them.
@@ -32,7 +26,8 @@ fn positive_zero(x: f64) -> f64 {
 /// `jdot_qd` (3, m/s²), `mass_matrix` (n × n), `coriolis` (n), `gravity` (n, the
 /// torque holding the arm against gravity), `mobility` (3 × 3, W = J I⁻¹ Jᵀ,
 /// 1/kg) and `gyration` (`eigenvalues` ascending, `axes[i]` the unit
-/// eigenvector of `eigenvalues[i]`). Raises `RobotError` (E08xx).
+/// eigenvector of `eigenvalues[i]`). Raises `RobotError` (E08xx), and `ValueError`
+/// when a result is not finite (the model overflowed at this state).
 #[pyfunction]
 #[pyo3(signature = (urdf_or_program, q, qd=None, tip=None, base=None, gravity=None))]
 pub fn inspect<'py>(
@@ -80,58 +75,31 @@ pub fn inspect<'py>(
         .map_err(|e| coded::<RobotError>(py, &e))?;
     let n = chain.n_joints();
     let qd = qd.unwrap_or_else(|| vec![0.0; n]);
-    let robot_error = |e: imp_runtime::robot::RobotError| coded::<RobotError>(py, &e);
+    let inspection =
+        inspect_at(&chain, &offset, &q, &qd).map_err(|e| coded::<RobotError>(py, &e))?;
+    if let Some(what) = inspection.first_non_finite() {
+        return Err(PyValueError::new_err(format!(
+            "{what} is not finite at this joint state: the model's arithmetic overflowed"
+        )));
+    }
 
-    let mut ws = Workspace::new(&chain);
-    let tip_position = robot::forward_kinematics(&chain, &mut ws, &q)
-        .map_err(robot_error)?
-        .translation
-        .vector
-        + offset;
-    let j = jacobian(&chain, &mut ws, &q)
-        .map_err(robot_error)?
-        .fixed_rows::<3>(0)
-        .into_owned();
-    let a = jdot_qd(&chain, &mut ws, &q, &qd)
-        .map_err(robot_error)?
-        .fixed_rows::<3>(0)
-        .into_owned();
-    let m = mass_matrix(&chain, &mut ws, &q)
-        .map_err(robot_error)?
-        .clone();
-    let c = coriolis(&chain, &mut ws, &q, &qd)
-        .map_err(robot_error)?
-        .clone();
-    let s = gravity_torque(&chain, &mut ws, &q)
-        .map_err(robot_error)?
-        .clone();
-    let w = *mobility(&chain, &mut ws, &q).map_err(robot_error)?;
-    let g = *gyration(&chain, &mut ws, &q).map_err(robot_error)?;
-
-    let matrix = |rows: usize, cols: usize, at: &dyn Fn(usize, usize) -> f64| {
-        let rows: Vec<Vec<f64>> = (0..rows)
-            .map(|r| (0..cols).map(|c| positive_zero(at(r, c))).collect())
-            .collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    let matrix = |rows: &[Vec<f64>]| {
+        PyArray2::from_vec2(py, rows).map_err(|e| PyValueError::new_err(e.to_string()))
     };
-    let vector = |values: &mut dyn Iterator<Item = f64>| {
-        PyArray1::from_vec(py, values.map(positive_zero).collect())
-    };
+    let fixed = |rows: &[[f64; 3]; 3]| matrix(&rows.map(|r| r.to_vec()));
+    let vector = |values: &[f64]| PyArray1::from_slice(py, values);
     let dict = PyDict::new(py);
-    dict.set_item(
-        "joints",
-        chain.joint_names().map(str::to_string).collect::<Vec<_>>(),
-    )?;
-    dict.set_item("position", vector(&mut tip_position.iter().copied()))?;
-    dict.set_item("jacobian", matrix(3, n, &|r, c| j[(r, c)])?)?;
-    dict.set_item("jdot_qd", vector(&mut a.iter().copied()))?;
-    dict.set_item("mass_matrix", matrix(n, n, &|r, c| m[(r, c)])?)?;
-    dict.set_item("coriolis", vector(&mut c.iter().copied()))?;
-    dict.set_item("gravity", vector(&mut s.iter().copied()))?;
-    dict.set_item("mobility", matrix(3, 3, &|r, c| w[(r, c)])?)?;
+    dict.set_item("joints", &inspection.joints)?;
+    dict.set_item("position", vector(&inspection.position))?;
+    dict.set_item("jacobian", matrix(&inspection.jacobian)?)?;
+    dict.set_item("jdot_qd", vector(&inspection.jdot_qd))?;
+    dict.set_item("mass_matrix", matrix(&inspection.mass_matrix)?)?;
+    dict.set_item("coriolis", vector(&inspection.coriolis))?;
+    dict.set_item("gravity", vector(&inspection.gravity))?;
+    dict.set_item("mobility", fixed(&inspection.mobility)?)?;
     let gyr = PyDict::new(py);
-    gyr.set_item("eigenvalues", vector(&mut g.eigenvalues.iter().copied()))?;
-    gyr.set_item("axes", matrix(3, 3, &|k, r| g.axes[(r, k)])?)?;
+    gyr.set_item("eigenvalues", vector(&inspection.gyration.eigenvalues))?;
+    gyr.set_item("axes", fixed(&inspection.gyration.axes)?)?;
     dict.set_item("gyration", gyr)?;
     Ok(dict)
 }

@@ -3,18 +3,16 @@
 
 use std::path::PathBuf;
 
-use imp_compiler::{Diag, line_column};
+use imp_compiler::Diag;
+use imp_compiler::report::{PLAIN_WIDTH, Record, plain_handler, summary_line};
 use imp_runtime::program::{Program as RuntimeProgram, RobotSpec};
-use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme, NamedSource};
+use miette::Diagnostic;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert::to_python;
 use crate::errors::{CompileError, ProgramError, coded};
-
-/// The width diagnostics are rendered at, as `imp check` does off a terminal.
-const WIDTH: usize = 100;
 
 /// A task given as text or as a file.
 pub struct Source {
@@ -71,65 +69,21 @@ impl imp_compiler::Files for FsFiles {
     }
 }
 
-/// One diagnostic as a dict with the keys of `imp check --message-format json`.
+/// One diagnostic as a dict with the keys of `imp check --message-format json`
+/// (the compiler's `report::Record`, which the command line prints).
 fn diagnostic_dict<'py>(
     py: Python<'py>,
     diag: &Diag,
     file: &str,
     source: &str,
-) -> PyResult<Bound<'py, PyDict>> {
-    let span = diag.span();
-    let (line, column) = line_column(source, span.start);
-    let dict = PyDict::new(py);
-    dict.set_item("code", diag.code().map(|c| c.to_string()))?;
-    dict.set_item(
-        "severity",
-        if diag.is_error() { "error" } else { "warning" },
-    )?;
-    dict.set_item("message", diag.to_string())?;
-    dict.set_item("file", file)?;
-    dict.set_item("line", line)?;
-    dict.set_item("column", column)?;
-    let span_dict = PyDict::new(py);
-    span_dict.set_item("start", span.start)?;
-    span_dict.set_item("end", span.end)?;
-    dict.set_item("span", span_dict)?;
-    dict.set_item("help", diag.help().map(|h| h.to_string()))?;
-    let labels = PyList::empty(py);
-    for label in diag.labels().into_iter().flatten() {
-        let l = PyDict::new(py);
-        l.set_item("label", label.label())?;
-        l.set_item("start", label.offset())?;
-        l.set_item("end", label.offset() + label.len())?;
-        labels.append(l)?;
-    }
-    dict.set_item("labels", labels)?;
-    Ok(dict)
+) -> PyResult<Bound<'py, PyAny>> {
+    to_python(py, &Record::of(diag, file, source))
 }
 
 /// One diagnostic rendered as `imp check` renders it off a terminal (no colour,
 /// 100 columns).
 fn render(diag: &Diag, file: &str, source: &str) -> String {
-    let handler = GraphicalReportHandler::new_themed(GraphicalTheme::unicode_nocolor())
-        .with_width(WIDTH)
-        .with_links(false);
-    let report = miette::Report::new(diag.clone())
-        .with_source_code(NamedSource::new(file, source.to_string()));
-    let mut out = String::new();
-    // Rendering into a String cannot fail.
-    let _ = handler.render_report(&mut out, report.as_ref());
-    out
-}
-
-/// `imp check`'s closing line: `file: 2 errors, 1 warning`.
-fn summary_line(name: &str, errors: usize, warnings: usize) -> String {
-    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
-    match (errors, warnings) {
-        (0, 0) => format!("{name}: ok"),
-        (0, w) => format!("{name}: ok, {}", count(w, "warning")),
-        (e, 0) => format!("{name}: {}", count(e, "error")),
-        (e, w) => format!("{name}: {}, {}", count(e, "error"), count(w, "warning")),
-    }
+    imp_compiler::report::render(&plain_handler(PLAIN_WIDTH), diag, file, source)
 }
 
 /// Checks a task file and returns every diagnostic (errors and warnings) as a

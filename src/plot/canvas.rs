@@ -12,7 +12,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::geometry::{self, Bounds, Point};
 use super::scene::{Plane, Region};
-use super::{Failure, Format, gyration, potential, timeseries, trajectory};
+use super::{Failure, Format, gyration, potential, study, timeseries, trajectory};
 
 /// The family every text is set in; it is registered with the embedded font.
 pub const FONT: &str = "sans-serif";
@@ -63,6 +63,7 @@ pub enum Figure {
     Trajectory(trajectory::Figure),
     Gyration(gyration::Figure),
     Timeseries(timeseries::Figure),
+    Study(study::Figure),
 }
 
 impl Figure {
@@ -72,6 +73,7 @@ impl Figure {
             Figure::Trajectory(f) => f.size(),
             Figure::Gyration(f) => f.size(),
             Figure::Timeseries(f) => f.size(),
+            Figure::Study(f) => f.size(),
         }
     }
 
@@ -82,6 +84,7 @@ impl Figure {
             Figure::Trajectory(f) => f.draw(root),
             Figure::Gyration(f) => f.draw(root),
             Figure::Timeseries(f) => f.draw(root),
+            Figure::Study(f) => f.draw(root),
         }
     }
 }

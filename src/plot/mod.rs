@@ -12,6 +12,7 @@ mod geometry;
 mod gyration;
 mod potential;
 mod scene;
+mod study;
 mod timeseries;
 mod trajectory;
 
@@ -35,12 +36,17 @@ pub enum Kind {
     /// Position error, interface force and components, speed (with the compiler's
     /// bound), distance to each hill (with its radius) and energy.
     Timeseries,
+    /// A robustness study (FILE: `imp study --partial OUT.json`): histograms of each
+    /// phase's final error, peak force, peak speed, settling time and energy rise, and
+    /// the success rate over each varied parameter.
+    Study,
 }
 
 /// Flags of `imp plot`.
 #[derive(clap::Args)]
 pub struct PlotArgs {
-    /// A `.imp` task file or a `.ron` program.
+    /// A `.imp` task file or a `.ron` program; for `--kind study`, the partial result
+    /// `imp study --partial OUT.json` wrote.
     pub file: PathBuf,
     /// The figure to draw.
     #[arg(long, value_enum)]
@@ -118,6 +124,9 @@ pub fn run(args: PlotArgs) -> ExitCode {
 fn plot(args: &PlotArgs) -> Result<String, Failure> {
     let format = output_format(args)?;
     check_numbers(args)?;
+    if args.kind == Kind::Study {
+        return plot_study(args, format);
+    }
     let program =
         crate::run::load_program(&args.file, args.task.as_deref()).map_err(Failure::Reported)?;
     let urdf = crate::run::urdf_text(&program, &args.file).map_err(Failure::Reported)?;
@@ -159,8 +168,23 @@ fn plot(args: &PlotArgs) -> Result<String, Failure> {
             let note = format!("{} samples", figure.t.len());
             (canvas::Figure::Timeseries(figure), note)
         }
+        // Drawn above from its partial result; a study reads no task.
+        Kind::Study => return plot_study(args, format),
     };
     canvas::save(&figure, &args.output, format)?;
+    Ok(format!("wrote `{}`: {note}", args.output.display()))
+}
+
+/// `--kind study`: the figure of a partial study result; returns what was written.
+fn plot_study(args: &PlotArgs, format: Format) -> Result<String, Failure> {
+    let figure = study::Figure::load(&args.file)?;
+    let note = format!(
+        "{} runs, {} phase row(s) of histograms, success over {} parameter(s)",
+        figure.runs,
+        figure.phases.len(),
+        figure.success.len()
+    );
+    canvas::save(&canvas::Figure::Study(figure), &args.output, format)?;
     Ok(format!("wrote `{}`: {note}", args.output.display()))
 }
 

@@ -77,7 +77,7 @@ pub enum StudyError {
     #[diagnostic(
         code(E1308),
         help(
-            "merge the files `imp study --shard K/N --partial OUT.json` (or `study(…, shard=…).to_json()`) wrote, unchanged"
+            "give the files `imp study --partial OUT.json` (or `Study.to_json()` in Python) wrote, unchanged"
         )
     )]
     Partial { name: String, message: String },

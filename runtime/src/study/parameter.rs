@@ -55,7 +55,7 @@ impl Parameter {
     }
 
     /// Whether values of this parameter are ratios (written with `%` or plain).
-    fn is_ratio(&self) -> bool {
+    pub fn is_ratio(&self) -> bool {
         matches!(
             self,
             Self::ModelErrorMass
