@@ -73,6 +73,9 @@ class Program:
     def duration(self) -> float:
         """The world's simulated time, s."""
     @property
+    def start_q(self) -> list[float]:
+        """The world's start joint positions, rad or m, in chain order."""
+    @property
     def gains(self) -> dict[str, dict[str, Any]]:
         """Every derived number by `primitive.quantity`: `rule`, `inputs`, `value` (SI), `unit`, `equation`, `overridden_by`."""
     @property
@@ -165,7 +168,10 @@ def inspect(
     base: Optional[str] = None,
     gravity: Optional[Sequence[float]] = None,
 ) -> dict[str, Any]:
-    """Kinematics and dynamics at a joint state, with the keys of `imp inspect --json`."""
+    """Kinematics and dynamics at a joint state, with the keys of `imp inspect --json`.
+
+    Raises `RobotError` (E08xx), and `ValueError` when a result is not finite.
+    """
 
 class Study:
     """The runs of a study (or of one shard) and their report."""

@@ -298,6 +298,7 @@ fn human(report: &StudyReport, shard: Shard, args: &StudyArgs, file: &Path) -> S
 
 /// The report as text.
 fn render(report: &StudyReport, shard: Shard, reproduce: Option<String>) -> String {
+    use imp_compiler::number::number;
     use std::fmt::Write as _;
     let mut out = String::new();
     let spec = &report.spec;
@@ -401,6 +402,7 @@ fn render(report: &StudyReport, shard: Shard, reproduce: Option<String>) -> Stri
 }
 
 fn outcome(o: &PhaseOutcome) -> String {
+    use imp_compiler::number::number;
     if !o.reached {
         return "not reached".to_string();
     }
@@ -416,16 +418,4 @@ fn outcome(o: &PhaseOutcome) -> String {
     parts.push(format!("peak speed {} m/s", number(o.peak_speed)));
     parts.push(format!("energy rise {} J", number(o.energy_rise)));
     parts.join(", ")
-}
-
-/// Four significant digits, in scientific notation outside 0.001–100 000.
-fn number(x: f64) -> String {
-    if x == 0.0 {
-        "0".to_string()
-    } else if (1e-3..1e5).contains(&x.abs()) {
-        let digits = (3 - x.abs().log10().floor() as i32).max(0) as usize;
-        format!("{x:.digits$}")
-    } else {
-        format!("{x:.3e}")
-    }
 }

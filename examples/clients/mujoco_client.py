@@ -28,6 +28,7 @@ import pathlib
 import re
 import subprocess
 import sys
+import time
 
 import mujoco
 import numpy as np
@@ -100,6 +101,7 @@ def main():
 
     worst = 0.0
     steps = round(args.duration / dt)
+    started = time.perf_counter()
     for _ in range(steps):
         # Joints imp does not serve are held where they started.
         for j, q0 in held.items():
@@ -128,7 +130,9 @@ def main():
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[vadr] = answer["tau"]
         mujoco.mj_step2(model, data)
+    rate = steps / (time.perf_counter() - started)
     report("end")
+    print(f"{steps} ticks at {rate:.0f} ticks per wall second ({rate * dt:.1f} x real time)")
     imp.stdin.close()
     sys.exit(imp.wait())
 

@@ -3,7 +3,7 @@
 
 use imp_runtime::session::{Event, Session};
 use imp_runtime::sim::PhaseEnd;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -71,6 +71,39 @@ impl Controller {
             .tick(t, q.slice(&mut sq), qd.slice(&mut sqd), f)
             .map_err(|e| coded::<StateError>(py, &e))?;
         Ok(PyArray1::from_slice(py, output.tau()))
+    }
+
+    /// Benchmark support (`python/benches/tick.py`, BENCHMARKS.md): ticks the
+    /// states `q[i]`, `qd[i]` (one row per tick) at the times `t[i]` s in a loop in
+    /// Rust, with no Python between the ticks, and returns the wall time the loop
+    /// took, ns. Comparing it with as many `tick` calls from Python on the same
+    /// states gives the cost of the Python boundary. Raises `StateError` as `tick`
+    /// does, and `ValueError` for arrays of unequal lengths.
+    fn _tick_loop(
+        &mut self,
+        py: Python<'_>,
+        t: PyReadonlyArray1<'_, f64>,
+        q: PyReadonlyArray2<'_, f64>,
+        qd: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<u64> {
+        let (t, q, qd) = (t.as_array(), q.as_array(), qd.as_array());
+        if q.nrows() != t.len() || qd.nrows() != t.len() {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "give one row of `q` and of `qd` per time in `t`",
+            ));
+        }
+        // Rows copied out before the clock starts: the loop times the ticks alone.
+        let rows = |m: &numpy::ndarray::ArrayView2<'_, f64>| -> Vec<Vec<f64>> {
+            m.rows().into_iter().map(|r| r.to_vec()).collect()
+        };
+        let (q, qd) = (rows(&q), rows(&qd));
+        let started = std::time::Instant::now();
+        for (i, &time) in t.iter().enumerate() {
+            self.session
+                .tick(time, &q[i], &qd[i], None)
+                .map_err(|e| coded::<StateError>(py, &e))?;
+        }
+        Ok(u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX))
     }
 
     /// The torque of the last successful tick (zero before the first), N·m or N.

@@ -265,6 +265,12 @@ impl Program {
         self.inner.world.duration
     }
 
+    /// The world's start joint positions, rad or m, in chain order.
+    #[getter]
+    fn start_q(&self) -> Vec<f64> {
+        self.inner.world.start_q.clone()
+    }
+
     /// Every derived number (gains from tolerances, eqs. 32–33, and the rest) as a
     /// dict keyed by `primitive.quantity`, each with `rule`, `inputs`, `value`
     /// (SI, per component), `unit`, `equation` and `overridden_by`.

@@ -236,3 +236,9 @@ def test_inspect_a_urdf(imp_bin):
     assert caught.value.code.startswith("E08")
     with pytest.raises(ValueError):
         imp.inspect("examples/robots/panda.urdf", q=[0] * 7)
+
+
+def test_the_start_state_is_the_worlds_in_radians():
+    program = imp.compile("examples/tolerance_gains.imp")
+    # `start q (-11.16 deg, 99.09 deg)`.
+    assert program.start_q == pytest.approx([math.radians(-11.16), math.radians(99.09)])
