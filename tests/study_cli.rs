@@ -101,9 +101,16 @@ fn merged_shards_equal_the_unsharded_study() {
 #[test]
 fn the_worst_case_reruns_to_the_same_numbers() {
     let ron = temp("worst.ron");
+    let partial = temp("worst-partial.json");
     let report = json(&imp(&[
         &STUDY[..],
-        &["--json", "--worst-program", ron.to_str().unwrap()],
+        &[
+            "--json",
+            "--worst-program",
+            ron.to_str().unwrap(),
+            "--partial",
+            partial.to_str().unwrap(),
+        ],
     ]
     .concat()));
     let rerun = json(&imp(&["run", ron.to_str().unwrap(), "--json"]));
@@ -113,11 +120,34 @@ fn the_worst_case_reruns_to_the_same_numbers() {
     assert_eq!(worst["final_error"], phase["valleys"][0]["final_error"]);
     assert_eq!(worst["peak_speed"], phase["peak_speed"]);
     assert_eq!(worst["energy_rise"], phase["energy_rise"]);
-    // The worst case is the run with the largest final error.
-    assert_eq!(
-        worst["final_error"],
-        report["phases"][0]["final_error"]["max"]
-    );
+    // The worst case is the run that failed the most phases, then the one with
+    // the largest final error among those (counted here from every run).
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&partial).expect("written")).expect("JSON");
+    let _ = std::fs::remove_file(&partial);
+    let key = |r: &serde_json::Value| {
+        let failed = r["phases"]
+            .as_array()
+            .expect("phases")
+            .iter()
+            .filter(|p| p["success"] != true)
+            .count();
+        (
+            failed,
+            r["phases"][0]["final_error"].as_f64().expect("an error"),
+        )
+    };
+    let expected = runs["records"]
+        .as_array()
+        .expect("records")
+        .iter()
+        .max_by(|a, b| {
+            let (fa, ea) = key(a);
+            let (fb, eb) = key(b);
+            fa.cmp(&fb).then(ea.total_cmp(&eb))
+        })
+        .expect("six runs");
+    assert_eq!(report["worst"]["run"], expected["run"]);
 }
 
 #[test]
