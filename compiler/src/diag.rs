@@ -538,6 +538,43 @@ pub enum Diag {
         #[label("unreachable")]
         span: Span,
     },
+    #[error(
+        "the target of `{name}` at {point} needs joint `{joint}` at {needed}, outside its range {range}"
+    )]
+    #[diagnostic(
+        code(E0507),
+        help(
+            "within reach, but every configuration of the arm that puts the end-point there turns `{joint}` beyond its `range`: move the target, or widen the joint's range"
+        )
+    )]
+    JointRange {
+        name: String,
+        point: String,
+        joint: String,
+        needed: String,
+        range: String,
+        #[label("needs `{joint}` at {needed}")]
+        span: Span,
+    },
+    #[error(
+        "the target of `{name}` at {point} is {gap} from the {boundary} of the arm's reach, where the arm is singular"
+    )]
+    #[diagnostic(
+        code(E0531),
+        help(
+            "at the {boundary} of its reach the arm is {pose}: its Jacobian loses rank, the end-point cannot move along the radius, and eq. (12) has no finite torque for a force there; keep targets at least {margin} inside the reach (1 % of it), or move the robot's `base`"
+        )
+    )]
+    NearSingular {
+        name: String,
+        point: String,
+        gap: String,
+        boundary: &'static str,
+        pose: &'static str,
+        margin: String,
+        #[label("{gap} from the {boundary} of reach")]
+        span: Span,
+    },
     #[error("the target of `{name}` at {point} is outside the declared workspace {from} – {to}")]
     #[diagnostic(
         code(E0511),
@@ -774,6 +811,8 @@ impl Diag {
             | ForceLimit { span, .. }
             | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
+            | JointRange { span, .. }
+            | NearSingular { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }
             | Overflow { span, .. }

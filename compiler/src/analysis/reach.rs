@@ -1,4 +1,6 @@
-//! Reachability: every target and path point lies within the arm's reach.
+//! Reachability: every target and path point lies within the arm's reach,
+//! not within a margin of its boundary (where a planar arm is singular), and,
+//! for a two-link planar arm, with its joints inside their ranges.
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
@@ -115,6 +117,22 @@ pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &T
     } else if near < inner - tol {
         ("inside the arm's inner limit", inner, near, near_point)
     } else {
+        if let RobotSpec::Planar { links, base, .. } = &info.spec {
+            planar_margins(
+                lw,
+                name,
+                links,
+                (near, &near_point),
+                (far, &far_point),
+                info,
+                span,
+            );
+            if links.len() == 2 {
+                for p in target_points(t) {
+                    two_link_ranges(lw, name, links, base, &p, span);
+                }
+            }
+        }
         return;
     };
     let (distance, limit) = apart(r, limit);
@@ -125,6 +143,126 @@ pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &T
         what,
         limit,
         center: show(&info.center, "m"),
+        span,
+    });
+}
+
+/// How close to the boundary of a planar arm's reach a target may be, as a
+/// fraction of the outer reach.
+pub(crate) const REACH_MARGIN: f64 = 0.01;
+
+/// E0531: a target within [`REACH_MARGIN`] of the outer reach (the arm
+/// stretched straight) or of a nonzero inner reach (folded back on itself):
+/// both are singular configurations of a planar chain, J loses rank.
+fn planar_margins(
+    lw: &mut Sink,
+    name: &str,
+    links: &[PlanarLinkSpec],
+    (near, near_point): (f64, &[f64]),
+    (far, far_point): (f64, &[f64]),
+    info: &RobotInfo,
+    span: Span,
+) {
+    let (inner, outer) = info.reach;
+    let margin = REACH_MARGIN * outer;
+    let (gap, boundary, pose, p) = if outer - far < margin {
+        (
+            outer - far,
+            "outer boundary",
+            "stretched straight",
+            far_point,
+        )
+    } else if inner > 0.0 && near - inner < margin && links.len() > 1 {
+        (
+            near - inner,
+            "inner boundary",
+            "folded back on itself",
+            near_point,
+        )
+    } else {
+        return;
+    };
+    lw.diags.push(Diag::NearSingular {
+        name: name.to_string(),
+        point: show(p, "m"),
+        gap: crate::number::quantity(gap.max(0.0), "m"),
+        boundary,
+        pose,
+        margin: crate::number::quantity(margin, "m"),
+        span,
+    });
+}
+
+/// E0507 for a two-link planar arm: the target needs the elbow at ±θ₂,
+/// cos θ₂ = (r² − l₁² − l₂²) / (2 l₁ l₂), and the shoulder at
+/// θ₁ = atan2(y, x) − atan2(l₂ sin θ₂, l₁ + l₂ cos θ₂) (up to whole turns);
+/// when neither elbow solution has both joints inside their ranges, the joint
+/// that rules them out is named.
+fn two_link_ranges(
+    lw: &mut Sink,
+    name: &str,
+    links: &[PlanarLinkSpec],
+    base: &[f64; 3],
+    p: &[f64],
+    span: Span,
+) {
+    use std::f64::consts::{PI, TAU};
+    let (l1, l2) = (links[0].length, links[1].length);
+    let (x, y) = (p[0] - base[0], p.get(1).copied().unwrap_or(0.0) - base[1]);
+    let c = ((x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+    let elbow = c.acos();
+    let inside = |q: f64, range: Option<(f64, f64)>| {
+        range.is_none_or(|(lo, hi)| {
+            let tol = 1e-9;
+            [-TAU, 0.0, TAU]
+                .iter()
+                .any(|k| q + k >= lo.min(hi) - tol && q + k <= lo.max(hi) + tol)
+        })
+    };
+    let mut elbow_fits = false;
+    let mut shoulder_needs = Vec::new();
+    for q2 in [elbow, -elbow] {
+        if !inside(q2, links[1].range) {
+            continue;
+        }
+        elbow_fits = true;
+        let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+        // The shoulder angle in (−π, π].
+        let q1 = q1 - TAU * ((q1 + PI) / TAU).ceil() + TAU;
+        if inside(q1, links[0].range) {
+            return;
+        }
+        shoulder_needs.push(q1);
+    }
+    let degrees = |q: f64| format!("{}°", crate::explain::round(q.to_degrees()));
+    let show_range = |r: Option<(f64, f64)>| {
+        r.map_or_else(String::new, |(lo, hi)| {
+            format!("({}, {})", degrees(lo), degrees(hi))
+        })
+    };
+    let joint = |i: usize| {
+        if links[i].name.is_empty() {
+            format!("{}", i + 1)
+        } else {
+            links[i].name.clone()
+        }
+    };
+    let (j, needed, range) = if elbow_fits {
+        let needed: Vec<String> = shoulder_needs.iter().map(|q| degrees(*q)).collect();
+        (joint(0), needed.join(" or "), show_range(links[0].range))
+    } else {
+        (
+            joint(1),
+            format!("±{}", degrees(elbow)),
+            show_range(links[1].range),
+        )
+    };
+    lw.diags.push(Diag::JointRange {
+        name: name.to_string(),
+        point: show(p, "m"),
+        joint: j,
+        needed,
+        range,
         span,
     });
 }
