@@ -895,3 +895,81 @@ fn a_hill_at_another_height_than_the_goal_gets_a_slice_of_its_own() {
     assert!(texts.iter().any(|t| t == "post") && texts.iter().any(|t| t == "crate"));
     assert_layout(&doc, "high post");
 }
+
+/// The points of every polyline of one stroke colour, px.
+fn stroke_points(doc: &roxmltree::Document, stroke: &str) -> Vec<(f64, f64)> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(stroke))
+        .flat_map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| {
+                    let (x, y) = p.split_once(',')?;
+                    Some((x.parse().ok()?, y.parse().ok()?))
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+#[test]
+fn every_trajectory_holds_the_whole_arm_inside_the_chart() {
+    // The panda_reach trajectory was clipped at the right edge. The chart's plotting
+    // area runs from the y labels (10 + 58 px) to the right margin (10 px).
+    for (name, _) in EXAMPLES {
+        let svg = plot(name, "trajectory", &["--duration", "2"]);
+        let doc = parse(&svg);
+        let width: f64 = doc
+            .root_element()
+            .attribute("width")
+            .and_then(|w| w.parse().ok())
+            .expect("a width");
+        let arm = stroke_points(&doc, ARM);
+        assert!(!arm.is_empty(), "{name}: no arm");
+        for (x, _) in arm {
+            assert!(
+                (67.0..=width - 9.0).contains(&x),
+                "{name}: an arm point at x = {x} px leaves the chart"
+            );
+        }
+    }
+}
+
+#[test]
+fn time_series_legends_sit_beside_the_data_and_a_far_bound_is_named_off_scale() {
+    // moving_invader's speed bound (about 0.97 m/s) would flatten a curve that stays
+    // far below it: the axis follows the data and the legend says so.
+    let svg = plot("moving_invader", "timeseries", &["--duration", "1"]);
+    let doc = parse(&svg);
+    let texts = texts(&doc);
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.starts_with("compiler's bound") && t.ends_with("off scale")),
+        "{texts:?}"
+    );
+    // Every data curve ends left of every legend entry.
+    let right = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("opacity") != Some("0.05"))
+        .flat_map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| p.split_once(',')?.0.parse::<f64>().ok())
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f64::max);
+    for entry in ["|v|", "energy", "|F_int|"] {
+        let x = doc
+            .descendants()
+            .find(|n| n.has_tag_name("text") && n.text().map(str::trim) == Some(entry))
+            .and_then(|n| n.attribute("x")?.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no legend entry `{entry}`"));
+        assert!(
+            x > right,
+            "`{entry}` at {x} px is over data reaching {right} px"
+        );
+    }
+}
