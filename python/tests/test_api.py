@@ -242,3 +242,25 @@ def test_the_start_state_is_the_worlds_in_radians():
     program = imp.compile("examples/tolerance_gains.imp")
     # `start q (-11.16 deg, 99.09 deg)`.
     assert program.start_q == pytest.approx([math.radians(-11.16), math.radians(99.09)])
+
+
+def test_the_benchmark_loop_ticks_like_tick():
+    # `_tick_loop` (python/benches/tick.py) runs the same Session::tick in Rust.
+    program = imp.compile("examples/bearing_insertion.imp")
+    rng = np.random.default_rng(1)
+    n = 40
+    t = np.arange(n) * program.dt
+    q = np.asarray(program.start_q) + 0.1 * rng.uniform(-1, 1, (n, 2))
+    qd = 0.3 * rng.uniform(-1, 1, (n, 2))
+    by_python = imp.Controller(program)
+    for i in range(n):
+        by_python.tick(t[i], q[i], qd[i])
+    in_rust = imp.Controller(program)
+    elapsed = in_rust._tick_loop(t, q, qd)
+    assert isinstance(elapsed, int) and elapsed > 0
+    assert in_rust.tau.tolist() == by_python.tau.tolist()
+    assert in_rust.phase == by_python.phase
+    with pytest.raises(ValueError):
+        in_rust._tick_loop(t[:3], q, qd)
+    with pytest.raises(imp.StateError):
+        imp.Controller(program)._tick_loop(t[::-1].copy(), q, qd)
