@@ -122,6 +122,31 @@ fn with_number(source: &str, index: usize, value: &str) -> Option<String> {
     None
 }
 
+/// The keys of `imp run --json` whose value is `null` by design ("none": a valley
+/// that did not settle, a phase with active sources has no energy verdict, a phase
+/// with no proved speed bound). A NaN in any other number would show as `null` too.
+const OPTIONAL_KEYS: [&str; 3] = ["settling_time", "energy_never_rose", "speed_bound"];
+
+/// The `null`s of `value` at keys other than [`OPTIONAL_KEYS`], as paths.
+fn stray_nulls(value: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Null => out.push(path.to_string()),
+        serde_json::Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                stray_nulls(item, &format!("{path}[{i}]"), out);
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (key, item) in map {
+                if !(item.is_null() && OPTIONAL_KEYS.contains(&key.as_str())) {
+                    stray_nulls(item, &format!("{path}.{key}"), out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
 /// Each number of a task replaced by huge and tiny values, compiled and run: a
 /// coded refusal or a run with finite numbers, never a panic, hang or NaN.
 fn every_slot(values: &[&str]) {
@@ -140,14 +165,34 @@ fn every_slot(values: &[&str]) {
             };
             std::fs::write(&path, &text).expect("write the case");
             let outcome = imp(&["run", &file, "--json", "--max-steps", "2500"]);
-            assert_sound(&outcome, &[]);
+            if outcome.code() == Some(0) {
+                // A run: its summary is JSON whose only nulls are the "none"s.
+                let summary: serde_json::Value =
+                    serde_json::from_str(&outcome.stdout).expect("a JSON summary");
+                let mut nulls = Vec::new();
+                stray_nulls(&summary, "", &mut nulls);
+                assert!(
+                    nulls.is_empty(),
+                    "slot {index} = {value}: null at {nulls:?}"
+                );
+                let mut rest = outcome;
+                rest.stdout.clear();
+                assert_sound(&rest, &[]);
+            } else {
+                // A refusal; "overflows to infinity" is E0512's label, in words.
+                let allowed: &[&str] = if outcome.stderr.contains("overflows to infinity") {
+                    &["infinity"]
+                } else {
+                    &[]
+                };
+                assert_sound(&outcome, allowed);
+            }
         }
     }
     let _ = std::fs::remove_file(&path);
 }
 
 #[test]
-#[ignore = "waits for `pipeline` (compiler value validation, issue 10): a link length of 1e308 gives E0507 with `the limit is inf m`"]
 fn huge_and_tiny_numbers_in_every_slot_of_a_task() {
     every_slot(&["1e308", "1e-308"]);
 }

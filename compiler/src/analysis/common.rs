@@ -42,15 +42,23 @@ impl Region {
 }
 
 pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt()
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    norm(&d)
 }
 
+/// The Euclidean norm. When the sum of squares overflows (a coordinate of 1e308 m)
+/// it is computed scaled by the largest component, so a finite vector has a finite
+/// norm; otherwise it is the plain `√Σx²`, to the bit.
 pub(crate) fn norm(a: &[f64]) -> f64 {
-    a.iter().map(|x| x * x).sum::<f64>().sqrt()
+    let plain = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if plain.is_finite() {
+        return plain;
+    }
+    let largest = a.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    if !largest.is_finite() || a.iter().any(|x| x.is_nan()) {
+        return plain;
+    }
+    largest * a.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
 }
 
 /// A vector for messages: `(0.5, 0.3)` with a unit.
@@ -74,5 +82,19 @@ pub(crate) fn motion_speed(m: &Motion) -> f64 {
         length / m.time
     } else {
         f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{distance, norm};
+
+    /// A point 1e308 m away is 1e308 m away (the sum of squares overflowed).
+    #[test]
+    fn huge_distances_do_not_overflow() {
+        assert_eq!(distance(&[1e308, 0.3], &[0.0, 0.0]), 1e308);
+        assert!((norm(&[3e307, 4e307]) / 5e307 - 1.0).abs() < 1e-15);
+        assert_eq!(norm(&[3.0, 4.0]), 5.0);
+        assert!(norm(&[f64::INFINITY, 1.0]).is_infinite());
     }
 }

@@ -77,7 +77,9 @@ impl Lowerer<'_> {
                 let base = world_vector(base, [0.0; 3]);
                 let total: f64 = links.iter().map(|l| l.length).sum();
                 let longest = links.iter().map(|l| l.length).fold(0.0, f64::max);
-                let inner = (2.0 * longest - total).max(0.0);
+                // The longest link less the others, not `2 · longest − total`, which
+                // overflows to infinity for a link of 1e308 m.
+                let inner = (longest - (total - longest)).max(0.0);
                 Some(RobotInfo {
                     prismatic: vec![false; links.len()],
                     ranges: links.iter().map(|l| l.range).collect(),
@@ -235,5 +237,25 @@ fn resolve_path(file: &str, path: &str) -> String {
     match std::path::Path::new(file).parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir.join(p).to_string_lossy().into_owned(),
         _ => path.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The inner limit of a planar arm with one link of 1e308 m is 1e308 m, not
+    /// infinity (`2 · longest` overflowed; the hostile suite found it).
+    #[test]
+    fn the_inner_reach_of_a_huge_link_is_finite() {
+        let source = "robot scara = planar {\n    link upper length 1e308 m, mass 2.0 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\ntask t {\n    valley hold at (0.5 m, 0.3 m) stiffness 200 N/m\n    damper air 40 N*s/m\n}\nworld {\n    start q (0 deg, 90 deg)\n}\n";
+        let compiled = crate::compile(source, "huge.imp", &crate::NoFiles);
+        let reach: Vec<String> = compiled
+            .diags
+            .iter()
+            .filter(|d| miette::Diagnostic::code(*d).is_some_and(|c| c.to_string() == "E0507"))
+            .map(|d| d.to_string())
+            .collect();
+        assert_eq!(reach.len(), 1, "{:?}", compiled.diags);
+        assert!(reach[0].contains("inner limit"), "{}", reach[0]);
+        assert!(!reach[0].contains("inf"), "{}", reach[0]);
     }
 }

@@ -96,7 +96,7 @@ pub enum RuntimeError {
         t: f64,
         phase: String,
         primitive: String,
-        /// What it produced: `a non-finite force (NaN N)`, `a force of 1e12 N`, …
+        /// What it produced: `a force that is not a number`, `a force of 1e12 N`, …
         what: String,
         /// Where the primitive was written: `file:line:column`.
         location: String,
@@ -229,11 +229,28 @@ pub enum RuntimeError {
     },
 }
 
-/// A refused value in words: `not finite (NaN)`, `1e300, beyond the limit 1e6`.
+/// A refused value in words: `not a number`, `infinite (−∞ N)`, `1e300 N, beyond the
+/// limit of 1e9 N`. Never `NaN` or `inf`: a message spells out what a non-finite
+/// value is, so that no output of imp holds a non-finite number.
 pub(crate) fn describe(value: f64, limit: f64, unit: &str) -> String {
     if value.is_finite() {
         format!("{value:e} {unit}, beyond the limit of {limit:e} {unit}")
+    } else if value.is_nan() {
+        "not a number".to_string()
     } else {
-        format!("not finite ({value} {unit})")
+        format!("infinite ({}∞ {unit})", if value > 0.0 { "+" } else { "−" })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::describe;
+
+    #[test]
+    fn a_refused_value_is_described_without_nan_or_inf() {
+        assert_eq!(describe(f64::NAN, 1e9, "N"), "not a number");
+        assert_eq!(describe(f64::NEG_INFINITY, 1e9, "N"), "infinite (−∞ N)");
+        assert_eq!(describe(f64::INFINITY, 1e6, "rad"), "infinite (+∞ rad)");
+        assert_eq!(describe(2e9, 1e9, "N"), "2e9 N, beyond the limit of 1e9 N");
     }
 }

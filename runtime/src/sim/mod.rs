@@ -242,7 +242,7 @@ impl PhaseRule {
             if value.is_finite() {
                 format!("a {noun} of {value:e} {unit}, beyond the limit of {limit:e} {unit}")
             } else {
-                format!("a non-finite {noun} ({value} {unit})")
+                format!("a {noun} that is {}", error::describe(value, limit, unit))
             }
         };
         match fault {
