@@ -8,6 +8,15 @@ use imp_runtime::session::{Event, Session};
 
 use super::protocol::{self, Line, MAX_LINE, ProtocolError, State};
 
+/// Why a session stopped before the end of its input.
+#[derive(Debug)]
+pub enum Stop {
+    /// Reading the input failed.
+    Read(io::Error),
+    /// Writing an answer failed (a closed pipe, a full disk).
+    Write(io::Error),
+}
+
 /// How a session went.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -22,22 +31,23 @@ pub struct Stats {
 ///
 /// # Errors
 ///
-/// Errors of reading `input` or writing `output` (the log's are ignored).
+/// [`Stop`]: an error of reading `input` or writing `output` (the log's are ignored).
 pub fn serve(
     session: &mut Session,
     mut input: impl BufRead,
     mut output: impl Write,
     log: &mut impl Write,
-) -> io::Result<Stats> {
+) -> Result<Stats, Stop> {
     let mut out = Vec::with_capacity(1024);
-    protocol::write_hello(&mut out, session).map_err(io::Error::other)?;
-    output.write_all(&out)?;
-    output.flush()?;
+    protocol::write_hello(&mut out, session)
+        .map_err(io::Error::other)
+        .map_err(Stop::Write)?;
+    send(&mut output, &out)?;
     let mut state = State::with_capacity(session.n_joints(), session.space());
     let mut line = Vec::with_capacity(1024);
     let mut stats = Stats::default();
     loop {
-        let read = protocol::read_line(&mut input, &mut line, MAX_LINE)?;
+        let read = protocol::read_line(&mut input, &mut line, MAX_LINE).map_err(Stop::Read)?;
         if read == Line::End {
             return Ok(stats);
         }
@@ -46,7 +56,9 @@ pub fn serve(
         match answer(session, &mut state, &line, read) {
             Ok(()) => {
                 let output = session.output();
-                protocol::write_reply(&mut out, session, output).map_err(io::Error::other)?;
+                protocol::write_reply(&mut out, session, output)
+                    .map_err(io::Error::other)
+                    .map_err(Stop::Write)?;
                 for event in output.events() {
                     log_event(log, session, event);
                 }
@@ -55,12 +67,20 @@ pub fn serve(
                 stats.errors += 1;
                 let _ = writeln!(log, "imp serve: line {}: {}: {e}", stats.lines, e.code());
                 protocol::write_error(&mut out, stats.lines, &e, session.output().tau())
-                    .map_err(io::Error::other)?;
+                    .map_err(io::Error::other)
+                    .map_err(Stop::Write)?;
             }
         }
-        output.write_all(&out)?;
-        output.flush()?;
+        send(&mut output, &out)?;
     }
+}
+
+/// Writes one answer and flushes it, so that a client in lock-step sees it at once.
+fn send(output: &mut impl Write, answer: &[u8]) -> Result<(), Stop> {
+    output
+        .write_all(answer)
+        .and_then(|()| output.flush())
+        .map_err(Stop::Write)
 }
 
 /// Parses one input line and ticks the session with it.

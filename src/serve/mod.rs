@@ -12,7 +12,9 @@ use std::process::ExitCode;
 
 use imp_runtime::session::Session;
 
-use exchange::serve;
+use exchange::{Stop, serve};
+
+use crate::error::CliError;
 
 /// Flags of `imp serve`.
 #[derive(clap::Args)]
@@ -27,8 +29,12 @@ pub struct ServeArgs {
     pub task: Option<String>,
 }
 
+/// The name a read error gives standard input.
+const STDIN: &str = "standard input";
+
 /// Runs `imp serve`: exit 0 at the end of the input, 1 when the program cannot be
-/// loaded or controlled, 2 on a usage or IO error.
+/// loaded or controlled, 2 on a usage or IO error (E1202 for standard input, E1204
+/// for standard output), 141 when the client closed the output.
 pub fn run(args: ServeArgs) -> ExitCode {
     if let Err(e) = crate::run::check_seconds(&[("--dt", args.dt)]) {
         return crate::report::fail_with(&e, 2);
@@ -66,13 +72,9 @@ pub fn run(args: ServeArgs) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(e) if e.kind() == io::ErrorKind::BrokenPipe => {
-            let _ = writeln!(log, "imp serve: the client closed the output; stopping");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            let _ = writeln!(log, "error: {e}");
-            ExitCode::from(2)
-        }
+        // The same ends as every other command: a closed output quietly with 141,
+        // a failed write E1204 naming standard output, a failed read E1202.
+        Err(Stop::Write(e)) => crate::report::stdout_failed(&e),
+        Err(Stop::Read(e)) => crate::report::fail(&CliError::read(STDIN, &e)),
     }
 }

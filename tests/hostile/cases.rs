@@ -340,3 +340,46 @@ fn a_diagnostic_on_a_very_long_line_names_its_place() {
     );
     let _ = std::fs::remove_file(&path);
 }
+
+/// `imp serve` ends on IO errors as every other command does: a full stdout is
+/// E1204 naming it, a closed one a quiet 141 (or 0 when the hello fitted in the
+/// pipe before the reader went), an unreadable stdin E1202 naming it.
+#[test]
+fn serve_io_errors_are_coded_like_every_command() {
+    let serve = ["serve", "tests/run/phases.imp"];
+    let state = b"{\"t\": 0, \"q\": [0.10716, 1.33099], \"qd\": [0, 0], \"f_int\": [0, 0]}\n";
+    let outcome = imp_with(&serve, state, Stdout::Full, TIMEOUT);
+    assert_sound(&outcome, &[]);
+    assert_eq!(outcome.code(), Some(2), "{}", outcome.stderr);
+    assert!(
+        outcome.stderr.contains("E1204") && outcome.stderr.contains("standard output"),
+        "{}",
+        outcome.stderr
+    );
+    let outcome = imp_with(&serve, state, Stdout::Closed, TIMEOUT);
+    assert_sound(&outcome, &[]);
+    assert!(
+        matches!(outcome.code(), Some(141) | Some(0)),
+        "{:?} {}",
+        outcome.code(),
+        outcome.stderr
+    );
+    assert!(!outcome.stderr.contains("error"), "{}", outcome.stderr);
+    // A directory as stdin: every read fails with "is a directory".
+    let outcome = std::process::Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(serve)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NO_COLOR", "1")
+        .stdin(std::fs::File::open("/").expect("open the root directory"))
+        .output()
+        .expect("the imp binary runs");
+    let stderr = String::from_utf8_lossy(&outcome.stderr);
+    assert_eq!(outcome.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("E1202") && stderr.contains("standard input"),
+        "{stderr}"
+    );
+    // The hello went out before the read failed.
+    let hello = String::from_utf8_lossy(&outcome.stdout);
+    assert!(hello.starts_with("{\"protocol\":\"imp-serve\""), "{hello}");
+}
