@@ -8,6 +8,9 @@
 use divan::Bencher;
 use divan::counter::BytesCount;
 
+#[path = "common/tasks.rs"]
+mod tasks;
+
 fn main() {
     divan::main();
 }
@@ -15,45 +18,10 @@ fn main() {
 /// The sizes measured, in primitives.
 const SIZES: &[usize] = &[1_000, 10_000, 100_000];
 
-/// A clean file: a two-link planar arm, an end-point and one task with
-/// `primitives` lines cycling through a valley, a sphere hill and a damper.
-fn generate(primitives: usize) -> String {
-    let mut source = String::from(
-        "// Generated for the front-end benchmark.\n\
-         robot arm = planar {\n\
-         \x20   link upper length 0.5 m, mass 2 kg\n\
-         \x20   link fore length 0.4 m, mass 1.5 kg\n\
-         \x20   gravity (0, -9.81) m/s^2\n\
-         }\n\
-         \n\
-         endpoint { mass 2 kg }\n\
-         \n\
-         let home = (0.5 m, 0.3 m)\n\
-         \n\
-         task many {\n",
-    );
-    for i in 0..primitives {
-        let line = match i % 3 {
-            0 => format!(
-                "    valley v{i} at home + ({} mm, 0 m) stiffness 200 N/m damping 20 N*s/m\n",
-                i % 50
-            ),
-            1 => format!(
-                "    hill h{i} sphere at (0.4 m, {} cm) core 5 mm radius 80 mm height 0.5 J\n",
-                i % 50
-            ),
-            _ => format!("    damper d{i} 4 N*s/m\n"),
-        };
-        source.push_str(&line);
-    }
-    source.push_str("}\n");
-    source
-}
-
 /// The generated file, after making sure it checks clean (a benchmark of
 /// error reporting would measure something else).
 fn clean_source(primitives: usize) -> String {
-    let source = generate(primitives);
+    let source = tasks::front_end(primitives);
     let errors: Vec<String> = imp_compiler::check(&source)
         .iter()
         .filter(|d| d.is_error())

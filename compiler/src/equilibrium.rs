@@ -26,9 +26,20 @@ pub struct Equilibria {
     pub traps: Vec<Vec<f64>>,
 }
 
-/// Budget of field evaluations for the trap search of one phase, so that
-/// compiling a task with thousands of primitives stays fast.
+/// Budget of field evaluations (one primitive's force at one point) for one
+/// descent from each start of the trap search, and for the searches from the
+/// targets together, so that compiling a task with thousands of primitives
+/// stays fast.
 const EVALUATION_BUDGET: usize = 4_000_000;
+
+/// The fewest steps a descent from a target is given; a phase so large that
+/// the budget cannot give every target this many searches from fewer targets.
+const MIN_STEPS_NEAR: usize = 50;
+
+/// The fewest steps a descent of the trap search is given; a phase so large
+/// that the budget cannot give every start this many searches from a coarser
+/// grid of starts (down to one, the middle of the box, and then none).
+const MIN_STEPS_TRAP: usize = 20;
 
 /// At most this many distinct valley targets are searched from, per phase.
 const MAX_TARGETS: usize = 32;
@@ -59,6 +70,9 @@ pub fn equilibria(
                 ..
             }
         ),
+        // At rest a damper with no reference velocity exerts D (0 − 0), exactly
+        // zero: leaving it out changes no sum by a bit and saves its evaluation.
+        Field::Damper { reference, .. } => reference.iter().any(|r| *r != 0.0),
         _ => true,
     });
     let fields = FieldSet::new(&static_phase, &invaders, &[]).ok()?;
@@ -115,6 +129,9 @@ pub fn equilibria(
         };
         fields.task_force(&s)
     };
+    // The budget counts every primitive of the phase, though the static
+    // picture evaluates fewer: a bound on the work, with the same steps as
+    // when every primitive was evaluated.
     let n_fields = phase.primitives.len().max(1);
     // Steepest descent with an adaptive step: the step grows while the force
     // keeps its direction and halves when it reverses (an overshoot), so a
@@ -161,8 +178,13 @@ pub fn equilibria(
             distinct.push((name.clone(), target.clone()));
         }
     }
-    distinct.truncate(MAX_TARGETS);
-    let steps_near = (EVALUATION_BUDGET / (distinct.len().max(1) * n_fields)).clamp(50, 2_000);
+    // A phase too large for every target to get `MIN_STEPS_NEAR` steps within
+    // the budget is searched from fewer targets (at least one), so that the
+    // cost stays linear in the number of primitives.
+    let affordable = (EVALUATION_BUDGET / (MIN_STEPS_NEAR * n_fields)).max(1);
+    distinct.truncate(MAX_TARGETS.min(affordable));
+    let steps_near =
+        (EVALUATION_BUDGET / (distinct.len().max(1) * n_fields)).clamp(MIN_STEPS_NEAR, 2_000);
     for (name, target) in &distinct {
         if let Some(rest) = descend(target, steps_near) {
             result
@@ -170,10 +192,16 @@ pub fn equilibria(
                 .push((name.clone(), target.clone(), rest));
         }
     }
-    // Trap search from a grid of starts, within the evaluation budget.
-    let per_axis: usize = if space == 2 { 9 } else { 5 };
+    // Trap search from a grid of starts, within the evaluation budget: a phase
+    // too large for every start to get `MIN_STEPS_TRAP` steps is searched from
+    // a coarser grid, and a phase too large for even one start not at all.
+    let mut per_axis: usize = if space == 2 { 9 } else { 5 };
+    let affordable = EVALUATION_BUDGET / (MIN_STEPS_TRAP * n_fields);
+    while per_axis > 0 && per_axis.pow(space as u32) > affordable {
+        per_axis -= 1;
+    }
     let starts = per_axis.pow(space as u32);
-    let steps = (EVALUATION_BUDGET / (starts * n_fields)).clamp(20, 2_000);
+    let steps = (EVALUATION_BUDGET / (starts.max(1) * n_fields)).clamp(MIN_STEPS_TRAP, 2_000);
     let known: Vec<Vec<f64>> = result.near_targets.iter().map(|t| t.2.clone()).collect();
     for i in 0..starts {
         let mut k_index = i;

@@ -74,12 +74,20 @@ pub(crate) fn tolerance_gains(
     }
 }
 
-/// Records a derivation unless one for the same quantity is already there (a
-/// primitive lowered more than once is derived once).
+/// Records a derivation; [`distinct`] keeps the first of each quantity when
+/// the task's list is complete (a primitive lowered more than once is derived
+/// once).
 pub(crate) fn record(derivations: &mut Vec<Derivation>, d: Derivation) {
-    if !derivations.iter().any(|old| old.quantity == d.quantity) {
-        derivations.push(d);
-    }
+    derivations.push(d);
+}
+
+/// The derivations with only the first of each quantity kept, in order: one
+/// pass with a set (a search of the list per record was quadratic in the
+/// number of derived primitives).
+pub(crate) fn distinct(mut derivations: Vec<Derivation>) -> Vec<Derivation> {
+    let mut seen = std::collections::HashSet::new();
+    derivations.retain(|d| seen.insert(d.quantity.clone()));
+    derivations
 }
 
 /// A diagonal matrix.

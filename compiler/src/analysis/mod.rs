@@ -222,26 +222,27 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             speed::speed_bound(phase, lowered, &region, info, &program.endpoint, start)
         })
         .collect();
-    let mut passive_dampers: Vec<(String, f64)> = Vec::new();
-    for (name, at) in &nonlinear_dampers {
-        let mut top: Option<f64> = Some(0.0);
-        let mut force: Option<Vec<Expr>> = None;
-        for ((_, lowered), bound) in phases.iter().zip(&bounds) {
-            for l in lowered {
-                if &l.primitive.name == name
-                    && let Field::NonlinearDamper { force: f } = &l.primitive.field
-                {
-                    force.get_or_insert_with(|| f.clone());
-                    top = match (top, bound.speed) {
-                        (Some(t), Some(v)) => Some(t.max(v)),
-                        _ => None,
-                    };
-                }
+    // One pass over the phases gathers each damper's force and the largest
+    // bound over the phases it is in (a search per damper would be quadratic).
+    let mut tops: HashMap<&str, (&[Expr], Option<f64>)> = HashMap::new();
+    for ((_, lowered), bound) in phases.iter().zip(&bounds) {
+        for l in lowered {
+            if let Field::NonlinearDamper { force: f } = &l.primitive.field {
+                let entry = tops
+                    .entry(l.primitive.name.as_str())
+                    .or_insert((f.as_slice(), Some(0.0)));
+                entry.1 = match (entry.1, bound.speed) {
+                    (Some(t), Some(v)) => Some(t.max(v)),
+                    _ => None,
+                };
             }
         }
-        if let Some(force) = force
+    }
+    let mut passive_dampers: Vec<(String, f64)> = Vec::new();
+    for (name, at) in &nonlinear_dampers {
+        if let Some((force, top)) = tops.get(name.as_str())
             && let Some(up_to) =
-                passivity::check_nonlinear_damper(lw, name, &force, top, &region, *at)
+                passivity::check_nonlinear_damper(lw, name, force, *top, &region, *at)
         {
             passive_dampers.push((name.clone(), up_to));
         }
@@ -397,9 +398,10 @@ fn checked_names<'p>(
     pick: impl Fn(&Field) -> bool,
 ) -> Vec<&'p str> {
     let mut names: Vec<&str> = Vec::new();
+    let mut seen: HashSet<&str> = HashSet::new();
     for (p, _) in phases {
         for prim in &p.primitives {
-            if pick(&prim.field) && !names.contains(&prim.name.as_str()) {
+            if pick(&prim.field) && seen.insert(&prim.name) {
                 names.push(&prim.name);
             }
         }

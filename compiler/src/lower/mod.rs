@@ -209,7 +209,7 @@ impl Lowerer<'_> {
             limits,
             world: world.clone(),
             certificates: Certificates::default(),
-            derivations: std::mem::take(&mut self.derivations),
+            derivations: crate::analysis::gains::distinct(std::mem::take(&mut self.derivations)),
         };
         LoweredTask {
             program,
