@@ -328,6 +328,13 @@ impl Session {
         self.dt
     }
 
+    /// The client time of the last tick whose state passed the checks of
+    /// [`Session::tick`] (lengths, finite, time in range and not backwards), s;
+    /// `None` before the first. The next tick must come at or after it.
+    pub fn last_time(&self) -> Option<f64> {
+        self.last_t
+    }
+
     /// Number of joints.
     pub fn n_joints(&self) -> usize {
         self.joint_names.len()
