@@ -44,23 +44,6 @@ fn acceleration(
     })
 }
 
-fn spherical() -> RobotSpec {
-    RobotSpec::Spherical {
-        name: "boom".into(),
-        height: 0.5,
-        travel: (0.3, 1.0),
-        column_mass: 8.0,
-        column_inertia: 0.2,
-        boom_mass: 4.0,
-        boom_length: 1.0,
-        boom_inertia: None,
-        friction: [0.1, 0.1, 1.0],
-        effort: [f64::INFINITY; 3],
-        gravity: [0.0, 0.0, -9.81],
-        base: [0.0; 3],
-    }
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]

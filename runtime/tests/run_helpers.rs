@@ -36,6 +36,25 @@ pub fn three_link() -> RobotSpec {
     planar_robot(&[(0.2, 1.0), (0.4, 2.0), (0.6, 3.0)], [0.0; 3])
 }
 
+/// The spherical-coordinate arm of the paper (base yaw, shoulder pitch, prismatic
+/// reach of 0.3 m to 1 m) on a 0.5 m column.
+pub fn spherical() -> RobotSpec {
+    RobotSpec::Spherical {
+        name: "boom".into(),
+        height: 0.5,
+        travel: (0.3, 1.0),
+        column_mass: 8.0,
+        column_inertia: 0.2,
+        boom_mass: 4.0,
+        boom_length: 1.0,
+        boom_inertia: None,
+        friction: [0.1, 0.1, 1.0],
+        effort: [f64::INFINITY; 3],
+        gravity: [0.0, 0.0, -9.81],
+        base: [0.0; 3],
+    }
+}
+
 pub fn world(start_q: &[f64], duration: f64) -> World {
     World {
         start_q: start_q.to_vec(),

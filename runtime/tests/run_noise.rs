@@ -2,9 +2,11 @@
 //! strength S, force sensing on, has the stationary variances Var(X) = S / (2 b k)
 //! and Var(V) = S / (2 b m).
 //!
-//! The full check simulates 2000 s per seed (sampling error about 1 %, tolerance 5 %)
-//! and runs in optimised builds (`cargo test --release`); a debug build simulates
-//! 150 s of one seed with a tolerance of 15 %, a little over three standard errors.
+//! The default suite simulates 150 s of one seed with a tolerance of 15 %, a little
+//! over three standard errors. The full comparison, 2000 s for each of five seeds
+//! (sampling error about 1 % per seed, tolerance 5 %), is ignored by default:
+//! `cargo test --release -p imp-runtime --test run_noise -- --ignored --nocapture`
+//! (about a minute in a release build, a quarter of an hour in a debug build).
 
 #[path = "run_helpers.rs"]
 mod helpers;
@@ -12,13 +14,9 @@ use helpers::*;
 use imp_runtime::program::Noise;
 use imp_runtime::sim::{RunOptions, Simulation};
 
-#[test]
-fn stationary_variances_match_appendix_three() {
-    let (duration, seeds, tolerance): (f64, &[u64], f64) = if cfg!(debug_assertions) {
-        (150.0, &[1], 0.15)
-    } else {
-        (2000.0, &[1, 2, 3], 0.05)
-    };
+/// Simulates `duration` s (after 10 s of build-up) for each seed and returns, per
+/// seed and axis, the measured Var(X) and Var(V) over the paper's S/(2bk), S/(2bm).
+fn measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, usize, f64, f64)> {
     // F_tol = 5 N, X_tol = 5 cm: k = 100 N/m (eq. 32); b = √(2 k m) = 20 N·s/m (eq. 33).
     let (k, m) = (5.0 / 0.05, 2.0);
     let b = (2.0f64 * k * m).sqrt();
@@ -27,6 +25,7 @@ fn stationary_variances_match_appendix_three() {
     let target = planar_tip(&[0.5, 0.4], &q0);
     let var_x = strength / (2.0 * b * k);
     let var_v = strength / (2.0 * b * m);
+    let mut ratios = vec![];
     for &seed in seeds {
         let mut w = world(&q0, duration + 10.0);
         w.force_sensing = true;
@@ -61,8 +60,47 @@ fn stationary_variances_match_appendix_three() {
                 100.0 * (measured_x / var_x - 1.0),
                 100.0 * (measured_v / var_v - 1.0)
             );
-            assert!((measured_x / var_x - 1.0).abs() < tolerance);
-            assert!((measured_v / var_v - 1.0).abs() < tolerance);
+            ratios.push((seed, axis, measured_x / var_x, measured_v / var_v));
         }
+    }
+    ratios
+}
+
+#[test]
+fn stationary_variances_match_appendix_three() {
+    for (seed, axis, x, v) in measured_over_predicted(150.0, &[1]) {
+        assert!(
+            (x - 1.0).abs() < 0.15,
+            "seed {seed} axis {axis}: Var(X) {x}"
+        );
+        assert!(
+            (v - 1.0).abs() < 0.15,
+            "seed {seed} axis {axis}: Var(V) {v}"
+        );
+    }
+}
+
+/// 2000 s × 5 seeds: `cargo test --release -p imp-runtime --test run_noise -- --ignored --nocapture`.
+#[test]
+#[ignore = "10⁷ steps: a minute in a release build; run with --ignored"]
+fn stationary_variances_match_appendix_three_over_2000_seconds() {
+    let ratios = measured_over_predicted(2000.0, &[1, 2, 3, 4, 5]);
+    let n = ratios.len() as f64;
+    let mean_x = ratios.iter().map(|r| r.2).sum::<f64>() / n;
+    let mean_v = ratios.iter().map(|r| r.3).sum::<f64>() / n;
+    eprintln!(
+        "mean over seeds and axes: Var(X) {:+.2} %, Var(V) {:+.2} % of the paper's S/(2bk), S/(2bm)",
+        100.0 * (mean_x - 1.0),
+        100.0 * (mean_v - 1.0)
+    );
+    for (seed, axis, x, v) in ratios {
+        assert!(
+            (x - 1.0).abs() < 0.05,
+            "seed {seed} axis {axis}: Var(X) {x}"
+        );
+        assert!(
+            (v - 1.0).abs() < 0.05,
+            "seed {seed} axis {axis}: Var(V) {v}"
+        );
     }
 }

@@ -6,7 +6,7 @@
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::{Anchor, Expr, Field, Func, Shape, Var};
+use imp_runtime::program::{Anchor, Expr, Field, Func, Program, Shape, Var};
 use imp_runtime::sim::{RunOptions, RuntimeError, run};
 use proptest::prelude::*;
 
@@ -47,6 +47,118 @@ fn quadratic_drag(c: f64) -> Field {
     }
 }
 
+/// One random passive task on the 2-link arm (gravity compensated): an anisotropic,
+/// possibly force-bounded valley, a sphere or box hill, a linear damper, a quadratic
+/// drag and a quartic bowl, from a random start and joint velocity.
+#[derive(Clone, Debug)]
+struct Task {
+    q: [f64; 2],
+    qd: [f64; 2],
+    k: [f64; 3],
+    target: [f64; 2],
+    hill: [f64; 4],
+    box_hill: bool,
+    damping: f64,
+    drag: f64,
+    quartic_gain: f64,
+    bound: Option<f64>,
+}
+
+impl Task {
+    fn program(&self) -> Program {
+        // Targets inside the reachable annulus (0.1 m to 0.9 m); the motion may pass
+        // through the singular configurations on its way.
+        let (tx, ty) = (
+            self.target[0] * self.target[1].cos(),
+            self.target[0] * self.target[1].sin(),
+        );
+        let [kx, ky, kxy] = self.k;
+        let coupling = kxy * kx.min(ky);
+        let mut w = world(&self.q, 2.0);
+        w.start_qd = self.qd.to_vec();
+        let [hx, hy, height, radius] = self.hill;
+        let hill_shape = if self.box_hill {
+            Shape::Box {
+                center: vec![hx, hy],
+                size: vec![0.05, 0.08],
+            }
+        } else {
+            Shape::Sphere {
+                center: Anchor::Fixed(vec![hx, hy]),
+                core: 0.01,
+            }
+        };
+        let primitives = vec![
+            prim(
+                "valley",
+                Field::Valley {
+                    target: imp_runtime::program::Target::Fixed(vec![tx, ty]),
+                    stiffness: vec![vec![kx, coupling], vec![coupling, ky]],
+                    damping: None,
+                    bound: self.bound,
+                },
+            ),
+            prim(
+                "hill",
+                Field::Hill {
+                    shape: hill_shape,
+                    radius,
+                    height,
+                },
+            ),
+            damper("air", 2, self.damping),
+            prim("drag", quadratic_drag(self.drag)),
+            prim("bowl", quartic(self.quartic_gain, [tx, ty])),
+        ];
+        program(
+            two_link([0.0, -9.81, 0.0]),
+            2,
+            2.0,
+            vec![phase("free", primitives)],
+            w,
+        )
+    }
+
+    /// Runs the task: `Ok(None)` when the preflight refuses its start (inside the
+    /// hill: such a task never runs, so it claims nothing), `Ok(Some(rise))` when the
+    /// energy never rose beyond the run's estimate (or, where a fast passage near a
+    /// singular configuration exceeds it, the rise falls at least threefold with a
+    /// step four times shorter: the discretisation, not the controller; see
+    /// `run_singular.rs`), `Err` otherwise.
+    fn check(&self) -> Result<Option<f64>, String> {
+        let p = self.program();
+        let options = RunOptions {
+            trace: true,
+            ..RunOptions::default()
+        };
+        let r = match run(&p, &options) {
+            Err(RuntimeError::StartInsideHill { .. }) => return Ok(None),
+            Err(e) => return Err(format!("{e}")),
+            Ok(r) => r,
+        };
+        let phase = &r.summary.phases[0];
+        if !phase.active_sources.is_empty() || !phase.energy_tolerance.is_finite() {
+            return Err(format!("{phase:?}"));
+        }
+        if !r.trace.unwrap().data().iter().all(|v| v.is_finite()) {
+            return Err("a number is not finite".into());
+        }
+        if phase.energy_rise > phase.energy_tolerance {
+            let mut finer = p.clone();
+            finer.world.dt /= 4.0;
+            let fine = run(&finer, &RunOptions::default()).map_err(|e| format!("{e}"))?;
+            let fine_rise = fine.summary.phases[0].energy_rise;
+            if fine_rise > phase.energy_rise / 3.0 {
+                return Err(format!(
+                    "energy rose {} J of a peak {} J (tolerance {} J), and {fine_rise} J at dt/4",
+                    phase.energy_rise, phase.energy_peak, phase.energy_tolerance
+                ));
+            }
+        }
+        Ok(Some(phase.energy_rise))
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
@@ -60,83 +172,83 @@ proptest! {
         damping in 5.0f64..40.0, drag in 0.0f64..5.0, quartic_gain in 0.0f64..500.0,
         bound in prop::option::of(2.0f64..30.0),
     ) {
-        // Tasks inside the reachable annulus (0.1 m to 0.9 m), so the arm stays away
-        // from its singular configurations where eq. (12) can only be approximated.
-        let (tx, ty) = (target_radius * target_angle.cos(), target_radius * target_angle.sin());
-        let q0 = [q1, q2];
-        let coupling = kxy * kx.min(ky);
-        let mut w = world(&q0, 2.0);
-        w.start_qd = vec![w1, w2];
-        let hill_shape = if box_hill {
-            Shape::Box { center: vec![hx, hy], size: vec![0.05, 0.08] }
-        } else {
-            Shape::Sphere { center: Anchor::Fixed(vec![hx, hy]), core: 0.01 }
+        let task = Task {
+            q: [q1, q2],
+            qd: [w1, w2],
+            k: [kx, ky, kxy],
+            target: [target_radius, target_angle],
+            hill: [hx, hy, height, radius],
+            box_hill,
+            damping,
+            drag,
+            quartic_gain,
+            bound,
         };
-        let primitives = vec![
-            prim("valley", Field::Valley {
-                target: imp_runtime::program::Target::Fixed(vec![tx, ty]),
-                stiffness: vec![vec![kx, coupling], vec![coupling, ky]],
-                damping: None,
-                bound,
-            }),
-            prim("hill", Field::Hill { shape: hill_shape, radius, height }),
-            damper("air", 2, damping),
-            prim("drag", quadratic_drag(drag)),
-            prim("bowl", quartic(quartic_gain, [tx, ty])),
-        ];
-        let p = program(
-            two_link([0.0, -9.81, 0.0]),
-            2,
-            2.0,
-            vec![phase("free", primitives)],
-            w,
-        );
-        // Strong fields can fling the end-point through the folded configuration
-        // at the base at many metres per second; there eq. (12)'s J⁻¹ G term
-        // is ill-conditioned and the run may stop with a coded divergence
-        // (see `a_violent_passage_through_the_base_diverges_cleanly`). Passivity
-        // is claimed away from singular configurations only.
-        let options = RunOptions { trace: true, ..RunOptions::default() };
-        let result = run(&p, &options);
-        // A start inside a hill's shape is refused up front by the world's
-        // preflight (E1014): such a task never runs, so it claims nothing.
-        prop_assume!(!matches!(
-            result,
-            Err(RuntimeError::Diverged { .. }
-                | RuntimeError::UnsafeTorque { .. }
-                | RuntimeError::UnsafeState { .. }
-                | RuntimeError::StartInsideHill { .. })
-        ));
-        let r = result.unwrap();
-        // Away from the singular configurations means: the elbow never comes
-        // near stretched or folded (|sin θ₂| ≥ 0.25 throughout), where the
-        // joint rates eq. (12) commands grow without bound and a fixed step
-        // cannot follow them.
-        let trace = r.trace.as_ref().unwrap();
-        let min_sin = trace.column("q2").unwrap().map(|q| q.sin().abs()).fold(f64::INFINITY, f64::min);
-        prop_assume!(min_sin >= 0.25);
-        let phase = &r.summary.phases[0];
-        prop_assert!(phase.active_sources.is_empty());
-        prop_assume!(phase.damped_ticks == 0);
-        // The rise stays within the run's own error estimate (integration and
-        // sample-and-hold), in joules, not a fraction of the peak.
-        prop_assert!(
-            phase.energy_rise <= phase.energy_tolerance,
-            "energy rose {} J of a peak {} J (tolerance {} J)",
-            phase.energy_rise, phase.energy_peak, phase.energy_tolerance
-        );
-        prop_assert!(phase.energy_tolerance.is_finite());
-        prop_assert_eq!(phase.energy_never_rose, Some(true));
+        let outcome = task.check();
+        prop_assert!(outcome.is_ok(), "{:?}", outcome);
     }
+}
+
+/// 1,000 random passive tasks drawn from a fixed seed, over wider ranges than the
+/// property test (any start, elbow included at 0 and π, joint speeds up to 3 rad/s):
+/// `cargo test --release -p imp-runtime --test run_passivity -- --ignored --nocapture`
+/// (about half an hour in a debug build). Prints the largest energy rise.
+#[test]
+#[ignore = "a thousand 2 s runs; run with --ignored"]
+fn a_thousand_random_passive_tasks_never_gain_energy() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (mut largest, mut ran, mut refused) = (0.0f64, 0, 0);
+    let mut failures = vec![];
+    for i in 0..1000 {
+        let task = Task {
+            q: [rng.random_range(-3.1..3.1), rng.random_range(-3.1..3.1)],
+            qd: [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)],
+            k: [
+                rng.random_range(20.0..800.0),
+                rng.random_range(20.0..800.0),
+                rng.random_range(-0.5..0.5),
+            ],
+            target: [rng.random_range(0.15..0.85), rng.random_range(-3.1..3.1)],
+            hill: [
+                rng.random_range(-0.7..0.7),
+                rng.random_range(-0.7..0.7),
+                rng.random_range(0.0..1.0),
+                rng.random_range(0.05..0.25),
+            ],
+            box_hill: rng.random_bool(0.5),
+            damping: rng.random_range(1.0..40.0),
+            drag: rng.random_range(0.0..5.0),
+            quartic_gain: if rng.random_bool(0.5) {
+                rng.random_range(0.0..500.0)
+            } else {
+                0.0
+            },
+            bound: rng.random_bool(0.5).then(|| rng.random_range(2.0..30.0)),
+        };
+        match task.check() {
+            Ok(Some(rise)) => {
+                ran += 1;
+                largest = largest.max(rise);
+            }
+            Ok(None) => refused += 1,
+            Err(e) => failures.push(format!("task {i} {task:?}: {e}")),
+        }
+    }
+    eprintln!(
+        "{ran} tasks ran ({refused} refused at the start), largest energy rise {largest:.3e} J, {} failed",
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 /// A case the property test once drew: valley and quartic bowl pull the
 /// end-point from (0.07, 0.81) m to (0.25, −0.25) m straight through the base,
-/// where the arm folds (θ₂ → π) at over 15 m/s. The runtime must stop with a
-/// coded error (divergence, or the controller's refusal of a number, E1009–E1011),
-/// not panic and not return NaN.
+/// where the arm folds (θ₂ → π) at over 15 m/s. Eq. (12) with a damped inverse
+/// diverged here (E1006); the singular regularisation passes through it, passive
+/// up to the discretisation.
 #[test]
-fn a_violent_passage_through_the_base_diverges_cleanly() {
+fn a_violent_passage_through_the_base_stays_passive() {
     let (tx, ty) = (
         0.35 * (-0.775177178523786f64).cos(),
         0.35 * (-0.775177178523786f64).sin(),
@@ -164,13 +276,42 @@ fn a_violent_passage_through_the_base_diverges_cleanly() {
         vec![phase("free", primitives)],
         w,
     );
-    match run(&p, &RunOptions::default()) {
-        Err(RuntimeError::Diverged { t, .. })
-        | Err(RuntimeError::UnsafeState { t, .. })
-        | Err(RuntimeError::UnsafeTorque { t, .. })
-        | Err(RuntimeError::UnsafeField { t, .. }) => assert!(t > 0.0 && t.is_finite()),
-        Err(other) => panic!("unexpected error {other:?}"),
-        // Should the controller learn to pass the singularity, the run must be sane.
-        Ok(r) => assert!(r.summary.phases[0].energy_peak.is_finite()),
+    let options = RunOptions {
+        trace: true,
+        ..RunOptions::default()
+    };
+    let r = run(&p, &options).expect("the run passes the singular configuration");
+    let trace = r.trace.as_ref().unwrap();
+    assert!(trace.data().iter().all(|v| v.is_finite()));
+    // It did pass close to the folded configuration, fast.
+    let folded = trace
+        .column("q2")
+        .unwrap()
+        .map(|q| q.sin().abs())
+        .fold(f64::INFINITY, f64::min);
+    let phase = &r.summary.phases[0];
+    eprintln!(
+        "closest |sin θ₂| {folded:.2e}, peak speed {:.2} m/s, {} regularised ticks, energy rise {:.3e} J (tolerance {:.3e} J, peak {:.3} J)",
+        phase.peak_speed,
+        phase.damped_ticks,
+        phase.energy_rise,
+        phase.energy_tolerance,
+        phase.energy_peak
+    );
+    assert!(phase.damped_ticks > 0, "the regularisation never engaged");
+    // At 17 m/s the 1 ms sample-and-hold adds more than the run's estimate; the
+    // continuous closed loop adds nothing, so a step four times shorter must cut the
+    // rise at least threefold (`run_singular.rs` applies the same rule).
+    if phase.energy_rise > phase.energy_tolerance {
+        let mut finer = p.clone();
+        finer.world.dt /= 4.0;
+        let fine = run(&finer, &RunOptions::default()).expect("the finer run passes too");
+        let fine_rise = fine.summary.phases[0].energy_rise;
+        eprintln!("at dt/4 the energy rose {fine_rise:.3e} J");
+        assert!(
+            fine_rise <= phase.energy_rise / 3.0,
+            "the rise of {} J fell only to {fine_rise} J at dt/4",
+            phase.energy_rise
+        );
     }
 }

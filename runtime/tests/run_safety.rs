@@ -125,15 +125,26 @@ fn an_absurd_field_force_is_refused_too() {
 
 #[test]
 fn an_absurd_torque_from_finite_fields_is_e1010() {
-    // A 1 mg end-point pushed by 1 MN: a = 1e12 m/s², far beyond any torque.
-    let mut p = task(
-        vec![prim(
-            "shove",
-            Field::ForceField {
-                force: vec![Expr::Const(1e6), Expr::Const(0.0)],
-            },
+    // A 1 mg end-point pushed by 1 MN: a = 1e12 m/s², far beyond any torque. On the
+    // redundant 3-link arm, where eq. (12) becomes Jᵀ W⁻¹ (a − G): on a square arm a
+    // commanded mass this far below the arm's apparent mass engages the singular
+    // regularisation (`controller::singular`), whose torque stays finite (the arm
+    // then reaches an absurd speed, E1011).
+    let q0 = [deg(20.0), deg(50.0), deg(40.0)];
+    let mut p = program(
+        three_link(),
+        2,
+        1e-6,
+        vec![phase(
+            "p",
+            vec![prim(
+                "shove",
+                Field::ForceField {
+                    force: vec![Expr::Const(1e6), Expr::Const(0.0)],
+                },
+            )],
         )],
-        [0.0; 3],
+        world(&q0, 1.0),
     );
     p.endpoint.mass = vec![1e-6; 2];
     let err = run(&p, &RunOptions::default()).unwrap_err();

@@ -23,6 +23,7 @@
 
 mod damped;
 pub mod safety;
+pub mod singular;
 
 pub use damped::{DAMPING_THRESHOLD, damping_shift, eigenvalue_range};
 pub use safety::{FORCE_LIMIT, Fault, SAFE_DAMPING_RATE, STATE_LIMIT, StateSlot, TORQUE_LIMIT};
@@ -83,9 +84,21 @@ pub struct TickReport {
     pub field_force: Vector3<f64>,
     /// Potential energy of the active fields (cartesian and joint-space), J.
     pub field_potential: f64,
-    /// The diagonal shift μ² used to invert J Jᵀ (square arms, m²) or W
-    /// (redundant arms, 1/kg); zero away from singular configurations.
+    /// Near a singular configuration, how far the tick departed from eq. (12): for a
+    /// square arm the fraction ε of the arm's inertia added by [`singular`]
+    /// (dimensionless), for a redundant arm the diagonal shift μ² used to invert W
+    /// (1/kg); zero away from singular configurations.
     pub damping_shift: f64,
+    /// Kinetic energy the closed loop stores in joint motion besides the commanded
+    /// end-point's ½ vᵀ M v, J: the regulariser's ½ ε q̇ᵀ I q̇ of [`singular`] for a
+    /// square arm, the null-space motion's ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v for a redundant arm
+    /// (model values). Part of the total energy the passivity verdict judges.
+    pub joint_kinetic_energy: f64,
+    /// For a redundant arm, the power the end-point's motion delivers to the elastic
+    /// joint fields, W: `−τ_elasticᵀ J̄ v`. The task has priority over the null space,
+    /// so this work is done by the actuators, not by any field: the energy an active
+    /// source supplies (see `stage_impedance`). Zero for a square arm.
+    pub priority_power: f64,
     /// Whether any joint torque was clamped at its effort limit this tick.
     pub saturated: bool,
     /// The number this tick refused, if any: the torque is then the safe command of
@@ -108,6 +121,17 @@ pub struct Controller {
     force_sensing: bool,
     // Per-tick buffers.
     jacobian: OMatrix<f64, U3, Dyn>,
+    /// Scratch for the rate of the singular regularisation: a second workspace and
+    /// the probed joint state.
+    probe: Workspace,
+    probe_q: Vec<f64>,
+    /// A redundant arm's joint velocity split: `J̄ v` and `q̇ − J̄ v`, rad/s; the joint
+    /// fields' elastic torque (at q̇ = 0) and a zero velocity to evaluate it at.
+    consistent_qd: Vec<f64>,
+    null_qd: Vec<f64>,
+    elastic_torque: Vec<f64>,
+    zero_qd: Vec<f64>,
+    scratch_torque: Vec<f64>,
     joint_field_torque: Vec<f64>,
     scratch: Vec<f64>,
     torque: Vec<f64>,
@@ -160,6 +184,13 @@ impl Controller {
             mass: Vector3::from_fn(|i, _| mass.get(i).copied().unwrap_or(1.0)),
             force_sensing,
             jacobian: OMatrix::<f64, U3, Dyn>::zeros(n),
+            probe: Workspace::new(&chain),
+            probe_q: vec![0.0; n],
+            consistent_qd: vec![0.0; n],
+            null_qd: vec![0.0; n],
+            elastic_torque: vec![0.0; n],
+            zero_qd: vec![0.0; n],
+            scratch_torque: vec![0.0; n],
             joint_field_torque: vec![0.0; n],
             scratch: vec![0.0; n],
             torque: vec![0.0; n],
@@ -204,6 +235,12 @@ impl Controller {
     /// The joint torques of the last tick, after saturation, N·m or N.
     pub fn torque(&self) -> &[f64] {
         &self.torque
+    }
+
+    /// The joint-space fields' torque of the last tick, N·m or N (for a redundant
+    /// arm evaluated at the null-space velocity, before the projection).
+    pub fn joint_field_torque(&self) -> &[f64] {
+        &self.joint_field_torque
     }
 
     /// Per joint, the number of ticks in which its torque was clamped.
@@ -297,7 +334,7 @@ impl Controller {
             self.command_safe(input.qd, fault);
             return Ok(());
         }
-        self.stage_impedance(input.q, input.interface_force)?;
+        self.stage_impedance(input.q, input.qd, input.interface_force)?;
         if let Some((joint, value)) = safety::first_inadmissible(&self.torque, TORQUE_LIMIT) {
             self.command_safe(input.qd, Fault::Torque { joint, value });
             return Ok(());
@@ -358,6 +395,8 @@ impl Controller {
         safety::safe_torque(&self.ws, qd, &mut self.torque);
         self.report.field_force = Vector3::zeros();
         self.report.field_potential = 0.0;
+        self.report.joint_kinetic_energy = 0.0;
+        self.report.priority_power = 0.0;
         self.report.fault = Some(fault);
         self.stage_saturate();
     }
@@ -390,10 +429,50 @@ impl Controller {
         }
         self.report.x = x;
         self.report.v = v;
+        if n > self.space {
+            self.split_joint_velocity(q, qd, v)?;
+        }
+        Ok(())
+    }
+
+    /// For a redundant arm, splits q̇ into its end-point-consistent part `J̄ v`
+    /// (`J̄ = I⁻¹ Jᵀ W⁻¹`, W inverted damped near singular configurations) and the
+    /// null-space rest `q̇_n = q̇ − J̄ v`, into `consistent_qd` and `null_qd`.
+    fn split_joint_velocity(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        v: Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let n = self.chain.n_joints();
+        let space = self.space;
+        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
+        for i in space..3 {
+            for j in 0..3 {
+                w[(i, j)] = 0.0;
+                w[(j, i)] = 0.0;
+            }
+        }
+        pad_unused(&mut w, space);
+        let momentum = shifted_solve(&w, damping_shift(&w), &v);
+        for i in 0..n {
+            let mut t = 0.0;
+            for r in 0..space {
+                t += self.jacobian[(r, i)] * momentum[r];
+            }
+            self.consistent_qd[i] = t;
+        }
+        robot::solve_mass_matrix(&self.chain, &mut self.ws, q, &mut self.consistent_qd)?;
+        for ((null, rate), consistent) in self.null_qd.iter_mut().zip(qd).zip(&self.consistent_qd) {
+            *null = rate - consistent;
+        }
         Ok(())
     }
 
     /// Stage 2: superposition of every active field at the model's end-point state.
+    /// For a redundant arm the joint fields see the null-space velocity `q̇_n` (see
+    /// [`Controller::stage_impedance`]) and the elastic part of their torque gives
+    /// [`TickReport::priority_power`].
     pub fn stage_fields(&mut self, fields: &FieldSet, input: &ControlInput) {
         let state = FieldState {
             phase_time: input.phase_time,
@@ -406,8 +485,27 @@ impl Controller {
             force[i] = 0.0;
         }
         self.report.field_force = force;
-        let joint_potential =
-            fields.joint_torque_and_potential(input.q, input.qd, &mut self.joint_field_torque);
+        self.report.priority_power = 0.0;
+        let joint_potential = if self.n_joints() > self.space && !fields.joint.is_empty() {
+            // A redundant arm: the joint fields damp the null-space velocity q̇_n (their
+            // damping then only dissipates), and the end-point's motion does the work
+            // −τ_elasticᵀ J̄ v on their elastic part (see `stage_impedance`).
+            let potential = fields.joint_torque_and_potential(
+                input.q,
+                &self.null_qd,
+                &mut self.joint_field_torque,
+            );
+            fields.joint_torque_and_potential(input.q, &self.zero_qd, &mut self.elastic_torque);
+            self.report.priority_power = -self
+                .elastic_torque
+                .iter()
+                .zip(&self.consistent_qd)
+                .map(|(t, v)| t * v)
+                .sum::<f64>();
+            potential
+        } else {
+            fields.joint_torque_and_potential(input.q, input.qd, &mut self.joint_field_torque)
+        };
         self.report.field_potential = task_potential + joint_potential;
     }
 
@@ -420,7 +518,9 @@ impl Controller {
     ///   `τ = I J⁻¹ (a − G) + C + V + S − Jᵀ F_int`, with `J⁻¹ (a − G)` a solve
     ///   (LU of J), not a formed inverse. Joint-space fields (posture, barrier) have
     ///   no null space to act in; they act on the end-point as the force
-    ///   `J⁻ᵀ τ_joint`, the cartesian image of their potential, and join F.
+    ///   `J⁻ᵀ τ_joint`, the cartesian image of their potential, and join F. Near a
+    ///   singular configuration the passive regularisation of [`singular`] replaces
+    ///   the solve.
     /// * **Redundant arms** (more joints than coordinates): J⁻¹ does not exist, but
     ///   the mobility does. From eqs. (13)–(17), `q̇ = Y h` with `Y = I⁻¹`,
     ///   `h = Jᵀ p`, and the end-point mobility `W = J Y Jᵀ` gives `V = W p`; at rest
@@ -430,10 +530,35 @@ impl Controller {
     ///   and indeed `J I⁻¹ Jᵀ W⁻¹ = 1`. For square J, `Jᵀ W⁻¹ = I J⁻¹` exactly.
     ///   The joint-space fields act through the dynamically consistent null-space
     ///   projector `N = 1 − Jᵀ J̄ᵀ` with `J̄ = I⁻¹ Jᵀ W⁻¹`: since `J I⁻¹ N = 0`, the
-    ///   torque `N τ_joint` changes no end-point acceleration.
+    ///   torque `N τ_joint` changes no end-point acceleration (the task has priority).
     ///
-    /// Near singular configurations J Jᵀ (square) or W (redundant) is inverted with
-    /// the damping of [`DAMPING_THRESHOLD`], so no NaN can arise.
+    ///   **Energy of the null space.** Three choices keep the null-space motion from
+    ///   creating energy (`examples/panda_reach.imp` was reported as violating
+    ///   passivity by 21 mJ before them):
+    ///   1. its kinetic energy `½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v` (the arm's kinetic energy less
+    ///      the least that carries the end-point velocity v) is part of the total
+    ///      energy ([`TickReport::joint_kinetic_energy`]);
+    ///   2. only the end-point's share `Jᵀ J̄ᵀ c` of the Coriolis torque c is
+    ///      cancelled: the torque is `Jᵀ W⁻¹ (a − G) + N (τ_j − c) + c + V + S`, so
+    ///      the null space keeps the arm's own `N c`, and a motion in the null space
+    ///      alone conserves `½ q̇ᵀ I q̇` plus the joint potentials as a free arm does
+    ///      (cancelling all of c adds the power `½ q̇ᵀ İ q̇` there);
+    ///   3. the joint fields' damping acts on the null-space velocity
+    ///      `q̇_n = q̇ − J̄ v` (see [`Controller::stage_fields`]), so its power
+    ///      `−q̇_nᵀ D q̇_n` only dissipates (damping all of q̇ under the projection
+    ///      has the cross power `−q̇_nᵀ D J̄ v` of either sign).
+    ///
+    ///   What remains is real: the end-point's motion moves the joints by `J̄ v` and
+    ///   so changes the joint fields' potential at the rate `−τ_elasticᵀ J̄ v`, with
+    ///   no force to pay for it, since the projection keeps the joint fields from
+    ///   pushing back on the end-point. The actuators supply that energy; the tick
+    ///   reports the power as [`TickReport::priority_power`] and the verdict counts
+    ///   it as supplied. (Letting the joint fields push back, `J̄ᵀ τ_j` in F, would
+    ///   be passive without it, but moves the end-point off its valley: by 78 mm
+    ///   for `examples/panda_reach.imp`, whose valley is bounded at 20 N.)
+    ///
+    /// Near singular configurations W is inverted with the damping of
+    /// [`DAMPING_THRESHOLD`], so no NaN can arise.
     ///
     /// # Errors
     ///
@@ -441,6 +566,7 @@ impl Controller {
     pub fn stage_impedance(
         &mut self,
         q: &[f64],
+        qd: &[f64],
         interface_force: Vector3<f64>,
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
@@ -458,103 +584,11 @@ impl Controller {
         for i in space..3 {
             drift[i] = 0.0;
         }
-        let has_joint_fields = self.joint_field_torque.iter().any(|t| *t != 0.0);
-
-        let shift;
+        self.report.joint_kinetic_energy = 0.0;
         if n == space {
-            // A = J Jᵀ, padded on unused axes.
-            let mut jp = Matrix3::<f64>::zeros();
-            for i in 0..space {
-                for j in 0..n {
-                    jp[(i, j)] = self.jacobian[(i, j)];
-                }
-            }
-            for i in space..3 {
-                jp[(i, i)] = 1.0;
-            }
-            let mut a = jp * jp.transpose();
-            pad_unused(&mut a, space);
-            shift = damping_shift(&a);
-            let lu = jp.lu();
-            // The joint-space fields as an end-point force f_j = J⁻ᵀ τ_joint.
-            if has_joint_fields {
-                let tau = Vector3::from_fn(|i, _| {
-                    if i < n {
-                        self.joint_field_torque[i]
-                    } else {
-                        0.0
-                    }
-                });
-                let f_joint = if shift == 0.0 {
-                    jp.transpose()
-                        .lu()
-                        .solve(&tau)
-                        .unwrap_or_else(Vector3::zeros)
-                } else {
-                    shifted_solve(&a, shift, &(jp * tau))
-                };
-                let mut f_joint = f_joint;
-                for i in space..3 {
-                    f_joint[i] = 0.0;
-                }
-                self.report.field_force += f_joint;
-            }
-            let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
-            let y = if shift == 0.0 {
-                lu.solve(&accel).unwrap_or_else(Vector3::zeros)
-            } else {
-                jp.transpose() * shifted_solve(&a, shift, &accel)
-            };
-            for i in 0..n {
-                self.scratch[i] = y[i];
-            }
-            // τ = I y.
-            let inertia = self.ws.mass_matrix();
-            for i in 0..n {
-                let mut t = 0.0;
-                for j in 0..n {
-                    t += inertia[(i, j)] * self.scratch[j];
-                }
-                self.torque[i] = t;
-            }
+            self.square_torque(q, qd, sensed, drift)?;
         } else {
-            let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
-            for i in space..3 {
-                for j in 0..3 {
-                    w[(i, j)] = 0.0;
-                    w[(j, i)] = 0.0;
-                }
-            }
-            pad_unused(&mut w, space);
-            shift = damping_shift(&w);
-            let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
-            let f = shifted_solve(&w, shift, &accel);
-            for i in 0..n {
-                let mut t = 0.0;
-                for r in 0..space {
-                    t += self.jacobian[(r, i)] * f[r];
-                }
-                self.torque[i] = t;
-            }
-            if has_joint_fields {
-                // N τ_j = τ_j − Jᵀ W⁻¹ J I⁻¹ τ_j.
-                self.scratch.copy_from_slice(&self.joint_field_torque);
-                robot::solve_mass_matrix(&self.chain, &mut self.ws, q, &mut self.scratch)?;
-                let mut jz = Vector3::zeros();
-                for r in 0..space {
-                    for j in 0..n {
-                        jz[r] += self.jacobian[(r, j)] * self.scratch[j];
-                    }
-                }
-                let lambda_jz = shifted_solve(&w, shift, &jz);
-                for i in 0..n {
-                    let mut back = 0.0;
-                    for r in 0..space {
-                        back += self.jacobian[(r, i)] * lambda_jz[r];
-                    }
-                    self.torque[i] += self.joint_field_torque[i] - back;
-                }
-            }
+            self.redundant_torque(q, qd, sensed, drift)?;
         }
         // + C + V + S − Jᵀ F_int.
         let coriolis = self.ws.coriolis();
@@ -567,6 +601,169 @@ impl Controller {
             }
             self.torque[i] += coriolis[i] + gravity[i] + friction[i] - jt_f;
         }
+        Ok(())
+    }
+
+    /// Stage 3 for a square Jacobian: `τ = I q̈` (before `+ C + V + S − Jᵀ F_int`)
+    /// with `q̈ = J⁻¹ (a − G)` away from singular configurations and the passive
+    /// regularisation of [`singular`] near them.
+    fn square_torque(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        sensed: Vector3<f64>,
+        drift: Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let n = self.chain.n_joints();
+        let space = self.space;
+        // J padded on unused axes.
+        let mut jp = Matrix3::<f64>::zeros();
+        for i in 0..space {
+            for j in 0..n {
+                jp[(i, j)] = self.jacobian[(i, j)];
+            }
+        }
+        for i in space..3 {
+            jp[(i, i)] = 1.0;
+        }
+        let tau_joint = Vector3::from_fn(|i, _| {
+            if i < n {
+                self.joint_field_torque[i]
+            } else {
+                0.0
+            }
+        });
+        let task_force = self.report.field_force;
+        let regularisation = singular::regularisation(
+            &self.chain,
+            &mut self.ws,
+            &mut self.probe,
+            &mut self.probe_q,
+            q,
+            qd,
+            &self.mass,
+            space,
+        )?;
+        // The joint-space fields as an end-point force f_j = J⁻ᵀ τ_joint: the commanded
+        // force of eq. (12), and what the report shows. Near a singular configuration
+        // J⁻ᵀ is formed damped (J Jᵀ + μ²)⁻¹ J for the report only: the torque there
+        // takes τ_joint itself (see [`singular`]).
+        if self.joint_field_torque.iter().any(|t| *t != 0.0) {
+            let mut a = jp * jp.transpose();
+            pad_unused(&mut a, space);
+            let shift = damping_shift(&a);
+            let mut f_joint = if shift == 0.0 {
+                jp.transpose()
+                    .lu()
+                    .solve(&tau_joint)
+                    .unwrap_or_else(Vector3::zeros)
+            } else {
+                shifted_solve(&a, shift, &(jp * tau_joint))
+            };
+            for i in space..3 {
+                f_joint[i] = 0.0;
+            }
+            self.report.field_force += f_joint;
+        }
+        let y = if regularisation.epsilon == 0.0 && regularisation.rate <= 0.0 {
+            // Eq. (12) as written: q̈ = J⁻¹ (M⁻¹ (F + J⁻ᵀ τ_j + F_int) − G).
+            let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
+            jp.lu().solve(&accel).unwrap_or_else(Vector3::zeros)
+        } else {
+            singular::regularised_acceleration(
+                &jp,
+                self.ws.mass_matrix(),
+                self.ws.coriolis(),
+                qd,
+                &self.mass,
+                task_force + sensed,
+                tau_joint,
+                drift,
+                &regularisation,
+                space,
+            )
+        };
+        // τ = I y.
+        let inertia = self.ws.mass_matrix();
+        for i in 0..n {
+            let mut t = 0.0;
+            for j in 0..n {
+                t += inertia[(i, j)] * y[j];
+            }
+            self.torque[i] = t;
+        }
+        self.report.damping_shift = regularisation.epsilon;
+        self.report.joint_kinetic_energy = regularisation.kinetic_energy(inertia, qd);
+        Ok(())
+    }
+
+    /// Stage 3 for a redundant arm: `τ = Jᵀ W⁻¹ (a − G) + N (τ_j − c)` (before
+    /// `+ C + V + S − Jᵀ F_int`, so the Coriolis torque is cancelled only where the
+    /// end-point needs it: `N c` is left to act on the null-space motion).
+    fn redundant_torque(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        sensed: Vector3<f64>,
+        drift: Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let n = self.chain.n_joints();
+        let space = self.space;
+        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
+        for i in space..3 {
+            for j in 0..3 {
+                w[(i, j)] = 0.0;
+                w[(j, i)] = 0.0;
+            }
+        }
+        pad_unused(&mut w, space);
+        let shift = damping_shift(&w);
+        let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
+        let f = shifted_solve(&w, shift, &accel);
+        for i in 0..n {
+            let mut t = 0.0;
+            for r in 0..space {
+                t += self.jacobian[(r, i)] * f[r];
+            }
+            self.torque[i] = t;
+        }
+        // N z = z − Jᵀ W⁻¹ J I⁻¹ z for z = τ_j − c.
+        let coriolis = self.ws.coriolis();
+        for i in 0..n {
+            self.scratch[i] = self.joint_field_torque[i] - coriolis[i];
+        }
+        let z_is_zero = self.scratch.iter().all(|z| *z == 0.0);
+        if !z_is_zero {
+            self.scratch_torque.copy_from_slice(&self.scratch);
+            robot::solve_mass_matrix(&self.chain, &mut self.ws, q, &mut self.scratch)?;
+            let mut jz = Vector3::zeros();
+            for r in 0..space {
+                for j in 0..n {
+                    jz[r] += self.jacobian[(r, j)] * self.scratch[j];
+                }
+            }
+            let lambda_jz = shifted_solve(&w, shift, &jz);
+            for i in 0..n {
+                let mut back = 0.0;
+                for r in 0..space {
+                    back += self.jacobian[(r, i)] * lambda_jz[r];
+                }
+                self.torque[i] += self.scratch_torque[i] - back;
+            }
+        }
+        // The null-space kinetic energy ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v (non-negative: W⁻¹ v
+        // is the least-kinetic-energy momentum of the velocity v, and the damped
+        // inverse is smaller still).
+        let v = self.report.v;
+        let task_kinetic = 0.5 * v.dot(&shifted_solve(&w, shift, &v));
+        let inertia = self.ws.mass_matrix();
+        let mut joint_kinetic = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                joint_kinetic += 0.5 * qd[i] * inertia[(i, j)] * qd[j];
+            }
+        }
+        self.report.joint_kinetic_energy = (joint_kinetic - task_kinetic).max(0.0);
         self.report.damping_shift = shift;
         Ok(())
     }

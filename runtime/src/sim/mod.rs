@@ -12,9 +12,14 @@
 //!
 //! After the last step one more sample records the final state (t = duration)
 //! without moving it. The energy of a sample is the commanded end-point's and the
-//! workpiece's kinetic energy plus the potentials of the fields, walls and joint
-//! stops; each phase's verdict tolerance sums, per step, the plant's integration error
-//! estimate and the energy the sample-and-hold can inject (see `step`), in joules.
+//! workpiece's kinetic energy, the kinetic energy the controller's closed loop keeps in
+//! joint motion (`TickReport::joint_kinetic_energy`), and the potentials of the fields,
+//! walls and joint stops. For a redundant arm the verdict judges that energy less the
+//! work the task's priority has done on the joint fields (`TickReport::priority_power`):
+//! the end-point's motion drags the null space, and what that stores in a posture
+//! valley the actuators supply, not a field. Each phase's verdict tolerance sums, per
+//! step, the plant's integration error estimate and the energy the sample-and-hold can
+//! inject (see `step`), in joules.
 //!
 //! **The force sensor** sits at the wrist, between the arm and whatever it holds.
 //! It reads `F_int = F_walls + F_noise − m_w (a − g)`: the wall contacts and noise
@@ -327,6 +332,13 @@ pub struct Simulation {
     last_force: Vector3<f64>,
     last_x: Vector3<f64>,
     pending_error: f64,
+    /// The work the task's priority did on the joint fields so far, J, and its power
+    /// at the last sample, W.
+    priority_work: f64,
+    last_priority_power: f64,
+    /// A redundant arm's joint-field torque and joint position at the last sample.
+    last_joint_torque: Vec<f64>,
+    last_q: Vec<f64>,
     trace: Option<Trace>,
     trace_every: u64,
     /// Whether samples are taken (for the trace or a stream), into `sample`.
@@ -586,6 +598,10 @@ impl Simulation {
             last_force: Vector3::zeros(),
             last_x: x,
             pending_error: 0.0,
+            priority_work: 0.0,
+            last_priority_power: 0.0,
+            last_joint_torque: vec![0.0; n],
+            last_q: world.start_q.clone(),
             trace,
             trace_every,
             sampling: options.trace,
@@ -744,9 +760,11 @@ impl Simulation {
             .map_err(model_error)?;
 
         // 5. The sample: energy of the commanded impedance on the controller's
-        // estimate of the end-point, the workpiece's kinetic energy, and the energy
-        // stored in wall contacts and joint stops.
+        // estimate of the end-point (with the kinetic energy its closed loop keeps in
+        // joint motion: null space, singular regularisation), the workpiece's kinetic
+        // energy, and the energy stored in wall contacts and joint stops.
         let kinetic = 0.5 * report.v.dot(&report.v.component_mul(&self.endpoint_mass))
+            + report.joint_kinetic_energy
             + 0.5 * self.env.workpiece_mass * self.v.norm_squared();
         let energy = kinetic
             + report.field_potential
@@ -758,8 +776,24 @@ impl Simulation {
         // continuous field does ½ (F_k + F_k+1) · Δx (trapezoid, second order):
         // the hold injects −½ (F_k+1 − F_k) · Δx when that is positive (for a
         // spring, ½ k |Δx|², the negative damping of a half-step delay).
-        let hold =
-            (-0.5 * (report.field_force - self.last_force).dot(&(self.x - self.last_x))).max(0.0);
+        // A redundant arm's joint fields act in the null space, outside F: their hold
+        // is −½ (τ_k+1 − τ_k) · Δq likewise.
+        let mut joint_hold = 0.0;
+        if self.controller.n_joints() > self.space {
+            let torque = self.controller.joint_field_torque();
+            let last = self
+                .last_joint_torque
+                .iter_mut()
+                .zip(self.last_q.iter_mut());
+            for ((tau, q), (last_tau, last_q)) in torque.iter().zip(&self.plant.q).zip(last) {
+                joint_hold -= 0.5 * (tau - *last_tau) * (q - *last_q);
+                *last_tau = *tau;
+                *last_q = *q;
+            }
+        }
+        let hold = (-0.5 * (report.field_force - self.last_force).dot(&(self.x - self.last_x)))
+            .max(0.0)
+            + joint_hold.max(0.0);
         let step_error = if self.step_index == 0 {
             0.0
         } else {
@@ -773,6 +807,15 @@ impl Simulation {
             v: self.v,
             invaders: &self.invaders,
         };
+        // The verdict judges the energy less the work the task's priority did on a
+        // redundant arm's joint fields (`TickReport::priority_power`, trapezoid rule):
+        // energy the actuators supply, not a field.
+        if self.step_index > 0 {
+            self.priority_work +=
+                0.5 * (self.last_priority_power + report.priority_power) * self.dt;
+        }
+        self.last_priority_power = report.priority_power;
+        let judged = energy - self.priority_work;
         let accumulator = &mut self.accumulators[self.phase];
         if step_error.is_finite() {
             accumulator.energy_error += step_error;
@@ -785,7 +828,7 @@ impl Simulation {
             fields.hills().map(|(_, h)| h.distance(&state).0),
             interface_force.norm(),
             self.v.norm(),
-            energy,
+            judged,
         );
         if report.saturated {
             accumulator.summary.saturated_ticks += 1;
