@@ -585,19 +585,7 @@ mod tests {
         }
     }
 
-    struct Rng(u64);
-    impl Rng {
-        fn below(&mut self, n: u64) -> u64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 33) % n
-        }
-        fn pick<T: Copy>(&mut self, from: &[T]) -> T {
-            from[self.below(from.len() as u64) as usize]
-        }
-    }
+    use crate::testing::{Pool, Rng, random_expr};
 
     const CONSTANTS: [f64; 10] = [
         0.0,
@@ -611,57 +599,20 @@ mod tests {
         f64::NAN,
         f64::INFINITY,
     ];
-    const VARS: [Var; 6] = [Var::X, Var::Y, Var::Z, Var::Vx, Var::Vy, Var::Vz];
     const EXPONENTS: [f64; 12] = [
         2.0, 3.0, 4.0, -1.0, -2.0, 0.0, 1.0, 0.5, 1.5, 5.0, 17.0, -3.0,
     ];
-    const FUNCS: [Func; 10] = [
-        Func::Sqrt,
-        Func::Abs,
-        Func::Sin,
-        Func::Cos,
-        Func::Tan,
-        Func::Exp,
-        Func::Ln,
-        Func::Min,
-        Func::Max,
-        Func::Atan2,
-    ];
-
-    fn random_tree(rng: &mut Rng, depth: u32) -> Expr {
-        let leaf = depth == 0 || rng.below(4) == 0;
-        if leaf {
-            return if rng.below(3) == 0 {
-                Expr::Const(rng.pick(&CONSTANTS))
-            } else {
-                Expr::Var(rng.pick(&VARS))
-            };
-        }
-        let sub = |rng: &mut Rng| b(random_tree(rng, depth - 1));
-        match rng.below(7) {
-            0 => Expr::Neg(sub(rng)),
-            1 => Expr::Add(sub(rng), sub(rng)),
-            2 => Expr::Sub(sub(rng), sub(rng)),
-            3 => Expr::Mul(sub(rng), sub(rng)),
-            4 => Expr::Div(sub(rng), sub(rng)),
-            5 => {
-                let a = sub(rng);
-                Expr::Pow(a, rng.pick(&EXPONENTS))
-            }
-            _ => {
-                let f = rng.pick(&FUNCS);
-                let args = (0..arity(f)).map(|_| random_tree(rng, depth - 1)).collect();
-                Expr::Call(f, args)
-            }
-        }
-    }
+    const POOL: Pool<'static> = Pool {
+        constants: &CONSTANTS,
+        exponents: &EXPONENTS,
+    };
 
     #[test]
     fn register_code_agrees_with_the_tree_to_the_bit() {
         let mut rng = Rng(7);
         let values = [0.0, -0.0, 0.3, -0.7, 1.0, -2.0, 3.5, 1e-5, -40.0, 0.999];
         for _ in 0..4000 {
-            let e = random_tree(&mut rng, 6);
+            let e = random_expr(&mut rng, 6, &POOL);
             let c = CompiledExpr::compile(&e).unwrap();
             for _ in 0..8 {
                 let s: ExprState = std::array::from_fn(|_| rng.pick(&values));

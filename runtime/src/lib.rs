@@ -9,4 +9,6 @@ pub mod robot;
 pub mod session;
 pub mod sim;
 pub mod study;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 pub mod world;

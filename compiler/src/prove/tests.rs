@@ -4,75 +4,22 @@
 
 use imp_runtime::expr::CompiledExpr;
 use imp_runtime::program::{Expr, Func, Var};
+pub(crate) use imp_runtime::testing::Rng;
+use imp_runtime::testing::{Pool, random_expr as random_tree};
 use proptest::prelude::*;
 
 use super::*;
 
-/// splitmix64, driven by proptest's seed: deterministic trees of bounded size.
-pub(crate) struct Rng(pub(crate) u64);
+/// The leaves and powers of the trees the prover is tested on.
+const POOL: Pool<'static> = Pool {
+    constants: &[0.0, 1.0, -2.5, 0.5, 1e-3, 37.0, std::f64::consts::PI],
+    exponents: &[2.0, 3.0, -1.0, 0.5, 1.5, -2.0, 0.0, 17.0],
+};
 
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-const VARS: [Var; 6] = [Var::X, Var::Y, Var::Z, Var::Vx, Var::Vy, Var::Vz];
-const FUNCS: [Func; 10] = [
-    Func::Sqrt,
-    Func::Abs,
-    Func::Sin,
-    Func::Cos,
-    Func::Tan,
-    Func::Exp,
-    Func::Ln,
-    Func::Min,
-    Func::Max,
-    Func::Atan2,
-];
-
-/// A random tree of at most `depth` levels over every operation `Expr` has.
+/// A random tree of at most `depth` levels from the runtime's one generator
+/// (`imp_runtime::testing`), over the prover's leaves.
 pub(crate) fn random_expr(rng: &mut Rng, depth: u32) -> Expr {
-    let leaf = depth == 0 || rng.below(4) == 0;
-    if leaf {
-        return if rng.below(2) == 0 {
-            Expr::Var(VARS[rng.below(6) as usize])
-        } else {
-            let c = [0.0, 1.0, -2.5, 0.5, 1e-3, 37.0, std::f64::consts::PI][rng.below(7) as usize];
-            Expr::Const(c)
-        };
-    }
-    let sub = |rng: &mut Rng| Box::new(random_expr(rng, depth - 1));
-    match rng.below(7) {
-        0 => Expr::Neg(sub(rng)),
-        1 => Expr::Add(sub(rng), sub(rng)),
-        2 => Expr::Sub(sub(rng), sub(rng)),
-        3 => Expr::Mul(sub(rng), sub(rng)),
-        4 => Expr::Div(sub(rng), sub(rng)),
-        5 => {
-            let p = [2.0, 3.0, -1.0, 0.5, 1.5, -2.0, 0.0, 17.0][rng.below(8) as usize];
-            Expr::Pow(sub(rng), p)
-        }
-        _ => {
-            let f = FUNCS[rng.below(10) as usize];
-            let two = matches!(f, Func::Min | Func::Max | Func::Atan2);
-            let mut args = vec![random_expr(rng, depth - 1)];
-            if two {
-                args.push(random_expr(rng, depth - 1));
-            }
-            Expr::Call(f, args)
-        }
-    }
+    random_tree(rng, depth, &POOL)
 }
 
 fn random_box(rng: &mut Rng) -> (StateBox, [f64; 6], [f64; 6]) {
