@@ -435,6 +435,22 @@ impl Controller {
         Ok(())
     }
 
+    /// The mobility W = J I⁻¹ Jᵀ (eq. 12's inverse end-point inertia) restricted to
+    /// the task space: rows and columns of unused axes cleared, then padded so W
+    /// stays invertible.
+    fn task_mobility(&mut self, q: &[f64]) -> Result<Matrix3<f64>, RobotError> {
+        let space = self.space;
+        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
+        for i in space..3 {
+            for j in 0..3 {
+                w[(i, j)] = 0.0;
+                w[(j, i)] = 0.0;
+            }
+        }
+        pad_unused(&mut w, space);
+        Ok(w)
+    }
+
     /// For a redundant arm, splits q̇ into its end-point-consistent part `J̄ v`
     /// (`J̄ = I⁻¹ Jᵀ W⁻¹`, W inverted damped near singular configurations) and the
     /// null-space rest `q̇_n = q̇ − J̄ v`, into `consistent_qd` and `null_qd`.
@@ -446,14 +462,7 @@ impl Controller {
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
         let space = self.space;
-        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
-        for i in space..3 {
-            for j in 0..3 {
-                w[(i, j)] = 0.0;
-                w[(j, i)] = 0.0;
-            }
-        }
-        pad_unused(&mut w, space);
+        let w = self.task_mobility(q)?;
         let momentum = shifted_solve(&w, damping_shift(&w), &v);
         for i in 0..n {
             let mut t = 0.0;
@@ -709,14 +718,7 @@ impl Controller {
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
         let space = self.space;
-        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
-        for i in space..3 {
-            for j in 0..3 {
-                w[(i, j)] = 0.0;
-                w[(j, i)] = 0.0;
-            }
-        }
-        pad_unused(&mut w, space);
+        let w = self.task_mobility(q)?;
         let shift = damping_shift(&w);
         let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
         let f = shifted_solve(&w, shift, &accel);
