@@ -6,7 +6,7 @@ use std::cell::Cell;
 use imp_runtime::robot::{
     self, Chain, PlanarLink, Workspace, coriolis, forward_dynamics, forward_kinematics,
     friction_torque, gravity_torque, gyration, inverse_dynamics, jacobian, jdot_qd, kinetic_energy,
-    mass_matrix, mobility, potential_energy, solve_mass_matrix,
+    mass_matrix, mobility, orientation, potential_energy, solve_mass_matrix,
 };
 use nalgebra::Vector3;
 
@@ -80,6 +80,9 @@ fn allocations_per_sweep(chain: &Chain, ws: &mut Workspace) -> usize {
         solve_mass_matrix(chain, ws, q, &mut values[..n]).unwrap();
         kinetic_energy(chain, ws, q, qd).unwrap();
         potential_energy(chain, ws, q).unwrap();
+        orientation(chain, ws, q).unwrap();
+        ws.tip_orientation();
+        ws.angular_jdot_qd();
         // The per-tick bundle, from a cold cache.
         ws.invalidate();
         robot::tick(chain, ws, q, qd).unwrap();
