@@ -756,6 +756,53 @@ pub enum Diag {
         #[label("different masses per axis")]
         span: Span,
     },
+    #[error(
+        "in phase `{phase}` the damping along {direction} is {damping}, at or below k·dt/2 = {limit}: the sampled spring gains energy every swing"
+    )]
+    #[diagnostic(
+        code(E0570),
+        help(
+            "the controller holds its force over each period dt = {dt}, which lags the spring of stiffness {stiffness} by half a period and gives it a negative damping k·dt/2; the sampled loop is stable only for k·dt/2 < b: raise the damping above {limit}, lower the stiffness below {stiffness_max}, or lower `dt` below {dt_max}"
+        )
+    )]
+    SampledSpring {
+        phase: String,
+        direction: String,
+        damping: String,
+        limit: String,
+        stiffness: String,
+        stiffness_max: String,
+        dt: String,
+        dt_max: String,
+        name: String,
+        #[label("`{name}` is the stiffest along {direction}")]
+        span: Span,
+        #[label("the control period")]
+        dt_span: Option<Span>,
+    },
+    #[error(
+        "in phase `{phase}` the damping along {direction} is {damping}, at or above 2·m/dt = {limit}: the sampled damper overshoots every period"
+    )]
+    #[diagnostic(
+        code(E0571),
+        help(
+            "held over each period dt = {dt}, a damping b takes b·dt/m of the velocity away each period, and beyond 2 it reverses the velocity by more than it had (m = {mass}); the sampled loop is stable only for b < 2·m/dt: lower the damping below {limit}, or lower `dt` below {dt_max}"
+        )
+    )]
+    SampledDamper {
+        phase: String,
+        direction: String,
+        damping: String,
+        limit: String,
+        mass: String,
+        dt: String,
+        dt_max: String,
+        name: String,
+        #[label("`{name}` damps most along {direction}")]
+        span: Span,
+        #[label("the control period")]
+        dt_span: Option<Span>,
+    },
     #[error("`{name}` is never used")]
     #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
     Unused {
@@ -828,7 +875,9 @@ impl Diag {
             | NotProved { span, .. }
             | SensingOff { span, .. }
             | ShiftedRest { span, .. }
-            | Trap { span, .. } => *span,
+            | Trap { span, .. }
+            | SampledSpring { span, .. }
+            | SampledDamper { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }

@@ -6,7 +6,8 @@
 //!
 //! One file per family: `gains` (eqs. 26, 30, 32–33), `definiteness`
 //! (symmetry, definiteness), `curl`, `passivity` (nonlinear dampers),
-//! `sources` (active sources), `stability`, `rest` (rest points and traps),
+//! `sources` (active sources), `stability`, `sampled` (the sampled loop
+//! against dt), `rest` (rest points and traps),
 //! `speed` (energy and speed bound), `reach` (reachability), `limits`
 //! (`limit` and `workspace`); `common` holds what they share.
 
@@ -20,6 +21,7 @@ mod limits;
 mod passivity;
 mod reach;
 mod rest;
+mod sampled;
 mod sources;
 mod speed;
 mod stability;
@@ -263,6 +265,14 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     for ((phase, lowered), bound) in phases.iter().zip(bounds) {
         if dampers_valid {
             damped.push(stability::stability(lw, phase, lowered, space, &region));
+            sampled::check_phase(
+                lw,
+                phase,
+                lowered,
+                &program.endpoint.mass,
+                world.dt,
+                task.items.get("world.dt").copied(),
+            );
         }
         let searched = !lw.diags.iter().any(Diag::is_error)
             && rest::rest_points(lw, phase, lowered, world, space, &region);

@@ -1,0 +1,149 @@
+//! The sampled-data criterion `k·dt/2 < b < 2·m/dt` (issue 13 §4) tested by
+//! simulation on both sides of each bound: the compiler accepts a task just
+//! inside and refuses it just outside (E0570, E0571), and imp-runtime's
+//! simulation of the same task (the real arm, RK4 with the torque held over
+//! each period) decays inside and grows outside. The runs are the
+//! independent truth: the criterion is derived for a mass under a held force,
+//! the simulator integrates the whole two-link arm.
+
+use imp_compiler::{NoFiles, compile};
+use imp_runtime::program::Program;
+use imp_runtime::sim::{PhaseSummary, RunOptions, run};
+
+/// A valley 2 mm beside where the arm starts (q = (0.5, 1.2) rad puts the
+/// end-point at (0.38733, 0.63639) m), with stiffness `k` and damping `b`,
+/// at control period `dt` (s).
+fn task(k: &str, b: &str, dt: f64, duration: f64) -> String {
+    format!(
+        "robot arm = planar {{
+    link upper length 0.5 m, mass 2 kg
+    link fore length 0.4 m, mass 1.5 kg
+}}
+
+endpoint {{
+    mass 2 kg
+}}
+
+task hold {{
+    valley spot at (0.38933 m, 0.63639 m) stiffness {k} damping {b}
+}}
+
+world {{
+    start q (0.5 rad, 1.2 rad)
+    dt {ms} ms
+    duration {duration} s
+}}
+",
+        ms = dt * 1e3
+    )
+}
+
+/// The codes the compiler reports for `source`, and its program if it has none.
+fn compiled(source: &str) -> (Vec<String>, Option<Program>) {
+    let c = compile(source, "sampled.imp", &NoFiles);
+    let codes = c
+        .diags
+        .iter()
+        .filter_map(|d| miette::Diagnostic::code(d).map(|c| c.to_string()))
+        .collect();
+    let program = (!c.has_errors())
+        .then(|| c.programs.into_iter().next())
+        .flatten();
+    (codes, program)
+}
+
+/// The one phase of `program` run at period `dt` s (the program's own when the
+/// compiler accepted it, overridden with `--dt` otherwise).
+fn simulate(program: &Program, dt: f64) -> Result<PhaseSummary, String> {
+    let options = RunOptions {
+        dt: Some(dt),
+        ..RunOptions::default()
+    };
+    let result = run(program, &options).map_err(|e| e.to_string())?;
+    Ok(result.summary.phases[0].clone())
+}
+
+#[test]
+fn the_spring_bound_by_simulation_on_both_sides() {
+    // k = 10 kN/m, b = 50 N·s/m: stable for dt < 2b/k = 10 ms.
+    let (inside, outside) = (9e-3, 11e-3);
+    let (codes, program) = compiled(&task("10 kN/m", "50 N*s/m", inside, 2.0));
+    assert!(!codes.contains(&"E0570".to_string()), "{codes:?}");
+    let program = program.expect("accepted just inside the bound");
+    let (codes, refused) = compiled(&task("10 kN/m", "50 N*s/m", outside, 2.0));
+    assert!(codes.contains(&"E0570".to_string()), "{codes:?}");
+    assert!(refused.is_none());
+
+    // Inside: the error decays to a tenth in 2 s (the effective damping
+    // b − k·dt/2 = 5 N·s/m takes the energy down by e^(−5/2 · 2 s)), and the
+    // runtime's energy verdict, which tolerates the sample-and-hold's own
+    // injection step by step, holds.
+    let s = simulate(&program, inside).expect("runs");
+    let start_energy = 0.5 * 1e4 * s.valleys[0].initial_error.powi(2);
+    assert!((s.valleys[0].initial_error - 0.002).abs() < 1e-4, "{s:?}");
+    assert!(
+        s.valleys[0].final_error < 0.1 * s.valleys[0].initial_error,
+        "{s:?}"
+    );
+    assert_eq!(s.energy_never_rose, Some(true), "{s:?}");
+    // The closed form of the held-force recursion: the energy's envelope
+    // shrinks by det = 1 − b·dt/m + k·dt²/2m per period, so the error's by
+    // √det; the whole arm follows it to within a factor of 2.
+    let envelope = |dt: f64| (1.0 - 50.0 * dt / 2.0 + 1e4 * dt * dt / 4.0).powf(2.0 / dt);
+    assert!(
+        s.valleys[0].final_error < 2.0 * envelope(inside).sqrt() * s.valleys[0].initial_error,
+        "{s:?}"
+    );
+
+    // Outside, the same task swings wider and wider: the energy rises far
+    // above its start (det = 1.0275 per period, ≈ 140× in 2 s).
+    let s = simulate(&program, outside).expect("runs");
+    assert!(
+        s.valleys[0].final_error > 3.0 * s.valleys[0].initial_error,
+        "{s:?}"
+    );
+    assert!(s.energy_rise > 10.0 * start_energy, "{s:?}");
+    let growth = s.energy_peak / start_energy;
+    let predicted = envelope(outside);
+    assert!(
+        (0.5 * predicted..2.0 * predicted).contains(&growth),
+        "energy grew {growth}×, the held-force recursion says {predicted}×"
+    );
+    // (When this test was written the runtime's energy verdict, which
+    // tolerates step by step what the hold can inject, did not flag this run:
+    // `energy_never_rose` was true with a 3.3 J rise against 33 J of
+    // tolerance. The criterion is the compiler's.)
+}
+
+#[test]
+fn the_damper_bound_by_simulation_on_both_sides() {
+    // b = 400 N·s/m on m = 2 kg: stable for dt < 2m/b = 10 ms, whatever the
+    // (here small) stiffness.
+    let (inside, outside) = (9e-3, 11e-3);
+    let (codes, program) = compiled(&task("100 N/m", "400 N*s/m", inside, 0.5));
+    assert!(!codes.contains(&"E0571".to_string()), "{codes:?}");
+    let program = program.expect("accepted just inside the bound");
+    let (codes, refused) = compiled(&task("100 N/m", "400 N*s/m", outside, 0.5));
+    assert!(codes.contains(&"E0571".to_string()), "{codes:?}");
+    assert!(refused.is_none());
+
+    // Inside, the end-point creeps to the target, slowly (overdamped).
+    let s = simulate(&program, inside).expect("runs");
+    assert!(
+        s.valleys[0].final_error < s.valleys[0].initial_error,
+        "{s:?}"
+    );
+    assert_eq!(s.energy_never_rose, Some(true), "{s:?}");
+    let calm = s.peak_speed;
+
+    // Outside, the velocity flips sign and grows by b·dt/m − 1 = 1.2 times each
+    // period: the run either ends with the controller refusing the state or
+    // reaches speeds orders of magnitude above the inside run's.
+    match simulate(&program, outside) {
+        Ok(s) => {
+            assert!(s.peak_speed > 100.0 * calm, "{s:?} against {calm}");
+            assert!(s.energy_rise > 1e-2, "{s:?}");
+        }
+        Err(e) => assert!(e.contains("E10"), "{e}"),
+    }
+}
