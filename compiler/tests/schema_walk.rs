@@ -377,19 +377,19 @@ const CASES: &[Case] = &[
         "damper.power",
         Task,
         "damper d admittance 0.01 m/N/s power",
-        "damper d admittance 0.01 m/N/s manipulation weight 2 N^2*s^2/m^2",
+        "damper d admittance 0.01 m/N/s manipulation weight 20 N^2*s^2/m^2",
     ),
     case(
         "damper.manipulation",
         Task,
-        "damper d admittance 0.01 m/N/s manipulation weight 2 N^2*s^2/m^2",
+        "damper d admittance 0.01 m/N/s manipulation weight 20 N^2*s^2/m^2",
         "damper d admittance 0.01 m/N/s power",
     ),
     case(
         "damper.weight",
         Task,
-        "damper d admittance 0.01 m/N/s manipulation weight 2 N^2*s^2/m^2",
-        "damper d admittance 0.01 m/N/s manipulation weight 3 N^2*s^2/m^2",
+        "damper d admittance 0.01 m/N/s manipulation weight 20 N^2*s^2/m^2",
+        "damper d admittance 0.01 m/N/s manipulation weight 30 N^2*s^2/m^2",
     ),
     // ---------------------------------------------- spring, field and force
     case(
