@@ -26,6 +26,8 @@ const EXAMPLES: &[(&str, &[&str])] = &[
 /// The stroke colour of the arm's links (`canvas::ARM`) and of ellipses (`canvas::ELLIPSE`).
 const ARM: &str = "#1F3A93";
 const ELLIPSE: &str = "#008296";
+/// The end-point path and the end-point's dot (`canvas::PATH`).
+const PATH: &str = "#C81E2D";
 
 /// Simulated time for the kinds that run the task, s: short, to keep the tests quick.
 const DURATION: &str = "0.5";
@@ -86,6 +88,15 @@ fn texts(doc: &roxmltree::Document) -> Vec<String> {
         .collect()
 }
 
+/// The arm snapshots drawn: one end-point dot (a circle filled in `canvas::PATH`'s
+/// red) each. A view framed on the task may cut an arm's links into pieces, but the
+/// end-point, on the framed path, is always inside.
+fn arms(doc: &roxmltree::Document) -> usize {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("circle") && n.attribute("fill") == Some(PATH))
+        .count()
+}
+
 fn count(doc: &roxmltree::Document, tag: &str, stroke: &str) -> usize {
     doc.descendants()
         .filter(|n| n.has_tag_name(tag) && n.attribute("stroke") == Some(stroke))
@@ -132,7 +143,7 @@ fn trajectories_draw_one_arm_per_snapshot() {
         // state): snapshots at 0, 0.1, … 0.5.
         let svg = plot(name, "trajectory", &["--duration", DURATION]);
         let doc = parse(&svg);
-        assert_eq!(count(&doc, "polyline", ARM), 6, "{name}: arm snapshots");
+        assert_eq!(arms(&doc), 6, "{name}: arm snapshots");
         let texts = texts(&doc);
         assert!(texts.iter().any(|t| t == "end-point path"), "{name}");
         assert!(texts.iter().any(|t| t == "t = 0 s"), "{name}: {texts:?}");
@@ -145,7 +156,7 @@ fn trajectories_draw_one_arm_per_snapshot() {
     );
     let doc = parse(&svg);
     // 0, 0.25, 0.5, 0.75 and the final state at 1 s.
-    assert_eq!(count(&doc, "polyline", ARM), 5);
+    assert_eq!(arms(&doc), 5);
     assert!(
         texts(&doc).iter().any(|t| t == "ball"),
         "the invader is named"
@@ -170,7 +181,7 @@ fn gyration_draws_ellipses_and_the_self_motion_of_the_redundant_arm() {
             for panel in ["(b) q = (", "(c) q = (", "(d) q = ("] {
                 assert!(texts.iter().any(|t| t.starts_with(panel)), "{texts:?}");
             }
-            assert_eq!(count(&doc, "polyline", ARM), 6 + 3);
+            assert_eq!(arms(&doc), 6 + 3);
         } else {
             assert_eq!(ellipses, 6, "{name}");
         }
@@ -570,7 +581,7 @@ fn a_view_can_be_asked_for_and_a_bad_one_is_refused() {
 #[test]
 fn a_long_run_gets_a_readable_number_of_snapshots() {
     let svg = plot("moving_invader", "trajectory", &["--duration", "8"]);
-    let arms = count(&parse(&svg), "polyline", ARM);
+    let arms = arms(&parse(&svg));
     assert!((5..=17).contains(&arms), "{arms} arms for 8 s");
 }
 
@@ -822,7 +833,7 @@ fn a_generated_run_of_thirty_seconds_draws_a_bounded_number_of_snapshots() {
     let source = planar_task(body, "    duration 30 s\n");
     let svg = plot_source("long_run", &source, "trajectory", &[]);
     let doc = parse(&svg);
-    let arms = count(&doc, "polyline", ARM);
+    let arms = arms(&doc);
     assert!((6..=17).contains(&arms), "{arms} arms for 30 s");
     assert_layout(&doc, "30 s trajectory");
     let svg = plot_source("long_run", &source, "gyration", &[]);
@@ -866,6 +877,65 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
     // Framed on the features (a fifth of the reach across at least), the hole is
     // about 27 px wide, where the arm's whole reach would make it 6 px.
     assert!(gap >= 20.0, "the 10 mm hole is {gap} px wide");
+
+    // The trajectory is framed on the features and the end-point's path, not on the
+    // arm (whose base, 0.5 m away, would shrink the hole to 9 px): the lips' bodies
+    // (polygons shaded at 0.45) leave a gap of at least 20 px.
+    let svg = plot_source("tiny_hole", &source, "trajectory", &[]);
+    let doc = parse(&svg);
+    assert_layout(&doc, "10 mm hole trajectory");
+    let mut bodies: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| {
+            n.has_tag_name("polygon")
+                && n.attribute("fill") == Some("#D66018")
+                && n.attribute("opacity") == Some("0.45")
+        })
+        .map(|n| {
+            let xs: Vec<f64> = n
+                .attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .filter_map(|p| p.split_once(',')?.0.parse().ok())
+                .collect();
+            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi)
+        })
+        .collect();
+    bodies.sort_by(|a, b| a.0.total_cmp(&b.0));
+    assert_eq!(bodies.len(), 2, "two lips shaded: {bodies:?}");
+    let gap = bodies[1].0 - bodies[0].1;
+    assert!(
+        gap >= 20.0,
+        "the 10 mm hole is {gap} px wide in the trajectory"
+    );
+    // A `--view` still wins: the whole reach makes the hole a few pixels.
+    let svg = plot_source(
+        "tiny_hole",
+        &source,
+        "trajectory",
+        &["--view", "-0.9,-0.9,0.9,0.9"],
+    );
+    let doc = parse(&svg);
+    let widths: Vec<f64> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polygon") && n.attribute("opacity") == Some("0.45"))
+        .filter_map(|n| {
+            let xs: Vec<f64> = n
+                .attribute("points")?
+                .split_whitespace()
+                .filter_map(|p| p.split_once(',')?.0.parse().ok())
+                .collect();
+            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            Some(hi - lo)
+        })
+        .collect();
+    assert!(
+        !widths.is_empty() && widths.iter().all(|w| *w < 10.0),
+        "a 10 mm lip in a 1.8 m view: {widths:?} px"
+    );
 }
 
 #[test]
@@ -914,9 +984,10 @@ fn stroke_points(doc: &roxmltree::Document, stroke: &str) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn every_trajectory_holds_the_whole_arm_inside_the_chart() {
-    // The panda_reach trajectory was clipped at the right edge. The chart's plotting
-    // area runs from the y labels (10 + 58 px) to the right margin (10 px).
+fn every_trajectory_draws_the_arm_inside_the_chart_only() {
+    // The panda_reach trajectory ran off the right edge of the image. The view is
+    // framed on the task, so it may cut the arm, but only at the chart's edge: the
+    // plotting area runs from the y labels (10 + 58 px) to the right margin (10 px).
     for (name, _) in EXAMPLES {
         let svg = plot(name, "trajectory", &["--duration", "2"]);
         let doc = parse(&svg);

@@ -232,13 +232,42 @@ pub fn stroke<DB: DrawingBackend>(
     view: &Bounds,
     style: ShapeStyle,
 ) -> Result<(), DrawError> {
-    let pieces = geometry::clip_polyline(line, view);
-    chart.draw_series(
-        pieces
-            .into_iter()
-            .filter(|p| p.len() > 1)
-            .map(|p| PathElement::new(p, style)),
-    )?;
+    // Plotters' bitmap backend draws a wide line's zero-length segment, and a turn
+    // that doubles back, as a spike off the chart: points on the pixel of the one
+    // before are dropped, and the line is broken where it turns back.
+    let pixel = |p: &Point| {
+        let (x, y) = chart.backend_coord(p);
+        (f64::from(x), f64::from(y))
+    };
+    let mut pieces: Vec<Vec<Point>> = Vec::new();
+    for piece in geometry::clip_polyline(line, view) {
+        let mut kept: Vec<Point> = Vec::with_capacity(piece.len());
+        for p in piece {
+            let here = pixel(&p);
+            let Some(last) = kept.last().map(pixel) else {
+                kept.push(p);
+                continue;
+            };
+            if last == here {
+                continue;
+            }
+            if let Some(before) = kept.len().checked_sub(2).map(|i| pixel(&kept[i])) {
+                let (a, b) = (
+                    (last.0 - before.0, last.1 - before.1),
+                    (here.0 - last.0, here.1 - last.1),
+                );
+                let cos = (a.0 * b.0 + a.1 * b.1) / (a.0.hypot(a.1) * b.0.hypot(b.1));
+                if cos < -0.5 {
+                    let joint = kept[kept.len() - 1];
+                    pieces.push(std::mem::replace(&mut kept, vec![joint]));
+                }
+            }
+            kept.push(p);
+        }
+        pieces.push(kept);
+    }
+    pieces.retain(|p| p.len() > 1);
+    chart.draw_series(pieces.into_iter().map(|p| PathElement::new(p, style)))?;
     Ok(())
 }
 
@@ -505,10 +534,12 @@ pub fn region<DB: DrawingBackend>(
     colour: &RGBColor,
     labels: Option<&mut Labels>,
 ) -> Result<(), DrawError> {
-    if !region.reach.is_empty() {
+    // The reach's outline, closed: the segment back to the first point is drawn too
+    // (a rounded box's right side), so labels must keep off it as well.
+    let mut outline = region.reach.clone();
+    if let Some(first) = region.reach.first() {
+        outline.push(*first);
         fill(chart, &region.reach, view, colour.mix(0.14).filled())?;
-        let mut outline = region.reach.clone();
-        outline.push(region.reach[0]);
         stroke(chart, &outline, view, colour.mix(0.6).stroke_width(1))?;
     }
     if !region.body.is_empty() {
@@ -520,7 +551,7 @@ pub fn region<DB: DrawingBackend>(
         stroke(chart, &region.edge, view, colour.stroke_width(3))?;
     }
     if let Some(labels) = labels {
-        labels.avoid(&region.reach, 1.0);
+        labels.avoid(&outline, 1.0);
         labels.avoid(&region.edge, 3.0);
         if let Some(c) = region.center {
             mark(chart, c, view, colour)?;
@@ -543,18 +574,21 @@ pub fn mark<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The arm: links as one polyline in [`ARM`], joints as small circles, the end-point
-/// as a dot; `opacity` fades older snapshots.
+/// The arm: links as one polyline in [`ARM`] (pieces, where the view cuts it), joints
+/// as small circles, the end-point as a dot; `opacity` fades older snapshots. Only
+/// what lies inside `view` is drawn: a view framed on the task may cut the arm.
 pub fn arm<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     points: &[Point],
+    view: &Bounds,
     opacity: f64,
 ) -> Result<(), DrawError> {
-    chart.draw_series(std::iter::once(PathElement::new(
-        points.to_vec(),
-        ARM.mix(opacity).stroke_width(3),
-    )))?;
-    let joints = &points[..points.len().saturating_sub(1)];
+    stroke(chart, points, view, ARM.mix(opacity).stroke_width(3))?;
+    let joints: Vec<Point> = points[..points.len().saturating_sub(1)]
+        .iter()
+        .copied()
+        .filter(|p| view.contains(*p))
+        .collect();
     chart.draw_series(
         joints
             .iter()
@@ -565,7 +599,7 @@ pub fn arm<DB: DrawingBackend>(
             .iter()
             .map(|p| Circle::new(*p, 3, BLACK.mix(opacity).stroke_width(1))),
     )?;
-    if let Some(tip) = points.last() {
+    if let Some(tip) = points.last().filter(|p| view.contains(**p)) {
         chart.draw_series(std::iter::once(Circle::new(
             *tip,
             3,
@@ -575,8 +609,15 @@ pub fn arm<DB: DrawingBackend>(
     Ok(())
 }
 
-/// The base of the arm: a filled square.
-pub fn base<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, at: Point) -> Result<(), DrawError> {
+/// The base of the arm: a filled triangle, when it is inside the view.
+pub fn base<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    at: Point,
+    view: &Bounds,
+) -> Result<(), DrawError> {
+    if !view.contains(at) {
+        return Ok(());
+    }
     chart.draw_series(std::iter::once(TriangleMarker::new(
         at,
         7,

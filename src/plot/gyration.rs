@@ -320,10 +320,10 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             1.0
         };
-        canvas::arm(chart, arm, opacity)?;
+        canvas::arm(chart, arm, view, opacity)?;
     }
     if let Some(first) = panel.arms.first().and_then(|a| a.first()) {
-        canvas::base(chart, *first)?;
+        canvas::base(chart, *first, view)?;
     }
     for e in &panel.ellipses {
         let mut line = outline(e, scale, cap);

@@ -595,9 +595,7 @@ fn draw_map<DB: DrawingBackend>(
             }
         }
     }
-    if view.contains(panel.base) {
-        canvas::base(&mut chart, panel.base)?;
-    }
+    canvas::base(&mut chart, panel.base, view)?;
     for (tail, head) in &panel.arrows {
         arrow(&mut chart, *tail, *head, view)?;
         labels.avoid(&[*tail, *head], 0.05);

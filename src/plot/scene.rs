@@ -276,9 +276,11 @@ impl<'p> Scene<'p> {
 
     /// The view framed on the task's features in the given phases: valley targets and
     /// their paths, the reach of every hill, the invaders' motion over the run, and
-    /// where the walls pass; padded by a fifth. `None` when there is nothing to frame.
+    /// where the walls pass nearest those; padded by a fifth. `None` when there is nothing to frame.
     pub fn feature_view(&self, phases: &[usize]) -> Option<Bounds> {
         let mut points: Vec<Point> = Vec::new();
+        // Walls and half-space hills: (normal, a point of the plane), world frame.
+        let mut planes: Vec<(Vector3<f64>, Vector3<f64>)> = Vec::new();
         let duration = self.program.world.duration;
         let samples = |total: f64, at: &dyn Fn(f64) -> Vector3<f64>| -> Vec<Vector3<f64>> {
             (0..=48).map(|i| at(total * i as f64 / 48.0)).collect()
@@ -315,8 +317,9 @@ impl<'p> Scene<'p> {
                         let (a, b, _) = self.plane.axes();
                         extent(self.project(center), (half_size[a] + r, half_size[b] + r));
                     }
-                    HillShape::HalfSpace { through, .. } => {
-                        extent(self.project(through), (r, r));
+                    // Framed below, like a wall.
+                    HillShape::HalfSpace { normal, through } => {
+                        planes.push((*normal, *through));
                     }
                     HillShape::Sphere { .. } => {}
                 }
@@ -328,10 +331,25 @@ impl<'p> Scene<'p> {
                 points.extend([(c.0 - r, c.1 - r), (c.0 + r, c.1 + r)]);
             }
         }
+        // A plane is infinite: it is framed where it passes nearest the other
+        // features (the foot of the perpendicular from their centre), not at the
+        // point that happens to define it, which may be anywhere along it; a plane
+        // that does not cross the page as a line is not drawn, so not framed.
+        let v = |x: &Vec<f64>| Vector3::from_fn(|i, _| x.get(i).copied().unwrap_or(0.0));
         for wall in &self.program.world.walls {
-            let (a, b, _) = self.plane.axes();
-            let get = |i: usize| wall.through.get(i).copied().unwrap_or(0.0);
-            points.push((get(a), get(b)));
+            if let Some(normal) = v(&wall.normal).try_normalize(0.0) {
+                planes.push((normal, v(&wall.through)));
+            }
+        }
+        let centre = Bounds::around(points.iter().copied())
+            .map(|b| ((b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0));
+        for (normal, through) in planes {
+            let Some(((na, nb), c)) = self.trace(&normal, &through, None) else {
+                continue;
+            };
+            let (u, w) = centre.unwrap_or_else(|| self.project(&through));
+            let off = (na * u + nb * w - c) / (na * na + nb * nb);
+            points.push((u - off * na, w - off * nb));
         }
         let bounds = Bounds::around(points)?;
         // A lone target gets a tenth of the reach around it.

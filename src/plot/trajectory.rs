@@ -1,6 +1,7 @@
 //! `imp plot --kind trajectory`: the motion of a run as in the paper's Fig. 4 — the arm
 //! drawn at fixed intervals (100 ms by default), the end-point path, the invaders at the
-//! same instants, hills shaded and walls drawn.
+//! same instants, hills shaded and walls drawn, in a view framed on the task's features
+//! and the end-point's motion (`--view` overrides it).
 
 use imp_runtime::sim::RunResult;
 use plotters::coord::Shift;
@@ -184,27 +185,31 @@ impl Figure {
         let all: Vec<usize> = (0..scene.program.phases.len()).collect();
         let valleys = valley_targets(scene, &all);
 
-        // The view holds the arm, the path, the invaders and the targets.
+        // The view is framed on what the task is about: the end-point's path, the
+        // targets, the invaders' motion, and the hills, paths and walls of every
+        // phase (so none is cut at the edge). The arm is not framed: its links
+        // reach back to a base that may be far from the features, and a view that
+        // held it would shrink a 10 mm hole to a few pixels; the view cuts it.
         let mut points: Vec<Point> = path.clone();
         for s in &snapshots {
-            points.extend(&s.arm);
             for &((x, y), r) in &s.invaders {
                 points.extend([(x - r, y - r), (x + r, y + r)]);
             }
         }
         points.extend(valleys.iter().map(|(_, p)| *p));
-        // And the hills, paths and walls the task is about, so none is cut at the edge.
         if let Some(features) = scene.feature_view(&all) {
             points.extend(features.corners());
         }
         let (width, height) = canvas::plot_area(SIZE, LEGEND_ROWS);
+        // A short motion still gets a fifth of the arm's reach across.
+        let minimum = 0.2 * scene.reach().outer.max(0.1);
         let framed = match view {
             Some(view) => view,
             None => Bounds::around(points)
                 .ok_or_else(|| {
                     Failure::Task("nothing to draw: the run has no finite positions".into())
                 })?
-                .padded(0.08, 0.2),
+                .padded(0.08, minimum),
         };
         let view = framed.with_aspect(width, height);
         let hills = scene.hill_regions(&all, &[], &view, None, false);
@@ -256,7 +261,7 @@ impl Figure {
         draw_snapshots(&mut chart, &self.snapshots, view, &mut labels)?;
         canvas::stroke(&mut chart, &self.path, view, canvas::PATH.stroke_width(2))?;
         if let Some(first) = self.snapshots.first().and_then(|s| s.arm.first()) {
-            canvas::base(&mut chart, *first)?;
+            canvas::base(&mut chart, *first, view)?;
         }
         let mut notes = vec![
             (
@@ -308,7 +313,7 @@ pub fn draw_snapshots<DB: DrawingBackend>(
         } else {
             1.0
         };
-        canvas::arm(chart, &snapshot.arm, opacity)?;
+        canvas::arm(chart, &snapshot.arm, view, opacity)?;
         labels.avoid(&snapshot.arm, 5.0);
     }
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
