@@ -15,7 +15,9 @@ end-point imp's model computed and the one MuJoCo measured.
         --start-q 0 -30 0 -120 0 100 45 --degrees --target 0.45 0.20 0.30 --duration 3
 
 `--model` is a URDF or an MJCF file. A URDF is loaded with MuJoCo's URDF importer with
-static bodies kept (so the tip link exists as a body) and visual geometry discarded.
+static bodies kept (so the tip link exists as a body) and its visual and collision
+geometry removed first (`mujoco_model.py`), so meshes behind `package://` paths are
+never opened.
 Joints MuJoCo has but imp does not control (the Panda's fingers) are held where they
 start. MuJoCo's gravity is its default, (0, 0, -9.81) m/s^2;
 give `--gravity` when the task's robot declares another. Not run by CI.
@@ -25,7 +27,6 @@ import argparse
 import json
 import math
 import pathlib
-import re
 import subprocess
 import sys
 import time
@@ -33,22 +34,9 @@ import time
 import mujoco
 import numpy as np
 
-
-def load_model(path, timestep, gravity):
-    """The MuJoCo model of a URDF or MJCF file, stepping at `timestep` s."""
-    text = pathlib.Path(path).read_text()
-    if path.endswith(".urdf"):
-        # MuJoCo's URDF importer reads a <mujoco> extension element: keep fixed
-        # links (the tip) as bodies; no meshes are needed for dynamics.
-        extension = '<mujoco><compiler discardvisual="true" fusestatic="false"/></mujoco>'
-        text = re.sub(r"(<robot[^>]*>)", r"\1" + extension, text, count=1)
-        model = mujoco.MjModel.from_xml_string(text)
-    else:
-        model = mujoco.MjModel.from_xml_path(path)
-    model.opt.timestep = timestep
-    if gravity is not None:
-        model.opt.gravity[:] = gravity
-    return model
+# The sibling module, also when this file is loaded by path (python/tests).
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from mujoco_model import load_model  # noqa: E402
 
 
 def main():

@@ -18,30 +18,17 @@ Needs `pip install mujoco` and the imp_robot wheel (README, "Python").
 import argparse
 import math
 import pathlib
-import re
 import sys
 import time
 
 import mujoco
 import numpy as np
 
+# The sibling module, also when this file is loaded by path (python/tests).
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from mujoco_model import load_model  # noqa: E402
+
 import imp_robot
-
-
-def load_model(path, timestep, gravity=None):
-    """The MuJoCo model of a URDF or MJCF file, stepping at `timestep` s."""
-    text = pathlib.Path(path).read_text()
-    if str(path).endswith(".urdf"):
-        # Keep fixed links (the tip) as bodies; no meshes are needed for dynamics.
-        extension = '<mujoco><compiler discardvisual="true" fusestatic="false"/></mujoco>'
-        text = re.sub(r"(<robot[^>]*>)", r"\1" + extension, text, count=1)
-        model = mujoco.MjModel.from_xml_string(text)
-    else:
-        model = mujoco.MjModel.from_xml_path(str(path))
-    model.opt.timestep = timestep
-    if gravity is not None:
-        model.opt.gravity[:] = gravity
-    return model
 
 
 def simulate(task, model_path, tip, start_q, duration, target=None, gravity=None, log=print):

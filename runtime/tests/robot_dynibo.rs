@@ -1,13 +1,22 @@
-//! The Panda against an independent implementation, the `dynibo` crate (a test oracle only).
+//! Real URDFs against an independent implementation, the `dynibo` crate (a test oracle
+//! only): the Panda (plain and as ROS writes it) and the files from example-robot-data in
+//! `tests/fixtures/urdf/` (see its README): one with `package://` meshes, one with
+//! massless links. (Romeo, whose file has `<texture>` materials, a massless gripper and a
+//! link inertia that is not positive semi-definite, which dynibo refuses, is compared
+//! with Pinocchio in `robot_pinocchio.rs`.)
 //!
-//! dynibo treats the finger joints as two more degrees of freedom; with them at zero
-//! position and velocity, its arm-joint blocks equal the chain with the fingers locked, so
-//! this also checks the lumping of off-path bodies. dynibo's gravity is 9.80665 m/s² along
-//! −z, so every comparison sets that gravity on the chain explicitly.
+//! dynibo treats every movable joint off the base–tip path (fingers, the other limbs) as
+//! one more degree of freedom; with those at zero position and velocity, its path-joint
+//! blocks equal the chain with them locked, so this also checks the lumping of off-path
+//! bodies. dynibo's gravity is 9.80665 m/s² along −z, so every comparison sets that
+//! gravity on the chain explicitly. dynibo's own URDF reader is stricter than imp's (it
+//! refuses `<texture>` and mimic joints), so it is handed the text with the visual,
+//! collision and material elements and the `<mimic>` elements cut out, none of which
+//! changes the dynamics.
 
 use imp_runtime::robot::{
-    Chain, Workspace, coriolis, forward_kinematics, gravity_torque, inverse_dynamics, jacobian,
-    jdot_qd, mass_matrix,
+    Chain, JointKind, Workspace, coriolis, forward_kinematics, gravity_torque, inverse_dynamics,
+    jacobian, jdot_qd, mass_matrix,
 };
 use nalgebra::Vector3;
 
@@ -22,23 +31,50 @@ struct Pair {
     tip: dynibo::LinkId,
 }
 
-fn pair(file: &str) -> Pair {
-    let path = format!("{}/../examples/robots/{file}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let chain = Chain::from_urdf_str(&text, "panda_hand_tcp", None)
+/// `text` without the elements that carry no dynamics and that dynibo's reader refuses.
+fn for_the_oracle(text: &str) -> String {
+    let document = roxmltree::Document::parse(text).unwrap();
+    let mut cuts: Vec<std::ops::Range<usize>> = document
+        .descendants()
+        .filter(|node| {
+            [
+                "visual",
+                "collision",
+                "material",
+                "mimic",
+                "gazebo",
+                "transmission",
+            ]
+            .contains(&node.tag_name().name())
+        })
+        .map(|node| node.range())
+        .collect();
+    cuts.sort_by_key(|range| range.start);
+    let mut out = String::new();
+    let mut at = 0;
+    for cut in cuts {
+        if cut.start >= at {
+            out.push_str(&text[at..cut.start]);
+            at = cut.end;
+        }
+    }
+    out.push_str(&text[at..]);
+    out
+}
+
+fn pair(path: &str, tip: &str) -> Pair {
+    let text = std::fs::read_to_string(path).unwrap();
+    let chain = Chain::from_urdf_str(&text, tip, None)
         .unwrap()
         .with_gravity(Vector3::new(0.0, 0.0, -DYNIBO_GRAVITY))
         .unwrap();
 
-    // dynibo rejects mimic constraints; the fingers stay at zero, so dropping it is exact.
-    let without_mimic: String = text
-        .lines()
-        .filter(|line| !line.contains("<mimic"))
-        .collect::<Vec<_>>()
-        .join("\n");
-    let oracle_path =
-        std::env::temp_dir().join(format!("imp-robot-dynibo-{}-{file}", std::process::id()));
-    std::fs::write(&oracle_path, without_mimic).unwrap();
+    let oracle_path = std::env::temp_dir().join(format!(
+        "imp-robot-dynibo-{}-{}-{tip}.urdf",
+        std::process::id(),
+        path.rsplit('/').next().unwrap()
+    ));
+    std::fs::write(&oracle_path, for_the_oracle(&text)).unwrap();
     let oracle = dynibo::Robot::from_urdf(&oracle_path).unwrap();
     std::fs::remove_file(&oracle_path).ok();
 
@@ -49,8 +85,8 @@ fn pair(file: &str) -> Pair {
             names.iter().position(|joint| *joint == name)
         })
         .collect::<Vec<_>>();
-    assert_eq!(dof_to_joint.iter().flatten().count(), 7);
-    let tip = oracle.link_id("panda_hand_tcp").unwrap();
+    assert_eq!(dof_to_joint.iter().flatten().count(), chain.n_joints());
+    let tip = oracle.link_id(tip).unwrap();
     let ws = Workspace::new(&chain);
     Pair {
         chain,
@@ -71,22 +107,35 @@ impl Pair {
     }
 }
 
-fn states() -> Vec<([f64; 7], [f64; 7])> {
-    vec![
-        ([0.0; 7], [0.0; 7]),
-        (
-            [0.1, -0.5, 0.3, -2.0, 0.2, 1.5, 0.4],
-            [0.3, 0.2, -0.4, 0.1, 0.5, -0.3, 0.8],
-        ),
-        (
-            [-1.2, 0.9, -2.1, -0.8, 2.4, 3.0, -2.2],
-            [-1.5, 2.0, 0.7, -1.9, 2.5, -2.2, 1.1],
-        ),
-        (
-            [2.5, -1.6, 1.9, -3.0, -2.6, 0.1, 2.8],
-            [2.1, -2.1, 2.1, 2.1, -2.6, 2.6, -2.6],
-        ),
-    ]
+/// Joint states for `chain`: rest, then three spread over each joint's range (±3 rad or
+/// ±0.5 m where it has none), velocities up to 2.5 per second, from a fixed sequence.
+fn states(chain: &Chain) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let n = chain.n_joints();
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut unit = move || {
+        seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut states = vec![(vec![0.0; n], vec![0.0; n])];
+    for _ in 0..3 {
+        let q = chain
+            .joints()
+            .iter()
+            .map(|joint| {
+                let default = if joint.kind == JointKind::Prismatic {
+                    0.5
+                } else {
+                    3.0
+                };
+                let lower = joint.limits.lower.max(-default);
+                let upper = joint.limits.upper.min(default);
+                lower + (upper - lower) * unit()
+            })
+            .collect();
+        let qd = (0..n).map(|_| 5.0 * unit() - 2.5).collect();
+        states.push((q, qd));
+    }
+    states
 }
 
 fn assert_close(what: &str, got: f64, expected: f64) {
@@ -96,15 +145,17 @@ fn assert_close(what: &str, got: f64, expected: f64) {
     );
 }
 
-fn compare(file: &str) {
-    let mut p = pair(file);
+fn compare(path: &str, tip: &str) {
+    let mut p = pair(path, tip);
     let g = p.dof_to_joint.len();
-    for (q, qd) in states() {
+    let n = p.chain.n_joints();
+    for (q, qd) in states(&p.chain) {
         let q_oracle = p.spread(&q);
-        let qd_oracle = p.spread(&qd);
+        let (q, qd) = (q.as_slice(), qd.as_slice());
+        let qd_oracle = p.spread(qd);
 
         // Tip pose.
-        let pose = forward_kinematics(&p.chain, &mut p.ws, &q).unwrap();
+        let pose = forward_kinematics(&p.chain, &mut p.ws, q).unwrap();
         let oracle_pose = p.oracle.forward_kinematics(&q_oracle, p.tip).unwrap();
         let t = oracle_pose.translation.vector;
         for (k, expected) in [t.x, t.y, t.z].into_iter().enumerate() {
@@ -127,7 +178,7 @@ fn compare(file: &str) {
         p.oracle
             .jacobian(&q_oracle, p.tip, &mut oracle_jacobian)
             .unwrap();
-        let j = jacobian(&p.chain, &mut p.ws, &q).unwrap().clone();
+        let j = jacobian(&p.chain, &mut p.ws, q).unwrap().clone();
         for (dof, joint) in p.dof_to_joint.iter().enumerate() {
             let Some(joint) = *joint else { continue };
             for k in 0..3 {
@@ -141,7 +192,7 @@ fn compare(file: &str) {
         p.oracle
             .jacobian_derivative(&q_oracle, &qd_oracle, p.tip, &mut oracle_jdot)
             .unwrap();
-        let a = *jdot_qd(&p.chain, &mut p.ws, &q, &qd).unwrap();
+        let a = *jdot_qd(&p.chain, &mut p.ws, q, qd).unwrap();
         for k in 0..6 {
             let row = if k < 3 { 3 + k } else { k - 3 };
             let expected: f64 = (0..g)
@@ -153,7 +204,7 @@ fn compare(file: &str) {
         // Inertia.
         let mut oracle_mass = vec![0.0; g * g];
         p.oracle.mass_matrix(&q_oracle, &mut oracle_mass).unwrap();
-        let m = mass_matrix(&p.chain, &mut p.ws, &q).unwrap().clone();
+        let m = mass_matrix(&p.chain, &mut p.ws, q).unwrap().clone();
         for (row_dof, row) in p.dof_to_joint.iter().enumerate() {
             for (col_dof, col) in p.dof_to_joint.iter().enumerate() {
                 if let (Some(row), Some(col)) = (row, col) {
@@ -169,14 +220,16 @@ fn compare(file: &str) {
             .unwrap();
         let mut oracle_s = vec![0.0; g];
         p.oracle.gravity(&q_oracle, &[], &mut oracle_s).unwrap();
-        let qdd = [0.5, -1.0, 1.5, -2.0, 2.5, -3.0, 3.5];
+        let qdd: Vec<f64> = (0..n)
+            .map(|i| 0.5 * (i as f64 + 1.0) * (-1.0f64).powi(i as i32))
+            .collect();
         let mut oracle_tau = vec![0.0; g];
         p.oracle
             .inverse_dynamics(&q_oracle, &qd_oracle, &p.spread(&qdd), &[], &mut oracle_tau)
             .unwrap();
-        let c = coriolis(&p.chain, &mut p.ws, &q, &qd).unwrap().clone();
-        let s = gravity_torque(&p.chain, &mut p.ws, &q).unwrap().clone();
-        let tau = inverse_dynamics(&p.chain, &mut p.ws, &q, &qd, &qdd)
+        let c = coriolis(&p.chain, &mut p.ws, q, qd).unwrap().clone();
+        let s = gravity_torque(&p.chain, &mut p.ws, q).unwrap().clone();
+        let tau = inverse_dynamics(&p.chain, &mut p.ws, q, qd, &qdd)
             .unwrap()
             .clone();
         for (dof, joint) in p.dof_to_joint.iter().enumerate() {
@@ -188,12 +241,38 @@ fn compare(file: &str) {
     }
 }
 
+fn example(file: &str) -> String {
+    format!("{}/../examples/robots/{file}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fixture(file: &str) -> String {
+    format!("{}/tests/fixtures/urdf/{file}", env!("CARGO_MANIFEST_DIR"))
+}
+
 #[test]
 fn panda_agrees_with_dynibo() {
-    compare("panda.urdf");
+    compare(&example("panda.urdf"), "panda_hand_tcp");
 }
 
 #[test]
 fn real_world_panda_agrees_with_dynibo() {
-    compare("panda_ros.urdf");
+    compare(&example("panda_ros.urdf"), "panda_hand_tcp");
+}
+
+#[test]
+fn ur5_with_package_meshes_agrees_with_dynibo() {
+    compare(&fixture("ur5_robot.urdf"), "tool0");
+}
+
+#[test]
+fn human_with_massless_virtual_links_agrees_with_dynibo() {
+    // Hip, shoulder and wrist are chains of revolute joints through massless virtual links.
+    for tip in ["left_hand", "right_foot"] {
+        compare(&fixture("human.urdf"), tip);
+    }
+}
+
+#[test]
+fn double_pendulum_agrees_with_dynibo() {
+    compare(&fixture("double_pendulum.urdf"), "link2");
 }

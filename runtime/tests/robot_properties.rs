@@ -216,13 +216,18 @@ fn massless_tip_link_is_a_singular_inertia_not_a_panic() {
     )
     .unwrap();
     let mut ws = Workspace::new(&chain);
+    // The second joint moves nothing, and the refusal names it.
+    let names: Vec<String> = chain.joint_names().map(str::to_string).collect();
+    let singular = RobotError::SingularInertia {
+        joints: format!("joint `{}` moves no mass or inertia", names[1]),
+    };
     assert_eq!(
         forward_dynamics(&chain, &mut ws, &[0.1, 0.2], &[0.0, 0.0], &[0.0, 0.0]),
-        Err(RobotError::SingularInertia)
+        Err(singular.clone())
     );
     assert_eq!(
         mobility(&chain, &mut ws, &[0.1, 0.2]).map(|_| ()),
-        Err(RobotError::SingularInertia)
+        Err(singular)
     );
 }
 

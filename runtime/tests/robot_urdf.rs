@@ -4,8 +4,8 @@ use std::path::Path;
 
 use approx::assert_relative_eq;
 use imp_runtime::robot::{
-    Chain, RigidBody, RobotError, Workspace, coriolis, forward_kinematics, gravity_torque,
-    jacobian, mass_matrix, tick,
+    Chain, RigidBody, RobotError, Workspace, coriolis, forward_dynamics, forward_kinematics,
+    gravity_torque, inverse_dynamics, jacobian, mass_matrix, mobility, tick,
 };
 use miette::Diagnostic;
 use nalgebra::{Isometry3, Vector3};
@@ -295,5 +295,266 @@ fn arbitrary_text_never_panics() {
                 let _ = Chain::from_urdf_str(&mutated, "panda_hand_tcp", None);
             }
         }
+    }
+}
+
+fn fixture(file: &str) -> String {
+    let path = format!("{}/tests/fixtures/urdf/{file}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// The error's message and its help.
+fn message_and_help(error: &RobotError) -> (String, String) {
+    (
+        error.to_string(),
+        error.help().map(|h| h.to_string()).unwrap_or_default(),
+    )
+}
+
+#[test]
+fn what_imp_ignores_never_stops_a_file() {
+    // Romeo's file has `<material><texture/></material>` in its visuals (the element
+    // that once made the whole file E0802); iCub's has the same. Unknown elements and
+    // attributes anywhere, a texture with no filename, a mesh behind `package://`: all
+    // skipped unread.
+    let romeo = fixture("romeo_laas_small.urdf");
+    assert!(romeo.contains("<texture"));
+    let chain = Chain::from_urdf_str(&romeo, "l_wrist", None).unwrap();
+    assert_eq!(chain.n_joints(), 8);
+
+    let planar = include_str!("../../examples/robots/planar2.urdf");
+    let decorated = planar
+        .replace(
+            "<link name=\"upper\">",
+            "<link name=\"upper\" colour=\"red\"><visual><geometry><mesh filename=\"package://x/y.dae\"/></geometry><material name=\"m\"><texture/></material></visual><sensor type=\"camera\"><anything/></sensor>",
+        )
+        .replace(
+            "<robot name=\"planar2\">",
+            "<robot name=\"planar2\" xmlns:xacro=\"http://wiki.ros.org/xacro\"><material name=\"m\"><texture/></material><gazebo><plugin/></gazebo><xacro:property name=\"p\" value=\"1\"/>",
+        )
+        .replace(
+            "<axis xyz=\"0 0 1\"/>",
+            "<axis xyz=\"0 0 1\"/><calibration rising=\"0\"/><mimic joint=\"x\"/><safety_controller k_velocity=\"1\"/>",
+        );
+    let plain = Chain::from_urdf_str(planar, "tip", None).unwrap();
+    let ignored = Chain::from_urdf_str(&decorated, "tip", None).unwrap();
+    assert_eq!(plain.bodies(), ignored.bodies());
+    assert_eq!(plain.joints()[1].placement, ignored.joints()[1].placement);
+}
+
+#[test]
+fn a_malformed_element_is_named_at_its_line_and_column() {
+    let planar = include_str!("../../examples/robots/planar2.urdf");
+    let line_of = |needle: &str| {
+        planar
+            .lines()
+            .position(|line| line.contains(needle))
+            .unwrap()
+            + 1
+    };
+    let fore_inertia = line_of("iyy=\"0.02\"");
+    let elbow_axis = planar
+        .lines()
+        .enumerate()
+        .filter(|(_, line)| line.contains("<axis"))
+        .nth(1)
+        .unwrap()
+        .0
+        + 1;
+    let cases: Vec<(String, String, &str)> = vec![
+        // An `<inertia>` without `izz`: the element's own line and column.
+        (
+            planar.replace(" iyz=\"0\" izz=\"0.02\"", " iyz=\"0\""),
+            format!("line {fore_inertia}, column 7: `<inertia>` has no `izz` attribute"),
+            "write all six moments in kg·m²",
+        ),
+        // A number that does not parse: the column of the attribute's value.
+        (
+            planar.replace("<mass value=\"1.5\"/>", "<mass value=\"1,5\"/>"),
+            format!(
+                "line {}, column 20: `value=\"1,5\"` of `<mass>` is not a finite number",
+                line_of("<mass value=\"1.5\"/>")
+            ),
+            "write the mass in kg",
+        ),
+        (
+            planar.replace("<mass value=\"1.5\"/>", "<mass value=\"1e999\"/>"),
+            "`value=\"1e999\"` of `<mass>` is not a finite number".to_string(),
+            "write the mass in kg",
+        ),
+        // A vector of two numbers.
+        (
+            {
+                let mut lines: Vec<String> = planar.lines().map(String::from).collect();
+                lines[elbow_axis - 1] = lines[elbow_axis - 1].replace("0 0 1", "0 1");
+                lines.join("\n")
+            },
+            format!(
+                "line {elbow_axis}, column 16: `xyz=\"0 1\"` of `<axis>` is not three finite numbers"
+            ),
+            "<axis xyz=\"0 0 1\"/>",
+        ),
+        // An unknown joint type, a missing child, an `<inertial>` without a mass, twice
+        // an origin.
+        (
+            planar.replace("type=\"revolute\"", "type=\"hinge\""),
+            "joint `shoulder` has unknown type `hinge`".to_string(),
+            "`revolute`, `continuous`, `prismatic`, `fixed`, `floating`, `planar`",
+        ),
+        (
+            planar.replace("<child link=\"fore\"/>", ""),
+            "`<joint>` has no `<child>`".to_string(),
+            "<child link=\"…\"/>",
+        ),
+        (
+            planar.replace("<mass value=\"1.5\"/>", ""),
+            "`<inertial>` has no `<mass>`".to_string(),
+            "remove the `<inertial>` for a massless link",
+        ),
+        (
+            planar.replace(
+                "<origin xyz=\"0.5 0 0\" rpy=\"0 0 0\"/>",
+                "<origin xyz=\"0.5 0 0\"/><origin xyz=\"0.6 0 0\"/>",
+            ),
+            format!(
+                "`<joint>` has a second `<origin>` (the first is on line {})",
+                line_of("<origin xyz=\"0.5 0 0\"")
+            ),
+            "keep one `<origin>` in each `<joint>`",
+        ),
+    ];
+    for (text, message, help) in cases {
+        let error = Chain::from_urdf_str(&text, "tip", None).unwrap_err();
+        assert_eq!(code(&error), "E0812", "{error}");
+        let (got, got_help) = message_and_help(&error);
+        assert!(got.starts_with("malformed URDF element at line "), "{got}");
+        assert!(got.contains(&message), "{got}\n  wanted {message}");
+        assert!(got_help.contains(help), "{got_help}\n  wanted {help}");
+    }
+}
+
+#[test]
+fn xml_and_tree_errors_say_where() {
+    let planar = include_str!("../../examples/robots/planar2.urdf");
+    let cases = [
+        (
+            "<robot name=\"r\">\n  <link name=\"a\">\n</robot>".to_string(),
+            "the XML does not parse at line 3, column 1: expected 'link' tag, not 'robot'",
+        ),
+        (
+            "<sdf version=\"1.6\"/>".to_string(),
+            "the root element at line 1, column 1 is `<sdf>`, not `<robot>`",
+        ),
+        (
+            planar.replace("<link name=\"tip\"/>", "<link name=\"fore\"/>"),
+            "link `fore` is defined twice, on lines 19 and 27",
+        ),
+        (
+            planar.replace("name=\"tip_joint\"", "name=\"elbow\""),
+            "joint `elbow` is defined twice, on lines 35 and 42",
+        ),
+        (
+            planar.replace("<child link=\"fore\"/>", "<child link=\"forearm\"/>"),
+            "joint `elbow` (line 35) refers to link `forearm`, which is not defined",
+        ),
+    ];
+    for (text, message) in cases {
+        let error = Chain::from_urdf_str(&text, "tip", None).unwrap_err();
+        assert_eq!(code(&error), "E0802", "{error}");
+        assert_eq!(error.to_string(), format!("malformed URDF: {message}"));
+    }
+}
+
+#[test]
+fn massless_links_load_and_only_an_inertia_that_cannot_be_inverted_is_refused() {
+    // The human model's hips, shoulders and wrists are chains of revolute joints through
+    // massless virtual links: the inertia is invertible, and forward dynamics is the
+    // inverse of inverse dynamics.
+    let human = Chain::from_urdf_str(&fixture("human.urdf"), "left_hand", None).unwrap();
+    assert!(human.bodies().iter().any(|body| body.mass == 0.0));
+    assert!(human.joints_moving_nothing().is_empty());
+    let n = human.n_joints();
+    let mut ws = Workspace::new(&human);
+    let q: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 - 0.4).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.05 * i as f64).collect();
+    let qdd: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+    let tau = inverse_dynamics(&human, &mut ws, &q, &qd, &qdd)
+        .unwrap()
+        .clone();
+    let back = forward_dynamics(&human, &mut ws, &q, &qd, tau.as_slice())
+        .unwrap()
+        .clone();
+    for (a, b) in back.iter().zip(&qdd) {
+        assert!((a - b).abs() < 1e-8, "{a} {b}");
+    }
+
+    // Romeo's gripper link has no `<inertial>` and a joint of its own: the chain builds,
+    // its kinematics and inertia are defined (robot_pinocchio.rs compares them), and what
+    // must invert I(q) refuses it, naming the joint. A joint that moves nothing has no
+    // defined acceleration, so neither the plant nor the controller can run it; the
+    // compiler refuses such a task before (E0509, `joints_moving_nothing`).
+    let romeo = fixture("romeo_laas_small.urdf");
+    let gripper = Chain::from_urdf_str(&romeo, "l_gripper", None).unwrap();
+    assert_eq!(gripper.joints_moving_nothing(), ["l_gripper_joint"]);
+    let n = gripper.n_joints();
+    let mut ws = Workspace::new(&gripper);
+    let zeros = vec![0.0; n];
+    mass_matrix(&gripper, &mut ws, &zeros).unwrap();
+    let refused = forward_dynamics(&gripper, &mut ws, &zeros, &zeros, &zeros).unwrap_err();
+    assert_eq!(code(&refused), "E0809");
+    let (message, help) = message_and_help(&refused);
+    assert_eq!(
+        message,
+        "the joint-space inertia is not positive definite at this state: joint `l_gripper_joint` moves no mass or inertia"
+    );
+    assert!(help.contains("end the chain at a tip above them"), "{help}");
+    assert_eq!(
+        mobility(&gripper, &mut ws, &zeros).map(|_| ()).unwrap_err(),
+        refused
+    );
+    // The wrist above it moves the arm's links: nothing to refuse.
+    let wrist = Chain::from_urdf_str(&romeo, "l_wrist", None).unwrap();
+    assert!(wrist.joints_moving_nothing().is_empty());
+    let mut ws = Workspace::new(&wrist);
+    let zeros = vec![0.0; wrist.n_joints()];
+    forward_dynamics(&wrist, &mut ws, &zeros, &zeros, &zeros).unwrap();
+}
+
+#[test]
+fn every_shipped_real_urdf_loads_at_every_leaf() {
+    // Each link no joint leaves is a tip; every chain to one builds (or has no movable
+    // joint, E0805) and evaluates its kinematics.
+    for file in [
+        "romeo_laas_small.urdf",
+        "ur5_robot.urdf",
+        "human.urdf",
+        "double_pendulum.urdf",
+    ] {
+        let text = fixture(file);
+        let document = roxmltree::Document::parse(&text).unwrap();
+        let parents: Vec<&str> = document
+            .descendants()
+            .filter(|node| node.has_tag_name("parent"))
+            .filter_map(|node| node.attribute("link"))
+            .collect();
+        let mut chains = 0;
+        for link in document.root_element().children() {
+            let Some(tip) = link.attribute("name").filter(|_| link.has_tag_name("link")) else {
+                continue;
+            };
+            if parents.contains(&tip) {
+                continue;
+            }
+            match Chain::from_urdf_str(&text, tip, None) {
+                Ok(chain) => {
+                    let mut ws = Workspace::new(&chain);
+                    let q = vec![0.2; chain.n_joints()];
+                    tick(&chain, &mut ws, &q, &q).unwrap();
+                    chains += 1;
+                }
+                Err(error) => assert_eq!(code(&error), "E0805", "{file} {tip}: {error}"),
+            }
+        }
+        assert!(chains > 0, "{file}");
     }
 }

@@ -178,6 +178,27 @@ impl Lowerer<'_> {
                 return None;
             }
         };
+        // A joint that moves nothing leaves I(q) singular at every state: the controller
+        // and the plant would refuse the arm at its first tick.
+        let still = chain.joints_moving_nothing();
+        if !still.is_empty() {
+            let quoted: Vec<String> = still.iter().map(|name| format!("`{name}`")).collect();
+            self.diags.push(Diag::RobotModel {
+                path: resolved,
+                reason: if let [one] = still.as_slice() {
+                    format!(
+                        "joint `{one}` moves no mass or inertia, so the joint-space inertia cannot be inverted; end the chain at a tip above it, or give the links it moves a mass and an inertia"
+                    )
+                } else {
+                    format!(
+                        "joints {} move no mass or inertia, so the joint-space inertia cannot be inverted; end the chain at a tip above them, or give the links they move a mass and an inertia",
+                        quoted.join(", ")
+                    )
+                },
+                span,
+            });
+            return None;
+        }
         let joints = chain.joints();
         // A URDF task has three coordinates: a chain of fewer joints
         // cannot place the end-point in all of them.

@@ -192,3 +192,45 @@ task t { valley v at (0.45 m, 0.2 m, 0.3 m) stiffness 100 N/m\n damper air 60 N*
     let source = source.replace("joint 9", "joint 4");
     assert!(!crate::compile(&source, "t.imp", &Panda).has_errors());
 }
+
+/// Romeo's URDF (example-robot-data), whose grippers hang on joints of their own behind
+/// massless links.
+struct Romeo;
+
+impl super::Files for Romeo {
+    fn read(&self, path: &str) -> Result<String, String> {
+        match path {
+            "romeo.urdf" => Ok(include_str!(
+                "../../../runtime/tests/fixtures/urdf/romeo_laas_small.urdf"
+            )
+            .to_string()),
+            other => Err(format!("no `{other}`")),
+        }
+    }
+}
+
+#[test]
+fn a_urdf_joint_that_moves_nothing_is_refused_by_name() {
+    let task = |tip: &str| {
+        format!(
+            "robot romeo = urdf \"romeo.urdf\" tip \"{tip}\"
+endpoint {{ mass 2 kg }}
+task t {{ valley v at (0.1 m, 0.3 m, 0.2 m) stiffness 100 N/m\n damper air 30 N*s/m }}"
+        )
+    };
+    let refused = crate::compile(&task("l_gripper"), "t.imp", &Romeo);
+    let text: Vec<String> = refused.diags.iter().map(ToString::to_string).collect();
+    assert!(
+        text.iter().any(|t| t.contains(
+            "joint `l_gripper_joint` moves no mass or inertia, so the joint-space inertia cannot be inverted"
+        )),
+        "{text:?}"
+    );
+    // The wrist above it: the chain is usable (whatever the task's other checks say).
+    let wrist = crate::compile(&task("l_wrist"), "t.imp", &Romeo);
+    let text: Vec<String> = wrist.diags.iter().map(ToString::to_string).collect();
+    assert!(
+        !text.iter().any(|t| t.contains("cannot be used")),
+        "{text:?}"
+    );
+}

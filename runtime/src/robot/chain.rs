@@ -281,6 +281,23 @@ impl Chain {
         self.joints.iter().map(|joint| joint.name.as_str())
     }
 
+    /// The joints that move no mass and no inertia at any joint state: every body from
+    /// the joint's own out to the tip is massless (a URDF tool link without
+    /// `<inertial>` on a joint of its own). With any of them the joint-space inertia is
+    /// singular everywhere, and the algorithms that invert it refuse the chain (E0809).
+    pub fn joints_moving_nothing(&self) -> Vec<&str> {
+        let empty = |body: &RigidBody| body.mass == 0.0 && body.inertia == Matrix3::zeros();
+        let moving_something = self
+            .bodies
+            .iter()
+            .rposition(|body| !empty(body))
+            .map_or(0, |last| last + 1);
+        self.joints[moving_something..]
+            .iter()
+            .map(|joint| joint.name.as_str())
+            .collect()
+    }
+
     /// The same chain under another gravitational acceleration (m/s², world frame).
     ///
     /// # Errors

@@ -4,10 +4,10 @@ use nalgebra::DMatrix;
 
 /// Overwrites the lower triangle of `matrix` with L such that the original equals L Lᵀ.
 ///
-/// Returns `false` (leaving `matrix` partly overwritten) when the matrix is not
-/// numerically positive definite: a pivot that is not positive, or not finite, relative
-/// to the size of the diagonal.
-pub(crate) fn factor_in_place(matrix: &mut DMatrix<f64>) -> bool {
+/// Returns `Err(j)` (leaving `matrix` partly overwritten) when the matrix is not
+/// numerically positive definite: pivot `j` is not positive, or not finite, relative to
+/// the size of the diagonal — row `j` depends on the rows before it.
+pub(crate) fn factor_in_place(matrix: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = matrix.nrows();
     let scale = (0..n).map(|i| matrix[(i, i)].abs()).fold(0.0, f64::max);
     let tolerance = scale * 1e-14;
@@ -17,7 +17,7 @@ pub(crate) fn factor_in_place(matrix: &mut DMatrix<f64>) -> bool {
             pivot -= matrix[(j, k)] * matrix[(j, k)];
         }
         if !(pivot > tolerance && pivot.is_finite()) {
-            return false;
+            return Err(j);
         }
         let pivot = pivot.sqrt();
         matrix[(j, j)] = pivot;
@@ -29,7 +29,7 @@ pub(crate) fn factor_in_place(matrix: &mut DMatrix<f64>) -> bool {
             matrix[(i, j)] = value / pivot;
         }
     }
-    true
+    Ok(())
 }
 
 /// Solves L y = b in place (`values` holds b on entry, y on exit).

@@ -31,6 +31,22 @@ pub enum RobotError {
         reason: String,
     },
 
+    /// An element of the URDF that imp reads is malformed: a required attribute or child
+    /// element is missing, a number does not parse or is not finite, a vector does not
+    /// have three numbers, an element is given twice, or a joint type is unknown.
+    #[error("malformed URDF element at line {line}, column {column}: {problem}")]
+    #[diagnostic(code(E0812), help("{fix}"))]
+    MalformedUrdfElement {
+        /// The 1-based line of the element (or of the attribute's value).
+        line: u32,
+        /// The 1-based column, in characters.
+        column: u32,
+        /// What is wrong, in words.
+        problem: String,
+        /// How to write it instead.
+        fix: String,
+    },
+
     /// A joint-space vector with the wrong number of entries.
     #[error("expected {expected} {what} values, got {got}")]
     #[diagnostic(code(E0803), help("give one value per movable joint, in chain order"))]
@@ -115,14 +131,21 @@ pub enum RobotError {
     },
 
     /// The joint-space inertia is not positive definite, so it cannot be inverted.
-    #[error("the joint-space inertia is not positive definite at this state")]
+    ///
+    /// Massless links are allowed anywhere; only an inertia that cannot be inverted is
+    /// refused, by the algorithms that invert it (forward dynamics, mobility, gyration).
+    #[error("the joint-space inertia is not positive definite at this state: {joints}")]
     #[diagnostic(
         code(E0809),
         help(
-            "every movable joint must move some mass or inertia; check for massless links at the end of the chain and for non-finite joint values"
+            "give the links these joints move a mass and an inertia (a URDF `<inertial>`), or end the chain at a tip above them"
         )
     )]
-    SingularInertia,
+    SingularInertia {
+        /// Which joints, in words: the joints that move nothing, or the first joint whose
+        /// motion only repeats the joints before it, or the non-finite entries.
+        joints: String,
+    },
 
     /// A joint value that is NaN or infinite.
     #[error("{what} value {index} is not finite")]

@@ -73,10 +73,44 @@ pub(crate) fn update_cholesky(
     mass_matrix(chain, ws, q)?;
     if !ws.is_fresh(fresh::CHOLESKY) {
         ws.cholesky.copy_from(&ws.mass_matrix);
-        if !factor_in_place(&mut ws.cholesky) {
-            return Err(RobotError::SingularInertia);
+        if let Err(pivot) = factor_in_place(&mut ws.cholesky) {
+            return Err(RobotError::SingularInertia {
+                joints: singular_joints(chain, ws, pivot),
+            });
         }
         ws.fresh |= fresh::CHOLESKY;
     }
     Ok(())
+}
+
+/// Which joints make I(q) singular, in words: those whose diagonal entry is zero (they
+/// move no mass and no rotational inertia: a massless end link, a point mass on its own
+/// axis), or else the joint at the failed Cholesky pivot, whose motion moves only what
+/// the joints before it move. Runs only on the error path, so it may allocate.
+fn singular_joints(chain: &Chain, ws: &Workspace, pivot: usize) -> String {
+    let names: Vec<&str> = chain.joint_names().collect();
+    let scale = (0..ws.n)
+        .map(|i| ws.mass_matrix[(i, i)].abs())
+        .filter(|x| x.is_finite())
+        .fold(0.0, f64::max);
+    let quote = |i: usize| format!("`{}`", names.get(i).copied().unwrap_or("?"));
+    let non_finite: Vec<String> = (0..ws.n)
+        .filter(|&i| !ws.mass_matrix.row(i).iter().all(|x| x.is_finite()))
+        .map(quote)
+        .collect();
+    if !non_finite.is_empty() {
+        return format!("its entries for {} are not finite", non_finite.join(", "));
+    }
+    let still: Vec<String> = (0..ws.n)
+        .filter(|&i| ws.mass_matrix[(i, i)] <= scale * 1e-14)
+        .map(quote)
+        .collect();
+    match still.len() {
+        0 => format!(
+            "joint {} moves nothing that the joints before it do not",
+            quote(pivot)
+        ),
+        1 => format!("joint {} moves no mass or inertia", still[0]),
+        _ => format!("joints {} move no mass or inertia", still.join(", ")),
+    }
 }

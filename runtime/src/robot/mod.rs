@@ -49,6 +49,7 @@ mod rnea;
 mod spherical;
 mod tick;
 mod urdf;
+mod urdf_xml;
 mod velocity;
 mod workspace;
 

@@ -1,15 +1,18 @@
 //! Serial chains from URDF text: the movable joints between a base link and a tip link.
 //!
-//! Only kinematics, inertia, limits and joint dynamics are read. Visual and collision
-//! geometry, meshes, materials, `package://` URIs, transmissions and simulator tags are
-//! ignored. Bodies off the base–tip path (gripper fingers, sensors, cameras) are locked at
-//! joint position zero and their inertia is lumped into the path body they hang from.
+//! Only kinematics, inertia, limits and joint dynamics are read (`urdf_xml` says what is
+//! read and what is skipped). Bodies off the base–tip path (gripper fingers, sensors,
+//! cameras) are locked at joint position zero and their inertia is lumped into the path
+//! body they hang from. Links without `<inertial>` are massless; a chain whose joints
+//! move no inertia still builds (its kinematics are defined), and the algorithms that
+//! must invert the joint-space inertia refuse it, naming the joints (E0809).
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
+use super::urdf_xml::{self, JointElement, JointType, LimitElement, LinkElement, RobotElement};
 use super::{Chain, Joint, JointKind, JointLimits, RigidBody, RobotError};
 
 impl Chain {
@@ -24,15 +27,14 @@ impl Chain {
     ///
     /// # Errors
     ///
-    /// [`RobotError::MalformedUrdf`] for text that does not parse or is not a tree,
+    /// [`RobotError::MalformedUrdf`] for text that does not parse as XML or is not a tree,
+    /// [`RobotError::MalformedUrdfElement`] for an element imp reads that is malformed,
     /// [`RobotError::UnknownLink`] for a `tip` or `base` the file lacks,
     /// [`RobotError::TipNotBelowBase`], [`RobotError::NoMovableJoint`],
     /// [`RobotError::UnsupportedJoint`] for a floating, planar or spherical joint on the
     /// path, and [`RobotError::InvalidParameter`] for non-finite or negative parameters.
     pub fn from_urdf_str(text: &str, tip: &str, base: Option<&str>) -> Result<Chain, RobotError> {
-        let robot = urdf_rs::read_from_string(text).map_err(|error| RobotError::MalformedUrdf {
-            reason: error.to_string(),
-        })?;
+        let robot = urdf_xml::read(text)?;
         build(&robot, tip, base)
     }
 
@@ -56,7 +58,7 @@ impl Chain {
 
 /// The parsed tree: for every link, the joint that leads to it and the joints leaving it.
 struct Tree<'a> {
-    robot: &'a urdf_rs::Robot,
+    robot: &'a RobotElement,
     link_index: HashMap<&'a str, usize>,
     /// Index into `robot.joints` of the joint whose child is each link.
     parent_joint: Vec<Option<usize>>,
@@ -65,12 +67,24 @@ struct Tree<'a> {
 }
 
 impl<'a> Tree<'a> {
-    fn new(robot: &'a urdf_rs::Robot) -> Result<Self, RobotError> {
+    fn new(robot: &'a RobotElement) -> Result<Self, RobotError> {
         let malformed = |reason: String| RobotError::MalformedUrdf { reason };
         let mut link_index = HashMap::new();
         for (index, link) in robot.links.iter().enumerate() {
-            if link_index.insert(link.name.as_str(), index).is_some() {
-                return Err(malformed(format!("link `{}` is defined twice", link.name)));
+            if let Some(first) = link_index.insert(link.name.as_str(), index) {
+                return Err(malformed(format!(
+                    "link `{}` is defined twice, on lines {} and {}",
+                    link.name, robot.links[first].line, link.line
+                )));
+            }
+        }
+        let mut joint_names = HashMap::new();
+        for joint in &robot.joints {
+            if let Some(first) = joint_names.insert(joint.name.as_str(), joint.line) {
+                return Err(malformed(format!(
+                    "joint `{}` is defined twice, on lines {first} and {}",
+                    joint.name, joint.line
+                )));
             }
         }
         let mut parent_joint = vec![None; robot.links.len()];
@@ -79,17 +93,21 @@ impl<'a> Tree<'a> {
             let find = |name: &str| {
                 link_index.get(name).copied().ok_or_else(|| {
                     malformed(format!(
-                        "joint `{}` refers to link `{name}`, which is not defined",
-                        joint.name
+                        "joint `{}` (line {}) refers to link `{name}`, which is not defined",
+                        joint.name, joint.line
                     ))
                 })
             };
-            let parent = find(&joint.parent.link)?;
-            let child = find(&joint.child.link)?;
-            if parent_joint[child].replace(index).is_some() {
+            let parent = find(&joint.parent)?;
+            let child = find(&joint.child)?;
+            if let Some(first) = parent_joint[child].replace(index) {
                 return Err(malformed(format!(
-                    "link `{}` is the child of more than one joint",
-                    joint.child.link
+                    "link `{}` is the child of two joints, `{}` (line {}) and `{}` (line {})",
+                    joint.child,
+                    robot.joints[first].name,
+                    robot.joints[first].line,
+                    joint.name,
+                    joint.line
                 )));
             }
             child_joints[parent].push(index);
@@ -120,7 +138,7 @@ impl<'a> Tree<'a> {
 
     fn parent_link(&self, link: usize) -> Option<usize> {
         self.parent_joint[link]
-            .map(|joint| self.link_index[self.robot.joints[joint].parent.link.as_str()])
+            .map(|joint| self.link_index[self.robot.joints[joint].parent.as_str()])
     }
 
     /// The topmost ancestor of `link`; an error when following parents loops.
@@ -137,39 +155,30 @@ impl<'a> Tree<'a> {
     }
 }
 
-fn is_movable(kind: &urdf_rs::JointType) -> bool {
+fn is_movable(kind: JointType) -> bool {
     matches!(
         kind,
-        urdf_rs::JointType::Revolute
-            | urdf_rs::JointType::Continuous
-            | urdf_rs::JointType::Prismatic
+        JointType::Revolute | JointType::Continuous | JointType::Prismatic
     )
 }
 
-fn pose(origin: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = origin.xyz.0;
-    let [roll, pitch, yaw] = origin.rpy.0;
-    // URDF's rpy is fixed-axis roll about x, then pitch about y, then yaw about z.
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
-    )
-}
-
-fn link_body(link: &urdf_rs::Link) -> RigidBody {
-    let inertial = &link.inertial;
-    let i = &inertial.inertia;
+/// The link's inertia in its own frame; a link without `<inertial>` is massless.
+fn link_body(link: &LinkElement) -> RigidBody {
+    let Some(inertial) = &link.inertial else {
+        return RigidBody::massless();
+    };
+    let [ixx, ixy, ixz, iyy, iyz, izz] = inertial.inertia;
     let inertia = Matrix3::new(
-        i.ixx, i.ixy, i.ixz, //
-        i.ixy, i.iyy, i.iyz, //
-        i.ixz, i.iyz, i.izz,
+        ixx, ixy, ixz, //
+        ixy, iyy, iyz, //
+        ixz, iyz, izz,
     );
     let in_inertial_frame = RigidBody {
-        mass: inertial.mass.value,
+        mass: inertial.mass,
         com: Vector3::zeros(),
         inertia,
     };
-    in_inertial_frame.transformed(&pose(&inertial.origin))
+    in_inertial_frame.transformed(&inertial.origin)
 }
 
 /// Where a link's inertia goes: the chain body it is welded to (None: the fixed world),
@@ -180,7 +189,7 @@ struct Attachment {
     pose: Isometry3<f64>,
 }
 
-fn build(robot: &urdf_rs::Robot, tip: &str, base: Option<&str>) -> Result<Chain, RobotError> {
+fn build(robot: &RobotElement, tip: &str, base: Option<&str>) -> Result<Chain, RobotError> {
     let tree = Tree::new(robot)?;
     let tip_link = tree.link(tip)?;
     let base_link = match base {
@@ -200,7 +209,7 @@ fn build(robot: &urdf_rs::Robot, tip: &str, base: Option<&str>) -> Result<Chain,
             });
         };
         on_path[joint] = true;
-        link = tree.link_index[robot.joints[joint].parent.link.as_str()];
+        link = tree.link_index[robot.joints[joint].parent.as_str()];
         steps += 1;
         if steps > robot.links.len() {
             return Err(RobotError::MalformedUrdf {
@@ -224,23 +233,24 @@ fn build(robot: &urdf_rs::Robot, tip: &str, base: Option<&str>) -> Result<Chain,
             continue;
         };
         let body = link_body(&robot.links[link]);
-        body.validate(&format!("link `{}`", robot.links[link].name))?;
+        let element = &robot.links[link];
+        body.validate(&format!("link `{}` (line {})", element.name, element.line))?;
         if let Some(index) = here.body {
             bodies[index] = bodies[index].combined(&body.transformed(&here.pose));
         }
         for &joint_index in &tree.child_joints[link] {
             let joint = &robot.joints[joint_index];
-            let child = tree.link_index[joint.child.link.as_str()];
+            let child = tree.link_index[joint.child.as_str()];
             if attachment[child].is_some() {
                 return Err(RobotError::MalformedUrdf {
                     reason: format!(
                         "link `{}` is reached twice: a URDF must be a tree",
-                        joint.child.link
+                        joint.child
                     ),
                 });
             }
-            let origin = here.pose * pose(&joint.origin);
-            if on_path[joint_index] && is_movable(&joint.joint_type) {
+            let origin = here.pose * joint.origin;
+            if on_path[joint_index] && is_movable(joint.kind) {
                 joints.push(chain_joint(joint, origin)?);
                 bodies.push(RigidBody::massless());
                 attachment[child] = Some(Attachment {
@@ -249,11 +259,11 @@ fn build(robot: &urdf_rs::Robot, tip: &str, base: Option<&str>) -> Result<Chain,
                 });
             } else {
                 let on_path_but_unsupported =
-                    on_path[joint_index] && !matches!(joint.joint_type, urdf_rs::JointType::Fixed);
+                    on_path[joint_index] && joint.kind != JointType::Fixed;
                 if on_path_but_unsupported {
                     return Err(RobotError::UnsupportedJoint {
                         joint: joint.name.clone(),
-                        kind: format!("{:?}", joint.joint_type).to_lowercase(),
+                        kind: joint.kind.word().to_string(),
                     });
                 }
                 attachment[child] = Some(Attachment {
@@ -286,20 +296,20 @@ fn build(robot: &urdf_rs::Robot, tip: &str, base: Option<&str>) -> Result<Chain,
     )
 }
 
-fn chain_joint(joint: &urdf_rs::Joint, placement: Isometry3<f64>) -> Result<Joint, RobotError> {
+fn chain_joint(joint: &JointElement, placement: Isometry3<f64>) -> Result<Joint, RobotError> {
     let invalid = |reason: String| RobotError::InvalidParameter {
-        reason: format!("joint `{}`: {reason}", joint.name),
+        reason: format!("joint `{}` (line {}): {reason}", joint.name, joint.line),
     };
-    let axis = Vector3::from(joint.axis.xyz.0);
+    let axis = joint.axis;
     if !axis.iter().all(|x| x.is_finite()) || axis.norm() < 1e-12 {
         return Err(invalid("the axis must be a finite, non-zero vector".into()));
     }
-    let kind = match joint.joint_type {
-        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+    let kind = match joint.kind {
+        JointType::Prismatic => JointKind::Prismatic,
         _ => JointKind::Revolute,
     };
     let limit = &joint.limit;
-    let limits = if matches!(joint.joint_type, urdf_rs::JointType::Continuous) {
+    let limits = if joint.kind == JointType::Continuous {
         JointLimits {
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
@@ -314,10 +324,7 @@ fn chain_joint(joint: &urdf_rs::Joint, placement: Isometry3<f64>) -> Result<Join
             limits.lower, limits.upper
         )));
     }
-    let (damping, friction) = joint
-        .dynamics
-        .as_ref()
-        .map_or((0.0, 0.0), |dynamics| (dynamics.damping, dynamics.friction));
+    let (damping, friction) = (joint.damping, joint.friction);
     Ok(Joint {
         name: joint.name.clone(),
         kind,
@@ -331,7 +338,7 @@ fn chain_joint(joint: &urdf_rs::Joint, placement: Isometry3<f64>) -> Result<Join
 
 /// URDF limits, with the conventional "0 means unlimited" for velocity and effort, and
 /// an all-zero position range (a limit element without lower and upper) as unlimited.
-fn limit_values(limit: &urdf_rs::JointLimit) -> JointLimits {
+fn limit_values(limit: &LimitElement) -> JointLimits {
     let unlimited_if_zero = |value: f64| {
         if value == 0.0 {
             f64::INFINITY
