@@ -157,6 +157,34 @@ pub fn number_with(value: f64, digits: usize) -> String {
     )
 }
 
+/// Two numbers a message compares, each with the fewest significant digits (at least
+/// [`DIGITS`]) at which unequal numbers print unequal: a message never says "100 N/m
+/// but 100 N/m" of two numbers it found different. Equal numbers print equal.
+pub fn apart(a: f64, b: f64) -> (String, String) {
+    if a != b {
+        for digits in DIGITS..=17 {
+            let (x, y) = (number_with(a, digits), number_with(b, digits));
+            if x != y {
+                return (x, y);
+            }
+        }
+    }
+    (number(a), number(b))
+}
+
+/// A vector of quantities in SI `unit` for messages, every component in one scale:
+/// `vector(&[0.5, 0.3], "m")` is `(0.5, 0.3) m`, `vector(&[0.002, 0.05], "m")` is
+/// `(2, 50) mm`; with no unit, `(0.5, 0.3)`.
+pub fn vector(values: &[f64], unit: &str) -> String {
+    if unit.is_empty() {
+        let parts: Vec<String> = values.iter().map(|v| number(*v)).collect();
+        return format!("({})", parts.join(", "));
+    }
+    let scale = Scale::for_values(unit, values);
+    let parts: Vec<String> = values.iter().map(|v| scale.number(*v)).collect();
+    format!("({}) {}", parts.join(", "), scale.unit())
+}
+
 /// Drops trailing zeros after a decimal point, and the point itself.
 fn trim(mut text: String) -> String {
     if text.contains('.') {
@@ -255,6 +283,36 @@ mod tests {
         assert_eq!(quantity(0.0, "m"), "0 m");
         // Far below the smallest prefix: the base unit in engineering notation.
         assert_eq!(quantity(1e-12, "m"), "1e-12 m");
+    }
+
+    #[test]
+    fn compared_numbers_print_apart_when_they_differ() {
+        assert_eq!(apart(100.0001, 100.0), ("100.0001".into(), "100".into()));
+        assert_eq!(apart(2.5000001, 2.5), ("2.5000001".into(), "2.5".into()));
+        assert_eq!(apart(12.3456, 98.7654), ("12.35".into(), "98.77".into()));
+        assert_eq!(apart(3.0, 3.0), ("3".into(), "3".into()));
+        let (a, b) = apart(1.0 + f64::EPSILON, 1.0);
+        assert!(a != b, "{a} and {b}");
+        // Huge values stay short: never 300 digits.
+        let (a, b) = apart(1e300, 1.0001e300);
+        assert_eq!((a.as_str(), b.as_str()), ("1e300", "1.0001e300"));
+        for (x, y) in [
+            (0.1, 0.1 + 1e-17),
+            (-0.0, 0.0),
+            (1e-300, 2e-300),
+            (7.0, -7.0),
+        ] {
+            let (a, b) = apart(x, y);
+            assert_eq!(a == b, x == y, "{x} {y}: {a} {b}");
+        }
+    }
+
+    #[test]
+    fn a_vector_has_one_unit() {
+        assert_eq!(vector(&[0.5, 0.3], "m"), "(0.5, 0.3) m");
+        assert_eq!(vector(&[0.002, 0.05], "m"), "(2, 50) mm");
+        assert_eq!(vector(&[-0.0, 1e300], ""), "(0, 1e300)");
+        assert_eq!(vector(&[], "m"), "() m");
     }
 
     #[test]
