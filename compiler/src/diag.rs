@@ -457,7 +457,7 @@ pub enum Diag {
     #[diagnostic(
         code(E0505),
         help(
-            "a valley's bottom must be a minimum in every direction; every eigenvalue of its stiffness must be > 0"
+            "a valley's bottom must be a minimum in every direction it holds: every eigenvalue of its stiffness must be >= 0 (a zero one is a free direction, see `free`), and at least one > 0"
         )
     )]
     NotPositiveDefinite {

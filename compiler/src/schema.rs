@@ -335,6 +335,7 @@ const PRIMITIVES: &[Head] = &[
             opt("damping", Kind::Gain(Dim::DAMPING)),
             opt("tolerance", Kind::Group(TOLERANCE)),
             opt("bound", Kind::Quantity(Dim::FORCE)),
+            opt("free", Kind::Direction),
         ],
         "an attractive elastic field with its bottom at a target",
     ),

@@ -182,6 +182,9 @@ pub(crate) enum PrimKind {
         tolerance: Option<(Vec<f64>, Vec<f64>)>,
         /// N.
         bound: Option<f64>,
+        /// A direction with no restoring force (unit, world frame): the
+        /// stiffness is projected off it, `K ← P K P` with `P = I − n nᵀ`.
+        free: Option<Vec<f64>>,
     },
     Hill {
         shape: Shape,

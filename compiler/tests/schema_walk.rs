@@ -256,6 +256,12 @@ const CASES: &[Case] = &[
         "valley v at (0.5 m, 0.3 m) stiffness 100 N/m bound 2 N",
         "valley v at (0.5 m, 0.3 m) stiffness 100 N/m bound 3 N",
     ),
+    case(
+        "valley.free",
+        Task,
+        "valley v at (0.5 m, 0.3 m) stiffness 100 N/m free (1, 0) damping 20 N*s/m",
+        "valley v at (0.5 m, 0.3 m) stiffness 100 N/m free (0, 1) damping 20 N*s/m",
+    ),
     // ------------------------------------------------------------------ hill
     case(
         "hill.point",

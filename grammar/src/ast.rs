@@ -495,6 +495,7 @@ pub const KEYWORDS: &[&str] = &[
     "follows",
     "for",
     "force",
+    "free",
     "friction",
     "from",
     "gravity",

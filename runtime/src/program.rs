@@ -153,7 +153,8 @@ pub enum Field {
     /// bottom, linear far away).
     Valley {
         target: Target,
-        /// N/m, symmetric positive definite.
+        /// N/m, symmetric positive semidefinite: along a zero eigenvalue (a
+        /// free direction, issue 13 §1) the valley exerts no force.
         stiffness: Matrix,
         /// N·s/m, symmetric positive semidefinite; `None` when the valley has no
         /// damping of its own.
@@ -519,7 +520,7 @@ pub enum ProgramError {
     #[diagnostic(
         code(E0906),
         help(
-            "recompile the .imp file; stiffness must be symmetric positive definite and damping symmetric positive semidefinite"
+            "recompile the .imp file; stiffness and damping must be symmetric positive semidefinite"
         )
     )]
     NotDefinite { message: String },
@@ -587,8 +588,8 @@ impl Program {
     /// with the task space and the joint count; every number is finite
     /// (effort limits may be infinite); masses, lengths, inertias, radii,
     /// heights, margins, dt and phase durations are positive; a valley's
-    /// stiffness is symmetric positive definite and every damping matrix
-    /// symmetric positive semidefinite; joint-space gains, wall gains,
+    /// stiffness and every damping matrix are symmetric positive
+    /// semidefinite; joint-space gains, wall gains,
     /// friction and noise are not negative; expression trees are at most
     /// [`MAX_EXPR_DEPTH`] deep.
     pub fn violations(&self) -> Vec<Violation> {
@@ -1123,7 +1124,8 @@ impl Validator {
                 damping,
                 bound,
             } => {
-                self.matrix(at("stiffness"), &what("stiffness"), stiffness, true);
+                // Semidefinite: a zero eigenvalue is a free direction.
+                self.matrix(at("stiffness"), &what("stiffness"), stiffness, false);
                 if let Some(d) = damping {
                     self.matrix(at("damping"), &what("damping"), d, false);
                 }

@@ -1,6 +1,7 @@
 //! Symmetry and definiteness of stiffness and damping matrices: a valley's
-//! stiffness must be symmetric positive definite, every damping matrix
-//! symmetric positive semidefinite.
+//! stiffness must be symmetric positive semidefinite and not zero (a zero
+//! eigenvalue is a free direction), every damping matrix symmetric positive
+//! semidefinite.
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
@@ -75,17 +76,31 @@ pub(crate) fn symmetric_part(m: &Matrix) -> Matrix {
         .collect()
 }
 
-pub(crate) fn check_definite(lw: &mut Sink, name: &str, k: &Matrix, span: Span) {
-    if let Some((l, dir)) = eigen(&symmetric_part(k)).into_iter().next()
-        && l <= 0.0
+/// A valley's stiffness must be positive semidefinite and not zero: a
+/// negative eigenvalue makes its bottom a saddle, and a stiffness with no
+/// positive eigenvalue holds nothing (E0505). A zero eigenvalue, within
+/// 1e-12 of the largest, is a free direction (issue 13 §1): no restoring
+/// force along it. Returns the free directions (unit, world frame).
+pub(crate) fn check_definite(lw: &mut Sink, name: &str, k: &Matrix, span: Span) -> Vec<Vec<f64>> {
+    let pairs = eigen(&symmetric_part(k));
+    let largest = pairs.last().map_or(0.0, |p| p.0);
+    let zero = 1e-12 * largest.abs();
+    if let Some((l, dir)) = pairs.first()
+        && (*l < -zero || largest <= 0.0)
     {
         lw.diags.push(Diag::NotPositiveDefinite {
             name: name.to_string(),
-            eigenvalue: format!("{} N/m", round(l)),
-            direction: show(&dir, ""),
+            eigenvalue: format!("{} N/m", round(*l)),
+            direction: show(dir, ""),
             span,
         });
+        return Vec::new();
     }
+    pairs
+        .into_iter()
+        .filter(|(l, _)| *l <= zero)
+        .map(|(_, d)| d)
+        .collect()
 }
 
 pub(crate) fn check_semidefinite(lw: &mut Sink, name: &str, d: &Matrix, span: Span) {

@@ -16,6 +16,7 @@ mod common;
 mod curl;
 mod definiteness;
 mod force;
+mod free;
 pub(crate) mod gains;
 mod limits;
 mod passivity;
@@ -100,6 +101,8 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut active: Vec<ActiveSource> = Vec::new();
     let mut hill_peaks: Vec<(String, f64)> = Vec::new();
     let mut reasons: Vec<String> = Vec::new();
+    // Per valley, its free directions (zero eigenvalues of its stiffness).
+    let mut free_directions: HashMap<String, Vec<Vec<f64>>> = HashMap::new();
 
     for (_, lowered) in &phases {
         for l in lowered {
@@ -122,7 +125,10 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                             stiffness,
                             span("stiffness"),
                         );
-                        check_definite(lw, &name, stiffness, span("stiffness"));
+                        let free = check_definite(lw, &name, stiffness, span("stiffness"));
+                        if !free.is_empty() {
+                            free_directions.insert(name.clone(), free);
+                        }
                         if let Some(d) = damping {
                             check_symmetric(lw, &name, "damping", "N*s/m", d, span("damping"));
                             check_semidefinite(lw, &name, d, span("damping"));
@@ -332,10 +338,20 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             a.primitive, a.kind, a.note
         ));
     }
-    reasons.push(
-        "proved (closed form, eigenvalues): every stiffness is symmetric positive definite and every linear damper positive semidefinite"
-            .to_string(),
-    );
+    if free_directions.is_empty() {
+        reasons.push(
+            "proved (closed form, eigenvalues): every stiffness is symmetric positive definite and every linear damper positive semidefinite"
+                .to_string(),
+        );
+    } else {
+        reasons.push(
+            "proved (closed form, eigenvalues): every stiffness is symmetric positive semidefinite (a valley's potential ½ eᵀ K e is conservative and never negative; it is definite but along the free directions below) and every linear damper positive semidefinite"
+                .to_string(),
+        );
+        for (phase, lowered) in &phases {
+            reasons.extend(free::free_reasons(phase, lowered, &free_directions));
+        }
+    }
     if !passive_dampers.is_empty() {
         let list: Vec<String> = passive_dampers
             .iter()

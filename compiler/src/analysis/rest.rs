@@ -58,7 +58,36 @@ pub(crate) fn rest_points(
             });
         }
     }
-    if let Some(trap) = found.traps.first() {
+    // With free directions (issue 13 §1) the valleys rest on a line or a
+    // plane, not at a point: a rest point where the valleys themselves pull
+    // with (numerically) no force is on that floor, not a trap, since a trap
+    // is where a hill's push balances a valley's pull (at least k times the
+    // search's separation).
+    let pull = |x: &[f64]| -> (f64, f64) {
+        let mut force = vec![0.0; space];
+        let mut scale = 0.0f64;
+        for l in lowered {
+            if let Field::Valley {
+                target: Target::Fixed(x0),
+                stiffness,
+                ..
+            } = &l.primitive.field
+            {
+                for (i, row) in stiffness.iter().enumerate().take(space) {
+                    for (j, k) in row.iter().enumerate().take(space) {
+                        force[i] -= k * (x[j] - x0.get(j).copied().unwrap_or(0.0));
+                        scale = scale.max(k.abs());
+                    }
+                }
+            }
+        }
+        (force.iter().map(|f| f * f).sum::<f64>().sqrt(), scale)
+    };
+    let on_floor = |x: &[f64]| {
+        let (f, k) = pull(x);
+        f <= 1e-6 * k * region.diagonal()
+    };
+    if let Some(trap) = found.traps.iter().find(|t| !on_floor(t)) {
         let first_valley = found
             .near_targets
             .first()

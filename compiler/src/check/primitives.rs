@@ -123,6 +123,10 @@ impl<'a> Checker<'a> {
         let stiffness = c.given.take_gain("stiffness", n);
         let damping = c.given.take_gain("damping", n);
         let bound = c.given.take_num("bound");
+        let free = c
+            .given
+            .take_vector("free")
+            .map(|v| super::resolve::unit(&v));
         let tolerance = match c.given.take_group("tolerance") {
             Some(mut g) => {
                 let per_axis = |e: Option<crate::tree::Each>| e.map(|e| e.expand(n));
@@ -140,6 +144,7 @@ impl<'a> Checker<'a> {
             damping,
             tolerance,
             bound,
+            free,
         })
     }
 

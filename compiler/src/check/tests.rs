@@ -48,6 +48,7 @@ fn a_valley_resolves_to_si_values() {
         damping,
         tolerance,
         bound,
+        free,
     } = &p[0].kind
     else {
         panic!("not a valley: {:?}", p[0].kind);
@@ -58,6 +59,7 @@ fn a_valley_resolves_to_si_values() {
         Some(&[vec![100.0, 0.0], vec![0.0, 2000.0]][..])
     );
     assert_eq!((damping, tolerance, *bound), (&None, &None, Some(3.0)));
+    assert_eq!(*free, None);
     // The span table names the values by property.
     assert!(p[0].props.contains_key("stiffness") && p[0].props.contains_key("at"));
 }

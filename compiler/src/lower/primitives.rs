@@ -21,11 +21,17 @@ impl Lowerer<'_> {
                 damping,
                 tolerance,
                 bound,
+                free,
             } => {
-                return (
-                    self.valley(name, target, stiffness, damping, tolerance, *bound),
-                    tolerance.clone(),
-                );
+                let mut field = self.valley(name, target, stiffness, damping, tolerance, *bound);
+                // A free direction n (unit): no restoring force along it,
+                // written or derived, K ← P K P with P = I − n nᵀ (symmetric
+                // positive semidefinite, n its null direction); the damping is
+                // kept, since it is what brings the end-point to rest along n.
+                if let (Some(n), Field::Valley { stiffness, .. }) = (free, &mut field) {
+                    *stiffness = project_off(stiffness, n);
+                }
+                return (field, tolerance.clone());
             }
             PrimKind::Hill {
                 shape,
@@ -141,4 +147,34 @@ impl Lowerer<'_> {
             reference: reference.clone().unwrap_or_else(|| vec![0.0; n]),
         }
     }
+}
+
+/// `P K P` with `P = I − n nᵀ` for a unit direction `n`: the stiffness with
+/// every force along `n` and every coupling into it removed.
+fn project_off(k: &Matrix, n: &[f64]) -> Matrix {
+    let dim = k.len();
+    let p: Matrix = (0..dim)
+        .map(|i| {
+            (0..dim)
+                .map(|j| {
+                    f64::from(u8::from(i == j))
+                        - n.get(i).unwrap_or(&0.0) * n.get(j).unwrap_or(&0.0)
+                })
+                .collect()
+        })
+        .collect();
+    let mul = |a: &Matrix, b: &Matrix| -> Matrix {
+        (0..dim)
+            .map(|i| {
+                (0..dim)
+                    .map(|j| (0..dim).map(|l| a[i][l] * b[l][j]).sum())
+                    .collect()
+            })
+            .collect()
+    };
+    let pkp = mul(&mul(&p, k), &p);
+    // Exactly symmetric, whatever the rounding of the products.
+    (0..dim)
+        .map(|i| (0..dim).map(|j| 0.5 * (pkp[i][j] + pkp[j][i])).collect())
+        .collect()
 }
