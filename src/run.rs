@@ -451,7 +451,7 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
     if p.damped_ticks > 0 {
         let _ = writeln!(
             out,
-            "  near a singular configuration in {} steps (damped inversion)",
+            "  near a singular configuration in {} steps (arm inertia added)",
             p.damped_ticks
         );
     }

@@ -77,7 +77,7 @@ proptest! {
         let report = *controller
             .tick(&fields, &ControlInput { q: &q, qd: &qd, interface_force: fint, phase_time: 0.0, invaders: &[] })
             .unwrap();
-        prop_assume!(report.damping_shift == 0.0);
+        prop_assume!(report.damping_shift == 0.0 && report.added_inertia == 0.0);
         let tau = controller.torque().to_vec();
         let achieved = acceleration(&spec, space, &q, &qd, &tau, fint);
         // For the square arms F includes the joint fields' image J⁻ᵀ τ_joint; for the

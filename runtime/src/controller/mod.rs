@@ -84,15 +84,18 @@ pub struct TickReport {
     pub field_force: Vector3<f64>,
     /// Potential energy of the active fields (cartesian and joint-space), J.
     pub field_potential: f64,
-    /// Near a singular configuration, how far the tick departed from eq. (12): for a
-    /// square arm the fraction ε of the arm's inertia added by [`singular`]
-    /// (dimensionless), for a redundant arm the diagonal shift μ² used to invert W
-    /// (1/kg); zero away from singular configurations.
+    /// Near a singular configuration of a redundant arm, the diagonal shift μ² used
+    /// to invert W (1/kg); zero where W is well conditioned, and for a square arm.
     pub damping_shift: f64,
+    /// Near a singular configuration, the fraction ε of the arm's inertia the passive
+    /// regularisation of [`singular`] added to the closed loop (dimensionless); zero
+    /// away from singular configurations.
+    pub added_inertia: f64,
     /// Kinetic energy the closed loop stores in joint motion besides the commanded
     /// end-point's ½ vᵀ M v, J: the regulariser's ½ ε q̇ᵀ I q̇ of [`singular`] for a
-    /// square arm, the null-space motion's ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v for a redundant arm
-    /// (model values). Part of the total energy the passivity verdict judges.
+    /// square arm, the null-space motion's ½ q̇ᵀ I q̇ − ½ vᵀ (W + μ²)⁻¹ v (plus the
+    /// regulariser's share near a singular configuration) for a redundant arm (model
+    /// values). Part of the total energy the passivity verdict judges.
     pub joint_kinetic_energy: f64,
     /// For a redundant arm, the power the end-point's motion delivers to the elastic
     /// joint fields, W: `−τ_elasticᵀ J̄ v`. The task has priority over the null space,
@@ -129,9 +132,14 @@ pub struct Controller {
     /// fields' elastic torque (at q̇ = 0) and a zero velocity to evaluate it at.
     consistent_qd: Vec<f64>,
     null_qd: Vec<f64>,
+    /// A redundant arm's task mobility W and its damping shift μ², formed once per
+    /// tick by the velocity split and used again by the torque stage.
+    mobility: Matrix3<f64>,
+    mobility_shift: f64,
+    /// The buffers of a redundant arm's closed loop ([`singular::RedundantLoop`]).
+    redundant: singular::RedundantLoop,
     elastic_torque: Vec<f64>,
     zero_qd: Vec<f64>,
-    scratch_torque: Vec<f64>,
     joint_field_torque: Vec<f64>,
     scratch: Vec<f64>,
     torque: Vec<f64>,
@@ -188,9 +196,11 @@ impl Controller {
             probe_q: vec![0.0; n],
             consistent_qd: vec![0.0; n],
             null_qd: vec![0.0; n],
+            mobility: Matrix3::identity(),
+            mobility_shift: 0.0,
+            redundant: singular::RedundantLoop::new(n),
             elastic_torque: vec![0.0; n],
             zero_qd: vec![0.0; n],
-            scratch_torque: vec![0.0; n],
             joint_field_torque: vec![0.0; n],
             scratch: vec![0.0; n],
             torque: vec![0.0; n],
@@ -435,22 +445,6 @@ impl Controller {
         Ok(())
     }
 
-    /// The mobility W = J I⁻¹ Jᵀ (eq. 12's inverse end-point inertia) restricted to
-    /// the task space: rows and columns of unused axes cleared, then padded so W
-    /// stays invertible.
-    fn task_mobility(&mut self, q: &[f64]) -> Result<Matrix3<f64>, RobotError> {
-        let space = self.space;
-        let mut w = *robot::mobility(&self.chain, &mut self.ws, q)?;
-        for i in space..3 {
-            for j in 0..3 {
-                w[(i, j)] = 0.0;
-                w[(j, i)] = 0.0;
-            }
-        }
-        pad_unused(&mut w, space);
-        Ok(w)
-    }
-
     /// For a redundant arm, splits q̇ into its end-point-consistent part `J̄ v`
     /// (`J̄ = I⁻¹ Jᵀ W⁻¹`, W inverted damped near singular configurations) and the
     /// null-space rest `q̇_n = q̇ − J̄ v`, into `consistent_qd` and `null_qd`.
@@ -462,8 +456,10 @@ impl Controller {
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
         let space = self.space;
-        let w = self.task_mobility(q)?;
-        let momentum = shifted_solve(&w, damping_shift(&w), &v);
+        let w = singular::task_mobility(&self.chain, &mut self.ws, q, space)?;
+        self.mobility = w;
+        self.mobility_shift = singular::null_space_shift(&w, &self.mass, space);
+        let momentum = shifted_solve(&w, self.mobility_shift, &v);
         for i in 0..n {
             let mut t = 0.0;
             for r in 0..space {
@@ -551,7 +547,9 @@ impl Controller {
     ///      cancelled: the torque is `Jᵀ W⁻¹ (a − G) + N (τ_j − c) + c + V + S`, so
     ///      the null space keeps the arm's own `N c`, and a motion in the null space
     ///      alone conserves `½ q̇ᵀ I q̇` plus the joint potentials as a free arm does
-    ///      (cancelling all of c adds the power `½ q̇ᵀ İ q̇` there);
+    ///      (cancelling all of c adds the power `½ q̇ᵀ İ q̇` there), with the workless
+    ///      correction κ of [`singular`] that makes the power of the null space's
+    ///      inertia exact when the null space and the end-point move together;
     ///   3. the joint fields' damping acts on the null-space velocity
     ///      `q̇_n = q̇ − J̄ v` (see [`Controller::stage_fields`]), so its power
     ///      `−q̇_nᵀ D q̇_n` only dissipates (damping all of q̇ under the projection
@@ -566,8 +564,9 @@ impl Controller {
     ///   be passive without it, but moves the end-point off its valley: by 78 mm
     ///   for `examples/panda_reach.imp`, whose valley is bounded at 20 N.)
     ///
-    /// Near singular configurations W is inverted with the damping of
-    /// [`DAMPING_THRESHOLD`], so no NaN can arise.
+    /// Near singular configurations W is inverted damped and the arm's inertia is
+    /// added to the closed loop, consistently in every term (the closed loop (R') of
+    /// [`singular`], passive at every configuration), so no NaN can arise.
     ///
     /// # Errors
     ///
@@ -701,14 +700,17 @@ impl Controller {
             }
             self.torque[i] = t;
         }
-        self.report.damping_shift = regularisation.epsilon;
+        self.report.damping_shift = 0.0;
+        self.report.added_inertia = regularisation.epsilon;
         self.report.joint_kinetic_energy = regularisation.kinetic_energy(inertia, qd);
         Ok(())
     }
 
-    /// Stage 3 for a redundant arm: `τ = Jᵀ W⁻¹ (a − G) + N (τ_j − c)` (before
-    /// `+ C + V + S − Jᵀ F_int`, so the Coriolis torque is cancelled only where the
-    /// end-point needs it: `N c` is left to act on the null-space motion).
+    /// Stage 3 for a redundant arm: `τ = I q̈` (before `+ C + V + S − Jᵀ F_int`) with
+    /// q̈ of the passive closed loop (R') of [`singular`]: away from singular
+    /// configurations `I q̈ = Jᵀ W⁻¹ (a − G) + N (τ_j − c − κ)`, so the Coriolis torque
+    /// is cancelled only where the end-point needs it (`N c` is left to act on the
+    /// null-space motion, with the workless correction κ).
     fn redundant_torque(
         &mut self,
         q: &[f64],
@@ -717,56 +719,37 @@ impl Controller {
         drift: Vector3<f64>,
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
-        let space = self.space;
-        let w = self.task_mobility(q)?;
-        let shift = damping_shift(&w);
-        let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
-        let f = shifted_solve(&w, shift, &accel);
+        let tick = singular::RedundantTick {
+            q,
+            qd,
+            jacobian: &self.jacobian,
+            mobility: &self.mobility,
+            shift: self.mobility_shift,
+            null_qd: &self.null_qd,
+            mass: &self.mass,
+            force: self.report.field_force + sensed,
+            tau_joint: &self.joint_field_torque,
+            drift,
+            space: self.space,
+        };
+        let result = self.redundant.acceleration(
+            &self.chain,
+            &mut self.ws,
+            &mut self.probe,
+            &tick,
+            &mut self.scratch,
+        )?;
+        let inertia = self.ws.mass_matrix();
         for i in 0..n {
             let mut t = 0.0;
-            for r in 0..space {
-                t += self.jacobian[(r, i)] * f[r];
+            for j in 0..n {
+                t += inertia[(i, j)] * self.scratch[j];
             }
             self.torque[i] = t;
         }
-        // N z = z − Jᵀ W⁻¹ J I⁻¹ z for z = τ_j − c.
-        let coriolis = self.ws.coriolis();
-        for i in 0..n {
-            self.scratch[i] = self.joint_field_torque[i] - coriolis[i];
-        }
-        let z_is_zero = self.scratch.iter().all(|z| *z == 0.0);
-        if !z_is_zero {
-            self.scratch_torque.copy_from_slice(&self.scratch);
-            robot::solve_mass_matrix(&self.chain, &mut self.ws, q, &mut self.scratch)?;
-            let mut jz = Vector3::zeros();
-            for r in 0..space {
-                for j in 0..n {
-                    jz[r] += self.jacobian[(r, j)] * self.scratch[j];
-                }
-            }
-            let lambda_jz = shifted_solve(&w, shift, &jz);
-            for i in 0..n {
-                let mut back = 0.0;
-                for r in 0..space {
-                    back += self.jacobian[(r, i)] * lambda_jz[r];
-                }
-                self.torque[i] += self.scratch_torque[i] - back;
-            }
-        }
-        // The null-space kinetic energy ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v (non-negative: W⁻¹ v
-        // is the least-kinetic-energy momentum of the velocity v, and the damped
-        // inverse is smaller still).
-        let v = self.report.v;
-        let task_kinetic = 0.5 * v.dot(&shifted_solve(&w, shift, &v));
-        let inertia = self.ws.mass_matrix();
-        let mut joint_kinetic = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                joint_kinetic += 0.5 * qd[i] * inertia[(i, j)] * qd[j];
-            }
-        }
-        self.report.joint_kinetic_energy = (joint_kinetic - task_kinetic).max(0.0);
-        self.report.damping_shift = shift;
+        self.report.joint_kinetic_energy = result.joint_kinetic_energy;
+        self.report.damping_shift = self.mobility_shift;
+        self.report.added_inertia = result.regularisation.epsilon;
         Ok(())
     }
 

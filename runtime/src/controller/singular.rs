@@ -50,17 +50,75 @@
 //! regulariser's share `½ ε q̇ᵀ I q̇` as [`TickReport::joint_kinetic_energy`], and the
 //! simulator counts it in the total energy.
 //!
-//! **When.** `ε = ε_max (1 − μ/ρ)²` for `μ < ρ` and zero above, with
+//! **When.** `ε = ε_max (1 − r/ρ)²` for `r < ρ` and zero above, with
 //! `ρ =` [`SINGULAR_THRESHOLD`], `ε_max =` [`SINGULAR_INERTIA`] and
-//! `μ = λ_min(M^½ W M^½)`, `W = J I⁻¹ Jᵀ` the end-point mobility (Appendix I): the
-//! smallest ratio of the commanded mass to the arm's apparent mass. The eigenvalues of
-//! `I⁻¹ Jᵀ M J` are those of `W M`, so `B ⪰ (μ + ε) I` with `μ + ε` bounded below
-//! (by `ρ (1 − ρ/4)` for `ε_max = 1`): the closed loop is never much lighter than the
-//! arm itself in any joint direction, and the joint accelerations and rates stay
-//! bounded (`½ (μ + ε) q̇ᵀ I q̇ ≤ E`). Along a singular direction (`J n = 0`) the terms in J
-//! vanish and the arm moves as its own free dynamics (`−c`) plus the joint fields.
-//! Away from singular configurations (`μ ≥ ρ`) nothing changes. `ε̇` is a forward
-//! difference of `ε` along `q̇`.
+//! `r = λ_min / λ_max` of `M^½ W M^½`, `W = J I⁻¹ Jᵀ` the end-point mobility
+//! (Appendix I): the inverse condition number of the task-space inertia `M^½ Λ M^½`
+//! (`Λ = W⁻¹`), how much heavier the arm is in its heaviest end-point direction than
+//! in its lightest, relative to the commanded mass. `r` is dimensionless and does not
+//! depend on the arm's size: scaling every length by `s` and every mass by `m` scales
+//! `J` by `s` and `I` by `m s²`, hence `W` by `1/m`, uniformly, and leaves `r` as it
+//! was (a revolute and a prismatic joint may sit in one arm: `W` is in the task space,
+//! so the joint units do not enter either). The eigenvalues of `I⁻¹ Jᵀ M J` are those
+//! of `W M`, so `B ⪰ (r λ_max + ε) I` with `λ_max = λ_max(W M)`: near a singular
+//! configuration (`r → 0`) the closed loop keeps at least the fraction
+//! `ε → ε_max` of the arm's inertia in every joint direction, and the joint
+//! accelerations and rates stay bounded (`½ ε q̇ᵀ I q̇ ≤ E`). Along a singular
+//! direction (`J n = 0`) the terms in J vanish and the arm moves as its own free
+//! dynamics (`−c`) plus the joint fields. Away from singular configurations
+//! (`r ≥ ρ`) nothing changes. `ε̇` is a central difference of `ε` along `q̇`.
+//!
+//! **Redundant arms.** With more joints than task coordinates, eq. (12) becomes
+//! `Jᵀ W⁻¹` (see `Controller::stage_impedance`) and the joint fields act through the
+//! projector `N = 1 − Jᵀ Λ J I⁻¹`. That law is the motion of a mechanism whose
+//! inertia is
+//!
+//! ```text
+//! B = Jᵀ M J + P,        P = I − Jᵀ Λ J = N I,
+//! ```
+//!
+//! the commanded end-point mass plus the arm's own inertia in its null space
+//! (`½ q̇ᵀ P q̇ = ½ q̇ᵀ I q̇ − ½ vᵀ Λ v`, the null-space kinetic energy): indeed
+//! `J̄ᵀ B = M J` with `J̄ = I⁻¹ Jᵀ Λ`, so `B q̈ = Jᵀ (F − M G) + N z` makes the
+//! end-point obey `M ẍ = F` for any `z`, since `J̄ᵀ N = 0`. Near a singular
+//! configuration Λ is unbounded and P jumps; so Λ is formed damped,
+//! `Λ_μ = (W + μ² 1)⁻¹` (μ² of `damping_shift`, zero when W is well conditioned), and
+//! with it `P_μ = I − Jᵀ Λ_μ J ⪰ 0`, `N_μ = 1 − Jᵀ Λ_μ J I⁻¹`, the end-point-consistent
+//! velocity `J̄_μ v` and the null-space velocity `q̇_n = q̇ − J̄_μ v = N_μᵀ q̇` (so
+//! `P_μ q̇ = I q̇_n`). The controller commands
+//!
+//! ```text
+//! B q̈ = Jᵀ (F + F_int − M G) + N_μ (τ_j − c − κ) − ε c − ½ ε̇⁺ I q̇,
+//! B = Jᵀ M J + P_μ + ε I,                                                (R')
+//! ```
+//!
+//! with ε as above and `κ` the workless correction that makes the null-space inertia's
+//! Coriolis power exact: any `κ` with `q̇_nᵀ (c + κ) = ½ q̇ᵀ Ṗ_μ q̇` will do, and the
+//! controller takes the one along `I q̇_n`,
+//! `κ = (½ q̇ᵀ Ṗ_μ q̇ − q̇_nᵀ c) I q̇_n / (q̇_nᵀ I q̇_n)`, with `q̇ᵀ Ṗ_μ q̇` the rate of
+//! `q̇ᵀ P_μ(q) q̇` along `q̇` at fixed `q̇` (a central difference). It is bounded: the
+//! bracket vanishes with `q̇_n`, since `q̇ᵀ P_μ(q') q̇ ≥ 0` has its minimum 0 at `q'
+//! = q` when `q̇_n = 0`. (Without it, `N c` alone leaves the power
+//! `½ q̇ᵀ Ṗ q̇ − q̇_nᵀ c`, non-zero when the null space and the end-point move
+//! together.) With the storage
+//! `E = ½ vᵀ M v + ½ q̇ᵀ P_μ q̇ + ½ ε q̇ᵀ I q̇ + U(x) + U_j(q)`, as for (R):
+//!
+//! ```text
+//! dE/dt = q̇ᵀ B q̈ + ½ q̇ᵀ Ḃ q̇ + U̇ + U̇_j
+//!       = vᵀ F_d + vᵀ F_int + q̇_nᵀ τ_d − τ_elasticᵀ J̄_μ v − ½ (ε̇⁺ − ε̇) q̇ᵀ I q̇,
+//! ```
+//!
+//! using `½ q̇ᵀ d(Jᵀ M J)/dt q̇ = vᵀ M G`, `q̇ᵀ N_μ = q̇_nᵀ` and the skew symmetry of
+//! `İ − 2C`. The joint fields' damping acts on `q̇_n` (`q̇_nᵀ τ_d ≤ 0`); the
+//! remaining `−τ_elasticᵀ J̄_μ v` is the priority power the tick reports
+//! (`TickReport::priority_power`): the work the end-point's motion does on the
+//! joint fields' potential, which the actuators supply. So (R') is passive with
+//! storage E, the priority work counted as supplied, at every configuration. `B` is
+//! positive definite: in the coordinates `I^½`, with `Z = I^-½ Jᵀ = U Σ Vᵀ`, it is 1
+//! in the null space of `Zᵀ` and `μ²/(σᵢ² + μ²) + m σᵢ² + ε` along `uᵢ` (for
+//! isotropic M), where `m σᵢ² = λᵢ(W M)`. Away from singular configurations
+//! (`μ = 0`, `ε = 0`), (R') is `I q̈ = Jᵀ Λ (a − G) + N (τ_j − c)` of
+//! `stage_impedance` plus the null-space motion of `−κ` alone.
 //!
 //! Discretisation: the torque is held over the control period, as everywhere; the
 //! regularisation keeps `q̈` bounded so that the hold stays faithful, and the
@@ -68,27 +126,28 @@
 //!
 //! [`TickReport::joint_kinetic_energy`]: super::TickReport::joint_kinetic_energy
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Dyn, Matrix3, OMatrix, U3, Vector3};
 
 use super::damped::{eigenvalue_range, pad_unused, shifted_solve};
-use crate::robot::{self, Chain, RobotError, Workspace};
+use crate::robot::{self, Chain, RobotError, Workspace, cholesky};
 
-/// ρ: the regularisation starts where the arm's apparent end-point mass in some
-/// direction exceeds the commanded mass a little over three times (μ < 0.3). The
+/// ρ: the regularisation starts where the inverse condition number r of the
+/// mass-weighted mobility `M^½ W M^½` falls below 0.1 (the arm's apparent end-point
+/// mass in its heaviest direction more than ten times that in its lightest). The
 /// onset is wide on purpose: approaching a singular configuration at speed, eq. (12)
 /// as written spins the joints up (q̇ ~ v/σ_min(J)) before ε engages, and a 1 ms
-/// sample-and-hold then injects energy; with ρ = 0.05 a 5 m/s passage of the 2-link
-/// arm rose 99 J above a 25 J start, with ρ = 0.3 by 1.5 J (`run_singular.rs`).
-pub const SINGULAR_THRESHOLD: f64 = 0.3;
+/// sample-and-hold then injects energy (`run_singular.rs`).
+pub const SINGULAR_THRESHOLD: f64 = 0.1;
 
-/// ε at the singular configuration itself (μ = 0): the closed loop has the arm's
+/// ε at the singular configuration itself (r = 0): the closed loop has the arm's
 /// whole inertia in its singular direction, so that the end-point momentum the
 /// singular direction takes over moves the joints no faster than it would move the
 /// arm itself.
 pub const SINGULAR_INERTIA: f64 = 1.0;
 
-/// The joint-space step along q̇, rad (or m), of the forward difference for ε̇.
-const RATE_STEP: f64 = 1e-6;
+/// The joint-space step along q̇, rad (or m), of the central differences for ε̇ and
+/// `q̇ᵀ Ṗ_μ q̇`.
+const RATE_STEP: f64 = 1e-5;
 
 /// The regularisation of one tick: ε (dimensionless) and its rate ε̇ (1/s).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -103,30 +162,50 @@ impl Regularisation {
         if self.epsilon == 0.0 {
             return 0.0;
         }
-        let n = qd.len();
-        let mut e = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                e += qd[i] * inertia[(i, j)] * qd[j];
-            }
-        }
-        0.5 * self.epsilon * e
+        0.5 * self.epsilon * quadratic(inertia, qd)
     }
 }
 
-/// μ = λ_min(M^½ W M^½) at `q`: the smallest ratio of commanded to apparent mass.
+/// `xᵀ A x`.
+fn quadratic(a: &DMatrix<f64>, x: &[f64]) -> f64 {
+    let n = x.len();
+    let mut e = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            e += x[i] * a[(i, j)] * x[j];
+        }
+    }
+    e
+}
+
+/// The mobility W = J I⁻¹ Jᵀ (eq. 12's inverse end-point inertia, 1/kg) restricted
+/// to the first `space` task axes: rows and columns of unused axes cleared, then
+/// padded so W stays invertible.
 ///
 /// # Errors
 ///
 /// As [`robot::mobility`].
-pub fn mass_ratio(
+pub fn task_mobility(
     chain: &Chain,
     ws: &mut Workspace,
     q: &[f64],
-    mass: &Vector3<f64>,
     space: usize,
-) -> Result<f64, RobotError> {
-    let w = robot::mobility(chain, ws, q)?;
+) -> Result<Matrix3<f64>, RobotError> {
+    let mut w = *robot::mobility(chain, ws, q)?;
+    for i in space..3 {
+        for j in 0..3 {
+            w[(i, j)] = 0.0;
+            w[(j, i)] = 0.0;
+        }
+    }
+    pad_unused(&mut w, space);
+    Ok(w)
+}
+
+/// r = λ_min / λ_max of `M^½ W M^½` for a task mobility `w` (padded, see
+/// [`task_mobility`]) and commanded masses `mass`, kg: dimensionless, in [0, 1],
+/// zero at a singular configuration and unchanged when the arm is scaled.
+pub fn conditioning(w: &Matrix3<f64>, mass: &Vector3<f64>, space: usize) -> f64 {
     let mut scaled = Matrix3::zeros();
     for i in 0..space {
         for j in 0..space {
@@ -134,22 +213,63 @@ pub fn mass_ratio(
         }
     }
     pad_unused(&mut scaled, space);
-    let (smallest, _) = eigenvalue_range(&scaled);
-    Ok(if smallest.is_finite() {
-        smallest.max(0.0)
-    } else {
-        0.0
-    })
+    let (smallest, largest) = eigenvalue_range(&scaled);
+    let r = smallest.max(0.0) / largest;
+    if r.is_finite() { r.min(1.0) } else { 0.0 }
 }
 
-/// ε for the mass ratio μ: `ε_max (1 − μ/ρ)²` below ρ, zero above (continuous,
-/// with a continuous slope, at ρ).
-pub fn epsilon_of(mu: f64) -> f64 {
-    let below = (1.0 - mu / SINGULAR_THRESHOLD).max(0.0);
+/// ε for the inverse condition number r: `ε_max (1 − r/ρ)²` below ρ, zero above
+/// (continuous, with a continuous slope, at ρ).
+pub fn epsilon_of(r: f64) -> f64 {
+    let below = (1.0 - r / SINGULAR_THRESHOLD).max(0.0);
     SINGULAR_INERTIA * below * below
 }
 
-/// ε and ε̇ at the state (`q`, `qd`); ε̇ by a forward difference along `qd`, formed
+/// μ², 1/kg: the diagonal shift a redundant arm's task mobility W is inverted with,
+/// `μ² = ρ λ_max(W) (1 − r/ρ)²` below the threshold and zero above (continuous, with a
+/// continuous slope), so that `Λ_μ = (W + μ²)⁻¹` and with it the closed loop's
+/// inertia `P_μ` change as smoothly as ε does, over the same configurations: a
+/// narrower onset makes `Ṗ_μ` too fast for the control period.
+pub fn null_space_shift(w: &Matrix3<f64>, mass: &Vector3<f64>, space: usize) -> f64 {
+    let r = conditioning(w, mass, space);
+    let (_, largest) = eigenvalue_range(w);
+    let below = (1.0 - r / SINGULAR_THRESHOLD).max(0.0);
+    let shift = SINGULAR_THRESHOLD * largest * below * below;
+    if shift.is_finite() { shift } else { 1.0 }
+}
+
+/// ε at `q`.
+fn epsilon_at(
+    chain: &Chain,
+    ws: &mut Workspace,
+    q: &[f64],
+    mass: &Vector3<f64>,
+    space: usize,
+) -> Result<f64, RobotError> {
+    let w = task_mobility(chain, ws, q, space)?;
+    Ok(epsilon_of(conditioning(&w, mass, space)))
+}
+
+/// The step h (s) of a central difference along `qd`: [`RATE_STEP`] over the fastest
+/// joint rate; `None` at rest.
+fn rate_step(qd: &[f64]) -> Option<f64> {
+    let speed = qd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (speed > 0.0).then(|| RATE_STEP / speed)
+}
+
+/// `q + sign h q̇` into `probe_q`.
+fn probe_state(probe_q: &mut [f64], q: &[f64], qd: &[f64], step: f64) {
+    for ((p, q), qd) in probe_q.iter_mut().zip(q).zip(qd) {
+        *p = q + step * qd;
+    }
+}
+
+/// A finite rate or zero.
+fn finite_or_zero(value: f64) -> f64 {
+    if value.is_finite() { value } else { 0.0 }
+}
+
+/// ε and ε̇ at the state (`q`, `qd`); ε̇ by a central difference along `qd`, formed
 /// only near the threshold, with `probe` and `probe_q` as scratch.
 ///
 /// # Errors
@@ -166,21 +286,19 @@ pub fn regularisation(
     mass: &Vector3<f64>,
     space: usize,
 ) -> Result<Regularisation, RobotError> {
-    let mu = mass_ratio(chain, ws, q, mass, space)?;
-    let epsilon = epsilon_of(mu);
-    let speed = qd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if mu >= 2.0 * SINGULAR_THRESHOLD || speed == 0.0 {
+    let w = task_mobility(chain, ws, q, space)?;
+    let r = conditioning(&w, mass, space);
+    let epsilon = epsilon_of(r);
+    let Some(h) = rate_step(qd).filter(|_| r < 2.0 * SINGULAR_THRESHOLD) else {
         return Ok(Regularisation { epsilon, rate: 0.0 });
-    }
-    let h = RATE_STEP / speed;
-    for ((p, q), qd) in probe_q.iter_mut().zip(q).zip(qd) {
-        *p = q + h * qd;
-    }
-    let ahead = epsilon_of(mass_ratio(chain, probe, probe_q, mass, space)?);
-    let rate = (ahead - epsilon) / h;
+    };
+    probe_state(probe_q, q, qd, h);
+    let ahead = epsilon_at(chain, probe, probe_q, mass, space)?;
+    probe_state(probe_q, q, qd, -h);
+    let behind = epsilon_at(chain, probe, probe_q, mass, space)?;
     Ok(Regularisation {
         epsilon,
-        rate: if rate.is_finite() { rate } else { 0.0 },
+        rate: finite_or_zero((ahead - behind) / (2.0 * h)),
     })
 }
 
@@ -223,4 +341,199 @@ pub fn regularised_acceleration(
         rhs[i] = t;
     }
     shifted_solve(&b, 0.0, &rhs)
+}
+
+/// What the redundant arm's closed loop (R') needs of a tick, besides the model's
+/// workspace at the state: the state, the task-space Jacobian (rows beyond the task
+/// space zero), the task mobility W and its damping shift μ² (as the velocity split
+/// used them), the null-space velocity `q̇_n = q̇ − J̄_μ v`, the commanded masses (kg),
+/// the end-point force `F + F_int` (N), the joint fields' torque (at `q̇_n`) and the
+/// drift `G = J̇ q̇` (m/s²).
+#[derive(Clone, Copy, Debug)]
+pub struct RedundantTick<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub jacobian: &'a OMatrix<f64, U3, Dyn>,
+    pub mobility: &'a Matrix3<f64>,
+    pub shift: f64,
+    pub null_qd: &'a [f64],
+    pub mass: &'a Vector3<f64>,
+    pub force: Vector3<f64>,
+    pub tau_joint: &'a [f64],
+    pub drift: Vector3<f64>,
+    pub space: usize,
+}
+
+/// What (R') gave: ε and ε̇, and the kinetic energy the closed loop keeps in joint
+/// motion, `½ q̇ᵀ P_μ q̇ + ½ ε q̇ᵀ I q̇`, J.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RedundantResult {
+    pub regularisation: Regularisation,
+    pub joint_kinetic_energy: f64,
+}
+
+/// The buffers of (R') for an arm of n joints, allocated once.
+#[derive(Clone, Debug)]
+pub struct RedundantLoop {
+    b: DMatrix<f64>,
+    rhs: Vec<f64>,
+    z: Vec<f64>,
+    probe_q: Vec<f64>,
+}
+
+impl RedundantLoop {
+    /// Buffers for `n_joints` joints.
+    pub fn new(n_joints: usize) -> Self {
+        Self {
+            b: DMatrix::zeros(n_joints, n_joints),
+            rhs: vec![0.0; n_joints],
+            z: vec![0.0; n_joints],
+            probe_q: vec![0.0; n_joints],
+        }
+    }
+
+    /// q̈ of (R') into `qdd`, from the model's workspace `ws` at the tick's state
+    /// (kinematics stage done) and `probe` as scratch for the central differences.
+    ///
+    /// # Errors
+    ///
+    /// As [`robot::mobility`]; [`RobotError::SingularInertia`] when B is not
+    /// positive definite (it is by construction; only broken numbers get here).
+    pub fn acceleration(
+        &mut self,
+        chain: &Chain,
+        ws: &mut Workspace,
+        probe: &mut Workspace,
+        tick: &RedundantTick,
+        qdd: &mut [f64],
+    ) -> Result<RedundantResult, RobotError> {
+        let n = tick.q.len();
+        let space = tick.space;
+        let jac = tick.jacobian;
+        let lambda = damped_inverse(tick.mobility, tick.shift);
+        let r = conditioning(tick.mobility, tick.mass, space);
+        let epsilon = epsilon_of(r);
+        let inertia = ws.mass_matrix();
+        // 2 T_n = q̇ᵀ P_μ q̇ = q̇ᵀ I q̇ − vᵀ Λ_μ v at the state, and the rates of it and
+        // of ε along q̇ by central differences.
+        let v = velocity(jac, tick.qd, space);
+        let kinetic = quadratic(inertia, tick.qd);
+        let null_twice = (kinetic - v.dot(&(lambda * v))).max(0.0);
+        let (mut p_rate, mut epsilon_rate) = (0.0, 0.0);
+        if let Some(h) = rate_step(tick.qd) {
+            probe_state(&mut self.probe_q, tick.q, tick.qd, h);
+            let ahead = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
+            probe_state(&mut self.probe_q, tick.q, tick.qd, -h);
+            let behind = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
+            p_rate = finite_or_zero((ahead.0 - behind.0) / (2.0 * h));
+            epsilon_rate = finite_or_zero((ahead.1 - behind.1) / (2.0 * h));
+        }
+        let inertia = ws.mass_matrix();
+        let coriolis = ws.coriolis();
+        // κ along I q̇_n: q̇_nᵀ (c + κ) = ½ q̇ᵀ Ṗ_μ q̇.
+        let null_norm = quadratic(inertia, tick.null_qd);
+        let defect = 0.5 * p_rate
+            - tick
+                .null_qd
+                .iter()
+                .zip(coriolis.iter())
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        let kappa_gain = if null_norm > 1e-12 * kinetic && null_norm > 0.0 {
+            finite_or_zero(defect / null_norm)
+        } else {
+            0.0
+        };
+        // z = τ_j − c − κ, then N_μ z = z − Jᵀ Λ_μ J I⁻¹ z.
+        for i in 0..n {
+            let mut i_qn = 0.0;
+            for j in 0..n {
+                i_qn += inertia[(i, j)] * tick.null_qd[j];
+            }
+            self.z[i] = tick.tau_joint[i] - coriolis[i] - kappa_gain * i_qn;
+        }
+        self.rhs.copy_from_slice(&self.z);
+        robot::solve_mass_matrix(chain, ws, tick.q, &mut self.rhs)?;
+        let jz = velocity(jac, &self.rhs, space);
+        let back = lambda * jz;
+        let inertia = ws.mass_matrix();
+        let coriolis = ws.coriolis();
+        let damping = 0.5 * epsilon_rate.max(0.0);
+        // B = Jᵀ (M − Λ_μ) J + (1 + ε) I and the right-hand side of (R').
+        for i in 0..n {
+            for j in 0..n {
+                let mut task = 0.0;
+                for a in 0..space {
+                    for c in 0..space {
+                        let m = if a == c { tick.mass[a] } else { 0.0 };
+                        task += jac[(a, i)] * (m - lambda[(a, c)]) * jac[(c, j)];
+                    }
+                }
+                self.b[(i, j)] = task + (1.0 + epsilon) * inertia[(i, j)];
+            }
+            let mut t = self.z[i] - epsilon * coriolis[i];
+            for a in 0..space {
+                t += jac[(a, i)] * (tick.force[a] - tick.mass[a] * tick.drift[a] - back[a]);
+            }
+            for j in 0..n {
+                t -= damping * inertia[(i, j)] * tick.qd[j];
+            }
+            self.rhs[i] = t;
+        }
+        if !cholesky::factor_in_place(&mut self.b) {
+            return Err(RobotError::SingularInertia);
+        }
+        qdd.copy_from_slice(&self.rhs);
+        cholesky::forward_substitute(&self.b, qdd);
+        cholesky::backward_substitute(&self.b, qdd);
+        Ok(RedundantResult {
+            regularisation: Regularisation {
+                epsilon,
+                rate: epsilon_rate,
+            },
+            joint_kinetic_energy: 0.5 * null_twice + 0.5 * epsilon * kinetic,
+        })
+    }
+}
+
+/// `(W + μ² 1)⁻¹`, or zero if it cannot be formed (never for a padded mobility).
+fn damped_inverse(w: &Matrix3<f64>, shift: f64) -> Matrix3<f64> {
+    (w + Matrix3::identity() * shift)
+        .try_inverse()
+        .filter(|m| m.iter().all(|x| x.is_finite()))
+        .unwrap_or_else(Matrix3::zeros)
+}
+
+/// `J x` on the task axes.
+fn velocity(jac: &OMatrix<f64, U3, Dyn>, x: &[f64], space: usize) -> Vector3<f64> {
+    let mut v = Vector3::zeros();
+    for (j, x) in x.iter().enumerate() {
+        for i in 0..space {
+            v[i] += jac[(i, j)] * x;
+        }
+    }
+    v
+}
+
+/// At a probed configuration `q'`: `q̇ᵀ P_μ(q') q̇` (with its own μ²) and ε(q').
+fn probe_values(
+    chain: &Chain,
+    probe: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    mass: &Vector3<f64>,
+    space: usize,
+) -> Result<(f64, f64), RobotError> {
+    let w = task_mobility(chain, probe, q, space)?;
+    let lambda = damped_inverse(&w, null_space_shift(&w, mass, space));
+    let epsilon = epsilon_of(conditioning(&w, mass, space));
+    let full = robot::jacobian(chain, probe, q)?;
+    let mut v = Vector3::zeros();
+    for (j, x) in qd.iter().enumerate() {
+        for i in 0..space {
+            v[i] += full[(i, j)] * x;
+        }
+    }
+    let kinetic = quadratic(robot::mass_matrix(chain, probe, q)?, qd);
+    Ok((kinetic - v.dot(&(lambda * v)), epsilon))
 }

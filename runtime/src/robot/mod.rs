@@ -33,7 +33,7 @@
 
 mod body;
 mod chain;
-mod cholesky;
+pub(crate) mod cholesky;
 mod energy;
 mod error;
 mod forward_dynamics;

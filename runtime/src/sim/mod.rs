@@ -833,7 +833,7 @@ impl Simulation {
         if report.saturated {
             accumulator.summary.saturated_ticks += 1;
         }
-        if report.damping_shift > 0.0 {
+        if report.damping_shift > 0.0 || report.added_inertia > 0.0 {
             accumulator.summary.damped_ticks += 1;
         }
         self.sampled = self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));

@@ -88,8 +88,10 @@ pub struct PhaseSummary {
     pub energy_never_rose: Option<bool>,
     /// Ticks with at least one saturated joint torque.
     pub saturated_ticks: u64,
-    /// Ticks in which the controller was near a singular configuration and inverted
-    /// with damping (there the commanded impedance is only approximated).
+    /// Ticks in which the controller was near a singular configuration and added a
+    /// fraction of the arm's inertia to the closed loop (for a redundant arm also
+    /// inverting W damped), the passive regularisation of `controller::singular`:
+    /// there the commanded impedance is only approximated.
     pub damped_ticks: u64,
 }
 
