@@ -329,10 +329,7 @@ fn the_singular_switch_does_not_depend_on_the_arm_size() {
             base.iter().any(|e| *e > 0.1),
             "{name}: never switched on: {base:?}"
         );
-        assert!(
-            base.contains(&0.0),
-            "{name}: never off: {base:?}"
-        );
+        assert!(base.contains(&0.0), "{name}: never off: {base:?}");
         for ((q, a), b) in grid.iter().zip(&base).zip(&large) {
             assert!(
                 (a - b).abs() <= 1e-9,

@@ -397,8 +397,9 @@ impl RedundantLoop {
     ///
     /// # Errors
     ///
-    /// As [`robot::mobility`]; [`RobotError::SingularInertia`] when B is not
-    /// positive definite (it is by construction; only broken numbers get here).
+    /// As [`robot::mobility`]. A B that cannot be factored (it is positive definite by
+    /// construction: only numbers that are not finite fail) gives a NaN `qdd`, which
+    /// the tick's torque check refuses.
     pub fn acceleration(
         &mut self,
         chain: &Chain,
@@ -480,12 +481,16 @@ impl RedundantLoop {
             }
             self.rhs[i] = t;
         }
-        if !cholesky::factor_in_place(&mut self.b) {
-            return Err(RobotError::SingularInertia);
+        if cholesky::factor_in_place(&mut self.b).is_err() {
+            // B is positive definite whenever I is; only numbers that are not finite
+            // get here, and the NaN makes the tick's torque check command the safe
+            // torque with a coded fault.
+            qdd.fill(f64::NAN);
+        } else {
+            qdd.copy_from_slice(&self.rhs);
+            cholesky::forward_substitute(&self.b, qdd);
+            cholesky::backward_substitute(&self.b, qdd);
         }
-        qdd.copy_from_slice(&self.rhs);
-        cholesky::forward_substitute(&self.b, qdd);
-        cholesky::backward_substitute(&self.b, qdd);
         Ok(RedundantResult {
             regularisation: Regularisation {
                 epsilon,
