@@ -491,16 +491,16 @@ pub enum Diag {
     #[diagnostic(
         code(E0506),
         help(
-            "from rest, the fields can release {energy} J, most of it from `{dominant}`; lower its stiffness, bound its force with `bound`, or declare a smaller `workspace` (½ m v² cannot exceed the energy released)"
+            "{how}, and `{dominant}` contributes most; lower its stiffness, bound its force with `bound`, add damping, or declare a smaller `workspace` (`imp compile --explain` prints the bound's rule)"
         )
     )]
     SpeedLimit {
         phase: String,
         bound: f64,
         limit: f64,
-        energy: f64,
+        how: String,
         dominant: String,
-        #[label("releases most of the {energy} J")]
+        #[label("contributes most to the bound")]
         span: Span,
         #[label("the fields can exceed this")]
         limit_span: Span,
@@ -511,7 +511,7 @@ pub enum Diag {
     #[diagnostic(
         code(E0506),
         help(
-            "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: from rest the energy they inject has no bound, so no speed can be promised; remove the limit, or drive the motion from a phase with fixed targets"
+            "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: the energy they inject has no bound, so no speed can be promised in their phase or in the phases after it, which begin as fast as it leaves them; remove the limit, or drive the motion from a phase with fixed targets"
         )
     )]
     SpeedUnprovable {

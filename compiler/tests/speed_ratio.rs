@@ -5,17 +5,18 @@
 //! most 3. Where a phase cannot get within 3× without weakening the proof,
 //! its ceiling and the reason are written beside it.
 //!
-//! Ratios measured when this test was written (bound / peak): bearing
-//! insertion 2.23 and 1.08, moving invader 3.59, obstacle avoidance 1.25,
-//! Panda place 15.1 and 102, Panda reach 19.1, pick and place 2.9–5.0,
-//! redundant arm 2.71, spherical arm 2.59, target acquisition 1.00, target
-//! and obstacle 3.37, tolerance gains 469 (2.09 if its noise were not
-//! counted as unbounded), peg in hole 2.18 and 1.04
-//! (before the start state was counted: 1.0–441×).
+//! Ratios measured now (bound / peak): bearing insertion 2.23 and 2.31,
+//! moving invader 3.59, obstacle avoidance 1.25, Panda place 1.88 and 5.31,
+//! Panda reach 6.39, pick and place 1.60–2.54, redundant arm 1.35, spherical
+//! arm 2.59, target acquisition 1.00, target and obstacle 2.62, tolerance
+//! gains 1.51 (against its run without the noise), peg in hole 1.57 and
+//! 2.23. When the test was written: 1.0–469×.
 //!
 //! The bound of a first phase holds for the world's declared start; a later
-//! phase's holds for any start at rest in the workspace, while the run enters
-//! it moving: a peak above such a bound would say the entry speed mattered.
+//! phase's for the state in which the phase before it ended (its speed
+//! bound, and where its condition or its energy bound leaves the end-point).
+//! A bound excludes the world's white noise (a random force has no bound), so
+//! a task with noise is compared with its run without the noise.
 
 use imp_compiler::{Files, compile};
 use imp_runtime::sim::{RunOptions, run};
@@ -30,10 +31,10 @@ impl Files for Disk {
 }
 
 /// A peg held by tolerance-derived gains (eqs. 32–33), brought above a hole
-/// whose lips are hills, then pushed in with its force capped at 5 N. (With
-/// no cap the insert phase, which starts wherever the approach ended and so
-/// is bounded for any start at rest in the workspace, had 8.35 m/s against a
-/// peak of 0.85 m/s: 9.9×.)
+/// whose lips are hills, then, once it has settled there, pushed in with its
+/// force capped at 5 N. The insert phase begins in the state the approach
+/// ends in; without `and speed < 20 mm/s` its bound must allow the whole
+/// speed the approach can have (1.02 m/s against a peak of 0.17 m/s: 6×).
 const PEG_IN_HOLE: &str = "robot scara = planar {
     link upper length 0.5 m, mass 2.0 kg
     link fore length 0.4 m, mass 1.5 kg
@@ -46,7 +47,7 @@ endpoint {
 task peg {
     hill left_lip segment from (0.47 m, 0.3 m) to (0.54 m, 0.3 m) radius 10 mm height 0.02 J
     hill right_lip segment from (0.56 m, 0.3 m) to (0.63 m, 0.3 m) radius 10 mm height 0.02 J
-    phase above until reached hover within 2 mm {
+    phase above until reached hover within 2 mm and speed < 20 mm/s {
         valley hover at (0.55 m, 0.35 m) tolerance (force 4 N, position 10 mm)
     }
     phase insert {
@@ -66,44 +67,19 @@ world {
 /// allowed there.
 const EXCEPTIONS: &[(&str, f64, &str)] = &[
     (
-        "tolerance_gains:regulate",
-        500.0,
-        "white noise injects energy without bound, so no bound for the declared start is claimed; the bound for any start at rest in the workspace lets the 10 kN/m valley release its energy from the workspace's far corner",
-    ),
-    (
         "moving_invader:dodge",
         4.0,
-        "an invader is an active source: no energy bound exists, and the dissipation bound counts the hill's peak force at every point, while the run meets it only in passing",
-    ),
-    (
-        "panda_place:lift_over",
-        20.0,
-        "a posture valley exerts joint torques the dissipation bound cannot see, so only the energy bound applies; the 20 N valley releases 6 J from the start, which the 182 N*s/m of damping dissipates long before it becomes speed",
+        "an invader is an active source: no energy bound exists, so nothing keeps the end-point from the moving hill, whose peak force (15.4 N against the valley's 4 N) the dissipation bound must count; the run meets it only in passing",
     ),
     (
         "panda_place:down",
-        120.0,
-        "a later phase starts where the one before ended, not at a declared state, so its bound holds for any start at rest in the workspace: the posture valley alone can release 188 J there",
+        6.0,
+        "the energy the phase can begin with (the 20 N valley 0.25 m from where the phase before ends: 5 J) lets the end-point reach the table's hill, so the dissipation bound counts its peak force of 77 N beside the valley's 20 N; the run moves straight down, 60 mm above the hill's reach",
     ),
     (
         "panda_reach:reach",
-        25.0,
-        "as panda_place:lift_over: the posture valley leaves only the energy bound",
-    ),
-    (
-        "pick_and_place:grasp",
-        6.0,
-        "the dissipation bound adds every hill's peak force, although the end-point passes the post at a distance",
-    ),
-    ("pick_and_place:lower", 6.0, "as pick_and_place:grasp"),
-    ("pick_and_place:lift", 6.0, "as pick_and_place:grasp"),
-    ("pick_and_place:carry", 6.0, "as pick_and_place:grasp"),
-    ("pick_and_place:retreat", 6.0, "as pick_and_place:grasp"),
-    ("pick_and_place:descend", 6.0, "as pick_and_place:grasp"),
-    (
-        "target_and_obstacle:reach_around",
-        3.6,
-        "from the start the bounded valley releases 0.46 J and the rock 0.10 J; 10 N*s/m of damping keeps the run at a third of the speed that energy allows",
+        7.0,
+        "as panda_place:down: the 6.6 J the valley releases from the start lets the end-point reach the table's and the fixture's hills (77 N and 31 N at their peaks), which the 182 N*s/m of damping keeps it far from",
     ),
 ];
 
@@ -113,8 +89,12 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
     assert!(!compiled.has_errors(), "{name}: {:?}", compiled.diags);
     let mut out = Vec::new();
     for program in &compiled.programs {
+        // The bound leaves the world's white noise out: compare it with the
+        // run without the noise.
+        let mut quiet = program.clone();
+        quiet.world.noise = None;
         let result =
-            run(program, &RunOptions::default()).unwrap_or_else(|e| panic!("{name} runs: {e}"));
+            run(&quiet, &RunOptions::default()).unwrap_or_else(|e| panic!("{name} runs: {e}"));
         for phase in &result.summary.phases {
             // A phase the run never reached has no peak to compare.
             if phase.samples == 0 {

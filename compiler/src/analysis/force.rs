@@ -46,34 +46,40 @@ pub(crate) fn max_force(force: &[E], region: &Region) -> f64 {
 /// end-point field forces and contribute nothing.
 pub(crate) fn force_parts(lowered: &[Lowered<'_>], region: &Region) -> Vec<(String, f64)> {
     let corners = region.corners();
-    let mut parts = Vec::new();
-    for l in lowered {
-        let f = match &l.primitive.field {
-            Field::Valley {
-                target,
-                stiffness,
-                bound,
-                ..
-            } => {
-                let d = corners
-                    .iter()
-                    .map(|c| farthest(target, c))
-                    .fold(0.0, f64::max);
-                let linear = largest_eigenvalue(stiffness) * d;
-                bound.map_or(linear, |b| b.min(linear))
-            }
-            Field::Hill { height, radius, .. } => hill_peak_force(*height, *radius),
-            Field::Potential { force, .. } | Field::ForceField { force } => {
-                max_force(force, region)
-            }
-            Field::Bias { force } => norm(force),
-            _ => 0.0,
-        };
-        if f > 0.0 {
-            parts.push((l.primitive.name.clone(), f));
+    lowered
+        .iter()
+        .map(|l| {
+            (
+                l.primitive.name.clone(),
+                primitive_force(&l.primitive.field, region, &corners),
+            )
+        })
+        .filter(|p| p.1 > 0.0)
+        .collect()
+}
+
+/// The largest elastic force one field can exert anywhere in the region, N
+/// (see [`force_parts`]); `corners` are the region's.
+pub(crate) fn primitive_force(field: &Field, region: &Region, corners: &[Vec<f64>]) -> f64 {
+    match field {
+        Field::Valley {
+            target,
+            stiffness,
+            bound,
+            ..
+        } => {
+            let d = corners
+                .iter()
+                .map(|c| farthest(target, c))
+                .fold(0.0, f64::max);
+            let linear = largest_eigenvalue(stiffness) * d;
+            bound.map_or(linear, |b| b.min(linear))
         }
+        Field::Hill { height, radius, .. } => hill_peak_force(*height, *radius),
+        Field::Potential { force, .. } | Field::ForceField { force } => max_force(force, region),
+        Field::Bias { force } => norm(force),
+        _ => 0.0,
     }
-    parts
 }
 
 /// The farthest a valley's target gets from a point, m: a fixed target's

@@ -220,16 +220,34 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     // proved speed bound of the phases they are in (by induction on time: the
     // bound holds as long as the dampers are passive below it).
     let start = speed::start_state(info, world, task.items.contains_key("world.start"));
-    let bounds: Vec<SpeedBound> = phases
-        .iter()
-        .enumerate()
-        .map(|(i, (phase, lowered))| {
-            // The declared start is where the first phase begins; a later
-            // phase begins wherever the one before it ended.
-            let start = start.as_ref().filter(|_| i == 0);
-            speed::speed_bound(phase, lowered, &region, info, &program.endpoint, start)
-        })
-        .collect();
+    // A declared start outside the workspace is not one the bounds over the
+    // workspace cover.
+    let start = start.filter(|s| s.inside(&region));
+    let redundant = n_joints > space;
+    let noisy = world.noise.is_some();
+    // The declared start is where the first phase begins; a later phase
+    // begins in the state in which the one before it ended.
+    let mut bounds: Vec<SpeedBound> = Vec::with_capacity(phases.len());
+    let mut exit: Option<speed::Exit> = None;
+    for (phase, lowered) in &phases {
+        let entry = match (&exit, &start) {
+            (Some(e), _) => speed::Entry::After(e),
+            (None, Some(s)) => speed::Entry::Declared(s),
+            (None, None) => speed::Entry::Rest,
+        };
+        let (bound, next) = speed::speed_bound(
+            phase,
+            lowered,
+            &region,
+            info,
+            &program.endpoint,
+            entry,
+            redundant,
+            noisy,
+        );
+        bounds.push(bound);
+        exit = Some(next);
+    }
     // One pass over the phases gathers each damper's force and the largest
     // bound over the phases it is in (a search per damper would be quadratic).
     let mut tops: HashMap<&str, (&[Expr], Option<f64>)> = HashMap::new();
@@ -307,7 +325,10 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 phase: phase.name.clone(),
                 bound: bound_shown,
                 limit: limit_shown,
-                energy: round(bound.energy.unwrap_or(0.0)),
+                how: format!(
+                    "the bound is by {}",
+                    bound.rule.split(':').next().unwrap_or_default()
+                ),
                 dominant,
                 span,
                 limit_span,

@@ -5,14 +5,15 @@
 //! samples. A bound holds either for any start at rest in the workspace, or,
 //! for the first phase of a world that declares its start, for that start.
 
-use imp_runtime::field::{FieldSet, FieldState, TaskField};
+use imp_runtime::field::{FieldSet, FieldState, Hill, TaskField};
 use imp_runtime::program::{Expr as E, *};
 use nalgebra::Vector3;
 
 use super::Lowered;
-use super::common::{Region, distance, motion_speed, norm, round};
+use super::common::{Region, distance, motion_speed, norm, vector};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
+use crate::number::quantity;
 use crate::prove::{self, Budget, PolyObjective};
 use crate::task::RobotInfo;
 
@@ -30,13 +31,11 @@ pub(crate) struct Start {
     invaders: Vec<Vector3<f64>>,
 }
 
-/// The declared start of `world` (`None` when the world declares none, when
-/// a model error in lengths puts the real end-point elsewhere than the
-/// controller's model says, or when the world's white noise keeps injecting
-/// energy without bound: a bound tight to the start would then only measure
-/// the noise).
+/// The declared start of `world` (`None` when the world declares none, or
+/// when a model error in lengths puts the real end-point elsewhere than the
+/// controller's model says).
 pub(crate) fn start_state(info: &RobotInfo, world: &World, declared: bool) -> Option<Start> {
-    if !declared || world.model_error.length != 0.0 || world.noise.is_some() {
+    if !declared || world.model_error.length != 0.0 {
         return None;
     }
     let nominal = imp_runtime::world::Scaling {
@@ -68,6 +67,411 @@ pub(crate) fn start_state(info: &RobotInfo, world: &World, declared: bool) -> Op
     })
 }
 
+/// How a phase begins, as far as its bound can know.
+pub(crate) enum Entry<'a> {
+    /// At rest anywhere in the workspace: a first phase whose world declares
+    /// no start the bound can use.
+    Rest,
+    /// The world's declared start (the first phase).
+    Declared(&'a Start),
+    /// The state in which the phase before ended (every later phase): the
+    /// supervisor switches the command, the state carries on.
+    After(&'a Exit),
+}
+
+/// A ball the end-point lies in: centre (m, world frame) and radius (m).
+#[derive(Clone, Debug)]
+struct Ball {
+    center: Vec<f64>,
+    radius: f64,
+}
+
+/// Where a phase can end: in one of these balls, said in words.
+type EndRegion = (Vec<Ball>, String);
+
+/// What a phase's bound tells the next phase about its start, which is the
+/// state in which this phase ends.
+pub(crate) struct Exit {
+    phase: String,
+    primitives: Vec<Primitive>,
+    /// The most |v| can be when the phase ends, m/s (`None`: not bounded).
+    speed: Option<f64>,
+    /// An upper bound of ½ vᵀMv + Σ Ũ over the whole phase, J, with Ũ each
+    /// field's potential less its least value (`None`: not bounded).
+    energy: Option<f64>,
+    /// Where the end-point is when the phase ends (`None`: anywhere in the
+    /// workspace).
+    region: Option<EndRegion>,
+    /// The active source that left the phase unbounded, if one did.
+    blame: Option<String>,
+}
+
+/// What the condition that ends a phase says about the state it ends in.
+#[derive(Default)]
+struct Known {
+    region: Option<EndRegion>,
+    /// m/s.
+    speed: Option<f64>,
+}
+
+/// Conditions nested deeper than this are not read (nothing is known of the
+/// state they end in), so no user-sized tree decides the recursion's depth.
+const MAX_CONDITION_DEPTH: usize = 32;
+
+/// What is known of the state a phase ends in. A phase that may end by its
+/// duration, or never ends by a condition, may end anywhere at any speed;
+/// otherwise its `until` holds there, read by [`Until::holds`]'s rules: within
+/// `within` of the named valley's target, or of every valley's; a distance
+/// below a value from the nearest target; a speed below a value.
+///
+/// [`Until::holds`]: imp_runtime::sim::supervisor
+fn known_at_end(phase: &Phase) -> Known {
+    if phase.duration.is_some() {
+        return Known::default();
+    }
+    phase
+        .until
+        .as_ref()
+        .map_or_else(Known::default, |c| known(c, phase, 0))
+}
+
+fn known(condition: &Condition, phase: &Phase, depth: usize) -> Known {
+    if depth > MAX_CONDITION_DEPTH {
+        return Known::default();
+    }
+    let fixed = |p: &Primitive| match &p.field {
+        Field::Valley {
+            target: Target::Fixed(t),
+            ..
+        } => Some(t.clone()),
+        _ => None,
+    };
+    let valleys: Vec<&Primitive> = phase
+        .primitives
+        .iter()
+        .filter(|p| matches!(p.field, Field::Valley { .. }))
+        .collect();
+    let ball = |name: &str, t: Vec<f64>, radius: f64| {
+        (
+            vec![Ball { center: t, radius }],
+            format!("within {} of `{name}`", quantity(radius, "m")),
+        )
+    };
+    match condition {
+        Condition::Reached {
+            valley: Some(name),
+            within,
+        } => Known {
+            region: valleys
+                .iter()
+                .find(|p| &p.name == name)
+                .and_then(|p| fixed(p))
+                .map(|t| ball(name, t, *within)),
+            speed: None,
+        },
+        // Within reach of every valley's target, so of the first fixed one.
+        Condition::Reached {
+            valley: None,
+            within,
+        } => Known {
+            region: valleys
+                .iter()
+                .find_map(|p| fixed(p).map(|t| ball(&p.name, t, *within))),
+            speed: None,
+        },
+        Condition::Compare {
+            metric: Metric::Distance,
+            op: Comparison::Lt | Comparison::Le,
+            value,
+        } => {
+            let targets: Option<Vec<Vec<f64>>> = valleys.iter().map(|p| fixed(p)).collect();
+            Known {
+                region: targets.filter(|t| !t.is_empty()).map(|t| {
+                    (
+                        t.into_iter()
+                            .map(|center| Ball {
+                                center,
+                                radius: *value,
+                            })
+                            .collect(),
+                        format!("within {} of a valley's target", quantity(*value, "m")),
+                    )
+                }),
+                speed: None,
+            }
+        }
+        Condition::Compare {
+            metric: Metric::Speed,
+            op: Comparison::Lt | Comparison::Le,
+            value,
+        } => Known {
+            region: None,
+            speed: Some(*value),
+        },
+        Condition::Compare { .. } => Known::default(),
+        Condition::And(a, b) => {
+            let (a, b) = (known(a, phase, depth + 1), known(b, phase, depth + 1));
+            let widest = |r: &EndRegion| r.0.iter().map(|b| b.radius).fold(0.0, f64::max);
+            Known {
+                // Both hold: either region is sound; keep the tighter.
+                region: match (a.region, b.region) {
+                    (Some(x), Some(y)) => Some(if widest(&x) <= widest(&y) { x } else { y }),
+                    (x, y) => x.or(y),
+                },
+                speed: match (a.speed, b.speed) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, y) => x.or(y),
+                },
+            }
+        }
+        Condition::Or(a, b) => {
+            let (a, b) = (known(a, phase, depth + 1), known(b, phase, depth + 1));
+            Known {
+                // One of them holds: the union, known only where both are.
+                region: match (a.region, b.region) {
+                    (Some(mut x), Some(y)) => {
+                        x.0.extend(y.0);
+                        Some((x.0, format!("{} or {}", x.1, y.1)))
+                    }
+                    _ => None,
+                },
+                speed: match (a.speed, b.speed) {
+                    (Some(x), Some(y)) => Some(x.max(y)),
+                    _ => None,
+                },
+            }
+        }
+    }
+}
+
+/// What the energy bounds of a phase read besides its fields.
+struct Context<'a> {
+    region: &'a Region,
+    corners: Vec<Vec<f64>>,
+    info: &'a RobotInfo,
+    /// Whether the arm is redundant: its joint-space fields then act through
+    /// the dynamically consistent null-space projector and change no
+    /// end-point acceleration (`Controller::stage_impedance`), so the
+    /// end-point's energy ½ vᵀMv + U_task decreases by itself and the joint
+    /// fields' energy is not part of it.
+    redundant: bool,
+}
+
+impl Context<'_> {
+    /// Whether a field is one the end-point's energy leaves out.
+    fn outside(&self, field: &Field) -> bool {
+        self.redundant && matches!(field, Field::Posture { .. } | Field::Barrier { .. })
+    }
+}
+
+/// The most a valley's potential can be at distance `d` (m) from its target,
+/// J: ½ λmax d², through the knee of a bounded valley (the runtime's
+/// `Valley`: h(U) = 2 √(U₀ U) − U₀ beyond U₀ = b²/2λmax, which is b d − b²/2k
+/// for an isotropic one).
+fn valley_energy(k_max: f64, bound: Option<f64>, d: f64) -> f64 {
+    let u = 0.5 * k_max * d * d;
+    match bound {
+        Some(b) if k_max > 0.0 => {
+            let knee = b * b / (2.0 * k_max);
+            if u <= knee {
+                u
+            } else {
+                2.0 * (knee * u).sqrt() - knee
+            }
+        }
+        _ => u,
+    }
+}
+
+/// The least a valley's potential can be at distance `d` (m) from its target,
+/// J: h(½ λmin d²), since ½ eᵀKe ≥ ½ λmin |e|² and h increases.
+fn valley_floor(k_min: f64, k_max: f64, bound: Option<f64>, d: f64) -> f64 {
+    if k_min <= 0.0 {
+        return 0.0;
+    }
+    let u = 0.5 * k_min * d * d;
+    match bound {
+        Some(b) if k_max > 0.0 => {
+            let knee = b * b / (2.0 * k_max);
+            if u <= knee {
+                u
+            } else {
+                2.0 * (knee * u).sqrt() - knee
+            }
+        }
+        _ => u,
+    }
+}
+
+/// The farthest from its target a valley's potential lets the end-point be
+/// with at most `energy` J, m: the inverse of [`valley_floor`].
+fn valley_reach(k_min: f64, k_max: f64, bound: Option<f64>, energy: f64) -> f64 {
+    if k_min <= 0.0 {
+        return f64::INFINITY;
+    }
+    let u = match bound {
+        Some(b) if k_max > 0.0 => {
+            let knee = b * b / (2.0 * k_max);
+            if energy <= knee {
+                energy
+            } else {
+                (energy + knee) * (energy + knee) / (4.0 * knee)
+            }
+        }
+        _ => energy,
+    };
+    (2.0 * u / k_min).sqrt()
+}
+
+/// The end-point state at a point, at rest, for the runtime's fields.
+fn state_at(point: &[f64]) -> FieldState<'static> {
+    let mut x = Vector3::zeros();
+    for (i, c) in point.iter().take(3).enumerate() {
+        x[i] = *c;
+    }
+    FieldState {
+        phase_time: 0.0,
+        x,
+        v: Vector3::zeros(),
+        invaders: &[],
+    }
+}
+
+/// The most a field's potential, less its least value over the workspace,
+/// can be anywhere in the workspace, J: valleys over the workspace (or up to
+/// their force bound), hills their height, user potentials their range over
+/// the workspace, joint-space fields their range over the joints, bias forces
+/// and force fields the work they can do across the workspace.
+fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
+    let (region, info) = (ctx.region, ctx.info);
+    match field {
+        _ if ctx.outside(field) => 0.0,
+        Field::Valley {
+            target,
+            stiffness,
+            bound,
+            ..
+        } => {
+            let targets = target_points(target);
+            match bound {
+                None => {
+                    let k = matrix(stiffness);
+                    let mut worst: f64 = 0.0;
+                    for t in &targets {
+                        for c in &ctx.corners {
+                            let e = nalgebra::DVector::from_iterator(
+                                c.len(),
+                                c.iter().zip(t).map(|(a, b)| a - b),
+                            );
+                            worst = worst.max(0.5 * (e.transpose() * &k * &e)[(0, 0)]);
+                        }
+                    }
+                    worst
+                }
+                Some(_) => {
+                    let d = targets
+                        .iter()
+                        .flat_map(|t| ctx.corners.iter().map(move |c| distance(c, t)))
+                        .fold(0.0, f64::max);
+                    valley_energy(largest_eigenvalue(stiffness), *bound, d)
+                }
+            }
+        }
+        Field::Hill { height, .. } => *height,
+        Field::Potential { potential, .. } => potential_range(potential, region),
+        Field::ForceField { force } => field_energy_range(force, region),
+        Field::Bias { force } => norm(force) * region.diagonal(),
+        Field::Posture { q, stiffness, .. } => q
+            .iter()
+            .enumerate()
+            .map(|(i, q0)| {
+                let (lo, hi) = info.ranges.get(i).copied().flatten().unwrap_or(
+                    if info.prismatic.get(i) == Some(&true) {
+                        (0.0, info.reach.1)
+                    } else {
+                        (q0 - std::f64::consts::PI, q0 + std::f64::consts::PI)
+                    },
+                );
+                let dq = (q0 - lo).abs().max((hi - q0).abs());
+                0.5 * stiffness.get(i).copied().unwrap_or(0.0) * dq * dq
+            })
+            .sum(),
+        Field::Barrier { joints, height, .. } => height * joints.len() as f64,
+        Field::Damper { .. } | Field::NonlinearDamper { .. } => 0.0,
+    }
+}
+
+/// The most a field's potential, less its least value over the workspace,
+/// can be at a point of one of `balls`, J: a fixed valley's at the farthest
+/// point of a ball from its target; a fixed hill's at the point nearest its
+/// shape (the distance to a convex shape or a half-space changes no faster
+/// than the point moves); a user potential's largest value over the box
+/// around a ball (interval branch and bound); any other field's as anywhere.
+fn released_in(field: &Field, ctx: &Context<'_>, balls: &[Ball]) -> f64 {
+    let anywhere = released_anywhere(field, ctx);
+    let most = match field {
+        _ if ctx.outside(field) => 0.0,
+        Field::Valley {
+            target: Target::Fixed(t),
+            stiffness,
+            bound,
+            ..
+        } => {
+            let k = largest_eigenvalue(stiffness);
+            balls
+                .iter()
+                .map(|b| valley_energy(k, *bound, distance(&b.center, t) + b.radius))
+                .fold(0.0, f64::max)
+        }
+        Field::Hill {
+            shape,
+            radius,
+            height,
+        } => match Hill::new(shape, *radius, *height, &[]) {
+            Ok(hill) => balls
+                .iter()
+                .map(|b| {
+                    let d = hill.distance(&state_at(&b.center)).0;
+                    let s = (d - b.radius).max(0.0) / radius;
+                    if s < 1.0 {
+                        height * (1.0 - s * s).powi(2)
+                    } else {
+                        0.0
+                    }
+                })
+                .fold(0.0, f64::max),
+            Err(_) => anywhere,
+        },
+        Field::Potential { potential, .. } => {
+            let below = potential_extremes(potential, ctx.region).1;
+            balls
+                .iter()
+                .map(|b| {
+                    let around = Region {
+                        lo: b.center.iter().map(|c| c - b.radius).collect(),
+                        hi: b.center.iter().map(|c| c + b.radius).collect(),
+                    };
+                    potential_extremes(potential, &around).0 + below
+                })
+                .fold(0.0, f64::max)
+        }
+        _ => anywhere,
+    };
+    if most.is_nan() {
+        anywhere
+    } else {
+        most.min(anywhere)
+    }
+}
+
+impl Start {
+    /// Whether the start's end-point lies in the region (to 1 nm).
+    pub(crate) fn inside(&self, region: &Region) -> bool {
+        (0..region.lo.len())
+            .all(|k| self.x[k] >= region.lo[k] - 1e-9 && self.x[k] <= region.hi[k] + 1e-9)
+    }
+}
+
 /// One candidate bound: its speed, the energy it rests on, the primitive
 /// that contributes most, and its rule for `--explain`.
 struct Candidate {
@@ -77,97 +481,108 @@ struct Candidate {
     rule: String,
 }
 
-/// ½ m v² cannot exceed the energy the fields can release plus the start's
-/// kinetic energy. For any start at rest in the workspace the fields release
-/// at most: valleys over the workspace (or up to their force bound), hills
-/// their height, user potentials their range over the workspace, joint-space
-/// fields their range over the joints, bias forces the work they do across
-/// the workspace. From a declared start X₀ (the first phase of a world that
-/// declares one, `start`) they release at most U(X₀) − min U: each valley,
-/// hill and joint field its potential at the start (their minimum is zero),
-/// a user potential its value there less a rigorous lower bound of its
-/// minimum, a force field or bias force its largest force times the farthest
-/// the end-point can get from X₀ in the workspace. The smallest of these
-/// bounds and of the dissipation bound is the phase's bound, and its rule
-/// says which held and for which start.
+/// The primitive that contributes most.
+fn dominant(parts: &[(String, f64)]) -> Option<String> {
+    parts
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|p| p.0.clone())
+}
+
+/// Where an energy bound keeps the end-point, when the condition that ends a
+/// phase says nothing of it: within each fixed valley's reach of its target
+/// ([`FixedValley::reach`]), the nearest of them said.
+fn reachable(lowered: &[Lowered<'_>], budget: f64) -> Option<EndRegion> {
+    fixed_valleys(lowered)
+        .into_iter()
+        .map(|(name, v)| (name, v.reach(budget), v.target))
+        .filter(|(_, r, _)| r.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(name, radius, center)| {
+            (
+                vec![Ball { center, radius }],
+                format!(
+                    "within {} of `{name}`, where its energy bound keeps it",
+                    quantity(radius, "m")
+                ),
+            )
+        })
+}
+
+/// The phase's valleys with a fixed target, by name.
+fn fixed_valleys(lowered: &[Lowered<'_>]) -> Vec<(String, FixedValley)> {
+    lowered
+        .iter()
+        .filter_map(|l| match &l.primitive.field {
+            Field::Valley {
+                target: Target::Fixed(t),
+                stiffness,
+                bound,
+                ..
+            } => {
+                let e = super::definiteness::eigen(stiffness);
+                Some((
+                    l.primitive.name.clone(),
+                    FixedValley {
+                        target: t.clone(),
+                        k_min: e.first().map_or(0.0, |p| p.0),
+                        k_max: e.last().map_or(0.0, |p| p.0),
+                        bound: *bound,
+                    },
+                ))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The bound of one phase, and what it tells the next.
+///
+/// ½ m_min v² cannot exceed ½ vᵀMv, and in a phase with no active source
+/// ½ vᵀMv + Σ Ũ never increases (Ũ each field's potential less its least
+/// value, so every Ũ ≥ 0): the speed is bounded by the energy at the phase's
+/// start. That energy is bounded by how the phase begins:
+///
+/// * at rest anywhere in the workspace: what every field can release there
+///   ([`released_anywhere`]);
+/// * from the world's declared start X₀: the start's kinetic energy plus
+///   U(X₀) − min U, each valley, hill and joint field its potential at the
+///   start (their minimum is zero), a user potential its value there less a
+///   rigorous lower bound of its minimum, a force field or bias force its
+///   largest force times the farthest the end-point can get from X₀;
+/// * where the phase before ended, in the state it ended in: either that
+///   phase's own energy bound B plus what the fields this phase adds can
+///   release where it ended (the fields it drops only release energy, their
+///   Ũ ≥ 0), or ½ m_max v₁² with v₁ its speed bound plus what every field of
+///   this phase can release there ([`released_in`]; anywhere in the
+///   workspace when the condition that ended it says nothing of where).
+///
+/// When every direction is damped, also |v| ≤ √(m_max/m_min) max(|v₀|, F/λ)
+/// ([`dissipation_bound`], with F over the positions the energy lets the
+/// end-point reach). The smallest bound is the phase's, and its rule says
+/// which held and for which start. With world noise every bound is for the
+/// fields alone: white noise has no bound, and its force is not counted.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn speed_bound(
     phase: &Phase,
     lowered: &[Lowered<'_>],
     region: &Region,
     info: &RobotInfo,
     endpoint: &Endpoint,
-    start: Option<&Start>,
-) -> SpeedBound {
-    let corners = region.corners();
-    let mut parts: Vec<(String, f64)> = Vec::new();
-    for l in lowered {
-        let name = l.primitive.name.clone();
-        let energy = match &l.primitive.field {
-            Field::Valley {
-                target,
-                stiffness,
-                bound,
-                ..
-            } => {
-                let targets = target_points(target);
-                match bound {
-                    None => {
-                        let k = matrix(stiffness);
-                        let mut worst: f64 = 0.0;
-                        for t in &targets {
-                            for c in &corners {
-                                let e = nalgebra::DVector::from_iterator(
-                                    c.len(),
-                                    c.iter().zip(t).map(|(a, b)| a - b),
-                                );
-                                worst = worst.max(0.5 * (e.transpose() * &k * &e)[(0, 0)]);
-                            }
-                        }
-                        worst
-                    }
-                    Some(b) => {
-                        let k = largest_eigenvalue(stiffness);
-                        let d = targets
-                            .iter()
-                            .flat_map(|t| corners.iter().map(move |c| distance(c, t)))
-                            .fold(0.0, f64::max);
-                        if k * d <= *b {
-                            0.5 * k * d * d
-                        } else {
-                            b * d - b * b / (2.0 * k)
-                        }
-                    }
-                }
-            }
-            Field::Hill { height, .. } => *height,
-            Field::Potential { potential, .. } => potential_range(potential, region),
-            Field::ForceField { force } => field_energy_range(force, region),
-            Field::Bias { force } => norm(force) * region.diagonal(),
-            Field::Posture { q, stiffness, .. } => q
-                .iter()
-                .enumerate()
-                .map(|(i, q0)| {
-                    let (lo, hi) = info.ranges.get(i).copied().flatten().unwrap_or(
-                        if info.prismatic.get(i) == Some(&true) {
-                            (0.0, info.reach.1)
-                        } else {
-                            (q0 - std::f64::consts::PI, q0 + std::f64::consts::PI)
-                        },
-                    );
-                    let dq = (q0 - lo).abs().max((hi - q0).abs());
-                    0.5 * stiffness.get(i).copied().unwrap_or(0.0) * dq * dq
-                })
-                .sum(),
-            Field::Barrier { joints, height, .. } => height * joints.len() as f64,
-            Field::Damper { .. } | Field::NonlinearDamper { .. } => 0.0,
-        };
-        if energy > 0.0 {
-            parts.push((name, energy));
-        }
-    }
+    entry: Entry<'_>,
+    redundant: bool,
+    noisy: bool,
+) -> (SpeedBound, Exit) {
+    let ctx = Context {
+        region,
+        corners: region.corners(),
+        info,
+        redundant,
+    };
+    let n = region.lo.len();
     // A moving target, a hill carried by an invader and a damper with a
-    // moving reference keep injecting energy: from rest, the energy bound
-    // does not hold for them.
+    // moving reference keep injecting energy: the energy bound does not hold
+    // for them.
     let unbounded = lowered.iter().find(|l| match &l.primitive.field {
         Field::Valley { target, .. } => matches!(target, Target::Moving(_)),
         Field::Hill { shape, .. } => matches!(
@@ -182,127 +597,273 @@ pub(crate) fn speed_bound(
         Field::Damper { reference, .. } => norm(reference) > 0.0,
         _ => false,
     });
-    let total: f64 = parts.iter().map(|p| p.1).sum();
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
     let m_max = endpoint.mass.iter().copied().fold(0.0, f64::max);
-    let dominant = |parts: &[(String, f64)]| {
-        parts
-            .iter()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|p| p.0.clone())
-    };
-    // A declared start outside the workspace is not one the bounds over the
-    // workspace cover.
-    let start = start.filter(|s| {
-        (0..region.lo.len()).all(|k| s.x[k] >= region.lo[k] - 1e-9 && s.x[k] <= region.hi[k] + 1e-9)
-    });
-    // The start's kinetic energy, ½ V₀ᵀ M V₀ ≤ ½ m_max |V₀|², and |V₀|.
-    let n = region.lo.len();
-    let v0 = start.map_or(0.0, |s| s.v.rows(0, n).norm());
-    let kinetic = 0.5 * m_max * v0 * v0;
-    let whom = if v0 > 0.0 {
-        format!(
-            "for any start in the workspace at the declared start's speed |v0| = {} m/s",
-            round(v0)
-        )
-    } else {
-        "for any start at rest in the workspace".to_string()
-    };
+    let anywhere: Vec<(String, f64)> = lowered
+        .iter()
+        .map(|l| {
+            (
+                l.primitive.name.clone(),
+                released_anywhere(&l.primitive.field, &ctx),
+            )
+        })
+        .filter(|p| p.1 > 0.0)
+        .collect();
+    let total: f64 = anywhere.iter().map(|p| p.1).sum();
+    let energy_holds = unbounded.is_none() && m_min > 0.0;
+    let speed_of = |e: f64| (2.0 * e / m_min).sqrt();
     let mut candidates: Vec<Candidate> = Vec::new();
-    if unbounded.is_none() && total.is_finite() && m_min > 0.0 {
-        let e = total + kinetic;
-        candidates.push(Candidate {
-            speed: (2.0 * e / m_min).sqrt(),
-            energy: Some(e),
-            dominant: dominant(&parts),
-            rule: format!(
-                "energy, {whom}: 1/2 m v^2 <= {} J released by the fields{} (m = {} kg)",
-                round(total),
-                if kinetic > 0.0 {
-                    format!(" + {} J at the start", round(kinetic))
-                } else {
-                    String::new()
-                },
-                round(m_min)
-            ),
-        });
-        if let Some(s) = start
-            && let Some(from_start) = start_energy(phase, region, s)
-        {
-            let released: f64 = from_start.iter().map(|p| p.1).sum();
-            let e = released + kinetic;
-            if e.is_finite() {
+    let push_energy =
+        |candidates: &mut Vec<Candidate>, e: f64, parts: &[(String, f64)], rule: String| {
+            if energy_holds && e.is_finite() {
                 candidates.push(Candidate {
-                    speed: (2.0 * e / m_min).sqrt(),
+                    speed: speed_of(e),
                     energy: Some(e),
-                    dominant: dominant(&from_start),
-                    rule: format!(
-                        "energy, for the declared start x0 = {} m{}: 1/2 m v^2 <= U(x0) - min U{} = {} J (m = {} kg)",
-                        // Rounding leaves a coordinate of 1e-16 m as it is.
-                        super::common::show(
-                            &s.x.as_slice()[..n]
-                                .iter()
-                                .map(|c| if c.abs() < 1e-12 { 0.0 } else { *c })
-                                .collect::<Vec<_>>(),
-                            ""
-                        ),
-                        if v0 > 0.0 {
-                            format!(" with |v0| = {} m/s", round(v0))
-                        } else {
-                            " at rest".to_string()
-                        },
-                        if v0 > 0.0 { " + 1/2 m_max |v0|^2" } else { "" },
-                        round(e),
-                        round(m_min)
-                    ),
+                    dominant: dominant(parts),
+                    rule,
                 });
             }
+        };
+    // The speed the phase begins with, at most (m/s), and for whom the bound holds.
+    let (v0, whom): (Option<f64>, String) = match &entry {
+        Entry::Rest => {
+            push_energy(
+                &mut candidates,
+                total,
+                &anywhere,
+                format!(
+                    "energy, for any start at rest in the workspace: 1/2 m v^2 <= {} released by the fields (m = {})",
+                    quantity(total, "J"),
+                    quantity(m_min, "kg")
+                ),
+            );
+            (
+                Some(0.0),
+                "for any start at rest in the workspace".to_string(),
+            )
         }
-    }
-    if let Some(d) = dissipation_bound(lowered, region, m_min, m_max) {
-        // KE never exceeds max(KE₀, ½ m_max (F/λ)²).
-        let speed = d.speed.max((m_max / m_min).sqrt() * v0);
+        Entry::Declared(s) => {
+            // The start's kinetic energy, ½ V₀ᵀ M V₀ ≤ ½ m_max |V₀|², and |V₀|.
+            let v0 = s.v.rows(0, n).norm();
+            let kinetic = 0.5 * m_max * v0 * v0;
+            let x0: Vec<f64> = s.x.as_slice()[..n]
+                .iter()
+                .map(|c| if c.abs() < 1e-12 { 0.0 } else { *c })
+                .collect();
+            let whom = format!(
+                "for the declared start x0 = {}{}",
+                vector(&x0, "m"),
+                if v0 > 0.0 {
+                    format!(" with |v0| = {}", quantity(v0, "m/s"))
+                } else {
+                    " at rest".to_string()
+                }
+            );
+            if v0 > 0.0 {
+                push_energy(
+                    &mut candidates,
+                    total + kinetic,
+                    &anywhere,
+                    format!(
+                        "energy, for any start in the workspace at the declared start's speed |v0| = {}: 1/2 m v^2 <= {} released by the fields + {} at the start (m = {})",
+                        quantity(v0, "m/s"),
+                        quantity(total, "J"),
+                        quantity(kinetic, "J"),
+                        quantity(m_min, "kg")
+                    ),
+                );
+            } else {
+                push_energy(
+                    &mut candidates,
+                    total,
+                    &anywhere,
+                    format!(
+                        "energy, for any start at rest in the workspace: 1/2 m v^2 <= {} released by the fields (m = {})",
+                        quantity(total, "J"),
+                        quantity(m_min, "kg")
+                    ),
+                );
+            }
+            if let Some(from_start) = start_energy(phase, region, s, &ctx) {
+                let released: f64 = from_start.iter().map(|p| p.1).sum();
+                let e = released + kinetic;
+                push_energy(
+                    &mut candidates,
+                    e,
+                    &from_start,
+                    format!(
+                        "energy, {whom}: 1/2 m v^2 <= U(x0) - min U{} = {} (m = {})",
+                        if v0 > 0.0 { " + 1/2 m_max |v0|^2" } else { "" },
+                        quantity(e, "J"),
+                        quantity(m_min, "kg")
+                    ),
+                );
+            }
+            (Some(v0), whom)
+        }
+        Entry::After(exit) => {
+            let balls = exit.region.as_ref().map(|r| r.0.as_slice());
+            let released = |field: &Field| match balls {
+                Some(b) => released_in(field, &ctx, b),
+                None => released_anywhere(field, &ctx),
+            };
+            let whom = format!(
+                "for a start where phase `{}` ends ({}, {})",
+                exit.phase,
+                exit.region
+                    .as_ref()
+                    .map_or("anywhere in the workspace", |r| r.1.as_str()),
+                exit.speed.map_or_else(
+                    || "at any speed".to_string(),
+                    |v| format!("at most {}", quantity(v, "m/s"))
+                )
+            );
+            let there: Vec<(String, f64)> = lowered
+                .iter()
+                .map(|l| (l.primitive.name.clone(), released(&l.primitive.field)))
+                .filter(|p| p.1 > 0.0)
+                .collect();
+            // The energy the phase before can end with, plus what the fields
+            // this phase adds can release where it ended.
+            if let Some(before) = exit.energy {
+                let added: Vec<(String, f64)> = lowered
+                    .iter()
+                    .filter(|l| !exit.primitives.contains(l.primitive))
+                    .map(|l| (l.primitive.name.clone(), released(&l.primitive.field)))
+                    .filter(|p| p.1 > 0.0)
+                    .collect();
+                let e = before + added.iter().map(|p| p.1).sum::<f64>();
+                push_energy(
+                    &mut candidates,
+                    e,
+                    if added.is_empty() { &there } else { &added },
+                    format!(
+                        "energy, {whom}: 1/2 m v^2 <= {} that phase `{}` can end with + {} released there by the fields this phase adds = {} (m = {})",
+                        quantity(before, "J"),
+                        exit.phase,
+                        quantity(e - before, "J"),
+                        quantity(e, "J"),
+                        quantity(m_min, "kg")
+                    ),
+                );
+            }
+            // Its kinetic energy, plus what every field can release there.
+            if let Some(v) = exit.speed {
+                let kinetic = 0.5 * m_max * v * v;
+                let e = kinetic + there.iter().map(|p| p.1).sum::<f64>();
+                push_energy(
+                    &mut candidates,
+                    e,
+                    &there,
+                    format!(
+                        "energy, {whom}: 1/2 m v^2 <= 1/2 m_max |v0|^2 + max U there = {} + {} = {} (m = {})",
+                        quantity(kinetic, "J"),
+                        quantity(e - kinetic, "J"),
+                        quantity(e, "J"),
+                        quantity(m_min, "kg")
+                    ),
+                );
+            }
+            (exit.speed, whom)
+        }
+    };
+    // The phase's energy bound: the least of the energy candidates.
+    let budget = candidates
+        .iter()
+        .filter_map(|c| c.energy)
+        .fold(None, |a: Option<f64>, e| Some(a.map_or(e, |a| a.min(e))));
+    if let Some(v0) = v0
+        && let Some(d) = dissipation_bound(lowered, &ctx, m_min, m_max, v0, budget)
+    {
+        let stored = if d.stores.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " + H, H = {} the most the hills {} can store where the end-point can go (counted as energy, not force)",
+                quantity(d.stored, "J"),
+                d.stores
+                    .iter()
+                    .map(|h| format!("`{h}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
         candidates.push(Candidate {
-            speed,
-            energy: (unbounded.is_none() && total.is_finite()).then_some(total + kinetic),
+            speed: d.speed,
+            energy: budget,
             dominant: Some(d.dominant),
             rule: format!(
-                "dissipation, {whom}: |v| <= sqrt(m_max/m_min) max(|v0|, F/lambda) = {} m/s with F = {} N \
-                 the largest conservative, bias and reference-damping force and lambda = {} N*s/m \
+                "dissipation, {whom}: 1/2 m_min |v|^2 <= 1/2 m_max max(|v0|, F/lambda)^2{} gives {} with F = {} \
+                 the largest conservative, bias and reference-damping force {} and lambda = {} \
                  the smallest damping eigenvalue (d/dt 1/2 m|v|^2 <= |v| F - lambda |v|^2)",
-                round(speed),
-                round(d.force),
-                round(d.lambda)
-            ),
+                if d.stores.is_empty() { "" } else { " + H" },
+                quantity(d.speed, "m/s"),
+                quantity(d.force, "N"),
+                if d.restricted {
+                    "where the energy bound lets the end-point go"
+                } else {
+                    "over the workspace"
+                },
+                quantity(d.lambda, "N*s/m")
+            ) + &stored,
         });
     }
-    match candidates
+    let noise = if noisy {
+        "; the world's white noise is not counted (it has no bound)"
+    } else {
+        ""
+    };
+    let known = known_at_end(phase);
+    let best = candidates
         .into_iter()
         .filter(|c| c.speed.is_finite())
-        .min_by(|a, b| a.speed.total_cmp(&b.speed))
-    {
+        .min_by(|a, b| a.speed.total_cmp(&b.speed));
+    let blame = unbounded
+        .map(|u| u.primitive.name.clone())
+        .or(match &entry {
+            Entry::After(exit) => exit.blame.clone(),
+            _ => None,
+        });
+    let exit = Exit {
+        phase: phase.name.clone(),
+        primitives: phase.primitives.clone(),
+        speed: match (best.as_ref().map(|c| c.speed), known.speed) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        },
+        energy: budget,
+        region: known
+            .region
+            .or_else(|| budget.and_then(|b| reachable(lowered, b))),
+        blame: if best.is_some() { None } else { blame.clone() },
+    };
+    let bound = match best {
         Some(c) => SpeedBound {
             phase: phase.name.clone(),
             speed: Some(c.speed),
             energy: c.energy,
             dominant: c.dominant,
-            rule: c.rule,
+            rule: format!("{}{noise}", c.rule),
         },
         None => SpeedBound {
             phase: phase.name.clone(),
             speed: None,
             energy: None,
-            dominant: unbounded
-                .map(|u| u.primitive.name.clone())
-                .or(dominant(&parts)),
+            dominant: blame.or(dominant(&anywhere)),
             rule: String::new(),
         },
-    }
+    };
+    (bound, exit)
 }
 
 /// What each primitive of a phase can release from the start X₀, J (see
 /// [`speed_bound`]); `None` where the runtime's fields cannot be built.
-fn start_energy(phase: &Phase, region: &Region, start: &Start) -> Option<Vec<(String, f64)>> {
+fn start_energy(
+    phase: &Phase,
+    region: &Region,
+    start: &Start,
+    ctx: &Context<'_>,
+) -> Option<Vec<(String, f64)>> {
     let fields = FieldSet::new(phase, &start.invader_names, &start.joint_limits).ok()?;
     let state = FieldState {
         phase_time: 0.0,
@@ -333,10 +894,12 @@ fn start_energy(phase: &Phase, region: &Region, start: &Start) -> Option<Vec<(St
             parts.push((name.clone(), energy));
         }
     }
-    for (name, field) in &fields.joint {
-        let energy = field.potential(&start.q);
-        if energy > 0.0 {
-            parts.push((name.clone(), energy));
+    if !ctx.redundant {
+        for (name, field) in &fields.joint {
+            let energy = field.potential(&start.q);
+            if energy > 0.0 {
+                parts.push((name.clone(), energy));
+            }
         }
     }
     parts.iter().all(|p| p.1.is_finite()).then_some(parts)
@@ -350,35 +913,191 @@ struct Dissipation {
     force: f64,
     /// N·s/m.
     lambda: f64,
-    /// The primitive whose force contributes most.
+    /// The most the hills counted as energy can store, J, and their names.
+    stored: f64,
+    stores: Vec<String>,
+    /// The primitive that contributes most.
     dominant: String,
+    /// Whether F was taken over where the energy lets the end-point go,
+    /// rather than the whole workspace.
+    restricted: bool,
 }
+
+/// Intervals of s = d / r a hill's force is bounded on.
+const HILL_PIECES: usize = 512;
+
+/// The largest force (N) and potential (J) a fixed hill can have where the
+/// energy lets the end-point go. The end-point has Σ Ũ ≤ `budget`, so at a
+/// point at distance s r from the hill's shape, whose distance from each
+/// fixed valley's target t is at least d(t) − s r (d the distance to the
+/// shape, which changes no faster than the point moves), the hill's
+/// potential h (1 − s²)² plus each valley's least potential at that distance
+/// is at most the budget. On each piece of s ∈ [0, 1] both fall with s, so
+/// the piece is ruled out when their values at its far end exceed the
+/// budget; on the others the potential is at most its value at the near end,
+/// and the force 4 h s (1 − s²) / r, which rises to its peak at s = 1/√3 and
+/// falls after, at most its value at an end or at the peak.
+fn hill_within(hill: &Hill, valleys: &[FixedValley], budget: f64) -> (f64, f64) {
+    let (h, r) = (hill.height, hill.radius);
+    let gaps: Vec<f64> = valleys
+        .iter()
+        .map(|v| hill.distance(&state_at(&v.target)).0)
+        .collect();
+    let potential = |s: f64| h * (1.0 - s * s).powi(2);
+    let force = |s: f64| 4.0 * h * s * (1.0 - s * s) / r;
+    let peak_at = 1.0 / 3f64.sqrt();
+    let allowed = budget * (1.0 + 1e-9) + 1e-12;
+    let (mut most_force, mut most_energy): (f64, f64) = (0.0, 0.0);
+    for i in 0..HILL_PIECES {
+        let a = i as f64 / HILL_PIECES as f64;
+        let b = (i + 1) as f64 / HILL_PIECES as f64;
+        let floor: f64 = potential(b)
+            + valleys
+                .iter()
+                .zip(&gaps)
+                .map(|(v, gap)| v.floor((gap - b * r).max(0.0)))
+                .sum::<f64>();
+        if floor > allowed {
+            continue;
+        }
+        let top = if a <= peak_at && peak_at <= b {
+            force(peak_at)
+        } else {
+            force(a).max(force(b))
+        };
+        most_force = most_force.max(top);
+        most_energy = most_energy.max(potential(a));
+    }
+    (most_force, most_energy.min(budget.max(0.0)))
+}
+
+/// A valley with a fixed target, as the reachable set sees it.
+struct FixedValley {
+    target: Vec<f64>,
+    k_min: f64,
+    k_max: f64,
+    bound: Option<f64>,
+}
+
+impl FixedValley {
+    /// Its least potential at distance `d` from the target, J.
+    fn floor(&self, d: f64) -> f64 {
+        valley_floor(self.k_min, self.k_max, self.bound, d)
+    }
+
+    /// The farthest from the target the end-point can be with `energy`, m.
+    fn reach(&self, energy: f64) -> f64 {
+        valley_reach(self.k_min, self.k_max, self.bound, energy)
+    }
+}
+
+/// Hills counted either way, at most this many: every split of them is tried.
+const MAX_SPLIT_HILLS: usize = 8;
 
 /// A speed bound from dissipation: the commanded end-point obeys
 /// M dv/dt = F (eq. 12 with no interface force), and when every direction is
 /// damped with smallest eigenvalue λ of the summed linear damping and the
-/// remaining force is bounded by F over the workspace,
+/// remaining force is bounded by F where the end-point can be,
 /// d/dt ½ vᵀMv ≤ |v| F − λ |v|², which is negative whenever |v| > F/λ. The
-/// kinetic energy from rest therefore never exceeds ½ m_max (F/λ)², so
-/// |v| ≤ √(m_max/m_min) F/λ. Dampers with a moving reference v₀ and valleys
-/// whose target moves add |D v₀| to F (their damping acts on v − v₀); hills,
-/// invaders included, add their peak force. Nonlinear dampers are passive
-/// (proved up to this bound, by induction on time) and only help. Joint-space
-/// fields exert torques the bound does not see: phases with them get none.
+/// kinetic energy therefore never exceeds ½ m_max max(|v₀|, F/λ)², so
+/// |v| ≤ √(m_max/m_min) max(|v₀|, F/λ). Dampers with a moving reference v₀
+/// and valleys whose target moves add |D v₀| to F (their damping acts on
+/// v − v₀); invaders add their peak force. Nonlinear dampers are passive
+/// (proved up to this bound, by induction on time) and only help. On a square
+/// arm joint-space fields exert end-point forces the bound does not see:
+/// phases with them get none; on a redundant arm they act in the null space
+/// only and are left out.
+///
+/// A fixed hill may count by its force or by its energy: with W = ½ vᵀMv +
+/// Σ U_h over a set H of fixed hills, dW/dt ≤ |v| F' − λ|v|² with F' the
+/// force of everything else, so W never exceeds max(W₀, ½ m_max (F'/λ)² + H)
+/// (above it |v| > F'/λ and W falls) with H the most the hills of the set
+/// can store: ½ m_min |v|² ≤ ½ m_max max(|v₀|, F'/λ)² + H. Every split of the
+/// hills is tried and the least bound kept.
+///
+/// With an energy bound `budget` (Σ Ũ ≤ budget at every instant of the
+/// phase), the end-point stays where each fixed valley's potential is within
+/// it: a fixed valley's force is taken at most at the farthest such point
+/// ([`FixedValley::reach`]), and a fixed hill's force and potential over the
+/// distances from its shape that the budget allows ([`hill_within`]).
 fn dissipation_bound(
     lowered: &[Lowered<'_>],
-    region: &Region,
+    ctx: &Context<'_>,
     m_min: f64,
     m_max: f64,
+    v0: f64,
+    budget: Option<f64>,
 ) -> Option<Dissipation> {
     if !(m_min > 0.0 && m_max.is_finite()) {
         return None;
     }
+    let region = ctx.region;
     let n = region.lo.len();
     let mut damping = nalgebra::DMatrix::<f64>::zeros(n, n);
-    let mut parts = super::force::force_parts(lowered, region);
+    let valleys: Vec<FixedValley> = fixed_valleys(lowered).into_iter().map(|p| p.1).collect();
+    // Every point the end-point can reach is within each valley's reach of
+    // its target.
+    let reaches: Vec<f64> =
+        budget.map_or_else(Vec::new, |b| valleys.iter().map(|v| v.reach(b)).collect());
+    let mut restricted = false;
+    let mut parts: Vec<(String, f64)> = Vec::new();
+    // Fixed hills: name, force bound (N), energy bound (J).
+    let mut hills: Vec<(String, f64, f64)> = Vec::new();
+    for l in lowered {
+        let field = &l.primitive.field;
+        let workspace = super::force::primitive_force(field, region, &ctx.corners);
+        let name = l.primitive.name.clone();
+        match field {
+            Field::Hill {
+                shape,
+                radius,
+                height,
+            } => {
+                let Ok(hill) = Hill::new(shape, *radius, *height, &[]) else {
+                    // An invader's hill moves: only its peak force counts.
+                    parts.push((name, workspace));
+                    continue;
+                };
+                let (f, e) = match budget {
+                    Some(b) => hill_within(&hill, &valleys, b),
+                    None => (workspace, *height),
+                };
+                let (f, e) = (f.min(workspace), e.min(*height));
+                restricted |= f < workspace;
+                if f > 0.0 {
+                    hills.push((name, f, e));
+                }
+            }
+            Field::Valley {
+                target: Target::Fixed(t),
+                stiffness,
+                bound,
+                ..
+            } if budget.is_some() => {
+                let far = valleys
+                    .iter()
+                    .zip(&reaches)
+                    .map(|(v, r)| distance(t, &v.target) + r)
+                    .fold(f64::INFINITY, f64::min);
+                let linear = largest_eigenvalue(stiffness) * far;
+                let within = bound.map_or(linear, |b| b.min(linear));
+                let f = if within.is_nan() {
+                    workspace
+                } else {
+                    within.min(workspace)
+                };
+                restricted |= f < workspace;
+                if f > 0.0 {
+                    parts.push((name, f));
+                }
+            }
+            _ if workspace > 0.0 => parts.push((name, workspace)),
+            _ => {}
+        }
+    }
     for l in lowered {
         match &l.primitive.field {
+            Field::Posture { .. } | Field::Barrier { .. } if ctx.redundant => {}
             Field::Posture { .. } | Field::Barrier { .. } => return None,
             Field::Damper {
                 damping: d,
@@ -419,21 +1138,47 @@ fn dissipation_bound(
         }
     }
     let lambda = damping.symmetric_eigen().eigenvalues.min();
-    let force: f64 = parts.iter().map(|p| p.1).sum();
-    if !(lambda > 0.0 && force.is_finite()) {
+    let rest: f64 = parts.iter().map(|p| p.1).sum();
+    if !(lambda > 0.0 && rest.is_finite()) {
         return None;
     }
-    let dominant = parts
-        .iter()
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map_or_else(String::new, |p| p.0.clone());
-    let speed = (m_max / m_min).sqrt() * force / lambda;
-    speed.is_finite().then_some(Dissipation {
-        speed,
-        force,
-        lambda,
-        dominant,
-    })
+    // Each split of the hills: those in the mask count by their energy.
+    let splits: u32 = if hills.len() <= MAX_SPLIT_HILLS {
+        1 << hills.len()
+    } else {
+        1
+    };
+    let mut best: Option<Dissipation> = None;
+    for mask in 0..splits {
+        let stored_in = |i: usize| mask >> i & 1 == 1;
+        let mut force = rest;
+        let mut stored = 0.0;
+        let mut all = parts.clone();
+        let mut stores = Vec::new();
+        for (i, (name, f, e)) in hills.iter().enumerate() {
+            if stored_in(i) {
+                stored += e;
+                stores.push(name.clone());
+            } else {
+                force += f;
+                all.push((name.clone(), *f));
+            }
+        }
+        let top = v0.max(force / lambda);
+        let speed = ((m_max * top * top + 2.0 * stored) / m_min).sqrt();
+        if speed.is_finite() && best.as_ref().is_none_or(|b| speed < b.speed) {
+            best = Some(Dissipation {
+                speed,
+                force,
+                lambda,
+                stored,
+                stores,
+                dominant: dominant(&all).unwrap_or_default(),
+                restricted,
+            });
+        }
+    }
+    best
 }
 
 /// Boxes the branch and bound may enclose per bound.
@@ -477,4 +1222,175 @@ fn potential_extremes(potential: &E, region: &Region) -> (f64, f64) {
 /// straight segment, so at most the largest |F| over the box times its diagonal.
 fn field_energy_range(force: &[E], region: &Region) -> f64 {
     super::force::max_force(force, region) * region.diagonal()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imp_runtime::field::Valley;
+
+    fn valley(name: &str, at: [f64; 2]) -> Primitive {
+        Primitive {
+            name: name.to_string(),
+            field: Field::Valley {
+                target: Target::Fixed(at.to_vec()),
+                stiffness: vec![vec![300.0, 0.0], vec![0.0, 300.0]],
+                damping: None,
+                bound: Some(4.0),
+            },
+            location: Location::default(),
+        }
+    }
+
+    fn phase(duration: Option<f64>, until: Option<Condition>) -> Phase {
+        Phase {
+            name: "p".to_string(),
+            primitives: vec![valley("a", [0.5, 0.3]), valley("b", [0.2, 0.6])],
+            duration,
+            until,
+            location: Location::default(),
+        }
+    }
+
+    fn reached(valley: Option<&str>, within: f64) -> Condition {
+        Condition::Reached {
+            valley: valley.map(str::to_string),
+            within,
+        }
+    }
+
+    fn compare(metric: Metric, value: f64) -> Condition {
+        Condition::Compare {
+            metric,
+            op: Comparison::Lt,
+            value,
+        }
+    }
+
+    /// What the runtime's supervisor ends a phase on is what the bound of
+    /// the next phase reads of where and how fast it begins.
+    #[test]
+    fn the_end_of_a_phase_is_read_from_its_condition() {
+        let known = known_at_end(&phase(None, Some(reached(Some("b"), 0.002))));
+        let (balls, text) = known.region.expect("a region");
+        assert_eq!(balls.len(), 1);
+        assert_eq!(balls[0].center, vec![0.2, 0.6]);
+        assert_eq!(balls[0].radius, 0.002);
+        assert_eq!(text, "within 2 mm of `b`");
+        // A duration may end the phase anywhere.
+        let known = known_at_end(&phase(Some(1.0), Some(reached(Some("b"), 0.002))));
+        assert!(known.region.is_none() && known.speed.is_none());
+        // A time or force condition says nothing of the position.
+        assert!(
+            known_at_end(&phase(None, Some(compare(Metric::Time, 1.0))))
+                .region
+                .is_none()
+        );
+        // `and`: both hold, the tighter region and speed; `or`: the union.
+        let both = Condition::And(
+            Box::new(reached(None, 0.003)),
+            Box::new(compare(Metric::Speed, 0.02)),
+        );
+        let known = known_at_end(&phase(None, Some(both)));
+        assert_eq!(known.speed, Some(0.02));
+        assert_eq!(known.region.expect("a region").0[0].center, vec![0.5, 0.3]);
+        let either = Condition::Or(
+            Box::new(compare(Metric::Distance, 0.01)),
+            Box::new(compare(Metric::Speed, 0.02)),
+        );
+        let known = known_at_end(&phase(None, Some(either)));
+        assert!(known.region.is_none() && known.speed.is_none());
+        let near = known_at_end(&phase(None, Some(compare(Metric::Distance, 0.01))));
+        assert_eq!(near.region.expect("a region").0.len(), 2);
+    }
+
+    /// The reach of a valley's energy is the inverse of its least potential,
+    /// which is the runtime valley's potential along its softest direction.
+    #[test]
+    fn a_valleys_reach_inverts_its_floor() {
+        for bound in [None, Some(2.0)] {
+            for energy in [1e-4, 0.01, 0.5, 20.0] {
+                let d = valley_reach(100.0, 400.0, bound, energy);
+                let back = valley_floor(100.0, 400.0, bound, d);
+                assert!((back - energy).abs() <= 1e-9 * energy, "{bound:?} {energy}");
+            }
+        }
+        let runtime = Valley::new(
+            &Target::Fixed(vec![0.0, 0.0, 0.0]),
+            &[
+                vec![100.0, 0.0, 0.0],
+                vec![0.0, 400.0, 0.0],
+                vec![0.0, 0.0, 0.0],
+            ],
+            None,
+            Some(2.0),
+        );
+        for d in [0.001, 0.01, 0.05, 0.3] {
+            let along_soft = runtime.potential(&state_at(&[d, 0.0, 0.0]));
+            let along_stiff = runtime.potential(&state_at(&[0.0, d, 0.0]));
+            assert!((valley_floor(100.0, 400.0, Some(2.0), d) - along_soft).abs() < 1e-12);
+            assert!((valley_energy(400.0, Some(2.0), d) - along_stiff).abs() < 1e-12);
+        }
+    }
+
+    /// The hill's force and potential where the energy lets the end-point
+    /// go, against a dense grid of the points whose summed potential (the
+    /// runtime's fields) is within the budget.
+    #[test]
+    fn a_hill_counts_only_where_the_energy_can_take_the_end_point() {
+        let hill = Hill::new(
+            &Shape::Point {
+                center: Anchor::Fixed(vec![0.4, 0.45, 0.0]),
+            },
+            0.12,
+            1.0,
+            &[],
+        )
+        .expect("a hill");
+        let target = vec![0.2, 0.6, 0.0];
+        let runtime = Valley::new(
+            &Target::Fixed(target.clone()),
+            &[
+                vec![150.0, 0.0, 0.0],
+                vec![0.0, 150.0, 0.0],
+                vec![0.0, 0.0, 0.0],
+            ],
+            None,
+            Some(1.5),
+        );
+        let valleys = [FixedValley {
+            target,
+            k_min: 150.0,
+            k_max: 150.0,
+            bound: Some(1.5),
+        }];
+        for budget in [0.2, 0.4, 0.56, 1.0, 3.0] {
+            let (force, energy) = hill_within(&hill, &valleys, budget);
+            let (mut seen_force, mut seen_energy): (f64, f64) = (0.0, 0.0);
+            let steps = 400;
+            for i in 0..=steps {
+                for j in 0..=steps {
+                    let x = 0.2 + 0.4 * f64::from(i) / f64::from(steps);
+                    let y = 0.25 + 0.4 * f64::from(j) / f64::from(steps);
+                    let s = state_at(&[x, y]);
+                    let (f, u) = hill.force_and_potential(&s);
+                    if u + runtime.potential(&s) <= budget {
+                        seen_force = seen_force.max(f.norm());
+                        seen_energy = seen_energy.max(u);
+                    }
+                }
+            }
+            assert!(force >= seen_force, "{budget}: {force} < {seen_force}");
+            assert!(energy >= seen_energy, "{budget}: {energy} < {seen_energy}");
+            // Tight along the line from the target through the hill.
+            assert!(
+                force <= seen_force * 1.05 + 0.05,
+                "{budget}: {force} vs {seen_force}"
+            );
+            assert!(
+                energy <= seen_energy * 1.05 + 0.01,
+                "{budget}: {energy} vs {seen_energy}"
+            );
+        }
+    }
 }
