@@ -71,18 +71,6 @@ pub(crate) fn show(v: &[f64], unit: &str) -> String {
     }
 }
 
-/// A vector for messages in the one number style, one scale for all its
-/// components: `(0.5, 0.3) m`, `(12.5, 3) mm`.
-pub(crate) fn vector(v: &[f64], unit: &str) -> String {
-    let scale = crate::number::Scale::for_values(unit, v);
-    let parts: Vec<String> = v.iter().map(|x| scale.number(*x)).collect();
-    if scale.unit().is_empty() {
-        format!("({})", parts.join(", "))
-    } else {
-        format!("({}) {}", parts.join(", "), scale.unit())
-    }
-}
-
 /// The highest speed along a motion, m/s.
 pub(crate) fn motion_speed(m: &Motion) -> f64 {
     let length = match &m.path {

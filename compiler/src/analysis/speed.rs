@@ -10,10 +10,10 @@ use imp_runtime::program::{Expr as E, *};
 use nalgebra::Vector3;
 
 use super::Lowered;
-use super::common::{Region, distance, motion_speed, norm, vector};
+use super::common::{Region, distance, motion_speed, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::reach::target_points;
-use crate::number::quantity;
+use crate::number::{quantity, vector};
 use crate::prove::{self, Budget, PolyObjective};
 use crate::task::RobotInfo;
 
