@@ -392,11 +392,20 @@ pub const UNIT_PREFIXES: &[&str] = &["G", "M", "k", "c", "m", "u", "µ", "n"];
 /// The unit words, as the grammar's `unit_base` rule has them, and the percent sign.
 pub const UNIT_BASES: &[&str] = &["rad", "deg", "Hz", "Pa", "m", "g", "s", "N", "J", "W", "%"];
 
-/// The vocabulary's own copy of a unit word, so the AST owns no string per
-/// unit term. Words outside the vocabulary (which the grammar never lets
-/// through) map to the empty string.
-pub fn unit_word(table: &'static [&'static str], word: &str) -> &'static str {
-    table.iter().find(|w| **w == word).copied().unwrap_or("")
+/// A unit word as the grammar's `unit_word` token matched it, taken apart
+/// into its prefix and base: a base alone when the whole word is one (so `m`
+/// is metres), else a prefix followed by a base (`mm`, `kN`, `µs`). No base
+/// is also a prefix followed by a base, so the split is unique (a test in
+/// this module tries every pair). `None` for a word outside the vocabulary.
+pub fn split_unit_word(word: &str) -> Option<(Option<&'static str>, &'static str)> {
+    if let Some(base) = UNIT_BASES.iter().find(|b| **b == word) {
+        return Some((None, base));
+    }
+    UNIT_PREFIXES.iter().find_map(|prefix| {
+        let rest = word.strip_prefix(prefix)?;
+        let base = UNIT_BASES.iter().find(|b| **b == rest && **b != "%")?;
+        Some((Some(*prefix), *base))
+    })
 }
 
 impl fmt::Display for Unit {
@@ -639,6 +648,21 @@ mod tests {
                 assert_eq!(u.terms[0].prefix, want, "{src}");
             }
         }
+    }
+
+    #[test]
+    fn unit_words_split_one_way_only() {
+        for base in UNIT_BASES.iter().filter(|b| **b != "%") {
+            assert_eq!(split_unit_word(base), Some((None, *base)), "{base}");
+            for prefix in UNIT_PREFIXES {
+                let word = format!("{prefix}{base}");
+                // The whole word is not also a base, so the split is unique.
+                assert!(!UNIT_BASES.contains(&word.as_str()), "{word}");
+                assert_eq!(split_unit_word(&word), Some((Some(*prefix), *base)));
+            }
+        }
+        assert_eq!(split_unit_word("min"), None);
+        assert_eq!(split_unit_word("k%"), None);
     }
 
     #[test]

@@ -113,7 +113,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         value | expr | primary | paren | paren_body | matrix | matrix_body | call
         | name_or_call => "a value",
         quantity | number => "a number",
-        unit | unit_term | unit_word | unit_base | unit_prefix | percent => "a unit",
+        unit | unit_word | percent => "a unit",
         unit_power => "a power",
         string | string_inner => "a string",
         boolean => "`on` or `off`",
@@ -214,7 +214,7 @@ fn help_for(positives: &[Rule], found: &str) -> String {
     if has(Rule::word) || has(Rule::clause) {
         return "after a value comes another property, such as `stiffness 100 N/m`, or the end of the line".to_string();
     }
-    if has(Rule::unit) || has(Rule::unit_term) {
+    if has(Rule::unit) || has(Rule::unit_word) {
         return "units are written right after the number with no spaces inside, e.g. `10 N*s/m`"
             .to_string();
     }

@@ -566,9 +566,15 @@ impl Pending {
 /// binary operators left-associative; a sign binds looser than `^` and
 /// tighter than `*`, so `-x^2` is `-(x^2)` and `-x*y` is `(-x)*y`.
 fn lower_expr(pair: Pair<'_, Rule>) -> Lowered<Node> {
+    let mut parts = pair.into_inner();
+    let first = parts.next().expect("an expression has an operand");
+    let Some(second) = parts.next() else {
+        // Most values are one operand: no stacks to build.
+        return lower_primary(first);
+    };
     let mut operands: Vec<Node> = Vec::new();
     let mut pending: Vec<Pending> = Vec::new();
-    for part in pair.into_inner() {
+    for part in [first, second].into_iter().chain(parts) {
         let at = span_of(&part);
         let op = match part.as_rule() {
             Rule::prefix => {
@@ -743,42 +749,32 @@ fn lower_primary(pair: Pair<'_, Rule>) -> Lowered<Node> {
 
 fn lower_unit(pair: Pair<'_, Rule>) -> Unit {
     let span = span_of(&pair);
-    let mut terms = Vec::new();
+    let mut terms: Vec<UnitTerm> = Vec::new();
     let mut divide = false;
     for part in pair.into_inner() {
         match part.as_rule() {
             Rule::unit_op => divide = part.as_str() == "/",
-            Rule::unit_term => {
-                let term_span = span_of(&part);
-                let mut prefix = None;
-                let mut base = "";
-                let mut power = 1i32;
-                for piece in part.into_inner() {
-                    match piece.as_rule() {
-                        Rule::percent => base = "%",
-                        Rule::unit_word => {
-                            for w in piece.into_inner() {
-                                match w.as_rule() {
-                                    Rule::unit_prefix => {
-                                        prefix = Some(unit_word(UNIT_PREFIXES, w.as_str()));
-                                    }
-                                    _ => base = unit_word(UNIT_BASES, w.as_str()),
-                                }
-                            }
-                        }
-                        Rule::unit_power => {
-                            power = piece.as_str()[1..].parse().unwrap_or(i32::MAX);
-                        }
-                        _ => {}
-                    }
-                }
+            Rule::unit_word | Rule::percent => {
+                // The grammar matched a word of the vocabulary, so the split
+                // always succeeds.
+                let (prefix, base) = match part.as_rule() {
+                    Rule::percent => (None, "%"),
+                    _ => split_unit_word(part.as_str()).unwrap_or((None, "")),
+                };
                 terms.push(UnitTerm {
                     prefix,
                     base,
-                    // Wrapping: `^-2147483648` after `/` must not overflow.
-                    power: if divide { power.wrapping_neg() } else { power },
-                    span: term_span,
+                    power: if divide { -1 } else { 1 },
+                    span: span_of(&part),
                 });
+            }
+            Rule::unit_power => {
+                let power: i32 = part.as_str()[1..].parse().unwrap_or(i32::MAX);
+                if let Some(term) = terms.last_mut() {
+                    // Wrapping: `^-2147483648` after `/` must not overflow.
+                    term.power = if divide { power.wrapping_neg() } else { power };
+                    term.span.end = part.as_span().end();
+                }
             }
             _ => {}
         }
