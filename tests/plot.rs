@@ -506,6 +506,7 @@ fn many_phases_make_a_grid_not_a_strip() {
     let text = std::fs::read_to_string(&series).expect("written");
     let doc = parse(&text);
     assert_eq!(overlapping(&doc), None);
+    assert_eq!(text_over_data(&doc), None, "seven phases timeseries");
     let named = texts(&doc)
         .iter()
         .filter(|t| (0..7).any(|i| t.contains(&format!("`p{i}`")) || **t == format!("{}", i + 1)))
@@ -634,9 +635,12 @@ fn boxes_of(doc: &roxmltree::Document, wanted: Role) -> Vec<(String, [f64; 4])> 
         .collect()
 }
 
-/// The stroke colours of drawn data: arm, path, hills, invaders, walls, targets.
+/// The stroke colours of drawn data: arm, path (and the compiler's bounds), hills,
+/// invaders, walls (and declared limits), targets, ellipses, and the time series'
+/// six curve colours.
 const DATA_STROKES: &[&str] = &[
-    "#1F3A93", "#C81E2D", "#D66018", "#7828A0", "#464646", "#006E3C",
+    "#1F3A93", "#C81E2D", "#D66018", "#7828A0", "#464646", "#006E3C", "#008296", "#1F77B4",
+    "#2CA02C", "#9467BD", "#FF7F0E", "#8C564B", "#17BECF",
 ];
 
 /// Every segment of a drawn data line, px: the strokes above, and the contour lines
@@ -678,13 +682,11 @@ fn segment_in_box(s: &[f64; 4], b: &[f64; 4]) -> bool {
     })
 }
 
-/// The first label or legend line drawn over data, if any.
+/// The first text drawn over data, if any: placed names, legend lines, phase names,
+/// ticks, captions — every horizontal text of the figure.
 fn text_over_data(doc: &roxmltree::Document) -> Option<String> {
     let segments = data_segments(doc);
-    for (text, b) in boxes_of(doc, Role::Label)
-        .into_iter()
-        .chain(boxes_of(doc, Role::Legend))
-    {
+    for (text, b) in text_boxes(doc) {
         if let Some(s) = segments.iter().find(|s| segment_in_box(s, &b)) {
             return Some(format!("`{text}` at {b:?} crosses {s:?}"));
         }
@@ -762,11 +764,14 @@ fn every_example_keeps_labels_off_the_data_and_legends_outside_it() {
             let legends = boxes_of(&doc, Role::Legend);
             assert!(!legends.is_empty(), "{name} {kind}: no legend");
         }
-        // Time series: the aspect and no overlap (their names sit in strips of their own).
+        // Time series: the aspect, no overlap, and no text on a curve or a reference
+        // line (their names sit in strips and columns of their own).
         let svg = plot(name, "timeseries", &["--duration", "1"]);
         let doc = parse(&svg);
         let ratio = aspect(&doc);
         assert!((1.0 / 3.0..=3.0).contains(&ratio), "{name}: aspect {ratio}");
+        assert_eq!(overlapping(&doc), None, "{name} timeseries");
+        assert_eq!(text_over_data(&doc), None, "{name} timeseries");
     }
 }
 
@@ -820,6 +825,7 @@ fn a_generated_task_of_nine_phases_keeps_the_layout_rules() {
     let svg = plot_source("nine_phases", &source, "timeseries", &[]);
     let doc = parse(&svg);
     assert_eq!(overlapping(&doc), None);
+    assert_eq!(text_over_data(&doc), None, "nine phases timeseries");
     let ratio = aspect(&doc);
     assert!(
         (1.0 / 3.0..=3.0).contains(&ratio),

@@ -40,30 +40,72 @@ const CURVES: [RGBColor; 6] = [
 /// One curve: a name and (t, value) points.
 pub type Curve = (String, Vec<(f64, f64)>);
 
-/// A horizontal reference line: its name, the time span it covers (s) and its value.
-pub type Reference = (String, f64, f64, f64);
+/// A horizontal reference line: its name, the time span it covers (s), its value in
+/// its panel's unit, and its colour (red for the compiler's bounds, the hills' colour
+/// for their radii, grey for declared limits and surfaces).
+pub struct Reference {
+    pub name: String,
+    pub start: f64,
+    pub end: f64,
+    pub value: f64,
+    pub colour: RGBColor,
+}
+
+impl Reference {
+    fn new(name: String, (start, end): (f64, f64), value: f64, colour: RGBColor) -> Self {
+        Self {
+            name,
+            start,
+            end,
+            value,
+            colour,
+        }
+    }
+}
+
+/// One stacked panel: what it shows, in what unit, with which curves and horizontal
+/// reference lines (values in the panel's unit). Panels are drawn in the order of
+/// [`Figure::panels`]; a new kind of panel is one more entry there.
+pub struct Panel {
+    /// The axis title with its unit, e.g. `speed |v| (m/s)`.
+    pub quantity: String,
+    pub curves: Vec<Curve>,
+    pub references: Vec<Reference>,
+    /// Said in the legend when the panel has no curve, e.g. "no valley in the phases shown".
+    pub empty: Option<String>,
+}
 
 /// The whole figure.
 pub struct Figure {
     task: String,
     /// Every sample time, s.
     pub t: Vec<f64>,
-    /// Position error |x − x₀(t)| per valley and phase, m.
-    pub errors: Vec<Curve>,
-    /// |F_int| and its components, N.
-    pub force: Vec<Curve>,
-    /// |v|, m/s.
-    pub speed: Vec<(f64, f64)>,
-    /// Distance from the end-point to each hill's shape (zero inside it), m.
-    pub distances: Vec<Curve>,
-    /// Each hill's radius of influence, m, over the phases it is in.
-    pub radii: Vec<Reference>,
-    /// Total energy, J.
-    pub energy: Vec<(f64, f64)>,
+    /// The panels, top to bottom: position error per valley and phase, interface
+    /// force and its components, speed with the compiler's bound for each phase and
+    /// the declared limit, distance to each hill with its radius (when there are
+    /// hills), total energy.
+    pub panels: Vec<Panel>,
     /// Each phase entered: name, start s, end s, the compiler's speed bound m/s.
     pub phases: Vec<(String, f64, f64, Option<f64>)>,
-    /// The task's declared speed limit, m/s.
-    pub limit: Option<f64>,
+}
+
+/// Lengths in one unit per panel: mm when every value stays under 10 cm.
+fn length_scale(curves: &[Curve], extra: &[f64]) -> (f64, &'static str) {
+    let largest = curves
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|(_, e)| *e))
+        .chain(extra.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    if largest < 0.1 { (1e3, "mm") } else { (1.0, "m") }
+}
+
+/// Curves with every value multiplied by `factor`.
+fn scaled(curves: Vec<Curve>, factor: f64) -> Vec<Curve> {
+    curves
+        .into_iter()
+        .map(|(n, p)| (n, p.into_iter().map(|(t, e)| (t, e * factor)).collect()))
+        .collect()
 }
 
 impl Figure {
@@ -165,11 +207,11 @@ impl Figure {
                     Some((_, curve)) => curve.extend(points),
                     None => distances.push((name.to_string(), points.collect())),
                 }
-                radii.push((
+                radii.push(Reference::new(
                     format!("radius of `{name}`"),
-                    summary.start,
-                    summary.end,
+                    (summary.start, summary.end),
                     hill.radius,
+                    canvas::HILL,
                 ));
             }
         }
@@ -178,28 +220,92 @@ impl Figure {
         for (i, axis) in axes.iter().enumerate() {
             force.push((format!("F_{axis}"), series(&|r| f[i][r])));
         }
+        let (t_start, t_end) = (
+            t.first().copied().unwrap_or(0.0),
+            t.last().copied().unwrap_or(0.0),
+        );
+
+        let mut panels = Vec::new();
+        let (factor, unit) = length_scale(&errors, &[]);
+        panels.push(Panel {
+            quantity: format!("position error ({unit})"),
+            curves: scaled(errors, factor),
+            references: Vec::new(),
+            empty: Some("no valley in the phases shown".to_string()),
+        });
+        panels.push(Panel {
+            quantity: "interface force (N)".to_string(),
+            curves: force,
+            references: Vec::new(),
+            empty: None,
+        });
+        let mut bounds: Vec<Reference> = phases
+            .iter()
+            .filter_map(|(name, start, end, bound)| {
+                bound.map(|b| {
+                    Reference::new(
+                        format!("compiler's bound ({name})"),
+                        (*start, *end),
+                        b,
+                        canvas::PATH,
+                    )
+                })
+            })
+            .collect();
+        if let Some(limit) = scene.program.limits.speed {
+            bounds.push(Reference::new(
+                "declared limit".to_string(),
+                (t_start, t_end),
+                limit,
+                canvas::WALL,
+            ));
+        }
+        panels.push(Panel {
+            quantity: "speed |v| (m/s)".to_string(),
+            curves: vec![("|v|".to_string(), series(&|r| norm(&v, r)))],
+            references: bounds,
+            empty: None,
+        });
+        if !distances.is_empty() {
+            let sizes: Vec<f64> = radii.iter().map(|r| r.value).collect();
+            let (factor, unit) = length_scale(&distances, &sizes);
+            let mut references: Vec<Reference> = radii
+                .into_iter()
+                .map(|r| Reference {
+                    value: r.value * factor,
+                    ..r
+                })
+                .collect();
+            references.push(Reference::new(
+                "hill surface (core)".to_string(),
+                (t_start, t_end),
+                0.0,
+                canvas::WALL,
+            ));
+            panels.push(Panel {
+                quantity: format!("distance to hills ({unit})"),
+                curves: scaled(distances, factor),
+                references,
+                empty: None,
+            });
+        }
+        panels.push(Panel {
+            quantity: "total energy (J)".to_string(),
+            curves: vec![("energy".to_string(), series(&|r| energy[r]))],
+            references: Vec::new(),
+            empty: None,
+        });
         Ok(Self {
             task: scene.program.task.clone(),
-            force,
-            speed: series(&|r| norm(&v, r)),
-            energy: series(&|r| energy[r]),
             t,
-            errors,
-            distances,
-            radii,
+            panels,
             phases,
-            limit: scene.program.limits.speed,
         })
     }
 
-    /// The panels drawn: error, force, speed, hill distances (when there are hills),
-    /// energy.
-    fn panel_count(&self) -> u32 {
-        if self.distances.is_empty() { 4 } else { 5 }
-    }
-
     pub fn size(&self) -> (u32, u32) {
-        (WIDTH, TITLE + STRIP + PANEL * self.panel_count())
+        let panels = u32::try_from(self.panels.len().max(1)).unwrap_or(u32::MAX);
+        (WIDTH, TITLE + STRIP + PANEL.saturating_mul(panels))
     }
 
     pub fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
@@ -210,107 +316,14 @@ impl Figure {
             canvas::text(17, &BLACK),
         ))?;
         let (strip, body) = body.split_vertically(STRIP);
-        let panels = body.split_evenly((self.panel_count() as usize, 1));
+        let areas = body.split_evenly((self.panels.len().max(1), 1));
         let t_end = self.t.last().copied().unwrap_or(1.0).max(1e-6);
         let t_start = self.t.first().copied().unwrap_or(0.0).min(t_end);
         let span = (t_start, t_end);
         phase_strip(&strip, span, &self.phases)?;
-
-        // Lengths in one unit per panel: mm when they stay under 10 cm.
-        let length = |curves: &[Curve], extra: &[f64]| {
-            let values: Vec<f64> = curves
-                .iter()
-                .flat_map(|(_, p)| p.iter().map(|(_, e)| *e))
-                .chain(extra.iter().copied())
-                .filter(|v| v.is_finite())
-                .collect();
-            let largest = values.iter().copied().fold(0.0, f64::max);
-            if largest < 0.1 {
-                (1e3, "mm")
-            } else {
-                (1.0, "m")
-            }
-        };
-        let scaled = |curves: &[Curve], factor: f64| -> Vec<Curve> {
-            curves
-                .iter()
-                .map(|(n, p)| (n.clone(), p.iter().map(|&(t, e)| (t, e * factor)).collect()))
-                .collect()
-        };
-        let (factor, unit) = length(&self.errors, &[]);
-        let mut panel_index = 0;
-        let mut next = || {
-            panel_index += 1;
-            &panels[panel_index - 1]
-        };
-        let area = next();
-        panel(
-            area,
-            &format!("position error ({unit})"),
-            span,
-            &scaled(&self.errors, factor),
-            &[],
-            &self.phases,
-        )?;
-        if self.errors.is_empty() {
-            area.draw(&Text::new(
-                "no valley in the phases shown",
-                (120, 40),
-                canvas::text(13, &BLACK),
-            ))?;
+        for (panel, area) in self.panels.iter().zip(&areas) {
+            draw_panel(area, panel, span, &self.phases)?;
         }
-        panel(
-            next(),
-            "interface force (N)",
-            span,
-            &self.force,
-            &[],
-            &self.phases,
-        )?;
-        let mut bounds: Vec<Reference> = self
-            .phases
-            .iter()
-            .filter_map(|(name, start, end, bound)| {
-                bound.map(|b| (format!("compiler's bound ({name})"), *start, *end, b))
-            })
-            .collect();
-        if let Some(limit) = self.limit {
-            bounds.push(("declared limit".to_string(), t_start, t_end, limit));
-        }
-        panel(
-            next(),
-            "speed |v| (m/s)",
-            span,
-            &[("|v|".to_string(), self.speed.clone())],
-            &bounds,
-            &self.phases,
-        )?;
-        if !self.distances.is_empty() {
-            let radii: Vec<f64> = self.radii.iter().map(|r| r.3).collect();
-            let (factor, unit) = length(&self.distances, &radii);
-            let mut references: Vec<Reference> = self
-                .radii
-                .iter()
-                .map(|(n, a, b, r)| (n.clone(), *a, *b, r * factor))
-                .collect();
-            references.push(("hill surface (core)".to_string(), t_start, t_end, 0.0));
-            panel(
-                next(),
-                &format!("distance to hills ({unit})"),
-                span,
-                &scaled(&self.distances, factor),
-                &references,
-                &self.phases,
-            )?;
-        }
-        panel(
-            next(),
-            "total energy (J)",
-            span,
-            &[("energy".to_string(), self.energy.clone())],
-            &[],
-            &self.phases,
-        )?;
         Ok(())
     }
 }
@@ -387,14 +400,13 @@ fn phase_strip<DB: DrawingBackend>(
 
 /// One stacked panel: the curves, horizontal reference lines over their time spans,
 /// the phases shaded, the time axis in s, and the legend beside it.
-fn panel<DB: DrawingBackend>(
+fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    quantity: &str,
+    panel: &Panel,
     (t0, t1): (f64, f64),
-    curves: &[Curve],
-    references: &[Reference],
     phases: &[(String, f64, f64, Option<f64>)],
 ) -> Result<(), DrawError> {
+    let (quantity, curves, references) = (&panel.quantity, &panel.curves, &panel.references);
     let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
     let values = || {
         curves
@@ -410,12 +422,12 @@ fn panel<DB: DrawingBackend>(
     let on_scale = |b: f64| b.is_finite() && b <= data_high + spread && b >= data_low - spread;
     let high = references
         .iter()
-        .map(|b| b.3)
+        .map(|b| b.value)
         .filter(|&b| on_scale(b))
         .fold(data_high, f64::max);
     let low = references
         .iter()
-        .map(|b| b.3)
+        .map(|b| b.value)
         .filter(|&b| on_scale(b))
         .fold(data_low, f64::min);
     // A curve that stays at zero still gets a readable axis.
@@ -444,39 +456,46 @@ fn panel<DB: DrawingBackend>(
             shade.filled(),
         )))?;
     }
-    let mut legend: Vec<(String, ShapeStyle, bool)> = Vec::new();
+    // The legend: each entry's text, style and mark.
+    let mut legend: Vec<(String, ShapeStyle, Mark)> = Vec::new();
     for (i, (name, points)) in curves.iter().enumerate() {
         let style = CURVES[i % CURVES.len()].stroke_width(2);
         let clipped = points.iter().map(|&(t, v)| (t, v.clamp(y0, y1)));
         chart.draw_series(LineSeries::new(clipped, style))?;
-        legend.push((name.clone(), style, true));
+        legend.push((name.clone(), style, Mark::Line));
     }
-    for (i, (name, start, end, value)) in references.iter().enumerate() {
-        let colour = if name.starts_with("declared") || name.starts_with("hill surface") {
-            canvas::WALL
-        } else if name.starts_with("radius") {
-            canvas::HILL
-        } else {
-            canvas::PATH
-        };
-        let style = colour.stroke_width(2);
-        // The panel's unit is the one in its axis title, e.g. `speed |v| (m/s)`.
-        let unit = quantity
-            .rsplit_once('(')
-            .and_then(|(_, u)| u.strip_suffix(')'))
-            .unwrap_or("");
-        let unit = format!("{} {unit}", imp_compiler::number::number(*value));
-        if on_scale(*value) {
+    if curves.is_empty()
+        && let Some(note) = &panel.empty
+    {
+        legend.push((note.clone(), BLACK.stroke_width(1), Mark::None));
+    }
+    // The panel's unit is the one in its axis title, e.g. `speed |v| (m/s)`.
+    let unit = quantity
+        .rsplit_once('(')
+        .and_then(|(_, u)| u.strip_suffix(')'))
+        .unwrap_or("");
+    for (i, reference) in references.iter().enumerate() {
+        let style = reference.colour.stroke_width(2);
+        let value = format!("{} {unit}", imp_compiler::number::number(reference.value));
+        // The same reference over several phases is named once.
+        let first = !references[..i].iter().any(|r| r.name == reference.name);
+        if on_scale(reference.value) {
             chart.draw_series(std::iter::once(PathElement::new(
-                vec![(*start, *value), (*end, *value)],
+                vec![
+                    (reference.start, reference.value),
+                    (reference.end, reference.value),
+                ],
                 style,
             )))?;
-            // The same reference over several phases is named once.
-            if !references[..i].iter().any(|r| r.0 == *name) {
-                legend.push((format!("{name}: {unit}"), style, true));
+            if first {
+                legend.push((format!("{}: {value}", reference.name), style, Mark::Line));
             }
-        } else if !references[..i].iter().any(|r| r.0 == *name) {
-            legend.push((format!("{name}: {unit}, off scale"), style, false));
+        } else if first {
+            legend.push((
+                format!("{}: {value}, off scale", reference.name),
+                style,
+                Mark::Tick,
+            ));
         }
     }
     // The legend, beside the plotting area: a short line (or a tick for what is off
@@ -491,14 +510,16 @@ fn panel<DB: DrawingBackend>(
     } else {
         legend.len()
     };
-    for (i, (name, style, line)) in legend.iter().take(shown).enumerate() {
+    for (i, (name, style, mark)) in legend.iter().take(shown).enumerate() {
         let y = top + 8 + 16 * i as i32;
-        let mark = if *line {
-            vec![(left, y), (left + 18, y)]
-        } else {
-            vec![(left + 9, y - 5), (left + 9, y + 5)]
+        let mark = match mark {
+            Mark::Line => vec![(left, y), (left + 18, y)],
+            Mark::Tick => vec![(left + 9, y - 5), (left + 9, y + 5)],
+            Mark::None => Vec::new(),
         };
-        area.draw(&PathElement::new(mark, *style))?;
+        if !mark.is_empty() {
+            area.draw(&PathElement::new(mark, *style))?;
+        }
         area.draw(&Text::new(
             name.clone(),
             (left + 24, y),
@@ -513,4 +534,13 @@ fn panel<DB: DrawingBackend>(
         ))?;
     }
     Ok(())
+}
+
+/// How a legend entry is marked: a short line for a drawn curve or reference, a tick
+/// for a reference off the scale, nothing for a note.
+#[derive(Clone, Copy)]
+enum Mark {
+    Line,
+    Tick,
+    None,
 }
