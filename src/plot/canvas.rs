@@ -489,6 +489,24 @@ impl Labels {
             }
         }
         for (name, b, colour) in placed {
+            // Each name sits on a backing that sets it off from what lies under it
+            // (a wall's grey name on a dark level of a map was hard to read): light
+            // under dark text, dark under white text.
+            let backing = if colour == WHITE {
+                BLACK.mix(0.4)
+            } else {
+                WHITE.mix(0.75)
+            };
+            let corners = (
+                spec.reverse_translate((b.0.round() as i32 - 1, b.1.round() as i32)),
+                spec.reverse_translate((b.2.round() as i32 + 1, b.3.round() as i32)),
+            );
+            if let (Some(from), Some(to)) = corners {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [from, to],
+                    backing.filled(),
+                )))?;
+            }
             let corner = spec.reverse_translate((b.0.round() as i32, b.1.round() as i32));
             if let Some(corner) = corner {
                 chart.draw_series(std::iter::once(Text::new(

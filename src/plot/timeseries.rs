@@ -97,7 +97,11 @@ fn length_scale(curves: &[Curve], extra: &[f64]) -> (f64, &'static str) {
         .chain(extra.iter().copied())
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    if largest < 0.1 { (1e3, "mm") } else { (1.0, "m") }
+    if largest < 0.1 {
+        (1e3, "mm")
+    } else {
+        (1.0, "m")
+    }
 }
 
 /// Curves with every value multiplied by `factor`.
