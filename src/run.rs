@@ -357,6 +357,56 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
     out
 }
 
+/// The energy verdict of a phase (DESIGN §4, "energy monotonicity"): for a passive
+/// phase, its largest rise of total energy judged against the runtime's tolerance, its
+/// estimate of the integration error (the word follows from the two numbers, both
+/// stated); for a phase with active sources, the rise and the peak, not judged. The
+/// line's energies share one unit, chosen from the values it prints.
+fn energy_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
+    let judged = |values: &[f64]| Scale::for_values("J", values);
+    match p.energy_never_rose {
+        Some(within) => {
+            // The two numbers the word is judged from print apart whenever they differ,
+            // so a line never says "rose by 1 mJ, above the tolerance 1 mJ".
+            let energy = judged(&[p.energy_rise, p.energy_tolerance]);
+            let (rise, tolerance) = number::apart(
+                p.energy_rise / energy.factor(),
+                p.energy_tolerance / energy.factor(),
+            );
+            let unit = energy.unit();
+            let tolerance =
+                format!("tolerance {tolerance} {unit}, the estimated integration error");
+            if !within {
+                format!(
+                    "PASSIVITY VIOLATED: total energy rose by {rise} {unit} with no active source, above the {tolerance}"
+                )
+            } else if p.energy_rise <= 0.0 {
+                format!("passive: total energy never rose ({tolerance})")
+            } else {
+                format!(
+                    "passive: total energy rose by at most {rise} {unit}, within the {tolerance}"
+                )
+            }
+        }
+        None => {
+            let energy = judged(&[p.energy_rise, p.energy_peak]);
+            let rise = if p.energy_rise <= 0.0 {
+                "total energy never rose".to_string()
+            } else {
+                format!(
+                    "total energy rose by at most {}",
+                    energy.quantity(p.energy_rise)
+                )
+            };
+            format!(
+                "not judged, active sources ({}): {rise} (peak {})",
+                p.active_sources.join(", "),
+                energy.quantity(p.energy_peak)
+            )
+        }
+    }
+}
+
 /// The measured lines of a phase that ran at least one step.
 fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
     use imp_runtime::sim::SETTLING_HOLD;
@@ -420,31 +470,7 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
         "  peak speed: {}{bound}",
         speeds.quantity(p.peak_speed)
     );
-    let energy = Scale::for_values("J", &[p.energy_rise, p.energy_tolerance, p.energy_peak]);
-    let tolerance = format!(
-        "tolerance {}, the estimated integration and sample-and-hold error",
-        energy.quantity(p.energy_tolerance),
-    );
-    let verdict = match p.energy_never_rose {
-        Some(true) if p.energy_rise <= 0.0 => {
-            format!("passive: total energy never rose ({tolerance})")
-        }
-        Some(true) => format!(
-            "passive: total energy rose by at most {}, within the {tolerance}",
-            energy.quantity(p.energy_rise)
-        ),
-        Some(false) => format!(
-            "PASSIVITY VIOLATED: total energy rose by {} with no active source, above the {tolerance}",
-            energy.quantity(p.energy_rise)
-        ),
-        None => format!(
-            "not judged, active sources ({}): total energy rose by up to {} (peak {})",
-            p.active_sources.join(", "),
-            energy.quantity(p.energy_rise),
-            energy.quantity(p.energy_peak)
-        ),
-    };
-    let _ = writeln!(out, "  energy: {verdict}");
+    let _ = writeln!(out, "  energy: {}", energy_verdict(p));
     if p.saturated_ticks > 0 {
         let _ = writeln!(out, "  torque saturated in {} steps", p.saturated_ticks);
     }
@@ -460,6 +486,7 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use imp_runtime::sim::PhaseSummary;
 
     /// Runs `task` (a source text) with its world's duration and returns the report.
     fn report(source: &str) -> (imp_runtime::sim::RunSummary, String) {
@@ -575,6 +602,93 @@ mod tests {
         }
     }
 
+    /// A phase summary with the given energies, J, and active sources.
+    fn phase(rise: f64, tolerance: f64, peak: f64, sources: &[&str]) -> PhaseSummary {
+        PhaseSummary {
+            name: "p".to_string(),
+            start: 0.0,
+            end: 1.0,
+            ended_by: PhaseEnd::Duration,
+            samples: 1000,
+            valleys: Vec::new(),
+            peak_interface_force: 0.0,
+            peak_speed: 0.0,
+            speed_bound: None,
+            speed_bound_exceeded: false,
+            hills: Vec::new(),
+            energy_rise: rise,
+            energy_peak: peak,
+            active_sources: sources.iter().map(|s| s.to_string()).collect(),
+            energy_tolerance: tolerance,
+            energy_never_rose: sources.is_empty().then_some(rise <= tolerance),
+            saturated_ticks: 0,
+            damped_ticks: 0,
+        }
+    }
+
+    #[test]
+    fn the_energy_word_follows_from_the_rise_and_the_tolerance_it_states() {
+        // Each case: rise, tolerance, peak (J), active sources, and the line.
+        let cases: &[(f64, f64, f64, &[&str], &str)] = &[
+            (
+                0.0,
+                2e-4,
+                1.4,
+                &[],
+                "passive: total energy never rose (tolerance 200 µJ, the estimated integration error)",
+            ),
+            // The peak is not printed, so it does not choose the unit (it made this
+            // line say `883.7e-9 mJ` … `0.03919 mJ`).
+            (
+                8.837e-13,
+                3.919e-5,
+                1.4,
+                &[],
+                "passive: total energy rose by at most 883.7e-9 µJ, within the tolerance 39.19 µJ, the estimated integration error",
+            ),
+            (
+                0.02429,
+                0.001,
+                1.4,
+                &[],
+                "PASSIVITY VIOLATED: total energy rose by 24.29 mJ with no active source, above the tolerance 1 mJ, the estimated integration error",
+            ),
+            // At the tolerance is within it; just above it is not, and the two numbers
+            // print apart.
+            (
+                0.001,
+                0.001,
+                1.4,
+                &[],
+                "passive: total energy rose by at most 1 mJ, within the tolerance 1 mJ, the estimated integration error",
+            ),
+            (
+                0.001_000_2,
+                0.001,
+                1.4,
+                &[],
+                "PASSIVITY VIOLATED: total energy rose by 1.0002 mJ with no active source, above the tolerance 1 mJ, the estimated integration error",
+            ),
+            (
+                0.0,
+                1e-9,
+                0.8131,
+                &["workpiece weight"],
+                "not judged, active sources (workpiece weight): total energy never rose (peak 0.8131 J)",
+            ),
+            (
+                0.004741,
+                1e-9,
+                0.198,
+                &["workpiece weight"],
+                "not judged, active sources (workpiece weight): total energy rose by at most 0.004741 J (peak 0.198 J)",
+            ),
+        ];
+        for &(rise, tolerance, peak, sources, line) in cases {
+            assert_eq!(energy_verdict(&phase(rise, tolerance, peak, sources)), line);
+        }
+    }
+
     #[test]
     fn every_line_speaks_one_unit() {
         let source = format!(
@@ -582,11 +696,13 @@ mod tests {
         );
         let (_, text) = report(&source);
         for line in text.lines() {
-            let units: Vec<&str> = line
-                .split([' ', ',', ';', '(', ')'])
-                .filter(|w| ["m", "mm", "µm"].contains(w))
-                .collect();
-            assert!(units.windows(2).all(|w| w[0] == w[1]), "{line}");
+            for family in [&["m", "mm", "µm"][..], &["J", "mJ", "µJ", "nJ", "kJ"][..]] {
+                let units: Vec<&str> = line
+                    .split([' ', ',', ';', '(', ')'])
+                    .filter(|w| family.contains(w))
+                    .collect();
+                assert!(units.windows(2).all(|w| w[0] == w[1]), "{line}");
+            }
             assert!(!line.contains("-0 "), "{line}");
         }
     }

@@ -82,6 +82,12 @@ impl Scale {
         }
     }
 
+    /// The factor an SI value is divided by to be written in this scale (1000 for
+    /// `km`, 0.001 for `mm`).
+    pub fn factor(&self) -> f64 {
+        self.factor
+    }
+
     /// The unit as written.
     pub fn unit(&self) -> &str {
         &self.unit
