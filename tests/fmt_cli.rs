@@ -51,6 +51,34 @@ fn fmt_rewrites_in_place_and_check_reports_unformatted_files() {
 }
 
 #[test]
+fn fmt_in_place_keeps_a_crlf_file_crlf() {
+    // Issue 15: `imp fmt` silently turned CRLF into LF. The bytes on disk are what
+    // an editor on Windows sees, so they are read back as bytes.
+    let dir = std::env::temp_dir().join(format!("imp-fmt-crlf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("crlf.imp");
+    std::fs::write(
+        &file,
+        "let  a=1 m // one\r\nlet b = (\r\n  1 m, // x\r\n 2 m)\r\n",
+    )
+    .unwrap();
+    let fmt = imp(&["fmt", file.to_str().unwrap()]);
+    assert!(
+        fmt.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fmt.stderr)
+    );
+    let bytes = std::fs::read(&file).unwrap();
+    assert_eq!(
+        String::from_utf8(bytes).unwrap(),
+        "let a = 1 m  // one\r\nlet b = (\r\n    1 m,  // x\r\n    2 m\r\n)\r\n"
+    );
+    let again = imp(&["fmt", "--check", file.to_str().unwrap()]);
+    assert!(again.status.success(), "a formatted CRLF file is formatted");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn check_exit_codes_and_completions() {
     assert_eq!(
         imp(&["check", "examples/tolerance_gains.imp"])
