@@ -210,6 +210,36 @@ pub enum Field {
         /// J.
         height: f64,
     },
+    /// Attraction to a target orientation (an orientation valley, issue 12):
+    /// `U = 2 εᵀ K ε` with ε the vector part of the error quaternion `Q₀* ⊗ Q`,
+    /// torque `τ = −2 R (w K ε + (K ε) × ε) − R₀ D R₀ᵀ ω`, its exact gradient and
+    /// damping (see `field::OrientationValley`). A program with one needs the
+    /// end-point `inertia` (the I of M = diag(m, m, m, I, I, I), eq. 4), and the
+    /// controller then runs the six-coordinate task (x, y, φ for a planar arm).
+    Orientation {
+        /// Q₀ as `[w, x, y, z]`, a unit quaternion, world ← target; for a planar task
+        /// a turn about z (x = y = 0).
+        target: Vec<f64>,
+        /// N·m/rad in the target frame's axes, symmetric positive definite: 3 × 3,
+        /// or 1 × 1 (about z) for a planar task.
+        stiffness: Matrix,
+        /// N·m·s/rad in the target frame's axes, symmetric positive semidefinite, the
+        /// size of the stiffness; `None` when the valley has no damping of its own.
+        damping: Option<Matrix>,
+    },
+}
+
+impl Program {
+    /// Whether any phase has an orientation field: the controller then runs the task
+    /// with orientation (eq. 12 with the 6 × n Jacobian).
+    pub fn has_orientation(&self) -> bool {
+        self.phases.iter().any(|phase| {
+            phase
+                .primitives
+                .iter()
+                .any(|p| matches!(p.field, Field::Orientation { .. }))
+        })
+    }
 }
 
 /// Where a valley's bottom is.
@@ -591,7 +621,10 @@ impl Program {
     /// stiffness and every damping matrix are symmetric positive
     /// semidefinite; joint-space gains, wall gains,
     /// friction and noise are not negative; expression trees are at most
-    /// [`MAX_EXPR_DEPTH`] deep.
+    /// [`MAX_EXPR_DEPTH`] deep; an orientation valley has a unit quaternion
+    /// target (a turn about z for a planar task), a definite rotational stiffness
+    /// and a semidefinite damping of the rotation's size, and its program an
+    /// end-point inertia.
     pub fn violations(&self) -> Vec<Violation> {
         let mut v = Validator {
             n: self.space,
@@ -622,6 +655,12 @@ impl Program {
         }
         if let Some(i) = self.endpoint.inertia {
             v.positive(endpoint("inertia"), "the end-point inertia", i);
+        } else if self.has_orientation() {
+            v.push(
+                endpoint("inertia"),
+                "the end-point inertia",
+                Problem::Size("missing: a task with orientation needs it (eq. 4)".to_string()),
+            );
         }
         let joints = v.robot(&self.robot);
         v.world(&self.world, joints);
@@ -1229,6 +1268,48 @@ impl Validator {
                 self.positive(at("margin"), &what("margin"), *margin);
                 self.positive(at("height"), &what("height"), *height);
             }
+            Field::Orientation {
+                target,
+                stiffness,
+                damping,
+            } => {
+                self.quaternion(at("orientation"), &what("orientation"), target);
+                self.rotational(at("stiffness"), &what("stiffness"), stiffness, true);
+                if let Some(d) = damping {
+                    self.rotational(at("damping"), &what("damping"), d, false);
+                }
+            }
         }
+    }
+
+    /// A target orientation: four finite components of unit norm (to 1e-6), and for a
+    /// planar task a turn about z.
+    fn quaternion(&mut self, place: Place, what: &str, q: &[f64]) {
+        if q.len() != 4 {
+            let found = format!("{} components, not the 4 of a quaternion", q.len());
+            self.push(place, what, Problem::Size(found));
+            return;
+        }
+        if let Some(x) = q.iter().find(|x| !x.is_finite()) {
+            self.push(place, what, Problem::NotFinite(*x));
+            return;
+        }
+        let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            let found = format!("a quaternion of norm {norm}, not a unit quaternion");
+            self.push(place, what, Problem::Size(found));
+        } else if self.n == 2 && (q[1] != 0.0 || q[2] != 0.0) {
+            let found = "not a turn about z, the only rotation of a planar arm".to_string();
+            self.push(place, what, Problem::Size(found));
+        }
+    }
+
+    /// A rotational gain matrix: 3 × 3 (1 × 1 about z for a planar task), symmetric,
+    /// definite (`strict`) or semidefinite.
+    fn rotational(&mut self, place: Place, what: &str, m: &Matrix, strict: bool) {
+        let space = self.n;
+        self.n = if space == 2 { 1 } else { 3 };
+        self.matrix(place, what, m, strict);
+        self.n = space;
     }
 }

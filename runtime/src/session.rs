@@ -282,6 +282,7 @@ impl Session {
             &program.endpoint.mass,
             world.force_sensing,
         )
+        .and_then(|c| c.for_program(program))
         .map_err(|e| RuntimeError::Mismatch {
             message: e.to_string(),
         })?;

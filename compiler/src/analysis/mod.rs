@@ -19,6 +19,7 @@ mod force;
 mod free;
 pub(crate) mod gains;
 mod limits;
+mod orientation;
 mod passivity;
 mod reach;
 mod rest;
@@ -201,6 +202,8 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     }
                 }
                 Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
+                // The compiler emits no orientation field yet (see `orientation`).
+                Field::Orientation { .. } => {}
             }
             if first
                 && let Field::Posture { q, .. } = &l.primitive.field

@@ -397,6 +397,7 @@ fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
             })
             .sum(),
         Field::Barrier { joints, height, .. } => height * joints.len() as f64,
+        Field::Orientation { stiffness, .. } => super::orientation::energy_range(stiffness),
         Field::Damper { .. } | Field::NonlinearDamper { .. } => 0.0,
     }
 }

@@ -22,6 +22,7 @@
 //! zero. The tick allocates nothing.
 
 mod damped;
+pub mod pose;
 pub mod safety;
 pub mod singular;
 
@@ -30,7 +31,7 @@ pub use safety::{FORCE_LIMIT, Fault, SAFE_DAMPING_RATE, STATE_LIMIT, StateSlot, 
 
 use nalgebra::{Dyn, Matrix3, OMatrix, U3, Vector3};
 
-use crate::field::{FieldSet, FieldState};
+use crate::field::{FieldSet, FieldState, RotationState};
 use crate::robot::{self, Chain, RobotError, Workspace};
 use damped::{pad_unused, shifted_solve};
 
@@ -102,6 +103,19 @@ pub struct TickReport {
     /// so this work is done by the actuators, not by any field: the energy an active
     /// source supplies (see `stage_impedance`). Zero for a square arm.
     pub priority_power: f64,
+    /// With orientation commanded ([`Controller::with_orientation`]): the summed
+    /// torque of the rotational fields, plus for a square arm the joint-space
+    /// fields' share of `J⁻ᵀ τ`, N·m, world axes; otherwise zero.
+    pub field_torque: Vector3<f64>,
+    /// With orientation commanded: the end-point's angular velocity on the model,
+    /// rad/s, world axes (only z for a planar arm); otherwise zero.
+    pub omega: Vector3<f64>,
+    /// With orientation commanded: the end-point's orientation on the model as a
+    /// unit quaternion `[w, x, y, z]` (w ≥ 0), world ← end-point; otherwise zeros.
+    pub orientation: [f64; 4],
+    /// With orientation commanded: the end-point's rotational kinetic energy
+    /// `½ I |ω|²` (model values), J; part of the total energy.
+    pub rotational_kinetic_energy: f64,
     /// Whether any joint torque was clamped at its effort limit this tick.
     pub saturated: bool,
     /// The number this tick refused, if any: the torque is then the safe command of
@@ -148,6 +162,8 @@ pub struct Controller {
     hold: Vec<f64>,
     saturation_count: Vec<u64>,
     report: TickReport,
+    /// The task with orientation, when commanded ([`Controller::with_orientation`]).
+    pose: Option<pose::Pose>,
 }
 
 impl Controller {
@@ -207,6 +223,7 @@ impl Controller {
             hold: vec![0.0; n],
             saturation_count: vec![0; n],
             report: TickReport::default(),
+            pose: None,
             chain,
         })
     }
@@ -363,8 +380,23 @@ impl Controller {
             .all(|f| safety::admissible(*f, FORCE_LIMIT));
         let torque_ok =
             safety::first_inadmissible(&self.joint_field_torque, TORQUE_LIMIT).is_none();
-        if force_ok && torque_ok {
+        let rotation_ok = self
+            .report
+            .field_torque
+            .iter()
+            .all(|t| safety::admissible(*t, TORQUE_LIMIT));
+        if force_ok && torque_ok && rotation_ok {
             return None;
+        }
+        if !rotation_ok {
+            let state = self.rotation_state(input);
+            for (index, (_, field)) in fields.rotation.iter().enumerate() {
+                let value =
+                    safety::worst_component(field.torque_and_potential(&state).0.iter().copied());
+                if !safety::admissible(value, TORQUE_LIMIT) {
+                    return Some(Fault::RotationField { index, value });
+                }
+            }
         }
         let state = FieldState {
             phase_time: input.phase_time,
@@ -404,6 +436,7 @@ impl Controller {
     fn command_safe(&mut self, qd: &[f64], fault: Fault) {
         safety::safe_torque(&self.ws, qd, &mut self.torque);
         self.report.field_force = Vector3::zeros();
+        self.report.field_torque = Vector3::zeros();
         self.report.field_potential = 0.0;
         self.report.joint_kinetic_energy = 0.0;
         self.report.priority_power = 0.0;
@@ -439,7 +472,9 @@ impl Controller {
         }
         self.report.x = x;
         self.report.v = v;
-        if n > self.space {
+        if self.pose.is_some() {
+            self.pose_kinematics(q, qd)?;
+        } else if n > self.space {
             self.split_joint_velocity(q, qd, v)?;
         }
         Ok(())
@@ -491,7 +526,20 @@ impl Controller {
         }
         self.report.field_force = force;
         self.report.priority_power = 0.0;
-        let joint_potential = if self.n_joints() > self.space && !fields.joint.is_empty() {
+        // The rotational fields, when the orientation is commanded.
+        let mut rotation_potential = 0.0;
+        if self.pose.is_some() {
+            let (mut torque, potential) =
+                fields.rotation_torque_and_potential(&self.rotation_state(input));
+            if self.space == 2 {
+                // A planar arm turns about z only.
+                torque.x = 0.0;
+                torque.y = 0.0;
+            }
+            self.report.field_torque = torque;
+            rotation_potential = potential;
+        }
+        let joint_potential = if self.n_joints() > self.task_dim() && !fields.joint.is_empty() {
             // A redundant arm: the joint fields damp the null-space velocity q̇_n (their
             // damping then only dissipates), and the end-point's motion does the work
             // −τ_elasticᵀ J̄ v on their elastic part (see `stage_impedance`).
@@ -512,6 +560,21 @@ impl Controller {
             fields.joint_torque_and_potential(input.q, input.qd, &mut self.joint_field_torque)
         };
         self.report.field_potential = task_potential + joint_potential;
+        if self.pose.is_some() {
+            self.report.field_potential += rotation_potential;
+        }
+    }
+
+    /// The end-point's orientation state on the model, for the rotational fields.
+    fn rotation_state(&self, input: &ControlInput) -> RotationState {
+        RotationState {
+            phase_time: input.phase_time,
+            orientation: self
+                .pose
+                .as_ref()
+                .map_or_else(nalgebra::UnitQuaternion::identity, |p| p.orientation),
+            omega: self.report.omega,
+        }
     }
 
     /// Stage 3: eq. (12).
@@ -593,7 +656,9 @@ impl Controller {
             drift[i] = 0.0;
         }
         self.report.joint_kinetic_energy = 0.0;
-        if n == space {
+        if self.pose.is_some() {
+            self.pose_torque(qd, sensed)?;
+        } else if n == space {
             self.square_torque(q, qd, sensed, drift)?;
         } else {
             self.redundant_torque(q, qd, sensed, drift)?;

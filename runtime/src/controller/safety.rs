@@ -107,6 +107,10 @@ pub enum Fault {
     JointField { index: usize, value: f64 },
     /// The torque of eq. (12) for joint `joint`, before saturation, N·m or N.
     Torque { joint: usize, value: f64 },
+    /// The torque of the rotational field at `index` of
+    /// [`FieldSet::rotation`](crate::field::FieldSet::rotation) on the end-point's
+    /// orientation, N·m (its largest component, or NaN).
+    RotationField { index: usize, value: f64 },
 }
 
 /// Whether `value` is finite and within `limit` in magnitude.

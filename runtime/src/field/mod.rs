@@ -8,7 +8,8 @@
 //! when a program is loaded; evaluating them allocates nothing.
 //!
 //! Cartesian vectors are `Vector3` in every task space: a planar task (space 2)
-//! leaves the z components zero.
+//! leaves the z components zero. Rotational fields ([`RotationField`]) give a torque
+//! on the end-point's orientation from a [`RotationState`].
 
 mod barrier;
 mod bias;
@@ -206,6 +207,21 @@ impl JointField {
     }
 }
 
+/// A rotational field: a torque on the end-point's orientation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RotationField {
+    Valley(OrientationValley),
+}
+
+impl RotationField {
+    /// Torque on the end-point (N·m, world axes) and stored energy (J).
+    pub fn torque_and_potential(&self, s: &RotationState) -> (Vector3<f64>, f64) {
+        match self {
+            RotationField::Valley(f) => f.torque_and_potential(s),
+        }
+    }
+}
+
 /// The compiled primitives of one phase: the impedance command of the supervisor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldSet {
@@ -213,6 +229,9 @@ pub struct FieldSet {
     pub task: Vec<(String, TaskField)>,
     /// Joint-space fields with their primitive names.
     pub joint: Vec<(String, JointField)>,
+    /// Rotational fields (orientation valleys) with their primitive names, in
+    /// program order.
+    pub rotation: Vec<(String, RotationField)>,
 }
 
 impl FieldSet {
@@ -230,6 +249,7 @@ impl FieldSet {
     ) -> Result<Self, (String, FieldError)> {
         let mut task = Vec::new();
         let mut joint = Vec::new();
+        let mut rotation = Vec::new();
         let n_joints = joint_limits.len();
         for p in &phase.primitives {
             let at = |e: FieldError| (p.name.clone(), e);
@@ -297,10 +317,44 @@ impl FieldSet {
                     ));
                     continue;
                 }
+                Field::Orientation {
+                    target,
+                    stiffness,
+                    damping,
+                } => {
+                    let valley =
+                        OrientationValley::from_program(target, stiffness, damping.as_deref());
+                    rotation.push((p.name.clone(), RotationField::Valley(valley)));
+                    continue;
+                }
             };
             task.push((p.name.clone(), compiled));
         }
-        Ok(Self { task, joint })
+        Ok(Self {
+            task,
+            joint,
+            rotation,
+        })
+    }
+
+    /// The summed torque on the end-point's orientation (N·m, world axes) and the
+    /// summed rotational potential (J), in one pass.
+    pub fn rotation_torque_and_potential(&self, s: &RotationState) -> (Vector3<f64>, f64) {
+        let mut torque = Vector3::zeros();
+        let mut potential = -0.0;
+        for (_, f) in &self.rotation {
+            let (ti, ui) = f.torque_and_potential(s);
+            torque += ti;
+            potential += ui;
+        }
+        (torque, potential)
+    }
+
+    /// The orientation valleys, with their names.
+    pub fn orientation_valleys(&self) -> impl Iterator<Item = (&str, &OrientationValley)> {
+        self.rotation.iter().map(|(n, f)| match f {
+            RotationField::Valley(v) => (n.as_str(), v),
+        })
     }
 
     /// The summed task force Σ Fᵢ, N, world frame.

@@ -259,6 +259,14 @@ impl PhaseRule {
                 let name = self.fields.joint.get(index).map_or("", |(n, _)| n.as_str());
                 field(name, quantity(value, TORQUE_LIMIT, "joint torque", "N·m"))
             }
+            Fault::RotationField { index, value } => {
+                let name = self
+                    .fields
+                    .rotation
+                    .get(index)
+                    .map_or("", |(n, _)| n.as_str());
+                field(name, quantity(value, TORQUE_LIMIT, "torque", "N·m"))
+            }
             Fault::Torque { joint, value } => RuntimeError::UnsafeTorque {
                 t,
                 joint: joint + 1,
@@ -459,6 +467,7 @@ impl Simulation {
             &program.endpoint.mass,
             world.force_sensing,
         )
+        .and_then(|c| c.for_program(program))
         .map_err(|e| RuntimeError::Mismatch {
             message: e.to_string(),
         })?;
@@ -765,6 +774,7 @@ impl Simulation {
         // energy, and the energy stored in wall contacts and joint stops.
         let kinetic = 0.5 * report.v.dot(&report.v.component_mul(&self.endpoint_mass))
             + report.joint_kinetic_energy
+            + report.rotational_kinetic_energy
             + 0.5 * self.env.workpiece_mass * self.v.norm_squared();
         let energy = kinetic
             + report.field_potential

@@ -1,0 +1,434 @@
+//! Eq. (12) with orientation: the end-point as a rigid body of apparent inertia
+//! M = diag(m, m, m, I, I, I) (eq. 4), driven through the 6 × n Jacobian.
+//!
+//! A program with an orientation field turns this on
+//! ([`Controller::with_orientation`]). The task then has `d = space + r` coordinates:
+//! the position's `space` (2 or 3) and `r` rotational ones — the end angle φ about z
+//! for a planar arm (r = 1, so the 1:2:3 arm has the square task (x, y, φ)), the three
+//! components of the angular velocity otherwise (r = 3, d = 6). The task velocity is
+//! `(v, ω) = J_d q̇`, with `J_d` the rows of the spatial Jacobian the task uses, and its
+//! drift `J̇_d q̇` the same rows of J̇q̇. The commanded end-point acceleration is
+//! `a = M⁻¹ (F_d + F_int) − J̇_d q̇` with `F_d = (F, τ)`: the summed field force and
+//! the summed field torque (world axes); there is no sensed interface torque.
+//!
+//! * **Square arms** (`n = d`): eq. (12) as written, `τ = I J_d⁻¹ a + C + V + S − Jᵀ
+//!   F_int`, with `J_d⁻¹ a` an LU solve; the joint fields act as the wrench
+//!   `J_d⁻ᵀ τ_joint`, as in the position task.
+//! * **Redundant arms** (`n > d`): `I J_d⁻¹` becomes `J_dᵀ W⁻¹` with the mobility
+//!   `W = J_d I⁻¹ J_dᵀ`, and the joint fields act through the null-space projector
+//!   with the same three energy choices as the position task (see
+//!   `Controller::stage_impedance`).
+//!
+//! W mixes units (1/kg for the position block, 1/(kg·m²) for the rotation block), so
+//! its conditioning is judged on the dimensionless `Ŵ = M^½ W M^½`, and near a singular
+//! configuration `Ŵ` is inverted with the diagonal shift of
+//! [`DAMPING_THRESHOLD`](super::DAMPING_THRESHOLD): `W⁻¹ ≈ M^½ (Ŵ + μ²)⁻¹ M^½`. A
+//! square arm near a singular configuration falls back to that damped mobility form;
+//! the passive regularisation of [`singular`](super::singular) is derived for the
+//! position task and is not yet extended to orientation.
+//!
+//! **Energy.** With an exact model the closed loop is `M (v̇, ω̇) = F_d + F_int`. With
+//! a scalar I the rotational part `I ω̇ = τ` has no gyroscopic term (`ω × I ω = 0`), so
+//! `d/dt (½ m |v|² + ½ I |ω|² + U) = v · F_damping + ω · τ_damping + v · F_int`: the
+//! storage including `½ I |ω|²` and the rotational potential never rises without an
+//! interface force, as for the position task.
+
+use nalgebra::{Cholesky, Dyn, Matrix6, OMatrix, U6, UnitQuaternion, Vector3, Vector6};
+
+use super::{Controller, ControllerError, DAMPING_THRESHOLD};
+use crate::program::Program;
+use crate::robot::{self, Chain, RobotError, Workspace};
+
+/// The task with orientation: its layout, M and every buffer its stages write.
+#[derive(Clone, Debug)]
+pub(super) struct Pose {
+    /// Task coordinates d: 3 (planar x, y, φ) or 6.
+    pub(super) dim: usize,
+    /// The row of the spatial Jacobian (0–2 linear, 3–5 angular) behind each task
+    /// coordinate, in task order; entries from `dim` on are unused.
+    rows: [usize; 6],
+    /// The diagonal of M in task order (kg, then kg·m²); 1 on unused coordinates.
+    mass: Vector6<f64>,
+    /// `√M`, the scaling of Ŵ.
+    scale: Vector6<f64>,
+    /// The rotational inertia I, kg·m².
+    pub(super) inertia: f64,
+    /// `J_d`: the task rows of the Jacobian (d × n in 6 × n storage, zero beyond d).
+    jacobian: OMatrix<f64, U6, Dyn>,
+    /// `I⁻¹ J_dᵀ`, n × d in n × 6 storage.
+    mobility_columns: OMatrix<f64, Dyn, U6>,
+    /// One column of `J_dᵀ`, solved in place.
+    column: Vec<f64>,
+    /// The Cholesky factor of `Ŵ + μ²`, padded to 6 × 6.
+    factor: Option<Cholesky<f64, U6>>,
+    /// The diagonal shift μ² of Ŵ (dimensionless); zero away from singularities.
+    pub(super) shift: f64,
+    /// The task velocity `J_d q̇` in task order.
+    velocity: Vector6<f64>,
+    /// The end-point's orientation on the model, world ← end-point.
+    pub(super) orientation: UnitQuaternion<f64>,
+    /// The end-point's angular velocity on the model, rad/s, world axes (only z for a
+    /// planar arm).
+    pub(super) omega: Vector3<f64>,
+}
+
+impl Pose {
+    fn new(space: usize, n: usize, mass: &Vector3<f64>, inertia: f64) -> Self {
+        let (dim, rows) = if space == 2 {
+            (3, [0, 1, 5, 0, 0, 0])
+        } else {
+            (6, [0, 1, 2, 3, 4, 5])
+        };
+        let task_mass = Vector6::from_fn(|k, _| {
+            if k >= dim {
+                1.0
+            } else if rows[k] < 3 {
+                mass[rows[k]]
+            } else {
+                inertia
+            }
+        });
+        Self {
+            dim,
+            rows,
+            mass: task_mass,
+            scale: task_mass.map(f64::sqrt),
+            inertia,
+            jacobian: OMatrix::<f64, U6, Dyn>::zeros(n),
+            mobility_columns: OMatrix::<f64, Dyn, U6>::zeros(n),
+            column: vec![0.0; n],
+            factor: None,
+            shift: 0.0,
+            velocity: Vector6::zeros(),
+            orientation: UnitQuaternion::identity(),
+            omega: Vector3::zeros(),
+        }
+    }
+
+    /// A force and a torque (world axes) as a task vector.
+    fn task_vector(&self, linear: &Vector3<f64>, angular: &Vector3<f64>) -> Vector6<f64> {
+        Vector6::from_fn(|k, _| {
+            if k >= self.dim {
+                0.0
+            } else if self.rows[k] < 3 {
+                linear[self.rows[k]]
+            } else {
+                angular[self.rows[k] - 3]
+            }
+        })
+    }
+
+    /// A task vector as its force (or linear) and torque (or angular) parts, world axes.
+    fn split(&self, task: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let mut linear = Vector3::zeros();
+        let mut angular = Vector3::zeros();
+        for k in 0..self.dim {
+            let row = self.rows[k];
+            if row < 3 {
+                linear[row] = task[k];
+            } else {
+                angular[row - 3] = task[k];
+            }
+        }
+        (linear, angular)
+    }
+
+    /// `W⁻¹ b ≈ M^½ (Ŵ + μ²)⁻¹ M^½ b` (zero on unused coordinates; zero rather than
+    /// NaN if the factorisation failed).
+    fn mobility_solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
+        let Some(factor) = &self.factor else {
+            return Vector6::zeros();
+        };
+        let mut scaled = b.component_mul(&self.scale);
+        for k in self.dim..6 {
+            scaled[k] = 0.0;
+        }
+        let mut x = factor.solve(&scaled).component_mul(&self.scale);
+        for k in self.dim..6 {
+            x[k] = 0.0;
+        }
+        if x.iter().all(|v| v.is_finite()) {
+            x
+        } else {
+            Vector6::zeros()
+        }
+    }
+
+    /// The task rows of the Jacobian, the task velocity, the orientation, and
+    /// `I⁻¹ J_dᵀ`, `Ŵ` and its damped factor, at the state of `ws`.
+    fn kinematics(
+        &mut self,
+        chain: &Chain,
+        ws: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<(), RobotError> {
+        let n = chain.n_joints();
+        let full = ws.jacobian();
+        for k in 0..self.dim {
+            for j in 0..n {
+                self.jacobian[(k, j)] = full[(self.rows[k], j)];
+            }
+        }
+        self.velocity = Vector6::zeros();
+        for (j, rate) in qd.iter().enumerate() {
+            for k in 0..self.dim {
+                self.velocity[k] += self.jacobian[(k, j)] * rate;
+            }
+        }
+        self.orientation = ws.tip_orientation().quaternion;
+        self.omega = self.split(&self.velocity).1;
+
+        // I⁻¹ J_dᵀ column by column, then W = J_d I⁻¹ J_dᵀ scaled by √M.
+        for k in 0..self.dim {
+            for j in 0..n {
+                self.column[j] = self.jacobian[(k, j)];
+            }
+            robot::solve_mass_matrix(chain, ws, q, &mut self.column)?;
+            for j in 0..n {
+                self.mobility_columns[(j, k)] = self.column[j];
+            }
+        }
+        let mut scaled = Matrix6::zeros();
+        for a in 0..self.dim {
+            for b in a..self.dim {
+                let mut w = 0.0;
+                for j in 0..n {
+                    w += self.jacobian[(a, j)] * self.mobility_columns[(j, b)];
+                }
+                let value = self.scale[a] * w * self.scale[b];
+                scaled[(a, b)] = value;
+                scaled[(b, a)] = value;
+            }
+        }
+        // Unused coordinates get the mean used diagonal, inside the used spectrum.
+        let mean = (0..self.dim).map(|k| scaled[(k, k)]).sum::<f64>() / self.dim as f64;
+        for k in self.dim..6 {
+            scaled[(k, k)] = mean;
+        }
+        self.shift = scaled_shift(&scaled);
+        self.factor = Cholesky::new(scaled + Matrix6::identity() * self.shift);
+        Ok(())
+    }
+}
+
+/// The diagonal shift μ² ≥ 0 of a dimensionless symmetric positive semidefinite Ŵ:
+/// zero while its smallest eigenvalue is at least [`DAMPING_THRESHOLD`] times its
+/// largest, else what lifts the smallest to that floor (as `damping_shift` does for
+/// the position task's 3 × 3 matrices).
+fn scaled_shift(scaled: &Matrix6<f64>) -> f64 {
+    let eigenvalues = scaled.symmetric_eigenvalues();
+    let (smallest, largest) = (eigenvalues.min(), eigenvalues.max());
+    if !largest.is_finite() || largest <= 0.0 || smallest.is_nan() {
+        return 1.0;
+    }
+    let floor = DAMPING_THRESHOLD * largest;
+    if smallest >= floor {
+        0.0
+    } else {
+        floor - smallest.max(0.0)
+    }
+}
+
+impl Controller {
+    /// The same controller commanding the end-point's orientation too: eq. (12) with
+    /// the 6 × n Jacobian and M = diag(m, m, m, I, I, I) (for a planar arm the task
+    /// (x, y, φ) and M = diag(m, m, I)), `inertia` the rotational I in kg·m². See
+    /// [`pose`](self).
+    ///
+    /// # Errors
+    ///
+    /// [`ControllerError::TooFewJoints`] when the arm has fewer joints than the task's
+    /// coordinates (the spherical arm's three cannot hold a pose);
+    /// [`ControllerError::Mismatch`] for an inertia that is not finite and positive.
+    pub fn with_orientation(mut self, inertia: f64) -> Result<Self, ControllerError> {
+        if !(inertia.is_finite() && inertia > 0.0) {
+            return Err(ControllerError::Mismatch {
+                what: "the end-point inertia",
+            });
+        }
+        let n = self.chain.n_joints();
+        let pose = Pose::new(self.space, n, &self.mass, inertia);
+        if n < pose.dim {
+            return Err(ControllerError::TooFewJoints {
+                n_joints: n,
+                space: pose.dim,
+            });
+        }
+        self.pose = Some(pose);
+        Ok(self)
+    }
+
+    /// [`Controller::with_orientation`] with the program's end-point inertia when the
+    /// program has an orientation field; the controller unchanged otherwise, so a
+    /// position-only program runs exactly as it did before orientation existed.
+    ///
+    /// # Errors
+    ///
+    /// As [`Controller::with_orientation`] (a validated program always has the inertia).
+    pub fn for_program(self, program: &Program) -> Result<Self, ControllerError> {
+        if program.has_orientation() {
+            self.with_orientation(program.endpoint.inertia.unwrap_or(f64::NAN))
+        } else {
+            Ok(self)
+        }
+    }
+
+    /// Whether the controller commands the orientation (see [`pose`](self)).
+    pub fn controls_orientation(&self) -> bool {
+        self.pose.is_some()
+    }
+
+    /// The task's coordinates: the position's, plus the orientation's when commanded.
+    pub(super) fn task_dim(&self) -> usize {
+        self.pose.as_ref().map_or(self.space, |p| p.dim)
+    }
+
+    /// Stage 1's orientation part: the task rows, the orientation and angular
+    /// velocity, the mobility, and for a redundant arm the split of q̇ into `J̄ (v, ω)`
+    /// and the null-space rest.
+    pub(super) fn pose_kinematics(&mut self, q: &[f64], qd: &[f64]) -> Result<(), RobotError> {
+        let Some(pose) = self.pose.as_mut() else {
+            return Ok(());
+        };
+        pose.kinematics(&self.chain, &mut self.ws, q, qd)?;
+        self.report.omega = pose.omega;
+        let c = pose.orientation.quaternion();
+        self.report.orientation = [c.w, c.i, c.j, c.k];
+        self.report.rotational_kinetic_energy = 0.5 * pose.inertia * pose.omega.norm_squared();
+        let n = self.chain.n_joints();
+        if n > pose.dim {
+            let momentum = pose.mobility_solve(&pose.velocity);
+            for j in 0..n {
+                let mut t = 0.0;
+                for k in 0..pose.dim {
+                    t += pose.mobility_columns[(j, k)] * momentum[k];
+                }
+                self.consistent_qd[j] = t;
+                self.null_qd[j] = qd[j] - t;
+            }
+        }
+        Ok(())
+    }
+
+    /// Stage 3 with orientation (before `+ C + V + S − Jᵀ F_int`): `τ = I J_d⁻¹ a` for
+    /// a square arm away from singular configurations, else
+    /// `τ = J_dᵀ W⁻¹ a + N (τ_j − c)` (see [`pose`](self)).
+    pub(super) fn pose_torque(
+        &mut self,
+        qd: &[f64],
+        sensed: Vector3<f64>,
+    ) -> Result<(), RobotError> {
+        let Some(pose) = self.pose.as_ref() else {
+            return Ok(());
+        };
+        let n = self.chain.n_joints();
+        let dim = pose.dim;
+        let drift = {
+            let full = self.ws.jdot_qd();
+            Vector6::from_fn(|k, _| if k < dim { full[pose.rows[k]] } else { 0.0 })
+        };
+        let square = n == dim;
+
+        // The joint fields of a square arm act as the wrench J_d⁻ᵀ τ_joint (= J̄ᵀ τ_joint,
+        // which is what the damped form computes near a singular configuration).
+        let mut padded = Matrix6::<f64>::identity();
+        for k in 0..dim {
+            for j in 0..n.min(6) {
+                padded[(k, j)] = pose.jacobian[(k, j)];
+            }
+        }
+        if square && self.joint_field_torque.iter().any(|t| *t != 0.0) {
+            let tau = Vector6::from_fn(|j, _| {
+                if j < n {
+                    self.joint_field_torque[j]
+                } else {
+                    0.0
+                }
+            });
+            let wrench = if pose.shift == 0.0 {
+                padded
+                    .transpose()
+                    .lu()
+                    .solve(&tau)
+                    .unwrap_or_else(Vector6::zeros)
+            } else {
+                let mut mapped = Vector6::zeros();
+                for k in 0..dim {
+                    for j in 0..n {
+                        mapped[k] += pose.mobility_columns[(j, k)] * self.joint_field_torque[j];
+                    }
+                }
+                pose.mobility_solve(&mapped)
+            };
+            let (force, torque) = pose.split(&wrench);
+            self.report.field_force += force;
+            self.report.field_torque += torque;
+        }
+
+        // a = M⁻¹ (F_d + F_int) − J̇_d q̇.
+        let wrench = pose.task_vector(
+            &(self.report.field_force + sensed),
+            &self.report.field_torque,
+        );
+        let accel = wrench.component_div(&pose.mass) - drift;
+        if square && pose.shift == 0.0 {
+            // Eq. (12) as written: τ = I J_d⁻¹ a.
+            let y = padded.lu().solve(&accel).unwrap_or_else(Vector6::zeros);
+            let inertia = self.ws.mass_matrix();
+            for i in 0..n {
+                let mut t = 0.0;
+                for j in 0..n {
+                    t += inertia[(i, j)] * y[j];
+                }
+                self.torque[i] = t;
+            }
+            self.report.damping_shift = 0.0;
+            return Ok(());
+        }
+
+        // τ = J_dᵀ W⁻¹ a.
+        let f = pose.mobility_solve(&accel);
+        for i in 0..n {
+            let mut t = 0.0;
+            for k in 0..dim {
+                t += pose.jacobian[(k, i)] * f[k];
+            }
+            self.torque[i] = t;
+        }
+        self.report.damping_shift = pose.shift;
+        if square {
+            return Ok(());
+        }
+        // + N z with z = τ_j − c: N z = z − J_dᵀ W⁻¹ J_d I⁻¹ z, and J_d I⁻¹ z is
+        // (I⁻¹ J_dᵀ)ᵀ z.
+        let coriolis = self.ws.coriolis();
+        let mut projected = Vector6::zeros();
+        for j in 0..n {
+            let z = self.joint_field_torque[j] - coriolis[j];
+            self.scratch[j] = z;
+            for k in 0..dim {
+                projected[k] += pose.mobility_columns[(j, k)] * z;
+            }
+        }
+        let lambda = pose.mobility_solve(&projected);
+        for i in 0..n {
+            let mut back = 0.0;
+            for k in 0..dim {
+                back += pose.jacobian[(k, i)] * lambda[k];
+            }
+            self.torque[i] += self.scratch[i] - back;
+        }
+        // The null-space kinetic energy ½ q̇ᵀ I q̇ − ½ (v, ω)ᵀ W⁻¹ (v, ω).
+        let task_kinetic = 0.5 * pose.velocity.dot(&pose.mobility_solve(&pose.velocity));
+        let inertia = self.ws.mass_matrix();
+        let mut joint_kinetic = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                joint_kinetic += 0.5 * qd[i] * inertia[(i, j)] * qd[j];
+            }
+        }
+        self.report.joint_kinetic_energy = (joint_kinetic - task_kinetic).max(0.0);
+        Ok(())
+    }
+}

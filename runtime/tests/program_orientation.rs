@@ -1,0 +1,195 @@
+//! Programs with orientation (issue 12): `Program::validate` refuses every malformed
+//! orientation valley with its code, version-1 programs without one load and mean what
+//! they meant, and the simulator runs one (the 1:2:3 planar arm turning its end angle).
+
+use imp_runtime::program::*;
+use imp_runtime::sim::{self, RunOptions};
+
+/// A program the compiler wrote (a planar 2-link arm with phases, dampers and hills).
+fn compiled() -> Program {
+    Program::from_ron(include_str!("../../tests/compile/phases_and_sources.ron"))
+        .expect("the compiled golden loads")
+}
+
+/// The code the loader gives the program, written as RON and read back.
+fn refusal(p: &Program) -> String {
+    let err = Program::from_ron(&p.to_ron()).expect_err("the loader must refuse it");
+    miette::Diagnostic::code(&err).unwrap().to_string()
+}
+
+fn link(name: &str, length: f64, mass: f64) -> PlanarLinkSpec {
+    PlanarLinkSpec {
+        name: name.to_string(),
+        length,
+        mass,
+        com: None,
+        inertia: None,
+        friction: 0.0,
+        effort: f64::INFINITY,
+        range: None,
+    }
+}
+
+fn turn(phi: f64, k: f64, b: f64) -> Primitive {
+    Primitive {
+        name: "turn".to_string(),
+        field: Field::Orientation {
+            target: vec![(phi / 2.0).cos(), 0.0, 0.0, (phi / 2.0).sin()],
+            stiffness: vec![vec![k]],
+            damping: Some(vec![vec![b]]),
+        },
+        location: Location::default(),
+    }
+}
+
+/// The 1:2:3 arm holding its end-point at the start position and turning its end
+/// angle by −0.2 rad (towards a straighter elbow: +0.3 rad would lead it through the
+/// singular configuration q₂ = 0), with tolerance-style gains (ζ = 1/√2 for both).
+fn planar_turn() -> Program {
+    let mut p = compiled();
+    p.robot = RobotSpec::Planar {
+        name: "arm".to_string(),
+        links: vec![
+            link("a", 0.2, 1.0),
+            link("b", 0.4, 2.0),
+            link("c", 0.6, 3.0),
+        ],
+        gravity: [0.0, -9.81, 0.0],
+        base: [0.0, 0.0, 0.0],
+    };
+    let q0 = [0.4f64, 0.9, 0.8];
+    let x0 = [
+        0.2 * q0[0].cos() + 0.4 * (q0[0] + q0[1]).cos() + 0.6 * (q0[0] + q0[1] + q0[2]).cos(),
+        0.2 * q0[0].sin() + 0.4 * (q0[0] + q0[1]).sin() + 0.6 * (q0[0] + q0[1] + q0[2]).sin(),
+    ];
+    let (mass, inertia, k, k_r) = (2.0f64, 0.05f64, 400.0f64, 2.0f64);
+    p.endpoint = Endpoint {
+        mass: vec![mass, mass],
+        inertia: Some(inertia),
+    };
+    let hold = Primitive {
+        name: "hold".to_string(),
+        field: Field::Valley {
+            target: Target::Fixed(x0.to_vec()),
+            stiffness: vec![vec![k, 0.0], vec![0.0, k]],
+            damping: Some(vec![
+                vec![(2.0 * k * mass).sqrt(), 0.0],
+                vec![0.0, (2.0 * k * mass).sqrt()],
+            ]),
+            bound: None,
+        },
+        location: Location::default(),
+    };
+    let phi = q0.iter().sum::<f64>() - 0.2;
+    p.phases.truncate(1);
+    p.phases[0].primitives = vec![hold, turn(phi, k_r, (2.0 * k_r * inertia).sqrt())];
+    p.phases[0].duration = None;
+    p.phases[0].until = None;
+    p.world.start_q = q0.to_vec();
+    p.world.start_qd = vec![0.0; 3];
+    p.world.noise = None;
+    p.world.invaders = vec![];
+    p.world.model_error = ModelError {
+        mass: 0.0,
+        length: 0.0,
+        friction: 0.0,
+    };
+    p.world.force_sensing = false;
+    p.world.duration = 3.0;
+    p.world.dt = 0.001;
+    p.certificates.passive = true;
+    p.certificates.active_sources = vec![];
+    p
+}
+
+fn orientation(p: &mut Program) -> (&mut Vec<f64>, &mut Matrix, &mut Option<Matrix>) {
+    p.phases
+        .iter_mut()
+        .flat_map(|ph| ph.primitives.iter_mut())
+        .find_map(|prim| match &mut prim.field {
+            Field::Orientation {
+                target,
+                stiffness,
+                damping,
+            } => Some((target, stiffness, damping)),
+            _ => None,
+        })
+        .expect("the program has an orientation valley")
+}
+
+#[test]
+fn a_planar_orientation_program_is_valid_and_round_trips() {
+    let p = planar_turn();
+    assert_eq!(p.violations(), Vec::new());
+    assert!(p.has_orientation());
+    assert_eq!(Program::from_ron(&p.to_ron()).unwrap(), p);
+    // A version-1 program without orientation: no orientation, nothing changed.
+    assert!(!compiled().has_orientation());
+}
+
+#[test]
+fn malformed_orientation_valleys_are_refused_with_codes() {
+    let cases: [(&str, fn(&mut Program)); 8] = [
+        ("E0903", |p| p.endpoint.inertia = None),
+        ("E0905", |p| p.endpoint.inertia = Some(-0.1)),
+        ("E0903", |p| orientation(p).0.push(0.0)),
+        ("E0903", |p| orientation(p).0[0] = 2.0),
+        ("E0903", |p| *orientation(p).0 = vec![0.0, 1.0, 0.0, 0.0]),
+        ("E0904", |p| orientation(p).0[3] = f64::NAN),
+        ("E0906", |p| orientation(p).1[0][0] = -1.0),
+        ("E0903", |p| {
+            *orientation(p).1 = vec![vec![1.0, 0.0], vec![0.0, 1.0]]
+        }),
+    ];
+    for (index, (code, break_it)) in cases.iter().enumerate() {
+        let mut p = planar_turn();
+        break_it(&mut p);
+        assert_eq!(&refusal(&p), code, "case {index}: {:?}", p.violations());
+    }
+    let mut p = planar_turn();
+    *orientation(&mut p).2 = Some(vec![vec![-0.5]]);
+    assert_eq!(refusal(&p), "E0906");
+}
+
+/// The simulator runs the orientation program: the end angle settles on its target
+/// (the 4.3 % overshoot of ζ = 1/√2 on the way), the position stays, and the energy
+/// verdict of the passive phase holds.
+#[test]
+fn the_simulator_turns_the_planar_end_angle() {
+    let p = planar_turn();
+    let result = sim::run(
+        &p,
+        &RunOptions {
+            duration: None,
+            dt: None,
+            seed: None,
+            trace: true,
+            trace_every: 1,
+            urdf: None,
+            max_steps: None,
+        },
+    )
+    .unwrap();
+    let trace = result.trace.expect("a trace");
+    let columns = trace.columns();
+    let at = |name: &str| columns.iter().position(|c| c == name).unwrap();
+    let (q1, q2, q3, x, y) = (at("q1"), at("q2"), at("q3"), at("x"), at("y"));
+    let target = 0.4 + 0.9 + 0.8 - 0.2;
+    let mut overshoot = 0.0f64;
+    for i in 0..trace.len() {
+        let row = trace.row(i);
+        overshoot = overshoot.max((target - row[q1] - row[q2] - row[q3]) / 0.2);
+    }
+    let last = trace.row(trace.len() - 1);
+    let first = trace.row(0);
+    assert!((last[q1] + last[q2] + last[q3] - target).abs() < 1e-3);
+    assert!((last[x] - first[x]).hypot(last[y] - first[y]) < 1e-4);
+    // At 0.2 rad the spring k (1 − cos) is slightly softer than linear: the overshoot
+    // is near, not at, e^{−π}.
+    assert!(
+        (overshoot - (-std::f64::consts::PI).exp()).abs() < 0.01,
+        "overshoot {overshoot}"
+    );
+    let phase = &result.summary.phases[0];
+    assert_eq!(phase.energy_never_rose, Some(true), "{phase:?}");
+}
