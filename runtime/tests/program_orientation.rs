@@ -127,9 +127,12 @@ fn a_planar_orientation_program_is_valid_and_round_trips() {
     assert!(!compiled().has_orientation());
 }
 
+/// A way to break a valid program.
+type Breaker = fn(&mut Program);
+
 #[test]
 fn malformed_orientation_valleys_are_refused_with_codes() {
-    let cases: [(&str, fn(&mut Program)); 8] = [
+    let cases: [(&str, Breaker); 8] = [
         ("E0903", |p| p.endpoint.inertia = None),
         ("E0905", |p| p.endpoint.inertia = Some(-0.1)),
         ("E0903", |p| orientation(p).0.push(0.0)),

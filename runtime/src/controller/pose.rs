@@ -299,13 +299,13 @@ impl Controller {
         let n = self.chain.n_joints();
         if n > pose.dim {
             let momentum = pose.mobility_solve(&pose.velocity);
-            for j in 0..n {
+            for (j, rate) in qd.iter().enumerate() {
                 let mut t = 0.0;
                 for k in 0..pose.dim {
                     t += pose.mobility_columns[(j, k)] * momentum[k];
                 }
                 self.consistent_qd[j] = t;
-                self.null_qd[j] = qd[j] - t;
+                self.null_qd[j] = rate - t;
             }
         }
         Ok(())
