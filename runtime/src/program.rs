@@ -11,13 +11,21 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The only program version this runtime reads.
-pub const VERSION: u32 = 1;
+/// The program version this runtime writes.
+///
+/// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12). The runtime
+/// also reads [`OLDEST_VERSION`]: a version-1 program is a version-2 program without
+/// orientation fields, so it reads version 1 when it has none (and refuses one that
+/// has, since no version-1 writer could have written it).
+pub const VERSION: u32 = 2;
+
+/// The oldest program version this runtime reads (see [`VERSION`]).
+pub const OLDEST_VERSION: u32 = 1;
 
 /// A compiled task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Program {
-    /// Always [`VERSION`].
+    /// [`VERSION`] when written by this imp; [`OLDEST_VERSION`] up to it when read.
     pub version: u32,
     /// The `.imp` file this was compiled from, as the compiler was given it.
     pub source: String,
@@ -521,7 +529,9 @@ pub enum ProgramError {
         line: usize,
         column: usize,
     },
-    #[error("program version {found} is not supported (this imp reads version {VERSION})")]
+    #[error(
+        "program version {found} is not supported (this imp reads versions {OLDEST_VERSION} to {VERSION})"
+    )]
     #[diagnostic(code(E0902), help("recompile the .imp file with this version of imp"))]
     UnknownVersion { found: u32 },
     #[error("the program is inconsistent: {message}")]
@@ -580,12 +590,20 @@ impl Program {
         };
         // A struct with only `version` accepts any program that has one.
         let version: VersionOnly = options.from_str(text).map_err(malformed)?;
-        if version.version != VERSION {
+        if !(OLDEST_VERSION..=VERSION).contains(&version.version) {
             return Err(ProgramError::UnknownVersion {
                 found: version.version,
             });
         }
         let program: Program = options.from_str(text).map_err(malformed)?;
+        if program.version < 2 && program.has_orientation() {
+            return Err(ProgramError::Inconsistent {
+                message: format!(
+                    "a version-{} program has no orientation fields (they are new in version 2)",
+                    program.version
+                ),
+            });
+        }
         program.validate()?;
         Ok(program)
     }

@@ -1,7 +1,8 @@
 //! Eq. (12) with orientation (issue 12 §3) against independent truth: a rotational step
 //! with b_r = √(2 k_r I) follows the analytic second-order response (overshoot
-//! e^{−π} = 4.32 % at ζ = 1/√2) on the 1:2:3 planar arm (φ), on a 6-joint arm and on the
-//! 7-joint Panda; position-only controllers are unchanged; and the total energy with
+//! e^{−π} = 4.32 % at ζ = 1/√2) on the 1:2:3 planar arm (φ), on the UR5 (the 6-joint
+//! fixture of example-robot-data) away from singular configurations and on the 7-joint
+//! Panda; position-only controllers are unchanged; and the total energy with
 //! ½ I |ω|² and the rotational potential never rises (a property test).
 //!
 //! The plant is the controller's own model integrated here by RK4 with the torque held
@@ -13,8 +14,8 @@ use std::cell::Cell;
 use imp_runtime::controller::{ControlInput, Controller};
 use imp_runtime::field::FieldSet;
 use imp_runtime::program::{Field, Location, Phase, Primitive, Target};
-use imp_runtime::robot::{self, Chain, Joint, JointKind, PlanarLink, RigidBody, Workspace};
-use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use imp_runtime::robot::{self, Chain, PlanarLink, Workspace};
+use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
 
 /// Counts the allocations of the current thread (see `robot_alloc.rs`).
@@ -51,60 +52,10 @@ fn planar_123() -> Chain {
     .unwrap()
 }
 
-/// A 6-joint arm with the joint placements and axes of the UR5 description
-/// (shoulder pan, shoulder lift, elbow, three wrist joints), link masses of the UR5 and
-/// rounded inertias: a square 6-D task.
+/// The UR5 of example-robot-data (the shipped fixture, its tip `tool0`): a square
+/// 6-D task.
 fn six_joint() -> Chain {
-    let half_pi = std::f64::consts::FRAC_PI_2;
-    let place = |xyz: [f64; 3], pitch: f64| {
-        Isometry3::new(Vector3::from(xyz), Vector3::new(0.0, pitch, 0.0))
-    };
-    let joint = |name: &str, placement: Isometry3<f64>, axis| {
-        Joint::new(name, JointKind::Revolute, placement, axis)
-    };
-    let joints = vec![
-        joint(
-            "shoulder_pan",
-            place([0.0, 0.0, 0.089159], 0.0),
-            Vector3::z_axis(),
-        ),
-        joint(
-            "shoulder_lift",
-            place([0.0, 0.13585, 0.0], half_pi),
-            Vector3::y_axis(),
-        ),
-        joint(
-            "elbow",
-            place([0.0, -0.1197, 0.425], 0.0),
-            Vector3::y_axis(),
-        ),
-        joint(
-            "wrist_1",
-            place([0.0, 0.0, 0.39225], half_pi),
-            Vector3::y_axis(),
-        ),
-        joint("wrist_2", place([0.0, 0.093, 0.0], 0.0), Vector3::z_axis()),
-        joint(
-            "wrist_3",
-            place([0.0, 0.0, 0.09465], 0.0),
-            Vector3::y_axis(),
-        ),
-    ];
-    let body = |mass: f64, com: [f64; 3], moment: f64| RigidBody {
-        mass,
-        com: Vector3::from(com),
-        inertia: Matrix3::from_diagonal(&Vector3::new(moment, moment, 0.6 * moment)),
-    };
-    let bodies = vec![
-        body(3.7, [0.0, 0.0, 0.0], 0.010),
-        body(8.393, [0.0, 0.0, 0.28], 0.22),
-        body(2.275, [0.0, 0.0, 0.25], 0.049),
-        body(1.219, [0.0, 0.0, 0.0], 0.0025),
-        body(1.219, [0.0, 0.0, 0.0], 0.0025),
-        body(0.1879, [0.0, 0.0, 0.0], 0.0001),
-    ];
-    let tip = Isometry3::new(Vector3::new(0.0, 0.0823, 0.0), Vector3::zeros());
-    Chain::new(joints, bodies, tip, Vector3::new(0.0, 0.0, -9.81), "tool").unwrap()
+    Chain::from_urdf_str(include_str!("fixtures/urdf/ur5_robot.urdf"), "tool0", None).unwrap()
 }
 
 fn panda() -> Chain {
@@ -325,7 +276,7 @@ fn rotational_step(
 /// The planar arm's own rotational inertia about its tip is ten times the commanded
 /// I, which amplifies what the sample-and-hold does to the loop: its overshoot is
 /// 4.74 % at dt = 1 ms and 4.42 % at 0.25 ms, converging linearly in dt to e^{−π}
-/// (the 6-joint arm and the Panda are at 4.32 % and 4.30 % at 1 ms).
+/// (the UR5 and the Panda are at 4.32 % and 4.30 % at 1 ms).
 #[test]
 fn planar_rotational_step_has_the_second_order_response() {
     rotational_step(
@@ -341,6 +292,18 @@ fn planar_rotational_step_has_the_second_order_response() {
 #[test]
 fn six_joint_rotational_step_has_the_second_order_response() {
     let q0 = vec![0.3, -1.2, 1.5, -1.6, -1.4, 0.4];
+    // Away from singular configurations: the 6 × 6 Jacobian's singular values within
+    // a factor 20 of each other (elbow, wrist and shoulder all far from their
+    // singular configurations).
+    let chain = six_joint();
+    let mut ws = Workspace::new(&chain);
+    robot::tick(&chain, &mut ws, &q0, &[0.0; 6]).unwrap();
+    let singular = nalgebra::DMatrix::from_fn(6, 6, |r, c| ws.jacobian()[(r, c)]).singular_values();
+    let condition = singular.min() / singular.max();
+    assert!(
+        condition > 0.05,
+        "the start is near a singular configuration: {condition}"
+    );
     rotational_step(
         six_joint(),
         3,
