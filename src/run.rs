@@ -244,10 +244,7 @@ impl TraceFile {
     fn new(path: &Path, program: &Program) -> Self {
         Self {
             path: path.to_path_buf(),
-            columns: imp_runtime::sim::Trace::columns_for(
-                program.space,
-                program.world.start_q.len(),
-            ),
+            columns: imp_runtime::sim::Trace::columns_of(program),
             out: None,
         }
     }
@@ -411,9 +408,24 @@ fn energy_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
 fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
     use imp_runtime::sim::SETTLING_HOLD;
     use std::fmt::Write as _;
-    for v in &p.valleys {
-        let length = Scale::for_values("m", &[v.initial_error, v.final_error, v.settling_band]);
-        let band = length.quantity(v.settling_band);
+    // Position valleys in m, then orientation valleys' angles (issue 12) in deg.
+    let angles = p
+        .orientation_valleys
+        .iter()
+        .map(|v| (v, "orientation valley", "deg"));
+    for (v, what, unit) in p.valleys.iter().map(|v| (v, "valley", "m")).chain(angles) {
+        let scale = if unit == "deg" {
+            180.0 / std::f64::consts::PI
+        } else {
+            1.0
+        };
+        let (initial, last, band) = (
+            scale * v.initial_error,
+            scale * v.final_error,
+            scale * v.settling_band,
+        );
+        let length = Scale::for_values(unit, &[initial, last, band]);
+        let band = length.quantity(band);
         let settle = match v.settling_time {
             Some(t) => {
                 let held = p.end - p.start - t;
@@ -431,10 +443,10 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
         };
         let _ = writeln!(
             out,
-            "  valley `{}`: error {} → {}; {settle}",
+            "  {what} `{}`: error {} → {}; {settle}",
             v.name,
-            length.quantity(v.initial_error),
-            length.quantity(v.final_error),
+            length.quantity(initial),
+            length.quantity(last),
         );
     }
     for h in &p.hills {

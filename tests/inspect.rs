@@ -73,6 +73,9 @@ fn planar_two_link_json_agrees_with_the_closed_form() {
         "position",
         "jacobian",
         "jdot_qd",
+        "orientation",
+        "jacobian_angular",
+        "jdot_qd_angular",
         "mass_matrix",
         "coriolis",
         "gravity",
@@ -117,6 +120,33 @@ fn planar_two_link_json_agrees_with_the_closed_form() {
     assert_close("J̇q̇ x", jdot_qd[0], -l1 * c1 * qd1 * qd1 - l2 * c12 * w * w);
     assert_close("J̇q̇ y", jdot_qd[1], -l1 * s1 * qd1 * qd1 - l2 * s12 * w * w);
     assert_close("J̇q̇ z", jdot_qd[2], 0.0);
+
+    // The planar tip turns about z by φ = q1 + q2: the quaternion (cos φ/2, 0, 0,
+    // sin φ/2), ω = (0, 0, q̇1 + q̇2), and no angular acceleration at q̈ = 0.
+    let phi = q1 + q2;
+    let quaternion = numbers(&json["orientation"]["quaternion"]);
+    let expected = [(phi / 2.0).cos(), 0.0, 0.0, (phi / 2.0).sin()];
+    for (k, (got, want)) in quaternion.iter().zip(expected).enumerate() {
+        assert_close(&format!("quaternion {k}"), *got, want);
+    }
+    let rotation = matrix(&json["orientation"]["matrix"]);
+    let (s, c) = phi.sin_cos();
+    let expected = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
+    for r in 0..3 {
+        for k in 0..3 {
+            assert_close("R", rotation[r][k], expected[r][k]);
+        }
+    }
+    let angular = matrix(&json["jacobian_angular"]);
+    let expected = [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]];
+    for r in 0..3 {
+        for k in 0..2 {
+            assert_close("J_ω", angular[r][k], expected[r][k]);
+        }
+    }
+    for (k, a) in numbers(&json["jdot_qd_angular"]).iter().enumerate() {
+        assert_close(&format!("J̇_ω q̇ {k}"), *a, 0.0);
+    }
 
     let m11 = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2) + i2;
     let m12 = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2;

@@ -333,15 +333,16 @@ pub enum Diag {
         label: String,
     },
 
-    #[error("{what} is not supported yet: tasks have no orientation, so nothing would use it")]
+    #[error("{what} would not be used: {why}")]
     #[diagnostic(
         code(E0415),
         help(
-            "remove it; a rotational inertia will mean something once tasks control orientation (the end-point's translational `mass` and the workpiece's `mass` are used)"
+            "remove it; a rotational inertia turns the end-point's orientation, which only a valley with an `orientation` commands (the end-point's translational `mass` and the workpiece's `mass` are used)"
         )
     )]
     NoOrientation {
         what: String,
+        why: String,
         #[label("would be ignored")]
         span: Span,
     },
@@ -810,6 +811,80 @@ pub enum Diag {
         #[label("defined here")]
         span: Span,
     },
+
+    // ------------------------------------------- spatial tasks (issue 12): E0430–E0449
+    #[error("the robot `{robot}` cannot hold the end-point's orientation: {why}")]
+    #[diagnostic(
+        code(E0430),
+        help(
+            "eq. (12) needs as many joints as task coordinates, and a pose has {coordinates} ({position} of position, {rotation} of orientation); remove the `orientation`, or use an arm with at least {coordinates} joints"
+        )
+    )]
+    OrientationUncontrollable {
+        robot: String,
+        why: String,
+        coordinates: usize,
+        position: usize,
+        rotation: usize,
+        #[label("an orientation this arm cannot hold")]
+        span: Span,
+    },
+    #[error("a valley with an orientation needs the end-point `inertia`")]
+    #[diagnostic(
+        code(E0431),
+        help(
+            "add `inertia 0.05 kg*m^2` to `endpoint`: the rotational inertia I of M = diag(m, m, m, I, I, I) (eq. 4) sets how the orientation responds to torque, and the rotational damping a tolerance derives, b_r = sqrt(2 k_r I) (eq. 33)"
+        )
+    )]
+    NoEndpointInertia {
+        #[label("no `inertia` for the orientation to turn")]
+        span: Span,
+    },
+    #[error("a planar arm's end-point turns about z only")]
+    #[diagnostic(
+        code(E0432),
+        help(
+            "in the plane the orientation is the end angle φ about z: write it as an angle, `orientation 30 deg` (or `rpy(0 deg, 0 deg, 30 deg)`, `axis(0, 0, 1) angle 30 deg`)"
+        )
+    )]
+    PlanarOrientation {
+        #[label("turns out of the plane")]
+        span: Span,
+    },
+
+    // ------------------------------------------- spatial tasks (issue 12): E0560–E0569
+    #[error(
+        "the rotational stiffness of `{name}` is not positive definite: eigenvalue {eigenvalue} about {direction}"
+    )]
+    #[diagnostic(
+        code(E0560),
+        help(
+            "an orientation valley's bottom must be a minimum about every axis: U = 2 εᵀ K ε has its only minimum at the target when every eigenvalue of K is > 0; about an axis with a zero or negative one the target holds nothing or repels"
+        )
+    )]
+    RotationalNotDefinite {
+        name: String,
+        eigenvalue: String,
+        direction: String,
+        #[label("not positive about {direction}")]
+        span: Span,
+    },
+    #[error(
+        "the rotational damping of `{name}` is not positive semidefinite: eigenvalue {eigenvalue} about {direction}"
+    )]
+    #[diagnostic(
+        code(E0561),
+        help(
+            "a rotational damping with a negative eigenvalue turns the end-point along its spin about that axis and injects energy; every eigenvalue must be ≥ 0"
+        )
+    )]
+    RotationalNotSemidefinite {
+        name: String,
+        eigenvalue: String,
+        direction: String,
+        #[label("negative about {direction}")]
+        span: Span,
+    },
 }
 
 impl Diag {
@@ -877,7 +952,12 @@ impl Diag {
             | ShiftedRest { span, .. }
             | Trap { span, .. }
             | SampledSpring { span, .. }
-            | SampledDamper { span, .. } => *span,
+            | SampledDamper { span, .. }
+            | OrientationUncontrollable { span, .. }
+            | NoEndpointInertia { span }
+            | PlanarOrientation { span }
+            | RotationalNotDefinite { span, .. }
+            | RotationalNotSemidefinite { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }

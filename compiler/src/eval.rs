@@ -29,6 +29,8 @@ pub enum Ty {
     Vector(Vec<Dim>),
     Matrix(usize, usize, Vec<Dim>),
     Path,
+    /// An orientation (`rpy`, `quat`) or a rotation axis (`axis`).
+    Rotation,
 }
 
 impl Ty {
@@ -43,6 +45,7 @@ impl Ty {
                 None => format!("a {r}×{c} matrix of mixed dimensions"),
             },
             Ty::Path => "a path".to_string(),
+            Ty::Rotation => "an orientation".to_string(),
         }
     }
 }
@@ -72,6 +75,18 @@ pub enum PathVal {
     Circle { center: Vec<f64>, radius: f64 },
 }
 
+/// An orientation written with `rpy`, `quat` or `axis` (issue 12).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RotVal {
+    /// A unit quaternion `[w, x, y, z]`, world ← target: `rpy(roll, pitch, yaw)` is
+    /// `Rz(yaw) Ry(pitch) Rx(roll)` (URDF's fixed-axis convention), `quat(w, x, y, z)`
+    /// normalised.
+    Quaternion([f64; 4]),
+    /// `axis(x, y, z)` or `axis(v)`: a unit axis in world axes; the turn about it is the
+    /// valley's `angle`.
+    Axis([f64; 3]),
+}
+
 /// The value of an expression.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Val {
@@ -79,6 +94,7 @@ pub enum Val {
     Vector(Vec<Q>),
     Matrix(Vec<Vec<Q>>),
     Path(PathVal),
+    Rotation(RotVal),
     /// Depends on the end-point's state: only its type is known.
     Symbolic(Ty),
     /// An error was already reported for this expression.
@@ -96,6 +112,7 @@ impl Val {
                 rows.iter().flatten().map(|q| q.dim).collect(),
             ),
             Val::Path(_) => Ty::Path,
+            Val::Rotation(_) => Ty::Rotation,
             Val::Symbolic(t) => t.clone(),
             Val::Error => return None,
         })
@@ -127,8 +144,8 @@ const STATE_VARIABLES: &[(&str, Context, &str)] = &[
 
 /// The built-in functions, for lookups and suggestions.
 pub const FUNCTIONS: &[&str] = &[
-    "abs", "atan2", "circle", "cos", "dot", "exp", "line", "ln", "max", "min", "norm", "polyline",
-    "sin", "sqrt", "tan",
+    "abs", "atan2", "axis", "circle", "cos", "dot", "exp", "line", "ln", "max", "min", "norm",
+    "polyline", "quat", "rpy", "sin", "sqrt", "tan",
 ];
 
 /// Names visible to an expression.
@@ -691,6 +708,7 @@ impl Evaluator<'_> {
                 }
             }
             "line" | "polyline" | "circle" => self.path(name, span, args, &vals),
+            "rpy" | "quat" | "axis" => self.rotation(name, span, args, &vals),
             _ => {
                 let help = did_you_mean(name, FUNCTIONS.iter().copied(), || {
                     format!("the built-in functions are {}", FUNCTIONS.join(", "))
@@ -792,6 +810,130 @@ impl Evaluator<'_> {
     }
 }
 
+impl Evaluator<'_> {
+    /// `rpy(roll, pitch, yaw)` (constant angles), `quat(w, x, y, z)` (constant plain
+    /// numbers, not all zero; normalised) and `axis(x, y, z)` or `axis(v)` (constant
+    /// plain numbers, not all zero; normalised): orientations for a valley's
+    /// `orientation`.
+    fn rotation(&mut self, name: &str, span: Span, args: &[Expr], vals: &[Val]) -> Val {
+        let wanted = match name {
+            "rpy" => 3,
+            "quat" => 4,
+            // `axis(x, y, z)` or `axis(v)`.
+            _ if vals.len() == 1 => 1,
+            _ => 3,
+        };
+        if vals.len() != wanted {
+            self.shape_error(
+                span,
+                format!(
+                    "`{name}` takes {wanted} argument{}, but {} were given",
+                    plural(wanted),
+                    vals.len()
+                ),
+                &format!("call it as `{}`", signature(name)),
+                "wrong number of arguments",
+            );
+            return Val::Error;
+        }
+        let scalar = |this: &mut Self, i: usize, dim: Dim, expected: &str| -> Option<f64> {
+            match &vals[i] {
+                Val::Num(q) if q.dim == dim => Some(q.value),
+                other => {
+                    let ty = other.ty().unwrap_or(Ty::Rotation);
+                    this.fn_arg(name, expected, &ty, args[i].span);
+                    None
+                }
+            }
+        };
+        match name {
+            "rpy" => {
+                let mut angles = [0.0; 3];
+                for (i, angle) in angles.iter_mut().enumerate() {
+                    match scalar(self, i, Dim::ANGLE, "a constant angle (rad or deg)") {
+                        Some(a) => *angle = a,
+                        None => return Val::Error,
+                    }
+                }
+                let q =
+                    nalgebra::UnitQuaternion::from_euler_angles(angles[0], angles[1], angles[2]);
+                Val::Rotation(RotVal::Quaternion(canonical(q.quaternion().coords)))
+            }
+            "quat" => {
+                let mut c = [0.0; 4];
+                for (i, component) in c.iter_mut().enumerate() {
+                    match scalar(self, i, Dim::NONE, "a constant plain number") {
+                        Some(x) => *component = x,
+                        None => return Val::Error,
+                    }
+                }
+                let norm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(norm.is_finite() && norm > 0.0) {
+                    self.shape_error(
+                        span,
+                        "`quat` needs a quaternion that is not zero".to_string(),
+                        "write the unit quaternion `quat(w, x, y, z)` of the orientation; `quat(1, 0, 0, 0)` is no turn",
+                        "no orientation",
+                    );
+                    return Val::Error;
+                }
+                // nalgebra stores a quaternion as (x, y, z, w).
+                let coords = nalgebra::Vector4::new(c[1], c[2], c[3], c[0]) / norm;
+                Val::Rotation(RotVal::Quaternion(canonical(coords)))
+            }
+            _ => {
+                let axis = match &vals[0] {
+                    Val::Vector(v) if v.len() == 3 && v.iter().all(|q| q.dim.is_none()) => {
+                        [v[0].value, v[1].value, v[2].value]
+                    }
+                    Val::Num(_) if vals.len() == 3 => {
+                        let mut axis = [0.0; 3];
+                        for (i, component) in axis.iter_mut().enumerate() {
+                            match scalar(self, i, Dim::NONE, "a constant plain number") {
+                                Some(x) => *component = x,
+                                None => return Val::Error,
+                            }
+                        }
+                        axis
+                    }
+                    other => {
+                        let ty = other.ty().unwrap_or(Ty::Rotation);
+                        return self.fn_arg(
+                            name,
+                            "a constant 3-vector of plain numbers",
+                            &ty,
+                            args[0].span,
+                        );
+                    }
+                };
+                let norm = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(norm.is_finite() && norm > 0.0) {
+                    self.shape_error(
+                        args[0].span,
+                        "`axis` needs a direction that is not zero".to_string(),
+                        "write the axis the target is turned about, such as `axis(0, 0, 1)`",
+                        "no direction",
+                    );
+                    return Val::Error;
+                }
+                Val::Rotation(RotVal::Axis(axis.map(|x| x / norm)))
+            }
+        }
+    }
+}
+
+/// `[w, x, y, z]` of nalgebra's `(x, y, z, w)` coordinates, with w ≥ 0 (q and −q are
+/// the same orientation).
+fn canonical(coords: nalgebra::Vector4<f64>) -> [f64; 4] {
+    let sign = if coords.w < 0.0 { -1.0 } else { 1.0 };
+    [
+        sign * coords.w,
+        sign * coords.x,
+        sign * coords.y,
+        sign * coords.z,
+    ]
+}
+
 /// A built-in function's name with a static lifetime, for diagnostics.
 fn name_static(name: &str) -> &'static str {
     FUNCTIONS
@@ -819,6 +961,9 @@ pub fn signature(name: &str) -> &'static str {
         "line" => "line(from, to)",
         "polyline" => "polyline(p1, p2, …)",
         "circle" => "circle(center, radius)",
+        "rpy" => "rpy(roll, pitch, yaw)",
+        "quat" => "quat(w, x, y, z)",
+        "axis" => "axis(x, y, z)",
         _ => "f(…)",
     }
 }
@@ -843,6 +988,7 @@ fn map_dims(t: &Ty, f: impl Fn(Dim) -> Dim) -> Ty {
         Ty::Vector(ds) => Ty::Vector(ds.iter().map(|d| f(*d)).collect()),
         Ty::Matrix(r, c, ds) => Ty::Matrix(*r, *c, ds.iter().map(|d| f(*d)).collect()),
         Ty::Path => Ty::Path,
+        Ty::Rotation => Ty::Rotation,
     }
 }
 
@@ -858,6 +1004,7 @@ fn scale_val(v: Val, s: Q) -> Val {
         Val::Matrix(rows) => Val::Matrix(rows.iter().map(|r| r.iter().map(m).collect()).collect()),
         Val::Symbolic(t) => Val::Symbolic(map_dims(&t, |d| d.mul(s.dim))),
         Val::Path(p) => Val::Path(p),
+        Val::Rotation(r) => Val::Rotation(r),
         Val::Error => Val::Error,
     }
 }

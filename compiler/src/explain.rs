@@ -84,9 +84,9 @@ pub fn derivation_line(d: &Derivation) -> String {
             format!("({})", parts.join(", "))
         }
     };
-    let substituted = if d.rule.starts_with("F_tol / X_tol") {
+    let substituted = if d.rule.starts_with("F_tol / X_tol") || d.rule == "τ_tol / θ_tol" {
         format!("{} / {}", input(0), input(1))
-    } else if d.rule.starts_with("sqrt(2 k m)") {
+    } else if d.rule.starts_with("sqrt(2 k m)") || d.rule == "sqrt(2 k_r I)" {
         format!("sqrt(2 · {} · {})", input(0), input(1))
     } else if d.rule == "1 / Y" {
         format!("1 / {}", input(0))

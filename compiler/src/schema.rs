@@ -48,6 +48,12 @@ pub enum Kind {
     Ratio,
     /// The name of something declared elsewhere (an invader).
     Reference,
+    /// A target orientation: `rpy(…)`, `quat(…)` or `axis(…)` with an `angle`; for a
+    /// planar arm the end angle φ (an angle, or a turn about z).
+    Orientation,
+    /// A rotational gain: a scalar, or for a spatial task a per-axis 3-vector or a
+    /// 3×3 matrix (in the target's axes).
+    RotationalGain(Dim),
 }
 
 /// What a field expression must evaluate to.
@@ -88,6 +94,17 @@ impl Kind {
             Kind::Field(_, FieldResult::Force) => format!("a force (a {space}-vector in N)"),
             Kind::Ratio => "a relative change such as `+20 %`".to_string(),
             Kind::Reference => "the name of an invader".to_string(),
+            Kind::Orientation if space == 2 => {
+                "the end angle φ (an angle, such as `30 deg`)".to_string()
+            }
+            Kind::Orientation => {
+                "an orientation (`rpy(roll, pitch, yaw)`, `quat(w, x, y, z)` or `axis(x, y, z)` with an `angle`)".to_string()
+            }
+            Kind::RotationalGain(d) if space == 2 => format!("{} (a scalar)", d.phrase()),
+            Kind::RotationalGain(d) => format!(
+                "{} (a scalar, a 3-vector or a 3×3 matrix)",
+                d.phrase()
+            ),
         }
     }
 }
@@ -315,9 +332,14 @@ const ENDPOINT: &[Head] = &[
     ),
 ];
 
+/// A valley's tolerances: `force` with `position` for its position (eq. 32), `torque`
+/// with `angle` for its orientation (eq. 32 applied to rotation); which pairs a valley
+/// needs is checked in `check::structure`.
 const TOLERANCE: &[Prop] = &[
-    req("force", Kind::ScalarOrVector(Dim::FORCE)),
-    req("position", Kind::ScalarOrVector(Dim::LENGTH)),
+    opt("force", Kind::ScalarOrVector(Dim::FORCE)),
+    opt("position", Kind::ScalarOrVector(Dim::LENGTH)),
+    opt("torque", Kind::Quantity(Dim::TORQUE)),
+    opt("angle", Kind::Quantity(Dim::ANGLE)),
 ];
 
 /// The primitives: each a force field on the end-point.
@@ -336,8 +358,18 @@ const PRIMITIVES: &[Head] = &[
             opt("tolerance", Kind::Group(TOLERANCE)),
             opt("bound", Kind::Quantity(Dim::FORCE)),
             opt("free", Kind::Direction),
+            opt("orientation", Kind::Orientation),
+            opt("angle", Kind::Quantity(Dim::ANGLE)),
+            opt(
+                "rotational stiffness",
+                Kind::RotationalGain(Dim::JOINT_STIFFNESS),
+            ),
+            opt(
+                "rotational damping",
+                Kind::RotationalGain(Dim::JOINT_DAMPING),
+            ),
         ],
-        "an attractive elastic field with its bottom at a target",
+        "an attractive elastic field with its bottom at a target position, orientation or both",
     ),
     head(
         "hill",
@@ -579,12 +611,15 @@ mod tests {
     #[test]
     fn every_property_is_a_reserved_word() {
         // A property that is not reserved could be read as the value of a flag
-        // before it (`sphere core 2 mm` would read `core` as a name).
+        // before it (`sphere core 2 mm` would read `core` as a name). A property of
+        // two words (`rotational stiffness`) is two reserved words.
         for name in all_property_names() {
-            assert!(
-                imp_grammar::ast::is_keyword(name),
-                "property `{name}` must be in the keyword list"
-            );
+            for word in name.split(' ') {
+                assert!(
+                    imp_grammar::ast::is_keyword(word),
+                    "property `{name}`: `{word}` must be in the keyword list"
+                );
+            }
         }
     }
 }

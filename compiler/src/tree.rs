@@ -110,6 +110,8 @@ pub(crate) struct EndpointNode {
     pub mass: Each,
     /// The span of the mass's value.
     pub mass_span: Span,
+    /// The rotational inertia I of eq. (4), kg·m², and the span of its value.
+    pub inertia: Option<(f64, Span)>,
 }
 
 /// `world { … }`, each statement resolved to the runtime's own type where
@@ -228,6 +230,18 @@ pub(crate) enum PrimKind {
         margin: f64,
         /// J.
         height: f64,
+    },
+    /// A valley's orientation (issue 12): the program's orientation valley.
+    Orientation {
+        /// The target as a unit quaternion `[w, x, y, z]` (w ≥ 0), world ← target; a
+        /// turn about z for a planar arm.
+        target: [f64; 4],
+        /// N·m/rad and N·m·s/rad in the target's axes: 3 × 3, or 1 × 1 (about z)
+        /// for a planar arm.
+        stiffness: Option<Matrix>,
+        damping: Option<Matrix>,
+        /// Torque (N·m) and angle (rad): k_r = τ_tol / θ_tol (eq. 32 for rotation).
+        tolerance: Option<(f64, f64)>,
     },
 }
 

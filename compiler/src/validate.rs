@@ -44,6 +44,12 @@ pub(crate) fn diagnostic(task: &LoweredTask, v: &Violation) -> Diag {
     let span = span_of(task, &v.place);
     let what = v.what.clone();
     match v.problem {
+        // A task with orientation needs the I of eq. (4) (issue 12).
+        Problem::Size(_)
+            if matches!(&v.place, Place::Item { section: "endpoint", slot } if slot == "inertia") =>
+        {
+            Diag::NoEndpointInertia { span }
+        }
         Problem::NotFinite(x) if x.is_nan() => Diag::NotANumber { what, span },
         Problem::NotFinite(_) => Diag::Overflow { what, span },
         Problem::NotPositive(x) => Diag::OutOfRange {

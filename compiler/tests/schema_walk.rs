@@ -25,6 +25,8 @@ enum Host {
     UrdfClauses,
     Endpoint,
     Task,
+    /// A task on the Panda with an end-point inertia (orientation, issue 12).
+    Spatial,
     World,
 }
 
@@ -249,6 +251,42 @@ const CASES: &[Case] = &[
         Task,
         "valley v at (0.5 m, 0.3 m) tolerance (force 10 N, position 1 mm)",
         "valley v at (0.5 m, 0.3 m) tolerance (force 10 N, position 2 mm)",
+    ),
+    case(
+        "valley.orientation",
+        Spatial,
+        "valley v orientation rpy(180 deg, 0 deg, 0 deg) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+        "valley v orientation rpy(180 deg, 0 deg, 90 deg) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    case(
+        "valley.angle",
+        Spatial,
+        "valley v orientation axis(0, 0, 1) angle 30 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+        "valley v orientation axis(0, 0, 1) angle 40 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    case(
+        "valley.rotational stiffness",
+        Spatial,
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 12 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    case(
+        "valley.rotational damping",
+        Spatial,
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping (1, 2, 1) N*m*s/rad",
+    ),
+    case(
+        "valley.tolerance.torque",
+        Spatial,
+        "valley v orientation quat(0, 1, 0, 0) tolerance (torque 1 N*m, angle 2 deg)",
+        "valley v orientation quat(0, 1, 0, 0) tolerance (torque 2 N*m, angle 2 deg)",
+    ),
+    case(
+        "valley.tolerance.angle",
+        Spatial,
+        "valley v orientation quat(0, 1, 0, 0) tolerance (torque 1 N*m, angle 2 deg)",
+        "valley v orientation quat(0, 1, 0, 0) tolerance (torque 1 N*m, angle 3 deg)",
     ),
     case(
         "valley.bound",
@@ -644,11 +682,11 @@ fn file(host: Host, line: &str) -> String {
         }
         lines.join("\n") + "\n"
     };
-    let planar = !matches!(host, Spherical | Urdf | UrdfClauses);
+    let planar = !matches!(host, Spherical | Urdf | UrdfClauses | Spatial);
     let mut out = String::new();
     match host {
         Spherical => out += &put(SPHERICAL, Spherical),
-        Urdf => out += &put(URDF, Urdf),
+        Urdf | Spatial => out += &put(URDF, Urdf),
         UrdfClauses => {
             let mut lines: Vec<&str> = URDF.lines().collect();
             lines[0] = line;
@@ -659,6 +697,9 @@ fn file(host: Host, line: &str) -> String {
     out += "}\n";
     out += "endpoint {\n";
     out += &put("    mass 2 kg\n", Endpoint);
+    if host == Spatial {
+        out += "    inertia 0.05 kg*m^2\n";
+    }
     out += "}\n";
     let (goal, ball, cart) = if planar {
         (
@@ -676,7 +717,7 @@ fn file(host: Host, line: &str) -> String {
     let task = format!(
         "task t {{\n    valley goal at {goal} stiffness 100 N/m\n    damper air 20 N*s/m\n"
     );
-    out += &put(&task, Task);
+    out += &put(&task, if host == Spatial { Spatial } else { Task });
     out += "}\n";
     let world = format!("world {{\n    invader ball path {ball}\n    invader cart path {cart}\n");
     out += &put(&world, World);

@@ -20,6 +20,12 @@ pub struct Inspection {
     pub jacobian: Vec<Vec<f64>>,
     /// J̇q̇ at the tip origin, m/s².
     pub jdot_qd: [f64; 3],
+    /// The tip's orientation, world ← tip (issue 12).
+    pub orientation: InspectedOrientation,
+    /// Angular Jacobian J_ω(q), 3 × n (rad/s per joint unit/s), world axes.
+    pub jacobian_angular: Vec<Vec<f64>>,
+    /// The angular part of J̇q̇: the tip's angular acceleration at q̈ = 0, rad/s².
+    pub jdot_qd_angular: [f64; 3],
     /// Joint-space inertia I(q), n × n.
     pub mass_matrix: Vec<Vec<f64>>,
     /// C(q, q̇)q̇, N·m or N per joint.
@@ -30,6 +36,15 @@ pub struct Inspection {
     pub mobility: [[f64; 3]; 3],
     /// The ellipsoid of gyration.
     pub gyration: Gyration,
+}
+
+/// The tip's orientation, world ← tip.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InspectedOrientation {
+    /// The unit quaternion `[w, x, y, z]`, w ≥ 0.
+    pub quaternion: [f64; 4],
+    /// The rotation matrix, as rows.
+    pub matrix: [[f64; 3]; 3],
 }
 
 /// The eigen-decomposition of W.
@@ -63,10 +78,13 @@ pub fn inspect(
         .translation
         .vector
         + base;
-    let j = jacobian(chain, &mut ws, q)?.fixed_rows::<3>(0).into_owned();
-    let a = jdot_qd(chain, &mut ws, q, qd)?
-        .fixed_rows::<3>(0)
-        .into_owned();
+    let full = jacobian(chain, &mut ws, q)?.clone();
+    let j = full.fixed_rows::<3>(0).into_owned();
+    let j_angular = full.fixed_rows::<3>(3).into_owned();
+    let orientation = ws.tip_orientation();
+    let drift = *jdot_qd(chain, &mut ws, q, qd)?;
+    let a = drift.fixed_rows::<3>(0).into_owned();
+    let a_angular = drift.fixed_rows::<3>(3).into_owned();
     let m = mass_matrix(chain, &mut ws, q)?.clone();
     let c = coriolis(chain, &mut ws, q, qd)?.clone();
     let s = gravity_torque(chain, &mut ws, q)?.clone();
@@ -83,6 +101,17 @@ pub fn inspect(
         position: [tip.x, tip.y, tip.z].map(positive_zero),
         jacobian: rows(3, n, &|r, c| j[(r, c)]),
         jdot_qd: [a.x, a.y, a.z].map(positive_zero),
+        orientation: InspectedOrientation {
+            quaternion: {
+                let o = orientation.quaternion.quaternion();
+                [o.w, o.i, o.j, o.k].map(positive_zero)
+            },
+            matrix: std::array::from_fn(|r| {
+                std::array::from_fn(|c| positive_zero(orientation.matrix[(r, c)]))
+            }),
+        },
+        jacobian_angular: rows(3, n, &|r, c| j_angular[(r, c)]),
+        jdot_qd_angular: [a_angular.x, a_angular.y, a_angular.z].map(positive_zero),
         mass_matrix: rows(n, n, &|r, c| m[(r, c)]),
         coriolis: c.iter().copied().map(positive_zero).collect(),
         gravity: s.iter().copied().map(positive_zero).collect(),
@@ -102,10 +131,20 @@ impl Inspection {
         fn finite<'a>(mut values: impl Iterator<Item = &'a f64>) -> bool {
             values.all(|v| v.is_finite())
         }
-        let checks: [(&'static str, bool); 8] = [
+        let checks: [(&'static str, bool); 11] = [
             ("the tip position", finite(self.position.iter())),
             ("the Jacobian", finite(self.jacobian.iter().flatten())),
             ("J̇q̇", finite(self.jdot_qd.iter())),
+            (
+                "the tip orientation",
+                finite(self.orientation.quaternion.iter())
+                    && finite(self.orientation.matrix.iter().flatten()),
+            ),
+            (
+                "the angular Jacobian",
+                finite(self.jacobian_angular.iter().flatten()),
+            ),
+            ("the angular J̇q̇", finite(self.jdot_qd_angular.iter())),
             (
                 "the inertia I(q)",
                 finite(self.mass_matrix.iter().flatten()),

@@ -123,8 +123,44 @@ fn a_planar_orientation_program_is_valid_and_round_trips() {
     assert_eq!(p.violations(), Vec::new());
     assert!(p.has_orientation());
     assert_eq!(Program::from_ron(&p.to_ron()).unwrap(), p);
+    assert_eq!(p.version, VERSION);
     // A version-1 program without orientation: no orientation, nothing changed.
     assert!(!compiled().has_orientation());
+}
+
+/// The same program written as `version` instead of the current version.
+fn as_version(p: &Program, version: u32) -> String {
+    let text = p.to_ron();
+    let current = format!("version: {VERSION},");
+    assert!(text.contains(&current), "the writer names its version");
+    text.replacen(&current, &format!("version: {version},"), 1)
+}
+
+/// Version 2 added the orientation valley: a version-1 program without one reads as
+/// it always did, one with an orientation valley cannot come from a version-1 writer
+/// and is refused, and versions outside 1–2 are unknown.
+#[test]
+fn version_one_reads_when_it_has_no_orientation() {
+    assert_eq!((OLDEST_VERSION, VERSION), (1, 2));
+    let plain = compiled();
+    let read = Program::from_ron(&as_version(&plain, 1)).expect("a version-1 program loads");
+    assert_eq!(read.version, 1);
+    assert_eq!(
+        Program {
+            version: VERSION,
+            ..read
+        },
+        plain
+    );
+
+    let err = Program::from_ron(&as_version(&planar_turn(), 1)).unwrap_err();
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0903");
+    assert!(err.to_string().contains("new in version 2"), "{err}");
+
+    for version in [0, 3] {
+        let err = Program::from_ron(&as_version(&plain, version)).unwrap_err();
+        assert_eq!(err, ProgramError::UnknownVersion { found: version });
+    }
 }
 
 /// A way to break a valid program.
@@ -195,4 +231,35 @@ fn the_simulator_turns_the_planar_end_angle() {
     );
     let phase = &result.summary.phases[0];
     assert_eq!(phase.energy_never_rose, Some(true), "{phase:?}");
+
+    // The trace's end angle is the planar arm's φ = q1 + q2 + q3 (wrapped to ±π), its
+    // angular velocity q̇1 + q̇2 + q̇3; the summary's angular error is |φ − φ₀| at the end.
+    let (phi, wz, qd1) = (at("phi"), at("wz"), at("qd1"));
+    assert_eq!(columns.last().map(String::as_str), Some("field_tz"));
+    for i in (0..trace.len()).step_by(97) {
+        let row = trace.row(i);
+        let sum = row[q1] + row[q2] + row[q3];
+        let wrapped = sum - std::f64::consts::TAU * (sum / std::f64::consts::TAU).round();
+        assert!(
+            (row[phi] - wrapped).abs() < 1e-9,
+            "row {i}: φ {} against {wrapped}",
+            row[phi]
+        );
+        let rate = row[qd1] + row[qd1 + 1] + row[qd1 + 2];
+        assert!(
+            (row[wz] - rate).abs() < 1e-9,
+            "row {i}: ω {} against {rate}",
+            row[wz]
+        );
+    }
+    let turned = &phase.orientation_valleys;
+    assert_eq!(turned.len(), 1);
+    assert_eq!(turned[0].name, "turn");
+    assert!((turned[0].initial_error - 0.2).abs() < 1e-9, "{turned:?}");
+    let final_phi = last[q1] + last[q2] + last[q3];
+    assert!(
+        (turned[0].final_error - (final_phi - target).abs()).abs() < 1e-9,
+        "{turned:?}"
+    );
+    assert!(turned[0].settling_time.is_some(), "{turned:?}");
 }

@@ -60,7 +60,7 @@ pub(crate) fn check_symmetric(
                     j: j + 1,
                     ij: format!("{ij} {unit}"),
                     ji: format!("{ji} {unit}"),
-                    sym: if what == "damping" { "D" } else { "K" },
+                    sym: if what.ends_with("damping") { "D" } else { "K" },
                     span,
                 });
                 return;

@@ -8,7 +8,8 @@
 //! (symmetry, definiteness), `curl`, `passivity` (nonlinear dampers),
 //! `sources` (active sources), `stability`, `sampled` (the sampled loop
 //! against dt), `rest` (rest points and traps),
-//! `speed` (energy and speed bound), `reach` (reachability), `limits`
+//! `speed` (energy and speed bound), `reach` (reachability), `orientation`
+//! (orientation valleys: rotational gains and their proofs), `limits`
 //! (`limit` and `workspace`); `common` holds what they share.
 
 mod assumptions;
@@ -37,6 +38,7 @@ use imp_runtime::program::*;
 
 use common::{Region, apart, hill_peak_force, norm, round};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
+pub(crate) use orientation::{rotation_size, rotational_tolerance_gains};
 
 use crate::diag::Diag;
 use crate::task::{LoweredTask, RobotInfo};
@@ -202,8 +204,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     }
                 }
                 Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
-                // The compiler emits no orientation field yet (see `orientation`).
-                Field::Orientation { .. } => {}
+                Field::Orientation { .. } => {
+                    if first {
+                        orientation::check_gains(lw, l);
+                    }
+                }
             }
             if first
                 && let Field::Posture { q, .. } = &l.primitive.field
@@ -292,6 +297,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     for ((phase, lowered), bound) in phases.iter().zip(bounds) {
         if dampers_valid {
             damped.push(stability::stability(lw, phase, lowered, space, &region));
+            orientation::rotational_stability(lw, phase, lowered, space);
             sampled::check_phase(
                 lw,
                 phase,

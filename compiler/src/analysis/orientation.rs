@@ -1,17 +1,218 @@
-//! What the compiler knows of orientation fields: the energy an orientation valley
-//! can release, for the energy and speed bounds.
+//! What the compiler proves of orientation valleys (issue 12): their gains from a
+//! `torque`/`angle` tolerance (eqs. 32–33 applied to rotation), a rotational stiffness
+//! symmetric positive definite (E0501, E0560) and a rotational damping symmetric
+//! positive semidefinite (E0501, E0561), every rotational direction of a phase damped
+//! (W0501), and the energy an orientation valley can release, for the energy and
+//! speed bounds.
 //!
-//! The orientation valley's potential is `U = 2 εᵀ K ε` with `|ε| = sin(θ/2) ≤ 1`
-//! (`imp_runtime::field::OrientationValley`), so it never exceeds `2 λmax(K)`
-//! wherever the end-point is: the most it can release. The language for orientation
-//! (and with it the definiteness proofs of K and D, W0501 for undamped rotational
-//! directions and the angular speed bound ½ I ω² ≤ the energy released) is the next
-//! step of issue 12; until then the compiler emits no orientation field and the
-//! runtime's validator is what refuses an indefinite one in a loaded program.
+//! The orientation valley's potential is `U = 2 εᵀ K ε` with ε the vector part of the
+//! error quaternion, `|ε| = sin(θ/2) ≤ 1` (`imp_runtime::field::OrientationValley`): for
+//! small angles it is the linear rotational spring `½ k_r θ²`, so k_r = τ_tol / θ_tol
+//! and b_r = √(2 k_r I) give the same ζ = 1/√2 as the position's eqs. (32–33), and it
+//! never exceeds `2 λmax(K)` wherever the end-point is: the most it can release.
 
-use imp_runtime::program::Matrix;
+use imp_runtime::program::*;
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use super::definiteness::largest_eigenvalue;
+use super::common::{round, show};
+use super::definiteness::{check_symmetric, eigen, largest_eigenvalue, symmetric_part};
+use super::{Lowered, Sink};
+use crate::diag::Diag;
+
+/// Rotational coordinates of a task: the end angle φ of a planar arm (space 2), three
+/// otherwise.
+pub(crate) fn rotation_size(space: usize) -> usize {
+    if space == 2 { 1 } else { 3 }
+}
+
+/// An orientation valley's gains from its tolerance `(τ_tol, θ_tol)` (N·m, rad): the
+/// stiffness k_r = τ_tol / θ_tol about every axis (eq. 32 for rotation) unless written,
+/// the damping b_r = √(2 k_r I) per axis with `inertia` the end-point's I, kg·m² (eq. 33
+/// for rotation) unless written; both recorded as derivations. Without an inertia no
+/// damping is derived (the lowering reports E0431).
+pub(crate) fn rotational_tolerance_gains(
+    name: &str,
+    (torque, angle): (f64, f64),
+    stiffness: &mut Option<Matrix>,
+    damping: &mut Option<Matrix>,
+    inertia: Option<f64>,
+    r: usize,
+    derivations: &mut Vec<Derivation>,
+) {
+    let derived_k = torque / angle;
+    let k_used: Vec<f64> = match stiffness {
+        Some(k) => (0..r).map(|i| k[i][i]).collect(),
+        None => vec![derived_k; r],
+    };
+    super::gains::record(
+        derivations,
+        Derivation {
+            quantity: format!("{name}.rotational stiffness"),
+            rule: "τ_tol / θ_tol".to_string(),
+            inputs: vec![
+                ("τ_tol".to_string(), torque, "N*m".to_string()),
+                ("θ_tol".to_string(), angle, "rad".to_string()),
+            ],
+            value: vec![derived_k; r],
+            unit: "N*m/rad".to_string(),
+            equation: "eq. 32".to_string(),
+            overridden_by: stiffness.as_ref().map(|k| k[0][0]),
+        },
+    );
+    if let Some(inertia) = inertia {
+        let derived_b: Vec<f64> = k_used.iter().map(|k| (2.0 * k * inertia).sqrt()).collect();
+        let uniform = k_used.windows(2).all(|w| w[0] == w[1]);
+        let k_inputs = if uniform { &k_used[..1] } else { &k_used[..] };
+        super::gains::record(
+            derivations,
+            Derivation {
+                quantity: format!("{name}.rotational damping"),
+                rule: "sqrt(2 k_r I)".to_string(),
+                inputs: k_inputs
+                    .iter()
+                    .map(|k| ("k_r".to_string(), *k, "N*m/rad".to_string()))
+                    .chain([("I".to_string(), inertia, "kg*m^2".to_string())])
+                    .collect(),
+                value: derived_b.clone(),
+                unit: "N*m*s/rad".to_string(),
+                equation: "eq. 33".to_string(),
+                overridden_by: damping.as_ref().map(|d| d[0][0]),
+            },
+        );
+        if damping.is_none() {
+            *damping = Some(super::gains::diagonal(&derived_b));
+        }
+    }
+    if stiffness.is_none() {
+        *stiffness = Some(super::gains::diagonal(&vec![derived_k; r]));
+    }
+}
+
+/// The rotational stiffness symmetric (E0501) and positive definite (E0560), the
+/// rotational damping symmetric (E0501) and positive semidefinite (E0561).
+pub(crate) fn check_gains(lw: &mut Sink, l: &Lowered<'_>) {
+    let Field::Orientation {
+        stiffness, damping, ..
+    } = &l.primitive.field
+    else {
+        return;
+    };
+    let name = &l.primitive.name;
+    let span = |p: &str| l.props.get(p).copied().unwrap_or(l.head);
+    let k_span = if l.props.contains_key("rotational stiffness") {
+        span("rotational stiffness")
+    } else {
+        span("tolerance")
+    };
+    let before = lw.diags.len();
+    check_symmetric(
+        lw,
+        name,
+        "rotational stiffness",
+        "N*m/rad",
+        stiffness,
+        k_span,
+    );
+    if lw.diags.len() == before {
+        let pairs = eigen(&symmetric_part(stiffness));
+        let largest = pairs.last().map_or(0.0, |p| p.0);
+        if let Some((smallest, direction)) = pairs.first()
+            && (*smallest <= 1e-12 * largest.abs() || largest <= 0.0)
+        {
+            lw.diags.push(Diag::RotationalNotDefinite {
+                name: name.clone(),
+                eigenvalue: format!("{} N*m/rad", round(*smallest)),
+                direction: axis_phrase(direction),
+                span: k_span,
+            });
+        }
+    }
+    if let Some(d) = damping {
+        let d_span = if l.props.contains_key("rotational damping") {
+            span("rotational damping")
+        } else {
+            span("tolerance")
+        };
+        let before = lw.diags.len();
+        check_symmetric(lw, name, "rotational damping", "N*m*s/rad", d, d_span);
+        if lw.diags.len() == before {
+            let scale = d.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            if let Some((smallest, direction)) = eigen(&symmetric_part(d)).into_iter().next()
+                && smallest < -1e-12 * scale.max(1.0)
+            {
+                lw.diags.push(Diag::RotationalNotSemidefinite {
+                    name: name.clone(),
+                    eigenvalue: format!("{} N*m*s/rad", round(smallest)),
+                    direction: axis_phrase(&direction),
+                    span: d_span,
+                });
+            }
+        }
+    }
+}
+
+/// An axis in the target's axes, for messages: `z` for a planar 1 × 1 gain.
+fn axis_phrase(direction: &[f64]) -> String {
+    if direction.len() == 1 {
+        "z".to_string()
+    } else {
+        show(direction, "")
+    }
+}
+
+/// W0501 for a phase with orientation valleys whose summed rotational damping
+/// `Σ R₀ D R₀ᵀ` (world axes, each valley's damping turned from its target's axes)
+/// leaves a rotational direction undamped: the orientation can then oscillate without
+/// end. A phase without orientation valleys has nothing to warn about.
+pub(crate) fn rotational_stability(
+    lw: &mut Sink,
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    space: usize,
+) {
+    let r = rotation_size(space);
+    let mut sum = Matrix3::<f64>::zeros();
+    let mut first = None;
+    for l in lowered {
+        let Field::Orientation {
+            target, damping, ..
+        } = &l.primitive.field
+        else {
+            continue;
+        };
+        first.get_or_insert(l.head);
+        let Some(d) = damping else { continue };
+        if r == 1 {
+            sum[(2, 2)] += d[0][0];
+            continue;
+        }
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(
+            target[0], target[1], target[2], target[3],
+        ));
+        let turn = q.to_rotation_matrix().into_inner();
+        let local = Matrix3::from_fn(|i, j| d[i][j]);
+        sum += turn * local * turn.transpose();
+    }
+    let Some(span) = first else { return };
+    let world: Matrix = if r == 1 {
+        vec![vec![sum[(2, 2)]]]
+    } else {
+        (0..3)
+            .map(|i| (0..3).map(|j| sum[(i, j)]).collect())
+            .collect()
+    };
+    let pairs = eigen(&symmetric_part(&world));
+    let largest = pairs.last().map_or(0.0, |p| p.0.abs());
+    if let Some((smallest, direction)) = pairs.first()
+        && *smallest <= 1e-9 * largest
+    {
+        lw.diags.push(Diag::Undamped {
+            phase: phase.name.clone(),
+            direction: format!("the rotation about {}", axis_phrase(direction)),
+            span,
+        });
+    }
+}
 
 /// The largest potential an orientation valley of stiffness `stiffness` (N·m/rad, by
 /// rows) can hold, J: `2 λmax(K)`.
@@ -35,5 +236,52 @@ mod tests {
         ];
         assert!((energy_range(&k) - 22.0).abs() < 1e-12);
         assert_eq!(energy_range(&vec![vec![4.0]]), 8.0);
+    }
+
+    /// 1 N·m at 1 deg: k_r = 57.3 N·m/rad; with I = 0.05 kg·m², b_r = √(2 · 57.3 · 0.05)
+    /// = 2.394 N·m·s/rad (ζ = b_r / (2 √(k_r I)) = 1/√2); a written damping is kept and
+    /// the derivation records that it overrides.
+    #[test]
+    fn tolerance_gives_the_rotational_gains_of_eqs_32_33() {
+        let angle = 1f64.to_radians();
+        let mut derivations = Vec::new();
+        let (mut k, mut d) = (None, None);
+        rotational_tolerance_gains(
+            "grip",
+            (1.0, angle),
+            &mut k,
+            &mut d,
+            Some(0.05),
+            3,
+            &mut derivations,
+        );
+        let k_r = 1.0 / angle;
+        let b_r = (2.0 * k_r * 0.05f64).sqrt();
+        let k = k.unwrap();
+        let d = d.unwrap();
+        for i in 0..3 {
+            assert!((k[i][i] - k_r).abs() < 1e-12);
+            assert!((d[i][i] - b_r).abs() < 1e-12);
+        }
+        assert!(
+            (b_r / (2.0 * (k_r * 0.05f64).sqrt()) - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15
+        );
+        assert_eq!(derivations.len(), 2);
+        assert_eq!(derivations[1].overridden_by, None);
+
+        let mut derivations = Vec::new();
+        let (mut k, mut d) = (None, Some(vec![vec![0.3]]));
+        rotational_tolerance_gains(
+            "turn",
+            (2.0, 0.5),
+            &mut k,
+            &mut d,
+            Some(0.05),
+            1,
+            &mut derivations,
+        );
+        assert_eq!(k, Some(vec![vec![4.0]]));
+        assert_eq!(d, Some(vec![vec![0.3]]));
+        assert_eq!(derivations[1].overridden_by, Some(0.3));
     }
 }

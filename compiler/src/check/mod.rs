@@ -14,6 +14,7 @@ use crate::schema::{self, Block, FieldResult, Head, Kind, Prop};
 
 mod given;
 mod names;
+mod orientation;
 mod primitives;
 mod resolve;
 mod structure;
@@ -607,7 +608,9 @@ impl<'a> Checker<'a> {
     ) -> Given {
         let mut given = Given::new();
         let mut previous_value: Option<&Value> = value_before;
-        for c in clauses {
+        // `rotational stiffness …` is one property.
+        let clauses = orientation::rotational_clauses(clauses);
+        for c in clauses.iter() {
             let prev = previous_value;
             previous_value = c.value.as_ref();
             let Some(prop) = head.props.iter().find(|p| p.name == c.name.name) else {

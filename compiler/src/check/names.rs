@@ -162,6 +162,8 @@ impl<'a> Checker<'a> {
                     Ty::Scalar(d) => vec![*d],
                     Ty::Vector(ds) | Ty::Matrix(_, _, ds) => ds.clone(),
                     Ty::Path => vec![Dim::LENGTH],
+                    // An orientation is a plain quaternion.
+                    Ty::Rotation => vec![Dim::NONE],
                 };
                 if let Some(found) = dims.iter().find(|d| **d != want) {
                     let slot = format!("{}({})", u.def.name, param.name.name);

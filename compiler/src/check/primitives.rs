@@ -30,16 +30,17 @@ impl<'a> Checker<'a> {
                 }
             }
             _ => {
-                if let Some(p) = self.primitive(&mut c, use_name) {
-                    self.prims.push(p);
-                }
+                let nodes = self.primitive(&mut c, use_name);
+                self.prims.extend(nodes);
             }
         }
         self.drained(&c);
     }
 
-    /// One primitive statement (a valley, a hill, …).
-    fn primitive(&mut self, c: &mut Checked<'_>, use_name: Option<&str>) -> Option<PrimNode> {
+    /// One primitive statement (a valley, a hill, …): one node, or for a valley with
+    /// both a position target and an `orientation` two, the position valley `NAME` and
+    /// its orientation `NAME.orientation` (an orientation-only valley is `NAME`).
+    fn primitive(&mut self, c: &mut Checked<'_>, use_name: Option<&str>) -> Vec<PrimNode> {
         let own = use_name.or(c.s.name.as_ref().map(|n| n.name.as_str()));
         let mut name = self.prefix.join(".");
         if let Some(own) = own {
@@ -48,12 +49,17 @@ impl<'a> Checker<'a> {
             }
             name.push_str(own);
         }
-        let props = (&c.given)
+        let props: std::collections::HashMap<String, imp_grammar::ast::Span> = (&c.given)
             .into_iter()
             .map(|(n, e)| (n.to_string(), e.value_span))
             .collect();
+        let mut orientation = None;
         let kind = match c.head.name {
-            "valley" => self.valley(c),
+            "valley" => {
+                let (position, rotation) = self.valley(c);
+                orientation = rotation;
+                position
+            }
             "hill" => self.hill(c),
             "damper" => self.damper(c),
             "spring" => self.spring(c, &name),
@@ -102,19 +108,59 @@ impl<'a> Checker<'a> {
                     })
             }
             _ => None,
-        }?;
+        };
         // A statement with no name has its error (E0406) reported.
-        own?;
-        Some(PrimNode {
+        if own.is_none() {
+            return Vec::new();
+        }
+        let at = c.s.name.as_ref().map_or(c.s.head.span, |n| n.span);
+        let node = |name: String, kind: PrimKind| PrimNode {
             name,
-            at: c.s.name.as_ref().map_or(c.s.head.span, |n| n.span),
+            at,
             head_span: c.s.head.span,
-            props,
+            props: props.clone(),
             kind,
-        })
+        };
+        match (kind, orientation) {
+            (Some(kind), Some(rotation)) => {
+                let rotation_name = format!("{name}.orientation");
+                vec![node(name, kind), node(rotation_name, rotation)]
+            }
+            (Some(kind), None) | (None, Some(kind)) => vec![node(name, kind)],
+            (None, None) => Vec::new(),
+        }
     }
 
-    fn valley(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
+    /// A valley's position part (with `at` or `path`) and its orientation part (with
+    /// `orientation`); the checker requires at least one.
+    fn valley(&mut self, c: &mut Checked<'_>) -> (Option<PrimKind>, Option<PrimKind>) {
+        let has_target = c.given.contains_key("at") || c.given.contains_key("path");
+        let mut rotational_tolerance = None;
+        let mut tolerance = c.given.take("tolerance");
+        if let Some(Entry {
+            got: Got::Group(g), ..
+        }) = &mut tolerance
+        {
+            let torque = g.take_num("torque");
+            let angle = g.take_num("angle");
+            rotational_tolerance = torque.zip(angle);
+        }
+        let orientation = self.valley_orientation(c, rotational_tolerance);
+        if let Some(tolerance) = tolerance {
+            c.given.insert("tolerance", tolerance);
+        }
+        if !has_target {
+            // An orientation-only valley: the structure rules refuse position
+            // properties without a target.
+            for name in ["stiffness", "damping", "tolerance", "bound", "free"] {
+                c.given.take(name);
+            }
+            return (None, orientation);
+        }
+        (self.valley_position(c), orientation)
+    }
+
+    fn valley_position(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
         let n = self.space;
         let at = c.given.take_vector("at");
         let motion = self.motion(c, at.is_none());
@@ -130,11 +176,18 @@ impl<'a> Checker<'a> {
         let tolerance = match c.given.take_group("tolerance") {
             Some(mut g) => {
                 let per_axis = |e: Option<crate::tree::Each>| e.map(|e| e.expand(n));
+                let written = g.contains_key("force") || g.contains_key("position");
                 let force = per_axis(g.take_each("force"));
                 let position = per_axis(g.take_each("position"));
                 debug_assert!(g.is_empty(), "tolerance {:?} unresolved", g.names());
                 let tolerance = force.zip(position);
-                Some(self.need(c, "tolerance", tolerance)?)
+                if written {
+                    Some(self.need(c, "tolerance", tolerance)?)
+                } else {
+                    // A tolerance of the orientation alone: the position's
+                    // stiffness is written (the structure rules require one).
+                    None
+                }
             }
             None => None,
         };

@@ -227,6 +227,7 @@ impl<'a> Checker<'a> {
         stmts: Vec<Checked<'_>>,
     ) -> Option<EndpointNode> {
         let mut mass = None;
+        let mut inertia = None;
         let mut seen = Vec::new();
         for mut c in stmts {
             if !self.once(&mut seen, &c) {
@@ -238,13 +239,10 @@ impl<'a> Checker<'a> {
                     mass = c.given.take_each("").zip(span);
                 }
                 "inertia" => {
-                    // Accepted by the schema for the orientation tasks to
-                    // come; refused until something reads it.
-                    let span = c.given.take("").map_or(c.s.head.span, |e| e.value_span);
-                    self.diags.push(Diag::NoOrientation {
-                        what: "the end-point `inertia`".to_string(),
-                        span,
-                    });
+                    // The I of eq. (4), used by the tasks with orientation (lowering
+                    // refuses it when no task has any, E0415).
+                    let span = c.given.get("").map(|e| e.value_span);
+                    inertia = c.given.take_num("").zip(span);
                 }
                 _ => {}
             }
@@ -263,6 +261,7 @@ impl<'a> Checker<'a> {
             span: body.span,
             mass,
             mass_span,
+            inertia,
         })
     }
 
@@ -316,6 +315,7 @@ impl<'a> Checker<'a> {
                     if let Some(e) = c.given.take("inertia") {
                         self.diags.push(Diag::NoOrientation {
                             what: "a workpiece's `inertia`".to_string(),
+                            why: "the commanded rotational inertia is the end-point's `inertia` alone (a grasped workpiece adds its mass, eqs. 9–10, not yet its inertia)".to_string(),
                             span: e.value_span,
                         });
                     }

@@ -33,7 +33,7 @@ impl<'a> Checker<'a> {
                     | "bound"
                     | "strength"
             ) || (matches!(*name, "")
-                && matches!(head.name, "duration" | "dt" | "height"));
+                && matches!(head.name, "duration" | "dt" | "height" | "inertia"));
             if positive
                 && head.name != "model"
                 && let Some(v) = val
@@ -49,14 +49,20 @@ impl<'a> Checker<'a> {
         }
         match head.name {
             "valley" => {
-                self.one_of(
-                    &["at", "path"],
-                    given,
-                    head_span,
-                    "valley",
-                    "a target",
-                    "give `at POSITION`, or `path PATH` for a moving target",
-                );
+                if has("orientation") && !has("at") && !has("path") {
+                    // An orientation-only valley (issue 12).
+                    self.orientation_only(given, &span_of);
+                } else {
+                    self.one_of(
+                        &["at", "path"],
+                        given,
+                        head_span,
+                        "valley",
+                        "a target",
+                        "give `at POSITION`, or `path PATH` for a moving target; or an `orientation` for a valley of the orientation alone",
+                    );
+                }
+                self.valley_rotation(given, head_span, &span_of);
                 if has("path") && !has("over") && !has("period") {
                     self.missing("valley", "`over` or `period`", "say how fast the target moves along the path: `over 2 s` (line, polyline) or `period 4 s` (circle)", span_of("path"));
                 }
@@ -66,7 +72,9 @@ impl<'a> Checker<'a> {
                     }
                 }
                 self.timing(given);
-                if !has("stiffness") && !has("tolerance") {
+                let position_tolerance =
+                    tolerance_has(given, "force") || tolerance_has(given, "position");
+                if (has("at") || has("path")) && !has("stiffness") && !position_tolerance {
                     self.missing("valley", "a stiffness", "give `stiffness 200 N/m`, or let the compiler derive it from `tolerance (force 10 N, position 1 mm)` (eq. 32)", head_span);
                 }
             }
@@ -315,6 +323,76 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// An orientation-only valley: no position property without a position target.
+    fn orientation_only(&mut self, given: &Given, span_of: &dyn Fn(&str) -> Span) {
+        for name in ["stiffness", "damping", "bound", "free"] {
+            if given.contains_key(name) {
+                self.missing(
+                    "valley",
+                    &format!("a position target for its `{name}`"),
+                    &format!("`{name}` acts on the position: give the target `at POSITION`, or write `rotational {name}` for the orientation"),
+                    span_of(name),
+                );
+            }
+        }
+        for name in ["force", "position"] {
+            if tolerance_has(given, name) {
+                self.missing(
+                    "valley",
+                    &format!("a position target for its tolerance's `{name}`"),
+                    "`force` and `position` set the position's gains (eq. 32): give the target `at POSITION`, or keep `torque` and `angle` for the orientation",
+                    span_of("tolerance"),
+                );
+            }
+        }
+    }
+
+    /// The orientation rules of a valley (issue 12): `angle` goes with `axis(…)`, the
+    /// rotational properties and a tolerance's `torque` and `angle` need an
+    /// `orientation`, an orientation needs a rotational stiffness or a `torque` and
+    /// `angle` tolerance, and each tolerance pair is written whole.
+    fn valley_rotation(&mut self, given: &Given, head_span: Span, span_of: &dyn Fn(&str) -> Span) {
+        let has = |n: &str| given.contains_key(n);
+        let axis = matches!(
+            given.get("orientation").and_then(Entry::val),
+            Some(Val::Rotation(crate::eval::RotVal::Axis(_)))
+        );
+        if axis && !has("angle") {
+            self.missing("valley", "the `angle` of its `axis`", "say how far the target is turned about the axis: `orientation axis(0, 0, 1) angle 90 deg`", span_of("orientation"));
+        }
+        if has("angle") && !axis {
+            self.missing("valley", "an `orientation axis(…)` for its `angle`", "`angle` is the turn about an axis: `orientation axis(0, 0, 1) angle 90 deg` (`rpy(…)` and `quat(…)` need none)", span_of("angle"));
+        }
+        if !has("orientation") {
+            for name in ["rotational stiffness", "rotational damping"] {
+                if has(name) {
+                    self.missing("valley", "an `orientation`", &format!("`{name}` acts on the orientation: give the target `orientation rpy(…)`, or remove it"), span_of(name));
+                }
+            }
+            for name in ["torque", "angle"] {
+                if tolerance_has(given, name) {
+                    self.missing("valley", "an `orientation`", "a tolerance's `torque` and `angle` set the orientation's gains: give the target `orientation rpy(…)`, or remove them", span_of("tolerance"));
+                    break;
+                }
+            }
+        } else {
+            let derived = tolerance_has(given, "torque") && tolerance_has(given, "angle");
+            if !has("rotational stiffness") && !derived {
+                self.missing("valley", "a rotational stiffness", "give `rotational stiffness 30 N*m/rad`, or let the compiler derive it from `tolerance (torque 1 N*m, angle 1 deg)` (eq. 32 for rotation)", head_span);
+            }
+        }
+        for (a, b) in [
+            ("force", "position"),
+            ("position", "force"),
+            ("torque", "angle"),
+            ("angle", "torque"),
+        ] {
+            if tolerance_has(given, a) && !tolerance_has(given, b) {
+                self.missing("tolerance", &format!("`{b}`"), &format!("a tolerance gives `{a}` with `{b}`: `tolerance (force 10 N, position 1 mm)` for the position, `tolerance (torque 1 N*m, angle 1 deg)` for the orientation"), span_of("tolerance"));
+            }
+        }
+    }
+
     pub(super) fn missing(&mut self, head: &str, missing: &str, help: &str, span: Span) {
         self.diags.push(Diag::MissingProperty {
             head: head.to_string(),
@@ -335,4 +413,9 @@ pub(super) fn value_span(s: &ast::Statement, name: &str) -> Option<Span> {
         .find(|c| c.name.name == name)
         .and_then(|c| c.value.as_ref())
         .map(Value::span)
+}
+
+/// Whether a statement's `tolerance` group has `name`.
+fn tolerance_has(given: &Given, name: &str) -> bool {
+    matches!(given.get("tolerance"), Some(Entry { got: Got::Group(g), .. }) if g.contains_key(name))
 }

@@ -288,6 +288,40 @@ impl<'a> Checker<'a> {
                     wrong(self);
                 }
             }
+            Kind::Orientation => match &ty {
+                Ty::Rotation => {}
+                // The planar end angle φ.
+                Ty::Scalar(found) if space == 2 => {
+                    if *found != Dim::ANGLE {
+                        self.dim_error(slot, Dim::ANGLE, *found, e);
+                    }
+                }
+                _ => wrong(self),
+            },
+            Kind::RotationalGain(d) => {
+                let r = if space == 2 { 1 } else { 3 };
+                match &ty {
+                    Ty::Scalar(found) => {
+                        if *found != d {
+                            self.dim_error(slot, d, *found, e);
+                        }
+                    }
+                    Ty::Vector(dims) if r == 3 => self.vector_dims(slot, dims, 3, d, e),
+                    Ty::Matrix(rows, cols, dims) if r == 3 => {
+                        if *rows != 3 || *cols != 3 {
+                            self.diags.push(Diag::ShapeMismatch {
+                                what: format!("`{slot}` needs a 3×3 matrix, found {rows}×{cols}"),
+                                help: "an orientation has 3 rotational coordinates".to_string(),
+                                span: self.blame(e),
+                                label: format!("{rows}×{cols}"),
+                            });
+                        } else if let Some(found) = dims.iter().find(|x| **x != d) {
+                            self.dim_error(slot, d, *found, e);
+                        }
+                    }
+                    _ => wrong(self),
+                }
+            }
             Kind::Str
             | Kind::Bool
             | Kind::Flag

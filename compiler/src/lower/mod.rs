@@ -60,6 +60,9 @@ pub(crate) fn lower(
         n_joints: 0,
         ranges: Vec::new(),
         items: HashMap::new(),
+        inertia: None,
+        robot_name: String::new(),
+        spherical: false,
     };
     let tasks = lowerer.file(tree, files);
     (tasks, lowerer.diags)
@@ -83,6 +86,11 @@ pub(crate) struct Lowerer<'a> {
     ranges: Vec<Option<(f64, f64)>>,
     /// Item spans for the validator's places (see `LoweredTask::items`).
     items: HashMap<String, Span>,
+    /// The end-point's rotational inertia I (kg·m²) and its span, if written.
+    inertia: Option<(f64, Span)>,
+    /// The robot's name, and whether it is the spherical arm (for E0430).
+    robot_name: String,
+    spherical: bool,
 }
 
 impl Lowerer<'_> {
@@ -106,19 +114,32 @@ impl Lowerer<'_> {
             RobotSpec::Planar { .. } => 2,
             _ => 3,
         };
+        self.robot_name.clone_from(&robot.name);
+        self.spherical = matches!(info.spec, RobotSpec::Spherical { .. });
         let endpoint = self.endpoint(endpoint);
         let world = self.world(world.as_ref(), &info);
         self.workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
         self.endpoint_mass = endpoint.mass.iter().map(|m| m + self.workpiece).collect();
         self.n_joints = info.prismatic.len();
         self.ranges.clone_from(&info.ranges);
-        tasks
+        let lowered: Vec<(LoweredTask, RobotInfo)> = tasks
             .iter()
             .map(|task| {
                 let lowered = self.task(task, &info, &endpoint, &world);
                 (lowered, info.clone())
             })
-            .collect()
+            .collect();
+        // The end-point inertia turns orientations: used, or refused.
+        if let Some((_, span)) = self.inertia
+            && !lowered.iter().any(|(t, _)| t.program.has_orientation())
+        {
+            self.diags.push(Diag::NoOrientation {
+                what: "the end-point `inertia`".to_string(),
+                why: "no valley in this file has an `orientation`".to_string(),
+                span,
+            });
+        }
+        lowered
     }
 
     fn task(
@@ -198,13 +219,24 @@ impl Lowerer<'_> {
             force: force.map(|(x, _)| x),
             workspace: workspace.as_ref().map(|(a, b, _)| (a.clone(), b.clone())),
         };
+        let mut endpoint = endpoint.clone();
+        let has_orientation = phases.iter().any(|phase| {
+            phase
+                .primitives
+                .iter()
+                .any(|p| matches!(p.field, Field::Orientation { .. }))
+        });
+        if !has_orientation {
+            // Only a task with orientation reads the inertia (eq. 4).
+            endpoint.inertia = None;
+        }
         let program = Program {
             version: VERSION,
             source: self.file.to_string(),
             task: name.clone(),
             space: self.space,
             robot: info.spec.clone(),
-            endpoint: endpoint.clone(),
+            endpoint,
             phases,
             limits,
             world: world.clone(),
@@ -274,6 +306,10 @@ impl Lowerer<'_> {
         } = p;
         if let PrimKind::Barrier { joint, range, .. } = kind {
             self.barrier_joints(*joint, range.is_some(), *head_span);
+        }
+        if let PrimKind::Orientation { .. } = kind {
+            let span = props.get("orientation").copied().unwrap_or(*head_span);
+            self.orientation_controllable(span);
         }
         let (field, tolerance) = self.field(name, kind);
         (

@@ -6,6 +6,7 @@ use imp_runtime::program::{Field, Matrix};
 
 use super::Lowerer;
 use crate::analysis::gains::{self, diagonal};
+use crate::diag::Diag;
 use crate::tree::{Admittance, DamperGain, PrimKind};
 
 /// A valley's tolerance as given: force (N) and position (m) per axis.
@@ -83,6 +84,12 @@ impl Lowerer<'_> {
                 margin: *margin,
                 height: *height,
             },
+            PrimKind::Orientation {
+                target,
+                stiffness,
+                damping,
+                tolerance,
+            } => self.orientation(name, target, stiffness, damping, *tolerance),
         };
         (field, None)
     }
@@ -119,6 +126,67 @@ impl Lowerer<'_> {
             stiffness,
             damping,
             bound,
+        }
+    }
+
+    /// An orientation valley (issue 12): its target and gains, the gains a `torque`
+    /// and `angle` tolerance derives (k_r = τ_tol / θ_tol, b_r = √(2 k_r I), eqs. 32–33
+    /// applied to rotation).
+    fn orientation(
+        &mut self,
+        name: &str,
+        target: &[f64; 4],
+        stiffness: &Option<Matrix>,
+        damping: &Option<Matrix>,
+        tolerance: Option<(f64, f64)>,
+    ) -> Field {
+        let r = crate::analysis::rotation_size(self.space);
+        let inertia = self.inertia.map(|(i, _)| i);
+        let mut stiffness_used = stiffness.clone();
+        let mut damping_used = damping.clone();
+        if let Some(tolerance) = tolerance {
+            crate::analysis::rotational_tolerance_gains(
+                name,
+                tolerance,
+                &mut stiffness_used,
+                &mut damping_used,
+                inertia,
+                r,
+                &mut self.derivations,
+            );
+        }
+        Field::Orientation {
+            target: target.to_vec(),
+            // The checker requires a rotational stiffness or a tolerance.
+            stiffness: stiffness_used.unwrap_or_else(|| diagonal(&vec![0.0; r])),
+            damping: damping_used,
+        }
+    }
+
+    /// E0430 when the arm has fewer joints than the task with orientation has
+    /// coordinates (the spherical arm named as such); `span` is the orientation's. (A
+    /// missing end-point inertia is the validator's, E0431.)
+    pub(super) fn orientation_controllable(&mut self, span: imp_grammar::ast::Span) {
+        let r = crate::analysis::rotation_size(self.space);
+        let coordinates = self.space + r;
+        if self.n_joints < coordinates {
+            let why = if self.spherical {
+                "the spherical arm's three joints (base yaw, shoulder pitch, prismatic reach) all go to the position, so its orientation follows from where the end-point is".to_string()
+            } else {
+                format!(
+                    "it has {} joint{} for a pose of {coordinates} coordinates",
+                    self.n_joints,
+                    if self.n_joints == 1 { "" } else { "s" }
+                )
+            };
+            self.diags.push(Diag::OrientationUncontrollable {
+                robot: self.robot_name.clone(),
+                why,
+                coordinates,
+                position: self.space,
+                rotation: r,
+                span,
+            });
         }
     }
 

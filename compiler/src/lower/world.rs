@@ -19,13 +19,19 @@ impl Lowerer<'_> {
             span,
             mass,
             mass_span,
+            inertia,
         } = node;
         self.items.insert("endpoint".to_string(), *span);
         self.items.insert("endpoint.mass".to_string(), *mass_span);
+        if let Some((_, s)) = inertia {
+            self.items.insert("endpoint.inertia".to_string(), *s);
+        }
+        self.inertia = *inertia;
         Endpoint {
             mass: mass.expand(self.space),
-            // Refused by the checker (E0415) until tasks have orientation.
-            inertia: None,
+            // Kept only in the programs of tasks with orientation (`Lowerer::task`);
+            // E0415 when no task has any.
+            inertia: inertia.map(|(i, _)| i),
         }
     }
 

@@ -332,6 +332,12 @@ pub struct Simulation {
     /// The real end-point state at the current step.
     x: Vector3<f64>,
     v: Vector3<f64>,
+    /// The real end-point's orientation (world ← end-point) and angular velocity
+    /// (rad/s, world axes) at the current step; read when the program has
+    /// orientation (`rotation`).
+    orientation: nalgebra::UnitQuaternion<f64>,
+    omega: Vector3<f64>,
+    rotation: bool,
     /// End-point acceleration over the previous step, m/s².
     acceleration: Vector3<f64>,
     interface_force: Vector3<f64>,
@@ -542,6 +548,16 @@ impl Simulation {
                         settling_time: None,
                     })
                     .collect(),
+                orientation_valleys: fields
+                    .orientation_valleys()
+                    .map(|(name, _)| ValleySummary {
+                        name: name.to_string(),
+                        initial_error: 0.0,
+                        final_error: 0.0,
+                        settling_band: 0.0,
+                        settling_time: None,
+                    })
+                    .collect(),
                 peak_interface_force: 0.0,
                 peak_speed: 0.0,
                 speed_bound,
@@ -573,11 +589,13 @@ impl Simulation {
         if options.trace {
             trace_every = trace_every.max(total_steps.div_ceil(MAX_TRACE_ROWS as u64));
         }
+        let columns = Trace::columns_of(program);
+        let sample = Vec::with_capacity(columns.len());
         let trace = options
             .trace
-            .then(|| Trace::new(space, n, (total_steps / trace_every + 1) as usize));
-        let sample = Vec::with_capacity(Trace::columns_for(space, n).len());
+            .then(|| Trace::with_columns(columns, (total_steps / trace_every + 1) as usize));
         let (x, v) = plant.end_point().map_err(robot_error)?;
+        let (orientation, omega) = plant.end_point_rotation();
         let mut invaders = vec![Vector3::zeros(); env.invaders.len()];
         env.invader_positions(0.0, &mut invaders);
         if let (Some(first), Some(spec)) = (phases.first(), program.phases.first()) {
@@ -602,6 +620,9 @@ impl Simulation {
             invaders,
             x,
             v,
+            orientation,
+            omega,
+            rotation: program.has_orientation(),
             acceleration: Vector3::zeros(),
             interface_force: Vector3::zeros(),
             last_force: Vector3::zeros(),
@@ -834,7 +855,12 @@ impl Simulation {
             t,
             fields
                 .valleys()
-                .map(|(_, v)| (self.x - v.target_at(phase_time).0).norm()),
+                .map(|(_, v)| (self.x - v.target_at(phase_time).0).norm())
+                .chain(
+                    fields
+                        .orientation_valleys()
+                        .map(|(_, v)| v.angle(&self.orientation)),
+                ),
             fields.hills().map(|(_, h)| h.distance(&state).0),
             interface_force.norm(),
             self.v.norm(),
@@ -862,6 +888,21 @@ impl Simulation {
                     .chain(self.plant.qd.iter().copied())
                     .chain(torque.iter().copied()),
             );
+            if self.rotation {
+                let o = self.orientation.quaternion();
+                let sign = if o.w < 0.0 { -1.0 } else { 1.0 };
+                if s == 2 {
+                    // The end angle φ about z, in [−π, π].
+                    self.sample.push(2.0 * (sign * o.k).atan2(sign * o.w));
+                    self.sample.push(self.omega.z);
+                    self.sample.push(report.field_torque.z);
+                } else {
+                    self.sample
+                        .extend([o.w, o.i, o.j, o.k].iter().map(|c| sign * c));
+                    self.sample.extend(self.omega.iter().copied());
+                    self.sample.extend(report.field_torque.iter().copied());
+                }
+            }
             if let Some(trace) = &mut self.trace {
                 trace.push(&self.sample);
             }
@@ -920,6 +961,9 @@ impl Simulation {
         self.acceleration = (v - self.v) / self.dt;
         self.x = x;
         self.v = v;
+        if self.rotation {
+            (self.orientation, self.omega) = self.plant.end_point_rotation();
+        }
         Ok(true)
     }
 

@@ -188,6 +188,19 @@ impl Plant {
         Ok((x, v))
     }
 
+    /// The end-point's orientation (world ← end-point) and angular velocity (rad/s,
+    /// world axes) at the state of the last [`Plant::end_point`] (issue 12).
+    pub fn end_point_rotation(&self) -> (nalgebra::UnitQuaternion<f64>, Vector3<f64>) {
+        let j = self.ws.angular_jacobian();
+        let mut omega = Vector3::zeros();
+        for (c, qd) in self.qd.iter().enumerate() {
+            for r in 0..3 {
+                omega[r] += j[(r, c)] * qd;
+            }
+        }
+        (self.ws.tip_orientation().quaternion, omega)
+    }
+
     /// The elastic energy stored in the joint stops at the current state, J.
     pub fn stop_potential(&self) -> f64 {
         self.q

@@ -61,6 +61,10 @@ pub struct PhaseSummary {
     pub samples: u64,
     /// Per valley of the phase.
     pub valleys: Vec<ValleySummary>,
+    /// Orientation valleys (issue 12), errors in rad: the angle between the real
+    /// end-point's orientation and the target (absent when the phase has none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub orientation_valleys: Vec<ValleySummary>,
     /// Peak |F_int| on the end-point, N.
     pub peak_interface_force: f64,
     /// Peak end-point speed, m/s.
@@ -125,7 +129,8 @@ pub struct HillSummary {
 pub(crate) struct PhaseAccumulator {
     pub summary: PhaseSummary,
     pub entered: bool,
-    /// Per valley: the last time the error was outside the band.
+    /// Per valley, then per orientation valley: the last time the error was outside
+    /// the band.
     pub last_outside: Vec<Option<f64>>,
     pub energy_min: f64,
     /// The summed energy error estimates of the phase's steps, J.
@@ -134,7 +139,7 @@ pub(crate) struct PhaseAccumulator {
 
 impl PhaseAccumulator {
     pub fn new(summary: PhaseSummary) -> Self {
-        let n = summary.valleys.len();
+        let n = summary.valleys.len() + summary.orientation_valleys.len();
         Self {
             summary,
             entered: false,
@@ -144,8 +149,8 @@ impl PhaseAccumulator {
         }
     }
 
-    /// Records one sample at run time `t`: per-valley errors, per-hill distances,
-    /// |F_int|, speed and total energy.
+    /// Records one sample at run time `t`: per-valley errors (m), then per orientation
+    /// valley (rad), per-hill distances, |F_int|, speed and total energy.
     pub fn record(
         &mut self,
         t: f64,
@@ -159,6 +164,7 @@ impl PhaseAccumulator {
         for ((valley, last), error) in s
             .valleys
             .iter_mut()
+            .chain(s.orientation_valleys.iter_mut())
             .zip(self.last_outside.iter_mut())
             .zip(valley_errors)
         {
@@ -191,7 +197,12 @@ impl PhaseAccumulator {
         let s = &mut self.summary;
         s.end = end;
         s.ended_by = ended_by;
-        for (valley, last) in s.valleys.iter_mut().zip(&self.last_outside) {
+        for (valley, last) in s
+            .valleys
+            .iter_mut()
+            .chain(s.orientation_valleys.iter_mut())
+            .zip(&self.last_outside)
+        {
             // In the band from `since` (the step after the last one outside) to the end.
             let since = last.map_or(s.start, |t| t + dt);
             let held = self.entered && end - since >= SETTLING_HOLD - 1e-9 * dt;

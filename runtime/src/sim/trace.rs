@@ -18,7 +18,12 @@ const RESERVED_ROWS: usize = 1 << 16;
 /// `fx, fy[, fz]` (N); commanded field force `field_x, field_y[, field_z]` (N);
 /// `energy` (J, kinetic `½ vᵀ M v` plus the potentials of the active fields and of
 /// wall contacts); joint positions `q1…qn`, velocities `qd1…qdn` and torques
-/// `tau1…taun` (rad, rad/s, N·m; m, m/s, N for prismatic joints).
+/// `tau1…taun` (rad, rad/s, N·m; m, m/s, N for prismatic joints). A program with
+/// orientation (issue 12) adds, last, the end-point's orientation on the real arm —
+/// the end angle `phi` (rad) for a planar arm, else the unit quaternion
+/// `ow, ox, oy, oz` (world ← end-point, w ≥ 0) — its angular velocity `wz`, or
+/// `wx, wy, wz` (rad/s), and the commanded field torque `field_tz`, or
+/// `field_tx, field_ty, field_tz` (N·m, world axes).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trace {
     columns: Vec<String>,
@@ -29,7 +34,11 @@ impl Trace {
     /// An empty trace for `space` coordinates and `n` joints, with room for `rows`
     /// rows (at most 65 536 are reserved; the trace grows past them).
     pub fn new(space: usize, n: usize, rows: usize) -> Self {
-        let columns = Self::columns_for(space, n);
+        Self::with_columns(Self::columns_for(space, n), rows)
+    }
+
+    /// An empty trace with these columns and room for `rows` rows (see [`Trace::new`]).
+    pub fn with_columns(columns: Vec<String>, rows: usize) -> Self {
         let width = columns.len();
         Self {
             columns,
@@ -49,6 +58,23 @@ impl Trace {
         columns.extend((1..=n).map(|i| format!("q{i}")));
         columns.extend((1..=n).map(|i| format!("qd{i}")));
         columns.extend((1..=n).map(|i| format!("tau{i}")));
+        columns
+    }
+
+    /// The column names of the trace of `program`: [`Trace::columns_for`], and the
+    /// orientation columns when the program has orientation fields.
+    pub fn columns_of(program: &crate::program::Program) -> Vec<String> {
+        let mut columns = Self::columns_for(program.space, program.world.start_q.len());
+        if program.has_orientation() {
+            let names: &[&str] = if program.space == 2 {
+                &["phi", "wz", "field_tz"]
+            } else {
+                &[
+                    "ow", "ox", "oy", "oz", "wx", "wy", "wz", "field_tx", "field_ty", "field_tz",
+                ]
+            };
+            columns.extend(names.iter().map(|c| c.to_string()));
+        }
         columns
     }
 
