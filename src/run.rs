@@ -623,6 +623,7 @@ mod tests {
             ended_by: PhaseEnd::Duration,
             samples: 1000,
             valleys: Vec::new(),
+            orientation_valleys: Vec::new(),
             peak_interface_force: 0.0,
             peak_speed: 0.0,
             speed_bound: None,
