@@ -969,6 +969,32 @@ impl Validator {
         self.positive(place, what, m.time);
     }
 
+    /// Finite links whose sums are not: the reach (the sum of the lengths, m) and
+    /// the inertia bound the dynamics is computed within (the total mass times the
+    /// reach squared, kg·m²) must be finite numbers too, or the kinematics and the
+    /// joint-space inertia overflow.
+    fn planar_size(&mut self, name: &str, links: &[PlanarLinkSpec]) {
+        if !links
+            .iter()
+            .all(|l| l.length.is_finite() && l.mass.is_finite())
+        {
+            return;
+        }
+        let place = Place::Item {
+            section: "robot",
+            slot: "link".to_string(),
+        };
+        let reach: f64 = links.iter().map(|l| l.length.abs()).sum();
+        let mass: f64 = links.iter().map(|l| l.mass.abs()).sum();
+        if !reach.is_finite() {
+            let what = format!("the reach of `{name}` (the sum of its link lengths)");
+            self.push(place, &what, Problem::NotFinite(reach));
+        } else if !(mass * reach * reach).is_finite() {
+            let what = format!("the inertia of `{name}` (its mass times its reach squared)");
+            self.push(place, &what, Problem::NotFinite(mass * reach * reach));
+        }
+    }
+
     /// Checks the robot's parameters; returns its joint count where known.
     fn robot(&mut self, robot: &RobotSpec) -> Option<usize> {
         let place = |slot: &str| Place::Item {
@@ -977,10 +1003,10 @@ impl Validator {
         };
         match robot {
             RobotSpec::Planar {
+                name,
                 links,
                 gravity,
                 base,
-                ..
             } => {
                 if links.is_empty() {
                     self.push(
@@ -1015,6 +1041,7 @@ impl Validator {
                         self.range(place("link"), &format!("the range of {what}"), lo, hi);
                     }
                 }
+                self.planar_size(name, links);
                 self.numbers(place("gravity"), "the gravity", gravity);
                 self.numbers(place("base"), "the base", base);
                 Some(links.len())

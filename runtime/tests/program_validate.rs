@@ -224,3 +224,32 @@ fn expressions_up_to_the_depth_limit_round_trip_through_ron() {
         .join()
         .unwrap();
 }
+
+/// Links whose lengths are finite but whose reach (their sum) or inertia bound (mass
+/// times reach squared) overflows are refused like any infinite value; a long but
+/// finite arm is not.
+#[test]
+fn links_whose_reach_or_inertia_overflows_are_refused() {
+    for (length, refused) in [(1e308, true), (1e200, true), (1e3, false)] {
+        let mut p = compiled();
+        let RobotSpec::Planar { links, .. } = &mut p.robot else {
+            panic!("a planar arm")
+        };
+        for link in links.iter_mut() {
+            link.length = length;
+            link.com = None;
+            link.inertia = None;
+        }
+        let what: Vec<String> = p.violations().iter().map(|v| v.message()).collect();
+        if refused {
+            assert_eq!(refusal(&p), "E0904", "length {length}: {what:?}");
+            assert!(
+                what.iter()
+                    .any(|m| m.contains("reach") || m.contains("inertia")),
+                "{what:?}"
+            );
+        } else {
+            assert!(what.is_empty(), "length {length}: {what:?}");
+        }
+    }
+}

@@ -120,12 +120,12 @@ impl Task {
     }
 
     /// Runs the task: `Ok(None)` when the preflight refuses its start (inside the
-    /// hill: such a task never runs, so it claims nothing), `Ok(Some(rise))` when the
+    /// hill: such a task never runs, so it claims nothing), `Ok(Some(checked))` when the
     /// energy never rose beyond the run's estimate (or, where a fast passage near a
     /// singular configuration exceeds it, the rise falls at least threefold with a
     /// step four times shorter: the discretisation, not the controller; see
     /// `run_singular.rs`), `Err` otherwise.
-    fn check(&self) -> Result<Option<f64>, String> {
+    fn check(&self) -> Result<Option<Checked>, String> {
         let p = self.program();
         let options = RunOptions {
             trace: true,
@@ -143,20 +143,40 @@ impl Task {
         if !r.trace.unwrap().data().iter().all(|v| v.is_finite()) {
             return Err("a number is not finite".into());
         }
+        let mut fine_rise = None;
         if phase.energy_rise > phase.energy_tolerance {
             let mut finer = p.clone();
             finer.world.dt /= 4.0;
             let fine = run(&finer, &RunOptions::default()).map_err(|e| format!("{e}"))?;
-            let fine_rise = fine.summary.phases[0].energy_rise;
-            if fine_rise > phase.energy_rise / 3.0 {
+            let rise = fine.summary.phases[0].energy_rise;
+            if rise > phase.energy_rise / 3.0 {
                 return Err(format!(
-                    "energy rose {} J of a peak {} J (tolerance {} J), and {fine_rise} J at dt/4",
+                    "energy rose {} J of a peak {} J (tolerance {} J), and {rise} J at dt/4",
                     phase.energy_rise, phase.energy_peak, phase.energy_tolerance
                 ));
             }
+            fine_rise = Some(rise);
         }
-        Ok(Some(phase.energy_rise))
+        Ok(Some(Checked {
+            rise: phase.energy_rise,
+            tolerance: phase.energy_tolerance,
+            peak: phase.energy_peak,
+            fine_rise,
+            singular_ticks: phase.damped_ticks,
+        }))
     }
+}
+
+/// What [`Task::check`] saw of a run that passed: its energy rise, the verdict's
+/// tolerance and the peak energy (J), the rise at dt/4 when it was needed, and the
+/// ticks near a singular configuration.
+#[derive(Clone, Copy, Debug)]
+struct Checked {
+    rise: f64,
+    tolerance: f64,
+    peak: f64,
+    fine_rise: Option<f64>,
+    singular_ticks: u64,
 }
 
 proptest! {
@@ -198,7 +218,8 @@ proptest! {
 fn a_thousand_random_passive_tasks_never_gain_energy() {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let (mut largest, mut ran, mut refused) = (0.0f64, 0, 0);
+    let (mut ran, mut refused, mut beyond) = (0, 0, 0);
+    let mut passed: Vec<(usize, Checked, String)> = vec![];
     let mut failures = vec![];
     for i in 0..1000 {
         let task = Task {
@@ -227,18 +248,31 @@ fn a_thousand_random_passive_tasks_never_gain_energy() {
             bound: rng.random_bool(0.5).then(|| rng.random_range(2.0..30.0)),
         };
         match task.check() {
-            Ok(Some(rise)) => {
+            Ok(Some(checked)) => {
                 ran += 1;
-                largest = largest.max(rise);
+                beyond += usize::from(checked.fine_rise.is_some());
+                passed.push((i, checked, format!("{task:?}")));
             }
             Ok(None) => refused += 1,
             Err(e) => failures.push(format!("task {i} {task:?}: {e}")),
         }
     }
+    passed.sort_by(|a, b| b.1.rise.total_cmp(&a.1.rise));
+    let largest = passed.first().map_or(0.0, |p| p.1.rise);
     eprintln!(
-        "{ran} tasks ran ({refused} refused at the start), largest energy rise {largest:.3e} J, {} failed",
+        "{ran} tasks ran ({refused} refused at the start), largest energy rise {largest:.3e} J, {beyond} beyond their estimate, {} failed",
         failures.len()
     );
+    for (i, checked, task) in passed.iter().take(5) {
+        eprintln!(
+            "task {i}: rise {:.3e} J (tolerance {:.3e} J, peak {:.3e} J, at dt/4 {:?} J, {} ticks near a singular configuration)\n  {task}",
+            checked.rise,
+            checked.tolerance,
+            checked.peak,
+            checked.fine_rise,
+            checked.singular_ticks
+        );
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 

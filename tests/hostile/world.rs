@@ -189,3 +189,113 @@ fn conditions_decided_before_the_run_are_e1024() {
     }
     runs("condition_ok", &task(&phases("until time > 0.05 s"), START));
 }
+
+/// A field that produces NaN part-way through a run (a square root of a quantity
+/// that turns negative as the valley pulls the end-point past x = 0.5 m), and one
+/// that is NaN from the first tick: the run ends with E1009 naming the primitive, a
+/// non-zero exit, and no NaN in the summary (text or JSON) or in the trace, whose
+/// last row holds the safe torque.
+#[test]
+fn a_field_that_produces_nan_ends_the_run_with_e1009_and_no_nan_anywhere() {
+    for (name, root, words) in [
+        (
+            "nan_mid_run",
+            "(0.5 m - x) / 1 m",
+            &["`pull`", "not a number"][..],
+        ),
+        (
+            "nan_at_start",
+            "(0.3 m - x) / 1 m",
+            &["`pull`", "t = 0 s"][..],
+        ),
+    ] {
+        let body = format!(
+            "    valley far at (0.6 m, 0.65 m) stiffness 200 N/m\n    damper air 40 N*s/m\n    field pull force (1 N * sqrt({root}), 0 N)"
+        );
+        let path = temp(&format!("{name}.imp"));
+        std::fs::write(
+            &path,
+            task(&body, "    start q (30 deg, 60 deg)\n    duration 2 s"),
+        )
+        .expect("write the case");
+        let file = path.to_str().expect("utf-8");
+        let trace = temp(&format!("{name}.csv"));
+        let trace_file = trace.to_str().expect("utf-8");
+        for args in [
+            vec!["run", file],
+            vec!["run", file, "--json"],
+            vec!["run", file, "--trace", trace_file],
+        ] {
+            let outcome = imp(&args);
+            assert_sound(&outcome, &[]);
+            assert_eq!(
+                outcome.code(),
+                Some(1),
+                "{name} {args:?}: {}",
+                outcome.stderr
+            );
+            assert!(
+                outcome.stderr.contains("E1009"),
+                "{name}: {}",
+                outcome.stderr
+            );
+            for word in words {
+                assert!(
+                    outcome.stderr.contains(word),
+                    "{name}: {word}: {}",
+                    outcome.stderr
+                );
+            }
+        }
+        let csv = std::fs::read_to_string(&trace).expect("the trace is written");
+        let rows = csv.lines().count();
+        assert!(
+            rows >= 2,
+            "{name}: a header and at least the faulted sample"
+        );
+        assert!(
+            crate::non_finite_words(&csv).is_empty(),
+            "{name}: a non-finite number in the trace"
+        );
+        if name == "nan_mid_run" {
+            assert!(
+                rows > 10,
+                "{name}: the field should be fine for a while: {rows} rows"
+            );
+        }
+        let _ = std::fs::remove_file(&path);
+        let _ = std::fs::remove_file(&trace);
+    }
+}
+
+/// Links of 1e308 m each: finite lengths whose sum, the reach, is not (and 1e200 m,
+/// whose inertia is not). `check`, `compile` and `run` refuse them with E0512 at the
+/// robot, before anything is built.
+#[test]
+fn links_whose_reach_overflows_are_e0512() {
+    for length in ["1e308", "1e200"] {
+        let source = format!(
+            "robot arm = planar {{\n    link upper length {length} m, mass 2 kg\n    link fore length {length} m, mass 1.5 kg\n}}\nendpoint {{\n    mass 2 kg\n}}\ntask t {{\n{HOLD}\n}}\nworld {{\n{START}\n}}\n"
+        );
+        let path = temp(&format!("reach-{length}.imp"));
+        std::fs::write(&path, source).expect("write the case");
+        let file = path.to_str().expect("utf-8");
+        let ron = temp(&format!("reach-{length}.ron"));
+        let out = ron.to_str().expect("utf-8");
+        for args in [
+            vec!["check", file],
+            vec!["compile", file, "-o", out],
+            vec!["run", file],
+        ] {
+            let outcome = imp(&args);
+            assert_sound(&outcome, &["infinity"]);
+            assert_eq!(outcome.code(), Some(1), "{args:?}: {}", outcome.stderr);
+            assert!(
+                outcome.stderr.contains("E0512"),
+                "{args:?}: {}",
+                outcome.stderr
+            );
+        }
+        let _ = std::fs::remove_file(&path);
+    }
+}

@@ -264,19 +264,30 @@ fn resolve_path(file: &str, path: &str) -> String {
 #[cfg(test)]
 mod tests {
     /// The inner limit of a planar arm with one link of 1e308 m is 1e308 m, not
-    /// infinity (`2 · longest` overflowed; the hostile suite found it).
+    /// infinity (`2 · longest` overflowed; the hostile suite found it). Such an arm's
+    /// inertia bound (its mass times its reach squared) overflows too, which the one
+    /// validator refuses first (E0512, `Program::violations`): whichever refuses it,
+    /// no diagnostic prints an infinite number.
     #[test]
     fn the_inner_reach_of_a_huge_link_is_finite() {
         let source = "robot scara = planar {\n    link upper length 1e308 m, mass 2.0 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\ntask t {\n    valley hold at (0.5 m, 0.3 m) stiffness 200 N/m\n    damper air 40 N*s/m\n}\nworld {\n    start q (0 deg, 90 deg)\n}\n";
         let compiled = crate::compile(source, "huge.imp", &crate::NoFiles);
-        let reach: Vec<String> = compiled
+        let refusals: Vec<String> = compiled
             .diags
             .iter()
-            .filter(|d| miette::Diagnostic::code(*d).is_some_and(|c| c.to_string() == "E0507"))
+            .filter(|d| {
+                miette::Diagnostic::code(*d)
+                    .is_some_and(|c| ["E0507", "E0512"].contains(&c.to_string().as_str()))
+            })
             .map(|d| d.to_string())
             .collect();
-        assert_eq!(reach.len(), 1, "{:?}", compiled.diags);
-        assert!(reach[0].contains("inner limit"), "{}", reach[0]);
-        assert!(!reach[0].contains("inf"), "{}", reach[0]);
+        assert!(!refusals.is_empty(), "{:?}", compiled.diags);
+        for message in &refusals {
+            let words: Vec<&str> = message
+                .split(|c: char| !c.is_ascii_alphanumeric())
+                .filter(|w| ["inf", "infinity", "nan"].contains(&w.to_ascii_lowercase().as_str()))
+                .collect();
+            assert!(words.is_empty(), "{message}");
+        }
     }
 }
