@@ -23,7 +23,9 @@ use crate::program::program_of;
 /// `gravity` (m/s², world frame) replaces the robot's.
 ///
 /// Returns a dict: `joints` (names), `position` (3, m), `jacobian` (3 × n),
-/// `jdot_qd` (3, m/s²), `mass_matrix` (n × n), `coriolis` (n), `gravity` (n, the
+/// `jdot_qd` (3, m/s²), `orientation` (`quaternion` `[w, x, y, z]` with w ≥ 0 and
+/// `matrix`, world ← tip), `jacobian_angular` (3 × n, rad/s per joint unit/s),
+/// `jdot_qd_angular` (3, rad/s²), `mass_matrix` (n × n), `coriolis` (n), `gravity` (n, the
 /// torque holding the arm against gravity), `mobility` (3 × 3, W = J I⁻¹ Jᵀ,
 /// 1/kg) and `gyration` (`eigenvalues` ascending, `axes[i]` the unit
 /// eigenvector of `eigenvalues[i]`). Raises `RobotError` (E08xx), and `ValueError`
@@ -93,6 +95,12 @@ pub fn inspect<'py>(
     dict.set_item("position", vector(&inspection.position))?;
     dict.set_item("jacobian", matrix(&inspection.jacobian)?)?;
     dict.set_item("jdot_qd", vector(&inspection.jdot_qd))?;
+    let orientation = PyDict::new(py);
+    orientation.set_item("quaternion", vector(&inspection.orientation.quaternion))?;
+    orientation.set_item("matrix", fixed(&inspection.orientation.matrix)?)?;
+    dict.set_item("orientation", orientation)?;
+    dict.set_item("jacobian_angular", matrix(&inspection.jacobian_angular)?)?;
+    dict.set_item("jdot_qd_angular", vector(&inspection.jdot_qd_angular))?;
     dict.set_item("mass_matrix", matrix(&inspection.mass_matrix)?)?;
     dict.set_item("coriolis", vector(&inspection.coriolis))?;
     dict.set_item("gravity", vector(&inspection.gravity))?;

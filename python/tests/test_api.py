@@ -219,8 +219,20 @@ def test_inspect_has_the_keys_and_values_of_imp_inspect(imp_bin, target, args):
     ours = imp.inspect(target, q=q, qd=qd)
     assert set(ours) == set(cli)
     assert ours["joints"] == cli["joints"]
-    for key in ["position", "jacobian", "jdot_qd", "mass_matrix", "coriolis", "gravity", "mobility"]:
+    for key in [
+        "position",
+        "jacobian",
+        "jdot_qd",
+        "jacobian_angular",
+        "jdot_qd_angular",
+        "mass_matrix",
+        "coriolis",
+        "gravity",
+        "mobility",
+    ]:
         assert ours[key].tolist() == cli[key], key
+    assert ours["orientation"]["quaternion"].tolist() == cli["orientation"]["quaternion"]
+    assert ours["orientation"]["matrix"].tolist() == cli["orientation"]["matrix"]
     assert ours["gyration"]["eigenvalues"].tolist() == cli["gyration"]["eigenvalues"]
     assert ours["gyration"]["axes"].tolist() == cli["gyration"]["axes"]
 
