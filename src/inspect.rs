@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use imp_compiler::number;
 use imp_compiler::units::{Dim, resolve_unit};
 use imp_grammar::ast::{ExprKind, UnaryOp};
 use imp_runtime::inspect::{Inspection, inspect};
@@ -286,8 +287,8 @@ fn render(
     );
     let _ = writeln!(
         out,
-        "gravity  ({}, {}, {}) m/s²",
-        gravity.x, gravity.y, gravity.z
+        "gravity  {} m/s²",
+        number::vector(&[gravity.x, gravity.y, gravity.z], "")
     );
     let _ = writeln!(out);
     let _ = writeln!(
@@ -298,14 +299,17 @@ fn render(
     for (i, name) in inspection.joints.iter().enumerate() {
         let _ = writeln!(
             out,
-            "{name:<width$}  {:>12.6}  {:>12.6}  {:>12.6}  {:>12.6}",
-            q[i], qd[i], inspection.coriolis[i], inspection.gravity[i]
+            "{name:<width$}  {:>12}  {:>12}  {:>12}  {:>12}",
+            number::number(q[i]),
+            number::number(qd[i]),
+            number::number(inspection.coriolis[i]),
+            number::number(inspection.gravity[i])
         );
     }
     let vector = |values: &[f64]| {
         values
             .iter()
-            .map(|v| format!("{v:>12.6}"))
+            .map(|v| format!("{:>12}", number::number(*v)))
             .collect::<Vec<_>>()
             .join("")
     };
@@ -340,11 +344,16 @@ fn render(
         .zip(&inspection.gyration.axes)
     {
         let mass = if *value > 1e-12 {
-            format!("apparent mass {:.6} kg", 1.0 / value)
+            format!("apparent mass {}", number::quantity(1.0 / value, "kg"))
         } else {
             "no motion possible along this axis".to_string()
         };
-        let _ = writeln!(out, "  {value:>12.6}  {}   {mass}", vector(axis));
+        let _ = writeln!(
+            out,
+            "  {:>12}  {}   {mass}",
+            number::number(*value),
+            vector(axis)
+        );
     }
     out
 }

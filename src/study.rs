@@ -207,9 +207,9 @@ pub fn run(args: StudyArgs) -> ExitCode {
         return code;
     }
     crate::report::err(&format!(
-        "{total} runs in {:.2} s ({:.1} simulated s per wall s)\n",
-        elapsed.as_secs_f64(),
-        simulated / elapsed.as_secs_f64().max(1e-9)
+        "{total} runs in {} ({} simulated s per wall s)\n",
+        imp_compiler::number::quantity(elapsed.as_secs_f64(), "s"),
+        imp_compiler::number::number(simulated / elapsed.as_secs_f64().max(1e-9))
     ));
     ExitCode::SUCCESS
 }
@@ -335,10 +335,10 @@ fn render(report: &StudyReport, shard: Shard, reproduce: Option<String>) -> Stri
         let _ = writeln!(out);
         let _ = writeln!(
             out,
-            "phase `{}`: {} of {runs} succeeded ({:.1} %; success: {}); reached by {}, ended by duration {}, condition {}, run end {}",
+            "phase `{}`: {} of {runs} succeeded ({} %; success: {}); reached by {}, ended by duration {}, condition {}, run end {}",
             p.name,
             p.succeeded,
-            100.0 * p.success_rate,
+            imp_compiler::number::number(100.0 * p.success_rate),
             p.rule.describe(),
             p.reached,
             p.ended_by_duration,

@@ -198,15 +198,21 @@ fn time_series_stack_four_panels_with_the_speed_bound() {
         let svg = plot(name, "timeseries", &["--duration", DURATION]);
         let doc = parse(&svg);
         let texts = texts(&doc);
-        for quantity in [
-            "position error",
-            "interface force",
-            "speed |v| (m/s)",
-            "total energy (J)",
+        // Each panel's unit is the one number style's choice for its values: a prefix
+        // of the panel's SI unit (`mm`, `mJ`, …), one per panel.
+        for (quantity, units) in [
+            ("position error", &["m", "mm", "µm"][..]),
+            ("interface force", &["N", "mN", "kN"][..]),
+            ("speed |v|", &["m/s", "mm/s"][..]),
+            ("total energy", &["J", "mJ", "µJ", "nJ", "kJ"][..]),
         ] {
+            let title = texts
+                .iter()
+                .find(|t| t.starts_with(quantity))
+                .unwrap_or_else(|| panic!("{name}: no `{quantity}` panel in {texts:?}"));
             assert!(
-                texts.iter().any(|t| t.starts_with(quantity)),
-                "{name}: no `{quantity}` panel in {texts:?}"
+                units.iter().any(|u| *title == format!("{quantity} ({u})")),
+                "{name}: `{title}`"
             );
         }
         assert!(texts.iter().any(|t| t.starts_with("phase `")), "{name}");
@@ -1049,4 +1055,286 @@ fn time_series_legends_sit_beside_the_data_and_a_far_bound_is_named_off_scale() 
             "`{entry}` at {x} px is over data reaching {right} px"
         );
     }
+}
+
+/// Points of a polyline, px.
+fn polyline_points(n: &roxmltree::Node) -> Vec<(f64, f64)> {
+    n.attribute("points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// The stacked panels of a time series, top to bottom: the top and bottom of each
+/// plotting area (where the phases are shaded, px) and the panel's axis title.
+fn time_panels(doc: &roxmltree::Document) -> Vec<(f64, f64, String)> {
+    // The phase shades of `timeseries::draw_panel`, alternating blue and sand.
+    const SHADES: [&str; 2] = ["#788CC8", "#C8A05A"];
+    let mut bands: Vec<(f64, f64)> = Vec::new();
+    for n in doc.descendants().filter(|n| n.has_tag_name("rect")) {
+        if !SHADES.contains(&n.attribute("fill").unwrap_or("")) {
+            continue;
+        }
+        let number = |name: &str| n.attribute(name).and_then(|v| v.parse::<f64>().ok());
+        if let (Some(y), Some(h)) = (number("y"), number("height"))
+            && !bands.iter().any(|b| (b.0 - y).abs() < 0.5)
+        {
+            bands.push((y, y + h));
+        }
+    }
+    bands.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Axis titles are the rotated texts; each sits beside its panel's middle.
+    let titles: Vec<(f64, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("transform").is_some())
+        .filter_map(|n| {
+            let y = n.attribute("y")?.parse().ok()?;
+            Some((y, n.text()?.trim().to_string()))
+        })
+        .collect();
+    bands
+        .into_iter()
+        .map(|(top, bottom)| {
+            let title = titles
+                .iter()
+                .find(|(y, _)| *y > top && *y < bottom)
+                .map(|(_, t)| t.clone())
+                .unwrap_or_default();
+            (top, bottom, title)
+        })
+        .collect()
+}
+
+/// The legend entries of a time series: text, its left x and its middle y (px), and
+/// the stroke of the mark drawn before it (none for a note).
+fn time_legend(doc: &roxmltree::Document, right: f64) -> Vec<(String, f64, f64, Option<String>)> {
+    let marks: Vec<(Vec<(f64, f64)>, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| {
+            (
+                polyline_points(&n),
+                n.attribute("stroke").unwrap_or("").to_string(),
+            )
+        })
+        .filter(|(p, _)| p.len() == 2)
+        .collect();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("transform").is_none())
+        .filter(|n| {
+            n.attribute("dy") == Some("0.5ex") && n.attribute("text-anchor") == Some("start")
+        })
+        .filter_map(|n| {
+            let (x, y): (f64, f64) = (
+                n.attribute("x")?.parse().ok()?,
+                n.attribute("y")?.parse().ok()?,
+            );
+            if x <= right {
+                return None;
+            }
+            // A line from 24 px before the text to 6 px before it, or a tick 15 px before it.
+            let mark = marks.iter().find(|(p, _)| {
+                let line = (p[0].0 - (x - 24.0)).abs() < 1.0
+                    && (p[1].0 - (x - 6.0)).abs() < 1.0
+                    && (p[0].1 - y).abs() < 1.0
+                    && (p[1].1 - y).abs() < 1.0;
+                let tick = (p[0].0 - (x - 15.0)).abs() < 1.0
+                    && (p[1].0 - (x - 15.0)).abs() < 1.0
+                    && ((p[0].1 + p[1].1) / 2.0 - y).abs() < 1.0;
+                line || tick
+            });
+            Some((
+                n.text()?.trim().to_string(),
+                x,
+                y,
+                mark.map(|(_, s)| s.clone()),
+            ))
+        })
+        .collect()
+}
+
+/// Label against data in the time series of `svg`: every legend entry sits beside the
+/// panel `panel_of` names for it (by the start of its axis title), its mark's colour is
+/// a curve or a reference line drawn inside that same panel, and every phase name in
+/// the strip starts at its own phase's start line. `phases` are the run's phases that
+/// lasted, in order.
+fn assert_labels_at_their_data(
+    svg: &str,
+    what: &str,
+    phases: &[String],
+    panel_of: &dyn Fn(&str) -> Option<&'static str>,
+) {
+    let doc = parse(svg);
+    let panels = time_panels(&doc);
+    assert!(panels.len() >= 4, "{what}: panels {panels:?}");
+    let right = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
+        .filter_map(|n| {
+            let x: f64 = n.attribute("x")?.parse().ok()?;
+            let w: f64 = n.attribute("width")?.parse().ok()?;
+            Some(x + w)
+        })
+        .fold(0.0, f64::max);
+    let curves: Vec<(Vec<(f64, f64)>, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| {
+            (
+                polyline_points(&n),
+                n.attribute("stroke").unwrap_or("").to_string(),
+            )
+        })
+        .filter(|(p, _)| !p.is_empty() && p.iter().all(|(x, _)| *x <= right + 1.0))
+        .collect();
+    let legend = time_legend(&doc, right);
+    assert!(legend.len() >= 5, "{what}: legend {legend:?}");
+    for (text, _, y, mark) in &legend {
+        if text.starts_with("and ") && text.ends_with(" more") {
+            continue;
+        }
+        let Some(wanted) = panel_of(text) else {
+            panic!("{what}: a legend entry `{text}` the test does not know");
+        };
+        let (top, bottom, title) = panels
+            .iter()
+            .find(|(top, bottom, _)| y > top && y < bottom)
+            .unwrap_or_else(|| panic!("{what}: `{text}` at y = {y} is beside no panel {panels:?}"));
+        assert!(
+            title.starts_with(wanted),
+            "{what}: `{text}` sits beside the panel `{title}`, not `{wanted} …`"
+        );
+        // A named curve or reference: a line of its colour inside this panel (the six
+        // curve colours repeat from panel to panel, so the panel is what decides).
+        if let Some(stroke) = mark
+            && !text.ends_with("off scale")
+        {
+            let drawn = curves.iter().any(|(points, s)| {
+                s == stroke
+                    && points
+                        .iter()
+                        .all(|(_, py)| *py >= top - 1.0 && *py <= bottom + 1.0)
+            });
+            assert!(
+                drawn,
+                "{what}: no line in {stroke} inside the panel `{title}` for `{text}`"
+            );
+        }
+    }
+    // The phase strip: each name 2 px right of the start line of its own phase.
+    let top = panels[0].0;
+    let mut starts: Vec<f64> = curves
+        .iter()
+        .filter(|(p, s)| s == "#000000" && p.len() == 2 && (p[0].0 - p[1].0).abs() < 0.5)
+        .filter(|(p, _)| p.iter().all(|(_, y)| *y < top))
+        .map(|(p, _)| p[0].0)
+        .collect();
+    starts.sort_by(f64::total_cmp);
+    assert_eq!(
+        starts.len(),
+        phases.len(),
+        "{what}: phase start lines {starts:?}"
+    );
+    let mut named = 0;
+    for n in doc.descendants().filter(|n| n.has_tag_name("text")) {
+        let (Some(text), Some(Ok(x)), Some(Ok(y))) = (
+            n.text().map(str::trim),
+            n.attribute("x").map(str::parse::<f64>),
+            n.attribute("y").map(str::parse::<f64>),
+        ) else {
+            continue;
+        };
+        if y >= top || n.attribute("dy") != Some("0.76em") {
+            continue;
+        }
+        let index = phases
+            .iter()
+            .position(|p| text == format!("phase `{p}`") || text == format!("`{p}`"))
+            .or_else(|| text.parse::<usize>().ok().and_then(|i| i.checked_sub(1)));
+        let Some(index) = index else {
+            continue;
+        };
+        named += 1;
+        assert!(
+            (x - 2.0 - starts[index]).abs() < 1.0,
+            "{what}: `{text}` at x = {x} px, its phase starts at {} px",
+            starts[index]
+        );
+    }
+    assert!(named >= 1, "{what}: no phase named in the strip");
+}
+
+/// The phases of a run that lasted, in order, from `imp run --json`.
+fn lasting_phases(file: &str, duration: &str) -> Vec<String> {
+    let run = imp(&["run", file, "--duration", duration, "--json"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    json["phases"]
+        .as_array()
+        .expect("phases")
+        .iter()
+        .filter(|p| p["end"].as_f64() > p["start"].as_f64())
+        .map(|p| p["name"].as_str().expect("a name").to_string())
+        .collect()
+}
+
+#[test]
+fn every_time_series_label_sits_beside_its_own_data() {
+    // Which panel a legend entry belongs to, by what it names (independent of how the
+    // figure orders or colours its panels).
+    fn common(text: &str) -> Option<&'static str> {
+        if text == "|F_int|" || text.starts_with("F_") {
+            Some("interface force")
+        } else if text == "|v|"
+            || text.starts_with("compiler's bound")
+            || text.starts_with("declared limit")
+        {
+            Some("speed")
+        } else if text == "energy" {
+            Some("total energy")
+        } else if text.starts_with("radius of `") || text.starts_with("hill surface (core)") {
+            Some("distance to hills")
+        } else if text == "no valley in the phases shown" {
+            Some("position error")
+        } else {
+            None
+        }
+    }
+    let file = example("target_and_obstacle");
+    let file = file.to_str().expect("utf-8");
+    let svg = plot("target_and_obstacle", "timeseries", &["--duration", "1"]);
+    let phases = lasting_phases(file, "1");
+    assert_labels_at_their_data(&svg, "target_and_obstacle", &phases, &|t| {
+        common(t).or(match t {
+            "goal" => Some("position error"),
+            "rock" => Some("distance to hills"),
+            _ => None,
+        })
+    });
+    // Seven phases: valley errors are named `valley (phase)`, hills by their names.
+    let file = example("pick_and_place");
+    let file = file.to_str().expect("utf-8");
+    let svg = plot("pick_and_place", "timeseries", &["--duration", "6"]);
+    let phases = lasting_phases(file, "6");
+    assert!(phases.len() >= 3, "{phases:?}");
+    assert_labels_at_their_data(&svg, "pick_and_place", &phases, &|t| {
+        common(t).or_else(|| {
+            if t.ends_with(')') && phases.iter().any(|p| t.ends_with(&format!(" ({p})"))) {
+                Some("position error")
+            } else if t == "post" {
+                Some("distance to hills")
+            } else {
+                None
+            }
+        })
+    });
 }

@@ -77,7 +77,9 @@ impl Figure {
         let interval = interval.unwrap_or(if span > 0.0 { span / 8.0 } else { 1.0 });
         let instants = samples.instants(interval).map_err(|count| {
             Failure::Usage(format!(
-                "--interval {interval} s gives {count:e} ellipses; at most {} can be drawn",
+                "--interval {} gives {} ellipses; at most {} can be drawn",
+                imp_compiler::number::quantity(interval, "s"),
+                imp_compiler::number::number(count),
                 super::trajectory::MAX_SNAPSHOTS
             ))
         })?;
@@ -408,7 +410,8 @@ fn self_motion(scene: &Scene, ws: &mut Workspace, last: &[f64]) -> Result<Vec<Pa
         }
         let degrees: Vec<String> = q
             .iter()
-            .map(|v| format!("{:.0}°", v.to_degrees()))
+            // Whole degrees, never `-0°`.
+            .map(|v| format!("{}°", imp_compiler::number::number(v.to_degrees().round())))
             .collect();
         panels.push(Panel {
             title: format!("({letter}) q = ({})", degrees.join(", ")),

@@ -14,6 +14,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::Failure;
 use super::canvas::{self, DrawError};
 use super::scene::Scene;
+use imp_compiler::number::Scale;
 
 /// The figure's width, px, and each panel's height.
 const WIDTH: u32 = 1200;
@@ -89,18 +90,41 @@ pub struct Figure {
     pub phases: Vec<(String, f64, f64, Option<f64>)>,
 }
 
-/// Lengths in one unit per panel: mm when every value stays under 10 cm.
-fn length_scale(curves: &[Curve], extra: &[f64]) -> (f64, &'static str) {
-    let largest = curves
+/// The scale of a panel's values in SI `unit` (its curves' values and `extra` ones,
+/// such as reference lines), from the CLI's one number style: `mm` for errors under
+/// 10 cm, `mJ` for small energies (see [`imp_compiler::number::Scale`]).
+fn panel_scale(unit: &str, curves: &[Curve], extra: &[f64]) -> Scale {
+    let values: Vec<f64> = curves
         .iter()
         .flat_map(|(_, p)| p.iter().map(|(_, e)| *e))
         .chain(extra.iter().copied())
-        .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
-    if largest < 0.1 {
-        (1e3, "mm")
-    } else {
-        (1.0, "m")
+        .collect();
+    Scale::for_values(unit, &values)
+}
+
+/// A panel of `curves` in SI `unit`, with `references` (in SI too), all written in
+/// the panel's scale; `quantity` names it, e.g. `speed |v|`.
+fn scaled_panel(
+    quantity: &str,
+    unit: &str,
+    curves: Vec<Curve>,
+    references: Vec<Reference>,
+    empty: Option<String>,
+) -> Panel {
+    let values: Vec<f64> = references.iter().map(|r| r.value).collect();
+    let scale = panel_scale(unit, &curves, &values);
+    let factor = 1.0 / scale.factor();
+    Panel {
+        quantity: format!("{quantity} ({})", scale.unit()),
+        curves: scaled(curves, factor),
+        references: references
+            .into_iter()
+            .map(|r| Reference {
+                value: r.value * factor,
+                ..r
+            })
+            .collect(),
+        empty,
     }
 }
 
@@ -229,20 +253,17 @@ impl Figure {
             t.last().copied().unwrap_or(0.0),
         );
 
-        let mut panels = Vec::new();
-        let (factor, unit) = length_scale(&errors, &[]);
-        panels.push(Panel {
-            quantity: format!("position error ({unit})"),
-            curves: scaled(errors, factor),
-            references: Vec::new(),
-            empty: Some("no valley in the phases shown".to_string()),
-        });
-        panels.push(Panel {
-            quantity: "interface force (N)".to_string(),
-            curves: force,
-            references: Vec::new(),
-            empty: None,
-        });
+        // Every panel in the scale its own values call for, from the one number style.
+        let mut panels = vec![
+            scaled_panel(
+                "position error",
+                "m",
+                errors,
+                Vec::new(),
+                Some("no valley in the phases shown".to_string()),
+            ),
+            scaled_panel("interface force", "N", force, Vec::new(), None),
+        ];
         let mut bounds: Vec<Reference> = phases
             .iter()
             .filter_map(|(name, start, end, bound)| {
@@ -264,41 +285,45 @@ impl Figure {
                 canvas::WALL,
             ));
         }
+        // The speed's scale follows the curve alone: a far bound is named off scale,
+        // and must not turn the axis into km/s.
+        let speed = vec![("|v|".to_string(), series(&|r| norm(&v, r)))];
+        let scale = panel_scale("m/s", &speed, &[]);
+        let factor = 1.0 / scale.factor();
         panels.push(Panel {
-            quantity: "speed |v| (m/s)".to_string(),
-            curves: vec![("|v|".to_string(), series(&|r| norm(&v, r)))],
-            references: bounds,
-            empty: None,
-        });
-        if !distances.is_empty() {
-            let sizes: Vec<f64> = radii.iter().map(|r| r.value).collect();
-            let (factor, unit) = length_scale(&distances, &sizes);
-            let mut references: Vec<Reference> = radii
+            quantity: format!("speed |v| ({})", scale.unit()),
+            curves: scaled(speed, factor),
+            references: bounds
                 .into_iter()
                 .map(|r| Reference {
                     value: r.value * factor,
                     ..r
                 })
-                .collect();
-            references.push(Reference::new(
+                .collect(),
+            empty: None,
+        });
+        if !distances.is_empty() {
+            radii.push(Reference::new(
                 "hill surface (core)".to_string(),
                 (t_start, t_end),
                 0.0,
                 canvas::WALL,
             ));
-            panels.push(Panel {
-                quantity: format!("distance to hills ({unit})"),
-                curves: scaled(distances, factor),
-                references,
-                empty: None,
-            });
+            panels.push(scaled_panel(
+                "distance to hills",
+                "m",
+                distances,
+                radii,
+                None,
+            ));
         }
-        panels.push(Panel {
-            quantity: "total energy (J)".to_string(),
-            curves: vec![("energy".to_string(), series(&|r| energy[r]))],
-            references: Vec::new(),
-            empty: None,
-        });
+        panels.push(scaled_panel(
+            "total energy",
+            "J",
+            vec![("energy".to_string(), series(&|r| energy[r]))],
+            Vec::new(),
+            None,
+        ));
         Ok(Self {
             task: scene.program.task.clone(),
             t,

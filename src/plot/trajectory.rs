@@ -146,7 +146,9 @@ impl Figure {
         let samples = Samples::of(scene, result)?;
         let instants = samples.instants(interval).map_err(|count| {
             Failure::Usage(format!(
-                "--interval {interval} s gives {count:e} snapshots; at most {MAX_SNAPSHOTS} can be drawn"
+                "--interval {} gives {} snapshots; at most {MAX_SNAPSHOTS} can be drawn",
+                imp_compiler::number::quantity(interval, "s"),
+                imp_compiler::number::number(count)
             ))
         })?;
         let snapshots: Vec<Snapshot> = instants
