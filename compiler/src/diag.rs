@@ -17,6 +17,38 @@ pub enum Diag {
     #[diagnostic(transparent)]
     Syntax(#[from] SyntaxError),
 
+    // ------------------------------------------------------------ E012x limits of the front end
+    #[error("`use` of `{name}` nests definitions deeper than {limit}")]
+    #[diagnostic(
+        code(E0120),
+        help(
+            "each `def` here uses the next ({chain}); write the innermost primitives out, or define them in fewer levels"
+        )
+    )]
+    UseTooDeep {
+        name: String,
+        limit: usize,
+        chain: String,
+        #[label("{limit} definitions are already being expanded here")]
+        span: Span,
+    },
+    #[error(
+        "the `use`s of this file write out more than {limit} statements beyond its own {written}"
+    )]
+    #[diagnostic(
+        code(E0121),
+        help(
+            "a definition that uses another three times holds three copies of it, and every level multiplies again; use fewer levels or fewer copies, or write the primitives out"
+        )
+    )]
+    UsesExpandTooFar {
+        limit: usize,
+        written: usize,
+        name: String,
+        #[label("expanding `{name}` here passes the limit")]
+        span: Span,
+    },
+
     // ------------------------------------------------------------ E02xx names
     #[error("unknown name `{name}`")]
     #[diagnostic(code(E0201), help("{help}"))]
@@ -894,6 +926,8 @@ impl Diag {
         match self {
             Syntax(e) => e.span(),
             UnknownName { span, .. }
+            | UseTooDeep { span, .. }
+            | UsesExpandTooFar { span, .. }
             | Duplicate { span, .. }
             | UnknownDef { span, .. }
             | Arity { span, .. }

@@ -23,7 +23,7 @@ mod units;
 use crate::tree::{CheckedFile, PhaseNode, PrimNode, TaskNode};
 use crate::units::{Dim, looks_like_unit, suggest_unit};
 use given::{Entry, Given, Got};
-use names::{example_name, valleys_of};
+use names::{example_name, statements_written, valleys_of};
 
 /// Checks source text and returns every diagnostic, errors and warnings,
 /// in source order.
@@ -50,6 +50,11 @@ pub(crate) fn check_tree(file: &ast::File, source: &str) -> (CheckedFile, Vec<Di
         prefix: Vec::new(),
         source,
         diags: Vec::new(),
+        counted: std::cell::Cell::new((0, 0)),
+        expanded: 0,
+        written: statements_written(file),
+        budget_refused: false,
+        expansion_cut: false,
         used: HashSet::new(),
         lets: HashMap::new(),
         let_order: Vec::new(),
@@ -81,6 +86,30 @@ struct Checked<'s> {
     clean: bool,
 }
 
+/// The valleys a phase's `reached` may name: its task's and its own. The
+/// task's are a set, built once per task, so a task of many phases and many
+/// valleys is not checked in time that grows with their product.
+struct Valleys<'v> {
+    task: &'v HashSet<&'v str>,
+    /// The task's in source order, for a suggestion.
+    task_order: &'v [&'v str],
+    own: Vec<&'v str>,
+}
+
+impl Valleys<'_> {
+    fn contains(&self, name: &str) -> bool {
+        self.task.contains(name) || self.own.contains(&name)
+    }
+
+    fn is_empty(&self) -> bool {
+        self.task_order.is_empty() && self.own.is_empty()
+    }
+
+    fn in_order(&self) -> impl Iterator<Item = &str> {
+        self.task_order.iter().chain(&self.own).copied()
+    }
+}
+
 /// The joints of the declared robot, when the compiler knows them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum JointKind {
@@ -100,6 +129,20 @@ struct Checker<'a> {
     prefix: Vec<String>,
     source: &'a str,
     diags: Vec<Diag>,
+    /// How many of `diags` `errors` has counted, and how many of those are
+    /// errors: diagnostics are only ever appended while checking, so each
+    /// is looked at once (a count from the start per statement would make a
+    /// file with a warning on every line quadratic).
+    counted: std::cell::Cell<(usize, usize)>,
+    /// Statements written out by `use`s so far, against the file's budget
+    /// (E0121, reported once).
+    expanded: usize,
+    /// The statements written in the file.
+    written: usize,
+    budget_refused: bool,
+    /// Some `use` was not expanded (E0120, E0121): which definitions are
+    /// unused is then unknown, and not reported.
+    expansion_cut: bool,
     used: HashSet<String>,
     lets: HashMap<String, Val>,
     /// Lets in source order, with their spans, for "defined later" and unused checks.
@@ -244,7 +287,14 @@ impl<'a> Checker<'a> {
 
     /// How many errors are reported so far.
     fn errors(&self) -> usize {
-        self.diags.iter().filter(|d| d.is_error()).count()
+        let (seen, errors) = match self.counted.get() {
+            (seen, errors) if seen <= self.diags.len() => (seen, errors),
+            // Never while checking; counting again is always right.
+            _ => (0, 0),
+        };
+        let errors = errors + self.diags[seen..].iter().filter(|d| d.is_error()).count();
+        self.counted.set((self.diags.len(), errors));
+        errors
     }
 
     fn task(&mut self, task: &str, body: &'a ast::Block) {
@@ -259,9 +309,9 @@ impl<'a> Checker<'a> {
         });
         let outer = std::mem::take(&mut self.prims);
         // Names of primitives, uses and phases are unique within a task.
-        let mut names: HashMap<String, Span> = HashMap::new();
-        let mut check_name = |this: &mut Self, name: &ast::Ident| {
-            if let Some(first) = names.get(&name.name) {
+        let mut names: HashMap<&'a str, Span> = HashMap::new();
+        let mut check_name = |this: &mut Self, name: &'a ast::Ident| {
+            if let Some(first) = names.get(name.name.as_str()) {
                 this.diags.push(Diag::Duplicate {
                     name: name.name.clone(),
                     what: "primitives and phases in a task",
@@ -269,10 +319,11 @@ impl<'a> Checker<'a> {
                     first: *first,
                 });
             } else {
-                names.insert(name.name.clone(), name.span);
+                names.insert(&name.name, name.span);
             }
         };
         let task_valleys = valleys_of(&body.stmts);
+        let task_valley_set: HashSet<&str> = task_valleys.iter().copied().collect();
         let phases: Vec<&ast::Phase> = body
             .stmts
             .iter()
@@ -314,7 +365,12 @@ impl<'a> Checker<'a> {
         let primitives = std::mem::take(&mut self.prims);
         let mut nodes = Vec::new();
         for (i, phase) in phases.iter().enumerate() {
-            nodes.push(self.phase(task, phase, &task_valleys, phases.get(i + 1).copied()));
+            let valleys = Valleys {
+                task: &task_valley_set,
+                task_order: &task_valleys,
+                own: valleys_of(&phase.body.stmts),
+            };
+            nodes.push(self.phase(task, phase, &valleys, phases.get(i + 1).copied()));
         }
         self.prims = outer;
         if let Some(mut node) = self.task.take() {
@@ -328,7 +384,7 @@ impl<'a> Checker<'a> {
         &mut self,
         _task: &str,
         phase: &'a ast::Phase,
-        task_valleys: &[String],
+        valleys: &Valleys<'_>,
         next: Option<&ast::Phase>,
     ) -> PhaseNode {
         let mut duration = None;
@@ -340,10 +396,8 @@ impl<'a> Checker<'a> {
                 duration = Some(q.value);
             }
         }
-        let mut valleys = task_valleys.to_vec();
-        valleys.extend(valleys_of(&phase.body.stmts));
         let until = match &phase.until {
-            Some(c) => self.condition(c, &phase.name.name, &valleys),
+            Some(c) => self.condition(c, &phase.name.name, valleys),
             None => None,
         };
         if phase.duration.is_none()
@@ -387,7 +441,7 @@ impl<'a> Checker<'a> {
         &mut self,
         c: &Condition,
         phase: &str,
-        valleys: &[String],
+        valleys: &Valleys<'_>,
     ) -> Option<program::Condition> {
         match c {
             Condition::Reached { target, within, .. } => {
@@ -395,10 +449,9 @@ impl<'a> Checker<'a> {
                 self.expect_kind(&v, Kind::Quantity(Dim::LENGTH), "within", within);
                 match target {
                     Some(t) if !valleys.contains(&t.name) => {
-                        let help =
-                            did_you_mean(&t.name, valleys.iter().map(String::as_str), || {
-                                "name a valley of this phase or of its task".to_string()
-                            });
+                        let help = did_you_mean(&t.name, valleys.in_order(), || {
+                            "name a valley of this phase or of its task".to_string()
+                        });
                         self.diags.push(Diag::UnknownReference {
                             name: t.name.clone(),
                             what: "valley",

@@ -104,6 +104,18 @@ impl<'a> Checker<'a> {
             });
             return;
         }
+        // A chain of definitions, each using the next, nests the checker's
+        // recursion as deep as the chain is long: bounded, with a code.
+        if self.expanding.len() >= MAX_USE_NESTING {
+            self.expansion_cut = true;
+            self.diags.push(Diag::UseTooDeep {
+                name: u.def.name.clone(),
+                limit: MAX_USE_NESTING,
+                chain: self.expanding.join(" → "),
+                span: u.def.span,
+            });
+            return;
+        }
         let Some(item) = self.defs.get(&u.def.name).copied() else {
             let help = did_you_mean(&u.def.name, self.defs.keys().map(String::as_str), || {
                 if self.defs.is_empty() {
@@ -152,8 +164,32 @@ impl<'a> Checker<'a> {
             });
             return;
         }
-        let mut bound = self.lets.clone();
-        let mut spans = HashMap::new();
+        // Definitions that use others several times multiply: a few lines can
+        // stand for millions of primitives. Every statement written out
+        // counts against one budget per file.
+        let statements = match body {
+            DefBody::Statement(_) => 1,
+            DefBody::Block(b) => b.stmts.len(),
+        };
+        let budget = MAX_EXPANDED_STATEMENTS.saturating_add(self.written);
+        if self.expanded.saturating_add(statements) > budget {
+            self.expansion_cut = true;
+            if !self.budget_refused {
+                self.budget_refused = true;
+                self.diags.push(Diag::UsesExpandTooFar {
+                    limit: MAX_EXPANDED_STATEMENTS,
+                    written: self.written,
+                    name: u.def.name.clone(),
+                    span: u.def.span,
+                });
+            }
+            return;
+        }
+        self.expanded += statements;
+        // The arguments are evaluated before any parameter is bound, then the
+        // parameters shadow the lets of the same name while the body is
+        // checked (the lets are not copied per `use`).
+        let mut args = Vec::with_capacity(params.len());
         for (param, arg) in params.iter().zip(&u.args) {
             let mut v = self.eval(arg, Context::Constant);
             if let (Some(unit), Some(ty)) = (&param.unit, v.ty()) {
@@ -172,10 +208,15 @@ impl<'a> Checker<'a> {
                     v = Val::Error;
                 }
             }
-            bound.insert(param.name.name.clone(), v);
-            spans.insert(param.name.name.clone(), arg.span);
+            args.push(v);
         }
-        let saved_lets = std::mem::replace(&mut self.lets, bound);
+        let mut spans = HashMap::new();
+        let mut shadowed = Vec::with_capacity(params.len());
+        for ((param, arg), v) in params.iter().zip(&u.args).zip(args) {
+            let name = &param.name.name;
+            shadowed.push((name, self.lets.insert(name.clone(), v)));
+            spans.insert(name.clone(), arg.span);
+        }
         let saved_params = std::mem::replace(&mut self.params, spans);
         self.expanding.push(u.def.name.clone());
         match body {
@@ -191,7 +232,13 @@ impl<'a> Checker<'a> {
             }
         }
         self.expanding.pop();
-        self.lets = saved_lets;
+        // Restored in reverse, so a parameter written twice gives back the let.
+        for (name, before) in shadowed.into_iter().rev() {
+            match before {
+                Some(v) => self.lets.insert(name.clone(), v),
+                None => self.lets.remove(name),
+            };
+        }
         self.params = saved_params;
     }
 
@@ -307,10 +354,15 @@ impl<'a> Checker<'a> {
 
     pub(super) fn unused(&mut self, file: &ast::File) {
         let used = &self.used;
+        // After a `use` was cut short, which definitions are used is unknown.
+        let defs_known = !self.expansion_cut;
         for item in &file.items {
+            let def = matches!(item.kind, ItemKind::Def { .. });
             match &item.kind {
                 ItemKind::Let { name, .. } | ItemKind::Def { name, .. }
-                    if !used.contains(name.name.as_str()) && !name.name.starts_with('_') =>
+                    if !used.contains(name.name.as_str())
+                        && !name.name.starts_with('_')
+                        && (defs_known || !def) =>
                 {
                     self.diags.push(Diag::Unused {
                         name: name.name.clone(),
@@ -323,15 +375,57 @@ impl<'a> Checker<'a> {
     }
 }
 
-/// The valleys named directly in these statements.
-pub(super) fn valleys_of(stmts: &[Stmt]) -> Vec<String> {
+/// How deep `use`s may nest through definitions (a `def` whose body uses
+/// another, which uses another, …); deeper is refused with E0120.
+pub const MAX_USE_NESTING: usize = 16;
+
+/// How many statements the `use`s of a file may write out beyond the
+/// statements written in it; more is refused with E0121.
+pub const MAX_EXPANDED_STATEMENTS: usize = 100_000;
+
+/// The statements written in a file (in blocks, phases and `def`s): counted
+/// with an explicit stack, since phases may be written inside phases.
+pub(super) fn statements_written(file: &ast::File) -> usize {
+    let mut blocks: Vec<&ast::Block> = Vec::new();
+    let mut count = 0usize;
+    for item in &file.items {
+        match &item.kind {
+            ItemKind::Robot { robot, .. } => match robot {
+                ast::Robot::Planar { body, .. } | ast::Robot::Spherical { body, .. } => {
+                    blocks.push(body)
+                }
+                ast::Robot::Urdf { body, .. } => blocks.extend(body),
+            },
+            ItemKind::Endpoint { body }
+            | ItemKind::World { body }
+            | ItemKind::Task { body, .. } => blocks.push(body),
+            ItemKind::Def { body, .. } => match body {
+                DefBody::Block(b) => blocks.push(b),
+                DefBody::Statement(_) => count += 1,
+            },
+            ItemKind::Let { .. } => {}
+        }
+    }
+    while let Some(block) = blocks.pop() {
+        count += block.stmts.len();
+        for stmt in &block.stmts {
+            if let Stmt::Phase(p) = stmt {
+                blocks.push(&p.body);
+            }
+        }
+    }
+    count
+}
+
+/// The valleys named directly in these statements, in order.
+pub(super) fn valleys_of(stmts: &[Stmt]) -> Vec<&str> {
     stmts
         .iter()
         .filter_map(|s| match s {
             Stmt::Statement(s) if s.head.name == "valley" => {
-                s.name.as_ref().map(|n| n.name.clone())
+                s.name.as_ref().map(|n| n.name.as_str())
             }
-            Stmt::Use(u) => Some(u.name.name.clone()),
+            Stmt::Use(u) => Some(u.name.name.as_str()),
             _ => None,
         })
         .collect()

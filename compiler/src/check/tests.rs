@@ -332,3 +332,101 @@ fn a_path_takes_the_time_that_fits_it() {
     );
     assert_eq!(diags, ["E0408 `over` and `period` cannot both be given"]);
 }
+
+/// A chain of `n` definitions, `level0` a hill and each next one using the
+/// one before, used once from a task.
+fn chain_of_defs(n: usize) -> String {
+    let mut src = String::from("def level0(c: m) = hill at c radius 30 mm height 0.2 J\n");
+    for k in 1..n {
+        src.push_str(&format!(
+            "def level{k}(c: m) = {{\n    use inner = level{}(c)\n}}\n",
+            k - 1
+        ));
+    }
+    src.push_str(&format!(
+        "task t {{\n    damper d 40 N*s/m\n    use top = level{}((0.4 m, 0.2 m))\n}}\n",
+        n - 1
+    ));
+    src
+}
+
+#[test]
+fn uses_nest_up_to_the_limit() {
+    use super::names::MAX_USE_NESTING;
+    // At the limit: the hill arrives, named after every use on the way.
+    let p = primitives(&chain_of_defs(MAX_USE_NESTING));
+    let want = format!("top{}", ".inner".repeat(MAX_USE_NESTING - 1));
+    assert_eq!(p.len(), 2);
+    assert_eq!(p[1].name, want);
+    // One more level is refused once, at the innermost `use`; no definition
+    // is called unused for it.
+    let (_, diags) = check(&chain_of_defs(MAX_USE_NESTING + 1));
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    assert!(
+        diags[0].starts_with("E0120 `use` of `level0` nests definitions deeper than 16"),
+        "{diags:?}"
+    );
+    // A long chain is refused the same way, at the same depth.
+    let (_, diags) = check(&chain_of_defs(2_000));
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    assert!(
+        diags[0].starts_with("E0120 `use` of `level1983`"),
+        "{diags:?}"
+    );
+}
+
+#[test]
+fn uses_that_multiply_are_refused_once() {
+    // Each level uses the one below three times: ten levels stand for
+    // 3^10 = 59 049 hills and 147 621 statements written out in all.
+    let mut src = String::from("def d0(c: m) = hill at c radius 30 mm height 0.2 J\n");
+    for k in 1..=10 {
+        let below = k - 1;
+        src.push_str(&format!(
+            "def d{k}(c: m) = {{\n use a = d{below}(c)\n use b = d{below}(c)\n use c = d{below}(c)\n}}\n"
+        ));
+    }
+    src.push_str("task t {\n    damper d 40 N*s/m\n    use many = d10((0.4 m, 0.2 m))\n}\n");
+    let (_, diags) = check(&src);
+    assert_eq!(diags.len(), 1, "{diags:?}");
+    // The file writes 36 statements itself (the robot's and end-point's
+    // included).
+    assert_eq!(
+        diags[0],
+        "E0121 the `use`s of this file write out more than 100000 statements beyond its own 36"
+    );
+}
+
+#[test]
+fn a_parameter_shadows_a_let_only_inside_its_definition() {
+    let p = primitives(
+        "let c = (0.3 m, 0.2 m)
+        def bump(c: m) = hill at c radius 30 mm height 0.2 J
+        task t {
+            use one = bump((0.5 m, 0.1 m))
+            valley v at c stiffness 100 N/m
+            use two = bump(c + (0.1 m, 0 m))
+        }",
+    );
+    let centers: Vec<&Anchor> = p
+        .iter()
+        .filter_map(|p| match &p.kind {
+            PrimKind::Hill {
+                shape: Shape::Point { center },
+                ..
+            } => Some(center),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        centers,
+        [
+            &Anchor::Fixed(vec![0.5, 0.1]),
+            &Anchor::Fixed(vec![0.4, 0.2])
+        ]
+    );
+    let PrimKind::Valley { target, .. } = &p[1].kind else {
+        panic!("not a valley: {:?}", p[1].kind)
+    };
+    assert_eq!(*target, Target::Fixed(vec![0.3, 0.2]));
+}
