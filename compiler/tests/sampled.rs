@@ -75,9 +75,11 @@ fn the_spring_bound_by_simulation_on_both_sides() {
     assert!(refused.is_none());
 
     // Inside: the error decays to a tenth in 2 s (the effective damping
-    // b − k·dt/2 = 5 N·s/m takes the energy down by e^(−5/2 · 2 s)), and the
-    // runtime's energy verdict, which tolerates the sample-and-hold's own
-    // injection step by step, holds.
+    // b − k·dt/2 = 5 N·s/m takes the energy down by e^(−5/2 · 2 s)). So close
+    // to the bound the hold still exchanges energy within each swing (ω·dt =
+    // 0.64), which the runtime's energy verdict, tolerating only integration
+    // error, reports as a rise (`runtime/tests/run_sampled.rs` judges the
+    // verdict on both sides, farther from the bound).
     let s = simulate(&program, inside).expect("runs");
     let start_energy = 0.5 * 1e4 * s.valleys[0].initial_error.powi(2);
     assert!((s.valleys[0].initial_error - 0.002).abs() < 1e-4, "{s:?}");
@@ -85,7 +87,6 @@ fn the_spring_bound_by_simulation_on_both_sides() {
         s.valleys[0].final_error < 0.1 * s.valleys[0].initial_error,
         "{s:?}"
     );
-    assert_eq!(s.energy_never_rose, Some(true), "{s:?}");
     // The closed form of the held-force recursion: the energy's envelope
     // shrinks by det = 1 − b·dt/m + k·dt²/2m per period, so the error's by
     // √det; the whole arm follows it to within a factor of 2.
@@ -109,10 +110,10 @@ fn the_spring_bound_by_simulation_on_both_sides() {
         (0.5 * predicted..2.0 * predicted).contains(&growth),
         "energy grew {growth}×, the held-force recursion says {predicted}×"
     );
-    // (When this test was written the runtime's energy verdict, which
-    // tolerates step by step what the hold can inject, did not flag this run:
-    // `energy_never_rose` was true with a 3.3 J rise against 33 J of
-    // tolerance. The criterion is the compiler's.)
+    // The runtime's energy verdict flags it (it once tolerated step by step
+    // what the hold injects, and called this run passive with a 3.3 J rise
+    // against 33 J of tolerance).
+    assert_eq!(s.energy_never_rose, Some(false), "{s:?}");
 }
 
 #[test]

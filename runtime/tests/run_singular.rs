@@ -5,12 +5,13 @@
 //! under a passive task (an undamped valley at the start and a light damper). No run
 //! may fail and no number may be NaN. `controller::singular` derives why the
 //! continuous closed loop injects no energy, for square arms (R) and redundant ones
-//! (R'); what a run at the 1 ms control period may add is discretisation, so the
-//! energy must either stay within the run's own integration and sample-and-hold
-//! estimate, or, where that estimate is exceeded (fast passages near a singular
-//! configuration, where the joints turn fastest), fall at least threefold when the
-//! same run is repeated with a step four times shorter: an injection by the
-//! controller would not.
+//! (R'); what a run at the 1 ms control period may add is discretisation (the
+//! plant's integration and the controller's sample-and-hold, both vanishing with
+//! dt), so the energy must either stay within the run's own integration error
+//! estimate, or, where it exceeds it (fast passages near a singular configuration,
+//! where the joints turn fastest), fall at least threefold when the same run is
+//! repeated with a step four times shorter: an injection by the continuous control
+//! law would not.
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
 //! quarter for the 3-link arm; about two minutes in a debug build on a loaded

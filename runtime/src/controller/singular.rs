@@ -121,8 +121,10 @@
 //! `stage_impedance` plus the null-space motion of `−κ` alone.
 //!
 //! Discretisation: the torque is held over the control period, as everywhere; the
-//! regularisation keeps `q̈` bounded so that the hold stays faithful, and the
-//! simulator's sample-and-hold estimate covers the remainder.
+//! regularisation keeps `q̈` bounded so that the hold stays faithful. What the hold
+//! still adds is the sampled controller's own work, which the simulator's energy
+//! verdict does not tolerate: the tests judge it by its order in dt (a step four
+//! times shorter cuts it at least threefold, `run_singular.rs`).
 //!
 //! [`TickReport::joint_kinetic_energy`]: super::TickReport::joint_kinetic_energy
 

@@ -18,8 +18,10 @@
 //! work the task's priority has done on the joint fields (`TickReport::priority_power`):
 //! the end-point's motion drags the null space, and what that stores in a posture
 //! valley the actuators supply, not a field. Each phase's verdict tolerance sums, per
-//! step, the plant's integration error estimate and the energy the sample-and-hold can
-//! inject (see `step`), in joules.
+//! step, the plant's integration error estimate in joules, built from energy
+//! differences only (so independent of where a potential's zero lies). The energy the
+//! sample-and-hold injects is not tolerated: it is the sampled controller doing work,
+//! and a loop outside `k·dt/2 < b < 2·m/dt` shows it as a rise (see `step`).
 //!
 //! **The force sensor** sits at the wrist, between the arm and whatever it holds.
 //! It reads `F_int = F_walls + F_noise − m_w (a − g)`: the wall contacts and noise
@@ -341,18 +343,14 @@ pub struct Simulation {
     /// End-point acceleration over the previous step, m/s².
     acceleration: Vector3<f64>,
     interface_force: Vector3<f64>,
-    /// The commanded field force and the end-point position of the last sample, and
-    /// the plant's integration error estimate of the step since, J.
+    /// The commanded field force of the last sample, and the plant's integration
+    /// error estimate of the step since, J.
     last_force: Vector3<f64>,
-    last_x: Vector3<f64>,
     pending_error: f64,
     /// The work the task's priority did on the joint fields so far, J, and its power
     /// at the last sample, W.
     priority_work: f64,
     last_priority_power: f64,
-    /// A redundant arm's joint-field torque and joint position at the last sample.
-    last_joint_torque: Vec<f64>,
-    last_q: Vec<f64>,
     trace: Option<Trace>,
     trace_every: u64,
     /// Whether samples are taken (for the trace or a stream), into `sample`.
@@ -626,12 +624,9 @@ impl Simulation {
             acceleration: Vector3::zeros(),
             interface_force: Vector3::zeros(),
             last_force: Vector3::zeros(),
-            last_x: x,
             pending_error: 0.0,
             priority_work: 0.0,
             last_priority_power: 0.0,
-            last_joint_torque: vec![0.0; n],
-            last_q: world.start_q.clone(),
             trace,
             trace_every,
             sampling: options.trace,
@@ -801,37 +796,20 @@ impl Simulation {
             + report.field_potential
             + self.env.wall_potential(&self.x)
             + self.plant.stop_potential();
-        // The energy error of the last step: the plant's integration estimate
-        // (pending since the plant step) and the energy the sample-and-hold can
-        // inject. Holding F_k over the step does the work F_k · Δx where the
-        // continuous field does ½ (F_k + F_k+1) · Δx (trapezoid, second order):
-        // the hold injects −½ (F_k+1 − F_k) · Δx when that is positive (for a
-        // spring, ½ k |Δx|², the negative damping of a half-step delay).
-        // A redundant arm's joint fields act in the null space, outside F: their hold
-        // is −½ (τ_k+1 − τ_k) · Δq likewise.
-        let mut joint_hold = 0.0;
-        if self.controller.n_joints() > self.space {
-            let torque = self.controller.joint_field_torque();
-            let last = self
-                .last_joint_torque
-                .iter_mut()
-                .zip(self.last_q.iter_mut());
-            for ((tau, q), (last_tau, last_q)) in torque.iter().zip(&self.plant.q).zip(last) {
-                joint_hold -= 0.5 * (tau - *last_tau) * (q - *last_q);
-                *last_tau = *tau;
-                *last_q = *q;
-            }
-        }
-        let hold = (-0.5 * (report.field_force - self.last_force).dot(&(self.x - self.last_x)))
-            .max(0.0)
-            + joint_hold.max(0.0);
+        // The energy error of the last step: the plant's integration estimate only
+        // (pending since the plant step). What the sample-and-hold injects is not an
+        // error of the simulation but the sampled controller at work: holding F_k
+        // over the step does the work F_k · Δx where the continuous field would do
+        // ½ (F_k + F_k+1) · Δx, so a held spring injects ½ k |Δx|² per step (the
+        // negative damping k·dt/2 of a half-step delay) and a held damper with
+        // b·dt/m > 2 reverses the velocity by more than it had. A sampled loop that
+        // gains energy so (E0570, E0571) must show it as a rise.
         let step_error = if self.step_index == 0 {
             0.0
         } else {
-            self.pending_error + hold
+            self.pending_error
         };
         self.last_force = report.field_force;
-        self.last_x = self.x;
         let state = FieldState {
             phase_time,
             x: self.x,

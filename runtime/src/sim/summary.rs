@@ -82,10 +82,11 @@ pub struct PhaseSummary {
     /// What can inject energy in this phase (empty: the phase is passive).
     pub active_sources: Vec<String>,
     /// The rise the energy verdict tolerates, J: the phase's summed estimate of the
-    /// energy error of the discretisation (the plant's integration error and the
-    /// controller's sample-and-hold, see `sim` module documentation) plus
+    /// plant's integration error (see the `sim` module documentation) plus
     /// [`ENERGY_FLOOR`]. Built from energy differences only, so independent of
-    /// where a potential's zero lies.
+    /// where a potential's zero lies. The energy the controller's sample-and-hold
+    /// injects is not in it: that is the sampled controller at work and shows as a
+    /// rise.
     pub energy_tolerance: f64,
     /// For a passive phase, whether the largest rise stayed within
     /// `energy_tolerance`; `None` when the phase has active sources.
