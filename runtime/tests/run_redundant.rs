@@ -148,8 +148,9 @@ fn the_two_link_arm_through_its_singularity_produces_no_nan() {
 /// null space. The continuous closed loop conserves the total energy (end-point,
 /// fields and the null-space kinetic energy ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v); what the run
 /// shows is the zero-order hold of the posture torque, a negative damping of order
-/// ω² dt that vanishes with the step: the rise is within the run's estimate, and a
-/// step four times shorter cuts it about fourfold.
+/// ω² dt that vanishes with the step (an undamped sampled spring, b = 0 < k·dt/2):
+/// the energy verdict, which tolerates integration error only, reports it as a rise,
+/// and a step four times shorter cuts it about fourfold.
 #[test]
 fn motion_in_the_null_space_conserves_its_energy() {
     let q0 = [deg(20.0), deg(50.0), deg(40.0)];
@@ -212,7 +213,7 @@ fn motion_in_the_null_space_conserves_its_energy() {
             phase.energy_tolerance
         );
         assert!(high - low > 0.3, "the null space hardly moved");
-        assert_eq!(phase.energy_never_rose, Some(true));
+        assert_eq!(phase.energy_never_rose, Some(false), "the hold's gain is a rise");
         rises.push(phase.energy_rise);
     }
     let ratio = rises[1] / rises[0];
