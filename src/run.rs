@@ -464,6 +464,23 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
             length.quantity(h.radius)
         );
     }
+    for g in &p.guards {
+        let closest = if g.min_clearance.is_finite() {
+            let length = Scale::for_values("m", &[g.min_clearance]);
+            let overlap = if g.min_clearance < 0.0 {
+                " (its sphere overlapped a hill's shape)"
+            } else {
+                ""
+            };
+            format!(
+                "closest approach to a hill {}{overlap}",
+                length.quantity(g.min_clearance)
+            )
+        } else {
+            "no hill in this phase".to_string()
+        };
+        let _ = writeln!(out, "  guard `{}`: {closest}", g.name);
+    }
     let _ = writeln!(
         out,
         "  peak interface force: {}",
@@ -629,6 +646,7 @@ mod tests {
             speed_bound: None,
             speed_bound_exceeded: false,
             hills: Vec::new(),
+            guards: Vec::new(),
             energy_rise: rise,
             energy_peak: peak,
             active_sources: sources.iter().map(|s| s.to_string()).collect(),

@@ -885,6 +885,73 @@ pub enum Diag {
         #[label("negative about {direction}")]
         span: Span,
     },
+
+    // Guards on the arm's links (issue 12 §4): E0813–E0818.
+    #[error("the arm has no link `{link}`")]
+    #[diagnostic(code(E0813), help("{help}"))]
+    UnknownGuardLink {
+        link: String,
+        help: String,
+        #[label("no such link")]
+        span: Span,
+    },
+    #[error("link `{link}` is fixed to the world: a guard on it never moves")]
+    #[diagnostic(
+        code(E0814),
+        help(
+            "the hills of a task push on a guard through the joints that move it, and no joint moves `{link}`; guard a link beyond the first movable joint"
+        )
+    )]
+    GuardOnFixedLink {
+        link: String,
+        #[label("fixed to the base")]
+        span: Span,
+    },
+    #[error("{what}")]
+    #[diagnostic(code(E0815), help("{help}"))]
+    GuardLinkKind {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+    #[error("link {index} does not exist")]
+    #[diagnostic(
+        code(E0816),
+        help("the arm has {count} link{plural}, numbered from 1 at the base")
+    )]
+    GuardLinkIndex {
+        index: usize,
+        count: usize,
+        plural: &'static str,
+        #[label("the arm has {count} link{plural}")]
+        span: Span,
+    },
+    #[error("`along` is {value}, but a point of the link is along it from 0 to 1")]
+    #[diagnostic(
+        code(E0817),
+        help(
+            "`along 0` is the link's joint, `along 1` the next joint (or the end-point); write a fraction in between, and `offset` for a point beside the link"
+        )
+    )]
+    GuardAlong {
+        value: String,
+        #[label("not between 0 and 1")]
+        span: Span,
+    },
+    #[error("`along` measures a built-in arm's link, and `{link}` is a link of a URDF")]
+    #[diagnostic(
+        code(E0818),
+        help(
+            "a URDF link's frame is where its joint is, and the file does not say where the link ends; place the guard with `offset (x, y, z)` in the link's frame instead"
+        )
+    )]
+    GuardAlongUrdf {
+        link: String,
+        #[label("on a URDF link")]
+        span: Span,
+    },
 }
 
 impl Diag {
@@ -957,7 +1024,13 @@ impl Diag {
             | NoEndpointInertia { span }
             | PlanarOrientation { span }
             | RotationalNotDefinite { span, .. }
-            | RotationalNotSemidefinite { span, .. } => *span,
+            | RotationalNotSemidefinite { span, .. }
+            | UnknownGuardLink { span, .. }
+            | GuardOnFixedLink { span, .. }
+            | GuardLinkKind { span, .. }
+            | GuardLinkIndex { span, .. }
+            | GuardAlong { span, .. }
+            | GuardAlongUrdf { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }

@@ -191,6 +191,24 @@ pub fn explain(p: &Program) -> String {
     for (name, peak) in &c.hill_peaks {
         let _ = writeln!(out, "  hill `{name}`: peak force {}", quantity(*peak, "N"));
     }
+    if !p.guards.is_empty() {
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "guards (every hill of every phase pushes on each, through its own Jacobian transpose)"
+        );
+    }
+    for g in &p.guards {
+        let [x, y, z] = g.offset.map(round);
+        let _ = writeln!(
+            out,
+            "  guard `{}`: {}, radius {}, centre ({x}, {y}, {z}) m in the frame of joint {}'s body",
+            g.name,
+            g.link,
+            quantity(g.radius, "m"),
+            g.body + 1
+        );
+    }
     out
 }
 

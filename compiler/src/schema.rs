@@ -32,6 +32,9 @@ pub enum Kind {
     Range(Dim),
     /// A whole number from 1 (a joint index).
     Index,
+    /// A link of the arm: a whole number from 1 (a built-in arm's link, base out) or a
+    /// string (a link of a URDF, or a planar link's name).
+    Link,
     /// A string literal.
     Str,
     /// `on` or `off`.
@@ -83,6 +86,7 @@ impl Kind {
             Kind::JointGain(d) => format!("{} (a scalar or one per joint)", d.phrase()),
             Kind::Range(d) => format!("a range `(min, max)` in {}", d.unit_name()),
             Kind::Index => "a joint number (1, 2, …)".to_string(),
+            Kind::Link => "a link: its number (1, 2, …) or its name in quotes".to_string(),
             Kind::Str => "a string".to_string(),
             Kind::Bool => "`on` or `off`".to_string(),
             Kind::Flag => "no value".to_string(),
@@ -487,6 +491,18 @@ const TASK: &[Head] = &[
         None,
         &[req("from", Kind::Position), req("to", Kind::Position)],
         "the box the task works in (bounds the energy valleys can release)",
+    ),
+    head(
+        "guard",
+        true,
+        None,
+        &[
+            req("link", Kind::Link),
+            opt("along", Kind::Quantity(Dim::NONE)),
+            opt("offset", Kind::SpaceVector(Dim::LENGTH)),
+            opt("radius", Kind::Quantity(Dim::LENGTH)),
+        ],
+        "a sphere on a link of the arm that every hill of the task pushes on",
     ),
 ];
 

@@ -148,6 +148,33 @@ pub(crate) struct TaskNode {
     pub force: Vec<(f64, Span)>,
     /// `workspace from A to B` (m), the last one written, and its head's span.
     pub workspace: Option<(Vec<f64>, Vec<f64>, Span)>,
+    /// `guard NAME link …`, in the order written.
+    pub guards: Vec<GuardNode>,
+}
+
+/// `guard elbow link "panda_link4" offset (0 m, 0 m, 0.05 m) radius 60 mm`, SI.
+#[derive(Clone, Debug)]
+pub(crate) struct GuardNode {
+    pub name: String,
+    /// The statement (its head to its name), where diagnostics about the whole
+    /// guard point.
+    pub span: Span,
+    pub link: (LinkRef, Span),
+    /// The fraction of a built-in arm's link, from its joint to the next one.
+    pub along: Option<(f64, Span)>,
+    /// m, in the link's frame.
+    pub offset: Option<(Vec<f64>, Span)>,
+    /// m.
+    pub radius: Option<f64>,
+}
+
+/// How a guard names its link.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum LinkRef {
+    /// `link 2`: a built-in arm's link, from 1 at the base.
+    Index(usize),
+    /// `link "panda_link4"`: a URDF link, or a planar link by its name.
+    Name(String),
 }
 
 #[derive(Clone, Debug)]

@@ -468,6 +468,7 @@ pub const NAMED_HEADS: &[&str] = &[
     "damper",
     "field",
     "force",
+    "guard",
     "hill",
     "invader",
     "link",
@@ -483,6 +484,7 @@ pub const NAMED_HEADS: &[&str] = &[
 /// `keyword` rule of `imp.pest`; a test keeps the two equal.
 pub const KEYWORDS: &[&str] = &[
     "admittance",
+    "along",
     "and",
     "angle",
     "at",
@@ -527,6 +529,7 @@ pub const KEYWORDS: &[&str] = &[
     "noise",
     "normal",
     "off",
+    "offset",
     "on",
     "or",
     "orientation",

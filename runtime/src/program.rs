@@ -13,10 +13,16 @@ use serde::{Deserialize, Serialize};
 
 /// The program version this runtime writes.
 ///
-/// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12). The runtime
+/// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12) and guards
+/// ([`Guard`], issue 12 §4), and gives hills around shapes with an inside (a sphere
+/// with a `core`, a box, a half-space) the signed-distance profile of
+/// [`crate::field::Hill`]: the push is strongest at the surface and points outward
+/// from inside, where version 1 had no force at or inside the surface. The runtime
 /// also reads [`OLDEST_VERSION`]: a version-1 program is a version-2 program without
-/// orientation fields, so it reads version 1 when it has none (and refuses one that
-/// has, since no version-1 writer could have written it).
+/// orientation fields, guards or hills around an inside, so it reads version 1 when
+/// it has none of them (refusing orientation fields and guards, which no version-1
+/// writer could have written, as inconsistent, and such a hill, whose meaning
+/// changed, with E0925).
 pub const VERSION: u32 = 2;
 
 /// The oldest program version this runtime reads (see [`VERSION`]).
@@ -37,6 +43,10 @@ pub struct Program {
     pub endpoint: Endpoint,
     /// The phases in order; a task without phases has one, named after the task.
     pub phases: Vec<Phase>,
+    /// Points on the arm's links that every hill acts on besides the end-point
+    /// (version 2; none in a version-1 program, and none written when empty).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub guards: Vec<Guard>,
     pub limits: Limits,
     pub world: World,
     pub certificates: Certificates,
@@ -140,6 +150,24 @@ pub struct Location {
     pub column: usize,
 }
 
+/// A guard: a sphere fixed in one of the arm's bodies that the task's hills push on,
+/// through the point's own Jacobian transpose, as they push on the end-point
+/// (issue 12 §4, "the end-effector has extent and shape").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Guard {
+    pub name: String,
+    /// The link as the task named it (a URDF link, or `link 2` of a built-in arm).
+    pub link: String,
+    /// The chain body the point is fixed in: the one joint `body` (from 0) moves.
+    pub body: usize,
+    /// The sphere's centre in that body's frame, m (three components).
+    pub offset: [f64; 3],
+    /// The sphere's radius, m: a hill acts on the guard at the distance of its
+    /// surface, the centre's distance less the radius.
+    pub radius: f64,
+    pub location: Location,
+}
+
 /// A named force field on the end-point (or, for joint-space primitives, on the joints).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Primitive {
@@ -170,10 +198,10 @@ pub enum Field {
         /// N.
         bound: Option<f64>,
     },
-    /// A bounded repulsive field. With d the distance from the shape (zero
-    /// inside it) and s = d / radius, the potential is U = height · (1 − s²)²
-    /// for s < 1 and zero beyond: C¹, zero force beyond the radius, peak force
-    /// 8 / (3√3) · height / radius at s = 1/√3.
+    /// A bounded repulsive field: a potential of the signed distance from the
+    /// shape, between 0 (a radius or more outside) and `height`, with the
+    /// profiles of [`crate::field::Hill`] (strongest at the surface of a shape
+    /// with an inside, Fig. 3b's around a point or a segment).
     Hill {
         shape: Shape,
         /// m.
@@ -280,14 +308,29 @@ pub enum Path {
 pub enum Shape {
     /// d = |x − c|.
     Point { center: Anchor },
-    /// d = |x − c| − core.
+    /// δ = |x − c| − core, negative inside.
     Sphere { center: Anchor, core: f64 },
     /// d = distance to the segment.
     Segment { from: Vec<f64>, to: Vec<f64> },
-    /// d = distance to the axis-aligned box (zero inside).
+    /// δ = signed distance to the axis-aligned box, negative inside.
     Box { center: Vec<f64>, size: Vec<f64> },
-    /// d = n · (x − p) with unit normal n, zero behind the plane.
+    /// δ = n · (x − p) with unit normal n, negative behind the plane.
     HalfSpace { normal: Vec<f64>, through: Vec<f64> },
+}
+
+impl Shape {
+    /// Whether the shape has an inside: a sphere with a positive `core`, a box with
+    /// every edge (of the program's space) positive, a half-space. Its hill has the
+    /// signed-distance profile of [`crate::field::Hill`]; a point, a segment and a
+    /// box with a zero edge (a plate) have nothing inside and keep Fig. 3b's.
+    pub fn has_inside(&self) -> bool {
+        match self {
+            Shape::Point { .. } | Shape::Segment { .. } => false,
+            Shape::Sphere { core, .. } => *core > 0.0,
+            Shape::Box { size, .. } => !size.is_empty() && size.iter().all(|edge| *edge > 0.0),
+            Shape::HalfSpace { .. } => true,
+        }
+    }
 }
 
 /// A hill's centre: fixed, or carried by an invader of the world.
@@ -534,6 +577,16 @@ pub enum ProgramError {
     )]
     #[diagnostic(code(E0902), help("recompile the .imp file with this version of imp"))]
     UnknownVersion { found: u32 },
+    #[error(
+        "version-1 program: hill `{hill}` of phase `{phase}` surrounds a shape with an inside, whose hills have another profile since version 2"
+    )]
+    #[diagnostic(
+        code(E0925),
+        help(
+            "recompile the .imp file with this version of imp: the hill now pushes hardest at the shape's surface and outward from inside it, where version 1 had no force"
+        )
+    )]
+    OldHillProfile { phase: String, hill: String },
     #[error("the program is inconsistent: {message}")]
     #[diagnostic(
         code(E0903),
@@ -604,8 +657,38 @@ impl Program {
                 ),
             });
         }
+        if program.version < 2 && !program.guards.is_empty() {
+            return Err(ProgramError::Inconsistent {
+                message: format!(
+                    "a version-{} program has no guards (they are new in version 2)",
+                    program.version
+                ),
+            });
+        }
+        // Version 1 differs otherwise only in the profile of hills around shapes with
+        // an inside: without them the program means what it meant.
+        if program.version < 2
+            && let Some((phase, hill)) = program.hill_with_an_inside()
+        {
+            return Err(ProgramError::OldHillProfile { phase, hill });
+        }
         program.validate()?;
         Ok(program)
+    }
+
+    /// The first hill (phase and primitive names) around a shape with an inside
+    /// ([`Shape::has_inside`]).
+    fn hill_with_an_inside(&self) -> Option<(String, String)> {
+        self.phases.iter().find_map(|phase| {
+            phase.primitives.iter().find_map(|primitive| {
+                let Field::Hill { shape, .. } = &primitive.field else {
+                    return None;
+                };
+                shape
+                    .has_inside()
+                    .then(|| (phase.name.clone(), primitive.name.clone()))
+            })
+        })
     }
 
     /// Writes the program as pretty RON.
@@ -681,6 +764,7 @@ impl Program {
             );
         }
         let joints = v.robot(&self.robot);
+        v.guards(&self.guards, joints);
         v.world(&self.world, joints);
         v.limits(&self.limits);
         for (pi, phase) in self.phases.iter().enumerate() {
@@ -808,6 +892,35 @@ struct Validator {
 }
 
 impl Validator {
+    /// Guards: finite offsets, a radius of at least zero, a body of the arm (when
+    /// its joints are known here), names unique.
+    fn guards(&mut self, guards: &[Guard], joints: Option<usize>) {
+        for (index, guard) in guards.iter().enumerate() {
+            let place = || Place::Item {
+                section: "guard",
+                slot: guard.name.clone(),
+            };
+            let what = format!("guard `{}`", guard.name);
+            self.numbers(place(), &format!("the offset of {what}"), &guard.offset);
+            self.not_negative(place(), &format!("the radius of {what}"), guard.radius);
+            if let Some(n) = joints
+                && guard.body >= n
+            {
+                self.push(
+                    place(),
+                    &what,
+                    Problem::Size(format!(
+                        "body {} of an arm of {n} bodies (numbered from 0)",
+                        guard.body
+                    )),
+                );
+            }
+            if guards[..index].iter().any(|g| g.name == guard.name) {
+                self.push(place(), &what, Problem::Size("named twice".to_string()));
+            }
+        }
+    }
+
     fn push(&mut self, place: Place, what: &str, problem: Problem) {
         self.out.push(Violation {
             place,

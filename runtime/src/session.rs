@@ -283,6 +283,15 @@ impl Session {
             world.force_sensing,
         )
         .and_then(|c| c.for_program(program))
+        .and_then(|c| {
+            c.with_guards(
+                program
+                    .guards
+                    .iter()
+                    .map(crate::field::GuardPoint::new)
+                    .collect(),
+            )
+        })
         .map_err(|e| RuntimeError::Mismatch {
             message: e.to_string(),
         })?;

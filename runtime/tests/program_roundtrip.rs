@@ -201,6 +201,18 @@ fn program() -> impl Strategy<Value = Program> {
                     inertia: None,
                 },
                 phases,
+                guards: vec![Guard {
+                    name: "elbow".to_string(),
+                    link: "link 1".to_string(),
+                    body: 0,
+                    offset: [x, 0.0, -x],
+                    radius: 0.04,
+                    location: Location {
+                        file: "examples/x.imp".to_string(),
+                        line: 3,
+                        column: 5,
+                    },
+                }],
                 limits: Limits {
                     speed: Some(x),
                     force: None,
@@ -326,4 +338,50 @@ fn malformed_programs_are_rejected_not_panicked_on() {
             "{text}"
         );
     }
+}
+
+/// A compile golden of the language suite, as this imp writes it.
+fn golden(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/../tests/compile/{name}.ron",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+/// The same text claiming to be a version-1 program.
+fn as_version_1(text: &str) -> String {
+    let current = format!("version: {VERSION},");
+    assert!(text.contains(&current));
+    text.replacen(&current, "version: 1,", 1)
+}
+
+#[test]
+fn a_version_1_program_without_hills_around_an_inside_means_the_same() {
+    // No hills at all: version 1 and version 2 agree on every field.
+    let text = golden("tolerance_gains");
+    let current = Program::from_ron(&text).unwrap();
+    let mut old = Program::from_ron(&as_version_1(&text)).unwrap();
+    assert_eq!(old.version, 1);
+    old.version = VERSION;
+    assert_eq!(old, current);
+    // A point hill keeps the profile of version 1.
+    let with_point = text.replacen(
+        "primitives: [",
+        "primitives: [Primitive(name: \"p\", field: Hill(shape: Point(center: Fixed([0.4, 0.2])), radius: 0.05, height: 0.5), location: Location(file: \"t.imp\", line: 1, column: 1)),",
+        1,
+    );
+    assert!(Program::from_ron(&as_version_1(&with_point)).is_ok());
+}
+
+#[test]
+fn a_version_1_program_with_a_hill_around_an_inside_is_refused() {
+    // Its spheres have a core: their profile changed in version 2.
+    let text = golden("phases_and_sources");
+    assert!(Program::from_ron(&text).is_ok());
+    let err = Program::from_ron(&as_version_1(&text)).unwrap_err();
+    assert!(matches!(err, ProgramError::OldHillProfile { .. }), "{err}");
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0925");
+    let help = miette::Diagnostic::help(&err).unwrap().to_string();
+    assert!(help.starts_with("recompile the .imp file"), "{help}");
 }

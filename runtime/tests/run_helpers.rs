@@ -152,6 +152,7 @@ pub fn program(
             inertia: None,
         },
         phases,
+        guards: Vec::new(),
         limits: Limits::default(),
         world,
         certificates: Certificates::default(),

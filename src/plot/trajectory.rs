@@ -47,6 +47,8 @@ pub struct Snapshot {
     pub arm: Vec<Point>,
     /// Each invader: centre and radius, m.
     pub invaders: Vec<(Point, f64)>,
+    /// Each guard of the task: centre and radius, m.
+    pub guards: Vec<(Point, f64)>,
 }
 
 /// The whole figure.
@@ -165,10 +167,29 @@ impl Figure {
                     .zip(&scene.invaders)
                     .map(|(p, (_, _, r))| (scene.project(p), *r))
                     .collect();
+                let mut ws = imp_runtime::robot::Workspace::new(&scene.arm.chain);
+                let guards = scene
+                    .program
+                    .guards
+                    .iter()
+                    .filter_map(|g| {
+                        let offset = nalgebra::Vector3::from(g.offset);
+                        imp_runtime::robot::body_point(
+                            &scene.arm.chain,
+                            &mut ws,
+                            &q,
+                            g.body,
+                            &offset,
+                        )
+                        .ok()
+                        .map(|p| (scene.project(&(scene.arm.base + p)), g.radius))
+                    })
+                    .collect();
                 Snapshot {
                     t: samples.t[row],
                     arm,
                     invaders,
+                    guards,
                 }
             })
             .collect();
@@ -315,6 +336,16 @@ pub fn draw_snapshots<DB: DrawingBackend>(
         };
         canvas::arm(chart, &snapshot.arm, view, opacity)?;
         labels.avoid(&snapshot.arm, 5.0);
+        // The guards' spheres, outlined in the arm's colour (a point guard as a dot).
+        for &(center, radius) in &snapshot.guards {
+            let outline = geometry::circle(center, radius.max(0.004), 32);
+            canvas::stroke(
+                chart,
+                &outline,
+                view,
+                canvas::ARM.mix(opacity).stroke_width(1),
+            )?;
+        }
     }
     for snapshot in [snapshots.first(), snapshots.last()].into_iter().flatten() {
         if let Some(tip) = snapshot.arm.last() {

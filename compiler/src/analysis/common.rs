@@ -5,9 +5,9 @@ use imp_runtime::program::*;
 
 pub(crate) use crate::explain::{apart, round};
 
-/// U = h (1 − s²)² has its steepest slope 8/(3√3) · h/r at s = 1/√3.
-pub(crate) fn hill_peak_force(height: f64, radius: f64) -> f64 {
-    8.0 / (3.0 * 3f64.sqrt()) * height / radius
+/// The largest force of a hill around `shape`, N: the runtime's profile's peak.
+pub(crate) fn hill_peak_force(shape: &Shape, height: f64, radius: f64) -> f64 {
+    imp_runtime::field::hill_peak_force(shape, height, radius)
 }
 
 /// The box the analyses sample: the declared workspace, or the box around

@@ -75,7 +75,11 @@ pub(crate) fn primitive_force(field: &Field, region: &Region, corners: &[Vec<f64
             let linear = largest_eigenvalue(stiffness) * d;
             bound.map_or(linear, |b| b.min(linear))
         }
-        Field::Hill { height, radius, .. } => hill_peak_force(*height, *radius),
+        Field::Hill {
+            shape,
+            height,
+            radius,
+        } => hill_peak_force(shape, *height, *radius),
         Field::Potential { force, .. } | Field::ForceField { force } => max_force(force, region),
         Field::Bias { force } => norm(force),
         _ => 0.0,

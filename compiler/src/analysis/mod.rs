@@ -156,7 +156,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     height,
                 } => {
                     if first {
-                        hill_peaks.push((name.clone(), hill_peak_force(*height, *radius)));
+                        hill_peaks.push((name.clone(), hill_peak_force(shape, *height, *radius)));
                         if let Shape::Point {
                             center: Anchor::Invader(i),
                         }
@@ -166,7 +166,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                         } = shape
                             && let Some(inv) = world.invaders.iter().find(|v| &v.name == i)
                         {
-                            active.push(sources::moving_invader(&name, inv, *height, *radius));
+                            active.push(sources::moving_invader(
+                                &name,
+                                inv,
+                                hill_peak_force(shape, *height, *radius),
+                            ));
                         }
                     }
                 }

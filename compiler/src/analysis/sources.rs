@@ -4,7 +4,7 @@
 
 use imp_runtime::program::*;
 
-use super::common::{Region, hill_peak_force, motion_speed, norm, round, show};
+use super::common::{Region, motion_speed, norm, round, show};
 use super::definiteness::{largest_eigenvalue, matrix};
 
 /// A valley whose target moves: its power is at most its force times the
@@ -38,14 +38,8 @@ pub(crate) fn moving_target(
 
 /// A hill that follows a moving invader: its power is at most its peak force
 /// times the invader's speed, W.
-pub(crate) fn moving_invader(
-    name: &str,
-    invader: &Invader,
-    height: f64,
-    radius: f64,
-) -> ActiveSource {
+pub(crate) fn moving_invader(name: &str, invader: &Invader, peak: f64) -> ActiveSource {
     let speed = motion_speed(&invader.motion);
-    let peak = hill_peak_force(height, radius);
     ActiveSource {
         primitive: name.to_string(),
         kind: "moving invader".to_string(),

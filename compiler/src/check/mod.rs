@@ -256,6 +256,7 @@ impl<'a> Checker<'a> {
             speed: Vec::new(),
             force: Vec::new(),
             workspace: None,
+            guards: Vec::new(),
         });
         let outer = std::mem::take(&mut self.prims);
         // Names of primitives, uses and phases are unique within a task.

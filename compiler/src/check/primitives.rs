@@ -29,6 +29,28 @@ impl<'a> Checker<'a> {
                     task.workspace = Some((from, to, c.s.head.span));
                 }
             }
+            "guard" => {
+                use crate::tree::LinkRef;
+                let link = c.given.take("link").and_then(|e| match e.got {
+                    Got::Str(name) => Some((LinkRef::Name(name), e.value_span)),
+                    Got::Val(Val::Num(k)) => Some((LinkRef::Index(k.value as usize), e.value_span)),
+                    _ => None,
+                });
+                let along = c.given.take_num_at("along");
+                let offset = c.given.take_vector_at("offset");
+                let radius = c.given.take_num("radius");
+                let link = self.need(&c, "link", link);
+                if let (Some(task), Some(link), Some(name)) = (&mut self.task, link, &c.s.name) {
+                    task.guards.push(crate::tree::GuardNode {
+                        name: name.name.clone(),
+                        span: c.s.head.span.to(name.span),
+                        link,
+                        along,
+                        offset,
+                        radius,
+                    });
+                }
+            }
             _ => {
                 let nodes = self.primitive(&mut c, use_name);
                 self.prims.extend(nodes);

@@ -8,7 +8,7 @@ impl<'a> Checker<'a> {
     /// Checks a value against the kind its slot needs and resolves it.
     pub(super) fn value(&mut self, v: &Value, kind: Kind, slot: &str) -> Got {
         match (kind, v) {
-            (Kind::Str, Value::Str(s)) => Got::Str(s.value.clone()),
+            (Kind::Str | Kind::Link, Value::Str(s)) => Got::Str(s.value.clone()),
             (Kind::Bool, Value::Bool(b, _)) => Got::Bool(*b),
             (
                 Kind::Reference,
@@ -111,6 +111,10 @@ impl<'a> Checker<'a> {
             Kind::Ratio => match &ty {
                 Ty::Scalar(found) if found.is_none() => {}
                 Ty::Scalar(found) => self.dim_error(slot, Dim::NONE, *found, e),
+                _ => wrong(self),
+            },
+            Kind::Link => match v {
+                Val::Num(q) if q.dim.is_none() && q.value.fract() == 0.0 && q.value >= 1.0 => {}
                 _ => wrong(self),
             },
             Kind::Index => match v {

@@ -9,6 +9,7 @@
 //! optional values, each documented where it is applied. What it can find
 //! only now (a URDF's joints) it reports with a code.
 
+mod guards;
 mod primitives;
 mod robot;
 mod world;
@@ -157,8 +158,10 @@ impl Lowerer<'_> {
             speed,
             force,
             workspace,
+            guards,
         } = task;
         self.derivations.clear();
+        let guards = self.guards(guards, info);
         let common: Vec<(Primitive, PrimSpans)> =
             primitives.iter().map(|p| self.primitive(p)).collect();
         let mut phases = Vec::new();
@@ -238,6 +241,7 @@ impl Lowerer<'_> {
             robot: info.spec.clone(),
             endpoint,
             phases,
+            guards,
             limits,
             world: world.clone(),
             certificates: Certificates::default(),

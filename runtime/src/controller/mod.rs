@@ -31,7 +31,7 @@ pub use safety::{FORCE_LIMIT, Fault, SAFE_DAMPING_RATE, STATE_LIMIT, StateSlot, 
 
 use nalgebra::{Dyn, Matrix3, OMatrix, U3, Vector3};
 
-use crate::field::{FieldSet, FieldState, RotationState};
+use crate::field::{FieldSet, FieldState, GuardPoint, RotationState};
 use crate::robot::{self, Chain, RobotError, Workspace};
 use damped::{pad_unused, shifted_solve};
 
@@ -164,6 +164,13 @@ pub struct Controller {
     report: TickReport,
     /// The task with orientation, when commanded ([`Controller::with_orientation`]).
     pose: Option<pose::Pose>,
+    /// Guards on the arm's links ([`Controller::with_guards`]), their centres this
+    /// tick (m, world frame) and the joint torque the hills put on them, N·m or N.
+    guards: Vec<GuardPoint>,
+    guard_centres: Vec<Vector3<f64>>,
+    guard_torque: Vec<f64>,
+    /// A redundant arm's joint fields' torque plus the guards', N·m or N.
+    joint_and_guard_torque: Vec<f64>,
 }
 
 impl Controller {
@@ -224,6 +231,10 @@ impl Controller {
             saturation_count: vec![0; n],
             report: TickReport::default(),
             pose: None,
+            guards: Vec::new(),
+            guard_centres: Vec::new(),
+            guard_torque: vec![0.0; n],
+            joint_and_guard_torque: vec![0.0; n],
             chain,
         })
     }
@@ -231,6 +242,29 @@ impl Controller {
     /// The controller's model of the arm.
     pub fn chain(&self) -> &Chain {
         &self.chain
+    }
+
+    /// The same controller with guards on the arm's links: every hill of a phase then
+    /// also pushes on each guard, through the guard point's own Jacobian transpose
+    /// (see [`crate::field::guard_torque`] and [`Controller::stage_impedance`]).
+    ///
+    /// # Errors
+    ///
+    /// [`ControllerError::Mismatch`] for a guard on a body the arm does not have.
+    pub fn with_guards(mut self, guards: Vec<GuardPoint>) -> Result<Self, ControllerError> {
+        if crate::field::check_guards(&guards, &self.chain).is_err() {
+            return Err(ControllerError::Mismatch {
+                what: "a guard's link",
+            });
+        }
+        self.guard_centres = vec![Vector3::zeros(); guards.len()];
+        self.guards = guards;
+        Ok(self)
+    }
+
+    /// The guards, and their centres at the last tick (m, world frame).
+    pub fn guards(&self) -> (&[GuardPoint], &[Vector3<f64>]) {
+        (&self.guards, &self.guard_centres)
     }
 
     /// The model's workspace: the robot results of the last tick, at its state.
@@ -559,7 +593,34 @@ impl Controller {
         } else {
             fields.joint_torque_and_potential(input.q, input.qd, &mut self.joint_field_torque)
         };
-        self.report.field_potential = task_potential + joint_potential;
+        // The hills on the guards: a conservative joint-space field of q alone,
+        // `J_gᵀ F_h(x_g)` per guard and hill. A square arm adds it to the joint fields'
+        // torque (it then reaches the end-point as `J⁻ᵀ τ`, like a posture's); a
+        // redundant arm gives it its own path in `stage_impedance`.
+        self.guard_torque.iter_mut().for_each(|t| *t = 0.0);
+        let guard_potential = if self.guards.is_empty() {
+            0.0
+        } else {
+            crate::field::add_guard_torque(
+                &self.guards,
+                fields,
+                &self.chain,
+                &self.ws,
+                &self.base,
+                &state,
+                &mut self.guard_centres,
+                &mut self.guard_torque,
+            )
+        };
+        // With an orientation task the guards' torque joins the joint fields' (TODO,
+        // issue 12 §4: on a redundant arm it then acts in the null space only, and its
+        // elastic work is not yet counted in `priority_power`).
+        if self.n_joints() == self.space || self.pose.is_some() {
+            for (t, g) in self.joint_field_torque.iter_mut().zip(&self.guard_torque) {
+                *t += g;
+            }
+        }
+        self.report.field_potential = task_potential + joint_potential + guard_potential;
         if self.pose.is_some() {
             self.report.field_potential += rotation_potential;
         }
@@ -784,6 +845,31 @@ impl Controller {
         drift: Vector3<f64>,
     ) -> Result<(), RobotError> {
         let n = self.chain.n_joints();
+        // The guards' torque τ_g acts whole: its end-point share `J̄ᵀ τ_g = W⁻¹ J I⁻¹ τ_g`
+        // joins F, and all of it joins the joint fields' torque, of which the loop keeps
+        // the null-space part. Their powers are `vᵀ J̄ᵀ τ_g` and `q̇_nᵀ τ_g`, summing to
+        // `q̇ᵀ τ_g = −dU_g/dt`: the guards exchange energy with their potential and
+        // supply none (unlike the joint fields, which do not push back on the
+        // end-point: `priority_power`).
+        if self.guard_torque.iter().any(|t| *t != 0.0) {
+            self.scratch.copy_from_slice(&self.guard_torque);
+            robot::solve_mass_matrix(&self.chain, &mut self.ws, q, &mut self.scratch)?;
+            let mut j_y = Vector3::zeros();
+            for r in 0..self.space {
+                for j in 0..n {
+                    j_y[r] += self.jacobian[(r, j)] * self.scratch[j];
+                }
+            }
+            self.report.field_force += shifted_solve(&self.mobility, self.mobility_shift, &j_y);
+        }
+        for ((t, j), g) in self
+            .joint_and_guard_torque
+            .iter_mut()
+            .zip(&self.joint_field_torque)
+            .zip(&self.guard_torque)
+        {
+            *t = j + g;
+        }
         let tick = singular::RedundantTick {
             q,
             qd,
@@ -793,7 +879,7 @@ impl Controller {
             null_qd: &self.null_qd,
             mass: &self.mass,
             force: self.report.field_force + sensed,
-            tau_joint: &self.joint_field_torque,
+            tau_joint: &self.joint_and_guard_torque,
             drift,
             space: self.space,
         };

@@ -32,6 +32,7 @@
 //! ```
 
 mod body;
+mod body_point;
 mod chain;
 pub(crate) mod cholesky;
 mod energy;
@@ -54,6 +55,8 @@ mod velocity;
 mod workspace;
 
 pub use body::RigidBody;
+pub(crate) use body_point::{add_body_point_torque, body_point_fresh};
+pub use body_point::{body_point, body_point_jacobian};
 pub use chain::{Chain, Joint, JointKind, JointLimits};
 pub use energy::{kinetic_energy, potential_energy};
 pub use error::RobotError;
@@ -69,4 +72,5 @@ pub use planar::PlanarLink;
 pub use rnea::{coriolis, gravity_torque, inverse_dynamics};
 pub use spherical::SphericalArm;
 pub use tick::tick;
+pub use urdf::LinkFrame;
 pub use workspace::{Gyration, Workspace};

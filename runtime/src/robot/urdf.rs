@@ -35,7 +35,36 @@ impl Chain {
     /// path, and [`RobotError::InvalidParameter`] for non-finite or negative parameters.
     pub fn from_urdf_str(text: &str, tip: &str, base: Option<&str>) -> Result<Chain, RobotError> {
         let robot = urdf_xml::read(text)?;
-        build(&robot, tip, base)
+        build(&robot, tip, base).map(|(chain, _)| chain)
+    }
+
+    /// Builds the chain as [`Chain::from_urdf_str`] does, with every link below the
+    /// base and where it sits on the chain (links of other branches welded to a chain
+    /// body at joint position zero, as their inertia is), in the file's order.
+    ///
+    /// # Errors
+    ///
+    /// As [`Chain::from_urdf_str`].
+    pub fn from_urdf_str_with_links(
+        text: &str,
+        tip: &str,
+        base: Option<&str>,
+    ) -> Result<(Chain, Vec<LinkFrame>), RobotError> {
+        let robot = urdf_xml::read(text)?;
+        let (chain, attachment) = build(&robot, tip, base)?;
+        let links = robot
+            .links
+            .iter()
+            .zip(attachment)
+            .filter_map(|(link, attachment)| {
+                attachment.map(|a| LinkFrame {
+                    name: link.name.clone(),
+                    body: a.body,
+                    pose: a.pose,
+                })
+            })
+            .collect();
+        Ok((chain, links))
     }
 
     /// Reads a URDF file and builds the chain as [`Chain::from_urdf_str`] does.
@@ -54,6 +83,18 @@ impl Chain {
         })?;
         Self::from_urdf_str(&text, tip, base)
     }
+}
+
+/// A link of a URDF and where it sits on the chain built from the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkFrame {
+    /// The link's name in the file.
+    pub name: String,
+    /// The chain body the link is fixed in (the body joint `body` moves, from 0), or
+    /// `None` for a link fixed to the world (the base and links welded to it).
+    pub body: Option<usize>,
+    /// The pose of the link's frame in that body's frame (the world frame for `None`).
+    pub pose: Isometry3<f64>,
 }
 
 /// The parsed tree: for every link, the joint that leads to it and the joints leaving it.
@@ -189,7 +230,12 @@ struct Attachment {
     pose: Isometry3<f64>,
 }
 
-fn build(robot: &RobotElement, tip: &str, base: Option<&str>) -> Result<Chain, RobotError> {
+/// The chain, and where each link of the file sits on it (`None`: not below the base).
+fn build(
+    robot: &RobotElement,
+    tip: &str,
+    base: Option<&str>,
+) -> Result<(Chain, Vec<Option<Attachment>>), RobotError> {
     let tree = Tree::new(robot)?;
     let tip_link = tree.link(tip)?;
     let base_link = match base {
@@ -287,13 +333,14 @@ fn build(robot: &RobotElement, tip: &str, base: Option<&str>) -> Result<Chain, R
             tip: tip.to_string(),
         });
     }
-    Chain::new(
+    let chain = Chain::new(
         joints,
         bodies,
         tip_attachment.pose,
         Vector3::new(0.0, 0.0, -9.81),
         tip,
-    )
+    )?;
+    Ok((chain, attachment))
 }
 
 fn chain_joint(joint: &JointElement, placement: Isometry3<f64>) -> Result<Joint, RobotError> {

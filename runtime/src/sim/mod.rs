@@ -39,7 +39,7 @@ mod trace;
 pub use error::RuntimeError;
 pub use plant::Plant;
 pub use summary::{
-    ENERGY_FLOOR, HillSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR,
+    ENERGY_FLOOR, GuardSummary, HillSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR,
     SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
 };
 pub use supervisor::{Observation, Until};
@@ -48,7 +48,7 @@ pub use trace::{MAX_TRACE_ROWS, Trace, write_csv_header, write_csv_row};
 use nalgebra::Vector3;
 
 use crate::controller::{ControlInput, Controller, FORCE_LIMIT, Fault, StateSlot, TORQUE_LIMIT};
-use crate::field::{FieldSet, FieldState};
+use crate::field::{FieldSet, FieldState, GuardPoint};
 use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
 use crate::world::{Environment, Scaling, build_arm};
@@ -474,6 +474,7 @@ impl Simulation {
             world.force_sensing,
         )
         .and_then(|c| c.for_program(program))
+        .and_then(|c| c.with_guards(program.guards.iter().map(GuardPoint::new).collect()))
         .map_err(|e| RuntimeError::Mismatch {
             message: e.to_string(),
         })?;
@@ -568,6 +569,14 @@ impl Simulation {
                         name: name.to_string(),
                         min_clearance: f64::INFINITY,
                         radius: h.radius,
+                    })
+                    .collect(),
+                guards: program
+                    .guards
+                    .iter()
+                    .map(|g| GuardSummary {
+                        name: g.name.clone(),
+                        min_clearance: f64::INFINITY,
                     })
                     .collect(),
                 energy_rise: 0.0,
@@ -866,6 +875,17 @@ impl Simulation {
             self.v.norm(),
             judged,
         );
+        let (guards, centres) = self.controller.guards();
+        accumulator.record_guards(guards.iter().zip(centres).map(|(guard, centre)| {
+            let at = FieldState {
+                x: *centre,
+                ..state
+            };
+            fields
+                .hills()
+                .map(|(_, h)| guard.clearance(h, &at))
+                .fold(f64::INFINITY, f64::min)
+        }));
         if report.saturated {
             accumulator.summary.saturated_ticks += 1;
         }

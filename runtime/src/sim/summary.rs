@@ -75,6 +75,9 @@ pub struct PhaseSummary {
     pub speed_bound_exceeded: bool,
     /// Per hill of the phase.
     pub hills: Vec<HillSummary>,
+    /// Per guard of the task (none written when the task has none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub guards: Vec<GuardSummary>,
     /// Largest rise of total energy within the phase, J: max over t₁ < t₂ of E(t₂) − E(t₁).
     pub energy_rise: f64,
     /// Largest total energy in the phase, J.
@@ -122,6 +125,16 @@ pub struct HillSummary {
     pub min_clearance: f64,
     /// The hill's radius of influence, m.
     pub radius: f64,
+}
+
+/// One guard of the task, in a phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GuardSummary {
+    pub name: String,
+    /// Closest approach of the guard's sphere to the shape of any hill of the phase,
+    /// m: from the sphere's surface, negative where they overlapped (infinite, written
+    /// as null, in a phase without hills).
+    pub min_clearance: f64,
 }
 
 /// The running accumulation for one phase (allocated before the run starts).
@@ -190,6 +203,14 @@ impl PhaseAccumulator {
         }
         s.samples += 1;
         self.entered = true;
+    }
+
+    /// Records one sample's clearance of each guard from the nearest hill of the
+    /// phase, m, in the order of the summary's `guards`. No allocation.
+    pub fn record_guards(&mut self, clearances: impl Iterator<Item = f64>) {
+        for (guard, clearance) in self.summary.guards.iter_mut().zip(clearances) {
+            guard.min_clearance = guard.min_clearance.min(clearance);
+        }
     }
 
     /// Closes the phase at run time `end` (in place: no allocation).
