@@ -478,10 +478,10 @@ pub enum Diag {
     )]
     ForceLimit {
         phase: String,
-        bound: f64,
-        limit: f64,
+        bound: String,
+        limit: String,
         dominant: String,
-        contribution: f64,
+        contribution: String,
         #[label("contributes up to {contribution} N")]
         span: Span,
         #[label("the fields can exceed this")]
@@ -496,8 +496,8 @@ pub enum Diag {
     )]
     SpeedLimit {
         phase: String,
-        bound: f64,
-        limit: f64,
+        bound: String,
+        limit: String,
         how: String,
         dominant: String,
         #[label("contributes most to the bound")]
@@ -505,19 +505,13 @@ pub enum Diag {
         #[label("the fields can exceed this")]
         limit_span: Span,
     },
-    #[error(
-        "in phase `{phase}` the speed limit of {limit} m/s cannot be proved: `{active}` keeps injecting energy"
-    )]
-    #[diagnostic(
-        code(E0506),
-        help(
-            "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: the energy they inject has no bound, so no speed can be promised in their phase or in the phases after it, which begin as fast as it leaves them; remove the limit, or drive the motion from a phase with fixed targets"
-        )
-    )]
+    #[error("in phase `{phase}` the speed limit of {limit} m/s cannot be proved: {why}")]
+    #[diagnostic(code(E0506), help("{help}"))]
     SpeedUnprovable {
         phase: String,
-        limit: f64,
-        active: String,
+        limit: String,
+        why: String,
+        help: String,
         #[label("not provable in phase `{phase}`")]
         span: Span,
     },
@@ -531,9 +525,9 @@ pub enum Diag {
     Unreachable {
         name: String,
         point: String,
-        distance: f64,
+        distance: String,
         what: &'static str,
-        limit: f64,
+        limit: String,
         center: String,
         #[label("unreachable")]
         span: Span,
@@ -555,6 +549,34 @@ pub enum Diag {
         range: String,
         #[label("needs `{joint}` at {needed}")]
         span: Span,
+    },
+    #[error(
+        "the target of `{name}` at {point} is outside what the ranges of joints {joints} let the arm reach"
+    )]
+    #[diagnostic(
+        code(E0507),
+        help(
+            "within reach, but no configuration of the arm with every joint inside its `range` puts the end-point within {tolerance} of it, and no one joint's range alone rules it out: move the target, or widen the ranges"
+        )
+    )]
+    JointRanges {
+        name: String,
+        point: String,
+        joints: String,
+        tolerance: String,
+        #[label("outside the joints' ranges")]
+        span: Span,
+    },
+    #[error("the simulator refuses this program ({code}): {message}")]
+    #[diagnostic(code(E0550), help("{help}"))]
+    WouldNotRun {
+        /// The runtime's code.
+        code: String,
+        message: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
     },
     #[error(
         "the target of `{name}` at {point} is {gap} from the {boundary} of the arm's reach, where the arm is singular"
@@ -859,6 +881,8 @@ impl Diag {
             | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
             | JointRange { span, .. }
+            | JointRanges { span, .. }
+            | WouldNotRun { span, .. }
             | NearSingular { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }

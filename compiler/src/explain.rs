@@ -7,43 +7,6 @@ use imp_runtime::program::{Derivation, Program};
 
 use crate::number::quantity;
 
-/// A number rounded to four significant digits, for messages.
-pub fn round(x: f64) -> f64 {
-    round_to(x, 4)
-}
-
-/// A number rounded to `significant` digits (1–17).
-fn round_to(x: f64, significant: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let digits = significant - x.abs().log10().floor() as i32 - 1;
-    // Beyond 15 digits the scaled product loses the bits it should keep:
-    // the value itself is the shortest exact form.
-    if significant >= 16 || digits > 300 {
-        return x;
-    }
-    let scale = 10f64.powi(digits);
-    let r = (x * scale).round() / scale;
-    if r == 0.0 || !r.is_finite() { 0.0 } else { r }
-}
-
-/// Two numbers a message compares, each rounded to the fewest significant
-/// digits (at least four) at which unequal numbers print unequal: a message
-/// never says "100 N/m but 100 N/m" of two numbers it found different.
-pub fn apart(a: f64, b: f64) -> (f64, f64) {
-    if a == b {
-        return (round(a), round(b));
-    }
-    for significant in 4..=17 {
-        let (ra, rb) = (round_to(a, significant), round_to(b, significant));
-        if ra != rb {
-            return (ra, rb);
-        }
-    }
-    (a, b)
-}
-
 /// A derived value, per axis when the axes differ.
 fn values(d: &Derivation) -> String {
     let all_equal = d
@@ -142,9 +105,9 @@ pub fn explain(p: &Program) -> String {
             Some(v) => {
                 let _ = writeln!(
                     out,
-                    "  speed bound in phase `{}`: {} m/s{}",
+                    "  speed bound in phase `{}`: {}{}",
                     b.phase,
-                    round(v),
+                    quantity(v, "m/s"),
                     b.dominant
                         .as_ref()
                         .map_or_else(String::new, |d| format!(" (most from `{d}`)"))
@@ -154,9 +117,19 @@ pub fn explain(p: &Program) -> String {
                 }
             }
             None => {
-                let why = b.dominant.as_ref().map_or_else(String::new, |d| {
-                    format!(" (`{d}` is an active source that keeps injecting energy)")
-                });
+                let why = if b.rule.is_empty() {
+                    // Programs written before the rule said why.
+                    b.dominant.as_ref().map_or_else(String::new, |d| {
+                        format!("`{d}` is an active source that keeps injecting energy")
+                    })
+                } else {
+                    b.rule.clone()
+                };
+                let why = if why.is_empty() {
+                    why
+                } else {
+                    format!(" ({why})")
+                };
                 let _ = writeln!(out, "  speed bound in phase `{}`: none{why}", b.phase);
             }
         }
@@ -164,17 +137,17 @@ pub fn explain(p: &Program) -> String {
     if let Some(limit) = p.limits.speed {
         let _ = writeln!(
             out,
-            "  speed limit: {} m/s, respected in every phase",
-            round(limit)
+            "  speed limit: {}, respected in every phase",
+            quantity(limit, "m/s")
         );
     }
     for a in &c.active_sources {
         let mut bounds = Vec::new();
         if let Some(e) = a.energy {
-            bounds.push(format!("at most {} J", round(e)));
+            bounds.push(format!("at most {}", quantity(e, "J")));
         }
         if let Some(w) = a.power {
-            bounds.push(format!("at most {} W", round(w)));
+            bounds.push(format!("at most {}", quantity(w, "W")));
         }
         let _ = writeln!(
             out,
@@ -192,26 +165,4 @@ pub fn explain(p: &Program) -> String {
         let _ = writeln!(out, "  hill `{name}`: peak force {}", quantity(*peak, "N"));
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn unequal_numbers_print_unequal() {
-        assert_eq!(apart(100.0001, 100.0), (100.0001, 100.0));
-        assert_eq!(apart(2.5000001, 2.5), (2.5000001, 2.5));
-        assert_eq!(apart(1.0 + f64::EPSILON, 1.0), (1.0 + f64::EPSILON, 1.0));
-        assert_eq!(apart(12.3456, 98.7654), (12.35, 98.77));
-        assert_eq!(apart(3.0, 3.0), (3.0, 3.0));
-        for (a, b) in [
-            (0.1 + 0.2, 0.3),
-            (1e-300, 1.0000001e-300),
-            (-7.0, -7.000000001),
-        ] {
-            let (ra, rb) = apart(a, b);
-            assert_ne!(format!("{ra}"), format!("{rb}"), "{a} {b}");
-        }
-    }
 }

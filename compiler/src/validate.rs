@@ -4,10 +4,12 @@
 //! never writes a program the loader would refuse.
 
 use imp_grammar::ast::Span;
-use imp_runtime::program::{Place, Problem, Violation};
+use imp_runtime::program::{Place, Problem, RobotSpec, Violation};
+use imp_runtime::sim::{RunOptions, RuntimeError, Simulation};
+use miette::Diagnostic as _;
 
 use crate::diag::Diag;
-use crate::task::LoweredTask;
+use crate::task::{LoweredTask, RobotInfo};
 
 /// Maps every violation of the task's program to a diagnostic, except those
 /// the analyses report better themselves (a finite matrix that is not
@@ -47,13 +49,13 @@ pub(crate) fn diagnostic(task: &LoweredTask, v: &Violation) -> Diag {
         Problem::NotFinite(x) if x.is_nan() => Diag::NotANumber { what, span },
         Problem::NotFinite(_) => Diag::Overflow { what, span },
         Problem::NotPositive(x) => Diag::OutOfRange {
-            what: format!("{what} must be positive, not {}", crate::explain::round(x)),
+            what: format!("{what} must be positive, not {}", crate::number::number(x)),
             help: "masses, lengths, inertias, radii, heights, margins, tolerances and time steps are positive".to_string(),
             span,
             label: "not positive".to_string(),
         },
         Problem::Negative(x) => Diag::OutOfRange {
-            what: format!("{what} must not be negative, not {}", crate::explain::round(x)),
+            what: format!("{what} must not be negative, not {}", crate::number::number(x)),
             help: "gains, friction and noise strengths are zero or positive".to_string(),
             span,
             label: "negative".to_string(),
@@ -90,4 +92,82 @@ fn span_of(task: &LoweredTask, place: &Place) -> Span {
                 .unwrap_or(p.head)
         }
     }
+}
+
+/// E0550: the simulator's own setup and first control tick on the finished
+/// program (`Simulation::new` and one `step`, the code `imp run` runs), so
+/// that a program the runtime would refuse before it moves (a model error of
+/// −100 %, a wall too stiff for the step, a bias force beyond the
+/// controller's limit, a start whose joint values are absurd) is refused
+/// here, at its source, with the runtime's reason. The step count against
+/// the run's cap is the run's business (`--max-steps`), not the program's.
+pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
+    // The compiler does no IO: a URDF robot runs on the text lowering read.
+    if matches!(task.program.robot, RobotSpec::Urdf { .. }) && info.urdf.is_none() {
+        return None;
+    }
+    let options = RunOptions {
+        urdf: info.urdf.clone(),
+        max_steps: Some(u64::MAX),
+        ..RunOptions::default()
+    };
+    let error = match Simulation::new(&task.program, &options) {
+        Ok(mut sim) => sim.step().err()?,
+        Err(e) => e,
+    };
+    if matches!(error, RuntimeError::Options { .. }) {
+        return None;
+    }
+    let item = |key: &str| {
+        task.items
+            .get(key)
+            .or_else(|| task.items.get(key.split('.').next().unwrap_or(key)))
+            .copied()
+    };
+    let primitive = |name: &str| {
+        task.program
+            .phases
+            .iter()
+            .zip(&task.spans)
+            .flat_map(|(p, s)| p.primitives.iter().zip(s))
+            .find(|(p, _)| p.name == name)
+            .map(|(_, s)| s.head)
+    };
+    let phase = |name: &str| {
+        task.program
+            .phases
+            .iter()
+            .zip(&task.phases)
+            .find(|(p, _)| p.name == name)
+            .map(|(_, s)| *s)
+    };
+    let (span, label) = match &error {
+        RuntimeError::Primitive { primitive: p, .. }
+        | RuntimeError::UnsafeField { primitive: p, .. } => {
+            (primitive(p), "the field the controller refuses")
+        }
+        RuntimeError::StartInsideHill { hill, .. } => {
+            (primitive(hill), "the end-point starts inside it")
+        }
+        RuntimeError::UnknownValley { phase: p, .. }
+        | RuntimeError::DecidedCondition { phase: p, .. } => (phase(p), "in this phase"),
+        RuntimeError::ModelErrorRange { .. } => (item("world.model"), "refused by the simulator"),
+        RuntimeError::WallTooStiff { .. } => (item("world.wall"), "refused by the simulator"),
+        RuntimeError::InvaderTooFast { .. } => (item("world.invader"), "refused by the simulator"),
+        RuntimeError::Mismatch { .. }
+        | RuntimeError::UnsafeState { .. }
+        | RuntimeError::StartInsideWall { .. } => {
+            (item("world.start"), "the start the simulator refuses")
+        }
+        _ => (item("robot"), "refused by the simulator"),
+    };
+    let code = error.code().map_or_else(String::new, |c| c.to_string());
+    let help = error.help().map_or_else(String::new, |h| h.to_string());
+    Some(Diag::WouldNotRun {
+        code,
+        message: error.to_string(),
+        help,
+        span: span.unwrap_or(task.body),
+        label: label.to_string(),
+    })
 }

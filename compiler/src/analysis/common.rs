@@ -1,9 +1,11 @@
 //! What the analyses share: the workspace box they examine, vector helpers,
-//! and the formatting of numbers and vectors in messages.
+//! and the names of number.rs's formatters that messages use.
 
 use imp_runtime::program::*;
 
-pub(crate) use crate::explain::{apart, round};
+/// The name the newer analyses (`free`, `sampled`) call [`vector`] by.
+pub(crate) use crate::number::vector as show;
+pub(crate) use crate::number::{apart, number, vector};
 
 /// U = h (1 − s²)² has its steepest slope 8/(3√3) · h/r at s = 1/√3.
 pub(crate) fn hill_peak_force(height: f64, radius: f64) -> f64 {
@@ -59,16 +61,6 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
         return plain;
     }
     largest * a.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
-}
-
-/// A vector for messages: `(0.5, 0.3)` with a unit.
-pub(crate) fn show(v: &[f64], unit: &str) -> String {
-    let parts: Vec<String> = v.iter().map(|x| format!("{}", round(*x))).collect();
-    if unit.is_empty() {
-        format!("({})", parts.join(", "))
-    } else {
-        format!("({}) {unit}", parts.join(", "))
-    }
 }
 
 /// The highest speed along a motion, m/s.

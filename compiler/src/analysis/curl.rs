@@ -6,7 +6,7 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
 use super::Sink;
-use super::common::{Region, round, show};
+use super::common::{Region, number, vector};
 use crate::diag::Diag;
 use crate::prove::{self, Budget, Objective, PolyObjective, Verdict};
 use crate::symbolic;
@@ -102,8 +102,8 @@ pub(crate) fn check_curl(
                     lw.diags.push(Diag::Curl {
                         name: name.to_string(),
                         component,
-                        curl: format!("{} N/m", round(value)),
-                        point: show(&at[..n], "m"),
+                        curl: format!("{} N/m", number(value)),
+                        point: vector(&at[..n], "m"),
                         span,
                     });
                     return CurlProof::Failed;
@@ -113,7 +113,7 @@ pub(crate) fn check_curl(
                         property: format!("the force field `{name}` is curl-free"),
                         reason: format!(
                             "|{component}| is bounded by {} N/m over the workspace, not within the tolerance of {CURL_TOLERANCE} N/m, and no point above the tolerance was found",
-                            round(upper)
+                            number(upper)
                         ),
                         span,
                     });

@@ -8,7 +8,7 @@ use imp_runtime::program::*;
 use nalgebra::DMatrix;
 
 use super::Sink;
-use super::common::{apart, round, show};
+use super::common::{apart, number, vector};
 use crate::diag::Diag;
 
 pub(crate) fn matrix(m: &Matrix) -> DMatrix<f64> {
@@ -90,8 +90,8 @@ pub(crate) fn check_definite(lw: &mut Sink, name: &str, k: &Matrix, span: Span) 
     {
         lw.diags.push(Diag::NotPositiveDefinite {
             name: name.to_string(),
-            eigenvalue: format!("{} N/m", round(*l)),
-            direction: show(dir, ""),
+            eigenvalue: format!("{} N/m", number(*l)),
+            direction: vector(dir, ""),
             span,
         });
         return Vec::new();
@@ -110,8 +110,8 @@ pub(crate) fn check_semidefinite(lw: &mut Sink, name: &str, d: &Matrix, span: Sp
     {
         lw.diags.push(Diag::NotSemidefinite {
             name: name.to_string(),
-            eigenvalue: format!("{} N*s/m", round(l)),
-            direction: show(&dir, ""),
+            eigenvalue: format!("{} N*s/m", number(l)),
+            direction: vector(&dir, ""),
             span,
         });
     }

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use imp_runtime::program::*;
 
 use super::Lowered;
-use super::common::show;
+use super::common::vector;
 use crate::number::Scale;
 
 /// The certificate lines of one phase: per direction with no restoring
@@ -102,7 +102,7 @@ pub(crate) fn free_reasons(
         lines.push(format!(
             "proved (closed form, eigenvalues): in phase `{}` no valley exerts a restoring force along {} (free in {valleys}); {damped}",
             phase.name,
-            show(&d, ""),
+            vector(&d, ""),
         ));
     }
     lines

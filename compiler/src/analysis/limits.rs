@@ -5,7 +5,7 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
 use super::Sink;
-use super::common::show;
+use super::common::vector;
 use super::reach::target_points;
 use crate::diag::Diag;
 
@@ -28,9 +28,9 @@ pub(crate) fn check_in_workspace(
     if let Some(p) = outside {
         lw.diags.push(Diag::OutsideWorkspace {
             name: name.to_string(),
-            point: show(p, "m"),
-            from: show(a, "m"),
-            to: show(b, "m"),
+            point: vector(p, "m"),
+            from: vector(a, "m"),
+            to: vector(b, "m"),
             span,
         });
     }

@@ -8,7 +8,8 @@
 //! (symmetry, definiteness), `curl`, `passivity` (nonlinear dampers),
 //! `sources` (active sources), `stability`, `sampled` (the sampled loop
 //! against dt), `rest` (rest points and traps),
-//! `speed` (energy and speed bound), `reach` (reachability), `limits`
+//! `speed` (energy and speed bound), `reach` (reachability), `ranges`
+//! (joint ranges bounding reachability), `limits`
 //! (`limit` and `workspace`); `common` holds what they share.
 
 mod assumptions;
@@ -20,6 +21,7 @@ mod free;
 pub(crate) mod gains;
 mod limits;
 mod passivity;
+mod ranges;
 mod reach;
 mod rest;
 mod sampled;
@@ -34,11 +36,14 @@ use std::collections::HashMap;
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
-use common::{Region, apart, hill_peak_force, norm, round};
+use common::{Region, apart, hill_peak_force, norm, number};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
 
 use crate::diag::Diag;
 use crate::task::{LoweredTask, RobotInfo};
+
+/// The help of E0506 when an active source leaves a phase without a bound.
+const ACTIVE_HELP: &str = "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: the energy they inject has no bound, so no speed can be promised in their phase or in the phases after it, which begin as fast as it leaves them; remove the limit, or drive the motion from a phase with fixed targets";
 
 /// Where the analyses put what they find.
 pub(crate) struct Sink {
@@ -101,6 +106,12 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut active: Vec<ActiveSource> = Vec::new();
     let mut hill_peaks: Vec<(String, f64)> = Vec::new();
     let mut reasons: Vec<String> = Vec::new();
+    // The joints' ranges, for the arms the two-link closed form does not
+    // cover.
+    let mut ranges = match &info.spec {
+        RobotSpec::Planar { links, .. } if links.len() == 2 => None,
+        _ => ranges::Ranges::new(info, space),
+    };
     // Per valley, its free directions (zero eigenvalues of its stiffness).
     let mut free_directions: HashMap<String, Vec<Vec<f64>>> = HashMap::new();
 
@@ -138,7 +149,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                         } else {
                             "path"
                         });
-                        reach::check_reachable(lw, info, &name, target, at);
+                        reach::check_reachable(lw, info, &mut ranges, &name, target, at);
                         limits::check_in_workspace(lw, &name, target, &limits.workspace, at);
                         if let Target::Moving(motion) = target {
                             active.push(sources::moving_target(
@@ -224,11 +235,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     // workspace cover.
     let start = start.filter(|s| s.inside(&region));
     let redundant = n_joints > space;
+    // Each user field's bound of |F| is computed once, for every bound that
+    // reads it.
+    let forces = force::ForceBounds::default();
     let noisy = world.noise.is_some();
     // The declared start is where the first phase begins; a later phase
     // begins in the state in which the one before it ended.
     let mut bounds: Vec<SpeedBound> = Vec::with_capacity(phases.len());
     let mut exit: Option<speed::Exit> = None;
+    let mut blames: Vec<Option<speed::Blame>> = Vec::with_capacity(phases.len());
     for (phase, lowered) in &phases {
         let entry = match (&exit, &start) {
             (Some(e), _) => speed::Entry::After(e),
@@ -244,8 +259,10 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             entry,
             redundant,
             noisy,
+            &forces,
         );
         bounds.push(bound);
+        blames.push(next.blame().cloned());
         exit = Some(next);
     }
     // One pass over the phases gathers each damper's force and the largest
@@ -286,7 +303,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     });
     let mut damped: Vec<stability::Damped> = Vec::new();
     let mut rest_searched = true;
-    for ((phase, lowered), bound) in phases.iter().zip(bounds) {
+    for (((phase, lowered), bound), blame) in phases.iter().zip(bounds).zip(blames) {
         if dampers_valid {
             damped.push(stability::stability(lw, phase, lowered, space, &region));
             sampled::check_phase(
@@ -301,25 +318,59 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         let searched = !lw.diags.iter().any(Diag::is_error)
             && rest::rest_points(lw, phase, lowered, world, space, &region);
         rest_searched &= searched;
+        let limit_span = speed_span.unwrap_or(task.body);
+        // The head of a primitive by name: of this phase, else of the phase
+        // before it blames (a later phase's bound may rest on it).
+        let head_of = |name: &str| {
+            lowered
+                .iter()
+                .chain(phases.iter().flat_map(|p| p.1.iter()))
+                .find(|l| l.primitive.name == name)
+                .map(|l| l.head)
+        };
         if let (Some(limit), None) = (limits.speed, bound.speed) {
+            // No bound: an active source keeps injecting energy (in this
+            // phase or one before), or the energy overflows.
+            let (why, help, span) = match &blame {
+                Some(b) if b.phase == phase.name => (
+                    format!("`{}` keeps injecting energy", b.source),
+                    ACTIVE_HELP.to_string(),
+                    limit_span,
+                ),
+                Some(b) => (
+                    format!(
+                        "`{}` keeps injecting energy in phase `{}` before it, so this phase may begin at any speed",
+                        b.source, b.phase
+                    ),
+                    ACTIVE_HELP.to_string(),
+                    limit_span,
+                ),
+                None => {
+                    let most = bound.dominant.clone().unwrap_or_default();
+                    (
+                        format!(
+                            "the energy the fields can release has no finite bound (`{most}` releases most)"
+                        ),
+                        "the energy a valley releases grows with the square of its distance from the target: bound its force with `bound`, lower its stiffness, or declare a smaller `workspace`".to_string(),
+                        head_of(&most).unwrap_or(limit_span),
+                    )
+                }
+            };
             lw.diags.push(Diag::SpeedUnprovable {
                 phase: phase.name.clone(),
-                limit: round(limit),
-                active: bound.dominant.clone().unwrap_or_default(),
-                span: speed_span.unwrap_or(task.body),
+                limit: number(limit),
+                why,
+                help,
+                span,
             });
         }
         if let (Some(limit), Some(v)) = (limits.speed, bound.speed)
             && v > limit * (1.0 + 1e-9)
         {
             let dominant = bound.dominant.clone().unwrap_or_default();
-            let limit_span = speed_span.unwrap_or(task.body);
-            // Labelled at the primitive that releases most of the energy, with
-            // a second label at the limit it breaks.
-            let span = lowered
-                .iter()
-                .find(|l| l.primitive.name == dominant)
-                .map_or(limit_span, |l| l.head);
+            // Labelled at the primitive that contributes most, with a second
+            // label at the limit it breaks.
+            let span = head_of(&dominant).unwrap_or(limit_span);
             let (bound_shown, limit_shown) = apart(v, limit);
             lw.diags.push(Diag::SpeedLimit {
                 phase: phase.name.clone(),
@@ -336,7 +387,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         }
         if let Some(limit) = limits.force {
             let at = task.items.get("limit.force").copied().unwrap_or(task.body);
-            force::check_force_limit(&mut lw.diags, phase, lowered, &region, limit, at);
+            force::check_force_limit(&mut lw.diags, phase, lowered, &region, limit, at, &forces);
         }
         speed_bounds.push(bound);
     }
@@ -378,7 +429,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             .iter()
             .map(|(n, v)| {
                 if v.is_finite() {
-                    format!("`{n}` up to {} m/s", round(*v))
+                    format!("`{n}` up to {} m/s", number(*v))
                 } else {
                     format!("`{n}` at every speed")
                 }
@@ -429,6 +480,13 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             "checked on samples: no trap and no shifted rest point, found by following the static field from starts spread over the workspace"
                 .to_string(),
         );
+    }
+    // Last, when nothing else refuses the task: the simulator's own setup and
+    // first tick, so that no program it would refuse is written.
+    if !lw.diags.iter().any(Diag::is_error)
+        && let Some(d) = crate::validate::preflight(task, info)
+    {
+        lw.diags.push(d);
     }
     let certificates = Certificates {
         passive,

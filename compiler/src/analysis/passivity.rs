@@ -7,7 +7,7 @@ use imp_runtime::expr::ExprState;
 use imp_runtime::program::{Expr as E, Func, Var};
 
 use super::Sink;
-use super::common::{Region, round, show};
+use super::common::{Region, number, vector};
 use crate::diag::Diag;
 use crate::prove::{self, Budget, Interval, Objective, PolyObjective, StateBox, Verdict};
 
@@ -127,16 +127,16 @@ pub(crate) fn check_nonlinear_damper(
         }
         Verdict::Refuted { at, value } => lw.diags.push(Diag::ActiveDamper {
             name: name.to_string(),
-            velocity: show(&at[3..3 + n], "m/s"),
-            power: format!("{} W", round(value)),
+            velocity: vector(&at[3..3 + n], "m/s"),
+            power: format!("{} W", number(value)),
             span,
         }),
         Verdict::Unsettled { upper, .. } => lw.diags.push(Diag::NotProved {
             property,
             reason: format!(
                 "for speeds up to {} m/s its power v · F is bounded by {} W, not by the tolerance of {POWER_TOLERANCE} W, and no velocity injecting more was found",
-                round(top),
-                round(upper)
+                number(top),
+                number(upper)
             ),
             span,
         }),

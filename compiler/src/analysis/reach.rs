@@ -1,12 +1,14 @@
 //! Reachability: every target and path point lies within the arm's reach,
-//! not within a margin of its boundary (where a planar arm is singular), and,
-//! for a two-link planar arm, with its joints inside their ranges.
+//! not within a margin of its boundary (where a planar arm is singular), and
+//! with its joints inside their ranges (a two-link planar arm in closed form
+//! here, every other arm by the branch and bound of `ranges.rs`).
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
 use super::Sink;
-use super::common::{apart, distance, show};
+use super::common::{apart, distance, vector};
+use super::ranges::Ranges;
 use crate::diag::Diag;
 use crate::task::RobotInfo;
 
@@ -108,7 +110,18 @@ fn distance_range(t: &Target, c: &[f64]) -> ((f64, Vec<f64>), (f64, Vec<f64>)) {
     (near, far)
 }
 
-pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &Target, span: Span) {
+/// E0507 for a target beyond the arm's reach or inside its inner limit, or
+/// one the joints' ranges rule out (the two-link planar arm in closed form,
+/// every other arm by [`Ranges`]); E0531 near the boundary of a planar arm's
+/// reach.
+pub(crate) fn check_reachable(
+    lw: &mut Sink,
+    info: &RobotInfo,
+    ranges: &mut Option<Ranges>,
+    name: &str,
+    t: &Target,
+    span: Span,
+) {
     let ((near, near_point), (far, far_point)) = distance_range(t, &info.center);
     let (inner, outer) = info.reach;
     let tol = 1e-9 * outer.max(1.0);
@@ -131,6 +144,12 @@ pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &T
                 for p in target_points(t) {
                     two_link_ranges(lw, name, links, base, &p, span);
                 }
+                return;
+            }
+        }
+        if let Some(ranges) = ranges {
+            for p in target_points(t) {
+                ranges.check(lw, name, &p, span);
             }
         }
         return;
@@ -138,11 +157,11 @@ pub(crate) fn check_reachable(lw: &mut Sink, info: &RobotInfo, name: &str, t: &T
     let (distance, limit) = apart(r, limit);
     lw.diags.push(Diag::Unreachable {
         name: name.to_string(),
-        point: show(&p, "m"),
+        point: vector(&p, "m"),
         distance,
         what,
         limit,
-        center: show(&info.center, "m"),
+        center: vector(&info.center, "m"),
         span,
     });
 }
@@ -184,7 +203,7 @@ fn planar_margins(
     };
     lw.diags.push(Diag::NearSingular {
         name: name.to_string(),
-        point: show(p, "m"),
+        point: vector(p, "m"),
         gap: crate::number::quantity(gap.max(0.0), "m"),
         boundary,
         pose,
@@ -234,7 +253,7 @@ fn two_link_ranges(
         }
         shoulder_needs.push(q1);
     }
-    let degrees = |q: f64| format!("{}°", crate::explain::round(q.to_degrees()));
+    let degrees = |q: f64| format!("{}°", crate::number::number(q.to_degrees()));
     let show_range = |r: Option<(f64, f64)>| {
         r.map_or_else(String::new, |(lo, hi)| {
             format!("({}, {})", degrees(lo), degrees(hi))
@@ -259,7 +278,7 @@ fn two_link_ranges(
     };
     lw.diags.push(Diag::JointRange {
         name: name.to_string(),
-        point: show(p, "m"),
+        point: vector(p, "m"),
         joint: j,
         needed,
         range,

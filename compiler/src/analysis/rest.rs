@@ -4,7 +4,7 @@
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
-use super::common::{Region, distance, show};
+use super::common::{Region, distance, vector};
 use super::{Lowered, Sink};
 use crate::diag::Diag;
 
@@ -53,7 +53,7 @@ pub(crate) fn rest_points(
                 phase: phase.name.clone(),
                 shift: crate::number::quantity(shift, "m"),
                 tolerance: crate::number::quantity(tol, "m"),
-                rest: show(rest, "m"),
+                rest: vector(rest, "m"),
                 span: head(name),
             });
         }
@@ -94,7 +94,7 @@ pub(crate) fn rest_points(
             .map_or_else(String::new, |t| t.0.clone());
         lw.diags.push(Diag::Trap {
             phase: phase.name.clone(),
-            point: show(trap, "m"),
+            point: vector(trap, "m"),
             span: head(&first_valley),
         });
     }

@@ -4,7 +4,7 @@
 
 use imp_runtime::program::*;
 
-use super::common::{Region, hill_peak_force, motion_speed, norm, round, show};
+use super::common::{Region, hill_peak_force, motion_speed, norm, number, vector};
 use super::definiteness::{largest_eigenvalue, matrix};
 
 /// A valley whose target moves: its power is at most its force times the
@@ -25,8 +25,8 @@ pub(crate) fn moving_target(
         power: Some(force * speed),
         note: format!(
             "the target moves at {} m/s; the valley's force is at most {} N{}",
-            round(speed),
-            round(force),
+            number(speed),
+            number(force),
             if bound.is_some() {
                 " (its bound)"
             } else {
@@ -54,8 +54,8 @@ pub(crate) fn moving_invader(
         note: format!(
             "follows `{}` at up to {} m/s; its force is at most {} N",
             invader.name,
-            round(speed),
-            round(peak)
+            number(speed),
+            number(peak)
         ),
     }
 }
@@ -72,7 +72,7 @@ pub(crate) fn moving_reference(name: &str, damping: &Matrix, reference: &[f64]) 
         power: Some(0.25 * push.dot(&v0)),
         note: format!(
             "drags the end-point towards {}; at most D v₀ · v₀ / 4 of power",
-            show(reference, "m/s")
+            vector(reference, "m/s")
         ),
     }
 }
@@ -88,8 +88,8 @@ pub(crate) fn bias(name: &str, force: &[f64], region: &Region) -> ActiveSource {
         power: None,
         note: format!(
             "{} N times the distance travelled, at most the {} m diagonal of the workspace",
-            round(f),
-            round(region.diagonal())
+            number(f),
+            number(region.diagonal())
         ),
     }
 }

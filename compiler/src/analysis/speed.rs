@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use super::Lowered;
 use super::common::{Region, distance, motion_speed, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
+use super::force::ForceBounds;
 use super::reach::target_points;
 use crate::number::{quantity, vector};
 use crate::prove::{self, Budget, PolyObjective};
@@ -102,8 +103,28 @@ pub(crate) struct Exit {
     /// Where the end-point is when the phase ends (`None`: anywhere in the
     /// workspace).
     region: Option<EndRegion>,
-    /// The active source that left the phase unbounded, if one did.
-    blame: Option<String>,
+    /// The active source that left the phase unbounded, if one did, and
+    /// the phase it acts in.
+    blame: Option<Blame>,
+    /// The primitive that contributes most to the phase's bound.
+    dominant: Option<String>,
+}
+
+/// An active source that leaves a phase without a speed bound.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Blame {
+    /// The primitive.
+    pub source: String,
+    /// The phase it injects energy in (this one or one before).
+    pub phase: String,
+}
+
+impl Exit {
+    /// The active source that left the phase without a speed bound, if one
+    /// did (`None` also when it has a bound).
+    pub(crate) fn blame(&self) -> Option<&Blame> {
+        self.blame.as_ref()
+    }
 }
 
 /// What the condition that ends a phase says about the state it ends in.
@@ -255,6 +276,8 @@ struct Context<'a> {
     /// end-point's energy ½ vᵀMv + U_task decreases by itself and the joint
     /// fields' energy is not part of it.
     redundant: bool,
+    /// The bounds of |F| of the user fields, shared by every bound.
+    forces: &'a ForceBounds,
 }
 
 impl Context<'_> {
@@ -379,7 +402,7 @@ fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
         }
         Field::Hill { height, .. } => *height,
         Field::Potential { potential, .. } => potential_range(potential, region),
-        Field::ForceField { force } => field_energy_range(force, region),
+        Field::ForceField { force } => field_energy_range(force, region, ctx.forces),
         Field::Bias { force } => norm(force) * region.diagonal(),
         Field::Posture { q, stiffness, .. } => q
             .iter()
@@ -572,12 +595,14 @@ pub(crate) fn speed_bound(
     entry: Entry<'_>,
     redundant: bool,
     noisy: bool,
+    forces: &ForceBounds,
 ) -> (SpeedBound, Exit) {
     let ctx = Context {
         region,
         corners: region.corners(),
         info,
         redundant,
+        forces,
     };
     let n = region.lo.len();
     // A moving target, a hill carried by an invader and a damper with a
@@ -788,10 +813,17 @@ pub(crate) fn speed_bound(
                     .join(", ")
             )
         };
+        // Where the speed the phase begins with decides the bound, what
+        // contributes most to it is what contributed most to the phase
+        // before's.
+        let most = match &entry {
+            Entry::After(exit) if d.entry_decides => exit.dominant.clone(),
+            _ => Some(d.dominant),
+        };
         candidates.push(Candidate {
             speed: d.speed,
             energy: budget,
-            dominant: Some(d.dominant),
+            dominant: most,
             rule: format!(
                 "dissipation, {whom}: 1/2 m_min |v|^2 <= 1/2 m_max max(|v0|, F/lambda)^2{} gives {} with F = {} \
                  the largest conservative, bias and reference-damping force {} and lambda = {} \
@@ -819,7 +851,10 @@ pub(crate) fn speed_bound(
         .filter(|c| c.speed.is_finite())
         .min_by(|a, b| a.speed.total_cmp(&b.speed));
     let blame = unbounded
-        .map(|u| u.primitive.name.clone())
+        .map(|u| Blame {
+            source: u.primitive.name.clone(),
+            phase: phase.name.clone(),
+        })
         .or(match &entry {
             Entry::After(exit) => exit.blame.clone(),
             _ => None,
@@ -836,6 +871,7 @@ pub(crate) fn speed_bound(
             .region
             .or_else(|| budget.and_then(|b| reachable(lowered, b))),
         blame: if best.is_some() { None } else { blame.clone() },
+        dominant: best.as_ref().and_then(|c| c.dominant.clone()),
     };
     let bound = match best {
         Some(c) => SpeedBound {
@@ -849,8 +885,18 @@ pub(crate) fn speed_bound(
             phase: phase.name.clone(),
             speed: None,
             energy: None,
-            dominant: blame.or(dominant(&anywhere)),
-            rule: String::new(),
+            rule: match (&blame, unbounded) {
+                (Some(b), Some(_)) => format!(
+                    "`{}` is an active source that keeps injecting energy",
+                    b.source
+                ),
+                (Some(b), None) => format!(
+                    "`{}`, an active source in phase `{}` before, leaves the speed this phase begins with unbounded",
+                    b.source, b.phase
+                ),
+                (None, _) => "the energy the fields can release has no finite bound".to_string(),
+            },
+            dominant: blame.map(|b| b.source).or(dominant(&anywhere)),
         },
     };
     (bound, exit)
@@ -885,7 +931,7 @@ fn start_energy(
             (Field::Potential { potential, .. }, TaskField::Potential(f)) => {
                 f.potential(&state) + potential_extremes(potential, region).1
             }
-            (Field::ForceField { force }, _) => super::force::max_force(force, region) * farthest,
+            (Field::ForceField { force }, _) => ctx.forces.max_force(force, region) * farthest,
             (Field::Bias { force }, _) => norm(force) * farthest,
             (Field::Valley { .. } | Field::Hill { .. }, f) => f.potential(&state).max(0.0),
             _ => 0.0,
@@ -921,6 +967,8 @@ struct Dissipation {
     /// Whether F was taken over where the energy lets the end-point go,
     /// rather than the whole workspace.
     restricted: bool,
+    /// Whether the speed the phase begins with, not F/λ, decides the bound.
+    entry_decides: bool,
 }
 
 /// Intervals of s = d / r a hill's force is bounded on.
@@ -1045,7 +1093,7 @@ fn dissipation_bound(
     let mut hills: Vec<(String, f64, f64)> = Vec::new();
     for l in lowered {
         let field = &l.primitive.field;
-        let workspace = super::force::primitive_force(field, region, &ctx.corners);
+        let workspace = super::force::primitive_force(field, region, &ctx.corners, ctx.forces);
         let name = l.primitive.name.clone();
         match field {
             Field::Hill {
@@ -1175,6 +1223,7 @@ fn dissipation_bound(
                 stores,
                 dominant: dominant(&all).unwrap_or_default(),
                 restricted,
+                entry_decides: v0 > force / lambda,
             });
         }
     }
@@ -1220,8 +1269,8 @@ fn potential_extremes(potential: &E, region: &Region) -> (f64, f64) {
 /// A rigorous upper bound of the energy a curl-free force field can release
 /// in the region, J: |U(p) − U(q)| = |∫ F · dl| ≤ max |F| · |p − q| along the
 /// straight segment, so at most the largest |F| over the box times its diagonal.
-fn field_energy_range(force: &[E], region: &Region) -> f64 {
-    super::force::max_force(force, region) * region.diagonal()
+fn field_energy_range(force: &[E], region: &Region, forces: &ForceBounds) -> f64 {
+    forces.max_force(force, region) * region.diagonal()
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 use imp_grammar::ast::Span;
 use imp_runtime::program::{Expr as E, *};
 
-use super::common::{Region, show};
+use super::common::{Region, vector};
 use super::definiteness::{eigen, symmetric_part};
 use super::{Lowered, Sink};
 use crate::diag::Diag;
@@ -118,7 +118,7 @@ pub(crate) fn stability(
     if l + slack <= threshold && left_out.is_empty() {
         lw.diags.push(Diag::Undamped {
             phase: phase.name.clone(),
-            direction: show(dir, ""),
+            direction: vector(dir, ""),
             span,
         });
         return Damped::Failed;
@@ -126,7 +126,7 @@ pub(crate) fn stability(
     let reason = if left_out.is_empty() {
         format!(
             "the smallest eigenvalue of the damping at small speeds lies within {} N*s/m of zero over the workspace, and its sign was not settled",
-            super::common::round(slack)
+            super::common::number(slack)
         )
     } else {
         format!(
@@ -136,7 +136,7 @@ pub(crate) fn stability(
                 .map(|n| format!("`{n}`"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            show(dir, "")
+            vector(dir, "")
         )
     };
     lw.diags.push(Diag::NotProved {
