@@ -578,6 +578,37 @@ pub enum Diag {
         span: Span,
         label: String,
     },
+    #[error("the workspace from {from} to {to} has no extent along {axis}")]
+    #[diagnostic(
+        code(E0551),
+        help(
+            "the proofs (speed bound, curl, passivity, traps) hold over the declared `workspace`, and a box with no extent holds no motion: give `from` and `to` different coordinates along every axis"
+        )
+    )]
+    FlatWorkspace {
+        from: String,
+        to: String,
+        axis: &'static str,
+        #[label("no extent along {axis}")]
+        span: Span,
+    },
+    #[error(
+        "the world's start puts the end-point at {point}, outside the declared workspace {from} – {to}"
+    )]
+    #[diagnostic(
+        code(W0540),
+        severity(Warning),
+        help(
+            "the speed bound and the other proofs hold for an end-point inside the declared `workspace`, so they do not cover a run that starts outside it (`imp run` may report its peak speed above the bound): widen the workspace, or choose a `start q` inside it"
+        )
+    )]
+    StartOutsideWorkspace {
+        point: String,
+        from: String,
+        to: String,
+        #[label("the workspace the proofs cover")]
+        span: Span,
+    },
     #[error(
         "the target of `{name}` at {point} is {gap} from the {boundary} of the arm's reach, where the arm is singular"
     )]
@@ -883,6 +914,8 @@ impl Diag {
             | JointRange { span, .. }
             | JointRanges { span, .. }
             | WouldNotRun { span, .. }
+            | FlatWorkspace { span, .. }
+            | StartOutsideWorkspace { span, .. }
             | NearSingular { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }
@@ -917,6 +950,7 @@ impl Diag {
                 | Diag::SensingOff { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
+                | Diag::StartOutsideWorkspace { .. }
         )
     }
 }

@@ -1,5 +1,6 @@
-//! Limits: targets outside the declared `workspace` (lowering reads the
-//! `limit` and `workspace` statements into the program's `Limits`).
+//! Limits: targets outside the declared `workspace`, a workspace with no
+//! extent, a start outside it (lowering reads the `limit` and `workspace`
+//! statements into the program's `Limits`).
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
@@ -29,6 +30,52 @@ pub(crate) fn check_in_workspace(
         lw.diags.push(Diag::OutsideWorkspace {
             name: name.to_string(),
             point: vector(p, "m"),
+            from: vector(a, "m"),
+            to: vector(b, "m"),
+            span,
+        });
+    }
+}
+
+/// E0551 for a declared workspace with no extent along an axis: no motion
+/// fits in it, and every proof over it would be about a point.
+pub(crate) fn check_extent(
+    lw: &mut Sink,
+    workspace: &Option<(Vec<f64>, Vec<f64>)>,
+    span: Span,
+) -> bool {
+    let Some((a, b)) = workspace else {
+        return true;
+    };
+    let flat = a.iter().zip(b).position(|(lo, hi)| lo == hi);
+    if let Some(k) = flat {
+        lw.diags.push(Diag::FlatWorkspace {
+            from: vector(a, "m"),
+            to: vector(b, "m"),
+            axis: ["x", "y", "z"].get(k).copied().unwrap_or("z"),
+            span,
+        });
+        return false;
+    }
+    true
+}
+
+/// W0540 for a world whose start (`x0`, m) is outside the declared
+/// workspace: the proofs over the workspace do not cover that run.
+pub(crate) fn check_start(
+    lw: &mut Sink,
+    x0: &[f64],
+    workspace: &Option<(Vec<f64>, Vec<f64>)>,
+    span: Span,
+) {
+    let Some((a, b)) = workspace else { return };
+    let outside = x0
+        .iter()
+        .zip(a.iter().zip(b))
+        .any(|(x, (lo, hi))| *x < lo.min(*hi) - 1e-9 || *x > lo.max(*hi) + 1e-9);
+    if outside {
+        lw.diags.push(Diag::StartOutsideWorkspace {
+            point: vector(x0, "m"),
             from: vector(a, "m"),
             to: vector(b, "m"),
             span,

@@ -488,6 +488,11 @@ fn released_in(field: &Field, ctx: &Context<'_>, balls: &[Ball]) -> f64 {
 }
 
 impl Start {
+    /// The start's end-point in task coordinates, m, world frame.
+    pub(crate) fn end_point(&self, space: usize) -> Vec<f64> {
+        self.x.as_slice()[..space].to_vec()
+    }
+
     /// Whether the start's end-point lies in the region (to 1 nm).
     pub(crate) fn inside(&self, region: &Region) -> bool {
         (0..region.lo.len())
