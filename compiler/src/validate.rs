@@ -97,10 +97,9 @@ fn span_of(task: &LoweredTask, place: &Place) -> Span {
 /// E0550: the simulator's own setup and first control tick on the finished
 /// program (`Simulation::new` and one `step`, the code `imp run` runs), so
 /// that a program the runtime would refuse before it moves (a model error of
-/// −100 %, a wall too stiff for the step, a bias force beyond the
-/// controller's limit, a start whose joint values are absurd) is refused
-/// here, at its source, with the runtime's reason. The step count against
-/// the run's cap is the run's business (`--max-steps`), not the program's.
+/// −100 %, a bias force beyond the controller's limit, a start whose joint
+/// values are absurd) is refused here, at its source, with the runtime's
+/// reason.
 pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
     // The compiler does no IO: a URDF robot runs on the text lowering read.
     if matches!(task.program.robot, RobotSpec::Urdf { .. }) && info.urdf.is_none() {
@@ -115,7 +114,18 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
         Ok(mut sim) => sim.step().err()?,
         Err(e) => e,
     };
-    if matches!(error, RuntimeError::Options { .. }) {
+    // What the run's step decides (`imp run --dt`, `--max-steps`) is the
+    // run's business, not the program's: a wall too stiff or an invader too
+    // fast for the declared step runs at a smaller one. A condition decided
+    // before the run is refused by `imp run` itself, before anything moves
+    // (E1024).
+    if matches!(
+        error,
+        RuntimeError::Options { .. }
+            | RuntimeError::WallTooStiff { .. }
+            | RuntimeError::InvaderTooFast { .. }
+            | RuntimeError::DecidedCondition { .. }
+    ) {
         return None;
     }
     let item = |key: &str| {
