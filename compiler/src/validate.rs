@@ -119,9 +119,23 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
     // fast for the declared step runs at a smaller one. A condition decided
     // before the run is refused by `imp run` itself, before anything moves
     // (E1024).
+    // Without a declared start the run starts at the default one, which no
+    // one chose: what it would meet there is `imp run`'s to say.
+    let start_dependent = matches!(
+        error,
+        RuntimeError::Mismatch { .. }
+            | RuntimeError::UnsafeState { .. }
+            | RuntimeError::StartInsideWall { .. }
+            | RuntimeError::StartInsideHill { .. }
+    );
+    if start_dependent && !task.items.contains_key("world.start") {
+        return None;
+    }
     if matches!(
         error,
         RuntimeError::Options { .. }
+            // A primitive the runtime cannot build is one lowering refused.
+            | RuntimeError::Primitive { .. }
             | RuntimeError::WallTooStiff { .. }
             | RuntimeError::InvaderTooFast { .. }
             | RuntimeError::DecidedCondition { .. }

@@ -230,14 +230,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     // Nonlinear dampers are proved passive for every speed up to the largest
     // proved speed bound of the phases they are in (by induction on time: the
     // bound holds as long as the dampers are passive below it).
-    // The run starts where the world says (or at the default start): a
-    // start outside a declared workspace is one the proofs do not cover.
+    // The run starts where the world says: a declared start outside a
+    // declared workspace is one the proofs do not cover.
     let workspace_span = task
         .items
         .get("limit.workspace")
         .copied()
         .unwrap_or(task.body);
     if limits::check_extent(lw, &limits.workspace, workspace_span)
+        && task.items.contains_key("world.start")
         && let Some(s) = speed::start_state(info, world, true)
     {
         limits::check_start(lw, &s.end_point(space), &limits.workspace, workspace_span);
