@@ -511,10 +511,10 @@ pub enum Diag {
     )]
     ForceLimit {
         phase: String,
-        bound: f64,
-        limit: f64,
+        bound: String,
+        limit: String,
         dominant: String,
-        contribution: f64,
+        contribution: String,
         #[label("contributes up to {contribution} N")]
         span: Span,
         #[label("the fields can exceed this")]
@@ -529,8 +529,8 @@ pub enum Diag {
     )]
     SpeedLimit {
         phase: String,
-        bound: f64,
-        limit: f64,
+        bound: String,
+        limit: String,
         how: String,
         dominant: String,
         #[label("contributes most to the bound")]
@@ -538,19 +538,13 @@ pub enum Diag {
         #[label("the fields can exceed this")]
         limit_span: Span,
     },
-    #[error(
-        "in phase `{phase}` the speed limit of {limit} m/s cannot be proved: `{active}` keeps injecting energy"
-    )]
-    #[diagnostic(
-        code(E0506),
-        help(
-            "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: the energy they inject has no bound, so no speed can be promised in their phase or in the phases after it, which begin as fast as it leaves them; remove the limit, or drive the motion from a phase with fixed targets"
-        )
-    )]
+    #[error("in phase `{phase}` the speed limit of {limit} m/s cannot be proved: {why}")]
+    #[diagnostic(code(E0506), help("{help}"))]
     SpeedUnprovable {
         phase: String,
-        limit: f64,
-        active: String,
+        limit: String,
+        why: String,
+        help: String,
         #[label("not provable in phase `{phase}`")]
         span: Span,
     },
@@ -564,9 +558,9 @@ pub enum Diag {
     Unreachable {
         name: String,
         point: String,
-        distance: f64,
+        distance: String,
         what: &'static str,
-        limit: f64,
+        limit: String,
         center: String,
         #[label("unreachable")]
         span: Span,
@@ -587,6 +581,65 @@ pub enum Diag {
         needed: String,
         range: String,
         #[label("needs `{joint}` at {needed}")]
+        span: Span,
+    },
+    #[error(
+        "the target of `{name}` at {point} is outside what the ranges of joints {joints} let the arm reach"
+    )]
+    #[diagnostic(
+        code(E0507),
+        help(
+            "within reach, but no configuration of the arm with every joint inside its `range` puts the end-point within {tolerance} of it, and no one joint's range alone rules it out: move the target, or widen the ranges"
+        )
+    )]
+    JointRanges {
+        name: String,
+        point: String,
+        joints: String,
+        tolerance: String,
+        #[label("outside the joints' ranges")]
+        span: Span,
+    },
+    #[error("the simulator refuses this program ({code}): {message}")]
+    #[diagnostic(code(E0550), help("{help}"))]
+    WouldNotRun {
+        /// The runtime's code.
+        code: String,
+        message: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
+    #[error("the workspace from {from} to {to} has no extent along {axis}")]
+    #[diagnostic(
+        code(E0551),
+        help(
+            "the proofs (speed bound, curl, passivity, traps) hold over the declared `workspace`, and a box with no extent holds no motion: give `from` and `to` different coordinates along every axis"
+        )
+    )]
+    FlatWorkspace {
+        from: String,
+        to: String,
+        axis: &'static str,
+        #[label("no extent along {axis}")]
+        span: Span,
+    },
+    #[error(
+        "the world's start puts the end-point at {point}, outside the declared workspace {from} – {to}"
+    )]
+    #[diagnostic(
+        code(W0540),
+        severity(Warning),
+        help(
+            "the speed bound and the other proofs hold for an end-point inside the declared `workspace`, so they do not cover a run that starts outside it (`imp run` may report its peak speed above the bound): widen the workspace, or choose a `start q` inside it"
+        )
+    )]
+    StartOutsideWorkspace {
+        point: String,
+        from: String,
+        to: String,
+        #[label("the workspace the proofs cover")]
         span: Span,
     },
     #[error(
@@ -1035,6 +1088,10 @@ impl Diag {
             | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
             | JointRange { span, .. }
+            | JointRanges { span, .. }
+            | WouldNotRun { span, .. }
+            | FlatWorkspace { span, .. }
+            | StartOutsideWorkspace { span, .. }
             | NearSingular { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }
@@ -1080,6 +1137,7 @@ impl Diag {
                 | Diag::SensingOff { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
+                | Diag::StartOutsideWorkspace { .. }
         )
     }
 }

@@ -1,9 +1,9 @@
 //! What the analyses share: the workspace box they examine, vector helpers,
-//! and the formatting of numbers and vectors in messages.
+//! and the names of number.rs's formatters that messages use.
 
 use imp_runtime::program::*;
 
-pub(crate) use crate::explain::{apart, round};
+pub(crate) use crate::number::{apart, number, vector};
 
 /// The largest force of a hill around `shape`, N: the runtime's profile's peak.
 pub(crate) fn hill_peak_force(shape: &Shape, height: f64, radius: f64) -> f64 {
@@ -59,16 +59,6 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
         return plain;
     }
     largest * a.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
-}
-
-/// A vector for messages: `(0.5, 0.3)` with a unit.
-pub(crate) fn show(v: &[f64], unit: &str) -> String {
-    let parts: Vec<String> = v.iter().map(|x| format!("{}", round(*x))).collect();
-    if unit.is_empty() {
-        format!("({})", parts.join(", "))
-    } else {
-        format!("({}) {unit}", parts.join(", "))
-    }
 }
 
 /// The highest speed along a motion, m/s.

@@ -14,7 +14,7 @@
 use imp_runtime::program::*;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
-use super::common::{round, show};
+use super::common::{number, vector};
 use super::definiteness::{check_symmetric, eigen, largest_eigenvalue, symmetric_part};
 use super::{Lowered, Sink};
 use crate::diag::Diag;
@@ -121,7 +121,7 @@ pub(crate) fn check_gains(lw: &mut Sink, l: &Lowered<'_>) {
         {
             lw.diags.push(Diag::RotationalNotDefinite {
                 name: name.clone(),
-                eigenvalue: format!("{} N*m/rad", round(*smallest)),
+                eigenvalue: format!("{} N*m/rad", number(*smallest)),
                 direction: axis_phrase(direction),
                 span: k_span,
             });
@@ -142,7 +142,7 @@ pub(crate) fn check_gains(lw: &mut Sink, l: &Lowered<'_>) {
             {
                 lw.diags.push(Diag::RotationalNotSemidefinite {
                     name: name.clone(),
-                    eigenvalue: format!("{} N*m*s/rad", round(smallest)),
+                    eigenvalue: format!("{} N*m*s/rad", number(smallest)),
                     direction: axis_phrase(&direction),
                     span: d_span,
                 });
@@ -156,7 +156,7 @@ fn axis_phrase(direction: &[f64]) -> String {
     if direction.len() == 1 {
         "z".to_string()
     } else {
-        show(direction, "")
+        vector(direction, "")
     }
 }
 

@@ -53,7 +53,7 @@
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
-use super::common::show;
+use super::common::vector;
 use super::definiteness::eigen;
 use super::{Lowered, Sink};
 use crate::diag::Diag;
@@ -257,7 +257,7 @@ pub(crate) fn check_phase(
             .or_else(|| dominant.props.get(""))
             .copied()
             .unwrap_or(dominant.head);
-        let direction = show(&v.direction, "");
+        let direction = vector(&v.direction, "");
         let time = |s: f64| Scale::for_values("s", &[s]).quantity(s);
         let damping = |values: &[f64]| Scale::for_values("N*s/m", values);
         match v.bound {
