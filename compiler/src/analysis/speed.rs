@@ -5,7 +5,9 @@
 //! samples. A bound holds either for any start at rest in the workspace, or,
 //! for the first phase of a world that declares its start, for that start.
 
-use imp_runtime::field::{FieldSet, FieldState, Hill, TaskField};
+use imp_runtime::field::{
+    FieldSet, FieldState, Hill, TaskField, bounded_energy, unbounded_energy,
+};
 use imp_runtime::program::{Expr as E, *};
 use nalgebra::Vector3;
 
@@ -292,16 +294,14 @@ impl Context<'_> {
 /// `Valley`: h(U) = 2 √(U₀ U) − U₀ beyond U₀ = b²/2λmax, which is b d − b²/2k
 /// for an isotropic one).
 fn valley_energy(k_max: f64, bound: Option<f64>, d: f64) -> f64 {
-    let u = 0.5 * k_max * d * d;
+    bounded(k_max, bound, 0.5 * k_max * d * d)
+}
+
+/// `u` (J) through a valley's bound: the runtime's h(U) with the knee
+/// U₀ = b²/2λmax, or `u` itself for an unbounded valley.
+fn bounded(k_max: f64, bound: Option<f64>, u: f64) -> f64 {
     match bound {
-        Some(b) if k_max > 0.0 => {
-            let knee = b * b / (2.0 * k_max);
-            if u <= knee {
-                u
-            } else {
-                2.0 * (knee * u).sqrt() - knee
-            }
-        }
+        Some(b) if k_max > 0.0 => bounded_energy(b * b / (2.0 * k_max), u),
         _ => u,
     }
 }
@@ -312,18 +312,7 @@ fn valley_floor(k_min: f64, k_max: f64, bound: Option<f64>, d: f64) -> f64 {
     if k_min <= 0.0 {
         return 0.0;
     }
-    let u = 0.5 * k_min * d * d;
-    match bound {
-        Some(b) if k_max > 0.0 => {
-            let knee = b * b / (2.0 * k_max);
-            if u <= knee {
-                u
-            } else {
-                2.0 * (knee * u).sqrt() - knee
-            }
-        }
-        _ => u,
-    }
+    bounded(k_max, bound, 0.5 * k_min * d * d)
 }
 
 /// The farthest from its target a valley's potential lets the end-point be
@@ -333,14 +322,7 @@ fn valley_reach(k_min: f64, k_max: f64, bound: Option<f64>, energy: f64) -> f64 
         return f64::INFINITY;
     }
     let u = match bound {
-        Some(b) if k_max > 0.0 => {
-            let knee = b * b / (2.0 * k_max);
-            if energy <= knee {
-                energy
-            } else {
-                (energy + knee) * (energy + knee) / (4.0 * knee)
-            }
-        }
+        Some(b) if k_max > 0.0 => unbounded_energy(b * b / (2.0 * k_max), energy),
         _ => energy,
     };
     (2.0 * u / k_min).sqrt()

@@ -36,7 +36,7 @@ pub use nonlinear_damper::NonlinearDamper;
 pub use orientation::{OrientationValley, RotationState};
 pub use posture::Posture;
 pub use potential::PotentialField;
-pub use valley::{Valley, ValleyTarget};
+pub use valley::{Valley, ValleyTarget, bounded_energy, unbounded_energy};
 
 use nalgebra::{Matrix3, Vector3};
 

@@ -85,7 +85,7 @@ impl Valley {
         match self.knee {
             Some(knee) if energy > knee => {
                 let slope = (knee / energy).sqrt(); // h'(U)
-                (-ke * slope, 2.0 * (knee * energy).sqrt() - knee)
+                (-ke * slope, bounded_energy(knee, energy))
             }
             _ => (-ke, energy),
         }
@@ -111,6 +111,29 @@ impl Valley {
     }
 }
 
+/// A bounded valley's potential h(U), J, for the linear valley's U (J) and the
+/// knee U₀ (J): U up to the knee, 2 √(U₀ U) − U₀ beyond it (see [`Valley`]).
+/// h is increasing, continuous with its slope at the knee, and its force
+/// |∇h| = h'(U) |K e| never exceeds the bound. Everything that reasons about a
+/// bounded valley's energy (the compiler's speed bound) uses this one map.
+pub fn bounded_energy(knee: f64, energy: f64) -> f64 {
+    if energy <= knee {
+        energy
+    } else {
+        2.0 * (knee * energy).sqrt() - knee
+    }
+}
+
+/// The inverse of [`bounded_energy`]: the linear valley's U (J) at which the
+/// bounded valley's potential is `value` (J).
+pub fn unbounded_energy(knee: f64, value: f64) -> f64 {
+    if value <= knee {
+        value
+    } else {
+        (value + knee) * (value + knee) / (4.0 * knee)
+    }
+}
+
 /// The knee energy `U₀ = bound² / (2 λmax(K))`, J (infinite for a zero K: the
 /// field is then zero and never saturates).
 fn knee_energy(stiffness: &Matrix3<f64>, bound: f64) -> f64 {
@@ -133,6 +156,24 @@ mod tests {
             x,
             v: Vector3::zeros(),
             invaders: &[],
+        }
+    }
+
+    /// h and its inverse: h(U) = U up to the knee, h(U₀) = U₀ with slope 1 there
+    /// (continuous force), h(4 U₀) = 3 U₀ (2·√(U₀·4U₀) − U₀), and the inverse
+    /// undoes h on both sides of the knee.
+    #[test]
+    fn the_bounded_energy_map_and_its_inverse() {
+        let knee = 0.3;
+        assert_eq!(bounded_energy(knee, 0.1), 0.1);
+        assert_eq!(bounded_energy(knee, knee), knee);
+        assert!((bounded_energy(knee, 4.0 * knee) - 3.0 * knee).abs() < 1e-15);
+        let h = 1e-7;
+        let slope = (bounded_energy(knee, knee + h) - bounded_energy(knee, knee)) / h;
+        assert!((slope - 1.0).abs() < 1e-6, "{slope}");
+        for u in [0.01, 0.2, 0.3, 0.5, 7.0, 1e4] {
+            let back = unbounded_energy(knee, bounded_energy(knee, u));
+            assert!((back - u).abs() <= 1e-12 * u, "{u} → {back}");
         }
     }
 
