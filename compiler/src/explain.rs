@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use imp_runtime::program::{Derivation, Program};
 
-use crate::number::quantity;
+use crate::number::{quantity, vector};
 
 /// A derived value, per axis when the axes differ.
 fn values(d: &Derivation) -> String {
@@ -172,13 +172,13 @@ pub fn explain(p: &Program) -> String {
         );
     }
     for g in &p.guards {
-        let [x, y, z] = g.offset.map(round);
         let _ = writeln!(
             out,
-            "  guard `{}`: {}, radius {}, centre ({x}, {y}, {z}) m in the frame of joint {}'s body",
+            "  guard `{}`: {}, radius {}, centre {} in the frame of joint {}'s body",
             g.name,
             g.link,
             quantity(g.radius, "m"),
+            vector(&g.offset, "m"),
             g.body + 1
         );
     }

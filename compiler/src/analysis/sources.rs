@@ -4,7 +4,7 @@
 
 use imp_runtime::program::*;
 
-use super::common::{Region, hill_peak_force, motion_speed, norm, number, vector};
+use super::common::{Region, motion_speed, norm, number, vector};
 use super::definiteness::{largest_eigenvalue, matrix};
 
 /// A valley whose target moves: its power is at most its force times the

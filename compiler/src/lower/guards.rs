@@ -185,7 +185,7 @@ impl Lowerer<'_> {
                     Some((a, along_span)) => {
                         if !(0.0..=1.0).contains(a) {
                             self.diags.push(Diag::GuardAlong {
-                                value: crate::explain::round(*a).to_string(),
+                                value: crate::number::number(*a),
                                 span: *along_span,
                             });
                             return None;
