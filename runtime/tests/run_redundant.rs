@@ -213,7 +213,11 @@ fn motion_in_the_null_space_conserves_its_energy() {
             phase.energy_tolerance
         );
         assert!(high - low > 0.3, "the null space hardly moved");
-        assert_eq!(phase.energy_never_rose, Some(false), "the hold's gain is a rise");
+        assert_eq!(
+            phase.energy_never_rose,
+            Some(false),
+            "the hold's gain is a rise"
+        );
         rises.push(phase.energy_rise);
     }
     let ratio = rises[1] / rises[0];

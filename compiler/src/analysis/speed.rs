@@ -5,9 +5,7 @@
 //! samples. A bound holds either for any start at rest in the workspace, or,
 //! for the first phase of a world that declares its start, for that start.
 
-use imp_runtime::field::{
-    FieldSet, FieldState, Hill, TaskField, bounded_energy, unbounded_energy,
-};
+use imp_runtime::field::{FieldSet, FieldState, Hill, TaskField, bounded_energy, unbounded_energy};
 use imp_runtime::program::{Expr as E, *};
 use nalgebra::Vector3;
 
