@@ -191,10 +191,11 @@ fn conditions_decided_before_the_run_are_e1024() {
 }
 
 /// A field that produces NaN part-way through a run (a square root of a quantity
-/// that turns negative as the valley pulls the end-point past x = 0.5 m), and one
-/// that is NaN from the first tick: the run ends with E1009 naming the primitive, a
-/// non-zero exit, and no NaN in the summary (text or JSON) or in the trace, whose
-/// last row holds the safe torque.
+/// that turns negative as the valley pulls the end-point past x = 0.5 m): the run
+/// ends with E1009 naming the primitive, a non-zero exit, and no NaN in the summary
+/// (text or JSON) or in the trace, whose last row holds the safe torque. One that is
+/// NaN from the first tick never starts: the compiler runs the first tick (E0550)
+/// and refuses it at the primitive, so no trace is written.
 #[test]
 fn a_field_that_produces_nan_ends_the_run_with_e1009_and_no_nan_anywhere() {
     for (name, root, words) in [
@@ -246,6 +247,18 @@ fn a_field_that_produces_nan_ends_the_run_with_e1009_and_no_nan_anywhere() {
                     outcome.stderr
                 );
             }
+        }
+        if name == "nan_at_start" {
+            let outcome = imp(&["check", file]);
+            assert_sound(&outcome, &[]);
+            assert!(
+                outcome.stderr.contains("E0550") && outcome.stderr.contains(".imp:11:5]"),
+                "{name}: refused at compile time, at the primitive: {}",
+                outcome.stderr
+            );
+            assert!(!trace.exists(), "{name}: nothing ran, no trace");
+            let _ = std::fs::remove_file(&path);
+            continue;
         }
         let csv = std::fs::read_to_string(&trace).expect("the trace is written");
         let rows = csv.lines().count();
