@@ -197,6 +197,31 @@ const CASES: &[Case] = &[
         "mass 2 kg\n    inertia 0.1 kg*m^2",
         "E0415",
     ),
+    // ---------------------------------------------------------------- guard
+    case(
+        "guard.link",
+        Task,
+        "guard g link 1 radius 30 mm",
+        "guard g link 2 radius 30 mm",
+    ),
+    case(
+        "guard.along",
+        Task,
+        "guard g link 1 along 0.5 radius 30 mm",
+        "guard g link 1 along 0.8 radius 30 mm",
+    ),
+    case(
+        "guard.offset",
+        Task,
+        "guard g link 1 offset (0.1 m, 0 m) radius 30 mm",
+        "guard g link 1 offset (0.1 m, 0.02 m) radius 30 mm",
+    ),
+    case(
+        "guard.radius",
+        Task,
+        "guard g link 1 radius 30 mm",
+        "guard g link 1 radius 40 mm",
+    ),
     // ---------------------------------------------------------------- valley
     case(
         "valley.at",
