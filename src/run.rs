@@ -355,8 +355,8 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
 }
 
 /// The energy verdict of a phase (DESIGN §4, "energy monotonicity"): for a passive
-/// phase, its largest rise of total energy judged against the runtime's tolerance, its
-/// estimate of the integration error (the word follows from the two numbers, both
+/// phase, its largest rise of total energy judged against the runtime's tolerance (its
+/// estimate of the integration error and of one held period's exchange; the word follows from the two numbers, both
 /// stated); for a phase with active sources, the rise and the peak, not judged. The
 /// line's energies share one unit, chosen from the values it prints.
 fn energy_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
@@ -371,8 +371,9 @@ fn energy_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
                 p.energy_tolerance / energy.factor(),
             );
             let unit = energy.unit();
-            let tolerance =
-                format!("tolerance {tolerance} {unit}, the estimated integration error");
+            let tolerance = format!(
+                "tolerance {tolerance} {unit}: integration error and one period's sample-and-hold"
+            );
             if !within {
                 format!(
                     "PASSIVITY VIOLATED: total energy rose by {rise} {unit} with no active source, above the {tolerance}"
@@ -666,7 +667,7 @@ mod tests {
                 2e-4,
                 1.4,
                 &[],
-                "passive: total energy never rose (tolerance 200 µJ, the estimated integration error)",
+                "passive: total energy never rose (tolerance 200 µJ: integration error and one period's sample-and-hold)",
             ),
             // The peak is not printed, so it does not choose the unit (it made this
             // line say `883.7e-9 mJ` … `0.03919 mJ`).
@@ -675,14 +676,14 @@ mod tests {
                 3.919e-5,
                 1.4,
                 &[],
-                "passive: total energy rose by at most 883.7e-9 µJ, within the tolerance 39.19 µJ, the estimated integration error",
+                "passive: total energy rose by at most 883.7e-9 µJ, within the tolerance 39.19 µJ: integration error and one period's sample-and-hold",
             ),
             (
                 0.02429,
                 0.001,
                 1.4,
                 &[],
-                "PASSIVITY VIOLATED: total energy rose by 24.29 mJ with no active source, above the tolerance 1 mJ, the estimated integration error",
+                "PASSIVITY VIOLATED: total energy rose by 24.29 mJ with no active source, above the tolerance 1 mJ: integration error and one period's sample-and-hold",
             ),
             // At the tolerance is within it; just above it is not, and the two numbers
             // print apart.
@@ -691,14 +692,14 @@ mod tests {
                 0.001,
                 1.4,
                 &[],
-                "passive: total energy rose by at most 1 mJ, within the tolerance 1 mJ, the estimated integration error",
+                "passive: total energy rose by at most 1 mJ, within the tolerance 1 mJ: integration error and one period's sample-and-hold",
             ),
             (
                 0.001_000_2,
                 0.001,
                 1.4,
                 &[],
-                "PASSIVITY VIOLATED: total energy rose by 1.0002 mJ with no active source, above the tolerance 1 mJ, the estimated integration error",
+                "PASSIVITY VIOLATED: total energy rose by 1.0002 mJ with no active source, above the tolerance 1 mJ: integration error and one period's sample-and-hold",
             ),
             (
                 0.0,

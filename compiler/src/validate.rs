@@ -195,9 +195,9 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
     // The runtime's help speaks of a run; here nothing has moved: the compiler
     // ran the setup and first tick `imp run` would, and refuses what they refuse.
     let help = error.help().map_or_else(String::new, |h| h.to_string());
-    let help = match help.strip_prefix(
-        "the controller held gravity compensation and joint damping instead; ",
-    ) {
+    let help = match help
+        .strip_prefix("the controller held gravity compensation and joint damping instead; ")
+    {
         Some(rest) => format!(
             "`imp run` would stop at once, holding gravity compensation and joint damping; {rest}"
         ),

@@ -149,8 +149,9 @@ fn the_two_link_arm_through_its_singularity_produces_no_nan() {
 /// fields and the null-space kinetic energy ½ q̇ᵀ I q̇ − ½ vᵀ W⁻¹ v); what the run
 /// shows is the zero-order hold of the posture torque, a negative damping of order
 /// ω² dt that vanishes with the step (an undamped sampled spring, b = 0 < k·dt/2):
-/// the energy verdict, which tolerates integration error only, reports it as a rise,
-/// and a step four times shorter cuts it about fourfold.
+/// the energy verdict, which tolerates the integration error and one period's hold
+/// but not their accumulation over the run, reports it as a rise, and a step four
+/// times shorter cuts it about fourfold.
 #[test]
 fn motion_in_the_null_space_conserves_its_energy() {
     let q0 = [deg(20.0), deg(50.0), deg(40.0)];

@@ -4,10 +4,10 @@
 //! damping k·dt/2 of a half-step delay) while a held damper with b·dt/m > 2 reverses
 //! the velocity by more than it had. That energy is the sampled controller at work,
 //! not an error of the simulation: outside the limit the loop gains energy swing after
-//! swing and the verdict must say so; inside, far enough from the limit that the
-//! hold's exchange within a swing stays below the tolerance, it says passive. (The
-//! exchange does not vanish inside the limit: from rest the first held period adds
-//! (ω·dt)⁴/4 of the energy, ω = √(k/m); a stiff valley at a coarse period shows it.)
+//! swing and the verdict must say so; inside it says passive. (The exchange does not
+//! vanish inside the limit: from rest the first held period adds (ω·dt)⁴/4 of the
+//! energy, ω = √(k/m), before the held damping b·v_k, still zero, can answer; the
+//! verdict tolerates the largest single period's exchange, not their sum.)
 //!
 //! The independent truth is the energy balance of the sampled loop itself: the
 //! held-force recursion of a mass (x_{k+1} = x_k + dt v_k + dt²/2 u_k,
@@ -102,6 +102,28 @@ fn a_held_damper_beyond_two_m_over_dt_is_a_rise_and_within_it_passive() {
     assert!(
         s.valleys[0].final_error < s.valleys[0].initial_error,
         "{s:?}"
+    );
+    assert_eq!(s.energy_never_rose, Some(true), "{s:?}");
+}
+
+/// The paper's tolerance gains (k = 10 kN/m, b = √(2km) = 200 N·s/m on 2 kg) at
+/// 1 ms, far inside the limit (k·dt/2 = 5 N·s/m): released from rest 2 mm from the
+/// target, the first held period adds k F² dt⁴ / 8m² (F = k·2 mm: 125 nJ, (ω·dt)⁴/4
+/// of the 20 mJ stored) before the held damping force, b·v₀ = 0, can answer; after
+/// that the energy only falls. The verdict says passive, and the rise it measured is
+/// that closed form.
+#[test]
+fn a_stiff_valley_released_from_rest_is_passive_despite_its_first_held_period() {
+    let (k, m, dt): (f64, f64, f64) = (1e4, 2.0, 1e-3);
+    let b = (2.0 * k * m).sqrt();
+    assert!(determinant(k, b, m, dt) < 1.0);
+    let s = verdict(&task(k, b, dt, 0.5));
+    let force = k * s.valleys[0].initial_error;
+    let first_period = k * force * force * dt.powi(4) / (8.0 * m * m);
+    assert!(
+        (s.energy_rise / first_period - 1.0).abs() < 0.3,
+        "rise {:.3e} J against the first period's {first_period:.3e} J",
+        s.energy_rise
     );
     assert_eq!(s.energy_never_rose, Some(true), "{s:?}");
 }

@@ -85,11 +85,12 @@ pub struct PhaseSummary {
     /// What can inject energy in this phase (empty: the phase is passive).
     pub active_sources: Vec<String>,
     /// The rise the energy verdict tolerates, J: the phase's summed estimate of the
-    /// plant's integration error (see the `sim` module documentation) plus
-    /// [`ENERGY_FLOOR`]. Built from energy differences only, so independent of
-    /// where a potential's zero lies. The energy the controller's sample-and-hold
-    /// injects is not in it: that is the sampled controller at work and shows as a
-    /// rise.
+    /// plant's integration error (see the `sim` module documentation), plus the
+    /// largest energy the controller's sample-and-hold exchanged in any one period
+    /// (which a loop inside the sampled-data limit takes back in the next ones; an
+    /// unstable loop's growth over many periods is not tolerated and shows as a
+    /// rise), plus [`ENERGY_FLOOR`]. Built from energy differences only, so
+    /// independent of where a potential's zero lies.
     pub energy_tolerance: f64,
     /// For a passive phase, whether the largest rise stayed within
     /// `energy_tolerance`; `None` when the phase has active sources.
@@ -149,6 +150,8 @@ pub(crate) struct PhaseAccumulator {
     pub energy_min: f64,
     /// The summed energy error estimates of the phase's steps, J.
     pub energy_error: f64,
+    /// The largest energy the sample-and-hold exchanged in one period of the phase, J.
+    pub hold_peak: f64,
 }
 
 impl PhaseAccumulator {
@@ -160,6 +163,7 @@ impl PhaseAccumulator {
             last_outside: vec![None; n],
             energy_min: f64::INFINITY,
             energy_error: 0.0,
+            hold_peak: 0.0,
         }
     }
 
@@ -238,7 +242,7 @@ impl PhaseAccumulator {
             // which JSON writes as null).
             s.energy_peak = 0.0;
         }
-        s.energy_tolerance = self.energy_error + ENERGY_FLOOR;
+        s.energy_tolerance = self.energy_error + self.hold_peak + ENERGY_FLOOR;
         s.energy_never_rose = s
             .active_sources
             .is_empty()
