@@ -175,22 +175,9 @@ pub fn run(args: RunArgs) -> ExitCode {
         if !show_bar || elapsed < Duration::from_secs(1) {
             return;
         }
-        let message = progress_text(p.t, p.duration, elapsed.as_secs_f64());
-        let position = (1000.0 * p.t / p.duration.max(f64::MIN_POSITIVE)) as u64;
-        let b = bar.get_or_insert_with(|| {
-            let b = indicatif::ProgressBar::hidden();
-            b.set_length(1000);
-            b.set_style(
-                indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b.set_message(message.clone());
-            b.set_position(position);
-            b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            b
+        advance(&mut bar, &p, elapsed.as_secs_f64(), || {
+            indicatif::ProgressDrawTarget::stderr()
         });
-        b.set_message(message);
-        b.set_position(position);
     };
     let mut rows = trace.as_mut().map(|t| move |row: &[f64]| t.row(row));
     let result = run_streaming(
@@ -286,6 +273,33 @@ fn io_error(path: &Path, e: &std::io::Error) -> RuntimeError {
     RuntimeError::Io {
         message: format!("`{}`: {}", path.display(), crate::error::reason(e)),
     }
+}
+
+/// Shows progress `p`, `wall` seconds into the run, on the bar, creating the bar on
+/// the draw target `target` gives at the first call: its text and position are set
+/// before it is connected, so its first frame already has them.
+fn advance(
+    bar: &mut Option<indicatif::ProgressBar>,
+    p: &Progress,
+    wall: f64,
+    target: impl FnOnce() -> indicatif::ProgressDrawTarget,
+) {
+    let message = progress_text(p.t, p.duration, wall);
+    let position = (1000.0 * p.t / p.duration.max(f64::MIN_POSITIVE)) as u64;
+    let b = bar.get_or_insert_with(|| {
+        let b = indicatif::ProgressBar::hidden();
+        b.set_length(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b.set_message(message.clone());
+        b.set_position(position);
+        b.set_draw_target(target());
+        b
+    });
+    b.set_message(message);
+    b.set_position(position);
 }
 
 /// The progress bar's text: simulated time, the rate against the wall clock and the
@@ -545,6 +559,74 @@ mod tests {
         assert_eq!(
             progress_text(0.0, 26.0, 1.0),
             "0 s of 26 s simulated, 0 × real time, time left unknown"
+        );
+    }
+
+    /// A terminal that keeps what is written to it.
+    #[derive(Debug, Default, Clone)]
+    struct Screen(std::sync::Arc<std::sync::Mutex<String>>);
+
+    impl Screen {
+        fn text(&self) -> String {
+            self.0.lock().map(|s| s.clone()).unwrap_or_default()
+        }
+        fn write(&self, s: &str) -> std::io::Result<()> {
+            if let Ok(mut text) = self.0.lock() {
+                text.push_str(s);
+            }
+            Ok(())
+        }
+    }
+
+    impl indicatif::TermLike for Screen {
+        fn width(&self) -> u16 {
+            160
+        }
+        fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn write_line(&self, s: &str) -> std::io::Result<()> {
+            self.write(s)?;
+            self.write("\n")
+        }
+        fn write_str(&self, s: &str) -> std::io::Result<()> {
+            self.write(s)
+        }
+        fn clear_line(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+        fn flush(&self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_progress_bar_shows_its_text_from_its_first_frame() {
+        // Issue 15: the bar's first frame had no time text (its message was set
+        // after it was first drawn).
+        let screen = Screen::default();
+        let mut bar = None;
+        let progress = Progress {
+            t: 1.2,
+            duration: 26.0,
+            phase: 0,
+        };
+        advance(&mut bar, &progress, 0.5, || {
+            indicatif::ProgressDrawTarget::term_like(Box::new(screen.clone()))
+        });
+        let first = screen.text();
+        assert!(
+            first.contains("  4% 1.2 s of 26 s simulated, 2.4 × real time, about 10.33 s left"),
+            "{first:?}"
         );
     }
 
