@@ -137,6 +137,29 @@ fn potential_maps_have_levels_and_named_targets_and_hills() {
 }
 
 #[test]
+fn the_reach_is_noted_as_dashed_only_where_it_is_drawn() {
+    // The redundant arm reaches 1.2 m (links 0.2, 0.4 and 0.6 m); its map is framed
+    // on the target at (0.6 m, 0.5 m), and no corner of it is 1 m from the base.
+    let redundant = texts(&parse(&plot("redundant_arm", "potential", &[])));
+    assert!(
+        redundant
+            .iter()
+            .any(|t| t == "all of this view is within the arm's reach (1.2 m)"),
+        "{redundant:?}"
+    );
+    assert!(
+        !redundant.iter().any(|t| t.starts_with("dashed:")),
+        "{redundant:?}"
+    );
+    // The pick and place's map reaches past 0.9 m at its top right corner.
+    let pick = texts(&parse(&plot("pick_and_place", "potential", &[])));
+    assert!(
+        pick.iter().any(|t| t == "dashed: the arm's reach (0.9 m)"),
+        "{pick:?}"
+    );
+}
+
+#[test]
 fn trajectories_draw_one_arm_per_snapshot() {
     for (name, _) in EXAMPLES {
         // A 0.5 s run records t = 0 … 0.5 s (the trace ends with the final
@@ -526,28 +549,98 @@ fn many_phases_make_a_grid_not_a_strip() {
 
 #[test]
 fn time_series_show_force_components_and_hill_distances_with_radii() {
-    let texts = texts(&parse(&plot(
+    let obstacle = texts(&parse(&plot(
         "target_and_obstacle",
         "timeseries",
         &["--duration", DURATION],
     )));
     for wanted in ["|F_int|", "F_x", "F_y", "rock", "hill surface (core): 0 m"] {
         assert!(
-            texts.iter().any(|t| t == wanted),
-            "no `{wanted}` in {texts:?}"
+            obstacle.iter().any(|t| t == wanted),
+            "no `{wanted}` in {obstacle:?}"
         );
     }
     assert!(
-        texts.iter().any(|t| t.starts_with("distance to hills (")),
-        "{texts:?}"
+        obstacle
+            .iter()
+            .any(|t| t.starts_with("distance to hills (")),
+        "{obstacle:?}"
     );
     assert!(
-        texts
+        obstacle
             .iter()
             .any(|t| t.starts_with("radius of `rock`: 0.12 m")
                 || t.starts_with("radius of `rock`: 120 mm")),
-        "{texts:?}"
+        "{obstacle:?}"
     );
+    // An invader's hill moves with it: its distance is drawn too, with its radius.
+    let invader = texts(&parse(&plot(
+        "moving_invader",
+        "timeseries",
+        &["--duration", DURATION],
+    )));
+    for wanted in ["ball_keepout", "hill surface (core): 0 m"] {
+        assert!(
+            invader.iter().any(|t| t == wanted),
+            "no `{wanted}` in {invader:?}"
+        );
+    }
+    assert!(
+        invader
+            .iter()
+            .any(|t| t.starts_with("radius of `ball_keepout`: 80 mm")
+                || t.starts_with("radius of `ball_keepout`: 0.08 m")),
+        "{invader:?}"
+    );
+}
+
+#[test]
+fn each_hill_radius_is_dashed_in_the_colour_of_its_distance() {
+    // Three hills of radii 40, 50 and 60 mm: drawn in one hill colour, their radius
+    // lines made one orange band (the Panda's gallery figure) that named none of them.
+    let body = "    valley goal at (0.6 m, 0.3 m) stiffness 300 N/m\n    hill a at (0.45 m, 0.45 m) radius 40 mm height 0.2 J\n    hill b at (0.3 m, 0.2 m) radius 50 mm height 0.2 J\n    hill c at (0.7 m, 0.5 m) radius 60 mm height 0.2 J\n";
+    let source = planar_task(body, "    duration 0.5 s\n");
+    let svg = plot_source("three_radii", &source, "timeseries", &[]);
+    let doc = parse(&svg);
+    let right = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
+        .filter_map(|n| {
+            let x: f64 = n.attribute("x")?.parse().ok()?;
+            let w: f64 = n.attribute("width")?.parse().ok()?;
+            Some(x + w)
+        })
+        .fold(0.0, f64::max);
+    let legend = time_legend(&doc, right);
+    let stroke = |text: &str| -> String {
+        legend
+            .iter()
+            .find(|(t, ..)| t == text || t.starts_with(&format!("{text}: ")))
+            .and_then(|(.., mark)| mark.clone())
+            .unwrap_or_else(|| panic!("no marked legend entry `{text}` in {legend:?}"))
+    };
+    let mut radii: Vec<String> = Vec::new();
+    for hill in ["a", "b", "c"] {
+        let radius = stroke(&format!("radius of `{hill}`"));
+        assert_eq!(
+            radius,
+            stroke(hill),
+            "`{hill}`: its radius and its distance"
+        );
+        // Dashed: several short pieces of that colour, not one line.
+        let pieces = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(&radius))
+            .filter(|n| polyline_points(n).len() == 2)
+            .count();
+        assert!(pieces > 10, "`{hill}`: {pieces} pieces");
+        radii.push(radius);
+    }
+    radii.sort();
+    radii.dedup();
+    assert_eq!(radii.len(), 3, "three radii in three colours: {radii:?}");
+    assert_layout(&doc, "three radii");
 }
 
 #[test]
@@ -845,14 +938,48 @@ fn a_generated_run_of_thirty_seconds_draws_a_bounded_number_of_snapshots() {
     let source = planar_task(body, "    duration 30 s\n");
     let svg = plot_source("long_run", &source, "trajectory", &[]);
     let doc = parse(&svg);
-    let arms = arms(&doc);
-    assert!((6..=17).contains(&arms), "{arms} arms for 30 s");
+    let drawn = arms(&doc);
+    assert!((6..=17).contains(&drawn), "{drawn} arms for 30 s");
     assert_layout(&doc, "30 s trajectory");
     let svg = plot_source("long_run", &source, "gyration", &[]);
     let doc = parse(&svg);
     let ellipses = count(&doc, "polyline", ELLIPSE);
     assert!((2..=17).contains(&ellipses), "{ellipses} ellipses for 30 s");
+    // 30 s / 8 is 3.75 s, written as the round step above it.
+    assert!(
+        texts(&doc)
+            .iter()
+            .any(|t| t.ends_with("along the motion, every 5 s")),
+        "{:?}",
+        texts(&doc)
+    );
     assert_layout(&doc, "30 s gyration");
+    // An explicit interval still wins: every second, 0 … 30 s.
+    let svg = plot_source("long_run", &source, "trajectory", &["--interval", "1"]);
+    assert_eq!(arms(&parse(&svg)), 31, "one arm a second for 30 s");
+}
+
+/// The horizontal extent (left and right, px) of every element `wanted` picks out, by
+/// its `points`, from left to right.
+fn x_extents(
+    doc: &roxmltree::Document,
+    wanted: impl Fn(&roxmltree::Node) -> bool,
+) -> Vec<(f64, f64)> {
+    let mut extents: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| wanted(n))
+        .filter_map(|n| {
+            let xs = n
+                .attribute("points")?
+                .split_whitespace()
+                .filter_map(|p| p.split_once(',')?.0.parse::<f64>().ok());
+            Some(xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            }))
+        })
+        .collect();
+    extents.sort_by(|a, b| a.0.total_cmp(&b.0));
+    extents
 }
 
 #[test]
@@ -864,26 +991,11 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
     let doc = parse(&svg);
     assert_layout(&doc, "10 mm hole potential");
     // The lips' bodies (thick hill strokes): the gap between them is wide on the page.
-    let mut bodies: Vec<(f64, f64)> = doc
-        .descendants()
-        .filter(|n| {
-            n.has_tag_name("polyline")
-                && n.attribute("stroke") == Some("#D66018")
-                && n.attribute("stroke-width") == Some("3")
-        })
-        .map(|n| {
-            let xs: Vec<f64> = n
-                .attribute("points")
-                .unwrap_or("")
-                .split_whitespace()
-                .filter_map(|p| p.split_once(',')?.0.parse().ok())
-                .collect();
-            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (lo, hi)
-        })
-        .collect();
-    bodies.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let bodies = x_extents(&doc, |n| {
+        n.has_tag_name("polyline")
+            && n.attribute("stroke") == Some("#D66018")
+            && n.attribute("stroke-width") == Some("3")
+    });
     assert_eq!(bodies.len(), 2, "two lips outlined: {bodies:?}");
     let gap = bodies[1].0 - bodies[0].1;
     // Framed on the features (a fifth of the reach across at least), the hole is
@@ -896,26 +1008,11 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
     let svg = plot_source("tiny_hole", &source, "trajectory", &[]);
     let doc = parse(&svg);
     assert_layout(&doc, "10 mm hole trajectory");
-    let mut bodies: Vec<(f64, f64)> = doc
-        .descendants()
-        .filter(|n| {
-            n.has_tag_name("polygon")
-                && n.attribute("fill") == Some("#D66018")
-                && n.attribute("opacity") == Some("0.45")
-        })
-        .map(|n| {
-            let xs: Vec<f64> = n
-                .attribute("points")
-                .unwrap_or("")
-                .split_whitespace()
-                .filter_map(|p| p.split_once(',')?.0.parse().ok())
-                .collect();
-            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (lo, hi)
-        })
-        .collect();
-    bodies.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let bodies = x_extents(&doc, |n| {
+        n.has_tag_name("polygon")
+            && n.attribute("fill") == Some("#D66018")
+            && n.attribute("opacity") == Some("0.45")
+    });
     assert_eq!(bodies.len(), 2, "two lips shaded: {bodies:?}");
     let gap = bodies[1].0 - bodies[0].1;
     assert!(
@@ -930,20 +1027,12 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
         &["--view", "-0.9,-0.9,0.9,0.9"],
     );
     let doc = parse(&svg);
-    let widths: Vec<f64> = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("polygon") && n.attribute("opacity") == Some("0.45"))
-        .filter_map(|n| {
-            let xs: Vec<f64> = n
-                .attribute("points")?
-                .split_whitespace()
-                .filter_map(|p| p.split_once(',')?.0.parse().ok())
-                .collect();
-            let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            Some(hi - lo)
-        })
-        .collect();
+    let widths: Vec<f64> = x_extents(&doc, |n| {
+        n.has_tag_name("polygon") && n.attribute("opacity") == Some("0.45")
+    })
+    .iter()
+    .map(|(lo, hi)| hi - lo)
+    .collect();
     assert!(
         !widths.is_empty() && widths.iter().all(|w| *w < 10.0),
         "a 10 mm lip in a 1.8 m view: {widths:?} px"
@@ -1136,16 +1225,17 @@ fn time_legend(doc: &roxmltree::Document, right: f64) -> Vec<(String, f64, f64, 
             if x <= right {
                 return None;
             }
-            // A line from 24 px before the text to 6 px before it, or a tick 15 px before it.
+            // A line from 24 px before the text to 6 px before it, or two dashes of
+            // it (the first ending 18 px before the text), or a tick 15 px before it.
             let mark = marks.iter().find(|(p, _)| {
-                let line = (p[0].0 - (x - 24.0)).abs() < 1.0
-                    && (p[1].0 - (x - 6.0)).abs() < 1.0
-                    && (p[0].1 - y).abs() < 1.0
-                    && (p[1].1 - y).abs() < 1.0;
+                let level = (p[0].1 - y).abs() < 1.0 && (p[1].1 - y).abs() < 1.0;
+                let from = (p[0].0 - (x - 24.0)).abs() < 1.0;
+                let line = from && (p[1].0 - (x - 6.0)).abs() < 1.0 && level;
+                let dash = from && (p[1].0 - (x - 18.0)).abs() < 1.0 && level;
                 let tick = (p[0].0 - (x - 15.0)).abs() < 1.0
                     && (p[1].0 - (x - 15.0)).abs() < 1.0
                     && ((p[0].1 + p[1].1) / 2.0 - y).abs() < 1.0;
-                line || tick
+                line || dash || tick
             });
             Some((
                 n.text()?.trim().to_string(),

@@ -69,12 +69,18 @@ pub struct Figure {
 }
 
 impl Figure {
-    /// Ellipses every `interval` s of the run (default: nine along it) and, for a
-    /// redundant planar arm, the self-motion panels.
+    /// Ellipses every `interval` s of the run (default: a round step that gives at
+    /// most nine along it) and, for a redundant planar arm, the self-motion panels.
     pub fn new(scene: &Scene, result: &RunResult, interval: Option<f64>) -> Result<Self, Failure> {
         let samples = Samples::of(scene, result)?;
         let span = result.summary.duration;
-        let interval = interval.unwrap_or(if span > 0.0 { span / 8.0 } else { 1.0 });
+        let interval = interval.unwrap_or_else(|| {
+            if span > 0.0 {
+                super::trajectory::round_step(span / 8.0)
+            } else {
+                1.0
+            }
+        });
         let instants = samples.instants(interval).map_err(|count| {
             Failure::Usage(format!(
                 "--interval {} gives {} ellipses; at most {} can be drawn",

@@ -61,7 +61,8 @@ pub struct PlotArgs {
     #[arg(long)]
     pub phase: Option<String>,
     /// Time between arm snapshots, s (trajectory: 0.1 as in Fig. 4, longer for long runs
-    /// so that about 16 snapshots are drawn; gyration: an eighth of the run).
+    /// so that about 16 snapshots are drawn; gyration: an eighth of the run, rounded up
+    /// to 1, 2 or 5 times a power of ten).
     #[arg(long, allow_negative_numbers = true)]
     pub interval: Option<f64>,
     #[command(flatten)]

@@ -287,6 +287,35 @@ fn section(
     (lines(hill.radius), body)
 }
 
+/// What the note under a map says of the arm's reach (its centre and its outer and
+/// inner radii, m): the dashed circle when one crosses `view`, else where the whole
+/// view lies, so that the note never names a line the map does not show.
+fn reach_note((center, outer, inner): (Point, f64, f64), view: &Bounds) -> String {
+    let (cx, cy) = center;
+    let near = f64::hypot(
+        (view.x0 - cx).max(cx - view.x1).max(0.0),
+        (view.y0 - cy).max(cy - view.y1).max(0.0),
+    );
+    let far = f64::hypot(
+        (cx - view.x0).abs().max((cx - view.x1).abs()),
+        (cy - view.y0).abs().max((cy - view.y1).abs()),
+    );
+    let crosses = |r: f64| r > 0.0 && near <= r && r <= far;
+    let outer_text = imp_compiler::number::quantity(outer, "m");
+    if crosses(outer) || crosses(inner) {
+        format!("dashed: the arm's reach ({outer_text})")
+    } else if near > outer {
+        format!("all of this view is beyond the arm's reach ({outer_text})")
+    } else if far < inner {
+        format!(
+            "all of this view is inside the arm's inner limit ({})",
+            imp_compiler::number::quantity(inner, "m")
+        )
+    } else {
+        format!("all of this view is within the arm's reach ({outer_text})")
+    }
+}
+
 /// Samples the potential of phase `k` over `view` at `slice` and extracts its levels.
 fn panel(
     scene: &Scene,
@@ -618,14 +647,8 @@ fn draw_map<DB: DrawingBackend>(
     if panel.flat {
         notes.push(("no elastic field in this phase".to_string(), BLACK));
     }
-    if let Some((_, outer, _)) = panel.reach {
-        notes.push((
-            format!(
-                "dashed: the arm's reach ({})",
-                imp_compiler::number::quantity(outer, "m")
-            ),
-            BLACK,
-        ));
+    if let Some(reach) = panel.reach {
+        notes.push((reach_note(reach, view), BLACK));
     }
     if !panel.through.is_empty() {
         let names: Vec<String> = panel.through.iter().map(|n| format!("`{n}`")).collect();
@@ -706,4 +729,40 @@ fn draw_bar<DB: DrawingBackend>(
         canvas::text(12, &BLACK),
     ))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reach_note_names_the_dashed_circle_only_when_it_crosses_the_view() {
+        let view = Bounds {
+            x0: 0.4,
+            x1: 0.8,
+            y0: 0.3,
+            y1: 0.6,
+        };
+        // The view's corners are 0.5 m (nearest, (0.4, 0.3)) to 1 m ((0.8, 0.6)) from
+        // the base at the origin.
+        let note = |outer: f64, inner: f64| reach_note(((0.0, 0.0), outer, inner), &view);
+        assert_eq!(note(0.9, 0.0), "dashed: the arm's reach (0.9 m)");
+        assert_eq!(note(1.2, 0.7), "dashed: the arm's reach (1.2 m)");
+        assert_eq!(
+            note(1.2, 0.0),
+            "all of this view is within the arm's reach (1.2 m)"
+        );
+        assert_eq!(
+            note(1.2, 0.2),
+            "all of this view is within the arm's reach (1.2 m)"
+        );
+        assert_eq!(
+            note(0.45, 0.0),
+            "all of this view is beyond the arm's reach (0.45 m)"
+        );
+        assert_eq!(
+            note(2.0, 1.5),
+            "all of this view is inside the arm's inner limit (1.5 m)"
+        );
+    }
 }

@@ -42,14 +42,17 @@ const CURVES: [RGBColor; 6] = [
 pub type Curve = (String, Vec<(f64, f64)>);
 
 /// A horizontal reference line: its name, the time span it covers (s), its value in
-/// its panel's unit, and its colour (red for the compiler's bounds, the hills' colour
-/// for their radii, grey for declared limits and surfaces).
+/// its panel's unit, and its colour (red for the compiler's bounds, grey for declared
+/// limits and surfaces). A reference that belongs to one curve, such as a hill's
+/// radius to the distance from that hill, is dashed in the curve's colour, so that
+/// several radii close together are told apart.
 pub struct Reference {
     pub name: String,
     pub start: f64,
     pub end: f64,
     pub value: f64,
     pub colour: RGBColor,
+    pub dashed: bool,
 }
 
 impl Reference {
@@ -60,6 +63,15 @@ impl Reference {
             end,
             value,
             colour,
+            dashed: false,
+        }
+    }
+
+    /// The reference of the `index`th curve of its panel: dashed, in its colour.
+    fn of_curve(name: String, span: (f64, f64), value: f64, index: usize) -> Self {
+        Self {
+            dashed: true,
+            ..Self::new(name, span, value, CURVES[index % CURVES.len()])
         }
     }
 }
@@ -213,7 +225,7 @@ impl Figure {
         }
 
         // Distances to every hill of every phase, one curve per hill name; each
-        // hill's radius over the phases it is in.
+        // hill's radius over the phases it is in, dashed in its curve's colour.
         let mut distances: Vec<Curve> = Vec::new();
         let mut radii: Vec<Reference> = Vec::new();
         for k in 0..result.summary.phases.len() {
@@ -231,15 +243,21 @@ impl Figure {
                     };
                     (t[r], hill.distance(&state).0)
                 });
-                match distances.iter_mut().find(|(n, _)| n == name) {
-                    Some((_, curve)) => curve.extend(points),
-                    None => distances.push((name.to_string(), points.collect())),
-                }
-                radii.push(Reference::new(
+                let index = match distances.iter().position(|(n, _)| n == name) {
+                    Some(index) => {
+                        distances[index].1.extend(points);
+                        index
+                    }
+                    None => {
+                        distances.push((name.to_string(), points.collect()));
+                        distances.len() - 1
+                    }
+                };
+                radii.push(Reference::of_curve(
                     format!("radius of `{name}`"),
                     (summary.start, summary.end),
                     hill.radius,
-                    canvas::HILL,
+                    index,
                 ));
             }
         }
@@ -508,16 +526,23 @@ fn draw_panel<DB: DrawingBackend>(
         let value = format!("{} {unit}", imp_compiler::number::number(reference.value));
         // The same reference over several phases is named once.
         let first = !references[..i].iter().any(|r| r.name == reference.name);
+        let line = if reference.dashed {
+            Mark::Dashed
+        } else {
+            Mark::Line
+        };
         if on_scale(reference.value) {
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![
-                    (reference.start, reference.value),
-                    (reference.end, reference.value),
-                ],
-                style,
-            )))?;
+            let ends = [
+                (reference.start, reference.value),
+                (reference.end, reference.value),
+            ];
+            if reference.dashed {
+                chart.draw_series(std::iter::once(DashedPathElement::new(ends, 8, 5, style)))?;
+            } else {
+                chart.draw_series(std::iter::once(PathElement::new(ends.to_vec(), style)))?;
+            }
             if first {
-                legend.push((format!("{}: {value}", reference.name), style, Mark::Line));
+                legend.push((format!("{}: {value}", reference.name), style, line));
             }
         } else if first {
             legend.push((
@@ -541,13 +566,20 @@ fn draw_panel<DB: DrawingBackend>(
     };
     for (i, (name, style, mark)) in legend.iter().take(shown).enumerate() {
         let y = top + 8 + 16 * i as i32;
-        let mark = match mark {
-            Mark::Line => vec![(left, y), (left + 18, y)],
-            Mark::Tick => vec![(left + 9, y - 5), (left + 9, y + 5)],
-            Mark::None => Vec::new(),
-        };
-        if !mark.is_empty() {
-            area.draw(&PathElement::new(mark, *style))?;
+        match mark {
+            Mark::Line => area.draw(&PathElement::new(vec![(left, y), (left + 18, y)], *style))?,
+            Mark::Dashed => {
+                for x in [left, left + 12] {
+                    area.draw(&PathElement::new(vec![(x, y), (x + 6, y)], *style))?;
+                }
+            }
+            Mark::Tick => {
+                area.draw(&PathElement::new(
+                    vec![(left + 9, y - 5), (left + 9, y + 5)],
+                    *style,
+                ))?;
+            }
+            Mark::None => {}
         }
         area.draw(&Text::new(
             name.clone(),
@@ -565,11 +597,13 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// How a legend entry is marked: a short line for a drawn curve or reference, a tick
-/// for a reference off the scale, nothing for a note.
+/// How a legend entry is marked: a short line for a drawn curve or reference, two
+/// dashes for a dashed reference, a tick for a reference off the scale, nothing for a
+/// note.
 #[derive(Clone, Copy)]
 enum Mark {
     Line,
+    Dashed,
     Tick,
     None,
 }

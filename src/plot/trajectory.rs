@@ -31,6 +31,16 @@ pub fn default_interval(duration: f64) -> f64 {
     if !wanted.is_finite() || wanted <= 0.1 {
         return 0.1;
     }
+    round_step(wanted)
+}
+
+/// The smallest of …, 0.1, 0.2, 0.5, 1, 2, 5, 10, … that is at least `wanted` (a
+/// positive, finite time, s), so that a figure says "every 1 s", not "every 0.9393 s";
+/// any other `wanted` is returned as it is.
+pub fn round_step(wanted: f64) -> f64 {
+    if !wanted.is_finite() || wanted <= 0.0 {
+        return wanted;
+    }
     let decade = 10f64.powf(wanted.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
         .iter()
@@ -415,5 +425,21 @@ mod tests {
             );
         }
         assert_eq!(default_interval(f64::NAN), 0.1);
+    }
+
+    #[test]
+    fn steps_round_up_to_one_two_or_five() {
+        assert_eq!(round_step(0.9393), 1.0);
+        assert_eq!(round_step(0.5968), 1.0);
+        assert_eq!(round_step(0.5), 0.5);
+        assert_eq!(round_step(3.75), 5.0);
+        assert_eq!(round_step(0.03), 0.05);
+        assert_eq!(round_step(11.0), 20.0);
+        for wanted in [1e-7, 0.013, 0.77, 4.2, 61.0, 1e9] {
+            let step = round_step(wanted);
+            assert!(step >= wanted && step < 2.5 * wanted, "{wanted}: {step}");
+        }
+        assert!(round_step(f64::NAN).is_nan());
+        assert_eq!(round_step(0.0), 0.0);
     }
 }
