@@ -377,6 +377,22 @@ fn three_dimensional_tasks_can_be_drawn_in_other_planes() {
     );
     let side = texts(&parse(&svg));
     assert!(side.iter().any(|t| t == "z (m)"), "{side:?}");
+    // Shapes in space are projected onto the page: the legend says along which axis
+    // (the Panda's part is set down beside its fixture, not in it).
+    assert!(
+        side.iter()
+            .any(|t| t == "hills: shaded to their radius, seen along y"),
+        "{side:?}"
+    );
+    let flat = texts(&parse(&plot(
+        "target_and_obstacle",
+        "trajectory",
+        &["--duration", "0.2"],
+    )));
+    assert!(
+        flat.iter().any(|t| t == "hills: shaded to their radius"),
+        "{flat:?}"
+    );
     let svg = plot("panda_reach", "potential", &["--slice-z", "0.05"]);
     let low = texts(&parse(&svg));
     assert!(low.iter().any(|t| t.contains("z = 50 mm")), "{low:?}");
@@ -1037,6 +1053,34 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
         !widths.is_empty() && widths.iter().all(|w| *w < 10.0),
         "a 10 mm lip in a 1.8 m view: {widths:?} px"
     );
+}
+
+#[test]
+fn a_body_is_outlined_for_every_hill_with_an_inside_and_no_other() {
+    // Shapes with an inside (language reference, "hill"): a sphere with a core, a box
+    // whose every edge is positive. A point, a segment and a plate (a box with a zero
+    // edge) have none, so the map draws no body for them.
+    let body = "    valley goal at (0.5 m, 0.1 m) stiffness 300 N/m\n    hill p at (0.3 m, 0.3 m) radius 40 mm height 0.2 J\n    hill s sphere at (0.5 m, 0.3 m) core 20 mm radius 40 mm height 0.2 J\n    hill r segment from (0.25 m, 0.5 m) to (0.35 m, 0.5 m) radius 30 mm height 0.2 J\n    hill c box at (0.5 m, 0.5 m) size (60 mm, 40 mm) radius 20 mm height 0.2 J\n    hill f box at (0.7 m, 0.4 m) size (60 mm, 0 mm) radius 20 mm height 0.2 J\n";
+    let source = planar_task(body, "");
+    let svg = plot_source("bodies", &source, "potential", &[]);
+    let doc = parse(&svg);
+    let bodies = x_extents(&doc, |n| {
+        n.has_tag_name("polyline")
+            && n.attribute("stroke") == Some("#D66018")
+            && n.attribute("stroke-width") == Some("3")
+    });
+    // Both bodies are centred at x = 0.5 m: the sphere 40 mm across, the box 60 mm.
+    assert_eq!(
+        bodies.len(),
+        2,
+        "the sphere's and the box's bodies: {bodies:?}"
+    );
+    let widths: Vec<f64> = bodies.iter().map(|(lo, hi)| hi - lo).collect();
+    let middles: Vec<f64> = bodies.iter().map(|(lo, hi)| (lo + hi) / 2.0).collect();
+    assert!((middles[0] - middles[1]).abs() < 2.0, "{bodies:?}");
+    let ratio = widths[0].max(widths[1]) / widths[0].min(widths[1]);
+    assert!((ratio - 1.5).abs() < 0.1, "60 mm against 40 mm: {widths:?}");
+    assert_layout(&doc, "hill bodies");
 }
 
 #[test]

@@ -237,7 +237,7 @@ fn off_frame(lines: Vec<Vec<Point>>, view: &Bounds, cell: (f64, f64)) -> Vec<Vec
 }
 
 /// The outlines of `hill` in the slice over the grid: the level set d = radius of
-/// its distance, and d = 0 (its body) for shapes with a body.
+/// its distance, and d = 0 (its body) for shapes with an inside ([`Hill::has_inside`]).
 fn section(
     hill: &Hill,
     builder: &contour::ContourBuilder,
@@ -274,12 +274,9 @@ fn section(
             .unwrap_or_default();
         off_frame(lines, frame.0, frame.1)
     };
-    let has_body = match &hill.shape {
-        HillShape::Sphere { core, .. } => *core > 0.0,
-        HillShape::Segment { .. } => false,
-        HillShape::Box { .. } | HillShape::HalfSpace { .. } => true,
-    };
-    let body = if has_body {
+    // A body is outlined for a shape with an inside, by the runtime's own rule (the
+    // one that picks the hill's profile).
+    let body = if hill.has_inside() {
         lines(1e-9 * hill.radius)
     } else {
         Vec::new()

@@ -419,7 +419,7 @@ impl<'p> Scene<'p> {
                     .and_then(|i| invaders.get(i).copied())
                     .unwrap_or(*center);
                 let p = self.project(&c);
-                let body = if *core > 0.0 {
+                let body = if hill.has_inside() {
                     geometry::circle(p, *core, 48)
                 } else {
                     Vec::new()

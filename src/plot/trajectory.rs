@@ -74,6 +74,9 @@ pub struct Figure {
     pub invader_names: Vec<String>,
     pub view: Bounds,
     plane: Plane,
+    /// The axis a three-dimensional task is seen along (its shapes are projected
+    /// onto the plane, their depth not shown); `None` for a planar task.
+    depth: Option<&'static str>,
 }
 
 /// The run's times and joint values, row by row.
@@ -257,6 +260,7 @@ impl Figure {
             invader_names: scene.invaders.iter().map(|(n, _, _)| n.clone()).collect(),
             view,
             plane: scene.plane,
+            depth: (scene.program.space == 3).then(|| scene.plane.names().2),
         })
     }
 
@@ -307,7 +311,10 @@ impl Figure {
             ("end-point path".to_string(), canvas::PATH),
         ];
         if !self.hills.is_empty() {
-            notes.push(("hills: shaded to their radius".to_string(), canvas::HILL));
+            let seen = self
+                .depth
+                .map_or(String::new(), |axis| format!(", seen along {axis}"));
+            notes.push((format!("hills: shaded to their radius{seen}"), canvas::HILL));
         }
         if !self.invader_names.is_empty() {
             notes.push(("invaders at the same instants".to_string(), canvas::INVADER));
