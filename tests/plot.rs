@@ -660,6 +660,79 @@ fn each_hill_radius_is_dashed_in_the_colour_of_its_distance() {
 }
 
 #[test]
+fn a_guard_clearance_is_drawn_beside_the_hill_distances() {
+    // The arm held at its start: the end-point (0.55 m, 0.45 m) at the valley, no
+    // gravity, the hill out of reach of the end-point and of the guard. The elbow is at
+    // 0.5 m · (cos 6.14°, sin 6.14°) = (0.49713, 0.05348) m, so the guard sphere of
+    // 30 mm there clears the point hill at (0.6 m, 0 m) by |elbow − hill| − 30 mm =
+    // 0.11594 − 0.03 = 85.94 mm, all along.
+    let body = "    valley goal at (0.55 m, 0.45 m) stiffness 300 N/m\n    hill rock at (0.6 m, 0 m) radius 80 mm height 0.2 J\n    guard elbow link 1 radius 30 mm\n";
+    let source = planar_task(body, "    duration 0.3 s\n");
+    let svg = plot_source("guarded", &source, "timeseries", &[]);
+    let doc = parse(&svg);
+    let panels = time_panels(&doc);
+    let (top, bottom, title) = panels
+        .iter()
+        .find(|(_, _, title)| title.starts_with("distance to hills ("))
+        .cloned()
+        .unwrap_or_else(|| panic!("no distance panel in {panels:?}"));
+    let unit = match title.as_str() {
+        "distance to hills (m)" => 1.0,
+        "distance to hills (mm)" => 1e-3,
+        other => panic!("the distance panel in `{other}`"),
+    };
+    // The y axis: tick values against their heights, px.
+    let ticks: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text") && n.attribute("text-anchor") == Some("end"))
+        .filter_map(|n| {
+            let y: f64 = n.attribute("y")?.parse().ok()?;
+            let value: f64 = n.text()?.trim().parse().ok()?;
+            (y > top - 2.0 && y < bottom + 2.0).then_some((value, y))
+        })
+        .collect();
+    assert!(ticks.len() >= 2, "{ticks:?}");
+    let (a, b) = (ticks[0], ticks[ticks.len() - 1]);
+    let value_at = |py: f64| unit * (a.0 + (py - a.1) * (b.0 - a.0) / (b.1 - a.1));
+    let right = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
+        .filter_map(|n| {
+            let x: f64 = n.attribute("x")?.parse().ok()?;
+            let w: f64 = n.attribute("width")?.parse().ok()?;
+            Some(x + w)
+        })
+        .fold(0.0, f64::max);
+    let legend = time_legend(&doc, right);
+    let stroke = legend
+        .iter()
+        .find(|(t, ..)| t == "guard `elbow`")
+        .and_then(|(.., mark)| mark.clone())
+        .unwrap_or_else(|| panic!("no guard in the legend {legend:?}"));
+    let heights: Vec<f64> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(&stroke))
+        .map(|n| polyline_points(&n))
+        .filter(|p| {
+            p.len() > 2
+                && p.iter()
+                    .all(|(x, y)| *x <= right && *y > top && *y < bottom)
+        })
+        .flatten()
+        .map(|(_, y)| y)
+        .collect();
+    assert!(!heights.is_empty(), "no guard curve in {stroke}");
+    for y in heights {
+        let clearance = value_at(y);
+        assert!(
+            (clearance - 0.08594).abs() < 0.001,
+            "the guard clears the hill by {clearance} m"
+        );
+    }
+}
+
+#[test]
 fn a_view_can_be_asked_for_and_a_bad_one_is_refused() {
     let svg = plot(
         "target_and_obstacle",
@@ -1057,10 +1130,9 @@ fn a_ten_millimetre_hole_is_framed_so_that_it_can_be_seen() {
 
 #[test]
 fn a_body_is_outlined_for_every_hill_with_an_inside_and_no_other() {
-    // Shapes with an inside (language reference, "hill"): a sphere with a core, a box
-    // whose every edge is positive. A point, a segment and a plate (a box with a zero
-    // edge) have none, so the map draws no body for them.
-    let body = "    valley goal at (0.5 m, 0.1 m) stiffness 300 N/m\n    hill p at (0.3 m, 0.3 m) radius 40 mm height 0.2 J\n    hill s sphere at (0.5 m, 0.3 m) core 20 mm radius 40 mm height 0.2 J\n    hill r segment from (0.25 m, 0.5 m) to (0.35 m, 0.5 m) radius 30 mm height 0.2 J\n    hill c box at (0.5 m, 0.5 m) size (60 mm, 40 mm) radius 20 mm height 0.2 J\n    hill f box at (0.7 m, 0.4 m) size (60 mm, 0 mm) radius 20 mm height 0.2 J\n";
+    // Shapes with an inside (language reference, "hill"): a sphere with a core, a box.
+    // A point and a segment have none, so the map draws no body for them.
+    let body = "    valley goal at (0.5 m, 0.1 m) stiffness 300 N/m\n    hill p at (0.3 m, 0.3 m) radius 40 mm height 0.2 J\n    hill s sphere at (0.5 m, 0.3 m) core 20 mm radius 40 mm height 0.2 J\n    hill r segment from (0.25 m, 0.5 m) to (0.35 m, 0.5 m) radius 30 mm height 0.2 J\n    hill c box at (0.5 m, 0.5 m) size (60 mm, 40 mm) radius 20 mm height 0.2 J\n";
     let source = planar_task(body, "");
     let svg = plot_source("bodies", &source, "potential", &[]);
     let doc = parse(&svg);

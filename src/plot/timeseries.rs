@@ -1,10 +1,10 @@
 //! `imp plot --kind timeseries`: a run against time, in stacked panels on one time
 //! axis — each valley's position error, the interface force with its components, the
 //! speed with the compiler's bound for each phase, the distance to each hill with its
-//! radius, and the total energy. Phases are shaded in every panel and named in a strip
+//! radius (and each guard's clearance from the nearest hill), and the total energy. Phases are shaded in every panel and named in a strip
 //! above them; legends sit beside the panels, outside the data.
 
-use imp_runtime::field::FieldState;
+use imp_runtime::field::{FieldState, GuardPoint, Hill};
 use imp_runtime::sim::RunResult;
 use plotters::coord::ReverseCoordTranslate;
 use plotters::coord::Shift;
@@ -259,6 +259,57 @@ impl Figure {
                     hill.radius,
                     index,
                 ));
+            }
+        }
+
+        // Each guard's clearance from the nearest hill of every phase with hills, as
+        // the run's summary measures it (`GuardPoint::clearance`: from the guard
+        // sphere's surface, so the hills' radii above are where their push begins).
+        if !scene.program.guards.is_empty() {
+            let samples = super::trajectory::Samples::of(scene, result)?;
+            let chain = &scene.arm.chain;
+            let mut ws = imp_runtime::robot::Workspace::new(chain);
+            for program_guard in &scene.program.guards {
+                let guard = GuardPoint::new(program_guard);
+                let mut points = Vec::new();
+                for k in 0..result.summary.phases.len() {
+                    let Some(summary) = entered(k) else {
+                        continue;
+                    };
+                    let hills: Vec<&Hill> = scene.fields[k].hills().map(|(_, h)| h).collect();
+                    if hills.is_empty() {
+                        continue;
+                    }
+                    for r in in_phase(summary.start, summary.end) {
+                        let Some(q) = samples.q.get(r) else {
+                            continue;
+                        };
+                        let Ok(centre) = imp_runtime::robot::body_point(
+                            chain,
+                            &mut ws,
+                            q,
+                            guard.body,
+                            &guard.offset,
+                        ) else {
+                            continue;
+                        };
+                        let invaders = scene.invaders_at(t[r]);
+                        let state = FieldState {
+                            phase_time: t[r] - summary.start,
+                            x: scene.arm.base + centre,
+                            v: nalgebra::Vector3::zeros(),
+                            invaders: &invaders,
+                        };
+                        let clearance = hills
+                            .iter()
+                            .map(|h| guard.clearance(h, &state))
+                            .fold(f64::INFINITY, f64::min);
+                        points.push((t[r], clearance));
+                    }
+                }
+                if !points.is_empty() {
+                    distances.push((format!("guard `{}`", guard.name), points));
+                }
             }
         }
 
@@ -537,7 +588,9 @@ fn draw_panel<DB: DrawingBackend>(
                 (reference.end, reference.value),
             ];
             if reference.dashed {
-                chart.draw_series(std::iter::once(DashedPathElement::new(ends, 8, 5, style)))?;
+                chart.draw_series(std::iter::once(plotters::element::DashedPathElement::new(
+                    ends, 8, 5, style,
+                )))?;
             } else {
                 chart.draw_series(std::iter::once(PathElement::new(ends.to_vec(), style)))?;
             }
