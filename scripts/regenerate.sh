@@ -26,6 +26,11 @@ for example in moving_invader redundant_arm pick_and_place panda_place; do
         if [ "$kind" = potential ]; then
             extra=(--arrows)
         fi
+        # The invader's dodge lasts about a second: ellipses every 0.25 s, where the
+        # default (a round eighth of the run, 1 s) finds the end-point at home each time.
+        if [ "$example" = moving_invader ] && [ "$kind" = gyration ]; then
+            extra+=(--interval 0.25)
+        fi
         # The Panda's task moves down in z: its motion is drawn in the x-z plane.
         if [ "$example" = panda_place ] && [ "$kind" != potential ]; then
             extra+=(--plane xz)

@@ -561,6 +561,17 @@ fn many_phases_make_a_grid_not_a_strip() {
         "every phase is named or numbered: {:?}",
         texts(&doc)
     );
+    // The seven valleys' errors in seven colours.
+    let right = plotting_right(&doc);
+    let mut colours: Vec<String> = time_legend(&doc, right)
+        .into_iter()
+        .filter(|(t, ..)| (0..7).any(|i| *t == format!("v{i} (p{i})")))
+        .filter_map(|(.., mark)| mark)
+        .collect();
+    assert_eq!(colours.len(), 7, "{colours:?}");
+    colours.sort();
+    colours.dedup();
+    assert_eq!(colours.len(), 7, "seven valleys in {colours:?}");
 }
 
 #[test]
@@ -618,16 +629,7 @@ fn each_hill_radius_is_dashed_in_the_colour_of_its_distance() {
     let source = planar_task(body, "    duration 0.5 s\n");
     let svg = plot_source("three_radii", &source, "timeseries", &[]);
     let doc = parse(&svg);
-    let right = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("rect"))
-        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
-        .filter_map(|n| {
-            let x: f64 = n.attribute("x")?.parse().ok()?;
-            let w: f64 = n.attribute("width")?.parse().ok()?;
-            Some(x + w)
-        })
-        .fold(0.0, f64::max);
+    let right = plotting_right(&doc);
     let legend = time_legend(&doc, right);
     let stroke = |text: &str| -> String {
         legend
@@ -694,16 +696,7 @@ fn a_guard_clearance_is_drawn_beside_the_hill_distances() {
     assert!(ticks.len() >= 2, "{ticks:?}");
     let (a, b) = (ticks[0], ticks[ticks.len() - 1]);
     let value_at = |py: f64| unit * (a.0 + (py - a.1) * (b.0 - a.0) / (b.1 - a.1));
-    let right = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("rect"))
-        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
-        .filter_map(|n| {
-            let x: f64 = n.attribute("x")?.parse().ok()?;
-            let w: f64 = n.attribute("width")?.parse().ok()?;
-            Some(x + w)
-        })
-        .fold(0.0, f64::max);
+    let right = plotting_right(&doc);
     let legend = time_legend(&doc, right);
     let stroke = legend
         .iter()
@@ -825,10 +818,10 @@ fn boxes_of(doc: &roxmltree::Document, wanted: Role) -> Vec<(String, [f64; 4])> 
 
 /// The stroke colours of drawn data: arm, path (and the compiler's bounds), hills,
 /// invaders, walls (and declared limits), targets, ellipses, and the time series'
-/// six curve colours.
+/// eight curve colours.
 const DATA_STROKES: &[&str] = &[
     "#1F3A93", "#C81E2D", "#D66018", "#7828A0", "#464646", "#006E3C", "#008296", "#1F77B4",
-    "#2CA02C", "#9467BD", "#FF7F0E", "#8C564B", "#17BECF",
+    "#2CA02C", "#9467BD", "#FF7F0E", "#8C564B", "#17BECF", "#E377C2", "#BCBD22",
 ];
 
 /// Every segment of a drawn data line, px: the strokes above, and the contour lines
@@ -960,6 +953,33 @@ fn every_example_keeps_labels_off_the_data_and_legends_outside_it() {
         assert!((1.0 / 3.0..=3.0).contains(&ratio), "{name}: aspect {ratio}");
         assert_eq!(overlapping(&doc), None, "{name} timeseries");
         assert_eq!(text_over_data(&doc), None, "{name} timeseries");
+    }
+}
+
+#[test]
+fn the_committed_gallery_keeps_the_layout_rules() {
+    // The README's figures, as committed (`scripts/regenerate.sh` draws them from
+    // full-length runs, which the tests above cut short): every rule of the time
+    // series, and of the other figures `assert_layout`.
+    let mut figures: Vec<PathBuf> = std::fs::read_dir("docs/img")
+        .expect("docs/img")
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    figures.sort();
+    assert_eq!(figures.len(), 16, "{figures:?}");
+    for figure in figures {
+        let what = figure.display().to_string();
+        let svg = std::fs::read_to_string(&figure).expect("a figure");
+        let doc = parse(&svg);
+        if what.ends_with("-timeseries.svg") {
+            let ratio = aspect(&doc);
+            assert!((1.0 / 3.0..=3.0).contains(&ratio), "{what}: aspect {ratio}");
+            assert_eq!(overlapping(&doc), None, "{what}");
+            assert_eq!(text_over_data(&doc), None, "{what}");
+        } else {
+            assert_layout(&doc, &what);
+        }
     }
 }
 
@@ -1314,6 +1334,20 @@ fn time_panels(doc: &roxmltree::Document) -> Vec<(f64, f64, String)> {
         .collect()
 }
 
+/// The right edge of a time series' plotting areas (where the phases are shaded), px:
+/// its legends lie beyond it.
+fn plotting_right(doc: &roxmltree::Document) -> f64 {
+    doc.descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
+        .filter_map(|n| {
+            let x: f64 = n.attribute("x")?.parse().ok()?;
+            let w: f64 = n.attribute("width")?.parse().ok()?;
+            Some(x + w)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The legend entries of a time series: text, its left x and its middle y (px), and
 /// the stroke of the mark drawn before it (none for a note).
 fn time_legend(doc: &roxmltree::Document, right: f64) -> Vec<(String, f64, f64, Option<String>)> {
@@ -1377,16 +1411,7 @@ fn assert_labels_at_their_data(
     let doc = parse(svg);
     let panels = time_panels(&doc);
     assert!(panels.len() >= 4, "{what}: panels {panels:?}");
-    let right = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("rect"))
-        .filter(|n| matches!(n.attribute("fill"), Some("#788CC8" | "#C8A05A")))
-        .filter_map(|n| {
-            let x: f64 = n.attribute("x")?.parse().ok()?;
-            let w: f64 = n.attribute("width")?.parse().ok()?;
-            Some(x + w)
-        })
-        .fold(0.0, f64::max);
+    let right = plotting_right(&doc);
     let curves: Vec<(Vec<(f64, f64)>, String)> = doc
         .descendants()
         .filter(|n| n.has_tag_name("polyline"))

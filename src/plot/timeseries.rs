@@ -28,14 +28,17 @@ const LEGEND: u32 = 330;
 const Y_AREA: u32 = 70;
 /// At most this many points per curve.
 const POINTS: usize = 1500;
-/// Curve colours (no red: red is the compiler's bound).
-const CURVES: [RGBColor; 6] = [
+/// Curve colours (no red: red is the compiler's bound), enough that the seven valleys
+/// of a seven-phase task are told apart.
+const CURVES: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(140, 86, 75),
     RGBColor(23, 190, 207),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
 ];
 
 /// One curve: a name and (t, value) points.
