@@ -623,10 +623,15 @@ mod tests {
         advance(&mut bar, &progress, 0.5, || {
             indicatif::ProgressDrawTarget::term_like(Box::new(screen.clone()))
         });
-        let first = screen.text();
+        // The first frame drawn: the bar, its percentage (1.2 s of 26 s is 4.6 %),
+        // then the text.
+        let screen = screen.text();
+        let first = screen.split('%').take(2).collect::<Vec<_>>();
+        assert_eq!(first.len(), 2, "{screen:?}");
+        assert!(first[0].ends_with("  5"), "{screen:?}");
         assert!(
-            first.contains("  4% 1.2 s of 26 s simulated, 2.4 × real time, about 10.33 s left"),
-            "{first:?}"
+            first[1].starts_with(" 1.2 s of 26 s simulated, 2.4 × real time, about 10.33 s left"),
+            "{screen:?}"
         );
     }
 
