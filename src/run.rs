@@ -496,6 +496,25 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
         };
         let _ = writeln!(out, "  guard `{}`: {closest}", g.name);
     }
+    for c in &p.contacts {
+        let line = match (c.mean_force, c.peak_to_peak) {
+            (Some(mean), Some(range)) => {
+                let force = Scale::for_values("N", &[mean, range, c.setpoint]);
+                format!(
+                    "contact force {} mean, {} peak to peak, in contact for {} samples (setpoint {})",
+                    force.quantity(mean),
+                    force.quantity(range),
+                    c.samples_in_contact,
+                    force.quantity(c.setpoint)
+                )
+            }
+            _ => format!(
+                "never in contact (setpoint {})",
+                number::quantity(c.setpoint, "N")
+            ),
+        };
+        let _ = writeln!(out, "  press `{}`: {line}", c.name);
+    }
     let _ = writeln!(
         out,
         "  peak interface force: {}",
@@ -742,6 +761,7 @@ mod tests {
             energy_never_rose: sources.is_empty().then_some(rise <= tolerance),
             saturated_ticks: 0,
             damped_ticks: 0,
+            contacts: Vec::new(),
         }
     }
 

@@ -889,6 +889,61 @@ pub enum Diag {
         #[label("the control period")]
         dt_span: Option<Span>,
     },
+    #[error(
+        "the force of press `{name}` is exact only when the interface force is measured, but the world does not sense force"
+    )]
+    #[diagnostic(
+        code(W0430),
+        severity(Warning),
+        help(
+            "a press asks for {force} by a valley {depth} behind the contact; at rest against a surface eq. (12) balances that valley's force against the contact only when the controller measures the interface force: with `sensing force off` the surface acts through the arm's own inertia seen at the end-point, and the steady contact force is the valley's force scaled by that inertia over the commanded mass; add `sensing force on` to the world"
+        )
+    )]
+    PressWithoutSensing {
+        name: String,
+        force: String,
+        depth: String,
+        #[label("its contact force depends on the arm's inertia here")]
+        span: Span,
+    },
+    #[error("press `{name}` asks for {force} but its `bound` caps its force at {bound}")]
+    #[diagnostic(
+        code(E0450),
+        help(
+            "a bounded valley pushes with at most its bound, so against a surface the press would settle at {bound}, not at {force}: raise `bound` to at least {force}, or remove it"
+        )
+    )]
+    PressBeyondBound {
+        name: String,
+        force: String,
+        bound: String,
+        #[label("the force asked for")]
+        force_span: Span,
+        #[label("caps the press here")]
+        span: Span,
+    },
+    #[error(
+        "in phase `{phase}` the end-point can hit wall `{wall}` at up to {speed}, an impact force of {force}, more than the `limit force` of {limit}"
+    )]
+    #[diagnostic(
+        code(E0572),
+        help(
+            "an end-point of mass m reaching a wall of stiffness k_w and damping c_w at speed v is stopped by a force of up to v (√(k_w m) + c_w); {how}; the limit holds for an approach at or below {gentle}: give the press an approach speed (`speed 20 mm/s` bounds it at its force and damps along its normal so that it drives the end-point into the surface no faster), or bound the fields that push toward the wall and damp along its normal"
+        )
+    )]
+    ImpactForce {
+        phase: String,
+        wall: String,
+        speed: String,
+        force: String,
+        limit: String,
+        gentle: String,
+        how: String,
+        #[label("an impact on `{wall}` can exceed this")]
+        span: Span,
+        #[label("the wall")]
+        wall_span: Option<Span>,
+    },
     #[error("`{name}` is never used")]
     #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
     Unused {
@@ -1121,7 +1176,10 @@ impl Diag {
             | GuardLinkKind { span, .. }
             | GuardLinkIndex { span, .. }
             | GuardAlong { span, .. }
-            | GuardAlongUrdf { span, .. } => *span,
+            | GuardAlongUrdf { span, .. }
+            | PressWithoutSensing { span, .. }
+            | PressBeyondBound { span, .. }
+            | ImpactForce { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
@@ -1135,6 +1193,7 @@ impl Diag {
                 | Diag::Undamped { .. }
                 | Diag::NotProved { .. }
                 | Diag::SensingOff { .. }
+                | Diag::PressWithoutSensing { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }

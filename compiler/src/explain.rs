@@ -51,6 +51,10 @@ pub fn derivation_line(d: &Derivation) -> String {
         format!("{} / {}", input(0), input(1))
     } else if d.rule.starts_with("sqrt(2 k m)") || d.rule == "sqrt(2 k_r I)" {
         format!("sqrt(2 · {} · {})", input(0), input(1))
+    } else if d.rule == "F / k" || d.rule == "bound / v_approach" {
+        format!("{} / {}", input(0), input(1))
+    } else if d.rule.starts_with("x_c + depth · n") {
+        format!("{} + {} · n", input(0), input(1))
     } else if d.rule == "1 / Y" {
         format!("1 / {}", input(0))
     } else if d.rule == "p² Y" {
@@ -133,6 +137,17 @@ pub fn explain(p: &Program) -> String {
                 let _ = writeln!(out, "  speed bound in phase `{}`: none{why}", b.phase);
             }
         }
+    }
+    for i in &c.impacts {
+        let _ = writeln!(
+            out,
+            "  impact on wall `{}` in phase `{}`: at most {}, {}",
+            i.wall,
+            i.phase,
+            quantity(i.speed, "m/s"),
+            quantity(i.force, "N")
+        );
+        let _ = writeln!(out, "    - {}", i.rule);
     }
     if let Some(limit) = p.limits.speed {
         let _ = writeln!(

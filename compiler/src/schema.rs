@@ -346,6 +346,12 @@ const TOLERANCE: &[Prop] = &[
     opt("angle", Kind::Quantity(Dim::ANGLE)),
 ];
 
+/// A press's tolerance: along its normal only, so scalars.
+const PRESS_TOLERANCE: &[Prop] = &[
+    req("force", Kind::Quantity(Dim::FORCE)),
+    req("position", Kind::Quantity(Dim::LENGTH)),
+];
+
 /// The primitives: each a force field on the end-point.
 const PRIMITIVES: &[Head] = &[
     head(
@@ -464,6 +470,22 @@ const PRIMITIVES: &[Head] = &[
         ],
         "joint-limit hills: repulsion within `margin` of a joint's limits",
     ),
+    head(
+        "press",
+        true,
+        None,
+        &[
+            req("at", Kind::Position),
+            req("normal", Kind::Direction),
+            req("force", Kind::Quantity(Dim::FORCE)),
+            opt("stiffness", Kind::Quantity(Dim::STIFFNESS)),
+            opt("tolerance", Kind::Group(PRESS_TOLERANCE)),
+            opt("damping", Kind::Quantity(Dim::DAMPING)),
+            opt("bound", Kind::Quantity(Dim::FORCE)),
+            opt("speed", Kind::Quantity(Dim::VELOCITY)),
+        ],
+        "a contact force along a direction: a valley along `normal` whose target lies force/stiffness behind the contact at `at`",
+    ),
 ];
 
 const TASK: &[Head] = &[
@@ -475,6 +497,7 @@ const TASK: &[Head] = &[
     PRIMITIVES[5],
     PRIMITIVES[6],
     PRIMITIVES[7],
+    PRIMITIVES[8],
     head(
         "limit",
         false,
@@ -526,8 +549,10 @@ const WORLD: &[Head] = &[
             req("through", Kind::Position),
             req("stiffness", Kind::Quantity(Dim::STIFFNESS)),
             opt("damping", Kind::Quantity(Dim::DAMPING)),
+            opt("friction", Kind::Quantity(Dim::NONE)),
+            opt("viscous", Kind::Quantity(Dim::DAMPING)),
         ],
-        "a stiff spring–damper surface that pushes the end-point along its normal",
+        "a stiff spring–damper surface that pushes the end-point along its normal, with Coulomb (`friction`, μ) and viscous friction along it",
     ),
     head(
         "workpiece",

@@ -215,6 +215,28 @@ pub(crate) enum PrimKind {
         /// stiffness is projected off it, `K ← P K P` with `P = I − n nᵀ`.
         free: Option<Vec<f64>>,
     },
+    /// A contact force along a direction (issue 13 §2), lowered to a valley
+    /// along `normal` whose target lies `force / k` behind `contact`.
+    Press {
+        /// A point of the surface pressed on, m.
+        contact: Vec<f64>,
+        /// The direction the end-point pushes in (unit, world frame).
+        normal: Vec<f64>,
+        /// The contact force asked for, N.
+        force: f64,
+        /// N/m along `normal`, written.
+        stiffness: Option<f64>,
+        /// Force (N) and position (m) along `normal` (eq. 32).
+        tolerance: Option<(f64, f64)>,
+        /// N·s/m along `normal`, written.
+        damping: Option<f64>,
+        /// N.
+        bound: Option<f64>,
+        /// `speed`, the speed of a gentle approach along `normal`, m/s: bounds the
+        /// valley at `force` (unless `bound` is written) and damps along the
+        /// normal with bound / approach (issue 13 §3).
+        approach: Option<f64>,
+    },
     Hill {
         shape: Shape,
         /// m and J.

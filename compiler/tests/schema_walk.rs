@@ -325,6 +325,61 @@ const CASES: &[Case] = &[
         "valley v at (0.5 m, 0.3 m) stiffness 100 N/m free (1, 0) damping 20 N*s/m",
         "valley v at (0.5 m, 0.3 m) stiffness 100 N/m free (0, 1) damping 20 N*s/m",
     ),
+    // ----------------------------------------------------------------- press
+    case(
+        "press.at",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+        "press p at (0.5 m, 0.31 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+    ),
+    case(
+        "press.normal",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+        "press p at (0.5 m, 0.3 m) normal (0, 1) force 10 N stiffness 2 kN/m",
+    ),
+    case(
+        "press.force",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 12 N stiffness 2 kN/m",
+    ),
+    case(
+        "press.stiffness",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 3 kN/m",
+    ),
+    case(
+        "press.tolerance",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N tolerance (force 10 N, position 5 mm)",
+    ),
+    case(
+        "press.tolerance.force",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N tolerance (force 10 N, position 5 mm)",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N tolerance (force 12 N, position 5 mm)",
+    ),
+    case(
+        "press.tolerance.position",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N tolerance (force 10 N, position 5 mm)",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N tolerance (force 10 N, position 4 mm)",
+    ),
+    case(
+        "press.damping",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m damping 60 N*s/m",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m damping 70 N*s/m",
+    ),
+    case(
+        "press.bound",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m bound 20 N",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m bound 30 N",
+    ),
     // ------------------------------------------------------------------ hill
     case(
         "hill.point",

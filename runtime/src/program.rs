@@ -14,15 +14,16 @@ use serde::{Deserialize, Serialize};
 /// The program version this runtime writes.
 ///
 /// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12) and guards
-/// ([`Guard`], issue 12 §4), and gives hills around shapes with an inside (a sphere
-/// with a `core`, a box, a half-space) the signed-distance profile of
+/// ([`Guard`], issue 12 §4); the presses ([`Program::presses`]), the impact certificates
+/// ([`Certificates::impacts`]) and wall friction ([`Wall::friction`], [`Wall::viscous`])
+/// of issue 13, all absent when unused; and gives hills around shapes with an inside (a
+/// sphere with a `core`, a box, a half-space) the signed-distance profile of
 /// [`crate::field::Hill`]: the push is strongest at the surface and points outward
 /// from inside, where version 1 had no force at or inside the surface. The runtime
 /// also reads [`OLDEST_VERSION`]: a version-1 program is a version-2 program without
-/// orientation fields, guards or hills around an inside, so it reads version 1 when
-/// it has none of them (refusing orientation fields and guards, which no version-1
-/// writer could have written, as inconsistent, and such a hill, whose meaning
-/// changed, with E0925).
+/// any of these, so it reads version 1 when it has none of them (refusing the new
+/// fields, which no version-1 writer could have written, as inconsistent, and such a
+/// hill, whose meaning changed, with E0925).
 pub const VERSION: u32 = 2;
 
 /// The oldest program version this runtime reads (see [`VERSION`]).
@@ -51,6 +52,22 @@ pub struct Program {
     pub world: World,
     pub certificates: Certificates,
     pub derivations: Vec<Derivation>,
+    /// The contact-force setpoints of the task's `press` primitives (issue 13
+    /// §2), one per primitive, for the run summary; the controller sees only
+    /// their valleys. Absent in programs without presses.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub presses: Vec<Press>,
+}
+
+/// A press: the contact force a primitive asks for along a direction.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Press {
+    /// The valley the press was lowered to.
+    pub primitive: String,
+    /// The direction the end-point pushes in (unit, world frame).
+    pub direction: Vec<f64>,
+    /// The force asked for, N.
+    pub force: f64,
 }
 
 /// The arm, as parameters the runtime builds its model from.
@@ -276,6 +293,29 @@ impl Program {
                 .any(|p| matches!(p.field, Field::Orientation { .. }))
         })
     }
+
+    /// The first of the things version 2 added that this program has, named for a
+    /// refusal of a version-1 program that has it; `None` when it has none.
+    pub fn new_in_version_2(&self) -> Option<&'static str> {
+        if self.has_orientation() {
+            Some("orientation fields")
+        } else if !self.guards.is_empty() {
+            Some("guards")
+        } else if !self.presses.is_empty() {
+            Some("presses")
+        } else if !self.certificates.impacts.is_empty() {
+            Some("impact certificates")
+        } else if self
+            .world
+            .walls
+            .iter()
+            .any(|w| w.friction != 0.0 || w.viscous != 0.0)
+        {
+            Some("wall friction")
+        } else {
+            None
+        }
+    }
 }
 
 /// Where a valley's bottom is.
@@ -462,6 +502,19 @@ pub struct Wall {
     pub stiffness: f64,
     /// N·s/m.
     pub damping: f64,
+    /// Coulomb friction coefficient μ along the surface (issue 13 §5);
+    /// zero (absent) for a frictionless wall.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub friction: f64,
+    /// Viscous friction along the surface while in contact, N·s/m; zero
+    /// (absent) for none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub viscous: f64,
+}
+
+/// Whether a value is zero, for fields written only when set.
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// A grasped workpiece (eqs. 9–10): its mass adds to the end-point's.
@@ -510,6 +563,23 @@ pub struct Certificates {
     pub active_sources: Vec<ActiveSource>,
     /// The peak force of every hill, N.
     pub hill_peaks: Vec<(String, f64)>,
+    /// Per phase and wall, the fastest the end-point can move into the wall
+    /// and the impact force that gives (issue 13 §3); absent without walls.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub impacts: Vec<Impact>,
+}
+
+/// How hard the end-point can hit a wall in one phase.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Impact {
+    pub phase: String,
+    pub wall: String,
+    /// The most speed into the wall, m/s.
+    pub speed: f64,
+    /// The impact force that speed gives against the wall, v (√(k_w m) + c_w), N.
+    pub force: f64,
+    /// How the speed was bounded, in words.
+    pub rule: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -649,18 +719,12 @@ impl Program {
             });
         }
         let program: Program = options.from_str(text).map_err(malformed)?;
-        if program.version < 2 && program.has_orientation() {
+        if program.version < 2
+            && let Some(what) = program.new_in_version_2()
+        {
             return Err(ProgramError::Inconsistent {
                 message: format!(
-                    "a version-{} program has no orientation fields (they are new in version 2)",
-                    program.version
-                ),
-            });
-        }
-        if program.version < 2 && !program.guards.is_empty() {
-            return Err(ProgramError::Inconsistent {
-                message: format!(
-                    "a version-{} program has no guards (they are new in version 2)",
+                    "a version-{} program has no {what} (they are new in version 2)",
                     program.version
                 ),
             });
@@ -767,6 +831,30 @@ impl Program {
         v.guards(&self.guards, joints);
         v.world(&self.world, joints);
         v.limits(&self.limits);
+        // A press reports on one of the phases' valleys, along a direction.
+        for p in &self.presses {
+            let what = format!("the press `{}`", p.primitive);
+            v.vector(Place::Program, &what, &p.direction);
+            let length = p.direction.iter().map(|x| x * x).sum::<f64>().sqrt();
+            v.positive(
+                Place::Program,
+                &format!("{what}: the direction's length"),
+                length,
+            );
+            v.positive(Place::Program, &what, p.force);
+            let valley = self
+                .phases
+                .iter()
+                .flat_map(|ph| &ph.primitives)
+                .any(|q| q.name == p.primitive && matches!(q.field, Field::Valley { .. }));
+            if !valley {
+                v.push(
+                    Place::Program,
+                    &what,
+                    Problem::Size("names no valley of any phase".to_string()),
+                );
+            }
+        }
         for (pi, phase) in self.phases.iter().enumerate() {
             let place = |slot: &'static str| Place::Phase { phase: pi, slot };
             if let Some(d) = phase.duration {
@@ -1253,6 +1341,16 @@ impl Validator {
                 place("wall"),
                 &format!("the damping of {what}"),
                 wall.damping,
+            );
+            self.not_negative(
+                place("wall"),
+                &format!("the friction coefficient of {what}"),
+                wall.friction,
+            );
+            self.not_negative(
+                place("wall"),
+                &format!("the viscous friction of {what}"),
+                wall.viscous,
             );
         }
         if let Some(p) = &w.workpiece {

@@ -227,6 +227,8 @@ fn program() -> impl Strategy<Value = Program> {
                         through: vec![0.0, x],
                         stiffness: 5e4,
                         damping: 100.0,
+                        friction: 0.3,
+                        viscous: x,
                     }],
                     workpiece: Some(Workpiece {
                         name: "part".to_string(),
@@ -271,6 +273,13 @@ fn program() -> impl Strategy<Value = Program> {
                         note: "F · travel".to_string(),
                     }],
                     hill_peaks: vec![("rock".to_string(), x)],
+                    impacts: vec![Impact {
+                        phase: "t".to_string(),
+                        wall: "floor".to_string(),
+                        speed: x,
+                        force: 1e3,
+                        rule: "approach".to_string(),
+                    }],
                 },
                 derivations: vec![Derivation {
                     quantity: "seat.stiffness".to_string(),
@@ -280,6 +289,11 @@ fn program() -> impl Strategy<Value = Program> {
                     unit: "N/m".to_string(),
                     equation: "eq. 32".to_string(),
                     overridden_by: Some(x),
+                }],
+                presses: vec![Press {
+                    primitive: "seat".to_string(),
+                    direction: vec![0.0, -1.0],
+                    force: x,
                 }],
             })
     })
@@ -384,4 +398,41 @@ fn a_version_1_program_with_a_hill_around_an_inside_is_refused() {
     assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0925");
     let help = miette::Diagnostic::help(&err).unwrap().to_string();
     assert!(help.starts_with("recompile the .imp file"), "{help}");
+}
+
+/// A version-1 program lacks what version 2 added (with the orientation valley of
+/// `program_orientation.rs`: presses, impact certificates, wall friction): without
+/// them it reads as the same program, keeping its version; with any of them it cannot
+/// come from a version-1 writer and is refused (E0903), naming what it has.
+#[test]
+fn version_1_reads_without_the_contact_fields_and_is_refused_with_them() {
+    let plain = Program::from_ron(&golden("tolerance_gains")).expect("loads");
+    assert!(plain.new_in_version_2().is_none());
+    let old = Program::from_ron(&as_version_1(&plain.to_ron())).expect("a version-1 program loads");
+    assert_eq!(old.version, 1);
+    assert_eq!(Program { version: 2, ..old }, plain);
+
+    let press = Program::from_ron(&golden("press")).expect("loads");
+    assert!(!press.presses.is_empty() && !press.certificates.impacts.is_empty());
+    let mut impacts = press.clone();
+    impacts.presses.clear();
+    let mut friction = impacts.clone();
+    friction.certificates.impacts.clear();
+    friction.world.walls[0].friction = 0.3;
+    let mut viscous = friction.clone();
+    viscous.world.walls[0].friction = 0.0;
+    viscous.world.walls[0].viscous = 20.0;
+    for (program, what) in [
+        (&press, "presses"),
+        (&impacts, "impact certificates"),
+        (&friction, "wall friction"),
+        (&viscous, "wall friction"),
+    ] {
+        assert_eq!(program.new_in_version_2(), Some(what));
+        Program::from_ron(&program.to_ron()).expect("loads as version 2");
+        let err = Program::from_ron(&as_version_1(&program.to_ron())).unwrap_err();
+        assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0903");
+        assert!(err.to_string().contains(what), "{err}");
+        assert!(err.to_string().contains("new in version 2"), "{err}");
+    }
 }

@@ -28,6 +28,8 @@ fn busy_program() -> imp_runtime::program::Program {
         through: vec![0.0, x0[1] - 0.05],
         stiffness: 2.0e4,
         damping: 20.0,
+        friction: 0.3,
+        viscous: 2.0,
     });
     w.invaders.push(Invader {
         name: "ball".into(),

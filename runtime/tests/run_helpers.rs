@@ -157,6 +157,7 @@ pub fn program(
         world,
         certificates: Certificates::default(),
         derivations: vec![],
+        presses: vec![],
     }
 }
 

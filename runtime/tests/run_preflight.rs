@@ -35,6 +35,8 @@ fn wall(through: [f64; 2], stiffness: f64) -> Wall {
         through: through.to_vec(),
         stiffness,
         damping: 0.0,
+        friction: 0.0,
+        viscous: 0.0,
     }
 }
 

@@ -28,6 +28,8 @@ fn valley_behind_a_wall_presses_with_k_times_depth() {
             through: vec![0.0, surface],
             stiffness: k_wall,
             damping: 50.0,
+            friction: 0.0,
+            viscous: 0.0,
         });
         let p = program(
             two_link([0.0, -9.81, 0.0]),

@@ -15,6 +15,7 @@
 
 mod assumptions;
 mod common;
+mod contact;
 mod curl;
 mod definiteness;
 mod force;
@@ -419,6 +420,28 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     }
 
     assumptions::check_sensing(lw, &program.derivations, &phases, world, &task.items);
+    contact::check_presses(lw, program, &phases);
+    let impacts = contact::check_impacts(
+        lw,
+        &contact::ImpactContext {
+            program,
+            bounds: &speed_bounds,
+            region: &region,
+            forces: &forces,
+            redundant,
+            declared_start: task.items.contains_key("world.start"),
+            limit: limits.force.map(|f| {
+                (
+                    f,
+                    task.items.get("limit.force").copied().unwrap_or(task.body),
+                )
+            }),
+            wall_span: (world.walls.len() == 1)
+                .then(|| task.items.get("world.wall").copied())
+                .flatten(),
+        },
+        &phases,
+    );
 
     // The certificate: each line says how it was settled, "proved" (closed
     // form, exact symbolic or interval bound over the whole workspace) or
@@ -520,6 +543,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         speed_bounds,
         active_sources: active,
         hill_peaks,
+        impacts,
     };
     (sink.diags, certificates)
 }

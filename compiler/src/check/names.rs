@@ -445,6 +445,7 @@ pub(super) fn example_name(head: &str) -> &'static str {
         "wall" => "floor",
         "invader" => "ball",
         "workpiece" => "part",
+        "press" => "wipe",
         _ => "name",
     }
 }

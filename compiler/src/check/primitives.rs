@@ -82,6 +82,7 @@ impl<'a> Checker<'a> {
                 orientation = rotation;
                 position
             }
+            "press" => self.press(c),
             "hill" => self.hill(c),
             "damper" => self.damper(c),
             "spring" => self.spring(c, &name),
@@ -220,6 +221,41 @@ impl<'a> Checker<'a> {
             tolerance,
             bound,
             free,
+        })
+    }
+
+    fn press(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
+        let contact = c.given.take_vector("at");
+        let normal = c
+            .given
+            .take_vector("normal")
+            .map(|v| super::resolve::unit(&v));
+        let force = c.given.take_num("force");
+        let stiffness = c.given.take_num("stiffness");
+        let damping = c.given.take_num("damping");
+        let bound = c.given.take_num("bound");
+        let approach = c.given.take_num("speed");
+        let tolerance = match c.given.take_group("tolerance") {
+            Some(mut g) => {
+                let force = g.take_num("force");
+                let position = g.take_num("position");
+                debug_assert!(g.is_empty(), "tolerance {:?} unresolved", g.names());
+                Some(self.need(c, "tolerance", force.zip(position))?)
+            }
+            None => None,
+        };
+        let contact = self.need(c, "at", contact);
+        let normal = self.need(c, "normal", normal);
+        let force = self.need(c, "force", force);
+        Some(PrimKind::Press {
+            contact: contact?,
+            normal: normal?,
+            force: force?,
+            stiffness,
+            tolerance,
+            damping,
+            bound,
+            approach,
         })
     }
 

@@ -295,6 +295,27 @@ impl<'a> Checker<'a> {
                     let through = c.given.take_vector("through");
                     let stiffness = c.given.take_num("stiffness");
                     let damping = c.given.take_num("damping");
+                    // Friction along the surface (issue 13 §5): a coefficient
+                    // and a damping, neither negative (a negative friction
+                    // would push the sliding end-point along).
+                    let mut friction = |slot: &str, diags: &mut Vec<Diag>| -> f64 {
+                        let Some((value, span)) = c.given.take_num_at(slot) else {
+                            return 0.0;
+                        };
+                        if value < 0.0 {
+                            diags.push(Diag::OutOfRange {
+                                what: format!("`{slot}` is negative"),
+                                help: "friction only resists sliding: give zero or more"
+                                    .to_string(),
+                                span,
+                                label: "negative".to_string(),
+                            });
+                            return 0.0;
+                        }
+                        value
+                    };
+                    let coulomb = friction("friction", &mut self.diags);
+                    let viscous = friction("viscous", &mut self.diags);
                     let normal = self.need(&c, "normal", normal);
                     let through = self.need(&c, "through", through);
                     let stiffness = self.need(&c, "stiffness", stiffness);
@@ -308,6 +329,8 @@ impl<'a> Checker<'a> {
                             stiffness,
                             // No damping written: a purely elastic surface.
                             damping: damping.unwrap_or(0.0),
+                            friction: coulomb,
+                            viscous,
                         });
                     }
                 }

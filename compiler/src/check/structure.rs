@@ -33,7 +33,8 @@ impl<'a> Checker<'a> {
                     | "bound"
                     | "strength"
             ) || (matches!(*name, "")
-                && matches!(head.name, "duration" | "dt" | "height" | "inertia"));
+                && matches!(head.name, "duration" | "dt" | "height" | "inertia"))
+                || (head.name == "press" && matches!(*name, "force" | "stiffness" | "speed"));
             if positive
                 && head.name != "model"
                 && let Some(v) = val
@@ -76,6 +77,27 @@ impl<'a> Checker<'a> {
                     tolerance_has(given, "force") || tolerance_has(given, "position");
                 if (has("at") || has("path")) && !has("stiffness") && !position_tolerance {
                     self.missing("valley", "a stiffness", "give `stiffness 200 N/m`, or let the compiler derive it from `tolerance (force 10 N, position 1 mm)` (eq. 32)", head_span);
+                }
+            }
+            "press" => {
+                self.one_of(
+                    &["stiffness", "tolerance"],
+                    given,
+                    head_span,
+                    "press",
+                    "a stiffness",
+                    "give `stiffness 2 kN/m`, or let the compiler derive it from `tolerance (force 10 N, position 5 mm)` (eq. 32)",
+                );
+                // `speed` (the approach speed) derives the damping along
+                // the normal.
+                if has("speed") && has("damping") {
+                    self.diags.push(Diag::Conflict {
+                        a: "speed".to_string(),
+                        b: "damping".to_string(),
+                        help: "a press's `speed` sets the damping along its normal to its force over that approach speed; give only one of `speed` and `damping`".to_string(),
+                        span: span_of("damping"),
+                        first: span_of("speed"),
+                    });
                 }
             }
             "hill" => {

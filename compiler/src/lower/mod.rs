@@ -64,6 +64,7 @@ pub(crate) fn lower(
         inertia: None,
         robot_name: String::new(),
         spherical: false,
+        presses: Vec::new(),
     };
     let tasks = lowerer.file(tree, files);
     (tasks, lowerer.diags)
@@ -92,6 +93,8 @@ pub(crate) struct Lowerer<'a> {
     /// The robot's name, and whether it is the spherical arm (for E0430).
     robot_name: String,
     spherical: bool,
+    /// The task's presses so far (issue 13 §2), one per primitive name.
+    presses: Vec<Press>,
 }
 
 impl Lowerer<'_> {
@@ -246,6 +249,13 @@ impl Lowerer<'_> {
             world: world.clone(),
             certificates: Certificates::default(),
             derivations: crate::analysis::gains::distinct(std::mem::take(&mut self.derivations)),
+            presses: {
+                // A task-level press is lowered once per phase.
+                let mut seen = std::collections::HashSet::new();
+                let mut presses = std::mem::take(&mut self.presses);
+                presses.retain(|p| seen.insert(p.primitive.clone()));
+                presses
+            },
         };
         LoweredTask {
             program,

@@ -2,7 +2,7 @@
 //! runtime's `Field`, with the gains a tolerance or an admittance derives
 //! (eqs. 26, 30, 32–33) computed by `analysis::gains`, the one place.
 
-use imp_runtime::program::{Field, Matrix};
+use imp_runtime::program::{Derivation, Field, Matrix, Press};
 
 use super::Lowerer;
 use crate::analysis::gains::{self, diagonal};
@@ -34,6 +34,7 @@ impl Lowerer<'_> {
                 }
                 return (field, tolerance.clone());
             }
+            PrimKind::Press { .. } => return (self.press(name, kind), None),
             PrimKind::Hill {
                 shape,
                 radius,
@@ -187,6 +188,143 @@ impl Lowerer<'_> {
                 rotation: r,
                 span,
             });
+        }
+    }
+
+    /// A press (issue 13 §2), the impedance way: a valley along the normal n
+    /// only (K = k n nᵀ, free across it) whose target lies `depth = F / k`
+    /// behind the contact point x_c, so that against a rigid surface through
+    /// x_c its force is k · depth = F along n; the tangential behaviour is the
+    /// other primitives'. k is written or derived from the tolerance (eq. 32),
+    /// the damping along n written or derived as √(2 k m) with m the mass
+    /// along n (eq. 33). With an approach `speed` v_a (issue 13 §3) the valley
+    /// is bounded at F (unless a bound is written, which E0450 keeps at or
+    /// above F) and damped along n with b = bound / v_a: far from the surface
+    /// the press then pushes with at most its bound against that damping, and
+    /// so drives the end-point toward the surface at no more than v_a
+    /// (`analysis::contact` proves the approach of the whole phase). The
+    /// setpoint is kept in `Program::presses` for the run summary.
+    fn press(&mut self, name: &str, kind: &PrimKind) -> Field {
+        let PrimKind::Press {
+            contact,
+            normal,
+            force,
+            stiffness,
+            tolerance,
+            damping,
+            bound,
+            approach,
+        } = kind
+        else {
+            unreachable!("press lowers only presses")
+        };
+        let along =
+            |m: &[f64]| -> f64 { normal.iter().zip(m).map(|(n, v)| n * n * v).sum::<f64>() };
+        // The checker requires a stiffness or a tolerance (E0403); with only
+        // a tolerance, the stiffness is derived into this zero (eq. 32).
+        let mut k = vec![vec![stiffness.unwrap_or(0.0)]];
+        let mut b = damping.map(|d| vec![vec![d]]);
+        // A gentle approach: bounded at F, damped with bound / v_a (the
+        // checker refuses `speed` with `damping`, E0408).
+        let bound = bound.or(approach.map(|_| *force));
+        if let (Some(v), Some(cap)) = (approach, bound) {
+            let gain = cap / v;
+            b = Some(vec![vec![gain]]);
+            gains::record(
+                &mut self.derivations,
+                Derivation {
+                    quantity: format!("{name}.damping"),
+                    rule: "bound / v_approach".to_string(),
+                    inputs: vec![
+                        ("bound".to_string(), cap, "N".to_string()),
+                        ("v_approach".to_string(), *v, "m/s".to_string()),
+                    ],
+                    value: vec![gain],
+                    unit: "N*s/m".to_string(),
+                    equation: "along the normal; the valley, bounded at its force, pushes against this damping at no more than the approach speed".to_string(),
+                    overridden_by: None,
+                },
+            );
+        }
+        if let Some((f_tol, x_tol)) = tolerance {
+            gains::tolerance_gains(
+                name,
+                &(vec![*f_tol], vec![*x_tol]),
+                stiffness.is_some(),
+                &mut k,
+                &mut b,
+                &[along(&self.endpoint_mass)],
+                self.workpiece > 0.0,
+                &mut self.derivations,
+            );
+        }
+        let k = k[0][0];
+        let depth = force / k;
+        let target: Vec<f64> = contact
+            .iter()
+            .zip(normal)
+            .map(|(c, n)| c + depth * n)
+            .collect();
+        gains::record(
+            &mut self.derivations,
+            Derivation {
+                quantity: format!("{name}.depth"),
+                rule: "F / k".to_string(),
+                inputs: vec![
+                    ("F".to_string(), *force, "N".to_string()),
+                    ("k".to_string(), k, "N/m".to_string()),
+                ],
+                value: vec![depth],
+                unit: "m".to_string(),
+                equation: "the target lies this far behind the contact along the normal, so that F = k · depth against a rigid surface".to_string(),
+                overridden_by: None,
+            },
+        );
+        gains::record(
+            &mut self.derivations,
+            Derivation {
+                quantity: format!("{name}.target"),
+                rule: format!(
+                    "x_c + depth · n, n = ({})",
+                    normal
+                        .iter()
+                        .map(|x| crate::number::number(*x))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                inputs: contact
+                    .iter()
+                    .map(|c| ("x_c".to_string(), *c, "m".to_string()))
+                    .chain(std::iter::once((
+                        "depth".to_string(),
+                        depth,
+                        "m".to_string(),
+                    )))
+                    .collect(),
+                value: target.clone(),
+                unit: "m".to_string(),
+                equation: "a valley along n only, free across it".to_string(),
+                overridden_by: None,
+            },
+        );
+        self.presses.push(Press {
+            primitive: name.to_string(),
+            direction: normal.clone(),
+            force: *force,
+        });
+        // g n nᵀ, with a negative zero (from a negative normal component)
+        // written as zero.
+        let outer = |g: f64| -> Matrix {
+            normal
+                .iter()
+                .map(|a| normal.iter().map(|c| g * a * c + 0.0).collect())
+                .collect()
+        };
+        Field::Valley {
+            target: imp_runtime::program::Target::Fixed(target),
+            stiffness: outer(k),
+            damping: b.map(|b| outer(b[0][0])),
+            bound,
         }
     }
 

@@ -42,8 +42,8 @@ mod trace;
 pub use error::RuntimeError;
 pub use plant::Plant;
 pub use summary::{
-    ENERGY_FLOOR, GuardSummary, HillSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR,
-    SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
+    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
+    SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
 };
 pub use supervisor::{Observation, Until};
 pub use trace::{MAX_TRACE_ROWS, Trace, write_csv_header, write_csv_row};
@@ -329,6 +329,9 @@ pub struct Simulation {
     phases: Vec<PhaseRule>,
     /// One per phase; phases `0..=phase` have been entered.
     accumulators: Vec<PhaseAccumulator>,
+    /// Per phase, per valley of its fields: whether it is a press's (left
+    /// out of the valley summaries).
+    press_valleys: Vec<Vec<bool>>,
     phase: usize,
     phase_start: f64,
     invaders: Vec<Vector3<f64>>,
@@ -512,6 +515,7 @@ impl Simulation {
         let invader_names: Vec<String> = world.invaders.iter().map(|i| i.name.clone()).collect();
         let mut phases = Vec::with_capacity(program.phases.len());
         let mut accumulators = Vec::with_capacity(program.phases.len());
+        let mut press_valleys = Vec::with_capacity(program.phases.len());
         for phase in &program.phases {
             let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?;
             let fields = &rule.fields;
@@ -537,6 +541,12 @@ impl Simulation {
                 .iter()
                 .find(|b| b.phase == phase.name)
                 .and_then(|b| b.speed);
+            // A press's valley never reaches its target, which lies behind
+            // the surface by design: its contact force is summarised instead.
+            let presses: Vec<bool> = fields
+                .valleys()
+                .map(|(name, _)| program.presses.iter().any(|p| p.primitive == name))
+                .collect();
             let summary = PhaseSummary {
                 name: phase.name.clone(),
                 start: 0.0,
@@ -545,7 +555,9 @@ impl Simulation {
                 samples: 0,
                 valleys: fields
                     .valleys()
-                    .map(|(name, _)| ValleySummary {
+                    .zip(&presses)
+                    .filter(|(_, press)| !**press)
+                    .map(|((name, _), _)| ValleySummary {
                         name: name.to_string(),
                         initial_error: 0.0,
                         final_error: 0.0,
@@ -590,8 +602,19 @@ impl Simulation {
                 energy_never_rose: None,
                 saturated_ticks: 0,
                 damped_ticks: 0,
+                // The presses active in the phase (issue 13 §2).
+                contacts: program
+                    .presses
+                    .iter()
+                    .filter(|p| phase.primitives.iter().any(|q| q.name == p.primitive))
+                    .map(|p| {
+                        let d = |i: usize| p.direction.get(i).copied().unwrap_or(0.0);
+                        ContactSummary::new(&p.primitive, p.force, [d(0), d(1), d(2)])
+                    })
+                    .collect(),
             };
             accumulators.push(PhaseAccumulator::new(summary));
+            press_valleys.push(presses);
             phases.push(rule);
         }
 
@@ -628,6 +651,7 @@ impl Simulation {
             }),
             phases,
             accumulators,
+            press_valleys,
             phase: 0,
             phase_start: 0.0,
             invaders,
@@ -884,7 +908,9 @@ impl Simulation {
             t,
             fields
                 .valleys()
-                .map(|(_, v)| (self.x - v.target_at(phase_time).0).norm())
+                .zip(&self.press_valleys[self.phase])
+                .filter(|(_, press)| !**press)
+                .map(|((_, v), _)| (self.x - v.target_at(phase_time).0).norm())
                 .chain(
                     fields
                         .orientation_valleys()
@@ -906,6 +932,9 @@ impl Simulation {
                 .map(|(_, h)| guard.clearance(h, &at))
                 .fold(f64::INFINITY, f64::min)
         }));
+        for contact in &mut accumulator.summary.contacts {
+            contact.record([walls[0], walls[1], walls[2]]);
+        }
         if report.saturated {
             accumulator.summary.saturated_ticks += 1;
         }

@@ -102,6 +102,76 @@ pub struct PhaseSummary {
     /// inverting W damped), the passive regularisation of `controller::singular`:
     /// there the commanded impedance is only approximated.
     pub damped_ticks: u64,
+    /// Per press of the phase (issue 13 §2); absent when it has none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ContactSummary>,
+}
+
+/// The contact force of one press while in contact.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactSummary {
+    /// The press primitive.
+    pub name: String,
+    /// The force it asks for, N.
+    pub setpoint: f64,
+    /// Samples in which a wall touched the end-point.
+    pub samples_in_contact: u64,
+    /// The end-point's force on the walls along the press direction, −F_walls · n,
+    /// over the samples in contact, N: its mean and its peak-to-peak range
+    /// (largest minus smallest); `None` without contact.
+    pub mean_force: Option<f64>,
+    pub peak_to_peak: Option<f64>,
+    /// The press direction n (unit, world frame), and the running sum, smallest
+    /// and largest force.
+    #[serde(skip)]
+    pub direction: [f64; 3],
+    #[serde(skip)]
+    sum: f64,
+    #[serde(skip)]
+    low: f64,
+    #[serde(skip)]
+    high: f64,
+}
+
+impl ContactSummary {
+    /// A press of `setpoint` N along `direction` (normalised here; the
+    /// program's validation refuses a zero one), before any sample.
+    pub fn new(name: &str, setpoint: f64, direction: [f64; 3]) -> Self {
+        let length = direction.iter().map(|x| x * x).sum::<f64>().sqrt();
+        Self {
+            name: name.to_string(),
+            setpoint,
+            samples_in_contact: 0,
+            mean_force: None,
+            peak_to_peak: None,
+            direction: if length > 0.0 {
+                direction.map(|x| x / length)
+            } else {
+                direction
+            },
+            sum: 0.0,
+            low: f64::INFINITY,
+            high: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Records the wall force on the end-point at one sample, N (world frame);
+    /// a zero force is no contact.
+    pub fn record(&mut self, walls: [f64; 3]) {
+        if walls.iter().all(|f| *f == 0.0) {
+            return;
+        }
+        let force = -(0..3).map(|i| walls[i] * self.direction[i]).sum::<f64>();
+        if !force.is_finite() {
+            return;
+        }
+        self.samples_in_contact += 1;
+        self.sum += force;
+        self.low = self.low.min(force);
+        self.high = self.high.max(force);
+        self.mean_force = Some(self.sum / self.samples_in_contact as f64);
+        self.peak_to_peak = Some(self.high - self.low);
+    }
 }
 
 /// One valley of a phase.

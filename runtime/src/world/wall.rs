@@ -1,14 +1,24 @@
-//! Walls: stiff spring–damper contacts on the end-point, active only when penetrating.
+//! Walls: stiff spring–damper contacts on the end-point, active only when
+//! penetrating, with Coulomb and viscous friction along the surface.
 
 use nalgebra::Vector3;
 
 use crate::field::vector;
 use crate::program::Wall as WallSpec;
 
+/// The speed that regularises Coulomb friction, m/s: the friction force is
+/// `μ N v_t / √(|v_t|² + ε²)`, which is μ N within 0.2 % once the end-point
+/// slides at 0.1 m/s, and a viscous `μ N / ε` below ε (a smooth function of
+/// the velocity for the integrator, never an exact stick).
+pub const FRICTION_SPEED: f64 = 5e-3;
+
 /// A plane with unit normal n (out of the wall, into free space) through p. With
-/// penetration `δ = −n · (x − p) > 0` the wall pushes with `F = (k δ − c n·v)⁺ n`:
-/// a spring–damper that can push but never pull (the force is clipped at zero, so
-/// the contact releases cleanly). Its stored energy is `½ k δ²`.
+/// penetration `δ = −n · (x − p) > 0` the wall pushes with `N = (k δ − c n·v)⁺`
+/// along n: a spring–damper that can push but never pull (the force is clipped at
+/// zero, so the contact releases cleanly). Its stored energy is `½ k δ²`. Along
+/// the surface it resists the sliding velocity `v_t = v − (n·v) n` with Coulomb
+/// friction `μ N` (regularised, [`FRICTION_SPEED`]) and viscous friction
+/// `c_t v_t` while penetrating: both only dissipate (`v_t · F_t ≤ 0`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wall {
     pub name: String,
@@ -20,6 +30,10 @@ pub struct Wall {
     pub stiffness: f64,
     /// N·s/m.
     pub damping: f64,
+    /// Coulomb friction coefficient μ.
+    pub friction: f64,
+    /// Viscous friction along the surface, N·s/m.
+    pub viscous: f64,
 }
 
 impl Wall {
@@ -33,6 +47,8 @@ impl Wall {
             through: vector(&spec.through),
             stiffness: spec.stiffness,
             damping: spec.damping,
+            friction: spec.friction,
+            viscous: spec.viscous,
         }
     }
 
@@ -41,14 +57,23 @@ impl Wall {
         -self.normal.dot(&(x - self.through))
     }
 
-    /// Contact force on the end-point at position `x` (m) and velocity `v` (m/s), N.
+    /// Contact force on the end-point at position `x` (m) and velocity `v` (m/s), N:
+    /// the normal push and the friction along the surface.
     pub fn force(&self, x: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
         let depth = self.penetration(x);
         if depth <= 0.0 {
             return Vector3::zeros();
         }
-        let push = self.stiffness * depth - self.damping * self.normal.dot(v);
-        self.normal * push.max(0.0)
+        let along = self.normal.dot(v);
+        let push = (self.stiffness * depth - self.damping * along).max(0.0);
+        let mut force = self.normal * push;
+        if self.friction > 0.0 || self.viscous > 0.0 {
+            let sliding = v - self.normal * along;
+            let coulomb = self.friction * push
+                / (sliding.norm_squared() + FRICTION_SPEED * FRICTION_SPEED).sqrt();
+            force -= sliding * (coulomb + self.viscous);
+        }
+        force
     }
 
     /// Stored elastic energy, J.
@@ -58,6 +83,63 @@ impl Wall {
             0.0
         } else {
             0.5 * self.stiffness * depth * depth
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(friction: f64, viscous: f64) -> Wall {
+        Wall::new(&WallSpec {
+            name: "table".to_string(),
+            normal: vec![0.0, 1.0],
+            through: vec![0.0, 0.3],
+            stiffness: 5e4,
+            damping: 50.0,
+            friction,
+            viscous,
+        })
+    }
+
+    #[test]
+    fn sliding_friction_is_mu_times_the_normal_force_against_the_sliding() {
+        let wall = table(0.3, 0.0);
+        // 0.2 mm into the table, at rest along the normal: N = k δ = 10 N.
+        let x = Vector3::new(0.5, 0.3 - 2e-4, 0.0);
+        for speed in [0.1, -0.1, 1.0] {
+            let f = wall.force(&x, &Vector3::new(speed, 0.0, 0.0));
+            let normal = 5e4 * 2e-4;
+            assert!((f.y - normal).abs() < 1e-9, "{f:?}");
+            // μ N v / √(v² + ε²): the Coulomb force to within 0.2 % at 0.1 m/s.
+            let expected = -0.3 * normal * speed / (speed * speed + FRICTION_SPEED.powi(2)).sqrt();
+            assert!((f.x - expected).abs() < 1e-12, "{} against {expected}", f.x);
+            assert!((f.x.abs() - 0.3 * normal).abs() < 2e-3 * 0.3 * normal);
+        }
+    }
+
+    #[test]
+    fn viscous_friction_adds_its_damping_and_neither_acts_off_the_wall() {
+        let wall = table(0.0, 20.0);
+        let inside = Vector3::new(0.5, 0.3 - 1e-4, 0.0);
+        let f = wall.force(&inside, &Vector3::new(0.1, 0.0, 0.0));
+        assert!((f.x + 2.0).abs() < 1e-12, "{f:?}");
+        let outside = Vector3::new(0.5, 0.3 + 1e-4, 0.0);
+        assert_eq!(
+            table(0.3, 20.0).force(&outside, &Vector3::new(0.1, -0.1, 0.0)),
+            Vector3::zeros()
+        );
+    }
+
+    #[test]
+    fn friction_only_dissipates() {
+        let wall = table(0.5, 3.0);
+        for (vx, vy) in [(0.2, -0.1), (-0.3, 0.05), (1e-4, 0.0), (0.0, 0.0)] {
+            let v = Vector3::new(vx, vy, 0.0);
+            let f = wall.force(&Vector3::new(0.5, 0.299, 0.0), &v);
+            let tangential = Vector3::new(f.x, 0.0, 0.0);
+            assert!(tangential.dot(&v) <= 0.0, "{f:?} at {v:?}");
         }
     }
 }
