@@ -375,6 +375,12 @@ const CASES: &[Case] = &[
         "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m damping 70 N*s/m",
     ),
     case(
+        "press.speed",
+        Task,
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m speed 50 mm/s",
+        "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m speed 40 mm/s",
+    ),
+    case(
         "press.bound",
         Task,
         "press p at (0.5 m, 0.3 m) normal (0, -1) force 10 N stiffness 2 kN/m bound 20 N",
@@ -638,6 +644,18 @@ const CASES: &[Case] = &[
         World,
         "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m",
         "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 60 kN/m",
+    ),
+    case(
+        "wall.friction",
+        World,
+        "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m friction 0.3",
+        "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m friction 0.4",
+    ),
+    case(
+        "wall.viscous",
+        World,
+        "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m viscous 2 N*s/m",
+        "wall w normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m viscous 3 N*s/m",
     ),
     case(
         "wall.damping",
