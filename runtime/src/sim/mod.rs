@@ -799,6 +799,9 @@ impl Simulation {
                 closing.peak_interface_force =
                     closing.peak_interface_force.max(interface_force.norm());
                 closing.peak_speed = closing.peak_speed.max(self.v.norm());
+                for contact in &mut closing.contacts {
+                    contact.record([walls[0], walls[1], walls[2]]);
+                }
             }
             self.closing_summary(end);
             if self.phase + 1 >= self.phases.len() {
