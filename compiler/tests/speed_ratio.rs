@@ -9,8 +9,9 @@
 //! moving invader 3.59, obstacle avoidance 1.25, Panda place 1.88 and 5.31,
 //! Panda reach 6.39, pick and place 1.60–2.54, redundant arm 1.35, spherical
 //! arm 2.59, target acquisition 1.00, target and obstacle 2.62, tolerance
-//! gains 1.51 (against its run without the noise), peg in hole 1.57 and
-//! 2.23. When the test was written: 1.0–469×.
+//! gains 1.51 (against its run without the noise), wiping 15.64 and 8.40
+//! (see `EXCEPTIONS`), peg in hole 1.57 and 2.23. When the test was written:
+//! 1.0–469×.
 //!
 //! The bound of a first phase holds for the world's declared start; a later
 //! phase's for the state in which the phase before it ended (its speed
@@ -80,6 +81,16 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
         "panda_reach:reach",
         7.0,
         "as panda_place:down: the 6.6 J the valley releases from the start lets the end-point reach the table's and the fixture's hills (77 N and 31 N at their peaks), which the 182 N*s/m of damping keeps it far from",
+    ),
+    (
+        "wiping:touch",
+        16.0,
+        "the bound is on the whole speed, the damping is not isotropic: the press damps its normal with 200 N*s/m beside the valleys' 40 N*s/m, which the energy bound (the bounded press released over 45 mm, 0.43 J) does not count and the dissipation bound counts only as its smallest eigenvalue; along the normal the approach is proved at P / d = 41.67 mm/s (the impact certificate, `analysis::contact`), and the run approaches at that speed",
+    ),
+    (
+        "wiping:drag",
+        9.0,
+        "the moving valley is an active source, so only the dissipation bound holds: 34 N (the valley's 20 N bound, the press's 10 N, the reference damping's 4 N) against the smallest damping, 40 N*s/m along the table; the run slides at the path's 0.1 m/s against friction",
     ),
 ];
 
