@@ -321,16 +321,26 @@ fn wiping_holds_the_press_within_half_a_newton_and_friction_is_mu_times_the_norm
     // sample is the phase's (as its peak interface force is): its contact
     // summary holds every contact sample of the trace up to its end.
     let touch = &result.summary.phases[0];
-    let forces: Vec<f64> = (first..trace.len())
+    let rows: Vec<&[f64]> = (first..trace.len())
         .map(|i| trace.row(i))
         .take_while(|row| row[t] <= touch.end + 1e-9)
-        .map(|row| row[fy])
         .collect();
+    let forces: Vec<f64> = rows.iter().map(|row| row[fy]).collect();
     let contact = &touch.contacts[0];
     assert_eq!(contact.samples_in_contact, forces.len() as u64);
     let high = forces.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let low = forces.iter().copied().fold(f64::INFINITY, f64::min);
-    assert!(high > 5.0 && (touch.peak_interface_force - high).abs() < 1e-3 * high);
+    assert!(
+        high > 5.0,
+        "the phase ends at the force above 5 N: {high} N"
+    );
+    // Its peak interface force, |F_int| with the friction along the table,
+    // is from the same samples.
+    let peak = rows
+        .iter()
+        .map(|row| row[fx].hypot(row[fy]))
+        .fold(0.0, f64::max);
+    assert!((touch.peak_interface_force - peak).abs() < 1e-9 * peak);
     assert!((contact.peak_to_peak.expect("in contact") - (high - low)).abs() < 1e-9);
     let mut sliding = 0;
     for i in first..trace.len() {
