@@ -742,7 +742,7 @@ impl Program {
 
     /// The first hill (phase and primitive names) around a shape with an inside
     /// ([`Shape::has_inside`]).
-    fn hill_with_an_inside(&self) -> Option<(String, String)> {
+    pub fn hill_with_an_inside(&self) -> Option<(String, String)> {
         self.phases.iter().find_map(|phase| {
             phase.primitives.iter().find_map(|primitive| {
                 let Field::Hill { shape, .. } = &primitive.field else {

@@ -142,7 +142,21 @@ fn as_version(p: &Program, version: u32) -> String {
 #[test]
 fn version_one_reads_when_it_has_no_orientation() {
     assert_eq!((OLDEST_VERSION, VERSION), (1, 2));
-    let plain = compiled();
+    // The golden has hills around spheres with a core, whose profile version 2
+    // changed: a version-1 program with one is refused (E0925) …
+    let cored = compiled();
+    assert!(cored.hill_with_an_inside().is_some());
+    let err = Program::from_ron(&as_version(&cored, 1)).unwrap_err();
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0925");
+    // … and without them it reads as the same program.
+    let mut plain = cored;
+    for phase in &mut plain.phases {
+        phase.primitives.retain(|p| match &p.field {
+            Field::Hill { shape, .. } => !shape.has_inside(),
+            _ => true,
+        });
+    }
+    assert!(plain.hill_with_an_inside().is_none());
     let read = Program::from_ron(&as_version(&plain, 1)).expect("a version-1 program loads");
     assert_eq!(read.version, 1);
     assert_eq!(
