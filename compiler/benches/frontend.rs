@@ -2,6 +2,10 @@
 //! parse + check, over generated files of 1 k, 10 k and 100 k primitives, in
 //! bytes of source per second.
 //!
+//! Beside them, a baseline measured in the same run (1000 dependent `f64`
+//! adds, as in the runtime's benchmarks), so that a reader on another
+//! machine, or on this one under another load, compares ratios.
+//!
 //! Run with `cargo bench -p imp-compiler --bench frontend`; the figures are
 //! recorded in `BENCHMARKS.md` under "Front end".
 
@@ -54,4 +58,34 @@ fn check_only(bencher: Bencher, primitives: usize) {
     bencher
         .counter(BytesCount::of_str(&source))
         .bench(|| imp_compiler::check_file(divan::black_box(&file), &source));
+}
+
+/// 1000 dependent `f64` adds: 1000 × the add latency, whatever the input.
+#[divan::bench(sample_count = 20)]
+fn baseline_add_chain_1000(bencher: Bencher) {
+    bencher.bench_local(|| {
+        let mut sum = divan::black_box(0.0f64);
+        let step = divan::black_box(1.0e-3);
+        for _ in 0..1000 {
+            sum += step;
+        }
+        divan::black_box(sum)
+    });
+}
+
+/// A 1,000-line task of every primitive kind (the end-to-end benchmark's
+/// `every_kind` file, 983 primitive lines): parse + check, which is what an
+/// editor runs on a keystroke. The analyses are not part of it.
+#[divan::bench(sample_count = 50)]
+fn check_1000_lines(bencher: Bencher) {
+    let source = tasks::every_kind(983);
+    assert_eq!(source.lines().count(), 1000);
+    let errors = imp_compiler::check(&source)
+        .iter()
+        .filter(|d| d.is_error())
+        .count();
+    assert_eq!(errors, 0, "the every-kind file checks clean");
+    bencher
+        .counter(BytesCount::of_str(&source))
+        .bench(|| imp_compiler::check(divan::black_box(&source)));
 }
