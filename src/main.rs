@@ -247,11 +247,13 @@ fn print_diagnostics(
     format: MessageFormat,
 ) -> Result<(), ExitCode> {
     let mut text = String::new();
+    // One line index for the file, whatever the number of diagnostics.
+    let file = imp_compiler::report::SourceFile::new(name, source);
     for d in diags {
         match format {
-            MessageFormat::Human => text.push_str(&report::human(d, name, source)),
+            MessageFormat::Human => text.push_str(&report::human(d, &file)),
             MessageFormat::Json => {
-                text.push_str(&report::json(d, name, source));
+                text.push_str(&report::json(d, &file));
                 text.push('\n');
             }
         }
@@ -427,7 +429,8 @@ fn fmt(files: &[PathBuf], check_only: bool) -> ExitCode {
             Err(e) => {
                 // The file is left as it is.
                 let diag = imp_compiler::Diag::Syntax(e);
-                report::err(&report::human(&diag, &name, &source));
+                let file = imp_compiler::report::SourceFile::new(&name, &source);
+                report::err(&report::human(&diag, &file));
                 status = status.max(1);
             }
         }

@@ -6,6 +6,7 @@ use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 
 use imp_compiler::Diag;
+use imp_compiler::report::SourceFile;
 use miette::{Diagnostic, GraphicalReportHandler, GraphicalTheme};
 
 use crate::error::{CliError, STDOUT};
@@ -106,10 +107,10 @@ pub fn render(diag: &dyn Diagnostic) -> String {
     out
 }
 
-/// Renders one diagnostic as a human-readable report (`imp_compiler::report::render`,
-/// which the Python package shares).
-pub fn human(diag: &Diag, file: &str, source: &str) -> String {
-    imp_compiler::report::render(&handler(), diag, file, source)
+/// Renders one diagnostic of `file` as a human-readable report
+/// (`imp_compiler::report::SourceFile::render`, which the Python package shares).
+pub fn human(diag: &Diag, file: &SourceFile) -> String {
+    file.render(&handler(), diag)
 }
 
 fn terminal_width() -> Option<usize> {
@@ -118,9 +119,9 @@ fn terminal_width() -> Option<usize> {
 
 /// Renders one diagnostic as a single-line JSON object: its
 /// `imp_compiler::report::Record`, the Python package's `check` dicts.
-pub fn json(diag: &Diag, file: &str, source: &str) -> String {
+pub fn json(diag: &Diag, file: &SourceFile) -> String {
     // Strings and whole numbers: this always serializes.
-    serde_json::to_string(&imp_compiler::report::Record::of(diag, file, source)).unwrap_or_default()
+    serde_json::to_string(&file.record(diag)).unwrap_or_default()
 }
 
 /// Renders a diagnostic without source as a single-line JSON object with the

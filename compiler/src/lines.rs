@@ -26,6 +26,16 @@ impl LineIndex {
         self.starts.partition_point(|s| *s <= offset)
     }
 
+    /// The number of lines (one more than the number of `\n`).
+    pub fn count(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// The byte offset where 1-based `line` starts (`line` at most [`Self::count`]).
+    pub fn start(&self, line: usize) -> usize {
+        self.starts[line - 1]
+    }
+
     /// The 1-based line and column (in characters) of a byte offset in
     /// `source`, the text this index was built from.
     pub fn line_column(&self, source: &str, offset: usize) -> (usize, usize) {

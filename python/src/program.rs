@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use imp_compiler::Diag;
-use imp_compiler::report::{PLAIN_WIDTH, Record, plain_handler, summary_line};
+use imp_compiler::report::{PLAIN_WIDTH, SourceFile, plain_handler, summary_line};
 use imp_runtime::program::{Program as RuntimeProgram, RobotSpec};
 use miette::Diagnostic;
 use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
@@ -74,16 +74,15 @@ impl imp_compiler::Files for FsFiles {
 fn diagnostic_dict<'py>(
     py: Python<'py>,
     diag: &Diag,
-    file: &str,
-    source: &str,
+    file: &SourceFile,
 ) -> PyResult<Bound<'py, PyAny>> {
-    to_python(py, &Record::of(diag, file, source))
+    to_python(py, &file.record(diag))
 }
 
 /// One diagnostic rendered as `imp check` renders it off a terminal (no colour,
 /// 100 columns).
-fn render(diag: &Diag, file: &str, source: &str) -> String {
-    imp_compiler::report::render(&plain_handler(PLAIN_WIDTH), diag, file, source)
+fn render(diag: &Diag, file: &SourceFile) -> String {
+    file.render(&plain_handler(PLAIN_WIDTH), diag)
 }
 
 /// Checks a task file and returns every diagnostic (errors and warnings) as a
@@ -97,8 +96,9 @@ pub fn check<'py>(
     let source = read_source(source_or_path)?;
     let diags = imp_compiler::compile(&source.text, &source.name, &FsFiles).diags;
     let list = PyList::empty(py);
+    let file = SourceFile::new(&source.name, &source.text);
     for d in &diags {
-        list.append(diagnostic_dict(py, d, &source.name, &source.text)?)?;
+        list.append(diagnostic_dict(py, d, &file)?)?;
     }
     Ok(list)
 }
@@ -106,10 +106,9 @@ pub fn check<'py>(
 /// The `CompileError` for a file with errors: every diagnostic, rendered.
 fn compile_error(py: Python<'_>, diags: &[Diag], source: &Source) -> PyErr {
     let errors = diags.iter().filter(|d| d.is_error()).count();
-    let mut text: String = diags
-        .iter()
-        .map(|d| render(d, &source.name, &source.text))
-        .collect();
+    // One line index for the file, whatever the number of diagnostics.
+    let file = SourceFile::new(&source.name, &source.text);
+    let mut text: String = diags.iter().map(|d| render(d, &file)).collect();
     text.push_str(&summary_line(&source.name, errors, diags.len() - errors));
     let error = PyErr::new::<CompileError, _>(text);
     let value = error.value(py);
@@ -118,7 +117,7 @@ fn compile_error(py: Python<'_>, diags: &[Diag], source: &Source) -> PyErr {
     let _ = value.setattr("help", first.and_then(|d| d.help()).map(|h| h.to_string()));
     let list = PyList::empty(py);
     for d in diags {
-        if let Ok(dict) = diagnostic_dict(py, d, &source.name, &source.text) {
+        if let Ok(dict) = diagnostic_dict(py, d, &file) {
             let _ = list.append(dict);
         }
     }
