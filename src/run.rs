@@ -85,9 +85,24 @@ pub fn check_seconds(flags: &[(&str, Option<f64>)]) -> Result<(), RuntimeError> 
         .find(|(_, v)| v.is_some_and(|v| !v.is_finite() || v <= 0.0))
     {
         Some((flag, Some(value))) => Err(RuntimeError::Options {
-            message: format!("`{flag} {value}`: give a positive, finite number of seconds"),
+            message: format!(
+                "`{flag} {}`: give a positive, finite number of seconds",
+                as_typed(*value)
+            ),
         }),
         _ => Ok(()),
+    }
+}
+
+/// A flag's value as the user could have typed it, exactly (it is echoed in an
+/// error, not rounded like a result): plain decimals from 0.001 to a million,
+/// else an exponent, because `{}` of an `f64` never uses one and `--dt 1e-300`
+/// would print 300 digits.
+fn as_typed(value: f64) -> String {
+    if !value.is_finite() || value == 0.0 || (1e-3..1e6).contains(&value.abs()) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
     }
 }
 
@@ -569,6 +584,25 @@ mod tests {
     }
 
     const ARM: &str = "robot arm = planar {\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\n";
+
+    #[test]
+    fn a_refused_flag_is_echoed_as_typed_in_few_digits() {
+        let message = |flag: &str, value: f64| match check_seconds(&[(flag, Some(value))]) {
+            Err(RuntimeError::Options { message }) => message,
+            other => panic!("{value}: {other:?}"),
+        };
+        assert_eq!(
+            message("--dt", -1e-300),
+            "`--dt -1e-300`: give a positive, finite number of seconds"
+        );
+        assert_eq!(
+            message("--duration", -1e300),
+            "`--duration -1e300`: give a positive, finite number of seconds"
+        );
+        assert!(message("--dt", -0.001).starts_with("`--dt -0.001`"));
+        assert!(message("--dt", f64::NAN).starts_with("`--dt NaN`"));
+        assert!(check_seconds(&[("--dt", Some(1e-300))]).is_ok());
+    }
 
     #[test]
     fn the_progress_text_has_time_rate_and_time_left() {

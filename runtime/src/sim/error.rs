@@ -169,7 +169,9 @@ pub enum RuntimeError {
     /// A wall too stiff to integrate faithfully at the control step and the most
     /// sub-steps the plant takes.
     #[error(
-        "wall `{wall}` of {stiffness:e} N/m cannot be integrated at dt = {dt} s: it needs {needed} sub-steps, more than {max}"
+        "wall `{wall}` of {stiffness:e} N/m cannot be integrated at dt = {} s: it needs {} sub-steps, more than {max}",
+        super::short(*.dt),
+        super::short(*.needed)
     )]
     #[diagnostic(
         code(E1016),
@@ -245,6 +247,34 @@ pub(crate) fn describe(value: f64, limit: f64, unit: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::describe;
+
+    /// E1016 of a wall of 1e300 N/m at the smallest step: short numbers, not the
+    /// 151 digits of the sub-steps it needs (`{}` of an `f64` never uses an
+    /// exponent).
+    #[test]
+    fn a_wall_too_stiff_is_described_in_short_numbers() {
+        let message = super::RuntimeError::WallTooStiff {
+            wall: "floor".to_string(),
+            stiffness: 1e300,
+            dt: 1e-300,
+            needed: 1.2e150,
+            max: 64,
+        }
+        .to_string();
+        assert_eq!(
+            message,
+            "wall `floor` of 1e300 N/m cannot be integrated at dt = 1e-300 s: it needs 1.2e150 sub-steps, more than 64"
+        );
+        let usual = super::RuntimeError::WallTooStiff {
+            wall: "floor".to_string(),
+            stiffness: 1e9,
+            dt: 0.001,
+            needed: 451.0,
+            max: 64,
+        }
+        .to_string();
+        assert!(usual.contains("dt = 0.001 s: it needs 451 sub-steps"), "{usual}");
+    }
 
     #[test]
     fn a_refused_value_is_described_without_nan_or_inf() {
