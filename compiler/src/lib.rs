@@ -23,6 +23,11 @@ mod tree;
 pub mod units;
 mod validate;
 
+/// The arm and end-point the tests share with the integration tests.
+#[cfg(test)]
+#[path = "../tests/common/preamble.rs"]
+mod preamble;
+
 pub use check::{check, check_file};
 pub use diag::Diag;
 pub use lines::{LineIndex, line_column, line_of};

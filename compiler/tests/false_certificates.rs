@@ -4,29 +4,13 @@
 //! at random: each must get its verdict wherever it falls between any grid's
 //! points, and its curl-free or passive counterpart must pass.
 
-use imp_compiler::{NoFiles, compile};
-use miette::Diagnostic;
 use proptest::prelude::*;
 
-const HEADER: &str = "robot arm = planar {
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}
-
-endpoint {
-    mass 2 kg
-}
-";
+mod common;
 
 /// The codes `imp check` would report for a task body.
 fn codes(body: &str) -> Vec<String> {
-    let source = format!("{HEADER}\ntask t {{\n{body}\n}}\n");
-    let compiled = compile(&source, "t.imp", &NoFiles);
-    compiled
-        .diags
-        .iter()
-        .filter_map(|d| d.code().map(|c| c.to_string()))
-        .collect()
+    common::codes(&format!("{}\ntask t {{\n{body}\n}}\n", common::PLANAR_ARM))
 }
 
 fn has(codes: &[String], code: &str) -> bool {

@@ -7,18 +7,12 @@
 use imp_compiler::{NoFiles, compile};
 use imp_runtime::sim::{RunOptions, run};
 
+mod common;
+
 /// A valley at (0.45 m, 0.55 m) free along x, written either way.
 fn task(valley: &str) -> String {
     format!(
-        "robot arm = planar {{
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}}
-
-endpoint {{
-    mass 2 kg
-}}
-
+        "{arm}
 task glide {{
     {valley}
 }}
@@ -27,7 +21,8 @@ world {{
     start q (30 deg, 60 deg) qd (0.3 rad/s, 0 rad/s)
     duration 2 s
 }}
-"
+",
+        arm = common::PLANAR_ARM
     )
 }
 

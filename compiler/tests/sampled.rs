@@ -6,24 +6,19 @@
 //! independent truth: the criterion is derived for a mass under a held force,
 //! the simulator integrates the whole two-link arm.
 
-use imp_compiler::{NoFiles, compile};
 use imp_runtime::program::Program;
 use imp_runtime::sim::{PhaseSummary, RunOptions, run};
+
+mod common;
+
+use common::compiled;
 
 /// A valley 2 mm beside where the arm starts (q = (0.5, 1.2) rad puts the
 /// end-point at (0.38733, 0.63639) m), with stiffness `k` and damping `b`,
 /// at control period `dt` (s).
 fn task(k: &str, b: &str, dt: f64, duration: f64) -> String {
     format!(
-        "robot arm = planar {{
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}}
-
-endpoint {{
-    mass 2 kg
-}}
-
+        "{arm}
 task hold {{
     valley spot at (0.38933 m, 0.63639 m) stiffness {k} damping {b}
 }}
@@ -34,22 +29,9 @@ world {{
     duration {duration} s
 }}
 ",
+        arm = common::PLANAR_ARM,
         ms = dt * 1e3
     )
-}
-
-/// The codes the compiler reports for `source`, and its program if it has none.
-fn compiled(source: &str) -> (Vec<String>, Option<Program>) {
-    let c = compile(source, "sampled.imp", &NoFiles);
-    let codes = c
-        .diags
-        .iter()
-        .filter_map(|d| miette::Diagnostic::code(d).map(|c| c.to_string()))
-        .collect();
-    let program = (!c.has_errors())
-        .then(|| c.programs.into_iter().next())
-        .flatten();
-    (codes, program)
 }
 
 /// The one phase of `program` run at period `dt` s (the program's own when the

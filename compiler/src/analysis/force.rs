@@ -242,16 +242,7 @@ mod tests {
     /// bound reads |F| of the one field, and its branch and bound runs once.
     #[test]
     fn a_fields_force_bound_is_computed_once_per_compile() {
-        let source = "robot arm = planar {
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}
-
-endpoint {
-    mass 2 kg
-}
-
-task t {
+        let task = "task t {
     field pull force -(50 N/m) * (p - (0.5 m, 0.3 m))
     damper d 40 N*s/m
     phase first for 1 s {
@@ -267,6 +258,7 @@ world {
     start q (30 deg, 60 deg)
 }
 ";
+        let source = &format!("{}\n{task}", crate::preamble::PLANAR_ARM);
         let before = MAX_FORCE_RUNS.with(std::cell::Cell::get);
         let compiled = crate::compile(source, "t.imp", &crate::NoFiles);
         assert!(!compiled.has_errors(), "{:?}", compiled.diags);

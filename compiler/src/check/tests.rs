@@ -5,12 +5,8 @@ use super::check_tree;
 use crate::tree::{CheckedFile, DamperGain, Each, PrimKind, RobotKind};
 use imp_runtime::program::{Anchor, Condition, Shape, Target};
 
-const ROBOT: &str = "robot arm = planar {
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}
-endpoint { mass 2 kg }
-";
+/// The tests' shared arm and end-point (`compiler/tests/common/preamble.rs`).
+const ROBOT: &str = crate::preamble::PLANAR_ARM;
 
 /// Checks `ROBOT` followed by `rest`: the tree and the diagnostics as
 /// `CODE message` lines.

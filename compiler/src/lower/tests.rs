@@ -4,12 +4,8 @@
 
 use imp_runtime::program::{Field, Program};
 
-const ROBOT: &str = "robot arm = planar {
-    link upper length 0.5 m, mass 2 kg
-    link fore length 0.4 m, mass 1.5 kg
-}
-endpoint { mass 2 kg }
-";
+/// The tests' shared arm and end-point (`compiler/tests/common/preamble.rs`).
+const ROBOT: &str = crate::preamble::PLANAR_ARM;
 
 fn program(rest: &str) -> Program {
     let source = format!("{ROBOT}{rest}");
@@ -89,14 +85,14 @@ fn every_phase_has_the_task_primitives_first() {
     };
     assert_eq!((names(0), names(1)), (vec!["air", "v"], vec!["air", "w"]));
     assert_eq!(p.phases[0].duration, Some(1.0));
-    // The location is the primitive's name: `w` on line 9, after 12 spaces
-    // and `phase b { valley `.
+    // The location is the primitive's name: `w` on line 12 (the fourth
+    // after the preamble's eight), after 12 spaces and `phase b { valley `.
     assert_eq!(
         (
             p.phases[1].primitives[1].location.line,
             p.phases[1].primitives[1].location.column
         ),
-        (9, 30)
+        (12, 30)
     );
 }
 

@@ -1,0 +1,33 @@
+//! Helpers the compiler's integration tests share: the preamble of arm and
+//! end-point, and the codes and program of a compiled source.
+
+// Each test file uses some of these, not all.
+#![allow(dead_code)]
+
+mod preamble;
+
+pub use preamble::PLANAR_ARM;
+
+use imp_compiler::{NoFiles, compile};
+use imp_runtime::program::Program;
+use miette::Diagnostic;
+
+/// The codes the compiler reports for `source`, in source order.
+pub fn codes(source: &str) -> Vec<String> {
+    compiled(source).0
+}
+
+/// The codes the compiler reports for `source`, and its program when it has
+/// no error.
+pub fn compiled(source: &str) -> (Vec<String>, Option<Program>) {
+    let c = compile(source, "t.imp", &NoFiles);
+    let codes = c
+        .diags
+        .iter()
+        .filter_map(|d| d.code().map(|c| c.to_string()))
+        .collect();
+    let program = (!c.has_errors())
+        .then(|| c.programs.into_iter().next())
+        .flatten();
+    (codes, program)
+}
