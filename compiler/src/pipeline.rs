@@ -75,3 +75,38 @@ pub fn compile(source: &str, file: &str, files: &dyn Files) -> Compiled {
     };
     Compiled { programs, diags }
 }
+
+#[cfg(test)]
+mod tests {
+    /// A file of two tasks, a definition used twice and a world: `compile`
+    /// parses it once (issue 10: the checker and lowering read one tree), and
+    /// so does `check`.
+    #[test]
+    fn a_compile_parses_its_file_once() {
+        let source = format!(
+            "{}
+def keepout(center: m) = hill at center radius 30 mm height 0.1 J
+task a {{
+    valley v at (0.5 m, 0.3 m) stiffness 100 N/m damping 20 N*s/m
+    use post = keepout((0.3 m, 0.3 m))
+}}
+task b {{
+    valley w at (0.4 m, 0.3 m) stiffness 100 N/m damping 20 N*s/m
+    use post = keepout((0.6 m, 0.2 m))
+}}
+world {{
+    start q (30 deg, 60 deg)
+}}
+",
+            crate::preamble::PLANAR_ARM
+        );
+        let before = imp_grammar::parses_on_this_thread();
+        let compiled = super::compile(&source, "t.imp", &crate::NoFiles);
+        assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+        assert_eq!(compiled.programs.len(), 2);
+        assert_eq!(imp_grammar::parses_on_this_thread() - before, 1);
+        let before = imp_grammar::parses_on_this_thread();
+        let _ = crate::check(&source);
+        assert_eq!(imp_grammar::parses_on_this_thread() - before, 1);
+    }
+}

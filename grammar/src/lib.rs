@@ -11,4 +11,4 @@ pub mod format;
 mod parser;
 
 pub use error::SyntaxError;
-pub use parser::{MAX_EXPR_DEPTH, MAX_NESTING, parse, parse_expr};
+pub use parser::{MAX_EXPR_DEPTH, MAX_NESTING, parse, parse_expr, parses_on_this_thread};

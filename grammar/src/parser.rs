@@ -33,6 +33,7 @@ type Lowered<T> = Result<T, SyntaxError>;
 /// Parses a whole file with the grammar of `imp.pest`. Syntax errors stop at
 /// the first one.
 pub fn parse(source: &str) -> Result<File, SyntaxError> {
+    PARSES.with(|n| n.set(n.get() + 1));
     check_nesting(source)?;
     let mut pairs = ImpParser::parse(Rule::file, source).map_err(|e| syntax_error(source, e))?;
     let file = pairs.next().expect("the file rule always yields one pair");
@@ -42,6 +43,18 @@ pub fn parse(source: &str) -> Result<File, SyntaxError> {
         .map(lower_item)
         .collect::<Lowered<_>>()?;
     Ok(File { items })
+}
+
+thread_local! {
+    /// Files [`parse`] was given on this thread.
+    static PARSES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// How many files [`parse`] has been given on this thread: the compiler's test
+/// that a compile parses its file once reads it (one thread-local increment per
+/// file costs nothing beside the parse).
+pub fn parses_on_this_thread() -> usize {
+    PARSES.with(std::cell::Cell::get)
 }
 
 /// Parses one expression (the whole input must be the expression).
