@@ -5,7 +5,8 @@
 # `measure_*` function; prints `kind primitives instructions`.
 #
 # Usage: sh benches/count-compiler.sh KIND PRIMITIVES...
-#   KIND: compile (whole pipeline, every-kind task), parse, check, parse_check
+#   KIND: compile (whole pipeline, every-kind task), parse, check, parse_check,
+#   check_every_kind (parse + check of the every-kind task)
 set -eu
 cd "$(dirname "$0")/.."
 cargo bench -p imp-compiler --bench instructions --no-run 2>/dev/null

@@ -3,6 +3,10 @@
 //! search) — over generated tasks of 100, 1 k, 10 k and 100 k primitives of
 //! every kind.
 //!
+//! Beside them, a baseline measured in the same run (1000 dependent `f64`
+//! adds, as in the front-end and runtime benchmarks), so that a reader on
+//! another machine, or on this one under another load, compares ratios.
+//!
 //! Run with `cargo bench -p imp-compiler --bench compile`; the figures are
 //! recorded in `BENCHMARKS.md` under "Compiler".
 
@@ -47,5 +51,18 @@ fn compile(bencher: Bencher, primitives: usize) {
             "bench.imp",
             &imp_compiler::NoFiles,
         )
+    });
+}
+
+/// 1000 dependent `f64` adds: 1000 × the add latency, whatever the input.
+#[divan::bench(sample_count = 20)]
+fn baseline_add_chain_1000(bencher: Bencher) {
+    bencher.bench_local(|| {
+        let mut sum = divan::black_box(0.0f64);
+        let step = divan::black_box(1.0e-3);
+        for _ in 0..1000 {
+            sum += step;
+        }
+        divan::black_box(sum)
     });
 }

@@ -74,11 +74,11 @@ fn baseline_add_chain_1000(bencher: Bencher) {
 }
 
 /// A 1,000-line task of every primitive kind (the end-to-end benchmark's
-/// `every_kind` file, 983 primitive lines): parse + check, which is what an
+/// `every_kind` file, 982 primitive lines): parse + check, which is what an
 /// editor runs on a keystroke. The analyses are not part of it.
 #[divan::bench(sample_count = 50)]
 fn check_1000_lines(bencher: Bencher) {
-    let source = tasks::every_kind(983);
+    let source = tasks::every_kind(982);
     assert_eq!(source.lines().count(), 1000);
     let errors = imp_compiler::check(&source)
         .iter()

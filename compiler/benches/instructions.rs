@@ -8,8 +8,9 @@
 //! Usage: `target/release/deps/instructions-* KIND PRIMITIVES` (built by `cargo bench
 //! -p imp-compiler --bench instructions --no-run`), KIND one of `compile` (the whole
 //! pipeline on the every-kind task), `parse`, `check` (of a parsed file) and
-//! `parse_check` (on the front-end file). `benches/count-compiler.sh` runs
-//! them and prints the counts.
+//! `parse_check` (on the front-end file) and `check_every_kind` (parse + check
+//! of the every-kind task: 982 primitives make the 1,000-line file of the
+//! front-end bench). `benches/count-compiler.sh` runs them and prints the counts.
 
 #[path = "common/tasks.rs"]
 mod tasks;
@@ -44,7 +45,7 @@ fn measure_parse_check(source: &str) -> usize {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(kind), Some(size)) = (args.first(), args.get(1)) else {
-        eprintln!("usage: instructions compile|parse|check|parse_check PRIMITIVES");
+        eprintln!("usage: instructions compile|parse|check|parse_check|check_every_kind PRIMITIVES");
         std::process::exit(2);
     };
     let Ok(primitives) = size.parse::<usize>() else {
@@ -73,6 +74,10 @@ fn main() {
         }
         "parse_check" => {
             let source = tasks::front_end(primitives);
+            measure_parse_check(&source)
+        }
+        "check_every_kind" => {
+            let source = tasks::every_kind(primitives);
             measure_parse_check(&source)
         }
         other => {

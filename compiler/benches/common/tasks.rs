@@ -75,7 +75,11 @@ fn primitive(i: usize) -> String {
 }
 
 /// A task of `primitives` lines on the redundant 1:2:3 planar arm, with a
-/// workspace box and an invader for the hills that follow it.
+/// workspace box and an invader for the hills that follow it. The world's
+/// control period is 1 µs: the phase sums every line's stiffness and damping,
+/// and the sampled-data criterion `k·dt/2 < b < 2·m/dt` (E0570, E0571) at the
+/// default 1 ms would refuse the sum of a thousand lines (about 6 kN*s/m
+/// against 4 kN*s/m); at 1 µs it holds up to 100 k lines.
 pub fn every_kind(primitives: usize) -> String {
     let mut source = String::from(
         "robot arm = planar {\n\
@@ -98,6 +102,7 @@ pub fn every_kind(primitives: usize) -> String {
         "}\n\
          \n\
          world {\n\
+         \x20   dt 0.001 ms\n\
          \x20   invader ball path circle((0.4 m, 0.3 m), 0.1 m) period 4 s radius 30 mm\n\
          }\n",
     );
