@@ -45,7 +45,9 @@ fn measure_parse_check(source: &str) -> usize {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(kind), Some(size)) = (args.first(), args.get(1)) else {
-        eprintln!("usage: instructions compile|parse|check|parse_check|check_every_kind PRIMITIVES");
+        eprintln!(
+            "usage: instructions compile|parse|check|parse_check|check_every_kind PRIMITIVES"
+        );
         std::process::exit(2);
     };
     let Ok(primitives) = size.parse::<usize>() else {

@@ -273,7 +273,10 @@ mod tests {
             max: 64,
         }
         .to_string();
-        assert!(usual.contains("dt = 0.001 s: it needs 451 sub-steps"), "{usual}");
+        assert!(
+            usual.contains("dt = 0.001 s: it needs 451 sub-steps"),
+            "{usual}"
+        );
     }
 
     #[test]
