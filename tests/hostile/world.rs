@@ -1,7 +1,7 @@
 //! The world's reproductions of issue 11: what cannot be simulated faithfully is
 //! refused before anything moves, each with its code, through the built `imp`.
 
-use crate::{assert_sound, imp, temp};
+use crate::{Outcome, assert_sound, imp, temp};
 
 /// The two-link arm of the examples, its end-point mass and a task body.
 fn task(body: &str, world: &str) -> String {
@@ -16,6 +16,32 @@ const HOLD: &str =
     "    valley hold at (0.433 m, 0.65 m) stiffness 200 N/m\n    damper air 40 N*s/m";
 const START: &str = "    start q (30 deg, 60 deg)\n    duration 0.2 s";
 
+/// Runs `imp` with `args` and requires a sound refusal: exit 1, `code` and every
+/// one of `words` on stderr.
+fn refusal(name: &str, args: &[&str], code: &str, words: &[&str]) -> Outcome {
+    let outcome = imp(args);
+    assert_sound(&outcome, &[]);
+    assert_eq!(
+        outcome.code(),
+        Some(1),
+        "{name} {args:?}: {}",
+        outcome.stderr
+    );
+    assert!(
+        outcome.stderr.contains(code),
+        "{name}: expected {code}: {}",
+        outcome.stderr
+    );
+    for word in words {
+        assert!(
+            outcome.stderr.contains(word),
+            "{name}: {word}: {}",
+            outcome.stderr
+        );
+    }
+    outcome
+}
+
 /// Runs `imp run` (and `imp run --json`) on `source` and requires a refusal with
 /// `code` in both, that mentions `words`.
 fn refused(name: &str, source: &str, code: &str, words: &[&str]) {
@@ -27,26 +53,7 @@ fn refused(name: &str, source: &str, code: &str, words: &[&str]) {
         if json {
             args.push("--json");
         }
-        let outcome = imp(&args);
-        assert_sound(&outcome, &[]);
-        assert_eq!(
-            outcome.code(),
-            Some(1),
-            "{name} {args:?}: {}",
-            outcome.stderr
-        );
-        assert!(
-            outcome.stderr.contains(code),
-            "{name}: expected {code}: {}",
-            outcome.stderr
-        );
-        for word in words {
-            assert!(
-                outcome.stderr.contains(word),
-                "{name}: {word}: {}",
-                outcome.stderr
-            );
-        }
+        let outcome = refusal(name, &args, code, words);
         // A refusal before anything moves prints no verdict.
         assert!(
             !outcome.stdout.contains("passive"),
@@ -227,26 +234,7 @@ fn a_field_that_produces_nan_ends_the_run_with_e1009_and_no_nan_anywhere() {
             vec!["run", file, "--json"],
             vec!["run", file, "--trace", trace_file],
         ] {
-            let outcome = imp(&args);
-            assert_sound(&outcome, &[]);
-            assert_eq!(
-                outcome.code(),
-                Some(1),
-                "{name} {args:?}: {}",
-                outcome.stderr
-            );
-            assert!(
-                outcome.stderr.contains("E1009"),
-                "{name}: {}",
-                outcome.stderr
-            );
-            for word in words {
-                assert!(
-                    outcome.stderr.contains(word),
-                    "{name}: {word}: {}",
-                    outcome.stderr
-                );
-            }
+            refusal(name, &args, "E1009", words);
         }
         if name == "nan_at_start" {
             let outcome = imp(&["check", file]);
