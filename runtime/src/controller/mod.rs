@@ -819,13 +819,7 @@ impl Controller {
         };
         // τ = I y.
         let inertia = self.ws.mass_matrix();
-        for i in 0..n {
-            let mut t = 0.0;
-            for j in 0..n {
-                t += inertia[(i, j)] * y[j];
-            }
-            self.torque[i] = t;
-        }
+        inertia_times(inertia, &y, &mut self.torque);
         self.report.damping_shift = 0.0;
         self.report.added_inertia = regularisation.epsilon;
         self.report.joint_kinetic_energy = regularisation.kinetic_energy(inertia, qd);
@@ -925,5 +919,22 @@ impl Controller {
     /// Forgets saturation counts (at the start of a run).
     pub fn reset_counts(&mut self) {
         self.saturation_count.iter_mut().for_each(|c| *c = 0);
+    }
+}
+
+/// τ = I(q) y, the last product of eq. (12), into `torque` (one per joint): the
+/// joint accelerations `y` (the first n of a 3- or 6-vector) weighted by the
+/// joint-space inertia, summed in joint order.
+fn inertia_times(
+    inertia: &nalgebra::DMatrix<f64>,
+    y: &impl std::ops::Index<usize, Output = f64>,
+    torque: &mut [f64],
+) {
+    for (i, tau) in torque.iter_mut().enumerate() {
+        let mut t = 0.0;
+        for j in 0..inertia.ncols() {
+            t += inertia[(i, j)] * y[j];
+        }
+        *tau = t;
     }
 }

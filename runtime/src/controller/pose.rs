@@ -375,14 +375,7 @@ impl Controller {
         if square && pose.shift == 0.0 {
             // Eq. (12) as written: τ = I J_d⁻¹ a.
             let y = padded.lu().solve(&accel).unwrap_or_else(Vector6::zeros);
-            let inertia = self.ws.mass_matrix();
-            for i in 0..n {
-                let mut t = 0.0;
-                for j in 0..n {
-                    t += inertia[(i, j)] * y[j];
-                }
-                self.torque[i] = t;
-            }
+            super::inertia_times(self.ws.mass_matrix(), &y, &mut self.torque);
             self.report.damping_shift = 0.0;
             return Ok(());
         }
