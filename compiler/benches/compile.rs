@@ -4,7 +4,7 @@
 //! every kind.
 //!
 //! Beside them, a baseline measured in the same run (1000 dependent `f64`
-//! adds, as in the front-end and runtime benchmarks), so that a reader on
+//! adds, `common/baseline.rs`, shared with the front-end bench), so that a reader on
 //! another machine, or on this one under another load, compares ratios.
 //!
 //! Run with `cargo bench -p imp-compiler --bench compile`; the figures are
@@ -15,6 +15,10 @@ use divan::counter::BytesCount;
 
 #[path = "common/tasks.rs"]
 mod tasks;
+
+/// The add-chain baseline of the same run (`common/baseline.rs`).
+#[path = "common/baseline.rs"]
+mod baseline;
 
 fn main() {
     divan::main();
@@ -51,18 +55,5 @@ fn compile(bencher: Bencher, primitives: usize) {
             "bench.imp",
             &imp_compiler::NoFiles,
         )
-    });
-}
-
-/// 1000 dependent `f64` adds: 1000 × the add latency, whatever the input.
-#[divan::bench(sample_count = 20)]
-fn baseline_add_chain_1000(bencher: Bencher) {
-    bencher.bench_local(|| {
-        let mut sum = divan::black_box(0.0f64);
-        let step = divan::black_box(1.0e-3);
-        for _ in 0..1000 {
-            sum += step;
-        }
-        divan::black_box(sum)
     });
 }

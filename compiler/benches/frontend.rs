@@ -3,7 +3,7 @@
 //! bytes of source per second.
 //!
 //! Beside them, a baseline measured in the same run (1000 dependent `f64`
-//! adds, as in the runtime's benchmarks), so that a reader on another
+//! adds, `common/baseline.rs`, shared with the compile bench), so that a reader on another
 //! machine, or on this one under another load, compares ratios.
 //!
 //! Run with `cargo bench -p imp-compiler --bench frontend`; the figures are
@@ -14,6 +14,10 @@ use divan::counter::BytesCount;
 
 #[path = "common/tasks.rs"]
 mod tasks;
+
+/// The add-chain baseline of the same run (`common/baseline.rs`).
+#[path = "common/baseline.rs"]
+mod baseline;
 
 fn main() {
     divan::main();
@@ -58,19 +62,6 @@ fn check_only(bencher: Bencher, primitives: usize) {
     bencher
         .counter(BytesCount::of_str(&source))
         .bench(|| imp_compiler::check_file(divan::black_box(&file), &source));
-}
-
-/// 1000 dependent `f64` adds: 1000 × the add latency, whatever the input.
-#[divan::bench(sample_count = 20)]
-fn baseline_add_chain_1000(bencher: Bencher) {
-    bencher.bench_local(|| {
-        let mut sum = divan::black_box(0.0f64);
-        let step = divan::black_box(1.0e-3);
-        for _ in 0..1000 {
-            sum += step;
-        }
-        divan::black_box(sum)
-    });
 }
 
 /// A 1,000-line task of every primitive kind (the end-to-end benchmark's

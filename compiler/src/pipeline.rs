@@ -34,14 +34,17 @@ pub fn compile(source: &str, file: &str, files: &dyn Files) -> Compiled {
             };
         }
     };
-    let (tree, mut diags) = crate::check::check_tree(&ast, source);
+    // One line index for the file: the checker's helps and lowering's
+    // locations read it.
+    let source = crate::report::SourceFile::new(file, source);
+    let (tree, mut diags) = crate::check::check_tree(&ast, &source);
     if diags.iter().any(Diag::is_error) {
         return Compiled {
             programs: Vec::new(),
             diags,
         };
     }
-    let (tasks, lowering) = crate::lower::lower(&tree, source, file, files);
+    let (tasks, lowering) = crate::lower::lower(&tree, &source, files);
     diags.extend(lowering);
     let mut programs = Vec::new();
     for (mut task, info) in tasks {

@@ -36,8 +36,23 @@ impl<'a> SourceFile<'a> {
     }
 
     /// The file name as the user gave it.
-    pub fn name(&self) -> &str {
+    pub fn name(&self) -> &'a str {
         self.name
+    }
+
+    /// The file's text.
+    pub fn text(&self) -> &'a str {
+        self.text
+    }
+
+    /// The 1-based line of byte `offset` (clamped to the text).
+    pub fn line(&self, offset: usize) -> usize {
+        self.lines.line(offset)
+    }
+
+    /// The 1-based line and column (in characters) of byte `offset`.
+    pub fn line_column(&self, offset: usize) -> (usize, usize) {
+        self.lines.line_column(self.text, offset)
     }
 
     /// The record of `diag`, a diagnostic of this file.

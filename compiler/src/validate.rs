@@ -193,15 +193,15 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
     };
     let code = error.code().map_or_else(String::new, |c| c.to_string());
     // The runtime's help speaks of a run; here nothing has moved: the compiler
-    // ran the setup and first tick `imp run` would, and refuses what they refuse.
-    let help = error.help().map_or_else(String::new, |h| h.to_string());
-    let help = match help
-        .strip_prefix("the controller held gravity compensation and joint damping instead; ")
-    {
-        Some(rest) => format!(
-            "`imp run` would stop at once, holding gravity compensation and joint damping; {rest}"
+    // ran the setup and first tick `imp run` would, and refuses what they
+    // refuse. An error met by holding a safe torque gives that torque and the
+    // remedy apart, and the help says what `imp run` would do.
+    let help = match error.safe_torque() {
+        Some((torque, remedy)) => format!(
+            "`imp run` would stop at once, holding {}; {remedy}",
+            torque.words()
         ),
-        None => help,
+        None => error.help().map_or_else(String::new, |h| h.to_string()),
     };
     Some(Diag::WouldNotRun {
         code,

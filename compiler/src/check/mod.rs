@@ -9,7 +9,7 @@ use imp_runtime::program;
 
 use crate::diag::{Diag, did_you_mean, plural};
 use crate::eval::{Context, Env, Evaluator, PathVal, Ty, Val, uniform};
-use crate::lines::line_of;
+use crate::report::SourceFile;
 use crate::schema::{self, Block, FieldResult, Head, Kind, Prop};
 
 mod given;
@@ -37,18 +37,19 @@ pub fn check(source: &str) -> Vec<Diag> {
 
 /// Checks a parsed file.
 pub fn check_file(file: &ast::File, source: &str) -> Vec<Diag> {
-    check_tree(file, source).1
+    check_tree(file, &SourceFile::new("", source)).1
 }
 
 /// Checks a parsed file and resolves it: the checked tree (complete when
 /// there are no errors) and every diagnostic, in source order.
-pub(crate) fn check_tree(file: &ast::File, source: &str) -> (CheckedFile, Vec<Diag>) {
+pub(crate) fn check_tree(file: &ast::File, source: &SourceFile) -> (CheckedFile, Vec<Diag>) {
     let mut checker = Checker {
         tree: CheckedFile::default(),
         prims: Vec::new(),
         task: None,
         prefix: Vec::new(),
-        source,
+        source: source.text(),
+        lines: source,
         diags: Vec::new(),
         counted: std::cell::Cell::new((0, 0)),
         expanded: 0,
@@ -128,6 +129,8 @@ struct Checker<'a> {
     /// of a `def` block is named `use.inner`.
     prefix: Vec<String>,
     source: &'a str,
+    /// The file's one line index (for the line a help names).
+    lines: &'a SourceFile<'a>,
     diags: Vec<Diag>,
     /// How many of `diags` `errors` has counted, and how many of those are
     /// errors: diagnostics are only ever appended while checking, so each

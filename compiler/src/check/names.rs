@@ -314,7 +314,7 @@ impl<'a> Checker<'a> {
             {
                 *help = format!(
                     "`{name}` is defined later, at line {}; a `let` is visible only after it",
-                    line_of(self.source, span.start)
+                    self.lines.line(span.start)
                 );
             }
         }

@@ -2,6 +2,7 @@
 //! diagnostics it reports, without starting a process per case.
 
 use super::check_tree;
+use crate::report::SourceFile;
 use crate::tree::{CheckedFile, DamperGain, Each, PrimKind, RobotKind};
 use imp_runtime::program::{Anchor, Condition, Shape, Target};
 
@@ -13,7 +14,7 @@ const ROBOT: &str = crate::preamble::PLANAR_ARM;
 fn check(rest: &str) -> (CheckedFile, Vec<String>) {
     let source = format!("{ROBOT}{rest}");
     let ast = imp_grammar::parse(&source).expect("the test source parses");
-    let (tree, diags) = check_tree(&ast, &source);
+    let (tree, diags) = check_tree(&ast, &SourceFile::new("t.imp", &source));
     let text = diags
         .iter()
         .map(|d| {
@@ -223,7 +224,7 @@ fn the_robot_and_world_resolve() {
 fn an_endpoint_without_mass_is_refused() {
     let source = "robot arm = planar { link a length 0.5 m, mass 1 kg }\nendpoint { }\ntask t { valley v at (0.3 m, 0 m) stiffness 1 N/m }";
     let ast = imp_grammar::parse(source).unwrap();
-    let (tree, diags) = check_tree(&ast, source);
+    let (tree, diags) = check_tree(&ast, &SourceFile::new("t.imp", source));
     let text: Vec<String> = diags.iter().map(ToString::to_string).collect();
     assert_eq!(text, ["`endpoint` needs `mass`"]);
     assert!(tree.endpoint.is_none());
@@ -233,13 +234,13 @@ fn an_endpoint_without_mass_is_refused() {
 fn a_spherical_column_needs_its_inertia() {
     let source = "robot arm = spherical { travel (0.3 m, 1 m)\n column mass 8 kg\n boom mass 4 kg, length 1 m }\nendpoint { mass 1 kg }";
     let ast = imp_grammar::parse(source).unwrap();
-    let (_, diags) = check_tree(&ast, source);
+    let (_, diags) = check_tree(&ast, &SourceFile::new("t.imp", source));
     let text: Vec<String> = diags.iter().map(ToString::to_string).collect();
     assert_eq!(text, ["`column` needs `inertia`"]);
     let source =
         "robot arm = spherical { column mass 8 kg, inertia 1 kg*m^2 }\nendpoint { mass 1 kg }";
     let ast = imp_grammar::parse(source).unwrap();
-    let (_, diags) = check_tree(&ast, source);
+    let (_, diags) = check_tree(&ast, &SourceFile::new("t.imp", source));
     let text: Vec<String> = diags.iter().map(ToString::to_string).collect();
     assert_eq!(
         text,

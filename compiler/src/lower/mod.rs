@@ -20,7 +20,7 @@ use imp_grammar::ast::Span;
 use imp_runtime::program::*;
 
 use crate::diag::Diag;
-use crate::lines::LineIndex;
+use crate::report::SourceFile;
 pub(crate) use crate::task::RobotInfo;
 use crate::task::{LoweredTask, PrimSpans};
 use crate::tree::{CheckedFile, PrimKind, PrimNode, TaskNode};
@@ -45,14 +45,12 @@ impl Files for NoFiles {
 /// lowering itself finds (robot models, joint counts of URDF arms).
 pub(crate) fn lower(
     tree: &CheckedFile,
-    source: &str,
-    file: &str,
+    source: &SourceFile,
     files: &dyn Files,
 ) -> (Vec<(LoweredTask, RobotInfo)>, Vec<Diag>) {
     let mut lowerer = Lowerer {
         source,
-        file,
-        lines: LineIndex::new(source),
+        file: source.name(),
         diags: Vec::new(),
         space: 2,
         endpoint_mass: Vec::new(),
@@ -71,9 +69,9 @@ pub(crate) fn lower(
 }
 
 pub(crate) struct Lowerer<'a> {
-    source: &'a str,
+    /// The file's text and its one line index.
+    source: &'a SourceFile<'a>,
     file: &'a str,
-    lines: LineIndex,
     diags: Vec<Diag>,
     space: usize,
     /// The mass the derived damping assumes per axis: end-point plus
@@ -301,7 +299,7 @@ impl Lowerer<'_> {
     }
 
     fn location(&self, span: Span) -> Location {
-        let (line, column) = self.lines.line_column(self.source, span.start);
+        let (line, column) = self.source.line_column(span.start);
         Location {
             file: self.file.to_string(),
             line,

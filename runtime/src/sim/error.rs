@@ -89,7 +89,9 @@ pub enum RuntimeError {
     #[diagnostic(
         code(E1009),
         help(
-            "the controller held gravity compensation and joint damping instead; look in the primitive's expression for a division by zero, a root or logarithm of a negative value, or an overflow at the state it was evaluated in"
+            "the controller held {} instead; {}",
+            SafeTorque::GravityAndDamping.words(),
+            UNSAFE_FIELD_REMEDY
         )
     )]
     UnsafeField {
@@ -108,7 +110,9 @@ pub enum RuntimeError {
     #[diagnostic(
         code(E1010),
         help(
-            "the controller held gravity compensation and joint damping instead; the robot model or the state is out of the range eq. (12) can be computed in (a mass or inertia near zero, a speed near the limit of `f64`)"
+            "the controller held {} instead; {}",
+            SafeTorque::GravityAndDamping.words(),
+            UNSAFE_TORQUE_REMEDY
         )
     )]
     UnsafeTorque {
@@ -124,7 +128,9 @@ pub enum RuntimeError {
     #[diagnostic(
         code(E1011),
         help(
-            "the controller held the gravity torque of the last good state; joint values must stay within 1e6 (rad, m, rad/s, m/s) and forces within 1e9 N"
+            "the controller held {}; {}",
+            SafeTorque::LastGoodGravity.words(),
+            UNSAFE_STATE_REMEDY
         )
     )]
     UnsafeState {
@@ -231,6 +237,58 @@ pub enum RuntimeError {
     },
 }
 
+/// The remedy of E1009's help, after what the controller held meanwhile.
+const UNSAFE_FIELD_REMEDY: &str = "look in the primitive's expression for a division by zero, a root or logarithm of a negative value, or an overflow at the state it was evaluated in";
+
+/// The remedy of E1010's help, after what the controller held meanwhile.
+const UNSAFE_TORQUE_REMEDY: &str = "the robot model or the state is out of the range eq. (12) can be computed in (a mass or inertia near zero, a speed near the limit of `f64`)";
+
+/// The remedy of E1011's help, after what the controller held meanwhile.
+const UNSAFE_STATE_REMEDY: &str =
+    "joint values must stay within 1e6 (rad, m, rad/s, m/s) and forces within 1e9 N";
+
+/// The safe torque the controller commands in place of one it refuses, before
+/// the run stops (E1009–E1011).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SafeTorque {
+    /// Gravity compensation and joint damping at the current state (E1009, E1010).
+    GravityAndDamping,
+    /// The gravity torque of the last state that was usable (E1011).
+    LastGoodGravity,
+}
+
+impl SafeTorque {
+    /// What the controller held, in words: `gravity compensation and joint damping`.
+    pub fn words(self) -> &'static str {
+        match self {
+            SafeTorque::GravityAndDamping => "gravity compensation and joint damping",
+            SafeTorque::LastGoodGravity => "the gravity torque of the last good state",
+        }
+    }
+}
+
+impl RuntimeError {
+    /// For an error the controller met by holding a safe torque (E1009–E1011):
+    /// that torque and the remedy, the two parts of its help, so that a caller
+    /// in another situation (the compiler's preflight, where nothing has moved
+    /// yet) words its own help from them. `None` for every other error, whose
+    /// help is all remedy.
+    pub fn safe_torque(&self) -> Option<(SafeTorque, &'static str)> {
+        match self {
+            RuntimeError::UnsafeField { .. } => {
+                Some((SafeTorque::GravityAndDamping, UNSAFE_FIELD_REMEDY))
+            }
+            RuntimeError::UnsafeTorque { .. } => {
+                Some((SafeTorque::GravityAndDamping, UNSAFE_TORQUE_REMEDY))
+            }
+            RuntimeError::UnsafeState { .. } => {
+                Some((SafeTorque::LastGoodGravity, UNSAFE_STATE_REMEDY))
+            }
+            _ => None,
+        }
+    }
+}
+
 /// A refused value in words: `not a number`, `infinite (−∞ N)`, `1e300 N, beyond the
 /// limit of 1e9 N`. Never `NaN` or `inf`: a message spells out what a non-finite
 /// value is, so that no output of imp holds a non-finite number.
@@ -277,6 +335,52 @@ mod tests {
             usual.contains("dt = 0.001 s: it needs 451 sub-steps"),
             "{usual}"
         );
+    }
+
+    /// The parts `safe_torque` gives are the parts the help is made of: the
+    /// help reads as docs/diagnostics/E1009.md and E1011.md show it, and it
+    /// holds the safe torque's words and then the remedy.
+    #[test]
+    fn the_safe_torque_and_remedy_are_the_parts_of_the_help() {
+        use super::{RuntimeError, SafeTorque};
+        use miette::Diagnostic;
+        let field = RuntimeError::UnsafeField {
+            t: 0.0,
+            phase: "hold".to_string(),
+            primitive: "push".to_string(),
+            what: "a force that is not a number".to_string(),
+            location: "a.imp:1:1".to_string(),
+        };
+        let help = field.help().map(|h| h.to_string());
+        assert_eq!(
+            help.as_deref(),
+            Some(
+                "the controller held gravity compensation and joint damping instead; look in the primitive's expression for a division by zero, a root or logarithm of a negative value, or an overflow at the state it was evaluated in"
+            )
+        );
+        let (torque, remedy) = field.safe_torque().expect("E1009 holds a safe torque");
+        assert_eq!(torque, SafeTorque::GravityAndDamping);
+        assert!(help.as_deref().is_some_and(|h| h.ends_with(remedy)));
+        let state = RuntimeError::UnsafeState {
+            t: 0.0,
+            slot: "q",
+            index: 0,
+            what: "not a number".to_string(),
+        };
+        assert_eq!(
+            state.help().map(|h| h.to_string()).as_deref(),
+            Some(
+                "the controller held the gravity torque of the last good state; joint values must stay within 1e6 (rad, m, rad/s, m/s) and forces within 1e9 N"
+            )
+        );
+        assert_eq!(
+            state.safe_torque().map(|(t, _)| t),
+            Some(SafeTorque::LastGoodGravity)
+        );
+        let io = RuntimeError::Io {
+            message: "disk full".to_string(),
+        };
+        assert_eq!(io.safe_torque(), None);
     }
 
     #[test]

@@ -39,7 +39,7 @@ mod summary;
 mod supervisor;
 mod trace;
 
-pub use error::RuntimeError;
+pub use error::{RuntimeError, SafeTorque};
 pub use plant::Plant;
 pub use summary::{
     ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
