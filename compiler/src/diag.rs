@@ -957,19 +957,21 @@ pub enum Diag {
     #[diagnostic(
         code(E0430),
         help(
-            "eq. (12) needs as many joints as task coordinates, and a pose has {coordinates} ({position} of position, {rotation} of orientation); remove the `orientation`, or use an arm with at least {coordinates} joints"
+            "eq. (12) needs as many joints as task coordinates, and a pose has {coordinates} ({position} of position, {rotation} of orientation); remove the {what}, or use an arm with at least {coordinates} joints"
         )
     )]
     OrientationUncontrollable {
         robot: String,
         why: String,
+        /// What asks for the orientation: "`orientation`", "rotational damper", ….
+        what: String,
         coordinates: usize,
         position: usize,
         rotation: usize,
         #[label("an orientation this arm cannot hold")]
         span: Span,
     },
-    #[error("a valley with an orientation needs the end-point `inertia`")]
+    #[error("{what} needs the end-point `inertia`")]
     #[diagnostic(
         code(E0431),
         help(
@@ -977,6 +979,8 @@ pub enum Diag {
         )
     )]
     NoEndpointInertia {
+        /// "a valley with an orientation", "a rotational damper", "a bias torque".
+        what: String,
         #[label("no `inertia` for the orientation to turn")]
         span: Span,
     },
@@ -1167,7 +1171,7 @@ impl Diag {
             | SampledSpring { span, .. }
             | SampledDamper { span, .. }
             | OrientationUncontrollable { span, .. }
-            | NoEndpointInertia { span }
+            | NoEndpointInertia { span, .. }
             | PlanarOrientation { span }
             | RotationalNotDefinite { span, .. }
             | RotationalNotSemidefinite { span, .. }

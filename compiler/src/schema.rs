@@ -57,6 +57,9 @@ pub enum Kind {
     /// A rotational gain: a scalar, or for a spatial task a per-axis 3-vector or a
     /// 3×3 matrix (in the target's axes).
     RotationalGain(Dim),
+    /// A rotational vector: for a planar arm a scalar (about z), else a 3-vector (world
+    /// axes).
+    RotationalVector(Dim),
 }
 
 /// What a field expression must evaluate to.
@@ -109,6 +112,15 @@ impl Kind {
                 "{} (a scalar, a 3-vector or a 3×3 matrix)",
                 d.phrase()
             ),
+            // A torque's dimension is an energy's: say N·m, not J.
+            Kind::RotationalVector(Dim::TORQUE) if space == 2 => {
+                "a torque (N*m) about z (a scalar)".to_string()
+            }
+            Kind::RotationalVector(Dim::TORQUE) => "a 3-vector in N*m".to_string(),
+            Kind::RotationalVector(d) if space == 2 => {
+                format!("{} about z (a scalar)", d.phrase())
+            }
+            Kind::RotationalVector(d) => format!("a 3-vector in {}", d.unit_name()),
         }
     }
 }
@@ -416,8 +428,9 @@ const PRIMITIVES: &[Head] = &[
             opt("power", Kind::Flag),
             opt("manipulation", Kind::Flag),
             opt("weight", Kind::Quantity(Dim::new(2, 0, -2, 0))),
+            opt("rotational", Kind::RotationalGain(Dim::JOINT_DAMPING)),
         ],
-        "a dissipative field D(v0 - v)",
+        "a dissipative field D(v0 - v), or on the spin -D ω with `rotational`",
     ),
     head(
         "spring",
@@ -445,6 +458,13 @@ const PRIMITIVES: &[Head] = &[
         Some(Kind::SpaceVector(Dim::FORCE)),
         &[],
         "a constant bias force (an active source)",
+    ),
+    head(
+        "torque",
+        true,
+        Some(Kind::RotationalVector(Dim::TORQUE)),
+        &[],
+        "a constant bias torque on the end-point's orientation (an active source)",
     ),
     head(
         "posture",
@@ -498,6 +518,7 @@ const TASK: &[Head] = &[
     PRIMITIVES[6],
     PRIMITIVES[7],
     PRIMITIVES[8],
+    PRIMITIVES[9],
     head(
         "limit",
         false,

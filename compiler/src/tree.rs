@@ -292,6 +292,16 @@ pub(crate) enum PrimKind {
         /// Torque (N·m) and angle (rad): k_r = τ_tol / θ_tol (eq. 32 for rotation).
         tolerance: Option<(f64, f64)>,
     },
+    /// A rotational damper (issue 12): τ = −D ω, D in N·m·s/rad, world axes: 3 × 3, or
+    /// 1 × 1 (about z) for a planar arm.
+    RotationalDamper {
+        damping: Matrix,
+    },
+    /// A bias torque (issue 12), N·m, world axes: three components, or one (about z)
+    /// for a planar arm.
+    BiasTorque {
+        torque: Vec<f64>,
+    },
 }
 
 /// Where a linear damper's damping comes from.

@@ -50,7 +50,10 @@ pub(crate) fn diagnostic(task: &LoweredTask, v: &Violation) -> Diag {
         Problem::Size(_)
             if matches!(&v.place, Place::Item { section: "endpoint", slot } if slot == "inertia") =>
         {
-            Diag::NoEndpointInertia { span }
+            Diag::NoEndpointInertia {
+                what: rotational_field(&task.program).to_string(),
+                span,
+            }
         }
         Problem::NotFinite(x) if x.is_nan() => Diag::NotANumber { what, span },
         Problem::NotFinite(_) => Diag::Overflow { what, span },
@@ -210,4 +213,20 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
         span: span.unwrap_or(task.body),
         label: label.to_string(),
     })
+}
+
+/// The first rotational field of a program, in words, for E0431: what needs the
+/// end-point inertia.
+fn rotational_field(program: &imp_runtime::program::Program) -> &'static str {
+    use imp_runtime::program::Field;
+    let first = program
+        .phases
+        .iter()
+        .flat_map(|p| &p.primitives)
+        .find(|p| p.field.is_rotational());
+    match first.map(|p| &p.field) {
+        Some(Field::RotationalDamper { .. }) => "a rotational damper",
+        Some(Field::BiasTorque { .. }) => "a bias torque",
+        _ => "a valley with an orientation",
+    }
 }

@@ -521,6 +521,12 @@ const CASES: &[Case] = &[
         "damper d admittance 0.01 m/N/s manipulation weight 20 N^2*s^2/m^2",
         "damper d admittance 0.01 m/N/s manipulation weight 30 N^2*s^2/m^2",
     ),
+    case(
+        "damper.rotational",
+        Spatial,
+        "damper d rotational 0.5 N*m*s/rad",
+        "damper d rotational (0.5, 0.5, 0.2) N*m*s/rad",
+    ),
     // ---------------------------------------------- spring, field and force
     case(
         "spring.potential",
@@ -539,6 +545,12 @@ const CASES: &[Case] = &[
         Task,
         "force push (1 N, 0 N)",
         "force push (2 N, 0 N)",
+    ),
+    case(
+        "torque",
+        Spatial,
+        "torque twist (0 N*m, 0 N*m, 0.1 N*m)",
+        "torque twist (0 N*m, 0.1 N*m, 0.1 N*m)",
     ),
     // --------------------------------------------------- joint-space fields
     case(

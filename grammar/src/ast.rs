@@ -475,6 +475,7 @@ pub const NAMED_HEADS: &[&str] = &[
     "posture",
     "press",
     "spring",
+    "torque",
     "valley",
     "wall",
     "workpiece",

@@ -13,8 +13,9 @@ use serde::{Deserialize, Serialize};
 
 /// The program version this runtime writes.
 ///
-/// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12) and guards
-/// ([`Guard`], issue 12 §4); the presses ([`Program::presses`]), the impact certificates
+/// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12), the
+/// rotational damper and the bias torque ([`Field::RotationalDamper`],
+/// [`Field::BiasTorque`]) and guards ([`Guard`], issue 12 §4); the presses ([`Program::presses`]), the impact certificates
 /// ([`Certificates::impacts`]) and wall friction ([`Wall::friction`], [`Wall::viscous`])
 /// of issue 13, all absent when unused; and gives hills around shapes with an inside (a
 /// sphere with a `core`, a box, a half-space) the signed-distance profile of
@@ -280,25 +281,60 @@ pub enum Field {
         /// size of the stiffness; `None` when the valley has no damping of its own.
         damping: Option<Matrix>,
     },
+    /// Dissipation on the end-point's spin (a rotational damper, issue 12):
+    /// `τ = −D ω`, ω the angular velocity and τ the torque in **world axes** (see
+    /// `field::RotationalDamper`). Like an orientation valley it needs the end-point
+    /// `inertia` and runs the task with orientation.
+    RotationalDamper {
+        /// D, N·m·s/rad in world axes, symmetric positive semidefinite: 3 × 3, or
+        /// 1 × 1 (about z) for a planar task.
+        damping: Matrix,
+    },
+    /// A constant torque on the end-point (a bias torque, issue 12), N·m in world
+    /// axes: an active source with no potential (see `field::BiasTorque`). Like an
+    /// orientation valley it needs the end-point `inertia` and runs the task with
+    /// orientation.
+    BiasTorque {
+        /// Three components, or one (about z) for a planar task.
+        torque: Vec<f64>,
+    },
+}
+
+impl Field {
+    /// Whether the field acts on the end-point's orientation: an orientation valley, a
+    /// rotational damper or a bias torque.
+    pub fn is_rotational(&self) -> bool {
+        matches!(
+            self,
+            Field::Orientation { .. } | Field::RotationalDamper { .. } | Field::BiasTorque { .. }
+        )
+    }
 }
 
 impl Program {
-    /// Whether any phase has an orientation field: the controller then runs the task
-    /// with orientation (eq. 12 with the 6 × n Jacobian).
+    /// Whether any phase has a rotational field ([`Field::is_rotational`]): the
+    /// controller then runs the task with orientation (eq. 12 with the 6 × n
+    /// Jacobian).
     pub fn has_orientation(&self) -> bool {
-        self.phases.iter().any(|phase| {
-            phase
-                .primitives
-                .iter()
-                .any(|p| matches!(p.field, Field::Orientation { .. }))
-        })
+        self.has_field(Field::is_rotational)
+    }
+
+    /// Whether any primitive of any phase has a field for which `test` holds.
+    fn has_field(&self, test: impl Fn(&Field) -> bool) -> bool {
+        self.phases
+            .iter()
+            .any(|phase| phase.primitives.iter().any(|p| test(&p.field)))
     }
 
     /// The first of the things version 2 added that this program has, named for a
     /// refusal of a version-1 program that has it; `None` when it has none.
     pub fn new_in_version_2(&self) -> Option<&'static str> {
-        if self.has_orientation() {
+        if self.has_field(|f| matches!(f, Field::Orientation { .. })) {
             Some("orientation fields")
+        } else if self.has_field(|f| matches!(f, Field::RotationalDamper { .. })) {
+            Some("rotational dampers")
+        } else if self.has_field(|f| matches!(f, Field::BiasTorque { .. })) {
+            Some("bias torques")
         } else if !self.guards.is_empty() {
             Some("guards")
         } else if !self.presses.is_empty() {
@@ -788,8 +824,9 @@ impl Program {
     /// friction and noise are not negative; expression trees are at most
     /// [`MAX_EXPR_DEPTH`] deep; an orientation valley has a unit quaternion
     /// target (a turn about z for a planar task), a definite rotational stiffness
-    /// and a semidefinite damping of the rotation's size, and its program an
-    /// end-point inertia.
+    /// and a semidefinite damping of the rotation's size, a rotational damper a
+    /// semidefinite damping and a bias torque a vector of the rotation's size (3, or
+    /// 1 for a planar task), and a program with any of them an end-point inertia.
     pub fn violations(&self) -> Vec<Violation> {
         let mut v = Validator {
             n: self.space,
@@ -1534,6 +1571,15 @@ impl Validator {
                 if let Some(d) = damping {
                     self.rotational(at("damping"), &what("damping"), d, false);
                 }
+            }
+            Field::RotationalDamper { damping } => {
+                self.rotational(at("rotational"), &what("damping"), damping, false);
+            }
+            Field::BiasTorque { torque } => {
+                let space = self.n;
+                self.n = if space == 2 { 1 } else { 3 };
+                self.vector(at(""), &what("torque"), torque);
+                self.n = space;
             }
         }
     }

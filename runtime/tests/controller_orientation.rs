@@ -357,10 +357,154 @@ fn spherical_arm_cannot_command_orientation() {
     assert!(error.to_string().contains("6 coordinates"), "{error}");
 }
 
+/// The fields of one phase of `primitives`.
+fn phase_fields(primitives: Vec<Primitive>, n_joints: usize) -> FieldSet {
+    let phase = Phase {
+        name: "p".to_string(),
+        primitives,
+        duration: None,
+        until: None,
+        location: Location::default(),
+    };
+    let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
+    FieldSet::new(&phase, &[], &limits).unwrap()
+}
+
+/// A rotational damper alone on the end angle: eq. (12) makes the end-point a rigid
+/// body of the commanded inertia I (the arm's own inertia about the tip, ten times
+/// larger, is cancelled), so the closed loop about z is `I ω̇ = −b ω` and the end
+/// angular speed decays as `ω₀ exp(−b t / I)`: I_eff is the commanded I. Started
+/// spinning at 0.3 rad/s with the position still (q̇ = J_d⁻¹ (0, 0, 1)), held by a
+/// position valley that does not touch the rotation; within 1 % of the exponential
+/// at every step over two time constants.
+#[test]
+fn a_rotational_damper_decays_the_end_angular_speed_exponentially() {
+    let (mass, inertia, b_r) = (2.0, 0.05, 0.05);
+    // In a horizontal plane: in the vertical one the gravity torque the controller
+    // holds over each step falls behind the arm by O(dt), and on this arm (whose own
+    // inertia about the tip is ten times I) that slows the decay by 1.7 % at
+    // dt = 0.25 ms — the sample-and-hold's error, not eq. (12)'s. Without gravity the
+    // decay is within 0.12 % of the exponential at dt = 1 ms.
+    let chain = Chain::planar(
+        &[
+            PlanarLink::uniform(0.2, 1.0),
+            PlanarLink::uniform(0.4, 2.0),
+            PlanarLink::uniform(0.6, 3.0),
+        ],
+        Vector3::zeros(),
+    )
+    .unwrap();
+    // An elbow at 80° whose wrist stays well inside the first two links' annulus while
+    // the end angle turns by the 0.3 rad the decay adds up to.
+    let q0 = vec![0.5, 1.4, -0.8];
+    let omega0 = 0.3;
+    let mut ws = Workspace::new(&chain);
+    robot::tick(&chain, &mut ws, &q0, &[0.0; 3]).unwrap();
+    let full = ws.jacobian();
+    let j = nalgebra::Matrix3::from_fn(|k, i| full[([0, 1, 5][k], i)]);
+    let qd0 = j.lu().solve(&Vector3::new(0.0, 0.0, omega0)).unwrap();
+    let mut run = Loop::new(chain, 2, mass, inertia, q0, 1e-3);
+    run.qd = qd0.as_slice().to_vec();
+    let (x0, _) = run.pose();
+    let (k, b) = (400.0f64, (2.0f64 * 400.0 * 2.0).sqrt());
+    let set = phase_fields(
+        vec![
+            primitive(
+                "hold",
+                Field::Valley {
+                    target: Target::Fixed(x0.as_slice()[..2].to_vec()),
+                    stiffness: matrix(k, 2),
+                    damping: Some(matrix(b, 2)),
+                    bound: None,
+                },
+            ),
+            primitive(
+                "spin",
+                Field::RotationalDamper {
+                    damping: vec![vec![b_r]],
+                },
+            ),
+        ],
+        3,
+    );
+    let tau = inertia / b_r;
+    let mut worst = 0.0f64;
+    while run.t < 2.0 * tau {
+        let t = run.t;
+        let report = run.step(&set);
+        let expected = omega0 * (-t / tau).exp();
+        worst = worst.max((report.omega.z - expected).abs() / expected);
+    }
+    assert!(
+        worst < 0.01,
+        "the end angular speed departs from exp(−b t / I) by {worst} of it"
+    );
+}
+
+/// A bias torque τ against an orientation valley of stiffness k: the potential
+/// U = k (1 − cos θ) about one axis (`U = 2 εᵀ K ε` with |ε| = sin(θ/2)) has the
+/// torque −k sin θ, so the end-point settles where k sin θ = τ, θ = asin(τ/k) about the
+/// torque's axis — 30° for τ/k = ½, where the small-angle τ/k would be 28.6°. On the
+/// planar arm (about z) and on the UR5 (about a tilted world axis), within 0.5 %.
+#[test]
+fn a_bias_torque_against_an_orientation_valley_settles_at_asin_tau_over_k() {
+    let cases: [(Chain, usize, Vec<f64>, Vector3<f64>); 2] = [
+        // The elbow of the decay test above: the end angle turns by 30° with room.
+        (planar_123(), 2, vec![0.5, 1.4, -0.8], Vector3::z()),
+        (
+            six_joint(),
+            3,
+            vec![0.3, -1.2, 1.5, -1.6, -1.4, 0.4],
+            Vector3::new(0.3, -0.5, 0.8).normalize(),
+        ),
+    ];
+    for (chain, space, q0, axis) in cases {
+        let (mass, inertia, k_r, torque) = (2.0, 0.05, 2.0, 1.0);
+        let n = chain.n_joints();
+        let mut run = Loop::new(chain, space, mass, inertia, q0, 5e-4);
+        let (x0, start) = run.pose();
+        let bias = primitive(
+            "twist",
+            Field::BiasTorque {
+                torque: if space == 2 {
+                    vec![torque]
+                } else {
+                    (axis * torque).as_slice().to_vec()
+                },
+            },
+        );
+        let b_r = (2.0 * k_r * inertia).sqrt();
+        let (k, b) = (400.0, (2.0f64 * 400.0 * mass).sqrt());
+        let set = fields(space, &x0, (k, b), &start, (k_r, b_r), vec![bias], n);
+        while run.t < 4.0 {
+            let report = run.step(&set);
+            assert!(
+                report.damping_shift == 0.0,
+                "space {space}: near a singular configuration at {} s",
+                run.t
+            );
+        }
+        let (_, end) = run.pose();
+        // The turn from the target to where the end-point rests, in world axes.
+        let turn = (end * start.inverse()).scaled_axis();
+        let expected = (torque / k_r).asin();
+        assert!(
+            (turn.norm() - expected).abs() < 0.005 * expected,
+            "space {space}: rests {} rad from the target, not asin(τ/k) = {expected}",
+            turn.norm()
+        );
+        assert!(
+            turn.normalize().dot(&axis) > 1.0 - 1e-6,
+            "space {space}: turned about {turn:?}, not the torque's axis"
+        );
+    }
+}
+
 /// The total energy ½ m |v|² + ½ I |ω|² + U (position and rotation valleys), for a
 /// redundant arm with the null-space kinetic energy and less the priority work,
-/// from random starts and random targets up to 120° away, never rises by more than
-/// the integration's share: 1e-6 of the initial energy.
+/// from random starts and random targets up to 120° away, with the share `split` of
+/// the rotational damping in a rotational damper (τ = −D ω) instead of the valley,
+/// never rises by more than the integration's share: 1e-6 of the initial energy.
 fn energy_never_rises(
     chain: Chain,
     space: usize,
@@ -368,7 +512,7 @@ fn energy_never_rises(
     qd0: Vec<f64>,
     offset: Vector3<f64>,
     turn: Vector3<f64>,
-    (k, k_r, zeta): (f64, f64, f64),
+    (k, k_r, zeta, split): (f64, f64, f64, f64),
 ) -> Result<(), TestCaseError> {
     let (mass, inertia) = (2.0, 0.05);
     let n = chain.n_joints();
@@ -388,13 +532,28 @@ fn energy_never_rises(
     let target = UnitQuaternion::from_scaled_axis(turn) * start;
     let b = 2.0 * zeta * (k * mass).sqrt();
     let b_r = 2.0 * zeta * (k_r * inertia).sqrt();
+    // The share `split` of the rotational damping moves from the valley to a rotational
+    // damper (world axes, anisotropic in 3-D).
+    let spin = if space == 2 {
+        vec![vec![split * b_r]]
+    } else {
+        let d = [1.0, 0.5, 2.0];
+        (0..3)
+            .map(|i| {
+                (0..3)
+                    .map(|j| if i == j { split * b_r * d[i] } else { 0.0 })
+                    .collect()
+            })
+            .collect()
+    };
+    let damper = primitive("spin", Field::RotationalDamper { damping: spin });
     let set = fields(
         space,
         &(x0 + offset),
         (k, b),
         &target,
-        (k_r, b_r),
-        vec![],
+        (k_r, (1.0 - split) * b_r),
+        vec![damper],
         n,
     );
     let (mut lowest, mut initial, mut priority_work) = (f64::INFINITY, None, 0.0);
@@ -457,9 +616,10 @@ proptest! {
         k in 100.0f64..800.0,
         k_r in 0.5f64..5.0,
         zeta in 0.3f64..1.5,
+        split in 0.0f64..1.0,
     ) {
         let q0 = vec![0.4 + q[0], 0.9 + q[1], 0.8 + q[2]];
-        energy_never_rises(planar_123(), 2, q0, qd.to_vec(), Vector3::from(offset), Vector3::new(0.0, 0.0, turn), (k, k_r, zeta))?;
+        energy_never_rises(planar_123(), 2, q0, qd.to_vec(), Vector3::from(offset), Vector3::new(0.0, 0.0, turn), (k, k_r, zeta, split))?;
     }
 
     #[test]
@@ -471,10 +631,11 @@ proptest! {
         k in 100.0f64..800.0,
         k_r in 0.5f64..5.0,
         zeta in 0.3f64..1.5,
+        split in 0.0f64..1.0,
     ) {
         let base = [0.3, -1.2, 1.5, -1.6, -1.4, 0.4];
         let q0 = base.iter().zip(q).map(|(a, b)| a + b).collect();
-        energy_never_rises(six_joint(), 3, q0, qd.to_vec(), Vector3::from(offset), Vector3::from(turn), (k, k_r, zeta))?;
+        energy_never_rises(six_joint(), 3, q0, qd.to_vec(), Vector3::from(offset), Vector3::from(turn), (k, k_r, zeta, split))?;
     }
 }
 

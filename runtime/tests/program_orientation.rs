@@ -204,6 +204,83 @@ fn malformed_orientation_valleys_are_refused_with_codes() {
     assert_eq!(refusal(&p), "E0906");
 }
 
+/// The planar turn with its orientation valley replaced by a rotational damper and a
+/// bias torque (issue 12): a task with orientation without an orientation valley.
+fn planar_spin() -> Program {
+    let mut p = planar_turn();
+    p.phases[0]
+        .primitives
+        .retain(|prim| !prim.field.is_rotational());
+    for (name, field) in [
+        (
+            "spin",
+            Field::RotationalDamper {
+                damping: vec![vec![0.5]],
+            },
+        ),
+        ("twist", Field::BiasTorque { torque: vec![0.1] }),
+    ] {
+        p.phases[0].primitives.push(Primitive {
+            name: name.to_string(),
+            field,
+            location: Location::default(),
+        });
+    }
+    p
+}
+
+/// Version 2 added the rotational damper and the bias torque too: a program with
+/// either is a task with orientation (it needs the inertia), round-trips, is refused as
+/// a version-1 program naming what is new (E0903), and malformed ones are refused
+/// with their codes.
+#[test]
+fn rotational_dampers_and_bias_torques_are_version_two_fields() {
+    let p = planar_spin();
+    assert_eq!(p.violations(), Vec::new());
+    assert!(p.has_orientation());
+    assert_eq!(Program::from_ron(&p.to_ron()).unwrap(), p);
+    let err = Program::from_ron(&as_version(&p, 1)).unwrap_err();
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0903");
+    assert!(err.to_string().contains("rotational dampers"), "{err}");
+    let mut torque_only = p.clone();
+    torque_only.phases[0]
+        .primitives
+        .retain(|prim| !matches!(prim.field, Field::RotationalDamper { .. }));
+    let err = Program::from_ron(&as_version(&torque_only, 1)).unwrap_err();
+    assert!(err.to_string().contains("bias torques"), "{err}");
+
+    let cases: [(&str, Breaker); 5] = [
+        ("E0903", |p| p.endpoint.inertia = None),
+        ("E0906", |p| set_spin(p, vec![vec![-0.5]])),
+        ("E0903", |p| {
+            set_spin(p, vec![vec![0.5, 0.0], vec![0.0, 0.5]])
+        }),
+        ("E0903", |p| set_twist(p, vec![0.0, 0.0, 0.1])),
+        ("E0904", |p| set_twist(p, vec![f64::INFINITY])),
+    ];
+    for (index, (code, break_it)) in cases.iter().enumerate() {
+        let mut p = planar_spin();
+        break_it(&mut p);
+        assert_eq!(&refusal(&p), code, "case {index}: {:?}", p.violations());
+    }
+}
+
+fn set_spin(p: &mut Program, damping: Matrix) {
+    for prim in &mut p.phases[0].primitives {
+        if let Field::RotationalDamper { damping: d } = &mut prim.field {
+            d.clone_from(&damping);
+        }
+    }
+}
+
+fn set_twist(p: &mut Program, torque: Vec<f64>) {
+    for prim in &mut p.phases[0].primitives {
+        if let Field::BiasTorque { torque: t } = &mut prim.field {
+            t.clone_from(&torque);
+        }
+    }
+}
+
 /// The simulator runs the orientation program: the end angle settles on its target
 /// (the 4.3 % overshoot of ζ = 1/√2 on the way), the position stays, and the energy
 /// verdict of the passive phase holds.

@@ -345,7 +345,9 @@ fn approach_bound(
             // end-point and pushes nothing along u: the commanded translational and
             // rotational dynamics are decoupled, and without sensing a wall's force
             // reaches the translation through W's translational block only.
-            Field::Orientation { .. } => {}
+            Field::Orientation { .. }
+            | Field::RotationalDamper { .. }
+            | Field::BiasTorque { .. } => {}
             Field::Posture { .. } | Field::Barrier { .. } => {
                 if !ctx.redundant {
                     return None;

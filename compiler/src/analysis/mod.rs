@@ -220,9 +220,14 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     }
                 }
                 Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
-                Field::Orientation { .. } => {
+                Field::Orientation { .. } | Field::RotationalDamper { .. } => {
                     if first {
                         orientation::check_gains(lw, l);
+                    }
+                }
+                Field::BiasTorque { torque } => {
+                    if first {
+                        active.push(sources::bias_torque(&name, torque));
                     }
                 }
             }
@@ -472,6 +477,20 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         for (phase, lowered) in &phases {
             reasons.extend(free::free_reasons(phase, lowered, &free_directions));
         }
+    }
+    let rotational_dampers: Vec<String> = phases
+        .iter()
+        .flat_map(|(_, lowered)| lowered.iter())
+        .filter(|l| matches!(l.primitive.field, Field::RotationalDamper { .. }))
+        .map(|l| format!("`{}`", l.primitive.name))
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    if !rotational_dampers.is_empty() {
+        reasons.push(format!(
+            "proved (closed form, eigenvalues): the rotational dampers are symmetric positive semidefinite, so their torque −D ω has power −ωᵀ D ω <= 0: {}",
+            rotational_dampers.join(", ")
+        ));
     }
     if !passive_dampers.is_empty() {
         let list: Vec<String> = passive_dampers

@@ -89,16 +89,21 @@ pub(crate) fn rotational_tolerance_gains(
 }
 
 /// The rotational stiffness symmetric (E0501) and positive definite (E0560), the
-/// rotational damping symmetric (E0501) and positive semidefinite (E0561).
+/// rotational damping of an orientation valley or a rotational damper symmetric
+/// (E0501) and positive semidefinite (E0561).
 pub(crate) fn check_gains(lw: &mut Sink, l: &Lowered<'_>) {
-    let Field::Orientation {
-        stiffness, damping, ..
-    } = &l.primitive.field
-    else {
-        return;
-    };
     let name = &l.primitive.name;
     let span = |p: &str| l.props.get(p).copied().unwrap_or(l.head);
+    let (stiffness, damping) = match &l.primitive.field {
+        Field::Orientation {
+            stiffness, damping, ..
+        } => (stiffness, damping),
+        Field::RotationalDamper { damping } => {
+            check_damping(lw, name, damping, span("rotational"));
+            return;
+        }
+        _ => return,
+    };
     let k_span = if l.props.contains_key("rotational stiffness") {
         span("rotational stiffness")
     } else {
@@ -133,20 +138,27 @@ pub(crate) fn check_gains(lw: &mut Sink, l: &Lowered<'_>) {
         } else {
             span("tolerance")
         };
-        let before = lw.diags.len();
-        check_symmetric(lw, name, "rotational damping", "N*m*s/rad", d, d_span);
-        if lw.diags.len() == before {
-            let scale = d.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
-            if let Some((smallest, direction)) = eigen(&symmetric_part(d)).into_iter().next()
-                && smallest < -1e-12 * scale.max(1.0)
-            {
-                lw.diags.push(Diag::RotationalNotSemidefinite {
-                    name: name.clone(),
-                    eigenvalue: format!("{} N*m*s/rad", number(smallest)),
-                    direction: axis_phrase(&direction),
-                    span: d_span,
-                });
-            }
+        check_damping(lw, name, d, d_span);
+    }
+}
+
+/// A rotational damping symmetric (E0501) and positive semidefinite (E0561, with the
+/// negative eigenvalue and its axis): the power `−ωᵀ D ω` of its torque is then never
+/// positive.
+fn check_damping(lw: &mut Sink, name: &str, d: &Matrix, span: imp_grammar::ast::Span) {
+    let before = lw.diags.len();
+    check_symmetric(lw, name, "rotational damping", "N*m*s/rad", d, span);
+    if lw.diags.len() == before {
+        let scale = d.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        if let Some((smallest, direction)) = eigen(&symmetric_part(d)).into_iter().next()
+            && smallest < -1e-12 * scale.max(1.0)
+        {
+            lw.diags.push(Diag::RotationalNotSemidefinite {
+                name: name.to_string(),
+                eigenvalue: format!("{} N*m*s/rad", number(smallest)),
+                direction: axis_phrase(&direction),
+                span,
+            });
         }
     }
 }
@@ -161,8 +173,9 @@ fn axis_phrase(direction: &[f64]) -> String {
 }
 
 /// W0501 for a phase with orientation valleys whose summed rotational damping
-/// `Σ R₀ D R₀ᵀ` (world axes, each valley's damping turned from its target's axes)
-/// leaves a rotational direction undamped: the orientation can then oscillate without
+/// `Σ R₀ D R₀ᵀ` (world axes, each valley's damping turned from its target's axes,
+/// plus the world-axis D of every rotational damper) leaves a rotational direction
+/// undamped: the orientation can then oscillate without
 /// end. A phase without orientation valleys has nothing to warn about.
 pub(crate) fn rotational_stability(
     lw: &mut Sink,
@@ -174,13 +187,17 @@ pub(crate) fn rotational_stability(
     let mut sum = Matrix3::<f64>::zeros();
     let mut first = None;
     for l in lowered {
-        let Field::Orientation {
-            target, damping, ..
-        } = &l.primitive.field
-        else {
-            continue;
+        // A rotational damper's D is in world axes already (the identity turn).
+        let (target, damping) = match &l.primitive.field {
+            Field::Orientation {
+                target, damping, ..
+            } => {
+                first.get_or_insert(l.head);
+                (target.as_slice(), damping.as_ref())
+            }
+            Field::RotationalDamper { damping } => (&[1.0, 0.0, 0.0, 0.0][..], Some(damping)),
+            _ => continue,
         };
-        first.get_or_insert(l.head);
         let Some(d) = damping else { continue };
         if r == 1 {
             sum[(2, 2)] += d[0][0];

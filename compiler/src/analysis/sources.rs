@@ -1,6 +1,6 @@
 //! Active sources: primitives that can inject energy (a moving target, a hill
 //! carried by a moving invader, a damper with a moving reference, a bias
-//! force), for the passivity certificate.
+//! force, a bias torque), for the passivity certificate.
 
 use imp_runtime::program::*;
 
@@ -84,6 +84,22 @@ pub(crate) fn bias(name: &str, force: &[f64], region: &Region) -> ActiveSource {
             "{} N times the distance travelled, at most the {} m diagonal of the workspace",
             number(f),
             number(region.diagonal())
+        ),
+    }
+}
+
+/// A constant bias torque (issue 12): its work `τ_b · ∫ ω dt` has no bound, since no
+/// workspace bounds how far the end-point turns (a torque larger than its valleys can
+/// hold spins it up without end), and neither has its power `τ_b · ω`.
+pub(crate) fn bias_torque(name: &str, torque: &[f64]) -> ActiveSource {
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "bias torque".to_string(),
+        energy: None,
+        power: None,
+        note: format!(
+            "{} N*m times the angle turned, which no workspace bounds",
+            number(norm(torque))
         ),
     }
 }

@@ -401,7 +401,12 @@ fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
             .sum(),
         Field::Barrier { joints, height, .. } => height * joints.len() as f64,
         Field::Orientation { stiffness, .. } => super::orientation::energy_range(stiffness),
-        Field::Damper { .. } | Field::NonlinearDamper { .. } => 0.0,
+        // Dissipative; a bias torque keeps injecting energy and leaves the phase
+        // without an energy bound (`unbounded` in `speed_bound`).
+        Field::Damper { .. }
+        | Field::NonlinearDamper { .. }
+        | Field::RotationalDamper { .. }
+        | Field::BiasTorque { .. } => 0.0,
     }
 }
 
@@ -606,6 +611,9 @@ pub(crate) fn speed_bound(
             }
         ),
         Field::Damper { reference, .. } => norm(reference) > 0.0,
+        // A bias torque's work τ_b · ∫ ω dt grows with the angle turned, which no
+        // workspace bounds (see `sources::bias_torque`).
+        Field::BiasTorque { .. } => true,
         _ => false,
     });
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);

@@ -446,6 +446,7 @@ pub(super) fn example_name(head: &str) -> &'static str {
         "invader" => "ball",
         "workpiece" => "part",
         "press" => "wipe",
+        "torque" => "twist",
         _ => "name",
     }
 }

@@ -98,6 +98,16 @@ impl<'a> Checker<'a> {
                 self.need(c, "", force)
                     .map(|force| PrimKind::Bias { force })
             }
+            "torque" => {
+                // A scalar about z for a planar arm, a 3-vector otherwise.
+                let torque = if self.space == 2 {
+                    c.given.take_num("").map(|t| vec![t])
+                } else {
+                    c.given.take_vector("")
+                };
+                self.need(c, "", torque)
+                    .map(|torque| PrimKind::BiasTorque { torque })
+            }
             "posture" => {
                 let q = c.given.take_vector("q");
                 let stiffness = c.given.take_each("stiffness");
@@ -321,6 +331,12 @@ impl<'a> Checker<'a> {
 
     fn damper(&mut self, c: &mut Checked<'_>) -> Option<PrimKind> {
         let n = self.space;
+        // A rotational damper (issue 12); the structure rules refuse it beside a
+        // linear or nonlinear form.
+        let r = crate::analysis::rotation_size(n);
+        if let Some(damping) = c.given.take_gain("rotational", r) {
+            return Some(PrimKind::RotationalDamper { damping });
+        }
         let force = c.given.take_field("force");
         let value = c.given.take_gain("", n);
         let damping = c.given.take_gain("damping", n);

@@ -152,10 +152,25 @@ impl<'a> Checker<'a> {
             }
             "damper" => {
                 // A damping written out overrides one derived from an admittance.
-                let forms: Vec<&str> = ["", "damping", "force"]
+                let forms: Vec<&str> = ["", "damping", "force", "rotational"]
                     .into_iter()
                     .filter(|n| has(n))
                     .collect();
+                // A rotational damper (issue 12) is −D ω alone: no reference
+                // velocity, no environment to derive it from.
+                if has("rotational") {
+                    for linear in ["reference", "admittance"] {
+                        if has(linear) {
+                            self.diags.push(Diag::Conflict {
+                                a: "rotational".to_string(),
+                                b: linear.to_string(),
+                                help: format!("a rotational damper is τ = −D ω on the end-point's spin; `{linear}` belongs to a linear damper D(v₀ − v): write it as a damper of its own"),
+                                span: span_of(linear),
+                                first: span_of("rotational"),
+                            });
+                        }
+                    }
+                }
                 if has("admittance") {
                     self.admittance_rule(given, head_span, &span_of);
                 } else {
@@ -166,7 +181,7 @@ impl<'a> Checker<'a> {
                     }
                 }
                 if forms.is_empty() && !has("admittance") {
-                    self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, a nonlinear `force EXPR` of the velocity `v`, or an environment `admittance` with a rule (`power` or `manipulation`)", head_span);
+                    self.missing("damper", "a damping", "write `damper NAME 4 N*s/m`, `damping [[…]] N*s/m`, a nonlinear `force EXPR` of the velocity `v`, an environment `admittance` with a rule (`power` or `manipulation`), or `rotational 0.5 N*m*s/rad` on the spin", head_span);
                 } else if forms.len() > 1 {
                     let name = |n: &str| {
                         if n.is_empty() {
@@ -178,7 +193,7 @@ impl<'a> Checker<'a> {
                     self.diags.push(Diag::Conflict {
                         a: name(forms[0]),
                         b: name(forms[1]),
-                        help: "a damper is either linear (a damping value) or nonlinear (`force`)"
+                        help: "a damper is either linear (a damping value), nonlinear (`force`) or rotational (`rotational`, on the spin)"
                             .to_string(),
                         span: span_of(forms[1]),
                         first: span_of(forms[0]),

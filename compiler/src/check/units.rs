@@ -91,10 +91,20 @@ impl<'a> Checker<'a> {
         let Some(ty) = v.ty() else { return };
         let space = self.space;
         let wrong = |this: &mut Self| {
+            let found = ty.phrase();
+            // In a torque slot a value of the torque's dimension is a torque, not an
+            // energy (the two dimensions are one).
+            let found = if matches!(kind, Kind::RotationalVector(Dim::TORQUE)) {
+                found
+                    .replace("an energy (J)", "a torque (N*m)")
+                    .replace(" in J", " in N*m")
+            } else {
+                found
+            };
             this.diags.push(Diag::WrongKind {
                 slot: slot.to_string(),
                 expected: kind.phrase(space),
-                found: ty.phrase(),
+                found,
                 help: format!("write {}", kind.phrase(space)),
                 span: this.blame(e),
             });
@@ -326,6 +336,15 @@ impl<'a> Checker<'a> {
                     _ => wrong(self),
                 }
             }
+            Kind::RotationalVector(d) => match &ty {
+                Ty::Scalar(found) if space == 2 => {
+                    if *found != d {
+                        self.dim_error(slot, d, *found, e);
+                    }
+                }
+                Ty::Vector(dims) if space == 3 => self.vector_dims(slot, dims, 3, d, e),
+                _ => wrong(self),
+            },
             Kind::Str
             | Kind::Bool
             | Kind::Flag
@@ -397,30 +416,28 @@ impl<'a> Checker<'a> {
         let span = self.blame(e);
         let text = &self.source[span.start..span.end];
         let bare = found.is_none() && is_bare_literal(e);
+        let (want_phrase, want_unit) = slot_words(slot, want);
         if bare && !want.is_none() {
             self.diags.push(Diag::MissingUnit {
                 slot: slot.to_string(),
-                expected: want.phrase(),
-                suggestion: format!("{text} {}", want.unit_name()),
+                expected: want_phrase,
+                suggestion: format!("{text} {want_unit}"),
                 span,
             });
             return;
         }
         let example = match &e.kind {
-            ExprKind::Number { text, .. } => format!("`{text} {}`", want.unit_name()),
-            _ => format!("a value in {}", want.unit_name()),
+            ExprKind::Number { text, .. } => format!("`{text} {want_unit}`"),
+            _ => format!("a value in {want_unit}"),
         };
         let help = if want.is_none() {
             format!("`{slot}` is a plain number; remove the unit")
         } else {
-            format!(
-                "`{slot}` is measured in {}; write {example}",
-                want.unit_name()
-            )
+            format!("`{slot}` is measured in {want_unit}; write {example}")
         };
         self.diags.push(Diag::DimensionMismatch {
             slot: slot.to_string(),
-            expected: want.phrase(),
+            expected: want_phrase,
             found: found.phrase(),
             help,
             span,
@@ -470,5 +487,15 @@ pub(super) fn is_bare_literal(e: &Expr) -> bool {
         }
         ExprKind::Unary { operand, .. } => is_bare_literal(operand),
         _ => false,
+    }
+}
+
+/// What a slot needs, in words and as a unit: a torque slot (a `torque`, a joint's
+/// `effort`) says N·m, where the dimension alone (kg·m²/s², an energy's too) would say J.
+fn slot_words(slot: &str, want: Dim) -> (String, String) {
+    if want == Dim::TORQUE && matches!(slot, "torque" | "effort") {
+        ("a torque (N*m)".to_string(), "N*m".to_string())
+    } else {
+        (want.phrase(), want.unit_name())
     }
 }

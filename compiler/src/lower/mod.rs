@@ -224,12 +224,9 @@ impl Lowerer<'_> {
             workspace: workspace.as_ref().map(|(a, b, _)| (a.clone(), b.clone())),
         };
         let mut endpoint = endpoint.clone();
-        let has_orientation = phases.iter().any(|phase| {
-            phase
-                .primitives
-                .iter()
-                .any(|p| matches!(p.field, Field::Orientation { .. }))
-        });
+        let has_orientation = phases
+            .iter()
+            .any(|phase| phase.primitives.iter().any(|p| p.field.is_rotational()));
         if !has_orientation {
             // Only a task with orientation reads the inertia (eq. 4).
             endpoint.inertia = None;
@@ -319,9 +316,17 @@ impl Lowerer<'_> {
         if let PrimKind::Barrier { joint, range, .. } = kind {
             self.barrier_joints(*joint, range.is_some(), *head_span);
         }
-        if let PrimKind::Orientation { .. } = kind {
-            let span = props.get("orientation").copied().unwrap_or(*head_span);
-            self.orientation_controllable(span);
+        // Every rotational field needs the pose task; the span is where the rotation
+        // is written.
+        let rotation = match kind {
+            PrimKind::Orientation { .. } => Some(("orientation", "`orientation`")),
+            PrimKind::RotationalDamper { .. } => Some(("rotational", "rotational damper")),
+            PrimKind::BiasTorque { .. } => Some(("", "bias torque")),
+            _ => None,
+        };
+        if let Some((slot, what)) = rotation {
+            let span = props.get(slot).copied().unwrap_or(*head_span);
+            self.orientation_controllable(span, what);
         }
         let (field, tolerance) = self.field(name, kind);
         (

@@ -91,6 +91,12 @@ impl Lowerer<'_> {
                 damping,
                 tolerance,
             } => self.orientation(name, target, stiffness, damping, *tolerance),
+            PrimKind::RotationalDamper { damping } => Field::RotationalDamper {
+                damping: damping.clone(),
+            },
+            PrimKind::BiasTorque { torque } => Field::BiasTorque {
+                torque: torque.clone(),
+            },
         };
         (field, None)
     }
@@ -167,7 +173,7 @@ impl Lowerer<'_> {
     /// E0430 when the arm has fewer joints than the task with orientation has
     /// coordinates (the spherical arm named as such); `span` is the orientation's. (A
     /// missing end-point inertia is the validator's, E0431.)
-    pub(super) fn orientation_controllable(&mut self, span: imp_grammar::ast::Span) {
+    pub(super) fn orientation_controllable(&mut self, span: imp_grammar::ast::Span, what: &str) {
         let r = crate::analysis::rotation_size(self.space);
         let coordinates = self.space + r;
         if self.n_joints < coordinates {
@@ -183,6 +189,7 @@ impl Lowerer<'_> {
             self.diags.push(Diag::OrientationUncontrollable {
                 robot: self.robot_name.clone(),
                 why,
+                what: what.to_string(),
                 coordinates,
                 position: self.space,
                 rotation: r,

@@ -8,11 +8,13 @@
 //! when a program is loaded; evaluating them allocates nothing.
 //!
 //! Cartesian vectors are `Vector3` in every task space: a planar task (space 2)
-//! leaves the z components zero. Rotational fields ([`RotationField`]) give a torque
-//! on the end-point's orientation from a [`RotationState`].
+//! leaves the z components zero. Rotational fields ([`RotationField`]: orientation
+//! valleys, rotational dampers, bias torques) give a torque on the end-point's
+//! orientation from a [`RotationState`].
 
 mod barrier;
 mod bias;
+mod bias_torque;
 mod damper;
 mod force_field;
 mod guard;
@@ -22,10 +24,12 @@ mod nonlinear_damper;
 mod orientation;
 mod posture;
 mod potential;
+mod rotational_damper;
 mod valley;
 
 pub use barrier::Barrier;
 pub use bias::Bias;
+pub use bias_torque::BiasTorque;
 pub use damper::Damper;
 pub use force_field::ForceField;
 pub(crate) use guard::add_guard_torque;
@@ -36,6 +40,7 @@ pub use nonlinear_damper::NonlinearDamper;
 pub use orientation::{OrientationValley, RotationState};
 pub use posture::Posture;
 pub use potential::PotentialField;
+pub use rotational_damper::RotationalDamper;
 pub use valley::{Valley, ValleyTarget, bounded_energy, unbounded_energy};
 
 use nalgebra::{Matrix3, Vector3};
@@ -212,16 +217,30 @@ impl JointField {
 
 /// A rotational field: a torque on the end-point's orientation.
 #[derive(Clone, Debug, PartialEq)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "built once per phase and read every tick: a box would cost an indirection per tick to save bytes in a short Vec"
+)]
 pub enum RotationField {
     Valley(OrientationValley),
+    Damper(RotationalDamper),
+    Bias(BiasTorque),
 }
 
 impl RotationField {
-    /// Torque on the end-point (N·m, world axes) and stored energy (J).
+    /// Torque on the end-point (N·m, world axes) and stored energy (J; zero for a
+    /// damper and for a bias torque, which has no potential).
     pub fn torque_and_potential(&self, s: &RotationState) -> (Vector3<f64>, f64) {
         match self {
             RotationField::Valley(f) => f.torque_and_potential(s),
+            RotationField::Damper(f) => (f.torque(s), 0.0),
+            RotationField::Bias(f) => (f.torque(s), 0.0),
         }
+    }
+
+    /// Whether the field can inject energy: a bias torque.
+    pub fn is_active(&self) -> bool {
+        matches!(self, RotationField::Bias(_))
     }
 }
 
@@ -232,8 +251,8 @@ pub struct FieldSet {
     pub task: Vec<(String, TaskField)>,
     /// Joint-space fields with their primitive names.
     pub joint: Vec<(String, JointField)>,
-    /// Rotational fields (orientation valleys) with their primitive names, in
-    /// program order.
+    /// Rotational fields (orientation valleys, rotational dampers, bias torques) with
+    /// their primitive names, in program order.
     pub rotation: Vec<(String, RotationField)>,
 }
 
@@ -330,6 +349,16 @@ impl FieldSet {
                     rotation.push((p.name.clone(), RotationField::Valley(valley)));
                     continue;
                 }
+                Field::RotationalDamper { damping } => {
+                    let damper = RotationalDamper::new(damping);
+                    rotation.push((p.name.clone(), RotationField::Damper(damper)));
+                    continue;
+                }
+                Field::BiasTorque { torque } => {
+                    let bias = BiasTorque::new(torque);
+                    rotation.push((p.name.clone(), RotationField::Bias(bias)));
+                    continue;
+                }
             };
             task.push((p.name.clone(), compiled));
         }
@@ -355,8 +384,9 @@ impl FieldSet {
 
     /// The orientation valleys, with their names.
     pub fn orientation_valleys(&self) -> impl Iterator<Item = (&str, &OrientationValley)> {
-        self.rotation.iter().map(|(n, f)| match f {
-            RotationField::Valley(v) => (n.as_str(), v),
+        self.rotation.iter().filter_map(|(n, f)| match f {
+            RotationField::Valley(v) => Some((n.as_str(), v)),
+            RotationField::Damper(_) | RotationField::Bias(_) => None,
         })
     }
 

@@ -164,7 +164,7 @@ impl OrientationValley {
 
 /// A program's rotational matrix (3 × 3 by rows, or 1 × 1 for the z axis of a planar
 /// arm) as a `Matrix3` in the target axes.
-fn rotational_matrix(m: &[Vec<f64>]) -> Matrix3<f64> {
+pub(super) fn rotational_matrix(m: &[Vec<f64>]) -> Matrix3<f64> {
     if m.len() == 1 {
         let value = m[0].first().copied().unwrap_or(0.0);
         Matrix3::from_diagonal(&Vector3::new(0.0, 0.0, value))

@@ -524,6 +524,13 @@ impl Simulation {
                 .iter()
                 .filter(|(_, f)| f.is_active())
                 .map(|(name, _)| name.clone())
+                .chain(
+                    fields
+                        .rotation
+                        .iter()
+                        .filter(|(_, f)| f.is_active())
+                        .map(|(name, _)| name.clone()),
+                )
                 .collect();
             if world.noise.as_ref().is_some_and(|n| n.strength > 0.0) {
                 active_sources.push("noise".to_string());
