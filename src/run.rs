@@ -530,6 +530,28 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
         };
         let _ = writeln!(out, "  press `{}`: {line}", c.name);
     }
+    // What the hand holds, and how that changed as the phase began (issue 13 §5).
+    if let Some(payload) = &p.payload {
+        let held = number::quantity(payload.held, "kg");
+        let line = match &payload.change {
+            Some(c) if c.kind == "grasp" => format!(
+                "grasped `{}` at {} moving at {}: holds {held}; the capture took {} of kinetic energy",
+                c.workpiece,
+                number::quantity(c.t, "s"),
+                number::quantity(c.speed, "m/s"),
+                number::quantity(c.energy_lost, "J")
+            ),
+            Some(c) => format!(
+                "released `{}` at {} moving at {}: holds {held}; it took {} of kinetic energy with it",
+                c.workpiece,
+                number::quantity(c.t, "s"),
+                number::quantity(c.speed, "m/s"),
+                number::quantity(c.energy_lost, "J")
+            ),
+            None => format!("holds {held}"),
+        };
+        let _ = writeln!(out, "  payload: {line}");
+    }
     let _ = writeln!(
         out,
         "  peak interface force: {}",
@@ -796,6 +818,7 @@ mod tests {
             saturated_ticks: 0,
             damped_ticks: 0,
             contacts: Vec::new(),
+            payload: None,
         }
     }
 

@@ -944,6 +944,53 @@ pub enum Diag {
         #[label("the wall")]
         wall_span: Option<Span>,
     },
+    #[error("{what}: {problem}")]
+    #[diagnostic(
+        code(E0451),
+        help(
+            "a workpiece is held from the start unless a phase grasps it before any phase releases it; after that, grasps and releases alternate, one per phase at most, and each names the world's `workpiece`: {fix}"
+        )
+    )]
+    PayloadSequence {
+        what: String,
+        problem: String,
+        fix: String,
+        #[label("{problem}")]
+        span: Span,
+    },
+    #[error("{what}: {problem}")]
+    #[diagnostic(
+        code(E0452),
+        help(
+            "a workpiece that is not held sits still where it is: one that a phase grasps before any phase releases it needs its place, `workpiece part mass 0.5 kg at (0.6 m, 0.2 m)`, and one held from the start is at the end-point, so it has none"
+        )
+    )]
+    WorkpieceAt {
+        what: String,
+        problem: String,
+        #[label("{problem}")]
+        span: Span,
+    },
+    #[error(
+        "in phase `{phase}` the valleys hold at most {bound}, less than the {weight} weight of the {payload} payload the end-point carries"
+    )]
+    #[diagnostic(
+        code(W0431),
+        severity(Warning),
+        help(
+            "a force-bounded valley pushes with at most its `bound`, and gravity pulls the held workpiece ({payload} × {g}) with {weight}: the end-point sags away from the target until something else holds it, or falls; raise `bound` above {weight} (the controller compensates the arm's own weight, eq. 12, but not the workpiece's), or remove it"
+        )
+    )]
+    BoundBelowPayload {
+        phase: String,
+        name: String,
+        bound: String,
+        weight: String,
+        payload: String,
+        g: String,
+        #[label("caps the valley here")]
+        span: Span,
+    },
     #[error("`{name}` is never used")]
     #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
     Unused {
@@ -1183,7 +1230,10 @@ impl Diag {
             | GuardAlongUrdf { span, .. }
             | PressWithoutSensing { span, .. }
             | PressBeyondBound { span, .. }
-            | ImpactForce { span, .. } => *span,
+            | ImpactForce { span, .. }
+            | PayloadSequence { span, .. }
+            | WorkpieceAt { span, .. }
+            | BoundBelowPayload { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
@@ -1198,6 +1248,7 @@ impl Diag {
                 | Diag::NotProved { .. }
                 | Diag::SensingOff { .. }
                 | Diag::PressWithoutSensing { .. }
+                | Diag::BoundBelowPayload { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }

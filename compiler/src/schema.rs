@@ -51,6 +51,8 @@ pub enum Kind {
     Ratio,
     /// The name of something declared elsewhere (an invader).
     Reference,
+    /// The name of the world's `workpiece` (`grasp part`, issue 13 §5).
+    WorkpieceName,
     /// A target orientation: `rpy(…)`, `quat(…)` or `axis(…)` with an `angle`; for a
     /// planar arm the end angle φ (an angle, or a turn about z).
     Orientation,
@@ -101,6 +103,7 @@ impl Kind {
             Kind::Field(_, FieldResult::Force) => format!("a force (a {space}-vector in N)"),
             Kind::Ratio => "a relative change such as `+20 %`".to_string(),
             Kind::Reference => "the name of an invader".to_string(),
+            Kind::WorkpieceName => "the name of the world's `workpiece`".to_string(),
             Kind::Orientation if space == 2 => {
                 "the end angle φ (an angle, such as `30 deg`)".to_string()
             }
@@ -212,7 +215,7 @@ impl Block {
             Block::Urdf => URDF_BLOCK,
             Block::Endpoint => ENDPOINT,
             Block::Task => TASK,
-            Block::Phase => PRIMITIVES,
+            Block::Phase => PHASE,
             Block::World => WORLD,
         }
     }
@@ -508,6 +511,34 @@ const PRIMITIVES: &[Head] = &[
     ),
 ];
 
+/// A phase's statements: the primitives, and the grasp and release that change
+/// what the end-point carries as the phase begins (issue 13 §5).
+const PHASE: &[Head] = &[
+    PRIMITIVES[0],
+    PRIMITIVES[1],
+    PRIMITIVES[2],
+    PRIMITIVES[3],
+    PRIMITIVES[4],
+    PRIMITIVES[5],
+    PRIMITIVES[6],
+    PRIMITIVES[7],
+    PRIMITIVES[8],
+    head(
+        "grasp",
+        false,
+        Some(Kind::WorkpieceName),
+        &[],
+        "the hand takes the workpiece as the phase begins: its mass rides at the end-point from then on (eqs. 9–10)",
+    ),
+    head(
+        "release",
+        false,
+        Some(Kind::WorkpieceName),
+        &[],
+        "the hand lets go of the workpiece as the phase begins: it stays where the end-point leaves it",
+    ),
+];
+
 const TASK: &[Head] = &[
     PRIMITIVES[0],
     PRIMITIVES[1],
@@ -582,8 +613,9 @@ const WORLD: &[Head] = &[
         &[
             req("mass", Kind::Quantity(Dim::MASS)),
             opt("inertia", Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+            opt("at", Kind::Position),
         ],
-        "a grasped workpiece (eqs. 9–10)",
+        "a workpiece (eqs. 9–10): held from the start, or where it waits (`at`) for a phase to `grasp` it",
     ),
     head(
         "noise",

@@ -185,6 +185,9 @@ pub(crate) struct PhaseNode {
     pub duration: Option<f64>,
     pub until: Option<Condition>,
     pub primitives: Vec<PrimNode>,
+    /// `grasp NAME` (true) or `release NAME` (false) as the phase begins, with the
+    /// statement's span (issue 13 §5).
+    pub payload: Option<(bool, String, Span)>,
 }
 
 /// One primitive: a named force field.

@@ -55,6 +55,30 @@ pub(crate) fn diagnostic(task: &LoweredTask, v: &Violation) -> Diag {
                 span,
             }
         }
+        // Grasps and releases out of order, and where a workpiece waits (issue 13 §5).
+        Problem::Size(ref problem)
+            if matches!(&v.place, Place::Phase { slot, .. } if *slot == "grasp" || *slot == "release") =>
+        {
+            Diag::PayloadSequence {
+                what,
+                problem: problem.clone(),
+                fix: if problem.contains("already held") {
+                    "release it in a phase before this one, or remove this `grasp`".to_string()
+                } else {
+                    "grasp it in a phase before this one, or remove this `release`".to_string()
+                },
+                span,
+            }
+        }
+        Problem::Size(ref problem)
+            if matches!(&v.place, Place::Item { section: "world", slot } if slot == "workpiece") =>
+        {
+            Diag::WorkpieceAt {
+                what,
+                problem: problem.clone(),
+                span,
+            }
+        }
         Problem::NotFinite(x) if x.is_nan() => Diag::NotANumber { what, span },
         Problem::NotFinite(_) => Diag::Overflow { what, span },
         Problem::NotPositive(x) => Diag::OutOfRange {
@@ -89,7 +113,12 @@ fn span_of(task: &LoweredTask, place: &Place) -> Span {
             .or_else(|| task.items.get(*section))
             .copied()
             .unwrap_or(fallback),
-        Place::Phase { phase, .. } => task.phases.get(*phase).copied().unwrap_or(fallback),
+        Place::Phase { phase, slot } => task
+            .items
+            .get(&format!("phase.{phase}.{slot}"))
+            .or_else(|| task.phases.get(*phase))
+            .copied()
+            .unwrap_or(fallback),
         Place::Primitive { phase, index, slot } => {
             let Some(p) = task.spans.get(*phase).and_then(|s| s.get(*index)) else {
                 return fallback;

@@ -19,6 +19,8 @@ fn phase(primitives: Vec<Field>) -> Phase {
         duration: None,
         until: None,
         location: Location::default(),
+        grasp: None,
+        release: None,
     }
 }
 

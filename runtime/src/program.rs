@@ -156,6 +156,15 @@ pub struct Phase {
     /// The phase ends when this holds (whichever comes first with `duration`).
     pub until: Option<Condition>,
     pub location: Location,
+    /// The workpiece the hand grasps as the phase begins (issue 13 §5): from then on
+    /// its mass rides at the end-point (eqs. 9–10). Absent when the phase grasps
+    /// nothing (version 2; never in a version-1 program).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<String>,
+    /// The workpiece the hand lets go of as the phase begins: it stays where the
+    /// end-point leaves it. Absent when the phase releases nothing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release: Option<String>,
 }
 
 /// Where something was written.
@@ -348,10 +357,71 @@ impl Program {
             .any(|w| w.friction != 0.0 || w.viscous != 0.0)
         {
             Some("wall friction")
+        } else if self.has_payload_changes()
+            || self.world.workpiece.as_ref().is_some_and(|w| w.at.is_some())
+        {
+            Some("grasp and release")
         } else {
             None
         }
     }
+
+    /// Whether a phase grasps or releases a workpiece (issue 13 §5).
+    pub fn has_payload_changes(&self) -> bool {
+        self.phases
+            .iter()
+            .any(|p| p.grasp.is_some() || p.release.is_some())
+    }
+
+    /// Whether the workpiece is held before the first phase begins: there is one,
+    /// and no phase grasps it before a phase releases it.
+    pub fn held_at_start(&self) -> bool {
+        self.world.workpiece.is_some() && held_at_start(&self.payload_events())
+    }
+
+    /// The payload each phase holds, kg, in phase order (see [`payloads`]).
+    pub fn payloads(&self) -> Vec<f64> {
+        match &self.world.workpiece {
+            Some(w) => payloads(&self.payload_events(), w.mass),
+            None => vec![0.0; self.phases.len()],
+        }
+    }
+
+    /// Per phase: `Some(true)` when it grasps, `Some(false)` when it releases (a
+    /// phase that does both, which the validator refuses, counts as a grasp).
+    pub fn payload_events(&self) -> Vec<Option<bool>> {
+        self.phases
+            .iter()
+            .map(|p| match (&p.grasp, &p.release) {
+                (Some(_), _) => Some(true),
+                (None, Some(_)) => Some(false),
+                (None, None) => None,
+            })
+            .collect()
+    }
+}
+
+/// Whether a workpiece is held before the first phase, given each phase's event
+/// (`Some(true)` a grasp, `Some(false)` a release): unless a grasp comes first.
+pub fn held_at_start(events: &[Option<bool>]) -> bool {
+    events.iter().flatten().next().is_none_or(|grasp| !grasp)
+}
+
+/// The payload each phase holds, kg, given each phase's event and the workpiece's
+/// `mass`: the mass from the phase that grasps it (or from the start,
+/// [`held_at_start`]) up to the phase that releases it, zero otherwise. The one
+/// rule the compiler's gains and bounds and the simulator's plant follow.
+pub fn payloads(events: &[Option<bool>], mass: f64) -> Vec<f64> {
+    let mut held = held_at_start(events);
+    events
+        .iter()
+        .map(|event| {
+            if let Some(grasp) = event {
+                held = *grasp;
+            }
+            if held { mass } else { 0.0 }
+        })
+        .collect()
 }
 
 /// Where a valley's bottom is.
@@ -553,12 +623,21 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
-/// A grasped workpiece (eqs. 9–10): its mass adds to the end-point's.
+/// A workpiece (eqs. 9–10): while the hand holds it, its mass adds to the end-point's.
+///
+/// It is held from the start unless a phase grasps it before any phase releases
+/// it; a workpiece that is not held sits still where it is (at `at` until its
+/// first grasp, where the end-point let go of it after a release), supported,
+/// exerting no force and in nothing's way (see [`Program::payloads`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Workpiece {
     pub name: String,
     /// kg.
     pub mass: f64,
+    /// Where it waits to be grasped, m (task-space coordinates); present exactly
+    /// when the first phase that names it grasps it (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<Vec<f64>>,
 }
 
 /// Zero-mean white-noise force of strength S: variance S/dt per step.
@@ -892,6 +971,7 @@ impl Program {
                 );
             }
         }
+        v.payload(self);
         for (pi, phase) in self.phases.iter().enumerate() {
             let place = |slot: &'static str| Place::Phase { phase: pi, slot };
             if let Some(d) = phase.duration {
@@ -1017,6 +1097,68 @@ struct Validator {
 }
 
 impl Validator {
+    /// Grasps and releases (issue 13 §5): each names the world's workpiece, a
+    /// phase does at most one of them, they alternate (a grasp of a held
+    /// workpiece, or a release of one that is not, is refused), and the
+    /// workpiece says where it waits exactly when it is not held from the start.
+    fn payload(&mut self, program: &Program) {
+        let workpiece = program.world.workpiece.as_ref();
+        let mut held = program.held_at_start();
+        for (pi, phase) in program.phases.iter().enumerate() {
+            let place = |slot: &'static str| Place::Phase { phase: pi, slot };
+            for (slot, name) in [("grasp", &phase.grasp), ("release", &phase.release)] {
+                if let Some(name) = name
+                    && workpiece.is_none_or(|w| &w.name != name)
+                {
+                    self.push(
+                        place(slot),
+                        &format!("`{slot} {name}`"),
+                        Problem::Size("names no workpiece of the world".to_string()),
+                    );
+                }
+            }
+            let problem = match (&phase.grasp, &phase.release) {
+                (Some(_), Some(_)) => Some("a phase grasps or releases, not both"),
+                (Some(_), None) if held => Some("the workpiece is already held"),
+                (None, Some(_)) if !held => Some("the workpiece is not held"),
+                _ => None,
+            };
+            if let Some(problem) = problem {
+                self.push(
+                    place("grasp"),
+                    &format!("phase `{}`", phase.name),
+                    Problem::Size(problem.to_string()),
+                );
+            }
+            if phase.grasp.is_some() {
+                held = true;
+            } else if phase.release.is_some() {
+                held = false;
+            }
+        }
+        if let Some(w) = workpiece {
+            let place = || Place::Item {
+                section: "world",
+                slot: "workpiece".to_string(),
+            };
+            let what = format!("where workpiece `{}` waits", w.name);
+            match (&w.at, program.held_at_start()) {
+                (Some(at), false) => self.vector(place(), &what, at),
+                (None, false) => self.push(
+                    place(),
+                    &what,
+                    Problem::Size("missing: a phase grasps it before any releases it".to_string()),
+                ),
+                (Some(_), true) => self.push(
+                    place(),
+                    &what,
+                    Problem::Size("given, but it is held from the start".to_string()),
+                ),
+                (None, true) => {}
+            }
+        }
+    }
+
     /// Guards: finite offsets, a radius of at least zero, a body of the arm (when
     /// its joints are known here), names unique.
     fn guards(&mut self, guards: &[Guard], joints: Option<usize>) {

@@ -124,6 +124,8 @@ fn fields(
         duration: None,
         until: None,
         location: Location::default(),
+        grasp: None,
+        release: None,
     };
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()

@@ -168,6 +168,8 @@ fn program() -> impl Strategy<Value = Program> {
                 duration,
                 until,
                 location,
+                grasp: None,
+                release: None,
             });
         (
             proptest::collection::vec(phase, 1..4),
@@ -233,6 +235,7 @@ fn program() -> impl Strategy<Value = Program> {
                     workpiece: Some(Workpiece {
                         name: "part".to_string(),
                         mass: 0.3,
+                        at: None,
                     }),
                     noise: Some(Noise {
                         strength: 0.01,

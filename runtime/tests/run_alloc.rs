@@ -55,6 +55,7 @@ fn busy_planar() -> Program {
     w.workpiece = Some(Workpiece {
         name: "part".into(),
         mass: 0.3,
+        at: None,
     });
     w.model_error = ModelError {
         mass: 0.1,

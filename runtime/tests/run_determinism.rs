@@ -21,6 +21,7 @@ fn busy_program() -> imp_runtime::program::Program {
     w.workpiece = Some(Workpiece {
         name: "part".into(),
         mass: 0.3,
+        at: None,
     });
     w.walls.push(Wall {
         name: "floor".into(),

@@ -130,6 +130,8 @@ pub fn phase(name: &str, primitives: Vec<Primitive>) -> Phase {
         duration: None,
         until: None,
         location: Location::default(),
+        grasp: None,
+        release: None,
     }
 }
 

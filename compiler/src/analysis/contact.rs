@@ -123,6 +123,7 @@ pub(crate) fn check_impacts(
     let world = &program.world;
     let start_at_rest = !ctx.declared_start || world.start_qd.iter().all(|q| *q == 0.0);
     let mut impacts = Vec::new();
+    let payloads = program.payloads();
     for wall in &world.walls {
         let Some(w) = unit(&wall.normal, program.space) else {
             continue;
@@ -146,7 +147,9 @@ pub(crate) fn check_impacts(
         };
         for (i, (phase, lowered)) in phases.iter().enumerate() {
             let own = ctx.bounds.get(i).and_then(|b| b.speed);
-            let along = approach_bound(ctx, lowered, wall, &w)
+            // What the phase holds (issue 13 §5).
+            let workpiece = payloads.get(i).copied().unwrap_or(0.0);
+            let along = approach_bound(ctx, lowered, wall, &w, workpiece)
                 .zip(entry)
                 .map(|(a, v0)| (v0.max(a.push / a.damping), a, v0));
             let (speed, rule) = match (own, along) {
@@ -168,8 +171,7 @@ pub(crate) fn check_impacts(
             };
             entry = Some(speed);
             // The mass the wall stops: the commanded mass along the normal
-            // and any workpiece (eq. 10).
-            let workpiece = world.workpiece.as_ref().map_or(0.0, |p| p.mass);
+            // and the workpiece the phase holds (eq. 10).
             let mass = w
                 .iter()
                 .zip(&program.endpoint.mass)
@@ -235,12 +237,12 @@ fn approach_bound(
     lowered: &[Lowered<'_>],
     wall: &Wall,
     w: &[f64],
+    workpiece: f64,
 ) -> Option<Approach> {
     let program = ctx.program;
     let world = &program.world;
     let u: Vec<f64> = w.iter().map(|x| -x).collect();
     let e = &world.model_error;
-    let workpiece = world.workpiece.as_ref().map_or(0.0, |p| p.mass);
     if e.mass != 0.0 || e.length != 0.0 || e.friction != 0.0 {
         return None;
     }
@@ -365,6 +367,66 @@ fn approach_bound(
         push += (workpiece * dot(&u, &gravity)).max(0.0);
     }
     (damping > 0.0 && push.is_finite()).then_some(Approach { push, damping })
+}
+
+/// W0431 per phase that holds a payload under gravity (issue 13 §5): when every
+/// valley of the phase is force-bounded and their bounds together are below the
+/// payload's weight m_w |g|, nothing holds the workpiece up. The controller
+/// compensates the arm's own weight (eq. 12, S(q)) but not the workpiece's, which
+/// at rest the fields alone must balance: the end-point sags from its target until
+/// the valleys push with m_w |g|, which bounded below that they never do, and falls.
+pub(crate) fn check_payload_bounds(
+    lw: &mut Sink,
+    program: &Program,
+    phases: &[(&Phase, Vec<Lowered<'_>>)],
+) {
+    let gravity = match &program.robot {
+        RobotSpec::Planar { gravity, .. }
+        | RobotSpec::Spherical { gravity, .. }
+        | RobotSpec::Urdf { gravity, .. } => *gravity,
+    };
+    let g = norm(&gravity[..program.space.min(3)]);
+    if g == 0.0 {
+        return;
+    }
+    for ((phase, lowered), payload) in phases.iter().zip(program.payloads()) {
+        let weight = payload * g;
+        if weight <= 0.0 {
+            continue;
+        }
+        let mut total = 0.0;
+        let mut largest: Option<(f64, &Lowered<'_>)> = None;
+        let mut unbounded = false;
+        for l in lowered {
+            if let Field::Valley { bound, .. } = &l.primitive.field {
+                match bound {
+                    Some(b) => {
+                        total += b;
+                        if largest.is_none_or(|(top, _)| *b > top) {
+                            largest = Some((*b, l));
+                        }
+                    }
+                    None => unbounded = true,
+                }
+            }
+        }
+        let Some((_, valley)) = largest else {
+            continue;
+        };
+        if unbounded || total >= weight {
+            continue;
+        }
+        let span = valley.props.get("bound").copied().unwrap_or(valley.head);
+        lw.diags.push(Diag::BoundBelowPayload {
+            phase: phase.name.clone(),
+            name: valley.primitive.name.clone(),
+            bound: quantity(total, "N"),
+            weight: quantity(weight, "N"),
+            payload: quantity(payload, "kg"),
+            g: quantity(g, "m/s^2"),
+            span,
+        });
+    }
 }
 
 /// `v` normalised, in `space` coordinates (`None` for a zero vector).

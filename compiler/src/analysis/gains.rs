@@ -81,12 +81,17 @@ pub(crate) fn record(derivations: &mut Vec<Derivation>, d: Derivation) {
     derivations.push(d);
 }
 
-/// The derivations with only the first of each quantity kept, in order: one
+/// The derivations with only the first of each quantity and value kept, in order: one
 /// pass with a set (a search of the list per record was quadratic in the
 /// number of derived primitives).
 pub(crate) fn distinct(mut derivations: Vec<Derivation>) -> Vec<Derivation> {
     let mut seen = std::collections::HashSet::new();
-    derivations.retain(|d| seen.insert(d.quantity.clone()));
+    // A task's valley held with two payloads (issue 13 §5) derives two dampings,
+    // told apart by their mass: both are kept.
+    derivations.retain(|d| {
+        let values: Vec<u64> = d.value.iter().map(|v| v.to_bits()).collect();
+        seen.insert((d.quantity.clone(), values))
+    });
     derivations
 }
 

@@ -334,15 +334,23 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     });
     let mut damped: Vec<stability::Damped> = Vec::new();
     let mut rest_searched = true;
-    for (((phase, lowered), bound), blame) in phases.iter().zip(bounds).zip(blames) {
+    let payloads = program.payloads();
+    for ((((phase, lowered), bound), blame), payload) in
+        phases.iter().zip(bounds).zip(blames).zip(&payloads)
+    {
         if dampers_valid {
             damped.push(stability::stability(lw, phase, lowered, space, &region));
             orientation::rotational_stability(lw, phase, lowered, space);
+            // The mass the sampled loop moves: the commanded end-point mass and, when
+            // the controller senses it, the workpiece the phase holds (eq. 10, issue
+            // 13 §5); unsensed, M alone, the tighter upper bound.
+            let held = if world.force_sensing { *payload } else { 0.0 };
+            let mass: Vec<f64> = program.endpoint.mass.iter().map(|m| m + held).collect();
             sampled::check_phase(
                 lw,
                 phase,
                 lowered,
-                &program.endpoint.mass,
+                &mass,
                 world.dt,
                 task.items.get("world.dt").copied(),
             );
@@ -426,6 +434,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
 
     assumptions::check_sensing(lw, &program.derivations, &phases, world, &task.items);
     contact::check_presses(lw, program, &phases);
+    contact::check_payload_bounds(lw, program, &phases);
     let impacts = contact::check_impacts(
         lw,
         &contact::ImpactContext {

@@ -38,8 +38,10 @@
 //! What it covers: the linear part of every valley (a force-bounded valley's
 //! stiffness near its bottom, a moving valley's stiffness about its target)
 //! and the linear damping of valleys and dampers, summed per phase; the mass
-//! is the commanded end-point mass M (a workpiece only adds mass, which leaves
-//! the lower bound unchanged and loosens the upper one). For an anisotropic M
+//! is the commanded end-point mass M plus the workpiece the phase holds when the
+//! controller senses the interface force (eq. 10: the loop then moves M + m_w;
+//! issue 13 §5), else M alone (a workpiece only adds mass, which leaves the lower
+//! bound unchanged and loosens the upper one). For an anisotropic M
 //! the directions are the eigenvectors of M^-1/2 K M^-1/2; along each the
 //! damping is the projection of the phase's damping on it, which is exact when
 //! the damping shares the stiffness's directions (a scalar damping, the

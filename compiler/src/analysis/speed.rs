@@ -1292,6 +1292,8 @@ mod tests {
             duration,
             until,
             location: Location::default(),
+            grasp: None,
+            release: None,
         }
     }
 

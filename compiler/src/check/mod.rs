@@ -63,6 +63,8 @@ pub(crate) fn check_tree(file: &ast::File, source: &SourceFile) -> (CheckedFile,
         space: 3,
         joints: None,
         invaders: HashSet::new(),
+        workpieces: HashSet::new(),
+        payload: Vec::new(),
         params: HashMap::new(),
         expanding: Vec::new(),
     };
@@ -155,6 +157,10 @@ struct Checker<'a> {
     space: usize,
     joints: Option<Vec<JointKind>>,
     invaders: HashSet<String>,
+    /// The world's workpieces by name, and the phase's `grasp`s (true) and
+    /// `release`s (false) so far, with their spans (issue 13 §5).
+    workpieces: HashSet<String>,
+    payload: Vec<(bool, String, Span)>,
     /// While checking a `def` body at a `use`: each parameter's argument span.
     params: HashMap<String, Span>,
     /// The definitions being expanded, outermost first (to refuse recursion).
@@ -431,7 +437,22 @@ impl<'a> Checker<'a> {
                 }),
             }
         }
+        // One grasp or release per phase: it happens as the phase begins.
+        let mut payload = std::mem::take(&mut self.payload).into_iter();
+        let first = payload.next();
+        for (grasp, name, span) in payload {
+            self.diags.push(Diag::PayloadSequence {
+                what: format!("phase `{}`", phase.name.name),
+                problem: format!(
+                    "a second change of payload (`{} {name}`)",
+                    if grasp { "grasp" } else { "release" }
+                ),
+                fix: "split the phase in two, one change each".to_string(),
+                span,
+            });
+        }
         PhaseNode {
+            payload: first,
             name: phase.name.name.clone(),
             name_span: phase.name.span,
             duration,

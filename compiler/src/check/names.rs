@@ -58,10 +58,17 @@ impl<'a> Checker<'a> {
                 ItemKind::World { body } => {
                     for stmt in &body.stmts {
                         if let Stmt::Statement(s) = stmt
-                            && s.head.name == "invader"
                             && let Some(n) = &s.name
                         {
-                            self.invaders.insert(n.name.clone());
+                            match s.head.name.as_str() {
+                                "invader" => {
+                                    self.invaders.insert(n.name.clone());
+                                }
+                                "workpiece" => {
+                                    self.workpieces.insert(n.name.clone());
+                                }
+                                _ => {}
+                            }
                         }
                     }
                 }

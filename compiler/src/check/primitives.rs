@@ -51,6 +51,30 @@ impl<'a> Checker<'a> {
                     });
                 }
             }
+            "grasp" | "release" => {
+                // Issue 13 §5: the payload changes as the phase begins.
+                let grasp = c.head.name == "grasp";
+                if let Some(e) = c.given.take("")
+                    && let Got::Name(name) = e.got
+                {
+                    if self.workpieces.contains(&name) {
+                        self.payload
+                            .push((grasp, name, c.s.head.span.to(e.value_span)));
+                    } else {
+                        let help =
+                            did_you_mean(&name, self.workpieces.iter().map(String::as_str), || {
+                                "declare it in the world: `workpiece part mass 0.5 kg at (0.6 m, 0.2 m)`"
+                                    .to_string()
+                            });
+                        self.diags.push(Diag::UnknownReference {
+                            name,
+                            what: "workpiece",
+                            help,
+                            span: e.value_span,
+                        });
+                    }
+                }
+            }
             _ => {
                 let nodes = self.primitive(&mut c, use_name);
                 self.prims.extend(nodes);

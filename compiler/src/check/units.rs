@@ -11,7 +11,7 @@ impl<'a> Checker<'a> {
             (Kind::Str | Kind::Link, Value::Str(s)) => Got::Str(s.value.clone()),
             (Kind::Bool, Value::Bool(b, _)) => Got::Bool(*b),
             (
-                Kind::Reference,
+                Kind::Reference | Kind::WorkpieceName,
                 Value::Expr(Expr {
                     kind: ExprKind::Name(name),
                     ..
@@ -50,7 +50,10 @@ impl<'a> Checker<'a> {
                     }
                 }
             }
-            (Kind::Str | Kind::Bool | Kind::Group(_) | Kind::Reference, _)
+            (
+                Kind::Str | Kind::Bool | Kind::Group(_) | Kind::Reference | Kind::WorkpieceName,
+                _,
+            )
             | (_, Value::Str(_) | Value::Bool(..) | Value::Group(..)) => {
                 let found = match v {
                     Value::Str(_) => "a string".to_string(),
@@ -62,6 +65,7 @@ impl<'a> Checker<'a> {
                     Kind::Str => format!("write it in quotes: `{slot} \"…\"`"),
                     Kind::Bool => format!("write `{slot} on` or `{slot} off`"),
                     Kind::Reference => format!("write the name alone: `{slot} ball`"),
+                    Kind::WorkpieceName => format!("write the workpiece's name alone: `{slot} part`"),
                     Kind::Group(props) => {
                         let names: Vec<String> =
                             props.iter().map(|p| format!("{} …", p.name)).collect();
@@ -350,7 +354,8 @@ impl<'a> Checker<'a> {
             | Kind::Flag
             | Kind::Group(_)
             | Kind::Field(..)
-            | Kind::Reference => {}
+            | Kind::Reference
+            | Kind::WorkpieceName => {}
         }
     }
 

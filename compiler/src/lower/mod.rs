@@ -56,6 +56,8 @@ pub(crate) fn lower(
         endpoint_mass: Vec::new(),
         derivations: Vec::new(),
         workpiece: 0.0,
+        workpiece_mass: 0.0,
+        base_mass: Vec::new(),
         n_joints: 0,
         ranges: Vec::new(),
         items: HashMap::new(),
@@ -79,8 +81,13 @@ pub(crate) struct Lowerer<'a> {
     endpoint_mass: Vec<f64>,
     /// The task's derivations so far (eqs. 26, 30, 32–33).
     derivations: Vec<Derivation>,
-    /// The workpiece's mass, kg (zero without one).
+    /// The payload of the phase being lowered, kg: the workpiece's mass while the
+    /// phase holds it (issue 13 §5), zero otherwise.
     workpiece: f64,
+    /// The world's workpiece's mass, kg (zero without one), and the commanded
+    /// end-point mass alone, per axis, kg.
+    workpiece_mass: f64,
+    base_mass: Vec<f64>,
     n_joints: usize,
     /// The joints' own ranges, where the robot gives them (rad, or m).
     ranges: Vec<Option<(f64, f64)>>,
@@ -120,8 +127,8 @@ impl Lowerer<'_> {
         self.spherical = matches!(info.spec, RobotSpec::Spherical { .. });
         let endpoint = self.endpoint(endpoint);
         let world = self.world(world.as_ref(), &info);
-        self.workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
-        self.endpoint_mass = endpoint.mass.iter().map(|m| m + self.workpiece).collect();
+        self.workpiece_mass = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+        self.base_mass.clone_from(&endpoint.mass);
         self.n_joints = info.prismatic.len();
         self.ranges.clone_from(&info.ranges);
         let lowered: Vec<(LoweredTask, RobotInfo)> = tasks
@@ -163,32 +170,78 @@ impl Lowerer<'_> {
         } = task;
         self.derivations.clear();
         let guards = self.guards(guards, info);
-        let common: Vec<(Primitive, PrimSpans)> =
-            primitives.iter().map(|p| self.primitive(p)).collect();
+        // The payload of each phase (issue 13 §5), by the runtime's one rule: the
+        // derived damping b = √(2 k m) of each phase's valleys takes m = M plus
+        // what the phase holds, so the task's own primitives are lowered once per
+        // payload they are held with.
+        let events: Vec<Option<bool>> = phase_nodes
+            .iter()
+            .map(|p| p.payload.as_ref().map(|(grasp, _, _)| *grasp))
+            .collect();
+        let mut payloads = imp_runtime::program::payloads(&events, self.workpiece_mass);
+        if phase_nodes.is_empty() {
+            // A task without phases holds the workpiece throughout.
+            payloads.push(self.workpiece_mass);
+        }
+        let mut common_for: Vec<(f64, Vec<(Primitive, PrimSpans)>)> = Vec::new();
+        let mut lowered_phases: Vec<(Vec<(Primitive, PrimSpans)>, f64)> = Vec::new();
+        for (i, payload) in payloads.iter().enumerate() {
+            self.workpiece = *payload;
+            self.endpoint_mass = self.base_mass.iter().map(|m| m + payload).collect();
+            let common = match common_for.iter().find(|(p, _)| p == payload) {
+                Some((_, c)) => c.clone(),
+                None => {
+                    let c: Vec<(Primitive, PrimSpans)> =
+                        primitives.iter().map(|p| self.primitive(p)).collect();
+                    common_for.push((*payload, c.clone()));
+                    c
+                }
+            };
+            let mut all = common;
+            if let Some(p) = phase_nodes.get(i) {
+                all.extend(p.primitives.iter().map(|p| self.primitive(p)));
+            }
+            lowered_phases.push((all, *payload));
+        }
         let mut phases = Vec::new();
         let mut spans = Vec::new();
         let mut phase_spans = Vec::new();
-        for p in phase_nodes {
+        let mut payload_spans = Vec::new();
+        for (index, (p, (all, _))) in phase_nodes.iter().zip(&lowered_phases).enumerate() {
             let crate::tree::PhaseNode {
                 name,
                 name_span,
                 duration,
                 until,
-                primitives,
+                primitives: _,
+                payload,
             } = p;
             phase_spans.push(*name_span);
-            let mut all = common.clone();
-            all.extend(primitives.iter().map(|p| self.primitive(p)));
+            let (grasp, release) = match payload {
+                Some((true, workpiece, span)) => {
+                    payload_spans.push((index, *span));
+                    (Some(workpiece.clone()), None)
+                }
+                Some((false, workpiece, span)) => {
+                    payload_spans.push((index, *span));
+                    (None, Some(workpiece.clone()))
+                }
+                None => (None, None),
+            };
             phases.push(Phase {
                 name: name.clone(),
                 primitives: all.iter().map(|(p, _)| p.clone()).collect(),
                 duration: *duration,
                 until: until.clone(),
                 location: self.location(*name_span),
+                grasp,
+                release,
             });
-            spans.push(all.into_iter().map(|(_, s)| s).collect());
+            spans.push(all.iter().map(|(_, s)| s.clone()).collect());
         }
-        if phases.is_empty() {
+        if phases.is_empty()
+            && let Some((common, _)) = lowered_phases.into_iter().next()
+        {
             // A task without phases is one phase of its own primitives.
             phases.push(Phase {
                 name: name.clone(),
@@ -196,10 +249,16 @@ impl Lowerer<'_> {
                 duration: None,
                 until: None,
                 location: self.location(*body),
+                grasp: None,
+                release: None,
             });
             spans.push(common.into_iter().map(|(_, s)| s).collect());
         }
         let mut items = self.items.clone();
+        for (index, span) in payload_spans {
+            items.insert(format!("phase.{index}.grasp"), span);
+            items.insert(format!("phase.{index}.release"), span);
+        }
         items.insert("task".to_string(), *body);
         // The smallest of several limits is the one that binds.
         let smallest = |all: &[(f64, Span)]| {

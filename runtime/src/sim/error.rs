@@ -235,6 +235,26 @@ pub enum RuntimeError {
         /// Where the phase was written: `file:line:column`.
         location: String,
     },
+    /// A phase grasps the workpiece while the end-point is not at it (issue 13 §5): the
+    /// hand closes on nothing, and the run ends there.
+    #[error(
+        "phase `{phase}` grasps workpiece `{workpiece}` at t = {t} s, but the end-point is {distance_mm:.3} mm from it, farther than the {reach_mm} mm a grasp reaches ({location})"
+    )]
+    #[diagnostic(
+        code(E1050),
+        help(
+            "end the phase before the grasp only once the end-point is at the workpiece: `until reached within 1 mm` on a valley at the workpiece's `at` (or where it was released)"
+        )
+    )]
+    GraspMissed {
+        phase: String,
+        workpiece: String,
+        t: f64,
+        distance_mm: f64,
+        reach_mm: f64,
+        /// Where the phase was written: `file:line:column`.
+        location: String,
+    },
 }
 
 /// The remedy of E1009's help, after what the controller held meanwhile.

@@ -42,8 +42,9 @@ mod trace;
 pub use error::{RuntimeError, SafeTorque};
 pub use plant::Plant;
 pub use summary::{
-    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PhaseEnd, PhaseSummary, RunSummary,
-    SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD, ValleySummary,
+    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange, PayloadSummary,
+    PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD,
+    ValleySummary,
 };
 pub use supervisor::{Observation, Until};
 pub use trace::{MAX_TRACE_ROWS, Trace, write_csv_header, write_csv_row};
@@ -369,6 +370,31 @@ pub struct Simulation {
     sampled: bool,
     task: String,
     done: bool,
+    payload: PayloadState,
+}
+
+/// How far from the workpiece the end-point may be when a phase grasps it, m.
+pub const GRASP_REACH: f64 = 5e-3;
+
+/// The workpiece of a program that grasps or releases it (issue 13 §5).
+#[derive(Clone, Debug)]
+struct PayloadState {
+    /// The plant's chain with the other payload (with the workpiece while the
+    /// plant is bare, bare while it holds it); `None` without grasps or releases.
+    spare_chain: Option<crate::robot::Chain>,
+    workpiece: String,
+    /// kg.
+    mass: f64,
+    /// Where it sits while not held, m.
+    at: Vector3<f64>,
+    /// Per phase: `Some(true)` a grasp as it begins, `Some(false)` a release.
+    events: Vec<Option<bool>>,
+    /// Per phase, where it was written: `file:line:column`.
+    locations: Vec<String>,
+    /// Whether the phase just entered still has its change to make.
+    pending: bool,
+    /// Whether the trace has a `payload` column.
+    column: bool,
 }
 
 impl Simulation {
@@ -436,14 +462,26 @@ impl Simulation {
             )?),
             _ => None,
         };
+        // The payload of each phase (issue 13 §5). A program that grasps or releases
+        // builds the plant bare, sizes its sub-steps and stops for the lighter arm,
+        // and keeps the other payload's chain to swap in; one that does not carries
+        // its workpiece, if any, from start to end.
+        let payloads = program.payloads();
+        let changes = program.has_payload_changes();
         let workpiece = world.workpiece.as_ref().map_or(0.0, |w| w.mass);
+        let held_at_start = program.held_at_start();
         let plant_arm = build_arm(
             &program.robot,
             Scaling::default(),
-            workpiece,
+            if changes { 0.0 } else { workpiece },
             urdf_text.as_deref(),
         )
         .map_err(robot_error)?;
+        let mut spare_chain = if changes {
+            Some(crate::world::with_tip_mass(&plant_arm.chain, workpiece).map_err(robot_error)?)
+        } else {
+            None
+        };
         crate::world::preflight::check_model_error(&world.model_error)?;
         crate::world::preflight::check_controller(program, dt)?;
         let model_arm = build_arm(
@@ -493,10 +531,15 @@ impl Simulation {
             &world.start_qd,
         )
         .with_limits(&plant_arm.limits);
-        let env = Environment::new(world, dt, space, gravity, options.seed);
+        let mut env = Environment::new(world, dt, space, gravity, options.seed);
+        env.workpiece_mass = if held_at_start { workpiece } else { 0.0 };
         plant
             .choose_substeps(dt, env.max_wall_stiffness())
             .map_err(robot_error)?;
+        if held_at_start && let Some(loaded) = spare_chain.as_mut() {
+            // Held from the start: the arm begins with it, no impact.
+            plant.change_payload(loaded, false).map_err(robot_error)?;
+        }
         if plant.substeps_needed() > plant::MAX_SUBSTEPS as f64 {
             let stiffest = env
                 .walls
@@ -516,7 +559,7 @@ impl Simulation {
         let mut phases = Vec::with_capacity(program.phases.len());
         let mut accumulators = Vec::with_capacity(program.phases.len());
         let mut press_valleys = Vec::with_capacity(program.phases.len());
-        for phase in &program.phases {
+        for (phase, payload) in program.phases.iter().zip(&payloads) {
             let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?;
             let fields = &rule.fields;
             let mut active_sources: Vec<String> = fields
@@ -539,7 +582,7 @@ impl Simulation {
             if e.mass != 0.0 || e.length != 0.0 || e.friction != 0.0 {
                 active_sources.push("model error".to_string());
             }
-            if workpiece > 0.0 && gravity != Vector3::zeros() {
+            if *payload > 0.0 && gravity != Vector3::zeros() {
                 active_sources.push("workpiece weight".to_string());
             }
             let speed_bound = program
@@ -619,6 +662,10 @@ impl Simulation {
                         ContactSummary::new(&p.primitive, p.force, [d(0), d(1), d(2)])
                     })
                     .collect(),
+                payload: changes.then_some(PayloadSummary {
+                    held: *payload,
+                    change: None,
+                }),
             };
             accumulators.push(PhaseAccumulator::new(summary));
             press_valleys.push(presses);
@@ -683,7 +730,95 @@ impl Simulation {
             sampled: false,
             task: program.task.clone(),
             done: false,
+            payload: PayloadState {
+                spare_chain,
+                workpiece: world.workpiece.as_ref().map_or_else(String::new, |w| w.name.clone()),
+                mass: workpiece,
+                at: world
+                    .workpiece
+                    .as_ref()
+                    .and_then(|w| w.at.as_ref())
+                    .map_or_else(Vector3::zeros, |at| {
+                        Vector3::from_fn(|i, _| at.get(i).copied().unwrap_or(0.0))
+                    }),
+                events: program
+                    .phases
+                    .iter()
+                    .map(|p| match (&p.grasp, &p.release) {
+                        (Some(_), _) => Some(true),
+                        (None, Some(_)) => Some(false),
+                        (None, None) => None,
+                    })
+                    .collect(),
+                locations: program
+                    .phases
+                    .iter()
+                    .map(|p| {
+                        let l = &p.location;
+                        format!("{}:{}:{}", l.file, l.line, l.column)
+                    })
+                    .collect(),
+                pending: changes,
+                column: changes,
+            },
         })
+    }
+
+    /// Applies the grasp or release of the phase just entered at run time `t`
+    /// (issue 13 §5): checks that a grasp's end-point is at the workpiece
+    /// ([`GRASP_REACH`], else E1050), changes the plant's payload (an inelastic
+    /// capture, [`Plant::change_payload`]), the force sensor's and the energy's
+    /// workpiece mass, and records the change in the phase's summary. Allocates
+    /// only on the error path. Returns whether the payload changed.
+    fn change_payload(&mut self, t: f64) -> Result<bool, RuntimeError> {
+        let Some(grasp) = self.payload.events.get(self.phase).copied().flatten() else {
+            return Ok(false);
+        };
+        let Some(chain) = self.payload.spare_chain.as_mut() else {
+            return Ok(false);
+        };
+        let model_error = |e: RobotError| RuntimeError::Model {
+            t,
+            message: e.to_string(),
+        };
+        let speed = self.v.norm();
+        if grasp {
+            let distance = (self.x - self.payload.at).norm();
+            if distance > GRASP_REACH {
+                self.closing_summary(PhaseEnd::RunEnd);
+                self.done = true;
+                return Err(RuntimeError::GraspMissed {
+                    phase: self.phases[self.phase].name.clone(),
+                    workpiece: self.payload.workpiece.clone(),
+                    t,
+                    distance_mm: distance * 1e3,
+                    reach_mm: GRASP_REACH * 1e3,
+                    location: self.payload.locations[self.phase].clone(),
+                });
+            }
+        }
+        let lost = self
+            .plant
+            .change_payload(chain, grasp)
+            .map_err(model_error)?;
+        self.env.workpiece_mass = if grasp { self.payload.mass } else { 0.0 };
+        if !grasp {
+            // Released: it stays where the end-point leaves it.
+            self.payload.at = self.x;
+        }
+        let (x, v) = self.plant.end_point().map_err(model_error)?;
+        self.x = x;
+        self.v = v;
+        if let Some(summary) = &mut self.accumulators[self.phase].summary.payload {
+            summary.change = Some(PayloadChange {
+                kind: if grasp { "grasp" } else { "release" }.to_string(),
+                workpiece: self.payload.workpiece.clone(),
+                t,
+                speed,
+                energy_lost: lost,
+            });
+        }
+        Ok(true)
     }
 
     /// Run time now, s.
@@ -770,7 +905,7 @@ impl Simulation {
             .map_or_else(Vector3::zeros, |n| n.sample());
 
         // 2. The force sensor.
-        let walls = self.env.wall_force(&self.x, &self.v);
+        let mut walls = self.env.wall_force(&self.x, &self.v);
         let workpiece = -(self.acceleration - self.env.gravity) * self.env.workpiece_mass;
         let mut interface_force = walls + noise;
         if self.env.workpiece_mass > 0.0 {
@@ -818,6 +953,25 @@ impl Simulation {
             self.phase += 1;
             self.phase_start = t;
             self.accumulators[self.phase].summary.start = t;
+            self.payload.pending = true;
+        }
+        // A grasp or release happens as its phase begins, before the controller
+        // commands the phase's fields (the first phase's at the first step).
+        if self.payload.pending && !last {
+            self.payload.pending = false;
+            if self.change_payload(t)? {
+                // The sensor reads the new payload at the new velocity.
+                walls = self.env.wall_force(&self.x, &self.v);
+                let mut force = walls + noise;
+                if self.env.workpiece_mass > 0.0 {
+                    force -= (self.acceleration - self.env.gravity) * self.env.workpiece_mass;
+                }
+                for i in self.space..3 {
+                    force[i] = 0.0;
+                }
+                self.interface_force = force;
+                interface_force = force;
+            }
         }
         let phase_time = t - self.phase_start;
         let fields = &self.phases[self.phase].fields;
@@ -981,6 +1135,9 @@ impl Simulation {
                     self.sample.extend(self.omega.iter().copied());
                     self.sample.extend(report.field_torque.iter().copied());
                 }
+            }
+            if self.payload.column {
+                self.sample.push(self.env.workpiece_mass);
             }
             if let Some(trace) = &mut self.trace {
                 trace.push(&self.sample);

@@ -56,6 +56,8 @@ pub struct Plant {
     /// Per joint, the stop stiffness (N·m/rad or N/m) and damping (N·m·s/rad or N·s/m).
     stops: Vec<(f64, f64)>,
     total_torque: Vec<f64>,
+    /// The generalized momentum I(q) q̇ across a payload change.
+    momentum: Vec<f64>,
     // RK4 stages: rates of q and q̇ at each stage, and the stage state.
     kq: [Vec<f64>; 4],
     kv: [Vec<f64>; 4],
@@ -85,6 +87,7 @@ impl Plant {
             limits: vec![(f64::NEG_INFINITY, f64::INFINITY); n],
             stops: vec![(0.0, 0.0); n],
             total_torque: zeros(),
+            momentum: zeros(),
             kq: [zeros(), zeros(), zeros(), zeros()],
             kv: [zeros(), zeros(), zeros(), zeros()],
             stage_q: zeros(),
@@ -230,6 +233,51 @@ impl Plant {
             }
         }
         Ok((dx, dv))
+    }
+
+    /// Changes the payload at the tip (issue 13 §5): the plant's chain becomes
+    /// `chain` (the same arm with another tip mass) and `chain` the one it was.
+    /// Returns the kinetic energy the change took out of the plant, J.
+    ///
+    /// A grasp (`capture`) of a workpiece at rest is an inelastic impact at the tip:
+    /// the impulse P acts on the arm and the workpiece alone, so the generalized
+    /// momentum is conserved, `I_new(q) q̇⁺ = I_old(q) q̇⁻` (with `I_new = I_old +
+    /// m_w Jᵀ J`), and the energy lost is `½ q̇⁻ᵀ I_old q̇⁻ − ½ q̇⁺ᵀ I_new q̇⁺`, for a
+    /// hand of effective mass m_h along its velocity v the closed form
+    /// `½ m_h m_w / (m_h + m_w) v²`. A release takes no impulse: q̇ is kept and the
+    /// workpiece leaves with its own kinetic energy `½ m_w v²`. Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// As [`robot::mass_matrix`] and [`robot::solve_mass_matrix`].
+    pub fn change_payload(&mut self, chain: &mut Chain, capture: bool) -> Result<f64, RobotError> {
+        let before = self.kinetic_energy()?;
+        let i = robot::mass_matrix(&self.chain, &mut self.ws, &self.q)?;
+        for (r, p) in self.momentum.iter_mut().enumerate() {
+            *p = self.qd.iter().enumerate().map(|(c, qd)| i[(r, c)] * qd).sum();
+        }
+        std::mem::swap(&mut self.chain, chain);
+        if capture {
+            self.qd.copy_from_slice(&self.momentum);
+            robot::solve_mass_matrix(&self.chain, &mut self.ws, &self.q, &mut self.qd)?;
+        }
+        Ok(before - self.kinetic_energy()?)
+    }
+
+    /// The plant's kinetic energy ½ q̇ᵀ I(q) q̇, J.
+    ///
+    /// # Errors
+    ///
+    /// As [`robot::mass_matrix`].
+    pub fn kinetic_energy(&mut self) -> Result<f64, RobotError> {
+        let i = robot::mass_matrix(&self.chain, &mut self.ws, &self.q)?;
+        let mut energy = 0.0;
+        for (r, qr) in self.qd.iter().enumerate() {
+            for (c, qc) in self.qd.iter().enumerate() {
+                energy += 0.5 * qr * i[(r, c)] * qc;
+            }
+        }
+        Ok(energy)
     }
 
     /// The rates at the stage state (`stage_q`, `stage_qd`) into stage `k`: q̇ and

@@ -105,6 +105,37 @@ pub struct PhaseSummary {
     /// Per press of the phase (issue 13 §2); absent when it has none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactSummary>,
+    /// The payload the phase holds, and how it changed as the phase began (issue 13
+    /// §5); absent for a program without `grasp` or `release`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadSummary>,
+}
+
+/// What the hand holds in a phase of a program that grasps or releases.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PayloadSummary {
+    /// The mass held at the end-point during the phase, kg.
+    pub held: f64,
+    /// The change as the phase began: `grasp` or `release` of the workpiece; absent
+    /// when the payload carried over from the phase before.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub change: Option<PayloadChange>,
+}
+
+/// A grasp or a release, at the start of its phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PayloadChange {
+    /// `grasp` or `release`.
+    pub kind: String,
+    pub workpiece: String,
+    /// Run time of the change, s.
+    pub t: f64,
+    /// The end-point's speed just before, m/s.
+    pub speed: f64,
+    /// The plant's kinetic energy the change took: a grasp's inelastic capture of
+    /// the workpiece at rest (½ m_h m_w / (m_h + m_w) v² for a hand of effective
+    /// mass m_h), or the kinetic energy the released workpiece takes with it, J.
+    pub energy_lost: f64,
 }
 
 /// The contact force of one press while in contact.

@@ -23,7 +23,8 @@ const RESERVED_ROWS: usize = 1 << 16;
 /// the end angle `phi` (rad) for a planar arm, else the unit quaternion
 /// `ow, ox, oy, oz` (world ← end-point, w ≥ 0) — its angular velocity `wz`, or
 /// `wx, wy, wz` (rad/s), and the commanded field torque `field_tz`, or
-/// `field_tx, field_ty, field_tz` (N·m, world axes).
+/// `field_tx, field_ty, field_tz` (N·m, world axes). A program that grasps or
+/// releases a workpiece adds, last, `payload`: the mass the end-point holds (kg).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trace {
     columns: Vec<String>,
@@ -74,6 +75,10 @@ impl Trace {
                 ]
             };
             columns.extend(names.iter().map(|c| c.to_string()));
+        }
+        if program.has_payload_changes() {
+            // The mass held at the end-point, kg (issue 13 §5).
+            columns.push("payload".to_string());
         }
         columns
     }

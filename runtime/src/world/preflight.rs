@@ -332,6 +332,8 @@ mod tests {
                 line: 3,
                 column: 5,
             },
+            grasp: None,
+            release: None,
         }
     }
 
