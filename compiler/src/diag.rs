@@ -991,6 +991,27 @@ pub enum Diag {
         #[label("caps the valley here")]
         span: Span,
     },
+    #[error(
+        "in phase `{phase}` the {payload} payload sags the end-point {sag} from the target of valley `{name}`, farther than the {within} the phase waits for"
+    )]
+    #[diagnostic(
+        code(W0432),
+        severity(Warning),
+        help(
+            "at rest the valley holds the payload's {weight} weight by K e = m_w g (eq. 10), so the end-point settles {sag} from the target and `reached … within {within}` never holds: the phase would wait for ever; raise the stiffness above {stiffness} (a `tolerance` derives it), or wait for a wider `within`"
+        )
+    )]
+    PayloadSag {
+        phase: String,
+        name: String,
+        sag: String,
+        within: String,
+        weight: String,
+        payload: String,
+        stiffness: String,
+        #[label("too soft to hold the payload within the phase's tolerance")]
+        span: Span,
+    },
     #[error("`{name}` is never used")]
     #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
     Unused {
@@ -1233,7 +1254,8 @@ impl Diag {
             | ImpactForce { span, .. }
             | PayloadSequence { span, .. }
             | WorkpieceAt { span, .. }
-            | BoundBelowPayload { span, .. } => *span,
+            | BoundBelowPayload { span, .. }
+            | PayloadSag { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
@@ -1249,6 +1271,7 @@ impl Diag {
                 | Diag::SensingOff { .. }
                 | Diag::PressWithoutSensing { .. }
                 | Diag::BoundBelowPayload { .. }
+                | Diag::PayloadSag { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }

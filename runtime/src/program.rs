@@ -1147,12 +1147,14 @@ impl Validator {
                 (None, false) => self.push(
                     place(),
                     &what,
-                    Problem::Size("missing: a phase grasps it before any releases it".to_string()),
+                    Problem::Size(
+                        "no `at`, but a phase grasps it before any phase releases it".to_string(),
+                    ),
                 ),
                 (Some(_), true) => self.push(
                     place(),
                     &what,
-                    Problem::Size("given, but it is held from the start".to_string()),
+                    Problem::Size("an `at`, but the hand holds it from the start".to_string()),
                 ),
                 (None, true) => {}
             }

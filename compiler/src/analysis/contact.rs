@@ -411,9 +411,11 @@ pub(crate) fn check_payload_bounds(
             }
         }
         let Some((_, valley)) = largest else {
+            sag(lw, program, phase, lowered, payload, &gravity);
             continue;
         };
         if unbounded || total >= weight {
+            sag(lw, program, phase, lowered, payload, &gravity);
             continue;
         }
         let span = valley.props.get("bound").copied().unwrap_or(valley.head);
@@ -426,6 +428,78 @@ pub(crate) fn check_payload_bounds(
             g: quantity(g, "m/s^2"),
             span,
         });
+    }
+}
+
+/// W0432: a phase of one valley that holds a payload under gravity and waits for
+/// `reached … within X` of it, when the payload's static sag is more than X. With
+/// the interface force measured the end-point at rest obeys K e = m_w g (eq. 10 at
+/// rest, the arm's own weight compensated by eq. 12), so it settles
+/// |K⁻¹ m_w g| from the target: for a scalar stiffness m_w |g| / k. Farther than
+/// the condition waits for, the phase never ends on it (the pick-and-place
+/// hung lifting 0.5 kg on 300 N/m: 16 mm against 3 mm).
+fn sag(
+    lw: &mut Sink,
+    program: &Program,
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    payload: f64,
+    gravity: &[f64; 3],
+) {
+    if !program.world.force_sensing {
+        return;
+    }
+    let Some(within) = phase.until.as_ref().and_then(reached_within) else {
+        return;
+    };
+    let valleys: Vec<&Lowered<'_>> = lowered
+        .iter()
+        .filter(|l| matches!(l.primitive.field, Field::Valley { .. }))
+        .collect();
+    let [valley] = valleys[..] else {
+        return;
+    };
+    let Field::Valley { stiffness, .. } = &valley.primitive.field else {
+        return;
+    };
+    let n = program.space;
+    let k = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+        stiffness.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0)
+    });
+    let w = nalgebra::DVector::from_fn(n, |i, _| payload * gravity[i]);
+    let Some(e) = k.clone().lu().solve(&w) else {
+        return;
+    };
+    let sag = e.norm();
+    if !sag.is_finite() || sag <= within {
+        return;
+    }
+    let span = valley
+        .props
+        .get("stiffness")
+        .or_else(|| valley.props.get("tolerance"))
+        .copied()
+        .unwrap_or(valley.head);
+    let weight = payload * norm(&gravity[..n]);
+    lw.diags.push(Diag::PayloadSag {
+        phase: phase.name.clone(),
+        name: valley.primitive.name.clone(),
+        sag: quantity(sag, "m"),
+        within: quantity(within, "m"),
+        weight: quantity(weight, "N"),
+        payload: quantity(payload, "kg"),
+        stiffness: quantity(weight / within, "N/m"),
+        span,
+    });
+}
+
+/// The tolerance of a phase condition that waits for `reached`: the condition
+/// itself, or either side of an `and` (which needs both).
+fn reached_within(condition: &Condition) -> Option<f64> {
+    match condition {
+        Condition::Reached { within, .. } => Some(*within),
+        Condition::And(a, b) => reached_within(a).or_else(|| reached_within(b)),
+        _ => None,
     }
 }
 
