@@ -165,6 +165,8 @@ pub(crate) fn preflight(task: &LoweredTask, info: &RobotInfo) -> Option<Diag> {
             | RuntimeError::UnsafeState { .. }
             | RuntimeError::StartInsideWall { .. }
             | RuntimeError::StartInsideHill { .. }
+            // A first phase's grasp at the start (issue 13 §5).
+            | RuntimeError::GraspMissed { .. }
     );
     if start_dependent && !task.items.contains_key("world.start") {
         return None;

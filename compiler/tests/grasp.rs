@@ -181,7 +181,11 @@ world {{
     );
     assert_eq!(phases[1].payload.as_ref().map(|p| p.held), Some(0.5));
     for phase in phases {
-        assert!(phase.active_sources.is_empty(), "{:?}", phase.active_sources);
+        assert!(
+            phase.active_sources.is_empty(),
+            "{:?}",
+            phase.active_sources
+        );
         assert_eq!(
             phase.energy_never_rose,
             Some(true),
@@ -336,13 +340,20 @@ world {{
     };
     // Without the grasp the workpiece would need `at` removed to be held from the
     // start; an empty hand in both phases: refused.
-    let empty = task("").replace(" at (0.55 m, 0.4 m)\n", "\n").replace(
-        "    workpiece part mass 0.5 kg\n",
-        "",
+    let empty = task("")
+        .replace(" at (0.55 m, 0.4 m)\n", "\n")
+        .replace("    workpiece part mass 0.5 kg\n", "");
+    assert!(
+        codes(&empty).contains(&"E0571".to_string()),
+        "{:?}",
+        codes(&empty)
     );
-    assert!(codes(&empty).contains(&"E0571".to_string()), "{:?}", codes(&empty));
     let held = task("grasp part");
-    assert!(!codes(&held).contains(&"E0571".to_string()), "{:?}", codes(&held));
+    assert!(
+        !codes(&held).contains(&"E0571".to_string()),
+        "{:?}",
+        codes(&held)
+    );
     let result = run(&program(&held), &RunOptions::default()).expect("runs");
     let take = &result.summary.phases[1];
     assert_eq!(take.energy_never_rose, Some(true), "{take:?}");
@@ -387,7 +398,10 @@ world {{
     assert!((t - 0.1).abs() < 1e-9);
     // The start's end-point is 50 mm from the workpiece; 0.1 s of a 300 N/m
     // valley closes only part of that.
-    assert!(*distance_mm > 5.0 && *distance_mm < 50.0, "{distance_mm} mm");
+    assert!(
+        *distance_mm > 5.0 && *distance_mm < 50.0,
+        "{distance_mm} mm"
+    );
     assert_eq!(
         miette::Diagnostic::code(&error).map(|c| c.to_string()),
         Some("E1050".to_string())

@@ -688,6 +688,15 @@ const CASES: &[Case] = &[
         "workpiece part mass 0.5 kg inertia 0.001 kg*m^2",
         "E0415",
     ),
+    // Where a workpiece waits is read only for one a phase grasps before any
+    // releases it (issue 13 §5); held from the start, as here, it is refused.
+    refused(
+        "workpiece.at",
+        World,
+        "workpiece part mass 0.5 kg",
+        "workpiece part mass 0.5 kg at (0.5 m, 0.3 m)",
+        "E0452",
+    ),
     case(
         "noise.strength",
         World,

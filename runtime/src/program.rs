@@ -358,7 +358,11 @@ impl Program {
         {
             Some("wall friction")
         } else if self.has_payload_changes()
-            || self.world.workpiece.as_ref().is_some_and(|w| w.at.is_some())
+            || self
+                .world
+                .workpiece
+                .as_ref()
+                .is_some_and(|w| w.at.is_some())
         {
             Some("grasp and release")
         } else {

@@ -157,6 +157,38 @@ fn busy_planar() -> Program {
     )
 }
 
+/// A planar arm that grasps a workpiece where it starts and releases it later
+/// (issue 13 §5): the payload changes allocate nothing either.
+fn grasping() -> Program {
+    let q0 = [deg(30.0), deg(80.0)];
+    let x0 = planar_tip(&[0.5, 0.4], &q0);
+    let mut w = world(&q0, 3.0);
+    w.force_sensing = true;
+    w.workpiece = Some(Workpiece {
+        name: "part".into(),
+        mass: 0.3,
+        at: Some(x0.to_vec()),
+    });
+    let mut hold = phase("hold", vec![valley("here", &x0, 300.0, 35.0)]);
+    hold.duration = Some(0.5);
+    let mut take = phase(
+        "take",
+        vec![valley("up", &[x0[0], x0[1] + 0.05], 300.0, 35.0)],
+    );
+    take.duration = Some(1.0);
+    take.grasp = Some("part".into());
+    let mut put = phase("put", vec![valley("back", &x0, 300.0, 35.0)]);
+    put.duration = Some(1.0);
+    put.release = Some("part".into());
+    program(
+        two_link([0.0, -9.81, 0.0]),
+        2,
+        2.0,
+        vec![hold, take, put],
+        w,
+    )
+}
+
 fn spherical() -> Program {
     let robot = RobotSpec::Spherical {
         name: "boom".into(),
@@ -211,6 +243,7 @@ fn the_tick_allocates_nothing() {
     for (name, program) in [
         ("planar, every feature", busy_planar()),
         ("planar, ten primitives", planar_ten_program()),
+        ("planar, grasp and release", grasping()),
         ("redundant", redundant()),
         ("spherical", spherical()),
         ("panda", panda_program()),
@@ -242,6 +275,23 @@ fn the_tick_allocates_nothing() {
         assert!(steps > 1000, "{name}: only {steps} steps");
         if name == "planar, every feature" {
             assert_eq!(summary.phases.len(), 4, "{summary:#?}");
+        }
+        if name == "planar, grasp and release" {
+            let kinds: Vec<_> = summary
+                .phases
+                .iter()
+                .map(|p| {
+                    p.payload
+                        .as_ref()
+                        .and_then(|p| p.change.as_ref())
+                        .map(|c| c.kind.as_str())
+                })
+                .collect();
+            assert_eq!(
+                kinds,
+                [None, Some("grasp"), Some("release")],
+                "{summary:#?}"
+            );
         }
     }
 }

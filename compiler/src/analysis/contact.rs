@@ -464,7 +464,11 @@ fn sag(
     };
     let n = program.space;
     let k = nalgebra::DMatrix::from_fn(n, n, |i, j| {
-        stiffness.get(i).and_then(|r| r.get(j)).copied().unwrap_or(0.0)
+        stiffness
+            .get(i)
+            .and_then(|r| r.get(j))
+            .copied()
+            .unwrap_or(0.0)
     });
     let w = nalgebra::DVector::from_fn(n, |i, _| payload * gravity[i]);
     let Some(e) = k.clone().lu().solve(&w) else {

@@ -587,7 +587,13 @@ impl<'a> Checker<'a> {
         let errors = self.errors();
         let Some(head) = block.find(&s.head.name) else {
             let elsewhere = schema::blocks_allowing(&s.head.name);
-            let help = if let Some(b) = elsewhere.first() {
+            let help = if block != Block::Phase && Block::Phase.find(&s.head.name).is_some() {
+                // `grasp` and `release` (issue 13 §5) happen as a phase begins.
+                format!(
+                    "`{}` belongs in a phase: the payload changes as the phase begins",
+                    s.head.name
+                )
+            } else if let Some(b) = elsewhere.first() {
                 format!("`{}` belongs in {}", s.head.name, b.describe())
             } else {
                 let names = block.heads().iter().map(|h| h.name);

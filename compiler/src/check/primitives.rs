@@ -61,11 +61,14 @@ impl<'a> Checker<'a> {
                         self.payload
                             .push((grasp, name, c.s.head.span.to(e.value_span)));
                     } else {
-                        let help =
-                            did_you_mean(&name, self.workpieces.iter().map(String::as_str), || {
+                        let help = did_you_mean(
+                            &name,
+                            self.workpieces.iter().map(String::as_str),
+                            || {
                                 "declare it in the world: `workpiece part mass 0.5 kg at (0.6 m, 0.2 m)`"
                                     .to_string()
-                            });
+                            },
+                        );
                         self.diags.push(Diag::UnknownReference {
                             name,
                             what: "workpiece",

@@ -344,9 +344,9 @@ impl<'a> Checker<'a> {
                     }
                     let mass = c.given.take_num("mass");
                     let at = c.given.take_vector("at");
-                    world.workpiece = self
-                        .need(&c, "mass", mass)
-                        .map(|mass| Workpiece { name, mass, at });
+                    world.workpiece =
+                        self.need(&c, "mass", mass)
+                            .map(|mass| Workpiece { name, mass, at });
                 }
                 "noise" => {
                     let strength = c.given.take_num("strength");

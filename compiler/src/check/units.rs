@@ -65,7 +65,9 @@ impl<'a> Checker<'a> {
                     Kind::Str => format!("write it in quotes: `{slot} \"…\"`"),
                     Kind::Bool => format!("write `{slot} on` or `{slot} off`"),
                     Kind::Reference => format!("write the name alone: `{slot} ball`"),
-                    Kind::WorkpieceName => format!("write the workpiece's name alone: `{slot} part`"),
+                    Kind::WorkpieceName => {
+                        format!("write the workpiece's name alone: `{slot} part`")
+                    }
                     Kind::Group(props) => {
                         let names: Vec<String> =
                             props.iter().map(|p| format!("{} …", p.name)).collect();

@@ -391,6 +391,8 @@ struct PayloadState {
     events: Vec<Option<bool>>,
     /// Per phase, where it was written: `file:line:column`.
     locations: Vec<String>,
+    /// Per phase, the summary record of its change, taken when it is made.
+    changes: Vec<Option<PayloadChange>>,
     /// Whether the phase just entered still has its change to make.
     pending: bool,
     /// Whether the trace has a `payload` column.
@@ -732,7 +734,10 @@ impl Simulation {
             done: false,
             payload: PayloadState {
                 spare_chain,
-                workpiece: world.workpiece.as_ref().map_or_else(String::new, |w| w.name.clone()),
+                workpiece: world
+                    .workpiece
+                    .as_ref()
+                    .map_or_else(String::new, |w| w.name.clone()),
                 mass: workpiece,
                 at: world
                     .workpiece
@@ -756,6 +761,24 @@ impl Simulation {
                     .map(|p| {
                         let l = &p.location;
                         format!("{}:{}:{}", l.file, l.line, l.column)
+                    })
+                    .collect(),
+                changes: program
+                    .phases
+                    .iter()
+                    .map(|p| {
+                        let (kind, name) = match (&p.grasp, &p.release) {
+                            (Some(name), _) => ("grasp", name),
+                            (None, Some(name)) => ("release", name),
+                            (None, None) => return None,
+                        };
+                        Some(PayloadChange {
+                            kind: kind.to_string(),
+                            workpiece: name.clone(),
+                            t: 0.0,
+                            speed: 0.0,
+                            energy_lost: 0.0,
+                        })
                     })
                     .collect(),
                 pending: changes,
@@ -809,14 +832,19 @@ impl Simulation {
         let (x, v) = self.plant.end_point().map_err(model_error)?;
         self.x = x;
         self.v = v;
+        // The change's record was made before the run: filling it in allocates nothing.
         if let Some(summary) = &mut self.accumulators[self.phase].summary.payload {
-            summary.change = Some(PayloadChange {
-                kind: if grasp { "grasp" } else { "release" }.to_string(),
-                workpiece: self.payload.workpiece.clone(),
-                t,
-                speed,
-                energy_lost: lost,
-            });
+            summary.change = self
+                .payload
+                .changes
+                .get_mut(self.phase)
+                .and_then(Option::take)
+                .map(|change| PayloadChange {
+                    t,
+                    speed,
+                    energy_lost: lost,
+                    ..change
+                });
         }
         Ok(true)
     }

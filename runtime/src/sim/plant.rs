@@ -254,7 +254,12 @@ impl Plant {
         let before = self.kinetic_energy()?;
         let i = robot::mass_matrix(&self.chain, &mut self.ws, &self.q)?;
         for (r, p) in self.momentum.iter_mut().enumerate() {
-            *p = self.qd.iter().enumerate().map(|(c, qd)| i[(r, c)] * qd).sum();
+            *p = self
+                .qd
+                .iter()
+                .enumerate()
+                .map(|(c, qd)| i[(r, c)] * qd)
+                .sum();
         }
         std::mem::swap(&mut self.chain, chain);
         if capture {
