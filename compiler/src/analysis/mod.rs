@@ -275,15 +275,55 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut bounds: Vec<SpeedBound> = Vec::with_capacity(phases.len());
     let mut exit: Option<speed::Exit> = None;
     let mut blames: Vec<Option<speed::Blame>> = Vec::with_capacity(phases.len());
-    for (phase, lowered) in &phases {
+    // The weight m_w g of the workpiece a phase holds (issue 13 §5) pushes the
+    // end-point like a bias force (eq. 10; the controller compensates the arm's own
+    // weight only): the speed bound counts the energy and force it adds, as the
+    // run lists it among the active sources.
+    let gravity = match &program.robot {
+        RobotSpec::Planar { gravity, .. }
+        | RobotSpec::Spherical { gravity, .. }
+        | RobotSpec::Urdf { gravity, .. } => *gravity,
+    };
+    let weights: Vec<Option<Primitive>> = program
+        .payloads()
+        .iter()
+        .map(|m| {
+            let force: Vec<f64> = gravity.iter().take(space).map(|g| m * g).collect();
+            (norm(&force) > 0.0).then(|| Primitive {
+                name: "workpiece weight".to_string(),
+                field: Field::Bias { force },
+                location: Location::default(),
+            })
+        })
+        .collect();
+    let no_props = HashMap::new();
+    let no_tolerance = None;
+    for ((phase, lowered), weight) in phases.iter().zip(&weights) {
         let entry = match (&exit, &start) {
             (Some(e), _) => speed::Entry::After(e),
             (None, Some(s)) => speed::Entry::Declared(s),
             (None, None) => speed::Entry::Rest,
         };
+        let mut with_weight: Vec<Lowered<'_>> = lowered
+            .iter()
+            .map(|l| Lowered {
+                primitive: l.primitive,
+                head: l.head,
+                props: l.props,
+                tolerance: l.tolerance,
+            })
+            .collect();
+        if let Some(w) = weight {
+            with_weight.push(Lowered {
+                primitive: w,
+                head: task.body,
+                props: &no_props,
+                tolerance: &no_tolerance,
+            });
+        }
         let (bound, next) = speed::speed_bound(
             phase,
-            lowered,
+            &with_weight,
             &region,
             info,
             &program.endpoint,
