@@ -523,6 +523,7 @@ const PHASE: &[Head] = &[
     PRIMITIVES[6],
     PRIMITIVES[7],
     PRIMITIVES[8],
+    PRIMITIVES[9],
     head(
         "grasp",
         false,
@@ -701,6 +702,22 @@ pub fn all_property_names() -> Vec<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_phase_allows_every_primitive_and_the_payload_changes() {
+        // PHASE lists the primitives by index: a primitive added to PRIMITIVES
+        // must be added there too (and to TASK).
+        for p in PRIMITIVES {
+            assert!(
+                Block::Phase.find(p.name).is_some(),
+                "`{}` in a phase",
+                p.name
+            );
+            assert!(Block::Task.find(p.name).is_some(), "`{}` in a task", p.name);
+        }
+        assert_eq!(PHASE.len(), PRIMITIVES.len() + 2);
+        assert!(Block::Phase.find("grasp").is_some() && Block::Phase.find("release").is_some());
+    }
 
     #[test]
     fn every_property_is_a_reserved_word() {
