@@ -367,6 +367,8 @@ fn phase_fields(primitives: Vec<Primitive>, n_joints: usize) -> FieldSet {
         duration: None,
         until: None,
         location: Location::default(),
+        grasp: None,
+        release: None,
     };
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()
