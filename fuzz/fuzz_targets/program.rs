@@ -1,27 +1,67 @@
-//! Fuzz target: the program loader. Arbitrary text given to `imp run FILE.ron`
-//! must load or be rejected with a coded error — never panic — and a program
-//! that loads must write and load back to itself.
+//! Fuzz target: the program loader and the simulator. Arbitrary text given to
+//! `imp run FILE.ron` must load or be rejected with a coded error — never panic —
+//! a program that loads must write and load back to itself, and the simulator must
+//! run it (a few control steps) or refuse it with a code, its summary finite.
 
 #![no_main]
 
+use imp_runtime::program::Program;
+use imp_runtime::sim::{self, RunOptions};
 use libfuzzer_sys::fuzz_target;
+use miette::Diagnostic;
+
+/// The robot file a URDF program gets, so that the target never reads the disk
+/// (a program's `path` is fuzzed text).
+const URDF: &str = include_str!("../../examples/robots/planar3.urdf");
+
+fn coded(e: &dyn Diagnostic) -> bool {
+    e.code().is_some_and(|c| c.to_string().starts_with('E'))
+}
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    if let Ok(program) = imp_runtime::program::Program::from_ron(text) {
-        let written = program.to_ron();
-        let back = imp_runtime::program::Program::from_ron(&written)
-            .expect("a program the loader accepted loads back from its own RON");
-        assert_eq!(back.to_ron(), written);
-        // The runtime builds what it accepted, or refuses it with a code.
-        let _ = imp_runtime::sim::Simulation::new(
-            &back,
-            &imp_runtime::sim::RunOptions {
-                duration: Some(0.01),
-                ..Default::default()
-            },
-        );
+    let program = match Program::from_ron(text) {
+        Ok(program) => program,
+        Err(e) => {
+            assert!(coded(&e), "uncoded refusal: {e}");
+            return;
+        }
+    };
+    let written = program.to_ron();
+    let back = Program::from_ron(&written)
+        .expect("a program the loader accepted loads back from its own RON");
+    assert_eq!(back.to_ron(), written);
+    // The runtime runs what it accepted (at most a few steps), or refuses it with a code.
+    let options = RunOptions {
+        duration: Some(0.01),
+        max_steps: Some(40),
+        urdf: Some(URDF.to_string()),
+        ..Default::default()
+    };
+    match sim::run(&back, &options) {
+        Ok(result) => {
+            let s = &result.summary;
+            assert!(s.duration.is_finite() && s.dt.is_finite(), "{s:?}");
+            for p in &s.phases {
+                let numbers = [
+                    p.start,
+                    p.end,
+                    p.peak_interface_force,
+                    p.peak_speed,
+                    p.energy_rise,
+                ];
+                assert!(numbers.iter().all(|x| x.is_finite()), "{p:?}");
+                for v in p.valleys.iter().chain(&p.orientation_valleys) {
+                    let numbers = [v.initial_error, v.final_error, v.settling_band];
+                    assert!(numbers.iter().all(|x| x.is_finite()), "{v:?}");
+                }
+                for h in &p.hills {
+                    assert!(!h.min_clearance.is_nan() && !h.radius.is_nan(), "{h:?}");
+                }
+            }
+        }
+        Err(e) => assert!(coded(&e), "uncoded refusal: {e}"),
     }
 });
