@@ -12,7 +12,9 @@ pub mod eval;
 pub mod explain;
 mod lines;
 mod lower;
-pub mod number;
+/// The one number style, shared with the runtime's messages (it lives there, the
+/// lowest crate that writes numbers).
+pub use imp_runtime::number;
 mod pipeline;
 pub mod prove;
 pub mod report;

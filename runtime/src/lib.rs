@@ -4,6 +4,7 @@ pub mod controller;
 pub mod expr;
 pub mod field;
 pub mod inspect;
+pub mod number;
 pub mod program;
 pub mod robot;
 pub mod session;

@@ -1,5 +1,6 @@
-//! The one number style of imp's figures, summaries and `--explain` (the CLI and the
-//! compiler both write numbers through it): at most four significant
+//! The one number style of imp's figures, summaries, messages and `--explain` (the
+//! CLI, the compiler and the runtime's messages all write numbers through it; it lives
+//! in the runtime, the lowest crate that writes numbers): at most four significant
 //! digits, never `-0`, huge and tiny values in engineering notation, and one unit per
 //! line — every quantity written with [`Scale`] chosen once for a group of values.
 //!
@@ -18,7 +19,7 @@ fn prefixes(unit: &str) -> &'static [i32] {
         "s" => &[-6, -3, 0],
         "m/s" => &[-3, 0],
         "N" => &[-3, 0, 3],
-        "N/m" => &[0, 3, 6],
+        "N/m" => &[0, 3, 6, 9],
         "N*s/m" => &[0, 3],
         "J" => &[-9, -6, -3, 0, 3],
         _ => &[0],
@@ -33,6 +34,7 @@ fn prefix_name(power: i32) -> &'static str {
         -3 => "m",
         3 => "k",
         6 => "M",
+        9 => "G",
         _ => "",
     }
 }
@@ -191,6 +193,17 @@ pub fn vector(values: &[f64], unit: &str) -> String {
     format!("({}) {}", parts.join(", "), scale.unit())
 }
 
+/// Significant digits of a run time in a message: enough to name the control tick of a
+/// 1 ms run up to 1000 s (`t = 123.4567 s`), which [`DIGITS`] would not.
+pub const TIME_DIGITS: usize = 7;
+
+/// A run time `t` in a message (a fault, a divergence, a serve tick), in seconds as the
+/// trace's `t` column and the serve protocol's `t` are: `0.001 s`, `123.4567 s`,
+/// `1e300 s`.
+pub fn seconds(t: f64) -> String {
+    format!("{} s", number_with(t, TIME_DIGITS))
+}
+
 /// Drops trailing zeros after a decimal point, and the point itself.
 fn trim(mut text: String) -> String {
     if text.contains('.') {
@@ -281,6 +294,9 @@ mod tests {
         assert_eq!(quantity(0.001, "s"), "1 ms");
         assert_eq!(quantity(2.115, "s"), "2.115 s");
         assert_eq!(quantity(10_000.0, "N/m"), "10 kN/m");
+        // A wall of `1 GN/m` is written as it was given, not as 1000 MN/m.
+        assert_eq!(quantity(1e9, "N/m"), "1 GN/m");
+        assert_eq!(quantity(2.5e12, "N/m"), "2500 GN/m");
         assert_eq!(quantity(2.429e-2, "J"), "24.29 mJ");
         assert_eq!(quantity(3.0, "kg"), "3 kg");
         assert_eq!(quantity(200.0, "N*s/m"), "200 N*s/m");
@@ -311,6 +327,19 @@ mod tests {
             let (a, b) = apart(x, y);
             assert_eq!(a == b, x == y, "{x} {y}: {a} {b}");
         }
+    }
+
+    /// Run times keep the digits that name a tick of a 1 ms run (four significant
+    /// digits would write 123.4567 s as 123.5 s), and stay short when huge.
+    #[test]
+    fn a_run_time_names_its_tick() {
+        assert_eq!(seconds(0.0), "0 s");
+        assert_eq!(seconds(0.001), "0.001 s");
+        assert_eq!(seconds(123.4567), "123.4567 s");
+        assert_eq!(seconds(0.1 + 0.2), "0.3 s");
+        assert_eq!(seconds(-0.0), "0 s");
+        assert_eq!(seconds(1e300), "1e300 s");
+        assert_eq!(seconds(f64::NAN), "undefined s");
     }
 
     #[test]

@@ -37,6 +37,7 @@ use thiserror::Error;
 
 use crate::controller::{ControlInput, Controller, Fault};
 use crate::field::MovingPoint;
+use crate::number;
 use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
 use crate::sim::{Observation, PhaseEnd, PhaseRule, RuntimeError};
@@ -76,7 +77,11 @@ pub enum SessionError {
     },
 
     /// A time earlier than the last accepted one.
-    #[error("time ran backwards: t = {t} s after t = {last} s")]
+    #[error(
+        "time ran backwards: t = {} s after t = {} s",
+        crate::number::apart(*.t, *.last).0,
+        crate::number::apart(*.t, *.last).1
+    )]
     #[diagnostic(
         code(E1104),
         help("send the plant's time, never decreasing; phases are timed with it")
@@ -246,7 +251,7 @@ impl Session {
         let dt = dt.unwrap_or(world.dt);
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::Options {
-                message: format!("time step {dt} s"),
+                message: format!("time step {}", number::quantity(dt, "s")),
             });
         }
         let robot_name = match &program.robot {
@@ -432,7 +437,11 @@ impl Session {
         if t.abs() > TIME_LIMIT {
             return Err(SessionError::TimeOutOfRange {
                 t,
-                reason: format!("{t:e} s is beyond ±{TIME_LIMIT:e} s"),
+                reason: format!(
+                    "{} is beyond ±{}",
+                    number::seconds(t),
+                    number::seconds(TIME_LIMIT)
+                ),
             });
         }
         if let Some(last) = self.last_t {
@@ -443,8 +452,10 @@ impl Session {
                 return Err(SessionError::TimeOutOfRange {
                     t,
                     reason: format!(
-                        "{t} s is {:e} s after the last tick, more than {MAX_TIME_GAP} s",
-                        t - last
+                        "{} is {} after the last tick, more than {}",
+                        number::seconds(t),
+                        number::seconds(t - last),
+                        number::seconds(MAX_TIME_GAP)
                     ),
                 });
             }

@@ -81,7 +81,7 @@ fn a_start_150_mm_inside_a_wall_is_e1013() {
         "inside_wall",
         &task(HOLD, &format!("{START}\n{wall}")),
         "E1013",
-        &["150.000 mm", "`floor`"],
+        &["0.15 m inside", "`floor`"],
     );
     let clear = "    wall floor normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m";
     runs("clear_of_wall", &task(HOLD, &format!("{START}\n{clear}")));
@@ -147,7 +147,7 @@ fn an_invader_too_fast_for_dt_is_e1023() {
         "invader_1000",
         &task(&body, &format!("{START}\n{fast}")),
         "E1023",
-        &["1000.000 mm", "80.000 mm", "`keep`"],
+        &["moves 1 m per control step", "0.08 m", "`keep`"],
     );
     let aliased = "    invader ball path circle((0.4 m, 0.3 m), 0.1 m) period 1 ms radius 30 mm";
     refused(

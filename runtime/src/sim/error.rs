@@ -1,5 +1,10 @@
 //! Errors of a simulated run (codes E1001–E1099). Codes are never renumbered or reused.
+//!
+//! Every number in these messages is written by the one number style
+//! ([`crate::number`]), as the compiler's and the CLI's are: never `NaN`, `inf`, `-0` or
+//! a hundred digits; run times by [`number::seconds`].
 
+use crate::number::{self, Scale, seconds};
 use miette::Diagnostic;
 use thiserror::Error;
 
@@ -59,7 +64,7 @@ pub enum RuntimeError {
     Options { message: String },
 
     /// The state became non-finite: the integration went unstable.
-    #[error("the simulation diverged at t = {t} s: {message}")]
+    #[error("the simulation diverged at t = {}: {message}", seconds(*.t))]
     #[diagnostic(
         code(E1006),
         help(
@@ -69,7 +74,7 @@ pub enum RuntimeError {
     Diverged { t: f64, message: String },
 
     /// A robot algorithm failed during the run.
-    #[error("the robot model failed at t = {t} s: {message}")]
+    #[error("the robot model failed at t = {}: {message}", seconds(*.t))]
     #[diagnostic(
         code(E1007),
         help(
@@ -85,7 +90,7 @@ pub enum RuntimeError {
 
     /// A primitive's field produced a force (or joint torque) that is not finite or
     /// absurdly large; the controller commanded its safe torque instead.
-    #[error("primitive `{primitive}` of phase `{phase}` produced {what} at t = {t} s")]
+    #[error("primitive `{primitive}` of phase `{phase}` produced {what} at t = {}", seconds(*.t))]
     #[diagnostic(
         code(E1009),
         help(
@@ -106,7 +111,7 @@ pub enum RuntimeError {
 
     /// The torque of eq. (12) was not finite or absurdly large although every field
     /// was fine; the controller commanded its safe torque instead.
-    #[error("the commanded torque of joint {joint} was {what} at t = {t} s")]
+    #[error("the commanded torque of joint {joint} was {what} at t = {}", seconds(*.t))]
     #[diagnostic(
         code(E1010),
         help(
@@ -124,7 +129,7 @@ pub enum RuntimeError {
 
     /// A state the controller was given is not finite or absurdly large (beyond
     /// `controller::STATE_LIMIT` or `controller::FORCE_LIMIT`).
-    #[error("the state at t = {t} s is unusable: `{slot}[{index}]` is {what}")]
+    #[error("the state at t = {} is unusable: `{slot}[{index}]` is {what}", seconds(*.t))]
     #[diagnostic(
         code(E1011),
         help(
@@ -144,7 +149,10 @@ pub enum RuntimeError {
 
     /// The start state puts the end-point inside a wall: the first step would meet a
     /// contact force the task never asked for (the world preflight, `world::preflight`).
-    #[error("the end-point starts {depth_mm:.3} mm inside wall `{wall}`")]
+    #[error(
+        "the end-point starts {} inside wall `{wall}`",
+        number::quantity(*.depth_mm / 1e3, "m")
+    )]
     #[diagnostic(
         code(E1013),
         help(
@@ -163,7 +171,7 @@ pub enum RuntimeError {
     StartInsideHill { phase: String, hill: String },
 
     /// A model error that makes the controller's arm impossible.
-    #[error("model error {what} {percent} % is outside (−100 %, +∞)")]
+    #[error("model error {what} {} % is outside (−100 %, +∞)", number::number(*.percent))]
     #[diagnostic(
         code(E1015),
         help(
@@ -175,9 +183,10 @@ pub enum RuntimeError {
     /// A wall too stiff to integrate faithfully at the control step and the most
     /// sub-steps the plant takes.
     #[error(
-        "wall `{wall}` of {stiffness:e} N/m cannot be integrated at dt = {} s: it needs {} sub-steps, more than {max}",
-        super::short(*.dt),
-        super::short(*.needed)
+        "wall `{wall}` of {} cannot be integrated at dt = {}: it needs {} sub-steps, more than {max}",
+        number::quantity(*.stiffness, "N/m"),
+        number::quantity(*.dt, "s"),
+        number::number(*.needed)
     )]
     #[diagnostic(
         code(E1016),
@@ -198,7 +207,10 @@ pub enum RuntimeError {
     /// controller, which sees it once per tick, would let the hill jump over the
     /// end-point between ticks.
     #[error(
-        "invader `{invader}` moves {step_mm:.3} mm per control step (dt = {dt} s), more than a tenth of the {radius_mm:.3} mm radius of hill `{hill}` of phase `{phase}`"
+        "invader `{invader}` moves {} per control step (dt = {}), more than a tenth of the {} radius of hill `{hill}` of phase `{phase}`",
+        lengths_mm(*.step_mm, *.radius_mm).0,
+        number::quantity(*.dt, "s"),
+        lengths_mm(*.step_mm, *.radius_mm).1
     )]
     #[diagnostic(
         code(E1023),
@@ -289,12 +301,24 @@ impl RuntimeError {
     }
 }
 
-/// A refused value in words: `not a number`, `infinite (−∞ N)`, `1e300 N, beyond the
-/// limit of 1e9 N`. Never `NaN` or `inf`: a message spells out what a non-finite
-/// value is, so that no output of imp holds a non-finite number.
+/// Two lengths given in mm, written in one scale (`(1 m, 0.08 m)`): E1023's step and
+/// radius.
+fn lengths_mm(a: f64, b: f64) -> (String, String) {
+    let (a, b) = (a / 1e3, b / 1e3);
+    let scale = Scale::for_values("m", &[a, b]);
+    (scale.quantity(a), scale.quantity(b))
+}
+
+/// A refused value in words: `not a number`, `infinite (−∞ N)`, `2e9 N, beyond the
+/// limit of 1e9 N` (value and limit in one scale, with the digits that tell them
+/// apart). Never `NaN` or `inf`: a message spells out what a non-finite value is, so
+/// that no output of imp holds a non-finite number.
 pub(crate) fn describe(value: f64, limit: f64, unit: &str) -> String {
     if value.is_finite() {
-        format!("{value:e} {unit}, beyond the limit of {limit:e} {unit}")
+        let scale = Scale::for_values(unit, &[value, limit]);
+        let (shown, bound) = number::apart(value / scale.factor(), limit / scale.factor());
+        let unit = scale.unit();
+        format!("{shown} {unit}, beyond the limit of {bound} {unit}")
     } else if value.is_nan() {
         "not a number".to_string()
     } else {
@@ -331,9 +355,77 @@ mod tests {
             max: 64,
         }
         .to_string();
+        assert_eq!(
+            usual,
+            "wall `floor` of 1 GN/m cannot be integrated at dt = 1 ms: it needs 451 sub-steps, more than 64"
+        );
+    }
+
+    /// E1013 and E1023 wrote `{:.3} mm` (`150.000 mm`, `1000.000 mm`, and 303 digits
+    /// for a step of 1e300 m); they are written in the one number style, every length
+    /// of the line in one unit.
+    #[test]
+    fn lengths_in_run_messages_are_written_in_the_one_number_style() {
+        let inside = |depth_mm: f64| {
+            super::RuntimeError::StartInsideWall {
+                wall: "floor".to_string(),
+                depth_mm,
+            }
+            .to_string()
+        };
+        assert_eq!(
+            inside(150.0),
+            "the end-point starts 0.15 m inside wall `floor`"
+        );
+        assert_eq!(
+            inside(0.004),
+            "the end-point starts 4 µm inside wall `floor`"
+        );
+        assert_eq!(
+            inside(1e303),
+            "the end-point starts 1e300 m inside wall `floor`"
+        );
+        let fast = |step_mm: f64, radius_mm: f64| {
+            super::RuntimeError::InvaderTooFast {
+                invader: "ball".to_string(),
+                hill: "keep".to_string(),
+                phase: "dodge".to_string(),
+                step_mm,
+                radius_mm,
+                dt: 0.001,
+            }
+            .to_string()
+        };
+        assert_eq!(
+            fast(1000.0, 80.0),
+            "invader `ball` moves 1 m per control step (dt = 1 ms), more than a tenth of the 0.08 m radius of hill `keep` of phase `dodge`"
+        );
         assert!(
-            usual.contains("dt = 0.001 s: it needs 451 sub-steps"),
-            "{usual}"
+            fast(9.0, 80.0).contains(
+                "moves 9 mm per control step (dt = 1 ms), more than a tenth of the 80 mm radius"
+            ),
+            "{}",
+            fast(9.0, 80.0)
+        );
+        let percent = super::RuntimeError::ModelErrorRange {
+            what: "mass",
+            percent: -100.0,
+        };
+        assert_eq!(
+            percent.to_string(),
+            "model error mass -100 % is outside (−100 %, +∞)"
+        );
+    }
+
+    #[test]
+    fn a_run_time_is_written_in_seconds() {
+        let diverged = super::RuntimeError::Diverged {
+            t: 1.25,
+            message: "q1 is not finite".to_string(),
+        };
+        assert_eq!(
+            diverged.to_string(),
+            "the simulation diverged at t = 1.25 s: q1 is not finite"
         );
     }
 
@@ -389,5 +481,14 @@ mod tests {
         assert_eq!(describe(f64::NEG_INFINITY, 1e9, "N"), "infinite (−∞ N)");
         assert_eq!(describe(f64::INFINITY, 1e6, "rad"), "infinite (+∞ rad)");
         assert_eq!(describe(2e9, 1e9, "N"), "2e9 N, beyond the limit of 1e9 N");
+        // Just past the limit: the digits that tell the two apart, not "1e9 N beyond 1e9 N".
+        assert_eq!(
+            describe(1.000_000_1e9, 1e9, "N"),
+            "1.0000001e9 N, beyond the limit of 1e9 N"
+        );
+        assert_eq!(
+            describe(-3e12, 1e9, "N"),
+            "-3e12 N, beyond the limit of 1e9 N"
+        );
     }
 }

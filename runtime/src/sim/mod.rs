@@ -52,6 +52,7 @@ use nalgebra::Vector3;
 
 use crate::controller::{ControlInput, Controller, FORCE_LIMIT, Fault, StateSlot, TORQUE_LIMIT};
 use crate::field::{FieldSet, FieldState, GuardPoint};
+use crate::number;
 use crate::program::{Program, RobotSpec};
 use crate::robot::RobotError;
 use crate::world::{Environment, Scaling, build_arm};
@@ -161,15 +162,6 @@ pub fn run_streaming(
     Ok(sim.finish())
 }
 
-/// `x` in plain decimals when that is short, else in scientific notation.
-fn short(x: f64) -> String {
-    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
 /// One phase, compiled: its fields and the rule that ends it. The simulator
 /// and `imp serve`'s session both step phases by this one rule.
 #[derive(Clone, Debug)]
@@ -248,7 +240,7 @@ impl PhaseRule {
         };
         let quantity = |value: f64, limit: f64, noun: &str, unit: &str| {
             if value.is_finite() {
-                format!("a {noun} of {value:e} {unit}, beyond the limit of {limit:e} {unit}")
+                format!("a {noun} of {}", error::describe(value, limit, unit))
             } else {
                 format!("a {noun} that is {}", error::describe(value, limit, unit))
             }
@@ -383,13 +375,13 @@ impl Simulation {
         let dt = options.dt.unwrap_or(world.dt);
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::Options {
-                message: format!("time step {dt} s"),
+                message: format!("time step {}", number::quantity(dt, "s")),
             });
         }
         let mut duration = options.duration.unwrap_or(world.duration);
         if !(duration.is_finite() && duration >= 0.0) {
             return Err(RuntimeError::Options {
-                message: format!("duration {duration} s"),
+                message: format!("duration {}", number::quantity(duration, "s")),
             });
         }
         if duration == 0.0 && options.duration.is_none() {
@@ -405,14 +397,15 @@ impl Simulation {
         if steps.is_nan() || steps > max_steps as f64 {
             return Err(RuntimeError::Options {
                 message: format!(
-                    "{} s at dt = {} s is {} steps, more than the cap of {max_steps:e} steps (raise it with `--max-steps`)",
-                    short(duration),
-                    short(dt),
+                    "{} at dt = {} is {} steps, more than the cap of {} steps (raise it with `--max-steps`)",
+                    number::quantity(duration, "s"),
+                    number::quantity(dt, "s"),
                     if steps.is_finite() {
-                        format!("{steps:.2e}")
+                        number::number(steps)
                     } else {
                         "over 1e308".to_string()
-                    }
+                    },
+                    number::number(max_steps as f64)
                 ),
             });
         }
