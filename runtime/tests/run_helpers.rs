@@ -39,14 +39,22 @@ pub fn three_link() -> RobotSpec {
 /// The spherical-coordinate arm of the paper (base yaw, shoulder pitch, prismatic
 /// reach of 0.3 m to 1 m) on a 0.5 m column.
 pub fn spherical() -> RobotSpec {
+    spherical_similar(1.0)
+}
+
+/// [`spherical`] geometrically similar at `size` times its size: lengths and the reach's
+/// travel × size, masses × size, the column's inertia (kg·m²) × size³. (A model
+/// error's `Scaling` scales the column's declared inertia with the mass only, and not
+/// the travel, so it does not give the similar arm.)
+pub fn spherical_similar(size: f64) -> RobotSpec {
     RobotSpec::Spherical {
         name: "boom".into(),
-        height: 0.5,
-        travel: (0.3, 1.0),
-        column_mass: 8.0,
-        column_inertia: 0.2,
-        boom_mass: 4.0,
-        boom_length: 1.0,
+        height: 0.5 * size,
+        travel: (0.3 * size, 1.0 * size),
+        column_mass: 8.0 * size,
+        column_inertia: 0.2 * size.powi(3),
+        boom_mass: 4.0 * size,
+        boom_length: 1.0 * size,
         boom_inertia: None,
         friction: [0.1, 0.1, 1.0],
         effort: [f64::INFINITY; 3],

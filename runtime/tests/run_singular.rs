@@ -285,47 +285,39 @@ fn the_singular_switch_does_not_depend_on_the_arm_size() {
     let planar3: Vec<Vec<f64>> = angles.iter().map(|&e| vec![0.3, e, -0.5 * e]).collect();
     let boom: Vec<Vec<f64>> = angles.iter().map(|&p| vec![0.3, p - 1.6, 0.6]).collect();
     let boom_scaled: Vec<Vec<f64>> = boom.iter().map(|q| vec![q[0], q[1], 10.0 * q[2]]).collect();
-    for (name, spec, space, grid, scaled_grid) in [
-        ("2-link", two_link([0.0, -9.81, 0.0]), 2, &planar2, &planar2),
-        ("3-link", three_link(), 2, &planar3, &planar3),
-        ("spherical", spherical(), 3, &boom, &boom_scaled),
+    // The planar arms are scaled by the runtime's own `Scaling`; the spherical arm is
+    // built similar (its column inertia and travel scale too, see `spherical_similar`).
+    for (name, spec, similar, scaling, space, grid, scaled_grid) in [
+        (
+            "2-link",
+            two_link([0.0, -9.81, 0.0]),
+            two_link([0.0, -9.81, 0.0]),
+            tenfold,
+            2,
+            &planar2,
+            &planar2,
+        ),
+        (
+            "3-link",
+            three_link(),
+            three_link(),
+            tenfold,
+            2,
+            &planar3,
+            &planar3,
+        ),
+        (
+            "spherical",
+            spherical(),
+            spherical_similar(10.0),
+            Scaling::default(),
+            3,
+            &boom,
+            &boom_scaled,
+        ),
     ] {
         let base = added_inertia(&spec, Scaling::default(), space, grid);
-        let large = match &spec {
-            // Scaling keeps the column's declared inertia (kg·m²) in proportion to
-            // the mass only: the geometrically similar arm has it 1000 times larger.
-            RobotSpec::Spherical {
-                name,
-                height,
-                travel,
-                column_mass,
-                column_inertia,
-                boom_mass,
-                boom_length,
-                boom_inertia,
-                friction,
-                effort,
-                gravity,
-                base,
-            } => {
-                let similar = RobotSpec::Spherical {
-                    name: name.clone(),
-                    height: 10.0 * height,
-                    travel: (10.0 * travel.0, 10.0 * travel.1),
-                    column_mass: 10.0 * column_mass,
-                    column_inertia: 1000.0 * column_inertia,
-                    boom_mass: 10.0 * boom_mass,
-                    boom_length: 10.0 * boom_length,
-                    boom_inertia: boom_inertia.map(|i| 1000.0 * i),
-                    friction: *friction,
-                    effort: *effort,
-                    gravity: *gravity,
-                    base: *base,
-                };
-                added_inertia(&similar, Scaling::default(), space, scaled_grid)
-            }
-            _ => added_inertia(&spec, tenfold, space, scaled_grid),
-        };
+        let large = added_inertia(&similar, scaling, space, scaled_grid);
         assert!(
             base.iter().any(|e| *e > 0.1),
             "{name}: never switched on: {base:?}"
@@ -337,5 +329,278 @@ fn the_singular_switch_does_not_depend_on_the_arm_size() {
                 "{name} at {q:?}: ε {a} at size 1, {b} at size 10"
             );
         }
+    }
+}
+
+/// One case of [`exactly_singular_configurations_are_regularised_never_a_zero_command`]:
+/// an arm, its task space, an exactly singular configuration and a joint velocity.
+struct SingularCase {
+    name: &'static str,
+    spec: RobotSpec,
+    space: usize,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// Commanded with the end angle φ too (the 3-link arm's square task (x, y, φ)).
+    pose: bool,
+}
+
+/// `a⁻¹ b` by a dense LU of nalgebra's, not the controller's solves.
+fn dense_solve(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>) -> nalgebra::DVector<f64> {
+    a.clone()
+        .lu()
+        .solve(b)
+        .expect("positive definite by construction")
+}
+
+/// μ² of a dimensionless symmetric matrix by the rule of `DAMPING_THRESHOLD` (the
+/// smallest eigenvalue lifted to 10⁻⁴ of the largest), from nalgebra's eigenvalues.
+fn lifted_shift(a: &nalgebra::DMatrix<f64>) -> f64 {
+    let e = a.clone().symmetric_eigen().eigenvalues;
+    let (lo, hi) = (e.min(), e.max());
+    (1e-4 * hi - lo.max(0.0)).max(0.0)
+}
+
+/// At an exactly singular configuration of each built-in arm (the 2-link arm stretched
+/// and folded, the spherical arm's boom vertical, the redundant 3-link arm's links on
+/// one line, and the same arm commanding its end angle), eq. (12)'s `J⁻¹` does not
+/// exist, and a solve that failed into a zero would command no acceleration at all.
+/// The controller instead takes the damped, passive treatment (issue 11 §5) there:
+/// at rest its torque is that treatment's, computed here from the definitions with
+/// dense matrices — (R) `I (Jᵀ M J + ε I)⁻¹ Jᵀ F + S` for a square arm with ε = ε_max,
+/// (R') with `B = Jᵀ (M − Λ_μ) J + (1 + ε) I` for the redundant one, and
+/// `J_dᵀ M^½ (Ŵ + μ²)⁻¹ M^½ a + S` for the pose task — which is not the gravity torque
+/// alone, and moving through the configuration it stays finite and regularised, with
+/// no fault.
+#[test]
+fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
+    use imp_runtime::controller::singular::{SINGULAR_INERTIA, SINGULAR_THRESHOLD};
+    use imp_runtime::program::Field;
+    use nalgebra::{DMatrix, DVector};
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let g = [0.0, -9.81, 0.0];
+    let cases = [
+        ("2-link stretched", two_link(g), 2, vec![0.4, 0.0], false),
+        ("2-link folded", two_link(g), 2, vec![-1.0, PI], false),
+        (
+            "spherical, boom up",
+            spherical(),
+            3,
+            vec![0.4, FRAC_PI_2, 0.6],
+            false,
+        ),
+        (
+            "spherical, boom down",
+            spherical(),
+            3,
+            vec![-0.3, -FRAC_PI_2, 0.8],
+            false,
+        ),
+        (
+            "3-link on one line",
+            three_link(),
+            2,
+            vec![0.3, 0.0, 0.0],
+            false,
+        ),
+        ("3-link folded", three_link(), 2, vec![0.3, PI, 0.0], false),
+        (
+            "3-link (x, y, φ) stretched",
+            three_link(),
+            2,
+            vec![0.3, 0.0, 0.7],
+            true,
+        ),
+        (
+            "3-link (x, y, φ) folded",
+            three_link(),
+            2,
+            vec![0.3, PI, -0.5],
+            true,
+        ),
+    ]
+    .map(|(name, spec, space, q, pose)| SingularCase {
+        name,
+        qd: (0..q.len()).map(|i| [1.5, -2.0, 0.8][i]).collect(),
+        spec,
+        space,
+        q,
+        pose,
+    });
+    let (mass, inertia, k) = (2.0, 0.05, 400.0);
+    for case in &cases {
+        let name = case.name;
+        let arm = build_arm(&case.spec, Scaling::default(), 0.0, None).unwrap();
+        let chain = arm.chain.clone();
+        let n = chain.n_joints();
+        let space = case.space;
+        let mut ws = Workspace::new(&chain);
+        let full = robot::jacobian(&chain, &mut ws, &case.q).unwrap().clone();
+        let tip = ws.tip_position() + arm.base;
+        // A valley off the end-point (a force with a part Jᵀ does not annihilate), a
+        // light damper, and for the pose task an orientation valley 0.3 rad away.
+        let offset = [0.05, -0.03, 0.02];
+        let target: Vec<f64> = (0..space).map(|i| tip[i] + offset[i]).collect();
+        let mut primitives = vec![valley("goal", &target, k, 0.0), damper("air", space, 3.0)];
+        let phi: f64 = case.q.iter().sum();
+        if case.pose {
+            let turn =
+                nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), phi + 0.3);
+            let c = turn.quaternion();
+            primitives.push(prim(
+                "turn",
+                Field::Orientation {
+                    target: vec![c.w, c.i, c.j, c.k],
+                    stiffness: diag(&[2.0]),
+                    damping: Some(diag(&[0.3])),
+                },
+            ));
+        }
+        let fields = FieldSet::new(&phase("p", primitives), &[], &arm.limits).unwrap();
+        let mut controller = Controller::new(
+            arm.chain,
+            space,
+            arm.base,
+            arm.effort,
+            &vec![mass; space],
+            false,
+        )
+        .unwrap();
+        if case.pose {
+            controller = controller.with_orientation(inertia).unwrap();
+        }
+        let rest = vec![0.0; n];
+        let tick = |controller: &mut Controller, qd: &[f64]| {
+            let report = *controller
+                .tick(
+                    &fields,
+                    &ControlInput {
+                        q: &case.q,
+                        qd,
+                        interface_force: nalgebra::Vector3::zeros(),
+                        phase_time: 0.0,
+                        invaders: &[],
+                    },
+                )
+                .unwrap();
+            assert!(report.fault.is_none(), "{name}: {:?}", report.fault);
+            let torque = controller.torque().to_vec();
+            assert!(torque.iter().all(|t| t.is_finite()), "{name}: {torque:?}");
+            (report, DVector::from_vec(torque))
+        };
+
+        // At rest: the damped treatment's torque, from the definitions.
+        let (report, torque) = tick(&mut controller, &rest);
+        let force: Vec<f64> = (0..space).map(|i| k * offset[i]).collect();
+        for i in 0..space {
+            assert!(
+                (report.field_force[i] - force[i]).abs() < 1e-9,
+                "{name}: field force {:?}",
+                report.field_force
+            );
+        }
+        let i_q = robot::mass_matrix(&chain, &mut ws, &case.q)
+            .unwrap()
+            .clone();
+        let gravity = robot::gravity_torque(&chain, &mut ws, &case.q)
+            .unwrap()
+            .clone();
+        let rows: Vec<usize> = if case.pose {
+            vec![0, 1, 5]
+        } else {
+            (0..space).collect()
+        };
+        let d = rows.len();
+        let j = DMatrix::from_fn(d, n, |r, c| full[(rows[r], c)]);
+        let mut wrench: Vec<f64> = force.clone();
+        if case.pose {
+            wrench.push(report.field_torque.z);
+        }
+        let masses: Vec<f64> = (0..d)
+            .map(|r| if rows[r] < 3 { mass } else { inertia })
+            .collect();
+        let m = DMatrix::from_diagonal(&DVector::from_vec(masses.clone()));
+        let f = DVector::from_vec(wrench);
+        let jt_f = j.transpose() * &f;
+        assert!(
+            jt_f.norm() > 1.0,
+            "{name}: the test force must move the joints"
+        );
+        let accel = if case.pose {
+            // τ = J_dᵀ M^½ (Ŵ + μ²)⁻¹ M^½ a with a = M⁻¹ F_d, Ŵ = M^½ J I⁻¹ Jᵀ M^½.
+            let root =
+                DMatrix::from_diagonal(&DVector::from_iterator(d, masses.iter().map(|x| x.sqrt())));
+            let i_inv_jt = DMatrix::from_columns(
+                &(0..d)
+                    .map(|r| dense_solve(&i_q, &j.row(r).transpose()))
+                    .collect::<Vec<_>>(),
+            );
+            let scaled = &root * &j * &i_inv_jt * &root;
+            let mu2 = lifted_shift(&scaled);
+            assert!(mu2 > 0.0, "{name}: not singular");
+            assert!(
+                (report.damping_shift - mu2).abs() <= 1e-9 * mu2.max(1e-300) + 1e-15,
+                "{name}: μ² {} against {mu2}",
+                report.damping_shift
+            );
+            let a = m.clone().try_inverse().unwrap() * &f;
+            let shifted = &scaled + DMatrix::identity(d, d) * mu2;
+            let force = &root * dense_solve(&shifted, &(&root * a));
+            // The torque is Jᵀ f; as an acceleration, I⁻¹ Jᵀ f.
+            dense_solve(&i_q, &(j.transpose() * force))
+        } else {
+            let epsilon = report.added_inertia;
+            assert!(
+                epsilon > 0.99 * SINGULAR_INERTIA,
+                "{name}: ε = {epsilon}: not regularised"
+            );
+            let task = j.transpose() * &m * &j;
+            let b = if n == space {
+                task + &i_q * epsilon
+            } else {
+                // W = J I⁻¹ Jᵀ, Λ_μ = (W + μ²)⁻¹, μ² = ρ λ_max(W) (1 − r/ρ)², r ≈ 0.
+                let i_inv_jt = DMatrix::from_columns(
+                    &(0..d)
+                        .map(|r| dense_solve(&i_q, &j.row(r).transpose()))
+                        .collect::<Vec<_>>(),
+                );
+                let w = &j * &i_inv_jt;
+                let largest = w.clone().symmetric_eigen().eigenvalues.max();
+                let mu2 = report.damping_shift;
+                assert!(
+                    (mu2 - SINGULAR_THRESHOLD * largest).abs() <= 1e-9 * largest,
+                    "{name}: μ² {mu2} against ρ λ_max(W) = {}",
+                    SINGULAR_THRESHOLD * largest
+                );
+                let lambda = (w + DMatrix::identity(d, d) * mu2).try_inverse().unwrap();
+                j.transpose() * (&m - lambda) * &j + &i_q * (1.0 + epsilon)
+            };
+            dense_solve(&b, &jt_f)
+        };
+        let expected = &i_q * accel + &gravity;
+        let scale = 1.0 + expected.amax();
+        assert!(
+            (&torque - &expected).amax() <= 1e-9 * scale,
+            "{name}: torque {torque:?}, the damped treatment's {expected:?}"
+        );
+        assert!(
+            (&torque - &gravity).amax() > 1e-3 * jt_f.amax(),
+            "{name}: the torque is the gravity torque alone: {torque:?}"
+        );
+
+        // Moving through it: finite, regularised, no fault, not the safe command.
+        let (report, torque) = tick(&mut controller, &case.qd);
+        if case.pose {
+            assert!(report.damping_shift > 0.0, "{name}: moving, not damped");
+        } else {
+            assert!(
+                report.added_inertia > 0.99 * SINGULAR_INERTIA,
+                "{name}: moving, ε = {}",
+                report.added_inertia
+            );
+        }
+        assert!(
+            (&torque - &gravity).amax() > 1e-3,
+            "{name}: moving, {torque:?}"
+        );
     }
 }

@@ -50,24 +50,39 @@ pub fn damping_shift(a: &Matrix3<f64>) -> f64 {
 }
 
 /// `(a + μ² 1)⁻¹ b` for symmetric positive semidefinite `a`, by a closed-form 3 × 3
-/// inverse; returns zero rather than NaN if the shifted matrix is still singular.
+/// inverse.
+///
+/// Never a silent zero: if the shifted matrix is still singular (with `μ² > 0` only
+/// when `a` holds numbers that are not finite; with `μ² = 0` the callers solve only
+/// matrices that are positive definite by construction) or the solution is not finite,
+/// the answer is NaN, which the tick's torque check refuses: the controller commands
+/// its safe torque and reports a coded fault (E1010), instead of commanding no
+/// acceleration as a zero would.
 pub fn shifted_solve(
     a: &Matrix3<f64>,
     shift: f64,
     b: &nalgebra::Vector3<f64>,
 ) -> nalgebra::Vector3<f64> {
     let shifted = a + Matrix3::identity() * shift;
-    match shifted.try_inverse() {
-        Some(inverse) => {
-            let x = inverse * b;
-            if x.iter().all(|v| v.is_finite()) {
-                x
-            } else {
-                nalgebra::Vector3::zeros()
-            }
-        }
-        None => nalgebra::Vector3::zeros(),
-    }
+    shifted
+        .try_inverse()
+        .map(|inverse| inverse * b)
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .unwrap_or_else(|| nalgebra::Vector3::repeat(f64::NAN))
+}
+
+/// The LU solve `J⁻¹ b` of eq. (12) as written (a square, padded Jacobian), or NaN,
+/// never a silent zero. The controller takes that solve only where the task-space
+/// inertia is well conditioned (`r ≥ ρ`, see [`singular`](super::singular), or μ² = 0
+/// for the pose task), so that J is invertible; only numbers that are not finite get
+/// a `None` or a non-finite solution, and the tick's torque check then commands the
+/// safe torque with a coded fault (E1010).
+pub fn exact_or_nan<const D: usize>(
+    solution: Option<nalgebra::SVector<f64, D>>,
+) -> nalgebra::SVector<f64, D> {
+    solution
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .unwrap_or_else(|| nalgebra::SVector::repeat(f64::NAN))
 }
 
 /// Makes a matrix whose rows and columns beyond `space` are zero (a planar task in
@@ -110,5 +125,32 @@ mod tests {
         assert!((shift - DAMPING_THRESHOLD).abs() < 1e-15);
         let x = shifted_solve(&singular, shift, &nalgebra::Vector3::new(0.0, 0.0, 1.0));
         assert!((x[2] - 1.0 / DAMPING_THRESHOLD).abs() < 1e-6);
+    }
+
+    /// A matrix that cannot be inverted gives NaN, never the zero that would command
+    /// no acceleration: the controller's torque check turns NaN into its coded safe
+    /// command.
+    #[test]
+    fn an_impossible_solve_is_nan_not_zero() {
+        let singular = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 0.5, 0.0));
+        let b = nalgebra::Vector3::new(1.0, 1.0, 1.0);
+        assert!(shifted_solve(&singular, 0.0, &b).iter().all(|x| x.is_nan()));
+        let broken = Matrix3::from_element(f64::NAN);
+        assert!(shifted_solve(&broken, 1.0, &b).iter().all(|x| x.is_nan()));
+        // The exact solve of eq. (12): J of a 2-link arm stretched out (q2 = 0), its
+        // two columns parallel, padded on z.
+        let stretched = Matrix3::new(0.0, 0.0, 0.0, 0.9, 0.4, 0.0, 0.0, 0.0, 1.0);
+        assert!(
+            exact_or_nan(stretched.lu().solve(&b))
+                .iter()
+                .all(|x| x.is_nan())
+        );
+        let six = nalgebra::Matrix6::<f64>::zeros();
+        let b6 = nalgebra::Vector6::repeat(1.0);
+        assert!(exact_or_nan(six.lu().solve(&b6)).iter().all(|x| x.is_nan()));
+        // An invertible J solves exactly.
+        let bent = Matrix3::new(-0.3, -0.2, 0.0, 0.7, 0.1, 0.0, 0.0, 0.0, 1.0);
+        let x = exact_or_nan(bent.lu().solve(&b));
+        assert!((bent * x - b).norm() < 1e-12);
     }
 }

@@ -33,7 +33,7 @@ use nalgebra::{Dyn, Matrix3, OMatrix, U3, Vector3};
 
 use crate::field::{FieldSet, FieldState, GuardPoint, RotationState};
 use crate::robot::{self, Chain, RobotError, Workspace};
-use damped::{pad_unused, shifted_solve};
+use damped::{exact_or_nan, pad_unused, shifted_solve};
 
 /// Why a controller cannot be built for an arm and a task space.
 #[derive(Clone, Debug, PartialEq)]
@@ -390,6 +390,13 @@ impl Controller {
         fields: &FieldSet,
         input: &ControlInput,
     ) -> Result<(), RobotError> {
+        // A redundant arm's velocity split (stage 1) is finite for every finite model
+        // and state; were it not, the NaN would reach the joint fields and be blamed on
+        // a primitive. It is the torque of eq. (12) that cannot be formed: refused as such.
+        if let Some((joint, value)) = safety::first_inadmissible(&self.null_qd, f64::MAX) {
+            self.command_safe(input.qd, Fault::Torque { joint, value });
+            return Ok(());
+        }
         self.stage_fields(fields, input);
         if let Some(fault) = self.check_fields(fields, input) {
             self.command_safe(input.qd, fault);
@@ -787,10 +794,7 @@ impl Controller {
             pad_unused(&mut a, space);
             let shift = damping_shift(&a);
             let mut f_joint = if shift == 0.0 {
-                jp.transpose()
-                    .lu()
-                    .solve(&tau_joint)
-                    .unwrap_or_else(Vector3::zeros)
+                exact_or_nan(jp.transpose().lu().solve(&tau_joint))
             } else {
                 shifted_solve(&a, shift, &(jp * tau_joint))
             };
@@ -800,9 +804,11 @@ impl Controller {
             self.report.field_force += f_joint;
         }
         let y = if regularisation.epsilon == 0.0 && regularisation.rate <= 0.0 {
-            // Eq. (12) as written: q̈ = J⁻¹ (M⁻¹ (F + J⁻ᵀ τ_j + F_int) − G).
+            // Eq. (12) as written: q̈ = J⁻¹ (M⁻¹ (F + J⁻ᵀ τ_j + F_int) − G). Here r ≥ ρ,
+            // so J is invertible; at a singular configuration r = 0 and ε = ε_max, and
+            // (R) below is taken (`singular_configurations.rs`).
             let accel = (self.report.field_force + sensed).component_div(&self.mass) - drift;
-            jp.lu().solve(&accel).unwrap_or_else(Vector3::zeros)
+            exact_or_nan(jp.lu().solve(&accel))
         } else {
             singular::regularised_acceleration(
                 &jp,

@@ -133,11 +133,13 @@ impl Pose {
         (linear, angular)
     }
 
-    /// `W⁻¹ b ≈ M^½ (Ŵ + μ²)⁻¹ M^½ b` (zero on unused coordinates; zero rather than
-    /// NaN if the factorisation failed).
+    /// `W⁻¹ b ≈ M^½ (Ŵ + μ²)⁻¹ M^½ b` (zero on unused coordinates). NaN, never a
+    /// silent zero, if the factorisation failed (`Ŵ + μ²` is positive definite for
+    /// finite numbers: μ² > 0 wherever Ŵ is singular) or the result is not finite: the
+    /// tick's torque check then commands the safe torque with a coded fault (E1010).
     fn mobility_solve(&self, b: &Vector6<f64>) -> Vector6<f64> {
         let Some(factor) = &self.factor else {
-            return Vector6::zeros();
+            return Vector6::repeat(f64::NAN);
         };
         let mut scaled = b.component_mul(&self.scale);
         for k in self.dim..6 {
@@ -150,7 +152,7 @@ impl Pose {
         if x.iter().all(|v| v.is_finite()) {
             x
         } else {
-            Vector6::zeros()
+            Vector6::repeat(f64::NAN)
         }
     }
 
@@ -347,11 +349,7 @@ impl Controller {
                 }
             });
             let wrench = if pose.shift == 0.0 {
-                padded
-                    .transpose()
-                    .lu()
-                    .solve(&tau)
-                    .unwrap_or_else(Vector6::zeros)
+                super::exact_or_nan(padded.transpose().lu().solve(&tau))
             } else {
                 let mut mapped = Vector6::zeros();
                 for k in 0..dim {
@@ -373,8 +371,9 @@ impl Controller {
         );
         let accel = wrench.component_div(&pose.mass) - drift;
         if square && pose.shift == 0.0 {
-            // Eq. (12) as written: τ = I J_d⁻¹ a.
-            let y = padded.lu().solve(&accel).unwrap_or_else(Vector6::zeros);
+            // Eq. (12) as written: τ = I J_d⁻¹ a. Here μ² = 0, so J_d is invertible; at
+            // a singular configuration μ² > 0 and the damped form below is taken.
+            let y = super::exact_or_nan(padded.lu().solve(&accel));
             super::inertia_times(self.ws.mass_matrix(), &y, &mut self.torque);
             self.report.damping_shift = 0.0;
             return Ok(());

@@ -503,12 +503,14 @@ impl RedundantLoop {
     }
 }
 
-/// `(W + μ² 1)⁻¹`, or zero if it cannot be formed (never for a padded mobility).
+/// `(W + μ² 1)⁻¹`, or NaN if it cannot be formed (never for a finite padded mobility:
+/// μ² > 0 wherever W is singular), which the tick's torque check refuses with a coded
+/// fault; never a silent zero.
 fn damped_inverse(w: &Matrix3<f64>, shift: f64) -> Matrix3<f64> {
     (w + Matrix3::identity() * shift)
         .try_inverse()
         .filter(|m| m.iter().all(|x| x.is_finite()))
-        .unwrap_or_else(Matrix3::zeros)
+        .unwrap_or_else(|| Matrix3::repeat(f64::NAN))
 }
 
 /// `J x` on the task axes.
