@@ -491,9 +491,9 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
         // At rest: the damped treatment's torque, from the definitions.
         let (report, torque) = tick(&mut controller, &rest);
         let force: Vec<f64> = (0..space).map(|i| k * offset[i]).collect();
-        for i in 0..space {
+        for (i, f) in force.iter().enumerate() {
             assert!(
-                (report.field_force[i] - force[i]).abs() < 1e-9,
+                (report.field_force[i] - f).abs() < 1e-9,
                 "{name}: field force {:?}",
                 report.field_force
             );
