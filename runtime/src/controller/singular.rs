@@ -266,11 +266,6 @@ fn probe_state(probe_q: &mut [f64], q: &[f64], qd: &[f64], step: f64) {
     }
 }
 
-/// A finite rate or zero.
-fn finite_or_zero(value: f64) -> f64 {
-    if value.is_finite() { value } else { 0.0 }
-}
-
 /// ε and ε̇ at the state (`q`, `qd`); ε̇ by a central difference along `qd`, formed
 /// only near the threshold, with `probe` and `probe_q` as scratch.
 ///
@@ -300,7 +295,7 @@ pub fn regularisation(
     let behind = epsilon_at(chain, probe, probe_q, mass, space)?;
     Ok(Regularisation {
         epsilon,
-        rate: finite_or_zero((ahead - behind) / (2.0 * h)),
+        rate: (ahead - behind) / (2.0 * h),
     })
 }
 
@@ -401,7 +396,8 @@ impl RedundantLoop {
     ///
     /// As [`robot::mobility`]. A B that cannot be factored (it is positive definite by
     /// construction: only numbers that are not finite fail) gives a NaN `qdd`, which
-    /// the tick's torque check refuses.
+    /// the tick's torque check refuses; so does a rate or a κ that is not finite (it is
+    /// not replaced by zero, which would drop its term from the torque silently).
     pub fn acceleration(
         &mut self,
         chain: &Chain,
@@ -428,8 +424,8 @@ impl RedundantLoop {
             let ahead = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
             probe_state(&mut self.probe_q, tick.q, tick.qd, -h);
             let behind = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
-            p_rate = finite_or_zero((ahead.0 - behind.0) / (2.0 * h));
-            epsilon_rate = finite_or_zero((ahead.1 - behind.1) / (2.0 * h));
+            p_rate = (ahead.0 - behind.0) / (2.0 * h);
+            epsilon_rate = (ahead.1 - behind.1) / (2.0 * h);
         }
         let inertia = ws.mass_matrix();
         let coriolis = ws.coriolis();
@@ -443,7 +439,7 @@ impl RedundantLoop {
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
         let kappa_gain = if null_norm > 1e-12 * kinetic && null_norm > 0.0 {
-            finite_or_zero(defect / null_norm)
+            defect / null_norm
         } else {
             0.0
         };
