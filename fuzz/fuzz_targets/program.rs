@@ -10,9 +10,42 @@ use imp_runtime::sim::{self, RunOptions};
 use libfuzzer_sys::fuzz_target;
 use miette::Diagnostic;
 
-/// The robot file a URDF program gets, so that the target never reads the disk
-/// (a program's `path` is fuzzed text).
-const URDF: &str = include_str!("../../examples/robots/planar3.urdf");
+/// The robot files a URDF program may name, by file name, so that the target never
+/// reads the disk (a program's `path` is fuzzed text); any other name gets the first.
+const URDFS: [(&str, &str); 5] = [
+    (
+        "planar3.urdf",
+        include_str!("../../examples/robots/planar3.urdf"),
+    ),
+    (
+        "planar2.urdf",
+        include_str!("../../examples/robots/planar2.urdf"),
+    ),
+    (
+        "spherical.urdf",
+        include_str!("../../examples/robots/spherical.urdf"),
+    ),
+    (
+        "panda.urdf",
+        include_str!("../../examples/robots/panda.urdf"),
+    ),
+    (
+        "panda_ros.urdf",
+        include_str!("../../examples/robots/panda_ros.urdf"),
+    ),
+];
+
+/// The text for a URDF program's `path`.
+fn urdf_for(program: &Program) -> &'static str {
+    let path = match &program.robot {
+        imp_runtime::program::RobotSpec::Urdf { path, .. } => path.as_str(),
+        _ => "",
+    };
+    URDFS
+        .iter()
+        .find(|(name, _)| path.ends_with(name))
+        .map_or(URDFS[0].1, |(_, text)| text)
+}
 
 fn coded(e: &dyn Diagnostic) -> bool {
     e.code().is_some_and(|c| c.to_string().starts_with('E'))
@@ -37,7 +70,7 @@ fuzz_target!(|data: &[u8]| {
     let options = RunOptions {
         duration: Some(0.01),
         max_steps: Some(40),
-        urdf: Some(URDF.to_string()),
+        urdf: Some(urdf_for(&back).to_string()),
         ..Default::default()
     };
     match sim::run(&back, &options) {
