@@ -300,3 +300,40 @@ fn links_whose_reach_overflows_are_e0512() {
         let _ = std::fs::remove_file(&path);
     }
 }
+
+/// A grasped workpiece's kinetic energy is part of the total the verdict judges: a
+/// 0.1 m valley step carrying a 0.5 kg or 2 kg workpiece, with the interface force
+/// sensed (eq. 10: the commanded end-point then behaves as `M + m_w`), is passive —
+/// the energy never rises beyond its tolerance — where leaving `½ m_w v²` out read a
+/// rise of up to `½ m_w v_peak²` (0.22 J here) as a violation. (Unsensed, the
+/// workpiece is a mass the controller does not know: eq. (12) then scales the fields'
+/// power by the arm's task inertia over M, and a rise is a true report.)
+#[test]
+fn a_workpiece_carried_with_force_sensing_is_passive() {
+    let body = "    valley step at (0.533 m, 0.6 m) stiffness 400 N/m\n    damper air 40 N*s/m";
+    for mass in ["0.5 kg", "2 kg"] {
+        let world = format!(
+            "    start q (30 deg, 60 deg)\n    duration 2 s\n    workpiece part mass {mass}\n    sensing force on"
+        );
+        let path = temp(&format!("workpiece-{mass}.imp").replace(' ', "_"));
+        std::fs::write(&path, task(body, &world)).expect("write the case");
+        let outcome = imp(&["run", path.to_str().expect("utf-8"), "--json"]);
+        let _ = std::fs::remove_file(&path);
+        assert_sound(&outcome, &[]);
+        assert_eq!(outcome.code(), Some(0), "{mass}: {}", outcome.stderr);
+        let summary: serde_json::Value =
+            serde_json::from_str(&outcome.stdout).expect("the summary is JSON");
+        let phase = &summary["phases"][0];
+        let rise = phase["energy_rise"].as_f64().expect("a rise");
+        let tolerance = phase["energy_tolerance"].as_f64().expect("a tolerance");
+        assert_eq!(phase["active_sources"], serde_json::json!([]), "{mass}");
+        assert!(
+            rise <= tolerance,
+            "{mass}: the energy rose {rise} J, beyond the tolerance {tolerance} J"
+        );
+        assert!(
+            phase["energy_peak"].as_f64().expect("a peak") > 2.0,
+            "{mass}: the step stores ½ k d² = 2.5 J"
+        );
+    }
+}
