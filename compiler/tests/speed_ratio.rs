@@ -7,10 +7,11 @@
 //!
 //! Ratios measured now (bound / peak): bearing insertion 2.23 and 2.31,
 //! moving invader 3.59, obstacle avoidance 1.25, Panda place 1.88 and 5.31,
-//! Panda reach 6.39, pick and place 1.60–2.54, redundant arm 1.35, spherical
+//! Panda reach 6.39, pick and place 1.60–2.54 and 9.29 in its grasp (see `EXCEPTIONS`), redundant arm 1.35, spherical
 //! arm 2.59, target acquisition 1.00, target and obstacle 2.62, tolerance
 //! gains 1.51 (against its run without the noise), wiping 15.64 and 8.40
-//! (see `EXCEPTIONS`), peg in hole 1.57 and 2.23. When the test was written:
+//! (see `EXCEPTIONS`), peg in hole 1.57 and 2.23, a stiff damper the sampled loop
+//! overshoots 2.03. When the test was written:
 //! 1.0–469×.
 //!
 //! The bound of a first phase holds for the world's declared start; a later
@@ -64,6 +65,32 @@ world {
 }
 ";
 
+/// A damper so stiff that the sampled loop overshoots: 3 kN*s/m on 2 kg at 1 ms
+/// is λ dt / m = 1.5, so each period takes the velocity past F/λ (the continuous
+/// bound max(|v0|, F/λ) = 5.1 mm/s was proved while the run reached 7.5 mm/s). The
+/// bound of the sampled loop (ρ = 0.5) holds it.
+const STIFF_DAMPER: &str = "robot arm = planar {
+    link upper length 0.5 m, mass 2 kg
+    link fore length 0.4 m, mass 1.5 kg
+}
+endpoint {
+    mass 2 kg
+}
+task t {
+    phase reach until reached near within 1 mm and speed < 1 mm/s {
+        valley near at (0.55 m, 0.4 m) stiffness 300 N/m damping 40 N*s/m
+    }
+    phase take for 1 s {
+        valley hold at (0.50 m, 0.4 m) stiffness 300 N/m
+        damper thick 3000 N*s/m
+    }
+}
+world {
+    start q (6.14 deg, 76.26 deg)
+    sensing force on
+}
+";
+
 /// Why a phase may stay above 3×, by `file:phase`, with the largest ratio
 /// allowed there.
 const EXCEPTIONS: &[(&str, f64, &str)] = &[
@@ -81,6 +108,11 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
         "panda_reach:reach",
         7.0,
         "as panda_place:down: the 6.6 J the valley releases from the start lets the end-point reach the table's and the fixture's hills (77 N and 31 N at their peaks), which the 182 N*s/m of damping keeps it far from",
+    ),
+    (
+        "pick_and_place:grasp",
+        10.0,
+        "the phase holds still (it begins within 2 mm of its target at 5 mm/s at most), but the held part's weight is counted as a bias force whose work across the workspace (4.9 N over it) enters the energy budget, so the energy no longer keeps the end-point near the target and the dissipation bound counts every force over the workspace (37.6 N: the 25 N valley bound, the weight, the post's hill) against 159.1 N*s/m; a weight beside a valley is a shifted valley, which the bound does not yet use",
     ),
     (
         "wiping:touch",
@@ -136,6 +168,7 @@ fn proved_speed_bounds_are_within_three_times_the_simulated_peak() {
         all.extend(ratios(&name, &source, &path.to_string_lossy()));
     }
     all.extend(ratios("peg_in_hole", PEG_IN_HOLE, "peg_in_hole.imp"));
+    all.extend(ratios("stiff_damper", STIFF_DAMPER, "stiff_damper.imp"));
     let mut problems = Vec::new();
     for (phase, bound, peak) in all.iter().map(|(p, b, k)| (p, *b, *k)) {
         let ratio = bound / peak;

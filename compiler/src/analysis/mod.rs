@@ -331,6 +331,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             redundant,
             noisy,
             &forces,
+            program.world.dt,
         );
         bounds.push(bound);
         blames.push(next.blame().cloned());

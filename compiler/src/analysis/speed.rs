@@ -278,6 +278,9 @@ struct Context<'a> {
     redundant: bool,
     /// The bounds of |F| of the user fields, shared by every bound.
     forces: &'a ForceBounds,
+    /// The control period, s: the dissipation bound holds for the sampled loop
+    /// only where one period's velocity update contracts ([`dissipation_bound`]).
+    dt: f64,
 }
 
 impl Context<'_> {
@@ -587,6 +590,7 @@ pub(crate) fn speed_bound(
     redundant: bool,
     noisy: bool,
     forces: &ForceBounds,
+    dt: f64,
 ) -> (SpeedBound, Exit) {
     let ctx = Context {
         region,
@@ -594,6 +598,7 @@ pub(crate) fn speed_bound(
         info,
         redundant,
         forces,
+        dt,
     };
     let n = region.lo.len();
     // A moving target, a hill carried by an invader and a damper with a
@@ -814,24 +819,38 @@ pub(crate) fn speed_bound(
             Entry::After(exit) if d.entry_decides => exit.dominant.clone(),
             _ => Some(d.dominant),
         };
+        let where_ = if d.restricted {
+            "where the energy bound lets the end-point go"
+        } else {
+            "over the workspace"
+        };
+        let rule = match d.sampled {
+            Some(rho) => format!(
+                "dissipation of the sampled loop, {whom}: dt lambda_max > m_min, so one period of dt = {} multiplies |v|_M by at most rho = {} and adds dt F/sqrt(m_min): |v| <= max(sqrt(m_max/m_min) |v0|, dt F/(m_min (1 - rho))) gives {} with F = {} the largest conservative, bias and reference-damping force {where_} and lambda = {} the smallest damping eigenvalue",
+                quantity(ctx.dt, "s"),
+                crate::number::number(rho),
+                quantity(d.speed, "m/s"),
+                quantity(d.force, "N"),
+                quantity(d.lambda, "N*s/m")
+            ),
+            None => {
+                format!(
+                    "dissipation, {whom}: 1/2 m_min |v|^2 <= 1/2 m_max max(|v0|, F/lambda)^2{} gives {} with F = {} \
+                 the largest conservative, bias and reference-damping force {} and lambda = {} \
+                 the smallest damping eigenvalue (d/dt 1/2 m|v|^2 <= |v| F - lambda |v|^2)",
+                    if d.stores.is_empty() { "" } else { " + H" },
+                    quantity(d.speed, "m/s"),
+                    quantity(d.force, "N"),
+                    where_,
+                    quantity(d.lambda, "N*s/m")
+                ) + &stored
+            }
+        };
         candidates.push(Candidate {
             speed: d.speed,
             energy: budget,
             dominant: most,
-            rule: format!(
-                "dissipation, {whom}: 1/2 m_min |v|^2 <= 1/2 m_max max(|v0|, F/lambda)^2{} gives {} with F = {} \
-                 the largest conservative, bias and reference-damping force {} and lambda = {} \
-                 the smallest damping eigenvalue (d/dt 1/2 m|v|^2 <= |v| F - lambda |v|^2)",
-                if d.stores.is_empty() { "" } else { " + H" },
-                quantity(d.speed, "m/s"),
-                quantity(d.force, "N"),
-                if d.restricted {
-                    "where the energy bound lets the end-point go"
-                } else {
-                    "over the workspace"
-                },
-                quantity(d.lambda, "N*s/m")
-            ) + &stored,
+            rule,
         });
     }
     let noise = if noisy {
@@ -963,6 +982,8 @@ struct Dissipation {
     restricted: bool,
     /// Whether the speed the phase begins with, not F/λ, decides the bound.
     entry_decides: bool,
+    /// ρ, where dt λmax > m_min and the bound is the sampled loop's.
+    sampled: Option<f64>,
 }
 
 /// Intervals of s = d / r a hill's force is bounded on.
@@ -1179,10 +1200,46 @@ fn dissipation_bound(
             _ => {}
         }
     }
-    let lambda = damping.symmetric_eigen().eigenvalues.min();
+    let eigenvalues = damping.symmetric_eigen().eigenvalues;
+    let lambda = eigenvalues.min();
     let rest: f64 = parts.iter().map(|p| p.1).sum();
     if !(lambda > 0.0 && rest.is_finite()) {
         return None;
+    }
+    // The controller holds its force over each period dt, so the loop's velocity
+    // moves by v' = (I − dt M⁻¹ D) v + dt M⁻¹ F per period. Where dt λmax ≤ m_min
+    // each step is a contraction towards F/λ (I − dt M⁻¹ D has no eigenvalue below
+    // 0) and the continuous argument below holds for the samples too. Beyond it the
+    // sampled loop overshoots F/λ (λ dt/m = 1.5 takes 1 mm/s to 7 mm/s towards
+    // 5 mm/s in one period): in the norm ‖v‖_M = √(vᵀMv) one period multiplies v by
+    // at most ρ = max(1 − dt λ/m_max, dt λmax/m_min − 1) and adds at most
+    // dt F/√m_min, so while ρ < 1, ‖v‖_M ≤ max(‖v₀‖_M, dt F/(√m_min (1 − ρ))) and
+    // |v| ≤ max(√(m_max/m_min) |v₀|, dt F/(m_min (1 − ρ))), every hill counted by
+    // its force (the energy split of the hills is the continuous argument's).
+    let lambda_max = eigenvalues.max();
+    let sampled = (lambda_max * ctx.dt > m_min)
+        .then(|| (1.0 - ctx.dt * lambda / m_max).max(ctx.dt * lambda_max / m_min - 1.0));
+    if let Some(rho) = sampled {
+        if !(rho < 1.0) {
+            return None;
+        }
+        let force = rest + hills.iter().map(|h| h.1).sum::<f64>();
+        let mut all = parts.clone();
+        all.extend(hills.iter().map(|(name, f, _)| (name.clone(), *f)));
+        let entry = (m_max / m_min).sqrt() * v0;
+        let settled = ctx.dt * force / (m_min * (1.0 - rho));
+        let speed = entry.max(settled);
+        return speed.is_finite().then(|| Dissipation {
+            speed,
+            force,
+            lambda,
+            stored: 0.0,
+            stores: Vec::new(),
+            dominant: dominant(&all).unwrap_or_default(),
+            restricted,
+            entry_decides: entry > settled,
+            sampled,
+        });
     }
     // Each split of the hills: those in the mask count by their energy.
     let splits: u32 = if hills.len() <= MAX_SPLIT_HILLS {
@@ -1218,6 +1275,7 @@ fn dissipation_bound(
                 dominant: dominant(&all).unwrap_or_default(),
                 restricted,
                 entry_decides: v0 > force / lambda,
+                sampled: None,
             });
         }
     }
