@@ -1220,7 +1220,7 @@ fn dissipation_bound(
     let sampled = (lambda_max * ctx.dt > m_min)
         .then(|| (1.0 - ctx.dt * lambda / m_max).max(ctx.dt * lambda_max / m_min - 1.0));
     if let Some(rho) = sampled {
-        if !(rho < 1.0) {
+        if rho.is_nan() || rho >= 1.0 {
             return None;
         }
         let force = rest + hills.iter().map(|h| h.1).sum::<f64>();
