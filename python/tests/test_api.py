@@ -36,7 +36,7 @@ def test_check_reports_what_the_cli_reports(imp_bin, tmp_path):
 
 def test_check_of_a_clean_file_is_empty():
     assert imp.check("examples/tolerance_gains.imp") == []
-    assert imp.check(pathlib.Path("examples/bearing_insertion.imp")) == []
+    assert imp.check(pathlib.Path("examples/target_and_obstacle.imp")) == []
 
 
 def test_check_takes_source_text():
