@@ -1219,30 +1219,12 @@ fn dissipation_bound(
     let lambda_max = eigenvalues.max();
     let sampled = (lambda_max * ctx.dt > m_min)
         .then(|| (1.0 - ctx.dt * lambda / m_max).max(ctx.dt * lambda_max / m_min - 1.0));
-    if let Some(rho) = sampled {
-        if rho.is_nan() || rho >= 1.0 {
-            return None;
-        }
-        let force = rest + hills.iter().map(|h| h.1).sum::<f64>();
-        let mut all = parts.clone();
-        all.extend(hills.iter().map(|(name, f, _)| (name.clone(), *f)));
-        let entry = (m_max / m_min).sqrt() * v0;
-        let settled = ctx.dt * force / (m_min * (1.0 - rho));
-        let speed = entry.max(settled);
-        return speed.is_finite().then(|| Dissipation {
-            speed,
-            force,
-            lambda,
-            stored: 0.0,
-            stores: Vec::new(),
-            dominant: dominant(&all).unwrap_or_default(),
-            restricted,
-            entry_decides: entry > settled,
-            sampled,
-        });
+    if sampled.is_some_and(|rho| rho.is_nan() || rho >= 1.0) {
+        return None;
     }
-    // Each split of the hills: those in the mask count by their energy.
-    let splits: u32 = if hills.len() <= MAX_SPLIT_HILLS {
+    // Each split of the hills: those in the mask count by their energy (the
+    // continuous argument only; the sampled loop's counts every hill by its force).
+    let splits: u32 = if sampled.is_none() && hills.len() <= MAX_SPLIT_HILLS {
         1 << hills.len()
     } else {
         1
@@ -1263,8 +1245,20 @@ fn dissipation_bound(
                 all.push((name.clone(), *f));
             }
         }
-        let top = v0.max(force / lambda);
-        let speed = ((m_max * top * top + 2.0 * stored) / m_min).sqrt();
+        let (speed, entry_decides) = match sampled {
+            Some(rho) => {
+                let entry = (m_max / m_min).sqrt() * v0;
+                let settled = ctx.dt * force / (m_min * (1.0 - rho));
+                (entry.max(settled), entry > settled)
+            }
+            None => {
+                let top = v0.max(force / lambda);
+                (
+                    ((m_max * top * top + 2.0 * stored) / m_min).sqrt(),
+                    v0 > force / lambda,
+                )
+            }
+        };
         if speed.is_finite() && best.as_ref().is_none_or(|b| speed < b.speed) {
             best = Some(Dissipation {
                 speed,
@@ -1274,8 +1268,8 @@ fn dissipation_bound(
                 stores,
                 dominant: dominant(&all).unwrap_or_default(),
                 restricted,
-                entry_decides: v0 > force / lambda,
-                sampled: None,
+                entry_decides,
+                sampled,
             });
         }
     }
