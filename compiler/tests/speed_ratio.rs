@@ -5,12 +5,14 @@
 //! most 3. Where a phase cannot get within 3× without weakening the proof,
 //! its ceiling and the reason are written beside it.
 //!
-//! Ratios measured now (bound / peak): bearing insertion 2.23 and 2.31,
-//! moving invader 3.59, obstacle avoidance 1.25, Panda place 1.88 and 5.31,
-//! Panda reach 6.39, pick and place 1.60–2.54 and 9.29 in its grasp (see `EXCEPTIONS`), redundant arm 1.35, spherical
-//! arm 2.59, target acquisition 1.00, target and obstacle 2.62, tolerance
-//! gains 1.51 (against its run without the noise), wiping 15.64 and 8.40
-//! (see `EXCEPTIONS`), peg in hole 1.57 and 2.23, a stiff damper the sampled loop
+//! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`):
+//! bearing insertion 6.91 and 6.54, moving invader 3.63, obstacle avoidance
+//! 1.25, Panda down 1.21, Panda place 1.74 and 3.62, Panda reach 4.28, pick
+//! and place 1.26–2.41 and 9.29 in its grasp, planar end angle 1.53,
+//! redundant arm 1.35, spherical arm 2.59, target acquisition 1.00, target
+//! and obstacle 2.62, tolerance gains 1.51 (against its run without the
+//! noise), wiping 15.64 and 8.40, peg in hole 1.57 and 2.23, a stiff damper
+//! 1.46 and, where the sampled loop
 //! overshoots 2.03. When the test was written:
 //! 1.0–469×.
 //!
@@ -94,6 +96,16 @@ world {
 /// Why a phase may stay above 3×, by `file:phase`, with the largest ratio
 /// allowed there.
 const EXCEPTIONS: &[(&str, f64, &str)] = &[
+    (
+        "bearing_insertion:approach",
+        7.0,
+        "the held bearing's weight is a bias force whose work across the workspace (2.94 N over 0.6 m) enters the energy budget, so the energy bound lets the end-point reach the housing's lips and the dissipation bound counts their peak forces (20.53 N each) beside the valley's 4 N and the weight: F = 48 N against 160.6 N*s/m; the run descends the bore's axis 15 mm clear of the lips at the damped speed (4 N + 2.94 N) / 160.6 N*s/m = 43 mm/s",
+    ),
+    (
+        "bearing_insertion:seat",
+        7.0,
+        "as bearing_insertion:approach, and the phase may begin at the approach's bound (0.2988 m/s), which its own dissipation bound (F = 52 N against 239.5 N*s/m, 0.217 m/s) does not lower; the run moves at (8 N + 2.94 N) / 239.5 N*s/m = 46 mm/s",
+    ),
     (
         "moving_invader:dodge",
         4.0,

@@ -37,6 +37,8 @@ def test_check_reports_what_the_cli_reports(imp_bin, tmp_path):
 def test_check_of_a_clean_file_is_empty():
     assert imp.check("examples/tolerance_gains.imp") == []
     assert imp.check(pathlib.Path("examples/target_and_obstacle.imp")) == []
+    # The README's main example is clean too.
+    assert imp.check("examples/bearing_insertion.imp") == []
 
 
 def test_check_takes_source_text():
