@@ -1097,6 +1097,37 @@ pub enum Diag {
         #[label("negative about {direction}")]
         span: Span,
     },
+    #[error(
+        "in phase `{phase}` the end-point can turn at {bound} rad/s, above the angular speed limit of {limit} rad/s"
+    )]
+    #[diagnostic(
+        code(E0562),
+        help(
+            "{how}, and `{dominant}` contributes most; lower its rotational stiffness, add rotational damping (`damper spin rotational 0.5 N*m*s/rad`), or start nearer the target orientation (`imp compile --explain` prints the bound's rule)"
+        )
+    )]
+    AngularSpeedLimit {
+        phase: String,
+        bound: String,
+        limit: String,
+        how: String,
+        dominant: String,
+        #[label("contributes most to the bound")]
+        span: Span,
+        #[label("the fields can exceed this")]
+        limit_span: Span,
+    },
+    #[error("the angular speed limit of {limit} rad/s cannot be proved{place}: {why}")]
+    #[diagnostic(code(E0563), help("{help}"))]
+    AngularSpeedUnprovable {
+        /// " in phase `p`", or nothing when no phase of the task has a bound.
+        place: String,
+        limit: String,
+        why: String,
+        help: String,
+        #[label("not provable")]
+        span: Span,
+    },
 
     // Guards on the arm's links (issue 12 §4): E0813–E0818.
     #[error("the arm has no link `{link}`")]
@@ -1243,6 +1274,8 @@ impl Diag {
             | PlanarOrientation { span }
             | RotationalNotDefinite { span, .. }
             | RotationalNotSemidefinite { span, .. }
+            | AngularSpeedLimit { span, .. }
+            | AngularSpeedUnprovable { span, .. }
             | UnknownGuardLink { span, .. }
             | GuardOnFixedLink { span, .. }
             | GuardLinkKind { span, .. }

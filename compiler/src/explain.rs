@@ -137,6 +137,30 @@ pub fn explain(p: &Program) -> String {
                 let _ = writeln!(out, "  speed bound in phase `{}`: none{why}", b.phase);
             }
         }
+        // The spin's bound, in a task with orientation (issue 12).
+        if let Some(a) = &b.angular {
+            match a.speed {
+                Some(w) => {
+                    let _ = writeln!(
+                        out,
+                        "  angular speed bound in phase `{}`: {}{}",
+                        b.phase,
+                        quantity(w, "rad/s"),
+                        a.dominant
+                            .as_ref()
+                            .map_or_else(String::new, |d| format!(" (most from `{d}`)"))
+                    );
+                    let _ = writeln!(out, "    - {}", a.rule);
+                }
+                None => {
+                    let _ = writeln!(
+                        out,
+                        "  angular speed bound in phase `{}`: none ({})",
+                        b.phase, a.rule
+                    );
+                }
+            }
+        }
     }
     for i in &c.impacts {
         let _ = writeln!(
@@ -154,6 +178,13 @@ pub fn explain(p: &Program) -> String {
             out,
             "  speed limit: {}, respected in every phase",
             quantity(limit, "m/s")
+        );
+    }
+    if let Some(limit) = p.limits.angular_speed {
+        let _ = writeln!(
+            out,
+            "  angular speed limit: {}, respected in every phase",
+            quantity(limit, "rad/s")
         );
     }
     for a in &c.active_sources {

@@ -558,6 +558,8 @@ const TASK: &[Head] = &[
         &[
             opt("speed", Kind::Quantity(Dim::VELOCITY)),
             opt("force", Kind::Quantity(Dim::FORCE)),
+            // The end-point's angular speed |ω|, rad/s (issue 12).
+            opt("rotational speed", Kind::Quantity(Dim::new(0, 0, -1, 1))),
         ],
         "limits the task must respect",
     ),

@@ -146,6 +146,8 @@ pub(crate) struct TaskNode {
     /// m/s and N, with the spans of their values (the smallest of each counts).
     pub speed: Vec<(f64, Span)>,
     pub force: Vec<(f64, Span)>,
+    /// `limit rotational speed`, rad/s, with the spans of their values (issue 12).
+    pub angular_speed: Vec<(f64, Span)>,
     /// `workspace from A to B` (m), the last one written, and its head's span.
     pub workspace: Option<(Vec<f64>, Vec<f64>, Span)>,
     /// `guard NAME link …`, in the order written.

@@ -579,6 +579,10 @@ pub struct Limits {
     pub force: Option<f64>,
     /// The declared workspace box (from, to), m.
     pub workspace: Option<(Vec<f64>, Vec<f64>)>,
+    /// rad/s: a bound on the end-point's angular speed |ω| the compiler proves
+    /// (`limit rotational speed`, issue 12); absent when not declared (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular_speed: Option<f64>,
 }
 
 /// The simulated environment (`imp run` only; the controller never reads it).
@@ -712,6 +716,25 @@ pub struct SpeedBound {
     pub dominant: Option<String>,
     /// Which bound held and why, in words (empty when there is none).
     #[serde(default)]
+    pub rule: String,
+    /// The bound on the end-point's angular speed in the phase, for a task with
+    /// orientation (issue 12); absent for a task without (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angular: Option<AngularBound>,
+}
+
+/// The bound on the end-point's angular speed |ω| in one phase of a task with
+/// orientation: ½ I |ω|² within the rotational energy, or the rotational dissipation
+/// bound (see the compiler's `analysis::speed`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AngularBound {
+    /// rad/s; `None` when no bound exists (a bias torque injects unbounded energy).
+    pub speed: Option<f64>,
+    /// The energy bound it rests on, J (`None`: not bounded).
+    pub energy: Option<f64>,
+    /// The primitive that contributes most.
+    pub dominant: Option<String>,
+    /// Which bound held and why, in words.
     pub rule: String,
 }
 
@@ -1571,6 +1594,9 @@ impl Validator {
         }
         if let Some(f) = l.force {
             self.positive(place("force"), "the force limit", f);
+        }
+        if let Some(w) = l.angular_speed {
+            self.positive(place("rotational speed"), "the angular speed limit", w);
         }
         if let Some((a, b)) = &l.workspace {
             self.vector(place("workspace"), "the workspace", a);

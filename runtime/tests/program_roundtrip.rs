@@ -219,6 +219,7 @@ fn program() -> impl Strategy<Value = Program> {
                     speed: Some(x),
                     force: None,
                     workspace: None,
+                    angular_speed: Some(x),
                 },
                 world: World {
                     start_q: vec![0.1],
@@ -267,6 +268,12 @@ fn program() -> impl Strategy<Value = Program> {
                         energy: None,
                         dominant: Some("seat".to_string()),
                         rule: "energy".to_string(),
+                        angular: Some(AngularBound {
+                            speed: Some(x),
+                            energy: Some(0.5),
+                            dominant: None,
+                            rule: "rotational energy".to_string(),
+                        }),
                     }],
                     active_sources: vec![ActiveSource {
                         primitive: "push".to_string(),

@@ -332,6 +332,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             noisy,
             &forces,
             program.world.dt,
+            !program.guards.is_empty(),
         );
         bounds.push(bound);
         blames.push(next.blame().cloned());
@@ -365,6 +366,22 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
 
     // Per phase: dynamic stability and the speed bound.
     let mut speed_bounds = Vec::new();
+    if let Some(limit) = limits.angular_speed
+        && program.endpoint.inertia.is_none()
+    {
+        // Without orientation the controller does not hold the spin.
+        lw.diags.push(Diag::AngularSpeedUnprovable {
+            place: String::new(),
+            limit: number(limit),
+            why: "the task does not control the end-point's orientation".to_string(),
+            help: "the controller holds the spin only in a task with orientation: give a valley an `orientation` (or add a rotational damper) and the end-point an `inertia`, or remove the limit".to_string(),
+            span: task
+                .items
+                .get("limit.rotational speed")
+                .copied()
+                .unwrap_or(task.body),
+        });
+    }
     // An indefinite or active damper is already an error; warning that it
     // leaves a direction undamped would only repeat it.
     let dampers_valid = !lw.diags.iter().any(|d| {
@@ -465,6 +482,16 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 span,
                 limit_span,
             });
+        }
+        if let Some(limit) = limits.angular_speed
+            && program.endpoint.inertia.is_some()
+        {
+            let at = task
+                .items
+                .get("limit.rotational speed")
+                .copied()
+                .unwrap_or(task.body);
+            orientation::check_angular_limit(lw, &phase.name, &bound, limit, at, &head_of);
         }
         if let Some(limit) = limits.force {
             let at = task.items.get("limit.force").copied().unwrap_or(task.body);

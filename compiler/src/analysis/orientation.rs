@@ -183,18 +183,39 @@ pub(crate) fn rotational_stability(
     lowered: &[Lowered<'_>],
     space: usize,
 ) {
+    let Some(span) = lowered
+        .iter()
+        .find_map(|l| matches!(l.primitive.field, Field::Orientation { .. }).then_some(l.head))
+    else {
+        return;
+    };
+    let world = world_damping(lowered, space);
+    let pairs = eigen(&symmetric_part(&world));
+    let largest = pairs.last().map_or(0.0, |p| p.0.abs());
+    if let Some((smallest, direction)) = pairs.first()
+        && *smallest <= 1e-9 * largest
+    {
+        lw.diags.push(Diag::Undamped {
+            phase: phase.name.clone(),
+            direction: format!("the rotation about {}", axis_phrase(direction)),
+            span,
+        });
+    }
+}
+
+/// The summed rotational damping of a phase in world axes, `Σ R₀ D R₀ᵀ` over its
+/// orientation valleys (each valley's damping turned from its target's axes) plus the
+/// world-axis D of every rotational damper: 3 × 3, or 1 × 1 (about z) for a planar
+/// task. What W0501 and the angular speed bound read.
+pub(super) fn world_damping(lowered: &[Lowered<'_>], space: usize) -> Matrix {
     let r = rotation_size(space);
     let mut sum = Matrix3::<f64>::zeros();
-    let mut first = None;
     for l in lowered {
         // A rotational damper's D is in world axes already (the identity turn).
         let (target, damping) = match &l.primitive.field {
             Field::Orientation {
                 target, damping, ..
-            } => {
-                first.get_or_insert(l.head);
-                (target.as_slice(), damping.as_ref())
-            }
+            } => (target.as_slice(), damping.as_ref()),
             Field::RotationalDamper { damping } => (&[1.0, 0.0, 0.0, 0.0][..], Some(damping)),
             _ => continue,
         };
@@ -210,25 +231,120 @@ pub(crate) fn rotational_stability(
         let local = Matrix3::from_fn(|i, j| d[i][j]);
         sum += turn * local * turn.transpose();
     }
-    let Some(span) = first else { return };
-    let world: Matrix = if r == 1 {
+    if r == 1 {
         vec![vec![sum[(2, 2)]]]
     } else {
         (0..3)
             .map(|i| (0..3).map(|j| sum[(i, j)]).collect())
             .collect()
-    };
-    let pairs = eigen(&symmetric_part(&world));
-    let largest = pairs.last().map_or(0.0, |p| p.0.abs());
-    if let Some((smallest, direction)) = pairs.first()
-        && *smallest <= 1e-9 * largest
-    {
-        lw.diags.push(Diag::Undamped {
-            phase: phase.name.clone(),
-            direction: format!("the rotation about {}", axis_phrase(direction)),
-            span,
-        });
     }
+}
+
+/// A declared `limit rotational speed` against a phase's angular speed bound: above
+/// the bound is E0562, labelled at the primitive that contributes most; no bound
+/// (a bias torque on an undamped axis, or a phase before without one) is E0563.
+pub(super) fn check_angular_limit(
+    lw: &mut Sink,
+    phase: &str,
+    bound: &SpeedBound,
+    limit: f64,
+    limit_span: imp_grammar::ast::Span,
+    head_of: &dyn Fn(&str) -> Option<imp_grammar::ast::Span>,
+) {
+    let Some(angular) = &bound.angular else {
+        return;
+    };
+    match angular.speed {
+        Some(w) if w > limit * (1.0 + 1e-9) => {
+            let dominant = angular.dominant.clone().unwrap_or_default();
+            let (bound_shown, limit_shown) = super::common::apart(w, limit);
+            lw.diags.push(Diag::AngularSpeedLimit {
+                phase: phase.to_string(),
+                bound: bound_shown,
+                limit: limit_shown,
+                how: format!(
+                    "the bound is by {}",
+                    angular.rule.split(':').next().unwrap_or_default()
+                ),
+                span: head_of(&dominant).unwrap_or(limit_span),
+                dominant,
+                limit_span,
+            });
+        }
+        Some(_) => {}
+        None => lw.diags.push(Diag::AngularSpeedUnprovable {
+            place: format!(" in phase `{phase}`"),
+            limit: number(limit),
+            why: angular.rule.clone(),
+            help: "a bias torque's work grows with the angle turned, so only dissipation bounds the spin: damp every axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or remove the limit".to_string(),
+            span: limit_span,
+        }),
+    }
+}
+
+/// The largest elastic torque an orientation valley of stiffness `stiffness`
+/// (N·m/rad, by rows) can exert where its potential is at most `energy` J (anywhere
+/// with `None`), N·m: `|τ| = 2 |w K ε + (K ε) × ε| ≤ 2 |K ε| ≤ 2 λmax |ε|`, since
+/// the two terms are orthogonal (`K ε · ((K ε) × ε) = 0`), `|(K ε) × ε| ≤ |K ε| |ε|`
+/// and `w² + |ε|² = 1`; and `|ε| ≤ min(1, √(U / 2 λmin))` from `U = 2 εᵀ K ε ≥
+/// 2 λmin |ε|²`. For a scalar k that is `2 k sin(θ/2)`, above the exact `k sin θ`.
+pub(super) fn largest_torque(stiffness: &Matrix, energy: Option<f64>) -> f64 {
+    let pairs = eigen(&symmetric_part(stiffness));
+    let largest = pairs.last().map_or(0.0, |p| p.0).max(0.0);
+    let smallest = pairs.first().map_or(0.0, |p| p.0);
+    let epsilon = match energy {
+        Some(u) if smallest > 0.0 => (u.max(0.0) / (2.0 * smallest)).sqrt().min(1.0),
+        _ => 1.0,
+    };
+    2.0 * largest * epsilon
+}
+
+/// The geodesic angle between two orientations `[w, x, y, z]`, rad, in [0, π]: the
+/// turn `Q_a* ⊗ Q_b` takes, 2 atan2(|ε|, |w|) (the sign of a quaternion is no turn).
+pub(super) fn angle_between(a: &[f64], b: &[f64]) -> f64 {
+    let q = |c: &[f64]| {
+        UnitQuaternion::from_quaternion(Quaternion::new(
+            c.first().copied().unwrap_or(1.0),
+            c.get(1).copied().unwrap_or(0.0),
+            c.get(2).copied().unwrap_or(0.0),
+            c.get(3).copied().unwrap_or(0.0),
+        ))
+    };
+    let e = (q(a).inverse() * q(b)).into_inner();
+    2.0 * e.imag().norm().atan2(e.w.abs())
+}
+
+/// The farthest (rad) an orientation can be from the target of a valley of stiffness
+/// `stiffness` whose potential is at most `energy` J: `2 λmin |ε|² ≤ U` gives
+/// `θ ≤ 2 asin(√(U / 2 λmin))`, π where that exceeds 1 (or K is not definite).
+pub(super) fn reach(stiffness: &Matrix, energy: f64) -> f64 {
+    let smallest = eigen(&symmetric_part(stiffness))
+        .first()
+        .map_or(0.0, |p| p.0);
+    if smallest <= 0.0 || !energy.is_finite() {
+        return std::f64::consts::PI;
+    }
+    let s = (energy.max(0.0) / (2.0 * smallest)).sqrt();
+    if s >= 1.0 {
+        std::f64::consts::PI
+    } else {
+        2.0 * s.asin()
+    }
+}
+
+/// The most an orientation valley at `target` of stiffness `stiffness` can hold at an
+/// orientation within `angle` of each `(centre, angle)` of `near` (all of them hold),
+/// J: its potential `2 εᵀ K ε ≤ 2 λmax sin²(θ/2)` with θ at most the angle to a centre
+/// plus the centre's angle to the target (the geodesic distance obeys the triangle
+/// inequality), and never above `2 λmax`.
+pub(super) fn held_near(target: &[f64], stiffness: &Matrix, near: &[(Vec<f64>, f64)]) -> f64 {
+    let largest = largest_eigenvalue(stiffness).max(0.0);
+    near.iter()
+        .map(|(centre, angle)| {
+            let theta = (angle_between(centre, target) + angle).min(std::f64::consts::PI);
+            2.0 * largest * (theta / 2.0).sin().powi(2)
+        })
+        .fold(energy_range(stiffness), f64::min)
 }
 
 /// The largest potential an orientation valley of stiffness `stiffness` (N·m/rad, by
@@ -240,6 +356,104 @@ pub(super) fn energy_range(stiffness: &Matrix) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A turned anisotropic stiffness diag(3, 5, 11) N·m/rad (by rows).
+    fn anisotropic() -> Matrix {
+        let turn = UnitQuaternion::from_euler_angles(0.3, -0.7, 1.1).to_rotation_matrix();
+        let k = turn.matrix()
+            * Matrix3::from_diagonal(&nalgebra::Vector3::new(3.0, 5.0, 11.0))
+            * turn.matrix().transpose();
+        (0..3)
+            .map(|i| (0..3).map(|j| k[(i, j)]).collect())
+            .collect()
+    }
+
+    /// Orientations spread over SO(3) (a fixed Halton-like sequence of axis–angle
+    /// pairs, angles up to π and a tenth of them within 1e-3 rad of a half turn).
+    fn orientations(n: usize) -> Vec<UnitQuaternion<f64>> {
+        (0..n)
+            .map(|i| {
+                let f = |k: f64| ((i as f64 + 1.0) * k).fract();
+                let axis = nalgebra::Vector3::new(
+                    2.0 * f(0.618_034) - 1.0,
+                    2.0 * f(0.414_214) - 1.0,
+                    2.0 * f(0.732_051) - 1.0,
+                );
+                let angle = if i % 10 == 0 {
+                    std::f64::consts::PI - 1e-3 * f(0.236_068)
+                } else {
+                    std::f64::consts::PI * f(0.302_776)
+                };
+                UnitQuaternion::from_scaled_axis(
+                    nalgebra::Unit::new_normalize(axis).into_inner() * angle,
+                )
+            })
+            .collect()
+    }
+
+    /// The torque bound holds against the runtime valley's torque everywhere, and
+    /// within an energy bound wherever the runtime valley's potential is within it; for
+    /// a scalar stiffness it is 2 k sin(θ/2) against the exact k sin θ.
+    #[test]
+    fn the_torque_bound_holds_against_the_runtime_valleys_torque() {
+        let target = UnitQuaternion::from_euler_angles(0.4, 0.2, -1.0);
+        let c = target.quaternion().coords;
+        let target_wxyz = [c.w, c.x, c.y, c.z];
+        for stiffness in [anisotropic(), super::super::gains::diagonal(&[7.0; 3])] {
+            let valley =
+                imp_runtime::field::OrientationValley::from_program(&target_wxyz, &stiffness, None);
+            let anywhere = largest_torque(&stiffness, None);
+            let mut seen: f64 = 0.0;
+            for q in orientations(2000) {
+                let orientation = target * q;
+                let (torque, potential) = valley.elastic(&orientation);
+                seen = seen.max(torque.norm());
+                assert!(torque.norm() <= anywhere * (1.0 + 1e-12));
+                for energy in [0.05, 0.5, 2.0, 30.0] {
+                    if potential <= energy {
+                        assert!(
+                            torque.norm()
+                                <= largest_torque(&stiffness, Some(energy)) * (1.0 + 1e-12) + 1e-15
+                        );
+                    }
+                }
+            }
+            // Not loose by more than 2 (a scalar's peak k against the bound 2 k).
+            assert!(anywhere <= 2.0 * seen * 1.01, "{anywhere} vs {seen}");
+        }
+    }
+
+    /// Where the runtime valley's potential is within an energy, the orientation is
+    /// within `reach` of the target; and a valley's potential at an orientation within
+    /// an angle of a centre is at most `held_near`.
+    #[test]
+    fn reach_and_held_near_bound_the_runtime_valleys_potential() {
+        let stiffness = anisotropic();
+        let target = UnitQuaternion::from_euler_angles(-0.2, 0.5, 0.9);
+        let c = target.quaternion().coords;
+        let target_wxyz = vec![c.w, c.x, c.y, c.z];
+        let valley =
+            imp_runtime::field::OrientationValley::from_program(&target_wxyz, &stiffness, None);
+        let centre = UnitQuaternion::from_euler_angles(0.3, 0.1, 0.2);
+        let cc = centre.quaternion().coords;
+        let centre_wxyz = vec![cc.w, cc.x, cc.y, cc.z];
+        for q in orientations(2000) {
+            let orientation = centre * q;
+            let (_, potential) = valley.elastic(&orientation);
+            let from_target = valley.angle(&orientation);
+            assert!(from_target <= reach(&stiffness, potential) + 1e-9);
+            let from_centre = 2.0 * q.imag().norm().atan2(q.w.abs());
+            let near = [(centre_wxyz.clone(), from_centre)];
+            assert!(
+                potential <= held_near(&target_wxyz, &stiffness, &near) * (1.0 + 1e-12) + 1e-15
+            );
+        }
+        // At the centre itself, the valley holds at most its potential there.
+        let at_centre = valley.elastic(&centre).1;
+        let held = held_near(&target_wxyz, &stiffness, &[(centre_wxyz, 0.0)]);
+        assert!(held >= at_centre && held <= energy_range(&stiffness));
+        assert!((angle_between(&target_wxyz, &target_wxyz)).abs() < 1e-12);
+    }
 
     /// `2 λmax` of a turned diag(3, 5, 11) is 22 J; of a planar 1 × 1 gain k, 2 k.
     #[test]

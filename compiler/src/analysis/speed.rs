@@ -7,7 +7,7 @@
 
 use imp_runtime::field::{FieldSet, FieldState, Hill, TaskField, bounded_energy, unbounded_energy};
 use imp_runtime::program::{Expr as E, *};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 use super::Lowered;
 use super::common::{Region, distance, motion_speed, norm};
@@ -24,6 +24,10 @@ pub(crate) struct Start {
     /// End-point position X₀, m, and velocity V₀ = J q̇₀, m/s, world frame.
     x: Vector3<f64>,
     v: Vector3<f64>,
+    /// The end-point's orientation (world ← end-point) and angular velocity
+    /// ω₀ = J_ω q̇₀, rad/s, world axes (issue 12).
+    orientation: UnitQuaternion<f64>,
+    omega: Vector3<f64>,
     /// Joint positions (rad or m) and the arm's joint limits.
     q: Vec<f64>,
     joint_limits: Vec<(f64, f64)>,
@@ -53,10 +57,18 @@ pub(crate) fn start_state(info: &RobotInfo, world: &World, declared: bool) -> Op
     if qd.len() != j.ncols() {
         return None;
     }
-    let v: Vector3<f64> = j.fixed_rows::<3>(0) * qd;
-    (x.iter().chain(v.iter()).all(|c| c.is_finite())).then(|| Start {
+    let v: Vector3<f64> = j.fixed_rows::<3>(0) * &qd;
+    let omega: Vector3<f64> = j.fixed_rows::<3>(3) * &qd;
+    let orientation = ws.tip_orientation().quaternion;
+    (x.iter()
+        .chain(v.iter())
+        .chain(omega.iter())
+        .all(|c| c.is_finite()))
+    .then(|| Start {
         x,
         v,
+        orientation,
+        omega,
         q: world.start_q.clone(),
         joint_limits: arm.limits.clone(),
         invader_names: world.invaders.iter().map(|i| i.name.clone()).collect(),
@@ -108,6 +120,23 @@ pub(crate) struct Exit {
     blame: Option<Blame>,
     /// The primitive that contributes most to the phase's bound.
     dominant: Option<String>,
+    /// The same of the end-point's spin, in a task with orientation.
+    angular: Option<AngularExit>,
+}
+
+/// What a phase's angular bound tells the next phase about its start.
+#[derive(Clone, Debug)]
+struct AngularExit {
+    /// The most |ω| can be when the phase ends, rad/s (`None`: not bounded).
+    speed: Option<f64>,
+    /// An upper bound of the rotational storage ½ I |ω|² + Σ Ũ_r over the whole
+    /// phase, J (`None`: not bounded); the whole storage where the phase couples the
+    /// two (see [`Coupling`]).
+    energy: Option<f64>,
+    /// Where the orientation is when the phase ends: within each angle (rad) of each
+    /// orientation `[w, x, y, z]` (every one holds), the targets of the phase's
+    /// orientation valleys as far as its energy lets the orientation go.
+    region: Vec<(Vec<f64>, f64)>,
 }
 
 /// An active source that leaves a phase without a speed bound.
@@ -403,9 +432,9 @@ fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
             })
             .sum(),
         Field::Barrier { joints, height, .. } => height * joints.len() as f64,
-        Field::Orientation { stiffness, .. } => super::orientation::energy_range(stiffness),
-        // Dissipative; a bias torque keeps injecting energy and leaves the phase
-        // without an energy bound (`unbounded` in `speed_bound`).
+        // The spin's storage, not the linear motion's (see [`angular_bound`]).
+        Field::Orientation { .. } => 0.0,
+        // Dissipative; a bias torque acts on the spin only (see [`angular_bound`]).
         Field::Damper { .. }
         | Field::NonlinearDamper { .. }
         | Field::RotationalDamper { .. }
@@ -591,6 +620,7 @@ pub(crate) fn speed_bound(
     noisy: bool,
     forces: &ForceBounds,
     dt: f64,
+    guarded: bool,
 ) -> (SpeedBound, Exit) {
     let ctx = Context {
         region,
@@ -601,6 +631,13 @@ pub(crate) fn speed_bound(
         dt,
     };
     let n = region.lo.len();
+    let coupling = Coupling::of(phase, endpoint, redundant, guarded);
+    // The spin's storage at the phase's start, which a coupled phase adds to the
+    // linear motion's.
+    let spin = endpoint
+        .inertia
+        .map(|inertia| spin_entry(lowered, inertia, &entry));
+    let spin_energy = spin.as_ref().and_then(SpinEntry::least);
     // A moving target, a hill carried by an invader and a damper with a
     // moving reference keep injecting energy: the energy bound does not hold
     // for them.
@@ -617,8 +654,9 @@ pub(crate) fn speed_bound(
         ),
         Field::Damper { reference, .. } => norm(reference) > 0.0,
         // A bias torque's work τ_b · ∫ ω dt grows with the angle turned, which no
-        // workspace bounds (see `sources::bias_torque`).
-        Field::BiasTorque { .. } => true,
+        // workspace bounds (see `sources::bias_torque`): it leaves the spin without an
+        // energy bound, and the linear motion too where the phase couples the two.
+        Field::BiasTorque { .. } => coupling.coupled(),
         _ => false,
     });
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
@@ -634,17 +672,32 @@ pub(crate) fn speed_bound(
         .filter(|p| p.1 > 0.0)
         .collect();
     let total: f64 = anywhere.iter().map(|p| p.1).sum();
-    let energy_holds = unbounded.is_none() && m_min > 0.0;
+    // Where the phase couples the linear motion and the spin, the energy of both
+    // falls only as a whole: each linear candidate adds the spin's.
+    let (shared, energy_holds) = match (coupling.coupled(), spin_energy) {
+        (false, _) => (0.0, unbounded.is_none() && m_min > 0.0),
+        (true, Some(e)) => (e, unbounded.is_none() && m_min > 0.0),
+        (true, None) => (0.0, false),
+    };
     let speed_of = |e: f64| (2.0 * e / m_min).sqrt();
     let mut candidates: Vec<Candidate> = Vec::new();
     let push_energy =
         |candidates: &mut Vec<Candidate>, e: f64, parts: &[(String, f64)], rule: String| {
+            let e = e + shared;
             if energy_holds && e.is_finite() {
                 candidates.push(Candidate {
                     speed: speed_of(e),
                     energy: Some(e),
                     dominant: dominant(parts),
-                    rule,
+                    rule: if coupling.coupled() {
+                        format!(
+                            "{rule}, with {} the spin can hold at the start ({})",
+                            quantity(shared, "J"),
+                            coupling.why()
+                        )
+                    } else {
+                        rule
+                    },
                 });
             }
         };
@@ -872,9 +925,17 @@ pub(crate) fn speed_bound(
             Entry::After(exit) => exit.blame.clone(),
             _ => None,
         });
+    let (angular, angular_exit) = match (endpoint.inertia, spin) {
+        (Some(inertia), Some(spin)) => {
+            let (a, e) = angular_bound(lowered, &ctx, inertia, &spin, &coupling, budget, noise);
+            (Some(a), Some(e))
+        }
+        _ => (None, None),
+    };
     let exit = Exit {
         phase: phase.name.clone(),
         primitives: phase.primitives.clone(),
+        angular: angular_exit,
         speed: match (best.as_ref().map(|c| c.speed), known.speed) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -893,6 +954,7 @@ pub(crate) fn speed_bound(
             energy: c.energy,
             dominant: c.dominant,
             rule: format!("{}{noise}", c.rule),
+            angular,
         },
         None => SpeedBound {
             phase: phase.name.clone(),
@@ -910,6 +972,429 @@ pub(crate) fn speed_bound(
                 (None, _) => "the energy the fields can release has no finite bound".to_string(),
             },
             dominant: blame.map(|b| b.source).or(dominant(&anywhere)),
+            angular,
+        },
+    };
+    (bound, exit)
+}
+
+/// How a phase's linear motion and its spin share their energy (issue 12).
+///
+/// With an exact model the closed loop is M V̇ = W with M = diag(m, m, m, I, I, I)
+/// (eq. 4; `imp_runtime::controller::pose`). The task's linear fields read only x and
+/// v and push only the position; its rotational fields (orientation valleys,
+/// rotational dampers, bias torques) read only the orientation and ω and turn only
+/// the orientation; and with a scalar I the spin has no gyroscopic term. Each part's
+/// storage then falls by itself: d/dt (½ vᵀMv + Σ Ũ) = v · F_damping ≤ 0 and
+/// d/dt (½ I |ω|² + Σ Ũ_r) = ω · τ_damping + ω · τ_bias. Two things push on both parts
+/// with one wrench, and there only the whole storage falls: the joint-space fields of
+/// a square arm (the wrench J_d⁻ᵀ τ_joint) and guards (hills pushing on points of the
+/// links through their own Jacobians).
+pub(crate) enum Coupling {
+    /// The task has no orientation: the spin is not controlled and has no bound.
+    Position,
+    /// Each part's storage falls by itself.
+    Separate,
+    /// Only the whole storage falls, for this reason.
+    Shared(&'static str),
+}
+
+impl Coupling {
+    /// The coupling of `phase` on an arm that is `redundant` or not, with guards on
+    /// its links or not.
+    fn of(phase: &Phase, endpoint: &Endpoint, redundant: bool, guarded: bool) -> Self {
+        let has = |test: fn(&Field) -> bool| phase.primitives.iter().any(|p| test(&p.field));
+        if endpoint.inertia.is_none() {
+            Coupling::Position
+        } else if guarded && has(|f| matches!(f, Field::Hill { .. })) {
+            Coupling::Shared(
+                "the hills push on the guards of the arm's links, which turns and moves the end-point at once",
+            )
+        } else if !redundant && has(|f| matches!(f, Field::Posture { .. } | Field::Barrier { .. }))
+        {
+            Coupling::Shared(
+                "the joint-space fields of a square arm push on the pose with one wrench",
+            )
+        } else {
+            Coupling::Separate
+        }
+    }
+
+    fn coupled(&self) -> bool {
+        matches!(self, Coupling::Shared(_))
+    }
+
+    fn why(&self) -> &'static str {
+        match self {
+            Coupling::Shared(why) => why,
+            _ => "",
+        }
+    }
+}
+
+/// One bound of the spin's energy as a phase begins: J, what each primitive gives, the
+/// rule.
+type SpinCandidate = (f64, Vec<(String, f64)>, String);
+
+/// What the spin's storage ½ I |ω|² + Σ Ũ_r can be as a phase begins: candidates
+/// (energy J, what each primitive gives, the rule), like the linear motion's.
+struct SpinEntry {
+    candidates: Vec<SpinCandidate>,
+    /// The most |ω| can be as the phase begins, rad/s (`None`: not bounded).
+    omega0: Option<f64>,
+    /// For which start, in words.
+    whom: String,
+    /// A bias torque of the phase: it keeps injecting energy into the spin.
+    unbounded: Option<String>,
+    /// The phase before, when it left the spin without any bound.
+    unbounded_before: Option<String>,
+}
+
+impl SpinEntry {
+    /// The least energy the spin can begin with, J (`None`: not bounded).
+    fn least(&self) -> Option<f64> {
+        if self.unbounded.is_some() {
+            return None;
+        }
+        self.candidates
+            .iter()
+            .map(|c| c.0)
+            .filter(|e| e.is_finite())
+            .reduce(f64::min)
+    }
+}
+
+/// The spin's energy as a phase begins (see [`angular_bound`]): at rest anywhere,
+/// every orientation valley's 2 λmax(K), the most it can hold; from the declared
+/// start, ½ I |ω₀|² plus each valley's potential at the start's orientation (the
+/// runtime's own valley); after a phase, that phase's spin energy plus what the
+/// valleys this phase adds can hold, or ½ I ω₁² with ω₁ its angular speed bound plus
+/// what every valley can hold.
+fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinEntry {
+    let capacity = |l: &Lowered<'_>| match &l.primitive.field {
+        Field::Orientation { stiffness, .. } => Some((
+            l.primitive.name.clone(),
+            super::orientation::energy_range(stiffness),
+        )),
+        _ => None,
+    };
+    let anywhere: Vec<(String, f64)> = lowered.iter().filter_map(capacity).collect();
+    let total: f64 = anywhere.iter().map(|p| p.1).sum();
+    let unbounded = lowered
+        .iter()
+        .find(|l| matches!(l.primitive.field, Field::BiasTorque { .. }))
+        .map(|l| l.primitive.name.clone());
+    let i = quantity(inertia, "kg*m^2");
+    let held = |e: f64| {
+        format!(
+            "1/2 I |omega|^2 <= {} the orientation valleys can hold anywhere (2 lambda_max(K) each)",
+            quantity(e, "J")
+        )
+    };
+    let mut candidates = Vec::new();
+    let mut unbounded_before = None;
+    let (omega0, whom) = match entry {
+        Entry::Rest => {
+            let whom = "for any start at rest".to_string();
+            candidates.push((
+                total,
+                anywhere.clone(),
+                format!("energy, {whom}: {} (I = {i})", held(total)),
+            ));
+            (Some(0.0), whom)
+        }
+        Entry::Declared(s) => {
+            let w0 = s.omega.norm();
+            let kinetic = 0.5 * inertia * w0 * w0;
+            let whom = if w0 > 0.0 {
+                format!(
+                    "for the declared start with |omega0| = {}",
+                    quantity(w0, "rad/s")
+                )
+            } else {
+                "for the declared start at rest".to_string()
+            };
+            let state = imp_runtime::field::RotationState {
+                phase_time: 0.0,
+                orientation: s.orientation,
+                omega: s.omega,
+            };
+            let at_start: Vec<(String, f64)> = lowered
+                .iter()
+                .filter_map(|l| match &l.primitive.field {
+                    Field::Orientation {
+                        target,
+                        stiffness,
+                        damping,
+                    } => {
+                        let valley = imp_runtime::field::OrientationValley::from_program(
+                            target,
+                            stiffness,
+                            damping.as_deref(),
+                        );
+                        Some((l.primitive.name.clone(), valley.potential(&state)))
+                    }
+                    _ => None,
+                })
+                .collect();
+            let there: f64 = at_start.iter().map(|p| p.1).sum();
+            let plus = if w0 > 0.0 { " + 1/2 I |omega0|^2" } else { "" };
+            candidates.push((
+                total + kinetic,
+                anywhere.clone(),
+                format!("energy, {whom}: {}{plus} (I = {i})", held(total + kinetic)),
+            ));
+            candidates.push((
+                there + kinetic,
+                at_start,
+                format!(
+                    "energy, {whom}: 1/2 I |omega|^2 <= U_r(Q0){plus} = {} (I = {i})",
+                    quantity(there + kinetic, "J")
+                ),
+            ));
+            (Some(w0), whom)
+        }
+        Entry::After(exit) => {
+            let before = exit.angular.as_ref();
+            let speed = before.and_then(|a| a.speed);
+            // What each valley can hold where the phase before left the orientation.
+            let near: &[(Vec<f64>, f64)] = before.map_or(&[], |a| a.region.as_slice());
+            let there = |l: &Lowered<'_>| match &l.primitive.field {
+                Field::Orientation {
+                    target, stiffness, ..
+                } => Some((
+                    l.primitive.name.clone(),
+                    super::orientation::held_near(target, stiffness, near),
+                )),
+                _ => None,
+            };
+            let everywhere: Vec<(String, f64)> = lowered.iter().filter_map(there).collect();
+            let all: f64 = everywhere.iter().map(|p| p.1).sum();
+            let where_ = if near.is_empty() {
+                "anywhere (2 lambda_max(K) each)".to_string()
+            } else {
+                format!(
+                    "where the energy of phase `{}` left the orientation",
+                    exit.phase
+                )
+            };
+            let whom = format!(
+                "for a start where phase `{}` ends ({})",
+                exit.phase,
+                speed.map_or_else(
+                    || "at any angular speed".to_string(),
+                    |w| format!("at most {}", quantity(w, "rad/s"))
+                )
+            );
+            if let Some(e) = before.and_then(|a| a.energy) {
+                let added: Vec<(String, f64)> = lowered
+                    .iter()
+                    .filter(|l| !exit.primitives.contains(l.primitive))
+                    .filter_map(there)
+                    .collect();
+                let more: f64 = added.iter().map(|p| p.1).sum();
+                candidates.push((
+                    e + more,
+                    if added.is_empty() {
+                        everywhere.clone()
+                    } else {
+                        added
+                    },
+                    format!(
+                        "energy, {whom}: 1/2 I |omega|^2 <= {} that phase `{}` can end with + {} the orientation valleys this phase adds can hold {where_} = {} (I = {i})",
+                        quantity(e, "J"),
+                        exit.phase,
+                        quantity(more, "J"),
+                        quantity(e + more, "J")
+                    ),
+                ));
+            }
+            if let Some(w1) = speed {
+                let kinetic = 0.5 * inertia * w1 * w1;
+                candidates.push((
+                    kinetic + all,
+                    everywhere,
+                    format!(
+                        "energy, {whom}: 1/2 I |omega|^2 <= 1/2 I |omega0|^2 + {} the orientation valleys can hold {where_} = {} (I = {i})",
+                        quantity(all, "J"),
+                        quantity(kinetic + all, "J")
+                    ),
+                ));
+            }
+            if candidates.is_empty() && speed.is_none() {
+                unbounded_before = Some(exit.phase.clone());
+            }
+            (speed, whom)
+        }
+    };
+    SpinEntry {
+        candidates,
+        omega0,
+        whom,
+        unbounded,
+        unbounded_before,
+    }
+}
+
+/// The bound of the end-point's angular speed |ω| in one phase of a task with
+/// orientation (issue 12), by the linear bound's two arguments with the spin's
+/// inertia I for M:
+///
+/// * energy: ½ I |ω|² never exceeds the spin's storage as the phase begins
+///   ([`spin_entry`]), in a phase without a bias torque; where the phase couples the
+///   linear motion and the spin ([`Coupling`]), the whole storage, the linear
+///   bound's energy;
+/// * dissipation, when the phase's rotational damping `Σ R₀ D R₀ᵀ + D_dampers`
+///   damps every axis with smallest eigenvalue λ_r: d/dt ½ I |ω|² ≤ |ω| T − λ_r |ω|²
+///   with T the largest elastic and bias torque ([`super::orientation::largest_torque`]
+///   of each valley within the energy bound, |τ_b| of each bias torque), so
+///   |ω| ≤ max(|ω₀|, T/λ_r); or the sampled loop's where dt λmax > I ([`settle`], the
+///   one argument of both). A coupled phase has no dissipation bound: the wrench of
+///   its joint fields or guards is not counted.
+#[allow(clippy::too_many_arguments)]
+fn angular_bound(
+    lowered: &[Lowered<'_>],
+    ctx: &Context<'_>,
+    inertia: f64,
+    spin: &SpinEntry,
+    coupling: &Coupling,
+    linear_budget: Option<f64>,
+    noise: &str,
+) -> (AngularBound, AngularExit) {
+    let speed_of = |e: f64| (2.0 * e / inertia).sqrt();
+    let whom = &spin.whom;
+    let mut candidates: Vec<Candidate> = Vec::new();
+    if coupling.coupled() {
+        if let Some(e) = linear_budget {
+            candidates.push(Candidate {
+                speed: speed_of(e),
+                energy: Some(e),
+                dominant: spin
+                    .candidates
+                    .first()
+                    .and_then(|c| dominant(&c.1)),
+                rule: format!(
+                    "energy of the whole pose, {whom}: 1/2 I |omega|^2 <= {}, the linear bound's energy with the spin's (I = {}; {})",
+                    quantity(e, "J"),
+                    quantity(inertia, "kg*m^2"),
+                    coupling.why()
+                ),
+            });
+        }
+    } else if spin.unbounded.is_none() {
+        for (e, parts, rule) in &spin.candidates {
+            if e.is_finite() {
+                candidates.push(Candidate {
+                    speed: speed_of(*e),
+                    energy: Some(*e),
+                    dominant: dominant(parts),
+                    rule: rule.clone(),
+                });
+            }
+        }
+    }
+    let budget = candidates.iter().filter_map(|c| c.energy).reduce(f64::min);
+    if !coupling.coupled()
+        && let Some(w0) = spin.omega0
+    {
+        let space = ctx.region.lo.len();
+        let mut parts: Vec<(String, f64)> = Vec::new();
+        for l in lowered {
+            match &l.primitive.field {
+                Field::Orientation { stiffness, .. } => parts.push((
+                    l.primitive.name.clone(),
+                    super::orientation::largest_torque(stiffness, budget),
+                )),
+                Field::BiasTorque { torque } => {
+                    parts.push((l.primitive.name.clone(), norm(torque)));
+                }
+                _ => {}
+            }
+        }
+        let restricted = budget.is_some() && !parts.is_empty();
+        let damping = matrix(&super::orientation::world_damping(lowered, space));
+        if let Some(d) = settle(&Settle {
+            parts,
+            hills: Vec::new(),
+            damping,
+            m_min: inertia,
+            m_max: inertia,
+            dt: ctx.dt,
+            v0: w0,
+            restricted,
+        }) {
+            let where_ = if d.restricted {
+                "where the energy bound lets the orientation go"
+            } else {
+                "anywhere"
+            };
+            let rule = match d.sampled {
+                Some(rho) => format!(
+                    "rotational dissipation of the sampled loop, {whom}: dt lambda_max > I, so one period of dt = {} multiplies |omega| by at most rho = {} and adds dt T/I: |omega| <= max(|omega0|, dt T/(I (1 - rho))) gives {} with T = {} the largest elastic and bias torque {where_} and lambda = {} the smallest rotational damping eigenvalue",
+                    quantity(ctx.dt, "s"),
+                    crate::number::number(rho),
+                    quantity(d.speed, "rad/s"),
+                    quantity(d.force, "N*m"),
+                    quantity(d.lambda, "N*m*s/rad")
+                ),
+                None => format!(
+                    "rotational dissipation, {whom}: |omega| <= max(|omega0|, T/lambda) gives {} with T = {} the largest elastic and bias torque {where_} (2 lambda_max(K) |epsilon| per valley) and lambda = {} the smallest rotational damping eigenvalue (d/dt 1/2 I |omega|^2 <= |omega| T - lambda |omega|^2)",
+                    quantity(d.speed, "rad/s"),
+                    quantity(d.force, "N*m"),
+                    quantity(d.lambda, "N*m*s/rad")
+                ),
+            };
+            candidates.push(Candidate {
+                speed: d.speed,
+                energy: budget,
+                dominant: Some(d.dominant).filter(|n| !n.is_empty()),
+                rule,
+            });
+        }
+    }
+    let best = candidates
+        .into_iter()
+        .filter(|c| c.speed.is_finite())
+        .min_by(|a, b| a.speed.total_cmp(&b.speed));
+    let region = budget.map_or_else(Vec::new, |e| {
+        lowered
+            .iter()
+            .filter_map(|l| match &l.primitive.field {
+                Field::Orientation {
+                    target, stiffness, ..
+                } => Some((target.clone(), super::orientation::reach(stiffness, e))),
+                _ => None,
+            })
+            .collect()
+    });
+    let exit = AngularExit {
+        speed: best.as_ref().map(|c| c.speed),
+        energy: budget,
+        region,
+    };
+    let bound = match best {
+        Some(c) => AngularBound {
+            speed: Some(c.speed),
+            energy: c.energy,
+            dominant: c.dominant,
+            rule: format!("{}{noise}", c.rule),
+        },
+        None => AngularBound {
+            speed: None,
+            energy: None,
+            dominant: spin.unbounded.clone(),
+            rule: match (&spin.unbounded, &spin.unbounded_before) {
+                (Some(source), _) => format!(
+                    "`{source}` keeps injecting energy into the spin, and the rotational damping does not damp every axis"
+                ),
+                (None, Some(phase)) => format!(
+                    "phase `{phase}` before leaves the angular speed this phase begins with unbounded"
+                ),
+                (None, None) if coupling.coupled() => {
+                    format!("the whole pose's energy has no bound ({})", coupling.why())
+                }
+                (None, None) => "the spin's energy has no finite bound".to_string(),
+            },
         },
     };
     (bound, exit)
@@ -1200,7 +1685,56 @@ fn dissipation_bound(
             _ => {}
         }
     }
-    let eigenvalues = damping.symmetric_eigen().eigenvalues;
+    settle(&Settle {
+        parts,
+        hills,
+        damping,
+        m_min,
+        m_max,
+        dt: ctx.dt,
+        v0,
+        restricted,
+    })
+}
+
+/// What the one dissipation argument reads, for the end-point's linear motion (N,
+/// N·s/m, kg, m/s) or for its spin (N·m, N·m·s/rad, kg·m², rad/s).
+struct Settle {
+    /// What always counts by its size: forces or torques, by primitive.
+    parts: Vec<(String, f64)>,
+    /// Fixed hills, which may count by their force or by their energy: name,
+    /// force bound, energy bound (none for the spin).
+    hills: Vec<(String, f64, f64)>,
+    /// The summed linear damping.
+    damping: nalgebra::DMatrix<f64>,
+    /// The least and the largest of M's eigenvalues.
+    m_min: f64,
+    m_max: f64,
+    /// The control period, s.
+    dt: f64,
+    /// The most the speed can be as the phase begins.
+    v0: f64,
+    /// Whether the forces were taken where the energy bound lets the end-point go.
+    restricted: bool,
+}
+
+/// The dissipation bound of [`dissipation_bound`] from what it reads: the continuous
+/// loop's ½ m_min |v|² ≤ ½ m_max max(|v₀|, F/λ)² + H over every split of the
+/// hills, or where dt λmax > m_min the sampled loop's. The spin has M = I 1 and no
+/// hills, so there it is |ω| ≤ max(|ω₀|, T/λ_r), or the sampled loop's with I.
+fn settle(s: &Settle) -> Option<Dissipation> {
+    let Settle {
+        parts,
+        hills,
+        damping,
+        m_min,
+        m_max,
+        dt,
+        v0,
+        restricted,
+    } = s;
+    let (m_min, m_max, v0, restricted, dt) = (*m_min, *m_max, *v0, *restricted, *dt);
+    let eigenvalues = damping.clone().symmetric_eigen().eigenvalues;
     let lambda = eigenvalues.min();
     let rest: f64 = parts.iter().map(|p| p.1).sum();
     if !(lambda > 0.0 && rest.is_finite()) {
@@ -1217,8 +1751,8 @@ fn dissipation_bound(
     // |v| ≤ max(√(m_max/m_min) |v₀|, dt F/(m_min (1 − ρ))), every hill counted by
     // its force (the energy split of the hills is the continuous argument's).
     let lambda_max = eigenvalues.max();
-    let sampled = (lambda_max * ctx.dt > m_min)
-        .then(|| (1.0 - ctx.dt * lambda / m_max).max(ctx.dt * lambda_max / m_min - 1.0));
+    let sampled = (lambda_max * dt > m_min)
+        .then(|| (1.0 - dt * lambda / m_max).max(dt * lambda_max / m_min - 1.0));
     if sampled.is_some_and(|rho| rho.is_nan() || rho >= 1.0) {
         return None;
     }
@@ -1248,7 +1782,7 @@ fn dissipation_bound(
         let (speed, entry_decides) = match sampled {
             Some(rho) => {
                 let entry = (m_max / m_min).sqrt() * v0;
-                let settled = ctx.dt * force / (m_min * (1.0 - rho));
+                let settled = dt * force / (m_min * (1.0 - rho));
                 (entry.max(settled), entry > settled)
             }
             None => {

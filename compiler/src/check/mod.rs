@@ -313,6 +313,7 @@ impl<'a> Checker<'a> {
             primitives: Vec::new(),
             phases: Vec::new(),
             speed: Vec::new(),
+            angular_speed: Vec::new(),
             force: Vec::new(),
             workspace: None,
             guards: Vec::new(),

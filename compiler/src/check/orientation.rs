@@ -11,8 +11,9 @@ use crate::tree::PrimKind;
 
 use super::*;
 
-/// The two-word properties: `rotational` followed by one of these.
-const ROTATIONAL: &[&str] = &["stiffness", "damping"];
+/// The two-word properties: `rotational` followed by one of these (`rotational speed`
+/// is a `limit`'s, on the angular speed).
+const ROTATIONAL: &[&str] = &["stiffness", "damping", "speed"];
 
 /// The clauses of a statement with `rotational stiffness …` and `rotational damping …`
 /// read as one property each: a `rotational` with no value of its own right before

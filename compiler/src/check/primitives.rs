@@ -15,9 +15,11 @@ impl<'a> Checker<'a> {
             "limit" => {
                 let speed = c.given.take_num_at("speed");
                 let force = c.given.take_num_at("force");
+                let angular = c.given.take_num_at("rotational speed");
                 if let Some(task) = &mut self.task {
                     task.speed.extend(speed);
                     task.force.extend(force);
+                    task.angular_speed.extend(angular);
                 }
             }
             "workspace" => {

@@ -208,10 +208,10 @@ impl<'a> Checker<'a> {
                 "its joints",
                 "write `joints` for every joint, or `joint 2` for one",
             ),
-            "limit" if !has("speed") && !has("force") => {
+            "limit" if !has("speed") && !has("force") && !has("rotational speed") => {
                 self.missing(
                     "limit",
-                    "`speed` or `force`",
+                    "`speed`, `force` or `rotational speed`",
                     "write `limit speed 0.5 m/s` or `limit force 20 N`",
                     head_span,
                 );

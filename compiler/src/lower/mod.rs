@@ -165,6 +165,7 @@ impl Lowerer<'_> {
             phases: phase_nodes,
             speed,
             force,
+            angular_speed,
             workspace,
             guards,
         } = task;
@@ -268,6 +269,10 @@ impl Lowerer<'_> {
         };
         let speed = smallest(speed);
         let force = smallest(force);
+        let angular_speed = smallest(angular_speed);
+        if let Some((_, s)) = angular_speed {
+            items.insert("limit.rotational speed".to_string(), s);
+        }
         if let Some((_, s)) = speed {
             items.insert("limit.speed".to_string(), s);
         }
@@ -281,6 +286,7 @@ impl Lowerer<'_> {
             speed: speed.map(|(x, _)| x),
             force: force.map(|(x, _)| x),
             workspace: workspace.as_ref().map(|(a, b, _)| (a.clone(), b.clone())),
+            angular_speed: angular_speed.map(|(x, _)| x),
         };
         let mut endpoint = endpoint.clone();
         let has_orientation = phases
