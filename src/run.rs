@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use imp_runtime::program::Program;
-use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, run_streaming};
+use imp_runtime::sim::{PhaseEnd, Progress, RunOptions, RuntimeError, TaskResult, run_streaming};
 
 use crate::report::MessageFormat;
 use imp_compiler::number::{self, Scale};
@@ -227,10 +227,16 @@ pub fn run(args: RunArgs) -> ExitCode {
         human_summary(&result.summary)
     };
     match crate::report::out(&text) {
+        // A task that ended in `fail` (issue 13 §6) ran as it should have, and says
+        // so by its status: 3, apart from errors (1) and usage (2).
+        Ok(()) if result.summary.result == TaskResult::Failed => ExitCode::from(TASK_FAILED),
         Ok(()) => ExitCode::SUCCESS,
         Err(code) => code,
     }
 }
+
+/// The exit status of `imp run` when the task ended in `fail`.
+pub const TASK_FAILED: u8 = 3;
 
 /// A trace being written, row by row: the file is created at the first row, so a
 /// run refused before it starts leaves no file behind.
@@ -358,18 +364,33 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
         let _ = writeln!(out);
         let heading = format!("phase {} of {count} `{}`", i + 1, p.name);
         if p.ended_by == PhaseEnd::NotEntered {
-            let _ = writeln!(out, "{heading}: never entered (the run ended before it)");
+            let why = if s.result == TaskResult::Unfinished {
+                "the run ended before it"
+            } else {
+                "the supervisor never went there"
+            };
+            let _ = writeln!(out, "{heading}: never entered ({why})");
             continue;
         }
         let ended = match p.ended_by {
             PhaseEnd::Duration => "its duration elapsed",
             PhaseEnd::Condition => "its condition held",
+            PhaseEnd::Timeout => "its timeout elapsed",
             PhaseEnd::RunEnd | PhaseEnd::NotEntered => "the run ended",
+        };
+        // Where the supervisor went, when that was not simply the next phase.
+        let next = match p.next.as_deref() {
+            None => String::new(),
+            Some("done") if i + 1 == count => String::new(),
+            Some("done") => ", then done".to_string(),
+            Some("fail") => ", then fail".to_string(),
+            Some(name) if s.phases.get(i + 1).is_some_and(|n| n.name == name) => String::new(),
+            Some(name) => format!(", then `{name}`"),
         };
         let time = Scale::for_values("s", &[p.start, p.end]);
         let _ = writeln!(
             out,
-            "{heading}: {} → {} ({}), ended: {ended}",
+            "{heading}: {} → {} ({}), ended: {ended}{next}",
             time.quantity(p.start),
             time.quantity(p.end),
             time.quantity(p.end - p.start),
@@ -379,6 +400,16 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
             continue;
         }
         phase_lines(&mut out, p);
+    }
+    // How the task ended (issue 13 §6): a failure is said last, with its phase.
+    if s.result == TaskResult::Failed
+        && let Some(p) = s.phases.iter().find(|p| p.next.as_deref() == Some("fail"))
+    {
+        let _ = writeln!(
+            out,
+            "\nthe task failed: phase `{}` ended into `fail` (exit status {TASK_FAILED})",
+            p.name
+        );
     }
     out
 }

@@ -1012,6 +1012,93 @@ pub enum Diag {
         #[label("too soft to hold the payload within the phase's tolerance")]
         span: Span,
     },
+    // The supervisor's outcomes (issue 13 §6).
+    #[error("{what}")]
+    #[diagnostic(code(E0453), help("{help}"))]
+    ConditionMetric {
+        what: String,
+        help: String,
+        #[label("not a metric a condition can compare here")]
+        span: Span,
+    },
+    #[error("phase `{phase}` is never entered: no phase leads to it")]
+    #[diagnostic(
+        code(E0454),
+        help(
+            "the supervisor begins with the first phase and goes from each to its outcome (`then NAME`) or, without one, to the next phase in order; {how}"
+        )
+    )]
+    PhaseUnreachable {
+        phase: String,
+        how: String,
+        #[label("unreachable")]
+        span: Span,
+    },
+    #[error("the phases form a cycle: {cycle}")]
+    #[diagnostic(
+        code(E0455),
+        help(
+            "a phase is entered at most once, so that each has one summary and every run is a path through the task; write a retry out as phases of its own (`approach`, `retry_approach`), each with its timeout and its `then`"
+        )
+    )]
+    PhaseCycle {
+        cycle: String,
+        #[label("leads back to an earlier phase")]
+        span: Span,
+    },
+    #[error("{what} {problem}")]
+    #[diagnostic(
+        code(E0456),
+        help(
+            "each phase's gains and bounds were derived for the payload the phases before it in order leave it with: a jump must arrive holding what the phase just before its target holds; jump to a phase that expects it, or make the jump's target grasp or release it itself"
+        )
+    )]
+    PayloadFlow {
+        what: String,
+        problem: String,
+        #[label("this jump")]
+        span: Span,
+    },
+    #[error("phase `{phase}` has both a duration and a timeout")]
+    #[diagnostic(
+        code(E0457),
+        help(
+            "`for` is the phase's planned length and `after` a timeout, and both end the phase by its clock: keep one (`for 2 s` to end it then, `until … after 5 s then fail` to give up waiting for its condition)"
+        )
+    )]
+    TwoDurations {
+        phase: String,
+        #[label("a timeout")]
+        span: Span,
+        #[label("a duration")]
+        first: Span,
+    },
+    #[error("a phase cannot be named `{name}`")]
+    #[diagnostic(
+        code(E0458),
+        help(
+            "`then done` and `then fail` end the task, so `done` and `fail` cannot name a phase; rename it"
+        )
+    )]
+    ReservedPhaseName {
+        name: String,
+        #[label("the name of an outcome")]
+        span: Span,
+    },
+    #[error("phase `{phase}` waits for a condition that may never hold, and has no timeout")]
+    #[diagnostic(
+        code(W0433),
+        severity(Warning),
+        help(
+            "{why}: the phase would wait until the run ends; add a timeout and say where it leads, `after 5 s then fail`"
+        )
+    )]
+    NoTimeout {
+        phase: String,
+        why: String,
+        #[label("may never hold")]
+        span: Span,
+    },
     #[error("`{name}` is never used")]
     #[diagnostic(code(W0402), severity(Warning), help("remove it, or use it"))]
     Unused {
@@ -1288,7 +1375,14 @@ impl Diag {
             | PayloadSequence { span, .. }
             | WorkpieceAt { span, .. }
             | BoundBelowPayload { span, .. }
-            | PayloadSag { span, .. } => *span,
+            | PayloadSag { span, .. }
+            | ConditionMetric { span, .. }
+            | PhaseUnreachable { span, .. }
+            | PhaseCycle { span, .. }
+            | PayloadFlow { span, .. }
+            | TwoDurations { span, .. }
+            | ReservedPhaseName { span, .. }
+            | NoTimeout { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }
     }
@@ -1305,6 +1399,7 @@ impl Diag {
                 | Diag::PressWithoutSensing { .. }
                 | Diag::BoundBelowPayload { .. }
                 | Diag::PayloadSag { .. }
+                | Diag::NoTimeout { .. }
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }

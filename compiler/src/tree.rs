@@ -186,6 +186,8 @@ pub(crate) struct PhaseNode {
     /// s.
     pub duration: Option<f64>,
     pub until: Option<Condition>,
+    /// What follows each ending, and whether the duration is a timeout (issue 13 §6).
+    pub outcomes: Outcomes,
     pub primitives: Vec<PrimNode>,
     /// `grasp NAME` (true) or `release NAME` (false) as the phase begins, with the
     /// statement's span (issue 13 §5).
@@ -325,4 +327,14 @@ pub(crate) struct Admittance {
     pub y: f64,
     /// `manipulation weight p²` (eq. 30); `None` is the `power` rule (eq. 26).
     pub weight: Option<f64>,
+}
+
+/// A phase's outcomes (issue 13 §6): where each ending leads (`None`: the next
+/// phase in order), with the spans of what follows `then`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Outcomes {
+    pub on_condition: Option<(imp_runtime::program::Next, Span)>,
+    pub on_duration: Option<(imp_runtime::program::Next, Span)>,
+    /// The duration was written `after` (a timeout), with its span.
+    pub timeout: Option<Span>,
 }

@@ -70,6 +70,26 @@ pub(crate) fn diagnostic(task: &LoweredTask, v: &Violation) -> Diag {
                 span,
             }
         }
+        // The phase flow (issue 13 §6): a cycle, or a jump with the wrong payload.
+        Problem::Size(ref problem)
+            if matches!(&v.place, Place::Phase { slot, .. } if slot.ends_with(" then")) =>
+        {
+            match problem.strip_prefix("the phases form a cycle: ") {
+                Some(cycle) => Diag::PhaseCycle {
+                    cycle: cycle.to_string(),
+                    span,
+                },
+                None if problem.starts_with("goes to phase") => Diag::PayloadFlow {
+                    what,
+                    problem: problem.clone(),
+                    span,
+                },
+                None => Diag::Unrunnable {
+                    message: v.message(),
+                    span,
+                },
+            }
+        }
         Problem::Size(ref problem)
             if matches!(&v.place, Place::Item { section: "world", slot } if slot == "workpiece") =>
         {

@@ -199,14 +199,49 @@ pub struct StringLit {
     pub span: Span,
 }
 
-/// `phase NAME [for DURATION] [until CONDITION] { … }`.
+/// `phase NAME [for DURATION [then T]] [until CONDITION [then T]] [after TIMEOUT [then T]] { … }`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Phase {
     pub name: Ident,
     pub duration: Option<Expr>,
+    /// Where the supervisor goes when the duration elapses (issue 13 §6).
+    pub duration_then: Option<Outcome>,
     pub until: Option<Condition>,
+    pub until_then: Option<Outcome>,
+    /// `after TIMEOUT`: a duration that is a timeout.
+    pub timeout: Option<Expr>,
+    pub timeout_then: Option<Outcome>,
     pub body: Block,
     pub span: Span,
+}
+
+/// `then NAME`, `then done`, `then fail`: where the supervisor goes when a phase
+/// ends one way.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    Phase(Ident),
+    /// The task ended as it should.
+    Done(Span),
+    /// The task ended as failed.
+    Fail(Span),
+}
+
+impl Outcome {
+    pub fn span(&self) -> Span {
+        match self {
+            Outcome::Phase(name) => name.span,
+            Outcome::Done(span) | Outcome::Fail(span) => *span,
+        }
+    }
+
+    /// As written after `then`.
+    pub fn as_str(&self) -> &str {
+        match self {
+            Outcome::Phase(name) => &name.name,
+            Outcome::Done(_) => "done",
+            Outcome::Fail(_) => "fail",
+        }
+    }
 }
 
 /// `use NAME = DEF(ARGS)`.
@@ -221,15 +256,19 @@ pub struct Use {
 /// The condition that ends a phase.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Condition {
-    /// `reached [VALLEY] within DISTANCE`.
+    /// `reached [VALLEY] within DISTANCE [for DWELL]`.
     Reached {
         target: Option<Ident>,
         within: Expr,
+        dwell: Option<Expr>,
         span: Span,
     },
-    /// `force > 5 N`, `speed < 1 mm/s`, `time >= 2 s`, `distance < 1 mm`.
+    /// `force > 5 N`, `speed < 1 mm/s`, `time >= 2 s`, `distance < 1 mm`,
+    /// `force.y > 5 N` (the metric `force.y`), `x < 0.2 m`,
+    /// `force along (0, 1) > 5 N`, `distance to seat < 1 mm`.
     Compare {
         metric: Ident,
+        qualifier: Option<Qualifier>,
         op: CmpOp,
         value: Expr,
         span: Span,
@@ -249,6 +288,13 @@ impl Condition {
             Condition::And(a, b) | Condition::Or(a, b) => a.span().to(b.span()),
         }
     }
+}
+
+/// What follows a condition's metric: `along DIRECTION` or `to NAME`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Qualifier {
+    Along(Expr),
+    To(Ident),
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -308,13 +308,26 @@ impl Writer<'_> {
                 self.out.push_str(&p.name.name);
                 // Durations and conditions go through `expr`, so a comment inside
                 // one of their brackets stays there instead of moving into the body.
+                let then = |out: &mut String, t: &Option<Outcome>| {
+                    if let Some(t) = t {
+                        out.push_str(" then ");
+                        out.push_str(t.as_str());
+                    }
+                };
                 if let Some(d) = &p.duration {
                     self.out.push_str(" for ");
                     self.expr(d);
+                    then(&mut self.out, &p.duration_then);
                 }
                 if let Some(c) = &p.until {
                     self.out.push_str(" until ");
                     self.condition(c);
+                    then(&mut self.out, &p.until_then);
+                }
+                if let Some(d) = &p.timeout {
+                    self.out.push_str(" after ");
+                    self.expr(d);
+                    then(&mut self.out, &p.timeout_then);
                 }
                 self.out.push(' ');
                 self.block(&p.body);
@@ -429,7 +442,12 @@ impl Writer<'_> {
     /// Writes a phase condition; its quantities go through [`Writer::expr`].
     fn condition(&mut self, c: &Condition) {
         match c {
-            Condition::Reached { target, within, .. } => {
+            Condition::Reached {
+                target,
+                within,
+                dwell,
+                ..
+            } => {
                 self.out.push_str("reached ");
                 if let Some(t) = target {
                     self.out.push_str(&t.name);
@@ -437,12 +455,31 @@ impl Writer<'_> {
                 }
                 self.out.push_str("within ");
                 self.expr(within);
+                if let Some(d) = dwell {
+                    self.out.push_str(" for ");
+                    self.expr(d);
+                }
             }
             Condition::Compare {
-                metric, op, value, ..
+                metric,
+                qualifier,
+                op,
+                value,
+                ..
             } => {
-                self.out
-                    .push_str(&format!("{} {} ", metric.name, op.as_str()));
+                self.out.push_str(&metric.name);
+                match qualifier {
+                    Some(Qualifier::Along(d)) => {
+                        self.out.push_str(" along ");
+                        self.expr(d);
+                    }
+                    Some(Qualifier::To(name)) => {
+                        self.out.push_str(" to ");
+                        self.out.push_str(&name.name);
+                    }
+                    None => {}
+                }
+                self.out.push_str(&format!(" {} ", op.as_str()));
                 self.expr(value);
             }
             Condition::And(a, b) | Condition::Or(a, b) => {
@@ -673,13 +710,30 @@ fn ends_with_unit(e: &Expr) -> bool {
 /// A phase condition in canonical form.
 pub fn condition(c: &Condition) -> String {
     match c {
-        Condition::Reached { target, within, .. } => match target {
-            Some(t) => format!("reached {} within {}", t.name, expr(within)),
-            None => format!("reached within {}", expr(within)),
-        },
+        Condition::Reached {
+            target,
+            within,
+            dwell,
+            ..
+        } => {
+            let target = target.as_ref().map_or(String::new(), |t| format!("{} ", t.name));
+            let dwell = dwell.as_ref().map_or(String::new(), |d| format!(" for {}", expr(d)));
+            format!("reached {target}within {}{dwell}", expr(within))
+        }
         Condition::Compare {
-            metric, op, value, ..
-        } => format!("{} {} {}", metric.name, op.as_str(), expr(value)),
+            metric,
+            qualifier,
+            op,
+            value,
+            ..
+        } => {
+            let qualifier = match qualifier {
+                Some(Qualifier::Along(d)) => format!(" along {}", expr(d)),
+                Some(Qualifier::To(name)) => format!(" to {}", name.name),
+                None => String::new(),
+            };
+            format!("{}{qualifier} {} {}", metric.name, op.as_str(), expr(value))
+        }
         Condition::And(a, b) => format!("{} and {}", condition(a), condition(b)),
         Condition::Or(a, b) => format!("{} or {}", condition(a), condition(b)),
         Condition::Paren(inner, _) => format!("({})", condition(inner)),

@@ -393,14 +393,33 @@ pub(crate) fn unescape(raw: &str) -> String {
 fn lower_phase(pair: Pair<'_, Rule>) -> Lowered<Phase> {
     let span = span_of(&pair);
     let mut name = None;
-    let mut duration = None;
-    let mut until = None;
+    let (mut duration, mut duration_then) = (None, None);
+    let (mut until, mut until_then) = (None, None);
+    let (mut timeout, mut timeout_then) = (None, None);
     let mut body = None;
     for part in pair.into_inner() {
         match part.as_rule() {
             Rule::name => name = Some(ident(part)),
-            Rule::expr => duration = Some(lower_expr(part)?.expr),
-            Rule::condition => until = Some(lower_condition(part)?),
+            Rule::phase_for | Rule::phase_after | Rule::phase_until => {
+                let rule = part.as_rule();
+                let mut then = None;
+                for clause in part.into_inner() {
+                    match clause.as_rule() {
+                        Rule::expr if rule == Rule::phase_for => {
+                            duration = Some(lower_expr(clause)?.expr);
+                        }
+                        Rule::expr => timeout = Some(lower_expr(clause)?.expr),
+                        Rule::condition => until = Some(lower_condition(clause)?),
+                        Rule::outcome => then = Some(lower_outcome(clause)),
+                        _ => {}
+                    }
+                }
+                match rule {
+                    Rule::phase_for => duration_then = then,
+                    Rule::phase_until => until_then = then,
+                    _ => timeout_then = then,
+                }
+            }
             Rule::block => body = Some(lower_block(part)?),
             _ => {}
         }
@@ -408,10 +427,24 @@ fn lower_phase(pair: Pair<'_, Rule>) -> Lowered<Phase> {
     Ok(Phase {
         name: name.expect("phase name"),
         duration,
+        duration_then,
         until,
+        until_then,
+        timeout,
+        timeout_then,
         body: body.expect("phase block"),
         span,
     })
+}
+
+/// `then NAME`, `then done`, `then fail`.
+fn lower_outcome(pair: Pair<'_, Rule>) -> Outcome {
+    let target = inner(pair).last().expect("outcome target");
+    match (target.as_rule(), target.as_str()) {
+        (Rule::outcome_end, "fail") => Outcome::Fail(span_of(&target)),
+        (Rule::outcome_end, _) => Outcome::Done(span_of(&target)),
+        _ => Outcome::Phase(ident(target)),
+    }
 }
 
 fn lower_use(pair: Pair<'_, Rule>) -> Lowered<Use> {
@@ -489,25 +522,43 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Lowered<Condition> {
         Rule::reached => {
             let mut target = None;
             let mut within = None;
+            let mut dwell = None;
             for part in inner(pair) {
                 match part.as_rule() {
                     Rule::name => target = Some(ident(part)),
-                    Rule::expr => within = Some(lower_expr(part)?.expr),
+                    Rule::expr if within.is_none() => within = Some(lower_expr(part)?.expr),
+                    Rule::expr => dwell = Some(lower_expr(part)?.expr),
                     _ => {}
                 }
             }
-            let within = within.expect("reached distance");
-            let span = Span::new(start, within.span.end);
+            let within: Expr = within.expect("reached distance");
+            let end = dwell.as_ref().map_or(within.span.end, |d: &Expr| d.span.end);
+            let span = Span::new(start, end);
             Condition::Reached {
                 target,
                 within,
+                dwell,
                 span,
             }
         }
         Rule::compare => {
             let mut parts = pair.into_inner();
             let metric = ident(parts.next().expect("metric"));
-            let op = match parts.next().expect("comparison").as_str() {
+            let mut next = parts.next().expect("comparison");
+            let qualifier = match next.as_rule() {
+                Rule::kw_along => {
+                    let direction = lower_expr(parts.next().expect("direction"))?.expr;
+                    next = parts.next().expect("comparison");
+                    Some(Qualifier::Along(direction))
+                }
+                Rule::kw_to => {
+                    let name = ident(parts.next().expect("name"));
+                    next = parts.next().expect("comparison");
+                    Some(Qualifier::To(name))
+                }
+                _ => None,
+            };
+            let op = match next.as_str() {
                 ">" => CmpOp::Gt,
                 ">=" => CmpOp::Ge,
                 "<" => CmpOp::Lt,
@@ -517,6 +568,7 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Lowered<Condition> {
             let span = Span::new(start, value.span.end);
             Condition::Compare {
                 metric,
+                qualifier,
                 op,
                 value,
                 span,

@@ -28,6 +28,7 @@ fn ended_by(by: PhaseEnd) -> &'static str {
     match by {
         PhaseEnd::Duration => "duration",
         PhaseEnd::Condition => "condition",
+        PhaseEnd::Timeout => "timeout",
         PhaseEnd::RunEnd => "run_end",
         PhaseEnd::NotEntered => "not_entered",
     }
@@ -141,11 +142,17 @@ impl Controller {
                     dict.set_item("by", ended_by(by))?;
                     dict.set_item("t", t)?;
                 }
-                Event::Done { phase, by, t } => {
+                Event::Done {
+                    phase,
+                    by,
+                    t,
+                    failed,
+                } => {
                     dict.set_item("kind", "done")?;
                     dict.set_item("phase", &names[phase])?;
                     dict.set_item("by", ended_by(by))?;
                     dict.set_item("t", t)?;
+                    dict.set_item("result", if failed { "failed" } else { "done" })?;
                 }
             }
             list.append(dict)?;

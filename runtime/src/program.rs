@@ -165,6 +165,145 @@ pub struct Phase {
     /// end-point leaves it. Absent when the phase releases nothing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub release: Option<String>,
+    /// Where the supervisor goes when `until` holds (issue 13 §6). Absent: the
+    /// next phase in order, or the end of the task after the last (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_condition: Option<Next>,
+    /// Where it goes when `duration` elapses; absent as for `on_condition`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_duration: Option<Next>,
+    /// Whether `duration` is a timeout (`after 5 s`) rather than the phase's
+    /// planned length (`for 5 s`): the same clock, reported as a timeout.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub timeout: bool,
+}
+
+/// Where the supervisor goes when a phase ends (issue 13 §6).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Next {
+    /// The phase of this name.
+    Phase(String),
+    /// The task ends as it should.
+    Done,
+    /// The task ends as failed (`imp run` exits with status 3).
+    Fail,
+}
+
+impl Next {
+    /// As the language writes it after `then`.
+    pub fn as_str(&self) -> &str {
+        match self {
+            Next::Phase(name) => name,
+            Next::Done => "done",
+            Next::Fail => "fail",
+        }
+    }
+}
+
+/// Where the supervisor goes from one phase, by phase index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Step {
+    Phase(usize),
+    Done,
+    Fail,
+}
+
+impl Phase {
+    /// Whether the phase has any outcome or condition of issue 13 §6, new in
+    /// version 2.
+    fn has_outcomes(&self) -> bool {
+        self.on_condition.is_some()
+            || self.on_duration.is_some()
+            || self.timeout
+            || self.until.as_ref().is_some_and(Condition::is_new_in_version_2)
+    }
+}
+
+impl Program {
+    /// Where phase `index` goes when it ends by its condition (`condition`
+    /// true) or its duration: its outcome, else the next phase in order, else
+    /// done. `None` for an outcome that names no phase (the validator refuses it).
+    pub fn step_after(&self, index: usize, condition: bool) -> Option<Step> {
+        let phase = self.phases.get(index)?;
+        let next = if condition {
+            &phase.on_condition
+        } else {
+            &phase.on_duration
+        };
+        Some(match next {
+            None if index + 1 < self.phases.len() => Step::Phase(index + 1),
+            None | Some(Next::Done) => Step::Done,
+            Some(Next::Fail) => Step::Fail,
+            Some(Next::Phase(name)) => Step::Phase(self.phases.iter().position(|p| &p.name == name)?),
+        })
+    }
+
+    /// The phases phase `index` can go to: by its condition if it has one, by its
+    /// duration if it has one (with neither it runs to the end of the run).
+    pub fn successors(&self, index: usize) -> Vec<Step> {
+        let Some(phase) = self.phases.get(index) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for (has, condition) in [(phase.until.is_some(), true), (phase.duration.is_some(), false)] {
+            if has && let Some(step) = self.step_after(index, condition) {
+                out.push(step);
+            }
+        }
+        out
+    }
+
+    /// The phase flow (issue 13 §6): which phases the first can reach, and the
+    /// first cycle found (phase indices, the first repeated at the end), if any.
+    /// One definition for the compiler's checks and the loader's.
+    pub fn phase_flow(&self) -> PhaseFlow {
+        let n = self.phases.len();
+        let mut reachable = vec![false; n];
+        // Depth-first with an explicit stack (phase counts are user-sized):
+        // colour 0 unseen, 1 on the path, 2 finished.
+        let mut colour = vec![0u8; n];
+        let mut cycle = None;
+        if n > 0 {
+            let mut stack: Vec<(usize, Vec<Step>, usize)> = vec![(0, self.successors(0), 0)];
+            colour[0] = 1;
+            reachable[0] = true;
+            while let Some((node, next, i)) = stack.last_mut() {
+                let node = *node;
+                if *i >= next.len() {
+                    colour[node] = 2;
+                    stack.pop();
+                    continue;
+                }
+                let step = next[*i];
+                *i += 1;
+                let Step::Phase(to) = step else { continue };
+                match colour[to] {
+                    0 => {
+                        colour[to] = 1;
+                        reachable[to] = true;
+                        stack.push((to, self.successors(to), 0));
+                    }
+                    1 if cycle.is_none() => {
+                        let from = stack.iter().position(|(p, _, _)| *p == to).unwrap_or(0);
+                        let mut c: Vec<usize> = stack[from..].iter().map(|(p, _, _)| *p).collect();
+                        c.push(to);
+                        cycle = Some(c);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        PhaseFlow { reachable, cycle }
+    }
+}
+
+/// What [`Program::phase_flow`] found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PhaseFlow {
+    /// Per phase, whether the supervisor can enter it.
+    pub reachable: Vec<bool>,
+    /// A cycle of phases, the first repeated at the end.
+    pub cycle: Option<Vec<usize>>,
 }
 
 /// Where something was written.
@@ -365,6 +504,8 @@ impl Program {
                 .is_some_and(|w| w.at.is_some())
         {
             Some("grasp and release")
+        } else if self.phases.iter().any(Phase::has_outcomes) {
+            Some("phase outcomes and conditions")
         } else {
             None
         }
@@ -535,10 +676,13 @@ pub enum Func {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Condition {
     /// Within `within` m of the target of the named valley, or of every valley
-    /// of the phase when `valley` is `None`.
+    /// of the phase when `valley` is `None`, without a break for `dwell` s
+    /// (version 2; absent, zero: at once).
     Reached {
         valley: Option<String>,
         within: f64,
+        #[serde(default, skip_serializing_if = "is_zero")]
+        dwell: f64,
     },
     Compare {
         metric: Metric,
@@ -546,8 +690,51 @@ pub enum Condition {
         /// SI.
         value: f64,
     },
+    /// The interface force on the end-point along `direction` (unit, world
+    /// frame), N: `force.y > 5 N`, `force along (0, 1) > 5 N` (version 2).
+    Force {
+        direction: Vec<f64>,
+        op: Comparison,
+        value: f64,
+    },
+    /// The end-point's coordinate `axis` (0 = x), m: `x < 0.2 m` (version 2).
+    Position {
+        axis: usize,
+        op: Comparison,
+        value: f64,
+    },
+    /// The distance from the end-point to the target of valley `name`, or to
+    /// the shape of hill `name`, of the phase, m: `distance to seat < 1 mm`
+    /// (version 2).
+    DistanceTo {
+        name: String,
+        op: Comparison,
+        value: f64,
+    },
     And(Box<Condition>, Box<Condition>),
     Or(Box<Condition>, Box<Condition>),
+}
+
+impl Condition {
+    /// Whether any part of the condition is new in version 2.
+    pub fn is_new_in_version_2(&self) -> bool {
+        // Walked with an explicit stack: conditions are user-sized.
+        let mut stack = vec![self];
+        while let Some(c) = stack.pop() {
+            match c {
+                Condition::Reached { dwell, .. } if *dwell != 0.0 => return true,
+                Condition::Force { .. }
+                | Condition::Position { .. }
+                | Condition::DistanceTo { .. } => return true,
+                Condition::And(a, b) | Condition::Or(a, b) => {
+                    stack.push(a);
+                    stack.push(b);
+                }
+                _ => {}
+            }
+        }
+        false
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -999,6 +1186,7 @@ impl Program {
             }
         }
         v.payload(self);
+        v.flow(self);
         for (pi, phase) in self.phases.iter().enumerate() {
             let place = |slot: &'static str| Place::Phase { phase: pi, slot };
             if let Some(d) = phase.duration {
@@ -1124,6 +1312,87 @@ struct Validator {
 }
 
 impl Validator {
+    /// The phase flow (issue 13 §6): every `then` names a phase of the task; no
+    /// cycle (each phase is entered at most once, so it has one summary, and
+    /// the run's phases are a path); and a jump to a phase other than the next
+    /// arrives with the payload that phase expects, the one the phase before it
+    /// in order leaves with (the gains of every phase were derived for the
+    /// payload that order gives it).
+    fn flow(&mut self, program: &Program) {
+        let phases = &program.phases;
+        for (pi, phase) in phases.iter().enumerate() {
+            for (slot, next) in [
+                ("until then", &phase.on_condition),
+                ("for then", &phase.on_duration),
+            ] {
+                if let Some(Next::Phase(name)) = next
+                    && !phases.iter().any(|p| &p.name == name)
+                {
+                    self.push(
+                        Place::Phase { phase: pi, slot },
+                        &format!("`then {name}` of phase `{}`", phase.name),
+                        Problem::Size("names no phase of the task".to_string()),
+                    );
+                }
+            }
+        }
+        // Which ending of phase `from` leads to phase `to`: the slot of its `then`.
+        let slot_of = |from: usize, to: usize| {
+            if phases[from].until.is_some()
+                && program.step_after(from, true) == Some(Step::Phase(to))
+            {
+                "until then"
+            } else {
+                "for then"
+            }
+        };
+        if let Some(cycle) = program.phase_flow().cycle {
+            let names: Vec<&str> = cycle
+                .iter()
+                .filter_map(|i| phases.get(*i).map(|p| p.name.as_str()))
+                .collect();
+            let from = cycle[cycle.len().saturating_sub(2)];
+            self.push(
+                Place::Phase {
+                    phase: from,
+                    slot: slot_of(from, cycle[0]),
+                },
+                &format!("phase `{}`", names[0]),
+                Problem::Size(format!(
+                    "the phases form a cycle: {}",
+                    names.join(" → ")
+                )),
+            );
+        }
+        let Some(workpiece) = &program.world.workpiece else {
+            return;
+        };
+        let held = program.payloads();
+        let start = program.held_at_start();
+        for pi in 0..phases.len() {
+            for to in program.successors(pi) {
+                let Step::Phase(to) = to else { continue };
+                let expected = if to == 0 { start } else { held[to - 1] > 0.0 };
+                if to != pi + 1 && (held[pi] > 0.0) != expected {
+                    self.push(
+                        Place::Phase {
+                            phase: pi,
+                            slot: slot_of(pi, to),
+                        },
+                        &format!("phase `{}`", phases[pi].name),
+                        Problem::Size(format!(
+                            "goes to phase `{}` {} `{}`, which that phase expects {}",
+                            phases[to].name,
+                            if held[pi] > 0.0 { "holding" } else { "without" },
+                            workpiece.name,
+                            if expected { "held" } else { "not held" },
+                        )),
+                    );
+                }
+            }
+        }
+    }
+
     /// Grasps and releases (issue 13 §5): each names the world's workpiece, a
     /// phase does at most one of them, they alternate (a grasp of a held
     /// workpiece, or a release of one that is not, is refused), and the
@@ -1606,10 +1875,32 @@ impl Validator {
 
     fn condition(&mut self, place: Place, c: &Condition) {
         match c {
-            Condition::Reached { within, .. } => {
-                self.positive(place, "the `reached within` distance", *within)
+            Condition::Reached { within, dwell, .. } => {
+                self.positive(place.clone(), "the `reached within` distance", *within);
+                if *dwell != 0.0 {
+                    self.positive(place, "the `reached … for` time", *dwell);
+                }
             }
-            Condition::Compare { value, .. } => {
+            Condition::Compare { value, .. }
+            | Condition::DistanceTo { value, .. }
+            | Condition::Position { value, .. } => {
+                if let Condition::Position { axis, .. } = c
+                    && *axis >= self.n
+                {
+                    self.push(
+                        place.clone(),
+                        "the compared coordinate",
+                        Problem::Size(format!("axis {axis} of a {}-coordinate task", self.n)),
+                    );
+                }
+                self.finite(place, "the compared value", *value);
+            }
+            Condition::Force {
+                direction, value, ..
+            } => {
+                self.vector(place.clone(), "the force direction", direction);
+                let length = direction.iter().map(|x| x * x).sum::<f64>().sqrt();
+                self.positive(place.clone(), "the force direction's length", length);
                 self.finite(place, "the compared value", *value);
             }
             Condition::And(a, b) | Condition::Or(a, b) => {

@@ -38,7 +38,7 @@ use thiserror::Error;
 use crate::controller::{ControlInput, Controller, Fault};
 use crate::field::MovingPoint;
 use crate::number;
-use crate::program::{Program, RobotSpec};
+use crate::program::{Program, RobotSpec, Step};
 use crate::robot::RobotError;
 use crate::sim::{Observation, PhaseEnd, PhaseRule, RuntimeError};
 use crate::world::{Scaling, build_arm};
@@ -151,9 +151,15 @@ pub enum Event {
         by: PhaseEnd,
         t: f64,
     },
-    /// The last phase, `phase`, ended at client time `t` s; its fields stay
+    /// The task ended as phase `phase` ended at client time `t` s: into `done`
+    /// or past the last phase, or into `fail` (`failed`); its fields stay
     /// commanded.
-    Done { phase: usize, by: PhaseEnd, t: f64 },
+    Done {
+        phase: usize,
+        by: PhaseEnd,
+        t: f64,
+        failed: bool,
+    },
 }
 
 /// What one tick produced. Read it through its methods; it is overwritten by the
@@ -275,7 +281,10 @@ impl Session {
         let phases = program
             .phases
             .iter()
-            .map(|p| PhaseRule::new(p, &invader_names, &arm.limits))
+            .enumerate()
+            .map(|(i, p)| {
+                PhaseRule::new(p, &invader_names, &arm.limits).map(|r| r.with_steps(program, i))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let joint_names = arm.chain.joint_names().map(str::to_string).collect();
         let n = arm.chain.n_joints();
@@ -502,26 +511,33 @@ impl Session {
                 x: report.x,
                 v: report.v,
                 interface_force,
+                invaders: &self.invader_positions,
             };
             let ended = self.phases[self.phase].ends(&observation, self.entered, self.dt);
             if let Some(by) = ended {
-                if self.phase + 1 < self.phases.len() {
-                    event = Some(Event::PhaseChange {
-                        from: self.phase,
-                        to: self.phase + 1,
-                        by,
-                        t,
-                    });
-                    self.phase += 1;
-                    self.phase_start = t;
-                    self.entered = false;
-                } else {
-                    event = Some(Event::Done {
-                        phase: self.phase,
-                        by,
-                        t,
-                    });
-                    self.done = true;
+                // The phase's outcome for this ending (issue 13 §6), as in the simulator.
+                match self.phases[self.phase].step_after(by) {
+                    Step::Phase(to) => {
+                        event = Some(Event::PhaseChange {
+                            from: self.phase,
+                            to,
+                            by,
+                            t,
+                        });
+                        self.phase = to;
+                        self.phase_start = t;
+                        self.phases[to].begin();
+                        self.entered = false;
+                    }
+                    end => {
+                        event = Some(Event::Done {
+                            phase: self.phase,
+                            by,
+                            t,
+                            failed: end == Step::Fail,
+                        });
+                        self.done = true;
+                    }
                 }
             }
         }

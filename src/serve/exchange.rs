@@ -117,11 +117,17 @@ fn log_event(log: &mut impl Write, session: &Session, event: &Event) {
             protocol::ended_by(by),
             name(to)
         ),
-        Event::Done { phase, by, t } => writeln!(
+        Event::Done {
+            phase,
+            by,
+            t,
+            failed,
+        } => writeln!(
             log,
-            "imp serve: t = {t} s: the last phase `{}` ended by its {}; its fields stay commanded",
+            "imp serve: t = {t} s: phase `{}` ended by its {} and the task {}; its fields stay commanded",
             name(phase),
-            protocol::ended_by(by)
+            protocol::ended_by(by),
+            if failed { "failed" } else { "is done" }
         ),
     };
 }

@@ -387,6 +387,7 @@ pub fn ended_by(by: PhaseEnd) -> &'static str {
     match by {
         PhaseEnd::Duration => "duration",
         PhaseEnd::Condition => "condition",
+        PhaseEnd::Timeout => "timeout",
         PhaseEnd::RunEnd | PhaseEnd::NotEntered => "end",
     }
 }
@@ -416,11 +417,17 @@ impl<'a, F: Fn(usize) -> &'a str> Serialize for EventJson<'a, F> {
                 map.serialize_entry("by", ended_by(by))?;
                 map.serialize_entry("t", &t)?;
             }
-            Event::Done { phase, by, t } => {
+            Event::Done {
+                phase,
+                by,
+                t,
+                failed,
+            } => {
                 map.serialize_entry("event", "done")?;
                 map.serialize_entry("phase", name(phase))?;
                 map.serialize_entry("by", ended_by(by))?;
                 map.serialize_entry("t", &t)?;
+                map.serialize_entry("result", if failed { "failed" } else { "done" })?;
             }
         }
         map.end()

@@ -24,6 +24,7 @@ pub(crate) mod gains;
 mod limits;
 mod orientation;
 mod passivity;
+mod phases;
 mod ranges;
 mod reach;
 mod rest;
@@ -501,6 +502,8 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     }
 
     assumptions::check_sensing(lw, &program.derivations, &phases, world, &task.items);
+    phases::check_reachable(lw, task);
+    phases::check_timeouts(lw, task);
     contact::check_presses(lw, program, &phases);
     contact::check_payload_bounds(lw, program, &phases);
     let impacts = contact::check_impacts(

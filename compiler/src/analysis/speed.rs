@@ -211,6 +211,7 @@ fn known(condition: &Condition, phase: &Phase, depth: usize) -> Known {
         Condition::Reached {
             valley: Some(name),
             within,
+            ..
         } => Known {
             region: valleys
                 .iter()
@@ -223,6 +224,7 @@ fn known(condition: &Condition, phase: &Phase, depth: usize) -> Known {
         Condition::Reached {
             valley: None,
             within,
+            ..
         } => Known {
             region: valleys
                 .iter()
@@ -258,7 +260,11 @@ fn known(condition: &Condition, phase: &Phase, depth: usize) -> Known {
             region: None,
             speed: Some(*value),
         },
-        Condition::Compare { .. } => Known::default(),
+        // A force, a coordinate or one target's distance: nothing used here.
+        Condition::Compare { .. }
+        | Condition::Force { .. }
+        | Condition::Position { .. }
+        | Condition::DistanceTo { .. } => Known::default(),
         Condition::And(a, b) => {
             let (a, b) = (known(a, phase, depth + 1), known(b, phase, depth + 1));
             let widest = |r: &EndRegion| r.0.iter().map(|b| b.radius).fold(0.0, f64::max);

@@ -18,6 +18,7 @@ mod orientation;
 mod primitives;
 mod resolve;
 mod structure;
+mod supervisor;
 mod units;
 
 use crate::tree::{CheckedFile, PhaseNode, PrimNode, TaskNode};
@@ -97,6 +98,8 @@ struct Valleys<'v> {
     /// The task's in source order, for a suggestion.
     task_order: &'v [&'v str],
     own: Vec<&'v str>,
+    /// The hills of the task and the phase (`distance to NAME`).
+    hills: Vec<&'v str>,
 }
 
 impl Valleys<'_> {
@@ -380,8 +383,11 @@ impl<'a> Checker<'a> {
                 task: &task_valley_set,
                 task_order: &task_valleys,
                 own: valleys_of(&phase.body.stmts),
+                hills: supervisor::hills_of(&body.stmts)
+                    .chain(supervisor::hills_of(&phase.body.stmts))
+                    .collect(),
             };
-            nodes.push(self.phase(task, phase, &valleys, phases.get(i + 1).copied()));
+            nodes.push(self.phase(task, phase, &valleys, phases.get(i + 1).copied(), &phases));
         }
         self.prims = outer;
         if let Some(mut node) = self.task.take() {
@@ -397,6 +403,7 @@ impl<'a> Checker<'a> {
         phase: &'a ast::Phase,
         valleys: &Valleys<'_>,
         next: Option<&ast::Phase>,
+        all: &[&ast::Phase],
     ) -> PhaseNode {
         let mut duration = None;
         if let Some(d) = &phase.duration {
@@ -411,7 +418,10 @@ impl<'a> Checker<'a> {
             Some(c) => self.condition(c, &phase.name.name, valleys),
             None => None,
         };
+        // `after`, the outcomes and the reserved names (issue 13 §6).
+        let outcomes = self.outcomes(phase, all, &mut duration);
         if phase.duration.is_none()
+            && phase.timeout.is_none()
             && phase.until.is_none()
             && let Some(next) = next
         {
@@ -458,77 +468,8 @@ impl<'a> Checker<'a> {
             name_span: phase.name.span,
             duration,
             until,
+            outcomes,
             primitives: std::mem::take(&mut self.prims),
-        }
-    }
-
-    /// Checks a phase's condition and resolves it.
-    fn condition(
-        &mut self,
-        c: &Condition,
-        phase: &str,
-        valleys: &Valleys<'_>,
-    ) -> Option<program::Condition> {
-        match c {
-            Condition::Reached { target, within, .. } => {
-                let v = self.eval(within, Context::Constant);
-                self.expect_kind(&v, Kind::Quantity(Dim::LENGTH), "within", within);
-                match target {
-                    Some(t) if !valleys.contains(&t.name) => {
-                        let help = did_you_mean(&t.name, valleys.in_order(), || {
-                            "name a valley of this phase or of its task".to_string()
-                        });
-                        self.diags.push(Diag::UnknownReference {
-                            name: t.name.clone(),
-                            what: "valley",
-                            help,
-                            span: t.span,
-                        });
-                    }
-                    None if valleys.is_empty() => self.diags.push(Diag::NothingToReach {
-                        phase: phase.to_string(),
-                        span: c.span(),
-                    }),
-                    _ => {}
-                }
-                Some(program::Condition::Reached {
-                    valley: target.as_ref().map(|t| t.name.clone()),
-                    within: scalar(&v)?,
-                })
-            }
-            Condition::Compare {
-                metric, op, value, ..
-            } => {
-                let (dim, metric_kind) = match metric.name.as_str() {
-                    "force" => (Dim::FORCE, program::Metric::Force),
-                    "speed" => (Dim::VELOCITY, program::Metric::Speed),
-                    "time" => (Dim::TIME, program::Metric::Time),
-                    _ => (Dim::LENGTH, program::Metric::Distance),
-                };
-                let v = self.eval(value, Context::Constant);
-                self.expect_kind(&v, Kind::Quantity(dim), &metric.name, value);
-                Some(program::Condition::Compare {
-                    metric: metric_kind,
-                    op: match op {
-                        ast::CmpOp::Gt => program::Comparison::Gt,
-                        ast::CmpOp::Ge => program::Comparison::Ge,
-                        ast::CmpOp::Lt => program::Comparison::Lt,
-                        ast::CmpOp::Le => program::Comparison::Le,
-                    },
-                    value: scalar(&v)?,
-                })
-            }
-            Condition::And(a, b) => {
-                let a = self.condition(a, phase, valleys);
-                let b = self.condition(b, phase, valleys);
-                Some(program::Condition::And(Box::new(a?), Box::new(b?)))
-            }
-            Condition::Or(a, b) => {
-                let a = self.condition(a, phase, valleys);
-                let b = self.condition(b, phase, valleys);
-                Some(program::Condition::Or(Box::new(a?), Box::new(b?)))
-            }
-            Condition::Paren(inner, _) => self.condition(inner, phase, valleys),
         }
     }
 

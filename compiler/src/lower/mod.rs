@@ -208,16 +208,28 @@ impl Lowerer<'_> {
         let mut spans = Vec::new();
         let mut phase_spans = Vec::new();
         let mut payload_spans = Vec::new();
+        let mut outcome_spans = Vec::new();
         for (index, (p, (all, _))) in phase_nodes.iter().zip(&lowered_phases).enumerate() {
             let crate::tree::PhaseNode {
                 name,
                 name_span,
                 duration,
                 until,
+                outcomes,
                 primitives: _,
                 payload,
             } = p;
             phase_spans.push(*name_span);
+            // Where each `then` was written, for the validator's and the
+            // analyses' diagnostics (issue 13 §6).
+            for (slot, outcome) in [
+                ("until then", &outcomes.on_condition),
+                ("for then", &outcomes.on_duration),
+            ] {
+                if let Some((_, span)) = outcome {
+                    outcome_spans.push((format!("phase.{index}.{slot}"), *span));
+                }
+            }
             let (grasp, release) = match payload {
                 Some((true, workpiece, span)) => {
                     payload_spans.push((index, *span));
@@ -237,6 +249,9 @@ impl Lowerer<'_> {
                 location: self.location(*name_span),
                 grasp,
                 release,
+                on_condition: outcomes.on_condition.as_ref().map(|(n, _)| n.clone()),
+                on_duration: outcomes.on_duration.as_ref().map(|(n, _)| n.clone()),
+                timeout: outcomes.timeout.is_some(),
             });
             spans.push(all.iter().map(|(_, s)| s.clone()).collect());
         }
@@ -252,10 +267,14 @@ impl Lowerer<'_> {
                 location: self.location(*body),
                 grasp: None,
                 release: None,
+                on_condition: None,
+                on_duration: None,
+                timeout: false,
             });
             spans.push(common.into_iter().map(|(_, s)| s).collect());
         }
         let mut items = self.items.clone();
+        items.extend(outcome_spans);
         for (index, span) in payload_spans {
             items.insert(format!("phase.{index}.grasp"), span);
             items.insert(format!("phase.{index}.release"), span);

@@ -42,10 +42,11 @@ mod trace;
 pub use error::{RuntimeError, SafeTorque};
 pub use plant::Plant;
 pub use summary::{
-    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange, PayloadSummary,
-    PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD,
-    ValleySummary,
+    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange,
+    PayloadSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION,
+    SETTLING_HOLD, TaskResult, ValleySummary,
 };
+pub use supervisor::DistanceFrom;
 pub use supervisor::{Observation, Until};
 pub use trace::{MAX_TRACE_ROWS, Trace, write_csv_header, write_csv_row};
 
@@ -54,7 +55,7 @@ use nalgebra::Vector3;
 use crate::controller::{ControlInput, Controller, FORCE_LIMIT, Fault, StateSlot, TORQUE_LIMIT};
 use crate::field::{FieldSet, FieldState, GuardPoint};
 use crate::number;
-use crate::program::{Program, RobotSpec};
+use crate::program::{Program, RobotSpec, Step};
 use crate::robot::RobotError;
 use crate::world::{Environment, Scaling, build_arm};
 use summary::PhaseAccumulator;
@@ -173,6 +174,11 @@ pub(crate) struct PhaseRule {
     pub(crate) locations: Vec<(String, String)>,
     pub(crate) duration: Option<f64>,
     pub(crate) until: Option<Until>,
+    /// Whether the duration is a timeout (`after`), and where each ending leads
+    /// (issue 13 §6), resolved by [`PhaseRule::with_steps`].
+    pub(crate) timeout: bool,
+    pub(crate) on_condition: Step,
+    pub(crate) on_duration: Step,
 }
 
 impl PhaseRule {
@@ -219,7 +225,33 @@ impl PhaseRule {
             locations,
             duration: phase.duration,
             until,
+            timeout: phase.timeout,
+            on_condition: Step::Done,
+            on_duration: Step::Done,
         })
+    }
+
+    /// Resolves where phase `index` of `program` goes on each ending (the loader's
+    /// validation has checked that every `then` names a phase).
+    pub(crate) fn with_steps(mut self, program: &Program, index: usize) -> Self {
+        self.on_condition = program.step_after(index, true).unwrap_or(Step::Done);
+        self.on_duration = program.step_after(index, false).unwrap_or(Step::Done);
+        self
+    }
+
+    /// Where the supervisor goes after the phase ended by `end`.
+    pub(crate) fn step_after(&self, end: PhaseEnd) -> Step {
+        match end {
+            PhaseEnd::Condition => self.on_condition,
+            _ => self.on_duration,
+        }
+    }
+
+    /// Readies the phase's condition as the phase begins (dwells start over).
+    pub(crate) fn begin(&mut self) {
+        if let Some(until) = &mut self.until {
+            until.reset();
+        }
     }
 
     /// The run error that reports a controller [`Fault`] found at run (or client)
@@ -288,17 +320,24 @@ impl PhaseRule {
     /// Whether the phase ends at a tick observing `obs`. The duration is met half a
     /// step early, so a whole number of steps ends on its step despite rounding; the
     /// condition is read only once the phase has commanded its fields (`entered`).
-    pub(crate) fn ends(&self, obs: &Observation, entered: bool, dt: f64) -> Option<PhaseEnd> {
+    pub(crate) fn ends(
+        &mut self,
+        obs: &Observation<'_>,
+        entered: bool,
+        dt: f64,
+    ) -> Option<PhaseEnd> {
         if self
             .duration
             .is_some_and(|d| obs.phase_time + 0.5 * dt >= d)
         {
-            Some(PhaseEnd::Duration)
+            Some(if self.timeout {
+                PhaseEnd::Timeout
+            } else {
+                PhaseEnd::Duration
+            })
         } else if entered
-            && self
-                .until
-                .as_ref()
-                .is_some_and(|u| u.holds(obs, &self.fields))
+            && let Some(until) = &mut self.until
+            && until.holds(obs, &self.fields, dt)
         {
             Some(PhaseEnd::Condition)
         } else {
@@ -362,6 +401,8 @@ pub struct Simulation {
     sampled: bool,
     task: String,
     done: bool,
+    /// How the task has ended so far (issue 13 §6).
+    result: TaskResult,
     payload: PayloadState,
 }
 
@@ -554,8 +595,9 @@ impl Simulation {
         let mut phases = Vec::with_capacity(program.phases.len());
         let mut accumulators = Vec::with_capacity(program.phases.len());
         let mut press_valleys = Vec::with_capacity(program.phases.len());
-        for (phase, payload) in program.phases.iter().zip(&payloads) {
-            let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?;
+        for (index, (phase, payload)) in program.phases.iter().zip(&payloads).enumerate() {
+            let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?
+                .with_steps(program, index);
             let fields = &rule.fields;
             let mut active_sources: Vec<String> = fields
                 .task
@@ -597,6 +639,7 @@ impl Simulation {
                 start: 0.0,
                 end: 0.0,
                 ended_by: PhaseEnd::RunEnd,
+                next: None,
                 samples: 0,
                 valleys: fields
                     .valleys()
@@ -662,7 +705,16 @@ impl Simulation {
                     change: None,
                 }),
             };
-            accumulators.push(PhaseAccumulator::new(summary));
+            // Where each ending leads, named before the run (the step allocates nothing).
+            let name_of = |step: Step| match step {
+                Step::Phase(i) => program.phases[i].name.clone(),
+                Step::Done => "done".to_string(),
+                Step::Fail => "fail".to_string(),
+            };
+            let mut accumulator = PhaseAccumulator::new(summary);
+            accumulator.next_names = [name_of(rule.on_condition), name_of(rule.on_duration)];
+            accumulator.visited = index == 0;
+            accumulators.push(accumulator);
             press_valleys.push(presses);
             phases.push(rule);
         }
@@ -725,6 +777,7 @@ impl Simulation {
             sampled: false,
             task: program.task.clone(),
             done: false,
+            result: TaskResult::Unfinished,
             payload: PayloadState {
                 spare_chain,
                 workpiece: world
@@ -948,6 +1001,7 @@ impl Simulation {
                     x: self.x,
                     v: self.v,
                     interface_force,
+                    invaders: &self.invaders,
                 },
                 self.accumulators[self.phase].entered,
                 self.dt,
@@ -967,13 +1021,24 @@ impl Simulation {
                 }
             }
             self.closing_summary(end);
-            if self.phase + 1 >= self.phases.len() {
+            // Where the supervisor goes (issue 13 §6): the phase's outcome for
+            // this ending, else the next phase in order, else the end.
+            let next = self.phases[self.phase].step_after(end);
+            self.accumulators[self.phase].record_next(end);
+            let Step::Phase(next) = next else {
+                self.result = if next == Step::Fail {
+                    TaskResult::Failed
+                } else {
+                    TaskResult::Done
+                };
                 self.done = true;
                 return Ok(false);
-            }
-            self.phase += 1;
+            };
+            self.phase = next;
             self.phase_start = t;
-            self.accumulators[self.phase].summary.start = t;
+            self.phases[next].begin();
+            self.accumulators[next].visited = true;
+            self.accumulators[next].summary.start = t;
             self.payload.pending = true;
         }
         // A grasp or release happens as its phase begins, before the controller
@@ -1232,7 +1297,7 @@ impl Simulation {
         }
         // The phases the run never reached are listed too, as not entered.
         let end = self.time();
-        for later in self.accumulators.iter_mut().skip(self.phase + 1) {
+        for later in self.accumulators.iter_mut().filter(|a| !a.visited) {
             later.never_entered(end, self.dt);
         }
         RunResult {
@@ -1242,6 +1307,7 @@ impl Simulation {
                 dt: self.dt,
                 substeps: self.plant.substeps(),
                 steps: self.step_index,
+                result: self.result,
                 saturated_ticks: self.controller.saturation_count().to_vec(),
                 phases: self.accumulators.into_iter().map(|a| a.summary).collect(),
             },

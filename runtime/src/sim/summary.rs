@@ -29,10 +29,24 @@ pub struct RunSummary {
     pub substeps: usize,
     /// Control ticks run.
     pub steps: u64,
+    /// How the task ended (issue 13 §6).
+    pub result: TaskResult,
     /// Per joint, the ticks in which its torque was clamped at its effort limit.
     pub saturated_ticks: Vec<u64>,
-    /// The phases entered, in order.
+    /// Every phase of the task in the program's order, entered or not.
     pub phases: Vec<PhaseSummary>,
+}
+
+/// How a task ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskResult {
+    /// A phase ended into `done`, or the last phase ended with no outcome.
+    Done,
+    /// A phase ended into `fail` (`imp run` exits with status 3).
+    Failed,
+    /// The run ended, or stopped on an error, while a phase was active.
+    Unfinished,
 }
 
 /// Why a phase ended.
@@ -43,6 +57,8 @@ pub enum PhaseEnd {
     Duration,
     /// Its `until` condition held.
     Condition,
+    /// Its timeout (`after`) elapsed.
+    Timeout,
     /// The run ended while it was active.
     RunEnd,
     /// The run ended before the phase began (its fields never commanded anything).
@@ -57,6 +73,10 @@ pub struct PhaseSummary {
     pub start: f64,
     pub end: f64,
     pub ended_by: PhaseEnd,
+    /// Where the supervisor went when the phase ended: the next phase's name,
+    /// `done` or `fail`; absent when the run ended in it or never entered it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub next: Option<String>,
     /// Control steps run in the phase (zero: it ended as soon as it began).
     pub samples: u64,
     /// Per valley of the phase.
@@ -253,6 +273,12 @@ pub(crate) struct PhaseAccumulator {
     pub energy_error: f64,
     /// The largest energy the sample-and-hold exchanged in one period of the phase, J.
     pub hold_peak: f64,
+    /// Whether the supervisor made the phase active (its fields may still have
+    /// commanded nothing, when it ended at once).
+    pub visited: bool,
+    /// Where the phase leads when it ends by its condition, and by its duration
+    /// or timeout: names made before the run, taken into `summary.next`.
+    pub next_names: [String; 2],
 }
 
 impl PhaseAccumulator {
@@ -265,7 +291,15 @@ impl PhaseAccumulator {
             energy_min: f64::INFINITY,
             energy_error: 0.0,
             hold_peak: 0.0,
+            visited: false,
+            next_names: [String::new(), String::new()],
         }
+    }
+
+    /// Records where the phase went after ending by `end` (no allocation).
+    pub fn record_next(&mut self, end: PhaseEnd) {
+        let slot = usize::from(end != PhaseEnd::Condition);
+        self.summary.next = Some(std::mem::take(&mut self.next_names[slot]));
     }
 
     /// Records one sample at run time `t`: per-valley errors (m), then per orientation

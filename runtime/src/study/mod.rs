@@ -330,6 +330,7 @@ fn outcomes(program: &Program, summary: Option<&RunSummary>) -> Vec<PhaseOutcome
                     match p.ended_by {
                         PhaseEnd::Duration => "duration",
                         PhaseEnd::Condition => "condition",
+                        PhaseEnd::Timeout => "timeout",
                         PhaseEnd::RunEnd | PhaseEnd::NotEntered => "run_end",
                     }
                     .to_string(),

@@ -205,10 +205,24 @@ pub fn decide(condition: &Condition, duration: Option<f64>) -> Decided {
                 Decided::Open
             }
         }
-        Condition::Compare { metric, op, value } => {
+        // A signed force component and a coordinate can be anything.
+        Condition::Force { .. } | Condition::Position { .. } => Decided::Open,
+        Condition::Compare { .. } | Condition::DistanceTo { .. } => {
+            let (op, value) = match condition {
+                Condition::Compare { op, value, .. } | Condition::DistanceTo { op, value, .. } => {
+                    (op, value)
+                }
+                _ => return Decided::Open,
+            };
             // The metric's range before the run: [0, max].
-            let max = match (metric, duration) {
-                (Metric::Time, Some(d)) => d,
+            let max = match (condition, duration) {
+                (
+                    Condition::Compare {
+                        metric: Metric::Time,
+                        ..
+                    },
+                    Some(d),
+                ) => d,
                 _ => f64::INFINITY,
             };
             let value = *value;
