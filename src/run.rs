@@ -381,10 +381,7 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
         // Where the supervisor went, when that was not simply the next phase.
         let next = match p.next.as_deref() {
             None => String::new(),
-            Some("done") if i + 1 == count => String::new(),
-            Some("done") => ", then done".to_string(),
-            Some("fail") => ", then fail".to_string(),
-            Some(name) if s.phases.get(i + 1).is_some_and(|n| n.name == name) => String::new(),
+            Some(end @ ("done" | "fail")) => format!(", then {end}"),
             Some(name) => format!(", then `{name}`"),
         };
         let time = Scale::for_values("s", &[p.start, p.end]);

@@ -194,21 +194,14 @@ impl<'a> Checker<'a> {
                     ("force", None, Some(Qualifier::Along(d))) => {
                         let v = self.eval(d, Context::Constant);
                         self.expect_kind(&v, Kind::Direction, "along", d);
+                        // A zero or infinite direction was refused as the direction
+                        // it is (E0414); the others are normalised here.
                         let direction = match &v {
                             Val::Vector(c) if c.len() == space => {
                                 let c: Vec<f64> = c.iter().map(|q| q.value).collect();
                                 let length = c.iter().map(|x| x * x).sum::<f64>().sqrt();
-                                if length > 0.0 && length.is_finite() {
-                                    Some(c.iter().map(|x| x / length).collect())
-                                } else {
-                                    misuse(
-                                        self,
-                                        "`force along` needs a direction, not a zero vector".to_string(),
-                                        "write the direction the force is measured along, `force along (0, 1) > 5 N`",
-                                        d.span,
-                                    );
-                                    None
-                                }
+                                (length > 0.0 && length.is_finite())
+                                    .then(|| c.iter().map(|x| x / length).collect())
                             }
                             _ => None,
                         };

@@ -706,8 +706,13 @@ impl Simulation {
                 }),
             };
             // Where each ending leads, named before the run (the step allocates nothing).
+            // The next phase in order (or the end after the last) is no news and
+            // is not named.
+            let last = index + 1 == program.phases.len();
             let name_of = |step: Step| match step {
+                Step::Phase(i) if i == index + 1 => String::new(),
                 Step::Phase(i) => program.phases[i].name.clone(),
+                Step::Done if last => String::new(),
                 Step::Done => "done".to_string(),
                 Step::Fail => "fail".to_string(),
             };

@@ -73,8 +73,10 @@ pub struct PhaseSummary {
     pub start: f64,
     pub end: f64,
     pub ended_by: PhaseEnd,
-    /// Where the supervisor went when the phase ended: the next phase's name,
-    /// `done` or `fail`; absent when the run ended in it or never entered it.
+    /// Where the supervisor went when the phase ended, when that was not the
+    /// next phase in order (nor, after the last phase, the end): a phase's name,
+    /// `done` or `fail` (issue 13 §6); absent too when the run ended in it or
+    /// never entered it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub next: Option<String>,
     /// Control steps run in the phase (zero: it ended as soon as it began).
@@ -277,7 +279,8 @@ pub(crate) struct PhaseAccumulator {
     /// commanded nothing, when it ended at once).
     pub visited: bool,
     /// Where the phase leads when it ends by its condition, and by its duration
-    /// or timeout: names made before the run, taken into `summary.next`.
+    /// or timeout, empty for the next phase in order: names made before the run,
+    /// taken into `summary.next`.
     pub next_names: [String; 2],
 }
 
@@ -296,10 +299,12 @@ impl PhaseAccumulator {
         }
     }
 
-    /// Records where the phase went after ending by `end` (no allocation).
+    /// Records where the phase went after ending by `end`, unless that was the
+    /// next phase in order or, after the last, the end (no allocation).
     pub fn record_next(&mut self, end: PhaseEnd) {
         let slot = usize::from(end != PhaseEnd::Condition);
-        self.summary.next = Some(std::mem::take(&mut self.next_names[slot]));
+        let name = std::mem::take(&mut self.next_names[slot]);
+        self.summary.next = (!name.is_empty()).then_some(name);
     }
 
     /// Records one sample at run time `t`: per-valley errors (m), then per orientation
