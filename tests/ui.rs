@@ -217,7 +217,16 @@ fn run_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
     let out = imp(&["run", file, "--json"]);
     let mut problems = Vec::new();
-    if !out.status.success() {
+    // A task that ended in `fail` ran as it should and exits with status 3
+    // (issue 13 §6): exactly when its summary says so.
+    let failed = out.status.code() == Some(3);
+    if failed != String::from_utf8_lossy(&out.stdout).contains("\"result\":\"failed\"") {
+        problems.push(format!(
+            "exit status {:?} disagrees with the summary's result",
+            out.status.code()
+        ));
+    }
+    if !out.status.success() && !failed {
         problems.push(format!(
             "imp run failed:\n{}",
             String::from_utf8_lossy(&out.stderr)
