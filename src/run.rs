@@ -829,6 +829,7 @@ mod tests {
             start: 0.0,
             end: 1.0,
             ended_by: PhaseEnd::Duration,
+            next: None,
             samples: 1000,
             valleys: Vec::new(),
             orientation_valleys: Vec::new(),

@@ -21,6 +21,9 @@ fn phase(primitives: Vec<Field>) -> Phase {
         location: Location::default(),
         grasp: None,
         release: None,
+        on_condition: None,
+        on_duration: None,
+        timeout: false,
     }
 }
 

@@ -123,10 +123,18 @@ fn a_dwell_ends_the_phase_once_the_condition_has_held_unbroken_for_its_time() {
     let inside: Vec<(f64, bool)> = x
         .iter()
         .zip(&y)
-        .map(|((t, x), (_, y))| (*t, ((x - 0.55).powi(2) + (y - 0.35).powi(2)).sqrt() <= within))
+        .map(|((t, x), (_, y))| {
+            (
+                *t,
+                ((x - 0.55).powi(2) + (y - 0.35).powi(2)).sqrt() <= within,
+            )
+        })
         .collect();
     let before_end: Vec<&(f64, bool)> = inside.iter().filter(|(t, _)| *t <= end + 1e-12).collect();
-    assert!(before_end.last().is_some_and(|(_, i)| *i), "inside at the end");
+    assert!(
+        before_end.last().is_some_and(|(_, i)| *i),
+        "inside at the end"
+    );
     let entered = before_end
         .iter()
         .rev()
@@ -164,7 +172,10 @@ fn force_components_and_directions_read_the_interface_force_on_the_end_point() {
         ("force.y > 3 N", [0.0, 1.0]),
         (
             "force along (1, 1) > 2 N",
-            [std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2],
+            [
+                std::f64::consts::FRAC_1_SQRT_2,
+                std::f64::consts::FRAC_1_SQRT_2,
+            ],
         ),
     ] {
         let p = program(&format!(
@@ -220,11 +231,16 @@ fn a_coordinate_and_a_distance_end_their_phases_where_the_trace_crosses_them() {
     let (result, trace) = traced(&p);
     let s = &result.summary;
     assert_eq!(s.phases[0].ended_by, PhaseEnd::Condition);
-    assert_eq!(first(&trace, 0.0, |[_, y, _, _]| y < 0.40), Some(s.phases[0].end));
+    assert_eq!(
+        first(&trace, 0.0, |[_, y, _, _]| y < 0.40),
+        Some(s.phases[0].end)
+    );
     assert_eq!(s.phases[1].ended_by, PhaseEnd::Condition);
     let start = s.phases[1].start;
     assert_eq!(
-        first(&trace, start, |[x, y, _, _]| ((x - 0.50).powi(2) + (y - 0.45).powi(2)).sqrt()
+        first(&trace, start, |[x, y, _, _]| ((x - 0.50).powi(2)
+            + (y - 0.45).powi(2))
+        .sqrt()
             < 0.005),
         Some(s.phases[1].end)
     );

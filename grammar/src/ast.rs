@@ -135,7 +135,7 @@ pub struct Block {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
     Statement(Statement),
-    Phase(Phase),
+    Phase(Box<Phase>),
     Use(Use),
 }
 

@@ -716,8 +716,12 @@ pub fn condition(c: &Condition) -> String {
             dwell,
             ..
         } => {
-            let target = target.as_ref().map_or(String::new(), |t| format!("{} ", t.name));
-            let dwell = dwell.as_ref().map_or(String::new(), |d| format!(" for {}", expr(d)));
+            let target = target
+                .as_ref()
+                .map_or(String::new(), |t| format!("{} ", t.name));
+            let dwell = dwell
+                .as_ref()
+                .map_or(String::new(), |d| format!(" for {}", expr(d)));
             format!("reached {target}within {}{dwell}", expr(within))
         }
         Condition::Compare {

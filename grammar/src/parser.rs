@@ -276,7 +276,7 @@ fn lower_block(pair: Pair<'_, Rule>) -> Lowered<Block> {
 fn lower_stmt(pair: Pair<'_, Rule>) -> Lowered<Stmt> {
     Ok(match pair.as_rule() {
         Rule::named_stmt | Rule::plain_stmt => Stmt::Statement(lower_statement(pair)?),
-        Rule::phase => Stmt::Phase(lower_phase(pair)?),
+        Rule::phase => Stmt::Phase(Box::new(lower_phase(pair)?)),
         Rule::use_stmt => Stmt::Use(lower_use(pair)?),
         other => unreachable!("unexpected statement {other:?}"),
     })
@@ -532,7 +532,9 @@ fn lower_cond_atom(pair: Pair<'_, Rule>) -> Lowered<Condition> {
                 }
             }
             let within: Expr = within.expect("reached distance");
-            let end = dwell.as_ref().map_or(within.span.end, |d: &Expr| d.span.end);
+            let end = dwell
+                .as_ref()
+                .map_or(within.span.end, |d: &Expr| d.span.end);
             let span = Span::new(start, end);
             Condition::Reached {
                 target,

@@ -215,7 +215,10 @@ impl Phase {
         self.on_condition.is_some()
             || self.on_duration.is_some()
             || self.timeout
-            || self.until.as_ref().is_some_and(Condition::is_new_in_version_2)
+            || self
+                .until
+                .as_ref()
+                .is_some_and(Condition::is_new_in_version_2)
     }
 }
 
@@ -234,7 +237,9 @@ impl Program {
             None if index + 1 < self.phases.len() => Step::Phase(index + 1),
             None | Some(Next::Done) => Step::Done,
             Some(Next::Fail) => Step::Fail,
-            Some(Next::Phase(name)) => Step::Phase(self.phases.iter().position(|p| &p.name == name)?),
+            Some(Next::Phase(name)) => {
+                Step::Phase(self.phases.iter().position(|p| &p.name == name)?)
+            }
         })
     }
 
@@ -245,7 +250,10 @@ impl Program {
             return Vec::new();
         };
         let mut out = Vec::new();
-        for (has, condition) in [(phase.until.is_some(), true), (phase.duration.is_some(), false)] {
+        for (has, condition) in [
+            (phase.until.is_some(), true),
+            (phase.duration.is_some(), false),
+        ] {
             if has && let Some(step) = self.step_after(index, condition) {
                 out.push(step);
             }
@@ -1358,10 +1366,7 @@ impl Validator {
                     slot: slot_of(from, cycle[0]),
                 },
                 &format!("phase `{}`", names[0]),
-                Problem::Size(format!(
-                    "the phases form a cycle: {}",
-                    names.join(" → ")
-                )),
+                Problem::Size(format!("the phases form a cycle: {}", names.join(" → "))),
             );
         }
         let Some(workpiece) = &program.world.workpiece else {

@@ -126,6 +126,9 @@ fn fields(
         location: Location::default(),
         grasp: None,
         release: None,
+        on_condition: None,
+        on_duration: None,
+        timeout: false,
     };
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()
@@ -369,6 +372,9 @@ fn phase_fields(primitives: Vec<Primitive>, n_joints: usize) -> FieldSet {
         location: Location::default(),
         grasp: None,
         release: None,
+        on_condition: None,
+        on_duration: None,
+        timeout: false,
     };
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()

@@ -120,8 +120,31 @@ fn field(n: usize) -> impl Strategy<Value = Field> {
 
 fn condition() -> impl Strategy<Value = Condition> {
     let leaf = prop_oneof![
-        (proptest::option::of(name()), num())
-            .prop_map(|(valley, within)| Condition::Reached { valley, within }),
+        (proptest::option::of(name()), num(), num()).prop_map(|(valley, within, dwell)| {
+            Condition::Reached {
+                valley,
+                within,
+                dwell,
+            }
+        }),
+        // The conditions of issue 13 §6.
+        (proptest::collection::vec(num(), 2..=3), num()).prop_map(|(direction, value)| {
+            Condition::Force {
+                direction,
+                op: Comparison::Ge,
+                value,
+            }
+        }),
+        (0usize..3, num()).prop_map(|(axis, value)| Condition::Position {
+            axis,
+            op: Comparison::Lt,
+            value,
+        }),
+        (name(), num()).prop_map(|(name, value)| Condition::DistanceTo {
+            name,
+            op: Comparison::Gt,
+            value,
+        }),
         (
             prop_oneof![
                 Just(Metric::Force),
@@ -137,6 +160,15 @@ fn condition() -> impl Strategy<Value = Condition> {
     leaf.prop_recursive(2, 6, 2, |inner| {
         (inner.clone(), inner).prop_map(|(a, b)| Condition::And(Box::new(a), Box::new(b)))
     })
+}
+
+/// Where a phase's ending leads (issue 13 §6), or nothing (the next in order).
+fn next() -> impl Strategy<Value = Option<Next>> {
+    proptest::option::of(prop_oneof![
+        name().prop_map(Next::Phase),
+        Just(Next::Done),
+        Just(Next::Fail),
+    ])
 }
 
 fn location() -> impl Strategy<Value = Location> {
@@ -161,16 +193,31 @@ fn program() -> impl Strategy<Value = Program> {
             proptest::option::of(num()),
             proptest::option::of(condition()),
             location(),
+            (next(), next(), any::<bool>()),
         )
-            .prop_map(|(name, primitives, duration, until, location)| Phase {
-                name,
-                primitives,
-                duration,
-                until,
-                location,
-                grasp: None,
-                release: None,
-            });
+            .prop_map(
+                |(
+                    name,
+                    primitives,
+                    duration,
+                    until,
+                    location,
+                    (on_condition, on_duration, timeout),
+                )| {
+                    Phase {
+                        name,
+                        primitives,
+                        duration,
+                        until,
+                        location,
+                        grasp: None,
+                        release: None,
+                        on_condition,
+                        on_duration,
+                        timeout,
+                    }
+                },
+            );
         (
             proptest::collection::vec(phase, 1..4),
             vector(n),

@@ -136,6 +136,7 @@ fn busy_planar() -> Program {
             Box::new(Condition::Reached {
                 valley: None,
                 within: 0.001,
+                dwell: 0.0,
             }),
             Box::new(Condition::Compare {
                 metric: Metric::Speed,

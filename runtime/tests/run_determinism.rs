@@ -53,6 +53,7 @@ fn busy_program() -> imp_runtime::program::Program {
     approach.until = Some(Condition::Reached {
         valley: Some("above".into()),
         within: 0.015,
+        dwell: 0.0,
     });
     let mut press = phase(
         "press",

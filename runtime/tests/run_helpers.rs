@@ -140,6 +140,9 @@ pub fn phase(name: &str, primitives: Vec<Primitive>) -> Phase {
         location: Location::default(),
         grasp: None,
         release: None,
+        on_condition: None,
+        on_duration: None,
+        timeout: false,
     }
 }
 

@@ -1886,6 +1886,9 @@ mod tests {
             location: Location::default(),
             grasp: None,
             release: None,
+            on_condition: None,
+            on_duration: None,
+            timeout: false,
         }
     }
 
@@ -1893,6 +1896,7 @@ mod tests {
         Condition::Reached {
             valley: valley.map(str::to_string),
             within,
+            dwell: 0.0,
         }
     }
 

@@ -342,7 +342,7 @@ impl<'a> Checker<'a> {
             .stmts
             .iter()
             .filter_map(|s| match s {
-                Stmt::Phase(p) => Some(p),
+                Stmt::Phase(p) => Some(&**p),
                 _ => None,
             })
             .collect();

@@ -165,8 +165,12 @@ impl<'a> Checker<'a> {
                 };
                 // What the metric compares, and the dimension of its value.
                 let (dim, kind) = match (word, component, qualifier) {
-                    ("force", None, None) => (Dim::FORCE, Some(Metric::Plain(program::Metric::Force))),
-                    ("speed", None, None) => (Dim::VELOCITY, Some(Metric::Plain(program::Metric::Speed))),
+                    ("force", None, None) => {
+                        (Dim::FORCE, Some(Metric::Plain(program::Metric::Force)))
+                    }
+                    ("speed", None, None) => {
+                        (Dim::VELOCITY, Some(Metric::Plain(program::Metric::Speed)))
+                    }
                     ("time", None, None) => (Dim::TIME, Some(Metric::Plain(program::Metric::Time))),
                     ("distance", None, None) => {
                         (Dim::LENGTH, Some(Metric::Plain(program::Metric::Distance)))
@@ -177,11 +181,21 @@ impl<'a> Checker<'a> {
                         let axis = component.unwrap_or(word);
                         misuse(
                             self,
-                            format!("`{}` names axis {axis} of a task with {space} coordinates", metric.name),
+                            format!(
+                                "`{}` names axis {axis} of a task with {space} coordinates",
+                                metric.name
+                            ),
                             "a planar task has the coordinates x and y only",
                             metric.span,
                         );
-                        (if word == "force" { Dim::FORCE } else { Dim::LENGTH }, None)
+                        (
+                            if word == "force" {
+                                Dim::FORCE
+                            } else {
+                                Dim::LENGTH
+                            },
+                            None,
+                        )
                     }
                     ("force", Some(axis), None) => {
                         let mut direction = vec![0.0; space];
@@ -208,13 +222,18 @@ impl<'a> Checker<'a> {
                         (Dim::FORCE, direction.map(Metric::Force))
                     }
                     ("distance", None, Some(Qualifier::To(name))) => {
-                        if valleys.contains(&name.name) || valleys.hills.contains(&name.name.as_str()) {
+                        if valleys.contains(&name.name)
+                            || valleys.hills.contains(&name.name.as_str())
+                        {
                             (Dim::LENGTH, Some(Metric::DistanceTo(name.name.clone())))
                         } else {
                             let help = did_you_mean(
                                 &name.name,
                                 valleys.in_order().chain(valleys.hills.iter().copied()),
-                                || "name a valley or a hill of this phase or of its task".to_string(),
+                                || {
+                                    "name a valley or a hill of this phase or of its task"
+                                        .to_string()
+                                },
                             );
                             self.diags.push(Diag::UnknownReference {
                                 name: name.name.clone(),

@@ -188,7 +188,8 @@ fn phases_resolve_their_durations_and_conditions() {
         **a,
         Condition::Reached {
             valley: Some("v".to_string()),
-            within: 0.001
+            within: 0.001,
+            dwell: 0.0,
         }
     );
     assert_eq!(task.phases[1].primitives[0].name, "w");

@@ -42,9 +42,9 @@ mod trace;
 pub use error::{RuntimeError, SafeTorque};
 pub use plant::Plant;
 pub use summary::{
-    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange,
-    PayloadSummary, PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION,
-    SETTLING_HOLD, TaskResult, ValleySummary,
+    ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange, PayloadSummary,
+    PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD,
+    TaskResult, ValleySummary,
 };
 pub use supervisor::DistanceFrom;
 pub use supervisor::{Observation, Until};

@@ -228,18 +228,21 @@ impl Until {
             Until::Position { axis, op, value } => compare(obs.x[*axis], *op, *value),
             Until::DistanceTo { from, op, value } => {
                 let measured = match from {
-                    DistanceFrom::Valley(i) => {
-                        fields.valleys().nth(*i).map_or(f64::INFINITY, |(_, v)| to_target(v))
-                    }
-                    DistanceFrom::Hill(i) => fields.hills().nth(*i).map_or(f64::INFINITY, |(_, h)| {
-                        h.distance(&FieldState {
-                            phase_time: obs.phase_time,
-                            x: obs.x,
-                            v: obs.v,
-                            invaders: obs.invaders,
+                    DistanceFrom::Valley(i) => fields
+                        .valleys()
+                        .nth(*i)
+                        .map_or(f64::INFINITY, |(_, v)| to_target(v)),
+                    DistanceFrom::Hill(i) => {
+                        fields.hills().nth(*i).map_or(f64::INFINITY, |(_, h)| {
+                            h.distance(&FieldState {
+                                phase_time: obs.phase_time,
+                                x: obs.x,
+                                v: obs.v,
+                                invaders: obs.invaders,
+                            })
+                            .0
                         })
-                        .0
-                    }),
+                    }
                 };
                 compare(measured, *op, *value)
             }

@@ -331,6 +331,7 @@ mod tests {
         let reached = Condition::Reached {
             valley: None,
             within: 1e-3,
+            dwell: 0.0,
         };
         assert_eq!(decide(&reached, None), Decided::Open);
     }
@@ -348,6 +349,9 @@ mod tests {
             },
             grasp: None,
             release: None,
+            on_condition: None,
+            on_duration: None,
+            timeout: false,
         }
     }
 
