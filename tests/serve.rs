@@ -12,7 +12,7 @@ use std::thread::JoinHandle;
 
 use imp_runtime::program::{Program, RobotSpec};
 use imp_runtime::session::{Event, Session};
-use imp_runtime::sim::{PhaseEnd, Plant, RunOptions};
+use imp_runtime::sim::{PhaseEnd, PhaseSummary, Plant, RunOptions, TaskResult};
 use imp_runtime::world::{Environment, Scaling, build_arm};
 use nalgebra::Vector3;
 use serde_json::{Value, json};
@@ -216,11 +216,9 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     let mut acceleration = Vector3::zeros();
     let mut worst = 0.0_f64;
     let mut changes = Vec::new();
-    let ended_early = expected
-        .summary
-        .phases
-        .last()
-        .is_some_and(|p| p.ended_by != PhaseEnd::RunEnd);
+    let mut changes_to: Vec<String> = Vec::new();
+    // The task ended (into `done` or `fail`, issue 13 §6) before the run's duration.
+    let ended_early = expected.summary.result != TaskResult::Unfinished;
     for k in 0..=trace.len() {
         let t = k as f64 * dt;
         // The force sensor of `Simulation::step`: walls, noise and the workpiece.
@@ -246,6 +244,12 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
             // `imp run` stopped here: its last phase ended (the session goes on).
             if ended_early {
                 assert_eq!(reply["events"][0]["event"], "done", "{file}: {reply}");
+                let failed = expected.summary.result == TaskResult::Failed;
+                assert_eq!(
+                    reply["events"][0]["result"],
+                    if failed { "failed" } else { "done" },
+                    "{file}: {reply}"
+                );
             }
             break;
         }
@@ -259,6 +263,9 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         }
         for event in reply["events"].as_array().expect("events") {
             changes.push((event["event"].clone(), event["t"].as_f64().expect("t")));
+            if event["event"] == "phase" {
+                changes_to.push(event["to"].as_str().unwrap_or("").to_string());
+            }
         }
         plant.step(dt, &tau, &env, noise).expect("plant step");
         let (x_next, v_next) = plant.end_point().expect("end-point");
@@ -278,8 +285,17 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         .filter(|(kind, _)| kind == "phase")
         .map(|(_, t)| *t)
         .collect();
-    let expected_starts: Vec<f64> = phases.iter().skip(1).map(|p| p.start).collect();
+    // The phases the supervisor entered, in the order it entered them.
+    let mut entered: Vec<&PhaseSummary> = phases
+        .iter()
+        .filter(|p| p.ended_by != PhaseEnd::NotEntered)
+        .collect();
+    entered.sort_by(|a, b| a.start.total_cmp(&b.start));
+    let expected_starts: Vec<f64> = entered.iter().skip(1).map(|p| p.start).collect();
     assert_eq!(starts, expected_starts, "{file}: phase changes");
+    let targets: Vec<String> = changes_to.iter().map(|t| t.to_string()).collect();
+    let expected_targets: Vec<String> = entered.iter().skip(1).map(|p| p.name.clone()).collect();
+    assert_eq!(targets, expected_targets, "{file}: the phases the supervisor went to");
     let (status, log, rest) = server.finish();
     assert!(status.success(), "{file}: {status}\n{log}");
     assert!(rest.is_empty(), "nothing after the last answer: {rest:?}");
@@ -288,6 +304,11 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
 #[test]
 fn reference_client_reproduces_imp_run_with_walls_workpiece_and_conditions() {
     reference_client_matches_imp_run("examples/bearing_insertion.imp", None);
+}
+
+#[test]
+fn reference_client_reproduces_imp_run_through_a_timeout_into_fail() {
+    reference_client_matches_imp_run("tests/run/timeout_fail.imp", None);
 }
 
 #[test]

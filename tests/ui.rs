@@ -11,7 +11,8 @@
 //!   program) and prints `NAME.explain` (derived values and certificates).
 //! - every `.imp` under `examples/` and `tests/run/`: `imp run --json` gives the
 //!   summary in `tests/run/NAME.json`, every number rounded to 4 significant
-//!   digits (so the goldens pin behaviour, not the last bits of libm).
+//!   digits (so the goldens pin behaviour, not the last bits of libm); the
+//!   exit status is 3 exactly when the summary's `result` is `failed`.
 //! - every `.imp` under `examples/` and `tests/ui/`: formatting is idempotent
 //!   and the formatted file parses to the same AST.
 //!
