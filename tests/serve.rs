@@ -295,7 +295,10 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     assert_eq!(starts, expected_starts, "{file}: phase changes");
     let targets: Vec<String> = changes_to.iter().map(|t| t.to_string()).collect();
     let expected_targets: Vec<String> = entered.iter().skip(1).map(|p| p.name.clone()).collect();
-    assert_eq!(targets, expected_targets, "{file}: the phases the supervisor went to");
+    assert_eq!(
+        targets, expected_targets,
+        "{file}: the phases the supervisor went to"
+    );
     let (status, log, rest) = server.finish();
     assert!(status.success(), "{file}: {status}\n{log}");
     assert!(rest.is_empty(), "nothing after the last answer: {rest:?}");
