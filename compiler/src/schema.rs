@@ -511,19 +511,34 @@ const PRIMITIVES: &[Head] = &[
     ),
 ];
 
+/// `first` then `then`, as one array: how PHASE and TASK take every primitive from
+/// PRIMITIVES, so that a primitive added there cannot be missing from either (`press`
+/// and `torque` once were, when they listed `PRIMITIVES[0..9]` by hand).
+const fn concat<const N: usize>(first: &[Head], then: &[Head]) -> [Head; N] {
+    assert!(
+        N == first.len() + then.len(),
+        "concat: N is not the two lengths' sum"
+    );
+    let mut out = [first[0]; N];
+    let mut i = 0;
+    while i < first.len() {
+        out[i] = first[i];
+        i += 1;
+    }
+    let mut j = 0;
+    while j < then.len() {
+        out[first.len() + j] = then[j];
+        j += 1;
+    }
+    out
+}
+
 /// A phase's statements: the primitives, and the grasp and release that change
 /// what the end-point carries as the phase begins (issue 13 §5).
-const PHASE: &[Head] = &[
-    PRIMITIVES[0],
-    PRIMITIVES[1],
-    PRIMITIVES[2],
-    PRIMITIVES[3],
-    PRIMITIVES[4],
-    PRIMITIVES[5],
-    PRIMITIVES[6],
-    PRIMITIVES[7],
-    PRIMITIVES[8],
-    PRIMITIVES[9],
+const PHASE: &[Head] = &concat::<{ PRIMITIVES.len() + PHASE_ONLY.len() }>(PRIMITIVES, PHASE_ONLY);
+
+/// The statements a phase has besides the primitives.
+const PHASE_ONLY: &[Head] = &[
     head(
         "grasp",
         false,
@@ -540,17 +555,11 @@ const PHASE: &[Head] = &[
     ),
 ];
 
-const TASK: &[Head] = &[
-    PRIMITIVES[0],
-    PRIMITIVES[1],
-    PRIMITIVES[2],
-    PRIMITIVES[3],
-    PRIMITIVES[4],
-    PRIMITIVES[5],
-    PRIMITIVES[6],
-    PRIMITIVES[7],
-    PRIMITIVES[8],
-    PRIMITIVES[9],
+/// A task's statements: the primitives, then its limits, workspace and guards.
+const TASK: &[Head] = &concat::<{ PRIMITIVES.len() + TASK_ONLY.len() }>(PRIMITIVES, TASK_ONLY);
+
+/// The statements a task has besides the primitives.
+const TASK_ONLY: &[Head] = &[
     head(
         "limit",
         false,
@@ -707,8 +716,8 @@ mod tests {
 
     #[test]
     fn a_phase_allows_every_primitive_and_the_payload_changes() {
-        // PHASE lists the primitives by index: a primitive added to PRIMITIVES
-        // must be added there too (and to TASK).
+        // PHASE and TASK are PRIMITIVES followed by their own statements (`concat`),
+        // so every primitive is in both, in PRIMITIVES' order.
         for p in PRIMITIVES {
             assert!(
                 Block::Phase.find(p.name).is_some(),
@@ -718,6 +727,9 @@ mod tests {
             assert!(Block::Task.find(p.name).is_some(), "`{}` in a task", p.name);
         }
         assert_eq!(PHASE.len(), PRIMITIVES.len() + 2);
+        assert_eq!(&PHASE[..PRIMITIVES.len()], PRIMITIVES);
+        assert_eq!(&TASK[..PRIMITIVES.len()], PRIMITIVES);
+        assert_eq!(&TASK[PRIMITIVES.len()..], TASK_ONLY);
         assert!(Block::Phase.find("grasp").is_some() && Block::Phase.find("release").is_some());
     }
 
