@@ -28,7 +28,7 @@ pub(crate) struct PrimSpans {
     /// The statement's head.
     pub head: Span,
     /// The spans of its properties' values by name (`""` for the head's value).
-    pub props: HashMap<String, Span>,
+    pub props: crate::tree::Props,
     /// A valley's tolerance: force (N) and position (m) per axis.
     pub tolerance: Option<(Vec<f64>, Vec<f64>)>,
 }

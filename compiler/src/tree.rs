@@ -10,7 +10,6 @@
 //! destructures every node without `..`, so a field it ignored would be an
 //! unused variable.
 
-use std::collections::HashMap;
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::{
@@ -192,6 +191,31 @@ pub(crate) struct PhaseNode {
     pub payload: Option<(bool, String, Span)>,
 }
 
+/// The spans of a statement's property values by name (`""` for the head's value), in
+/// the order written. A statement has a handful, so a scan of a short vector of the
+/// schema's own `&'static str` names beats a hash map of owned copies, which the
+/// checker built for every primitive (17 % of `check` in the issue 10 profile).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Props(Vec<(&'static str, Span)>);
+
+impl Props {
+    /// The span of property `name`'s value; the last if it was written twice (as a map
+    /// built from the same entries would keep).
+    pub fn get(&self, name: &str) -> Option<&Span> {
+        self.0.iter().rev().find(|(n, _)| *n == name).map(|(_, s)| s)
+    }
+
+    pub fn contains_key(&self, name: &str) -> bool {
+        self.get(name).is_some()
+    }
+}
+
+impl FromIterator<(&'static str, Span)> for Props {
+    fn from_iter<I: IntoIterator<Item = (&'static str, Span)>>(entries: I) -> Self {
+        Props(entries.into_iter().collect())
+    }
+}
+
 /// One primitive: a named force field.
 #[derive(Clone, Debug)]
 pub(crate) struct PrimNode {
@@ -201,7 +225,7 @@ pub(crate) struct PrimNode {
     pub at: Span,
     pub head_span: Span,
     /// The spans of its properties' values by name (`""` for the head's value).
-    pub props: HashMap<String, Span>,
+    pub props: Props,
     pub kind: PrimKind,
 }
 

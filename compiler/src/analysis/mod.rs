@@ -59,7 +59,7 @@ pub(crate) struct Sink {
 pub(crate) struct Lowered<'p> {
     pub primitive: &'p Primitive,
     pub head: Span,
-    pub props: &'p HashMap<String, Span>,
+    pub props: &'p crate::tree::Props,
     /// A valley's tolerance: force (N) and position (m) per axis.
     pub tolerance: &'p Option<(Vec<f64>, Vec<f64>)>,
 }
@@ -296,7 +296,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             })
         })
         .collect();
-    let no_props = HashMap::new();
+    let no_props = crate::tree::Props::default();
     let no_tolerance = None;
     for ((phase, lowered), weight) in phases.iter().zip(&weights) {
         let entry = match (&exit, &start) {

@@ -100,9 +100,9 @@ impl<'a> Checker<'a> {
             }
             name.push_str(own);
         }
-        let props: std::collections::HashMap<String, imp_grammar::ast::Span> = (&c.given)
+        let props: crate::tree::Props = (&c.given)
             .into_iter()
-            .map(|(n, e)| (n.to_string(), e.value_span))
+            .map(|(n, e)| (*n, e.value_span))
             .collect();
         let mut orientation = None;
         let kind = match c.head.name {
