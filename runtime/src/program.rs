@@ -437,7 +437,8 @@ pub enum Target {
 }
 
 /// Motion along a path. A `line` or `polyline` is travelled once at constant
-/// speed in `time` seconds, then the point stays at the end; a `circle` is
+/// speed in `time` seconds, a `MinimumJerk` polyline and a `Spline` once in `time`
+/// seconds starting and ending at rest, then the point stays at the end; a `circle` is
 /// travelled counter-clockwise (in the x–y plane) once every `time` seconds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Motion {
@@ -451,6 +452,14 @@ pub enum Path {
     Line { from: Vec<f64>, to: Vec<f64> },
     Polyline { points: Vec<Vec<f64>> },
     Circle { center: Vec<f64>, radius: f64 },
+    /// A polyline (a line is one of two points) travelled once in `time` s by minimum
+    /// jerk: arc length L (10τ³ − 15τ⁴ + 6τ⁵), τ = t/time, at rest at both ends, peak
+    /// speed 1.875 L/time (issue 13 §7; `smooth` in the language).
+    MinimumJerk { points: Vec<Vec<f64>> },
+    /// The clamped cubic spline through the points, travelled once in `time` s: knot
+    /// times proportional to the chord lengths, C² at the interior knots, at rest at
+    /// both ends (issue 13 §7; `spline(a, b, …)` in the language).
+    Spline { points: Vec<Vec<f64>> },
 }
 
 /// The shape a hill repels from.
@@ -1362,7 +1371,9 @@ impl Validator {
                 self.vector(place.clone(), what, from);
                 self.vector(place.clone(), what, to);
             }
-            Path::Polyline { points } => {
+            Path::Polyline { points }
+            | Path::MinimumJerk { points }
+            | Path::Spline { points } => {
                 if points.is_empty() {
                     self.push(place.clone(), what, Problem::Size("no points".to_string()));
                 }

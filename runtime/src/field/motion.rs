@@ -1,4 +1,13 @@
 //! Points moving along a [`program::Path`]: moving valley targets and invaders.
+//!
+//! Three timings (issue 13 §7): constant speed along a `line` or `polyline`; minimum
+//! jerk along a polyline (`smooth`), the arc length s(τ) = L (10τ³ − 15τ⁴ + 6τ⁵) of
+//! Flash and Hogan's minimum-jerk movement, τ = t/T, which starts and ends at rest with
+//! zero acceleration and peaks at 1.875 L/T at τ = ½; and a `spline` through points, the
+//! clamped cubic spline of the points against knot times proportional to the chord
+//! length between them: C² at every interior knot, at rest at both ends.
+//!
+//! [`program::Path`]: crate::program::Path
 
 use nalgebra::Vector3;
 
@@ -8,9 +17,10 @@ use super::vector;
 
 /// A path with its timing, ready to be sampled without allocation.
 ///
-/// Lines and polylines are travelled once at constant speed in `time` seconds and
-/// the point then rests at the end; a circle is travelled counter-clockwise in the
-/// x–y plane once every `time` seconds, starting at `center + (radius, 0, 0)`.
+/// Lines and polylines are travelled once in `time` seconds (at constant speed, or by
+/// minimum jerk) and the point then rests at the end; a spline likewise; a circle is
+/// travelled counter-clockwise in the x–y plane once every `time` seconds, starting at
+/// `center + (radius, 0, 0)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MovingPoint {
     kind: Kind,
@@ -20,10 +30,20 @@ pub struct MovingPoint {
 
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
-    /// Vertices (m, world frame) and the arc length at each, m.
+    /// Vertices (m, world frame) and the arc length at each, m; `smooth` for
+    /// minimum-jerk timing, else constant speed.
     Polyline {
         points: Vec<Vector3<f64>>,
         arc: Vec<f64>,
+        smooth: bool,
+    },
+    /// A clamped cubic spline: on knot interval i, the Hermite cubic from `points[i]`
+    /// to `points[i + 1]` with velocities `velocities[i]`, `velocities[i + 1]` (m/s)
+    /// over `knots[i]`–`knots[i + 1]` (s).
+    Spline {
+        points: Vec<Vector3<f64>>,
+        velocities: Vec<Vector3<f64>>,
+        knots: Vec<f64>,
     },
     Circle {
         center: Vector3<f64>,
@@ -31,15 +51,29 @@ enum Kind {
     },
 }
 
+/// The minimum-jerk arc-length fraction s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its derivative
+/// ds/dτ = 30τ²(1 − τ)², for τ in [0, 1].
+fn minimum_jerk(tau: f64) -> (f64, f64) {
+    let tau2 = tau * tau;
+    let s = tau2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+    let one_minus = 1.0 - tau;
+    (s, 30.0 * tau2 * one_minus * one_minus)
+}
+
+/// The peak of ds/dτ of [`minimum_jerk`], at τ = ½: 30/16.
+pub const MINIMUM_JERK_PEAK: f64 = 1.875;
+
 impl MovingPoint {
     /// Builds the sampler for `motion`.
     pub fn new(motion: &Motion) -> Self {
+        let points = |points: &[Vec<f64>]| -> Vec<Vector3<f64>> {
+            points.iter().map(|p| vector(p)).collect()
+        };
         let kind = match &motion.path {
-            Path::Line { from, to } => polyline(&[vector(from), vector(to)]),
-            Path::Polyline { points } => {
-                let points: Vec<Vector3<f64>> = points.iter().map(|p| vector(p)).collect();
-                polyline(&points)
-            }
+            Path::Line { from, to } => polyline(&[vector(from), vector(to)], false),
+            Path::Polyline { points: p } => polyline(&points(p), false),
+            Path::MinimumJerk { points: p } => polyline(&points(p), true),
+            Path::Spline { points: p } => spline(&points(p), motion.time),
             Path::Circle { center, radius } => Kind::Circle {
                 center: vector(center),
                 radius: *radius,
@@ -55,7 +89,11 @@ impl MovingPoint {
     pub fn at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let t = t.max(0.0);
         match &self.kind {
-            Kind::Polyline { points, arc } => {
+            Kind::Polyline {
+                points,
+                arc,
+                smooth,
+            } => {
                 let total = *arc.last().unwrap_or(&0.0);
                 if points.len() < 2
                     || total <= 0.0
@@ -66,8 +104,15 @@ impl MovingPoint {
                     let end = points.last().copied().unwrap_or_else(Vector3::zeros);
                     return (end, Vector3::zeros());
                 }
-                let speed = total / self.time;
-                let s = speed * t;
+                // The arc length travelled and its rate: L t/T and L/T at constant
+                // speed, L s(τ) and L s'(τ)/T by minimum jerk.
+                let (s, speed) = if *smooth {
+                    let (fraction, rate) = minimum_jerk(t / self.time);
+                    (total * fraction, total * rate / self.time)
+                } else {
+                    let speed = total / self.time;
+                    (speed * t, speed)
+                };
                 // The segment holding arc length s (few vertices: a linear scan).
                 let mut i = 0;
                 while i + 2 < points.len() && arc[i + 1] < s {
@@ -80,6 +125,27 @@ impl MovingPoint {
                     Vector3::zeros()
                 };
                 (points[i] + direction * (s - arc[i]), direction * speed)
+            }
+            Kind::Spline {
+                points,
+                velocities,
+                knots,
+            } => {
+                let end = *knots.last().unwrap_or(&0.0);
+                if points.len() < 2 || t >= end {
+                    let last = points.last().copied().unwrap_or_else(Vector3::zeros);
+                    return (last, Vector3::zeros());
+                }
+                let mut i = 0;
+                while i + 2 < points.len() && knots[i + 1] <= t {
+                    i += 1;
+                }
+                hermite(
+                    [points[i], points[i + 1]],
+                    [velocities[i], velocities[i + 1]],
+                    knots[i + 1] - knots[i],
+                    t - knots[i],
+                )
             }
             Kind::Circle { center, radius } => {
                 if self.time.is_nan() || self.time <= 0.0 {
@@ -96,7 +162,173 @@ impl MovingPoint {
     }
 }
 
-fn polyline(points: &[Vector3<f64>]) -> Kind {
+impl MovingPoint {
+    /// The highest speed the point reaches, m/s: L/T at constant speed, 1.875 L/T by
+    /// minimum jerk, 2πr/T around a circle, and for a spline the largest |v| over its
+    /// knot intervals (each sampled at 256 points and the largest refined by golden
+    /// section: |v|² is a quartic on an interval, so this finds its maximum to rounding).
+    /// Infinite for a path that moves in no time.
+    pub fn peak_speed(&self) -> f64 {
+        let length = self.length();
+        if length == 0.0 {
+            return 0.0;
+        }
+        if self.time.is_nan() || self.time <= 0.0 {
+            return f64::INFINITY;
+        }
+        match &self.kind {
+            Kind::Polyline { smooth, .. } => {
+                let factor = if *smooth { MINIMUM_JERK_PEAK } else { 1.0 };
+                factor * length / self.time
+            }
+            Kind::Circle { .. } => length / self.time,
+            Kind::Spline {
+                points,
+                velocities,
+                knots,
+            } => (0..points.len().saturating_sub(1))
+                .map(|i| {
+                    let h = knots[i + 1] - knots[i];
+                    let ends = [points[i], points[i + 1]];
+                    let slopes = [velocities[i], velocities[i + 1]];
+                    let speed = |u: f64| hermite(ends, slopes, h, u * h).1.norm();
+                    interval_peak(speed)
+                })
+                .fold(0.0, f64::max),
+        }
+    }
+
+    /// The length of the path, m (a circle's circumference; a spline's polygon of
+    /// points, which its curve is no shorter than).
+    pub fn length(&self) -> f64 {
+        match &self.kind {
+            Kind::Polyline { arc, .. } => *arc.last().unwrap_or(&0.0),
+            Kind::Circle { radius, .. } => std::f64::consts::TAU * radius.abs(),
+            Kind::Spline { points, .. } => points.windows(2).map(|w| (w[1] - w[0]).norm()).sum(),
+        }
+    }
+}
+
+/// The largest value of a smooth `f` on [0, 1]: the best of 257 samples, refined by
+/// golden section between its neighbours.
+fn interval_peak(f: impl Fn(f64) -> f64) -> f64 {
+    const SAMPLES: usize = 256;
+    let (mut best, mut at) = (f(0.0), 0usize);
+    for k in 1..=SAMPLES {
+        let value = f(k as f64 / SAMPLES as f64);
+        if value > best {
+            (best, at) = (value, k);
+        }
+    }
+    let (mut a, mut b) = (
+        at.saturating_sub(1) as f64 / SAMPLES as f64,
+        (at + 1).min(SAMPLES) as f64 / SAMPLES as f64,
+    );
+    let ratio = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..60 {
+        let c = b - ratio * (b - a);
+        let d = a + ratio * (b - a);
+        if f(c) > f(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    best.max(f(0.5 * (a + b)))
+}
+
+/// The cubic Hermite segment from `ends[0]` to `ends[1]` with velocities `slopes` (m/s)
+/// over `h` s, at `u` s into it: position (m) and velocity (m/s).
+fn hermite(
+    ends: [Vector3<f64>; 2],
+    slopes: [Vector3<f64>; 2],
+    h: f64,
+    u: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let s = u / h;
+    let (s2, s3) = (s * s, s * s * s);
+    let position = ends[0] * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + slopes[0] * (h * (s3 - 2.0 * s2 + s))
+        + ends[1] * (-2.0 * s3 + 3.0 * s2)
+        + slopes[1] * (h * (s3 - s2));
+    let velocity = (ends[0] - ends[1]) * ((6.0 * s2 - 6.0 * s) / h)
+        + slopes[0] * (3.0 * s2 - 4.0 * s + 1.0)
+        + slopes[1] * (3.0 * s2 - 2.0 * s);
+    (position, velocity)
+}
+
+/// The clamped cubic spline through `points` over `time` s: knot times proportional to
+/// the chord length between successive points (so the point does not rush through
+/// short spans and crawl along long ones), zero velocity at both ends, and at each
+/// interior knot the velocity that makes the acceleration continuous (C²): de Boor's
+/// tridiagonal system
+/// `h_i v_{i−1} + 2 (h_{i−1} + h_i) v_i + h_{i−1} v_{i+1}
+///  = 3 (h_i (p_i − p_{i−1}) / h_{i−1} + h_{i−1} (p_{i+1} − p_i) / h_i)`,
+/// strictly diagonally dominant, solved by the Thomas algorithm. Repeated successive
+/// points are one point; a spline of fewer than two distinct points, or of no time,
+/// rests at its last point.
+fn spline(points: &[Vector3<f64>], time: f64) -> Kind {
+    let mut distinct: Vec<Vector3<f64>> = Vec::with_capacity(points.len());
+    for p in points {
+        if distinct.last() != Some(p) {
+            distinct.push(*p);
+        }
+    }
+    let chords: Vec<f64> = distinct.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+    let total: f64 = chords.iter().sum();
+    let n = distinct.len();
+    if n < 2 || !(total > 0.0 && total.is_finite() && time > 0.0 && time.is_finite()) {
+        return Kind::Spline {
+            points: distinct.last().copied().into_iter().collect(),
+            velocities: vec![Vector3::zeros(); n.min(1)],
+            knots: vec![0.0; n.min(1)],
+        };
+    }
+    let mut knots = Vec::with_capacity(n);
+    let mut travelled = 0.0;
+    knots.push(0.0);
+    for c in &chords {
+        travelled += c;
+        knots.push(time * travelled / total);
+    }
+    let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
+    // Unknowns v_1 … v_{n−2}; v_0 = v_{n−1} = 0 (clamped at rest).
+    let mut velocities = vec![Vector3::zeros(); n];
+    let inner = n - 2;
+    if inner > 0 {
+        let mut diagonal = vec![0.0; inner];
+        let mut upper = vec![0.0; inner];
+        let mut rhs = vec![Vector3::zeros(); inner];
+        for k in 0..inner {
+            let i = k + 1;
+            diagonal[k] = 2.0 * (h[i - 1] + h[i]);
+            upper[k] = h[i - 1];
+            rhs[k] = (distinct[i] - distinct[i - 1]) * (3.0 * h[i] / h[i - 1])
+                + (distinct[i + 1] - distinct[i]) * (3.0 * h[i - 1] / h[i]);
+        }
+        // Forward sweep: the lower coefficient of row k is h[k + 1].
+        for k in 1..inner {
+            let factor = h[k + 1] / diagonal[k - 1];
+            diagonal[k] -= factor * upper[k - 1];
+            let previous = rhs[k - 1];
+            rhs[k] -= previous * factor;
+        }
+        // Back substitution.
+        let mut next = Vector3::zeros();
+        for k in (0..inner).rev() {
+            let v = (rhs[k] - next * upper[k]) / diagonal[k];
+            velocities[k + 1] = v;
+            next = v;
+        }
+    }
+    Kind::Spline {
+        points: distinct,
+        velocities,
+        knots,
+    }
+}
+
+fn polyline(points: &[Vector3<f64>], smooth: bool) -> Kind {
     let mut arc = Vec::with_capacity(points.len());
     let mut length = 0.0;
     for (i, p) in points.iter().enumerate() {
@@ -108,6 +340,7 @@ fn polyline(points: &[Vector3<f64>]) -> Kind {
     Kind::Polyline {
         points: points.to_vec(),
         arc,
+        smooth,
     }
 }
 
@@ -145,5 +378,165 @@ mod tests {
         let fd = (m.at(1.3 + h).0 - m.at(1.3 - h).0) / (2.0 * h);
         assert!((v - fd).norm() < 1e-8);
         assert!(((p - Vector3::new(0.4, 0.3, 0.0)).norm() - 0.1).abs() < 1e-12);
+    }
+
+    fn moving(path: Path, time: f64) -> MovingPoint {
+        MovingPoint::new(&Motion { path, time })
+    }
+
+    /// Minimum jerk along a line against its closed form: s(τ) = L (10τ³ − 15τ⁴ + 6τ⁵),
+    /// ṡ = (L/T) 30τ²(1 − τ)², at rest at both ends, peak 1.875 L/T at τ = ½.
+    #[test]
+    fn minimum_jerk_follows_its_closed_form_along_a_line() {
+        let (length, time) = (0.5, 2.0);
+        let m = moving(
+            Path::MinimumJerk {
+                points: vec![vec![0.1, 0.2], vec![0.4, 0.6]],
+            },
+            time,
+        );
+        let direction = Vector3::new(0.6, 0.8, 0.0);
+        for k in 0..=20 {
+            let tau = k as f64 / 20.0;
+            let (p, v) = m.at(tau * time);
+            let s = length * (10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5));
+            let speed = length / time * 30.0 * tau * tau * (1.0 - tau).powi(2);
+            assert!((p - (Vector3::new(0.1, 0.2, 0.0) + direction * s)).norm() < 1e-12);
+            assert!((v - direction * speed).norm() < 1e-12, "τ = {tau}");
+        }
+        assert_eq!(m.at(0.0).1, Vector3::zeros());
+        assert_eq!(m.at(time).1, Vector3::zeros());
+        let (_, v_mid) = m.at(time / 2.0);
+        assert!((v_mid.norm() - 1.875 * length / time).abs() < 1e-12);
+        assert!((m.peak_speed() - 1.875 * length / time).abs() < 1e-15);
+        // And the velocity is the derivative of the position.
+        let h = 1e-6;
+        let fd = (m.at(0.7 + h).0 - m.at(0.7 - h).0) / (2.0 * h);
+        assert!((m.at(0.7).1 - fd).norm() < 1e-8);
+    }
+
+    /// Along a polyline the minimum-jerk arc length is measured along the whole path:
+    /// at τ = ½ the point is halfway along it, whichever segment that falls in.
+    #[test]
+    fn minimum_jerk_along_a_polyline_is_measured_along_the_whole_path() {
+        let m = moving(
+            Path::MinimumJerk {
+                points: vec![vec![0.0, 0.0], vec![3.0, 0.0], vec![3.0, 4.0]],
+            },
+            7.0,
+        );
+        let (p, v) = m.at(3.5);
+        assert!((p - Vector3::new(3.0, 0.5, 0.0)).norm() < 1e-12);
+        assert!((v - Vector3::new(0.0, 1.875 * 7.0 / 7.0, 0.0)).norm() < 1e-12);
+        assert!((m.peak_speed() - 1.875).abs() < 1e-15);
+        assert_eq!(m.at(9.0), (Vector3::new(3.0, 4.0, 0.0), Vector3::zeros()));
+    }
+
+    /// A spline of two points is the clamped cubic a + (b − a)(3τ² − 2τ³), peak speed
+    /// 1.5 L/T at τ = ½.
+    #[test]
+    fn a_two_point_spline_is_the_clamped_cubic() {
+        let m = moving(
+            Path::Spline {
+                points: vec![vec![0.0, 0.0], vec![0.3, 0.4]],
+            },
+            2.0,
+        );
+        for k in 0..=10 {
+            let tau = k as f64 / 10.0;
+            let (p, v) = m.at(tau * 2.0);
+            let along = 3.0 * tau * tau - 2.0 * tau.powi(3);
+            let rate = (6.0 * tau - 6.0 * tau * tau) / 2.0;
+            assert!((p - Vector3::new(0.3, 0.4, 0.0) * along).norm() < 1e-12);
+            assert!((v - Vector3::new(0.3, 0.4, 0.0) * rate).norm() < 1e-12);
+        }
+        assert!((m.peak_speed() - 1.5 * 0.5 / 2.0).abs() < 1e-12);
+    }
+
+    /// Three equally spaced collinear points at knots 0, T/2, T: the interior velocity
+    /// solves 4h v₁ = 3 (d + d), so v₁ = 1.5 d/h = 1.5 L/T, and on each interval the
+    /// speed d/h (3s − 1.5s²) rises to it: the peak is 1.5 L/T, at the middle knot.
+    #[test]
+    fn a_spline_through_three_collinear_points_peaks_at_the_middle_knot() {
+        let m = moving(
+            Path::Spline {
+                points: vec![vec![0.0, 0.0], vec![1.0, 0.0], vec![2.0, 0.0]],
+            },
+            4.0,
+        );
+        let (p, v) = m.at(2.0);
+        assert!((p - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
+        assert!((v - Vector3::new(1.5 * 2.0 / 4.0, 0.0, 0.0)).norm() < 1e-12);
+        assert!((m.peak_speed() - 0.75).abs() < 1e-12);
+    }
+
+    /// A spline through uneven points passes through each at its chord-length knot
+    /// time, starts and ends at rest, has a continuous velocity and acceleration at
+    /// every interior knot (finite differences from both sides), and no sample of its
+    /// speed exceeds the peak it reports.
+    #[test]
+    fn a_spline_interpolates_its_points_and_is_c2_at_its_knots() {
+        let points = [
+            vec![0.0, 0.0],
+            vec![0.1, 0.3],
+            vec![0.5, 0.35],
+            vec![0.55, -0.1],
+            vec![0.9, 0.0],
+        ];
+        let time = 3.0;
+        let m = moving(
+            Path::Spline {
+                points: points.to_vec(),
+            },
+            time,
+        );
+        let p = |i: usize| Vector3::new(points[i][0], points[i][1], 0.0);
+        let chords: Vec<f64> = (0..4).map(|i| (p(i + 1) - p(i)).norm()).collect();
+        let total: f64 = chords.iter().sum();
+        let mut knot = 0.0;
+        for i in 0..5 {
+            assert!((m.at(knot).0 - p(i)).norm() < 1e-12, "point {i}");
+            if i < 4 {
+                knot += time * chords[i] / total;
+            }
+        }
+        assert!(m.at(0.0).1.norm() < 1e-15 && m.at(time).1.norm() < 1e-15);
+        let h = 1e-5;
+        let mut knot = 0.0;
+        for c in &chords[..3] {
+            knot += time * c / total;
+            let (before, after) = (m.at(knot - h), m.at(knot + h));
+            assert!((before.1 - after.1).norm() < 1e-3, "velocity at {knot}");
+            // Acceleration from each side by one-sided differences of the velocity.
+            let a_before = (m.at(knot - h).1 - m.at(knot - 2.0 * h).1) / h;
+            let a_after = (m.at(knot + 2.0 * h).1 - m.at(knot + h).1) / h;
+            assert!((a_before - a_after).norm() < 1e-2 * (1.0 + a_before.norm()), "acceleration at {knot}");
+        }
+        let peak = m.peak_speed();
+        let sampled = (0..=30_000)
+            .map(|k| m.at(time * k as f64 / 30_000.0).1.norm())
+            .fold(0.0, f64::max);
+        assert!(sampled <= peak * (1.0 + 1e-12), "{sampled} > {peak}");
+        assert!(peak <= sampled * (1.0 + 1e-6), "{peak} ≫ {sampled}");
+    }
+
+    /// Degenerate paths rest and report no speed, or an infinite one for no time.
+    #[test]
+    fn degenerate_splines_rest() {
+        let m = moving(
+            Path::Spline {
+                points: vec![vec![0.2, 0.1], vec![0.2, 0.1]],
+            },
+            1.0,
+        );
+        assert_eq!(m.at(0.5), (Vector3::new(0.2, 0.1, 0.0), Vector3::zeros()));
+        assert_eq!(m.peak_speed(), 0.0);
+        let quick = moving(
+            Path::MinimumJerk {
+                points: vec![vec![0.0, 0.0], vec![0.1, 0.0]],
+            },
+            0.0,
+        );
+        assert_eq!(quick.peak_speed(), f64::INFINITY);
     }
 }

@@ -106,7 +106,7 @@ pub fn check_controller(program: &Program, dt: f64) -> Result<(), RuntimeError> 
 /// whose period is the control step, is seen at the same point at every tick.
 pub const INVADER_STEP_FRACTION: f64 = 0.1;
 
-/// The path length `motion` covers in one control step of `dt` s, m: its speed times
+/// The path length `motion` covers in one control step of `dt` s, m: its peak speed times
 /// `dt`, but at most the whole path for a line or polyline (which then rests at its
 /// end). On a circle it is the arc, not the chord, so that a period equal to `dt`
 /// (every tick at the same point) counts as the whole circle.
@@ -114,25 +114,12 @@ pub fn step_length(motion: &Motion, dt: f64) -> f64 {
     if motion.time.is_nan() || motion.time <= 0.0 {
         return 0.0;
     }
-    let distance = |a: &[f64], b: &[f64]| -> f64 {
-        (0..a.len().max(b.len()))
-            .map(|i| {
-                let d = a.get(i).copied().unwrap_or(0.0) - b.get(i).copied().unwrap_or(0.0);
-                d * d
-            })
-            .sum::<f64>()
-            .sqrt()
-    };
-    match &motion.path {
-        Path::Line { from, to } => {
-            let total = distance(from, to);
-            (total / motion.time * dt).min(total)
-        }
-        Path::Polyline { points } => {
-            let total: f64 = points.windows(2).map(|w| distance(&w[0], &w[1])).sum();
-            (total / motion.time * dt).min(total)
-        }
-        Path::Circle { radius, .. } => std::f64::consts::TAU * radius.abs() / motion.time * dt,
+    // The path's own peak speed (constant, minimum-jerk or spline timing).
+    let point = crate::field::MovingPoint::new(motion);
+    let step = point.peak_speed() * dt;
+    match motion.path {
+        Path::Circle { .. } => step,
+        _ => step.min(point.length()),
     }
 }
 
