@@ -72,7 +72,12 @@ pub fn uniform(dims: &[Dim]) -> Option<Dim> {
 pub enum PathVal {
     Line(Vec<f64>, Vec<f64>),
     Polyline(Vec<Vec<f64>>),
-    Circle { center: Vec<f64>, radius: f64 },
+    Circle {
+        center: Vec<f64>,
+        radius: f64,
+    },
+    /// `spline(a, b, …)`: the clamped cubic spline through the points (issue 13 §7).
+    Spline(Vec<Vec<f64>>),
 }
 
 /// An orientation written with `rpy`, `quat` or `axis` (issue 12).
@@ -145,7 +150,7 @@ const STATE_VARIABLES: &[(&str, Context, &str)] = &[
 /// The built-in functions, for lookups and suggestions.
 pub const FUNCTIONS: &[&str] = &[
     "abs", "atan2", "axis", "circle", "cos", "dot", "exp", "line", "ln", "max", "min", "norm",
-    "polyline", "quat", "rpy", "sin", "sqrt", "tan",
+    "polyline", "quat", "rpy", "sin", "spline", "sqrt", "tan",
 ];
 
 /// Names visible to an expression.
@@ -707,7 +712,7 @@ impl Evaluator<'_> {
                     _ => Val::Symbolic(Ty::Scalar(d)),
                 }
             }
-            "line" | "polyline" | "circle" => self.path(name, span, args, &vals),
+            "line" | "polyline" | "circle" | "spline" => self.path(name, span, args, &vals),
             "rpy" | "quat" | "axis" => self.rotation(name, span, args, &vals),
             _ => {
                 let help = did_you_mean(name, FUNCTIONS.iter().copied(), || {
@@ -734,7 +739,8 @@ impl Evaluator<'_> {
         Val::Error
     }
 
-    /// `line(a, b)`, `polyline(a, b, …)`, `circle(center, radius)`: paths in metres.
+    /// `line(a, b)`, `polyline(a, b, …)`, `spline(a, b, …)`, `circle(center, radius)`:
+    /// paths in metres.
     fn path(&mut self, name: &str, span: Span, args: &[Expr], vals: &[Val]) -> Val {
         let point = |this: &mut Self, i: usize| -> Option<Vec<f64>> {
             match &vals[i] {
@@ -761,7 +767,7 @@ impl Evaluator<'_> {
                 span,
                 format!(
                     "`{name}` takes {}, but {} argument{} were given",
-                    if name == "polyline" {
+                    if name == "polyline" || name == "spline" {
                         "two or more points".to_string()
                     } else {
                         "2 arguments".to_string()
@@ -802,6 +808,8 @@ impl Evaluator<'_> {
                     let b = points.pop().expect("two points");
                     let a = points.pop().expect("two points");
                     Val::Path(PathVal::Line(a, b))
+                } else if name == "spline" {
+                    Val::Path(PathVal::Spline(points))
                 } else {
                     Val::Path(PathVal::Polyline(points))
                 }
@@ -960,6 +968,7 @@ pub fn signature(name: &str) -> &'static str {
         "dot" => "dot(a, b)",
         "line" => "line(from, to)",
         "polyline" => "polyline(p1, p2, …)",
+        "spline" => "spline(p1, p2, …)",
         "circle" => "circle(center, radius)",
         "rpy" => "rpy(roll, pitch, yaw)",
         "quat" => "quat(w, x, y, z)",

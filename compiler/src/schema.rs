@@ -41,7 +41,7 @@ pub enum Kind {
     Bool,
     /// A property with no value.
     Flag,
-    /// `line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`.
+    /// `line(a, b)`, `polyline(a, b, …)`, `spline(a, b, …)` or `circle(center, radius)`.
     Path,
     /// `(name value, …)` with these sub-properties.
     Group(&'static [Prop]),
@@ -96,7 +96,7 @@ impl Kind {
             Kind::Bool => "`on` or `off`".to_string(),
             Kind::Flag => "no value".to_string(),
             Kind::Path => {
-                "a path (`line(a, b)`, `polyline(a, b, …)` or `circle(center, radius)`)".to_string()
+                "a path (`line(a, b)`, `polyline(a, b, …)`, `spline(a, b, …)` or `circle(center, radius)`)".to_string()
             }
             Kind::Group(_) => "a group `(name value, …)`".to_string(),
             Kind::Field(_, FieldResult::Potential) => "a potential energy (J)".to_string(),
@@ -378,6 +378,7 @@ const PRIMITIVES: &[Head] = &[
             opt("path", Kind::Path),
             opt("over", Kind::Quantity(Dim::TIME)),
             opt("period", Kind::Quantity(Dim::TIME)),
+            opt("smooth", Kind::Flag),
             opt("stiffness", Kind::Gain(Dim::STIFFNESS)),
             opt("damping", Kind::Gain(Dim::DAMPING)),
             opt("tolerance", Kind::Group(TOLERANCE)),
@@ -647,6 +648,7 @@ const WORLD: &[Head] = &[
             req("path", Kind::Path),
             opt("over", Kind::Quantity(Dim::TIME)),
             opt("period", Kind::Quantity(Dim::TIME)),
+            opt("smooth", Kind::Flag),
             opt("radius", Kind::Quantity(Dim::LENGTH)),
         ],
         "an object that moves through the workspace along a path",

@@ -10,7 +10,6 @@
 //! destructures every node without `..`, so a field it ignored would be an
 //! unused variable.
 
-
 use imp_grammar::ast::Span;
 use imp_runtime::program::{
     Condition, Expr, Invader, Matrix, ModelError, Noise, Shape, Target, Wall, Workpiece,
@@ -202,7 +201,11 @@ impl Props {
     /// The span of property `name`'s value; the last if it was written twice (as a map
     /// built from the same entries would keep).
     pub fn get(&self, name: &str) -> Option<&Span> {
-        self.0.iter().rev().find(|(n, _)| *n == name).map(|(_, s)| s)
+        self.0
+            .iter()
+            .rev()
+            .find(|(n, _)| *n == name)
+            .map(|(_, s)| s)
     }
 
     pub fn contains_key(&self, name: &str) -> bool {

@@ -248,6 +248,12 @@ const CASES: &[Case] = &[
         "valley v path circle((0.4 m, 0.3 m), 50 mm) period 5 s stiffness 100 N/m",
     ),
     case(
+        "valley.smooth",
+        Task,
+        "valley v path line((0.3 m, 0.2 m), (0.6 m, 0.3 m)) over 2 s stiffness 100 N/m",
+        "valley v path line((0.3 m, 0.2 m), (0.6 m, 0.3 m)) over 2 s smooth stiffness 100 N/m",
+    ),
+    case(
         "valley.stiffness",
         Task,
         "valley v at (0.5 m, 0.3 m) stiffness 100 N/m",
@@ -726,6 +732,12 @@ const CASES: &[Case] = &[
         World,
         "invader third path circle((0.4 m, 0.3 m), 0.2 m) period 4 s",
         "invader third path circle((0.4 m, 0.3 m), 0.2 m) period 5 s",
+    ),
+    case(
+        "invader.smooth",
+        World,
+        "invader third path line((0 m, 0.7 m), (0.8 m, 0.7 m)) over 5 s",
+        "invader third path line((0 m, 0.7 m), (0.8 m, 0.7 m)) over 5 s smooth",
     ),
     case(
         "invader.radius",

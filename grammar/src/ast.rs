@@ -557,6 +557,7 @@ pub const KEYWORDS: &[&str] = &[
     "segment",
     "sensing",
     "size",
+    "smooth",
     "speed",
     "sphere",
     "spherical",

@@ -449,17 +449,29 @@ pub struct Motion {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Path {
-    Line { from: Vec<f64>, to: Vec<f64> },
-    Polyline { points: Vec<Vec<f64>> },
-    Circle { center: Vec<f64>, radius: f64 },
+    Line {
+        from: Vec<f64>,
+        to: Vec<f64>,
+    },
+    Polyline {
+        points: Vec<Vec<f64>>,
+    },
+    Circle {
+        center: Vec<f64>,
+        radius: f64,
+    },
     /// A polyline (a line is one of two points) travelled once in `time` s by minimum
     /// jerk: arc length L (10τ³ − 15τ⁴ + 6τ⁵), τ = t/time, at rest at both ends, peak
     /// speed 1.875 L/time (issue 13 §7; `smooth` in the language).
-    MinimumJerk { points: Vec<Vec<f64>> },
+    MinimumJerk {
+        points: Vec<Vec<f64>>,
+    },
     /// The clamped cubic spline through the points, travelled once in `time` s: knot
     /// times proportional to the chord lengths, C² at the interior knots, at rest at
     /// both ends (issue 13 §7; `spline(a, b, …)` in the language).
-    Spline { points: Vec<Vec<f64>> },
+    Spline {
+        points: Vec<Vec<f64>>,
+    },
 }
 
 /// The shape a hill repels from.
@@ -1371,9 +1383,7 @@ impl Validator {
                 self.vector(place.clone(), what, from);
                 self.vector(place.clone(), what, to);
             }
-            Path::Polyline { points }
-            | Path::MinimumJerk { points }
-            | Path::Spline { points } => {
+            Path::Polyline { points } | Path::MinimumJerk { points } | Path::Spline { points } => {
                 if points.is_empty() {
                     self.push(place.clone(), what, Problem::Size("no points".to_string()));
                 }

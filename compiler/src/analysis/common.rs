@@ -61,12 +61,24 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
     largest * a.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
 }
 
-/// The highest speed along a motion, m/s.
+/// The highest speed along a motion, m/s: the length over the time at constant speed,
+/// 1.875 times that by minimum jerk, and a spline's peak as the runtime finds it
+/// (`MovingPoint::peak_speed`).
 pub(crate) fn motion_speed(m: &Motion) -> f64 {
     let length = match &m.path {
         Path::Line { from, to } => distance(from, to),
         Path::Polyline { points } => points.windows(2).map(|w| distance(&w[0], &w[1])).sum(),
         Path::Circle { radius, .. } => std::f64::consts::TAU * radius,
+        Path::MinimumJerk { points } => {
+            imp_runtime::field::MINIMUM_JERK_PEAK
+                * points
+                    .windows(2)
+                    .map(|w| distance(&w[0], &w[1]))
+                    .sum::<f64>()
+        }
+        Path::Spline { .. } => {
+            return imp_runtime::field::MovingPoint::new(m).peak_speed();
+        }
     };
     if m.time > 0.0 {
         length / m.time

@@ -23,7 +23,9 @@ pub(crate) fn target_points(t: &Target) -> Vec<Vec<f64>> {
 fn path_points(p: &Path) -> Vec<Vec<f64>> {
     match p {
         Path::Line { from, to } => vec![from.clone(), to.clone()],
-        Path::Polyline { points } => points.clone(),
+        Path::Polyline { points } | Path::MinimumJerk { points } => points.clone(),
+        // A spline may bulge beyond its points: the places its curve passes.
+        Path::Spline { points } => imp_runtime::field::spline_curve(points, 32),
         Path::Circle { center, radius } => {
             let mut pts = Vec::new();
             for (dx, dy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
@@ -75,8 +77,16 @@ fn distance_range(t: &Target, c: &[f64]) -> ((f64, Vec<f64>), (f64, Vec<f64>)) {
                 consider(to.clone());
                 consider(segment_nearest(from, to));
             }
-            Path::Polyline { points } => {
+            Path::Polyline { points } | Path::MinimumJerk { points } => {
                 for w in points.windows(2) {
+                    consider(w[0].clone());
+                    consider(w[1].clone());
+                    consider(segment_nearest(&w[0], &w[1]));
+                }
+            }
+            Path::Spline { points } => {
+                let curve = imp_runtime::field::spline_curve(points, 32);
+                for w in curve.windows(2) {
                     consider(w[0].clone());
                     consider(w[1].clone());
                     consider(segment_nearest(&w[0], &w[1]));

@@ -24,8 +24,13 @@ pub(crate) fn moving_target(
         energy: None,
         power: Some(force * speed),
         note: format!(
-            "the target moves at {} m/s; the valley's force is at most {} N{}",
-            number(speed),
+            "the target moves at {}{}; the valley's force is at most {} N{}",
+            if timed(motion).is_empty() {
+                ""
+            } else {
+                "up to "
+            },
+            pace(motion, speed),
             number(force),
             if bound.is_some() {
                 " (its bound)"
@@ -34,6 +39,32 @@ pub(crate) fn moving_target(
             }
         ),
     }
+}
+
+/// How a motion's timing sets its peak speed, for `--explain`: nothing at constant
+/// speed (the peak is the length over the time), else the rule (issue 13 §7).
+fn timed(motion: &Motion) -> String {
+    match &motion.path {
+        Path::MinimumJerk { points } => {
+            let length: f64 = points
+                .windows(2)
+                .map(|w| super::common::distance(&w[0], &w[1]))
+                .sum();
+            format!(
+                " (minimum jerk: peak 1.875 L/T, L = {} m, T = {} s)",
+                number(length),
+                number(motion.time)
+            )
+        }
+        Path::Spline { .. } => " (the spline's peak speed)".to_string(),
+        _ => String::new(),
+    }
+}
+
+/// A motion's peak speed in words: `0.1581 m/s`, with its rule when the timing is
+/// not constant.
+fn pace(motion: &Motion, speed: f64) -> String {
+    format!("{} m/s{}", number(speed), timed(motion))
 }
 
 /// A hill that follows a moving invader: its power is at most its peak force
@@ -46,9 +77,9 @@ pub(crate) fn moving_invader(name: &str, invader: &Invader, peak: f64) -> Active
         energy: None,
         power: Some(peak * speed),
         note: format!(
-            "follows `{}` at up to {} m/s; its force is at most {} N",
+            "follows `{}` at up to {}; its force is at most {} N",
             invader.name,
-            number(speed),
+            pace(&invader.motion, speed),
             number(peak)
         ),
     }

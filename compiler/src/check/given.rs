@@ -166,6 +166,7 @@ impl Given {
         Some(match self.take_val(name)? {
             Val::Path(PathVal::Line(from, to)) => program::Path::Line { from, to },
             Val::Path(PathVal::Polyline(points)) => program::Path::Polyline { points },
+            Val::Path(PathVal::Spline(points)) => program::Path::Spline { points },
             Val::Path(PathVal::Circle { center, radius }) => {
                 program::Path::Circle { center, radius }
             }

@@ -393,11 +393,13 @@ impl<'a> Checker<'a> {
     }
 
     /// `path P over T` or `path P period T` on a statement (`needed` when
-    /// nothing else gives the statement its place).
+    /// nothing else gives the statement its place), and `smooth`: a line or polyline
+    /// timed by minimum jerk (the checker refuses it on other paths, E0418).
     pub(super) fn motion(&mut self, c: &mut Checked<'_>, needed: bool) -> Option<Motion> {
         let path = c.given.take_path("path");
         let over = c.given.take_num("over");
         let period = c.given.take_num("period");
+        let smooth = c.given.take_flag("smooth");
         if !needed {
             return None;
         }
@@ -408,6 +410,13 @@ impl<'a> Checker<'a> {
             self.need(c, "period", time)?
         } else {
             self.need(c, "over", time)?
+        };
+        let path = match path {
+            program::Path::Line { from, to } if smooth => program::Path::MinimumJerk {
+                points: vec![from, to],
+            },
+            program::Path::Polyline { points } if smooth => program::Path::MinimumJerk { points },
+            path => path,
         };
         Some(Motion { path, time })
     }

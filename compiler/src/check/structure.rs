@@ -72,6 +72,9 @@ impl<'a> Checker<'a> {
                         self.missing("valley", "`path`", &format!("`{t}` is how long the target takes along a path; give the path with `path line(a, b)`"), span_of(t));
                     }
                 }
+                if has("smooth") && !has("path") {
+                    self.missing("valley", "`path`", "`smooth` times the target along a path by minimum jerk; give the path with `path line(a, b)`", span_of("smooth"));
+                }
                 self.timing(given);
                 let position_tolerance =
                     tolerance_has(given, "force") || tolerance_has(given, "position");
@@ -237,9 +240,10 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// A path's time fits its kind: a line or polyline is travelled once in
+    /// A path's time fits its kind: a line, polyline or spline is travelled once in
     /// `over`, a circle again and again once every `period` (the runtime's
-    /// `MovingPoint`); one time per path.
+    /// `MovingPoint`); one time per path; `smooth` (minimum jerk) only on a line or
+    /// polyline.
     fn timing(&mut self, given: &Given) {
         if let (Some(over), Some(period)) = (given.get("over"), given.get("period")) {
             self.diags.push(Diag::Conflict {
@@ -276,6 +280,27 @@ impl<'a> Checker<'a> {
                 "polyline",
                 "a polyline is travelled once and the point then rests at its end",
                 "write `over T`: the time to travel it once",
+            ),
+            (PathVal::Spline(_), _, Some(e)) => (
+                "period",
+                e,
+                "spline",
+                "a spline is travelled once and the point then rests at its end",
+                "write `over T`: the time to travel it once",
+            ),
+            (PathVal::Circle { .. }, _, _) if given.get("smooth").is_some() => (
+                "smooth",
+                &given["smooth"],
+                "circle",
+                "a circle is travelled at constant speed, again and again; `smooth` (minimum jerk) times a line or polyline, which starts and ends at rest",
+                "remove `smooth`, or move along a `polyline` of points on the circle",
+            ),
+            (PathVal::Spline(_), _, _) if given.get("smooth").is_some() => (
+                "smooth",
+                &given["smooth"],
+                "spline",
+                "a spline has its own timing, already at rest at both ends and C² between; `smooth` (minimum jerk) times a line or polyline",
+                "remove `smooth`",
             ),
             _ => return,
         };

@@ -292,7 +292,9 @@ impl<'a> Checker<'a> {
                 if let Val::Path(p) = v {
                     let dims = match p {
                         PathVal::Line(a, b) => vec![a.len(), b.len()],
-                        PathVal::Polyline(ps) => ps.iter().map(Vec::len).collect(),
+                        PathVal::Polyline(ps) | PathVal::Spline(ps) => {
+                            ps.iter().map(Vec::len).collect()
+                        }
                         PathVal::Circle { center, .. } => vec![center.len()],
                     };
                     if let Some(n) = dims.iter().find(|n| **n != space) {

@@ -209,6 +209,32 @@ impl MovingPoint {
     }
 }
 
+/// Points along the curve of `spline(points)`, `per_interval` to each knot interval and
+/// the last point (m): the curve does not depend on the time taken (the knots scale with
+/// it), and may bulge beyond the polygon of its points, so analyses that need the
+/// places a spline passes read them here.
+pub fn spline_curve(points: &[Vec<f64>], per_interval: usize) -> Vec<Vec<f64>> {
+    let dimension = points.iter().map(Vec::len).max().unwrap_or(0).min(3);
+    let point = MovingPoint::new(&Motion {
+        path: Path::Spline {
+            points: points.to_vec(),
+        },
+        time: 1.0,
+    });
+    let Kind::Spline { knots, .. } = &point.kind else {
+        return Vec::new();
+    };
+    let mut curve = Vec::new();
+    for w in knots.windows(2) {
+        for k in 0..per_interval.max(1) {
+            let t = w[0] + (w[1] - w[0]) * k as f64 / per_interval.max(1) as f64;
+            curve.push(point.at(t).0.as_slice()[..dimension].to_vec());
+        }
+    }
+    curve.push(point.at(1.0).0.as_slice()[..dimension].to_vec());
+    curve
+}
+
 /// The largest value of a smooth `f` on [0, 1]: the best of 257 samples, refined by
 /// golden section between its neighbours.
 fn interval_peak(f: impl Fn(f64) -> f64) -> f64 {
@@ -510,7 +536,10 @@ mod tests {
             // Acceleration from each side by one-sided differences of the velocity.
             let a_before = (m.at(knot - h).1 - m.at(knot - 2.0 * h).1) / h;
             let a_after = (m.at(knot + 2.0 * h).1 - m.at(knot + h).1) / h;
-            assert!((a_before - a_after).norm() < 1e-2 * (1.0 + a_before.norm()), "acceleration at {knot}");
+            assert!(
+                (a_before - a_after).norm() < 1e-2 * (1.0 + a_before.norm()),
+                "acceleration at {knot}"
+            );
         }
         let peak = m.peak_speed();
         let sampled = (0..=30_000)
