@@ -200,7 +200,8 @@ pub(crate) struct Props(Vec<(&'static str, Span)>);
 impl Props {
     /// The span of property `name`'s value; the last if it was written twice (as a map
     /// built from the same entries would keep).
-    pub fn get(&self, name: &str) -> Option<&Span> {
+    pub fn get(&self, name: impl AsRef<str>) -> Option<&Span> {
+        let name = name.as_ref();
         self.0
             .iter()
             .rev()
@@ -208,7 +209,7 @@ impl Props {
             .map(|(_, s)| s)
     }
 
-    pub fn contains_key(&self, name: &str) -> bool {
+    pub fn contains_key(&self, name: impl AsRef<str>) -> bool {
         self.get(name).is_some()
     }
 }

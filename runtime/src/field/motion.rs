@@ -520,12 +520,11 @@ mod tests {
         let chords: Vec<f64> = (0..4).map(|i| (p(i + 1) - p(i)).norm()).collect();
         let total: f64 = chords.iter().sum();
         let mut knot = 0.0;
-        for i in 0..5 {
+        for (i, chord) in chords.iter().enumerate() {
             assert!((m.at(knot).0 - p(i)).norm() < 1e-12, "point {i}");
-            if i < 4 {
-                knot += time * chords[i] / total;
-            }
+            knot += time * chord / total;
         }
+        assert!((m.at(knot).0 - p(4)).norm() < 1e-12, "the last point");
         assert!(m.at(0.0).1.norm() < 1e-15 && m.at(time).1.norm() < 1e-15);
         let h = 1e-5;
         let mut knot = 0.0;
