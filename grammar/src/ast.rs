@@ -603,6 +603,7 @@ pub const KEYWORDS: &[&str] = &[
     "segment",
     "sensing",
     "size",
+    "smooth",
     "speed",
     "sphere",
     "spherical",
