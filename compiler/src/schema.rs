@@ -385,6 +385,7 @@ const PRIMITIVES: &[Head] = &[
             opt("free", Kind::Direction),
             opt("orientation", Kind::Orientation),
             opt("angle", Kind::Quantity(Dim::ANGLE)),
+            opt("to", Kind::Orientation),
             opt(
                 "rotational stiffness",
                 Kind::RotationalGain(Dim::JOINT_STIFFNESS),

@@ -296,6 +296,9 @@ pub(crate) enum PrimKind {
         damping: Option<Matrix>,
         /// Torque (N·m) and angle (rad): k_r = τ_tol / θ_tol (eq. 32 for rotation).
         tolerance: Option<(f64, f64)>,
+        /// A moving target (`to B over T`): the final orientation `[w, x, y, z]` and
+        /// the time, s, of the slerp to it.
+        schedule: Option<([f64; 4], f64)>,
     },
     /// A rotational damper (issue 12): τ = −D ω, D in N·m·s/rad, world axes: 3 × 3, or
     /// 1 × 1 (about z) for a planar arm.

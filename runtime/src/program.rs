@@ -289,6 +289,11 @@ pub enum Field {
         /// N·m·s/rad in the target frame's axes, symmetric positive semidefinite, the
         /// size of the stiffness; `None` when the valley has no damping of its own.
         damping: Option<Matrix>,
+        /// A moving target (`orientation A to B over T`): the target turns from
+        /// `target` to the schedule's end along the shorter great arc (slerp) and
+        /// rests there; absent for a fixed target (version 2, absent in older programs).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        schedule: Option<OrientationSchedule>,
     },
     /// Dissipation on the end-point's spin (a rotational damper, issue 12):
     /// `τ = −D ω`, ω the angular velocity and τ the torque in **world axes** (see
@@ -451,6 +456,18 @@ pub enum Path {
     Line { from: Vec<f64>, to: Vec<f64> },
     Polyline { points: Vec<Vec<f64>> },
     Circle { center: Vec<f64>, radius: f64 },
+}
+
+/// An orientation valley's schedule: slerp from its `target` to `to` in `time` s, at
+/// the constant angular speed θ/T about the fixed axis of the turn between them, then
+/// rest at `to` (see `field::OrientationValley`). An active source, like a moving
+/// position target.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OrientationSchedule {
+    /// The final orientation `[w, x, y, z]`, a unit quaternion, world ← target.
+    pub to: Vec<f64>,
+    /// s, positive.
+    pub time: f64,
 }
 
 /// The shape a hill repels from.
@@ -1739,8 +1756,13 @@ impl Validator {
                 target,
                 stiffness,
                 damping,
+                schedule,
             } => {
                 self.quaternion(at("orientation"), &what("orientation"), target);
+                if let Some(schedule) = schedule {
+                    self.quaternion(at("to"), &what("to"), &schedule.to);
+                    self.positive(at("over"), &what("over"), schedule.time);
+                }
                 self.rotational(at("stiffness"), &what("stiffness"), stiffness, true);
                 if let Some(d) = damping {
                     self.rotational(at("damping"), &what("damping"), d, false);

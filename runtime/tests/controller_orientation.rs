@@ -114,6 +114,7 @@ fn fields(
                 target: vec![q.w, q.i, q.j, q.k],
                 stiffness: matrix(k_r, rot),
                 damping: Some(matrix(b_r, rot)),
+                schedule: None,
             },
         ),
     ];

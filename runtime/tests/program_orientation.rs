@@ -37,6 +37,7 @@ fn turn(phi: f64, k: f64, b: f64) -> Primitive {
             target: vec![(phi / 2.0).cos(), 0.0, 0.0, (phi / 2.0).sin()],
             stiffness: vec![vec![k]],
             damping: Some(vec![vec![b]]),
+            schedule: None,
         },
         location: Location::default(),
     }
@@ -111,6 +112,7 @@ fn orientation(p: &mut Program) -> (&mut Vec<f64>, &mut Matrix, &mut Option<Matr
                 target,
                 stiffness,
                 damping,
+                ..
             } => Some((target, stiffness, damping)),
             _ => None,
         })

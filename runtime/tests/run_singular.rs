@@ -452,6 +452,7 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
                     target: vec![c.w, c.i, c.j, c.k],
                     stiffness: diag(&[2.0]),
                     damping: Some(diag(&[0.3])),
+                    schedule: None,
                 },
             ));
         }

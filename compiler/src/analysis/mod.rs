@@ -220,6 +220,23 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     }
                 }
                 Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
+                Field::Orientation {
+                    target,
+                    stiffness,
+                    damping,
+                    schedule: Some(schedule),
+                } => {
+                    if first {
+                        orientation::check_gains(lw, l);
+                        let speed = orientation::schedule_speed(target, Some(schedule));
+                        active.push(sources::turning_target(
+                            &name,
+                            stiffness,
+                            damping.as_ref(),
+                            speed,
+                        ));
+                    }
+                }
                 Field::Orientation { .. } | Field::RotationalDamper { .. } => {
                     if first {
                         orientation::check_gains(lw, l);

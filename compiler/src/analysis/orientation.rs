@@ -88,6 +88,17 @@ pub(crate) fn rotational_tolerance_gains(
     }
 }
 
+/// A turning orientation target's angular speed θ/T, rad/s (zero for a fixed one):
+/// θ the angle of the shorter turn from its `target` to the schedule's end.
+pub(crate) fn schedule_speed(target: &[f64], schedule: Option<&OrientationSchedule>) -> f64 {
+    let Some(s) = schedule else { return 0.0 };
+    let q = |c: &[f64]| {
+        let c = |i: usize| c.get(i).copied().unwrap_or(0.0);
+        UnitQuaternion::from_quaternion(Quaternion::new(c(0), c(1), c(2), c(3)))
+    };
+    q(target).angle_to(&q(&s.to)) / s.time
+}
+
 /// The rotational stiffness symmetric (E0501) and positive definite (E0560), the
 /// rotational damping of an orientation valley or a rotational damper symmetric
 /// (E0501) and positive semidefinite (E0561).
@@ -212,16 +223,28 @@ pub(super) fn world_damping(lowered: &[Lowered<'_>], space: usize) -> Matrix {
     let mut sum = Matrix3::<f64>::zeros();
     for l in lowered {
         // A rotational damper's D is in world axes already (the identity turn).
-        let (target, damping) = match &l.primitive.field {
+        let (target, damping, turning) = match &l.primitive.field {
             Field::Orientation {
-                target, damping, ..
-            } => (target.as_slice(), damping.as_ref()),
-            Field::RotationalDamper { damping } => (&[1.0, 0.0, 0.0, 0.0][..], Some(damping)),
+                target,
+                damping,
+                schedule,
+                ..
+            } => (target.as_slice(), damping.as_ref(), schedule.is_some()),
+            Field::RotationalDamper { damping } => {
+                (&[1.0, 0.0, 0.0, 0.0][..], Some(damping), false)
+            }
             _ => continue,
         };
         let Some(d) = damping else { continue };
         if r == 1 {
             sum[(2, 2)] += d[0][0];
+            continue;
+        }
+        if turning {
+            // A turning target turns its damping with it: R₀(t) D R₀(t)ᵀ ⪰ λmin(D) 1 at
+            // every t, the bound that holds over the whole schedule.
+            let smallest = eigen(&symmetric_part(d)).first().map_or(0.0, |p| p.0);
+            sum += Matrix3::identity() * smallest.max(0.0);
             continue;
         }
         let q = UnitQuaternion::from_quaternion(Quaternion::new(

@@ -36,6 +36,30 @@ pub(crate) fn moving_target(
     }
 }
 
+/// An orientation valley whose target turns at ω₀ = θ/T: its elastic torque is at most
+/// 2 λmax(K) (|τ| ≤ 2 λmax(K) |ε|, |ε| ≤ 1) and its damping's drag towards ω₀ injects
+/// at most D ω₀ · ω₀ / 4, so its power is at most `2 λmax(K) ω₀ + λmax(D) ω₀² / 4`, W.
+pub(crate) fn turning_target(
+    name: &str,
+    stiffness: &Matrix,
+    damping: Option<&Matrix>,
+    speed: f64,
+) -> ActiveSource {
+    let torque = 2.0 * largest_eigenvalue(stiffness);
+    let drag = damping.map_or(0.0, largest_eigenvalue);
+    ActiveSource {
+        primitive: name.to_string(),
+        kind: "turning target".to_string(),
+        energy: None,
+        power: Some(torque * speed + 0.25 * drag * speed * speed),
+        note: format!(
+            "the target turns at {} rad/s; the valley's torque is at most {} N*m (2 lambda_max(K))",
+            number(speed),
+            number(torque)
+        ),
+    }
+}
+
 /// A hill that follows a moving invader: its power is at most its peak force
 /// times the invader's speed, W.
 pub(crate) fn moving_invader(name: &str, invader: &Invader, peak: f64) -> ActiveSource {

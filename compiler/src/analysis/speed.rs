@@ -657,6 +657,10 @@ pub(crate) fn speed_bound(
         // workspace bounds (see `sources::bias_torque`): it leaves the spin without an
         // energy bound, and the linear motion too where the phase couples the two.
         Field::BiasTorque { .. } => coupling.coupled(),
+        // A turning orientation target likewise (see `sources::turning_target`).
+        Field::Orientation {
+            schedule: Some(_), ..
+        } => coupling.coupled(),
         _ => false,
     });
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
@@ -1082,7 +1086,16 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
     let total: f64 = anywhere.iter().map(|p| p.1).sum();
     let unbounded = lowered
         .iter()
-        .find(|l| matches!(l.primitive.field, Field::BiasTorque { .. }))
+        .find(|l| {
+            matches!(
+                l.primitive.field,
+                Field::BiasTorque { .. }
+                    | Field::Orientation {
+                        schedule: Some(_),
+                        ..
+                    }
+            )
+        })
         .map(|l| l.primitive.name.clone());
     let i = quantity(inertia, "kg*m^2");
     let held = |e: f64| {
@@ -1126,6 +1139,7 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
                         target,
                         stiffness,
                         damping,
+                        ..
                     } => {
                         let valley = imp_runtime::field::OrientationValley::from_program(
                             target,
@@ -1301,10 +1315,25 @@ fn angular_bound(
         let mut parts: Vec<(String, f64)> = Vec::new();
         for l in lowered {
             match &l.primitive.field {
-                Field::Orientation { stiffness, .. } => parts.push((
-                    l.primitive.name.clone(),
-                    super::orientation::largest_torque(stiffness, budget),
-                )),
+                Field::Orientation {
+                    target,
+                    stiffness,
+                    damping,
+                    schedule,
+                } => {
+                    parts.push((
+                        l.primitive.name.clone(),
+                        super::orientation::largest_torque(stiffness, budget),
+                    ));
+                    // A turning target's damping drags towards ω₀: at most
+                    // λmax(D) ω₀ more torque (as a moving position target's).
+                    let speed = super::orientation::schedule_speed(target, schedule.as_ref());
+                    if let Some(d) = damping
+                        && speed > 0.0
+                    {
+                        parts.push((l.primitive.name.clone(), largest_eigenvalue(d) * speed));
+                    }
+                }
                 Field::BiasTorque { torque } => {
                     parts.push((l.primitive.name.clone(), norm(torque)));
                 }

@@ -1,6 +1,7 @@
 //! Orientation on valleys (issue 12): `orientation rpy(…)`, `quat(…)` or `axis(…)`
 //! with an `angle` (the end angle φ for a planar arm), `rotational stiffness` and
-//! `rotational damping`, and the `torque`/`angle` pair of a tolerance. The valley's
+//! `rotational damping`, the `torque`/`angle` pair of a tolerance, and a moving target's
+//! `to` (the slerp's end, over the valley's `over`). The valley's
 //! orientation becomes a node of its own ([`PrimKind::Orientation`]), which lowering
 //! turns into the program's orientation valley.
 
@@ -70,9 +71,40 @@ impl<'a> Checker<'a> {
         let angle = c.given.take_num("angle");
         let stiffness = c.given.take_gain("rotational stiffness", r);
         let damping = c.given.take_gain("rotational damping", r);
+        let to_span = c.given.get("to").map(|e| e.value_span);
+        let to = c.given.take("to");
+        // A schedule's time is the valley's `over`, shared with a position path's
+        // (which takes it there).
+        let over = match c.given.get("over").and_then(Entry::val) {
+            Some(Val::Num(q)) => Some(q.value),
+            _ => None,
+        };
         let written = written?;
         let span = span.unwrap_or(c.s.head.span);
-        let target = match written.got {
+        let target = self.orientation_value(written.got, angle, span)?;
+        let schedule = match to {
+            Some(to) => {
+                let end = self.orientation_value(to.got, None, to_span.unwrap_or(span))?;
+                // The structure rules require `over` with a `to`.
+                Some((end, over?))
+            }
+            None => None,
+        };
+        Some(PrimKind::Orientation {
+            target,
+            stiffness,
+            damping,
+            tolerance,
+            schedule,
+        })
+    }
+
+    /// An orientation's value as a unit quaternion `[w, x, y, z]` (w ≥ 0): a planar end
+    /// angle, a `rpy(…)` or `quat(…)`, or an `axis(…)` with its `angle` (`None` for an
+    /// axis without one, which the structure rules refuse); E0432 for a turn out of
+    /// the plane of a planar arm.
+    fn orientation_value(&mut self, got: Got, angle: Option<f64>, span: Span) -> Option<[f64; 4]> {
+        let target = match got {
             // The planar end angle φ: a turn about z.
             Got::Val(Val::Num(q)) => turn_about_z(q.value),
             Got::Val(Val::Rotation(RotVal::Quaternion(q))) => q,
@@ -92,18 +124,12 @@ impl<'a> Checker<'a> {
             self.diags.push(Diag::PlanarOrientation { span });
             return None;
         }
-        let target = if self.space == 2 {
+        Some(if self.space == 2 {
             // Exactly a turn about z.
             let norm = target[0].hypot(target[3]);
             [target[0] / norm, 0.0, 0.0, target[3] / norm]
         } else {
             target
-        };
-        Some(PrimKind::Orientation {
-            target,
-            stiffness,
-            damping,
-            tolerance,
         })
     }
 }

@@ -214,7 +214,7 @@ impl<'a> Checker<'a> {
         if !has_target {
             // An orientation-only valley: the structure rules refuse position
             // properties without a target.
-            for name in ["stiffness", "damping", "tolerance", "bound", "free"] {
+            for name in ["stiffness", "damping", "tolerance", "bound", "free", "over"] {
                 c.given.take(name);
             }
             return (None, orientation);

@@ -68,7 +68,8 @@ impl<'a> Checker<'a> {
                     self.missing("valley", "`over` or `period`", "say how fast the target moves along the path: `over 2 s` (line, polyline) or `period 4 s` (circle)", span_of("path"));
                 }
                 for t in ["over", "period"] {
-                    if has(t) && !has("path") {
+                    // `over` is also a turning orientation's (`to`).
+                    if has(t) && !has("path") && !(t == "over" && has("to")) {
                         self.missing("valley", "`path`", &format!("`{t}` is how long the target takes along a path; give the path with `path line(a, b)`"), span_of(t));
                     }
                 }
@@ -399,6 +400,20 @@ impl<'a> Checker<'a> {
         }
         if has("angle") && !axis {
             self.missing("valley", "an `orientation axis(…)` for its `angle`", "`angle` is the turn about an axis: `orientation axis(0, 0, 1) angle 90 deg` (`rpy(…)` and `quat(…)` need none)", span_of("angle"));
+        }
+        if has("to") {
+            if !has("orientation") {
+                self.missing("valley", "an `orientation`", "`to` is where a turning target ends: give where it starts, `orientation rpy(…) to rpy(…) over 2 s`", span_of("to"));
+            }
+            if !has("over") {
+                self.missing("valley", "`over`", "say how long the target takes to turn: `orientation rpy(…) to rpy(…) over 2 s`", span_of("to"));
+            }
+            if matches!(
+                given.get("to").and_then(Entry::val),
+                Some(Val::Rotation(crate::eval::RotVal::Axis(_)))
+            ) {
+                self.missing("valley", "the angle of the `axis` in `to`", "the end of a turn is a whole orientation: write `to rpy(…)` or `to quat(…)` (an `angle` belongs to the `orientation`'s axis)", span_of("to"));
+            }
         }
         if !has("orientation") {
             for name in ["rotational stiffness", "rotational damping"] {

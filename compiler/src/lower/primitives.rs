@@ -90,7 +90,19 @@ impl Lowerer<'_> {
                 stiffness,
                 damping,
                 tolerance,
-            } => self.orientation(name, target, stiffness, damping, *tolerance),
+                schedule,
+            } => {
+                let mut field = self.orientation(name, target, stiffness, damping, *tolerance);
+                if let (Field::Orientation { schedule: s, .. }, Some((to, time))) =
+                    (&mut field, schedule)
+                {
+                    *s = Some(imp_runtime::program::OrientationSchedule {
+                        to: to.to_vec(),
+                        time: *time,
+                    });
+                }
+                field
+            }
             PrimKind::RotationalDamper { damping } => Field::RotationalDamper {
                 damping: damping.clone(),
             },
@@ -167,6 +179,7 @@ impl Lowerer<'_> {
             // The checker requires a rotational stiffness or a tolerance.
             stiffness: stiffness_used.unwrap_or_else(|| diagonal(&vec![0.0; r])),
             damping: damping_used,
+            schedule: None,
         }
     }
 

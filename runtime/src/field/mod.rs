@@ -238,9 +238,14 @@ impl RotationField {
         }
     }
 
-    /// Whether the field can inject energy: a bias torque.
+    /// Whether the field can inject energy: a bias torque, an orientation valley whose
+    /// target turns.
     pub fn is_active(&self) -> bool {
-        matches!(self, RotationField::Bias(_))
+        match self {
+            RotationField::Valley(v) => v.is_moving(),
+            RotationField::Damper(_) => false,
+            RotationField::Bias(_) => true,
+        }
     }
 }
 
@@ -343,9 +348,14 @@ impl FieldSet {
                     target,
                     stiffness,
                     damping,
+                    schedule,
                 } => {
-                    let valley =
+                    let mut valley =
                         OrientationValley::from_program(target, stiffness, damping.as_deref());
+                    if let Some(schedule) = schedule {
+                        valley =
+                            valley.turning_to(orientation::quaternion(&schedule.to), schedule.time);
+                    }
                     rotation.push((p.name.clone(), RotationField::Valley(valley)));
                     continue;
                 }

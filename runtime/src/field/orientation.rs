@@ -48,6 +48,22 @@
 //! the elastic part is minus the gradient of a potential, so it cannot generate
 //! energy.
 //!
+//! # A moving target
+//!
+//! With a schedule (`orientation A to B over T`) the target turns from Q_A to Q_B
+//! along the shorter great arc of the quaternion sphere (slerp) and then rests at Q_B:
+//! with `Q_A* ⊗ Q_B = (cos(θ/2), sin(θ/2) a)`, θ ∈ [0, π],
+//!
+//! ```text
+//! Q₀(t) = Q_A ⊗ (cos(θ s/2), sin(θ s/2) a),   s = min(t/T, 1)
+//! ```
+//!
+//! a turn at the constant angular speed θ/T about the fixed axis `R_A a` (world axes),
+//! so `ω₀ = R_A a θ/T` while it turns and zero after. The potential is then
+//! time-varying, like a moving position target's, and the damping acts on the
+//! angular velocity relative to the target's, `−D_w (ω − ω₀)` with `D_w = R₀(t) D
+//! R₀(t)ᵀ`: the valley is an active source (`ω₀ ≠ 0` does work through both parts).
+//!
 //! A planar arm's orientation is its end angle φ about z: its valley has a target
 //! turned about z and `K = diag(0, 0, k)`, and then `U = k (1 − cos(φ − φ₀))` and
 //! `τ_z = −k sin(φ − φ₀)`, well defined on the circle.
@@ -79,6 +95,22 @@ pub struct OrientationValley {
     target_inverse: UnitQuaternion<f64>,
     /// D in world axes, `R₀ D R₀ᵀ`, formed once.
     damping_world: Matrix3<f64>,
+    /// The slerp to a final orientation, when the target moves.
+    schedule: Option<Slerp>,
+}
+
+/// A target turning from Q_A to Q_B at constant angular speed (see the module
+/// documentation).
+#[derive(Clone, Debug, PartialEq)]
+struct Slerp {
+    /// θ a, the turn `Q_A* ⊗ Q_B` as a rotation vector in Q_A's axes (θ ≤ π).
+    turn: Vector3<f64>,
+    /// The final target Q_B.
+    end: UnitQuaternion<f64>,
+    /// T, s (positive: a non-positive or non-finite time jumps to the end).
+    time: f64,
+    /// ω₀ = R_A θ a / T, rad/s, world axes.
+    omega: Vector3<f64>,
 }
 
 impl OrientationValley {
@@ -96,6 +128,54 @@ impl OrientationValley {
             damping,
             target_inverse: target.inverse(),
             damping_world: r0.matrix() * damping * r0.matrix().transpose(),
+            schedule: None,
+        }
+    }
+
+    /// The same valley with its target turning from its `target` to `end` in `time`
+    /// s along the shorter arc, then resting at `end`.
+    pub fn turning_to(mut self, end: UnitQuaternion<f64>, time: f64) -> Self {
+        let mut relative = (self.target_inverse * end).into_inner();
+        // q and −q are one orientation: the shorter arc has w ≥ 0.
+        if relative.w < 0.0 {
+            relative = -relative;
+        }
+        let turn = UnitQuaternion::new_unchecked(relative).scaled_axis();
+        let moving = time.is_finite() && time > 0.0;
+        let omega = if moving {
+            self.target * turn / time
+        } else {
+            Vector3::zeros()
+        };
+        self.schedule = Some(Slerp {
+            turn,
+            end,
+            time: if moving { time } else { 0.0 },
+            omega,
+        });
+        self
+    }
+
+    /// Whether the target moves (an active source: a moving potential can do work).
+    pub fn is_moving(&self) -> bool {
+        self.schedule
+            .as_ref()
+            .is_some_and(|s| s.time > 0.0 && s.turn.norm() > 0.0)
+    }
+
+    /// The target Q₀(t) and its angular velocity ω₀(t) (rad/s, world axes) at `t` s
+    /// after the phase began.
+    pub fn target_at(&self, t: f64) -> (UnitQuaternion<f64>, Vector3<f64>) {
+        match &self.schedule {
+            None => (self.target, Vector3::zeros()),
+            Some(s) if s.time > 0.0 && t < s.time => {
+                let fraction = t.max(0.0) / s.time;
+                (
+                    self.target * UnitQuaternion::from_scaled_axis(s.turn * fraction),
+                    s.omega,
+                )
+            }
+            Some(s) => (s.end, Vector3::zeros()),
         }
     }
 
@@ -107,20 +187,36 @@ impl OrientationValley {
         stiffness: &[Vec<f64>],
         damping: Option<&[Vec<f64>]>,
     ) -> Self {
-        let component = |i: usize| target.get(i).copied().unwrap_or(0.0);
-        let target = UnitQuaternion::new_normalize(Quaternion::new(
-            component(0),
-            component(1),
-            component(2),
-            component(3),
-        ));
         Self::new(
-            target,
+            quaternion(target),
             rotational_matrix(stiffness),
             damping
                 .map(rotational_matrix)
                 .unwrap_or_else(Matrix3::zeros),
         )
+    }
+
+    /// The error quaternion at time `t` s: its scalar part w and vector part ε, and the
+    /// target's rotation matrix and angular velocity (for the damping).
+    fn error_at(
+        &self,
+        orientation: &UnitQuaternion<f64>,
+        t: f64,
+    ) -> (f64, Vector3<f64>, Option<(UnitQuaternion<f64>, Vector3<f64>)>) {
+        if self.schedule.is_none() {
+            let (w, epsilon) = self.error(orientation);
+            return (w, epsilon, None);
+        }
+        let (target, omega) = self.target_at(t);
+        let e = (target.inverse() * orientation).into_inner();
+        (e.w, e.imag(), Some((target, omega)))
+    }
+
+    /// The angle θ ∈ [0, π] between the end-point's orientation and the target at `t`
+    /// s after the phase began, rad.
+    pub fn angle_at(&self, orientation: &UnitQuaternion<f64>, t: f64) -> f64 {
+        let (w, epsilon, _) = self.error_at(orientation, t);
+        2.0 * epsilon.norm().atan2(w.abs())
     }
 
     /// The error quaternion `Q_e = Q₀* ⊗ Q`: its scalar part w and vector part ε.
@@ -135,16 +231,25 @@ impl OrientationValley {
         2.0 * epsilon.norm().atan2(w.abs())
     }
 
-    /// Potential `U = 2 εᵀ K ε`, J.
+    /// Potential `U = 2 εᵀ K ε`, J (about the target at the state's phase time).
     pub fn potential(&self, s: &RotationState) -> f64 {
-        let (_, epsilon) = self.error(&s.orientation);
+        let (_, epsilon, _) = self.error_at(&s.orientation, s.phase_time);
         2.0 * epsilon.dot(&(self.stiffness * epsilon))
     }
 
     /// The elastic torque `−2 R (w K ε + (K ε) × ε)` (N·m, world axes) and the
-    /// potential (J), sharing the error.
+    /// potential (J), sharing the error, about the fixed (or starting) target.
     pub fn elastic(&self, orientation: &UnitQuaternion<f64>) -> (Vector3<f64>, f64) {
         let (w, epsilon) = self.error(orientation);
+        self.elastic_of(orientation, w, epsilon)
+    }
+
+    fn elastic_of(
+        &self,
+        orientation: &UnitQuaternion<f64>,
+        w: f64,
+        epsilon: Vector3<f64>,
+    ) -> (Vector3<f64>, f64) {
         let k_epsilon = self.stiffness * epsilon;
         let body = -2.0 * (k_epsilon * w + k_epsilon.cross(&epsilon));
         (orientation * body, 2.0 * epsilon.dot(&k_epsilon))
@@ -152,14 +257,33 @@ impl OrientationValley {
 
     /// Torque on the end-point (N·m, world axes) and potential (J).
     pub fn torque_and_potential(&self, s: &RotationState) -> (Vector3<f64>, f64) {
-        let (elastic, potential) = self.elastic(&s.orientation);
-        (elastic - self.damping_world * s.omega, potential)
+        let (w, epsilon, moving) = self.error_at(&s.orientation, s.phase_time);
+        let (elastic, potential) = self.elastic_of(&s.orientation, w, epsilon);
+        let damping = match moving {
+            None => self.damping_world * s.omega,
+            Some((target, omega)) => {
+                let r0 = target.to_rotation_matrix();
+                r0.matrix() * (self.damping * (r0.matrix().transpose() * (s.omega - omega)))
+            }
+        };
+        (elastic - damping, potential)
     }
 
     /// Torque on the end-point, N·m, world axes.
     pub fn torque(&self, s: &RotationState) -> Vector3<f64> {
         self.torque_and_potential(s).0
     }
+}
+
+/// A program's orientation `[w, x, y, z]` as a unit quaternion (normalised here).
+pub(super) fn quaternion(q: &[f64]) -> UnitQuaternion<f64> {
+    let component = |i: usize| q.get(i).copied().unwrap_or(0.0);
+    UnitQuaternion::new_normalize(Quaternion::new(
+        component(0),
+        component(1),
+        component(2),
+        component(3),
+    ))
 }
 
 /// A program's rotational matrix (3 × 3 by rows, or 1 × 1 for the z axis of a planar
@@ -362,6 +486,81 @@ mod tests {
             let damping_torque = valley.torque(&s) - elastic;
             assert!(damping_torque.dot(&omega) <= 0.0);
         }
+    }
+
+    /// The schedule is the closed-form slerp: at time t the target is exactly
+    /// `Q_A ⊗ (cos(θ t/2T), sin(θ t/2T) a)`, its angular velocity the constant
+    /// `R_A a θ/T` (and the central difference of the target), and after T it rests at
+    /// Q_B; the longer way written (−Q_B) takes the shorter arc.
+    #[test]
+    fn schedule_is_the_closed_form_slerp() {
+        let mut next = numbers(0x51e7_0000_0000_0001);
+        for _ in 0..50 {
+            let start = random_rotation(&mut next);
+            let axis = Unit::new_normalize(Vector3::new(next(), next(), next()));
+            let theta = std::f64::consts::PI * (next() + 1.0) / 2.0 * 0.999;
+            let time = 2.0 + next();
+            let end = start * UnitQuaternion::from_axis_angle(&axis, theta);
+            let written = if next() > 0.0 {
+                end
+            } else {
+                UnitQuaternion::new_unchecked(-end.into_inner())
+            };
+            let valley = OrientationValley::new(start, Matrix3::identity(), Matrix3::zeros())
+                .turning_to(written, time);
+            assert!(valley.is_moving());
+            let omega = start * axis.into_inner() * (theta / time);
+            for i in 0..=20 {
+                let t = time * f64::from(i) / 20.0 * 0.999;
+                let (q, w) = valley.target_at(t);
+                let half = theta * t / time / 2.0;
+                let a = axis.into_inner() * half.sin();
+                let closed = start.into_inner() * Quaternion::new(half.cos(), a.x, a.y, a.z);
+                let q = q.into_inner();
+                assert!((q - closed).norm() < 1e-12, "t = {t}: {q:?} vs {closed:?}");
+                assert!((w - omega).norm() < 1e-12 * (1.0 + omega.norm()));
+                // ω₀ is the target's rate: the world-axis turn over ±h.
+                let h = 1e-6;
+                let (qa, qb) = (valley.target_at(t + 0.5 * h).0, valley.target_at(t - 0.5 * h).0);
+                if t > h && t + h < time {
+                    let rate = (qa * qb.inverse()).scaled_axis() / h;
+                    assert!((rate - omega).norm() < 1e-6 * (1.0 + omega.norm()));
+                }
+                // The angle to the moving target, measured at the target, is zero.
+                assert!(valley.angle_at(&UnitQuaternion::new_unchecked(q), t) < 1e-7);
+            }
+            let (q, w) = valley.target_at(time + 0.1);
+            assert!(q.angle_to(&end) < 1e-12 && w == Vector3::zeros());
+            assert!(valley.angle_at(&end, 5.0 * time) < 1e-7);
+        }
+    }
+
+    /// A moving target's damping acts on the angular velocity relative to the
+    /// target's: an end-point that turns with the target on it feels no torque.
+    #[test]
+    fn scheduled_valley_damps_relative_to_the_target() {
+        let mut next = numbers(0x51e7_0000_0000_0002);
+        let start = random_rotation(&mut next);
+        let end = random_rotation(&mut next);
+        let valley = OrientationValley::new(
+            start,
+            random_stiffness(&mut next),
+            random_stiffness(&mut next) * 0.05,
+        )
+        .turning_to(end, 3.0);
+        let (q, omega) = valley.target_at(1.2);
+        let s = RotationState {
+            phase_time: 1.2,
+            orientation: q,
+            omega,
+        };
+        let (tau, u) = valley.torque_and_potential(&s);
+        assert!(tau.norm() < 1e-9 && u < 1e-18, "{tau:?}, {u}");
+        let still = RotationState {
+            omega: Vector3::zeros(),
+            ..s
+        };
+        assert!(valley.torque(&still).dot(&omega) > 0.0);
     }
 
     /// A planar valley (1 × 1 about z) is `τ_z = −k sin(φ − φ₀)` and

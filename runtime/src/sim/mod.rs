@@ -1099,7 +1099,7 @@ impl Simulation {
                 .chain(
                     fields
                         .orientation_valleys()
-                        .map(|(_, v)| v.angle(&self.orientation)),
+                        .map(|(_, v)| v.angle_at(&self.orientation, phase_time)),
                 ),
             fields.hills().map(|(_, h)| h.distance(&state).0),
             interface_force.norm(),
