@@ -202,7 +202,11 @@ impl OrientationValley {
         &self,
         orientation: &UnitQuaternion<f64>,
         t: f64,
-    ) -> (f64, Vector3<f64>, Option<(UnitQuaternion<f64>, Vector3<f64>)>) {
+    ) -> (
+        f64,
+        Vector3<f64>,
+        Option<(UnitQuaternion<f64>, Vector3<f64>)>,
+    ) {
         if self.schedule.is_none() {
             let (w, epsilon) = self.error(orientation);
             return (w, epsilon, None);
@@ -521,7 +525,10 @@ mod tests {
                 assert!((w - omega).norm() < 1e-12 * (1.0 + omega.norm()));
                 // ω₀ is the target's rate: the world-axis turn over ±h.
                 let h = 1e-6;
-                let (qa, qb) = (valley.target_at(t + 0.5 * h).0, valley.target_at(t - 0.5 * h).0);
+                let (qa, qb) = (
+                    valley.target_at(t + 0.5 * h).0,
+                    valley.target_at(t - 0.5 * h).0,
+                );
                 if t > h && t + h < time {
                     let rate = (qa * qb.inverse()).scaled_axis() / h;
                     assert!((rate - omega).norm() < 1e-6 * (1.0 + omega.norm()));
