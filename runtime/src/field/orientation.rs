@@ -99,6 +99,9 @@ pub struct OrientationValley {
     schedule: Option<Slerp>,
 }
 
+/// A moving target's orientation Q₀(t) and angular velocity ω₀(t) (rad/s, world axes).
+type Frame = (UnitQuaternion<f64>, Vector3<f64>);
+
 /// A target turning from Q_A to Q_B at constant angular speed (see the module
 /// documentation).
 #[derive(Clone, Debug, PartialEq)]
@@ -202,11 +205,7 @@ impl OrientationValley {
         &self,
         orientation: &UnitQuaternion<f64>,
         t: f64,
-    ) -> (
-        f64,
-        Vector3<f64>,
-        Option<(UnitQuaternion<f64>, Vector3<f64>)>,
-    ) {
+    ) -> (f64, Vector3<f64>, Option<Frame>) {
         if self.schedule.is_none() {
             let (w, epsilon) = self.error(orientation);
             return (w, epsilon, None);
