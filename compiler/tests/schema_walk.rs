@@ -290,6 +290,12 @@ const CASES: &[Case] = &[
         "valley v orientation axis(0, 0, 1) angle 40 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
     ),
     case(
+        "valley.to",
+        Spatial,
+        "valley v orientation rpy(180 deg, 0 deg, 0 deg) to rpy(180 deg, 0 deg, 90 deg) over 2 s rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+        "valley v orientation rpy(180 deg, 0 deg, 0 deg) to rpy(180 deg, 0 deg, 45 deg) over 2 s rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    case(
         "valley.rotational stiffness",
         Spatial,
         "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
@@ -607,6 +613,12 @@ const CASES: &[Case] = &[
         Task,
         "limit speed 100 m/s",
         "limit speed 200 m/s",
+    ),
+    case(
+        "limit.rotational speed",
+        Spatial,
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad; limit rotational speed 100 rad/s",
+        "valley v orientation quat(0, 1, 0, 0) rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad; limit rotational speed 200 rad/s",
     ),
     case(
         "limit.force",
