@@ -1271,6 +1271,27 @@ impl Validator {
         }
     }
 
+    /// A finite task-space direction that the runtime can make a unit
+    /// vector: its length, computed as `try_normalize` computes it (the
+    /// square root of the sum of squares), is positive and finite. A zero
+    /// normal, or one whose squares underflow to zero or overflow to ∞,
+    /// would otherwise become the zero vector (`world/wall.rs`,
+    /// `field/hill.rs`): a wall or a half-space hill that never pushes.
+    fn direction(&mut self, place: Place, what: &str, v: &[f64]) {
+        let before = self.out.len();
+        self.vector(place.clone(), what, v);
+        if self.out.len() > before {
+            return;
+        }
+        let length = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let what = format!("the length of {what}");
+        if !length.is_finite() {
+            self.push(place, &what, Problem::NotFinite(length));
+        } else if length == 0.0 {
+            self.push(place, &what, Problem::NotPositive(length));
+        }
+    }
+
     /// A finite n×n matrix, symmetric, and definite (`strict`) or
     /// semidefinite.
     fn matrix(&mut self, place: Place, what: &str, m: &Matrix, strict: bool) {
@@ -1538,7 +1559,11 @@ impl Validator {
         self.numbers(place("start"), "the start state", &w.start_qd);
         for wall in &w.walls {
             let what = format!("wall `{}`", wall.name);
-            self.vector(place("wall"), &what, &wall.normal);
+            self.direction(
+                place("wall"),
+                &format!("the normal of {what}"),
+                &wall.normal,
+            );
             self.vector(place("wall"), &what, &wall.through);
             self.not_negative(
                 place("wall"),
@@ -1671,11 +1696,8 @@ impl Validator {
                         }
                     }
                     Shape::HalfSpace { normal, through } => {
-                        self.vector(at("normal"), &what("normal"), normal);
+                        self.direction(at("normal"), &what("normal"), normal);
                         self.vector(at("through"), &what("plane"), through);
-                        if normal.iter().all(|x| *x == 0.0) {
-                            self.push(at("normal"), &what("normal"), Problem::NotPositive(0.0));
-                        }
                     }
                 }
             }

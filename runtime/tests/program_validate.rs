@@ -253,3 +253,66 @@ fn links_whose_reach_or_inertia_overflows_are_refused() {
         }
     }
 }
+
+/// A wall's normal, and a half-space hill's, become unit vectors in the runtime
+/// (`try_normalize`); a normal whose length is zero (or whose squares underflow
+/// to zero) would become the zero vector, a wall that never pushes, and one
+/// whose squares overflow would become zero too (n/∞). Each is refused with the
+/// range code (E0905) or the overflow code (E0904); a normal of any other
+/// length loads, the runtime scales it.
+#[test]
+fn a_wall_or_half_space_normal_of_zero_or_unrepresentable_length_is_refused() {
+    let cases: [(&[f64], Option<&str>); 6] = [
+        (&[0.0, 0.0], Some("E0905")),
+        (&[-0.0, 0.0], Some("E0905")),
+        (&[1e-200, 0.0], Some("E0905")),
+        (&[1e200, 0.0], Some("E0904")),
+        (&[0.0, 3.0], None),
+        (&[1e-100, 1e-100], None),
+    ];
+    for (normal, code) in cases {
+        let mut p = compiled();
+        p.world.walls.push(Wall {
+            name: "floor".to_string(),
+            normal: normal.to_vec(),
+            through: vec![0.0, -0.5],
+            stiffness: 1e4,
+            damping: 10.0,
+            friction: 0.0,
+            viscous: 0.0,
+        });
+        let what: Vec<String> = p.violations().iter().map(|v| v.message()).collect();
+        match code {
+            Some(code) => {
+                assert_eq!(refusal(&p), code, "wall normal {normal:?}: {what:?}");
+                assert!(
+                    what.iter()
+                        .any(|m| m.contains("the length of the normal of wall `floor`")),
+                    "{what:?}"
+                );
+            }
+            None => assert!(what.is_empty(), "wall normal {normal:?}: {what:?}"),
+        }
+
+        let mut p = compiled();
+        let Field::Hill { shape, .. } = first(&mut p, |f| matches!(f, Field::Hill { .. })) else {
+            unreachable!()
+        };
+        *shape = Shape::HalfSpace {
+            normal: normal.to_vec(),
+            through: vec![0.0, -0.5],
+        };
+        let what: Vec<String> = p.violations().iter().map(|v| v.message()).collect();
+        match code {
+            Some(code) => {
+                assert_eq!(refusal(&p), code, "hill normal {normal:?}: {what:?}");
+                assert!(
+                    what.iter()
+                        .any(|m| m.contains("the length of the normal of")),
+                    "{what:?}"
+                );
+            }
+            None => assert!(what.is_empty(), "hill normal {normal:?}: {what:?}"),
+        }
+    }
+}

@@ -87,6 +87,50 @@ fn a_start_150_mm_inside_a_wall_is_e1013() {
     runs("clear_of_wall", &task(HOLD, &format!("{START}\n{clear}")));
 }
 
+/// A wall normal whose length is zero to the runtime — its squares underflow
+/// (1e-200) or overflow (1e200, which the compiler's normalisation turns into
+/// (0, 0)) — would become the zero vector: a wall that never pushes. Both are
+/// refused at the wall (E0414, the validator's length check); a long normal
+/// that is representable runs. The same wall written straight into a `.ron`
+/// with normal (0, 0) is the loader's E0905.
+#[test]
+fn a_wall_normal_of_unrepresentable_length_is_refused_not_a_wall_that_never_pushes() {
+    for normal in ["(1e-200, 0)", "(1e200, 0)"] {
+        let wall = format!("    wall floor normal {normal} through (0 m, 0.1 m) stiffness 50 kN/m");
+        refused(
+            "zero_length_normal",
+            &task(HOLD, &format!("{START}\n{wall}")),
+            "E0414",
+            &["the length of the normal of wall `floor`"],
+        );
+    }
+    let long = "    wall floor normal (0, 1e100) through (0 m, 0.1 m) stiffness 50 kN/m";
+    runs("long_normal", &task(HOLD, &format!("{START}\n{long}")));
+
+    let source = temp("zero_normal_source.imp");
+    let program = temp("zero_normal.ron");
+    let clear = "    wall floor normal (0, 1) through (0 m, 0.1 m) stiffness 50 kN/m";
+    std::fs::write(&source, task(HOLD, &format!("{START}\n{clear}"))).expect("write");
+    let (src, ron) = (
+        source.to_str().expect("utf-8"),
+        program.to_str().expect("utf-8"),
+    );
+    let outcome = imp(&["compile", src, "-o", ron]);
+    assert_eq!(outcome.code(), Some(0), "{}", outcome.stderr);
+    let text = std::fs::read_to_string(&program).expect("the program");
+    let edited = text.replacen("normal: [0.0, 1.0]", "normal: [0.0, 0.0]", 1);
+    assert_ne!(edited, text, "the wall's normal is in the program: {text}");
+    std::fs::write(&program, edited).expect("write");
+    refusal(
+        "zero_normal_ron",
+        &["run", ron],
+        "E0905",
+        &["the length of the normal of wall `floor`"],
+    );
+    let _ = std::fs::remove_file(&source);
+    let _ = std::fs::remove_file(&program);
+}
+
 #[test]
 fn a_start_inside_a_hill_core_is_e1014() {
     let body = format!(
