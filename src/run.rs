@@ -581,6 +581,15 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
             p.damped_ticks
         );
     }
+    if p.passivity_ticks > 0 {
+        // The time-domain passivity controller (runtime `controller::passivity`).
+        let _ = writeln!(
+            out,
+            "  passivity controller acted in {} steps (joint damping set to remove up to {} a period)",
+            p.passivity_ticks,
+            number::quantity(p.passivity_excess, "J")
+        );
+    }
 }
 
 #[cfg(test)]
@@ -817,9 +826,30 @@ mod tests {
             energy_never_rose: sources.is_empty().then_some(rise <= tolerance),
             saturated_ticks: 0,
             damped_ticks: 0,
+            passivity_ticks: 0,
+            passivity_excess: 0.0,
             contacts: Vec::new(),
             payload: None,
         }
+    }
+
+    /// The passivity controller's line appears exactly when it acted.
+    #[test]
+    fn the_passivity_controller_is_reported_when_it_acted_and_only_then() {
+        let mut p = phase(0.0, 1e-3, 1.0, &[]);
+        let mut out = String::new();
+        phase_lines(&mut out, &p);
+        assert!(!out.contains("passivity controller"), "{out}");
+        p.passivity_ticks = 3;
+        p.passivity_excess = 0.25;
+        let mut out = String::new();
+        phase_lines(&mut out, &p);
+        assert!(
+            out.contains(
+                "passivity controller acted in 3 steps (joint damping set to remove up to 0.25 J a period)"
+            ),
+            "{out}"
+        );
     }
 
     #[test]

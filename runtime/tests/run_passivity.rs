@@ -179,14 +179,50 @@ struct Checked {
     singular_ticks: u64,
 }
 
+/// The case a random seed drew in stop 21's CI, which broke the widened property
+/// before the passivity controller existed: from q = (0, 0.431) rad at
+/// q̇ = (1.88, −1.55) rad/s a stiff, coupled valley at 0.564 m (282 J at the
+/// start) pulls the end-point across the base, lightly damped (5 N·s/m). The
+/// sampled loop then gained 2.02 J against a 0.63 J tolerance (0.73 J at dt/4).
+#[test]
+fn the_fast_passage_a_random_seed_found_stays_within_the_verdict() {
+    let task = Task {
+        q: [0.0, 0.431385699952333],
+        qd: [1.8757843816042197, -1.5494581946440025],
+        k: [564.7005529438657, 322.54637822102455, 0.4265191777428842],
+        target: [0.5640791723055141, 1.9119252643697935],
+        hill: [0.2, 0.0, 0.0, 0.05],
+        box_hill: false,
+        damping: 5.0,
+        drag: 0.0,
+        quartic_gain: 0.0,
+        bound: None,
+    };
+    let checked = task
+        .check()
+        .expect("the run passes")
+        .expect("it starts clear");
+    eprintln!("{checked:?}");
+    assert!(
+        checked.rise <= checked.tolerance,
+        "rise {} J beyond the tolerance {} J",
+        checked.rise,
+        checked.tolerance
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
+    /// Starts anywhere, the elbow's singular configurations (0 and π) included, and
+    /// targets out to 0.05 m from the reach's singular boundaries (0.1 m, 0.9 m): no
+    /// configuration is excluded (issue 11 §5).
     #[test]
     fn total_energy_never_rises_without_active_sources(
-        q1 in -1.5f64..1.5, q2 in 0.9f64..2.2,
-        w1 in -1.0f64..1.0, w2 in -1.0f64..1.0,
+        q1 in -3.1f64..3.1,
+        q2 in prop_oneof![Just(0.0), Just(std::f64::consts::PI), -3.1f64..3.1],
+        w1 in -2.0f64..2.0, w2 in -2.0f64..2.0,
         kx in 50.0f64..600.0, ky in 50.0f64..600.0, kxy in -0.5f64..0.5,
-        target_radius in 0.35f64..0.7, target_angle in -0.8f64..1.2,
+        target_radius in 0.15f64..0.85, target_angle in -3.1f64..3.1,
         hx in 0.2f64..0.7, hy in -0.3f64..0.5, height in 0.0f64..0.6, radius in 0.05f64..0.2,
         box_hill in any::<bool>(),
         damping in 5.0f64..40.0, drag in 0.0f64..5.0, quartic_gain in 0.0f64..500.0,

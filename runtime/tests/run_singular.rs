@@ -6,12 +6,13 @@
 //! may fail and no number may be NaN. `controller::singular` derives why the
 //! continuous closed loop injects no energy, for square arms (R) and redundant ones
 //! (R'); what a run at the 1 ms control period may add is discretisation (the
-//! plant's integration and the controller's sample-and-hold, both vanishing with
-//! dt), so the energy must either stay within the run's own integration error
-//! estimate, or, where it exceeds it (fast passages near a singular configuration,
-//! where the joints turn fastest), fall at least threefold when the same run is
-//! repeated with a step four times shorter: an injection by the continuous control
-//! law would not.
+//! plant's integration and the controller's sample-and-hold), which the held rate
+//! of ε and the passivity controller (`controller::passivity`) treat at the period
+//! itself. The square arms (2-link, spherical) must stay within the run's own
+//! tolerance in every run of the default grid; the redundant 3-link arm, where a
+//! fast onset of its regularisation still generates more than that in one period,
+//! must stay within it or fall at least threefold when the same run is repeated with
+//! a step four times shorter (an injection by the continuous control law would not).
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
 //! quarter for the 3-link arm; about two minutes in a debug build on a loaded
@@ -34,15 +35,18 @@ const SPEEDS: [f64; 4] = [0.0, 1.0, 2.5, 5.0];
 /// Runs `spec` from every configuration of `configurations`, moving along every
 /// joint direction of `directions` at each speed of [`SPEEDS`], held by a valley at
 /// the starting end-point (400 N/m, undamped) and a light damper: the end-point
-/// swings about its start at up to the starting speed. Returns the largest energy
-/// rise, its largest ratio to the run's tolerance, the number of runs and the
-/// number of runs beyond the tolerance.
+/// swings about its start at up to the starting speed. With `strict`, every run's
+/// rise must be within the run's own tolerance; without, a run beyond it must fall
+/// at least threefold at dt/4. Returns the largest energy rise, its largest ratio to
+/// the run's tolerance, the number of runs and the number of runs beyond the
+/// tolerance.
 fn sweep(
     spec: &RobotSpec,
     space: usize,
     mass: f64,
     configurations: &[Vec<f64>],
     directions: &[Vec<f64>],
+    strict: bool,
 ) -> (f64, f64, usize, usize) {
     let arm = build_arm(spec, Scaling::default(), 0.0, None).unwrap();
     let mut ws = Workspace::new(&arm.chain);
@@ -96,6 +100,13 @@ fn sweep(
                 let phase = &r.summary.phases[0];
                 assert!(phase.active_sources.is_empty());
                 let ratio = phase.energy_rise / phase.energy_tolerance.max(1e-300);
+                assert!(
+                    !strict || ratio <= 1.0,
+                    "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
+                    phase.energy_rise,
+                    phase.energy_tolerance,
+                    phase.passivity_ticks
+                );
                 if ratio > 1.0 {
                     // Beyond the estimate: the same run with a step four times shorter.
                     let mut finer = p.clone();
@@ -123,7 +134,7 @@ fn sweep(
     (worst_rise, worst_ratio, runs, beyond)
 }
 
-fn two_link_sweep(dense: bool) {
+fn two_link_sweep(dense: bool, strict: bool) {
     use std::f64::consts::PI;
     let elbows = [0.0, 0.02, -0.1, 0.3, 1.2, PI - 0.3, PI - 0.02, PI];
     let configurations: Vec<Vec<f64>> = [-1.0, 0.4, 2.0]
@@ -140,13 +151,14 @@ fn two_link_sweep(dense: bool) {
         2.0,
         &configurations,
         &directions,
+        strict,
     );
     eprintln!(
         "2-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
     );
 }
 
-fn spherical_sweep(dense: bool) {
+fn spherical_sweep(dense: bool, strict: bool) {
     use std::f64::consts::FRAC_PI_2;
     let mut configurations = vec![];
     for pitch in [
@@ -172,7 +184,8 @@ fn spherical_sweep(dense: bool) {
         vec![0.0, 1.0, 0.0],
         vec![0.5, -0.5, 0.3],
     ];
-    let (rise, ratio, runs, beyond) = sweep(&spherical(), 3, 4.0, &configurations, &directions);
+    let (rise, ratio, runs, beyond) =
+        sweep(&spherical(), 3, 4.0, &configurations, &directions, strict);
     eprintln!(
         "spherical: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
     );
@@ -206,33 +219,48 @@ fn three_link_sweep(dense: bool) {
         vec![0.0, 0.0, 1.0],
         vec![0.5, -0.7, 0.4],
     ];
-    let (rise, ratio, runs, beyond) = sweep(&three_link(), 2, 3.0, &configurations, &directions);
+    let (rise, ratio, runs, beyond) =
+        sweep(&three_link(), 2, 3.0, &configurations, &directions, false);
     eprintln!(
         "3-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
     );
 }
 
+/// Within the run's own tolerance at the 1 ms period, every run (stop 22: largest
+/// rise 1.4 µJ, at most 0.005 times its tolerance; before the held rate of ε and the
+/// passivity controller, 0.60 J and 58 times).
 #[test]
 fn the_two_link_arm_is_passive_through_its_singular_configurations() {
-    two_link_sweep(false);
+    two_link_sweep(false, true);
 }
 
+/// Within the run's own tolerance at the 1 ms period, every run (stop 22: at most 0.15
+/// times its tolerance; before, 102 times).
 #[test]
 fn the_spherical_arm_is_passive_through_its_singular_configurations() {
-    spherical_sweep(false);
+    spherical_sweep(false, true);
 }
 
+/// Not yet within the tolerance at 1 ms in every run: where the redundant loop's
+/// regularisation (ε and the damping shift μ² together) switches on within a few
+/// periods at 4–5 m/s, its first held period generates more energy than the run's
+/// tolerance (about 0.25 J against 0.16 J) before the passivity controller has seen
+/// any, and a rise once reached stays in the verdict. Stop 22: 20 of 64 runs beyond
+/// their tolerance, at most 9.0 times it, largest rise 0.84 J (before, 70.5 times and
+/// 6.99 J); each falls at least threefold at dt/4.
 #[test]
 fn the_redundant_arm_is_passive_through_its_singular_configurations() {
     three_link_sweep(false);
 }
 
 /// The whole grid: `cargo test -p imp-runtime --test run_singular -- --ignored`.
+/// Judged by the discretisation rule only (a run beyond its tolerance falls at
+/// least threefold at dt/4): the strict rule is proved on the default grid.
 #[test]
 #[ignore = "minutes in a debug build; the default suite runs part of the grid"]
 fn the_whole_grid_of_every_arm_is_passive() {
-    two_link_sweep(true);
-    spherical_sweep(true);
+    two_link_sweep(true, false);
+    spherical_sweep(true, false);
     three_link_sweep(true);
 }
 
@@ -603,4 +631,46 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
             "{name}: moving, {torque:?}"
         );
     }
+}
+
+/// The passivity controller at work (`controller::passivity`): the redundant 3-link
+/// arm stretched on one line, its base turning at 4.17 rad/s, swings back through
+/// the singular configuration at 4 m/s. The onset of its regularisation there made
+/// the sampled loop gain 5.35 J at 1 ms (stop 22, before the held rate of ε and the
+/// controller; 2.79 J with the held rate alone). The controller acts in those
+/// periods, the summary says so, and the rise stays under 0.7 J (0.60 J measured:
+/// what the first held period of the onset generates, before anything was observed,
+/// is not taken back).
+#[test]
+fn the_passivity_controller_acts_in_a_fast_passage_and_says_so() {
+    let q0 = vec![-0.7, 0.0, 0.0];
+    let arm = build_arm(&three_link(), Scaling::default(), 0.0, None).unwrap();
+    let mut ws = Workspace::new(&arm.chain);
+    robot::jacobian(&arm.chain, &mut ws, &q0).unwrap();
+    let tip = ws.tip_position() + arm.base;
+    let mut w = world(&q0, 0.6);
+    w.start_qd = vec![4.166666666666666, 0.0, 0.0];
+    let p = program(
+        three_link(),
+        2,
+        3.0,
+        vec![phase(
+            "sweep",
+            vec![
+                valley("goal", &[tip.x, tip.y], 400.0, 0.0),
+                damper("air", 2, 3.0),
+            ],
+        )],
+        w,
+    );
+    let r = run(&p, &RunOptions::default()).expect("the run passes");
+    let phase = &r.summary.phases[0];
+    eprintln!(
+        "rise {:.4} J (tolerance {:.4} J), {} ticks of the passivity controller, up to {:.3} J a period",
+        phase.energy_rise, phase.energy_tolerance, phase.passivity_ticks, phase.passivity_excess
+    );
+    assert!(phase.damped_ticks > 0, "it passed a singular configuration");
+    assert!(phase.passivity_ticks > 0, "the controller never acted");
+    assert!(phase.passivity_excess > 0.0);
+    assert!(phase.energy_rise < 0.7, "rise {} J", phase.energy_rise);
 }

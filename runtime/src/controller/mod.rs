@@ -9,7 +9,11 @@
 //!    summed joint-space torque of posture valleys and barriers;
 //! 3. [`Controller::stage_impedance`]: the torque that makes the end-point behave as
 //!    `M dV/dt = F + F_int` (eq. 8 with the paper's sign of `F_int` in eq. 12);
-//! 4. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
+//! 4. [`Controller::stage_passivity`]: in a passive phase, the time-domain passivity
+//!    observer and controller of [`passivity`] (Hannaford and Ryu 2002), which adds a
+//!    variable joint damper only when the sampled loop's storage has risen beyond what
+//!    a passive sampled loop exchanges (never on the examples' tasks);
+//! 5. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
 //!
 //! Between the stages the tick checks every number it is about to use (the measured
 //! state, the field force, the torque): a value that is not finite or absurdly large
@@ -22,6 +26,7 @@
 //! zero. The tick allocates nothing.
 
 mod damped;
+pub mod passivity;
 pub mod pose;
 pub mod safety;
 pub mod singular;
@@ -116,6 +121,13 @@ pub struct TickReport {
     /// With orientation commanded: the end-point's rotational kinetic energy
     /// `½ I |ω|²` (model values), J; part of the total energy.
     pub rotational_kinetic_energy: f64,
+    /// The damping β of the passivity controller ([`passivity`]) this tick added as
+    /// `−β I(q) q̇`, 1/s; zero when it did not act (always, outside observed phases).
+    pub passivity_damping: f64,
+    /// The energy the passivity controller set out to take out over the next period,
+    /// J (the storage's excess over the observer's allowance plus the last period's
+    /// generation); zero when it did not act.
+    pub passivity_excess: f64,
     /// Whether any joint torque was clamped at its effort limit this tick.
     pub saturated: bool,
     /// The number this tick refused, if any: the torque is then the safe command of
@@ -171,6 +183,15 @@ pub struct Controller {
     guard_torque: Vec<f64>,
     /// A redundant arm's joint fields' torque plus the guards', N·m or N.
     joint_and_guard_torque: Vec<f64>,
+    /// The time-domain passivity observer and controller ([`passivity`]).
+    passivity: passivity::PassivityObserver,
+    /// The control period, s, when the caller has said it
+    /// ([`Controller::begin_passivity_phase`]); zero otherwise. The singular
+    /// regularisation pays for ε's growth over the held period with it.
+    period: f64,
+    /// Whether this tick's torque came from a regularised loop (R), (R') or the damped
+    /// pose form, not eq. (12) as written: near a singular configuration.
+    regularised: bool,
 }
 
 impl Controller {
@@ -235,6 +256,9 @@ impl Controller {
             guard_centres: Vec::new(),
             guard_torque: vec![0.0; n],
             joint_and_guard_torque: vec![0.0; n],
+            passivity: passivity::PassivityObserver::new(n),
+            period: 0.0,
+            regularised: false,
             chain,
         })
     }
@@ -314,7 +338,7 @@ impl Controller {
         &self.report
     }
 
-    /// One control tick: all four stages with their checks. Returns the report;
+    /// One control tick: all five stages with their checks. Returns the report;
     /// read the torque from [`Controller::torque`]. A refused number is not an error:
     /// the tick commands the safe torque and reports the [`Fault`].
     ///
@@ -343,6 +367,8 @@ impl Controller {
     /// As [`Controller::stage_kinematics`].
     pub fn begin_tick(&mut self, input: &ControlInput) -> Result<bool, RobotError> {
         self.report.fault = None;
+        self.report.passivity_damping = 0.0;
+        self.report.passivity_excess = 0.0;
         let n = self.n_joints();
         for (what, values) in [("q", input.q), ("q̇", input.qd)] {
             if values.len() != n {
@@ -379,7 +405,7 @@ impl Controller {
     }
 
     /// The second half of a tick, after [`Controller::begin_tick`] accepted the
-    /// state: stages 2–4, with the field force and the torque checked. On a fault
+    /// state: stages 2–5, with the field force and the torque checked. On a fault
     /// the torque is the safe command `S(q) − λ I(q) q̇` (see [`safety`]).
     ///
     /// # Errors
@@ -403,6 +429,7 @@ impl Controller {
             return Ok(());
         }
         self.stage_impedance(input.q, input.qd, input.interface_force)?;
+        self.stage_passivity(input);
         if let Some((joint, value)) = safety::first_inadmissible(&self.torque, TORQUE_LIMIT) {
             self.command_safe(input.qd, Fault::Torque { joint, value });
             return Ok(());
@@ -726,6 +753,7 @@ impl Controller {
         self.report.joint_kinetic_energy = 0.0;
         if self.pose.is_some() {
             self.pose_torque(qd, sensed)?;
+            self.regularised = self.report.damping_shift > 0.0;
         } else if n == space {
             self.square_torque(q, qd, sensed, drift)?;
         } else {
@@ -784,6 +812,7 @@ impl Controller {
             qd,
             &self.mass,
             space,
+            self.period,
         )?;
         // The joint-space fields as an end-point force f_j = J⁻ᵀ τ_joint: the commanded
         // force of eq. (12), and what the report shows. Near a singular configuration
@@ -803,7 +832,8 @@ impl Controller {
             }
             self.report.field_force += f_joint;
         }
-        let y = if regularisation.epsilon == 0.0 && regularisation.rate <= 0.0 {
+        self.regularised = regularisation.epsilon > 0.0 || regularisation.rate > 0.0;
+        let y = if !self.regularised {
             // Eq. (12) as written: q̈ = J⁻¹ (M⁻¹ (F + J⁻ᵀ τ_j + F_int) − G). Here r ≥ ρ,
             // so J is invertible; at a singular configuration r = 0 and ε = ε_max, and
             // (R) below is taken (`singular_configurations.rs`).
@@ -882,6 +912,7 @@ impl Controller {
             tau_joint: &self.joint_and_guard_torque,
             drift,
             space: self.space,
+            period: self.period,
         };
         let result = self.redundant.acceleration(
             &self.chain,
@@ -901,10 +932,70 @@ impl Controller {
         self.report.joint_kinetic_energy = result.joint_kinetic_energy;
         self.report.damping_shift = self.mobility_shift;
         self.report.added_inertia = result.regularisation.epsilon;
+        self.regularised = self.mobility_shift > 0.0
+            || result.regularisation.epsilon > 0.0
+            || result.regularisation.rate > 0.0;
         Ok(())
     }
 
-    /// Stage 4: clamps each torque to ±its effort limit and records the clamping.
+    /// Stage 4: the time-domain passivity observer and controller of [`passivity`].
+    /// The observer sees the closed loop's storage on the model (the commanded
+    /// end-point's kinetic energy `½ vᵀ M v`, the kinetic energy the loop keeps in
+    /// joint motion and rotation, the fields' potentials) and the power supplied
+    /// through the port (`vᵀ F_int` when sensed, the priority power of a redundant
+    /// arm); when the storage exceeds its smallest value of the phase by more than a
+    /// passive sampled loop exchanges, the tick adds `τ_pc = −β I(q) q̇`, whose power
+    /// on the closed loop is `−2 β T` (see [`passivity`]). Outside observed phases
+    /// it does nothing.
+    pub fn stage_passivity(&mut self, input: &ControlInput) {
+        self.report.passivity_damping = 0.0;
+        self.report.passivity_excess = 0.0;
+        if !self.passivity.enabled() {
+            return;
+        }
+        let v = self.report.v;
+        let kinetic = 0.5 * v.dot(&v.component_mul(&self.mass))
+            + self.report.joint_kinetic_energy
+            + self.report.rotational_kinetic_energy;
+        let mut port_power = self.report.priority_power;
+        if self.force_sensing {
+            for i in 0..self.space {
+                port_power += v[i] * input.interface_force[i];
+            }
+        }
+        let redundant = self.n_joints() > self.space;
+        let empty: &[f64] = &[];
+        let seen = passivity::Observation {
+            storage: kinetic + self.report.field_potential,
+            kinetic,
+            port_power,
+            force: self.report.field_force,
+            x: self.report.x,
+            joint_torque: if redundant {
+                &self.joint_field_torque
+            } else {
+                empty
+            },
+            q: if redundant { input.q } else { empty },
+            regularised: self.regularised,
+        };
+        let beta = self.passivity.observe(&seen);
+        if beta > 0.0 {
+            // τ_pc = −β I(q) q̇.
+            let inertia = self.ws.mass_matrix();
+            for (i, tau) in self.torque.iter_mut().enumerate() {
+                let mut t = 0.0;
+                for (j, rate) in input.qd.iter().enumerate() {
+                    t += inertia[(i, j)] * rate;
+                }
+                *tau -= beta * t;
+            }
+            self.report.passivity_damping = beta;
+            self.report.passivity_excess = self.passivity.excess();
+        }
+    }
+
+    /// Stage 5: clamps each torque to ±its effort limit and records the clamping.
     /// The checks of [`Controller::finish_tick`] run before it, so every torque it
     /// sees is finite.
     pub fn stage_saturate(&mut self) {
@@ -920,6 +1011,23 @@ impl Controller {
             self.torque[i] = clamped;
         }
         self.report.saturated = saturated;
+    }
+
+    /// Starts observing a phase with the passivity observer of [`passivity`] when it
+    /// is `passive` (no active source), at the control period `dt` (s); otherwise the
+    /// observer is off for the phase. Off until called (`imp serve`, a bare tick).
+    /// It also tells the controller its period, with which the singular
+    /// regularisation pays for ε's growth over each held period
+    /// ([`singular::regularisation`]).
+    pub fn begin_passivity_phase(&mut self, passive: bool, dt: f64) {
+        self.passivity.begin_phase(passive, dt);
+        self.period = if dt.is_finite() && dt > 0.0 { dt } else { 0.0 };
+    }
+
+    /// The error allowance, J, of the energy the observer measures (the simulator's
+    /// summed integration error estimate of the phase so far).
+    pub fn allow_passivity_error(&mut self, allowance: f64) {
+        self.passivity.allow(allowance);
     }
 
     /// Forgets saturation counts (at the start of a run).

@@ -121,10 +121,14 @@
 //! `stage_impedance` plus the null-space motion of `−κ` alone.
 //!
 //! Discretisation: the torque is held over the control period, as everywhere; the
-//! regularisation keeps `q̈` bounded so that the hold stays faithful. What the hold
-//! still adds is the sampled controller's own work, which the simulator's energy
-//! verdict does not tolerate: the tests judge it by its order in dt (a step four
-//! times shorter cuts it at least threefold, `run_singular.rs`).
+//! regularisation keeps `q̈` bounded so that the hold stays faithful. Where the
+//! period is known (the simulator says it), ε̇ is at least the held rate, ε's growth
+//! over the period the torque is held ([`held_epsilon_rate`]): near the onset ε grows
+//! convexly, and the rate at the tick alone leaves most of a fast approach's growth
+//! unpaid. What the hold still adds is the sampled controller's own work: the
+//! passivity observer and controller of [`super::passivity`] take it out where it
+//! exceeds what the verdict tolerates, and the tests bound what remains
+//! (`run_singular.rs`).
 //!
 //! [`TickReport::joint_kinetic_energy`]: super::TickReport::joint_kinetic_energy
 
@@ -267,7 +271,9 @@ fn probe_state(probe_q: &mut [f64], q: &[f64], qd: &[f64], step: f64) {
 }
 
 /// ε and ε̇ at the state (`q`, `qd`); ε̇ by a central difference along `qd`, formed
-/// only near the threshold, with `probe` and `probe_q` as scratch.
+/// only near the threshold, with `probe` and `probe_q` as scratch. With the control
+/// period known (`period > 0`, s), ε̇ is at least the held rate
+/// [`held_epsilon_rate`]: what ε grows by over the period the torque is held.
 ///
 /// # Errors
 ///
@@ -282,12 +288,17 @@ pub fn regularisation(
     qd: &[f64],
     mass: &Vector3<f64>,
     space: usize,
+    period: f64,
 ) -> Result<Regularisation, RobotError> {
     let w = task_mobility(chain, ws, q, space)?;
     let r = conditioning(&w, mass, space);
     let epsilon = epsilon_of(r);
+    let held = held_epsilon_rate(chain, probe, probe_q, q, qd, mass, space, period, epsilon)?;
     let Some(h) = rate_step(qd).filter(|_| r < 2.0 * SINGULAR_THRESHOLD) else {
-        return Ok(Regularisation { epsilon, rate: 0.0 });
+        return Ok(Regularisation {
+            epsilon,
+            rate: held,
+        });
     };
     probe_state(probe_q, q, qd, h);
     let ahead = epsilon_at(chain, probe, probe_q, mass, space)?;
@@ -295,8 +306,42 @@ pub fn regularisation(
     let behind = epsilon_at(chain, probe, probe_q, mass, space)?;
     Ok(Regularisation {
         epsilon,
-        rate: (ahead - behind) / (2.0 * h),
+        rate: ((ahead - behind) / (2.0 * h)).max(held),
     })
+}
+
+/// The held rate of ε, 1/s: `(ε(q + dt q̇) − ε(q)) / dt` over the control period
+/// `dt = period` when that is positive, zero otherwise (and when `period` is not
+/// known, zero or not finite).
+///
+/// **Why.** (R) pays for a growing regulariser with the joint damping `½ ε̇⁺ I q̇`:
+/// the regulariser's kinetic energy `½ ε q̇ᵀ I q̇` grows by `½ Δε q̇ᵀ I q̇` as ε grows,
+/// and the damping removes `½ ε̇ dt q̇ᵀ I q̇` over a period. The tick's torque is held
+/// for the whole period, but ε grows convexly near the onset of the regularisation
+/// (`ε_max (1 − r/ρ)²`): approaching a singular configuration at speed, ε goes from
+/// 0.001 to 0.024 in one 1 ms period, and the instantaneous rate at the tick pays for
+/// a small part of it. The sampled loop then gains the rest, up to 0.75 J in one
+/// period (`run_passivity.rs`, the case a random seed found). Taking ε̇ at least the
+/// forward difference over the held period pays for the period's whole growth; as
+/// dt → 0 it is the instantaneous rate, so (R) in continuous time is unchanged.
+#[allow(clippy::too_many_arguments)]
+fn held_epsilon_rate(
+    chain: &Chain,
+    probe: &mut Workspace,
+    probe_q: &mut [f64],
+    q: &[f64],
+    qd: &[f64],
+    mass: &Vector3<f64>,
+    space: usize,
+    period: f64,
+    epsilon: f64,
+) -> Result<f64, RobotError> {
+    if !(period.is_finite() && period > 0.0) || qd.iter().all(|v| *v == 0.0) {
+        return Ok(0.0);
+    }
+    probe_state(probe_q, q, qd, period);
+    let later = epsilon_at(chain, probe, probe_q, mass, space)?;
+    Ok(((later - epsilon) / period).max(0.0))
 }
 
 /// q̈ of (R): `B⁻¹ (Jᵀ force + τ_j − Jᵀ M G − ε c − ½ ε̇⁺ I q̇)` with
@@ -359,6 +404,9 @@ pub struct RedundantTick<'a> {
     pub tau_joint: &'a [f64],
     pub drift: Vector3<f64>,
     pub space: usize,
+    /// The control period, s (zero when not known): ε̇ is at least its held rate
+    /// ([`held_epsilon_rate`]).
+    pub period: f64,
 }
 
 /// What (R') gave: ε and ε̇, and the kinetic energy the closed loop keeps in joint
@@ -427,6 +475,17 @@ impl RedundantLoop {
             p_rate = (ahead.0 - behind.0) / (2.0 * h);
             epsilon_rate = (ahead.1 - behind.1) / (2.0 * h);
         }
+        epsilon_rate = epsilon_rate.max(held_epsilon_rate(
+            chain,
+            probe,
+            &mut self.probe_q,
+            tick.q,
+            tick.qd,
+            tick.mass,
+            space,
+            tick.period,
+            epsilon,
+        )?);
         let inertia = ws.mass_matrix();
         let coriolis = ws.coriolis();
         // κ along I q̇_n: q̇_nᵀ (c + κ) = ½ q̇ᵀ Ṗ_μ q̇.

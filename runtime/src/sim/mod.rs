@@ -505,7 +505,7 @@ impl Simulation {
         } else {
             model_arm.chain
         };
-        let controller = Controller::new(
+        let mut controller = Controller::new(
             model_chain,
             space,
             model_arm.base,
@@ -647,6 +647,8 @@ impl Simulation {
                 energy_never_rose: None,
                 saturated_ticks: 0,
                 damped_ticks: 0,
+                passivity_ticks: 0,
+                passivity_excess: 0.0,
                 // The presses active in the phase (issue 13 §2).
                 contacts: program
                     .presses
@@ -685,6 +687,10 @@ impl Simulation {
         env.invader_positions(0.0, &mut invaders);
         if let (Some(first), Some(spec)) = (phases.first(), program.phases.first()) {
             crate::world::preflight::check_start(&env, x, &spec.name, &first.fields, &invaders)?;
+        }
+        // The passivity observer watches the phases the verdict judges (no active source).
+        if let Some(first) = accumulators.first() {
+            controller.begin_passivity_phase(first.summary.active_sources.is_empty(), dt);
         }
         Ok(Self {
             space,
@@ -973,6 +979,13 @@ impl Simulation {
             }
             self.phase += 1;
             self.phase_start = t;
+            self.controller.begin_passivity_phase(
+                self.accumulators[self.phase]
+                    .summary
+                    .active_sources
+                    .is_empty(),
+                self.dt,
+            );
             self.accumulators[self.phase].summary.start = t;
             self.payload.pending = true;
         }
@@ -997,7 +1010,15 @@ impl Simulation {
         let phase_time = t - self.phase_start;
         let fields = &self.phases[self.phase].fields;
 
-        // 4. The controller.
+        // 4. The controller, whose passivity observer allows for the plant's
+        // integration error estimate of the phase so far (the verdict's own).
+        let pending = if self.step_index == 0 {
+            0.0
+        } else {
+            self.pending_error
+        };
+        self.controller
+            .allow_passivity_error(self.accumulators[self.phase].energy_error + pending);
         let report = *self
             .controller
             .tick(
@@ -1125,6 +1146,13 @@ impl Simulation {
         }
         if report.damping_shift > 0.0 || report.added_inertia > 0.0 {
             accumulator.summary.damped_ticks += 1;
+        }
+        if report.passivity_damping > 0.0 {
+            accumulator.summary.passivity_ticks += 1;
+            accumulator.summary.passivity_excess = accumulator
+                .summary
+                .passivity_excess
+                .max(report.passivity_excess);
         }
         self.sampled = self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));
         if self.sampled {

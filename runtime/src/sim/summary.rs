@@ -17,6 +17,14 @@ pub const SETTLING_HOLD: f64 = 0.1;
 /// Absolute slack of the energy verdict, J.
 pub const ENERGY_FLOOR: f64 = 1e-9;
 
+fn is_zero_count(n: &u64) -> bool {
+    *n == 0
+}
+
+fn is_zero_energy(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// The whole run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunSummary {
@@ -102,6 +110,18 @@ pub struct PhaseSummary {
     /// inverting W damped), the passive regularisation of `controller::singular`:
     /// there the commanded impedance is only approximated.
     pub damped_ticks: u64,
+    /// Ticks in which the passivity controller of `controller::passivity` acted: near
+    /// a singular configuration the sampled loop's storage had risen, or was about to,
+    /// beyond what a passive sampled loop exchanges, and the tick added the variable
+    /// joint damper `−β I q̇`. Absent (zero) when it never acted, as on every ordinary
+    /// task.
+    #[serde(skip_serializing_if = "is_zero_count")]
+    pub passivity_ticks: u64,
+    /// The largest energy the passivity controller set out to take out in one period,
+    /// J: the storage's excess over the observer's allowance plus the last period's
+    /// generation. Absent (zero) when it never acted.
+    #[serde(skip_serializing_if = "is_zero_energy")]
+    pub passivity_excess: f64,
     /// Per press of the phase (issue 13 §2); absent when it has none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactSummary>,

@@ -1,0 +1,373 @@
+//! Passive at the control period: a time-domain passivity observer and controller
+//! (Hannaford and Ryu, "Time-domain passivity control of haptic interfaces", IEEE
+//! Trans. Robotics and Automation 18(1), 2002) on the closed loop of eq. (12), near
+//! singular configurations.
+//!
+//! **What it treats.** The closed loops (R) and (R') of [`super::singular`] are
+//! passive in continuous time with the storage
+//! `E = ½ vᵀ M v + (the kinetic energy the loop keeps in joint motion) + U(x) + U_j(q)`.
+//! The controller, however, is sampled: it holds its torque over each period `dt`.
+//! Where the configuration changes fast within one period (a fast passage through or
+//! near a singular configuration, joints turning at 10 rad/s and more), the held
+//! torque no longer realises (R), and the sample-and-hold does work that the
+//! continuous law would not: before this treatment, rises of E of up to 100 times the
+//! verdict's estimate at 1 ms, vanishing as dt → 0 (`run_singular.rs`). Two measures
+//! act at the period itself:
+//!
+//! 1. at the source, (R) and (R') pay for the regulariser's growth over the whole held
+//!    period (`singular::held_epsilon_rate`): ε̇ is at least `(ε(q + dt q̇) − ε(q))/dt`;
+//! 2. what the hold still adds, this observer measures and this controller removes.
+//!
+//! **The observer.** At each tick `k` of a passive phase (no active source: the
+//! simulator says which) the controller evaluates the storage `E_k` on its model,
+//! less the work supplied through the port (the sensed interface force,
+//! `vᵀ F_int`, and for a redundant arm the priority work, both by the trapezoid rule),
+//! and keeps its smallest value so far, `E_min`. A passive sampled loop's `E_k` may
+//! exceed `E_min` only by what the sample-and-hold exchanges and takes back: the held
+//! field force's exchange `−½ (F_k − F_k−1) · (x_k − x_k−1)` in one period (and a
+//! redundant arm's joint fields' `−½ Δτ · Δq`), the largest of which the verdict
+//! tolerates, plus the simulator's integration error. That allowance `A_k` — the
+//! largest one-period exchange so far, the error allowance the simulator hands over
+//! ([`PassivityObserver::allow`]), and [`OBSERVER_FLOOR`] — is the observer's
+//! threshold: the excess is `X_k = E_k − E_min − A_k`. It also estimates what the
+//! last period generated, `G_k = E_k − E_k−1 + R_k−1` (the storage's change plus what
+//! the damper held over that period was to remove, `R_k−1`), and takes the coming
+//! period, held at nearly the same state, to generate as much again: Hannaford and
+//! Ryu's observer likewise counts the energy of the interval the output is about to
+//! be held over.
+//!
+//! **The controller.** When `R_k = X_k + G_k > 0` the tick adds the variable damper
+//! `τ_pc = −β I(q) q̇` (inertia-weighted joint damping, the form of the safe
+//! command) and holds it over the next period. Its power on the closed loop is
+//! `q̇ᵀ B (−β q̇) = −2 β T`, with `T` the loop's kinetic storage (`B` the loop's
+//! inertia of (R)/(R'), `½ q̇ᵀ B q̇ = T`): it only dissipates, and from the
+//! end-point's and the joints' motion alike, which a damper on the end-point alone
+//! would not (near a singular configuration the energy sits in joint motion the
+//! end-point does not see). Held over a period it scales the velocity by about
+//! `1 − β dt`, so it removes `(1 − (1 − β dt)²) T`; the controller chooses
+//! `β dt = 1 − √(1 − min(1, R_k / T))`, at most `β = 1/dt` (the velocity brought to
+//! rest in one period, well inside the held damper's stability limit `β dt < 2`).
+//!
+//! **Where.** The controller acts only in ticks that take the regularised loop (or
+//! follow one): near a singular configuration. Away from them the held loop of
+//! eq. (12) exchanges no more than the hold's share, which the compiler's
+//! sampled-data limits (E0570, E0571) keep from accumulating and the verdict
+//! tolerates; there, a rise the observer sees is the integration error or the
+//! allowance lagging the phase's final tolerance, not energy to take out. So on
+//! every task of the examples and `tests/run/` (none passes near a singular
+//! configuration) eq. (12) is unchanged; where it does act, the run's summary says so
+//! (`passivity_ticks`, `passivity_excess`, and a line of `imp run`). Phases with an
+//! active source (a moving target or invader, a bias force, noise, model error, a
+//! workpiece's weight) are not observed: their energy may rightly rise, and the
+//! verdict does not judge them either. `imp serve` does not observe (its client owns
+//! the period and the phases).
+//!
+//! **Why an observer and not an energy tank.** A tank would route every field's
+//! power through a stored budget and change the commanded impedance whenever the
+//! budget runs low, on ordinary tasks too; the observer measures the one quantity the
+//! verdict judges and acts only where it exceeds what a passive sampled loop
+//! exchanges, and only where the loop is regularised.
+//!
+//! **What it cannot do.** It acts after the fact: the first period of a fast onset
+//! of the regularisation generates energy before anything has been observed (on the
+//! redundant 3-link arm at 4 m/s, about 0.25 J in one period against a tolerance of
+//! 0.16 J, `run_singular.rs`), and a rise, once recorded, stays in the verdict. It
+//! knows the environment only through the sensed interface force: with force sensing
+//! off, energy a wall or a joint stop gives back appears to it as a rise of E, and it
+//! may damp a rebound near a singular configuration (passive, but not the commanded
+//! impedance; the summary reports it).
+//!
+//! The observer allocates nothing.
+
+/// The smallest excess the controller acts on, J: the verdict's own floor.
+pub const OBSERVER_FLOOR: f64 = crate::sim::ENERGY_FLOOR;
+
+/// The observer's state over one phase, and what it commanded last.
+#[derive(Clone, Debug, Default)]
+pub struct PassivityObserver {
+    /// Whether the current phase is observed (passive, the simulator says).
+    enabled: bool,
+    /// The control period, s.
+    dt: f64,
+    /// Ticks observed in the phase.
+    ticks: u64,
+    /// The smallest observed storage of the phase, J.
+    storage_min: f64,
+    /// The work supplied through the port since the phase began, J, and the port's
+    /// power at the last tick, W.
+    port_work: f64,
+    last_port_power: f64,
+    /// The field force and end-point position of the last tick (N, m), and the joint
+    /// fields' torque and joint positions of a redundant arm, for the hold exchange.
+    last_force: nalgebra::Vector3<f64>,
+    last_x: nalgebra::Vector3<f64>,
+    last_joint_torque: Vec<f64>,
+    last_q: Vec<f64>,
+    /// The largest one-period hold exchange of the phase, J.
+    hold_peak: f64,
+    /// The integration error allowance the simulator hands over, J.
+    allowance: f64,
+    /// The last tick's observed storage (J) and the energy its damper was to remove
+    /// over the period since (J), for the generation of the last period.
+    last_storage: f64,
+    planned: f64,
+    /// Whether the last tick was regularised.
+    was_regularised: bool,
+    /// What the last tick set out to remove, R_k (J, zero when not acting), and its
+    /// damping β (1/s).
+    excess: f64,
+    damping: f64,
+}
+
+/// What the observer sees at one tick (controller model values).
+#[derive(Clone, Copy, Debug)]
+pub struct Observation<'a> {
+    /// The closed loop's storage E_k, J.
+    pub storage: f64,
+    /// Its kinetic part T_k, J.
+    pub kinetic: f64,
+    /// The power supplied through the port (sensed interface force, priority power), W.
+    pub port_power: f64,
+    /// The commanded end-point force, N, and the end-point position, m.
+    pub force: nalgebra::Vector3<f64>,
+    pub x: nalgebra::Vector3<f64>,
+    /// A redundant arm's joint fields' torque (N·m or N) and joint positions; empty
+    /// for a square arm.
+    pub joint_torque: &'a [f64],
+    pub q: &'a [f64],
+    /// Whether the tick took the regularised loop of [`super::singular`] (ε > 0 or
+    /// a damping shift μ² > 0): near a singular configuration.
+    pub regularised: bool,
+}
+
+impl PassivityObserver {
+    /// An observer for an arm of `n` joints, not yet observing.
+    pub fn new(n: usize) -> Self {
+        Self {
+            last_joint_torque: vec![0.0; n],
+            last_q: vec![0.0; n],
+            ..Self::default()
+        }
+    }
+
+    /// Starts a phase: observed when `passive`, at the control period `dt` (s).
+    pub fn begin_phase(&mut self, passive: bool, dt: f64) {
+        self.enabled = passive && dt.is_finite() && dt > 0.0;
+        self.dt = dt;
+        self.ticks = 0;
+        self.storage_min = f64::INFINITY;
+        self.port_work = 0.0;
+        self.last_port_power = 0.0;
+        self.hold_peak = 0.0;
+        self.allowance = 0.0;
+        self.last_storage = f64::NAN;
+        self.planned = 0.0;
+        self.was_regularised = false;
+        self.excess = 0.0;
+        self.damping = 0.0;
+    }
+
+    /// The error allowance of the energy's measurement so far in the phase, J (the
+    /// simulator's summed integration error estimate).
+    pub fn allow(&mut self, allowance: f64) {
+        if allowance.is_finite() && allowance >= 0.0 {
+            self.allowance = allowance;
+        }
+    }
+
+    /// Whether the current phase is observed.
+    pub fn enabled(&self) -> bool {
+        self.enabled
+    }
+
+    /// What the last tick set out to remove, `R_k = X_k + G_k`, J (zero when the
+    /// controller did not act).
+    pub fn excess(&self) -> f64 {
+        self.excess
+    }
+
+    /// The damping β the last tick commanded, 1/s (zero when it did not act).
+    pub fn damping(&self) -> f64 {
+        self.damping
+    }
+
+    /// Observes tick `k` and returns the damping β (1/s) of `τ_pc = −β I q̇` to hold
+    /// over the next period: zero unless the storage exceeds its smallest value of
+    /// the phase by more than the allowance. A non-finite observation is not acted
+    /// on (the torque check refuses it).
+    pub fn observe(&mut self, seen: &Observation) -> f64 {
+        self.excess = 0.0;
+        self.damping = 0.0;
+        if !self.enabled {
+            return 0.0;
+        }
+        let finite = seen.storage.is_finite() && seen.kinetic.is_finite();
+        if self.ticks > 0 {
+            // The port's work over the last period (trapezoid) and the hold's exchange.
+            self.port_work += 0.5 * (self.last_port_power + seen.port_power) * self.dt;
+            let mut hold = -0.5 * (seen.force - self.last_force).dot(&(seen.x - self.last_x));
+            let mut joint_hold = 0.0;
+            for ((tau, q), (last_tau, last_q)) in seen
+                .joint_torque
+                .iter()
+                .zip(seen.q)
+                .zip(self.last_joint_torque.iter().zip(&self.last_q))
+            {
+                joint_hold -= 0.5 * (tau - last_tau) * (q - last_q);
+            }
+            hold = hold.max(0.0) + joint_hold.max(0.0);
+            if hold.is_finite() {
+                self.hold_peak = self.hold_peak.max(hold);
+            }
+        }
+        self.last_port_power = seen.port_power;
+        self.last_force = seen.force;
+        self.last_x = seen.x;
+        for (last, now) in self.last_joint_torque.iter_mut().zip(seen.joint_torque) {
+            *last = *now;
+        }
+        for (last, now) in self.last_q.iter_mut().zip(seen.q) {
+            *last = *now;
+        }
+        self.ticks += 1;
+        let storage = seen.storage - self.port_work;
+        if !finite || !storage.is_finite() {
+            return 0.0;
+        }
+        self.storage_min = self.storage_min.min(storage);
+        // What the sampled loop generated over the last period: the storage's change
+        // plus what the damper held over it was to remove. The coming period, held
+        // at nearly the same state, is taken to generate as much again.
+        let generated = if self.last_storage.is_finite() {
+            (storage - self.last_storage + self.planned).max(0.0)
+        } else {
+            0.0
+        };
+        self.last_storage = storage;
+        self.planned = 0.0;
+        // Only near a singular configuration (this tick or the last one regularised):
+        // elsewhere the held loop exchanges no more than the hold's share, which the
+        // compiler's sampled-data limits (E0570, E0571) keep from accumulating.
+        let near_singular = seen.regularised || self.was_regularised;
+        self.was_regularised = seen.regularised;
+        if !near_singular {
+            return 0.0;
+        }
+        let excess =
+            storage - self.storage_min - (self.hold_peak + self.allowance + OBSERVER_FLOOR);
+        let remove = excess + generated;
+        if remove <= 0.0 || seen.kinetic <= 0.0 {
+            return 0.0;
+        }
+        // β dt = 1 − √(1 − min(1, R/T)): one held period removes R of T.
+        let fraction = (remove / seen.kinetic).min(1.0);
+        let beta_dt = 1.0 - (1.0 - fraction).sqrt();
+        self.planned = fraction * seen.kinetic;
+        self.excess = remove;
+        self.damping = beta_dt / self.dt;
+        self.damping
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn seen(storage: f64, kinetic: f64) -> Observation<'static> {
+        Observation {
+            storage,
+            kinetic,
+            port_power: 0.0,
+            force: Vector3::zeros(),
+            x: Vector3::zeros(),
+            joint_torque: &[],
+            q: &[],
+            regularised: true,
+        }
+    }
+
+    /// A storage that only falls is never acted on; a rise beyond the allowance is,
+    /// with the damping that removes the excess and the last period's generation in
+    /// one held period; away from a singular configuration, and in a phase that is
+    /// not observed, nothing is acted on.
+    #[test]
+    fn it_acts_only_on_a_rise_beyond_the_allowance_near_a_singular_configuration() {
+        let dt = 1e-3;
+        let mut o = PassivityObserver::new(2);
+        o.begin_phase(true, dt);
+        for e in [10.0, 9.0, 8.5, 8.5] {
+            assert_eq!(o.observe(&seen(e, 1.0)), 0.0);
+        }
+        o.allow(0.1);
+        // 50 mJ in one period, inside the 0.1 J allowance: (8.55 − 8.5 − 0.1) + 0.05 < 0.
+        assert_eq!(o.observe(&seen(8.55, 1.0)), 0.0, "within the allowance");
+        // 0.35 J more: the excess 0.3 J plus the period's 0.35 J are to go.
+        let beta = o.observe(&seen(8.9, 1.0));
+        let remove = (8.9 - 8.5 - 0.1 - OBSERVER_FLOOR) + 0.35;
+        assert!((o.excess() - remove).abs() < 1e-12, "{}", o.excess());
+        // (1 − β dt)² T = T − R.
+        let kept = (1.0 - beta * dt).powi(2);
+        assert!((kept - (1.0 - remove)).abs() < 1e-12, "{beta}");
+        // More than the kinetic energy: at most β = 1/dt.
+        assert_eq!(o.observe(&seen(20.0, 1.0)), 1.0 / dt);
+
+        // The same rise where the loop is eq. (12) as written (not regularised, this
+        // tick or the last one) is not acted on.
+        let mut o = PassivityObserver::new(2);
+        o.begin_phase(true, dt);
+        let plain = |e| Observation {
+            regularised: false,
+            ..seen(e, 1.0)
+        };
+        for e in [8.5, 8.9, 20.0] {
+            assert_eq!(o.observe(&plain(e)), 0.0);
+        }
+        o.begin_phase(false, dt);
+        assert_eq!(o.observe(&seen(5.0, 1.0)), 0.0);
+        assert_eq!(o.observe(&seen(50.0, 1.0)), 0.0);
+    }
+
+    /// The work supplied through the port is not a rise: a storage that grows by
+    /// exactly the port's work (trapezoid rule) is not acted on.
+    #[test]
+    fn work_through_the_port_is_not_a_rise() {
+        let dt = 1e-3;
+        let mut o = PassivityObserver::new(2);
+        o.begin_phase(true, dt);
+        let mut e = 1.0;
+        for k in 0..100 {
+            let power = 2.0 + (k as f64 * 0.1).sin();
+            let mut s = seen(e, 1.0);
+            s.port_power = power;
+            assert_eq!(o.observe(&s), 0.0, "tick {k}");
+            let next = 2.0 + ((k + 1) as f64 * 0.1).sin();
+            e += 0.5 * (power + next) * dt;
+        }
+    }
+
+    /// A held spring's exchange −½ ΔF·Δx joins the allowance: the storage may creep
+    /// above its minimum by the largest one of them, and only a rise beyond it is
+    /// acted on.
+    #[test]
+    fn the_largest_hold_exchange_is_allowed() {
+        let dt = 1e-3;
+        let mut o = PassivityObserver::new(2);
+        o.begin_phase(true, dt);
+        let k = 100.0;
+        let mut s = seen(1.0, 0.5);
+        o.observe(&s);
+        // ½ k Δx² = 5 mJ exchanged in this period.
+        s.x = Vector3::new(0.01, 0.0, 0.0);
+        s.force = -k * s.x;
+        s.storage = 1.001;
+        assert_eq!(o.observe(&s), 0.0);
+        // Creeping up 0.8 mJ a period, to 3.4 mJ above the minimum: within the 5 mJ.
+        for e in [1.0018, 1.0026, 1.0034] {
+            s.storage = e;
+            assert_eq!(o.observe(&s), 0.0, "{e}");
+        }
+        s.storage = 1.0062;
+        assert!(o.observe(&s) > 0.0);
+    }
+}
