@@ -248,7 +248,9 @@ proptest! {
 /// 1,000 random passive tasks drawn from a fixed seed, over wider ranges than the
 /// property test (any start, elbow included at 0 and π, joint speeds up to 3 rad/s):
 /// `cargo test --release -p imp-runtime --test run_passivity -- --ignored --nocapture`
-/// (about half an hour in a debug build). Prints the largest energy rise.
+/// (87 s in the release profile on a loaded 2-core machine, stop 22: largest rise
+/// 1.836 J within its 17.0 J tolerance, none beyond; a debug build does not finish
+/// there in half an hour). Prints the largest energy rise.
 #[test]
 #[ignore = "a thousand 2 s runs; run with --ignored"]
 fn a_thousand_random_passive_tasks_never_gain_energy() {
