@@ -8,7 +8,8 @@
 //! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`):
 //! bearing insertion 6.91 and 6.54, moving invader 3.63, obstacle avoidance
 //! 1.25, Panda down 1.21, Panda place 1.74 and 3.62, Panda reach 4.28, pick
-//! and place 1.26–2.41 and 9.29 in its grasp, planar end angle 1.53,
+//! and place 1.60–3.09 and 15.33 in its grasp (the timeouts of its approach
+//! and descent loosen every phase after them), planar end angle 1.53,
 //! redundant arm 1.35, spherical arm 2.59, target acquisition 1.00, target
 //! and obstacle 2.62, tolerance gains 1.51 (against its run without the
 //! noise), wiping 15.64 and 8.40, peg in hole 1.57 and 2.23, a stiff damper
@@ -123,8 +124,13 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
     ),
     (
         "pick_and_place:grasp",
-        10.0,
-        "the phase holds still (it begins within 2 mm of its target at 5 mm/s at most), but the held part's weight is counted as a bias force whose work across the workspace (4.9 N over it) enters the energy budget, so the energy no longer keeps the end-point near the target and the dissipation bound counts every force over the workspace (37.6 N: the 25 N valley bound, the weight, the post's hill) against 159.1 N*s/m; a weight beside a valley is a shifted valley, which the bound does not yet use",
+        16.0,
+        "the phase begins at descend's bound, 0.3899 m/s (see pick_and_place:lift), above its own 0.2363 m/s; and its own is loose too: the phase holds still (it begins within 2 mm of its target at 5 mm/s at most), but the held part's weight is counted as a bias force whose work across the workspace (4.9 N over it) enters the energy budget, so the energy no longer keeps the end-point near the target and the dissipation bound counts every force over the workspace (37.6 N: the 25 N valley bound, the weight, the post's hill) against 159.1 N*s/m; a weight beside a valley is a shifted valley, which the bound does not yet use",
+    ),
+    (
+        "pick_and_place:lift",
+        3.5,
+        "the approach's and the descent's timeouts lead to back_off, but the bound takes a phase's exit over both of its endings and chains phases in program order: descend may begin anywhere in the workspace (the approach may end by its clock), so its bound is 0.3899 m/s, which grasp and lift begin with, although descend is entered only when the approach's condition held and grasp only when the descent's did; a bound per outcome would give back 0.2135 and 0.2363 m/s",
     ),
     (
         "wiping:touch",
