@@ -637,9 +637,10 @@ const WORLD: &[Head] = &[
         None,
         &[
             req("strength", Kind::Quantity(Dim::NOISE_STRENGTH)),
+            opt("torque", Kind::Quantity(Dim::TORQUE_NOISE_STRENGTH)),
             opt("seed", Kind::Index),
         ],
-        "zero-mean white-noise force on the end-point",
+        "zero-mean white-noise force (and, with `torque`, torque) on the end-point",
     ),
     head(
         "invader",

@@ -41,6 +41,8 @@ impl Dim {
     pub const JOINT_DAMPING: Dim = Dim::new(1, 2, -1, -1);
     /// N²·s, the strength of white-noise force.
     pub const NOISE_STRENGTH: Dim = Dim::new(2, 2, -3, 0);
+    /// N²·m²·s, the strength of white-noise torque.
+    pub const TORQUE_NOISE_STRENGTH: Dim = Dim::new(2, 4, -3, 0);
     /// m/(N·s) = s/kg, an admittance.
     pub const ADMITTANCE: Dim = Dim::new(-1, 0, 1, 0);
 
@@ -180,6 +182,11 @@ const NAMED: &[(Dim, &str, &str)] = &[
     (Dim::JOINT_STIFFNESS, "N*m/rad", "joint stiffness"),
     (Dim::JOINT_DAMPING, "N*m*s/rad", "joint damping"),
     (Dim::NOISE_STRENGTH, "N^2*s", "noise strength"),
+    (
+        Dim::TORQUE_NOISE_STRENGTH,
+        "N^2*m^2*s",
+        "torque noise strength",
+    ),
     (Dim::ADMITTANCE, "m/N/s", "admittance"),
     (Dim::new(2, 0, -2, 0), "N^2*s^2/m^2", "squared damping"),
     (Dim::new(0, 0, -1, 0), "Hz", "frequency"),

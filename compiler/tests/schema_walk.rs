@@ -722,6 +722,12 @@ const CASES: &[Case] = &[
         "noise strength 0.02 N^2*s",
     ),
     case(
+        "noise.torque",
+        World,
+        "noise strength 0.01 N^2*s torque 0.001 N^2*m^2*s",
+        "noise strength 0.01 N^2*s torque 0.002 N^2*m^2*s",
+    ),
+    case(
         "noise.seed",
         World,
         "noise strength 0.01 N^2*s seed 1",

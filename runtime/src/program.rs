@@ -887,6 +887,10 @@ pub struct Noise {
     /// N²·s.
     pub strength: f64,
     pub seed: u64,
+    /// The strength S_r of a white-noise torque on the end-point, N²·m²·s (variance
+    /// S_r/dt per step and rotational axis); absent for no torque (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque: Option<f64>,
 }
 
 /// An object moving through the workspace.
@@ -1907,6 +1911,9 @@ impl Validator {
         }
         if let Some(noise) = &w.noise {
             self.not_negative(place("noise"), "the noise strength", noise.strength);
+            if let Some(torque) = noise.torque {
+                self.not_negative(place("noise"), "the noise torque strength", torque);
+            }
         }
         for i in &w.invaders {
             let what = format!("invader `{}`", i.name);

@@ -288,6 +288,7 @@ fn program() -> impl Strategy<Value = Program> {
                     noise: Some(Noise {
                         strength: 0.01,
                         seed,
+                        torque: None,
                     }),
                     invaders: motions
                         .into_iter()

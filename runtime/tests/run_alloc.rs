@@ -50,6 +50,7 @@ fn busy_planar() -> Program {
     w.noise = Some(Noise {
         strength: 1e-3,
         seed: 3,
+        torque: None,
     });
     w.force_sensing = true;
     w.workpiece = Some(Workpiece {

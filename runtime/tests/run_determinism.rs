@@ -16,6 +16,7 @@ fn busy_program() -> imp_runtime::program::Program {
     w.noise = Some(Noise {
         strength: 1e-4,
         seed: 7,
+        torque: None,
     });
     w.force_sensing = true;
     w.workpiece = Some(Workpiece {

@@ -29,7 +29,11 @@ fn measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, usize, f64
     for &seed in seeds {
         let mut w = world(&q0, duration + 10.0);
         w.force_sensing = true;
-        w.noise = Some(Noise { strength, seed });
+        w.noise = Some(Noise {
+            strength,
+            seed,
+            torque: None,
+        });
         let p = program(
             two_link([0.0; 3]),
             2,

@@ -22,6 +22,7 @@ fn regulator() -> Program {
     w.noise = Some(Noise {
         strength: 1e-4,
         seed: 1,
+        torque: None,
     });
     program(
         two_link([0.0; 3]),

@@ -351,8 +351,11 @@ impl<'a> Checker<'a> {
                 "noise" => {
                     let strength = c.given.take_num("strength");
                     let seed = c.given.take_num("seed");
+                    // No `torque`: a force alone.
+                    let torque = c.given.take_num("torque");
                     world.noise = self.need(&c, "strength", strength).map(|strength| Noise {
                         strength,
+                        torque,
                         // The checker refuses a seed that is not a whole
                         // number from 1; none written is stream 0.
                         seed: seed.map_or(0, |s| s as u64),

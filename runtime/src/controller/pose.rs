@@ -9,7 +9,11 @@
 //! `(v, ω) = J_d q̇`, with `J_d` the rows of the spatial Jacobian the task uses, and its
 //! drift `J̇_d q̇` the same rows of J̇q̇. The commanded end-point acceleration is
 //! `a = M⁻¹ (F_d + F_int) − J̇_d q̇` with `F_d = (F, τ)`: the summed field force and
-//! the summed field torque (world axes); there is no sensed interface torque.
+//! the summed field torque (world axes), and `F_int = (f_int, τ_int)` the sensed
+//! interface wrench when force sensing is on: the interface torque is the world's
+//! noise torque (walls and workpieces exert none), given each tick by
+//! [`Controller::sense_interface_torque`], and `− J_ωᵀ τ_int` joins `− Jᵀ f_int`, so
+//! the closed loop is `I ω̇ = τ + τ_int` (the rotational Appendix III).
 //!
 //! * **Square arms** (`n = d`): eq. (12) as written, `τ = I J_d⁻¹ a + C + V + S − Jᵀ
 //!   F_int`, with `J_d⁻¹ a` an LU solve; the joint fields act as the wrench
@@ -63,6 +67,9 @@ pub(super) struct Pose {
     factor: Option<Cholesky<f64, U6>>,
     /// The diagonal shift μ² of Ŵ (dimensionless); zero away from singularities.
     pub(super) shift: f64,
+    /// The interface torque on the end-point for this tick, N·m, world axes (the
+    /// world's noise torque; see [`Controller::sense_interface_torque`]).
+    sensed_torque: Vector3<f64>,
     /// The task velocity `J_d q̇` in task order.
     velocity: Vector6<f64>,
     /// The end-point's orientation on the model, world ← end-point.
@@ -99,6 +106,7 @@ impl Pose {
             column: vec![0.0; n],
             factor: None,
             shift: 0.0,
+            sensed_torque: Vector3::zeros(),
             velocity: Vector6::zeros(),
             orientation: UnitQuaternion::identity(),
             omega: Vector3::zeros(),
@@ -321,6 +329,37 @@ impl Controller {
         qd: &[f64],
         sensed: Vector3<f64>,
     ) -> Result<(), RobotError> {
+        self.pose_torque_without_interface_torque(qd, sensed)?;
+        // − J_ωᵀ τ_int, the rotational half of eq. (12)'s − Jᵀ F_int.
+        let Some(pose) = self.pose.as_ref() else {
+            return Ok(());
+        };
+        if self.force_sensing() {
+            let j = self.ws.jacobian();
+            for (i, t) in self.torque.iter_mut().enumerate() {
+                for r in 0..3 {
+                    *t -= j[(3 + r, i)] * pose.sensed_torque[r];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the interface torque on the end-point for the next tick, N·m, world axes
+    /// (used only with force sensing on and a task with orientation; the plane's is
+    /// about z alone).
+    pub fn sense_interface_torque(&mut self, torque: Vector3<f64>) {
+        if let Some(pose) = self.pose.as_mut() {
+            pose.sensed_torque = torque;
+        }
+    }
+
+    /// [`Controller::pose_torque`] up to its `− J_ωᵀ τ_int`.
+    fn pose_torque_without_interface_torque(
+        &mut self,
+        qd: &[f64],
+        sensed: Vector3<f64>,
+    ) -> Result<(), RobotError> {
         let Some(pose) = self.pose.as_ref() else {
             return Ok(());
         };
@@ -365,9 +404,14 @@ impl Controller {
         }
 
         // a = M⁻¹ (F_d + F_int) − J̇_d q̇.
+        let sensed_torque = if self.force_sensing() {
+            pose.sensed_torque
+        } else {
+            Vector3::zeros()
+        };
         let wrench = pose.task_vector(
             &(self.report.field_force + sensed),
-            &self.report.field_torque,
+            &(self.report.field_torque + sensed_torque),
         );
         let accel = wrench.component_div(&pose.mass) - drift;
         if square && pose.shift == 0.0 {

@@ -983,11 +983,10 @@ impl Simulation {
 
         // 1. The world at t.
         self.env.invader_positions(t, &mut self.invaders);
-        let noise = self
-            .env
-            .noise
-            .as_mut()
-            .map_or_else(Vector3::zeros, |n| n.sample());
+        let (noise, noise_torque) = self.env.noise.as_mut().map_or_else(
+            || (Vector3::zeros(), Vector3::zeros()),
+            |n| n.sample_wrench(),
+        );
 
         // 2. The force sensor.
         let mut walls = self.env.wall_force(&self.x, &self.v);
@@ -1086,6 +1085,8 @@ impl Simulation {
         };
         self.controller
             .allow_passivity_error(self.accumulators[self.phase].energy_error + pending);
+        // The noise torque is the one interface torque (read with force sensing).
+        self.controller.sense_interface_torque(noise_torque);
         let report = *self
             .controller
             .tick(
@@ -1275,6 +1276,7 @@ impl Simulation {
         // 6. The plant, from the controller's results when it is the same arm.
         self.plant.copy_results_from(self.controller.workspace());
         let torque = self.controller.torque();
+        self.plant.external_torque = noise_torque;
         self.plant
             .step(self.dt, torque, &self.env, noise)
             .map_err(model_error)?;

@@ -69,6 +69,9 @@ pub struct Plant {
     substeps: usize,
     /// The sub-steps the stiffest wall asked for before the [`MAX_SUBSTEPS`] cap.
     substeps_needed: f64,
+    /// An external torque on the end-point held over the next step (the world's
+    /// noise torque), N·m, world frame; it reaches the joints as `J_ωᵀ τ_ext`.
+    pub external_torque: Vector3<f64>,
 }
 
 impl Plant {
@@ -96,6 +99,7 @@ impl Plant {
             error_qd: zeros(),
             substeps: 1,
             substeps_needed: 1.0,
+            external_torque: Vector3::zeros(),
         }
     }
 
@@ -312,12 +316,15 @@ impl Plant {
             }
             env.wall_force(&x, &v) + extra
         };
-        // τ + Jᵀ F_ext (Appendix I) + the stops.
+        // τ + Jᵀ F_ext + J_ωᵀ τ_ext (Appendix I) + the stops.
         let j = self.ws.jacobian();
         for c in 0..n {
             let mut t = torque[c];
             for r in 0..self.space {
                 t += j[(r, c)] * external[r];
+            }
+            for r in 0..3 {
+                t += j[(3 + r, c)] * self.external_torque[r];
             }
             let (lower, upper) = self.limits[c];
             let (stiffness, damping) = self.stops[c];

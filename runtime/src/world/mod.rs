@@ -58,10 +58,13 @@ impl Environment {
                     radius: i.radius,
                 })
                 .collect(),
-            noise: world
-                .noise
-                .as_ref()
-                .map(|n| WhiteNoise::new(n.strength, seed.unwrap_or(n.seed), dt, space)),
+            noise: world.noise.as_ref().map(|n| {
+                let noise = WhiteNoise::new(n.strength, seed.unwrap_or(n.seed), dt, space);
+                match n.torque {
+                    Some(torque) => noise.with_torque(torque, dt),
+                    None => noise,
+                }
+            }),
             workpiece_mass: world.workpiece.as_ref().map_or(0.0, |w| w.mass),
             gravity,
             force_sensing: world.force_sensing,

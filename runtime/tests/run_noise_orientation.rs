@@ -1,0 +1,122 @@
+//! Appendix III for rotation (issue 12): the 1:2:3 planar arm holds its end-point in a
+//! valley and its end angle φ in an orientation valley with tolerance-derived k_r and
+//! b_r = √(2 k_r I) (eqs. 32–33 applied to rotation), under a white-noise torque of
+//! strength S_r about z with force sensing on. The closed loop in φ is then
+//! `I θ̈ + b_r θ̇ + k_r sin θ = τ_noise` (the potential 2 k_r |ε|² = k_r (1 − cos θ)
+//! about one axis), and for the small angles here (σ_θ ≈ 0.6°, where sin θ is θ to
+//! 2e-5) the stationary variances are the paper's Var(θ) = S_r / (2 b_r k_r) and
+//! Var(ω) = S_r / (2 b_r I).
+//!
+//! The angle and rate are the plant's own, θ = Σ q − φ₀ and ω = Σ q̇ (the planar
+//! end angle is the sum of the joint angles), not the controller's estimate.
+//!
+//! The default suite simulates 150 s of one seed with a tolerance of 15 % (a little
+//! over three standard errors, as in `run_noise.rs`). The full comparison, 2000 s for
+//! each of five seeds (tolerance 5 %), is ignored by default:
+//! `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`.
+
+#[path = "run_helpers.rs"]
+mod helpers;
+use helpers::*;
+use imp_runtime::program::{Field, Noise};
+use imp_runtime::sim::{RunOptions, Simulation};
+
+/// Simulates `duration` s (after 10 s of build-up) for each seed and returns, per
+/// seed, the measured Var(θ) and Var(ω) over the paper's S/(2 b k), S/(2 b I).
+fn measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, f64, f64)> {
+    // τ_tol = 0.5 N·m, θ_tol = 0.25 rad: k_r = 2 N·m/rad (eq. 32 for rotation);
+    // b_r = √(2 k_r I) ≈ 0.447 N·m·s/rad (eq. 33).
+    let (k_r, inertia) = (0.5 / 0.25, 0.05);
+    let b_r = (2.0f64 * k_r * inertia).sqrt();
+    let strength = 2e-4; // N²·m²·s
+    // The end-point's own valley: F_tol = 20 N, X_tol = 5 cm.
+    let (k, m) = (20.0 / 0.05, 2.0);
+    let b = (2.0f64 * k * m).sqrt();
+    let q0 = [0.4, 0.9, 0.8];
+    let lengths = [0.2, 0.4, 0.6];
+    let target = planar_tip(&lengths, &q0);
+    let phi0: f64 = q0.iter().sum();
+    let var_theta = strength / (2.0 * b_r * k_r);
+    let var_omega = strength / (2.0 * b_r * inertia);
+    let mut ratios = vec![];
+    for &seed in seeds {
+        let mut w = world(&q0, duration + 10.0);
+        w.force_sensing = true;
+        // No noise force: the torque alone (a force would only move x, y).
+        w.noise = Some(Noise {
+            strength: 0.0,
+            seed,
+            torque: Some(strength),
+        });
+        let angle = prim(
+            "aligned",
+            Field::Orientation {
+                target: vec![(phi0 / 2.0).cos(), 0.0, 0.0, (phi0 / 2.0).sin()],
+                stiffness: vec![vec![k_r]],
+                damping: Some(vec![vec![b_r]]),
+                schedule: None,
+            },
+        );
+        let mut p = program(
+            three_link(),
+            2,
+            m,
+            vec![phase("hold", vec![valley("seat", &target, k, b), angle])],
+            w,
+        );
+        p.endpoint.inertia = Some(inertia);
+        p.validate().expect("the program is valid");
+        let mut sim = Simulation::new(&p, &RunOptions::default()).unwrap();
+        let (mut sum_theta, mut sum_omega, mut count) = (0.0f64, 0.0f64, 0u64);
+        while sim.step().unwrap() {
+            // Skip the first 10 s, while the variance builds up from zero.
+            if sim.time() <= 10.0 {
+                continue;
+            }
+            let plant = sim.plant();
+            // The mean is the target (the process is zero-mean about it).
+            let theta = plant.q.iter().sum::<f64>() - phi0;
+            let omega = plant.qd.iter().sum::<f64>();
+            sum_theta += theta * theta;
+            sum_omega += omega * omega;
+            count += 1;
+        }
+        let measured_theta = sum_theta / count as f64;
+        let measured_omega = sum_omega / count as f64;
+        eprintln!(
+            "seed {seed}: Var(θ) {measured_theta:.4e} against {var_theta:.4e} ({:+.2} %), Var(ω) {measured_omega:.4e} against {var_omega:.4e} ({:+.2} %)",
+            100.0 * (measured_theta / var_theta - 1.0),
+            100.0 * (measured_omega / var_omega - 1.0)
+        );
+        ratios.push((seed, measured_theta / var_theta, measured_omega / var_omega));
+    }
+    ratios
+}
+
+#[test]
+fn rotational_stationary_variances_match_appendix_three() {
+    for (seed, theta, omega) in measured_over_predicted(150.0, &[1]) {
+        assert!((theta - 1.0).abs() < 0.15, "seed {seed}: Var(θ) {theta}");
+        assert!((omega - 1.0).abs() < 0.15, "seed {seed}: Var(ω) {omega}");
+    }
+}
+
+/// 2000 s × 5 seeds:
+/// `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`.
+#[test]
+#[ignore = "10⁷ steps: minutes in a release build; run with --ignored"]
+fn rotational_stationary_variances_match_appendix_three_over_2000_seconds() {
+    let ratios = measured_over_predicted(2000.0, &[1, 2, 3, 4, 5]);
+    let n = ratios.len() as f64;
+    let mean_theta = ratios.iter().map(|r| r.1).sum::<f64>() / n;
+    let mean_omega = ratios.iter().map(|r| r.2).sum::<f64>() / n;
+    eprintln!(
+        "mean over seeds: Var(θ) {:+.2} %, Var(ω) {:+.2} % of the paper's S/(2 b_r k_r), S/(2 b_r I)",
+        100.0 * (mean_theta - 1.0),
+        100.0 * (mean_omega - 1.0)
+    );
+    for (seed, theta, omega) in ratios {
+        assert!((theta - 1.0).abs() < 0.05, "seed {seed}: Var(θ) {theta}");
+        assert!((omega - 1.0).abs() < 0.05, "seed {seed}: Var(ω) {omega}");
+    }
+}
