@@ -13,7 +13,9 @@
 //! The default suite simulates 150 s of one seed with a tolerance of 15 % (a little
 //! over three standard errors, as in `run_noise.rs`). The full comparison, 2000 s for
 //! each of five seeds (tolerance 5 %), is ignored by default:
-//! `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`.
+//! `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`
+//! (measured: Var(θ) −2.49 % to +1.90 %, Var(ω) −0.37 % to +1.54 % over seeds 1–5;
+//! 208 s in a release build on a shared machine, the companion 209 s in a debug build).
 
 #[path = "run_helpers.rs"]
 mod helpers;
