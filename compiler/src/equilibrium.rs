@@ -26,10 +26,10 @@ pub struct Equilibria {
     pub traps: Vec<Vec<f64>>,
 }
 
-/// Budget of field evaluations (one primitive's force at one point) for one
-/// descent from each start of the trap search, and for the searches from the
-/// targets together, so that compiling a task with thousands of primitives
-/// stays fast.
+/// Budget of field evaluations (one primitive's force at one point) for the
+/// trap search (every start's descent and the nudged descents of its
+/// minimality test together), and another for the searches from the targets
+/// together, so that compiling a task with thousands of primitives stays fast.
 const EVALUATION_BUDGET: usize = 4_000_000;
 
 /// The fewest steps a descent from a target is given; a phase so large that
@@ -193,16 +193,20 @@ pub fn equilibria(
                 .push((name.clone(), target.clone(), rest));
         }
     }
-    // Trap search from a grid of starts, within the evaluation budget: a phase
-    // too large for every start to get `MIN_STEPS_TRAP` steps is searched from
-    // a coarser grid, and a phase too large for even one start not at all.
+    // Trap search from a grid of starts, within the evaluation budget: each
+    // start costs up to 1 + 2·space descents (its own and, when it settles, one
+    // from each nudge of the minimality test below). A phase too large for
+    // every start to get `MIN_STEPS_TRAP` steps a descent is searched from a
+    // coarser grid of starts, and a phase too large for even one start not at all.
+    let descents = 1 + 2 * space;
     let mut per_axis: usize = if space == 2 { 9 } else { 5 };
-    let affordable = EVALUATION_BUDGET / (MIN_STEPS_TRAP * n_fields);
+    let affordable = EVALUATION_BUDGET / (MIN_STEPS_TRAP * descents * n_fields);
     while per_axis > 0 && per_axis.pow(space as u32) > affordable {
         per_axis -= 1;
     }
     let starts = per_axis.pow(space as u32);
-    let steps = (EVALUATION_BUDGET / (starts.max(1) * n_fields)).clamp(MIN_STEPS_TRAP, 2_000);
+    let steps =
+        (EVALUATION_BUDGET / (starts.max(1) * descents * n_fields)).clamp(MIN_STEPS_TRAP, 2_000);
     let known: Vec<Vec<f64>> = result.near_targets.iter().map(|t| t.2.clone()).collect();
     for i in 0..starts {
         let mut k_index = i;
