@@ -13,17 +13,10 @@
 //! with `--nocapture`. When the angular bound counted every orientation valley's whole
 //! 2 λmax(K) in a second phase, turn twice's second phase was 11.9.
 
-use imp_compiler::{Files, compile};
-use imp_runtime::sim::{RunOptions, run};
+mod common;
 
-/// Files from disk, relative to the crate's directory (where tests run).
-struct Disk;
-
-impl Files for Disk {
-    fn read(&self, path: &str) -> Result<String, String> {
-        std::fs::read_to_string(path).map_err(|e| e.to_string())
-    }
-}
+use common::ratios::{Disk, examples, peak_in_phase, run_program};
+use imp_compiler::compile;
 
 /// The 1:2:3 arm of the planar end-angle example, square in (x, y, φ).
 const ARM: &str = "robot triple = planar {
@@ -113,19 +106,8 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
     assert!(!compiled.has_errors(), "{name}: {:?}", compiled.diags);
     let mut out = Vec::new();
     for program in &compiled.programs {
-        let options = RunOptions {
-            trace: true,
-            trace_every: 1,
-            ..RunOptions::default()
-        };
-        let result = run(program, &options).unwrap_or_else(|e| panic!("{name} runs: {e}"));
+        let result = run_program(name, program, true);
         let trace = result.trace.expect("a trace");
-        let axes: Vec<usize> = ["wx", "wy", "wz"]
-            .iter()
-            .filter_map(|c| trace.column_index(c))
-            .collect();
-        assert!(!axes.is_empty(), "{name}: the trace has angular velocity");
-        let t = trace.column_index("t").expect("t");
         for (phase, bound) in result
             .summary
             .phases
@@ -143,11 +125,7 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
             let proved = angular
                 .speed
                 .unwrap_or_else(|| panic!("{name}:{} has a proved bound", phase.name));
-            let peak = (0..trace.len())
-                .map(|i| trace.row(i))
-                .filter(|row| row[t] >= phase.start && row[t] <= phase.end)
-                .map(|row| axes.iter().map(|&k| row[k] * row[k]).sum::<f64>().sqrt())
-                .fold(0.0, f64::max);
+            let peak = peak_in_phase(&trace, phase, &["wx", "wy", "wz"]);
             out.push((format!("{name}:{}", phase.name), proved, peak));
         }
     }
@@ -157,28 +135,22 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
 #[test]
 fn proved_angular_speed_bounds_are_within_three_times_the_simulated_peak() {
     let mut all = Vec::new();
-    let mut entries: Vec<_> = std::fs::read_dir("../examples")
-        .expect("examples/")
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "imp"))
-        .collect();
-    entries.sort();
-    let mut examples = 0;
-    for path in entries {
-        let name = path.file_stem().unwrap().to_string_lossy().to_string();
-        let source = std::fs::read_to_string(&path).unwrap();
-        let compiled = compile(&source, &path.to_string_lossy(), &Disk);
+    let mut with_orientation = 0;
+    for example in examples() {
+        let compiled = compile(&example.source, &example.path, &Disk);
         if compiled
             .programs
             .iter()
             .any(|p| p.endpoint.inertia.is_some())
         {
-            examples += 1;
-            all.extend(ratios(&name, &source, &path.to_string_lossy()));
+            with_orientation += 1;
+            all.extend(ratios(&example.name, &example.source, &example.path));
         }
     }
-    assert!(examples >= 2, "the examples with orientation are found");
+    assert!(
+        with_orientation >= 2,
+        "the examples with orientation are found"
+    );
     for (name, task) in [
         ("spin_up", SPIN_UP),
         ("spinning_start", SPINNING_START),

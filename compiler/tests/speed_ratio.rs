@@ -8,32 +8,26 @@
 //! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`):
 //! bearing insertion 6.91 and 6.54, moving invader 3.63, obstacle avoidance
 //! 1.25, Panda down 1.21, Panda place 1.74 and 3.62, Panda reach 4.28, pick
-//! and place 1.60–3.09 and 15.33 in its grasp (the timeouts of its approach
-//! and descent loosen every phase after them), planar end angle 1.53,
+//! and place 1.26–2.41 and 9.29 in its grasp (15.33 and 3.09 in its lift when
+//! phases were chained in program order with one exit over both endings),
+//! planar end angle 1.53,
 //! redundant arm 1.35, spherical arm 2.59, target acquisition 1.00, target
 //! and obstacle 2.62, tolerance gains 1.51 (against its run without the
 //! noise), wiping 15.64 and 8.40, peg in hole 1.57 and 2.23, a stiff damper
-//! 1.46 and, where the sampled loop
-//! overshoots 2.03. When the test was written:
-//! 1.0–469×.
+//! 1.46 and, where the sampled loop overshoots 2.03, a timeout that jumps past
+//! a phase 1.54 and 7.26. When the test was written: 1.0–469×.
 //!
 //! The bound of a first phase holds for the world's declared start; a later
-//! phase's for the state in which the phase before it ended (its speed
-//! bound, and where its condition or its energy bound leaves the end-point).
+//! phase's for the state in which a phase that leads to it ended, by the ending
+//! that leads there (its speed bound, and where its condition or its energy
+//! bound leaves the end-point), the worst of them where several lead to it.
 //! A bound excludes the world's white noise (a random force has no bound), so
 //! a task with noise is compared with its run without the noise.
 
-use imp_compiler::{Files, compile};
-use imp_runtime::sim::{RunOptions, run};
+mod common;
 
-/// Files from disk, relative to the crate's directory (where tests run).
-struct Disk;
-
-impl Files for Disk {
-    fn read(&self, path: &str) -> Result<String, String> {
-        std::fs::read_to_string(path).map_err(|e| e.to_string())
-    }
-}
+use common::ratios::{Disk, examples, run_program};
+use imp_compiler::compile;
 
 /// A peg held by tolerance-derived gains (eqs. 32–33), brought above a hole
 /// whose lips are hills, then, once it has settled there, pushed in with its
@@ -94,6 +88,37 @@ world {
 }
 ";
 
+/// A timeout that jumps past a phase (issue 13 §6): `go` times out at 0.25 s
+/// while still moving fast toward its far target and jumps to `settle`, past
+/// `careful`, which ends only slowly near the same point. `settle` is entered
+/// by `go`'s timeout or by `careful`'s condition, so its bound must hold for
+/// the worse of the two. Chaining phases in program order gave `settle` the
+/// slow, near start `careful` ends in: a bound of 0.0067 m/s against the
+/// 0.2753 m/s the run enters `settle` with (now 1.9997 m/s, `go`'s bound).
+const JUMP_PAST: &str = "robot arm = planar {
+    link upper length 0.5 m, mass 2 kg
+    link fore length 0.4 m, mass 1.5 kg
+}
+endpoint {
+    mass 2 kg
+}
+task jump {
+    phase go until reached far within 1 mm and speed < 1 mm/s after 0.25 s then settle {
+        valley far at (0.55 m, 0.25 m) stiffness 400 N/m damping 40 N*s/m
+    }
+    phase careful until reached near within 1 mm and speed < 1 mm/s {
+        valley near at (0.55 m, 0.3 m) stiffness 400 N/m damping 60 N*s/m
+    }
+    phase settle for 1 s {
+        valley rest at (0.55 m, 0.3 m) stiffness 400 N/m damping 60 N*s/m
+    }
+}
+world {
+    start q (6.14 deg, 76.26 deg)
+    sensing force on
+}
+";
+
 /// Why a phase may stay above 3×, by `file:phase`, with the largest ratio
 /// allowed there.
 const EXCEPTIONS: &[(&str, f64, &str)] = &[
@@ -124,13 +149,13 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
     ),
     (
         "pick_and_place:grasp",
-        16.0,
-        "the phase begins at descend's bound, 0.3899 m/s (see pick_and_place:lift), above its own 0.2363 m/s; and its own is loose too: the phase holds still (it begins within 2 mm of its target at 5 mm/s at most), but the held part's weight is counted as a bias force whose work across the workspace (4.9 N over it) enters the energy budget, so the energy no longer keeps the end-point near the target and the dissipation bound counts every force over the workspace (37.6 N: the 25 N valley bound, the weight, the post's hill) against 159.1 N*s/m; a weight beside a valley is a shifted valley, which the bound does not yet use",
+        10.0,
+        "the phase holds still (it begins within 2 mm of its target at 5 mm/s at most, where descend's condition ends it), but the held part's weight is counted as a bias force whose work across the workspace (4.9 N over it) enters the energy budget, so the energy no longer keeps the end-point near the target and the dissipation bound counts every force over the workspace (37.6 N: the 25 N valley bound, the weight, the post's hill) against 159.1 N*s/m; a weight beside a valley is a shifted valley, which the bound does not yet use",
     ),
     (
-        "pick_and_place:lift",
-        3.5,
-        "the approach's and the descent's timeouts lead to back_off, but the bound takes a phase's exit over both of its endings and chains phases in program order: descend may begin anywhere in the workspace (the approach may end by its clock), so its bound is 0.3899 m/s, which grasp and lift begin with, although descend is entered only when the approach's condition held and grasp only when the descent's did; a bound per outcome would give back 0.2135 and 0.2363 m/s",
+        "jump_past:settle",
+        7.5,
+        "the phase is entered by `go`'s timeout, which may end `go` at any speed its bound allows (2.0 m/s, near the 1.30 m/s it peaks at 80 ms); the run's timeout at 0.25 s finds it slowed to 0.275 m/s",
     ),
     (
         "wiping:touch",
@@ -154,8 +179,7 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
         // run without the noise.
         let mut quiet = program.clone();
         quiet.world.noise = None;
-        let result =
-            run(&quiet, &RunOptions::default()).unwrap_or_else(|e| panic!("{name} runs: {e}"));
+        let result = run_program(name, &quiet, false);
         for phase in &result.summary.phases {
             // A phase the run never reached has no peak to compare.
             if phase.samples == 0 {
@@ -173,20 +197,12 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
 #[test]
 fn proved_speed_bounds_are_within_three_times_the_simulated_peak() {
     let mut all = Vec::new();
-    let mut entries: Vec<_> = std::fs::read_dir("../examples")
-        .expect("examples/")
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "imp"))
-        .collect();
-    entries.sort();
-    for path in entries {
-        let name = path.file_stem().unwrap().to_string_lossy().to_string();
-        let source = std::fs::read_to_string(&path).unwrap();
-        all.extend(ratios(&name, &source, &path.to_string_lossy()));
+    for example in examples() {
+        all.extend(ratios(&example.name, &example.source, &example.path));
     }
     all.extend(ratios("peg_in_hole", PEG_IN_HOLE, "peg_in_hole.imp"));
     all.extend(ratios("stiff_damper", STIFF_DAMPER, "stiff_damper.imp"));
+    all.extend(ratios("jump_past", JUMP_PAST, "jump_past.imp"));
     let mut problems = Vec::new();
     for (phase, bound, peak) in all.iter().map(|(p, b, k)| (p, *b, *k)) {
         let ratio = bound / peak;
@@ -208,4 +224,25 @@ fn proved_speed_bounds_are_within_three_times_the_simulated_peak() {
         }
     }
     assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// A phase entered by several endings begins in the worst of their states:
+/// `settle`'s bound names both ways in and is no lower than `go`'s own bound,
+/// the speed `go`'s timeout may leave it with.
+#[test]
+fn a_phase_entered_by_several_endings_is_bounded_for_the_worst_of_them() {
+    let compiled = compile(JUMP_PAST, "jump_past.imp", &Disk);
+    assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+    let bounds = &compiled.programs[0].certificates.speed_bounds;
+    let (go, settle) = (&bounds[0], &bounds[2]);
+    assert_eq!(settle.phase, "settle");
+    assert!(
+        settle.rule.contains("where phase `go` or `careful` ends"),
+        "{}",
+        settle.rule
+    );
+    assert!(
+        settle.speed.expect("a bound") >= go.speed.expect("a bound"),
+        "{settle:?} {go:?}"
+    );
 }

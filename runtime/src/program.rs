@@ -246,6 +246,12 @@ impl Program {
     /// The phases phase `index` can go to: by its condition if it has one, by its
     /// duration if it has one (with neither it runs to the end of the run).
     pub fn successors(&self, index: usize) -> Vec<Step> {
+        self.outcomes(index).into_iter().map(|(_, s)| s).collect()
+    }
+
+    /// Each ending phase `index` can have and where it leads: `(true, step)` by
+    /// its condition if it has one, `(false, step)` by its duration if it has one.
+    pub fn outcomes(&self, index: usize) -> Vec<(bool, Step)> {
         let Some(phase) = self.phases.get(index) else {
             return Vec::new();
         };
@@ -255,7 +261,7 @@ impl Program {
             (phase.duration.is_some(), false),
         ] {
             if has && let Some(step) = self.step_after(index, condition) {
-                out.push(step);
+                out.push((condition, step));
             }
         }
         out

@@ -77,6 +77,8 @@ pub(crate) struct ImpactContext<'a> {
     pub program: &'a Program,
     /// The speed bound of every phase, in order.
     pub bounds: &'a [SpeedBound],
+    /// The phase flow the bounds are chained by.
+    pub flow: &'a super::phases::Flow,
     pub region: &'a Region,
     /// The bounds of |F| of the user fields, shared with the other analyses.
     pub forces: &'a force::ForceBounds,
@@ -107,7 +109,9 @@ pub(crate) struct ImpactContext<'a> {
 /// workspace, u · v ≤ max(u · v₀, P / d) for as long as the phase lasts
 /// (comparison with the linear equation m ẇ = P − d w). The phase enters
 /// with u · v₀ at most 0 from a start at rest, or at most the speed into the
-/// same wall that bounds the phase before it (which holds until it ends).
+/// same wall that bounds each phase that leads to it (which holds until that
+/// phase ends), the largest of them; a phase the supervisor never enters has
+/// no approach.
 ///
 /// The impact force: an end-point of mass m reaching a spring–damper wall at
 /// v compresses it by at most v √(m / k_w) (its kinetic energy stored in the
@@ -139,13 +143,28 @@ pub(crate) fn check_impacts(
         }
         // The speed into the wall at the start of each phase: zero from a
         // start at rest, the start's own phase bound otherwise, and then the
-        // bound of the phase before (which holds until it ends).
-        let mut entry = if start_at_rest {
+        // largest bound of the phases that lead to it (each holds until its
+        // phase ends), each phase after all of those.
+        let start_entry = if start_at_rest {
             Some(0.0)
         } else {
             ctx.bounds.first().and_then(|b| b.speed)
         };
-        for (i, (phase, lowered)) in phases.iter().enumerate() {
+        let mut into: Vec<Option<f64>> = vec![None; phases.len()];
+        let mut found: Vec<Option<Impact>> = vec![None; phases.len()];
+        for &i in &ctx.flow.order {
+            let Some((phase, lowered)) = phases.get(i) else {
+                continue;
+            };
+            let ways_in = &ctx.flow.entered_by[i];
+            let entry = if ways_in.is_empty() {
+                start_entry
+            } else {
+                ways_in
+                    .iter()
+                    .map(|(from, _)| into[*from])
+                    .try_fold(0.0, |a: f64, b| b.map(|b| a.max(b)))
+            };
             let own = ctx.bounds.get(i).and_then(|b| b.speed);
             // What the phase holds (issue 13 §5).
             let workpiece = payloads.get(i).copied().unwrap_or(0.0);
@@ -164,12 +183,9 @@ pub(crate) fn check_impacts(
                     ),
                 ),
                 (Some(v), None) => (v, "the phase's speed bound".to_string()),
-                (None, None) => {
-                    entry = None;
-                    continue;
-                }
+                (None, None) => continue,
             };
-            entry = Some(speed);
+            into[i] = Some(speed);
             // The mass the wall stops: the commanded mass along the normal
             // and the workpiece the phase holds (eq. 10).
             let mass = w
@@ -206,7 +222,7 @@ pub(crate) fn check_impacts(
                     wall_span: ctx.wall_span,
                 });
             }
-            impacts.push(Impact {
+            found[i] = Some(Impact {
                 phase: phase.name.clone(),
                 wall: wall.name.clone(),
                 speed,
@@ -214,6 +230,7 @@ pub(crate) fn check_impacts(
                 rule,
             });
         }
+        impacts.extend(found.into_iter().flatten());
     }
     impacts
 }

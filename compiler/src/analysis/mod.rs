@@ -289,10 +289,14 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let forces = force::ForceBounds::default();
     let noisy = world.noise.is_some();
     // The declared start is where the first phase begins; a later phase
-    // begins in the state in which the one before it ended.
-    let mut bounds: Vec<SpeedBound> = Vec::with_capacity(phases.len());
-    let mut exit: Option<speed::Exit> = None;
-    let mut blames: Vec<Option<speed::Blame>> = Vec::with_capacity(phases.len());
+    // begins in the state in which a phase that leads to it ended, by the
+    // ending that leads there (issue 13 §6): the join of those exits where
+    // several lead to it, each phase bounded after all of them (the flow is
+    // acyclic, E0455).
+    let flow = phases::Flow::of(program);
+    let mut bounds: Vec<Option<SpeedBound>> = vec![None; phases.len()];
+    let mut exits: Vec<Option<speed::Exits>> = (0..phases.len()).map(|_| None).collect();
+    let mut blames: Vec<Option<speed::Blame>> = vec![None; phases.len()];
     // The weight m_w g of the workpiece a phase holds (issue 13 §5) pushes the
     // end-point like a bias force (eq. 10; the controller compensates the arm's own
     // weight only): the speed bound counts the energy and force it adds, as the
@@ -316,9 +320,19 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         .collect();
     let no_props = crate::tree::Props::default();
     let no_tolerance = None;
-    for ((phase, lowered), weight) in phases.iter().zip(&weights) {
-        let entry = match (&exit, &start) {
+    for &i in &flow.order {
+        let (Some((phase, lowered)), Some(weight)) = (phases.get(i), weights.get(i)) else {
+            continue;
+        };
+        let ways_in: Vec<&speed::Exit> = flow.entered_by[i]
+            .iter()
+            .filter_map(|(from, by_condition)| exits[*from].as_ref().map(|e| e.by(*by_condition)))
+            .collect();
+        let joined = speed::Exit::join(&ways_in);
+        let entry = match (&joined, &start) {
             (Some(e), _) => speed::Entry::After(e),
+            // Only the first phase is entered by no other (the order holds no
+            // other without a way in).
             (None, Some(s)) => speed::Entry::Declared(s),
             (None, None) => speed::Entry::Rest,
         };
@@ -352,14 +366,41 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             program.world.dt,
             !program.guards.is_empty(),
         );
-        bounds.push(bound);
-        blames.push(next.blame().cloned());
-        exit = Some(next);
+        bounds[i] = Some(bound);
+        blames[i] = next.by_duration.blame().cloned();
+        exits[i] = Some(next);
     }
+    // A phase the supervisor never enters (E0454), or one on a cycle (E0455),
+    // has no state to begin in and no bound: nothing runs in it.
+    let entered: Vec<bool> = bounds.iter().map(Option::is_some).collect();
+    let bounds: Vec<SpeedBound> = bounds
+        .into_iter()
+        .zip(phases.iter())
+        .zip(&flow.reachable)
+        .map(|((bound, (phase, _)), reachable)| {
+            bound.unwrap_or_else(|| SpeedBound {
+                phase: phase.name.clone(),
+                speed: None,
+                energy: None,
+                dominant: None,
+                rule: if *reachable {
+                    "none: the phase lies on a cycle of phases (E0455), so no order bounds the phases that lead to it first".to_string()
+                } else {
+                    "none: the supervisor never enters this phase (E0454), so nothing moves in it".to_string()
+                },
+                angular: None,
+            })
+        })
+        .collect();
     // One pass over the phases gathers each damper's force and the largest
     // bound over the phases it is in (a search per damper would be quadratic).
     let mut tops: HashMap<&str, (&[Expr], Option<f64>)> = HashMap::new();
-    for ((_, lowered), bound) in phases.iter().zip(&bounds) {
+    for (((_, lowered), bound), _) in phases
+        .iter()
+        .zip(&bounds)
+        .zip(&entered)
+        .filter(|(_, entered)| **entered)
+    {
         for l in lowered {
             if let Field::NonlinearDamper { force: f } = &l.primitive.field {
                 let entry = tops
@@ -411,8 +452,12 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut damped: Vec<stability::Damped> = Vec::new();
     let mut rest_searched = true;
     let payloads = program.payloads();
-    for ((((phase, lowered), bound), blame), payload) in
-        phases.iter().zip(bounds).zip(blames).zip(&payloads)
+    for (((((phase, lowered), bound), blame), payload), entered) in phases
+        .iter()
+        .zip(bounds)
+        .zip(blames)
+        .zip(&payloads)
+        .zip(entered.iter().copied())
     {
         if dampers_valid {
             damped.push(stability::stability(lw, phase, lowered, space, &region));
@@ -444,7 +489,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 .find(|l| l.primitive.name == name)
                 .map(|l| l.head)
         };
-        if let (Some(limit), None) = (limits.speed, bound.speed) {
+        if let (Some(limit), None, true) = (limits.speed, bound.speed, entered) {
             // No bound: an active source keeps injecting energy (in this
             // phase or one before), or the energy overflows.
             let (why, help, span) = match &blame {
@@ -503,6 +548,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         }
         if let Some(limit) = limits.angular_speed
             && program.endpoint.inertia.is_some()
+            && entered
         {
             let at = task
                 .items
@@ -528,6 +574,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         &contact::ImpactContext {
             program,
             bounds: &speed_bounds,
+            flow: &flow,
             region: &region,
             forces: &forces,
             redundant,

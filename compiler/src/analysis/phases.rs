@@ -185,3 +185,74 @@ pub(crate) fn may_never_hold(
         _ => None,
     }
 }
+
+/// The phase flow as the bounds chain it (issue 13 §6): the supervisor's flow of
+/// [`Program::phase_flow`] and [`Program::outcomes`], ordered so that a bound that
+/// rests on how a phase begins has every phase that can lead to it bounded first.
+pub(crate) struct Flow {
+    /// The phases the supervisor can enter, each after every phase that can go to
+    /// it (a topological order; among the ready ones, program order). A phase on a
+    /// cycle (refused, E0455) and every phase only it leads to are left out.
+    pub order: Vec<usize>,
+    /// Per phase, the endings it is entered by: `(from, by_condition)`, each from
+    /// a phase the supervisor can enter. The first phase is also entered at the
+    /// start of the run.
+    pub entered_by: Vec<Vec<(usize, bool)>>,
+    /// Per phase, whether the supervisor can enter it.
+    pub reachable: Vec<bool>,
+}
+
+impl Flow {
+    /// The flow of `program`'s phases.
+    pub(crate) fn of(program: &Program) -> Self {
+        let n = program.phases.len();
+        let reachable = program.phase_flow().reachable;
+        let mut entered_by: Vec<Vec<(usize, bool)>> = vec![Vec::new(); n];
+        for from in (0..n).filter(|i| reachable[*i]) {
+            for (by_condition, step) in program.outcomes(from) {
+                if let Step::Phase(to) = step {
+                    entered_by[to].push((from, by_condition));
+                }
+            }
+        }
+        // Kahn's algorithm over the phases the supervisor can enter, taking the
+        // earliest ready phase each time, so a flow without jumps keeps program
+        // order.
+        let mut waiting: Vec<usize> = entered_by
+            .iter()
+            .map(|edges| {
+                let mut from: Vec<usize> = edges.iter().map(|e| e.0).collect();
+                from.dedup();
+                from.len()
+            })
+            .collect();
+        let mut ready: std::collections::BTreeSet<usize> = (0..n)
+            .filter(|i| reachable[*i] && waiting[*i] == 0)
+            .collect();
+        let mut order = Vec::with_capacity(n);
+        while let Some(next) = ready.pop_first() {
+            order.push(next);
+            let mut to: Vec<usize> = program
+                .successors(next)
+                .into_iter()
+                .filter_map(|s| match s {
+                    Step::Phase(p) => Some(p),
+                    _ => None,
+                })
+                .collect();
+            to.sort_unstable();
+            to.dedup();
+            for p in to {
+                waiting[p] -= 1;
+                if waiting[p] == 0 {
+                    ready.insert(p);
+                }
+            }
+        }
+        Self {
+            order,
+            entered_by,
+            reachable,
+        }
+    }
+}

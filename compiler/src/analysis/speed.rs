@@ -87,8 +87,9 @@ pub(crate) enum Entry<'a> {
     Rest,
     /// The world's declared start (the first phase).
     Declared(&'a Start),
-    /// The state in which the phase before ended (every later phase): the
-    /// supervisor switches the command, the state carries on.
+    /// The state in which a phase that leads to this one ended (every later
+    /// phase; the join of the ways in where several lead to it): the supervisor
+    /// switches the command, the state carries on.
     After(&'a Exit),
 }
 
@@ -102,10 +103,14 @@ struct Ball {
 /// Where a phase can end: in one of these balls, said in words.
 type EndRegion = (Vec<Ball>, String);
 
-/// What a phase's bound tells the next phase about its start, which is the
-/// state in which this phase ends.
+/// What a phase's bound tells the phase it leads to about its start, which is
+/// the state in which this phase ends by one of its endings (or the join of
+/// several: [`Exit::join`]).
+#[derive(Clone)]
 pub(crate) struct Exit {
-    phase: String,
+    /// The phases it ends, by name (one, or those a join covers).
+    phases: Vec<String>,
+    /// The primitives active in each of them.
     primitives: Vec<Primitive>,
     /// The most |v| can be when the phase ends, m/s (`None`: not bounded).
     speed: Option<f64>,
@@ -154,6 +159,95 @@ impl Exit {
     pub(crate) fn blame(&self) -> Option<&Blame> {
         self.blame.as_ref()
     }
+
+    /// The phases it ends, as the rules name them: "`a`" or "`a` or `b`".
+    fn named(&self) -> String {
+        self.phases
+            .iter()
+            .map(|p| format!("`{p}`"))
+            .collect::<Vec<_>>()
+            .join(" or ")
+    }
+
+    /// The state a phase entered by any of `exits` begins in: the worst of them,
+    /// a sound over-approximation of each (issue 13 §6). Speeds and energies are
+    /// the largest (unbounded if any is), the region the union of theirs
+    /// (anywhere if any is), the primitives those active in every one (so the
+    /// entered phase counts as added every field one of them lacks), and the
+    /// orientation region the angles about the orientations every one bounds,
+    /// each the largest. `None` for no exits.
+    pub(crate) fn join(exits: &[&Exit]) -> Option<Exit> {
+        let (first, rest) = exits.split_first()?;
+        if rest.is_empty() {
+            return Some((*first).clone());
+        }
+        let most = |a: Option<f64>, b: Option<f64>| a.zip(b).map(|(a, b)| a.max(b));
+        let mut joined = (*first).clone();
+        for e in rest {
+            for p in &e.phases {
+                if !joined.phases.contains(p) {
+                    joined.phases.push(p.clone());
+                }
+            }
+            joined.primitives.retain(|p| e.primitives.contains(p));
+            // What contributes most is the one of the fastest way in.
+            if e.speed.is_none_or(|v| joined.speed.is_some_and(|w| v > w)) {
+                joined.dominant.clone_from(&e.dominant);
+            }
+            joined.speed = most(joined.speed, e.speed);
+            joined.energy = most(joined.energy, e.energy);
+            joined.region = match (joined.region.take(), &e.region) {
+                (Some((mut balls, words)), Some((more, more_words))) => {
+                    balls.extend(more.iter().cloned());
+                    let words = if &words == more_words {
+                        words
+                    } else {
+                        format!("{words}, or {more_words}")
+                    };
+                    Some((balls, words))
+                }
+                _ => None,
+            };
+            joined.blame = joined.blame.take().or_else(|| e.blame.clone());
+            joined.angular = match (joined.angular.take(), &e.angular) {
+                (Some(a), Some(b)) => Some(AngularExit {
+                    speed: most(a.speed, b.speed),
+                    energy: most(a.energy, b.energy),
+                    region: a
+                        .region
+                        .into_iter()
+                        .filter_map(|(q, angle)| {
+                            b.region
+                                .iter()
+                                .find(|(r, _)| *r == q)
+                                .map(|(_, other)| (q, angle.max(*other)))
+                        })
+                        .collect(),
+                }),
+                _ => None,
+            };
+        }
+        Some(joined)
+    }
+}
+
+/// A phase's exits by its two endings: the state it ends in when its condition
+/// holds, which can use what the condition implies, and when its duration (or
+/// timeout) elapses, which may be anywhere its energy lets it go.
+pub(crate) struct Exits {
+    pub(crate) by_condition: Exit,
+    pub(crate) by_duration: Exit,
+}
+
+impl Exits {
+    /// The exit of the ending `by_condition` (true) or by the duration.
+    pub(crate) fn by(&self, by_condition: bool) -> &Exit {
+        if by_condition {
+            &self.by_condition
+        } else {
+            &self.by_duration
+        }
+    }
 }
 
 /// What the condition that ends a phase says about the state it ends in.
@@ -168,17 +262,16 @@ struct Known {
 /// state they end in), so no user-sized tree decides the recursion's depth.
 const MAX_CONDITION_DEPTH: usize = 32;
 
-/// What is known of the state a phase ends in. A phase that may end by its
-/// duration, or never ends by a condition, may end anywhere at any speed;
-/// otherwise its `until` holds there, read by [`Until::holds`]'s rules: within
-/// `within` of the named valley's target, or of every valley's; a distance
-/// below a value from the nearest target; a speed below a value.
+/// What is known of the state a phase ends in when it ends by its condition
+/// (its duration ends it anywhere at any speed; the supervisor takes the
+/// duration's ending when both are met at one tick, so the condition's ending
+/// is taken only where the condition holds): its `until` holds there, read by
+/// [`Until::holds`]'s rules: within `within` of the named valley's target, or
+/// of every valley's; a distance below a value from the nearest target; a
+/// speed below a value.
 ///
 /// [`Until::holds`]: imp_runtime::sim::supervisor
-fn known_at_end(phase: &Phase) -> Known {
-    if phase.duration.is_some() {
-        return Known::default();
-    }
+fn known_by_condition(phase: &Phase) -> Known {
     phase
         .until
         .as_ref()
@@ -627,7 +720,7 @@ pub(crate) fn speed_bound(
     forces: &ForceBounds,
     dt: f64,
     guarded: bool,
-) -> (SpeedBound, Exit) {
+) -> (SpeedBound, Exits) {
     let ctx = Context {
         region,
         corners: region.corners(),
@@ -795,8 +888,8 @@ pub(crate) fn speed_bound(
                 None => released_anywhere(field, &ctx),
             };
             let whom = format!(
-                "for a start where phase `{}` ends ({}, {})",
-                exit.phase,
+                "for a start where phase {} ends ({}, {})",
+                exit.named(),
                 exit.region
                     .as_ref()
                     .map_or("anywhere in the workspace", |r| r.1.as_str()),
@@ -825,9 +918,9 @@ pub(crate) fn speed_bound(
                     e,
                     if added.is_empty() { &there } else { &added },
                     format!(
-                        "energy, {whom}: 1/2 m v^2 <= {} that phase `{}` can end with + {} released there by the fields this phase adds = {} (m = {})",
+                        "energy, {whom}: 1/2 m v^2 <= {} that phase {} can end with + {} released there by the fields this phase adds = {} (m = {})",
                         quantity(before, "J"),
-                        exit.phase,
+                        exit.named(),
                         quantity(e - before, "J"),
                         quantity(e, "J"),
                         quantity(m_min, "kg")
@@ -921,7 +1014,7 @@ pub(crate) fn speed_bound(
     } else {
         ""
     };
-    let known = known_at_end(phase);
+    let known = known_by_condition(phase);
     let best = candidates
         .into_iter()
         .filter(|c| c.speed.is_finite())
@@ -942,20 +1035,30 @@ pub(crate) fn speed_bound(
         }
         _ => (None, None),
     };
-    let exit = Exit {
-        phase: phase.name.clone(),
+    // The phase ends by its duration anywhere its energy lets the end-point go,
+    // at its speed bound; by its condition also where and as slowly as the
+    // condition says.
+    let by_duration = Exit {
+        phases: vec![phase.name.clone()],
         primitives: phase.primitives.clone(),
         angular: angular_exit,
-        speed: match (best.as_ref().map(|c| c.speed), known.speed) {
+        speed: best.as_ref().map(|c| c.speed),
+        energy: budget,
+        region: budget.and_then(|b| reachable(lowered, b)),
+        blame: if best.is_some() { None } else { blame.clone() },
+        dominant: best.as_ref().and_then(|c| c.dominant.clone()),
+    };
+    let by_condition = Exit {
+        speed: match (by_duration.speed, known.speed) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         },
-        energy: budget,
-        region: known
-            .region
-            .or_else(|| budget.and_then(|b| reachable(lowered, b))),
-        blame: if best.is_some() { None } else { blame.clone() },
-        dominant: best.as_ref().and_then(|c| c.dominant.clone()),
+        region: known.region.or_else(|| by_duration.region.clone()),
+        ..by_duration.clone()
+    };
+    let exit = Exits {
+        by_condition,
+        by_duration,
     };
     let bound = match best {
         Some(c) => SpeedBound {
@@ -1194,13 +1297,13 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
                 "anywhere (2 lambda_max(K) each)".to_string()
             } else {
                 format!(
-                    "where the energy of phase `{}` left the orientation",
-                    exit.phase
+                    "where the energy of phase {} left the orientation",
+                    exit.named()
                 )
             };
             let whom = format!(
-                "for a start where phase `{}` ends ({})",
-                exit.phase,
+                "for a start where phase {} ends ({})",
+                exit.named(),
                 speed.map_or_else(
                     || "at any angular speed".to_string(),
                     |w| format!("at most {}", quantity(w, "rad/s"))
@@ -1221,9 +1324,9 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
                         added
                     },
                     format!(
-                        "energy, {whom}: 1/2 I |omega|^2 <= {} that phase `{}` can end with + {} the orientation valleys this phase adds can hold {where_} = {} (I = {i})",
+                        "energy, {whom}: 1/2 I |omega|^2 <= {} that phase {} can end with + {} the orientation valleys this phase adds can hold {where_} = {} (I = {i})",
                         quantity(e, "J"),
-                        exit.phase,
+                        exit.named(),
                         quantity(more, "J"),
                         quantity(e + more, "J")
                     ),
@@ -1242,7 +1345,7 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
                 ));
             }
             if candidates.is_empty() && speed.is_none() {
-                unbounded_before = Some(exit.phase.clone());
+                unbounded_before = Some(exit.named());
             }
             (speed, whom)
         }
@@ -1423,7 +1526,7 @@ fn angular_bound(
                     "`{source}` keeps injecting energy into the spin, and the rotational damping does not damp every axis"
                 ),
                 (None, Some(phase)) => format!(
-                    "phase `{phase}` before leaves the angular speed this phase begins with unbounded"
+                    "phase {phase} before leaves the angular speed this phase begins with unbounded"
                 ),
                 (None, None) if coupling.coupled() => {
                     format!("the whole pose's energy has no bound ({})", coupling.why())
@@ -1941,18 +2044,19 @@ mod tests {
     /// the next phase reads of where and how fast it begins.
     #[test]
     fn the_end_of_a_phase_is_read_from_its_condition() {
-        let known = known_at_end(&phase(None, Some(reached(Some("b"), 0.002))));
+        let known = known_by_condition(&phase(None, Some(reached(Some("b"), 0.002))));
         let (balls, text) = known.region.expect("a region");
         assert_eq!(balls.len(), 1);
         assert_eq!(balls[0].center, vec![0.2, 0.6]);
         assert_eq!(balls[0].radius, 0.002);
         assert_eq!(text, "within 2 mm of `b`");
-        // A duration may end the phase anywhere.
-        let known = known_at_end(&phase(Some(1.0), Some(reached(Some("b"), 0.002))));
-        assert!(known.region.is_none() && known.speed.is_none());
+        // A duration beside the condition does not change what the condition's
+        // own ending knows (the duration's ending knows nothing: `speed_bound`).
+        let known = known_by_condition(&phase(Some(1.0), Some(reached(Some("b"), 0.002))));
+        assert_eq!(known.region.expect("a region").0[0].radius, 0.002);
         // A time or force condition says nothing of the position.
         assert!(
-            known_at_end(&phase(None, Some(compare(Metric::Time, 1.0))))
+            known_by_condition(&phase(None, Some(compare(Metric::Time, 1.0))))
                 .region
                 .is_none()
         );
@@ -1961,16 +2065,16 @@ mod tests {
             Box::new(reached(None, 0.003)),
             Box::new(compare(Metric::Speed, 0.02)),
         );
-        let known = known_at_end(&phase(None, Some(both)));
+        let known = known_by_condition(&phase(None, Some(both)));
         assert_eq!(known.speed, Some(0.02));
         assert_eq!(known.region.expect("a region").0[0].center, vec![0.5, 0.3]);
         let either = Condition::Or(
             Box::new(compare(Metric::Distance, 0.01)),
             Box::new(compare(Metric::Speed, 0.02)),
         );
-        let known = known_at_end(&phase(None, Some(either)));
+        let known = known_by_condition(&phase(None, Some(either)));
         assert!(known.region.is_none() && known.speed.is_none());
-        let near = known_at_end(&phase(None, Some(compare(Metric::Distance, 0.01))));
+        let near = known_by_condition(&phase(None, Some(compare(Metric::Distance, 0.01))));
         assert_eq!(near.region.expect("a region").0.len(), 2);
     }
 

@@ -2,9 +2,10 @@
 //! end-point, and the codes and program of a compiled source.
 
 // Each test file uses some of these, not all.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 mod preamble;
+pub mod ratios;
 
 pub use preamble::PLANAR_ARM;
 
