@@ -81,9 +81,11 @@ fn a_timeout_ends_its_phase_on_time_and_fail_ends_the_task_as_failed() {
     );
     assert_eq!(p.phases[0].on_duration, Some(Next::Fail));
     assert!(p.phases[0].timeout);
-    let (result, _) = traced(&p);
+    let (result, trace) = traced(&p);
     let s = &result.summary;
     assert_eq!(s.result, TaskResult::Failed);
+    // The trace ends with the state the timeout ended the task in.
+    assert_eq!(series(&trace, "t").last().map(|r| r.0), Some(0.5));
     let hover = &s.phases[0];
     assert_eq!(hover.ended_by, PhaseEnd::Timeout);
     assert!((hover.end - 0.5).abs() < 1e-9, "{}", hover.end);
@@ -218,13 +220,9 @@ fn a_coordinate_and_a_distance_end_their_phases_where_the_trace_crosses_them() {
     phase down until y < 0.40 m after 3 s then fail {
         valley low at (0.55 m, 0.35 m) stiffness 300 N/m
     }
+    // The last phase: the trace's last row is the state that ends the task.
     phase near until distance to high < 5 mm after 3 s then fail {
         valley high at (0.50 m, 0.45 m) stiffness 300 N/m
-    }
-    // A task that ends takes no sample of the state that ended it: a last
-    // phase keeps the switch in the trace.
-    phase rest for 0.1 s {
-        valley still at (0.50 m, 0.45 m) stiffness 300 N/m
     }
 }",
     );
@@ -245,6 +243,33 @@ fn a_coordinate_and_a_distance_end_their_phases_where_the_trace_crosses_them() {
         Some(s.phases[1].end)
     );
     assert_eq!(s.result, TaskResult::Done);
+}
+
+/// The trace ends with the final state (issue 11 §7): a task that ends by a
+/// condition samples the state the condition held in, at the time the summary
+/// gives the phase's end and the run's duration, with the sample before it
+/// still outside the condition.
+#[test]
+fn a_task_that_ends_by_a_condition_samples_the_state_it_ended_in() {
+    let p = program(
+        "task probe {
+    damper air 30 N*s/m
+    phase down until y < 0.40 m after 3 s then done {
+        valley low at (0.55 m, 0.35 m) stiffness 300 N/m
+    }
+}",
+    );
+    let (result, trace) = traced(&p);
+    let s = &result.summary;
+    assert_eq!(s.phases[0].ended_by, PhaseEnd::Condition);
+    assert_eq!(s.result, TaskResult::Done);
+    let y = series(&trace, "y");
+    let (t_last, y_last) = *y.last().expect("a sample");
+    assert!((t_last - s.phases[0].end).abs() < 1e-12, "{t_last}");
+    assert!((t_last - s.duration).abs() < 1e-12, "{t_last}");
+    assert!(y_last < 0.40, "{y_last}");
+    let (_, y_before) = y[y.len() - 2];
+    assert!(y_before >= 0.40, "{y_before}");
 }
 
 #[test]

@@ -11,7 +11,9 @@
 //! 6. the plant advances by `dt` under those torques, held (RK4, [`plant`]).
 //!
 //! After the last step one more sample records the final state (t = duration)
-//! without moving it. The energy of a sample is the commanded end-point's and the
+//! without moving it; a task that ends earlier (`done` or `fail`, by a condition
+//! or a duration) likewise records the state it ended in as the trace's last row,
+//! a sample of no phase's summary. The energy of a sample is the commanded end-point's and the
 //! workpiece's kinetic energy, the kinetic energy the controller's closed loop keeps in
 //! joint motion (`TickReport::joint_kinetic_energy`), and the potentials of the fields,
 //! walls and joint stops. For a redundant arm the verdict judges that energy less the
@@ -1018,6 +1020,10 @@ impl Simulation {
             )
         };
         let switched = ended.is_some();
+        // Whether the task ended at this tick (`done` or `fail`): the state it
+        // ended in is still sampled, as the last row of the trace (issue 11 §7),
+        // but belongs to no phase's summary any more and moves nothing.
+        let mut finishing = false;
         if let Some(end) = ended {
             // The state that ends a phase belongs to it: a phase that ends
             // when `force > 5 N` saw that force.
@@ -1035,29 +1041,29 @@ impl Simulation {
             // this ending, else the next phase in order, else the end.
             let next = self.phases[self.phase].step_after(end);
             self.accumulators[self.phase].record_next(end);
-            let Step::Phase(next) = next else {
+            if let Step::Phase(next) = next {
+                self.phase = next;
+                self.phase_start = t;
+                self.phases[next].begin();
+                self.accumulators[next].visited = true;
+                self.controller.begin_passivity_phase(
+                    self.accumulators[next].summary.active_sources.is_empty(),
+                    self.dt,
+                );
+                self.accumulators[next].summary.start = t;
+                self.payload.pending = true;
+            } else {
                 self.result = if next == Step::Fail {
                     TaskResult::Failed
                 } else {
                     TaskResult::Done
                 };
-                self.done = true;
-                return Ok(false);
-            };
-            self.phase = next;
-            self.phase_start = t;
-            self.phases[next].begin();
-            self.accumulators[next].visited = true;
-            self.controller.begin_passivity_phase(
-                self.accumulators[next].summary.active_sources.is_empty(),
-                self.dt,
-            );
-            self.accumulators[next].summary.start = t;
-            self.payload.pending = true;
+                finishing = true;
+            }
         }
         // A grasp or release happens as its phase begins, before the controller
         // commands the phase's fields (the first phase's at the first step).
-        if self.payload.pending && !last {
+        if self.payload.pending && !last && !finishing {
             self.payload.pending = false;
             if self.change_payload(t)? {
                 // The sensor reads the new payload at the new velocity.
@@ -1171,58 +1177,63 @@ impl Simulation {
         }
         self.last_priority_power = report.priority_power;
         let judged = energy - self.priority_work;
-        let accumulator = &mut self.accumulators[self.phase];
-        if step_error.is_finite() {
-            accumulator.energy_error += step_error;
+        // The phase's summary takes the sample, unless the task ended at this
+        // tick and closed it.
+        if !finishing {
+            let accumulator = &mut self.accumulators[self.phase];
+            if step_error.is_finite() {
+                accumulator.energy_error += step_error;
+            }
+            if hold.is_finite() {
+                accumulator.hold_peak = accumulator.hold_peak.max(hold);
+            }
+            accumulator.record(
+                t,
+                fields
+                    .valleys()
+                    .zip(&self.press_valleys[self.phase])
+                    .filter(|(_, press)| !**press)
+                    .map(|((_, v), _)| (self.x - v.target_at(phase_time).0).norm())
+                    .chain(
+                        fields
+                            .orientation_valleys()
+                            .map(|(_, v)| v.angle_at(&self.orientation, phase_time)),
+                    ),
+                fields.hills().map(|(_, h)| h.distance(&state).0),
+                interface_force.norm(),
+                self.v.norm(),
+                judged,
+            );
+            let (guards, centres) = self.controller.guards();
+            accumulator.record_guards(guards.iter().zip(centres).map(|(guard, centre)| {
+                let at = FieldState {
+                    x: *centre,
+                    ..state
+                };
+                fields
+                    .hills()
+                    .map(|(_, h)| guard.clearance(h, &at))
+                    .fold(f64::INFINITY, f64::min)
+            }));
+            for contact in &mut accumulator.summary.contacts {
+                contact.record([walls[0], walls[1], walls[2]]);
+            }
+            if report.saturated {
+                accumulator.summary.saturated_ticks += 1;
+            }
+            if report.damping_shift > 0.0 || report.added_inertia > 0.0 {
+                accumulator.summary.damped_ticks += 1;
+            }
+            if report.passivity_damping > 0.0 {
+                accumulator.summary.passivity_ticks += 1;
+                accumulator.summary.passivity_excess = accumulator
+                    .summary
+                    .passivity_excess
+                    .max(report.passivity_excess);
+            }
         }
-        if hold.is_finite() {
-            accumulator.hold_peak = accumulator.hold_peak.max(hold);
-        }
-        accumulator.record(
-            t,
-            fields
-                .valleys()
-                .zip(&self.press_valleys[self.phase])
-                .filter(|(_, press)| !**press)
-                .map(|((_, v), _)| (self.x - v.target_at(phase_time).0).norm())
-                .chain(
-                    fields
-                        .orientation_valleys()
-                        .map(|(_, v)| v.angle_at(&self.orientation, phase_time)),
-                ),
-            fields.hills().map(|(_, h)| h.distance(&state).0),
-            interface_force.norm(),
-            self.v.norm(),
-            judged,
-        );
-        let (guards, centres) = self.controller.guards();
-        accumulator.record_guards(guards.iter().zip(centres).map(|(guard, centre)| {
-            let at = FieldState {
-                x: *centre,
-                ..state
-            };
-            fields
-                .hills()
-                .map(|(_, h)| guard.clearance(h, &at))
-                .fold(f64::INFINITY, f64::min)
-        }));
-        for contact in &mut accumulator.summary.contacts {
-            contact.record([walls[0], walls[1], walls[2]]);
-        }
-        if report.saturated {
-            accumulator.summary.saturated_ticks += 1;
-        }
-        if report.damping_shift > 0.0 || report.added_inertia > 0.0 {
-            accumulator.summary.damped_ticks += 1;
-        }
-        if report.passivity_damping > 0.0 {
-            accumulator.summary.passivity_ticks += 1;
-            accumulator.summary.passivity_excess = accumulator
-                .summary
-                .passivity_excess
-                .max(report.passivity_excess);
-        }
-        self.sampled = self.sampling && (last || self.step_index.is_multiple_of(self.trace_every));
+        self.sampled = self.sampling
+            && (last || finishing || self.step_index.is_multiple_of(self.trace_every));
         if self.sampled {
             let s = self.space;
             let torque = self.controller.torque();
@@ -1263,12 +1274,16 @@ impl Simulation {
 
         // A refused number ends the run, with the safe torque in the last sample.
         if let Some(fault) = report.fault {
-            self.closing_summary(PhaseEnd::RunEnd);
+            if !finishing {
+                self.closing_summary(PhaseEnd::RunEnd);
+            }
             self.done = true;
             return Err(self.phases[self.phase].fault_error(fault, t));
         }
-        if last {
-            self.closing_summary(PhaseEnd::RunEnd);
+        if last || finishing {
+            if !finishing {
+                self.closing_summary(PhaseEnd::RunEnd);
+            }
             self.done = true;
             return Ok(false);
         }
