@@ -219,7 +219,14 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     let mut changes_to: Vec<String> = Vec::new();
     // The task ended (into `done` or `fail`, issue 13 §6) before the run's duration.
     let ended_early = expected.summary.result != TaskResult::Unfinished;
-    for k in 0..=trace.len() {
+    // The step at which `imp run` stopped: after its last row, or, for a task
+    // that ended, at it (the trace's last row is the state the task ended in).
+    let stop = if ended_early {
+        trace.len() - 1
+    } else {
+        trace.len()
+    };
+    for k in 0..=stop {
         let t = k as f64 * dt;
         // The force sensor of `Simulation::step`: walls, noise and the workpiece.
         let noise = env
@@ -240,7 +247,7 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
             .to_string(),
         );
         assert!(reply.get("error").is_none(), "{file}: step {k}: {reply}");
-        if k == trace.len() {
+        if k == stop {
             // `imp run` stopped here: its last phase ended (the session goes on).
             if ended_early {
                 assert_eq!(reply["events"][0]["event"], "done", "{file}: {reply}");
