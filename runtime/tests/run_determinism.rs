@@ -148,5 +148,7 @@ fn phases_follow_their_conditions_and_the_csv_has_its_header() {
         header,
         "t,x,y,vx,vy,fx,fy,field_x,field_y,energy,q1,q2,qd1,qd2,tau1,tau2"
     );
-    assert_eq!(text.lines().count(), r.summary.steps as usize + 1);
+    // The header, a row per step and the state the task ended in (issue 11 §7),
+    // as for a run that lasts its duration.
+    assert_eq!(text.lines().count(), r.summary.steps as usize + 2);
 }
