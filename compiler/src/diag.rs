@@ -1216,6 +1216,20 @@ pub enum Diag {
         span: Span,
     },
 
+    // ------------------------------------------- spatial tasks (issue 12): W0420–W0429
+    #[error("the commanded end-point rotational inertia is not isotropic")]
+    #[diagnostic(
+        code(W0420),
+        severity(Warning),
+        help(
+            "with unequal inertias about the world axes a torque and the angular acceleration it causes are no longer co-linear (eq. 4), and the inertia stays with the world's axes while the hand turns, so orientation valleys turn the hand along curved paths; use one inertia unless the task needs it"
+        )
+    )]
+    AnisotropicInertia {
+        #[label("different inertias per axis")]
+        span: Span,
+    },
+
     // Guards on the arm's links (issue 12 §4): E0813–E0818.
     #[error("the arm has no link `{link}`")]
     #[diagnostic(code(E0813), help("{help}"))]
@@ -1322,6 +1336,7 @@ impl Diag {
             | NothingToReach { span, .. }
             | OutOfRange { span, .. }
             | AnisotropicMass { span }
+            | AnisotropicInertia { span }
             | Unused { span, .. }
             | NotSymmetric { span, .. }
             | Curl { span, .. }
@@ -1392,6 +1407,7 @@ impl Diag {
         !matches!(
             self,
             Diag::AnisotropicMass { .. }
+                | Diag::AnisotropicInertia { .. }
                 | Diag::Unused { .. }
                 | Diag::Undamped { .. }
                 | Diag::NotProved { .. }

@@ -62,6 +62,9 @@ pub enum Kind {
     /// A rotational vector: for a planar arm a scalar (about z), else a 3-vector (world
     /// axes).
     RotationalVector(Dim),
+    /// A rotational quantity per axis: a scalar, or for a spatial task one per world
+    /// axis (a 3-vector): the end-point's `inertia`.
+    RotationalAxes(Dim),
 }
 
 /// What a field expression must evaluate to.
@@ -124,6 +127,8 @@ impl Kind {
                 format!("{} about z (a scalar)", d.phrase())
             }
             Kind::RotationalVector(d) => format!("a 3-vector in {}", d.unit_name()),
+            Kind::RotationalAxes(d) if space == 2 => format!("{} (a scalar)", d.phrase()),
+            Kind::RotationalAxes(d) => format!("{} (a scalar or a 3-vector)", d.phrase()),
         }
     }
 }
@@ -345,9 +350,9 @@ const ENDPOINT: &[Head] = &[
     head(
         "inertia",
         false,
-        Some(Kind::Quantity(Dim::MOMENT_OF_INERTIA)),
+        Some(Kind::RotationalAxes(Dim::MOMENT_OF_INERTIA)),
         &[],
-        "the commanded rotational inertia (spatial tasks with orientation)",
+        "the commanded rotational inertia (tasks with orientation): one, or one per world axis",
     ),
 ];
 

@@ -108,8 +108,9 @@ pub(crate) struct EndpointNode {
     pub mass: Each,
     /// The span of the mass's value.
     pub mass_span: Span,
-    /// The rotational inertia I of eq. (4), kg·m², and the span of its value.
-    pub inertia: Option<(f64, Span)>,
+    /// The rotational inertia I of eq. (4), kg·m² (one, or one per world axis), and the
+    /// span of its value.
+    pub inertia: Option<(Each, Span)>,
 }
 
 /// `world { … }`, each statement resolved to the runtime's own type where

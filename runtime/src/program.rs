@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 ///
 /// Version 2 adds the orientation valley ([`Field::Orientation`], issue 12), the
 /// rotational damper and the bias torque ([`Field::RotationalDamper`],
-/// [`Field::BiasTorque`]) and guards ([`Guard`], issue 12 §4); the presses ([`Program::presses`]), the impact certificates
+/// [`Field::BiasTorque`]), guards ([`Guard`], issue 12 §4) and a per-axis end-point
+/// inertia ([`Inertia::Axes`]); the presses ([`Program::presses`]), the impact certificates
 /// ([`Certificates::impacts`]) and wall friction ([`Wall::friction`], [`Wall::viscous`])
 /// of issue 13, all absent when unused; and gives hills around shapes with an inside (a
 /// sphere with a `core`, a box, a half-space) the signed-distance profile of
@@ -141,8 +142,58 @@ pub struct PlanarLinkSpec {
 pub struct Endpoint {
     /// Mass per task-space axis, kg (all equal unless the file asked otherwise).
     pub mass: Vec<f64>,
-    /// Rotational inertia, kg·m², for tasks with orientation.
-    pub inertia: Option<f64>,
+    /// Rotational inertia, kg·m², for tasks with orientation: the I of
+    /// M = diag(m, m, m, I₁, I₂, I₃) (eq. 4).
+    pub inertia: Option<Inertia>,
+}
+
+/// The end-point's rotational inertia: one I about every axis, or one per world axis
+/// (version 2: written as a number or as a list of three; a version-1 program has
+/// none or a number).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Inertia {
+    /// The same inertia about every axis, kg·m².
+    Isotropic(f64),
+    /// The inertia about the world's x, y and z axes, kg·m² (a spatial task only).
+    Axes([f64; 3]),
+}
+
+impl Inertia {
+    /// The inertia about the world's x, y and z axes, kg·m².
+    pub fn axes(&self) -> [f64; 3] {
+        match *self {
+            Inertia::Isotropic(i) => [i; 3],
+            Inertia::Axes(a) => a,
+        }
+    }
+
+    /// The smallest inertia about any axis of a task with `space` coordinates (about z
+    /// alone for a planar task), kg·m².
+    pub fn min(&self, space: usize) -> f64 {
+        self.used(space).iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest, as [`Inertia::min`].
+    pub fn max(&self, space: usize) -> f64 {
+        self.used(space)
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The inertias a task with `space` coordinates turns: about z for a planar task,
+    /// all three otherwise.
+    fn used(&self, space: usize) -> Vec<f64> {
+        let a = self.axes();
+        if space == 2 { vec![a[2]] } else { a.to_vec() }
+    }
+}
+
+impl From<f64> for Inertia {
+    fn from(i: f64) -> Self {
+        Inertia::Isotropic(i)
+    }
 }
 
 /// One impedance command of the supervisor (Fig. 1).
@@ -502,6 +553,8 @@ impl Program {
             Some("rotational dampers")
         } else if self.has_field(|f| matches!(f, Field::BiasTorque { .. })) {
             Some("bias torques")
+        } else if matches!(self.endpoint.inertia, Some(Inertia::Axes(_))) {
+            Some("a per-axis end-point inertia")
         } else if !self.guards.is_empty() {
             Some("guards")
         } else if !self.presses.is_empty() {
@@ -1204,8 +1257,17 @@ impl Program {
         for m in &self.endpoint.mass {
             v.positive(endpoint("mass"), "the end-point mass", *m);
         }
-        if let Some(i) = self.endpoint.inertia {
-            v.positive(endpoint("inertia"), "the end-point inertia", i);
+        if let Some(inertia) = self.endpoint.inertia {
+            if matches!(inertia, Inertia::Axes(_)) && self.space == 2 {
+                v.push(
+                    endpoint("inertia"),
+                    "the end-point inertia",
+                    Problem::Size("per axis: a planar task turns about z alone".to_string()),
+                );
+            }
+            for i in inertia.axes() {
+                v.positive(endpoint("inertia"), "the end-point inertia", i);
+            }
         } else if self.has_orientation() {
             v.push(
                 endpoint("inertia"),

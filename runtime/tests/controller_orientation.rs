@@ -2,7 +2,9 @@
 //! with b_r = √(2 k_r I) follows the analytic second-order response (overshoot
 //! e^{−π} = 4.32 % at ζ = 1/√2) on the 1:2:3 planar arm (φ), on the UR5 (the 6-joint
 //! fixture of example-robot-data) away from singular configurations and on the 7-joint
-//! Panda; position-only controllers are unchanged; and the total energy with
+//! Panda; with one inertia per world axis, M = diag(m, m, m, I₁, I₂, I₃), a step about
+//! each axis follows that axis's own second-order response; position-only controllers
+//! are unchanged; and the total energy with
 //! ½ I |ω|² and the rotational potential never rises (a property test).
 //!
 //! The plant is the controller's own model integrated here by RK4 with the torque held
@@ -13,7 +15,7 @@ use std::cell::Cell;
 
 use imp_runtime::controller::{ControlInput, Controller};
 use imp_runtime::field::FieldSet;
-use imp_runtime::program::{Field, Location, Phase, Primitive, Target};
+use imp_runtime::program::{Field, Inertia, Location, Phase, Primitive, Target};
 use imp_runtime::robot::{self, Chain, PlanarLink, Workspace};
 use nalgebra::{UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -147,7 +149,14 @@ struct Loop {
 }
 
 impl Loop {
-    fn new(chain: Chain, space: usize, mass: f64, inertia: f64, q: Vec<f64>, dt: f64) -> Self {
+    fn new(
+        chain: Chain,
+        space: usize,
+        mass: f64,
+        inertia: impl Into<Inertia>,
+        q: Vec<f64>,
+        dt: f64,
+    ) -> Self {
         let n = chain.n_joints();
         let controller = Controller::new(
             chain.clone(),
@@ -339,6 +348,101 @@ fn panda_rotational_step_has_the_second_order_response_with_a_null_space_posture
         vec![posture],
         1e-3,
     );
+}
+
+/// M = diag(m, m, m, I₁, I₂, I₃) with unequal I per world axis (eq. 4, W0420): the
+/// tolerance damping b_i = √(2 k_r I_i) about each world axis, written in the target's
+/// axes as R₀ᵀ diag(b) R₀ (what the compiler derives), makes the linearised loop about
+/// world axis i `I_i θ̈ + b_i θ̇ + k_r θ = 0`: ζ = 1/√2 with ω_i = √(k_r / I_i). A step
+/// of 0.05 rad about each world axis in turn, on the UR5 away from singular
+/// configurations and on the Panda with its null-space posture, follows that axis's
+/// analytic response within 1 % of the step with overshoot e^{−π} ± 0.3 %, and turns
+/// the hand about the other two axes by less than 1 % of the step.
+#[test]
+fn per_axis_inertia_steps_follow_each_axis_own_second_order_response() {
+    let inertia = [0.03, 0.05, 0.08];
+    let (mass, k_r, k) = (2.0f64, 2.0f64, 400.0f64);
+    let b = (2.0 * k * mass).sqrt();
+    let ur5_q0 = vec![0.3, -1.2, 1.5, -1.6, -1.4, 0.4];
+    let panda_q0 = vec![0.1, -0.4, 0.05, -2.2, 0.05, 1.9, 0.8];
+    let arms: [(&str, fn() -> Chain, Vec<f64>); 2] =
+        [("UR5", six_joint, ur5_q0), ("Panda", panda, panda_q0)];
+    for (arm, chain, q0) in arms {
+        for axis_index in 0..3 {
+            let n = q0.len();
+            let mut run = Loop::new(chain(), 3, mass, Inertia::Axes(inertia), q0.clone(), 1e-3);
+            let (x0, start) = run.pose();
+            let step = 0.05;
+            let axis = Vector3::ith(axis_index, 1.0);
+            let target = UnitQuaternion::from_scaled_axis(axis * step) * start;
+            let turn = target.to_rotation_matrix().into_inner();
+            let world_d = nalgebra::Matrix3::from_diagonal(&Vector3::from_fn(|i, _| {
+                (2.0 * k_r * inertia[i]).sqrt()
+            }));
+            let d = turn.transpose() * world_d * turn;
+            let q = target.quaternion();
+            let mut primitives = vec![
+                primitive(
+                    "hold",
+                    Field::Valley {
+                        target: Target::Fixed(x0.as_slice().to_vec()),
+                        stiffness: matrix(k, 3),
+                        damping: Some(matrix(b, 3)),
+                        bound: None,
+                    },
+                ),
+                primitive(
+                    "turn",
+                    Field::Orientation {
+                        target: vec![q.w, q.i, q.j, q.k],
+                        stiffness: matrix(k_r, 3),
+                        damping: Some((0..3).map(|i| (0..3).map(|j| d[(i, j)]).collect()).collect()),
+                        schedule: None,
+                    },
+                ),
+            ];
+            if n == 7 {
+                primitives.push(primitive(
+                    "posture",
+                    Field::Posture {
+                        q: q0.clone(),
+                        stiffness: vec![5.0; 7],
+                        damping: vec![2.0; 7],
+                    },
+                ));
+            }
+            let set = phase_fields(primitives, n);
+            let omega = (k_r / inertia[axis_index]).sqrt();
+            let zeta = std::f64::consts::FRAC_1_SQRT_2;
+            // Long enough for the slowest axis (I = 0.08: ω = 5 rad/s) to settle.
+            let (mut overshoot, mut worst, mut cross) = (0.0f64, 0.0f64, 0.0f64);
+            while run.t < 2.5 {
+                let (_, orientation) = run.pose();
+                // The rotation still to go, world axes, as a fraction of the step.
+                let error = (orientation * target.inverse()).scaled_axis() / step;
+                let remaining = -error[axis_index];
+                worst = worst.max((remaining - second_order(run.t, omega, zeta)).abs());
+                overshoot = overshoot.max(-remaining);
+                for other in (0..3).filter(|i| *i != axis_index) {
+                    cross = cross.max(error[other].abs());
+                }
+                run.step(&set);
+            }
+            let expected = (-std::f64::consts::PI).exp();
+            assert!(
+                (overshoot - expected).abs() < 0.003,
+                "{arm}, axis {axis_index}: overshoot {overshoot} against {expected}"
+            );
+            assert!(
+                worst < 0.01,
+                "{arm}, axis {axis_index}: the response departs from the analytic one by {worst} of the step"
+            );
+            assert!(
+                cross < 0.01,
+                "{arm}, axis {axis_index}: the hand turned about another axis by {cross} of the step"
+            );
+        }
+    }
 }
 
 /// The spherical arm has three joints: it cannot hold a pose.

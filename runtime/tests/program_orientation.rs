@@ -2,6 +2,9 @@
 //! orientation valley with its code, version-1 programs without one load and mean what
 //! they meant, and the simulator runs one (the 1:2:3 planar arm turning its end angle).
 
+#[path = "run_helpers.rs"]
+mod helpers;
+
 use imp_runtime::program::*;
 use imp_runtime::sim::{self, RunOptions};
 
@@ -66,7 +69,7 @@ fn planar_turn() -> Program {
     let (mass, inertia, k, k_r) = (2.0f64, 0.05f64, 400.0f64, 2.0f64);
     p.endpoint = Endpoint {
         mass: vec![mass, mass],
-        inertia: Some(inertia),
+        inertia: Some(inertia.into()),
     };
     let hold = Primitive {
         name: "hold".to_string(),
@@ -186,7 +189,7 @@ type Breaker = fn(&mut Program);
 fn malformed_orientation_valleys_are_refused_with_codes() {
     let cases: [(&str, Breaker); 8] = [
         ("E0903", |p| p.endpoint.inertia = None),
-        ("E0905", |p| p.endpoint.inertia = Some(-0.1)),
+        ("E0905", |p| p.endpoint.inertia = Some((-0.1).into())),
         ("E0903", |p| orientation(p).0.push(0.0)),
         ("E0903", |p| orientation(p).0[0] = 2.0),
         ("E0903", |p| *orientation(p).0 = vec![0.0, 1.0, 0.0, 0.0]),
@@ -265,6 +268,55 @@ fn rotational_dampers_and_bias_torques_are_version_two_fields() {
         break_it(&mut p);
         assert_eq!(&refusal(&p), code, "case {index}: {:?}", p.violations());
     }
+}
+
+/// A per-axis end-point inertia (version 2) is written as a list of three, reads back
+/// as it was written beside a version-2 program's scalar one, and is refused on a
+/// planar task (which turns about z alone, E0903), with a value that is not positive
+/// (E0905), and in a version-1 program (E0903, naming it).
+#[test]
+fn a_per_axis_inertia_is_a_version_two_field() {
+    let mut p = planar_turn();
+    p.endpoint.inertia = Some(Inertia::Axes([0.05, 0.05, 0.05]));
+    assert_eq!(refusal(&p), "E0903");
+    assert!(
+        p.violations()
+            .iter()
+            .any(|v| format!("{v:?}").contains("planar task turns about z alone")),
+        "{:?}",
+        p.violations()
+    );
+
+    // On a spatial program (the Panda holding a valley).
+    let q = [0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8];
+    let mut spatial = helpers::program(
+        helpers::panda_robot(),
+        3,
+        2.0,
+        vec![helpers::phase(
+            "hold",
+            vec![helpers::valley("v", &[0.4, 0.0, 0.4], 200.0, 40.0)],
+        )],
+        helpers::world(&q, 1.0),
+    );
+    assert_eq!(spatial.violations(), Vec::new());
+    spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.05, 0.08]));
+    let text = spatial.to_ron();
+    assert!(text.contains("inertia: Some((0.03, 0.05, 0.08))"), "{text}");
+    assert_eq!(Program::from_ron(&text).unwrap().endpoint.inertia, spatial.endpoint.inertia);
+    spatial.endpoint.inertia = Some(Inertia::Isotropic(0.05));
+    let text = spatial.to_ron();
+    assert!(text.contains("inertia: Some(0.05)"), "{text}");
+    assert_eq!(Program::from_ron(&text).unwrap().endpoint.inertia, spatial.endpoint.inertia);
+
+    spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.0, 0.08]));
+    let err = Program::from_ron(&spatial.to_ron()).unwrap_err();
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0905");
+
+    spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.05, 0.08]));
+    let err = Program::from_ron(&as_version(&spatial, 1)).unwrap_err();
+    assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0903");
+    assert!(err.to_string().contains("per-axis end-point inertia"), "{err}");
 }
 
 fn set_spin(p: &mut Program, damping: Matrix) {

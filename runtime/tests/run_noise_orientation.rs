@@ -66,7 +66,7 @@ fn measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, f64, f64)>
             vec![phase("hold", vec![valley("seat", &target, k, b), angle])],
             w,
         );
-        p.endpoint.inertia = Some(inertia);
+        p.endpoint.inertia = Some(inertia.into());
         p.validate().expect("the program is valid");
         let mut sim = Simulation::new(&p, &RunOptions::default()).unwrap();
         let (mut sum_theta, mut sum_omega, mut count) = (0.0f64, 0.0f64, 0u64);

@@ -55,7 +55,7 @@ fn program() -> Program {
     let (mass, k) = (2.0f64, 400.0f64);
     p.endpoint = Endpoint {
         mass: vec![mass, mass],
-        inertia: Some(INERTIA),
+        inertia: Some(INERTIA.into()),
     };
     let b = (2.0 * k * mass).sqrt();
     let hold = Primitive {

@@ -15,6 +15,7 @@ use imp_runtime::program::*;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
 use super::common::{number, vector};
+use crate::number::quantity;
 use super::definiteness::{check_symmetric, eigen, largest_eigenvalue, symmetric_part};
 use super::{Lowered, Sink};
 use crate::diag::Diag;
@@ -30,12 +31,22 @@ pub(crate) fn rotation_size(space: usize) -> usize {
 /// the damping b_r = √(2 k_r I) per axis with `inertia` the end-point's I, kg·m² (eq. 33
 /// for rotation) unless written; both recorded as derivations. Without an inertia no
 /// damping is derived (the lowering reports E0431).
+///
+/// The stiffness and damping are in the target's axes (`target`, w, x, y, z: world ←
+/// target), a per-axis inertia in the world's. With one I the pairs are the target's
+/// axes, b_r,i = √(2 k_r,i I). With one I per world axis the damping is derived about
+/// each world axis from the stiffness seen there, b_i = √(2 (R₀ K R₀ᵀ)_ii I_i), and
+/// turned into the target's axes, D = R₀ᵀ diag(b) R₀: near the target the closed loop
+/// `I θ̈ + R₀ D R₀ᵀ θ̇ + R₀ K R₀ᵀ θ = 0` is then ζ = 1/√2 about every world axis whenever
+/// R₀ K R₀ᵀ is diagonal (a scalar stiffness, or axes that agree up to order and sign).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn rotational_tolerance_gains(
     name: &str,
     (torque, angle): (f64, f64),
     stiffness: &mut Option<Matrix>,
     damping: &mut Option<Matrix>,
-    inertia: Option<f64>,
+    inertia: Option<Inertia>,
+    target: &[f64],
     r: usize,
     derivations: &mut Vec<Derivation>,
 ) {
@@ -59,7 +70,49 @@ pub(crate) fn rotational_tolerance_gains(
             overridden_by: stiffness.as_ref().map(|k| k[0][0]),
         },
     );
-    if let Some(inertia) = inertia {
+    if let Some(Inertia::Axes(axes)) = inertia
+        && r == 3
+    {
+        let turn = target_rotation(target);
+        let k = stiffness
+            .as_ref()
+            .map_or_else(|| Matrix3::from_diagonal_element(derived_k), to_matrix3);
+        let world_k = turn * k * turn.transpose();
+        let k_world: Vec<f64> = (0..3).map(|i| world_k[(i, i)]).collect();
+        let derived_b: Vec<f64> = (0..3)
+            .map(|i| (2.0 * k_world[i] * axes[i]).sqrt())
+            .collect();
+        let uniform = k_world.windows(2).all(|w| w[0] == w[1]);
+        let k_inputs = if uniform { &k_world[..1] } else { &k_world[..] };
+        super::gains::record(
+            derivations,
+            Derivation {
+                quantity: format!("{name}.rotational damping"),
+                rule: "sqrt(2 k_r I) about each world axis (R0^T diag(b) R0 in the target's axes)"
+                    .to_string(),
+                inputs: k_inputs
+                    .iter()
+                    .map(|k| ("k_r".to_string(), *k, "N*m/rad".to_string()))
+                    .chain(
+                        ["I_x", "I_y", "I_z"]
+                            .iter()
+                            .zip(axes)
+                            .map(|(name, i)| (name.to_string(), i, "kg*m^2".to_string())),
+                    )
+                    .collect(),
+                value: derived_b.clone(),
+                unit: "N*m*s/rad".to_string(),
+                equation: "eq. 33".to_string(),
+                overridden_by: damping.as_ref().map(|d| d[0][0]),
+            },
+        );
+        if damping.is_none() {
+            let world_d = Matrix3::from_diagonal(&nalgebra::Vector3::from_column_slice(&derived_b));
+            let d = turn.transpose() * world_d * turn;
+            *damping = Some((0..3).map(|i| (0..3).map(|j| d[(i, j)]).collect()).collect());
+        }
+    } else if let Some(inertia) = inertia {
+        let inertia = inertia.max(if r == 1 { 2 } else { 3 });
         let derived_b: Vec<f64> = k_used.iter().map(|k| (2.0 * k * inertia).sqrt()).collect();
         let uniform = k_used.windows(2).all(|w| w[0] == w[1]);
         let k_inputs = if uniform { &k_used[..1] } else { &k_used[..] };
@@ -86,6 +139,63 @@ pub(crate) fn rotational_tolerance_gains(
     if stiffness.is_none() {
         *stiffness = Some(super::gains::diagonal(&vec![derived_k; r]));
     }
+}
+
+/// The end-point's rotational inertia as the angular speed bound reads it (issue 12),
+/// kg·m²: as the linear bound takes m_min and m_max, ½ ωᵀ I ω lies between
+/// ½ I_min |ω|² and ½ I_max |ω|², so an energy E allows |ω| ≤ √(2E / I_min) and a speed
+/// |ω| holds at most ½ I_max |ω|².
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SpinInertia {
+    /// The smallest inertia about an axis the task turns.
+    pub min: f64,
+    /// The largest.
+    pub max: f64,
+    /// The inertias about the world's x, y and z axes.
+    axes: [f64; 3],
+    /// Whether they are one (or the task turns about z alone).
+    isotropic: bool,
+}
+
+impl SpinInertia {
+    /// The spin's inertia of a task with `space` coordinates.
+    pub(crate) fn of(inertia: Inertia, space: usize) -> Self {
+        let (min, max) = (inertia.min(space), inertia.max(space));
+        Self {
+            min,
+            max,
+            axes: inertia.axes(),
+            isotropic: min == max,
+        }
+    }
+
+    /// `0.05 kg*m^2`, or `diag(0.04, 0.05, 0.06) kg*m^2` per world axis.
+    pub(crate) fn text(&self) -> String {
+        if self.isotropic {
+            quantity(self.min, "kg*m^2")
+        } else {
+            let [x, y, z] = self.axes.map(number);
+            format!("diag({x}, {y}, {z}) kg*m^2")
+        }
+    }
+}
+
+/// The rotation world ← target of an orientation target (w, x, y, z; normalised).
+fn target_rotation(target: &[f64]) -> Matrix3<f64> {
+    let c = |i: usize| target.get(i).copied().unwrap_or(0.0);
+    UnitQuaternion::from_quaternion(Quaternion::new(c(0), c(1), c(2), c(3)))
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// A 3 × 3 program matrix (zero where it is smaller).
+fn to_matrix3(m: &Matrix) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| {
+        m.get(i)
+            .and_then(|row| row.get(j))
+            .copied()
+            .unwrap_or(0.0)
+    })
 }
 
 /// A turning orientation target's angular speed θ/T, rad/s (zero for a fixed one):
@@ -505,7 +615,8 @@ mod tests {
             (1.0, angle),
             &mut k,
             &mut d,
-            Some(0.05),
+            Some(Inertia::Isotropic(0.05)),
+            &[1.0, 0.0, 0.0, 0.0],
             3,
             &mut derivations,
         );
@@ -530,12 +641,74 @@ mod tests {
             (2.0, 0.5),
             &mut k,
             &mut d,
-            Some(0.05),
+            Some(Inertia::Isotropic(0.05)),
+            &[1.0, 0.0, 0.0, 0.0],
             1,
             &mut derivations,
         );
         assert_eq!(k, Some(vec![vec![4.0]]));
         assert_eq!(d, Some(vec![vec![0.3]]));
         assert_eq!(derivations[1].overridden_by, Some(0.3));
+    }
+
+    /// One inertia per world axis, I = (0.03, 0.05, 0.08) kg·m², and a target turned
+    /// by 40° about (1, 2, 3): the damping in the target's axes D, seen in the world's
+    /// (R₀ D R₀ᵀ), is diag(√(2 k_r I_i)) with k_r = 2 N·m/rad, the per-axis eq. (33); and
+    /// a turned per-axis stiffness is read about each world axis, (R₀ K R₀ᵀ)_ii.
+    #[test]
+    fn per_axis_inertia_derives_the_damping_about_each_world_axis() {
+        let axes = [0.03, 0.05, 0.08];
+        let turn = UnitQuaternion::from_axis_angle(
+            &nalgebra::Unit::new_normalize(nalgebra::Vector3::new(1.0, 2.0, 3.0)),
+            40f64.to_radians(),
+        );
+        let q = turn.quaternion();
+        let target = [q.w, q.i, q.j, q.k];
+        let r0 = turn.to_rotation_matrix().into_inner();
+        let world = |d: &Matrix| r0 * to_matrix3(d) * r0.transpose();
+
+        let (mut k, mut d) = (None, None);
+        let mut derivations = Vec::new();
+        rotational_tolerance_gains(
+            "grip",
+            (1.0, 0.5),
+            &mut k,
+            &mut d,
+            Some(Inertia::Axes(axes)),
+            &target,
+            3,
+            &mut derivations,
+        );
+        let seen = world(&d.unwrap());
+        for i in 0..3 {
+            for j in 0..3 {
+                let expected = if i == j { (2.0 * 2.0 * axes[i]).sqrt() } else { 0.0 };
+                assert!((seen[(i, j)] - expected).abs() < 1e-12, "{seen}");
+            }
+        }
+        assert_eq!(derivations[1].value.len(), 3);
+
+        let written = vec![
+            vec![2.0, 0.0, 0.0],
+            vec![0.0, 3.0, 0.0],
+            vec![0.0, 0.0, 4.0],
+        ];
+        let (mut k, mut d) = (Some(written.clone()), None);
+        rotational_tolerance_gains(
+            "grip",
+            (1.0, 0.5),
+            &mut k,
+            &mut d,
+            Some(Inertia::Axes(axes)),
+            &target,
+            3,
+            &mut Vec::new(),
+        );
+        let k_world = world(&written);
+        let seen = world(&d.unwrap());
+        for i in 0..3 {
+            let expected = (2.0 * k_world[(i, i)] * axes[i]).sqrt();
+            assert!((seen[(i, i)] - expected).abs() < 1e-12, "{seen}");
+        }
     }
 }

@@ -733,9 +733,10 @@ pub(crate) fn speed_bound(
     let coupling = Coupling::of(phase, endpoint, redundant, guarded);
     // The spin's storage at the phase's start, which a coupled phase adds to the
     // linear motion's.
-    let spin = endpoint
+    let inertia = endpoint
         .inertia
-        .map(|inertia| spin_entry(lowered, inertia, &entry));
+        .map(|i| super::orientation::SpinInertia::of(i, n));
+    let spin = inertia.map(|inertia| spin_entry(lowered, inertia, &entry));
     let spin_energy = spin.as_ref().and_then(SpinEntry::least);
     // A moving target, a hill carried by an invader and a damper with a
     // moving reference keep injecting energy: the energy bound does not hold
@@ -1028,7 +1029,7 @@ pub(crate) fn speed_bound(
             Entry::After(exit) => exit.blame.clone(),
             _ => None,
         });
-    let (angular, angular_exit) = match (endpoint.inertia, spin) {
+    let (angular, angular_exit) = match (inertia, spin) {
         (Some(inertia), Some(spin)) => {
             let (a, e) = angular_bound(lowered, &ctx, inertia, &spin, &coupling, budget, noise);
             (Some(a), Some(e))
@@ -1183,7 +1184,11 @@ impl SpinEntry {
 /// runtime's own valley); after a phase, that phase's spin energy plus what the
 /// valleys this phase adds can hold, or ½ I ω₁² with ω₁ its angular speed bound plus
 /// what every valley can hold.
-fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinEntry {
+fn spin_entry(
+    lowered: &[Lowered<'_>],
+    inertia: super::orientation::SpinInertia,
+    entry: &Entry<'_>,
+) -> SpinEntry {
     let capacity = |l: &Lowered<'_>| match &l.primitive.field {
         Field::Orientation { stiffness, .. } => Some((
             l.primitive.name.clone(),
@@ -1206,7 +1211,7 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
             )
         })
         .map(|l| l.primitive.name.clone());
-    let i = quantity(inertia, "kg*m^2");
+    let i = inertia.text();
     let held = |e: f64| {
         format!(
             "1/2 I |omega|^2 <= {} the orientation valleys can hold anywhere (2 lambda_max(K) each)",
@@ -1227,7 +1232,7 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
         }
         Entry::Declared(s) => {
             let w0 = s.omega.norm();
-            let kinetic = 0.5 * inertia * w0 * w0;
+            let kinetic = 0.5 * inertia.max * w0 * w0;
             let whom = if w0 > 0.0 {
                 format!(
                     "for the declared start with |omega0| = {}",
@@ -1333,7 +1338,7 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
                 ));
             }
             if let Some(w1) = speed {
-                let kinetic = 0.5 * inertia * w1 * w1;
+                let kinetic = 0.5 * inertia.max * w1 * w1;
                 candidates.push((
                     kinetic + all,
                     everywhere,
@@ -1361,7 +1366,8 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
 
 /// The bound of the end-point's angular speed |ω| in one phase of a task with
 /// orientation (issue 12), by the linear bound's two arguments with the spin's
-/// inertia I for M:
+/// inertia I for M (a per-axis inertia's I_min where an energy bounds the speed and
+/// I_max where a speed bounds the energy, as the linear bound takes m_min and m_max):
 ///
 /// * energy: ½ I |ω|² never exceeds the spin's storage as the phase begins
 ///   ([`spin_entry`]), in a phase without a bias torque; where the phase couples the
@@ -1378,13 +1384,13 @@ fn spin_entry(lowered: &[Lowered<'_>], inertia: f64, entry: &Entry<'_>) -> SpinE
 fn angular_bound(
     lowered: &[Lowered<'_>],
     ctx: &Context<'_>,
-    inertia: f64,
+    inertia: super::orientation::SpinInertia,
     spin: &SpinEntry,
     coupling: &Coupling,
     linear_budget: Option<f64>,
     noise: &str,
 ) -> (AngularBound, AngularExit) {
-    let speed_of = |e: f64| (2.0 * e / inertia).sqrt();
+    let speed_of = |e: f64| (2.0 * e / inertia.min).sqrt();
     let whom = &spin.whom;
     let mut candidates: Vec<Candidate> = Vec::new();
     if coupling.coupled() {
@@ -1399,7 +1405,7 @@ fn angular_bound(
                 rule: format!(
                     "energy of the whole pose, {whom}: 1/2 I |omega|^2 <= {}, the linear bound's energy with the spin's (I = {}; {})",
                     quantity(e, "J"),
-                    quantity(inertia, "kg*m^2"),
+                    inertia.text(),
                     coupling.why()
                 ),
             });
@@ -1455,8 +1461,8 @@ fn angular_bound(
             parts,
             hills: Vec::new(),
             damping,
-            m_min: inertia,
-            m_max: inertia,
+            m_min: inertia.min,
+            m_max: inertia.max,
             dt: ctx.dt,
             v0: w0,
             restricted,

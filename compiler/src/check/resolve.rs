@@ -242,7 +242,7 @@ impl<'a> Checker<'a> {
                     // The I of eq. (4), used by the tasks with orientation (lowering
                     // refuses it when no task has any, E0415).
                     let span = c.given.get("").map(|e| e.value_span);
-                    inertia = c.given.take_num("").zip(span);
+                    inertia = c.given.take_each("").zip(span);
                 }
                 _ => {}
             }

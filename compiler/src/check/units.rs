@@ -353,6 +353,15 @@ impl<'a> Checker<'a> {
                 Ty::Vector(dims) if space == 3 => self.vector_dims(slot, dims, 3, d, e),
                 _ => wrong(self),
             },
+            Kind::RotationalAxes(d) => match &ty {
+                Ty::Scalar(found) => {
+                    if *found != d {
+                        self.dim_error(slot, d, *found, e);
+                    }
+                }
+                Ty::Vector(dims) if space == 3 => self.vector_dims(slot, dims, 3, d, e),
+                _ => wrong(self),
+            },
             Kind::Str
             | Kind::Bool
             | Kind::Flag

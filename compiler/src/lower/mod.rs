@@ -93,8 +93,9 @@ pub(crate) struct Lowerer<'a> {
     ranges: Vec<Option<(f64, f64)>>,
     /// Item spans for the validator's places (see `LoweredTask::items`).
     items: HashMap<String, Span>,
-    /// The end-point's rotational inertia I (kg·m²) and its span, if written.
-    inertia: Option<(f64, Span)>,
+    /// The end-point's rotational inertia I (kg·m², one or one per world axis) and its
+    /// span, if written.
+    inertia: Option<(imp_runtime::program::Inertia, Span)>,
     /// The robot's name, and whether it is the spherical arm (for E0430).
     robot_name: String,
     spherical: bool,

@@ -170,6 +170,7 @@ impl Lowerer<'_> {
                 &mut stiffness_used,
                 &mut damping_used,
                 inertia,
+                target,
                 r,
                 &mut self.derivations,
             );

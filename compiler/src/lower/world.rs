@@ -2,11 +2,11 @@
 //! `Endpoint` and `World`, with the documented defaults of what was not
 //! written, and the joint counts only a URDF arm's chain can check (E0409).
 
-use imp_runtime::program::{Endpoint, ModelError, World};
+use imp_runtime::program::{Endpoint, Inertia, ModelError, World};
 
 use super::{Lowerer, RobotInfo};
 use crate::diag::Diag;
-use crate::tree::{EndpointNode, WorldNode};
+use crate::tree::{Each, EndpointNode, WorldNode};
 
 /// `imp run` simulates this long when the world does not say, s.
 const DEFAULT_DURATION: f64 = 5.0;
@@ -23,10 +23,25 @@ impl Lowerer<'_> {
         } = node;
         self.items.insert("endpoint".to_string(), *span);
         self.items.insert("endpoint.mass".to_string(), *mass_span);
-        if let Some((_, s)) = inertia {
+        // One inertia, or one per world axis (the checker allows three components only
+        // in a spatial task); unequal ones are W0420's, as unequal masses are W0401's.
+        let inertia = inertia.as_ref().map(|(each, s)| {
             self.items.insert("endpoint.inertia".to_string(), *s);
-        }
-        self.inertia = *inertia;
+            let value = match each {
+                Each::All(i) => Inertia::Isotropic(*i),
+                Each::Each(v) => {
+                    let axis = |k: usize| v.get(k).copied().unwrap_or(f64::NAN);
+                    Inertia::Axes([axis(0), axis(1), axis(2)])
+                }
+            };
+            if let Inertia::Axes(a) = value
+                && a.iter().any(|i| (i - a[0]).abs() > 1e-12 * a[0].abs().max(1.0))
+            {
+                self.diags.push(Diag::AnisotropicInertia { span: *s });
+            }
+            (value, *s)
+        });
+        self.inertia = inertia;
         Endpoint {
             mass: mass.expand(self.space),
             // Kept only in the programs of tasks with orientation (`Lowerer::task`);

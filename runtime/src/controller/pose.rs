@@ -1,5 +1,6 @@
 //! Eq. (12) with orientation: the end-point as a rigid body of apparent inertia
-//! M = diag(m, m, m, I, I, I) (eq. 4), driven through the 6 × n Jacobian.
+//! M = diag(m, m, m, I, I, I) (eq. 4), driven through the 6 × n Jacobian; with a
+//! per-axis inertia M = diag(m₁, m₂, m₃, I₁, I₂, I₃), each I about a world axis.
 //!
 //! A program with an orientation field turns this on
 //! ([`Controller::with_orientation`]). The task then has `d = space + r` coordinates:
@@ -31,16 +32,19 @@
 //! the passive regularisation of [`singular`](super::singular) is derived for the
 //! position task and is not yet extended to orientation.
 //!
-//! **Energy.** With an exact model the closed loop is `M (v̇, ω̇) = F_d + F_int`. With
-//! a scalar I the rotational part `I ω̇ = τ` has no gyroscopic term (`ω × I ω = 0`), so
-//! `d/dt (½ m |v|² + ½ I |ω|² + U) = v · F_damping + ω · τ_damping + v · F_int`: the
-//! storage including `½ I |ω|²` and the rotational potential never rises without an
-//! interface force, as for the position task.
+//! **Energy.** With an exact model the closed loop is `M (v̇, ω̇) = F_d + F_int`. The
+//! rotational part `I ω̇ = τ` is commanded with a constant I in world axes (scalar, or
+//! diagonal per axis), so it has no gyroscopic term, and
+//! `d/dt (½ vᵀ M v + ½ ωᵀ I ω + U) = v · F_damping + ω · τ_damping + v · F_int`: the
+//! storage including `½ ωᵀ I ω` and the rotational potential never rises without an
+//! interface force, as for the position task. (A per-axis I is not a rigid body's: a
+//! body's inertia turns with it. It is the commanded behaviour of eq. 4 with unequal
+//! diagonal entries, as a per-axis mass is; W0420 says what is lost.)
 
 use nalgebra::{Cholesky, Dyn, Matrix6, OMatrix, U6, UnitQuaternion, Vector3, Vector6};
 
 use super::{Controller, ControllerError, DAMPING_THRESHOLD};
-use crate::program::Program;
+use crate::program::{Inertia, Program};
 use crate::robot::{self, Chain, RobotError, Workspace};
 
 /// The task with orientation: its layout, M and every buffer its stages write.
@@ -55,8 +59,8 @@ pub(super) struct Pose {
     mass: Vector6<f64>,
     /// `√M`, the scaling of Ŵ.
     scale: Vector6<f64>,
-    /// The rotational inertia I, kg·m².
-    pub(super) inertia: f64,
+    /// The rotational inertia about the world's x, y and z axes, kg·m².
+    pub(super) inertia: Vector3<f64>,
     /// `J_d`: the task rows of the Jacobian (d × n in 6 × n storage, zero beyond d).
     jacobian: OMatrix<f64, U6, Dyn>,
     /// `I⁻¹ J_dᵀ`, n × d in n × 6 storage.
@@ -80,7 +84,7 @@ pub(super) struct Pose {
 }
 
 impl Pose {
-    fn new(space: usize, n: usize, mass: &Vector3<f64>, inertia: f64) -> Self {
+    fn new(space: usize, n: usize, mass: &Vector3<f64>, inertia: Vector3<f64>) -> Self {
         let (dim, rows) = if space == 2 {
             (3, [0, 1, 5, 0, 0, 0])
         } else {
@@ -92,7 +96,7 @@ impl Pose {
             } else if rows[k] < 3 {
                 mass[rows[k]]
             } else {
-                inertia
+                inertia[rows[k] - 3]
             }
         });
         Self {
@@ -243,16 +247,21 @@ fn scaled_shift(scaled: &Matrix6<f64>) -> f64 {
 impl Controller {
     /// The same controller commanding the end-point's orientation too: eq. (12) with
     /// the 6 × n Jacobian and M = diag(m, m, m, I, I, I) (for a planar arm the task
-    /// (x, y, φ) and M = diag(m, m, I)), `inertia` the rotational I in kg·m². See
-    /// [`pose`](self).
+    /// (x, y, φ) and M = diag(m, m, I)), `inertia` the rotational I in kg·m²: one
+    /// value, or one per world axis (M = diag(m₁, m₂, m₃, I₁, I₂, I₃); a planar task
+    /// uses I₃, about z). See [`pose`](self).
     ///
     /// # Errors
     ///
     /// [`ControllerError::TooFewJoints`] when the arm has fewer joints than the task's
     /// coordinates (the spherical arm's three cannot hold a pose);
     /// [`ControllerError::Mismatch`] for an inertia that is not finite and positive.
-    pub fn with_orientation(mut self, inertia: f64) -> Result<Self, ControllerError> {
-        if !(inertia.is_finite() && inertia > 0.0) {
+    pub fn with_orientation(
+        mut self,
+        inertia: impl Into<Inertia>,
+    ) -> Result<Self, ControllerError> {
+        let inertia = Vector3::from(inertia.into().axes());
+        if !inertia.iter().all(|i| i.is_finite() && *i > 0.0) {
             return Err(ControllerError::Mismatch {
                 what: "the end-point inertia",
             });
@@ -278,7 +287,12 @@ impl Controller {
     /// As [`Controller::with_orientation`] (a validated program always has the inertia).
     pub fn for_program(self, program: &Program) -> Result<Self, ControllerError> {
         if program.has_orientation() {
-            self.with_orientation(program.endpoint.inertia.unwrap_or(f64::NAN))
+            self.with_orientation(
+                program
+                    .endpoint
+                    .inertia
+                    .unwrap_or(Inertia::Isotropic(f64::NAN)),
+            )
         } else {
             Ok(self)
         }
@@ -305,7 +319,8 @@ impl Controller {
         self.report.omega = pose.omega;
         let c = pose.orientation.quaternion();
         self.report.orientation = [c.w, c.i, c.j, c.k];
-        self.report.rotational_kinetic_energy = 0.5 * pose.inertia * pose.omega.norm_squared();
+        self.report.rotational_kinetic_energy =
+            0.5 * pose.omega.dot(&pose.inertia.component_mul(&pose.omega));
         let n = self.chain.n_joints();
         if n > pose.dim {
             let momentum = pose.mobility_solve(&pose.velocity);
