@@ -641,11 +641,12 @@ const WORLD: &[Head] = &[
         false,
         None,
         &[
-            req("strength", Kind::Quantity(Dim::NOISE_STRENGTH)),
+            // A force noise, a torque noise or both: `check::resolve` asks for one.
+            opt("strength", Kind::Quantity(Dim::NOISE_STRENGTH)),
             opt("torque", Kind::Quantity(Dim::TORQUE_NOISE_STRENGTH)),
             opt("seed", Kind::Index),
         ],
-        "zero-mean white-noise force (and, with `torque`, torque) on the end-point",
+        "zero-mean white-noise force (`strength`) and torque (`torque`) on the end-point",
     ),
     head(
         "invader",

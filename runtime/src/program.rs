@@ -171,7 +171,10 @@ impl Inertia {
     /// The smallest inertia about any axis of a task with `space` coordinates (about z
     /// alone for a planar task), kg·m².
     pub fn min(&self, space: usize) -> f64 {
-        self.used(space).iter().copied().fold(f64::INFINITY, f64::min)
+        self.used(space)
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The largest, as [`Inertia::min`].

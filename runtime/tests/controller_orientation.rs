@@ -365,8 +365,9 @@ fn per_axis_inertia_steps_follow_each_axis_own_second_order_response() {
     let b = (2.0 * k * mass).sqrt();
     let ur5_q0 = vec![0.3, -1.2, 1.5, -1.6, -1.4, 0.4];
     let panda_q0 = vec![0.1, -0.4, 0.05, -2.2, 0.05, 1.9, 0.8];
-    let arms: [(&str, fn() -> Chain, Vec<f64>); 2] =
-        [("UR5", six_joint, ur5_q0), ("Panda", panda, panda_q0)];
+    // (name, the chain, its start q).
+    type Arm = (&'static str, fn() -> Chain, Vec<f64>);
+    let arms: [Arm; 2] = [("UR5", six_joint, ur5_q0), ("Panda", panda, panda_q0)];
     for (arm, chain, q0) in arms {
         for axis_index in 0..3 {
             let n = q0.len();
@@ -396,7 +397,11 @@ fn per_axis_inertia_steps_follow_each_axis_own_second_order_response() {
                     Field::Orientation {
                         target: vec![q.w, q.i, q.j, q.k],
                         stiffness: matrix(k_r, 3),
-                        damping: Some((0..3).map(|i| (0..3).map(|j| d[(i, j)]).collect()).collect()),
+                        damping: Some(
+                            (0..3)
+                                .map(|i| (0..3).map(|j| d[(i, j)]).collect())
+                                .collect(),
+                        ),
                         schedule: None,
                     },
                 ),
@@ -441,6 +446,79 @@ fn per_axis_inertia_steps_follow_each_axis_own_second_order_response() {
                 cross < 0.01,
                 "{arm}, axis {axis_index}: the hand turned about another axis by {cross} of the step"
             );
+        }
+    }
+}
+
+/// A sensed interface torque that is not finite, or absurd, is refused as a sensed
+/// force is (issue 12): the tick reports `Fault::State` for `tau_int` at its component
+/// and commands the held gravity torque of the last good tick; with force sensing off
+/// the torque is not read, and a NaN changes nothing. On the UR5 and on the planar
+/// 1:2:3 arm (whose interface torque is about z alone).
+#[test]
+fn a_non_finite_sensed_torque_is_refused_like_a_sensed_force() {
+    use imp_runtime::controller::{Fault, StateSlot};
+    let cases: [(Chain, usize, Vec<f64>); 2] = [
+        (six_joint(), 3, vec![0.3, -1.2, 1.5, -1.6, -1.4, 0.4]),
+        (planar_123(), 2, vec![0.4, 0.9, 0.8]),
+    ];
+    for (chain, space, q) in cases {
+        let n = chain.n_joints();
+        let controller = |sensing: bool| {
+            Controller::new(
+                chain.clone(),
+                space,
+                Vector3::zeros(),
+                vec![f64::INFINITY; n],
+                &vec![2.0; space],
+                sensing,
+            )
+            .unwrap()
+            .with_orientation(0.05)
+            .unwrap()
+        };
+        let mut ws = Workspace::new(&chain);
+        robot::tick(&chain, &mut ws, &q, &vec![0.0; n]).unwrap();
+        let gravity = ws.gravity().as_slice().to_vec();
+        let (x0, start) = {
+            let pose = robot::forward_kinematics(&chain, &mut ws, &q).unwrap();
+            (pose.translation.vector, pose.rotation)
+        };
+        let set = fields(space, &x0, (100.0, 20.0), &start, (2.0, 0.5), vec![], n);
+        let qd = vec![0.0; n];
+        let input = ControlInput {
+            q: &q,
+            qd: &qd,
+            interface_force: Vector3::zeros(),
+            phase_time: 0.0,
+            invaders: &[],
+        };
+        for bad in [f64::NAN, f64::INFINITY, 1e300] {
+            let mut c = controller(true);
+            c.tick(&set, &input).unwrap();
+            c.sense_interface_torque(Vector3::new(0.0, 0.0, bad));
+            let report = *c.tick(&set, &input).unwrap();
+            let index = if space == 2 { 0 } else { 2 };
+            match report.fault {
+                Some(Fault::State {
+                    slot: StateSlot::InterfaceTorque,
+                    index: i,
+                    value,
+                }) => {
+                    assert_eq!(i, index);
+                    assert!(value.is_nan() == bad.is_nan() && (bad.is_nan() || value == bad));
+                }
+                other => panic!("space {space}, {bad}: {other:?}"),
+            }
+            for (t, g) in c.torque().iter().zip(&gravity) {
+                assert!((t - g).abs() < 1e-9, "space {space}: held {t} against {g}");
+            }
+
+            let mut c = controller(false);
+            c.sense_interface_torque(Vector3::new(0.0, 0.0, bad));
+            let report = *c.tick(&set, &input).unwrap();
+            assert!(report.fault.is_none(), "{:?}", report.fault);
+            assert!(c.torque().iter().all(|t| t.is_finite()));
         }
     }
 }

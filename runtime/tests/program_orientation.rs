@@ -303,11 +303,17 @@ fn a_per_axis_inertia_is_a_version_two_field() {
     spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.05, 0.08]));
     let text = spatial.to_ron();
     assert!(text.contains("inertia: Some((0.03, 0.05, 0.08))"), "{text}");
-    assert_eq!(Program::from_ron(&text).unwrap().endpoint.inertia, spatial.endpoint.inertia);
+    assert_eq!(
+        Program::from_ron(&text).unwrap().endpoint.inertia,
+        spatial.endpoint.inertia
+    );
     spatial.endpoint.inertia = Some(Inertia::Isotropic(0.05));
     let text = spatial.to_ron();
     assert!(text.contains("inertia: Some(0.05)"), "{text}");
-    assert_eq!(Program::from_ron(&text).unwrap().endpoint.inertia, spatial.endpoint.inertia);
+    assert_eq!(
+        Program::from_ron(&text).unwrap().endpoint.inertia,
+        spatial.endpoint.inertia
+    );
 
     spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.0, 0.08]));
     let err = Program::from_ron(&spatial.to_ron()).unwrap_err();
@@ -316,7 +322,10 @@ fn a_per_axis_inertia_is_a_version_two_field() {
     spatial.endpoint.inertia = Some(Inertia::Axes([0.03, 0.05, 0.08]));
     let err = Program::from_ron(&as_version(&spatial, 1)).unwrap_err();
     assert_eq!(miette::Diagnostic::code(&err).unwrap().to_string(), "E0903");
-    assert!(err.to_string().contains("per-axis end-point inertia"), "{err}");
+    assert!(
+        err.to_string().contains("per-axis end-point inertia"),
+        "{err}"
+    );
 }
 
 fn set_spin(p: &mut Program, damping: Matrix) {
@@ -380,7 +389,7 @@ fn the_simulator_turns_the_planar_end_angle() {
     // The trace's end angle is the planar arm's φ = q1 + q2 + q3 (wrapped to ±π), its
     // angular velocity q̇1 + q̇2 + q̇3; the summary's angular error is |φ − φ₀| at the end.
     let (phi, wz, qd1) = (at("phi"), at("wz"), at("qd1"));
-    assert_eq!(columns.last().map(String::as_str), Some("field_tz"));
+    assert_eq!(columns.last().map(String::as_str), Some("tz"));
     for i in (0..trace.len()).step_by(97) {
         let row = trace.row(i);
         let sum = row[q1] + row[q2] + row[q3];

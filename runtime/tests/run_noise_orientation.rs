@@ -21,7 +21,7 @@
 mod helpers;
 use helpers::*;
 use imp_runtime::program::{Field, Noise};
-use imp_runtime::sim::{RunOptions, Simulation};
+use imp_runtime::sim::{self, RunOptions, Simulation};
 
 /// Simulates `duration` s (after 10 s of build-up) for each seed and returns, per
 /// seed, the measured Var(θ) and Var(ω) over the paper's S/(2 b k), S/(2 b I).
@@ -120,5 +120,108 @@ fn rotational_stationary_variances_match_appendix_three_over_2000_seconds() {
     for (seed, theta, omega) in ratios {
         assert!((theta - 1.0).abs() < 0.05, "seed {seed}: Var(θ) {theta}");
         assert!((omega - 1.0).abs() < 0.05, "seed {seed}: Var(ω) {omega}");
+    }
+}
+
+/// The trace's interface torque columns are the world's noise torque (issue 12 §3): a
+/// zero-mean white noise of variance S_r/dt per rotational axis — about z alone on the
+/// planar 1:2:3 arm (`tz`), about each world axis on the Panda (`tx, ty, tz`), the last
+/// columns of the trace. Tolerances: five standard errors of the sample variance,
+/// √(2/N), and of the mean, σ/√N.
+#[test]
+fn the_trace_records_the_interface_torque() {
+    let strength = 2e-4; // N²·m²·s
+    let dt = 1e-3;
+    let planar_q = [0.4, 0.9, 0.8];
+    let panda_q = [0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8];
+    let planar_phi: f64 = planar_q.iter().sum();
+    for (robot, space, q0, duration) in [
+        (three_link(), 2, &planar_q[..], 4.0),
+        (panda_robot(), 3, &panda_q[..], 1.0),
+    ] {
+        let mut w = world(q0, duration);
+        w.dt = dt;
+        w.force_sensing = true;
+        w.noise = Some(Noise {
+            strength: 0.0,
+            seed: 7,
+            torque: Some(strength),
+        });
+        let (target, quaternion) = if space == 2 {
+            (
+                planar_tip(&[0.2, 0.4, 0.6], &planar_q).to_vec(),
+                vec![(planar_phi / 2.0).cos(), 0.0, 0.0, (planar_phi / 2.0).sin()],
+            )
+        } else {
+            // Hand down, near where the Panda starts.
+            (vec![0.45, 0.0, 0.45], vec![0.0, 1.0, 0.0, 0.0])
+        };
+        let r = if space == 2 { 1 } else { 3 };
+        let angle = prim(
+            "aligned",
+            Field::Orientation {
+                target: quaternion,
+                stiffness: diag(&vec![2.0; r]),
+                damping: Some(diag(&vec![0.45; r])),
+                schedule: None,
+            },
+        );
+        let mut phases = vec![phase(
+            "hold",
+            vec![valley("seat", &target, 400.0, 40.0), angle],
+        )];
+        if space == 3 {
+            phases[0].primitives.push(prim(
+                "posture",
+                Field::Posture {
+                    q: q0.to_vec(),
+                    stiffness: vec![5.0; 7],
+                    damping: vec![2.0; 7],
+                },
+            ));
+        }
+        let mut p = program(robot, space, 2.0, phases, w);
+        p.endpoint.inertia = Some(0.05.into());
+        p.validate().expect("the program is valid");
+        let result = sim::run(
+            &p,
+            &RunOptions {
+                trace: true,
+                trace_every: 1,
+                ..RunOptions::default()
+            },
+        )
+        .unwrap();
+        let trace = result.trace.expect("a trace");
+        let columns: Vec<&str> = if space == 2 {
+            vec!["tz"]
+        } else {
+            vec!["tx", "ty", "tz"]
+        };
+        let expected: Vec<&str> = if space == 2 {
+            vec!["field_tz", "tz"]
+        } else {
+            vec!["field_tz", "tx", "ty", "tz"]
+        };
+        let tail: Vec<&str> = trace.columns()[trace.width() - expected.len()..]
+            .iter()
+            .map(String::as_str)
+            .collect();
+        assert_eq!(tail, expected);
+        let variance = strength / dt;
+        for name in columns {
+            let values: Vec<f64> = trace.column(name).unwrap().collect();
+            let n = values.len() as f64;
+            let mean = values.iter().sum::<f64>() / n;
+            let measured = values.iter().map(|v| v * v).sum::<f64>() / n;
+            assert!(
+                mean.abs() < 5.0 * (variance / n).sqrt(),
+                "{name}: mean {mean} N·m"
+            );
+            assert!(
+                (measured / variance - 1.0).abs() < 5.0 * (2.0 / n).sqrt(),
+                "{name}: variance {measured} against S_r/dt = {variance}"
+            );
+        }
     }
 }

@@ -15,10 +15,10 @@ use imp_runtime::program::*;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
 use super::common::{number, vector};
-use crate::number::quantity;
 use super::definiteness::{check_symmetric, eigen, largest_eigenvalue, symmetric_part};
 use super::{Lowered, Sink};
 use crate::diag::Diag;
+use crate::number::quantity;
 
 /// Rotational coordinates of a task: the end angle φ of a planar arm (space 2), three
 /// otherwise.
@@ -109,7 +109,11 @@ pub(crate) fn rotational_tolerance_gains(
         if damping.is_none() {
             let world_d = Matrix3::from_diagonal(&nalgebra::Vector3::from_column_slice(&derived_b));
             let d = turn.transpose() * world_d * turn;
-            *damping = Some((0..3).map(|i| (0..3).map(|j| d[(i, j)]).collect()).collect());
+            *damping = Some(
+                (0..3)
+                    .map(|i| (0..3).map(|j| d[(i, j)]).collect())
+                    .collect(),
+            );
         }
     } else if let Some(inertia) = inertia {
         let inertia = inertia.max(if r == 1 { 2 } else { 3 });
@@ -190,12 +194,7 @@ fn target_rotation(target: &[f64]) -> Matrix3<f64> {
 
 /// A 3 × 3 program matrix (zero where it is smaller).
 fn to_matrix3(m: &Matrix) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| {
-        m.get(i)
-            .and_then(|row| row.get(j))
-            .copied()
-            .unwrap_or(0.0)
-    })
+    Matrix3::from_fn(|i, j| m.get(i).and_then(|row| row.get(j)).copied().unwrap_or(0.0))
 }
 
 /// A turning orientation target's angular speed θ/T, rad/s (zero for a fixed one):
@@ -682,7 +681,11 @@ mod tests {
         let seen = world(&d.unwrap());
         for i in 0..3 {
             for j in 0..3 {
-                let expected = if i == j { (2.0 * 2.0 * axes[i]).sqrt() } else { 0.0 };
+                let expected = if i == j {
+                    (2.0 * 2.0 * axes[i]).sqrt()
+                } else {
+                    0.0
+                };
                 assert!((seen[(i, j)] - expected).abs() < 1e-12, "{seen}");
             }
         }

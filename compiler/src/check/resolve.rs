@@ -351,9 +351,27 @@ impl<'a> Checker<'a> {
                 "noise" => {
                     let strength = c.given.take_num("strength");
                     let seed = c.given.take_num("seed");
-                    // No `torque`: a force alone.
+                    // No `torque`: a force alone; no `strength`: a torque alone
+                    // (issue 12), its force strength zero. Neither is E0403.
                     let torque = c.given.take_num("torque");
-                    world.noise = self.need(&c, "strength", strength).map(|strength| Noise {
+                    let strength = match (strength, torque) {
+                        (None, Some(_)) => Some(0.0),
+                        (None, None)
+                            if c.clean
+                                && !c.written.contains(&"strength")
+                                && !c.written.contains(&"torque") =>
+                        {
+                            self.diags.push(Diag::MissingProperty {
+                                head: "noise".to_string(),
+                                missing: "`strength` or `torque`".to_string(),
+                                help: "write `noise strength 0.01 N^2*s` for a white-noise force, `noise torque 0.0001 N^2*m^2*s` for a white-noise torque, or both".to_string(),
+                                span: c.s.head.span,
+                            });
+                            None
+                        }
+                        (strength, _) => strength,
+                    };
+                    world.noise = strength.map(|strength| Noise {
                         strength,
                         torque,
                         // The checker refuses a seed that is not a whole

@@ -230,3 +230,28 @@ task t {{ valley v at (0.1 m, 0.3 m, 0.2 m) stiffness 100 N/m\n damper air 30 N*
         "{text:?}"
     );
 }
+
+/// `noise torque S_r` stands alone (issue 12): a white-noise torque with no force
+/// noise, its force strength zero; a `noise` with neither strength is E0403.
+#[test]
+fn a_noise_torque_stands_alone() {
+    let source = "robot arm = planar {\n    link a length 0.2 m, mass 1 kg\n    link b length 0.4 m, mass 2 kg\n    link c length 0.6 m, mass 3 kg\n}\nendpoint {\n    mass 2 kg\n    inertia 0.05 kg*m^2\n}\ntask t {\n    valley v at (0.6 m, 0.5 m) stiffness 200 N/m damping 40 N*s/m orientation 60 deg rotational stiffness 5 N*m/rad rotational damping 1 N*m*s/rad\n}\nworld {\n    sensing force on\n    NOISE\n}\n";
+    let compile =
+        |noise: &str| crate::compile(&source.replace("NOISE", noise), "t.imp", &super::NoFiles);
+    let c = compile("noise torque 0.0001 N^2*m^2*s seed 3");
+    assert!(c.diags.iter().all(|d| !d.is_error()), "{:?}", c.diags);
+    let noise = c.programs[0].world.noise.clone().expect("a noise");
+    assert_eq!(
+        (noise.strength, noise.torque, noise.seed),
+        (0.0, Some(1e-4), 3)
+    );
+
+    let c = compile("noise seed 3");
+    let codes: Vec<String> = c
+        .diags
+        .iter()
+        .filter_map(|d| miette::Diagnostic::code(d).map(|c| c.to_string()))
+        .collect();
+    assert_eq!(codes, ["E0403"], "{:?}", c.diags);
+    assert!(c.diags[0].to_string().contains("`strength` or `torque`"));
+}

@@ -35,7 +35,8 @@ impl Lowerer<'_> {
                 }
             };
             if let Inertia::Axes(a) = value
-                && a.iter().any(|i| (i - a[0]).abs() > 1e-12 * a[0].abs().max(1.0))
+                && a.iter()
+                    .any(|i| (i - a[0]).abs() > 1e-12 * a[0].abs().max(1.0))
             {
                 self.diags.push(Diag::AnisotropicInertia { span: *s });
             }

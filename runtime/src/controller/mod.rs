@@ -387,6 +387,7 @@ impl Controller {
                 (StateSlot::Q, input.q),
                 (StateSlot::Qd, input.qd),
                 (StateSlot::InterfaceForce, sensed),
+                (StateSlot::InterfaceTorque, self.sensed_interface_torque()),
             ]
             .into_iter()
             .find_map(|(slot, values)| {

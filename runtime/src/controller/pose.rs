@@ -369,6 +369,21 @@ impl Controller {
         }
     }
 
+    /// The interface torque the tick reads, N·m, world axes: none without force sensing
+    /// or orientation, about z alone for a planar task. `begin_tick` holds it to
+    /// [`TORQUE_LIMIT`](super::TORQUE_LIMIT) as it holds the interface force to its
+    /// limit: a torque that is not finite, or absurd, is refused with a coded fault
+    /// (E1011) and the safe torque, never reaching eq. (12).
+    pub(super) fn sensed_interface_torque(&self) -> &[f64] {
+        match &self.pose {
+            Some(pose) if self.force_sensing() => {
+                let all = pose.sensed_torque.as_slice();
+                if pose.dim == 3 { &all[2..] } else { all }
+            }
+            _ => &[],
+        }
+    }
+
     /// [`Controller::pose_torque`] up to its `− J_ωᵀ τ_int`.
     fn pose_torque_without_interface_torque(
         &mut self,

@@ -66,15 +66,19 @@ pub enum StateSlot {
     Qd,
     /// The measured interface force.
     InterfaceForce,
+    /// The measured interface torque of a task with orientation (issue 12).
+    InterfaceTorque,
 }
 
 impl StateSlot {
-    /// The name used in messages and in the serve protocol: `q`, `qd`, `f_int`.
+    /// The name used in messages and in the serve protocol: `q`, `qd`, `f_int`,
+    /// `tau_int`.
     pub fn name(self) -> &'static str {
         match self {
             StateSlot::Q => "q",
             StateSlot::Qd => "qd",
             StateSlot::InterfaceForce => "f_int",
+            StateSlot::InterfaceTorque => "tau_int",
         }
     }
 
@@ -83,6 +87,7 @@ impl StateSlot {
         match self {
             StateSlot::Q | StateSlot::Qd => STATE_LIMIT,
             StateSlot::InterfaceForce => FORCE_LIMIT,
+            StateSlot::InterfaceTorque => TORQUE_LIMIT,
         }
     }
 }

@@ -313,6 +313,7 @@ impl PhaseRule {
                         StateSlot::Q => "rad (or m)",
                         StateSlot::Qd => "rad/s (or m/s)",
                         StateSlot::InterfaceForce => "N",
+                        StateSlot::InterfaceTorque => "N·m",
                     },
                 ),
             },
@@ -614,7 +615,12 @@ impl Simulation {
                         .map(|(name, _)| name.clone()),
                 )
                 .collect();
-            if world.noise.as_ref().is_some_and(|n| n.strength > 0.0) {
+            // A white-noise force or torque (the torque may come alone, issue 12).
+            if world
+                .noise
+                .as_ref()
+                .is_some_and(|n| n.strength > 0.0 || n.torque.is_some_and(|t| t > 0.0))
+            {
                 active_sources.push("noise".to_string());
             }
             let e = &world.model_error;
@@ -1257,11 +1263,14 @@ impl Simulation {
                     self.sample.push(2.0 * (sign * o.k).atan2(sign * o.w));
                     self.sample.push(self.omega.z);
                     self.sample.push(report.field_torque.z);
+                    self.sample.push(noise_torque.z);
                 } else {
                     self.sample
                         .extend([o.w, o.i, o.j, o.k].iter().map(|c| sign * c));
                     self.sample.extend(self.omega.iter().copied());
                     self.sample.extend(report.field_torque.iter().copied());
+                    // The interface torque: the world's noise torque (trace.rs).
+                    self.sample.extend(noise_torque.iter().copied());
                 }
             }
             if self.payload.column {

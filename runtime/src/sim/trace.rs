@@ -22,8 +22,11 @@ const RESERVED_ROWS: usize = 1 << 16;
 /// orientation (issue 12) adds, last, the end-point's orientation on the real arm —
 /// the end angle `phi` (rad) for a planar arm, else the unit quaternion
 /// `ow, ox, oy, oz` (world ← end-point, w ≥ 0) — its angular velocity `wz`, or
-/// `wx, wy, wz` (rad/s), and the commanded field torque `field_tz`, or
-/// `field_tx, field_ty, field_tz` (N·m, world axes). A program that grasps or
+/// `wx, wy, wz` (rad/s), the commanded field torque `field_tz`, or
+/// `field_tx, field_ty, field_tz`, and the interface torque on the end-point `tz`, or
+/// `tx, ty, tz` (N·m, world axes: the world's noise torque, the one torque the
+/// environment exerts; with force sensing on it is what the controller reads, as
+/// `fx, fy[, fz]` is the force). A program that grasps or
 /// releases a workpiece adds, last, `payload`: the mass the end-point holds (kg).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trace {
@@ -68,10 +71,11 @@ impl Trace {
         let mut columns = Self::columns_for(program.space, program.world.start_q.len());
         if program.has_orientation() {
             let names: &[&str] = if program.space == 2 {
-                &["phi", "wz", "field_tz"]
+                &["phi", "wz", "field_tz", "tz"]
             } else {
                 &[
                     "ow", "ox", "oy", "oz", "wx", "wy", "wz", "field_tx", "field_ty", "field_tz",
+                    "tx", "ty", "tz",
                 ]
             };
             columns.extend(names.iter().map(|c| c.to_string()));
