@@ -1569,3 +1569,99 @@ fn every_time_series_label_sits_beside_its_own_data() {
         })
     });
 }
+
+/// A task with orientation gets an orientation-error panel (issue 12 §5) below the
+/// position error: the angle from each orientation valley's target of the moment, in
+/// degrees, labelled beside its own curve. The 1:2:3 arm turns its end angle from
+/// φ = 110° to 90°: its curve starts 20° high and falls (it starts higher on the page
+/// than it ends).
+#[test]
+fn time_series_of_a_task_with_orientation_show_the_angle_error() {
+    let svg = plot("planar_end_angle", "timeseries", &["--duration", "1"]);
+    let doc = parse(&svg);
+    let panels = time_panels(&doc);
+    let titles: Vec<&str> = panels.iter().map(|p| p.2.as_str()).collect();
+    assert_eq!(
+        titles.get(1),
+        Some(&"orientation error (deg)"),
+        "{titles:?}"
+    );
+    let file = example("planar_end_angle");
+    let phases = lasting_phases(file.to_str().expect("utf-8"), "1");
+    assert_labels_at_their_data(&svg, "planar_end_angle", &phases, &|t| match t {
+        "hold" => Some("position error"),
+        "hold.orientation" => Some("orientation error"),
+        "|F_int|" | "F_x" | "F_y" => Some("interface force"),
+        "|v|" => Some("speed"),
+        "energy" => Some("total energy"),
+        t if t.starts_with("compiler's bound") => Some("speed"),
+        _ => None,
+    });
+    // The orientation curve: the polyline of many points inside the second panel.
+    let (top, bottom, _) = panels[1];
+    let curve = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .map(|n| polyline_points(&n))
+        .find(|p| p.len() > 100 && p.iter().all(|(_, y)| *y >= top - 1.0 && *y <= bottom + 1.0))
+        .expect("an orientation error curve");
+    let (first, last) = (curve[0].1, curve[curve.len() - 1].1);
+    assert!(
+        first < last - 0.5 * (bottom - top),
+        "{first} → {last} in {top}…{bottom}"
+    );
+    // A position-only task has no such panel.
+    let plain = texts(&parse(&plot(
+        "target_acquisition",
+        "timeseries",
+        &["--duration", DURATION],
+    )));
+    assert!(!plain.iter().any(|t| t.starts_with("orientation error")));
+}
+
+/// A three-dimensional arm's trajectory draws its tool frame at every snapshot (issue
+/// 12 §5): three segments from the end-point, x orange, y green, z blue, named in the
+/// legend. The Panda of `panda_down.imp` ends with its hand pointing straight down,
+/// so seen in the x–z plane its last z axis points down the page (SVG y grows
+/// downwards) and hardly across; a planar arm has no tool frame.
+#[test]
+fn trajectories_of_spatial_arms_draw_the_tool_frame() {
+    const X: &str = "#E67800";
+    const Y: &str = "#1E963C";
+    const Z: &str = "#285AD2";
+    let svg = plot(
+        "panda_down",
+        "trajectory",
+        &["--duration", "3", "--plane", "xz"],
+    );
+    let doc = parse(&svg);
+    let snapshots = arms(&doc);
+    assert!(snapshots > 1);
+    // The hand's y axis lies along the depth (y) here: it shrinks to a dot, not drawn.
+    for colour in [X, Z] {
+        assert_eq!(count(&doc, "polyline", colour), snapshots, "{colour}");
+    }
+    assert!(count(&doc, "polyline", Y) < snapshots);
+    let top = plot("panda_down", "trajectory", &["--duration", "1"]);
+    assert_eq!(count(&parse(&top), "polyline", Y), arms(&parse(&top)));
+    assert!(
+        texts(&doc)
+            .iter()
+            .any(|t| t == "tool frame x, y, z: orange, green, blue")
+    );
+    let z_axes: Vec<Vec<(f64, f64)>> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(Z))
+        .map(|n| polyline_points(&n))
+        .collect();
+    let last = z_axes.last().expect("a last z axis");
+    let (from, to) = (last[0], last[last.len() - 1]);
+    let (across, down) = (to.0 - from.0, to.1 - from.1);
+    assert!(
+        down > 10.0 && across.abs() < 0.05 * down,
+        "{from:?} → {to:?}"
+    );
+
+    let flat = plot("redundant_arm", "trajectory", &["--duration", DURATION]);
+    assert_eq!(count(&parse(&flat), "polyline", Z), 0);
+}

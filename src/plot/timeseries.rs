@@ -1,5 +1,6 @@
 //! `imp plot --kind timeseries`: a run against time, in stacked panels on one time
-//! axis — each valley's position error, the interface force with its components, the
+//! axis — each valley's position error, each orientation valley's angle from its
+//! target (tasks with orientation), the interface force with its components, the
 //! speed with the compiler's bound for each phase, the distance to each hill with its
 //! radius (and each guard's clearance from the nearest hill), and the total energy. Phases are shaded in every panel and named in a strip
 //! above them; legends sit beside the panels, outside the data.
@@ -96,7 +97,8 @@ pub struct Figure {
     task: String,
     /// Every sample time, s.
     pub t: Vec<f64>,
-    /// The panels, top to bottom: position error per valley and phase, interface
+    /// The panels, top to bottom: position error per valley and phase, orientation
+    /// error per orientation valley and phase (tasks with orientation), interface
     /// force and its components, speed with the compiler's bound for each phase and
     /// the declared limit, distance to each hill with its radius (when there are
     /// hills), total energy.
@@ -140,6 +142,32 @@ fn scaled_panel(
             })
             .collect(),
         empty,
+    }
+}
+
+/// The end-point's orientation (world ← end-point) at every row of a trace with
+/// orientation columns: the planar end angle `phi` as a turn about z, else the unit
+/// quaternion `ow, ox, oy, oz`.
+fn orientations(
+    column: &dyn Fn(&str) -> Result<Vec<f64>, Failure>,
+    space: usize,
+) -> Result<Vec<nalgebra::UnitQuaternion<f64>>, Failure> {
+    if space == 2 {
+        let z = nalgebra::Vector3::z_axis();
+        Ok(column("phi")?
+            .into_iter()
+            .map(|phi| nalgebra::UnitQuaternion::from_axis_angle(&z, phi))
+            .collect())
+    } else {
+        let [w, x, y, z] = ["ow", "ox", "oy", "oz"].map(column);
+        let (w, x, y, z) = (w?, x?, y?, z?);
+        Ok((0..w.len())
+            .map(|r| {
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    w[r], x[r], y[r], z[r],
+                ))
+            })
+            .collect())
     }
 }
 
@@ -224,6 +252,36 @@ impl Figure {
                     name.to_string()
                 };
                 errors.push((label, points));
+            }
+        }
+
+        // The angle between the end-point's orientation and each orientation valley's
+        // target of the moment (issue 12; `OrientationValley::angle_at`, the summary's
+        // angular error), deg, for the valleys of the chosen phases.
+        let mut angles = Vec::new();
+        if scene.program.has_orientation() {
+            let orientation = orientations(&column, scene.program.space)?;
+            for &k in chosen {
+                let Some(summary) = entered(k) else {
+                    continue;
+                };
+                for (name, valley) in scene.fields[k].orientation_valleys() {
+                    let points: Vec<(f64, f64)> = in_phase(summary.start, summary.end)
+                        .map(|r| {
+                            let angle = valley.angle_at(&orientation[r], t[r] - summary.start);
+                            (t[r], angle.to_degrees())
+                        })
+                        .collect();
+                    if points.is_empty() {
+                        continue;
+                    }
+                    let label = if several {
+                        format!("{name} ({})", summary.name)
+                    } else {
+                        name.to_string()
+                    };
+                    angles.push((label, points));
+                }
             }
         }
 
@@ -336,6 +394,12 @@ impl Figure {
             ),
             scaled_panel("interface force", "N", force, Vec::new(), None),
         ];
+        if !angles.is_empty() {
+            panels.insert(
+                1,
+                scaled_panel("orientation error", "deg", angles, Vec::new(), None),
+            );
+        }
         let mut bounds: Vec<Reference> = phases
             .iter()
             .filter_map(|(name, start, end, bound)| {

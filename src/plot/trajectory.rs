@@ -1,7 +1,8 @@
 //! `imp plot --kind trajectory`: the motion of a run as in the paper's Fig. 4 — the arm
-//! drawn at fixed intervals (100 ms by default), the end-point path, the invaders at the
-//! same instants, hills shaded and walls drawn, in a view framed on the task's features
-//! and the end-point's motion (`--view` overrides it).
+//! drawn at fixed intervals (100 ms by default) with, for a three-dimensional arm, its
+//! tool frame's axes, the end-point path, the invaders at the same instants, hills shaded
+//! and walls drawn, in a view framed on the task's features and the end-point's motion
+//! (`--view` overrides it).
 
 use imp_runtime::sim::RunResult;
 use plotters::coord::Shift;
@@ -59,7 +60,21 @@ pub struct Snapshot {
     pub invaders: Vec<(Point, f64)>,
     /// Each guard of the task: centre and radius, m.
     pub guards: Vec<(Point, f64)>,
+    /// A three-dimensional arm's tool frame (issue 12 §5): the segments from the
+    /// end-point along its x, y and z axes, [`TOOL_AXIS`] of the reach long, in the
+    /// plane (an axis along the depth shrinks to a dot); empty for a planar arm.
+    pub tool_axes: Vec<(Point, Point)>,
 }
+
+/// The length of a tool-frame axis, as a fraction of the arm's reach.
+pub const TOOL_AXIS: f64 = 0.08;
+
+/// The colours of the tool frame's x, y and z axes (none is the path's red).
+pub const TOOL_COLOURS: [RGBColor; 3] = [
+    RGBColor(230, 120, 0),
+    RGBColor(30, 150, 60),
+    RGBColor(40, 90, 210),
+];
 
 /// The whole figure.
 pub struct Figure {
@@ -166,6 +181,7 @@ impl Figure {
                 imp_compiler::number::number(count)
             ))
         })?;
+        let axis_length = TOOL_AXIS * scene.reach().outer.max(0.1);
         let snapshots: Vec<Snapshot> = instants
             .iter()
             .map(|&t| {
@@ -200,11 +216,29 @@ impl Figure {
                         .map(|p| (scene.project(&(scene.arm.base + p)), g.radius))
                     })
                     .collect();
+                // The tool frame of a 3-D arm: its axes from the end-point.
+                let tool_axes = if scene.program.space == 3 {
+                    imp_runtime::robot::forward_kinematics(&scene.arm.chain, &mut ws, &q)
+                        .map(|pose| {
+                            let tip = scene.arm.base + pose.translation.vector;
+                            let turn = pose.rotation.to_rotation_matrix();
+                            (0..3)
+                                .map(|k| {
+                                    let end = tip + turn.matrix().column(k) * axis_length;
+                                    (scene.project(&tip), scene.project(&end))
+                                })
+                                .collect()
+                        })
+                        .unwrap_or_default()
+                } else {
+                    Vec::new()
+                };
                 Snapshot {
                     t: samples.t[row],
                     arm,
                     invaders,
                     guards,
+                    tool_axes,
                 }
             })
             .collect();
@@ -319,6 +353,12 @@ impl Figure {
         if !self.invader_names.is_empty() {
             notes.push(("invaders at the same instants".to_string(), canvas::INVADER));
         }
+        if self.snapshots.iter().any(|s| !s.tool_axes.is_empty()) {
+            notes.push((
+                "tool frame x, y, z: orange, green, blue".to_string(),
+                TOOL_COLOURS[2],
+            ));
+        }
         labels.avoid(&self.path, 5.0);
         labels.draw(&mut chart)?;
         canvas::legend(root, &notes, LEGEND_ROWS)?;
@@ -355,6 +395,11 @@ pub fn draw_snapshots<DB: DrawingBackend>(
         };
         canvas::arm(chart, &snapshot.arm, view, opacity)?;
         labels.avoid(&snapshot.arm, 5.0);
+        for (&(from, to), colour) in snapshot.tool_axes.iter().zip(TOOL_COLOURS) {
+            let segment = [from, to];
+            canvas::stroke(chart, &segment, view, colour.mix(opacity).stroke_width(2))?;
+            labels.avoid(&segment, 3.0);
+        }
         // The guards' spheres, outlined in the arm's colour (a point guard as a dot).
         for &(center, radius) in &snapshot.guards {
             let outline = geometry::circle(center, radius.max(0.004), 32);
