@@ -87,25 +87,46 @@ fn a_start_150_mm_inside_a_wall_is_e1013() {
     runs("clear_of_wall", &task(HOLD, &format!("{START}\n{clear}")));
 }
 
-/// A wall normal whose length is zero to the runtime — its squares underflow
-/// (1e-200) or overflow (1e200, which the compiler's normalisation turns into
-/// (0, 0)) — would become the zero vector: a wall that never pushes. Both are
-/// refused at the wall (E0414, the validator's length check); a long normal
-/// that is representable runs. The same wall written straight into a `.ron`
-/// with normal (0, 0) is the loader's E0905.
+/// A wall normal whose length is zero or infinite in floating point — its squares
+/// underflow (1e-200) or overflow (1e200) — is still a direction, and the checker
+/// scales it to the unit vector it names (closed form: (0, 1) and (1, 1)/√2), not
+/// to the zero vector (a wall that never pushes, which the compiler's normalisation
+/// made of (1e200, 0) before) nor left unscaled (refused late, by the validator);
+/// the wall then runs. The same wall written straight into a `.ron` with normal
+/// (0, 0) is the loader's E0905.
 #[test]
-fn a_wall_normal_of_unrepresentable_length_is_refused_not_a_wall_that_never_pushes() {
-    for normal in ["(1e-200, 0)", "(1e200, 0)"] {
+fn a_wall_normal_of_unrepresentable_length_is_the_direction_it_names() {
+    let half = std::f64::consts::FRAC_1_SQRT_2;
+    for (i, (normal, unit)) in [
+        ("(0, 1e-200)", [0.0, 1.0]),
+        ("(0, 1e200)", [0.0, 1.0]),
+        ("(1e200, 1e200)", [half, half]),
+        ("(0, 1e100)", [0.0, 1.0]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let wall = format!("    wall floor normal {normal} through (0 m, 0.1 m) stiffness 50 kN/m");
-        refused(
-            "zero_length_normal",
-            &task(HOLD, &format!("{START}\n{wall}")),
-            "E0414",
-            &["the length of the normal of wall `floor`"],
+        let source = temp(&format!("long_normal_{i}.imp"));
+        let program = temp(&format!("long_normal_{i}.ron"));
+        std::fs::write(&source, task(HOLD, &format!("{START}\n{wall}"))).expect("write");
+        let (src, ron) = (
+            source.to_str().expect("utf-8"),
+            program.to_str().expect("utf-8"),
         );
+        let outcome = imp(&["compile", src, "-o", ron]);
+        assert_sound(&outcome, &[]);
+        assert_eq!(outcome.code(), Some(0), "{normal}: {}", outcome.stderr);
+        let text = std::fs::read_to_string(&program).expect("the program");
+        let want = format!("normal: [{:?}, {:?}]", unit[0], unit[1]);
+        assert!(text.contains(&want), "{normal}: {want} in {text}");
+        runs(
+            &format!("long_normal_{i}"),
+            &task(HOLD, &format!("{START}\n{wall}")),
+        );
+        let _ = std::fs::remove_file(&source);
+        let _ = std::fs::remove_file(&program);
     }
-    let long = "    wall floor normal (0, 1e100) through (0 m, 0.1 m) stiffness 50 kN/m";
-    runs("long_normal", &task(HOLD, &format!("{START}\n{long}")));
 
     let source = temp("zero_normal_source.imp");
     let program = temp("zero_normal.ron");

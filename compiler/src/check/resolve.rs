@@ -425,12 +425,27 @@ impl<'a> Checker<'a> {
     }
 }
 
-/// A direction scaled to length 1 (the checker refuses the zero vector).
+/// A direction scaled to length 1 (the checker refuses the zero vector, E0414).
+///
+/// A direction whose squares overflow or underflow, `(1e200, 1e200)` or
+/// `(1e-200, 0)`, is still a direction: it is divided by its largest component
+/// first (exact for a power of two, within an ulp otherwise), then by the length of
+/// that, which lies in [1, √n]. Before, `√Σx²` of such a normal was ∞ or 0, and the
+/// wall, half-space hill or press got the zero vector (a wall that never pushes)
+/// or the unscaled vector, which only the program validator caught later (E0904,
+/// E0905). A representable length takes the plain division, so every normal that
+/// compiled before compiles to the same bits. Non-finite components (which the
+/// evaluator refuses first) are returned as they are, for the validator.
 pub(super) fn unit(v: &[f64]) -> Vec<f64> {
     let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if norm > 0.0 {
-        v.iter().map(|x| x / norm).collect()
-    } else {
-        v.to_vec()
+    if norm > 0.0 && norm.is_finite() {
+        return v.iter().map(|x| x / norm).collect();
     }
+    let largest = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(largest > 0.0 && largest.is_finite()) {
+        return v.to_vec();
+    }
+    let scaled: Vec<f64> = v.iter().map(|x| x / largest).collect();
+    let norm = scaled.iter().map(|x| x * x).sum::<f64>().sqrt();
+    scaled.iter().map(|x| x / norm).collect()
 }
