@@ -125,7 +125,9 @@
 //! period is known (the simulator says it), ε̇ is at least the held rate, ε's growth
 //! over the period the torque is held ([`held_epsilon_rate`]): near the onset ε grows
 //! convexly, and the rate at the tick alone leaves most of a fast approach's growth
-//! unpaid. What the hold still adds is the sampled controller's own work: the
+//! unpaid; likewise a redundant arm pays for the null-space inertia's growth over
+//! the held period ([`held_null_space_rate`]), which κ's rate at the tick leaves
+//! unpaid where μ² switches on. What the hold still adds is the sampled controller's own work: the
 //! passivity observer and controller of [`super::passivity`] take it out where it
 //! exceeds what the verdict tolerates, and the tests bound what remains
 //! (`run_singular.rs`).
@@ -486,6 +488,21 @@ impl RedundantLoop {
             tick.period,
             epsilon,
         )?);
+        // The held rate of the null-space inertia (see [`held_null_space_rate`]): the
+        // part of the period's growth of ½ q̇ᵀ P_μ q̇ that κ's rate at the tick does not
+        // pay for is paid by the joint damper of ε̇, like ε's own growth.
+        let null_rate = held_null_space_rate(
+            chain,
+            probe,
+            &mut self.probe_q,
+            tick,
+            kinetic - v.dot(&(lambda * v)),
+        )?;
+        if let Some(held) = null_rate
+            && kinetic > 0.0
+        {
+            epsilon_rate += (held - p_rate).max(0.0) / kinetic;
+        }
         let inertia = ws.mass_matrix();
         let coriolis = ws.coriolis();
         // κ along I q̇_n: q̇_nᵀ (c + κ) = ½ q̇ᵀ Ṗ_μ q̇.
@@ -579,6 +596,47 @@ fn velocity(jac: &OMatrix<f64, U3, Dyn>, x: &[f64], space: usize) -> Vector3<f64
     v
 }
 
+/// The held rate of `q̇ᵀ P_μ q̇`, W·2 (J/s, twice the power): over the control period
+/// `dt`, `(q̇ᵀ P_μ(q + dt q̇) q̇ − q̇ᵀ P_μ(q) q̇) / dt` at the tick's `q̇`, with
+/// `at_tick = q̇ᵀ P_μ(q) q̇`; `None` when the period is not known, at rest, or where
+/// neither end of the period is damped (μ² = 0 at q and at q + dt q̇: away from
+/// singular configurations, where (R') is eq. (12) and κ's rate is left as it was).
+///
+/// **Why.** The closed loop (R') keeps `½ q̇ᵀ P_μ q̇` in its null-space motion, and κ
+/// pays for that storage's change at the rate at the tick, `½ q̇ᵀ Ṗ_μ q̇`. The tick's
+/// torque is held for the period, and `P_μ = I − Jᵀ (W + μ²)⁻¹ J` changes convexly
+/// where μ² switches on (`ρ λ_max (1 − r/ρ)²`): a fast approach to a singular
+/// configuration moves μ² from 10⁻⁴ to 3.5·10⁻³ in one 1 ms period, the end-point's
+/// heaviest direction loses a few per cent of its apparent mass to the null space,
+/// and the sampled loop gained 0.71 J in that one period (`run_singular.rs`, the
+/// 3-link arm from (−0.7, 0.02, −0.02) rad at 5 m/s; with the held rate no period
+/// of that run gains more than 57 mJ). The difference
+/// `(held − rate at the tick)⁺` is paid for by the joint damper `−½ ε̇⁺ I q̇` of ε's
+/// growth, its rate raised by `(held − rate)⁺ / q̇ᵀ I q̇` (power `−½ (held − rate)⁺`):
+/// it only dissipates, and as dt → 0 the held rate is the rate at the tick, so (R')
+/// in continuous time is unchanged. Damping rather than a larger κ: κ acts along
+/// `I q̇_n` alone and cannot remove the energy where the null-space velocity is
+/// small, which is where `P_μ` grows fastest (q̇ᵀ P_μ(q') q̇ has its minimum at q).
+fn held_null_space_rate(
+    chain: &Chain,
+    probe: &mut Workspace,
+    probe_q: &mut [f64],
+    tick: &RedundantTick,
+    at_tick: f64,
+) -> Result<Option<f64>, RobotError> {
+    let period = tick.period;
+    if !(period.is_finite() && period > 0.0) || tick.qd.iter().all(|v| *v == 0.0) {
+        return Ok(None);
+    }
+    probe_state(probe_q, tick.q, tick.qd, period);
+    let (later, _, shift) =
+        probe_values_with_shift(chain, probe, probe_q, tick.qd, tick.mass, tick.space)?;
+    if tick.shift <= 0.0 && shift <= 0.0 {
+        return Ok(None);
+    }
+    Ok(Some((later - at_tick) / period))
+}
+
 /// At a probed configuration `q'`: `q̇ᵀ P_μ(q') q̇` (with its own μ²) and ε(q').
 fn probe_values(
     chain: &Chain,
@@ -588,8 +646,21 @@ fn probe_values(
     mass: &Vector3<f64>,
     space: usize,
 ) -> Result<(f64, f64), RobotError> {
+    probe_values_with_shift(chain, probe, q, qd, mass, space).map(|(p, e, _)| (p, e))
+}
+
+/// [`probe_values`] and the μ² at `q'`.
+fn probe_values_with_shift(
+    chain: &Chain,
+    probe: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+    mass: &Vector3<f64>,
+    space: usize,
+) -> Result<(f64, f64, f64), RobotError> {
     let w = task_mobility(chain, probe, q, space)?;
-    let lambda = damped_inverse(&w, null_space_shift(&w, mass, space));
+    let shift = null_space_shift(&w, mass, space);
+    let lambda = damped_inverse(&w, shift);
     let epsilon = epsilon_of(conditioning(&w, mass, space));
     let full = robot::jacobian(chain, probe, q)?;
     let mut v = Vector3::zeros();
@@ -599,5 +670,5 @@ fn probe_values(
         }
     }
     let kinetic = quadratic(robot::mass_matrix(chain, probe, q)?, qd);
-    Ok((kinetic - v.dot(&(lambda * v)), epsilon))
+    Ok((kinetic - v.dot(&(lambda * v)), epsilon, shift))
 }
