@@ -722,3 +722,69 @@ fn the_explanations_of_e11xx_show_real_exchanges() {
     }
     assert_eq!(checked, 8);
 }
+
+#[path = "../runtime/tests/run_helpers.rs"]
+mod run_helpers;
+
+/// `imp serve` runs the passivity observer and controller of `imp run`
+/// (runtime/src/controller/passivity.rs) and says when it acted: the redundant 3-link
+/// arm turning through its stretched configuration at 5 m/s at the tip (a `.ron`
+/// program: the compiler refuses a target at the edge of reach, E0531), closed
+/// through `imp serve` with imp's plant, gets replies with `passivity_damping` near
+/// the singular configuration and none elsewhere, and the log counts them.
+#[test]
+fn serve_runs_the_passivity_controller_and_reports_it_in_the_reply() {
+    use run_helpers::{damper, phase, program, three_link, valley, world};
+    let q0 = [-0.7, 0.0, 0.0];
+    let reach = 1.2;
+    let mut w = world(&q0, 0.6);
+    w.start_qd = vec![5.0 / reach, 0.0, 0.0];
+    let tip = [reach * (-0.7f64).cos(), reach * (-0.7f64).sin()];
+    let p = program(
+        three_link(),
+        2,
+        3.0,
+        vec![phase(
+            "sweep",
+            vec![valley("goal", &tip, 400.0, 0.0), damper("air", 2, 3.0)],
+        )],
+        w,
+    );
+    let file = std::env::temp_dir().join(format!("imp-serve-passivity-{}.ron", std::process::id()));
+    std::fs::write(&file, p.to_ron()).expect("write the program");
+    let arm = build_arm(&p.robot, Scaling::default(), 0.0, None).expect("plant arm");
+    let dt = p.world.dt;
+    let mut plant = Plant::new(arm.chain, arm.base, 2, &p.world.start_q, &p.world.start_qd);
+    let env = Environment::new(&p.world, dt, 2, Vector3::zeros(), None);
+    let mut server = Server::start(file.to_str().expect("utf-8"), &[]);
+    let mut acted = Vec::new();
+    for k in 0..600 {
+        let reply =
+            server.send(&json!({"t": k as f64 * dt, "q": plant.q, "qd": plant.qd}).to_string());
+        assert!(reply.get("error").is_none(), "step {k}: {reply}");
+        if let Some(beta) = reply.get("passivity_damping") {
+            let beta = beta.as_f64().expect("a number");
+            assert!(beta > 0.0 && beta <= 1.0 / dt, "step {k}: β = {beta}");
+            acted.push(k);
+        }
+        plant
+            .step(dt, &as_vec(&reply["tau"]), &env, Vector3::zeros())
+            .expect("plant step");
+    }
+    let (status, log, _) = server.finish();
+    let _ = std::fs::remove_file(&file);
+    assert!(status.success(), "{status}\n{log}");
+    assert!(
+        !acted.is_empty(),
+        "the passivity controller never acted: {log}"
+    );
+    // Not at the start: the arm leaves the stretched configuration slowly at first.
+    assert!(acted[0] > 100, "acted from step {}", acted[0]);
+    assert!(
+        log.contains(&format!(
+            "the passivity controller acted in {} replies",
+            acted.len()
+        )),
+        "{log}"
+    );
+}

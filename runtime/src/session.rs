@@ -18,8 +18,16 @@
 //!    on the controller's model (the received state is all there is to observe);
 //! 4. the supervisor ends the phase if its duration elapsed or its condition holds,
 //!    by the very rule the simulator uses (`sim::PhaseRule`);
-//! 5. the remaining stages of the controller (fields, eq. 12, saturation) give the
-//!    torque.
+//! 5. the remaining stages of the controller (fields, eq. 12, the passivity observer
+//!    and controller of `controller::passivity`, saturation) give the torque.
+//!
+//! The controller is the simulator's, built and driven the same way: each phase's
+//! passivity observation begins with the phase (observed when its fields are passive,
+//! `passivity::active_fields`, at the session's `dt`, which also gives the singular
+//! regularisation its held rates). What a session cannot know is the client plant's
+//! integration error and the world's own active sources, so the observer's allowance
+//! is the hold exchange and the floor; where it acts, [`TickOutput::passivity_damping`]
+//! says so.
 //!
 //! What a session takes from the program: the robot (the controller's model, with
 //! no model error: the client's plant is the real arm), the end-point mass, force
@@ -174,6 +182,7 @@ pub struct TickOutput {
     v: Vector3<f64>,
     f: Vector3<f64>,
     saturated: bool,
+    passivity_damping: f64,
     event: Option<Event>,
 }
 
@@ -202,6 +211,14 @@ impl TickOutput {
     /// The commanded end-point force (the sum of the phase's fields), N, world frame.
     pub fn f(&self) -> &[f64] {
         &self.f.as_slice()[..self.space]
+    }
+
+    /// The damping β (1/s) of `−β I(q) q̇` that the passivity controller added to
+    /// this tick's torque (`controller::passivity`): zero unless the observed
+    /// storage rose beyond what a passive sampled loop exchanges near a singular
+    /// configuration.
+    pub fn passivity_damping(&self) -> f64 {
+        self.passivity_damping
     }
 
     /// Whether any joint torque was clamped at its effort limit.
@@ -309,6 +326,9 @@ impl Session {
         .map_err(|e| RuntimeError::Mismatch {
             message: e.to_string(),
         })?;
+        // The first phase's passivity observation, as the simulator begins it.
+        let mut controller = controller;
+        controller.begin_passivity_phase(passive(&phases[0]), dt);
         let invaders: Vec<MovingPoint> = world
             .invaders
             .iter()
@@ -336,6 +356,7 @@ impl Session {
                 v: Vector3::zeros(),
                 f: Vector3::zeros(),
                 saturated: false,
+                passivity_damping: 0.0,
                 event: None,
             },
             controller,
@@ -527,6 +548,8 @@ impl Session {
                         self.phase = to;
                         self.phase_start = t;
                         self.phases[to].begin();
+                        self.controller
+                            .begin_passivity_phase(passive(&self.phases[to]), self.dt);
                         self.entered = false;
                     }
                     end => {
@@ -563,6 +586,7 @@ impl Session {
         out.v = report.v;
         out.f = report.field_force;
         out.saturated = report.saturated;
+        out.passivity_damping = report.passivity_damping;
         out.event = event;
         Ok(&self.output)
     }
@@ -574,8 +598,17 @@ impl Session {
     fn refused(&mut self, fault: Fault, t: f64) -> SessionError {
         self.output.tau.copy_from_slice(self.controller.torque());
         self.output.saturated = self.controller.report().saturated;
+        self.output.passivity_damping = 0.0;
         SessionError::Unsafe(self.phases[self.phase].fault_error(fault, t))
     }
+}
+
+/// Whether a phase's fields are passive (no active source among them), so that its
+/// passivity is observed ([`crate::controller::passivity::active_fields`]).
+fn passive(rule: &PhaseRule) -> bool {
+    crate::controller::passivity::active_fields(&rule.fields)
+        .next()
+        .is_none()
 }
 
 fn check_length(what: &'static str, values: &[f64], expected: usize) -> Result<(), SessionError> {

@@ -675,3 +675,94 @@ fn the_passivity_controller_acts_in_a_fast_passage_and_says_so() {
     assert!(phase.passivity_excess > 0.0);
     assert!(phase.energy_rise < 0.7, "rise {} J", phase.energy_rise);
 }
+
+/// `imp serve` runs the controller of `imp run` on the same path, passivity observer
+/// included: a session ticked by imp's own plant on a fast passage of the 3-link arm
+/// through its stretched configuration (q0 (−0.7, 0, 0), the whole arm turning at
+/// 5 m/s at the tip, where `imp run`'s passivity controller acts) commands `imp run`'s
+/// torques to 1e-9 until the session's controller first acts (the held rates of the
+/// singular regularisation need the period, which the session gives it), and then
+/// acts, saying so in its output. The session knows no integration error of its
+/// plant, so its observer's allowance is smaller and it acts no later than the run's.
+#[test]
+fn a_session_observes_and_damps_like_the_simulator() {
+    use imp_runtime::session::Session;
+    use imp_runtime::sim::Plant;
+    use imp_runtime::world::Environment;
+    let spec = three_link();
+    let q0 = vec![-0.7, 0.0, 0.0];
+    let arm = build_arm(&spec, Scaling::default(), 0.0, None).unwrap();
+    let mut ws = Workspace::new(&arm.chain);
+    let jacobian = robot::jacobian(&arm.chain, &mut ws, &q0).unwrap().clone();
+    let tip = ws.tip_position() + arm.base;
+    let tip_speed = (jacobian[(0, 0)].powi(2) + jacobian[(1, 0)].powi(2)).sqrt();
+    let mut w = world(&q0, 0.6);
+    w.start_qd = vec![5.0 / tip_speed, 0.0, 0.0];
+    let p = program(
+        spec.clone(),
+        2,
+        3.0,
+        vec![phase(
+            "sweep",
+            vec![
+                valley("goal", &[tip.x, tip.y], 400.0, 0.0),
+                damper("air", 2, 3.0),
+            ],
+        )],
+        w,
+    );
+    let expected = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        expected.summary.phases[0].passivity_ticks > 0,
+        "the run's passivity controller acts on this passage"
+    );
+    let trace = expected.trace.unwrap();
+    let column = |name: &str| trace.column_index(name).unwrap();
+    let (q1, tau1) = (column("q1"), column("tau1"));
+
+    let dt = p.world.dt;
+    let mut session = Session::new(&p, None, None).unwrap();
+    let mut plant = Plant::new(arm.chain.clone(), arm.base, 2, &q0, &p.world.start_qd);
+    let env = Environment::new(&p.world, dt, 2, nalgebra::Vector3::zeros(), None);
+    plant.choose_substeps(dt, env.max_wall_stiffness()).unwrap();
+    let (mut acted, mut first) = (0, None);
+    for k in 0..trace.len() {
+        let out = session
+            .tick(k as f64 * dt, &plant.q.clone(), &plant.qd.clone(), None)
+            .unwrap();
+        let tau = out.tau().to_vec();
+        if out.passivity_damping() > 0.0 {
+            acted += 1;
+            first.get_or_insert(k);
+        }
+        if first.is_none() {
+            let row = trace.row(k);
+            for j in 0..3 {
+                assert!(
+                    (row[q1 + j] - plant.q[j]).abs() <= 1e-9
+                        && (row[tau1 + j] - tau[j]).abs() <= 1e-9,
+                    "step {k}, joint {j}: served q {} τ {}, run q {} τ {}",
+                    plant.q[j],
+                    tau[j],
+                    row[q1 + j],
+                    row[tau1 + j]
+                );
+            }
+        }
+        plant
+            .step(dt, &tau, &env, nalgebra::Vector3::zeros())
+            .unwrap();
+    }
+    eprintln!(
+        "served: the passivity controller acted in {acted} ticks, first at step {first:?}; the run's in {}",
+        expected.summary.phases[0].passivity_ticks
+    );
+    assert!(acted > 0, "the session's passivity controller never acted");
+}

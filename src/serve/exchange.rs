@@ -24,6 +24,8 @@ pub struct Stats {
     pub lines: u64,
     /// Input lines answered with an error.
     pub errors: u64,
+    /// Replies whose torque the passivity controller damped (`passivity_damping`).
+    pub passivity: u64,
 }
 
 /// Serves `session`: writes the hello, then answers every input line with exactly
@@ -56,6 +58,9 @@ pub fn serve(
         match answer(session, &mut state, &line, read) {
             Ok(()) => {
                 let output = session.output();
+                if output.passivity_damping() > 0.0 {
+                    stats.passivity += 1;
+                }
                 protocol::write_reply(&mut out, session, output)
                     .map_err(io::Error::other)
                     .map_err(Stop::Write)?;

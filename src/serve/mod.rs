@@ -70,6 +70,13 @@ pub fn run(args: ServeArgs) -> ExitCode {
                 "imp serve: end of input after {} lines ({} refused)",
                 stats.lines, stats.errors
             );
+            if stats.passivity > 0 {
+                let _ = writeln!(
+                    log,
+                    "imp serve: the passivity controller acted in {} replies (near a singular configuration; see `passivity_damping`)",
+                    stats.passivity
+                );
+            }
             ExitCode::SUCCESS
         }
         // The same ends as every other command: a closed output quietly with 141,

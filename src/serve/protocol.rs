@@ -374,6 +374,11 @@ struct Reply<'a> {
     f: &'a [f64],
     saturated: bool,
     events: Events<'a>,
+    /// The passivity controller's damping β (1/s), written only at a tick where it
+    /// acted (`controller::passivity`), so that a reply of an ordinary tick is as
+    /// before.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    passivity_damping: Option<f64>,
 }
 
 /// A tick's events, with phases by name.
@@ -453,6 +458,8 @@ pub fn write_reply(
                 events: output.events(),
                 phases,
             },
+            passivity_damping: Some(output.passivity_damping())
+                .filter(|beta| *beta > 0.0 && beta.is_finite()),
         },
     )?;
     out.push(b'\n');

@@ -971,6 +971,11 @@ impl Controller {
             port_power,
             force: self.report.field_force,
             x: self.report.x,
+            torque: self.report.field_torque,
+            orientation: self
+                .pose
+                .as_ref()
+                .map_or_else(nalgebra::UnitQuaternion::identity, |p| p.orientation),
             joint_torque: if redundant {
                 &self.joint_field_torque
             } else {

@@ -25,8 +25,17 @@
 //! and keeps its smallest value so far, `E_min`. A passive sampled loop's `E_k` may
 //! exceed `E_min` only by what the sample-and-hold exchanges and takes back: the held
 //! field force's exchange `−½ (F_k − F_k−1) · (x_k − x_k−1)` in one period (and a
-//! redundant arm's joint fields' `−½ Δτ · Δq`), the largest of which the verdict
-//! tolerates, plus the simulator's integration error. That allowance `A_k` — the
+//! redundant arm's joint fields' `−½ Δτ · Δq`, and the rotational fields'
+//! `−½ Δτ_r · Δθ` where the orientation is commanded), the largest of which the
+//! verdict tolerates, plus the simulator's integration error.
+//!
+//! Every field the controller holds is in it: the position fields through F; a square
+//! arm's joint fields (posture, barrier) and guards too, since they reach the
+//! end-point as `J⁻ᵀ τ` and join F; a redundant arm's joint fields, which act in its
+//! null space outside F, by `−½ Δτ · Δq`; the rotational fields by `−½ Δτ_r · Δθ`.
+//! Walls and joint stops need none: they are not held by the controller but act in
+//! the plant, at every sub-step of its integration, and what that integration does
+//! wrong is the simulator's error estimate, which the allowance already holds. That allowance `A_k` — the
 //! largest one-period exchange so far, the error allowance the simulator hands over
 //! ([`PassivityObserver::allow`]), and [`OBSERVER_FLOOR`] — is the observer's
 //! threshold: the excess is `X_k = E_k − E_min − A_k`. It also estimates what the
@@ -59,8 +68,14 @@
 //! (`passivity_ticks`, `passivity_excess`, and a line of `imp run`). Phases with an
 //! active source (a moving target or invader, a bias force, noise, model error, a
 //! workpiece's weight) are not observed: their energy may rightly rise, and the
-//! verdict does not judge them either. `imp serve` does not observe (its client owns
-//! the period and the phases).
+//! verdict does not judge them either. `imp serve` observes as `imp run` does, by the
+//! same controller path (`Session` begins each phase's observation by
+//! [`active_fields`] at its `dt`), with two differences it cannot avoid: it knows no
+//! integration error of the client's plant (the allowance is the hold exchange and
+//! the floor only), and it cannot know the world's active sources (noise, a model
+//! error, a workpiece's weight), so a phase whose fields are passive is observed;
+//! where the controller acts, the reply says so (`passivity_damping`,
+//! docs/protocol.md).
 //!
 //! **Why an observer and not an energy tank.** A tank would route every field's
 //! power through a stored budget and change the commanded impedance whenever the
@@ -78,6 +93,27 @@
 //! impedance; the summary reports it).
 //!
 //! The observer allocates nothing.
+
+/// The active sources among a phase's fields, by name: the task and rotational
+/// fields that supply energy (a moving target or invader, a bias force or torque).
+/// A phase with none, and no active source in the world (noise, model error, a
+/// workpiece's weight, which only the simulator knows of), is passive: the verdict
+/// judges it and the observer watches it. The one rule for `imp run` (the
+/// simulator's phase summaries) and `imp serve` (`Session`, whose world is the
+/// client's).
+pub fn active_fields(fields: &crate::field::FieldSet) -> impl Iterator<Item = &str> {
+    let task = fields
+        .task
+        .iter()
+        .filter(|(_, f)| f.is_active())
+        .map(|(name, _)| name.as_str());
+    let rotation = fields
+        .rotation
+        .iter()
+        .filter(|(_, f)| f.is_active())
+        .map(|(name, _)| name.as_str());
+    task.chain(rotation)
+}
 
 /// The smallest excess the controller acts on, J: the verdict's own floor.
 pub const OBSERVER_FLOOR: f64 = crate::sim::ENERGY_FLOOR;
@@ -101,6 +137,10 @@ pub struct PassivityObserver {
     /// fields' torque and joint positions of a redundant arm, for the hold exchange.
     last_force: nalgebra::Vector3<f64>,
     last_x: nalgebra::Vector3<f64>,
+    /// The rotational fields' torque (N·m) and the end-point's orientation of the
+    /// last tick, for the rotational hold exchange.
+    last_torque: nalgebra::Vector3<f64>,
+    last_orientation: nalgebra::UnitQuaternion<f64>,
     last_joint_torque: Vec<f64>,
     last_q: Vec<f64>,
     /// The largest one-period hold exchange of the phase, J.
@@ -131,6 +171,11 @@ pub struct Observation<'a> {
     /// The commanded end-point force, N, and the end-point position, m.
     pub force: nalgebra::Vector3<f64>,
     pub x: nalgebra::Vector3<f64>,
+    /// With the orientation commanded, the rotational fields' torque on the
+    /// end-point, N·m, and the end-point's orientation (zero and the identity
+    /// otherwise).
+    pub torque: nalgebra::Vector3<f64>,
+    pub orientation: nalgebra::UnitQuaternion<f64>,
     /// A redundant arm's joint fields' torque (N·m or N) and joint positions; empty
     /// for a square arm.
     pub joint_torque: &'a [f64],
@@ -215,7 +260,11 @@ impl PassivityObserver {
             {
                 joint_hold -= 0.5 * (tau - last_tau) * (q - last_q);
             }
-            hold = hold.max(0.0) + joint_hold.max(0.0);
+            // The rotational fields' torque is held like F: −½ Δτ · Δθ, with Δθ the
+            // rotation vector from the last orientation to this one (world frame).
+            let turn = (seen.orientation * self.last_orientation.inverse()).scaled_axis();
+            let rotation_hold = -0.5 * (seen.torque - self.last_torque).dot(&turn);
+            hold = hold.max(0.0) + joint_hold.max(0.0) + rotation_hold.max(0.0);
             if hold.is_finite() {
                 self.hold_peak = self.hold_peak.max(hold);
             }
@@ -223,6 +272,8 @@ impl PassivityObserver {
         self.last_port_power = seen.port_power;
         self.last_force = seen.force;
         self.last_x = seen.x;
+        self.last_torque = seen.torque;
+        self.last_orientation = seen.orientation;
         for (last, now) in self.last_joint_torque.iter_mut().zip(seen.joint_torque) {
             *last = *now;
         }
@@ -281,6 +332,8 @@ mod tests {
             port_power: 0.0,
             force: Vector3::zeros(),
             x: Vector3::zeros(),
+            torque: Vector3::zeros(),
+            orientation: nalgebra::UnitQuaternion::identity(),
             joint_torque: &[],
             q: &[],
             regularised: true,
@@ -369,5 +422,35 @@ mod tests {
         }
         s.storage = 1.0062;
         assert!(o.observe(&s) > 0.0);
+    }
+
+    /// A held rotational spring's exchange −½ Δτ_r · Δθ joins the allowance as the
+    /// position field's does: turning 0.1 rad in one period against 100 N·m/rad
+    /// exchanges ½ k Δθ² = 0.5 J, and a storage creeping up to 0.3 J above its
+    /// minimum is not acted on; beyond the 0.5 J it is. (Without the rotational term
+    /// the allowance is the 1 nJ floor and the first creep is acted on.)
+    #[test]
+    fn the_rotational_fields_hold_exchange_is_allowed() {
+        let dt = 1e-3;
+        let mut o = PassivityObserver::new(3);
+        o.begin_phase(true, dt);
+        let k = 100.0;
+        let mut s = seen(1.0, 0.5);
+        o.observe(&s);
+        let turn = 0.1;
+        s.orientation = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn);
+        s.torque = Vector3::new(0.0, 0.0, -k * turn);
+        s.storage = 1.0;
+        assert_eq!(o.observe(&s), 0.0);
+        for e in [1.1, 1.2, 1.3] {
+            s.storage = e;
+            assert_eq!(
+                o.observe(&s),
+                0.0,
+                "{e}: within the rotational hold's 0.5 J"
+            );
+        }
+        s.storage = 2.0;
+        assert!(o.observe(&s) > 0.0, "beyond it");
     }
 }

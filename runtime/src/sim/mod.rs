@@ -601,19 +601,10 @@ impl Simulation {
             let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?
                 .with_steps(program, index);
             let fields = &rule.fields;
-            let mut active_sources: Vec<String> = fields
-                .task
-                .iter()
-                .filter(|(_, f)| f.is_active())
-                .map(|(name, _)| name.clone())
-                .chain(
-                    fields
-                        .rotation
-                        .iter()
-                        .filter(|(_, f)| f.is_active())
-                        .map(|(name, _)| name.clone()),
-                )
-                .collect();
+            let mut active_sources: Vec<String> =
+                crate::controller::passivity::active_fields(fields)
+                    .map(str::to_string)
+                    .collect();
             if world.noise.as_ref().is_some_and(|n| n.strength > 0.0) {
                 active_sources.push("noise".to_string());
             }
