@@ -89,7 +89,8 @@ fn a_start_150_mm_inside_a_wall_is_e1013() {
 
 /// A wall normal whose length is zero or infinite in floating point — its squares
 /// underflow (1e-200) or overflow (1e200) — is still a direction, and the checker
-/// scales it to the unit vector it names (closed form: (0, 1) and (1, 1)/√2), not
+/// scales it to the unit vector it names (closed form: (0, 1) and (1, 1)/√2, to an
+/// ulp), not
 /// to the zero vector (a wall that never pushes, which the compiler's normalisation
 /// made of (1e200, 0) before) nor left unscaled (refused late, by the validator);
 /// the wall then runs. The same wall written straight into a `.ron` with normal
@@ -118,8 +119,13 @@ fn a_wall_normal_of_unrepresentable_length_is_the_direction_it_names() {
         assert_sound(&outcome, &[]);
         assert_eq!(outcome.code(), Some(0), "{normal}: {}", outcome.stderr);
         let text = std::fs::read_to_string(&program).expect("the program");
-        let want = format!("normal: [{:?}, {:?}]", unit[0], unit[1]);
-        assert!(text.contains(&want), "{normal}: {want} in {text}");
+        let loaded = imp_runtime::program::Program::from_ron(&text).expect("loads");
+        let got = &loaded.world.walls[0].normal;
+        // Within an ulp of the closed form (1/√2 is not a double).
+        assert!(
+            got.len() == 2 && got.iter().zip(unit).all(|(g, u)| (g - u).abs() <= 2e-16),
+            "{normal}: {got:?}, not {unit:?}"
+        );
         runs(
             &format!("long_normal_{i}"),
             &task(HOLD, &format!("{START}\n{wall}")),
