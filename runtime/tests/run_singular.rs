@@ -10,8 +10,8 @@
 //! of ε and the passivity controller (`controller::passivity`) treat at the period
 //! itself. The square arms (2-link, spherical) must stay within the run's own
 //! tolerance in every run of the default grid; the redundant 3-link arm, where a
-//! fast onset of its regularisation still generates more than that in one period,
-//! must stay within it or fall at least threefold when the same run is repeated with
+//! fast onset of its regularisation still generates more than that within a few
+//! periods, must stay within it or fall at least threefold when the same run is repeated with
 //! a step four times shorter (an injection by the continuous control law would not).
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
@@ -242,12 +242,17 @@ fn the_spherical_arm_is_passive_through_its_singular_configurations() {
 }
 
 /// Not yet within the tolerance at 1 ms in every run: where the redundant loop's
-/// regularisation (ε and the damping shift μ² together) switches on within a few
-/// periods at 4–5 m/s, its first held period generates more energy than the run's
-/// tolerance (about 0.25 J against 0.16 J) before the passivity controller has seen
-/// any, and a rise once reached stays in the verdict. Stop 22: 20 of 64 runs beyond
-/// their tolerance, at most 9.0 times it, largest rise 0.84 J (before, 70.5 times and
-/// 6.99 J); each falls at least threefold at dt/4.
+/// regularisation switches on at 30 rad/s, the sampled loop's generation grows
+/// several-fold from one period to the next (+0.035, +0.21, +0.42 J from
+/// q0 (−0.7, 0.02, −0.02) at 5 m/s, against a tolerance of 0.13 J) faster than the
+/// passivity observer, which takes the coming period to generate what the last one
+/// did, can follow; a rise once reached stays in the verdict (a prediction of the
+/// held period on the model would close it; ISSUE11 §3). Half the runs beyond it
+/// gain instead over several periods at r just above ρ, where eq. (12) is not yet
+/// regularised and the observer does not look. Stop 23: 20 of 64 runs beyond their
+/// tolerance, at most 5.3 times it, largest rise 0.70 J (stop 22, before the held
+/// null-space rate: 9.0 times, 0.84 J; stop 21: 70.5 times, 6.99 J); each falls at
+/// least threefold at dt/4.
 #[test]
 fn the_redundant_arm_is_passive_through_its_singular_configurations() {
     three_link_sweep(false);

@@ -83,10 +83,17 @@
 //! verdict judges and acts only where it exceeds what a passive sampled loop
 //! exchanges, and only where the loop is regularised.
 //!
-//! **What it cannot do.** It acts after the fact: the first period of a fast onset
-//! of the regularisation generates energy before anything has been observed (on the
-//! redundant 3-link arm at 4 m/s, about 0.25 J in one period against a tolerance of
-//! 0.16 J, `run_singular.rs`), and a rise, once recorded, stays in the verdict. It
+//! **What it cannot do.** It acts after the fact, and takes the coming period to
+//! generate what the last one did: where the generation grows several-fold from one
+//! period to the next (the redundant 3-link arm's regularisation switching on at
+//! 30 rad/s: +0.035, +0.21, +0.42 J in three periods against a tolerance of 0.13 J,
+//! `run_singular.rs`), it lags, and a rise, once recorded, stays in the verdict.
+//! Nor does it look where eq. (12) as written approaches the regularisation at that
+//! speed (r just above ρ, joints at 30 rad/s): the sample-and-hold gains there too
+//! (0.32 J over seven periods), but gating it to r < 2ρ made it act on an ordinary
+//! task (`pick_and_place_timeout:back_off`, 0.39 µJ, one tick). Predicting the held
+//! period's storage on the model before the torque is committed would close both;
+//! it is not built. It
 //! knows the environment only through the sensed interface force: with force sensing
 //! off, energy a wall or a joint stop gives back appears to it as a rise of E, and it
 //! may damp a rebound near a singular configuration (passive, but not the commanded
