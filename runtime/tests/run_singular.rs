@@ -10,8 +10,8 @@
 //! of ε and the passivity controller (`controller::passivity`) treat at the period
 //! itself. The square arms (2-link, spherical) must stay within the run's own
 //! tolerance in every run of the default grid; the redundant 3-link arm, where a
-//! fast onset of its regularisation still generates more than that in one period,
-//! must stay within it or fall at least threefold when the same run is repeated with
+//! fast onset of its regularisation still generates more than that within a few
+//! periods, must stay within it or fall at least threefold when the same run is repeated with
 //! a step four times shorter (an injection by the continuous control law would not).
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
@@ -242,12 +242,17 @@ fn the_spherical_arm_is_passive_through_its_singular_configurations() {
 }
 
 /// Not yet within the tolerance at 1 ms in every run: where the redundant loop's
-/// regularisation (ε and the damping shift μ² together) switches on within a few
-/// periods at 4–5 m/s, its first held period generates more energy than the run's
-/// tolerance (about 0.25 J against 0.16 J) before the passivity controller has seen
-/// any, and a rise once reached stays in the verdict. Stop 22: 20 of 64 runs beyond
-/// their tolerance, at most 9.0 times it, largest rise 0.84 J (before, 70.5 times and
-/// 6.99 J); each falls at least threefold at dt/4.
+/// regularisation switches on at 30 rad/s, the sampled loop's generation grows
+/// several-fold from one period to the next (+0.035, +0.21, +0.42 J from
+/// q0 (−0.7, 0.02, −0.02) at 5 m/s, against a tolerance of 0.13 J) faster than the
+/// passivity observer, which takes the coming period to generate what the last one
+/// did, can follow; a rise once reached stays in the verdict (a prediction of the
+/// held period on the model would close it; ISSUE11 §3). Half the runs beyond it
+/// gain instead over several periods at r just above ρ, where eq. (12) is not yet
+/// regularised and the observer does not look. Stop 23: 20 of 64 runs beyond their
+/// tolerance, at most 5.3 times it, largest rise 0.70 J (stop 22, before the held
+/// null-space rate: 9.0 times, 0.84 J; stop 21: 70.5 times, 6.99 J); each falls at
+/// least threefold at dt/4.
 #[test]
 fn the_redundant_arm_is_passive_through_its_singular_configurations() {
     three_link_sweep(false);
@@ -674,4 +679,95 @@ fn the_passivity_controller_acts_in_a_fast_passage_and_says_so() {
     assert!(phase.passivity_ticks > 0, "the controller never acted");
     assert!(phase.passivity_excess > 0.0);
     assert!(phase.energy_rise < 0.7, "rise {} J", phase.energy_rise);
+}
+
+/// `imp serve` runs the controller of `imp run` on the same path, passivity observer
+/// included: a session ticked by imp's own plant on a fast passage of the 3-link arm
+/// through its stretched configuration (q0 (−0.7, 0, 0), the whole arm turning at
+/// 5 m/s at the tip, where `imp run`'s passivity controller acts) commands `imp run`'s
+/// torques to 1e-9 until the session's controller first acts (the held rates of the
+/// singular regularisation need the period, which the session gives it), and then
+/// acts, saying so in its output. The session knows no integration error of its
+/// plant, so its observer's allowance is smaller and it acts no later than the run's.
+#[test]
+fn a_session_observes_and_damps_like_the_simulator() {
+    use imp_runtime::session::Session;
+    use imp_runtime::sim::Plant;
+    use imp_runtime::world::Environment;
+    let spec = three_link();
+    let q0 = vec![-0.7, 0.0, 0.0];
+    let arm = build_arm(&spec, Scaling::default(), 0.0, None).unwrap();
+    let mut ws = Workspace::new(&arm.chain);
+    let jacobian = robot::jacobian(&arm.chain, &mut ws, &q0).unwrap().clone();
+    let tip = ws.tip_position() + arm.base;
+    let tip_speed = (jacobian[(0, 0)].powi(2) + jacobian[(1, 0)].powi(2)).sqrt();
+    let mut w = world(&q0, 0.6);
+    w.start_qd = vec![5.0 / tip_speed, 0.0, 0.0];
+    let p = program(
+        spec.clone(),
+        2,
+        3.0,
+        vec![phase(
+            "sweep",
+            vec![
+                valley("goal", &[tip.x, tip.y], 400.0, 0.0),
+                damper("air", 2, 3.0),
+            ],
+        )],
+        w,
+    );
+    let expected = run(
+        &p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        expected.summary.phases[0].passivity_ticks > 0,
+        "the run's passivity controller acts on this passage"
+    );
+    let trace = expected.trace.unwrap();
+    let column = |name: &str| trace.column_index(name).unwrap();
+    let (q1, tau1) = (column("q1"), column("tau1"));
+
+    let dt = p.world.dt;
+    let mut session = Session::new(&p, None, None).unwrap();
+    let mut plant = Plant::new(arm.chain.clone(), arm.base, 2, &q0, &p.world.start_qd);
+    let env = Environment::new(&p.world, dt, 2, nalgebra::Vector3::zeros(), None);
+    plant.choose_substeps(dt, env.max_wall_stiffness()).unwrap();
+    let (mut acted, mut first) = (0, None);
+    for k in 0..trace.len() {
+        let out = session
+            .tick(k as f64 * dt, &plant.q.clone(), &plant.qd.clone(), None)
+            .unwrap();
+        let tau = out.tau().to_vec();
+        if out.passivity_damping() > 0.0 {
+            acted += 1;
+            first.get_or_insert(k);
+        }
+        if first.is_none() {
+            let row = trace.row(k);
+            for j in 0..3 {
+                assert!(
+                    (row[q1 + j] - plant.q[j]).abs() <= 1e-9
+                        && (row[tau1 + j] - tau[j]).abs() <= 1e-9,
+                    "step {k}, joint {j}: served q {} τ {}, run q {} τ {}",
+                    plant.q[j],
+                    tau[j],
+                    row[q1 + j],
+                    row[tau1 + j]
+                );
+            }
+        }
+        plant
+            .step(dt, &tau, &env, nalgebra::Vector3::zeros())
+            .unwrap();
+    }
+    eprintln!(
+        "served: the passivity controller acted in {acted} ticks, first at step {first:?}; the run's in {}",
+        expected.summary.phases[0].passivity_ticks
+    );
+    assert!(acted > 0, "the session's passivity controller never acted");
 }
