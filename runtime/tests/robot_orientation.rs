@@ -12,12 +12,13 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 /// The tip each shipped URDF is driven from; a URDF not listed here is tested with the
 /// child link of its last joint as the tip, so every file in the directory is covered.
-const TIPS: [(&str, &str); 5] = [
+const TIPS: [(&str, &str); 6] = [
     ("panda.urdf", "panda_hand_tcp"),
     ("panda_ros.urdf", "panda_hand_tcp"),
     ("planar2.urdf", "tip"),
     ("planar3.urdf", "tip"),
     ("spherical.urdf", "tip"),
+    ("ur5.urdf", "tool0"),
 ];
 
 /// The child link of the last `<joint>` element of a URDF text.

@@ -18,6 +18,7 @@ fn robots_dir() -> &'static Path {
 fn tip_of(file: &str) -> &'static str {
     match file {
         "panda.urdf" | "panda_ros.urdf" => "panda_hand_tcp",
+        "ur5.urdf" => "tool0",
         _ => "tip",
     }
 }
