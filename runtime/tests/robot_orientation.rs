@@ -2,7 +2,8 @@
 //! finite differences of the quaternion of forward kinematics on every shipped URDF,
 //! and closed forms for planar and spherical arms.
 
-use std::path::Path;
+#[path = "common/robots.rs"]
+mod robots;
 
 use imp_runtime::robot::{
     Chain, PlanarLink, Workspace, end_angle, forward_kinematics, jacobian, jdot_qd, orientation,
@@ -10,47 +11,25 @@ use imp_runtime::robot::{
 };
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
-/// The tip each shipped URDF is driven from; a URDF not listed here is tested with the
-/// child link of its last joint as the tip, so every file in the directory is covered.
-const TIPS: [(&str, &str); 6] = [
-    ("panda.urdf", "panda_hand_tcp"),
-    ("panda_ros.urdf", "panda_hand_tcp"),
-    ("planar2.urdf", "tip"),
-    ("planar3.urdf", "tip"),
-    ("spherical.urdf", "tip"),
-    ("ur5.urdf", "tool0"),
-];
-
-/// The child link of the last `<joint>` element of a URDF text.
-fn last_child(text: &str) -> Option<String> {
-    let joint = text.rfind("<joint")?;
-    let child = text[joint..].find("<child")? + joint;
-    let link = text[child..].find("link=\"")? + child + "link=\"".len();
-    let end = text[link..].find('"')? + link;
-    Some(text[link..end].to_string())
-}
-
+/// Every shipped URDF, driven from its tip (`common/robots.rs`).
 fn shipped_urdfs() -> Vec<(String, Chain)> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/robots");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
+    let mut files: Vec<_> = std::fs::read_dir(robots::robots_dir())
         .unwrap()
         .map(|entry| entry.unwrap().path())
         .filter(|path| path.extension().is_some_and(|e| e == "urdf"))
         .collect();
     files.sort();
-    assert!(files.len() >= TIPS.len(), "the shipped URDFs are missing");
+    assert!(
+        files.len() >= robots::TIPS.len(),
+        "the shipped URDFs are missing"
+    );
     files
         .iter()
         .map(|path| {
             let name = path.file_name().unwrap().to_string_lossy().into_owned();
             let text = std::fs::read_to_string(path).unwrap();
-            let tip = TIPS
-                .iter()
-                .find(|(file, _)| *file == name)
-                .map(|(_, tip)| tip.to_string())
-                .or_else(|| last_child(&text))
-                .unwrap_or_else(|| panic!("{name}: no tip link"));
-            let chain = Chain::from_urdf_str(&text, &tip, None)
+            let tip = robots::tip_of(&name);
+            let chain = Chain::from_urdf_str(&text, tip, None)
                 .unwrap_or_else(|e| panic!("{name} (tip `{tip}`): {e}"));
             (name, chain)
         })

@@ -1,6 +1,9 @@
 //! URDF loading: every example robot loads, off-path bodies are lumped, bad input is a coded error.
 
-use std::path::Path;
+#[path = "common/robots.rs"]
+mod robots;
+
+use robots::{robots_dir, tip_of};
 
 use approx::assert_relative_eq;
 use imp_runtime::robot::{
@@ -9,19 +12,6 @@ use imp_runtime::robot::{
 };
 use miette::Diagnostic;
 use nalgebra::{Isometry3, Vector3};
-
-fn robots_dir() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots"))
-}
-
-/// The tip link of each example file.
-fn tip_of(file: &str) -> &'static str {
-    match file {
-        "panda.urdf" | "panda_ros.urdf" => "panda_hand_tcp",
-        "ur5.urdf" => "tool0",
-        _ => "tip",
-    }
-}
 
 #[test]
 fn every_example_robot_loads_and_evaluates() {
@@ -43,7 +33,11 @@ fn every_example_robot_loads_and_evaluates() {
         assert!(ws.mass_matrix().iter().all(|x| x.is_finite()), "{file}");
         count += 1;
     }
-    assert!(count >= 5, "only {count} URDFs found");
+    assert_eq!(
+        count,
+        robots::TIPS.len(),
+        "every shipped URDF, and only those, is named in common/robots.rs"
+    );
 }
 
 #[test]
