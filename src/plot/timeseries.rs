@@ -231,6 +231,14 @@ impl Figure {
                 .filter(move |&r| times[r] >= start && times[r] <= end)
         };
         let several = result.summary.phases.len() > 1;
+        // A curve's label: its primitive, and its phase when the task has several.
+        let label = |name: &str, phase: &str| {
+            if several {
+                format!("{name} ({phase})")
+            } else {
+                name.to_string()
+            }
+        };
         let mut errors = Vec::new();
         for &k in chosen {
             let Some(summary) = entered(k) else {
@@ -246,12 +254,7 @@ impl Figure {
                 if points.is_empty() {
                     continue;
                 }
-                let label = if several {
-                    format!("{name} ({})", summary.name)
-                } else {
-                    name.to_string()
-                };
-                errors.push((label, points));
+                errors.push((label(name, &summary.name), points));
             }
         }
 
@@ -275,12 +278,7 @@ impl Figure {
                     if points.is_empty() {
                         continue;
                     }
-                    let label = if several {
-                        format!("{name} ({})", summary.name)
-                    } else {
-                        name.to_string()
-                    };
-                    angles.push((label, points));
+                    angles.push((label(name, &summary.name), points));
                 }
             }
         }
