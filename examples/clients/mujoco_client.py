@@ -5,14 +5,18 @@ MuJoCo simulates the arm; imp computes the torques. Each control period the clie
 sends MuJoCo's joint state to `imp serve`, reads one line back, applies `tau` as
 generalized forces (`qfrc_applied`) and steps MuJoCo once at the program's `dt`. At
 every phase change and at the end it prints the end-point error: the distance from
-MuJoCo's tip to `--target` (when given) and the largest disagreement between the
-end-point imp's model computed and the one MuJoCo measured.
+MuJoCo's tip to `--target` (when given), the angle from MuJoCo's tip frame to
+`--target-rpy` (when given) and the largest disagreement between the end-point imp's
+model computed and the one MuJoCo measured.
 
     pip install mujoco
     cargo build --release
     python examples/clients/mujoco_client.py examples/panda_reach.imp \\
         --model examples/robots/panda.urdf --tip panda_hand_tcp \\
         --start-q 0 -30 0 -120 0 100 45 --degrees --target 0.45 0.20 0.30 --duration 3
+
+For a pose task (examples/panda_down.imp) add `--target-rpy 180 0 0`: roll, pitch and
+yaw in degrees, R = Rz(yaw) Ry(pitch) Rx(roll) as in the language's `rpy`.
 
 `--model` is a URDF or an MJCF file. A URDF is loaded with MuJoCo's URDF importer with
 static bodies kept (so the tip link exists as a body) and its visual and collision
@@ -36,7 +40,7 @@ import numpy as np
 
 # The sibling module, also when this file is loaded by path (python/tests).
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from mujoco_model import load_model  # noqa: E402
+from mujoco_model import angle_between, load_model, rpy_matrix  # noqa: E402
 
 
 def main():
@@ -47,6 +51,12 @@ def main():
     parser.add_argument("--start-q", type=float, nargs="+", help="start joint positions")
     parser.add_argument("--degrees", action="store_true", help="--start-q is in degrees")
     parser.add_argument("--target", type=float, nargs="+", help="where the tip should end, m")
+    parser.add_argument(
+        "--target-rpy",
+        type=float,
+        nargs=3,
+        help="the tip frame's target orientation: roll, pitch, yaw in degrees",
+    )
     parser.add_argument("--gravity", type=float, nargs=3, help="m/s^2, world frame")
     parser.add_argument("--duration", type=float, default=3.0, help="simulated time, s")
     parser.add_argument("--imp", default="target/release/imp", help="the imp binary")
@@ -78,13 +88,19 @@ def main():
     mujoco.mj_forward(model, data)
     held = {j: data.qpos[model.jnt_qposadr[j]].copy() for j in others}
     tip = model.body(args.tip).id
+    target_r = None
+    if args.target_rpy:
+        target_r = rpy_matrix(*[math.radians(a) for a in args.target_rpy])
 
     def report(label):
         x = data.xpos[tip][:space]
         line = f"{label}: t = {data.time:.3f} s, tip {np.round(x, 4).tolist()}"
         if args.target:
-            line += f", error to target {np.linalg.norm(x - np.array(args.target)) * 1e3:.2f} mm"
-        line += f", largest |x_imp - x_mujoco| {worst * 1e3:.3f} mm"
+            line += f", error to target {np.linalg.norm(x - np.array(args.target)) * 1e3:.3g} mm"
+        if target_r is not None:
+            angle = angle_between(target_r, data.xmat[tip].reshape(3, 3))
+            line += f", angle to target {angle:.3g} deg"
+        line += f", largest |x_imp - x_mujoco| {worst * 1e3:.3g} mm"
         print(line)
 
     worst = 0.0

@@ -57,3 +57,27 @@ def test_mujoco_loads_arms_with_package_meshes_and_their_masses():
         root = ET.fromstring(path.read_text())
         total = sum(float(e.find("mass").get("value")) for e in root.iter("inertial"))
         assert abs(sum(model.body_mass) - total) < 1e-9 * total, file
+
+
+def test_rpy_is_fixed_axis_roll_then_pitch_then_yaw():
+    import math
+
+    import numpy as np
+
+    module = load_module()
+    # Yaw alone turns x onto y; roll alone turns y onto z; pitch alone turns z onto x.
+    assert np.allclose(module.rpy_matrix(0, 0, math.pi / 2) @ [1, 0, 0], [0, 1, 0])
+    assert np.allclose(module.rpy_matrix(math.pi / 2, 0, 0) @ [0, 1, 0], [0, 0, 1])
+    assert np.allclose(module.rpy_matrix(0, math.pi / 2, 0) @ [0, 0, 1], [1, 0, 0])
+    # Roll is applied first: Rz(90°) Rx(90°) takes y to z (roll) and z stays z (yaw).
+    assert np.allclose(module.rpy_matrix(math.pi / 2, 0, math.pi / 2) @ [0, 1, 0], [0, 0, 1])
+
+
+def test_the_angle_between_frames_is_the_geodesic_distance():
+    import math
+
+    module = load_module()
+    down = module.rpy_matrix(math.pi, 0, 0)
+    for degrees in (1e-9, 1e-3, 10.0, 90.0, 179.0):
+        turned = down @ module.rpy_matrix(0, 0, math.radians(degrees))
+        assert math.isclose(module.angle_between(down, turned), degrees, rel_tol=1e-6)
