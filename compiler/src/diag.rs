@@ -48,6 +48,47 @@ pub enum Diag {
         #[label("expanding `{name}` here passes the limit")]
         span: Span,
     },
+    #[error("`{name}` is both a `let` or parameter and {what}")]
+    #[diagnostic(
+        code(E0122),
+        help(
+            "in a field expression `{name}` is {what}, and elsewhere the `let` or parameter: rename the `let` or parameter"
+        )
+    )]
+    StateNameTaken {
+        name: String,
+        what: &'static str,
+        #[label("which one is meant here is not clear")]
+        span: Span,
+    },
+    #[error("`{name}` reads the time `t` in phase `{phase}`, which has no duration")]
+    #[diagnostic(
+        code(E0123),
+        help(
+            "a field that changes with time can put energy in (∂U/∂t), and the proofs bound that energy over the phase's duration: give the phase a `for` or an `after` (a task without phases is one phase: write the field in `phase NAME for 10 s {{ … }}`), or write the field without `t`"
+        )
+    )]
+    TimeUnbounded {
+        name: String,
+        phase: String,
+        #[label("`t` is read here")]
+        span: Span,
+    },
+    #[error("the power `{name}` puts in as it changes with the time `t` has no finite bound")]
+    #[diagnostic(
+        code(E0124),
+        help(
+            "the proofs bound the energy a field that changes with time puts in over the {time} s its phases last, but {why}: {remedy}"
+        )
+    )]
+    TimePower {
+        name: String,
+        why: String,
+        remedy: &'static str,
+        time: String,
+        #[label("`t` is read here")]
+        span: Span,
+    },
 
     // ------------------------------------------------------------ E02xx names
     #[error("unknown name `{name}`")]
@@ -123,15 +164,13 @@ pub enum Diag {
         span: Span,
     },
     #[error("`{name}` cannot be used here")]
-    #[diagnostic(
-        code(E0207),
-        help("`{name}` stands for the end-point's {what}; {where_allowed}")
-    )]
+    #[diagnostic(code(E0207), help("`{name}` stands for {what}; {where_allowed}"))]
     ContextVariable {
         name: String,
-        what: &'static str,
+        /// "the end-point's position along x", "the time since the phase began".
+        what: String,
         where_allowed: &'static str,
-        #[label("the end-point's {what} is not available here")]
+        #[label("{what} is not available here")]
         span: Span,
     },
 
@@ -1307,6 +1346,9 @@ impl Diag {
             UnknownName { span, .. }
             | UseTooDeep { span, .. }
             | UsesExpandTooFar { span, .. }
+            | StateNameTaken { span, .. }
+            | TimeUnbounded { span, .. }
+            | TimePower { span, .. }
             | Duplicate { span, .. }
             | UnknownDef { span, .. }
             | Arity { span, .. }

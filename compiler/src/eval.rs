@@ -124,14 +124,15 @@ impl Val {
     }
 }
 
-/// Which end-point state variables an expression may use.
+/// Which end-point state variables an expression may use. The time since the phase
+/// began, `t` (s), is in every context but `Constant` (issue 13 §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Context {
     /// No state: a constant.
     Constant,
-    /// Position `x`, `y`, `z` and `p` (a potential or a force field).
+    /// Position `x`, `y`, `z` and `p` (a potential or a force field), and `t`.
     Position,
-    /// Velocity `vx`, `vy`, `vz` and `v` (a nonlinear damper).
+    /// Velocity `vx`, `vy`, `vz` and `v` (a nonlinear damper), and `t`.
     Velocity,
 }
 
@@ -321,8 +322,45 @@ impl Evaluator<'_> {
     }
 
     fn name(&mut self, name: &str, span: Span, env: &Env<'_>) -> Val {
+        // The time since the phase began, in every field expression (issue 13 §7).
+        if name == "t" && env.context != Context::Constant {
+            if env.names.contains_key(name) {
+                self.used.insert(name.to_string());
+                self.diags.push(Diag::StateNameTaken {
+                    name: name.to_string(),
+                    what: "the time since the phase began",
+                    span,
+                });
+                return Val::Error;
+            }
+            return Val::Symbolic(Ty::Scalar(Dim::TIME));
+        }
+        if name == "t" && !env.names.contains_key(name) {
+            self.diags.push(Diag::ContextVariable {
+                name: name.to_string(),
+                what: "the time since the phase began".to_string(),
+                where_allowed: "the time can be used in a `spring … potential`, a `field … force` or a `damper … force` expression",
+                span,
+            });
+            return Val::Error;
+        }
         if let Some(&(_, ctx, what)) = STATE_VARIABLES.iter().find(|(n, _, _)| *n == name) {
             if ctx == env.context {
+                // A `let` or parameter of the name would be read as the state
+                // here, and as itself everywhere else: neither reading is
+                // taken silently.
+                if env.names.contains_key(name) {
+                    self.used.insert(name.to_string());
+                    self.diags.push(Diag::StateNameTaken {
+                        name: name.to_string(),
+                        what: match ctx {
+                            Context::Position => "the end-point's position",
+                            _ => "the end-point's velocity",
+                        },
+                        span,
+                    });
+                    return Val::Error;
+                }
                 let d = if ctx == Context::Position {
                     Dim::LENGTH
                 } else {
@@ -351,7 +389,7 @@ impl Evaluator<'_> {
                 };
                 self.diags.push(Diag::ContextVariable {
                     name: name.to_string(),
-                    what,
+                    what: format!("the end-point's {what}"),
                     where_allowed,
                     span,
                 });

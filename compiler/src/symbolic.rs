@@ -60,6 +60,7 @@ pub fn lower(e: &Expr, names: &HashMap<String, Val>, space: usize) -> Option<Com
                 "vx" => vec![E::Var(Var::Vx)],
                 "vy" => vec![E::Var(Var::Vy)],
                 "vz" => vec![E::Var(Var::Vz)],
+                "t" => vec![E::Var(Var::T)],
                 "p" => axes[..space].iter().map(|v| E::Var(*v)).collect(),
                 "v" => vel[..space].iter().map(|v| E::Var(*v)).collect(),
                 _ => return None,
@@ -193,6 +194,8 @@ fn pow(a: E, p: f64) -> E {
 pub struct State {
     pub x: [f64; 3],
     pub v: [f64; 3],
+    /// The time since the phase began, s.
+    pub t: f64,
 }
 
 /// Evaluates a tree at a state with the controller's evaluator
@@ -200,14 +203,16 @@ pub struct State {
 /// is the value the controller will compute, to the bit. A tree the runtime
 /// refuses (wrong arity, too deep) evaluates to NaN.
 pub fn evaluate(e: &E, s: &State) -> f64 {
-    let state = [s.x[0], s.x[1], s.x[2], s.v[0], s.v[1], s.v[2]];
+    let state = [s.x[0], s.x[1], s.x[2], s.v[0], s.v[1], s.v[2], s.t];
     CompiledExpr::compile(e).map_or(f64::NAN, |c| c.eval(&state))
 }
 
 /// The value of a constant tree as the runtime computes it, when finite:
 /// folding a constant never changes the bits the controller would compute.
 fn fold(e: &E) -> Option<f64> {
-    let c = CompiledExpr::compile(e).ok()?.eval(&[0.0; 6]);
+    let c = CompiledExpr::compile(e)
+        .ok()?
+        .eval(&[0.0; imp_runtime::expr::STATE]);
     c.is_finite().then_some(c)
 }
 
@@ -378,6 +383,7 @@ mod tests {
         let s = State {
             x: [0.7, 0.4, 0.0],
             v: [0.0; 3],
+            t: 0.0,
         };
         for src in cases {
             let u = lower_src(src, 2).remove(0);
@@ -442,10 +448,10 @@ mod tests {
             let mut rng = crate::prove::tests::Rng(seed);
             let e = constants_only(crate::prove::tests::random_expr(&mut rng, 5), c);
             let Ok(direct) = CompiledExpr::compile(&e) else { return Ok(()) };
-            let direct = direct.eval(&[0.0; 6]);
+            let direct = direct.eval(&[0.0; imp_runtime::expr::STATE]);
             let folded = simplify(e.clone());
             let Ok(after) = CompiledExpr::compile(&folded) else { return Ok(()) };
-            let after = after.eval(&[0.0; 6]);
+            let after = after.eval(&[0.0; imp_runtime::expr::STATE]);
             proptest::prop_assert!(
                 direct.to_bits() == after.to_bits() || (direct.is_nan() && after.is_nan()),
                 "{e:?}: {direct} unfolded, {after} folded to {folded:?}"
@@ -458,15 +464,17 @@ mod tests {
         fn derivatives_agree_with_the_runtime_on_random_trees(seed in proptest::prelude::any::<u64>()) {
             let mut rng = crate::prove::tests::Rng(seed);
             let e = crate::prove::tests::random_expr(&mut rng, 4);
-            let Some(de) = derivative(&e, Var::X) else { return Ok(()) };
+            // By a coordinate and by the time in the phase (issue 13 §7).
+            let (var, k) = if seed % 2 == 0 { (Var::X, 0) } else { (Var::T, 6) };
+            let Some(de) = derivative(&e, var) else { return Ok(()) };
             let (Ok(f), Ok(df)) = (CompiledExpr::compile(&e), CompiledExpr::compile(&de)) else {
                 return Ok(());
             };
-            let s = [0.37, -0.61, 0.23, 0.52, -0.44, 0.71];
+            let s = [0.37, -0.61, 0.23, 0.52, -0.44, 0.71, 0.29];
             let central = |h: f64| {
                 let (mut a, mut b) = (s, s);
-                a[0] += h;
-                b[0] -= h;
+                a[k] += h;
+                b[k] -= h;
                 (f.eval(&a) - f.eval(&b)) / (2.0 * h)
             };
             let (coarse, fine) = (central(1e-5), central(1e-6));
@@ -479,8 +487,8 @@ mod tests {
             // A step lost to rounding (x added to 1e48) measures nothing.
             let resolved = {
                 let (mut a, mut b) = (s, s);
-                a[0] += 1e-6;
-                b[0] -= 1e-6;
+                a[k] += 1e-6;
+                b[k] -= 1e-6;
                 f.eval(&a) != f.eval(&b)
             };
             let smooth = smooth && resolved;
@@ -500,6 +508,7 @@ mod tests {
         let s = State {
             x: [0.0; 3],
             v: [3.0, 4.0, 0.0],
+            t: 0.0,
         };
         assert!((evaluate(&c[0], &s) + 2.0 * 5.0 * 3.0).abs() < 1e-12);
         assert!((evaluate(&c[1], &s) + 2.0 * 5.0 * 4.0).abs() < 1e-12);

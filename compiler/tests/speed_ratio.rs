@@ -15,7 +15,9 @@
 //! and obstacle 2.62, tolerance gains 1.51 (against its run without the
 //! noise), wiping 15.64 and 8.40, peg in hole 1.57 and 2.23, a stiff damper
 //! 1.46 and, where the sampled loop overshoots 2.03, a timeout that jumps past
-//! a phase 1.54 and 7.26. When the test was written: 1.0–469×.
+//! a phase 1.54 and 7.26, a mass driven by a force that changes with time
+//! 1.15 (0.2 m/s against 0.1742 m/s, the closed form's peak). When the test was
+//! written: 1.0–469×.
 //!
 //! The bound of a first phase holds for the world's declared start; a later
 //! phase's for the state in which a phase that leads to it ended, by the ending
@@ -119,6 +121,32 @@ world {
 }
 ";
 
+/// A field that changes with the time in the phase (issue 13 §7): a force
+/// F(t) = (2 N sin(3 rad/s t), 0) on a 10 N*s/m damper, a time-varying active
+/// source. Its force is bounded over the workspace and every time of the phase by
+/// 2 N, so the dissipation bound is F/λ = 0.2 m/s against the driven mass's steady
+/// speed amplitude F₀/√(b² + m²ω²) = 0.1715 m/s (compiler/tests/time_fields.rs holds
+/// its energy against the closed form).
+const TIME_DRIVEN: &str = "robot arm = planar {
+    link upper length 0.5 m, mass 2 kg
+    link fore length 0.4 m, mass 1.5 kg
+}
+endpoint {
+    mass 2 kg
+}
+task driven {
+    damper air 10 N*s/m
+    phase shake for 2 s {
+        field push force (2 N * sin(t * 3 rad/s), 0 N)
+    }
+    workspace from (0.3 m, 0.2 m) to (0.7 m, 0.6 m)
+}
+world {
+    start q (0 deg, 90 deg)
+    duration 2 s
+}
+";
+
 /// Why a phase may stay above 3×, by `file:phase`, with the largest ratio
 /// allowed there.
 const EXCEPTIONS: &[(&str, f64, &str)] = &[
@@ -203,6 +231,7 @@ fn proved_speed_bounds_are_within_three_times_the_simulated_peak() {
     all.extend(ratios("peg_in_hole", PEG_IN_HOLE, "peg_in_hole.imp"));
     all.extend(ratios("stiff_damper", STIFF_DAMPER, "stiff_damper.imp"));
     all.extend(ratios("jump_past", JUMP_PAST, "jump_past.imp"));
+    all.extend(ratios("time_driven", TIME_DRIVEN, "time_driven.imp"));
     let mut problems = Vec::new();
     for (phase, bound, peak) in all.iter().map(|(p, b, k)| (p, *b, *k)) {
         let ratio = bound / peak;

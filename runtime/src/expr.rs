@@ -8,7 +8,8 @@
 //! in the control tick is one pass over the operations, touching no heap and no strings,
 //! and gives bit for bit the result of evaluating the tree directly (a test pins this).
 //! The variables are the end-point state in SI units, world frame: position `x, y, z`
-//! (m) and velocity `vx, vy, vz` (m/s).
+//! (m) and velocity `vx, vy, vz` (m/s), and the time since the phase began, `t` (s;
+//! issue 13 §7).
 //!
 //! [`program::Expr`]: crate::program::Expr
 
@@ -18,13 +19,17 @@ use crate::program::{Expr, Func, Var};
 /// refused at load.
 pub const MAX_STACK: usize = 32;
 
-/// The state an expression reads: `[x, y, z, vx, vy, vz]`, m and m/s, world frame.
-pub type ExprState = [f64; 6];
+/// The state an expression reads: `[x, y, z, vx, vy, vz, t]`, m, m/s and s, world
+/// frame; `t` is the time since the phase began.
+pub type ExprState = [f64; STATE];
 
-/// Registers: the six state variables, then one temporary per stack level. A power of
-/// two, so that masking an index proves it in bounds.
+/// How many variables an expression state holds.
+pub const STATE: usize = 7;
+
+/// Registers: the seven state variables, then one temporary per stack level. A power
+/// of two, so that masking an index proves it in bounds.
 const REGISTERS: usize = 64;
-const _: () = assert!(6 + MAX_STACK <= REGISTERS);
+const _: () = assert!(STATE + MAX_STACK <= REGISTERS);
 
 /// Functions of one argument.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -179,9 +184,11 @@ pub struct CompiledExpr {
     ops: Vec<Op>,
     /// The register holding the value once `ops` have run.
     result: u8,
-    /// Registers the code touches (the state's six and the temporaries it writes), so
-    /// that evaluation sets up no larger a register file than it needs.
+    /// Registers the code touches (the state's seven and the temporaries it writes),
+    /// so that evaluation sets up no larger a register file than it needs.
     registers: u8,
+    /// Whether the code reads the time `t`.
+    time: bool,
 }
 
 fn func_name(func: Func) -> &'static str {
@@ -206,6 +213,12 @@ fn arity(func: Func) -> usize {
     }
 }
 
+/// Where a variable sits in an [`ExprState`]: `x, y, z, vx, vy, vz, t` are 0–6. The
+/// one mapping; the compiler's enclosures and polynomials index their boxes by it.
+pub fn state_index(var: Var) -> usize {
+    usize::from(var_index(var))
+}
+
 fn var_index(var: Var) -> u8 {
     match var {
         Var::X => 0,
@@ -214,6 +227,7 @@ fn var_index(var: Var) -> u8 {
         Var::Vx => 3,
         Var::Vy => 4,
         Var::Vz => 5,
+        Var::T => 6,
     }
 }
 
@@ -362,7 +376,10 @@ impl CompiledExpr {
         let mut ops = Vec::new();
         let mut stack: Vec<Slot> = Vec::new();
         // The temporary of stack level `level`.
-        let temp = |level: usize| (6 + level) as u8;
+        let temp = |level: usize| (STATE + level) as u8;
+        let time = code
+            .iter()
+            .any(|step| matches!(step, Postfix::Var(i) if *i == var_index(Var::T)));
         for step in code {
             match step {
                 Postfix::Const(value) => stack.push(Slot::Const(value)),
@@ -465,24 +482,34 @@ impl CompiledExpr {
                 | Op::CDiv { dst, .. }
                 | Op::Binary { dst, .. } => dst + 1,
             })
-            .fold(6, u8::max);
+            .fold(STATE as u8, u8::max);
         Ok(Self {
             ops,
             result,
             registers,
+            time,
         })
     }
 
     /// A constant expression.
     pub fn constant(value: f64) -> Self {
         Self {
-            ops: vec![Op::Load { dst: 6, value }],
-            result: 6,
-            registers: 7,
+            ops: vec![Op::Load {
+                dst: STATE as u8,
+                value,
+            }],
+            result: STATE as u8,
+            registers: STATE as u8 + 1,
+            time: false,
         }
     }
 
-    /// Evaluates the expression at `state` (`[x, y, z, vx, vy, vz]`, SI). Never
+    /// Whether the expression reads the time since the phase began, `t`.
+    pub fn reads_time(&self) -> bool {
+        self.time
+    }
+
+    /// Evaluates the expression at `state` (`[x, y, z, vx, vy, vz, t]`, SI). Never
     /// allocates; IEEE rules apply (a logarithm of a negative number is NaN).
     pub fn eval(&self, state: &ExprState) -> f64 {
         // A register file of the size the code needs: zeroing 64 registers for a
@@ -503,7 +530,7 @@ impl CompiledExpr {
         const { assert!(N.is_power_of_two() && N >= 8 && N <= REGISTERS) };
         let mask = N - 1;
         let mut r = [0.0f64; N];
-        r[..6].copy_from_slice(state);
+        r[..STATE].copy_from_slice(state);
         for op in &self.ops {
             match *op {
                 Op::Load { dst, value } => r[dst as usize & mask] = value,
@@ -628,7 +655,11 @@ mod tests {
 
     #[test]
     fn leaves_and_constants_alone_compile() {
-        let s = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let s = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        assert_eq!(
+            CompiledExpr::compile(&Expr::Var(Var::T)).unwrap().eval(&s),
+            7.0
+        );
         assert_eq!(
             CompiledExpr::compile(&Expr::Var(Var::Vy)).unwrap().eval(&s),
             5.0
@@ -671,7 +702,7 @@ mod tests {
             )),
         );
         let c = CompiledExpr::compile(&e).unwrap();
-        let s = [-0.7, 0.3, 0.4, 2.0, 3.0, 0.0];
+        let s = [-0.7, 0.3, 0.4, 2.0, 3.0, 0.0, 0.0];
         let truth = 3.0 * 0.49 + 0.3f64.sin() * 2.0 - 0.4f64.atan2(2.0) / 3.0;
         assert!((c.eval(&s) - truth).abs() < 1e-15);
     }
@@ -694,6 +725,6 @@ mod tests {
         for _ in 0..40 {
             e = Expr::Add(b(e), b(Expr::Const(1.0)));
         }
-        assert_eq!(CompiledExpr::compile(&e).unwrap().eval(&[0.0; 6]), 41.0);
+        assert_eq!(CompiledExpr::compile(&e).unwrap().eval(&[0.0; STATE]), 41.0);
     }
 }

@@ -755,7 +755,8 @@ pub enum Expr {
     Call(Func, Vec<Expr>),
 }
 
-/// The state variables an expression may read.
+/// The state variables an expression may read: the end-point's position (m) and
+/// velocity (m/s), world frame, and the time since the phase began (s).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Var {
     X,
@@ -764,6 +765,9 @@ pub enum Var {
     Vx,
     Vy,
     Vz,
+    /// The time since the phase began, s (issue 13 §7; version 2, never in a
+    /// version-1 program).
+    T,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -47,7 +47,7 @@ pub struct Pool<'a> {
 }
 
 /// Every variable of an expression state.
-pub const VARS: [Var; 6] = [Var::X, Var::Y, Var::Z, Var::Vx, Var::Vy, Var::Vz];
+pub const VARS: [Var; 7] = [Var::X, Var::Y, Var::Z, Var::Vx, Var::Vy, Var::Vz, Var::T];
 
 /// Every function an expression may call.
 pub const FUNCS: [Func; 10] = [

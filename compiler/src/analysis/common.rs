@@ -11,14 +11,28 @@ pub(crate) fn hill_peak_force(shape: &Shape, height: f64, radius: f64) -> f64 {
 }
 
 /// The box the analyses sample: the declared workspace, or the box around
-/// the robot's reachable set.
+/// the robot's reachable set, and the times since a phase began that its fields
+/// are proved over.
 #[derive(Clone, Debug)]
 pub(crate) struct Region {
     pub(crate) lo: Vec<f64>,
     pub(crate) hi: Vec<f64>,
+    /// The longest any phase with a field that reads `t` can last, s: every proof
+    /// over the region holds for 0 ≤ t ≤ `time` (issue 13 §7; zero when no field
+    /// reads `t`, and then the proofs are at t = 0, which no field reads).
+    pub(crate) time: f64,
 }
 
 impl Region {
+    /// The states the proofs range over: positions in the region, velocities
+    /// `vlo ≤ v ≤ vhi` (m/s), and every time 0 ≤ t ≤ [`Region::time`].
+    pub(crate) fn states(&self, vlo: &[f64], vhi: &[f64]) -> crate::prove::StateBox {
+        crate::prove::during(
+            crate::prove::state_box(&self.lo, &self.hi, vlo, vhi),
+            self.time,
+        )
+    }
+
     pub(crate) fn corners(&self) -> Vec<Vec<f64>> {
         let n = self.lo.len();
         (0..1usize << n)

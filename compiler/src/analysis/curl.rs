@@ -48,7 +48,7 @@ pub(crate) fn check_curl(
     let axes = ["x", "y", "z"];
     let n = force.len();
     let mut proof = CurlProof::Exact;
-    let region_box = prove::state_box(&region.lo, &region.hi, &[], &[]);
+    let region_box = region.states(&[], &[]);
     for i in 0..n {
         for j in i + 1..n {
             let component = format!("∂F{}/∂{} − ∂F{}/∂{}", axes[j], axes[i], axes[i], axes[j]);

@@ -64,6 +64,7 @@ fn key(force: &[E], region: &Region) -> u64 {
     for x in region.lo.iter().chain(&region.hi) {
         x.to_bits().hash(&mut h);
     }
+    region.time.to_bits().hash(&mut h);
     let mut stack: Vec<&E> = force.iter().rev().collect();
     while let Some(e) = stack.pop() {
         std::mem::discriminant(e).hash(&mut h);
@@ -108,7 +109,7 @@ fn max_force(force: &[E], region: &Region) -> f64 {
         .reduce(|a, b| E::Add(Box::new(a), Box::new(b)));
     let Some(squares) = squares else { return 0.0 };
     let norm = E::Call(Func::Sqrt, vec![squares]);
-    let b = prove::restrict(prove::state_box(&region.lo, &region.hi, &[], &[]), &[&norm]);
+    let b = prove::restrict(region.states(&[], &[]), &[&norm]);
     let Ok(f) = PolyObjective::new(&norm) else {
         return f64::INFINITY;
     };

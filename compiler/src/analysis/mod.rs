@@ -65,6 +65,22 @@ pub(crate) struct Lowered<'p> {
     pub tolerance: &'p Option<(Vec<f64>, Vec<f64>)>,
 }
 
+/// A user potential or force field that reads `t` (issue 13 §7): an active source
+/// whose power the speed bound counts, or E0124 where that power has no bound.
+fn time_varying(lw: &mut Sink, l: &Lowered<'_>, region: &Region, active: &mut Vec<ActiveSource>) {
+    let name = &l.primitive.name;
+    if let Some((why, remedy)) = sources::unbounded_power(&l.primitive.field, region) {
+        lw.diags.push(Diag::TimePower {
+            name: name.clone(),
+            why,
+            remedy,
+            time: number(region.time),
+            span: sources::time_span(l),
+        });
+    }
+    active.push(sources::time_varying(&l.primitive.field, name, region));
+}
+
 /// Proves what can be proved about a finished program: reads it and its span
 /// table, changes nothing, and returns the diagnostics and the certificates.
 pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certificates) {
@@ -95,14 +111,35 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             (phase, lowered)
         })
         .collect();
+    // A field that reads `t` is proved over every time its phases can reach: the
+    // longest of their durations. A phase with none could last without end, and
+    // the energy a time-varying field puts in with it (E0123).
+    let mut time: f64 = 0.0;
+    for (phase, lowered) in &phases {
+        for l in lowered {
+            if !sources::reads_time(&l.primitive.field) {
+                continue;
+            }
+            match phase.duration {
+                Some(d) => time = time.max(d),
+                None => lw.diags.push(Diag::TimeUnbounded {
+                    name: l.primitive.name.clone(),
+                    phase: phase.name.clone(),
+                    span: sources::time_span(l),
+                }),
+            }
+        }
+    }
     let region = match &limits.workspace {
         Some((lo, hi)) => Region {
             lo: lo.iter().zip(hi).map(|(a, b)| a.min(*b)).collect(),
             hi: lo.iter().zip(hi).map(|(a, b)| a.max(*b)).collect(),
+            time,
         },
         None => Region {
             lo: info.center.iter().map(|c| c - info.reach.1).collect(),
             hi: info.center.iter().map(|c| c + info.reach.1).collect(),
+            time,
         },
     };
     let mut nonlinear_dampers: Vec<(String, Span)> = Vec::new();
@@ -214,13 +251,21 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                     {
                         unproved_fields.insert(name.clone());
                     }
+                    if first && sources::reads_time(&l.primitive.field) {
+                        time_varying(lw, l, &region, &mut active);
+                    }
+                }
+                Field::Potential { .. } => {
+                    if first && sources::reads_time(&l.primitive.field) {
+                        time_varying(lw, l, &region, &mut active);
+                    }
                 }
                 Field::Bias { force } => {
                     if first {
                         active.push(sources::bias(&name, force, &region));
                     }
                 }
-                Field::Barrier { .. } | Field::Potential { .. } | Field::Posture { .. } => {}
+                Field::Barrier { .. } | Field::Posture { .. } => {}
                 Field::Orientation {
                     target,
                     stiffness,

@@ -116,10 +116,7 @@ pub(crate) fn check_nonlinear_damper(
     };
     let limit = vec![top; n];
     let low: Vec<f64> = limit.iter().map(|t| -t).collect();
-    let b = prove::restrict(
-        prove::state_box(&region.lo, &region.hi, &low, &limit),
-        &[&power],
-    );
+    let b = prove::restrict(region.states(&low, &limit), &[&power]);
     let objective = Power { inner, top, n };
     match prove::prove_at_most(&objective, &b, POWER_TOLERANCE, PASSIVITY_BUDGET) {
         Verdict::Proved { .. } => {

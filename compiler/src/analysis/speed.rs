@@ -409,12 +409,26 @@ struct Context<'a> {
     /// The control period, s: the dissipation bound holds for the sampled loop
     /// only where one period's velocity update contracts ([`dissipation_bound`]).
     dt: f64,
+    /// The longest the phase lasts, s: a field that reads `t` puts in at most its
+    /// power bound times this (issue 13 §7).
+    time: f64,
 }
 
 impl Context<'_> {
     /// Whether a field is one the end-point's energy leaves out.
     fn outside(&self, field: &Field) -> bool {
         self.redundant && matches!(field, Field::Posture { .. } | Field::Barrier { .. })
+    }
+
+    /// The most energy a field that reads `t` puts in over the phase, J: its power
+    /// bound (`sources::time_power`) times the phase's duration; zero for every
+    /// other field.
+    fn injected(&self, field: &Field) -> f64 {
+        if !super::sources::reads_time(field) {
+            return 0.0;
+        }
+        let power = super::sources::time_power(field, self.region);
+        if power == 0.0 { 0.0 } else { power * self.time }
     }
 }
 
@@ -512,8 +526,13 @@ fn released_anywhere(field: &Field, ctx: &Context<'_>) -> f64 {
             }
         }
         Field::Hill { height, .. } => *height,
-        Field::Potential { potential, .. } => potential_range(potential, region),
-        Field::ForceField { force } => field_energy_range(force, region, ctx.forces),
+        // Over every time of the phase, plus what the time variation puts in.
+        Field::Potential { potential, .. } => {
+            potential_range(potential, region) + ctx.injected(field)
+        }
+        Field::ForceField { force } => {
+            field_energy_range(force, region, ctx.forces) + ctx.injected(field)
+        }
         Field::Bias { force } => norm(force) * region.diagonal(),
         Field::Posture { q, stiffness, .. } => q
             .iter()
@@ -590,10 +609,12 @@ fn released_in(field: &Field, ctx: &Context<'_>, balls: &[Ball]) -> f64 {
                     let around = Region {
                         lo: b.center.iter().map(|c| c - b.radius).collect(),
                         hi: b.center.iter().map(|c| c + b.radius).collect(),
+                        time: ctx.region.time,
                     };
                     potential_extremes(potential, &around).0 + below
                 })
                 .fold(0.0, f64::max)
+                + ctx.injected(field)
         }
         _ => anywhere,
     };
@@ -728,6 +749,7 @@ pub(crate) fn speed_bound(
         redundant,
         forces,
         dt,
+        time: phase.duration.unwrap_or(region.time),
     };
     let n = region.lo.len();
     let coupling = Coupling::of(phase, endpoint, redundant, guarded);
@@ -909,7 +931,13 @@ pub(crate) fn speed_bound(
             if let Some(before) = exit.energy {
                 let added: Vec<(String, f64)> = lowered
                     .iter()
-                    .filter(|l| !exit.primitives.contains(l.primitive))
+                    // A field that reads `t` starts over with the phase (t is the
+                    // time in the phase): its potential may jump, so it counts as
+                    // added.
+                    .filter(|l| {
+                        !exit.primitives.contains(l.primitive)
+                            || super::sources::reads_time(&l.primitive.field)
+                    })
                     .map(|l| (l.primitive.name.clone(), released(&l.primitive.field)))
                     .filter(|p| p.1 > 0.0)
                     .collect();
@@ -1317,7 +1345,13 @@ fn spin_entry(
             if let Some(e) = before.and_then(|a| a.energy) {
                 let added: Vec<(String, f64)> = lowered
                     .iter()
-                    .filter(|l| !exit.primitives.contains(l.primitive))
+                    // A field that reads `t` starts over with the phase (t is the
+                    // time in the phase): its potential may jump, so it counts as
+                    // added.
+                    .filter(|l| {
+                        !exit.primitives.contains(l.primitive)
+                            || super::sources::reads_time(&l.primitive.field)
+                    })
                     .filter_map(there)
                     .collect();
                 let more: f64 = added.iter().map(|p| p.1).sum();
@@ -1571,9 +1605,13 @@ fn start_energy(
         let primitive = phase.primitives.iter().find(|p| &p.name == name)?;
         let energy = match (&primitive.field, field) {
             (Field::Potential { potential, .. }, TaskField::Potential(f)) => {
-                f.potential(&state) + potential_extremes(potential, region).1
+                f.potential(&state)
+                    + potential_extremes(potential, region).1
+                    + ctx.injected(&primitive.field)
             }
-            (Field::ForceField { force }, _) => ctx.forces.max_force(force, region) * farthest,
+            (Field::ForceField { force }, _) => {
+                ctx.forces.max_force(force, region) * farthest + ctx.injected(&primitive.field)
+            }
             (Field::Bias { force }, _) => norm(force) * farthest,
             (Field::Valley { .. } | Field::Hill { .. }, f) => f.potential(&state).max(0.0),
             _ => 0.0,
@@ -1972,10 +2010,7 @@ fn potential_range(potential: &E, region: &Region) -> f64 {
 /// Rigorous upper bounds of max U and of −min U over the region, J (+∞ where
 /// they cannot be bounded).
 fn potential_extremes(potential: &E, region: &Region) -> (f64, f64) {
-    let b = prove::restrict(
-        prove::state_box(&region.lo, &region.hi, &[], &[]),
-        &[potential],
-    );
+    let b = prove::restrict(region.states(&[], &[]), &[potential]);
     let upper = |e: &E| -> f64 {
         let Ok(f) = PolyObjective::new(e) else {
             return f64::INFINITY;

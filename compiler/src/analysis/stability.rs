@@ -153,7 +153,7 @@ pub(crate) fn stability(
 /// or no finite enclosure.
 fn small_speed_damping(force: &[E], space: usize, region: &Region) -> Option<Vec<Vec<Interval>>> {
     let vel = [Var::Vx, Var::Vy, Var::Vz];
-    let at_rest = prove::state_box(&region.lo, &region.hi, &[0.0; 3], &[0.0; 3]);
+    let at_rest = region.states(&[0.0; 3], &[0.0; 3]);
     let mut d = vec![vec![Interval::point(0.0); space]; space];
     for (j, f) in force.iter().enumerate().take(space) {
         for (i, v) in vel.iter().enumerate().take(space) {

@@ -274,6 +274,7 @@ fn a_smooth_potential_has_its_gradient() {
     let state = crate::symbolic::State {
         x: [0.3, -0.2, 0.0],
         v: [0.0; 3],
+        t: 0.0,
     };
     // F = −∇U = −10 N/m · x.
     let f: Vec<f64> = force

@@ -112,7 +112,7 @@ fn upper_of(i: &Interval) -> f64 {
 }
 
 fn centre(b: &StateBox) -> ExprState {
-    let mut s = [0.0; 6];
+    let mut s = [0.0; imp_runtime::expr::STATE];
     for (x, i) in s.iter_mut().zip(b) {
         *x = i.mid();
     }
@@ -278,7 +278,7 @@ mod tests {
 
     fn square(lo: f64, hi: f64) -> StateBox {
         let z = Interval::point(0.0);
-        [Interval::new(lo, hi), Interval::new(lo, hi), z, z, z, z]
+        [Interval::new(lo, hi), Interval::new(lo, hi), z, z, z, z, z]
     }
 
     #[test]

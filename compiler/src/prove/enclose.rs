@@ -7,28 +7,19 @@
 //! exponent that is an integer of magnitude at most 16 is `powi`, any other is
 //! `powf`; `min`/`max` are IEEE `f64::min`/`max`.
 
-use imp_runtime::program::{Expr, Func, Var};
+use imp_runtime::program::{Expr, Func};
 
 use super::interval::Interval;
 
-/// A box of states `[x, y, z, vx, vy, vz]` (m, m/s, world frame); an unused
-/// variable is a degenerate interval.
-pub type StateBox = [Interval; 6];
+/// A box of states `[x, y, z, vx, vy, vz, t]` (m, m/s, world frame, and s since the
+/// phase began); an unused variable is a degenerate interval.
+pub type StateBox = [Interval; imp_runtime::expr::STATE];
 
 /// Deepest expression tree enclosed; deeper trees give [`Interval::ENTIRE`]
 /// (the runtime refuses trees this deep at load anyway).
 pub const MAX_DEPTH: usize = 256;
 
-fn var_index(var: Var) -> usize {
-    match var {
-        Var::X => 0,
-        Var::Y => 1,
-        Var::Z => 2,
-        Var::Vx => 3,
-        Var::Vy => 4,
-        Var::Vz => 5,
-    }
-}
+use imp_runtime::expr::state_index as var_index;
 
 /// The runtime's rule for a constant exponent (`imp_runtime::expr::power`).
 fn power(base: Interval, exponent: f64) -> Interval {
@@ -92,6 +83,7 @@ fn enclose_at(e: &Expr, b: &StateBox, depth: usize) -> Interval {
 mod tests {
     use super::*;
     use imp_runtime::expr::CompiledExpr;
+    use imp_runtime::program::Var;
 
     fn b(e: Expr) -> Box<Expr> {
         Box::new(e)
@@ -103,6 +95,7 @@ mod tests {
             Interval::new(0.0, 2.0),
             Interval::point(0.0),
             Interval::new(-3.0, 3.0),
+            Interval::point(0.0),
             Interval::point(0.0),
             Interval::point(0.0),
         ]
@@ -156,6 +149,7 @@ mod tests {
                         0.2 * j as f64,
                         0.0,
                         -3.0 + 0.6 * k as f64,
+                        0.0,
                         0.0,
                         0.0,
                     ];

@@ -102,23 +102,12 @@ impl Objective for PolyObjective {
     }
 }
 
-/// Whether `e` reads the state variable with index `k` (0–5: x, y, z, vx,
-/// vy, vz).
+/// Whether `e` reads the state variable with index `k` (0–6: x, y, z, vx,
+/// vy, vz, t; [`imp_runtime::expr::state_index`]).
 pub fn reads(e: &Expr, k: usize) -> bool {
-    use imp_runtime::program::Var;
     match e {
         Expr::Const(_) => false,
-        Expr::Var(v) => {
-            let i = match v {
-                Var::X => 0,
-                Var::Y => 1,
-                Var::Z => 2,
-                Var::Vx => 3,
-                Var::Vy => 4,
-                Var::Vz => 5,
-            };
-            i == k
-        }
+        Expr::Var(v) => imp_runtime::expr::state_index(*v) == k,
         Expr::Neg(a) | Expr::Pow(a, _) => reads(a, k),
         Expr::Add(a, b) | Expr::Sub(a, b) | Expr::Mul(a, b) | Expr::Div(a, b) => {
             reads(a, k) || reads(b, k)
@@ -139,9 +128,9 @@ pub fn restrict(mut b: StateBox, exprs: &[&Expr]) -> StateBox {
 }
 
 /// The box `lo ≤ p ≤ hi` (m, task space, world frame; unused axes 0) times
-/// `vlo ≤ v ≤ vhi` (m/s).
+/// `vlo ≤ v ≤ vhi` (m/s), at the phase's start (t = 0; [`during`] widens it).
 pub fn state_box(lo: &[f64], hi: &[f64], vlo: &[f64], vhi: &[f64]) -> StateBox {
-    let mut b = [Interval::point(0.0); 6];
+    let mut b = [Interval::point(0.0); imp_runtime::expr::STATE];
     for k in 0..3 {
         if let (Some(a), Some(c)) = (lo.get(k), hi.get(k)) {
             b[k] = Interval::new(a.min(*c), a.max(*c));
@@ -150,6 +139,14 @@ pub fn state_box(lo: &[f64], hi: &[f64], vlo: &[f64], vhi: &[f64]) -> StateBox {
             b[3 + k] = Interval::new(a.min(*c), a.max(*c));
         }
     }
+    b
+}
+
+/// `b` over the times `0 ≤ t ≤ time` since the phase began (s): the interval a
+/// field that reads `t` is proved over (issue 13 §7).
+pub fn during(mut b: StateBox, time: f64) -> StateBox {
+    let t = imp_runtime::expr::state_index(imp_runtime::program::Var::T);
+    b[t] = Interval::new(0.0, time.max(0.0));
     b
 }
 

@@ -9,13 +9,13 @@
 
 use std::collections::BTreeMap;
 
-use imp_runtime::program::{Expr, Func, Var};
+use imp_runtime::program::{Expr, Func};
 
 use super::enclose::StateBox;
 use super::interval::Interval;
 
-/// Exponents of `[x, y, z, vx, vy, vz]`.
-type Monomial = [u8; 6];
+/// Exponents of `[x, y, z, vx, vy, vz, t]`.
+type Monomial = [u8; imp_runtime::expr::STATE];
 
 /// Largest total degree and number of terms expanded; beyond them an
 /// expression is not treated as a polynomial.
@@ -28,28 +28,19 @@ pub struct Poly {
     terms: BTreeMap<Monomial, Interval>,
 }
 
-fn var_index(var: Var) -> usize {
-    match var {
-        Var::X => 0,
-        Var::Y => 1,
-        Var::Z => 2,
-        Var::Vx => 3,
-        Var::Vy => 4,
-        Var::Vz => 5,
-    }
-}
+use imp_runtime::expr::state_index as var_index;
 
 impl Poly {
     fn constant(c: Interval) -> Self {
         let mut terms = BTreeMap::new();
-        terms.insert([0; 6], c);
+        terms.insert([0; imp_runtime::expr::STATE], c);
         Self { terms }
     }
 
     fn as_constant(&self) -> Option<Interval> {
         match self.terms.len() {
             0 => Some(Interval::point(0.0)),
-            1 => self.terms.get(&[0; 6]).copied(),
+            1 => self.terms.get(&[0; imp_runtime::expr::STATE]).copied(),
             _ => None,
         }
     }
@@ -67,7 +58,7 @@ impl Poly {
         let mut terms: BTreeMap<Monomial, Interval> = BTreeMap::new();
         for (a, ca) in &self.terms {
             for (b, cb) in &other.terms {
-                let mut m = [0u8; 6];
+                let mut m = [0u8; imp_runtime::expr::STATE];
                 let mut degree = 0u32;
                 for k in 0..6 {
                     m[k] = a[k].checked_add(b[k])?;
@@ -107,7 +98,7 @@ impl Poly {
         Some(match e {
             Expr::Const(c) => Self::constant(Interval::point(*c)),
             Expr::Var(v) => {
-                let mut m = [0u8; 6];
+                let mut m = [0u8; imp_runtime::expr::STATE];
                 m[var_index(*v)] = 1;
                 let mut terms = BTreeMap::new();
                 terms.insert(m, Interval::point(1.0));
@@ -175,6 +166,7 @@ impl Poly {
 mod tests {
     use super::*;
     use crate::symbolic::{derivative, simplify};
+    use imp_runtime::program::Var;
 
     fn lower(src: &str) -> Vec<Expr> {
         let e = imp_grammar::parse_expr(src).unwrap();

@@ -2,7 +2,7 @@
 //! expression trees, enclosed over random boxes, must contain every value
 //! `CompiledExpr::eval` computes at states inside.
 
-use imp_runtime::expr::CompiledExpr;
+use imp_runtime::expr::{CompiledExpr, STATE};
 use imp_runtime::program::{Expr, Func, Var};
 pub(crate) use imp_runtime::testing::Rng;
 use imp_runtime::testing::{Pool, random_expr as random_tree};
@@ -22,10 +22,10 @@ pub(crate) fn random_expr(rng: &mut Rng, depth: u32) -> Expr {
     random_tree(rng, depth, &POOL)
 }
 
-fn random_box(rng: &mut Rng) -> (StateBox, [f64; 6], [f64; 6]) {
-    let mut lo = [0.0; 6];
-    let mut hi = [0.0; 6];
-    for k in 0..6 {
+fn random_box(rng: &mut Rng) -> (StateBox, [f64; STATE], [f64; STATE]) {
+    let mut lo = [0.0; STATE];
+    let mut hi = [0.0; STATE];
+    for k in 0..STATE {
         let a = 4.0 * rng.unit() - 2.0;
         let w = if rng.below(3) == 0 {
             0.0
@@ -35,7 +35,12 @@ fn random_box(rng: &mut Rng) -> (StateBox, [f64; 6], [f64; 6]) {
         lo[k] = a;
         hi[k] = a + w;
     }
-    (state_box(&lo[..3], &hi[..3], &lo[3..], &hi[3..]), lo, hi)
+    // The time since the phase began is never negative.
+    lo[6] = lo[6].abs();
+    hi[6] = lo[6] + (hi[6] - lo[6]).abs();
+    let mut b = state_box(&lo[..3], &hi[..3], &lo[3..6], &hi[3..6]);
+    b[6] = Interval::new(lo[6], hi[6]);
+    (b, lo, hi)
 }
 
 proptest! {
@@ -51,8 +56,8 @@ proptest! {
         let (b, lo, hi) = random_box(&mut rng);
         let wide = enclose(&e, &b);
         for _ in 0..16 {
-            let mut s = [0.0; 6];
-            for k in 0..6 {
+            let mut s = [0.0; STATE];
+            for k in 0..STATE {
                 s[k] = lo[k] + (hi[k] - lo[k]) * rng.unit();
             }
             let v = c.eval(&s);
@@ -73,7 +78,7 @@ fn a_point_enclosure_is_a_few_ulps_wide() {
         Box::new(Expr::Call(Func::Sin, vec![Expr::Var(Var::X)])),
         Box::new(Expr::Mul(x(), Box::new(Expr::Pow(x(), 3.0)))),
     );
-    let s = [0.3, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let s = [0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let v = CompiledExpr::compile(&e).unwrap().eval(&s);
     let i = enclose(&e, &s.map(Interval::point));
     assert!(i.contains(v));

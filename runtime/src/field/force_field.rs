@@ -1,5 +1,5 @@
-//! A user force field F(x), proved curl-free by the compiler; its potential is
-//! recovered by a line integral.
+//! A user force field F(x, t), proved curl-free at each t by the compiler; its
+//! potential is recovered by a line integral.
 
 use nalgebra::Vector3;
 
@@ -34,9 +34,9 @@ const GAUSS: [(f64, f64); 8] = {
     out
 };
 
-/// `F(x)` over `x, y, z` (m), N per axis, world frame.
+/// `F(x, t)` over `x, y, z` (m) and the phase's time `t` (s), N per axis, world frame.
 ///
-/// Its potential is `U(x) = −∫₀¹ F(σ x) · x dσ`, the work against the field along
+/// Its potential is `U(x, t) = −∫₀¹ F(σ x, t) · x dσ`, the work against the field along
 /// the straight line from the world origin (zero there), by 8-point Gauss–Legendre
 /// quadrature: exact for polynomial fields up to degree 15, and path-independent
 /// because the field is curl-free.
@@ -57,21 +57,27 @@ impl ForceField {
         })
     }
 
-    fn at(&self, x: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-        let state = [x[0], x[1], x[2], v[0], v[1], v[2]];
+    fn at(&self, x: &Vector3<f64>, v: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        let state = [x[0], x[1], x[2], v[0], v[1], v[2], t];
         Vector3::from_fn(|i, _| self.force.get(i).map_or(0.0, |e| e.eval(&state)))
+    }
+
+    /// Whether F reads the time since the phase began.
+    pub fn reads_time(&self) -> bool {
+        self.force.iter().any(CompiledExpr::reads_time)
     }
 
     /// Force on the end-point, N, world frame.
     pub fn force(&self, s: &FieldState) -> Vector3<f64> {
-        self.at(&s.x, &s.v)
+        self.at(&s.x, &s.v, s.phase_time)
     }
 
-    /// U(x), J, zero at the world origin.
+    /// U(x, t), J, zero at the world origin at every t (the line integral at the
+    /// phase's time).
     pub fn potential(&self, s: &FieldState) -> f64 {
         let mut work = 0.0;
         for (node, weight) in GAUSS {
-            work += weight * self.at(&(s.x * node), &s.v).dot(&s.x);
+            work += weight * self.at(&(s.x * node), &s.v, s.phase_time).dot(&s.x);
         }
         -work
     }

@@ -62,10 +62,17 @@ pub struct FieldState<'a> {
 }
 
 impl FieldState<'_> {
-    /// The variables of an expression: `[x, y, z, vx, vy, vz]`.
+    /// The variables of an expression: `[x, y, z, vx, vy, vz, t]`, `t` the time
+    /// since the phase began (issue 13 §7).
     pub fn expr_state(&self) -> ExprState {
         [
-            self.x[0], self.x[1], self.x[2], self.v[0], self.v[1], self.v[2],
+            self.x[0],
+            self.x[1],
+            self.x[2],
+            self.v[0],
+            self.v[1],
+            self.v[2],
+            self.phase_time,
         ]
     }
 }
@@ -166,13 +173,17 @@ impl TaskField {
     }
 
     /// Whether the field can inject energy: a bias, a moving target, a hill
-    /// carried by an invader, a damper towards a non-zero reference velocity.
+    /// carried by an invader, a damper towards a non-zero reference velocity, a
+    /// user potential or force field that reads the time `t` (its ∂U/∂t is power
+    /// the field puts in; issue 13 §7).
     pub fn is_active(&self) -> bool {
         match self {
             TaskField::Valley(f) => f.is_moving(),
             TaskField::Hill(f) => f.is_moving(),
             TaskField::Damper(f) => f.is_active(),
             TaskField::Bias(_) => true,
+            TaskField::Potential(f) => f.reads_time(),
+            TaskField::ForceField(f) => f.reads_time(),
             _ => false,
         }
     }

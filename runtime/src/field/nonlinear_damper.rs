@@ -1,5 +1,6 @@
-//! The nonlinear damper: F = f(v), one compiled expression per axis, with v · f(v) ≤ 0
-//! proved by the compiler (the force opposes motion).
+//! The nonlinear damper: F = f(v, t), one compiled expression per axis, with
+//! v · f(v, t) ≤ 0 proved by the compiler at every t of its phases (the force opposes
+//! motion).
 
 use nalgebra::Vector3;
 
@@ -7,7 +8,8 @@ use super::{FieldError, FieldState, compile_components};
 use crate::expr::CompiledExpr;
 use crate::program::Expr;
 
-/// `F = f(v)` over `vx, vy, vz` (m/s), N per axis, world frame.
+/// `F = f(v, t)` over `vx, vy, vz` (m/s) and the phase's time `t` (s), N per axis,
+/// world frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NonlinearDamper {
     force: Vec<CompiledExpr>,

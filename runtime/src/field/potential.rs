@@ -1,4 +1,4 @@
-//! A user potential U(x) with the compiler's gradient: F = −∇U.
+//! A user potential U(x, t) with the compiler's gradient: F = −∇U.
 
 use nalgebra::Vector3;
 
@@ -6,8 +6,10 @@ use super::{FieldError, FieldState, compile_components};
 use crate::expr::CompiledExpr;
 use crate::program::Expr;
 
-/// A user potential over `x, y, z` (m), J, and its force `−∇U`, N, as the
-/// compiler differentiated it. Conservative by construction.
+/// A user potential over `x, y, z` (m) and the phase's time `t` (s), J, and its
+/// force `−∇U` (the gradient in x only), N, as the compiler differentiated it.
+/// Conservative by construction at each fixed t; where U reads t, the field puts in
+/// the power ∂U/∂t and is an active source.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PotentialField {
     potential: CompiledExpr,
@@ -33,7 +35,12 @@ impl PotentialField {
         Vector3::from_fn(|i, _| self.force.get(i).map_or(0.0, |e| e.eval(&state)))
     }
 
-    /// U(x), J.
+    /// Whether U reads the time since the phase began.
+    pub fn reads_time(&self) -> bool {
+        self.potential.reads_time() || self.force.iter().any(CompiledExpr::reads_time)
+    }
+
+    /// U(x, t), J.
     pub fn potential(&self, s: &FieldState) -> f64 {
         self.potential.eval(&s.expr_state())
     }
