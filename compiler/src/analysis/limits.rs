@@ -20,16 +20,37 @@ pub(crate) fn check_in_workspace(
     span: Span,
 ) {
     let Some((a, b)) = workspace else { return };
-    let points = target_points(t);
-    let outside = points.iter().find(|p| {
-        p.iter()
-            .zip(a.iter().zip(b))
-            .any(|(x, (lo, hi))| *x < lo.min(*hi) - 1e-12 || *x > lo.max(*hi) + 1e-12)
-    });
+    let outside = match t {
+        // A spline's curve, enclosed: how far it gets beyond the box, at most the
+        // farthest any control point of a piece gets (the excess over a box is
+        // convex), refined to a point of the curve.
+        Target::Moving(Motion {
+            path: Path::Spline { points },
+            ..
+        }) => {
+            let n = a.len().min(b.len());
+            let beyond = |q: &nalgebra::Vector3<f64>| {
+                (0..n)
+                    .map(|k| (a[k].min(b[k]) - q[k]).max(q[k] - a[k].max(b[k])))
+                    .fold(f64::NEG_INFINITY, f64::max)
+            };
+            let (excess, at) = super::reach::spline_max(points, &beyond, &|piece| {
+                piece.iter().map(beyond).fold(f64::NEG_INFINITY, f64::max)
+            });
+            // The bound is at most 1e-12 m above the curve's largest excess; a
+            // written point is allowed 1e-12 m too.
+            (excess > 2e-12).then(|| at.as_slice()[..n].to_vec())
+        }
+        _ => target_points(t).into_iter().find(|p| {
+            p.iter()
+                .zip(a.iter().zip(b))
+                .any(|(x, (lo, hi))| *x < lo.min(*hi) - 1e-12 || *x > lo.max(*hi) + 1e-12)
+        }),
+    };
     if let Some(p) = outside {
         lw.diags.push(Diag::OutsideWorkspace {
             name: name.to_string(),
-            point: vector(p, "m"),
+            point: vector(&p, "m"),
             from: vector(a, "m"),
             to: vector(b, "m"),
             span,

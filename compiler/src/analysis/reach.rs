@@ -5,6 +5,7 @@
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
+use nalgebra::Vector3;
 
 use super::Sink;
 use super::common::{apart, distance, vector};
@@ -19,13 +20,30 @@ pub(crate) fn target_points(t: &Target) -> Vec<Vec<f64>> {
     }
 }
 
+/// The points whose joint ranges are checked: [`target_points`], except that a
+/// spline's are 32 points of its curve per knot interval. A joint range is no convex
+/// condition on the place, so a hull's control points (off the curve) would not
+/// enclose it either: along a spline the joint ranges are still sampled.
+fn range_points(t: &Target) -> Vec<Vec<f64>> {
+    match t {
+        Target::Moving(Motion {
+            path: Path::Spline { points },
+            ..
+        }) => imp_runtime::field::spline_curve(points, 32),
+        _ => target_points(t),
+    }
+}
+
 /// Points that bound a path: its vertices, or a circle's extreme points.
 fn path_points(p: &Path) -> Vec<Vec<f64>> {
     match p {
         Path::Line { from, to } => vec![from.clone(), to.clone()],
         Path::Polyline { points } | Path::MinimumJerk { points } => points.clone(),
-        // A spline may bulge beyond its points: the places its curve passes.
-        Path::Spline { points } => imp_runtime::field::spline_curve(points, 32),
+        // A spline may bulge beyond its points: the control points of its Bézier
+        // pieces, whose convex hulls enclose the curve (every convex function of
+        // the place, such as a distance or a quadratic energy, is at most its
+        // largest value at them).
+        Path::Spline { points } => spline_hull(points),
         Path::Circle { center, radius } => {
             let mut pts = Vec::new();
             for (dx, dy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
@@ -38,6 +56,93 @@ fn path_points(p: &Path) -> Vec<Vec<f64>> {
             }
             pts
         }
+    }
+}
+
+/// Depth of [`spline_hull`]'s subdivision: each knot interval in 16 pieces, whose
+/// control points lie within (1/16)² of the bulge of the curve.
+const HULL_DEPTH: usize = 4;
+
+/// The control points of the Bézier pieces of `spline(points)`, each knot interval
+/// split [`HULL_DEPTH`] times (m): the union of the pieces' convex hulls encloses the
+/// curve, so a convex function's largest value over the curve is at most its largest
+/// value at these points.
+fn spline_hull(points: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = points.iter().map(Vec::len).max().unwrap_or(0).min(3);
+    let mut pieces = imp_runtime::field::spline_beziers(points);
+    for _ in 0..HULL_DEPTH {
+        pieces = pieces
+            .iter()
+            .flat_map(|b| {
+                let (l, r) = imp_runtime::field::split_bezier(b);
+                [l, r]
+            })
+            .collect();
+    }
+    pieces
+        .iter()
+        .flat_map(|b| b.iter().map(|q| q.as_slice()[..n].to_vec()))
+        .collect()
+}
+
+/// Pieces [`spline_max`] examines per curve before it settles for its bound.
+const SPLINE_BUDGET: usize = 20_000;
+
+/// The largest value of `f` over the whole curve of `spline(points)` (m, world
+/// frame), enclosed, not sampled: `bound` gives an upper bound of `f` over a Bézier
+/// piece (over the convex hull of its control points), and pieces are split (de
+/// Casteljau) while their bound exceeds the largest value found at a point of the
+/// curve (a piece's ends and middle) by more than 1e-12 m, or until
+/// [`SPLINE_BUDGET`] pieces were examined. Returns an upper bound of the maximum and
+/// a point of the curve: where `f` is largest among the points examined, or, where
+/// the bound is not settled within the budget, the first point of the piece that
+/// holds the bound.
+pub(crate) fn spline_max(
+    points: &[Vec<f64>],
+    f: &dyn Fn(&Vector3<f64>) -> f64,
+    bound: &dyn Fn(&[Vector3<f64>; 4]) -> f64,
+) -> (f64, Vector3<f64>) {
+    let mut pending = imp_runtime::field::spline_beziers(points);
+    let Some(first) = pending.first() else {
+        let last = points.last().map_or_else(Vector3::zeros, |p| {
+            Vector3::from_fn(|i, _| p.get(i).copied().unwrap_or(0.0))
+        });
+        return (f(&last), last);
+    };
+    let mut best = (f(&first[0]), first[0]);
+    let consider = |q: Vector3<f64>, best: &mut (f64, Vector3<f64>)| {
+        let v = f(&q);
+        if v > best.0 {
+            *best = (v, q);
+        }
+    };
+    for b in &pending {
+        consider(b[3], &mut best);
+    }
+    let mut unsettled: Option<(f64, Vector3<f64>)> = None;
+    let mut examined = 0;
+    while let Some(piece) = pending.pop() {
+        let upper = bound(&piece);
+        if upper <= best.0 + 1e-12 {
+            continue;
+        }
+        examined += 1;
+        if examined > SPLINE_BUDGET || !upper.is_finite() {
+            if unsettled.is_none_or(|u| upper > u.0) {
+                unsettled = Some((upper, piece[0]));
+            }
+            continue;
+        }
+        let (l, r) = imp_runtime::field::split_bezier(&piece);
+        consider(l[3], &mut best);
+        pending.push(l);
+        pending.push(r);
+    }
+    // Every piece left was within 1e-12 m of the best value found.
+    let settled = (best.0 + 1e-12, best.1);
+    match unsettled {
+        Some(u) if u.0 > settled.0 => u,
+        _ => settled,
     }
 }
 
@@ -85,12 +190,21 @@ fn distance_range(t: &Target, c: &[f64]) -> ((f64, Vec<f64>), (f64, Vec<f64>)) {
                 }
             }
             Path::Spline { points } => {
-                let curve = imp_runtime::field::spline_curve(points, 32);
-                for w in curve.windows(2) {
-                    consider(w[0].clone());
-                    consider(w[1].clone());
-                    consider(segment_nearest(&w[0], &w[1]));
-                }
+                // The farthest and the nearest the curve comes, enclosed: a
+                // piece is at most as far as its farthest control point, and at
+                // least as near as its first point less the radius of the ball
+                // around it that holds its hull.
+                let n = c.len();
+                let dist = |q: &Vector3<f64>| distance(&q.as_slice()[..n], c);
+                let (far_d, far_p) =
+                    spline_max(points, &dist, &|b| b.iter().map(dist).fold(0.0, f64::max));
+                let (near_d, near_p) = spline_max(points, &|q| -dist(q), &|b| {
+                    let radius = b.iter().map(|q| (q - b[0]).norm()).fold(0.0, f64::max);
+                    radius - dist(&b[0])
+                });
+                let point = |q: Vector3<f64>| q.as_slice()[..n].to_vec();
+                near = (-near_d, point(near_p));
+                far = (far_d, point(far_p));
             }
             Path::Circle { center, radius } => {
                 // The circle lies in the horizontal plane through its centre:
@@ -151,14 +265,14 @@ pub(crate) fn check_reachable(
                 span,
             );
             if links.len() == 2 {
-                for p in target_points(t) {
+                for p in range_points(t) {
                     two_link_ranges(lw, name, links, base, &p, span);
                 }
                 return;
             }
         }
         if let Some(ranges) = ranges {
-            for p in target_points(t) {
+            for p in range_points(t) {
                 ranges.check(lw, name, &p, span);
             }
         }

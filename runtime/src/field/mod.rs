@@ -35,7 +35,7 @@ pub use force_field::ForceField;
 pub(crate) use guard::add_guard_torque;
 pub use guard::{GuardPoint, check_guards, guard_torque};
 pub use hill::{Hill, HillShape, peak_force as hill_peak_force};
-pub use motion::{MINIMUM_JERK_PEAK, MovingPoint, spline_curve};
+pub use motion::{MINIMUM_JERK_PEAK, MovingPoint, spline_beziers, spline_curve, split_bezier};
 pub use nonlinear_damper::NonlinearDamper;
 pub use orientation::{OrientationValley, RotationState};
 pub use posture::Posture;

@@ -164,10 +164,11 @@ impl MovingPoint {
 
 impl MovingPoint {
     /// The highest speed the point reaches, m/s: L/T at constant speed, 1.875 L/T by
-    /// minimum jerk, 2πr/T around a circle, and for a spline the largest |v| over its
-    /// knot intervals (each sampled at 256 points and the largest refined by golden
-    /// section: |v|² is a quartic on an interval, so this finds its maximum to rounding).
-    /// Infinite for a path that moves in no time.
+    /// minimum jerk, 2πr/T around a circle, and for a spline an upper bound of the
+    /// largest |v| over its knot intervals, proved, not sampled ([`quartic_peak`]: |v|²
+    /// is a quartic on each interval, bounded by its Bernstein coefficients and refined
+    /// by subdivision to 1e-12 of its maximum). Infinite for a path that moves in no
+    /// time.
     pub fn peak_speed(&self) -> f64 {
         let length = self.length();
         if length == 0.0 {
@@ -188,11 +189,14 @@ impl MovingPoint {
                 knots,
             } => (0..points.len().saturating_sub(1))
                 .map(|i| {
+                    // The velocity is the quadratic Bézier curve 3 (b_{k+1} − b_k) / h
+                    // of the segment's control points ([`bezier`]): v₀,
+                    // 3 (p₁ − p₀)/h − v₀ − v₁, v₁, written out so that no difference
+                    // of nearly equal positions loses digits.
                     let h = knots[i + 1] - knots[i];
-                    let ends = [points[i], points[i + 1]];
-                    let slopes = [velocities[i], velocities[i + 1]];
-                    let speed = |u: f64| hermite(ends, slopes, h, u * h).1.norm();
-                    interval_peak(speed)
+                    let (v0, v1) = (velocities[i], velocities[i + 1]);
+                    let c = [v0, (points[i + 1] - points[i]) * (3.0 / h) - v0 - v1, v1];
+                    quartic_peak(c).sqrt()
                 })
                 .fold(0.0, f64::max),
         }
@@ -235,32 +239,112 @@ pub fn spline_curve(points: &[Vec<f64>], per_interval: usize) -> Vec<Vec<f64>> {
     curve
 }
 
-/// The largest value of a smooth `f` on [0, 1]: the best of 257 samples, refined by
-/// golden section between its neighbours.
-fn interval_peak(f: impl Fn(f64) -> f64) -> f64 {
-    const SAMPLES: usize = 256;
-    let (mut best, mut at) = (f(0.0), 0usize);
-    for k in 1..=SAMPLES {
-        let value = f(k as f64 / SAMPLES as f64);
-        if value > best {
-            (best, at) = (value, k);
+/// The control points of a Hermite segment as a cubic Bézier curve over the
+/// segment's parameter s = u/h ∈ [0, 1]: `[p₀, p₀ + h v₀/3, p₁ − h v₁/3, p₁]` (m). The
+/// segment lies in their convex hull, and so does every piece of it
+/// ([`split_bezier`]).
+fn bezier(ends: [Vector3<f64>; 2], slopes: [Vector3<f64>; 2], h: f64) -> [Vector3<f64>; 4] {
+    [
+        ends[0],
+        ends[0] + slopes[0] * (h / 3.0),
+        ends[1] - slopes[1] * (h / 3.0),
+        ends[1],
+    ]
+}
+
+/// The two halves of a cubic Bézier curve (de Casteljau at s = ½), each again a
+/// cubic Bézier curve over its own [0, 1].
+pub fn split_bezier(b: &[Vector3<f64>; 4]) -> ([Vector3<f64>; 4], [Vector3<f64>; 4]) {
+    let m01 = (b[0] + b[1]) * 0.5;
+    let m12 = (b[1] + b[2]) * 0.5;
+    let m23 = (b[2] + b[3]) * 0.5;
+    let a = (m01 + m12) * 0.5;
+    let c = (m12 + m23) * 0.5;
+    let mid = (a + c) * 0.5;
+    ([b[0], m01, a, mid], [mid, c, m23, b[3]])
+}
+
+/// Every knot interval of the curve of `spline(points)` as a cubic Bézier curve (m,
+/// world frame; the curve does not depend on the time taken, since the knots scale
+/// with it). The curve lies in the union of the convex hulls of their control points,
+/// which is what the compiler's reach and workspace checks enclose it by.
+pub fn spline_beziers(points: &[Vec<f64>]) -> Vec<[Vector3<f64>; 4]> {
+    let point = MovingPoint::new(&Motion {
+        path: Path::Spline {
+            points: points.to_vec(),
+        },
+        time: 1.0,
+    });
+    let Kind::Spline {
+        points,
+        velocities,
+        knots,
+    } = &point.kind
+    else {
+        return Vec::new();
+    };
+    (0..points.len().saturating_sub(1))
+        .map(|i| {
+            bezier(
+                [points[i], points[i + 1]],
+                [velocities[i], velocities[i + 1]],
+                knots[i + 1] - knots[i],
+            )
+        })
+        .collect()
+}
+
+/// An upper bound of the largest value over s ∈ [0, 1] of |c(s)|², c the quadratic
+/// Bézier curve of control points `c`: |c|² is a quartic whose Bernstein coefficients
+/// are `c₀·c₀, c₀·c₁, (c₀·c₂ + 2 c₁·c₁)/3, c₁·c₂, c₂·c₂` (products of Bernstein
+/// polynomials, B²ᵢ B²ⱼ = C(2,i) C(2,j)/C(4,i+j) B⁴ᵢ₊ⱼ), and a Bernstein polynomial lies
+/// below its largest coefficient. Pieces are split at their middle (de Casteljau)
+/// until their bound is within 1e-12 of the best value found at a point, or 4096
+/// pieces were examined; the bound is that best value raised by the 1e-12, or the
+/// largest bound left if larger, raised again by 1e-12 for the rounding of the
+/// coefficients (a few ulps each).
+fn quartic_peak(c: [Vector3<f64>; 3]) -> f64 {
+    let bound = |c: &[Vector3<f64>; 3]| {
+        [
+            c[0].dot(&c[0]),
+            c[0].dot(&c[1]),
+            (c[0].dot(&c[2]) + 2.0 * c[1].dot(&c[1])) / 3.0,
+            c[1].dot(&c[2]),
+            c[2].dot(&c[2]),
+        ]
+        .into_iter()
+        .fold(0.0, f64::max)
+    };
+    let value = |c: &[Vector3<f64>; 3]| {
+        let mid = (c[0] + c[1] * 2.0 + c[2]) * 0.25;
+        c[0].norm_squared()
+            .max(c[2].norm_squared())
+            .max(mid.norm_squared())
+    };
+    let mut best = value(&c);
+    let mut pending = vec![c];
+    let mut left: f64 = 0.0;
+    let mut examined = 0;
+    while let Some(piece) = pending.pop() {
+        let upper = bound(&piece);
+        if upper <= best * (1.0 + 1e-12) {
+            continue;
+        }
+        examined += 1;
+        if examined > 4096 || !upper.is_finite() {
+            left = left.max(upper);
+            continue;
+        }
+        let m01 = (piece[0] + piece[1]) * 0.5;
+        let m12 = (piece[1] + piece[2]) * 0.5;
+        let mid = (m01 + m12) * 0.5;
+        let halves = [[piece[0], m01, mid], [mid, m12, piece[2]]];
+        for h in halves {
+            best = best.max(value(&h));
+            pending.push(h);
         }
     }
-    let (mut a, mut b) = (
-        at.saturating_sub(1) as f64 / SAMPLES as f64,
-        (at + 1).min(SAMPLES) as f64 / SAMPLES as f64,
-    );
-    let ratio = (5f64.sqrt() - 1.0) / 2.0;
-    for _ in 0..60 {
-        let c = b - ratio * (b - a);
-        let d = a + ratio * (b - a);
-        if f(c) > f(d) {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    best.max(f(0.5 * (a + b)))
+    (best * (1.0 + 1e-12)).max(left) * (1.0 + 1e-12)
 }
 
 /// The cubic Hermite segment from `ends[0]` to `ends[1]` with velocities `slopes` (m/s)
@@ -546,6 +630,59 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(sampled <= peak * (1.0 + 1e-12), "{sampled} > {peak}");
         assert!(peak <= sampled * (1.0 + 1e-6), "{peak} ≫ {sampled}");
+    }
+
+    /// The Bézier pieces are the curve: evaluated by Bernstein polynomials (and each
+    /// half of a split piece over its own [0, 1]) they give the sampler's positions,
+    /// and no position leaves the box of their control points.
+    #[test]
+    fn spline_beziers_are_the_curve_and_enclose_it() {
+        let points = vec![
+            vec![0.0, 0.0],
+            vec![0.1, 0.3],
+            vec![0.5, 0.35],
+            vec![0.55, -0.1],
+        ];
+        let m = moving(
+            Path::Spline {
+                points: points.clone(),
+            },
+            1.0,
+        );
+        let Kind::Spline { knots, .. } = &m.kind else {
+            panic!("a spline")
+        };
+        let knots = knots.clone();
+        let bernstein = |b: &[Vector3<f64>; 4], s: f64| {
+            let r = 1.0 - s;
+            b[0] * (r * r * r)
+                + b[1] * (3.0 * r * r * s)
+                + b[2] * (3.0 * r * s * s)
+                + b[3] * (s * s * s)
+        };
+        for (i, b) in spline_beziers(&points).iter().enumerate() {
+            let (left, right) = split_bezier(b);
+            let (lo, hi) = b.iter().fold(
+                (
+                    Vector3::repeat(f64::INFINITY),
+                    Vector3::repeat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+            );
+            for k in 0..=100 {
+                let s = k as f64 / 100.0;
+                let t = knots[i] + s * (knots[i + 1] - knots[i]);
+                let at = m.at(t).0;
+                assert!((bernstein(b, s) - at).norm() < 1e-12, "piece {i} at {s}");
+                let half = if s <= 0.5 {
+                    bernstein(&left, 2.0 * s)
+                } else {
+                    bernstein(&right, 2.0 * s - 1.0)
+                };
+                assert!((half - at).norm() < 1e-12, "halves of piece {i} at {s}");
+                assert!((0..3).all(|j| at[j] >= lo[j] - 1e-15 && at[j] <= hi[j] + 1e-15));
+            }
+        }
     }
 
     /// Degenerate paths rest and report no speed, or an infinite one for no time.
