@@ -6,13 +6,15 @@
 //! may fail and no number may be NaN. `controller::singular` derives why the
 //! continuous closed loop injects no energy, for square arms (R) and redundant ones
 //! (R'); what a run at the 1 ms control period may add is discretisation (the
-//! plant's integration and the controller's sample-and-hold), which the held rate
-//! of ε and the passivity controller (`controller::passivity`) treat at the period
-//! itself. The square arms (2-link, spherical) must stay within the run's own
-//! tolerance in every run of the default grid; the redundant 3-link arm, where a
-//! fast onset of its regularisation still generates more than that within a few
-//! periods, must stay within it or fall at least threefold when the same run is repeated with
-//! a step four times shorter (an injection by the continuous control law would not).
+//! plant's integration and the controller's sample-and-hold), which the held rates
+//! of the regularisation, the prediction of the held period
+//! (`controller::prediction`) and the passivity controller (`controller::passivity`)
+//! treat at the period itself. Every arm must stay within the run's own tolerance in
+//! every run of the default grid. The whole grid (ignored) is judged by the
+//! discretisation rule: a run beyond its tolerance must fall at least threefold when
+//! repeated with a step four times shorter (an injection by the continuous control
+//! law would not); stop 24, 10 of its 256 3-link runs are beyond their tolerance
+//! (see `the_whole_grid_of_every_arm_is_passive`).
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
 //! quarter for the 3-link arm; about two minutes in a debug build on a loaded
@@ -191,7 +193,7 @@ fn spherical_sweep(dense: bool, strict: bool) {
     );
 }
 
-fn three_link_sweep(dense: bool) {
+fn three_link_sweep(dense: bool, strict: bool) {
     use std::f64::consts::PI;
     // Every singular configuration of the planar 3-link arm has all three links on
     // one line: elbows (q2, q3) in {0, π}²; beside them, near-singular and ordinary
@@ -220,7 +222,7 @@ fn three_link_sweep(dense: bool) {
         vec![0.5, -0.7, 0.4],
     ];
     let (rise, ratio, runs, beyond) =
-        sweep(&three_link(), 2, 3.0, &configurations, &directions, false);
+        sweep(&three_link(), 2, 3.0, &configurations, &directions, strict);
     eprintln!(
         "3-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
     );
@@ -241,32 +243,38 @@ fn the_spherical_arm_is_passive_through_its_singular_configurations() {
     spherical_sweep(false, true);
 }
 
-/// Not yet within the tolerance at 1 ms in every run: where the redundant loop's
-/// regularisation switches on at 30 rad/s, the sampled loop's generation grows
-/// several-fold from one period to the next (+0.035, +0.21, +0.42 J from
-/// q0 (−0.7, 0.02, −0.02) at 5 m/s, against a tolerance of 0.13 J) faster than the
-/// passivity observer, which takes the coming period to generate what the last one
-/// did, can follow; a rise once reached stays in the verdict (a prediction of the
-/// held period on the model would close it; ISSUE11 §3). Half the runs beyond it
-/// gain instead over several periods at r just above ρ, where eq. (12) is not yet
-/// regularised and the observer does not look. Stop 23: 20 of 64 runs beyond their
-/// tolerance, at most 5.3 times it, largest rise 0.70 J (stop 22, before the held
-/// null-space rate: 9.0 times, 0.84 J; stop 21: 70.5 times, 6.99 J); each falls at
-/// least threefold at dt/4.
+/// Within the run's own tolerance at the 1 ms period, every run (stop 24: largest rise
+/// 0.136 J, at most 0.94 times its tolerance). Before the prediction of the held
+/// period (`controller::prediction`), 20 of these 64 runs were beyond their tolerance,
+/// up to 5.3 times it (0.70 J): where the redundant loop's regularisation switches on
+/// at 30 rad/s, the sampled loop's generation grows several-fold from one period to
+/// the next (+0.035, +0.21, +0.42 J from q0 (−0.7, 0.02, −0.02) at 5 m/s), faster than
+/// an observer that takes the coming period to generate what the last one did can
+/// follow; and just outside the regularised region (r just above ρ, entering or
+/// leaving it) eq. (12) as written gained 0.1–0.5 J over a few periods where the
+/// observer did not look. The prediction sees each period's generation before it is
+/// held (to within a few per cent on these runs) and the controller damps it in the
+/// same tick. (Stop 22: 9.0 times, 0.84 J; stop 21: 70.5 times, 6.99 J.)
 #[test]
 fn the_redundant_arm_is_passive_through_its_singular_configurations() {
-    three_link_sweep(false);
+    three_link_sweep(false, true);
 }
 
 /// The whole grid: `cargo test -p imp-runtime --test run_singular -- --ignored`.
 /// Judged by the discretisation rule only (a run beyond its tolerance falls at
-/// least threefold at dt/4): the strict rule is proved on the default grid.
+/// least threefold at dt/4): the strict rule is proved on the default grid. Stop 24
+/// (release): 2-link 288 runs, at most 0.011 times the tolerance; spherical 144, at
+/// most 0.148; 3-link 246 of 256 within, the 10 beyond (5 configurations, each at
+/// q1 = −0.7 and 1.1) at the folded configuration (q2, q3) = (π, π) (up to 15.2 times,
+/// 57 mJ against 3.8 mJ; 1.43 J against 0.54 J with the elbow at 25 rad/s) and
+/// at 27 rad/s from (1.5, 0.4) (1.58 times) and 2.4 rad/s from (0.8, −1.1) (1.10
+/// times): not examined yet.
 #[test]
 #[ignore = "minutes in a debug build; the default suite runs part of the grid"]
 fn the_whole_grid_of_every_arm_is_passive() {
     two_link_sweep(true, false);
     spherical_sweep(true, false);
-    three_link_sweep(true);
+    three_link_sweep(true, false);
 }
 
 /// The added inertia each configuration of `grid` gets at rest, from the controller's
@@ -643,10 +651,10 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
 /// arm stretched on one line, its base turning at 4.17 rad/s, swings back through
 /// the singular configuration at 4 m/s. The onset of its regularisation there made
 /// the sampled loop gain 5.35 J at 1 ms (stop 22, before the held rate of ε and the
-/// controller; 2.79 J with the held rate alone). The controller acts in those
-/// periods, the summary says so, and the rise stays under 0.7 J (0.60 J measured:
-/// what the first held period of the onset generates, before anything was observed,
-/// is not taken back).
+/// controller; 2.79 J with the held rate alone, 0.60 J with the observer acting on
+/// the last period's generation). With the held period predicted, the controller
+/// acts in those periods, the summary says so, and the rise stays within the run's
+/// tolerance (stop 24: 0.136 J against 0.161 J).
 #[test]
 fn the_passivity_controller_acts_in_a_fast_passage_and_says_so() {
     let q0 = vec![-0.7, 0.0, 0.0];
@@ -678,7 +686,12 @@ fn the_passivity_controller_acts_in_a_fast_passage_and_says_so() {
     assert!(phase.damped_ticks > 0, "it passed a singular configuration");
     assert!(phase.passivity_ticks > 0, "the controller never acted");
     assert!(phase.passivity_excess > 0.0);
-    assert!(phase.energy_rise < 0.7, "rise {} J", phase.energy_rise);
+    assert!(
+        phase.energy_rise <= phase.energy_tolerance,
+        "rise {} J, tolerance {} J",
+        phase.energy_rise,
+        phase.energy_tolerance
+    );
 }
 
 /// `imp serve` runs the controller of `imp run` on the same path, passivity observer

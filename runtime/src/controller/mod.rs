@@ -11,8 +11,11 @@
 //!    `M dV/dt = F + F_int` (eq. 8 with the paper's sign of `F_int` in eq. 12);
 //! 4. [`Controller::stage_passivity`]: in a passive phase, the time-domain passivity
 //!    observer and controller of [`passivity`] (Hannaford and Ryu 2002), which adds a
-//!    variable joint damper only when the sampled loop's storage has risen beyond what
-//!    a passive sampled loop exchanges (never on the examples' tasks);
+//!    variable joint damper only when the sampled loop's storage has risen, or near a
+//!    singular configuration is predicted on the model to rise over the period about
+//!    to be held ([`prediction`]), beyond what a passive sampled loop exchanges (never
+//!    on the examples' tasks); before it, what the last period's hold exchanged with
+//!    the fields ([`hold`]), which the verdict's tolerance reads too;
 //! 5. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
 //!
 //! Between the stages the tick checks every number it is about to use (the measured
@@ -26,8 +29,10 @@
 //! zero. The tick allocates nothing.
 
 mod damped;
+pub mod hold;
 pub mod passivity;
 pub mod pose;
+pub mod prediction;
 pub mod safety;
 pub mod singular;
 
@@ -124,6 +129,11 @@ pub struct TickReport {
     /// The damping β of the passivity controller ([`passivity`]) this tick added as
     /// `−β I(q) q̇`, 1/s; zero when it did not act (always, outside observed phases).
     pub passivity_damping: f64,
+    /// The energy the held command of the last period exchanged with the fields, J
+    /// ([`hold`]): `−½ ΔF · Δx`, and for a redundant arm's joint fields `−½ Δτ · Δq`,
+    /// and with orientation the rotational fields' `−½ Δτ_r · Δθ`, each where positive;
+    /// zero at a phase's first tick and in a tick that commanded the safe torque.
+    pub hold_exchange: f64,
     /// The energy the passivity controller set out to take out over the next period,
     /// J (the storage's excess over the observer's allowance plus the last period's
     /// generation); zero when it did not act.
@@ -192,6 +202,17 @@ pub struct Controller {
     /// Whether this tick's torque came from a regularised loop (R), (R') or the damped
     /// pose form, not eq. (12) as written: near a singular configuration.
     regularised: bool,
+    /// The tick's inverse condition number r of the singular regularisation
+    /// (dimensionless; 1 for the pose task, which the prediction does not cover).
+    conditioning: f64,
+    /// The end-point force whose power the closed loop takes as `vᵀ F` (N): the task
+    /// fields' for a square arm (its joint fields act as τ_j), the field force with the
+    /// guards' share for a redundant arm.
+    loop_force: Vector3<f64>,
+    /// The prediction of the held period ([`prediction`]).
+    predictor: prediction::Predictor,
+    /// The last tick's held fields, for the hold exchange ([`hold`]).
+    hold_exchange: hold::HoldExchange,
 }
 
 impl Controller {
@@ -256,9 +277,13 @@ impl Controller {
             guard_centres: Vec::new(),
             guard_torque: vec![0.0; n],
             joint_and_guard_torque: vec![0.0; n],
-            passivity: passivity::PassivityObserver::new(n),
+            passivity: passivity::PassivityObserver::new(),
             period: 0.0,
             regularised: false,
+            conditioning: 1.0,
+            loop_force: Vector3::zeros(),
+            predictor: prediction::Predictor::new(n),
+            hold_exchange: hold::HoldExchange::new(n),
             chain,
         })
     }
@@ -369,6 +394,7 @@ impl Controller {
         self.report.fault = None;
         self.report.passivity_damping = 0.0;
         self.report.passivity_excess = 0.0;
+        self.report.hold_exchange = 0.0;
         let n = self.n_joints();
         for (what, values) in [("q", input.q), ("q̇", input.qd)] {
             if values.len() != n {
@@ -396,6 +422,7 @@ impl Controller {
             });
         if let Some(fault) = fault {
             self.torque.copy_from_slice(&self.hold);
+            self.hold_exchange.reset();
             self.report.fault = Some(fault);
             self.stage_saturate();
             return Ok(false);
@@ -430,7 +457,8 @@ impl Controller {
             return Ok(());
         }
         self.stage_impedance(input.q, input.qd, input.interface_force)?;
-        self.stage_passivity(input);
+        self.stage_hold_exchange(input);
+        self.stage_passivity(input)?;
         if let Some((joint, value)) = safety::first_inadmissible(&self.torque, TORQUE_LIMIT) {
             self.command_safe(input.qd, Fault::Torque { joint, value });
             return Ok(());
@@ -509,6 +537,8 @@ impl Controller {
         self.report.field_potential = 0.0;
         self.report.joint_kinetic_energy = 0.0;
         self.report.priority_power = 0.0;
+        self.report.hold_exchange = 0.0;
+        self.hold_exchange.reset();
         self.report.fault = Some(fault);
         self.stage_saturate();
     }
@@ -752,6 +782,7 @@ impl Controller {
             drift[i] = 0.0;
         }
         self.report.joint_kinetic_energy = 0.0;
+        self.conditioning = 1.0;
         if self.pose.is_some() {
             self.pose_torque(qd, sensed)?;
             self.regularised = self.report.damping_shift > 0.0;
@@ -804,6 +835,7 @@ impl Controller {
             }
         });
         let task_force = self.report.field_force;
+        self.loop_force = task_force;
         let regularisation = singular::regularisation(
             &self.chain,
             &mut self.ws,
@@ -834,6 +866,7 @@ impl Controller {
             self.report.field_force += f_joint;
         }
         self.regularised = regularisation.epsilon > 0.0 || regularisation.rate > 0.0;
+        self.conditioning = regularisation.conditioning;
         let y = if !self.regularised {
             // Eq. (12) as written: q̈ = J⁻¹ (M⁻¹ (F + J⁻ᵀ τ_j + F_int) − G). Here r ≥ ρ,
             // so J is invertible; at a singular configuration r = 0 and ε = ε_max, and
@@ -893,6 +926,7 @@ impl Controller {
             }
             self.report.field_force += shifted_solve(&self.mobility, self.mobility_shift, &j_y);
         }
+        self.loop_force = self.report.field_force;
         for ((t, j), g) in self
             .joint_and_guard_torque
             .iter_mut()
@@ -933,43 +967,22 @@ impl Controller {
         self.report.joint_kinetic_energy = result.joint_kinetic_energy;
         self.report.damping_shift = self.mobility_shift;
         self.report.added_inertia = result.regularisation.epsilon;
+        self.conditioning = result.regularisation.conditioning;
         self.regularised = self.mobility_shift > 0.0
             || result.regularisation.epsilon > 0.0
             || result.regularisation.rate > 0.0;
         Ok(())
     }
 
-    /// Stage 4: the time-domain passivity observer and controller of [`passivity`].
-    /// The observer sees the closed loop's storage on the model (the commanded
-    /// end-point's kinetic energy `½ vᵀ M v`, the kinetic energy the loop keeps in
-    /// joint motion and rotation, the fields' potentials) and the power supplied
-    /// through the port (`vᵀ F_int` when sensed, the priority power of a redundant
-    /// arm); when the storage exceeds its smallest value of the phase by more than a
-    /// passive sampled loop exchanges, the tick adds `τ_pc = −β I(q) q̇`, whose power
-    /// on the closed loop is `−2 β T` (see [`passivity`]). Outside observed phases
-    /// it does nothing.
-    pub fn stage_passivity(&mut self, input: &ControlInput) {
-        self.report.passivity_damping = 0.0;
-        self.report.passivity_excess = 0.0;
-        if !self.passivity.enabled() {
-            return;
-        }
-        let v = self.report.v;
-        let kinetic = 0.5 * v.dot(&v.component_mul(&self.mass))
-            + self.report.joint_kinetic_energy
-            + self.report.rotational_kinetic_energy;
-        let mut port_power = self.report.priority_power;
-        if self.force_sensing {
-            for i in 0..self.space {
-                port_power += v[i] * input.interface_force[i];
-            }
-        }
+    /// Between stages 3 and 4: what the last period's held command exchanged with the
+    /// fields ([`hold`]), from the commanded end-point force, the rotational fields'
+    /// torque and a redundant arm's joint fields' torque at the model's end-point,
+    /// orientation and joints. The energy verdict's tolerance and the passivity
+    /// observer's allowance both read it ([`TickReport::hold_exchange`]).
+    fn stage_hold_exchange(&mut self, input: &ControlInput) {
         let redundant = self.n_joints() > self.space;
         let empty: &[f64] = &[];
-        let seen = passivity::Observation {
-            storage: kinetic + self.report.field_potential,
-            kinetic,
-            port_power,
+        self.report.hold_exchange = self.hold_exchange.exchange(&hold::HeldFields {
             force: self.report.field_force,
             x: self.report.x,
             torque: self.report.field_torque,
@@ -983,6 +996,90 @@ impl Controller {
                 empty
             },
             q: if redundant { input.q } else { empty },
+        });
+    }
+
+    /// Stage 4: the time-domain passivity observer and controller of [`passivity`].
+    /// The observer sees the closed loop's storage on the model (the commanded
+    /// end-point's kinetic energy `½ vᵀ M v`, the kinetic energy the loop keeps in
+    /// joint motion and rotation, the fields' potentials), the power supplied
+    /// through the port (`vᵀ F_int` when sensed, the priority power of a redundant
+    /// arm), the hold exchange, and near a singular configuration (regularised this
+    /// tick or the last, or `r < 2ρ`; not for the pose task) the generation of the
+    /// period about to be held, predicted on the model with the torque of stage 3
+    /// ([`prediction`]); when the storage exceeds its smallest value of the phase by
+    /// more than a passive sampled loop exchanges, or is predicted to, the tick adds
+    /// `τ_pc = −β I(q) q̇`, whose power on the closed loop is `−2 β T` (see
+    /// [`passivity`]). Outside observed phases it does nothing.
+    ///
+    /// # Errors
+    ///
+    /// As [`prediction::Predictor::held_generation`].
+    pub fn stage_passivity(&mut self, input: &ControlInput) -> Result<(), RobotError> {
+        self.report.passivity_damping = 0.0;
+        self.report.passivity_excess = 0.0;
+        if !self.passivity.enabled() {
+            return Ok(());
+        }
+        let v = self.report.v;
+        let kinetic = 0.5 * v.dot(&v.component_mul(&self.mass))
+            + self.report.joint_kinetic_energy
+            + self.report.rotational_kinetic_energy;
+        let mut port_power = self.report.priority_power;
+        if self.force_sensing {
+            for i in 0..self.space {
+                port_power += v[i] * input.interface_force[i];
+            }
+        }
+        let redundant = self.n_joints() > self.space;
+        // The held period predicted on the model ([`prediction`]), near a singular
+        // configuration: where the loop is regularised (this tick or the last one) or
+        // within twice the threshold of it. Not for the pose task.
+        let near = self.regularised
+            || self.passivity.was_regularised()
+            || self.conditioning < 2.0 * singular::SINGULAR_THRESHOLD;
+        let predicted = if near && self.pose.is_none() && self.period > 0.0 {
+            let mut sensed = Vector3::zeros();
+            if self.force_sensing {
+                for i in 0..self.space {
+                    sensed[i] = input.interface_force[i];
+                }
+            }
+            let command = prediction::HeldCommand {
+                q: input.q,
+                qd: input.qd,
+                torque: &self.torque,
+                effort: &self.effort,
+                sensed,
+                force: self.loop_force,
+                joint_torque: if redundant {
+                    &self.joint_and_guard_torque
+                } else {
+                    &self.joint_field_torque
+                },
+                x: self.report.x,
+                kinetic,
+                mobility: redundant.then_some((&self.mobility, self.mobility_shift)),
+                mass: &self.mass,
+                space: self.space,
+                base: self.base,
+                period: self.period,
+            };
+            Some(self.predictor.held_generation(
+                &self.chain,
+                &mut self.ws,
+                &mut self.probe,
+                &command,
+            )?)
+        } else {
+            None
+        };
+        let seen = passivity::Observation {
+            predicted,
+            storage: kinetic + self.report.field_potential,
+            kinetic,
+            port_power,
+            hold_exchange: self.report.hold_exchange,
             regularised: self.regularised,
         };
         let beta = self.passivity.observe(&seen);
@@ -999,6 +1096,7 @@ impl Controller {
             self.report.passivity_damping = beta;
             self.report.passivity_excess = self.passivity.excess();
         }
+        Ok(())
     }
 
     /// Stage 5: clamps each torque to ±its effort limit and records the clamping.
@@ -1022,11 +1120,14 @@ impl Controller {
     /// Starts observing a phase with the passivity observer of [`passivity`] when it
     /// is `passive` (no active source), at the control period `dt` (s); otherwise the
     /// observer is off for the phase. Off until called (`imp serve`, a bare tick).
+    /// The hold exchange ([`hold`]) starts afresh: the phase's first tick changes the
+    /// fields, which is no hold.
     /// It also tells the controller its period, with which the singular
     /// regularisation pays for ε's growth over each held period
     /// ([`singular::regularisation`]).
     pub fn begin_passivity_phase(&mut self, passive: bool, dt: f64) {
         self.passivity.begin_phase(passive, dt);
+        self.hold_exchange.reset();
         self.period = if dt.is_finite() && dt > 0.0 { dt } else { 0.0 };
     }
 

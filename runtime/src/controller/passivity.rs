@@ -11,12 +11,15 @@
 //! near a singular configuration, joints turning at 10 rad/s and more), the held
 //! torque no longer realises (R), and the sample-and-hold does work that the
 //! continuous law would not: before this treatment, rises of E of up to 100 times the
-//! verdict's estimate at 1 ms, vanishing as dt → 0 (`run_singular.rs`). Two measures
-//! act at the period itself:
+//! verdict's estimate at 1 ms, vanishing as dt → 0 (`run_singular.rs`). Three
+//! measures act at the period itself:
 //!
 //! 1. at the source, (R) and (R') pay for the regulariser's growth over the whole held
 //!    period (`singular::held_epsilon_rate`): ε̇ is at least `(ε(q + dt q̇) − ε(q))/dt`;
-//! 2. what the hold still adds, this observer measures and this controller removes.
+//! 2. near a singular configuration the controller predicts, on its model, what the
+//!    period it is about to hold will generate ([`super::prediction`]);
+//! 3. what the hold adds or is predicted to add, this observer measures and this
+//!    controller removes, in the same tick.
 //!
 //! **The observer.** At each tick `k` of a passive phase (no active source: the
 //! simulator says which) the controller evaluates the storage `E_k` on its model,
@@ -24,26 +27,22 @@
 //! `vᵀ F_int`, and for a redundant arm the priority work, both by the trapezoid rule),
 //! and keeps its smallest value so far, `E_min`. A passive sampled loop's `E_k` may
 //! exceed `E_min` only by what the sample-and-hold exchanges and takes back: the held
-//! field force's exchange `−½ (F_k − F_k−1) · (x_k − x_k−1)` in one period (and a
-//! redundant arm's joint fields' `−½ Δτ · Δq`, and the rotational fields'
-//! `−½ Δτ_r · Δθ` where the orientation is commanded), the largest of which the
-//! verdict tolerates, plus the simulator's integration error.
-//!
-//! Every field the controller holds is in it: the position fields through F; a square
-//! arm's joint fields (posture, barrier) and guards too, since they reach the
-//! end-point as `J⁻ᵀ τ` and join F; a redundant arm's joint fields, which act in its
-//! null space outside F, by `−½ Δτ · Δq`; the rotational fields by `−½ Δτ_r · Δθ`.
-//! Walls and joint stops need none: they are not held by the controller but act in
-//! the plant, at every sub-step of its integration, and what that integration does
-//! wrong is the simulator's error estimate, which the allowance already holds. That allowance `A_k` — the
-//! largest one-period exchange so far, the error allowance the simulator hands over
-//! ([`PassivityObserver::allow`]), and [`OBSERVER_FLOOR`] — is the observer's
-//! threshold: the excess is `X_k = E_k − E_min − A_k`. It also estimates what the
-//! last period generated, `G_k = E_k − E_k−1 + R_k−1` (the storage's change plus what
-//! the damper held over that period was to remove, `R_k−1`), and takes the coming
-//! period, held at nearly the same state, to generate as much again: Hannaford and
-//! Ryu's observer likewise counts the energy of the interval the output is about to
-//! be held over.
+//! fields' exchange in one period ([`super::hold`]: `−½ ΔF · Δx`, a redundant arm's
+//! joint fields' `−½ Δτ · Δq`, the rotational fields' `−½ Δτ_r · Δθ`; the one
+//! computation the verdict's tolerance reads too), the largest of which the verdict
+//! tolerates, plus the simulator's integration error, which the allowance holds as
+//! well (walls and joint stops act in the plant, not through the held command). That
+//! allowance `A_k` — the largest one-period exchange so far, the error allowance the
+//! simulator hands over ([`PassivityObserver::allow`]), and [`OBSERVER_FLOOR`] — is
+//! the observer's threshold: the excess is `X_k = E_k − E_min − A_k`. It also needs
+//! what the coming period, the one the tick's output is held over, will generate,
+//! `G_k`: Hannaford and Ryu's observer likewise counts the energy of the interval the
+//! output is about to be held over. Where the controller formed the prediction of
+//! [`super::prediction`] (near a singular configuration, not for the pose task),
+//! `G_k` is that prediction: the held command's own generation over the coming
+//! period, on the model, before it happens. Elsewhere `G_k` is what the last period
+//! generated, `E_k − E_k−1 + R_k−1` (the storage's change plus what the damper held
+//! over that period was to remove, `R_k−1`), taken to repeat.
 //!
 //! **The controller.** When `R_k = X_k + G_k > 0` the tick adds the variable damper
 //! `τ_pc = −β I(q) q̇` (inertia-weighted joint damping, the form of the safe
@@ -57,14 +56,25 @@
 //! `β dt = 1 − √(1 − min(1, R_k / T))`, at most `β = 1/dt` (the velocity brought to
 //! rest in one period, well inside the held damper's stability limit `β dt < 2`).
 //!
-//! **Where.** The controller acts only in ticks that take the regularised loop (or
-//! follow one): near a singular configuration. Away from them the held loop of
+//! **Where.** The controller acts on `R_k = X_k + G_k` only in ticks that take the
+//! regularised loop (or follow one): near a singular configuration. Within twice the
+//! regularisation's threshold (`ρ ≤ r < 2ρ`, [`super::singular`]), where eq. (12)
+//! runs as written but a fast approach or departure makes the held command generate
+//! energy period after period (0.32 J over seven periods at 30 rad/s, and the
+//! periods just after the regularisation lets go, `run_singular.rs`), it acts on the
+//! predicted generation alone: `R_k = min(G_k, X_k + G_k)`, the part of what the
+//! coming period is predicted to generate that would carry the storage beyond its
+//! allowance, and only when `G_k` exceeds [`OBSERVER_FLOOR`]. An excess the held
+//! command is not predicted to generate is not acted on there: away from the
+//! regularised loop a rise the observer sees is the integration error, the port's
+//! quadrature (a stiff wall giving energy back through the sensed force) or the
+//! allowance lagging the phase's final tolerance, not energy to take out (acting on
+//! it, as an earlier version did, damped `tests/run/pick_and_place_timeout.imp`'s
+//! `back_off` for one tick on 0.39 µJ). Farther away (`r ≥ 2ρ`) the held loop of
 //! eq. (12) exchanges no more than the hold's share, which the compiler's
 //! sampled-data limits (E0570, E0571) keep from accumulating and the verdict
-//! tolerates; there, a rise the observer sees is the integration error or the
-//! allowance lagging the phase's final tolerance, not energy to take out. So on
-//! every task of the examples and `tests/run/` (none passes near a singular
-//! configuration) eq. (12) is unchanged; where it does act, the run's summary says so
+//! tolerates, and nothing is predicted or acted on. So on every task of the examples
+//! and `tests/run/` eq. (12) is unchanged; where it does act, the run's summary says so
 //! (`passivity_ticks`, `passivity_excess`, and a line of `imp run`). Phases with an
 //! active source (a moving target or invader, a bias force, noise, model error, a
 //! workpiece's weight) are not observed: their energy may rightly rise, and the
@@ -81,19 +91,16 @@
 //! power through a stored budget and change the commanded impedance whenever the
 //! budget runs low, on ordinary tasks too; the observer measures the one quantity the
 //! verdict judges and acts only where it exceeds what a passive sampled loop
-//! exchanges, and only where the loop is regularised.
+//! exchanges, and only near a singular configuration.
 //!
-//! **What it cannot do.** It acts after the fact, and takes the coming period to
-//! generate what the last one did: where the generation grows several-fold from one
-//! period to the next (the redundant 3-link arm's regularisation switching on at
-//! 30 rad/s: +0.035, +0.21, +0.42 J in three periods against a tolerance of 0.13 J,
-//! `run_singular.rs`), it lags, and a rise, once recorded, stays in the verdict.
-//! Nor does it look where eq. (12) as written approaches the regularisation at that
-//! speed (r just above ρ, joints at 30 rad/s): the sample-and-hold gains there too
-//! (0.32 J over seven periods), but gating it to r < 2ρ made it act on an ordinary
-//! task (`pick_and_place_timeout:back_off`, 0.39 µJ, one tick). Predicting the held
-//! period's storage on the model before the torque is committed would close both;
-//! it is not built. It
+//! **What it cannot do.** Without the prediction (the pose task) it acts after the
+//! fact and takes the coming period to generate what the last one did: where the
+//! generation grows several-fold from one period to the next (the redundant 3-link
+//! arm's regularisation switching on at 30 rad/s: +0.035, +0.21, +0.42 J in three
+//! periods against a tolerance of 0.13 J), it lags, and a rise, once recorded, stays
+//! in the verdict; with it the 3-link sweep stays within every run's tolerance
+//! (`run_singular.rs`). The prediction is on the model: a model error, or a world
+//! the controller does not sense, is outside it. It
 //! knows the environment only through the sensed interface force: with force sensing
 //! off, energy a wall or a joint stop gives back appears to it as a rise of E, and it
 //! may damp a rebound near a singular configuration (passive, but not the commanded
@@ -140,16 +147,6 @@ pub struct PassivityObserver {
     /// power at the last tick, W.
     port_work: f64,
     last_port_power: f64,
-    /// The field force and end-point position of the last tick (N, m), and the joint
-    /// fields' torque and joint positions of a redundant arm, for the hold exchange.
-    last_force: nalgebra::Vector3<f64>,
-    last_x: nalgebra::Vector3<f64>,
-    /// The rotational fields' torque (N·m) and the end-point's orientation of the
-    /// last tick, for the rotational hold exchange.
-    last_torque: nalgebra::Vector3<f64>,
-    last_orientation: nalgebra::UnitQuaternion<f64>,
-    last_joint_torque: Vec<f64>,
-    last_q: Vec<f64>,
     /// The largest one-period hold exchange of the phase, J.
     hold_peak: f64,
     /// The integration error allowance the simulator hands over, J.
@@ -158,6 +155,9 @@ pub struct PassivityObserver {
     /// over the period since (J), for the generation of the last period.
     last_storage: f64,
     planned: f64,
+    /// The generation the last tick predicted for the period since, J (NaN when it
+    /// predicted none).
+    last_predicted: f64,
     /// Whether the last tick was regularised.
     was_regularised: bool,
     /// What the last tick set out to remove, R_k (J, zero when not acting), and its
@@ -168,38 +168,29 @@ pub struct PassivityObserver {
 
 /// What the observer sees at one tick (controller model values).
 #[derive(Clone, Copy, Debug)]
-pub struct Observation<'a> {
+pub struct Observation {
+    /// The generation of the coming held period predicted on the model
+    /// ([`super::prediction`]), J, where the controller formed it (near a singular
+    /// configuration); `None` elsewhere.
+    pub predicted: Option<f64>,
     /// The closed loop's storage E_k, J.
     pub storage: f64,
     /// Its kinetic part T_k, J.
     pub kinetic: f64,
     /// The power supplied through the port (sensed interface force, priority power), W.
     pub port_power: f64,
-    /// The commanded end-point force, N, and the end-point position, m.
-    pub force: nalgebra::Vector3<f64>,
-    pub x: nalgebra::Vector3<f64>,
-    /// With the orientation commanded, the rotational fields' torque on the
-    /// end-point, N·m, and the end-point's orientation (zero and the identity
-    /// otherwise).
-    pub torque: nalgebra::Vector3<f64>,
-    pub orientation: nalgebra::UnitQuaternion<f64>,
-    /// A redundant arm's joint fields' torque (N·m or N) and joint positions; empty
-    /// for a square arm.
-    pub joint_torque: &'a [f64],
-    pub q: &'a [f64],
+    /// What the last period's held command exchanged with the fields, J
+    /// ([`super::hold`]: the one computation the verdict's tolerance reads too).
+    pub hold_exchange: f64,
     /// Whether the tick took the regularised loop of [`super::singular`] (ε > 0 or
     /// a damping shift μ² > 0): near a singular configuration.
     pub regularised: bool,
 }
 
 impl PassivityObserver {
-    /// An observer for an arm of `n` joints, not yet observing.
-    pub fn new(n: usize) -> Self {
-        Self {
-            last_joint_torque: vec![0.0; n],
-            last_q: vec![0.0; n],
-            ..Self::default()
-        }
+    /// An observer, not yet observing.
+    pub fn new() -> Self {
+        Self::default()
     }
 
     /// Starts a phase: observed when `passive`, at the control period `dt` (s).
@@ -214,6 +205,7 @@ impl PassivityObserver {
         self.allowance = 0.0;
         self.last_storage = f64::NAN;
         self.planned = 0.0;
+        self.last_predicted = f64::NAN;
         self.was_regularised = false;
         self.excess = 0.0;
         self.damping = 0.0;
@@ -230,6 +222,11 @@ impl PassivityObserver {
     /// Whether the current phase is observed.
     pub fn enabled(&self) -> bool {
         self.enabled
+    }
+
+    /// Whether the last observed tick was regularised.
+    pub fn was_regularised(&self) -> bool {
+        self.was_regularised
     }
 
     /// What the last tick set out to remove, `R_k = X_k + G_k`, J (zero when the
@@ -257,50 +254,33 @@ impl PassivityObserver {
         if self.ticks > 0 {
             // The port's work over the last period (trapezoid) and the hold's exchange.
             self.port_work += 0.5 * (self.last_port_power + seen.port_power) * self.dt;
-            let mut hold = -0.5 * (seen.force - self.last_force).dot(&(seen.x - self.last_x));
-            let mut joint_hold = 0.0;
-            for ((tau, q), (last_tau, last_q)) in seen
-                .joint_torque
-                .iter()
-                .zip(seen.q)
-                .zip(self.last_joint_torque.iter().zip(&self.last_q))
-            {
-                joint_hold -= 0.5 * (tau - last_tau) * (q - last_q);
-            }
-            // The rotational fields' torque is held like F: −½ Δτ · Δθ, with Δθ the
-            // rotation vector from the last orientation to this one (world frame).
-            let turn = (seen.orientation * self.last_orientation.inverse()).scaled_axis();
-            let rotation_hold = -0.5 * (seen.torque - self.last_torque).dot(&turn);
-            hold = hold.max(0.0) + joint_hold.max(0.0) + rotation_hold.max(0.0);
-            if hold.is_finite() {
-                self.hold_peak = self.hold_peak.max(hold);
+            if seen.hold_exchange.is_finite() {
+                self.hold_peak = self.hold_peak.max(seen.hold_exchange);
             }
         }
         self.last_port_power = seen.port_power;
-        self.last_force = seen.force;
-        self.last_x = seen.x;
-        self.last_torque = seen.torque;
-        self.last_orientation = seen.orientation;
-        for (last, now) in self.last_joint_torque.iter_mut().zip(seen.joint_torque) {
-            *last = *now;
-        }
-        for (last, now) in self.last_q.iter_mut().zip(seen.q) {
-            *last = *now;
-        }
         self.ticks += 1;
         let storage = seen.storage - self.port_work;
+        let last_predicted =
+            std::mem::replace(&mut self.last_predicted, seen.predicted.unwrap_or(f64::NAN));
         if !finite || !storage.is_finite() {
+            self.last_predicted = f64::NAN;
             return 0.0;
         }
         self.storage_min = self.storage_min.min(storage);
         // What the sampled loop generated over the last period: the storage's change
-        // plus what the damper held over it was to remove. The coming period, held
-        // at nearly the same state, is taken to generate as much again.
-        let generated = if self.last_storage.is_finite() {
-            (storage - self.last_storage + self.planned).max(0.0)
+        // plus what the damper held over it was to remove. Without a prediction, the
+        // coming period, held at nearly the same state, is taken to generate as much
+        // again. With one for the last period, the change less its prediction is what
+        // the held command did not generate: the fields' hold exchange and the
+        // dissipation, taken to repeat while the prediction gives the rest.
+        let changed = storage - self.last_storage + self.planned;
+        let generated = if changed.is_finite() {
+            changed.max(0.0)
         } else {
             0.0
         };
+        let not_generated = changed - last_predicted;
         self.last_storage = storage;
         self.planned = 0.0;
         // Only near a singular configuration (this tick or the last one regularised):
@@ -308,12 +288,22 @@ impl PassivityObserver {
         // compiler's sampled-data limits (E0570, E0571) keep from accumulating.
         let near_singular = seen.regularised || self.was_regularised;
         self.was_regularised = seen.regularised;
-        if !near_singular {
-            return 0.0;
-        }
-        let excess =
-            storage - self.storage_min - (self.hold_peak + self.allowance + OBSERVER_FLOOR);
-        let remove = excess + generated;
+        let allowed = self.hold_peak + self.allowance + OBSERVER_FLOOR;
+        let excess = storage - self.storage_min - allowed;
+        let remove = match (near_singular, seen.predicted) {
+            // Regularised (this tick or the last): the excess and the coming period's
+            // generation, predicted where the controller formed it, else taken to be
+            // the last period's.
+            (true, predicted) => excess + predicted.map_or(generated, |g| g.max(0.0)),
+            // Eq. (12) as written within twice the threshold: only what the held period
+            // is predicted to generate itself, where the storage it is predicted to
+            // reach (the excess, the generation, and the rest of the last period's
+            // change) lies beyond the allowance.
+            (false, Some(g)) if g > OBSERVER_FLOOR && not_generated.is_finite() => {
+                g.min(excess + g + not_generated)
+            }
+            _ => 0.0,
+        };
         if remove <= 0.0 || seen.kinetic <= 0.0 {
             return 0.0;
         }
@@ -330,19 +320,14 @@ impl PassivityObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
-    fn seen(storage: f64, kinetic: f64) -> Observation<'static> {
+    fn seen(storage: f64, kinetic: f64) -> Observation {
         Observation {
+            predicted: None,
             storage,
             kinetic,
             port_power: 0.0,
-            force: Vector3::zeros(),
-            x: Vector3::zeros(),
-            torque: Vector3::zeros(),
-            orientation: nalgebra::UnitQuaternion::identity(),
-            joint_torque: &[],
-            q: &[],
+            hold_exchange: 0.0,
             regularised: true,
         }
     }
@@ -354,7 +339,7 @@ mod tests {
     #[test]
     fn it_acts_only_on_a_rise_beyond_the_allowance_near_a_singular_configuration() {
         let dt = 1e-3;
-        let mut o = PassivityObserver::new(2);
+        let mut o = PassivityObserver::new();
         o.begin_phase(true, dt);
         for e in [10.0, 9.0, 8.5, 8.5] {
             assert_eq!(o.observe(&seen(e, 1.0)), 0.0);
@@ -373,8 +358,8 @@ mod tests {
         assert_eq!(o.observe(&seen(20.0, 1.0)), 1.0 / dt);
 
         // The same rise where the loop is eq. (12) as written (not regularised, this
-        // tick or the last one) is not acted on.
-        let mut o = PassivityObserver::new(2);
+        // tick or the last one) and nothing was predicted is not acted on.
+        let mut o = PassivityObserver::new();
         o.begin_phase(true, dt);
         let plain = |e| Observation {
             regularised: false,
@@ -388,12 +373,74 @@ mod tests {
         assert_eq!(o.observe(&seen(50.0, 1.0)), 0.0);
     }
 
+    /// With the coming period's generation predicted, the controller acts on it in
+    /// the same tick, before the storage has risen: regularised, it removes the
+    /// predicted generation on top of the excess (not the last period's, which it
+    /// would otherwise take); where eq. (12) runs as written, only the part of the
+    /// predicted generation that would carry the storage beyond its allowance, the
+    /// rest of the last period's change (hold exchange, dissipation) taken to repeat,
+    /// and nothing on an excess the held command is not predicted to generate, nor on
+    /// the first prediction of a phase (no last period to take the rest from).
+    #[test]
+    fn a_predicted_generation_is_damped_in_the_same_tick() {
+        let dt = 1e-3;
+        let predicted = |e, g, regularised| Observation {
+            predicted: Some(g),
+            regularised,
+            ..seen(e, 10.0)
+        };
+        // Regularised: storage at its minimum, 0.2 J predicted for the coming period.
+        let mut o = PassivityObserver::new();
+        o.begin_phase(true, dt);
+        o.allow(0.05);
+        assert_eq!(o.observe(&predicted(5.0, 0.0, true)), 0.0);
+        assert!(o.observe(&predicted(5.0, 0.2, true)) > 0.0);
+        let expected = (0.0 - 0.05 - OBSERVER_FLOOR) + 0.2;
+        assert!((o.excess() - expected).abs() < 1e-12, "{}", o.excess());
+
+        // As written, 0.05 J allowed.
+        let mut o = PassivityObserver::new();
+        o.begin_phase(true, dt);
+        o.allow(0.05);
+        // The phase's first prediction is not acted on, however large.
+        assert_eq!(o.observe(&predicted(5.0, 1.0, false)), 0.0);
+        // The last period rose by the 1 J predicted (nothing else changed): 1 J above
+        // the minimum, beyond the allowance, so the 10 mJ predicted now are damped.
+        assert!(o.observe(&predicted(6.0, 0.01, false)) > 0.0);
+        let expected: f64 = 0.01;
+        assert!((o.excess() - expected).abs() < 1e-12, "{}", o.excess());
+
+        let mut o = PassivityObserver::new();
+        o.begin_phase(true, dt);
+        o.allow(0.05);
+        assert_eq!(o.observe(&predicted(5.0, 0.0, false)), 0.0);
+        // Steady storage, 10 mJ predicted: within the allowance.
+        assert_eq!(o.observe(&predicted(5.0, 0.01, false)), 0.0);
+        // It rose by the 10 mJ predicted; 60 mJ more would reach 70 mJ above the
+        // minimum, 20 mJ beyond the allowance: those are damped.
+        assert!(o.observe(&predicted(5.01, 0.06, false)) > 0.0);
+        let expected = 0.01 + 0.06 - 0.05 - OBSERVER_FLOOR;
+        assert!((o.excess() - expected).abs() < 1e-12, "{}", o.excess());
+
+        // A storage falling by 0.1 J a period (the dampers' work) takes up a predicted
+        // 60 mJ.
+        let mut o = PassivityObserver::new();
+        o.begin_phase(true, dt);
+        o.allow(0.05);
+        assert_eq!(o.observe(&predicted(5.0, 0.0, false)), 0.0);
+        assert_eq!(o.observe(&predicted(4.9, 0.06, false)), 0.0);
+        // An excess of 1 J with nothing predicted (a wall giving energy back through
+        // the port's quadrature, say) is not acted on as written.
+        assert_eq!(o.observe(&predicted(5.9, -0.01, false)), 0.0);
+        assert_eq!(o.observe(&predicted(5.9, 0.5 * OBSERVER_FLOOR, false)), 0.0);
+    }
+
     /// The work supplied through the port is not a rise: a storage that grows by
     /// exactly the port's work (trapezoid rule) is not acted on.
     #[test]
     fn work_through_the_port_is_not_a_rise() {
         let dt = 1e-3;
-        let mut o = PassivityObserver::new(2);
+        let mut o = PassivityObserver::new();
         o.begin_phase(true, dt);
         let mut e = 1.0;
         for k in 0..100 {
@@ -406,22 +453,22 @@ mod tests {
         }
     }
 
-    /// A held spring's exchange −½ ΔF·Δx joins the allowance: the storage may creep
-    /// above its minimum by the largest one of them, and only a rise beyond it is
-    /// acted on.
+    /// The largest hold exchange of the phase ([`super::super::hold`]) joins the
+    /// allowance: the storage may creep above its minimum by the largest one, and
+    /// only a rise beyond it is acted on. (Without it the allowance is the 1 nJ floor
+    /// and the first creep is acted on.)
     #[test]
     fn the_largest_hold_exchange_is_allowed() {
         let dt = 1e-3;
-        let mut o = PassivityObserver::new(2);
+        let mut o = PassivityObserver::new();
         o.begin_phase(true, dt);
-        let k = 100.0;
         let mut s = seen(1.0, 0.5);
         o.observe(&s);
-        // ½ k Δx² = 5 mJ exchanged in this period.
-        s.x = Vector3::new(0.01, 0.0, 0.0);
-        s.force = -k * s.x;
+        // 5 mJ exchanged in this period.
+        s.hold_exchange = 5e-3;
         s.storage = 1.001;
         assert_eq!(o.observe(&s), 0.0);
+        s.hold_exchange = 0.0;
         // Creeping up 0.8 mJ a period, to 3.4 mJ above the minimum: within the 5 mJ.
         for e in [1.0018, 1.0026, 1.0034] {
             s.storage = e;
@@ -429,35 +476,5 @@ mod tests {
         }
         s.storage = 1.0062;
         assert!(o.observe(&s) > 0.0);
-    }
-
-    /// A held rotational spring's exchange −½ Δτ_r · Δθ joins the allowance as the
-    /// position field's does: turning 0.1 rad in one period against 100 N·m/rad
-    /// exchanges ½ k Δθ² = 0.5 J, and a storage creeping up to 0.3 J above its
-    /// minimum is not acted on; beyond the 0.5 J it is. (Without the rotational term
-    /// the allowance is the 1 nJ floor and the first creep is acted on.)
-    #[test]
-    fn the_rotational_fields_hold_exchange_is_allowed() {
-        let dt = 1e-3;
-        let mut o = PassivityObserver::new(3);
-        o.begin_phase(true, dt);
-        let k = 100.0;
-        let mut s = seen(1.0, 0.5);
-        o.observe(&s);
-        let turn = 0.1;
-        s.orientation = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn);
-        s.torque = Vector3::new(0.0, 0.0, -k * turn);
-        s.storage = 1.0;
-        assert_eq!(o.observe(&s), 0.0);
-        for e in [1.1, 1.2, 1.3] {
-            s.storage = e;
-            assert_eq!(
-                o.observe(&s),
-                0.0,
-                "{e}: within the rotational hold's 0.5 J"
-            );
-        }
-        s.storage = 2.0;
-        assert!(o.observe(&s) > 0.0, "beyond it");
     }
 }

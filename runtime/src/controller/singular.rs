@@ -127,9 +127,11 @@
 //! convexly, and the rate at the tick alone leaves most of a fast approach's growth
 //! unpaid; likewise a redundant arm pays for the null-space inertia's growth over
 //! the held period ([`held_null_space_rate`]), which κ's rate at the tick leaves
-//! unpaid where μ² switches on. What the hold still adds is the sampled controller's own work: the
-//! passivity observer and controller of [`super::passivity`] take it out where it
-//! exceeds what the verdict tolerates, and the tests bound what remains
+//! unpaid where μ² switches on. What the hold still adds is the sampled controller's
+//! own work: the controller predicts it on the model for the period it is about to
+//! hold ([`super::prediction`]), and the passivity observer and controller of
+//! [`super::passivity`] take it out in the same tick where it would exceed what the
+//! verdict tolerates; every run of the sweep stays within its tolerance
 //! (`run_singular.rs`).
 //!
 //! [`TickReport::joint_kinetic_energy`]: super::TickReport::joint_kinetic_energy
@@ -157,11 +159,13 @@ pub const SINGULAR_INERTIA: f64 = 1.0;
 /// `q̇ᵀ Ṗ_μ q̇`.
 const RATE_STEP: f64 = 1e-5;
 
-/// The regularisation of one tick: ε (dimensionless) and its rate ε̇ (1/s).
+/// The regularisation of one tick: ε (dimensionless) and its rate ε̇ (1/s), and the
+/// inverse condition number r it was formed from (dimensionless, see [`conditioning`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Regularisation {
     pub epsilon: f64,
     pub rate: f64,
+    pub conditioning: f64,
 }
 
 impl Regularisation {
@@ -300,6 +304,7 @@ pub fn regularisation(
         return Ok(Regularisation {
             epsilon,
             rate: held,
+            conditioning: r,
         });
     };
     probe_state(probe_q, q, qd, h);
@@ -309,6 +314,7 @@ pub fn regularisation(
     Ok(Regularisation {
         epsilon,
         rate: ((ahead - behind) / (2.0 * h)).max(held),
+        conditioning: r,
     })
 }
 
@@ -569,6 +575,7 @@ impl RedundantLoop {
             regularisation: Regularisation {
                 epsilon,
                 rate: epsilon_rate,
+                conditioning: r,
             },
             joint_kinetic_energy: 0.5 * null_twice + 0.5 * epsilon * kinetic,
         })

@@ -22,9 +22,12 @@
 //! valley the actuators supply, not a field. Each phase's verdict tolerance sums, per
 //! step, the plant's integration error estimate in joules, built from energy
 //! differences only (so independent of where a potential's zero lies), and adds the
-//! largest energy the sample-and-hold exchanged in any one period: a loop inside
-//! `k·dt/2 < b < 2·m/dt` takes that back in the periods after, one outside gains energy
-//! swing after swing and shows it as a rise (see `step`).
+//! largest energy the sample-and-hold exchanged with the fields in any one period
+//! (`TickReport::hold_exchange`, computed by `controller::hold` for the position,
+//! rotational and a redundant arm's joint fields, the computation the passivity
+//! observer's allowance reads too): a loop inside `k·dt/2 < b < 2·m/dt` takes that
+//! back in the periods after, one outside gains energy swing after swing and shows it
+//! as a rise.
 //!
 //! **The force sensor** sits at the wrist, between the arm and whatever it holds.
 //! It reads `F_int = F_walls + F_noise − m_w (a − g)`: the wall contacts and noise
@@ -385,11 +388,6 @@ pub struct Simulation {
     /// The commanded field force of the last sample, and the plant's integration
     /// error estimate of the step since, J.
     last_force: Vector3<f64>,
-    /// The end-point position of the last sample, and a redundant arm's joint-field
-    /// torque and joint position there: what one held period's exchange is read from.
-    last_x: Vector3<f64>,
-    last_joint_torque: Vec<f64>,
-    last_q: Vec<f64>,
     pending_error: f64,
     /// The work the task's priority did on the joint fields so far, J, and its power
     /// at the last sample, W.
@@ -774,9 +772,6 @@ impl Simulation {
             acceleration: Vector3::zeros(),
             interface_force: Vector3::zeros(),
             last_force: Vector3::zeros(),
-            last_x: x,
-            last_joint_torque: vec![0.0; n],
-            last_q: world.start_q.clone(),
             pending_error: 0.0,
             priority_work: 0.0,
             last_priority_power: 0.0,
@@ -1016,7 +1011,6 @@ impl Simulation {
                 self.dt,
             )
         };
-        let switched = ended.is_some();
         // Whether the task ended at this tick (`done` or `fail`): the state it
         // ended in is still sampled, as the last row of the trace (issue 11 §7),
         // but belongs to no phase's summary any more and moves nothing.
@@ -1123,42 +1117,13 @@ impl Simulation {
         } else {
             self.pending_error
         };
-        // What one held period exchanged. Holding F_k over the step does the work
-        // F_k · Δx where the continuous field would do ½ (F_k + F_k+1) · Δx, so the
-        // hold injects −½ (F_k+1 − F_k) · Δx when that is positive (a held spring
-        // ½ k |Δx|², the negative damping k·dt/2 of a half-step delay); a redundant
-        // arm's joint fields, outside F, likewise −½ Δτ · Δq. Inside the sampled-data
-        // limit k·dt/2 < b (E0570) the held damping takes that back over the next
-        // periods, but from rest it cannot in the first: the held damping force is
-        // b·v_k = 0 there, and the spring's first period adds (ω·dt)⁴/4 of the
-        // energy. The verdict therefore tolerates the largest single period's
-        // exchange (not their sum, which grows with the very instability E0570
-        // names: outside the limit the energy grows swing after swing, far beyond
-        // any one period, and shows as a rise).
-        let mut joint_hold = 0.0;
-        if self.controller.n_joints() > self.space {
-            let torque = self.controller.joint_field_torque();
-            let last = self
-                .last_joint_torque
-                .iter_mut()
-                .zip(self.last_q.iter_mut());
-            for ((tau, q), (last_tau, last_q)) in torque.iter().zip(&self.plant.q).zip(last) {
-                joint_hold -= 0.5 * (tau - *last_tau) * (q - *last_q);
-                *last_tau = *tau;
-                *last_q = *q;
-            }
-        }
-        // At a phase switch F_k+1 − F_k is the change of fields, not a hold: that
-        // step's exchange is not counted (the next one, the new fields' first held
-        // period, is).
-        let hold = if self.step_index == 0 || switched {
-            0.0
-        } else {
-            (-0.5 * (report.field_force - self.last_force).dot(&(self.x - self.last_x))).max(0.0)
-                + joint_hold.max(0.0)
-        };
+        // What the last held period exchanged with the fields (`controller::hold`: the
+        // one computation the passivity observer's allowance reads too): the verdict
+        // tolerates the largest single period's. At a phase switch the controller
+        // began the new phase's hold afresh, so the switch, a change of fields and no
+        // hold, exchanges nothing.
+        let hold = report.hold_exchange;
         self.last_force = report.field_force;
-        self.last_x = self.x;
         let state = FieldState {
             phase_time,
             x: self.x,

@@ -116,8 +116,10 @@ pub struct PhaseSummary {
     pub active_sources: Vec<String>,
     /// The rise the energy verdict tolerates, J: the phase's summed estimate of the
     /// plant's integration error (see the `sim` module documentation), plus the
-    /// largest energy the controller's sample-and-hold exchanged in any one period
-    /// (which a loop inside the sampled-data limit takes back in the next ones; an
+    /// largest energy the controller's sample-and-hold exchanged with the position,
+    /// rotational and (redundant arm) joint fields in any one period
+    /// (`controller::hold`, which the passivity observer's allowance reads too;
+    /// a loop inside the sampled-data limit takes it back in the next ones; an
     /// unstable loop's growth over many periods is not tolerated and shows as a
     /// rise), plus [`ENERGY_FLOOR`]. Built from energy differences only, so
     /// independent of where a potential's zero lies.
