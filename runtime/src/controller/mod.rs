@@ -458,7 +458,7 @@ impl Controller {
         }
         self.stage_impedance(input.q, input.qd, input.interface_force)?;
         self.stage_hold_exchange(input);
-        self.stage_passivity(input)?;
+        self.stage_passivity(input);
         if let Some((joint, value)) = safety::first_inadmissible(&self.torque, TORQUE_LIMIT) {
             self.command_safe(input.qd, Fault::Torque { joint, value });
             return Ok(());
@@ -1011,15 +1011,11 @@ impl Controller {
     /// more than a passive sampled loop exchanges, or is predicted to, the tick adds
     /// `τ_pc = −β I(q) q̇`, whose power on the closed loop is `−2 β T` (see
     /// [`passivity`]). Outside observed phases it does nothing.
-    ///
-    /// # Errors
-    ///
-    /// As [`prediction::Predictor::held_generation`].
-    pub fn stage_passivity(&mut self, input: &ControlInput) -> Result<(), RobotError> {
+    pub fn stage_passivity(&mut self, input: &ControlInput) {
         self.report.passivity_damping = 0.0;
         self.report.passivity_excess = 0.0;
         if !self.passivity.enabled() {
-            return Ok(());
+            return;
         }
         let v = self.report.v;
         let kinetic = 0.5 * v.dot(&v.component_mul(&self.mass))
@@ -1038,7 +1034,12 @@ impl Controller {
         let near = self.regularised
             || self.passivity.was_regularised()
             || self.conditioning < 2.0 * singular::SINGULAR_THRESHOLD;
-        let predicted = if near && self.pose.is_none() && self.period > 0.0 {
+        // A torque the check after this stage will refuse (E1010) is not predicted
+        // from; nor is a period the model cannot integrate (a number that overflows
+        // on the way): the prediction is then absent, the observer falls back on the
+        // last period's generation, and the torque check still guards the command.
+        let admissible = safety::first_inadmissible(&self.torque, TORQUE_LIMIT).is_none();
+        let predicted = if near && admissible && self.pose.is_none() && self.period > 0.0 {
             let mut sensed = Vector3::zeros();
             if self.force_sensing {
                 for i in 0..self.space {
@@ -1065,12 +1066,10 @@ impl Controller {
                 base: self.base,
                 period: self.period,
             };
-            Some(self.predictor.held_generation(
-                &self.chain,
-                &mut self.ws,
-                &mut self.probe,
-                &command,
-            )?)
+            self.predictor
+                .held_generation(&self.chain, &mut self.ws, &mut self.probe, &command)
+                .ok()
+                .filter(|g| g.is_finite())
         } else {
             None
         };
@@ -1096,7 +1095,6 @@ impl Controller {
             self.report.passivity_damping = beta;
             self.report.passivity_excess = self.passivity.excess();
         }
-        Ok(())
     }
 
     /// Stage 5: clamps each torque to ±its effort limit and records the clamping.
