@@ -15,6 +15,7 @@ const EXAMPLES: &[(&str, &[&str])] = &[
     ("moving_invader", &["home", "ball_keepout"]),
     ("obstacle_avoidance", &["obstacle"]),
     ("panda_reach", &["grasp", "fixture"]),
+    ("panda_insert", &["peg"]),
     ("pick_and_place", &["over_part", "at_part", "below", "post"]),
     ("redundant_arm", &["target"]),
     ("spherical_arm", &["drop", "post"]),

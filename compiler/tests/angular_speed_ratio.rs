@@ -6,8 +6,9 @@
 //! checked: below 1 would be a false certificate; the goal is at most 3, as for the
 //! linear bound (`speed_ratio.rs`).
 //!
-//! Ratios measured now (bound / peak): Panda down 1.54, planar end angle 1.55, spin up
-//! 1.05, spinning start 1.00, turn twice 1.55 and 3.85 (see `EXCEPTIONS`), stiff spin
+//! Ratios measured now (bound / peak): Panda down 1.54, Panda insert 1.46, planar end
+//! angle 1.55, UR5 carry 1.48, spin up 1.05, spinning start 1.00, turn twice 1.55 and
+//! 3.85 (see `EXCEPTIONS`), stiff spin
 //! 2.50 (its run peaks at dt τ/I = 0.16 rad/s in the first period, above the continuous
 //! bound τ/λ = 0.1 rad/s, which the sampled loop's bound holds); the table is printed
 //! with `--nocapture`. When the angular bound counted every orientation valley's whole

@@ -7,8 +7,8 @@
 //!
 //! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`):
 //! bearing insertion 6.91 and 6.54, moving invader 3.63, obstacle avoidance
-//! 1.25, Panda down 1.21, Panda place 1.74 and 3.62, Panda reach 4.28, pick
-//! and place 1.26–2.41 and 9.29 in its grasp (15.33 and 3.09 in its lift when
+//! 1.25, Panda down 1.21, Panda insert 1.54, Panda place 1.74 and 3.62, Panda
+//! reach 4.28, pick and place 1.26–2.41 and 9.29 in its grasp (15.33 and 3.09 in its lift when
 //! phases were chained in program order with one exit over both endings),
 //! planar end angle 1.53,
 //! redundant arm 1.35, spherical arm 2.59, target acquisition 1.00, target
