@@ -9,7 +9,7 @@ use imp_compiler::units::{Dim, resolve_unit};
 use imp_grammar::ast::{ExprKind, UnaryOp};
 use imp_runtime::inspect::{Inspection, inspect};
 use imp_runtime::robot::{Chain, JointKind, RobotError};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::error::CliError;
 use crate::report;
@@ -20,7 +20,8 @@ use crate::report;
     group(clap::ArgGroup::new("robot").required(true).args(["file", "urdf"])),
     after_help = "Joint values may carry a unit (`30deg`, `0.5rad`, `120mm`, `90deg/s`); \
                   without one they are rad or m (deg with --degrees). Results are SI: rad \
-                  or m for joint values, N·m or N for torques, 1/kg for the mobility. With \
+                  or m for joint values, N·m or N for torques, 1/kg for the mobility; the \
+                  tip orientation's rpy angles are in deg, as `rpy(…)` is written. With \
                   --json, matrices are arrays of rows, and gyration.axes[i] is the unit \
                   eigenvector of gyration.eigenvalues[i] (ascending)."
 )]
@@ -323,6 +324,20 @@ fn render(
         out,
         "\ntip position X (m)\n  {}",
         vector(&inspection.position)
+    );
+    // The orientation as the language writes it (issue 12 §5): the unit quaternion of
+    // `quat(w, x, y, z)` and the angles of `rpy(roll, pitch, yaw)`, R = Rz(yaw) Ry(pitch)
+    // Rx(roll), URDF's fixed-axis convention (the JSON has the quaternion and R).
+    let r = &inspection.orientation.matrix;
+    let rotation = Rotation3::from_matrix_unchecked(Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    ));
+    let (roll, pitch, yaw) = rotation.euler_angles();
+    let _ = writeln!(
+        out,
+        "\ntip orientation (world ← tip)\n  quaternion (w, x, y, z)  {}\n  rpy (deg; Rz(yaw) Ry(pitch) Rx(roll))  {}",
+        vector(&inspection.orientation.quaternion),
+        vector(&[roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()])
     );
     matrix(
         &mut out,

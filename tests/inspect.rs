@@ -383,3 +383,116 @@ fn a_task_file_inspects_the_robot_it_declares() {
         }
     }
 }
+
+/// The numbers after `label` on the first line of the human output that starts with it.
+fn printed(stdout: &str, label: &str) -> Vec<f64> {
+    let line = stdout
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix(label))
+        .unwrap_or_else(|| panic!("no line `{label}`:\n{stdout}"));
+    line.split_whitespace()
+        .map(|n| n.parse().unwrap_or_else(|_| panic!("`{n}` in `{line}`")))
+        .collect()
+}
+
+/// Four significant digits, as the human output prints them.
+fn assert_printed(what: &str, got: f64, expected: f64) {
+    assert!(
+        (got - expected).abs() <= 5e-4 * expected.abs().max(1.0),
+        "{what}: printed {got}, expected {expected}"
+    );
+}
+
+/// Issue 12 §5: the human output has the tip's orientation as the language writes it,
+/// `quat(w, x, y, z)` and `rpy(roll, pitch, yaw)` in degrees. On the planar two-link arm
+/// the tip turns about z by φ = q1 + q2 (closed form); on the Panda the printed angles
+/// rebuild the JSON's rotation matrix as Rz(yaw) Ry(pitch) Rx(roll), composed here by
+/// hand, and at its ready pose the hand points straight down.
+#[test]
+fn the_human_output_prints_the_orientation_as_quaternion_and_rpy() {
+    let planar = imp(&[
+        "inspect",
+        "--urdf",
+        "examples/robots/planar2.urdf",
+        "--tip",
+        "tip",
+        "--gravity",
+        "0,-9.81,0",
+        "--q",
+        "0.3,-0.7",
+    ]);
+    assert!(
+        planar.status.success(),
+        "{}",
+        String::from_utf8_lossy(&planar.stderr)
+    );
+    let stdout = String::from_utf8(planar.stdout).unwrap();
+    assert!(stdout.contains("tip orientation (world ← tip)"), "{stdout}");
+    let phi: f64 = 0.3 - 0.7;
+    let expected = [(phi / 2.0).cos(), 0.0, 0.0, (phi / 2.0).sin()];
+    let quaternion = printed(&stdout, "quaternion (w, x, y, z)");
+    assert_eq!(quaternion.len(), 4, "{stdout}");
+    for (k, (got, want)) in quaternion.iter().zip(expected).enumerate() {
+        assert_printed(&format!("planar quaternion {k}"), *got, want);
+    }
+    let rpy = printed(&stdout, "rpy (deg; Rz(yaw) Ry(pitch) Rx(roll))");
+    assert_eq!(rpy.len(), 3, "{stdout}");
+    for (k, (got, want)) in rpy.iter().zip([0.0, 0.0, phi.to_degrees()]).enumerate() {
+        assert_printed(&format!("planar rpy {k}"), *got, want);
+    }
+
+    let q = "0,-0.785398163,0,-2.35619449,0,1.570796327,0.785398163";
+    let args = [
+        "inspect",
+        "--urdf",
+        "examples/robots/panda.urdf",
+        "--tip",
+        "panda_hand_tcp",
+        "--q",
+        q,
+    ];
+    let human = imp(&args);
+    assert!(
+        human.status.success(),
+        "{}",
+        String::from_utf8_lossy(&human.stderr)
+    );
+    let stdout = String::from_utf8(human.stdout).unwrap();
+    let json: Value =
+        serde_json::from_slice(&imp(&[&args[..], &["--json"]].concat()).stdout).unwrap();
+    for (k, (got, want)) in printed(&stdout, "quaternion (w, x, y, z)")
+        .iter()
+        .zip(numbers(&json["orientation"]["quaternion"]))
+        .enumerate()
+    {
+        assert_printed(&format!("Panda quaternion {k}"), *got, want);
+    }
+    let rpy: Vec<f64> = printed(&stdout, "rpy (deg; Rz(yaw) Ry(pitch) Rx(roll))")
+        .iter()
+        .map(|a| a.to_radians())
+        .collect();
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    let rebuilt = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ];
+    // Four digits of an angle near 180° are 0.1°: each entry within 2e-3.
+    let rotation = matrix(&json["orientation"]["matrix"]);
+    for r in 0..3 {
+        for c in 0..3 {
+            assert!(
+                (rebuilt[r][c] - rotation[r][c]).abs() < 2e-3,
+                "Panda R[{r}][{c}]: from the printed rpy {}, imp {}",
+                rebuilt[r][c],
+                rotation[r][c]
+            );
+        }
+    }
+    // The ready pose: q6 = q2 − q4, so the hand's z axis is the world's −z.
+    for (r, want) in [0.0, 0.0, -1.0].into_iter().enumerate() {
+        assert_printed(&format!("hand axis {r}"), rotation[r][2], want);
+    }
+}
