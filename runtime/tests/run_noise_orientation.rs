@@ -16,12 +16,19 @@
 //! `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`
 //! (measured: Var(θ) −2.49 % to +1.90 %, Var(ω) −0.37 % to +1.54 % over seeds 1–5;
 //! 208 s in a release build on a shared machine, the companion 209 s in a debug build).
+//!
+//! Per axis on a spatial arm: the UR5 holds its tool's pose, the noise torque acts about
+//! each world axis, and Var(θᵢ), Var(ωᵢ) of the rotation vector of the error and of the
+//! angular velocity are compared axis by axis (`spatial_measured_over_predicted`).
+//! The same ignored command runs its 2000 s × 5 seeds (MEASURED).
 
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::{Field, Noise};
+use imp_runtime::program::{Field, Noise, RobotSpec};
+use imp_runtime::robot::{self, Chain, Workspace};
 use imp_runtime::sim::{self, RunOptions, Simulation};
+use nalgebra::{DVector, Rotation3};
 
 /// Simulates `duration` s (after 10 s of build-up) for each seed and returns, per
 /// seed, the measured Var(θ) and Var(ω) over the paper's S/(2 b k), S/(2 b I).
@@ -120,6 +127,152 @@ fn rotational_stationary_variances_match_appendix_three_over_2000_seconds() {
     for (seed, theta, omega) in ratios {
         assert!((theta - 1.0).abs() < 0.05, "seed {seed}: Var(θ) {theta}");
         assert!((omega - 1.0).abs() < 0.05, "seed {seed}: Var(ω) {omega}");
+    }
+}
+
+/// The UR5 of `examples/robots/ur5.urdf` (six joints, tip `tool0`): a square 6-D task.
+fn ur5_robot() -> RobotSpec {
+    RobotSpec::Urdf {
+        name: "ur5".into(),
+        path: concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/ur5.urdf").into(),
+        tip: "tool0".into(),
+        base: None,
+        gravity: [0.0, 0.0, -9.81],
+    }
+}
+
+/// Appendix III per axis on a spatial arm: the UR5 (square, eq. 12 with J⁻¹ and
+/// M = diag(m, m, m, I, I, I)) holds its tool's position in a valley and its
+/// orientation in an isotropic rotational valley with k_r and b_r = √(2 k_r I), under
+/// a white-noise torque of strength S_r about each world axis, force sensing on. The
+/// commanded rotational dynamics are `I ω̇ = τ_field + τ_noise` (an isotropic I has no
+/// gyroscopic term), and for small angles the field is `−k_r θ − b_r ω` with θ the
+/// rotation vector of the error, θ̇ = ω to first order in θ (σ_θ ≈ 0.6° here): three
+/// independent copies of the planar loop, so per world axis Var(θᵢ) = S_r / (2 b_r k_r)
+/// and Var(ωᵢ) = S_r / (2 b_r I). θ and ω are the plant's own: the rotation vector of
+/// R(q) R₀ᵀ and J_ω(q) q̇, from the plant's joint state through a chain of the test's
+/// own. Returns, per seed, the measured over the predicted variances of the three axes.
+fn spatial_measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, [f64; 3], [f64; 3])> {
+    // The gains of the planar case: k_r = 2 N·m/rad, I = 0.05 kg·m².
+    let (k_r, inertia) = (2.0, 0.05);
+    let b_r = (2.0f64 * k_r * inertia).sqrt();
+    let strength = 2e-4; // N²·m²·s
+    let (k, b, m) = (400.0, 40.0, 2.0);
+    // The start of controller_orientation.rs's UR5 step, away from singularity.
+    let q0 = [0.3, -1.2, 1.5, -1.6, -1.4, 0.4];
+    let chain = Chain::from_urdf_str(
+        include_str!("../../examples/robots/ur5.urdf"),
+        "tool0",
+        None,
+    )
+    .unwrap();
+    let mut ws = Workspace::new(&chain);
+    let start = robot::orientation(&chain, &mut ws, &q0).unwrap();
+    let target = ws.tip_position();
+    let r0 = start.matrix;
+    let q = start.quaternion.quaternion();
+    let var_theta = strength / (2.0 * b_r * k_r);
+    let var_omega = strength / (2.0 * b_r * inertia);
+    let mut ratios = vec![];
+    for &seed in seeds {
+        let mut w = world(&q0, duration + 10.0);
+        w.force_sensing = true;
+        w.noise = Some(Noise {
+            strength: 0.0,
+            seed,
+            torque: Some(strength),
+        });
+        let angle = prim(
+            "aligned",
+            Field::Orientation {
+                target: vec![q.w, q.i, q.j, q.k],
+                stiffness: diag(&[k_r; 3]),
+                damping: Some(diag(&[b_r; 3])),
+                schedule: None,
+            },
+        );
+        let mut p = program(
+            ur5_robot(),
+            3,
+            m,
+            vec![phase(
+                "hold",
+                vec![valley("seat", target.as_slice(), k, b), angle],
+            )],
+            w,
+        );
+        p.endpoint.inertia = Some(inertia.into());
+        p.validate().expect("the program is valid");
+        let mut sim = Simulation::new(&p, &RunOptions::default()).unwrap();
+        let (mut sum_theta, mut sum_omega, mut count) = ([0.0f64; 3], [0.0f64; 3], 0u64);
+        while sim.step().unwrap() {
+            // Skip the first 10 s, while the variance builds up from zero.
+            if sim.time() <= 10.0 {
+                continue;
+            }
+            let plant = sim.plant();
+            let now = robot::orientation(&chain, &mut ws, &plant.q).unwrap();
+            let theta = Rotation3::from_matrix_unchecked(now.matrix * r0.transpose()).scaled_axis();
+            let j = robot::jacobian(&chain, &mut ws, &plant.q).unwrap();
+            let omega = j.fixed_rows::<3>(3) * DVector::from_column_slice(&plant.qd);
+            for i in 0..3 {
+                sum_theta[i] += theta[i] * theta[i];
+                sum_omega[i] += omega[i] * omega[i];
+            }
+            count += 1;
+        }
+        let measured_theta = sum_theta.map(|s| s / count as f64 / var_theta);
+        let measured_omega = sum_omega.map(|s| s / count as f64 / var_omega);
+        eprintln!(
+            "seed {seed}: Var(θ) x, y, z {:+.2} %, {:+.2} %, {:+.2} % of {var_theta:.4e}; Var(ω) {:+.2} %, {:+.2} %, {:+.2} % of {var_omega:.4e}",
+            100.0 * (measured_theta[0] - 1.0),
+            100.0 * (measured_theta[1] - 1.0),
+            100.0 * (measured_theta[2] - 1.0),
+            100.0 * (measured_omega[0] - 1.0),
+            100.0 * (measured_omega[1] - 1.0),
+            100.0 * (measured_omega[2] - 1.0),
+        );
+        ratios.push((seed, measured_theta, measured_omega));
+    }
+    ratios
+}
+
+/// The default suite's companion: 40 s of one seed (150 s took 6.5 min of CPU in a
+/// debug build), so the tolerance is 30 %, a little over three standard errors (about
+/// 5 % at 150 s, as in the planar case, so 9.7 % at 40 s): a missing noise axis
+/// (−100 %) or a torque the controller does not sense fails it.
+#[test]
+fn rotational_stationary_variances_match_appendix_three_per_axis_on_a_six_joint_arm() {
+    for (seed, theta, omega) in spatial_measured_over_predicted(40.0, &[1]) {
+        for i in 0..3 {
+            assert!(
+                (theta[i] - 1.0).abs() < 0.3,
+                "seed {seed} axis {i}: Var(θ) {theta:?}"
+            );
+            assert!(
+                (omega[i] - 1.0).abs() < 0.3,
+                "seed {seed} axis {i}: Var(ω) {omega:?}"
+            );
+        }
+    }
+}
+
+/// 2000 s × 5 seeds on the UR5:
+/// `cargo test --release -p imp-runtime --test run_noise_orientation -- --ignored --nocapture`.
+#[test]
+#[ignore = "2·10⁶ steps per seed: minutes in a release build; run with --ignored"]
+fn rotational_stationary_variances_match_appendix_three_per_axis_over_2000_seconds() {
+    for (seed, theta, omega) in spatial_measured_over_predicted(2000.0, &[1, 2, 3, 4, 5]) {
+        for i in 0..3 {
+            assert!(
+                (theta[i] - 1.0).abs() < 0.05,
+                "seed {seed} axis {i}: Var(θ) {theta:?}"
+            );
+            assert!(
+                (omega[i] - 1.0).abs() < 0.05,
+                "seed {seed} axis {i}: Var(ω) {omega:?}"
+            );
+        }
     }
 }
 
