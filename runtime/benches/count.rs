@@ -142,6 +142,8 @@ fn names() -> Vec<String> {
         }
         names.push(format!("step_{robot}"));
     }
+    // The Panda's step with a 6-D task (issue 12).
+    names.push("step_panda_pose".to_string());
     names
 }
 
@@ -198,6 +200,11 @@ fn main() {
                     measure_tick(&mut controller, &fields, &tick_states);
                 }
                 "step" => {
+                    let program = match variant {
+                        "" => program,
+                        "pose" => helpers::panda_pose_program(),
+                        other => panic!("no step variant `{other}`"),
+                    };
                     let templates = states::step_templates(&program);
                     let mut sims: Vec<Simulation> = (0..ITERATIONS)
                         .map(|k| templates[k % states::STEP_TEMPLATES].clone())

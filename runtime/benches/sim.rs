@@ -1,8 +1,8 @@
 //! Benchmarks of the runtime: the rigid-body bundle, one controller tick (eq. 12 with a
 //! 10-primitive task), one full simulated step (world, sensor, supervisor, controller,
-//! plant) and a 10 s planar run at 1 kHz, each beside two baselines measured in the
-//! same run (a dependent `f64` add chain and a 7 × 7 matrix-vector product) so that a
-//! reader on another machine compares ratios.
+//! plant; for the Panda also with a 6-D task) and a 10 s planar run at 1 kHz, each
+//! beside two baselines measured in the same run (a dependent `f64` add chain and a
+//! 7 × 7 matrix-vector product) so that a reader on another machine compares ratios.
 //!
 //! Run with `cargo bench -p imp-runtime --bench sim`. The states each benchmark starts
 //! from are described in `common/states.rs`: ticks cycle through 64 seeded joint states,
@@ -150,6 +150,15 @@ fn full_step_planar2(bencher: Bencher) {
 #[divan::bench]
 fn full_step_panda(bencher: Bencher) {
     bench_step(bencher, helpers::panda_program());
+}
+
+/// The Panda's full step with a 6-D task (issue 12): `full_step_panda` plus an
+/// orientation valley and the end-point inertia, so the controller runs eq. (12) with
+/// the 6 × 7 Jacobian and M = diag(m, m, m, I, I, I) and the plant reports the
+/// orientation; BENCHMARKS.md compares it with `full_step_panda` of the same run.
+#[divan::bench]
+fn full_step_panda_pose(bencher: Bencher) {
+    bench_step(bencher, helpers::panda_pose_program());
 }
 
 /// 10 s at 1 kHz (10 000 steps) of the planar 2-link arm with ten primitives from its

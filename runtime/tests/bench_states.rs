@@ -18,7 +18,11 @@ fn tick_states_never_repeat_q() {
 
 #[test]
 fn every_benchmarked_step_changes_q() {
-    for program in [helpers::planar_ten_program(), helpers::panda_program()] {
+    for program in [
+        helpers::planar_ten_program(),
+        helpers::panda_program(),
+        helpers::panda_pose_program(),
+    ] {
         let templates = states::step_templates(&program);
         assert_eq!(templates.len(), states::STEP_TEMPLATES);
         states::assert_steps_move(&templates);

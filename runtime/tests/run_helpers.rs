@@ -325,6 +325,25 @@ pub fn panda_program() -> Program {
     }
 }
 
+/// [`panda_program`] with a 6-D task (issue 12): an orientation valley holding the hand
+/// pointing down (30 N·m/rad, 2 N·m·s/rad about each axis) and the end-point inertia
+/// I = 0.05 kg·m², so that eq. (12) runs with the 6 × 7 Jacobian and
+/// M = diag(m, m, m, I, I, I).
+pub fn panda_pose_program() -> Program {
+    let mut p = panda_program();
+    p.phases[0].primitives.push(prim(
+        "hand",
+        Field::Orientation {
+            target: vec![0.0, 1.0, 0.0, 0.0],
+            stiffness: diag(&[30.0; 3]),
+            damping: Some(diag(&[2.0; 3])),
+            schedule: None,
+        },
+    ));
+    p.endpoint.inertia = Some(0.05.into());
+    p
+}
+
 /// The 2-link arm with the ten primitives.
 pub fn planar_ten_program() -> Program {
     let q0 = [deg(40.0), deg(60.0)];
