@@ -20,7 +20,9 @@
 //! Per axis on a spatial arm: the UR5 holds its tool's pose, the noise torque acts about
 //! each world axis, and Var(θᵢ), Var(ωᵢ) of the rotation vector of the error and of the
 //! angular velocity are compared axis by axis (`spatial_measured_over_predicted`).
-//! The same ignored command runs its 2000 s × 5 seeds (MEASURED).
+//! The same ignored command runs its 2000 s × 5 seeds (measured: Var(θᵢ) −3.97 % to
+//! +3.74 %, Var(ωᵢ) −1.56 % to +2.53 % over seeds 1–5 and the three axes; 1460 s in a
+//! release build at load average 8 on 2 cores).
 
 #[path = "run_helpers.rs"]
 mod helpers;
