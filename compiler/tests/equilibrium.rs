@@ -32,6 +32,7 @@ fn world() -> World {
         start_q: vec![],
         start_qd: vec![],
         walls: vec![],
+        surfaces: vec![],
         workpiece: None,
         noise: None,
         invaders: vec![],

@@ -17,8 +17,8 @@ use serde::{Deserialize, Serialize};
 /// rotational damper and the bias torque ([`Field::RotationalDamper`],
 /// [`Field::BiasTorque`]), guards ([`Guard`], issue 12 §4) and a per-axis end-point
 /// inertia ([`Inertia::Axes`]); the presses ([`Program::presses`]), the impact certificates
-/// ([`Certificates::impacts`]) and wall friction ([`Wall::friction`], [`Wall::viscous`])
-/// of issue 13, all absent when unused; and gives hills around shapes with an inside (a
+/// ([`Certificates::impacts`]), wall friction ([`Wall::friction`], [`Wall::viscous`])
+/// and finite surfaces ([`World::surfaces`]) of issue 13, all absent when unused; and gives hills around shapes with an inside (a
 /// sphere with a `core`, a box, a half-space) the signed-distance profile of
 /// [`crate::field::Hill`]: the push is strongest at the surface and points outward
 /// from inside, where version 1 had no force at or inside the surface. The runtime
@@ -571,6 +571,8 @@ impl Program {
             .any(|w| w.friction != 0.0 || w.viscous != 0.0)
         {
             Some("wall friction")
+        } else if !self.world.surfaces.is_empty() {
+            Some("surfaces")
         } else if self.has_payload_changes()
             || self
                 .world
@@ -892,6 +894,10 @@ pub struct World {
     /// Joint velocities.
     pub start_qd: Vec<f64>,
     pub walls: Vec<Wall>,
+    /// Finite contact surfaces, patches and boxes (issue 13 §5); absent when
+    /// none (version 2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub surfaces: Vec<Surface>,
     pub workpiece: Option<Workpiece>,
     pub noise: Option<Noise>,
     pub invaders: Vec<Invader>,
@@ -923,6 +929,64 @@ pub struct Wall {
     /// (absent) for none.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub viscous: f64,
+}
+
+/// A finite contact surface (issue 13 §5): a spring–damper contact like a
+/// [`Wall`], whose penetration and push direction come from the nearest point
+/// of a finite solid (`world/surface.rs`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Surface {
+    pub name: String,
+    pub shape: SurfaceShape,
+    /// N/m.
+    pub stiffness: f64,
+    /// N·s/m.
+    pub damping: f64,
+    /// Coulomb friction coefficient μ along the surface; zero (absent) for none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub friction: f64,
+    /// Viscous friction along the surface while in contact, N·s/m; zero (absent).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub viscous: f64,
+}
+
+/// The solid of a [`Surface`], m, task-space coordinates (world frame).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SurfaceShape {
+    /// A rectangle (a segment in the plane) with centre `center` and unit
+    /// `normal` out of it, extending `size[i] / 2` either way along its
+    /// in-plane axes: `along` (unit, perpendicular to the normal) and, in 3-D,
+    /// normal × along. It is the face of a solid that extends without end
+    /// behind it, so an end-point pushed past its rim is pushed out sideways.
+    Patch {
+        center: Vec<f64>,
+        normal: Vec<f64>,
+        along: Vec<f64>,
+        /// Edge lengths: one in the plane, two in space, m.
+        size: Vec<f64>,
+        /// Rounding of the rim, m (zero, absent, for a sharp rim).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        radius: f64,
+    },
+    /// A box with centre `center` and edge lengths `size` along the axes of
+    /// `orientation` (a unit quaternion `[w, x, y, z]`, world ← box; a turn
+    /// about z in the plane), its edges and corners rounded by `radius`.
+    Box {
+        center: Vec<f64>,
+        size: Vec<f64>,
+        orientation: [f64; 4],
+        /// m (zero, absent, for sharp edges).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        radius: f64,
+    },
+}
+
+/// The world statement that declares a surface of this shape.
+pub fn surface_head(shape: &SurfaceShape) -> &'static str {
+    match shape {
+        SurfaceShape::Patch { .. } => "patch",
+        SurfaceShape::Box { .. } => "box",
+    }
 }
 
 /// Whether a value is zero, for fields written only when set.
@@ -1608,6 +1672,87 @@ impl Validator {
         }
     }
 
+    /// A finite surface: its vectors, a positive size, a unit orientation, a
+    /// rim rounding at most half the smallest edge, gains not negative (the
+    /// rules `world/surface.rs` relies on).
+    fn surface(&mut self, place: Place, surface: &Surface) {
+        let what = format!("{} `{}`", surface_head(&surface.shape), surface.name);
+        let (center, size, radius) = match &surface.shape {
+            SurfaceShape::Patch {
+                center,
+                normal,
+                along,
+                size,
+                radius,
+            } => {
+                self.direction(place.clone(), &format!("the normal of {what}"), normal);
+                self.direction(place.clone(), &format!("the `along` of {what}"), along);
+                if normal.len() == along.len() {
+                    let dot: f64 = normal.iter().zip(along).map(|(a, b)| a * b).sum();
+                    let scale = normal.iter().map(|x| x * x).sum::<f64>().sqrt()
+                        * along.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    if dot.abs() > 1e-9 * scale {
+                        self.push(
+                            place.clone(),
+                            &format!("the `along` of {what}"),
+                            Problem::Size("not perpendicular to the normal".to_string()),
+                        );
+                    }
+                }
+                if size.len() + 1 != self.n {
+                    self.push(
+                        place.clone(),
+                        &format!("the size of {what}"),
+                        Problem::Size(format!(
+                            "{} edges in a {}-coordinate task",
+                            size.len(),
+                            self.n
+                        )),
+                    );
+                }
+                (center, size, *radius)
+            }
+            SurfaceShape::Box {
+                center,
+                size,
+                orientation,
+                radius,
+            } => {
+                self.vector(place.clone(), &format!("the size of {what}"), size);
+                let length = orientation.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if !(length - 1.0).abs().le(&1e-6) {
+                    self.push(
+                        place.clone(),
+                        &format!("the orientation of {what}"),
+                        Problem::Size("not a unit quaternion".to_string()),
+                    );
+                }
+                (center, size, *radius)
+            }
+        };
+        self.vector(place.clone(), &what, center);
+        for edge in size {
+            self.positive(place.clone(), &format!("an edge of {what}"), *edge);
+        }
+        self.not_negative(place.clone(), &format!("the rounding of {what}"), radius);
+        let smallest = size.iter().copied().fold(f64::INFINITY, f64::min);
+        if radius.is_finite() && smallest.is_finite() && radius > smallest / 2.0 {
+            self.push(
+                place.clone(),
+                &format!("the rounding of {what}"),
+                Problem::Size("more than half its smallest edge".to_string()),
+            );
+        }
+        for (name, x) in [
+            ("stiffness", surface.stiffness),
+            ("damping", surface.damping),
+            ("friction coefficient", surface.friction),
+            ("viscous friction", surface.viscous),
+        ] {
+            self.not_negative(place.clone(), &format!("the {name} of {what}"), x);
+        }
+    }
+
     fn push(&mut self, place: Place, what: &str, problem: Problem) {
         self.out.push(Violation {
             place,
@@ -1976,6 +2121,9 @@ impl Validator {
                 &format!("the viscous friction of {what}"),
                 wall.viscous,
             );
+        }
+        for surface in &w.surfaces {
+            self.surface(place(surface_head(&surface.shape)), surface);
         }
         if let Some(p) = &w.workpiece {
             self.positive(

@@ -280,6 +280,35 @@ fn program() -> impl Strategy<Value = Program> {
                         friction: 0.3,
                         viscous: x,
                     }],
+                    surfaces: vec![
+                        Surface {
+                            name: "ledge".to_string(),
+                            shape: SurfaceShape::Patch {
+                                center: vec![0.5, x],
+                                normal: vec![0.0, 1.0],
+                                along: vec![1.0, 0.0],
+                                size: vec![0.1],
+                                radius: x,
+                            },
+                            stiffness: 5e4,
+                            damping: 100.0,
+                            friction: x,
+                            viscous: 0.0,
+                        },
+                        Surface {
+                            name: "jaw".to_string(),
+                            shape: SurfaceShape::Box {
+                                center: vec![x, 0.2],
+                                size: vec![0.02, x],
+                                orientation: [0.5f64.sqrt(), 0.0, 0.0, 0.5f64.sqrt()],
+                                radius: 0.0,
+                            },
+                            stiffness: 2e4,
+                            damping: x,
+                            friction: 0.0,
+                            viscous: x,
+                        },
+                    ],
                     workpiece: Some(Workpiece {
                         name: "part".to_string(),
                         mass: 0.3,

@@ -68,6 +68,7 @@ pub fn world(start_q: &[f64], duration: f64) -> World {
         start_q: start_q.to_vec(),
         start_qd: vec![0.0; start_q.len()],
         walls: vec![],
+        surfaces: vec![],
         workpiece: None,
         noise: None,
         invaders: vec![],

@@ -1,14 +1,16 @@
-//! The simulated world around the arm: walls, a grasped workpiece, random external
+//! The simulated world around the arm: walls and finite surfaces, a grasped workpiece, random external
 //! force, moving invaders and the force sensor. The controller never reads it.
 
 mod arm;
 mod noise;
 pub mod preflight;
+mod surface;
 mod wall;
 
 pub use arm::{Arm, Scaling, build_arm, with_tip_mass};
 pub use noise::WhiteNoise;
-pub use wall::Wall;
+pub use surface::Solid;
+pub use wall::{Geometry, Wall};
 
 use nalgebra::Vector3;
 
@@ -48,7 +50,12 @@ impl Environment {
         seed: Option<u64>,
     ) -> Self {
         Self {
-            walls: world.walls.iter().map(Wall::new).collect(),
+            walls: world
+                .walls
+                .iter()
+                .map(Wall::new)
+                .chain(world.surfaces.iter().map(|s| Wall::from_surface(s, space)))
+                .collect(),
             invaders: world
                 .invaders
                 .iter()

@@ -1,10 +1,12 @@
 //! Walls: stiff spring–damper contacts on the end-point, active only when
-//! penetrating, with Coulomb and viscous friction along the surface.
+//! penetrating, with Coulomb and viscous friction along the surface; an
+//! infinite plane, or a finite surface (a patch or a box, `surface.rs`).
 
 use nalgebra::Vector3;
 
+use super::surface::Solid;
 use crate::field::vector;
-use crate::program::Wall as WallSpec;
+use crate::program::{Surface, Wall as WallSpec};
 
 /// The speed that regularises Coulomb friction, m/s: the friction force is
 /// `μ N v_t / √(|v_t|² + ε²)`, which is μ N within 0.2 % once the end-point
@@ -12,20 +14,24 @@ use crate::program::Wall as WallSpec;
 /// the velocity for the integrator, never an exact stick).
 pub const FRICTION_SPEED: f64 = 5e-3;
 
-/// A plane with unit normal n (out of the wall, into free space) through p. With
-/// penetration `δ = −n · (x − p) > 0` the wall pushes with `N = (k δ − c n·v)⁺`
-/// along n: a spring–damper that can push but never pull (the force is clipped at
-/// zero, so the contact releases cleanly). Its stored energy is `½ k δ²`. Along
-/// the surface it resists the sliding velocity `v_t = v − (n·v) n` with Coulomb
-/// friction `μ N` (regularised, [`FRICTION_SPEED`]) and viscous friction
-/// `c_t v_t` while penetrating: both only dissipate (`v_t · F_t ≤ 0`).
+/// A contact surface. With penetration δ > 0 along the unit normal n at the
+/// end-point (out of the surface, into free space) the wall pushes with
+/// `N = (k δ − c n·v)⁺` along n: a spring–damper that can push but never pull
+/// (the force is clipped at zero, so the contact releases cleanly). Its stored
+/// energy is `½ k δ²`, whose negative gradient is the elastic push `k δ n`.
+/// Along the surface it resists the sliding velocity `v_t = v − (n·v) n` with
+/// Coulomb friction `μ N` (regularised, [`FRICTION_SPEED`]) and viscous
+/// friction `c_t v_t` while penetrating: both only dissipate (`v_t · F_t ≤ 0`).
+///
+/// For a plane with unit normal n through p, `δ = −n · (x − p)`; for a finite
+/// surface δ is minus its signed distance and n the direction from its nearest
+/// point ([`Solid::distance`]), so at a face δ is the depth below the face and
+/// n the face's normal, and at a rounded edge or corner n turns with the
+/// nearest point, continuously, and `k δ n` is still `−∇(½ k δ²)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wall {
     pub name: String,
-    /// Unit normal, world frame.
-    pub normal: Vector3<f64>,
-    /// A point of the plane, m.
-    pub through: Vector3<f64>,
+    pub geometry: Geometry,
     /// N/m.
     pub stiffness: f64,
     /// N·s/m.
@@ -36,15 +42,29 @@ pub struct Wall {
     pub viscous: f64,
 }
 
+/// The shape of a [`Wall`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// An infinite plane: unit normal (world frame) and a point of it, m.
+    Plane {
+        normal: Vector3<f64>,
+        through: Vector3<f64>,
+    },
+    /// A patch or a box.
+    Solid(Solid),
+}
+
 impl Wall {
     /// Builds the wall from the program's description, normalising the normal.
     pub fn new(spec: &WallSpec) -> Self {
         Self {
             name: spec.name.clone(),
-            normal: vector(&spec.normal)
-                .try_normalize(0.0)
-                .unwrap_or_else(Vector3::zeros),
-            through: vector(&spec.through),
+            geometry: Geometry::Plane {
+                normal: vector(&spec.normal)
+                    .try_normalize(0.0)
+                    .unwrap_or_else(Vector3::zeros),
+                through: vector(&spec.through),
+            },
             stiffness: spec.stiffness,
             damping: spec.damping,
             friction: spec.friction,
@@ -52,23 +72,47 @@ impl Wall {
         }
     }
 
+    /// Builds a finite surface's contact in a task of `space` coordinates.
+    pub fn from_surface(spec: &Surface, space: usize) -> Self {
+        Self {
+            name: spec.name.clone(),
+            geometry: Geometry::Solid(Solid::new(&spec.shape, space)),
+            stiffness: spec.stiffness,
+            damping: spec.damping,
+            friction: spec.friction,
+            viscous: spec.viscous,
+        }
+    }
+
+    /// Penetration depth δ, m (negative when clear of the wall), and the unit
+    /// normal n the wall pushes along there.
+    pub fn contact(&self, x: &Vector3<f64>) -> (f64, Vector3<f64>) {
+        match &self.geometry {
+            Geometry::Plane { normal, through } => (-normal.dot(&(x - through)), *normal),
+            Geometry::Solid(solid) => {
+                let (distance, normal) = solid.distance(x);
+                (-distance, normal)
+            }
+        }
+    }
+
     /// Penetration depth δ, m (negative when clear of the wall).
     pub fn penetration(&self, x: &Vector3<f64>) -> f64 {
-        -self.normal.dot(&(x - self.through))
+        self.contact(x).0
     }
 
     /// Contact force on the end-point at position `x` (m) and velocity `v` (m/s), N:
     /// the normal push and the friction along the surface.
     pub fn force(&self, x: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
-        let depth = self.penetration(x);
+        let (depth, normal) = self.contact(x);
         if depth <= 0.0 {
             return Vector3::zeros();
         }
-        let along = self.normal.dot(v);
+        let along = normal.dot(v);
         let push = (self.stiffness * depth - self.damping * along).max(0.0);
-        let mut force = self.normal * push;
+        let mut force = normal * push;
         if self.friction > 0.0 || self.viscous > 0.0 {
-            let sliding = v - self.normal * along;
+            let sliding = v - normal * along;
             let coulomb = self.friction * push
                 / (sliding.norm_squared() + FRICTION_SPEED * FRICTION_SPEED).sqrt();
             force -= sliding * (coulomb + self.viscous);
