@@ -1124,6 +1124,15 @@ pub enum Diag {
         #[label("the name of an outcome")]
         span: Span,
     },
+    #[error("{what}")]
+    #[diagnostic(code(E0459), help("{help}"))]
+    SurfaceShape {
+        what: String,
+        help: String,
+        #[label("{label}")]
+        span: Span,
+        label: String,
+    },
     #[error("phase `{phase}` waits for a condition that may never hold, and has no timeout")]
     #[diagnostic(
         code(W0433),
@@ -1439,6 +1448,7 @@ impl Diag {
             | PayloadFlow { span, .. }
             | TwoDurations { span, .. }
             | ReservedPhaseName { span, .. }
+            | SurfaceShape { span, .. }
             | NoTimeout { span, .. } => *span,
             IncompatibleOperands { lhs_span, .. } => *lhs_span,
         }

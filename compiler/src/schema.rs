@@ -65,6 +65,9 @@ pub enum Kind {
     /// A rotational quantity per axis: a scalar, or for a spatial task one per world
     /// axis (a 3-vector): the end-point's `inertia`.
     RotationalAxes(Dim),
+    /// A patch's edge lengths (issue 13 §5): in the plane one length, in space a
+    /// 2-vector of lengths (along `along`, then along normal × along).
+    PatchSize,
 }
 
 /// What a field expression must evaluate to.
@@ -129,6 +132,8 @@ impl Kind {
             Kind::RotationalVector(d) => format!("a 3-vector in {}", d.unit_name()),
             Kind::RotationalAxes(d) if space == 2 => format!("{} (a scalar)", d.phrase()),
             Kind::RotationalAxes(d) => format!("{} (a scalar or a 3-vector)", d.phrase()),
+            Kind::PatchSize if space == 2 => "a length (the patch's edge)".to_string(),
+            Kind::PatchSize => "two lengths `(a, b)`, the patch's edges".to_string(),
         }
     }
 }
@@ -624,6 +629,40 @@ const WORLD: &[Head] = &[
             opt("viscous", Kind::Quantity(Dim::DAMPING)),
         ],
         "a stiff spring–damper surface that pushes the end-point along its normal, with Coulomb (`friction`, μ) and viscous friction along it",
+    ),
+    head(
+        "patch",
+        true,
+        None,
+        &[
+            req("at", Kind::Position),
+            req("normal", Kind::Direction),
+            req("size", Kind::PatchSize),
+            opt("along", Kind::Direction),
+            opt("radius", Kind::Quantity(Dim::LENGTH)),
+            req("stiffness", Kind::Quantity(Dim::STIFFNESS)),
+            opt("damping", Kind::Quantity(Dim::DAMPING)),
+            opt("friction", Kind::Quantity(Dim::NONE)),
+            opt("viscous", Kind::Quantity(Dim::DAMPING)),
+        ],
+        "a finite wall: a rectangle (a segment in the plane) centred `at`, of edge lengths `size` along `along` (and normal × along), that pushes the end-point out along the direction from its nearest point",
+    ),
+    head(
+        "box",
+        true,
+        None,
+        &[
+            req("at", Kind::Position),
+            req("size", Kind::SpaceVector(Dim::LENGTH)),
+            opt("orientation", Kind::Orientation),
+            opt("angle", Kind::Quantity(Dim::ANGLE)),
+            opt("radius", Kind::Quantity(Dim::LENGTH)),
+            req("stiffness", Kind::Quantity(Dim::STIFFNESS)),
+            opt("damping", Kind::Quantity(Dim::DAMPING)),
+            opt("friction", Kind::Quantity(Dim::NONE)),
+            opt("viscous", Kind::Quantity(Dim::DAMPING)),
+        ],
+        "a solid box centred `at` with edge lengths `size` (turned by `orientation`, its edges rounded by `radius`) that pushes the end-point out of it along the direction from its nearest surface point",
     ),
     head(
         "workpiece",

@@ -122,6 +122,8 @@ pub(crate) struct WorldNode {
     pub start_q: Option<(Vec<f64>, Span)>,
     pub start_qd: Option<(Vec<f64>, Span)>,
     pub walls: Vec<Wall>,
+    /// Finite contact surfaces: patches and boxes (issue 13 §5).
+    pub surfaces: Vec<imp_runtime::program::Surface>,
     pub workpiece: Option<Workpiece>,
     pub noise: Option<Noise>,
     pub invaders: Vec<Invader>,

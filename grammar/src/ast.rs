@@ -511,6 +511,7 @@ fn write_leading_negative(unit: &Unit, f: &mut fmt::Formatter<'_>) -> fmt::Resul
 /// the grammar's `named_head` rule has them; a test keeps the two equal.
 pub const NAMED_HEADS: &[&str] = &[
     "barrier",
+    "box",
     "damper",
     "field",
     "force",
@@ -518,6 +519,7 @@ pub const NAMED_HEADS: &[&str] = &[
     "hill",
     "invader",
     "link",
+    "patch",
     "posture",
     "press",
     "spring",

@@ -1720,7 +1720,7 @@ impl Validator {
             } => {
                 self.vector(place.clone(), &format!("the size of {what}"), size);
                 let length = orientation.iter().map(|x| x * x).sum::<f64>().sqrt();
-                if !(length - 1.0).abs().le(&1e-6) {
+                if length.is_nan() || (length - 1.0).abs() > 1e-6 {
                     self.push(
                         place.clone(),
                         &format!("the orientation of {what}"),

@@ -30,7 +30,10 @@ fn spatial_box(rotation: UnitQuaternion<f64>, damping: f64) -> (Wall, UnitQuater
         orientation: [q.w, q.i, q.j, q.k],
         radius: 0.01,
     };
-    (Wall::from_surface(&surface(shape, damping, 0.0), 3), rotation)
+    (
+        Wall::from_surface(&surface(shape, damping, 0.0), 3),
+        rotation,
+    )
 }
 
 fn turned() -> UnitQuaternion<f64> {
@@ -63,13 +66,19 @@ fn at_a_rounded_edge_and_corner_the_push_is_along_the_direction_from_the_nearest
     let x = CENTER + r * (edge_point + out * 0.008);
     let f = wall.force(&x, &Vector3::zeros());
     let expected = r * out * (K * 0.002);
-    assert!((f - expected).norm() < 1e-9, "edge: {f:?} against {expected:?}");
+    assert!(
+        (f - expected).norm() < 1e-9,
+        "edge: {f:?} against {expected:?}"
+    );
     // Off the (+, +, +) corner along (2, 3, 6)/7, 4 mm away: 6 mm in.
     let out = Vector3::new(2.0, 3.0, 6.0) / 7.0;
     let x = CENTER + r * (core + out * 0.004);
     let f = wall.force(&x, &Vector3::zeros());
     let expected = r * out * (K * 0.006);
-    assert!((f - expected).norm() < 1e-9, "corner: {f:?} against {expected:?}");
+    assert!(
+        (f - expected).norm() < 1e-9,
+        "corner: {f:?} against {expected:?}"
+    );
     // Clear of the rounding: nothing.
     let x = CENTER + r * (core + out * 0.0101);
     assert_eq!(wall.force(&x, &Vector3::zeros()), Vector3::zeros());
@@ -189,7 +198,10 @@ fn a_patch_pushes_only_over_itself_and_its_friction_is_mu_times_the_push() {
     let wall = Wall::from_surface(&surface(shape, 0.0, 0.3), 2);
     // 1 mm into it, sliding at 0.2 m/s: N = 20 N up, friction −μ N (within the
     // regularisation, 0.2 m/s against ε = 5 mm/s).
-    let f = wall.force(&Vector3::new(0.45, 0.099, 0.0), &Vector3::new(0.2, 0.0, 0.0));
+    let f = wall.force(
+        &Vector3::new(0.45, 0.099, 0.0),
+        &Vector3::new(0.2, 0.0, 0.0),
+    );
     assert!((f.y - 20.0).abs() < 1e-9, "{f:?}");
     assert!((f.x + 0.3 * 20.0).abs() < 0.3 * 20.0 * 1e-3, "{f:?}");
     // Beyond its end the same height feels nothing.

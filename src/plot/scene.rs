@@ -2,9 +2,9 @@
 //! hills, walls and invaders, projected (or sliced) onto the plane a figure draws.
 
 use imp_runtime::field::{FieldSet, Hill, HillShape, MovingPoint};
-use imp_runtime::program::{Program, RobotSpec};
+use imp_runtime::program::{Program, RobotSpec, SurfaceShape};
 use imp_runtime::robot::JointKind;
-use imp_runtime::world::{Arm, Scaling, build_arm};
+use imp_runtime::world::{Arm, Scaling, Solid, build_arm};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 use super::Failure;
@@ -341,6 +341,15 @@ impl<'p> Scene<'p> {
                 planes.push((normal, v(&wall.through)));
             }
         }
+        // A finite surface is framed by its corners (a patch by its face's).
+        for surface in &self.program.world.surfaces {
+            let solid = Solid::new(&surface.shape, self.program.space);
+            points.extend(
+                self.solid_corners(&solid, 0.0)
+                    .iter()
+                    .map(|p| self.project(p)),
+            );
+        }
         let centre = Bounds::around(points.iter().copied())
             .map(|b| ((b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0));
         for (normal, through) in planes {
@@ -455,9 +464,11 @@ impl<'p> Scene<'p> {
         })
     }
 
-    /// The walls as regions: the solid side shaded, the surface stroked.
+    /// The walls as regions: the solid side shaded, the surface stroked; then
+    /// the finite surfaces ([`Scene::surface_regions`]).
     pub fn wall_regions(&self, view: &Bounds, slice: Option<f64>) -> Vec<Region> {
-        self.program
+        let mut regions: Vec<Region> = self
+            .program
             .world
             .walls
             .iter()
@@ -473,6 +484,82 @@ impl<'p> Scene<'p> {
                     edge,
                     center: Some(at),
                 })
+            })
+            .collect();
+        regions.extend(self.surface_regions(view));
+        regions
+    }
+
+    /// The finite surfaces (issue 13 §5) as regions: each solid's outline
+    /// projected onto the page and clipped to the view, a box stroked round (its
+    /// edges drawn sharp, the rounding being a few millimetres at most); a
+    /// patch's solid, which extends without end behind its face, runs to the
+    /// view's edge, and only its face is stroked.
+    pub fn surface_regions(&self, view: &Bounds) -> Vec<Region> {
+        let behind = 2.0 * (view.width() + view.height());
+        self.program
+            .world
+            .surfaces
+            .iter()
+            .filter_map(|surface| {
+                let solid = Solid::new(&surface.shape, self.program.space);
+                let corners: Vec<Point> = self
+                    .solid_corners(&solid, behind)
+                    .iter()
+                    .map(|p| self.project(p))
+                    .collect();
+                let body = geometry::clip_polygon(&geometry::convex_hull(&corners), view);
+                if body.len() < 3 {
+                    return None;
+                }
+                // A box is stroked round; a patch along its face alone.
+                let outline = if matches!(surface.shape, SurfaceShape::Patch { .. }) {
+                    let face: Vec<Point> = self
+                        .solid_corners(&solid, 0.0)
+                        .iter()
+                        .map(|p| self.project(p))
+                        .collect();
+                    geometry::convex_hull(&face)
+                } else {
+                    body.clone()
+                };
+                let mut edge = outline.clone();
+                if outline.len() > 2 {
+                    edge.push(outline[0]);
+                }
+                let center = self.project(&solid.center);
+                Some(Region {
+                    name: surface.name.clone(),
+                    reach: Vec::new(),
+                    body,
+                    edge,
+                    center: Some(center),
+                })
+            })
+            .collect()
+    }
+
+    /// The corners of a solid, world frame: its core grown by its rounding
+    /// along each bounded axis; along an axis it is unbounded on one side (a
+    /// patch's back) `behind` m past the other bound, and at zero along one
+    /// unbounded both ways (a planar shape's z).
+    fn solid_corners(&self, solid: &Solid, behind: f64) -> Vec<Vector3<f64>> {
+        let r = solid.radius;
+        let bounds: Vec<[f64; 2]> = (0..3)
+            .map(|i| {
+                let (lo, hi) = (solid.lower[i], solid.upper[i]);
+                match (lo.is_finite(), hi.is_finite()) {
+                    (true, true) => [lo - r, hi + r],
+                    (false, true) => [hi + r - behind, hi + r],
+                    (true, false) => [lo - r, lo - r + behind],
+                    (false, false) => [0.0, 0.0],
+                }
+            })
+            .collect();
+        (0..8)
+            .map(|mask: usize| {
+                let local = Vector3::from_fn(|i, _| bounds[i][(mask >> i) & 1]);
+                solid.center + solid.axes * local
             })
             .collect()
     }

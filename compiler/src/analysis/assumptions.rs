@@ -28,11 +28,16 @@ pub(crate) fn check_sensing(
         return;
     }
     // The first declared source of external force is where it acts.
-    let Some(force_span) = ["world.noise", "world.wall", "world.workpiece"]
-        .iter()
-        .find_map(|k| items.get(*k))
-        .copied()
-    else {
+    let Some(force_span) = [
+        "world.noise",
+        "world.wall",
+        "world.patch",
+        "world.box",
+        "world.workpiece",
+    ]
+    .iter()
+    .find_map(|k| items.get(*k))
+    .copied() else {
         return;
     };
     for d in derivations {

@@ -1,6 +1,6 @@
 //! Contact tasks (issue 13): what a `press` can deliver (E0450), what it
-//! assumes of the world (W0430), and how hard the end-point can hit a wall
-//! (E0572, the `impacts` certificate).
+//! assumes of the world (W0430), and how hard the end-point can hit a wall,
+//! a patch or a box (E0572, the `impacts` certificate).
 //!
 //! A press is a valley along its normal whose target lies F/k behind the
 //! contact (lowering, `lower/primitives.rs`). At rest against a surface the
@@ -232,6 +232,81 @@ pub(crate) fn check_impacts(
         }
         impacts.extend(found.into_iter().flatten());
     }
+    for surface in &world.surfaces {
+        impacts.extend(surface_impacts(lw, ctx, phases, surface, &payloads));
+    }
+    impacts
+}
+
+/// The impact on a finite surface (issue 13 §5), phase by phase: a patch or a
+/// box pushes along the direction from its nearest point, which turns over
+/// its edges and corners, so no one direction carries the one-dimensional
+/// damped approach of [`check_impacts`]; the speed into it is the phase's
+/// speed bound, and the mass it stops the largest commanded mass along any
+/// axis plus the workpiece the phase holds. The impact force is then
+/// v (√(k_s m) + c_s), as on a wall, with E0572 above a declared `limit force`.
+/// A surface farther from the workspace than half its diagonal is never hit.
+fn surface_impacts(
+    lw: &mut Sink,
+    ctx: &ImpactContext<'_>,
+    phases: &[(&Phase, Vec<Lowered<'_>>)],
+    surface: &Surface,
+    payloads: &[f64],
+) -> Vec<Impact> {
+    let program = ctx.program;
+    let (center, size) = match &surface.shape {
+        SurfaceShape::Patch { center, size, .. } | SurfaceShape::Box { center, size, .. } => {
+            (center, size)
+        }
+    };
+    let reach = 0.5 * norm(size);
+    let outside: Vec<f64> = center
+        .iter()
+        .zip(ctx.region.lo.iter().zip(&ctx.region.hi))
+        .map(|(c, (lo, hi))| (lo - c).max(c - hi).max(0.0))
+        .collect();
+    if norm(&outside) > reach {
+        return Vec::new();
+    }
+    let heaviest = program.endpoint.mass.iter().copied().fold(0.0, f64::max);
+    let mut impacts = Vec::new();
+    for (i, (phase, _)) in phases.iter().enumerate() {
+        let Some(speed) = ctx.bounds.get(i).and_then(|b| b.speed) else {
+            continue;
+        };
+        let mass = heaviest + payloads.get(i).copied().unwrap_or(0.0);
+        let per_speed = (surface.stiffness * mass).sqrt() + surface.damping;
+        let force = speed * per_speed;
+        if let Some((limit, limit_span)) = ctx.limit
+            && force > limit * (1.0 + 1e-9)
+        {
+            let (force_shown, limit_shown) = crate::number::apart(force, limit);
+            lw.diags.push(Diag::ImpactForce {
+                phase: phase.name.clone(),
+                wall: surface.name.clone(),
+                speed: quantity(speed, "m/s"),
+                force: format!("{force_shown} N"),
+                limit: format!("{limit_shown} N"),
+                gentle: quantity(limit / per_speed, "m/s"),
+                how: format!(
+                    "here √(k_w m) + c_w = √({} · {}) + {}, and the speed is bounded by the phase's speed bound (a {} pushes along the direction from its nearest point, not one normal)",
+                    quantity(surface.stiffness, "N/m"),
+                    quantity(mass, "kg"),
+                    quantity(surface.damping, "N*s/m"),
+                    surface_head(&surface.shape)
+                ),
+                span: limit_span,
+                wall_span: None,
+            });
+        }
+        impacts.push(Impact {
+            phase: phase.name.clone(),
+            wall: surface.name.clone(),
+            speed,
+            force,
+            rule: "the phase's speed bound".to_string(),
+        });
+    }
     impacts
 }
 
@@ -282,6 +357,10 @@ fn approach_bound(
     // Other walls push along their normals n_o; with the interface force
     // measured that slows the approach when n_o · w ≥ 0; without it a wall
     // acts through the arm's mobility W, and only −wᵀ W w ≤ 0 is known.
+    // A finite surface can push in any direction from its nearest point.
+    if !world.surfaces.is_empty() {
+        return None;
+    }
     for other in world.walls.iter().filter(|o| o.name != wall.name) {
         let Some(n) = unit(&other.normal, program.space) else {
             continue;

@@ -118,11 +118,12 @@ pub(crate) fn may_never_hold(
         } if *value > 0.0 => {
             let world = &program.world;
             let pushed = !world.walls.is_empty()
+                || !world.surfaces.is_empty()
                 || world.noise.as_ref().is_some_and(|n| n.strength > 0.0)
                 || held;
             (!pushed).then(|| {
                 format!(
-                    "it waits for an interface force above {}, but no wall, noise or held workpiece pushes on the end-point, so the force stays zero",
+                    "it waits for an interface force above {}, but no wall, surface, noise or held workpiece pushes on the end-point, so the force stays zero",
                     quantity(*value, "N")
                 )
             })

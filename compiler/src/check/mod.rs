@@ -19,6 +19,7 @@ mod primitives;
 mod resolve;
 mod structure;
 mod supervisor;
+mod surface;
 mod units;
 
 use crate::tree::{CheckedFile, PhaseNode, PrimNode, TaskNode};

@@ -103,7 +103,12 @@ impl<'a> Checker<'a> {
     /// angle, a `rpy(…)` or `quat(…)`, or an `axis(…)` with its `angle` (`None` for an
     /// axis without one, which the structure rules refuse); E0432 for a turn out of
     /// the plane of a planar arm.
-    fn orientation_value(&mut self, got: Got, angle: Option<f64>, span: Span) -> Option<[f64; 4]> {
+    pub(super) fn orientation_value(
+        &mut self,
+        got: Got,
+        angle: Option<f64>,
+        span: Span,
+    ) -> Option<[f64; 4]> {
         let target = match got {
             // The planar end angle φ: a turn about z.
             Got::Val(Val::Num(q)) => turn_about_z(q.value),

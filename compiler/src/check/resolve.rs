@@ -272,7 +272,7 @@ impl<'a> Checker<'a> {
         };
         let mut seen = Vec::new();
         for mut c in stmts {
-            let named = matches!(c.head.name, "wall" | "invader");
+            let named = matches!(c.head.name, "wall" | "invader" | "patch" | "box");
             if !named && !self.once(&mut seen, &c) {
                 continue;
             }
@@ -295,27 +295,8 @@ impl<'a> Checker<'a> {
                     let through = c.given.take_vector("through");
                     let stiffness = c.given.take_num("stiffness");
                     let damping = c.given.take_num("damping");
-                    // Friction along the surface (issue 13 §5): a coefficient
-                    // and a damping, neither negative (a negative friction
-                    // would push the sliding end-point along).
-                    let mut friction = |slot: &str, diags: &mut Vec<Diag>| -> f64 {
-                        let Some((value, span)) = c.given.take_num_at(slot) else {
-                            return 0.0;
-                        };
-                        if value < 0.0 {
-                            diags.push(Diag::OutOfRange {
-                                what: format!("`{slot}` is negative"),
-                                help: "friction only resists sliding: give zero or more"
-                                    .to_string(),
-                                span,
-                                label: "negative".to_string(),
-                            });
-                            return 0.0;
-                        }
-                        value
-                    };
-                    let coulomb = friction("friction", &mut self.diags);
-                    let viscous = friction("viscous", &mut self.diags);
+                    let coulomb = self.friction(&mut c, "friction");
+                    let viscous = self.friction(&mut c, "viscous");
                     let normal = self.need(&c, "normal", normal);
                     let through = self.need(&c, "through", through);
                     let stiffness = self.need(&c, "stiffness", stiffness);
@@ -332,6 +313,11 @@ impl<'a> Checker<'a> {
                             friction: coulomb,
                             viscous,
                         });
+                    }
+                }
+                "patch" | "box" => {
+                    if let Some(surface) = self.surface(&mut c, name) {
+                        world.surfaces.push(surface);
                     }
                 }
                 "workpiece" => {

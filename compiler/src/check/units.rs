@@ -362,6 +362,16 @@ impl<'a> Checker<'a> {
                 Ty::Vector(dims) if space == 3 => self.vector_dims(slot, dims, 3, d, e),
                 _ => wrong(self),
             },
+            // A patch's edges: one in the plane, two in space (issue 13 §5).
+            Kind::PatchSize => match &ty {
+                Ty::Scalar(found) if space == 2 => {
+                    if *found != Dim::LENGTH {
+                        self.dim_error(slot, Dim::LENGTH, *found, e);
+                    }
+                }
+                Ty::Vector(dims) if space == 3 => self.vector_dims(slot, dims, 2, Dim::LENGTH, e),
+                _ => wrong(self),
+            },
             Kind::Str
             | Kind::Bool
             | Kind::Flag

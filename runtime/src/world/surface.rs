@@ -162,7 +162,10 @@ mod tests {
         let b = planar_box(std::f64::consts::FRAC_PI_2, 0.0);
         // Turned by 90°: the long edge (0.2) runs along y, so x = 0.55 is a face.
         let (s, g) = b.distance(&Vector3::new(0.56, 0.2, 0.0));
-        assert!((s - 0.01).abs() < 1e-12 && (g - Vector3::x()).norm() < 1e-12, "{s} {g:?}");
+        assert!(
+            (s - 0.01).abs() < 1e-12 && (g - Vector3::x()).norm() < 1e-12,
+            "{s} {g:?}"
+        );
     }
 
     #[test]
