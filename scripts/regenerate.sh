@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Regenerates the README gallery: the four kinds of `imp plot` for four examples (the
-# invader of Fig. 4, the redundant arm of Fig. 5, the seven-phase pick and place and
-# the Panda's three-dimensional place), into docs/img/.
+# Regenerates the README gallery: the four kinds of `imp plot` for five examples (the
+# invader of Fig. 4, the redundant arm of Fig. 5, the nine-phase pick and place, the
+# Panda's three-dimensional place and the peg in a chamfered hole), into docs/img/.
 #
 # Run from anywhere: `bash scripts/regenerate.sh`. It builds the release binary and
 # draws with it (a long run is quick there); set IMP to draw with another binary. The
@@ -20,7 +20,7 @@ preview=${PREVIEW:-}
 if [ -n "$preview" ]; then
     mkdir -p "$preview"
 fi
-for example in moving_invader redundant_arm pick_and_place panda_place; do
+for example in moving_invader redundant_arm pick_and_place panda_place peg_in_hole; do
     for kind in potential trajectory gyration timeseries; do
         extra=()
         if [ "$kind" = potential ]; then

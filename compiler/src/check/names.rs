@@ -450,6 +450,8 @@ pub(super) fn example_name(head: &str) -> &'static str {
         "posture" => "rest",
         "barrier" => "limits",
         "wall" => "floor",
+        "patch" => "ledge",
+        "box" => "block",
         "invader" => "ball",
         "workpiece" => "part",
         "press" => "wipe",
