@@ -31,6 +31,11 @@ for example in moving_invader redundant_arm pick_and_place panda_place peg_in_ho
         if [ "$example" = moving_invader ] && [ "$kind" = gyration ]; then
             extra+=(--interval 0.25)
         fi
+        # The peg's slot is 10 cm across: its potential is drawn around it, where the
+        # labels of its five boxes have room.
+        if [ "$example" = peg_in_hole ] && [ "$kind" = potential ]; then
+            extra+=(--view 0.43,-0.29,0.57,-0.15)
+        fi
         # The Panda's task moves down in z: its motion is drawn in the x-z plane.
         if [ "$example" = panda_place ] && [ "$kind" != potential ]; then
             extra+=(--plane xz)

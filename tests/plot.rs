@@ -967,7 +967,7 @@ fn the_committed_gallery_keeps_the_layout_rules() {
         .filter(|p| p.extension().is_some_and(|e| e == "svg"))
         .collect();
     figures.sort();
-    assert_eq!(figures.len(), 16, "{figures:?}");
+    assert_eq!(figures.len(), 20, "{figures:?}");
     for figure in figures {
         let what = figure.display().to_string();
         let svg = std::fs::read_to_string(&figure).expect("a figure");
