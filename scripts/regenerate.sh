@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Regenerates the README gallery: the four kinds of `imp plot` for four examples (the
-# invader of Fig. 4, the redundant arm of Fig. 5, the seven-phase pick and place and
-# the Panda's three-dimensional place), into docs/img/.
+# Regenerates the README gallery: the four kinds of `imp plot` for five examples (the
+# invader of Fig. 4, the redundant arm of Fig. 5, the nine-phase pick and place, the
+# Panda's three-dimensional place and the peg in a chamfered hole), into docs/img/.
 #
 # Run from anywhere: `bash scripts/regenerate.sh`. It builds the release binary and
 # draws with it (a long run is quick there); set IMP to draw with another binary. The
@@ -20,7 +20,7 @@ preview=${PREVIEW:-}
 if [ -n "$preview" ]; then
     mkdir -p "$preview"
 fi
-for example in moving_invader redundant_arm pick_and_place panda_place; do
+for example in moving_invader redundant_arm pick_and_place panda_place peg_in_hole; do
     for kind in potential trajectory gyration timeseries; do
         extra=()
         if [ "$kind" = potential ]; then
@@ -30,6 +30,11 @@ for example in moving_invader redundant_arm pick_and_place panda_place; do
         # default (a round eighth of the run, 1 s) finds the end-point at home each time.
         if [ "$example" = moving_invader ] && [ "$kind" = gyration ]; then
             extra+=(--interval 0.25)
+        fi
+        # The peg's slot is 10 cm across: its potential is drawn around it, where the
+        # labels of its five boxes have room.
+        if [ "$example" = peg_in_hole ] && [ "$kind" = potential ]; then
+            extra+=(--view 0.43,-0.29,0.57,-0.15)
         fi
         # The Panda's task moves down in z: its motion is drawn in the x-z plane.
         if [ "$example" = panda_place ] && [ "$kind" != potential ]; then
