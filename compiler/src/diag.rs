@@ -962,7 +962,7 @@ pub enum Diag {
         span: Span,
     },
     #[error(
-        "in phase `{phase}` the end-point can hit wall `{wall}` at up to {speed}, an impact force of {force}, more than the `limit force` of {limit}"
+        "in phase `{phase}` the end-point can hit {wall} at up to {speed}, an impact force of {force}, more than the `limit force` of {limit}"
     )]
     #[diagnostic(
         code(E0572),
@@ -972,13 +972,14 @@ pub enum Diag {
     )]
     ImpactForce {
         phase: String,
+        /// What it hits, with its kind: "wall `table`", "box `slot`".
         wall: String,
         speed: String,
         force: String,
         limit: String,
         gentle: String,
         how: String,
-        #[label("an impact on `{wall}` can exceed this")]
+        #[label("an impact on {wall} can exceed this")]
         span: Span,
         #[label("the wall")]
         wall_span: Option<Span>,

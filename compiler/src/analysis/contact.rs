@@ -194,34 +194,25 @@ pub(crate) fn check_impacts(
                 .map(|(n, m)| n * n * m)
                 .sum::<f64>()
                 + workpiece;
-            let per_speed = (wall.stiffness * mass).sqrt() + wall.damping;
-            let force = speed * per_speed;
-            if let Some((limit, limit_span)) = ctx.limit
-                && force > limit * (1.0 + 1e-9)
-            {
-                let (force_shown, limit_shown) = crate::number::apart(force, limit);
-                lw.diags.push(Diag::ImpactForce {
-                    phase: phase.name.clone(),
-                    wall: wall.name.clone(),
-                    speed: quantity(speed, "m/s"),
-                    force: format!("{force_shown} N"),
-                    limit: format!("{limit_shown} N"),
-                    gentle: quantity(limit / per_speed, "m/s"),
-                    how: format!(
-                        "here √(k_w m) + c_w = √({} · {}) + {}, and the speed is bounded by {}",
-                        quantity(wall.stiffness, "N/m"),
-                        quantity(mass, "kg"),
-                        quantity(wall.damping, "N*s/m"),
-                        if rule.starts_with("damped approach") {
-                            "the damped approach, P / d"
-                        } else {
-                            "the phase's speed bound"
-                        }
-                    ),
-                    span: limit_span,
+            let bounded_by = if rule.starts_with("damped approach") {
+                "the damped approach, P / d".to_string()
+            } else {
+                "the phase's speed bound".to_string()
+            };
+            let force = impact_force(
+                lw,
+                ctx,
+                Hit {
+                    phase: &phase.name,
+                    wall: format!("wall `{}`", wall.name),
+                    speed,
+                    mass,
+                    stiffness: wall.stiffness,
+                    damping: wall.damping,
+                    bounded_by,
                     wall_span: ctx.wall_span,
-                });
-            }
+                },
+            );
             found[i] = Some(Impact {
                 phase: phase.name.clone(),
                 wall: wall.name.clone(),
@@ -275,30 +266,23 @@ fn surface_impacts(
             continue;
         };
         let mass = heaviest + payloads.get(i).copied().unwrap_or(0.0);
-        let per_speed = (surface.stiffness * mass).sqrt() + surface.damping;
-        let force = speed * per_speed;
-        if let Some((limit, limit_span)) = ctx.limit
-            && force > limit * (1.0 + 1e-9)
-        {
-            let (force_shown, limit_shown) = crate::number::apart(force, limit);
-            lw.diags.push(Diag::ImpactForce {
-                phase: phase.name.clone(),
-                wall: surface.name.clone(),
-                speed: quantity(speed, "m/s"),
-                force: format!("{force_shown} N"),
-                limit: format!("{limit_shown} N"),
-                gentle: quantity(limit / per_speed, "m/s"),
-                how: format!(
-                    "here √(k_w m) + c_w = √({} · {}) + {}, and the speed is bounded by the phase's speed bound (a {} pushes along the direction from its nearest point, not one normal)",
-                    quantity(surface.stiffness, "N/m"),
-                    quantity(mass, "kg"),
-                    quantity(surface.damping, "N*s/m"),
+        let force = impact_force(
+            lw,
+            ctx,
+            Hit {
+                phase: &phase.name,
+                wall: format!("{} `{}`", surface_head(&surface.shape), surface.name),
+                speed,
+                mass,
+                stiffness: surface.stiffness,
+                damping: surface.damping,
+                bounded_by: format!(
+                    "the phase's speed bound (a {} pushes along the direction from its nearest point, not one normal)",
                     surface_head(&surface.shape)
                 ),
-                span: limit_span,
                 wall_span: None,
-            });
-        }
+            },
+        );
         impacts.push(Impact {
             phase: phase.name.clone(),
             wall: surface.name.clone(),
@@ -308,6 +292,54 @@ fn surface_impacts(
         });
     }
     impacts
+}
+
+/// One phase's approach into a wall or a finite surface, for [`impact_force`].
+struct Hit<'a> {
+    phase: &'a str,
+    /// What it hits, with its kind, as E0572 names it: "wall `table`".
+    wall: String,
+    /// The bound of the speed into it, m/s.
+    speed: f64,
+    /// The mass it stops, kg.
+    mass: f64,
+    /// Its contact stiffness k_w, N/m, and damping c_w, N·s/m.
+    stiffness: f64,
+    damping: f64,
+    /// What bounds the speed, as E0572's help says it.
+    bounded_by: String,
+    wall_span: Option<Span>,
+}
+
+/// The peak impact force of a spring–damper contact hit at `hit.speed`,
+/// F = v (√(k_w m) + c_w) (issue 13 §3), with E0572 when it exceeds the
+/// task's declared `limit force`: the one rule for walls and finite surfaces.
+fn impact_force(lw: &mut Sink, ctx: &ImpactContext<'_>, hit: Hit<'_>) -> f64 {
+    let per_speed = (hit.stiffness * hit.mass).sqrt() + hit.damping;
+    let force = hit.speed * per_speed;
+    if let Some((limit, limit_span)) = ctx.limit
+        && force > limit * (1.0 + 1e-9)
+    {
+        let (force_shown, limit_shown) = crate::number::apart(force, limit);
+        lw.diags.push(Diag::ImpactForce {
+            phase: hit.phase.to_string(),
+            wall: hit.wall,
+            speed: quantity(hit.speed, "m/s"),
+            force: format!("{force_shown} N"),
+            limit: format!("{limit_shown} N"),
+            gentle: quantity(limit / per_speed, "m/s"),
+            how: format!(
+                "here √(k_w m) + c_w = √({} · {}) + {}, and the speed is bounded by {}",
+                quantity(hit.stiffness, "N/m"),
+                quantity(hit.mass, "kg"),
+                quantity(hit.damping, "N*s/m"),
+                hit.bounded_by
+            ),
+            span: limit_span,
+            wall_span: hit.wall_span,
+        });
+    }
+    force
 }
 
 /// What pushes the end-point into a wall and what damps it there.
