@@ -243,7 +243,7 @@ fn proved_speed_bounds_are_within_three_times_the_simulated_peak() {
             "{phase}: bound {bound:.4} m/s, peak {peak:.4} m/s, ratio {ratio:.2} (at most {ceiling}) {why}"
         );
         // The bound is a proof: the run never exceeds it.
-        if peak > bound * (1.0 + 1e-6) {
+        if peak > bound * (1.0 + imp_runtime::sim::SPEED_BOUND_SLACK) {
             problems.push(format!(
                 "{phase}: peak {peak} m/s above the proved {bound} m/s"
             ));

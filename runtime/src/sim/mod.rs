@@ -49,7 +49,7 @@ pub use plant::Plant;
 pub use summary::{
     ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange, PayloadSummary,
     PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD,
-    TaskResult, ValleySummary,
+    SPEED_BOUND_SLACK, TaskResult, ValleySummary,
 };
 pub use supervisor::DistanceFrom;
 pub use supervisor::{Observation, Until};

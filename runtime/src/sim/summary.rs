@@ -14,6 +14,13 @@ pub const SETTLING_FLOOR: f64 = 1e-6;
 /// before the phase ended, s: a phase too short to hold proves nothing.
 pub const SETTLING_HOLD: f64 = 0.1;
 
+/// The relative slack by which a run's peak speed may pass the compiler's
+/// speed bound before the summary says it EXCEEDS it: the bound holds for the
+/// continuous closed loop, and a task that saturates at it (a bounded valley
+/// reaching F/λ exactly) meets it in the simulation to rounding and the
+/// integrator's error. The speed-ratio tests judge by the same slack.
+pub const SPEED_BOUND_SLACK: f64 = 1e-6;
+
 /// Absolute slack of the energy verdict, J.
 pub const ENERGY_FLOOR: f64 = 1e-9;
 
@@ -397,7 +404,7 @@ impl PhaseAccumulator {
             valley.settling_time = held.then_some(since - s.start);
         }
         if let Some(bound) = s.speed_bound {
-            s.speed_bound_exceeded = s.peak_speed > bound;
+            s.speed_bound_exceeded = s.peak_speed > bound * (1.0 + SPEED_BOUND_SLACK);
         }
         if !self.entered {
             // Nothing was measured: no peak and no rise (the clearances stay infinite,
