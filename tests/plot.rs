@@ -22,6 +22,7 @@ const EXAMPLES: &[(&str, &[&str])] = &[
     ("target_acquisition", &["target"]),
     ("target_and_obstacle", &["goal", "rock"]),
     ("tolerance_gains", &["hold"]),
+    ("wiping", &["top", "down", "hold"]),
 ];
 
 /// The stroke colour of the arm's links (`canvas::ARM`) and of ellipses (`canvas::ELLIPSE`).

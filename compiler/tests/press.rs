@@ -302,8 +302,13 @@ fn a_gentle_approach_reaches_the_table_at_the_bounded_speed_and_no_faster() {
 fn wiping_holds_the_press_within_half_a_newton_and_friction_is_mu_times_the_normal_force() {
     let source = include_str!("../../examples/wiping.imp");
     let program = program(source);
-    // The impact is proved under the limit, by the damped approach.
+    // The impact is proved under the limit, by the damped approach: the table
+    // is a wall the task can reach, so there is a bound for every phase.
     let limit = program.limits.force.expect("limit force");
+    assert!(
+        !program.certificates.impacts.is_empty(),
+        "no impact bounded on the table"
+    );
     for impact in &program.certificates.impacts {
         assert!(impact.force <= limit, "{impact:?}");
     }
@@ -311,6 +316,14 @@ fn wiping_holds_the_press_within_half_a_newton_and_friction_is_mu_times_the_norm
     let trace = result.trace.as_ref().expect("a trace");
     let column = |name: &str| trace.column_index(name).expect(name);
     let (t, vx, fx, fy) = (column("t"), column("vx"), column("fx"), column("fy"));
+    // And the run's own contact force, impact included, stays under it.
+    let measured = (0..trace.len())
+        .map(|i| trace.row(i)[fx].hypot(trace.row(i)[fy]))
+        .fold(0.0, f64::max);
+    assert!(
+        measured > 0.0 && measured <= limit,
+        "peak contact force {measured} N against the limit {limit} N"
+    );
     let first = (0..trace.len())
         .find(|&i| trace.row(i)[fy] != 0.0)
         .expect("the end-point reaches the table");
