@@ -10,9 +10,11 @@
 //! arm's own inertia at the end-point, eq. 14), checked here with Λ from the
 //! closed-form inertia of the two uniform rods (W0430).
 
-use imp_compiler::{NoFiles, compile};
-use imp_runtime::program::{Field, Program, Target};
-use imp_runtime::sim::{RunOptions, RunResult, run};
+mod common;
+
+use common::{program, traced};
+use imp_runtime::program::{Field, Target};
+use imp_runtime::sim::RunResult;
 use nalgebra::{Matrix2, Vector2};
 
 /// The press asked for, N, and its stiffness, N/m.
@@ -45,20 +47,6 @@ world {{
 }}
 "
     )
-}
-
-fn program(source: &str) -> Program {
-    let compiled = compile(source, "wipe.imp", &NoFiles);
-    assert!(!compiled.has_errors(), "{:?}", compiled.diags);
-    compiled.programs[0].clone()
-}
-
-fn traced(program: &Program) -> RunResult {
-    let options = RunOptions {
-        trace: true,
-        ..RunOptions::default()
-    };
-    run(program, &options).expect("runs")
 }
 
 /// The last trace row's value of `column`.

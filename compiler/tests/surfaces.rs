@@ -10,9 +10,10 @@
 //! example's 50 N/m, bounded at 2 N, less than the chamfer's 5 N) nothing holds
 //! it there and it slides in and down to the bottom.
 
-use imp_compiler::{NoFiles, compile};
-use imp_runtime::program::Program;
-use imp_runtime::sim::{RunOptions, RunResult, run};
+mod common;
+
+use common::{program, traced};
+use imp_runtime::sim::RunResult;
 
 const EXAMPLE: &str = include_str!("../../examples/peg_in_hole.imp");
 /// The press, N; the surfaces' stiffness, N/m; where the task aims, m.
@@ -20,20 +21,6 @@ const FORCE: f64 = 5.0;
 const SURFACE: f64 = 2e4;
 const AIM: f64 = 0.508;
 const FLOOR: f64 = -0.25;
-
-fn program(source: &str) -> Program {
-    let compiled = compile(source, "peg_in_hole.imp", &NoFiles);
-    assert!(!compiled.has_errors(), "{:?}", compiled.diags);
-    compiled.programs[0].clone()
-}
-
-fn traced(program: &Program) -> RunResult {
-    let options = RunOptions {
-        trace: true,
-        ..RunOptions::default()
-    };
-    run(program, &options).expect("runs")
-}
 
 /// The last trace row's values of `columns`.
 fn last(result: &RunResult, columns: &[&str]) -> Vec<f64> {

@@ -11,7 +11,24 @@ pub use preamble::PLANAR_ARM;
 
 use imp_compiler::{NoFiles, compile};
 use imp_runtime::program::Program;
+use imp_runtime::sim::{RunOptions, RunResult, run};
 use miette::Diagnostic;
+
+/// The first program of `source`, which must compile without an error.
+pub fn program(source: &str) -> Program {
+    let compiled = compile(source, "t.imp", &NoFiles);
+    assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+    compiled.programs[0].clone()
+}
+
+/// A run of `program` with its trace, with the default options otherwise.
+pub fn traced(program: &Program) -> RunResult {
+    let options = RunOptions {
+        trace: true,
+        ..RunOptions::default()
+    };
+    run(program, &options).expect("runs")
+}
 
 /// The codes the compiler reports for `source`, in source order.
 pub fn codes(source: &str) -> Vec<String> {
