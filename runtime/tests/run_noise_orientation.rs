@@ -245,18 +245,7 @@ fn spatial_measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, [f
 /// (−100 %) or a torque the controller does not sense fails it.
 #[test]
 fn rotational_stationary_variances_match_appendix_three_per_axis_on_a_six_joint_arm() {
-    for (seed, theta, omega) in spatial_measured_over_predicted(40.0, &[1]) {
-        for i in 0..3 {
-            assert!(
-                (theta[i] - 1.0).abs() < 0.3,
-                "seed {seed} axis {i}: Var(θ) {theta:?}"
-            );
-            assert!(
-                (omega[i] - 1.0).abs() < 0.3,
-                "seed {seed} axis {i}: Var(ω) {omega:?}"
-            );
-        }
-    }
+    assert_per_axis_within(40.0, &[1], 0.3);
 }
 
 /// 2000 s × 5 seeds on the UR5:
@@ -264,14 +253,20 @@ fn rotational_stationary_variances_match_appendix_three_per_axis_on_a_six_joint_
 #[test]
 #[ignore = "2·10⁶ steps per seed: minutes in a release build; run with --ignored"]
 fn rotational_stationary_variances_match_appendix_three_per_axis_over_2000_seconds() {
-    for (seed, theta, omega) in spatial_measured_over_predicted(2000.0, &[1, 2, 3, 4, 5]) {
+    assert_per_axis_within(2000.0, &[1, 2, 3, 4, 5], 0.05);
+}
+
+/// Each seed's Var θᵢ and Var ωᵢ over `duration` s within `tolerance` (relative)
+/// of Appendix III's prediction, about every world axis.
+fn assert_per_axis_within(duration: f64, seeds: &[u64], tolerance: f64) {
+    for (seed, theta, omega) in spatial_measured_over_predicted(duration, seeds) {
         for i in 0..3 {
             assert!(
-                (theta[i] - 1.0).abs() < 0.05,
+                (theta[i] - 1.0).abs() < tolerance,
                 "seed {seed} axis {i}: Var(θ) {theta:?}"
             );
             assert!(
-                (omega[i] - 1.0).abs() < 0.05,
+                (omega[i] - 1.0).abs() < tolerance,
                 "seed {seed} axis {i}: Var(ω) {omega:?}"
             );
         }
