@@ -625,18 +625,28 @@ fn a_session_tick_allocates_nothing() {
         "examples/moving_invader.imp",
         "examples/redundant_arm.imp",
         "examples/panda_reach.imp",
+        "examples/panda_insert.imp",
+        "examples/planar_end_angle.imp",
     ] {
         let (program, urdf) = compile(file);
         let mut session = Session::new(&program, urdf.as_deref(), None).expect("a session");
         let q = program.world.start_q.clone();
         let qd = vec![0.01; q.len()];
         let f = vec![0.5; program.space];
-        let _ = session.tick(0.0, &q, &qd, Some(&f));
+        // With orientation and force sensing, the interface torque too (version 2).
+        let torque = vec![0.05; session.rotational()];
+        let tau_int = (session.force_sensing() && !torque.is_empty()).then_some(torque.as_slice());
+        let _ = session.tick_with_interface_torque(0.0, &q, &qd, Some(&f), tau_int);
         ARMED.with(|a| a.set(true));
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         for k in 1..2000 {
-            let _ = session.tick(k as f64 * 1e-3, &q, &qd, Some(&f));
+            let out =
+                session.tick_with_interface_torque(k as f64 * 1e-3, &q, &qd, Some(&f), tau_int);
+            if let Ok(out) = out {
+                let _ = (out.torque(), out.orientation(), out.angle_errors());
+            }
         }
+        let _ = session.tick_with_interface_torque(3.0, &q, &qd, None, Some(&[0.0; 2]));
         // Refused states allocate nothing either.
         let _ = session.tick(0.0, &q, &qd, None);
         let _ = session.tick(f64::NAN, &q, &qd, None);
@@ -678,9 +688,9 @@ fn serve_examples(markdown: &str) -> Vec<Example> {
 }
 
 #[test]
-fn the_explanations_of_e11xx_show_real_exchanges() {
+fn the_explanations_of_the_serve_codes_show_real_exchanges() {
     let mut checked = 0;
-    for code in ["E1101", "E1102", "E1103", "E1104"] {
+    for code in ["E1101", "E1102", "E1103", "E1104", "E1040"] {
         let text =
             std::fs::read_to_string(format!("docs/diagnostics/{code}.md")).expect("an explanation");
         let examples = serve_examples(&text);
@@ -720,7 +730,7 @@ fn the_explanations_of_e11xx_show_real_exchanges() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 8);
+    assert_eq!(checked, 10);
 }
 
 #[path = "../runtime/tests/run_helpers.rs"]
@@ -787,4 +797,560 @@ fn serve_runs_the_passivity_controller_and_reports_it_in_the_reply() {
         )),
         "{log}"
     );
+}
+
+// ---------------------------------------------------------------------------------
+// Protocol version 2 (issue 12 §5): the orientation in the hello and the replies, the
+// interface torque in a state.
+
+/// A line's text with every number outside strings replaced by `#`, and the numbers:
+/// two lines with the same skeleton have the same fields, in the same order, with the
+/// same strings.
+fn skeleton(line: &str) -> (String, Vec<f64>) {
+    let mut text = String::new();
+    let mut numbers = Vec::new();
+    let mut chars = line.chars().peekable();
+    let mut in_string = false;
+    let mut escaped = false;
+    while let Some(c) = chars.next() {
+        if in_string {
+            text.push(c);
+            if escaped {
+                escaped = false;
+            } else if c == '\\' {
+                escaped = true;
+            } else if c == '"' {
+                in_string = false;
+            }
+        } else if c == '-' || c.is_ascii_digit() {
+            let mut number = c.to_string();
+            while let Some(d) = chars.next_if(|d| d.is_ascii_digit() || ".eE+-".contains(*d)) {
+                number.push(d);
+            }
+            numbers.push(number.parse().unwrap_or(f64::NAN));
+            text.push('#');
+        } else {
+            in_string = c == '"';
+            text.push(c);
+        }
+    }
+    (text, numbers)
+}
+
+/// Checks that `got` (a line imp wrote) is `shown` (a doc's line): the same fields in
+/// the same order with the same strings, and numbers equal to 1e-9 (relative), so that
+/// a change in the last digits of the controller's arithmetic does not fail it and
+/// anything else does.
+fn assert_same_line(got: &str, shown: &str, context: &str) {
+    let (got_text, got_numbers) = skeleton(got);
+    let (shown_text, shown_numbers) = skeleton(shown);
+    assert_eq!(got_text, shown_text, "{context}: fields\n{got}\n{shown}");
+    assert_eq!(got_numbers.len(), shown_numbers.len(), "{context}");
+    for (a, b) in got_numbers.iter().zip(&shown_numbers) {
+        assert!(
+            (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+            "{context}: {a} against the doc's {b}\n{got}\n{shown}"
+        );
+    }
+}
+
+/// Runs every `$ imp serve …` exchange of `doc` and checks imp's output, line by line
+/// as written, against the doc's `<` lines (the hello, then one answer per `>` line);
+/// returns how many ran.
+fn check_doc_exchanges(doc: &str) -> usize {
+    let text = std::fs::read_to_string(doc).expect("the doc");
+    let examples = serve_examples(&text);
+    for (args, exchange) in &examples {
+        let sent: Vec<&str> = exchange
+            .iter()
+            .filter(|(side, _)| *side == '>')
+            .map(|(_, line)| line.as_str())
+            .collect();
+        let shown: Vec<&str> = exchange
+            .iter()
+            .filter(|(side, _)| *side == '<')
+            .map(|(_, line)| line.as_str())
+            .collect();
+        let got = raw_exchange(
+            &args[0],
+            &args[1..].iter().map(String::as_str).collect::<Vec<_>>(),
+            &sent,
+        );
+        assert_eq!(got.len(), shown.len(), "{doc} {args:?}: lines");
+        for (got, shown) in got.iter().zip(&shown) {
+            assert_same_line(got, shown, &format!("{doc} {args:?}"));
+        }
+    }
+    examples.len()
+}
+
+#[test]
+fn the_exchanges_of_the_protocol_doc_are_what_imp_answers() {
+    // Version 1's complete exchange and version 2's.
+    assert_eq!(check_doc_exchanges("docs/protocol.md"), 2);
+}
+
+/// The raw lines of a session: the hello and one answer per line sent.
+fn raw_exchange(file: &str, args: &[&str], lines: &[&str]) -> Vec<String> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .arg("serve")
+        .arg(file)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start imp serve");
+    {
+        let mut stdin = child.stdin.take().expect("stdin");
+        for line in lines {
+            writeln!(stdin, "{line}").expect("write");
+        }
+    }
+    let out = child.wait_with_output().expect("imp serve");
+    assert!(out.status.success());
+    String::from_utf8(out.stdout)
+        .expect("UTF-8")
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+const HELLO_2: &str = r#"{"protocol": "imp-serve", "version": 2}"#;
+
+#[test]
+fn version_1_is_unchanged_and_a_client_hello_asks_for_version_2() {
+    let states = [state(0.0), state(0.001)];
+    let states: Vec<&str> = states.iter().map(String::as_str).collect();
+    // A version-1 client gets the same bytes with or without `--protocol 1`: no
+    // field of version 2 in the hello or the replies.
+    let v1 = raw_exchange("examples/bearing_insertion.imp", &[], &states);
+    let pinned = raw_exchange(
+        "examples/bearing_insertion.imp",
+        &["--protocol", "1"],
+        &states,
+    );
+    assert_eq!(v1, pinned);
+    assert_eq!(v1.len(), 3);
+    let keys = |line: &str| -> Vec<String> {
+        let (text, _) = skeleton(line);
+        text.split('"')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(
+        keys(&v1[0]),
+        [
+            "protocol",
+            "imp-serve",
+            "version",
+            "task",
+            "insert",
+            "joints",
+            "joint1",
+            "joint2",
+            "dt",
+            "space",
+            "phases",
+            "approach",
+            "seat",
+            "force_sensing"
+        ]
+    );
+    assert_eq!(
+        keys(&v1[1]),
+        ["tau", "phase", "approach", "x", "f", "saturated", "events"]
+    );
+
+    // The client's hello, as the first line, is answered with the hello of version 2,
+    // the very line `--protocol 2` starts with; then the replies carry version 2.
+    let mut asked = vec![HELLO_2];
+    asked.extend(&states);
+    let v2 = raw_exchange("examples/bearing_insertion.imp", &[], &asked);
+    let fixed = raw_exchange(
+        "examples/bearing_insertion.imp",
+        &["--protocol", "2"],
+        &states,
+    );
+    assert_eq!(v2.len(), 4);
+    assert_eq!(v2[0], v1[0], "the first hello is version 1's");
+    assert_eq!(v2[1], fixed[0], "the answer to the client's hello");
+    assert_eq!(&v2[2..], &fixed[1..]);
+    let hello: Value = serde_json::from_str(&v2[1]).expect("JSON");
+    assert_eq!(
+        (hello["version"].clone(), hello["rotational"].clone()),
+        (json!(2), json!(0))
+    );
+    let reply: Value = serde_json::from_str(&v2[2]).expect("JSON");
+    assert_eq!(reply["torque"], json!([]), "no rotational coordinate");
+    assert_eq!(reply["orientation_errors"], json!([]));
+    // The replies of version 2 are version 1's with fields added after them.
+    assert!(
+        v2[2].starts_with(v1[1].trim_end_matches("]}")),
+        "{}\n{}",
+        v2[2],
+        v1[1]
+    );
+
+    // `--protocol 1` is a version-1 server, as every server before version 2: the
+    // client's hello is not a state message (E1101), and the client speaks version 1.
+    let old = raw_exchange(
+        "examples/bearing_insertion.imp",
+        &["--protocol", "1"],
+        &asked,
+    );
+    let refused: Value = serde_json::from_str(&old[1]).expect("JSON");
+    assert_eq!(refused["error"], "E1101", "{refused}");
+    assert_eq!(&old[2..], &v1[1..]);
+    // A version imp does not speak is E1101 too, and the session stays at version 1;
+    // so is a hello after the first line.
+    let three = raw_exchange(
+        "examples/bearing_insertion.imp",
+        &[],
+        &[
+            r#"{"protocol": "imp-serve", "version": 3}"#,
+            states[0],
+            HELLO_2,
+        ],
+    );
+    let e: Value = serde_json::from_str(&three[1]).expect("JSON");
+    assert_eq!(e["error"], "E1101", "{e}");
+    assert!(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("version 3")),
+        "{e}"
+    );
+    assert_eq!(three[2], v1[1]);
+    let late: Value = serde_json::from_str(&three[3]).expect("JSON");
+    assert_eq!(late["error"], "E1101", "{late}");
+    // `--protocol` takes 1 or 2.
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["serve", "examples/bearing_insertion.imp", "--protocol", "3"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("run imp serve");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn the_hello_of_version_2_counts_the_rotational_coordinates() {
+    for (file, rotational) in [
+        ("examples/bearing_insertion.imp", 0),
+        ("examples/planar_end_angle.imp", 1),
+        ("examples/panda_reach.imp", 0),
+        ("examples/panda_insert.imp", 3),
+    ] {
+        let server = Server::start(file, &["--protocol", "2"]);
+        assert_eq!(server.hello["version"], 2, "{file}");
+        assert_eq!(server.hello["rotational"], rotational, "{file}");
+        let (status, _, _) = server.finish();
+        assert!(status.success());
+    }
+}
+
+/// The Panda holding a pose with linear gains, force sensing on: closed forms for
+/// its commanded wrench. Written where the test can point at the URDF.
+fn panda_pose_task() -> String {
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/robots/panda.urdf");
+    let source = format!(
+        r#"robot panda = urdf "{urdf}" tip "panda_hand_tcp" {{
+    gravity (0, 0, -9.81) m/s^2
+}}
+
+endpoint {{
+    mass 3 kg
+    inertia 0.05 kg*m^2
+}}
+
+task hold {{
+    valley grasp at (0.5 m, 0 m, 0.3 m) stiffness 400 N/m damping 40 N*s/m orientation rpy(180 deg, 0 deg, 0 deg) rotational stiffness 30 N*m/rad rotational damping 2 N*m*s/rad
+    posture ready q (0 deg, -10 deg, 0 deg, -130 deg, 0 deg, 120 deg, 45 deg) stiffness 5 N*m/rad damping 1 N*m*s/rad
+}}
+
+world {{
+    start q (0 deg, -10 deg, 0 deg, -130 deg, 3 deg, 127 deg, 49 deg)
+    sensing force on
+}}
+"#
+    );
+    let file = std::env::temp_dir().join(format!("imp-serve-pose-{}.imp", std::process::id()));
+    std::fs::write(&file, source).expect("write the task");
+    file.to_str().expect("UTF-8").to_string()
+}
+
+/// `imp inspect --json` of `file` at `q`, `qd`.
+fn inspect(file: &str, q: &[f64], qd: &[f64]) -> Value {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["inspect", file, "--json"])
+        .arg(format!("--q={}", list(q)))
+        .arg(format!("--qd={}", list(qd)))
+        .output()
+        .expect("run imp inspect");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+fn as_matrix(v: &Value) -> nalgebra::DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().expect("rows").iter().map(as_vec).collect();
+    nalgebra::DMatrix::from_fn(rows.len(), rows[0].len(), |r, c| rows[r][c])
+}
+
+/// Version 2's replies on a pose task against closed forms at the state sent: the
+/// orientation is the forward kinematics (`imp inspect`); the commanded wrench is
+/// the valley's `F = −k (x − x₀) − b v` and `τ = −k_r sin θ n − b_r ω` (the gradient
+/// of `U = k_r (1 − cos θ)`, the scalar-stiffness `2 k_r |ε|²`, with θ n the rotation
+/// vector of `R R₀ᵀ`); the angle error is that θ; and a sensed interface torque
+/// changes the joint torque by the closed form of eq. (12) with M = diag(m, m, m, I,
+/// I, I) for the redundant arm, `Δτ = J_dᵀ W⁻¹ M⁻¹ (0, Δτ_int) − J_ωᵀ Δτ_int` with
+/// `W = J_d I(q)⁻¹ J_dᵀ`, so that on the model the end-point's rotation obeys
+/// `I ω̇ = τ + τ_int` and its position does not feel it.
+#[test]
+fn version_2_replies_on_a_pose_task_match_closed_forms() {
+    let file = panda_pose_task();
+    let q = [0.0, -0.1745, 0.0, -2.2689, 0.0524, 2.2166, 0.8552];
+    let qd = [0.05, -0.03, 0.02, 0.04, -0.05, 0.03, 0.1];
+    let mut server = Server::start(&file, &["--protocol", "2"]);
+    assert_eq!(server.hello["rotational"], 3);
+    let send = |server: &mut Server, t: f64, tau_int: Option<[f64; 3]>| {
+        let mut line = json!({"t": t, "q": q, "qd": qd});
+        if let Some(tau) = tau_int {
+            line["tau_int"] = json!(tau);
+        }
+        let reply = server.send(&line.to_string());
+        assert!(reply.get("error").is_none(), "{reply}");
+        assert_eq!(reply["saturated"], false, "{reply}");
+        assert!(reply.get("passivity_damping").is_none(), "{reply}");
+        reply
+    };
+    let reply = send(&mut server, 0.0, None);
+    let truth = inspect(&file, &q, &qd);
+
+    // The orientation is the forward kinematics'.
+    let orientation = as_vec(&reply["orientation"]);
+    let shown = as_vec(&truth["orientation"]["quaternion"]);
+    for (a, b) in orientation.iter().zip(&shown) {
+        assert!((a - b).abs() < 1e-12, "{orientation:?} against {shown:?}");
+    }
+    assert!(orientation[0] >= 0.0);
+    let x = nalgebra::Vector3::from_vec(as_vec(&reply["x"]));
+    let x_fk = nalgebra::Vector3::from_vec(as_vec(&truth["position"]));
+    assert!((x - x_fk).norm() < 1e-12, "{x} against {x_fk}");
+
+    // The commanded force: the linear valley's.
+    let qd_v = nalgebra::DVector::from_column_slice(&qd);
+    let jacobian = as_matrix(&truth["jacobian"]);
+    let angular = as_matrix(&truth["jacobian_angular"]);
+    let v = &jacobian * &qd_v;
+    let omega = &angular * &qd_v;
+    let target = nalgebra::Vector3::new(0.5, 0.0, 0.3);
+    let force = -400.0 * (x - target) - 40.0 * nalgebra::Vector3::new(v[0], v[1], v[2]);
+    let f = nalgebra::Vector3::from_vec(as_vec(&reply["f"]));
+    assert!((f - force).norm() < 1e-9, "{f} against {force}");
+
+    // The commanded torque and the angle error from the rotation matrices:
+    // R₀ = rpy(180°, 0, 0) = diag(1, −1, −1).
+    let r = as_matrix(&truth["orientation"]["matrix"]);
+    let r0 = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, -1.0, -1.0]));
+    let error = &r * r0.transpose();
+    let skew = (&error - error.transpose()) / 2.0;
+    let sin_axis = nalgebra::Vector3::new(skew[(2, 1)], skew[(0, 2)], skew[(1, 0)]);
+    let theta = ((error.trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+    let torque = -30.0 * sin_axis - 2.0 * nalgebra::Vector3::new(omega[0], omega[1], omega[2]);
+    let got = nalgebra::Vector3::from_vec(as_vec(&reply["torque"]));
+    assert!((got - torque).norm() < 1e-9, "{got} against {torque}");
+    assert!(theta > 0.05, "a real orientation error: θ = {theta}");
+    let errors = reply["orientation_errors"].as_array().expect("an array");
+    assert_eq!(errors.len(), 1, "{reply}");
+    assert_eq!(errors[0]["valley"], "grasp.orientation");
+    let angle = errors[0]["angle"].as_f64().expect("a number");
+    assert!((angle - theta).abs() < 1e-9, "{angle} against {theta}");
+
+    // A sensed interface torque, about each world axis in turn.
+    let tau0 = nalgebra::DVector::from_vec(as_vec(&reply["tau"]));
+    let inertia = as_matrix(&truth["mass_matrix"]);
+    let mut task = nalgebra::DMatrix::zeros(6, 7);
+    task.rows_mut(0, 3).copy_from(&jacobian);
+    task.rows_mut(3, 3).copy_from(&angular);
+    let mobility =
+        &task * inertia.clone().try_inverse().expect("I(q) invertible") * task.transpose();
+    let mobility_inverse = mobility
+        .try_inverse()
+        .expect("W invertible away from singularities");
+    let m = nalgebra::DVector::from_vec(vec![3.0, 3.0, 3.0, 0.05, 0.05, 0.05]);
+    for axis in 0..3 {
+        let mut tau_int = [0.0; 3];
+        tau_int[axis] = 0.5;
+        let reply = send(&mut server, 0.001 * (axis + 1) as f64, Some(tau_int));
+        let delta = nalgebra::DVector::from_vec(as_vec(&reply["tau"])) - &tau0;
+        let mut wrench = nalgebra::DVector::zeros(6);
+        wrench[3 + axis] = 0.5;
+        let expected = task.transpose() * &mobility_inverse * wrench.component_div(&m)
+            - angular.row(axis).transpose() * 0.5;
+        assert!(
+            (&delta - &expected).norm() < 1e-9 * (1.0 + expected.norm()),
+            "axis {axis}: Δτ {delta} against {expected}"
+        );
+        assert!(
+            expected.norm() > 0.1,
+            "the torque moves the arm: {expected}"
+        );
+        // On the model: J_d I⁻¹ (Δτ + J_ωᵀ Δτ_int) = M⁻¹ (0, Δτ_int).
+        let accel = &task
+            * inertia.clone().try_inverse().expect("I(q)")
+            * (&delta + angular.row(axis).transpose() * 0.5);
+        let closed = wrench.component_div(&m);
+        assert!((&accel - &closed).norm() < 1e-8, "{accel} against {closed}");
+        // The commanded wrench does not include the sensed torque.
+        assert_eq!(reply["torque"], json!(as_vec(&reply["torque"])));
+    }
+    // Without `tau_int` the next tick is as the first: the sensed torque is this
+    // tick's, never the last one's.
+    let again = send(&mut server, 0.004, None);
+    let tau = nalgebra::DVector::from_vec(as_vec(&again["tau"]));
+    assert!((tau - &tau0).norm() < 1e-12);
+    let (status, log, _) = server.finish();
+    let _ = std::fs::remove_file(&file);
+    assert!(status.success(), "{log}");
+}
+
+/// Sends `bad` after a good line in a session of `file` (started with `args`, the
+/// client's hello first when `hello`) and checks the code, the held torque and that
+/// the next good line gets a reply; returns the error line.
+fn refused_in(file: &str, args: &[&str], good: &str, next: &str, bad: &str, code: &str) -> Value {
+    let mut server = Server::start(file, args);
+    let reply = server.send(good);
+    assert!(reply.get("error").is_none(), "{reply}");
+    let error = server.send(bad);
+    assert_eq!(error["error"], code, "{bad}: {error}");
+    assert_eq!(error["line"], 2, "{error}");
+    if code != "E1011" {
+        assert_eq!(error["tau"], reply["tau"], "the last good torque is held");
+    }
+    let after = server.send(next);
+    assert!(after.get("error").is_none(), "poisoned by {bad}: {after}");
+    let (status, log, _) = server.finish();
+    assert!(status.success(), "{log}");
+    error
+}
+
+#[test]
+fn hostile_version_2_lines_get_codes_and_the_session_carries_on() {
+    let insert = "examples/panda_insert.imp";
+    let q = "[0, -0.1745, 0, -2.2689, 0.0524, 2.2166, 0.8552]";
+    let qd = "[0, 0, 0, 0, 0, 0, 0]";
+    let at = |t: &str, extra: &str| format!(r#"{{"t": {t}, "q": {q}, "qd": {qd}{extra}}}"#);
+    let v2 = ["--protocol", "2"];
+    for (bad, code) in [
+        (r#", "tau_int": [0, NaN, 0]"#, "E1103"),
+        (r#", "tau_int": [0, Infinity, 0]"#, "E1103"),
+        (r#", "tau_int": [0, 1e999, 0]"#, "E1103"),
+        (r#", "tau_int": [0, 0.1]"#, "E1102"),
+        (r#", "tau_int": [0, 0.1, 0, 0]"#, "E1102"),
+        (r#", "tau_int": 0.1"#, "E1101"),
+        (r#", "tau_int": [0, "x", 0]"#, "E1101"),
+        (r#", "tau_int": [0, 0, 0], "tau_int": [0, 0, 0]"#, "E1101"),
+        (r#", "tau_int": [0, 2e9, 0]"#, "E1011"),
+        (r#", "torque": [0, 0, 0]"#, "E1101"),
+    ] {
+        let e = refused_in(
+            insert,
+            &v2,
+            &at("0", ""),
+            &at("0.002", ""),
+            &at("0.001", bad),
+            code,
+        );
+        assert!(e["message"].as_str().is_some_and(|m| !m.is_empty()), "{e}");
+    }
+    // The same field in a version-1 session is unknown (E1101), as it always was.
+    let e = refused_in(
+        insert,
+        &[],
+        &at("0", ""),
+        &at("0.002", ""),
+        &at("0.001", r#", "tau_int": [0, 0, 0.1]"#),
+        "E1101",
+    );
+    assert!(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("unknown field `tau_int`")),
+        "{e}"
+    );
+    // A `tau_int` that nothing would read is E1040: force sensing off (panda_down),
+    // or no orientation commanded (bearing_insertion).
+    let e = refused_in(
+        "examples/panda_down.imp",
+        &v2,
+        &at("0", ""),
+        &at("0.002", ""),
+        &at("0.001", r#", "tau_int": [0, 0, 0.1]"#),
+        "E1040",
+    );
+    assert!(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("force sensing is off")),
+        "{e}"
+    );
+    let e = refused_in(
+        "examples/bearing_insertion.imp",
+        &v2,
+        &state(0.0),
+        &state(0.002),
+        r#"{"t": 0.001, "q": [0.1071, 1.331], "qd": [0, 0], "tau_int": [0.1]}"#,
+        "E1040",
+    );
+    assert!(
+        e["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("no orientation")),
+        "{e}"
+    );
+}
+
+/// On a planar arm the orientation is the end angle φ = Σ qᵢ about z: the reply's
+/// quaternion is ±(cos φ/2, 0, 0, sin φ/2) with w ≥ 0, its torque one value (about z), and the
+/// angle error |φ − φ₀| with φ₀ = 90° (examples/planar_end_angle.imp).
+#[test]
+fn version_2_replies_on_a_planar_arm_give_the_end_angle() {
+    let mut server = Server::start("examples/planar_end_angle.imp", &["--protocol", "2"]);
+    for (k, q) in [[0.35, 0.52, 1.05], [0.3, 0.4, 0.5], [1.2, 1.0, 1.1]]
+        .iter()
+        .enumerate()
+    {
+        let reply =
+            server.send(&json!({"t": k as f64 * 1e-3, "q": q, "qd": [0, 0, 0]}).to_string());
+        assert!(reply.get("error").is_none(), "{reply}");
+        let phi: f64 = q.iter().sum();
+        let o = as_vec(&reply["orientation"]);
+        // The representative with w ≥ 0 (φ = 3.3 rad is past a half turn).
+        let sign = (phi / 2.0).cos().signum();
+        let expected = [sign * (phi / 2.0).cos(), 0.0, 0.0, sign * (phi / 2.0).sin()];
+        for (a, b) in o.iter().zip(&expected) {
+            assert!((a - b).abs() < 1e-12, "{o:?} against {expected:?}");
+        }
+        assert_eq!(as_vec(&reply["torque"]).len(), 1, "{reply}");
+        let angle = reply["orientation_errors"][0]["angle"]
+            .as_f64()
+            .expect("an angle");
+        let wrapped = (phi - std::f64::consts::FRAC_PI_2).abs();
+        assert!((angle - wrapped).abs() < 1e-12, "{angle} against {wrapped}");
+    }
+    let (status, _, _) = server.finish();
+    assert!(status.success());
 }

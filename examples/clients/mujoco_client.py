@@ -1,13 +1,19 @@
 #!/usr/bin/env python3
-"""An `imp serve` client with MuJoCo as the plant (protocol imp-serve 1, docs/protocol.md).
+"""An `imp serve` client with MuJoCo as the plant (protocol imp-serve 2 or 1, docs/protocol.md).
 
 MuJoCo simulates the arm; imp computes the torques. Each control period the client
 sends MuJoCo's joint state to `imp serve`, reads one line back, applies `tau` as
 generalized forces (`qfrc_applied`) and steps MuJoCo once at the program's `dt`. At
 every phase change and at the end it prints the end-point error: the distance from
 MuJoCo's tip to `--target` (when given), the angle from MuJoCo's tip frame to
-`--target-rpy` (when given) and the largest disagreement between the end-point imp's
-model computed and the one MuJoCo measured.
+`--target-rpy` (when given), imp's own angle error for each orientation valley (protocol
+version 2) and the largest disagreement between the end-point imp's model computed and
+the one MuJoCo measured, in position and (version 2) in orientation.
+
+The client asks for protocol version 2 with a client hello as its first line; an imp
+that speaks only version 1 answers it with an error line and the client speaks version
+1. It sends no `f_int` or `tau_int`: it has no force-torque sensor, and version 2 refuses
+a `tau_int` where the task would not read it (E1040).
 
     pip install mujoco
     cargo build --release
@@ -71,9 +77,14 @@ def main():
     )
     hello = json.loads(imp.stdout.readline() or "{}")
     if hello.get("protocol") != "imp-serve" or hello.get("version") != 1:
-        sys.exit(f"not an imp-serve 1 server: {hello} (see imp's stderr above)")
+        sys.exit(f"not an imp-serve server: {hello} (see imp's stderr above)")
+    hello = ask_for_version_2(imp, hello)
     dt, space = hello["dt"], hello["space"]
-    print(f"task `{hello['task']}`: joints {hello['joints']}, dt = {dt} s, phases {hello['phases']}")
+    print(
+        f"task `{hello['task']}`: joints {hello['joints']}, dt = {dt} s, phases {hello['phases']},"
+        f" protocol {hello['version']}"
+        + (f", {hello['rotational']} rotational coordinates" if hello["version"] >= 2 else "")
+    )
 
     model = load_model(args.model, dt, args.gravity)
     data = mujoco.MjData(model)
@@ -100,10 +111,17 @@ def main():
         if target_r is not None:
             angle = angle_between(target_r, data.xmat[tip].reshape(3, 3))
             line += f", angle to target {angle:.3g} deg"
+        # imp's angle error of each orientation valley, on its model (version 2).
+        for valley, angle in angle_errors.items():
+            line += f", imp's angle error of `{valley}` {math.degrees(angle):.3g} deg"
         line += f", largest |x_imp - x_mujoco| {worst * 1e3:.3g} mm"
+        if hello["version"] >= 2:
+            line += f", largest angle between imp's and MuJoCo's tip frames {worst_angle:.3g} deg"
         print(line)
 
     worst = 0.0
+    worst_angle = 0.0
+    angle_errors = {}
     steps = round(args.duration / dt)
     started = time.perf_counter()
     for _ in range(steps):
@@ -126,6 +144,11 @@ def main():
         else:
             x_mujoco = data.xpos[tip][:space]
             worst = max(worst, float(np.linalg.norm(np.array(answer["x"]) - x_mujoco)))
+            if "orientation" in answer:
+                # Version 2: the tip frame on imp's model against MuJoCo's.
+                r_imp = quaternion_matrix(answer["orientation"])
+                worst_angle = max(worst_angle, angle_between(r_imp, data.xmat[tip].reshape(3, 3)))
+                angle_errors = {e["valley"]: e["angle"] for e in answer["orientation_errors"]}
             for event in answer["events"]:
                 if event["event"] == "phase":
                     report(f"phase `{event['from']}` ended by its {event['by']}")
@@ -139,6 +162,32 @@ def main():
     print(f"{steps} ticks at {rate:.0f} ticks per wall second ({rate * dt:.1f} x real time)")
     imp.stdin.close()
     sys.exit(imp.wait())
+
+
+def ask_for_version_2(imp, hello):
+    """Sends the client hello asking for protocol version 2 and returns the hello to
+    speak by: imp's answer, or the version-1 hello when imp answers with an error line
+    (an imp older than version 2, or `imp serve --protocol 1`)."""
+    imp.stdin.write(json.dumps({"protocol": "imp-serve", "version": 2}) + "\n")
+    imp.stdin.flush()
+    answer = json.loads(imp.stdout.readline() or "{}")
+    if answer.get("protocol") == "imp-serve" and answer.get("version") == 2:
+        return answer
+    if "error" not in answer:
+        sys.exit(f"not an answer to the client hello: {answer}")
+    return hello
+
+
+def quaternion_matrix(wxyz):
+    """The rotation matrix of a unit quaternion [w, x, y, z]."""
+    w, x, y, z = wxyz
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
-//! Fuzz target: the `imp serve` protocol (docs/protocol.md), with the binary's own
-//! code (`src/serve/protocol.rs` and `exchange.rs`, included by path). Arbitrary
-//! input lines go to a session of a fixed task; the server must answer with the
-//! hello and then exactly one line per input line, every one a JSON object with
-//! no `null` anywhere and a finite torque (a reply, or an error line with a code).
-//! After any input the session is not poisoned: a good state at the next control
-//! period is answered with a reply, not an error.
+//! Fuzz target: the `imp serve` protocol (docs/protocol.md), versions 1 and 2, with
+//! the binary's own code (`src/serve/protocol.rs` and `exchange.rs`, included by
+//! path). Arbitrary input lines go to a session of each of two fixed tasks, its
+//! version negotiable (a first line `{"protocol": "imp-serve", "version": 2}` turns
+//! version 2 on); the server must answer with the hello and then exactly one line
+//! per input line, every one a JSON object with no `null` anywhere and finite
+//! numbers (a reply, a hello, or an error line with a code). After any input the
+//! session is not poisoned: a good state at the next control period is answered
+//! with a reply, not an error.
 
 #![no_main]
 
@@ -23,17 +25,48 @@ use imp_runtime::session::{Session, TIME_LIMIT};
 use libfuzzer_sys::fuzz_target;
 use serde_json::Value;
 
-/// The served program: tests/run/phases.imp (phases, a wall, force sensing).
-fn program() -> &'static Program {
-    static PROGRAM: OnceLock<Program> = OnceLock::new();
-    PROGRAM.get_or_init(|| {
-        let source = include_str!("../../tests/run/phases.imp");
-        let compiled = imp_compiler::compile(source, "phases.imp", &imp_compiler::NoFiles);
-        compiled
-            .programs
-            .into_iter()
-            .next()
-            .expect("phases.imp compiles")
+/// A planar 1:2:3 arm holding its end angle, with force sensing on: a session that
+/// reads `tau_int` (protocol version 2, one value about z).
+const END_ANGLE: &str = "
+robot triple = planar {
+    link a length 0.2 m, mass 1 kg
+    link b length 0.4 m, mass 2 kg
+    link c length 0.6 m, mass 3 kg
+}
+
+endpoint {
+    mass 2 kg
+    inertia 0.05 kg*m^2
+}
+
+task hold {
+    valley v at (0.6 m, 0.5 m) stiffness 200 N/m damping 40 N*s/m orientation 60 deg rotational stiffness 5 N*m/rad rotational damping 1 N*m*s/rad
+}
+
+world {
+    start q (20 deg, 30 deg, 60 deg)
+    sensing force on
+}
+";
+
+/// The served programs: tests/run/phases.imp (phases, a wall, force sensing) and
+/// [`END_ANGLE`] (orientation, force sensing).
+fn programs() -> &'static [Program] {
+    static PROGRAMS: OnceLock<Vec<Program>> = OnceLock::new();
+    PROGRAMS.get_or_init(|| {
+        [
+            (include_str!("../../tests/run/phases.imp"), "phases.imp"),
+            (END_ANGLE, "end_angle.imp"),
+        ]
+        .into_iter()
+        .map(|(source, name)| {
+            imp_compiler::compile(source, name, &imp_compiler::NoFiles)
+                .programs
+                .into_iter()
+                .next()
+                .expect("the served task compiles")
+        })
+        .collect()
     })
 }
 
@@ -51,7 +84,7 @@ fn has_null(value: &Value) -> bool {
 fn serve(session: &mut Session, input: &[u8]) -> Vec<Value> {
     let mut output = Vec::new();
     let mut log = Vec::new();
-    let stats = exchange::serve(session, input, &mut output, &mut log)
+    let stats = exchange::serve(session, None, input, &mut output, &mut log)
         .expect("in-memory reads and writes do not fail");
     let text = std::str::from_utf8(&output).expect("imp writes UTF-8");
     let lines: Vec<Value> = text
@@ -82,7 +115,7 @@ fn serve(session: &mut Session, input: &[u8]) -> Vec<Value> {
             tau.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)),
             "{line}"
         );
-        for field in ["x", "f"] {
+        for field in ["x", "f", "torque", "orientation"] {
             if let Some(values) = line.get(field) {
                 let values = values.as_array().expect("an array");
                 assert!(
@@ -93,27 +126,42 @@ fn serve(session: &mut Session, input: &[u8]) -> Vec<Value> {
                 );
             }
         }
+        if let Some(errors) = line.get("orientation_errors") {
+            let errors = errors.as_array().expect("an array");
+            assert!(
+                errors.iter().all(|e| e["angle"]
+                    .as_f64()
+                    .is_some_and(|a| (0.0..=std::f64::consts::PI).contains(&a))),
+                "{line}"
+            );
+        }
     }
     lines.into_iter().skip(1).collect()
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(mut session) = Session::new(program(), None, None) else {
-        return;
-    };
-    serve(&mut session, data);
-    // A good state one control period after the last accepted time (the start
-    // pose of phases.imp, at rest) is answered with a reply.
-    let t = session.last_time().map_or(0.0, |t| t + session.dt());
-    if t.abs() <= TIME_LIMIT {
-        let good = format!(
-            "{{\"t\": {t:?}, \"q\": [0.10716, 1.33099], \"qd\": [0, 0], \"f_int\": [0, 0]}}\n"
-        );
-        let answer = serve(&mut session, good.as_bytes());
-        assert!(
-            answer[0].get("error").is_none(),
-            "poisoned: {good} → {}",
-            answer[0]
-        );
+    for program in programs() {
+        let Ok(mut session) = Session::new(program, None, None) else {
+            continue;
+        };
+        serve(&mut session, data);
+        // A good state one control period after the last accepted time (the start
+        // pose, at rest) is answered with a reply.
+        let t = session.last_time().map_or(0.0, |t| t + session.dt());
+        if t.abs() <= TIME_LIMIT {
+            let good = serde_json::json!({
+                "t": t,
+                "q": program.world.start_q,
+                "qd": vec![0.0; session.n_joints()],
+                "f_int": vec![0.0; session.space()],
+            });
+            let good = format!("{good}\n");
+            let answer = serve(&mut session, good.as_bytes());
+            assert!(
+                answer[0].get("error").is_none(),
+                "poisoned: {good} → {}",
+                answer[0]
+            );
+        }
     }
 });

@@ -3,8 +3,11 @@
 //!
 //! [`Simulation`](crate::sim::Simulation) owns a plant and a world; a [`Session`]
 //! owns neither. Each [`Session::tick`] takes the measured joint state (and,
-//! optionally, the measured interface force) at the client's time `t` and returns
-//! the joint torques to apply until the next tick, with what the controller saw.
+//! optionally, the measured interface force; with orientation commanded and force
+//! sensing on, [`Session::tick_with_interface_torque`] also the measured interface
+//! torque) at the client's time `t` and returns the joint torques to apply until the
+//! next tick, with what the controller saw: the end-point's position, orientation and
+//! commanded wrench, and each orientation valley's angle error.
 //! The session knows nothing of any wire format: `imp serve` speaks JSON lines on
 //! top of it.
 //!
@@ -60,11 +63,11 @@ pub enum SessionError {
     #[diagnostic(
         code(E1102),
         help(
-            "send `q` and `qd` with one value per joint, in the hello's order, and `f_int` with one value per task coordinate"
+            "send `q` and `qd` with one value per joint, in the hello's order, `f_int` with one value per task coordinate and `tau_int` with one per rotational coordinate"
         )
     )]
     WrongLength {
-        /// Which vector: `q`, `qd` or `f_int`.
+        /// Which vector: `q`, `qd`, `f_int` or `tau_int`.
         what: &'static str,
         expected: usize,
         got: usize,
@@ -114,6 +117,21 @@ pub enum SessionError {
     #[error(transparent)]
     #[diagnostic(transparent)]
     Unsafe(RuntimeError),
+
+    /// A measured interface torque that nothing would read: the task commands no
+    /// orientation, or force sensing is off (eq. 12 reads `τ_int` only with both).
+    /// Refused rather than ignored, like every input that would do nothing.
+    #[error("`tau_int` is not read: {reason}")]
+    #[diagnostic(
+        code(E1040),
+        help(
+            "send `tau_int` only when the hello's `rotational` is positive and `force_sensing` is true (`sensing force on` in the world); otherwise leave it out"
+        )
+    )]
+    InterfaceTorqueUnread {
+        /// Why: the task commands no orientation, or force sensing is off.
+        reason: &'static str,
+    },
 
     /// The controller's robot model failed on the received state.
     #[error("the controller's robot model failed: {error}")]
@@ -181,6 +199,15 @@ pub struct TickOutput {
     x: Vector3<f64>,
     v: Vector3<f64>,
     f: Vector3<f64>,
+    /// Rotational task coordinates: 0, 1 (φ about z) or 3.
+    rotational: usize,
+    /// The commanded end-point torque, N·m, world axes.
+    torque: Vector3<f64>,
+    /// The end-point's orientation on the model, `[w, x, y, z]`, world ← end-point.
+    orientation: [f64; 4],
+    /// The angle error of each orientation valley of the phase, rad (capacity: the
+    /// most any phase has, so that a tick never allocates).
+    angle_errors: Vec<f64>,
     saturated: bool,
     passivity_damping: f64,
     event: Option<Event>,
@@ -211,6 +238,35 @@ impl TickOutput {
     /// The commanded end-point force (the sum of the phase's fields), N, world frame.
     pub fn f(&self) -> &[f64] {
         &self.f.as_slice()[..self.space]
+    }
+
+    /// The commanded end-point torque, N·m, world axes, one value per rotational
+    /// coordinate ([`Session::rotational`]): the summed torque of the phase's
+    /// rotational fields (orientation valleys, rotational dampers, bias torques), plus
+    /// for a square arm the joint-space fields' share of `J_d⁻ᵀ τ` (see
+    /// `controller::pose`); about z alone for a planar task, empty without
+    /// orientation. With [`TickOutput::f`] it is the commanded wrench `F_d` of eq. (12).
+    pub fn torque(&self) -> &[f64] {
+        match self.rotational {
+            1 => &self.torque.as_slice()[2..],
+            3 => self.torque.as_slice(),
+            _ => &[],
+        }
+    }
+
+    /// The end-point's orientation on the controller's model at the received `q`, as a
+    /// unit quaternion `[w, x, y, z]` with w ≥ 0 (world ← end-point, the tip frame of
+    /// the forward kinematics: what `imp inspect` prints), also when the task commands
+    /// no orientation. Zeros before the first tick.
+    pub fn orientation(&self) -> [f64; 4] {
+        self.orientation
+    }
+
+    /// The angle θ ∈ [0, π] between the end-point's orientation and each orientation
+    /// valley's target (at the phase's time, for a turning target), rad, in the order
+    /// of [`Session::orientation_valleys`] for the phase of [`TickOutput::phase`].
+    pub fn angle_errors(&self) -> &[f64] {
+        &self.angle_errors
     }
 
     /// The damping β (1/s) of `−β I(q) q̇` that the passivity controller added to
@@ -250,6 +306,8 @@ pub struct Session {
     entered: bool,
     /// The last phase has ended.
     done: bool,
+    /// Rotational task coordinates: 0, 1 or 3 ([`Session::rotational`]).
+    rotational: usize,
     /// Client time of the first accepted tick, and of the last one, s.
     start: Option<f64>,
     last_t: Option<f64>,
@@ -329,6 +387,16 @@ impl Session {
         // The first phase's passivity observation, as the simulator begins it.
         let mut controller = controller;
         controller.begin_passivity_phase(passive(&phases[0]), dt);
+        let rotational = match (controller.controls_orientation(), program.space) {
+            (false, _) => 0,
+            (true, 2) => 1,
+            (true, _) => 3,
+        };
+        let most_orientation_valleys = phases
+            .iter()
+            .map(|p| p.fields.orientation_valleys().count())
+            .max()
+            .unwrap_or(0);
         let invaders: Vec<MovingPoint> = world
             .invaders
             .iter()
@@ -346,6 +414,7 @@ impl Session {
             phase_start: 0.0,
             entered: false,
             done: false,
+            rotational,
             start: None,
             last_t: None,
             output: TickOutput {
@@ -355,6 +424,10 @@ impl Session {
                 x: Vector3::zeros(),
                 v: Vector3::zeros(),
                 f: Vector3::zeros(),
+                rotational,
+                torque: Vector3::zeros(),
+                orientation: [0.0; 4],
+                angle_errors: Vec::with_capacity(most_orientation_valleys),
                 saturated: false,
                 passivity_damping: 0.0,
                 event: None,
@@ -398,6 +471,22 @@ impl Session {
     /// Whether a measured interface force enters eq. (12).
     pub fn force_sensing(&self) -> bool {
         self.controller.force_sensing()
+    }
+
+    /// The task's rotational coordinates: 0 when it commands no orientation, 1 for a
+    /// planar arm's end angle φ (about z), 3 for a spatial arm's orientation. The
+    /// length of [`TickOutput::torque`] and of a measured interface torque.
+    pub fn rotational(&self) -> usize {
+        self.rotational
+    }
+
+    /// The names of phase `phase`'s orientation valleys, in the order of
+    /// [`TickOutput::angle_errors`] (none for a phase that does not exist).
+    pub fn orientation_valleys(&self, phase: usize) -> impl Iterator<Item = &str> {
+        self.phases
+            .get(phase)
+            .into_iter()
+            .flat_map(|p| p.fields.orientation_valleys().map(|(name, _)| name))
     }
 
     /// Phase names, in order.
@@ -445,6 +534,30 @@ impl Session {
         qd: &[f64],
         f_int: Option<&[f64]>,
     ) -> Result<&TickOutput, SessionError> {
+        self.tick_with_interface_torque(t, q, qd, f_int, None)
+    }
+
+    /// [`Session::tick`] with, optionally, the measured interface torque `tau_int` on
+    /// the end-point (N·m, world axes, one value per rotational coordinate: about z
+    /// for a planar task; zero when `None`). It enters eq. (12) as the rotational half
+    /// of `F_int`: `a = M⁻¹ (F_d + F_int) − J̇_d q̇` and `− J_ωᵀ τ_int`, so that the
+    /// end-point's rotation obeys `I ω̇ = τ + τ_int` (see `controller::pose`).
+    /// Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// As [`Session::tick`], and [`SessionError::InterfaceTorqueUnread`] (E1040) for a
+    /// `tau_int` that nothing would read (no orientation commanded, or force sensing
+    /// off); a `tau_int` of the wrong length is E1102, one that is not finite E1103,
+    /// one beyond the controller's limit E1011 (the safe torque, as for `f_int`).
+    pub fn tick_with_interface_torque(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        f_int: Option<&[f64]>,
+        tau_int: Option<&[f64]>,
+    ) -> Result<&TickOutput, SessionError> {
         // 1. The state.
         let n = self.n_joints();
         let space = self.space();
@@ -452,6 +565,19 @@ impl Session {
         check_length("qd", qd, n)?;
         if let Some(f) = f_int {
             check_length("f_int", f, space)?;
+        }
+        if let Some(tau) = tau_int {
+            if self.rotational == 0 {
+                return Err(SessionError::InterfaceTorqueUnread {
+                    reason: "the task commands no orientation",
+                });
+            }
+            if !self.force_sensing() {
+                return Err(SessionError::InterfaceTorqueUnread {
+                    reason: "force sensing is off",
+                });
+            }
+            check_length("tau_int", tau, self.rotational)?;
         }
         if !t.is_finite() {
             return Err(SessionError::NotFinite {
@@ -463,6 +589,9 @@ impl Session {
         check_finite("qd", qd)?;
         if let Some(f) = f_int {
             check_finite("f_int", f)?;
+        }
+        if let Some(tau) = tau_int {
+            check_finite("tau_int", tau)?;
         }
         if t.abs() > TIME_LIMIT {
             return Err(SessionError::TimeOutOfRange {
@@ -501,6 +630,15 @@ impl Session {
                 interface_force[i] = *value;
             }
         }
+        // The interface torque of this tick (zero when not sent: never the last one's).
+        let mut interface_torque = Vector3::zeros();
+        if let Some(tau) = tau_int {
+            let first = 3 - tau.len();
+            for (i, value) in tau.iter().enumerate() {
+                interface_torque[first + i] = *value;
+            }
+        }
+        self.controller.sense_interface_torque(interface_torque);
         let model = |error: RobotError| SessionError::Model { error };
 
         // 2. The invaders.
@@ -579,12 +717,22 @@ impl Session {
         }
 
         let report = self.controller.report();
+        let orientation = self.controller.workspace().tip_orientation();
         let out = &mut self.output;
         out.tau.copy_from_slice(self.controller.torque());
         out.phase = self.phase;
         out.x = report.x;
         out.v = report.v;
         out.f = report.field_force;
+        out.torque = report.field_torque;
+        out.orientation = orientation.wxyz();
+        out.angle_errors.clear();
+        out.angle_errors.extend(
+            self.phases[self.phase]
+                .fields
+                .orientation_valleys()
+                .map(|(_, v)| v.angle_at(&orientation.quaternion, input.phase_time)),
+        );
         out.saturated = report.saturated;
         out.passivity_damping = report.passivity_damping;
         out.event = event;

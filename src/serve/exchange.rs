@@ -28,20 +28,36 @@ pub struct Stats {
     pub passivity: u64,
 }
 
+/// What an input line was.
+enum Answered {
+    /// A state, ticked: the session's output is the reply.
+    Tick,
+    /// The client's hello, asking for this protocol version.
+    Hello(u32),
+}
+
 /// Serves `session`: writes the hello, then answers every input line with exactly
 /// one line, until the end of `input`. Refused lines are logged to `log`.
+///
+/// `fixed` is the protocol version `--protocol` fixed, if any: the hello is of that
+/// version and no client hello is read (a hello line is then not a state message,
+/// as it was for every server of version 1). Without it the hello is version 1 and
+/// the first input line may be the client's hello asking for another version, which
+/// is answered with the hello of that version (docs/protocol.md, "Versioning").
 ///
 /// # Errors
 ///
 /// [`Stop`]: an error of reading `input` or writing `output` (the log's are ignored).
 pub fn serve(
     session: &mut Session,
+    fixed: Option<u32>,
     mut input: impl BufRead,
     mut output: impl Write,
     log: &mut impl Write,
 ) -> Result<Stats, Stop> {
+    let mut version = fixed.unwrap_or(1);
     let mut out = Vec::with_capacity(1024);
-    protocol::write_hello(&mut out, session)
+    protocol::write_hello(&mut out, session, version)
         .map_err(io::Error::other)
         .map_err(Stop::Write)?;
     send(&mut output, &out)?;
@@ -55,13 +71,25 @@ pub fn serve(
         }
         stats.lines += 1;
         out.clear();
-        match answer(session, &mut state, &line, read) {
-            Ok(()) => {
+        let hello = fixed.is_none() && stats.lines == 1;
+        match answer(session, &mut state, &line, read, version, hello) {
+            Ok(Answered::Hello(asked)) => {
+                version = asked;
+                let _ = writeln!(
+                    log,
+                    "imp serve: line 1: the client asked for protocol {} {asked}",
+                    protocol::PROTOCOL
+                );
+                protocol::write_hello(&mut out, session, version)
+                    .map_err(io::Error::other)
+                    .map_err(Stop::Write)?;
+            }
+            Ok(Answered::Tick) => {
                 let output = session.output();
                 if output.passivity_damping() > 0.0 {
                     stats.passivity += 1;
                 }
-                protocol::write_reply(&mut out, session, output)
+                protocol::write_reply(&mut out, session, output, version)
                     .map_err(io::Error::other)
                     .map_err(Stop::Write)?;
                 for event in output.events() {
@@ -88,13 +116,17 @@ fn send(output: &mut impl Write, answer: &[u8]) -> Result<(), Stop> {
         .map_err(Stop::Write)
 }
 
-/// Parses one input line and ticks the session with it.
+/// Parses one input line of protocol `version` and ticks the session with it, or,
+/// when `hello` (the first line of a session whose version is not fixed), reads it
+/// as the client's hello if it is one.
 fn answer(
     session: &mut Session,
     state: &mut State,
     line: &[u8],
     read: Line,
-) -> Result<(), ProtocolError> {
+    version: u32,
+    hello: bool,
+) -> Result<Answered, ProtocolError> {
     if read == Line::TooLong {
         return Err(ProtocolError::Malformed {
             message: format!("the line is longer than {MAX_LINE} bytes"),
@@ -106,9 +138,18 @@ fn answer(
             e.valid_up_to()
         ),
     })?;
-    state.parse(text)?;
-    session.tick(state.t, &state.q, &state.qd, state.f_int())?;
-    Ok(())
+    if hello && let Some(asked) = protocol::read_hello(text)? {
+        return Ok(Answered::Hello(asked));
+    }
+    state.parse(text, version)?;
+    session.tick_with_interface_torque(
+        state.t,
+        &state.q,
+        &state.qd,
+        state.f_int(),
+        state.tau_int(),
+    )?;
+    Ok(Answered::Tick)
 }
 
 /// Logs a phase change to stderr.

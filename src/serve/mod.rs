@@ -27,6 +27,11 @@ pub struct ServeArgs {
     /// The task to serve, when the file has several.
     #[arg(long)]
     pub task: Option<String>,
+    /// Fixes the protocol version (1 or 2): the hello is of that version and no
+    /// client hello is read. Without it the hello is version 1 and the client's
+    /// first line may ask for version 2 (docs/protocol.md).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub protocol: Option<u32>,
 }
 
 /// The name a read error gives standard input.
@@ -58,12 +63,12 @@ pub fn run(args: ServeArgs) -> ExitCode {
         session.space(),
         imp_compiler::number::quantity(session.dt(), "s"),
         protocol::PROTOCOL,
-        protocol::VERSION,
+        args.protocol.unwrap_or(1),
     ));
     let stdin = io::stdin().lock();
     let stdout = io::stdout().lock();
     let mut log = io::stderr().lock();
-    match serve(&mut session, stdin, stdout, &mut log) {
+    match serve(&mut session, args.protocol, stdin, stdout, &mut log) {
         Ok(stats) => {
             let _ = writeln!(
                 log,

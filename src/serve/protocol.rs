@@ -1,5 +1,7 @@
-//! The wire format of `imp serve`: protocol `imp-serve`, version 1, one JSON object
-//! per line (docs/protocol.md). Parsing fills reusable buffers; writing borrows.
+//! The wire format of `imp serve`: protocol `imp-serve`, versions 1 and 2, one JSON
+//! object per line (docs/protocol.md). Parsing fills reusable buffers; writing borrows.
+//! Version 1 is written and read exactly as it always was; version 2 adds the
+//! interface torque `tau_int` to a state and the orientation to the hello and replies.
 
 use std::fmt;
 use std::io::{self, BufRead};
@@ -15,8 +17,10 @@ use thiserror::Error;
 /// The protocol's name, in the hello line.
 pub const PROTOCOL: &str = "imp-serve";
 
-/// The protocol's version: bumped on any change a client could notice.
-pub const VERSION: u32 = 1;
+/// The protocol's versions imp speaks, oldest first: a new version on any change a
+/// client could notice. The hello is version 1 unless `--protocol` says otherwise or
+/// the client's first line asks for another (docs/protocol.md, "Versioning").
+pub const VERSIONS: [u32; 2] = [1, 2];
 
 /// The longest input line read, bytes; longer lines are refused (E1101).
 pub const MAX_LINE: usize = 1 << 20;
@@ -30,7 +34,7 @@ pub enum ProtocolError {
     #[diagnostic(
         code(E1101),
         help(
-            "send one JSON object per line with `t` (s), `q` and `qd` (one number per joint) and optionally `f_int` (N)"
+            "send one JSON object per line with `t` (s), `q` and `qd` (one number per joint) and optionally `f_int` (N) and, in protocol version 2, `tau_int` (N*m); a client's hello `{{\"protocol\": \"imp-serve\", \"version\": 2}}` is read as the first line only"
         )
     )]
     Malformed { message: String },
@@ -59,6 +63,9 @@ pub struct State {
     /// The measured interface force, N, world frame, when `has_f_int`.
     pub f_int: Vec<f64>,
     pub has_f_int: bool,
+    /// The measured interface torque, N·m, world axes, when `has_tau_int` (version 2).
+    pub tau_int: Vec<f64>,
+    pub has_tau_int: bool,
     /// The line with bare `NaN`/`Infinity` tokens quoted.
     quoted: String,
 }
@@ -70,6 +77,7 @@ impl State {
             q: Vec::with_capacity(n),
             qd: Vec::with_capacity(n),
             f_int: Vec::with_capacity(space),
+            tau_int: Vec::with_capacity(3),
             quoted: String::new(),
             ..Self::default()
         }
@@ -80,13 +88,19 @@ impl State {
         self.has_f_int.then_some(self.f_int.as_slice())
     }
 
-    /// Parses `line` into the buffers.
+    /// The measured interface torque, when the line had one.
+    pub fn tau_int(&self) -> Option<&[f64]> {
+        self.has_tau_int.then_some(self.tau_int.as_slice())
+    }
+
+    /// Parses `line`, a state message of protocol `version`, into the buffers.
+    /// Version 1 knows `t`, `q`, `qd` and `f_int`; version 2 also `tau_int`.
     ///
     /// # Errors
     ///
-    /// [`ProtocolError::Malformed`] for anything that is not a state message;
-    /// [`SessionError::NotFinite`] for a number beyond the range of `f64`.
-    pub fn parse(&mut self, line: &str) -> Result<(), ProtocolError> {
+    /// [`ProtocolError::Malformed`] for anything that is not a state message of that
+    /// version; [`SessionError::NotFinite`] for a number beyond the range of `f64`.
+    pub fn parse(&mut self, line: &str, version: u32) -> Result<(), ProtocolError> {
         // Writers such as Python's `json` module emit bare NaN and Infinity, which
         // JSON lacks; quoted, they reach the number parser and become E1103.
         let text = if line.contains("NaN") || line.contains("Infinity") {
@@ -100,8 +114,11 @@ impl State {
             q: &mut self.q,
             qd: &mut self.qd,
             f_int: &mut self.f_int,
-            seen: [false; 4],
+            tau_int: &mut self.tau_int,
+            seen: [false; 5],
             has_f_int: false,
+            has_tau_int: false,
+            version,
         };
         let mut de = serde_json::Deserializer::from_str(text);
         let parsed = StateSeed(&mut fields)
@@ -135,6 +152,7 @@ impl State {
         }
         self.t = fields.t.unwrap_or(f64::NAN);
         self.has_f_int = fields.has_f_int;
+        self.has_tau_int = fields.has_tau_int;
         Ok(())
     }
 }
@@ -178,18 +196,62 @@ struct Fields<'a> {
     q: &'a mut Vec<f64>,
     qd: &'a mut Vec<f64>,
     f_int: &'a mut Vec<f64>,
-    /// `t`, `q`, `qd`, `f_int` seen.
-    seen: [bool; 4],
+    tau_int: &'a mut Vec<f64>,
+    /// `t`, `q`, `qd`, `f_int`, `tau_int` seen.
+    seen: [bool; 5],
     has_f_int: bool,
+    has_tau_int: bool,
+    /// The protocol version whose fields are known.
+    version: u32,
 }
 
-#[derive(Deserialize)]
-#[serde(field_identifier, rename_all = "snake_case")]
+/// A state message's field names.
+#[derive(Clone, Copy)]
 enum Key {
     T,
     Q,
     Qd,
     FInt,
+    TauInt,
+}
+
+/// The fields of a state message in version 1, in the order an unknown field's
+/// message lists them (as it always has), and in version 2.
+const FIELDS_1: &[&str] = &["t", "q", "qd", "f_int"];
+const FIELDS_2: &[&str] = &["t", "q", "qd", "f_int", "tau_int"];
+
+/// Reads a field name known to protocol `version` (`tau_int` from version 2 on).
+struct KeySeed(u32);
+
+impl<'de> DeserializeSeed<'de> for KeySeed {
+    type Value = Key;
+
+    fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<Key, D::Error> {
+        deserializer.deserialize_identifier(self)
+    }
+}
+
+impl Visitor<'_> for KeySeed {
+    type Value = Key;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("field identifier")
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Key, E> {
+        let v2 = self.0 >= 2;
+        match v {
+            "t" => Ok(Key::T),
+            "q" => Ok(Key::Q),
+            "qd" => Ok(Key::Qd),
+            "f_int" => Ok(Key::FInt),
+            "tau_int" if v2 => Ok(Key::TauInt),
+            _ => Err(de::Error::unknown_field(
+                v,
+                if v2 { FIELDS_2 } else { FIELDS_1 },
+            )),
+        }
+    }
 }
 
 struct StateSeed<'a, 'b>(&'a mut Fields<'b>);
@@ -211,12 +273,13 @@ impl<'de> Visitor<'de> for StateSeed<'_, '_> {
 
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
         let fields = self.0;
-        while let Some(key) = map.next_key::<Key>()? {
+        while let Some(key) = map.next_key_seed(KeySeed(fields.version))? {
             let (slot, name) = match key {
                 Key::T => (0, "t"),
                 Key::Q => (1, "q"),
                 Key::Qd => (2, "qd"),
                 Key::FInt => (3, "f_int"),
+                Key::TauInt => (4, "tau_int"),
             };
             if std::mem::replace(&mut fields.seen[slot], true) {
                 return Err(de::Error::duplicate_field(name));
@@ -227,6 +290,9 @@ impl<'de> Visitor<'de> for StateSeed<'_, '_> {
                 Key::Qd => map.next_value_seed(Numbers(fields.qd))?,
                 Key::FInt => {
                     fields.has_f_int = map.next_value_seed(OptionalNumbers(fields.f_int))?;
+                }
+                Key::TauInt => {
+                    fields.has_tau_int = map.next_value_seed(OptionalNumbers(fields.tau_int))?;
                 }
             }
         }
@@ -333,7 +399,47 @@ impl<'de> Visitor<'de> for OptionalNumbers<'_> {
     }
 }
 
-/// The first line imp writes.
+/// Reads a client's hello, `{"protocol": "imp-serve", "version": N}`: `None` when
+/// `line` is not a JSON object with a `protocol` field (then it is read as a state),
+/// else the version asked for.
+///
+/// # Errors
+///
+/// [`ProtocolError::Malformed`] for a hello with another protocol, a version imp
+/// does not speak, or any other field.
+pub fn read_hello(line: &str) -> Result<Option<u32>, ProtocolError> {
+    let Ok(serde_json::Value::Object(map)) = serde_json::from_str(line) else {
+        return Ok(None);
+    };
+    let Some(protocol) = map.get("protocol") else {
+        return Ok(None);
+    };
+    let malformed = |message: String| Err(ProtocolError::Malformed { message });
+    if protocol.as_str() != Some(PROTOCOL) {
+        return malformed(format!(
+            "a hello for protocol {protocol}: this is \"{PROTOCOL}\""
+        ));
+    }
+    if let Some(other) = map
+        .keys()
+        .find(|k| !matches!(k.as_str(), "protocol" | "version"))
+    {
+        return malformed(format!(
+            "unknown field `{other}` in a hello, expected `protocol` and `version`"
+        ));
+    }
+    let Some(version) = map.get("version") else {
+        return malformed("missing field `version` in a hello".to_string());
+    };
+    match version.as_u64().and_then(|v| u32::try_from(v).ok()) {
+        Some(v) if VERSIONS.contains(&v) => Ok(Some(v)),
+        _ => malformed(format!(
+            "version {version} is not spoken here: imp serve speaks {PROTOCOL} 1 and 2"
+        )),
+    }
+}
+
+/// The first line imp writes (and its answer to a client's hello).
 #[derive(Serialize)]
 struct Hello<'a> {
     protocol: &'static str,
@@ -344,21 +450,25 @@ struct Hello<'a> {
     space: usize,
     phases: &'a [String],
     force_sensing: bool,
+    /// Version 2: the rotational task coordinates (0, 1 or 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rotational: Option<usize>,
 }
 
-/// Writes the hello line (with its newline) into `out`.
-pub fn write_hello(out: &mut Vec<u8>, session: &Session) -> serde_json::Result<()> {
+/// Writes the hello line of protocol `version` (with its newline) into `out`.
+pub fn write_hello(out: &mut Vec<u8>, session: &Session, version: u32) -> serde_json::Result<()> {
     serde_json::to_writer(
         &mut *out,
         &Hello {
             protocol: PROTOCOL,
-            version: VERSION,
+            version,
             task: session.task(),
             joints: session.joint_names(),
             dt: session.dt(),
             space: session.space(),
             phases: session.phase_names(),
             force_sensing: session.force_sensing(),
+            rotational: (version >= 2).then(|| session.rotational()),
         },
     )?;
     out.push(b'\n');
@@ -374,11 +484,50 @@ struct Reply<'a> {
     f: &'a [f64],
     saturated: bool,
     events: Events<'a>,
+    /// Version 2: the commanded end-point torque (N·m, world axes), the end-point's
+    /// orientation `[w, x, y, z]` and each orientation valley's angle error (rad).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    torque: Option<&'a [f64]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    orientation: Option<[f64; 4]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    orientation_errors: Option<AngleErrors<'a>>,
     /// The passivity controller's damping β (1/s), written only at a tick where it
     /// acted (`controller::passivity`), so that a reply of an ordinary tick is as
     /// before.
     #[serde(skip_serializing_if = "Option::is_none")]
     passivity_damping: Option<f64>,
+}
+
+/// The angle errors of a tick's orientation valleys, with their names:
+/// `[{"valley": "grasp", "angle": 0.0012}]`.
+struct AngleErrors<'a> {
+    session: &'a Session,
+    output: &'a TickOutput,
+}
+
+impl Serialize for AngleErrors<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let angles = self.output.angle_errors();
+        let mut seq = s.serialize_seq(Some(angles.len()))?;
+        for (name, angle) in self
+            .session
+            .orientation_valleys(self.output.phase())
+            .zip(angles)
+        {
+            seq.serialize_element(&AngleError {
+                valley: name,
+                angle: *angle,
+            })?;
+        }
+        seq.end()
+    }
+}
+
+#[derive(Serialize)]
+struct AngleError<'a> {
+    valley: &'a str,
+    angle: f64,
 }
 
 /// A tick's events, with phases by name.
@@ -439,13 +588,15 @@ impl<'a, F: Fn(usize) -> &'a str> Serialize for EventJson<'a, F> {
     }
 }
 
-/// Writes the answer to a good state line into `out`.
+/// Writes the answer to a good state line of protocol `version` into `out`.
 pub fn write_reply(
     out: &mut Vec<u8>,
     session: &Session,
     output: &TickOutput,
+    version: u32,
 ) -> serde_json::Result<()> {
     let phases = session.phase_names();
+    let v2 = version >= 2;
     serde_json::to_writer(
         &mut *out,
         &Reply {
@@ -458,6 +609,9 @@ pub fn write_reply(
                 events: output.events(),
                 phases,
             },
+            torque: v2.then(|| output.torque()),
+            orientation: v2.then(|| output.orientation()),
+            orientation_errors: v2.then_some(AngleErrors { session, output }),
             passivity_damping: Some(output.passivity_damping())
                 .filter(|beta| *beta > 0.0 && beta.is_finite()),
         },
@@ -571,7 +725,7 @@ mod tests {
     fn states_parse_into_the_buffers() {
         let mut s = State::default();
         assert!(
-            s.parse(r#"{"t": 0.5, "q": [1, 2.5], "qd": [0, 0]}"#)
+            s.parse(r#"{"t": 0.5, "q": [1, 2.5], "qd": [0, 0]}"#, 1)
                 .is_ok()
         );
         assert_eq!(
@@ -579,12 +733,12 @@ mod tests {
             (0.5, &[1.0, 2.5][..], None)
         );
         assert!(
-            s.parse(r#"{"t": 1, "q": [], "qd": [], "f_int": [1, 2]}"#)
+            s.parse(r#"{"t": 1, "q": [], "qd": [], "f_int": [1, 2]}"#, 1)
                 .is_ok()
         );
         assert_eq!(s.f_int(), Some(&[1.0, 2.0][..]));
         assert!(
-            s.parse(r#"{"t": 1, "q": [], "qd": [], "f_int": null}"#)
+            s.parse(r#"{"t": 1, "q": [], "qd": [], "f_int": null}"#, 1)
                 .is_ok()
         );
         assert_eq!(s.f_int(), None);
@@ -604,23 +758,90 @@ mod tests {
             r#"{"t": 0, "q": [null], "qd": [0]}"#,
             r#"{"t": 0, "q": [0], "qd": [0]} trailing"#,
         ] {
-            let e = s.parse(bad).expect_err(bad);
+            let e = s.parse(bad, 1).expect_err(bad);
             assert_eq!(e.code(), "E1101", "{bad}: {e}");
         }
         let e = s
-            .parse(r#"{"t": 0, "q": [1e999], "qd": [0]}"#)
+            .parse(r#"{"t": 0, "q": [1e999], "qd": [0]}"#, 1)
             .expect_err("out of range");
         assert_eq!(e.code(), "E1103");
-        assert!(s.parse(r#"{"t": 0, "q": [NaN], "qd": [0]}"#).is_ok());
+        assert!(s.parse(r#"{"t": 0, "q": [NaN], "qd": [0]}"#, 1).is_ok());
         assert!(s.q[0].is_nan());
+    }
+
+    #[test]
+    fn tau_int_is_a_field_of_version_2_and_unknown_to_version_1() {
+        let mut s = State::default();
+        let line = r#"{"t": 0, "q": [0], "qd": [0], "tau_int": [0.5]}"#;
+        // Version 1 refuses it as it refused every unknown field, with the same words
+        // (the message of main at 3e56e44, before version 2, for this line).
+        let e = s.parse(line, 1).expect_err("unknown in version 1");
+        assert_eq!(e.code(), "E1101");
+        assert_eq!(
+            e.to_string(),
+            "the line is not a state message: unknown field `tau_int`, expected one of `t`, `q`, `qd`, `f_int` (column 39)"
+        );
+        assert!(s.parse(line, 2).is_ok());
+        assert_eq!(s.tau_int(), Some(&[0.5][..]));
+        assert!(s.parse(r#"{"t": 0, "q": [0], "qd": [0]}"#, 2).is_ok());
+        assert_eq!(s.tau_int(), None);
+        let e = s
+            .parse(r#"{"t": 0, "q": [0], "qd": [0], "tau": [0]}"#, 2)
+            .expect_err("unknown in version 2");
+        assert!(
+            e.to_string()
+                .contains("expected one of `t`, `q`, `qd`, `f_int`, `tau_int`"),
+            "{e}"
+        );
+        let e = s
+            .parse(
+                r#"{"t": 0, "q": [0], "qd": [0], "tau_int": [1], "tau_int": [2]}"#,
+                2,
+            )
+            .expect_err("repeated");
+        assert!(e.to_string().contains("duplicate field `tau_int`"), "{e}");
+    }
+
+    #[test]
+    fn a_hello_asks_for_a_version_and_anything_else_is_a_state() {
+        assert_eq!(
+            read_hello(r#"{"protocol": "imp-serve", "version": 2}"#).ok(),
+            Some(Some(2))
+        );
+        assert_eq!(
+            read_hello(r#"{"version": 1, "protocol": "imp-serve"}"#).ok(),
+            Some(Some(1))
+        );
+        for state in [
+            r#"{"t": 0, "q": [0], "qd": [0]}"#,
+            "hello",
+            r#"{"protocol": "#,
+            "[1]",
+        ] {
+            assert_eq!(read_hello(state).ok(), Some(None), "{state}");
+        }
+        for bad in [
+            r#"{"protocol": "imp-serve", "version": 3}"#,
+            r#"{"protocol": "imp-serve", "version": 2.5}"#,
+            r#"{"protocol": "imp-serve", "version": "2"}"#,
+            r#"{"protocol": "imp-serve"}"#,
+            r#"{"protocol": "other", "version": 2}"#,
+            r#"{"protocol": "imp-serve", "version": 2, "t": 0}"#,
+        ] {
+            let e = read_hello(bad).expect_err(bad);
+            assert_eq!(e.code(), "E1101", "{bad}: {e}");
+        }
     }
 
     proptest::proptest! {
         #[test]
         fn no_line_makes_the_parser_panic(line in "\\PC*", prefix in "[{}\\[\\]\",:tq_dfin0-9.eE+-]{0,40}") {
             let mut s = State::default();
-            let _ = s.parse(&line);
-            let _ = s.parse(&format!("{prefix}{line}"));
+            for version in VERSIONS {
+                let _ = s.parse(&line, version);
+                let _ = s.parse(&format!("{prefix}{line}"), version);
+            }
+            let _ = read_hello(&line);
             let mut quoted = String::new();
             quote_non_finite(&format!("{prefix}NaN{line}Infinity"), &mut quoted);
         }
