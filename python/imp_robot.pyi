@@ -109,6 +109,7 @@ class Controller:
         q: FloatVector,
         qd: FloatVector,
         f_int: Optional[FloatVector] = None,
+        tau_int: Optional[FloatVector] = None,
     ) -> npt.NDArray[np.float64]:
         """Joint torques (N·m or N) for the measured state at plant time `t` s; raises `StateError`."""
     @property
@@ -134,6 +135,18 @@ class Controller:
     @property
     def f(self) -> npt.NDArray[np.float64]:
         """Commanded end-point force, N."""
+    @property
+    def torque(self) -> npt.NDArray[np.float64]:
+        """Commanded end-point torque, N·m, world axes (`rotational` values)."""
+    @property
+    def orientation(self) -> npt.NDArray[np.float64]:
+        """End-point orientation on the model, unit quaternion [w, x, y, z], w ≥ 0."""
+    @property
+    def orientation_errors(self) -> dict[str, float]:
+        """Each orientation valley's angle error, rad, by name."""
+    @property
+    def rotational(self) -> int:
+        """Rotational task coordinates: 0, 1 (planar end angle) or 3."""
     @property
     def joint_names(self) -> list[str]: ...
     @property

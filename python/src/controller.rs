@@ -51,12 +51,15 @@ impl Controller {
     /// One control tick at the plant's time `t` s with joint positions `q` (rad
     /// or m), velocities `qd` (rad/s or m/s), in the order of `joint_names`, and
     /// optionally the measured interface force `f_int` on the end-point (N, world
-    /// frame, one value per task coordinate). Returns the joint torques (N·m or
-    /// N) as a float64 numpy array.
+    /// frame, one value per task coordinate) and, for a task with orientation and
+    /// force sensing, the measured interface torque `tau_int` (N·m, world axes, one
+    /// value per rotational coordinate: `rotational`). Returns the joint torques
+    /// (N·m or N) as a float64 numpy array.
     ///
     /// Raises `StateError` (code E1102 wrong length, E1103 not finite, E1104
-    /// time ran backwards, E1105 model failure) when the state is refused.
-    #[pyo3(signature = (t, q, qd, f_int=None))]
+    /// time ran backwards, E1105 model failure, E1040 a `tau_int` nothing reads)
+    /// when the state is refused.
+    #[pyo3(signature = (t, q, qd, f_int=None, tau_int=None))]
     fn tick<'py>(
         &mut self,
         py: Python<'py>,
@@ -64,12 +67,14 @@ impl Controller {
         q: Vector<'py>,
         qd: Vector<'py>,
         f_int: Option<Vector<'py>>,
+        tau_int: Option<Vector<'py>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (mut sq, mut sqd, mut sf) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut sq, mut sqd, mut sf, mut st) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let f = f_int.as_ref().map(|f| f.slice(&mut sf));
+        let torque = tau_int.as_ref().map(|v| v.slice(&mut st));
         let output = self
             .session
-            .tick(t, q.slice(&mut sq), qd.slice(&mut sqd), f)
+            .tick_with_interface_torque(t, q.slice(&mut sq), qd.slice(&mut sqd), f, torque)
             .map_err(|e| coded::<StateError>(py, &e))?;
         Ok(PyArray1::from_slice(py, output.tau()))
     }
@@ -188,6 +193,43 @@ impl Controller {
     #[getter]
     fn f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.session.output().f())
+    }
+
+    /// The commanded end-point torque (sum of the phase's rotational fields) at the
+    /// last tick, N·m, world axes: `rotational` values (about z for a planar task).
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.session.output().torque())
+    }
+
+    /// The end-point's orientation on the controller's model at the last tick, a
+    /// unit quaternion `[w, x, y, z]` with w ≥ 0, world ← tip frame.
+    #[getter]
+    fn orientation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.session.output().orientation())
+    }
+
+    /// Each orientation valley's angle error at the last tick, rad: a dict from the
+    /// valley's name (`v.orientation` for a valley that also holds a position) to θ.
+    #[getter]
+    fn orientation_errors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let output = self.session.output();
+        let dict = PyDict::new(py);
+        for (name, angle) in self
+            .session
+            .orientation_valleys(output.phase())
+            .zip(output.angle_errors())
+        {
+            dict.set_item(name, angle)?;
+        }
+        Ok(dict)
+    }
+
+    /// The task's rotational coordinates: 0 (no orientation commanded), 1 (a planar
+    /// arm's end angle) or 3; the length of `torque` and of `tau_int`.
+    #[getter]
+    fn rotational(&self) -> usize {
+        self.session.rotational()
     }
 
     /// Joint names in chain order (the order of `q`, `qd` and the torque).

@@ -190,6 +190,30 @@ def test_controller_refuses_bad_states_with_codes():
     assert controller.done is False
 
 
+def test_controller_reports_the_pose_as_imp_serve_version_2_does(imp_bin):
+    # The Panda insertion holds the hand's orientation with force sensing on: the
+    # orientation is the forward kinematics of `imp inspect`, the angle error the
+    # geodesic angle to the target rpy(180°, 0, 0) (R₀ = diag(1, −1, −1)), and a sensed
+    # interface torque changes the torque, where it is read at all.
+    controller = imp.Controller("examples/panda_insert.imp")
+    assert controller.rotational == 3
+    q = [0.0, -0.1745, 0.0, -2.2689, 0.0524, 2.2166, 0.8552]
+    tau = controller.tick(0.0, q, [0.0] * 7)
+    cli = json.loads(run_imp(imp_bin, "inspect", "examples/panda_insert.imp", "--q=" + ",".join(map(str, q)), "--json").stdout)
+    assert np.allclose(controller.orientation, cli["orientation"]["quaternion"], atol=1e-12)
+    r = np.array(cli["orientation"]["matrix"]) @ np.diag([1.0, -1.0, -1.0])
+    theta = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
+    assert controller.orientation_errors == pytest.approx({"peg.orientation": theta}, abs=1e-9)
+    assert controller.torque.shape == (3,)
+    sensed = controller.tick(0.001, q, [0.0] * 7, tau_int=[0.0, 0.0, 0.5])
+    assert np.linalg.norm(sensed - tau) > 0.01
+    # The Panda reach of panda_down senses no force: its tau_int is refused (E1040).
+    reach = imp.Controller("examples/panda_down.imp")
+    with pytest.raises(imp.StateError) as caught:
+        reach.tick(0.0, q, [0.0] * 7, tau_int=[0.0, 0.0, 0.5])
+    assert caught.value.code == "E1040"
+
+
 def test_controller_reports_the_end_of_the_last_phase():
     source = (ROOT / "examples/tolerance_gains.imp").read_text()
     program = imp.compile(source.replace(
