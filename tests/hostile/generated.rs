@@ -2,7 +2,7 @@
 //! huge and tiny numbers in every numeric slot of a task, deep and long
 //! expressions.
 
-use crate::{Stdout, TIMEOUT, assert_sound, imp, imp_with, temp};
+use crate::{Stdout, TIMEOUT, assert_sound, imp, imp_with, stray_nulls, temp};
 
 /// The state of `tests/run/phases.imp` at rest at its start, with `t` and the
 /// given `q`, `qd` and `f_int` texts.
@@ -120,31 +120,6 @@ fn with_number(source: &str, index: usize, value: &str) -> Option<String> {
         }
     }
     None
-}
-
-/// The keys of `imp run --json` whose value is `null` by design ("none": a valley
-/// that did not settle, a phase with active sources has no energy verdict, a phase
-/// with no proved speed bound). A NaN in any other number would show as `null` too.
-const OPTIONAL_KEYS: [&str; 3] = ["settling_time", "energy_never_rose", "speed_bound"];
-
-/// The `null`s of `value` at keys other than [`OPTIONAL_KEYS`], as paths.
-fn stray_nulls(value: &serde_json::Value, path: &str, out: &mut Vec<String>) {
-    match value {
-        serde_json::Value::Null => out.push(path.to_string()),
-        serde_json::Value::Array(items) => {
-            for (i, item) in items.iter().enumerate() {
-                stray_nulls(item, &format!("{path}[{i}]"), out);
-            }
-        }
-        serde_json::Value::Object(map) => {
-            for (key, item) in map {
-                if !(item.is_null() && OPTIONAL_KEYS.contains(&key.as_str())) {
-                    stray_nulls(item, &format!("{path}.{key}"), out);
-                }
-            }
-        }
-        _ => {}
-    }
 }
 
 /// Each number of a task replaced by huge and tiny values, compiled and run: a

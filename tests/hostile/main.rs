@@ -9,6 +9,7 @@
 mod cases;
 mod generated;
 mod memory;
+mod plant;
 mod world;
 
 use std::io::{Read, Write};
@@ -171,6 +172,59 @@ pub fn assert_sound(outcome: &Outcome, allowed_words: &[&str]) {
             "uncoded refusal: {what}"
         );
     }
+}
+
+/// The keys of `imp run --json` whose value is `null` by design ("none": a valley
+/// that did not settle, a phase with active sources has no energy verdict, a phase
+/// with no proved speed bound). A NaN in any other number would show as `null` too.
+pub const OPTIONAL_KEYS: [&str; 3] = ["settling_time", "energy_never_rose", "speed_bound"];
+
+/// The `null`s of `value` at keys other than [`OPTIONAL_KEYS`], as paths.
+pub fn stray_nulls(value: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Null => out.push(path.to_string()),
+        serde_json::Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                stray_nulls(item, &format!("{path}[{i}]"), out);
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (key, item) in map {
+                if !(item.is_null() && OPTIONAL_KEYS.contains(&key.as_str())) {
+                    stray_nulls(item, &format!("{path}.{key}"), out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The rules of [`assert_sound`] for a run whose standard output is its `--json`
+/// summary: the summary parses and its only `null`s are the "none"s of
+/// [`OPTIONAL_KEYS`]; the rest of the output keeps every rule. Returns the summary.
+pub fn assert_sound_summary(outcome: &Outcome) -> serde_json::Value {
+    let summary: serde_json::Value = serde_json::from_str(&outcome.stdout).unwrap_or_else(|e| {
+        panic!(
+            "imp {:?}: the summary is not JSON ({e}): {}\n{}",
+            outcome.args, outcome.stdout, outcome.stderr
+        )
+    });
+    let mut nulls = Vec::new();
+    stray_nulls(&summary, "", &mut nulls);
+    assert!(
+        nulls.is_empty(),
+        "imp {:?}: null at {nulls:?}",
+        outcome.args
+    );
+    let rest = Outcome {
+        args: outcome.args.clone(),
+        status: outcome.status,
+        stdout: String::new(),
+        stderr: outcome.stderr.clone(),
+        elapsed: outcome.elapsed,
+    };
+    assert_sound(&rest, &[]);
+    summary
 }
 
 /// A fresh path in the temporary directory for this test process.
