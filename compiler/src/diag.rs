@@ -559,24 +559,11 @@ pub enum Diag {
         #[label("the fields can exceed this")]
         limit_span: Span,
     },
-    #[error("in phase `{phase}` the fields can reach {bound} m/s, above the limit of {limit} m/s")]
-    #[diagnostic(
-        code(E0506),
-        help(
-            "{how}, and `{dominant}` contributes most; lower its stiffness, bound its force with `bound`, add damping, or declare a smaller `workspace` (`imp compile --explain` prints the bound's rule)"
-        )
-    )]
-    SpeedLimit {
-        phase: String,
-        bound: String,
-        limit: String,
-        how: String,
-        dominant: String,
-        #[label("contributes most to the bound")]
-        span: Span,
-        #[label("the fields can exceed this")]
-        limit_span: Span,
-    },
+    /// A proved speed bound above the declared limit, linear (E0506) or angular
+    /// (E0562): one diagnostic, see [`SpeedAboveLimit`].
+    #[error(transparent)]
+    #[diagnostic(transparent)]
+    SpeedLimit(SpeedAboveLimit),
     #[error("in phase `{phase}` the speed limit of {limit} m/s cannot be proved: {why}")]
     #[diagnostic(code(E0506), help("{help}"))]
     SpeedUnprovable {
@@ -1233,26 +1220,6 @@ pub enum Diag {
         #[label("negative about {direction}")]
         span: Span,
     },
-    #[error(
-        "in phase `{phase}` the end-point can turn at {bound} rad/s, above the angular speed limit of {limit} rad/s"
-    )]
-    #[diagnostic(
-        code(E0562),
-        help(
-            "{how}, and `{dominant}` contributes most; lower its rotational stiffness, add rotational damping (`damper spin rotational 0.5 N*m*s/rad`), or start nearer the target orientation (`imp compile --explain` prints the bound's rule)"
-        )
-    )]
-    AngularSpeedLimit {
-        phase: String,
-        bound: String,
-        limit: String,
-        how: String,
-        dominant: String,
-        #[label("contributes most to the bound")]
-        span: Span,
-        #[label("the fields can exceed this")]
-        limit_span: Span,
-    },
     #[error("the angular speed limit of {limit} rad/s cannot be proved{place}: {why}")]
     #[diagnostic(code(E0563), help("{help}"))]
     AngularSpeedUnprovable {
@@ -1353,6 +1320,7 @@ impl Diag {
         use Diag::*;
         match self {
             Syntax(e) => e.span(),
+            SpeedLimit(e) => e.span,
             UnknownName { span, .. }
             | UseTooDeep { span, .. }
             | UsesExpandTooFar { span, .. }
@@ -1395,7 +1363,6 @@ impl Diag {
             | NotSemidefinite { span, .. }
             | ActiveDamper { span, .. }
             | NotPositiveDefinite { span, .. }
-            | SpeedLimit { span, .. }
             | ForceLimit { span, .. }
             | SpeedUnprovable { span, .. }
             | Unreachable { span, .. }
@@ -1428,7 +1395,6 @@ impl Diag {
             | PlanarOrientation { span }
             | RotationalNotDefinite { span, .. }
             | RotationalNotSemidefinite { span, .. }
-            | AngularSpeedLimit { span, .. }
             | AngularSpeedUnprovable { span, .. }
             | UnknownGuardLink { span, .. }
             | GuardOnFixedLink { span, .. }
@@ -1473,6 +1439,92 @@ impl Diag {
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }
         )
+    }
+}
+
+/// Which speed a [`SpeedAboveLimit`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// The end-point's speed, m/s (`limit speed`).
+    Linear,
+    /// Its angular speed, rad/s (`limit rotational speed`, issue 12).
+    Angular,
+}
+
+/// In phase `phase` the speed bound the compiler proved (`bound`, shown) is above
+/// the declared limit (`limit`, shown): E0506 for the end-point's speed, E0562 for its
+/// angular speed. The two share every field and label and differ only in their
+/// words, so they are one diagnostic whose code and wording follow `motion` (the
+/// derive fixes a variant's code, hence the hand-written [`Diagnostic`]; the codes
+/// as `tests/explain.rs` reads them: code(E0506), code(E0562)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpeedAboveLimit {
+    pub motion: Motion,
+    pub phase: String,
+    pub bound: String,
+    pub limit: String,
+    /// Which rule gave the bound ("the bound is by …").
+    pub how: String,
+    /// The primitive that contributes most to the bound.
+    pub dominant: String,
+    /// Where `dominant` is written (the limit's span when it is not found).
+    pub span: Span,
+    /// Where the limit is declared.
+    pub limit_span: Span,
+}
+
+impl std::fmt::Display for SpeedAboveLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Self {
+            phase,
+            bound,
+            limit,
+            ..
+        } = self;
+        match self.motion {
+            Motion::Linear => write!(
+                f,
+                "in phase `{phase}` the fields can reach {bound} m/s, above the limit of {limit} m/s"
+            ),
+            Motion::Angular => write!(
+                f,
+                "in phase `{phase}` the end-point can turn at {bound} rad/s, above the angular speed limit of {limit} rad/s"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SpeedAboveLimit {}
+
+impl Diagnostic for SpeedAboveLimit {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        Some(Box::new(match self.motion {
+            Motion::Linear => "E0506",
+            Motion::Angular => "E0562",
+        }))
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        let Self { how, dominant, .. } = self;
+        Some(Box::new(match self.motion {
+            Motion::Linear => format!(
+                "{how}, and `{dominant}` contributes most; lower its stiffness, bound its force with `bound`, add damping, or declare a smaller `workspace` (`imp compile --explain` prints the bound's rule)"
+            ),
+            Motion::Angular => format!(
+                "{how}, and `{dominant}` contributes most; lower its rotational stiffness, add rotational damping (`damper spin rotational 0.5 N*m*s/rad`), or start nearer the target orientation (`imp compile --explain` prints the bound's rule)"
+            ),
+        }))
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        Some(Box::new(
+            [
+                ("contributes most to the bound", self.span),
+                ("the fields can exceed this", self.limit_span),
+            ]
+            .into_iter()
+            .map(|(text, span)| miette::LabeledSpan::new_with_span(Some(text.to_string()), span)),
+        ))
     }
 }
 

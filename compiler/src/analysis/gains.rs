@@ -26,11 +26,7 @@ pub(crate) fn tolerance_gains(
     } else {
         derived_k.clone()
     };
-    let derived_b: Vec<f64> = k_used
-        .iter()
-        .zip(mass)
-        .map(|(k, m)| (2.0 * k * m).sqrt())
-        .collect();
+    let derived_b = eq33_damping(&k_used, mass);
     record(
         derivations,
         Derivation {
@@ -72,6 +68,17 @@ pub(crate) fn tolerance_gains(
     if damping.is_none() {
         *damping = Some(diagonal(&derived_b));
     }
+}
+
+/// Eq. (33) per axis: the damping b = √(2 k m) that makes a stiffness k on an inertia
+/// m a Butterworth pair (ζ = 1/√2), for each pair of `stiffness` and `inertia` — N·s/m
+/// from N/m and kg, or N·m·s/rad from N·m/rad and kg·m² (the orientation valleys').
+pub(crate) fn eq33_damping(stiffness: &[f64], inertia: &[f64]) -> Vec<f64> {
+    stiffness
+        .iter()
+        .zip(inertia)
+        .map(|(k, m)| (2.0 * k * m).sqrt())
+        .collect()
 }
 
 /// Records a derivation; [`distinct`] keeps the first of each quantity when

@@ -44,7 +44,7 @@ use common::{Region, apart, hill_peak_force, norm, number};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
 pub(crate) use orientation::{rotation_size, rotational_tolerance_gains};
 
-use crate::diag::Diag;
+use crate::diag::{Diag, Motion, SpeedAboveLimit};
 use crate::task::{LoweredTask, RobotInfo};
 
 /// The help of E0506 when an active source leaves a phase without a bound.
@@ -578,7 +578,8 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             // label at the limit it breaks.
             let span = head_of(&dominant).unwrap_or(limit_span);
             let (bound_shown, limit_shown) = apart(v, limit);
-            lw.diags.push(Diag::SpeedLimit {
+            lw.diags.push(Diag::SpeedLimit(SpeedAboveLimit {
+                motion: Motion::Linear,
                 phase: phase.name.clone(),
                 bound: bound_shown,
                 limit: limit_shown,
@@ -589,7 +590,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 dominant,
                 span,
                 limit_span,
-            });
+            }));
         }
         if let Some(limit) = limits.angular_speed
             && program.endpoint.inertia.is_some()

@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 use super::common::{number, vector};
 use super::definiteness::{check_symmetric, eigen, largest_eigenvalue, symmetric_part};
 use super::{Lowered, Sink};
-use crate::diag::Diag;
+use crate::diag::{Diag, Motion, SpeedAboveLimit};
 use crate::number::quantity;
 
 /// Rotational coordinates of a task: the end angle φ of a planar arm (space 2), three
@@ -70,35 +70,52 @@ pub(crate) fn rotational_tolerance_gains(
             overridden_by: stiffness.as_ref().map(|k| k[0][0]),
         },
     );
-    if let Some(Inertia::Axes(axes)) = inertia
-        && r == 3
-    {
-        let turn = target_rotation(target);
-        let k = stiffness
-            .as_ref()
-            .map_or_else(|| Matrix3::from_diagonal_element(derived_k), to_matrix3);
-        let world_k = turn * k * turn.transpose();
-        let k_world: Vec<f64> = (0..3).map(|i| world_k[(i, i)]).collect();
-        let derived_b: Vec<f64> = (0..3)
-            .map(|i| (2.0 * k_world[i] * axes[i]).sqrt())
-            .collect();
-        let uniform = k_world.windows(2).all(|w| w[0] == w[1]);
-        let k_inputs = if uniform { &k_world[..1] } else { &k_world[..] };
+    if let Some(inertia) = inertia {
+        // The pairs (k_r, I) of eq. 33: the world's axes with one I per world axis
+        // (the damping then turned into the target's axes), else the target's.
+        let (k_axes, i_axes, turn, rule, inertia_inputs) = match inertia {
+            Inertia::Axes(axes) if r == 3 => {
+                let turn = target_rotation(target);
+                let k = stiffness
+                    .as_ref()
+                    .map_or_else(|| Matrix3::from_diagonal_element(derived_k), to_matrix3);
+                let world_k = turn * k * turn.transpose();
+                let inputs: Vec<(String, f64, String)> = ["I_x", "I_y", "I_z"]
+                    .iter()
+                    .zip(axes)
+                    .map(|(name, i)| (name.to_string(), i, "kg*m^2".to_string()))
+                    .collect();
+                (
+                    (0..3).map(|i| world_k[(i, i)]).collect::<Vec<f64>>(),
+                    axes.to_vec(),
+                    Some(turn),
+                    "sqrt(2 k_r I) about each world axis (R0^T diag(b) R0 in the target's axes)",
+                    inputs,
+                )
+            }
+            _ => {
+                let i = inertia.max(if r == 1 { 2 } else { 3 });
+                (
+                    k_used.clone(),
+                    vec![i; r],
+                    None,
+                    "sqrt(2 k_r I)",
+                    vec![("I".to_string(), i, "kg*m^2".to_string())],
+                )
+            }
+        };
+        let derived_b = super::gains::eq33_damping(&k_axes, &i_axes);
+        let uniform = k_axes.windows(2).all(|w| w[0] == w[1]);
+        let k_inputs = if uniform { &k_axes[..1] } else { &k_axes[..] };
         super::gains::record(
             derivations,
             Derivation {
                 quantity: format!("{name}.rotational damping"),
-                rule: "sqrt(2 k_r I) about each world axis (R0^T diag(b) R0 in the target's axes)"
-                    .to_string(),
+                rule: rule.to_string(),
                 inputs: k_inputs
                     .iter()
                     .map(|k| ("k_r".to_string(), *k, "N*m/rad".to_string()))
-                    .chain(
-                        ["I_x", "I_y", "I_z"]
-                            .iter()
-                            .zip(axes)
-                            .map(|(name, i)| (name.to_string(), i, "kg*m^2".to_string())),
-                    )
+                    .chain(inertia_inputs)
                     .collect(),
                 value: derived_b.clone(),
                 unit: "N*m*s/rad".to_string(),
@@ -107,37 +124,17 @@ pub(crate) fn rotational_tolerance_gains(
             },
         );
         if damping.is_none() {
-            let world_d = Matrix3::from_diagonal(&nalgebra::Vector3::from_column_slice(&derived_b));
-            let d = turn.transpose() * world_d * turn;
-            *damping = Some(
-                (0..3)
-                    .map(|i| (0..3).map(|j| d[(i, j)]).collect())
-                    .collect(),
-            );
-        }
-    } else if let Some(inertia) = inertia {
-        let inertia = inertia.max(if r == 1 { 2 } else { 3 });
-        let derived_b: Vec<f64> = k_used.iter().map(|k| (2.0 * k * inertia).sqrt()).collect();
-        let uniform = k_used.windows(2).all(|w| w[0] == w[1]);
-        let k_inputs = if uniform { &k_used[..1] } else { &k_used[..] };
-        super::gains::record(
-            derivations,
-            Derivation {
-                quantity: format!("{name}.rotational damping"),
-                rule: "sqrt(2 k_r I)".to_string(),
-                inputs: k_inputs
-                    .iter()
-                    .map(|k| ("k_r".to_string(), *k, "N*m/rad".to_string()))
-                    .chain([("I".to_string(), inertia, "kg*m^2".to_string())])
-                    .collect(),
-                value: derived_b.clone(),
-                unit: "N*m*s/rad".to_string(),
-                equation: "eq. 33".to_string(),
-                overridden_by: damping.as_ref().map(|d| d[0][0]),
-            },
-        );
-        if damping.is_none() {
-            *damping = Some(super::gains::diagonal(&derived_b));
+            *damping = Some(match turn {
+                Some(turn) => {
+                    let world_d =
+                        Matrix3::from_diagonal(&nalgebra::Vector3::from_column_slice(&derived_b));
+                    let d = turn.transpose() * world_d * turn;
+                    (0..3)
+                        .map(|i| (0..3).map(|j| d[(i, j)]).collect())
+                        .collect()
+                }
+                None => super::gains::diagonal(&derived_b),
+            });
         }
     }
     if stiffness.is_none() {
@@ -390,7 +387,8 @@ pub(super) fn check_angular_limit(
         Some(w) if w > limit * (1.0 + 1e-9) => {
             let dominant = angular.dominant.clone().unwrap_or_default();
             let (bound_shown, limit_shown) = super::common::apart(w, limit);
-            lw.diags.push(Diag::AngularSpeedLimit {
+            lw.diags.push(Diag::SpeedLimit(SpeedAboveLimit {
+                motion: Motion::Angular,
                 phase: phase.to_string(),
                 bound: bound_shown,
                 limit: limit_shown,
@@ -401,7 +399,7 @@ pub(super) fn check_angular_limit(
                 span: head_of(&dominant).unwrap_or(limit_span),
                 dominant,
                 limit_span,
-            });
+            }));
         }
         Some(_) => {}
         None => lw.diags.push(Diag::AngularSpeedUnprovable {
