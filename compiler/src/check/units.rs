@@ -473,12 +473,23 @@ impl<'a> Checker<'a> {
     }
 
     pub(super) fn positive(&mut self, v: &Val, slot: &str, span: Span, why: &str) {
-        let bad = match v {
-            Val::Num(q) => q.value <= 0.0 || !q.value.is_finite(),
-            Val::Vector(c) => c.iter().any(|q| q.value <= 0.0 || !q.value.is_finite()),
-            _ => false,
+        let values: &[crate::eval::Q] = match v {
+            Val::Num(q) => std::slice::from_ref(q),
+            Val::Vector(c) => c,
+            _ => &[],
         };
-        if bad {
+        // A value that is not finite is not a size at all: say so (E0512, E0513)
+        // rather than "not positive" (1e400 overflows to +∞, which is positive).
+        if let Some(q) = values.iter().find(|q| !q.value.is_finite()) {
+            let what = format!("`{slot}`");
+            self.diags.push(if q.value.is_nan() {
+                Diag::NotANumber { what, span }
+            } else {
+                Diag::Overflow { what, span }
+            });
+            return;
+        }
+        if values.iter().any(|q| q.value <= 0.0) {
             self.diags.push(Diag::OutOfRange {
                 what: format!("`{slot}` must be positive"),
                 help: why.to_string(),
