@@ -460,9 +460,9 @@ mod tests {
     use proptest::prelude::*;
 
     fn phase(fields: Vec<Field>) -> Phase {
-        Phase {
-            name: "p".to_string(),
-            primitives: fields
+        Phase::new(
+            "p",
+            fields
                 .into_iter()
                 .enumerate()
                 .map(|(i, field)| Primitive {
@@ -471,15 +471,7 @@ mod tests {
                     location: Location::default(),
                 })
                 .collect(),
-            duration: None,
-            until: None,
-            location: Location::default(),
-            grasp: None,
-            release: None,
-            on_condition: None,
-            on_duration: None,
-            timeout: false,
-        }
+        )
     }
 
     /// Hills of every fixed shape around `(x, y, z)` (z dropped for a planar

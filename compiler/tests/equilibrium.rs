@@ -5,9 +5,9 @@ use imp_compiler::equilibrium::equilibria;
 use imp_runtime::program::*;
 
 fn phase(primitives: Vec<Field>) -> Phase {
-    Phase {
-        name: "p".to_string(),
-        primitives: primitives
+    Phase::new(
+        "p",
+        primitives
             .into_iter()
             .enumerate()
             .map(|(i, field)| Primitive {
@@ -16,15 +16,7 @@ fn phase(primitives: Vec<Field>) -> Phase {
                 location: Location::default(),
             })
             .collect(),
-        duration: None,
-        until: None,
-        location: Location::default(),
-        grasp: None,
-        release: None,
-        on_condition: None,
-        on_duration: None,
-        timeout: false,
-    }
+    )
 }
 
 fn world() -> World {

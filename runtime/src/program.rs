@@ -263,6 +263,24 @@ pub enum Step {
 }
 
 impl Phase {
+    /// A phase named `name` of `primitives` and nothing else: no duration or
+    /// condition (it lasts until the run ends), no grasp, release or outcome, no
+    /// location. For programs built in code; set other fields with `..Phase::new(…)`.
+    pub fn new(name: impl Into<String>, primitives: Vec<Primitive>) -> Self {
+        Self {
+            name: name.into(),
+            primitives,
+            duration: None,
+            until: None,
+            location: Location::default(),
+            grasp: None,
+            release: None,
+            on_condition: None,
+            on_duration: None,
+            timeout: false,
+        }
+    }
+
     /// Whether the phase has any outcome or condition of issue 13 §6, new in
     /// version 2.
     fn has_outcomes(&self) -> bool {

@@ -133,18 +133,7 @@ pub fn sphere_hill(name: &str, center: Anchor, core: f64, radius: f64, height: f
 }
 
 pub fn phase(name: &str, primitives: Vec<Primitive>) -> Phase {
-    Phase {
-        name: name.into(),
-        primitives,
-        duration: None,
-        until: None,
-        location: Location::default(),
-        grasp: None,
-        release: None,
-        on_condition: None,
-        on_duration: None,
-        timeout: false,
-    }
+    Phase::new(name, primitives)
 }
 
 /// A program with one phase per entry, end-point mass `mass` kg on every axis.

@@ -2052,16 +2052,9 @@ mod tests {
 
     fn phase(duration: Option<f64>, until: Option<Condition>) -> Phase {
         Phase {
-            name: "p".to_string(),
-            primitives: vec![valley("a", [0.5, 0.3]), valley("b", [0.2, 0.6])],
             duration,
             until,
-            location: Location::default(),
-            grasp: None,
-            release: None,
-            on_condition: None,
-            on_duration: None,
-            timeout: false,
+            ..Phase::new("p", vec![valley("a", [0.5, 0.3]), valley("b", [0.2, 0.6])])
         }
     }
 
