@@ -101,7 +101,14 @@ fn serve(session: &mut Session, input: &[u8]) -> Vec<Value> {
         assert!(line.is_object(), "{line}");
         assert!(!has_null(line), "a null: {line}");
     }
-    for line in &lines[1..] {
+    for (i, line) in lines.iter().enumerate().skip(1) {
+        // A client's first line may ask for version 2; its answer is the version-2
+        // hello, which carries no torque. Only the first line's answer may be one.
+        if line.get("protocol").is_some() {
+            assert_eq!(i, 1, "a hello answers only the first line: {line}");
+            assert_eq!(line["protocol"], "imp-serve", "{line}");
+            continue;
+        }
         if let Some(code) = line.get("error") {
             assert!(code.as_str().is_some_and(|c| c.starts_with("E1")), "{line}");
             assert!(
