@@ -669,6 +669,22 @@ pub enum Diag {
         span: Span,
     },
     #[error(
+        "phase `{phase}` has no speed bound: sampled with no damping, the loop gains energy along a stiff direction"
+    )]
+    #[diagnostic(
+        code(W0541),
+        severity(Warning),
+        help(
+            "{why}: damp that direction (a `damper`, a valley's `damping`, or a `tolerance` that derives it, eq. 33), or give the phase a duration (`for`, `after`) so its growth is bounded"
+        )
+    )]
+    SampledUnbounded {
+        phase: String,
+        why: String,
+        #[label("sampled with no damping along a direction it is stiff in")]
+        span: Span,
+    },
+    #[error(
         "the target of `{name}` at {point} is {gap} from the {boundary} of the arm's reach, where the arm is singular"
     )]
     #[diagnostic(
@@ -1371,6 +1387,7 @@ impl Diag {
             | WouldNotRun { span, .. }
             | FlatWorkspace { span, .. }
             | StartOutsideWorkspace { span, .. }
+            | SampledUnbounded { span, .. }
             | NearSingular { span, .. }
             | RobotFile { span, .. }
             | OutsideWorkspace { span, .. }
@@ -1438,6 +1455,7 @@ impl Diag {
                 | Diag::ShiftedRest { .. }
                 | Diag::Trap { .. }
                 | Diag::StartOutsideWorkspace { .. }
+                | Diag::SampledUnbounded { .. }
         )
     }
 }

@@ -43,12 +43,15 @@ use imp_runtime::program::*;
 use common::{Region, apart, hill_peak_force, norm, number};
 use definiteness::{check_definite, check_semidefinite, check_symmetric};
 pub(crate) use orientation::{rotation_size, rotational_tolerance_gains};
+use speed::Blame;
 
 use crate::diag::{Diag, Motion, SpeedAboveLimit};
 use crate::task::{LoweredTask, RobotInfo};
 
 /// The help of E0506 when an active source leaves a phase without a bound.
 const ACTIVE_HELP: &str = "a moving target, a hill that follows an invader and a damper with a moving reference are active sources: the energy they inject has no bound, so no speed can be promised in their phase or in the phases after it, which begin as fast as it leaves them; remove the limit, or drive the motion from a phase with fixed targets";
+
+const SAMPLED_HELP: &str = "the controller holds each force for one period, and along a direction with no damping the held spring gains energy every period (W0501): damp that direction (a `damper`, a valley's `damping`, or a `tolerance` that derives it, eq. 33), or give the phase a duration (`for`, `after`) so its growth is bounded";
 
 /// Where the analyses put what they find.
 pub(crate) struct Sink {
@@ -534,10 +537,41 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 .find(|l| l.primitive.name == name)
                 .map(|l| l.head)
         };
+        // A phase left without a bound by its sampled spring, and no limit to
+        // say so (E0506 does where there is one): W0541, beside W0501 (not
+        // where an invalid damper already is the error).
+        if let (None, None, true, Some(b)) = (limits.speed, bound.speed, entered, &blame)
+            && dampers_valid
+            && let Some(why) = &b.sampled
+            && b.phase == phase.name
+        {
+            lw.diags.push(Diag::SampledUnbounded {
+                phase: phase.name.clone(),
+                why: why.clone(),
+                span: head_of(&b.source).unwrap_or(task.body),
+            });
+        }
         if let (Some(limit), None, true) = (limits.speed, bound.speed, entered) {
             // No bound: an active source keeps injecting energy (in this
-            // phase or one before), or the energy overflows.
+            // phase or one before), a sampled spring with no damping gains
+            // without end, or the energy overflows.
             let (why, help, span) = match &blame {
+                Some(Blame {
+                    sampled: Some(why),
+                    phase: at,
+                    ..
+                }) if *at == phase.name => (why.clone(), SAMPLED_HELP.to_string(), limit_span),
+                Some(Blame {
+                    source,
+                    sampled: Some(_),
+                    phase: at,
+                }) => (
+                    format!(
+                        "`{source}` is sampled with no damping in phase `{at}` before it, so this phase may begin at any speed"
+                    ),
+                    SAMPLED_HELP.to_string(),
+                    limit_span,
+                ),
                 Some(b) if b.phase == phase.name => (
                     format!("`{}` keeps injecting energy", b.source),
                     ACTIVE_HELP.to_string(),

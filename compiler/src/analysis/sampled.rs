@@ -50,7 +50,10 @@
 //! joint-space primitives, and nonlinear dampers (a phase with one is not
 //! checked against the lower bound, since its damping is not counted). Walls
 //! are continuous springs of the plant, integrated between ticks, and are not
-//! sampled by the controller. A direction with no damping at all is W0501's.
+//! sampled by the controller. A direction with no damping at all is W0501's,
+//! and there the loop gains energy every period by the determinant
+//! D = 1 + k·dt²/2m: [`energy_growth`] finds such directions and the factor
+//! that the speed bound puts on the stored energy (`speed.rs`).
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
@@ -173,19 +176,189 @@ pub(crate) fn sampled_limits(
     found
 }
 
-/// Checks one phase: sums its valleys' stiffness and its linear damping, and
-/// reports E0570 or E0571 for a direction that breaks `k·dt/2 < b < 2·m/dt`,
-/// labelled at the primitive that contributes most along it and at the
-/// world's `dt` when it was written (`dt_span`).
-pub(crate) fn check_phase(
-    lw: &mut Sink,
-    phase: &Phase,
-    lowered: &[Lowered<'_>],
-    mass: &[f64],
-    dt: f64,
-    dt_span: Option<Span>,
-) {
-    let n = mass.len();
+/// A direction along which a phase's sampled loop gains energy every period:
+/// a stiff direction with no damping at all (see [`energy_growth`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Gain {
+    /// Unit, world frame.
+    pub direction: Vec<f64>,
+    /// The phase's stiffness along it, N/m, and the commanded mass, kg.
+    pub stiffness: f64,
+    pub mass: f64,
+    /// θ = ω·dt with ω = √(k/m): the angle one period turns the swing.
+    pub theta: f64,
+}
+
+impl Gain {
+    /// D = 1 + k·dt²/2m = 1 + θ²/2, the factor by which the invariant energy Q of
+    /// [`energy_growth`] grows each period.
+    pub(crate) fn per_period(&self) -> f64 {
+        1.0 + 0.5 * self.theta * self.theta
+    }
+
+    /// κ = (1 + θ/4)/(1 − θ/4), the most the stored energy ½kx² + ½mv² can be
+    /// against D^n times the start's after n periods; `None` for θ ≥ 4, where
+    /// the recursion's eigenvalues are real and Q is not definite.
+    pub(crate) fn spread(&self) -> Option<f64> {
+        (self.theta < 4.0).then(|| (1.0 + 0.25 * self.theta) / (1.0 - 0.25 * self.theta))
+    }
+
+    /// The bound κ·Dⁿ on the energy's growth over `periods` periods (`None`
+    /// where there is none, or it overflows).
+    pub(crate) fn over(&self, periods: f64) -> Option<f64> {
+        let g = self.spread()? * (periods * (0.5 * self.theta * self.theta).ln_1p()).exp();
+        g.is_finite().then_some(g)
+    }
+}
+
+/// What the sampled loop does to a phase's stored energy.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Growth {
+    /// No stiff direction is without damping: the loop gains nothing the
+    /// continuous energy argument misses beyond E0570's bound.
+    None,
+    /// Stiff directions with no damping, each a mode of its own.
+    Modes(Vec<Gain>),
+    /// A direction with no damping that the stiffness couples to damped ones
+    /// (unit, world frame): its energy has no closed form here.
+    Coupled(Vec<f64>),
+}
+
+/// The directions along which the sampled loop gains energy, for summed
+/// stiffness `k` (N/m) and damping `d` (N·s/m), the commanded mass per axis
+/// `mass` (kg) and the period `dt` (s).
+///
+/// In the scaled coordinates z = M^{1/2} x the linear part is z̈ = −K̃ z − D̃ ż
+/// (K̃ = M^-1/2 K M^-1/2, D̃ likewise). D̃ is positive semidefinite, so a
+/// direction u with uᵀD̃u = 0 has D̃u = 0; where u is also an eigenvector of
+/// K̃ (K̃u = ω²u), both leave the span of u and its orthogonal complement
+/// invariant, and the mode along u moves by itself, undamped. With y = ω·(u·z),
+/// w = u·ż and θ = ω·dt the held-force recursion of the module documentation
+/// is along it
+///
+/// ```text
+/// y' = (1 − θ²/2) y + θ w,   w' = −θ y + w,   determinant D = 1 + θ²/2 = 1 + k·dt²/2m
+/// ```
+///
+/// (the Jury determinant 1 − c + a/2 with no damping, c = 0: Colgate and
+/// Schenkel's sampled spring, which with nothing to remove the k·Δx²/2 the
+/// held force does beyond what the potential stores, gains every period).
+/// The mode's energy E = ½kx² + ½mv² = ½(y² + w²) does not grow by exactly
+/// D each period (how much depends on where in the swing the tick falls),
+/// but the quadratic form
+///
+/// ```text
+/// Q(y, w) = y² − (θ/2)·y·w + w²,   Q(y', w') = D·Q(y, w)
+/// ```
+///
+/// does, exactly (expand: the cross terms cancel; the unit test holds the
+/// recursion to it). Q's eigenvalues against y² + w² are 1 ± θ/4, so for
+/// θ < 4 (complex eigenvalues, the swing) (1 − θ/4)·2E ≤ Q ≤ (1 + θ/4)·2E and
+/// after n periods
+///
+/// ```text
+/// E_n ≤ Q_n / 2(1 − θ/4) = Dⁿ Q_0 / 2(1 − θ/4) ≤ κ·Dⁿ·E_0,   κ = (1 + θ/4)/(1 − θ/4)
+/// ```
+///
+/// which is the paper's energy argument ("the total energy may never
+/// increase") with the hold's injection counted: it is the closed form, not a
+/// bound that grows with n by more than Dⁿ. A direction with no damping whose
+/// stiffness couples it to damped ones (K̃u ≠ ω²u) is not a mode of its own:
+/// `Coupled`. A direction with no stiffness is not sampled (D = 1: the
+/// end-point coasts). Covered as for E0570: the valleys' linear stiffness
+/// and the linear damping; the caller leaves out a phase with a nonlinear
+/// damper, whose damping the sums do not count.
+pub(crate) fn energy_growth(k: &Matrix, d: &Matrix, mass: &[f64], dt: f64) -> Growth {
+    let n = k.len();
+    if !(dt.is_finite() && dt > 0.0) || n == 0 {
+        return Growth::None;
+    }
+    let inv_sqrt: Vec<f64> = (0..n)
+        .map(|i| 1.0 / mass.get(i).copied().unwrap_or(1.0).sqrt())
+        .collect();
+    let scaled = |a: &Matrix| -> Matrix {
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| 0.5 * (a[i][j] + a[j][i]) * inv_sqrt[i] * inv_sqrt[j])
+                    .collect()
+            })
+            .collect()
+    };
+    let (ks, ds) = (scaled(k), scaled(d));
+    let k_scale = eigen(&ks).iter().fold(0.0f64, |a, p| a.max(p.0.abs()));
+    if k_scale <= 0.0 {
+        return Growth::None;
+    }
+    // The null space of D̃, to the eigen solver's rounding.
+    let d_pairs = eigen(&ds);
+    let d_scale = d_pairs.iter().fold(0.0f64, |a, p| a.max(p.0.abs()));
+    let null: Vec<Vec<f64>> = d_pairs
+        .into_iter()
+        .filter(|p| p.0 <= 1e-9 * d_scale)
+        .map(|p| p.1)
+        .collect();
+    if null.is_empty() {
+        return Growth::None;
+    }
+    // K̃ on that null space, whose eigenvectors are the candidate modes (this
+    // picks them out when K̃ has a repeated eigenvalue).
+    let r = null.len();
+    let apply = |u: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (0..n).map(|j| ks[i][j] * u[j]).sum())
+            .collect()
+    };
+    let on_null: Matrix = (0..r)
+        .map(|a| {
+            let ku = apply(&null[a]);
+            (0..r)
+                .map(|b| (0..n).map(|i| null[b][i] * ku[i]).sum())
+                .collect()
+        })
+        .collect();
+    let mut modes = Vec::new();
+    for (omega2, w) in eigen(&on_null) {
+        let u: Vec<f64> = (0..n)
+            .map(|i| (0..r).map(|a| w[a] * null[a][i]).sum())
+            .collect();
+        let physical = |u: &[f64]| -> (Vec<f64>, f64) {
+            let w: Vec<f64> = (0..n).map(|i| u[i] * inv_sqrt[i]).collect();
+            let len2: f64 = w.iter().map(|x| x * x).sum();
+            let len = len2.sqrt();
+            (w.iter().map(|x| x / len).collect(), 1.0 / len2)
+        };
+        let ku = apply(&u);
+        let residual = (0..n)
+            .map(|i| (ku[i] - omega2 * u[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if residual > 1e-9 * k_scale {
+            return Growth::Coupled(physical(&u).0);
+        }
+        if omega2 <= 1e-12 * k_scale {
+            continue;
+        }
+        let (direction, factor) = physical(&u);
+        modes.push(Gain {
+            direction,
+            stiffness: omega2 * factor,
+            mass: factor,
+            theta: omega2.sqrt() * dt,
+        });
+    }
+    if modes.is_empty() {
+        Growth::None
+    } else {
+        Growth::Modes(modes)
+    }
+}
+
+/// A phase's linear gains as the sampled loop sees them: the summed
+/// stiffness of its valleys (N/m) and the summed linear damping of its valleys
+/// and dampers (N·s/m), `n`×`n`, and whether it has a nonlinear damper (whose
+/// damping neither sum counts).
+pub(crate) fn linear_gains(lowered: &[Lowered<'_>], n: usize) -> (Matrix, Matrix, bool) {
     let mut k = vec![vec![0.0; n]; n];
     let mut d = vec![vec![0.0; n]; n];
     let mut nonlinear = false;
@@ -211,6 +384,23 @@ pub(crate) fn check_phase(
             _ => {}
         }
     }
+    (k, d, nonlinear)
+}
+
+/// Checks one phase: sums its valleys' stiffness and its linear damping, and
+/// reports E0570 or E0571 for a direction that breaks `k·dt/2 < b < 2·m/dt`,
+/// labelled at the primitive that contributes most along it and at the
+/// world's `dt` when it was written (`dt_span`).
+pub(crate) fn check_phase(
+    lw: &mut Sink,
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    mass: &[f64],
+    dt: f64,
+    dt_span: Option<Span>,
+) {
+    let n = mass.len();
+    let (k, d, nonlinear) = linear_gains(lowered, n);
     if !(dt.is_finite() && dt > 0.0) {
         return;
     }
@@ -381,5 +571,110 @@ mod tests {
                 assert!(!check(1.05 * damper).is_empty());
             }
         }
+    }
+
+    /// The held-force recursion with no damping, in the scaled coordinates of
+    /// [`energy_growth`]: (y, w) → (y', w').
+    fn undamped_step(theta: f64, (y, w): (f64, f64)) -> (f64, f64) {
+        ((1.0 - 0.5 * theta * theta) * y + theta * w, -theta * y + w)
+    }
+
+    #[test]
+    fn the_undamped_recursion_grows_q_by_d_and_the_energy_within_kappa_d_n() {
+        // Independent of the derivation: iterate the physical recursion
+        // x' = x + dt v + dt²/2 u, v' = v + dt u, u = −k x/m, from starts all
+        // round the swing, and hold the energy to κ Dⁿ E₀ at every period, the
+        // invariant form to Dⁿ Q₀, and the bound within κ of the worst start.
+        for (k, m, dt) in [(400.0, 2.0, 1e-3), (1e4, 2.0, 1e-3), (50.0, 0.5, 0.05)] {
+            let gain = Gain {
+                direction: vec![1.0],
+                stiffness: k,
+                mass: m,
+                theta: (k / m).sqrt() * dt,
+            };
+            let (theta, d) = (gain.theta, gain.per_period());
+            assert!((d - (1.0 + k * dt * dt / (2.0 * m))).abs() < 1e-15);
+            let kappa = gain.spread().expect("θ < 4");
+            let periods = 3_000;
+            let mut worst: f64 = 0.0;
+            for start in 0..16 {
+                let phase = f64::from(start) * std::f64::consts::PI / 8.0;
+                let (mut x, mut v) = (1e-2 * phase.cos(), 1e-2 * (k / m).sqrt() * phase.sin());
+                let energy = |x: f64, v: f64| 0.5 * k * x * x + 0.5 * m * v * v;
+                let omega = (k / m).sqrt();
+                let q = |x: f64, v: f64| {
+                    let (y, w) = (omega * x, v);
+                    y * y - 0.5 * theta * y * w + w * w
+                };
+                let (e0, q0) = (energy(x, v), q(x, v));
+                for i in 1..=periods {
+                    let u = -k * x / m;
+                    x += dt * v + 0.5 * dt * dt * u;
+                    v += dt * u;
+                    let dn = d.powi(i);
+                    assert!((q(x, v) / (dn * q0) - 1.0).abs() < 1e-9, "Q after {i}");
+                    let ratio = energy(x, v) / e0;
+                    assert!(ratio <= kappa * dn * (1.0 + 1e-12), "{ratio} > κ Dⁿ");
+                    worst = worst.max(ratio / dn);
+                }
+            }
+            // The bound is reached to within its own spread κ: no start gains
+            // less than Dⁿ/κ against it, and the worst comes near.
+            assert!(
+                worst > 1.0 && worst <= kappa * (1.0 + 1e-12),
+                "{worst} {kappa}"
+            );
+            assert!(
+                worst - 1.0 > 0.9 * (kappa - 1.0),
+                "{worst} against κ = {kappa}"
+            );
+            let over = gain.over(f64::from(periods)).expect("a bound");
+            assert!((over / (kappa * d.powi(periods)) - 1.0).abs() < 1e-9);
+            // The scaled step is the same recursion.
+            let (y, w) = undamped_step(theta, (1.0, 0.0));
+            assert!((y * y - 0.5 * theta * y * w + w * w - d).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn only_a_stiff_direction_with_no_damping_gains() {
+        let m = [2.0, 2.0];
+        // Damped everywhere: nothing gains.
+        let k = diag(&[400.0, 400.0]);
+        assert_eq!(
+            energy_growth(&k, &diag(&[2.0, 2.0]), &m, 1e-3),
+            Growth::None
+        );
+        // Undamped along y only, with a repeated stiffness eigenvalue: the mode
+        // found is y's, whatever basis the eigen solver returns for K.
+        match energy_growth(&k, &diag(&[40.0, 0.0]), &m, 1e-3) {
+            Growth::Modes(g) => {
+                assert_eq!(g.len(), 1);
+                assert!(
+                    g[0].direction[1].abs() > 1.0 - 1e-12,
+                    "{:?}",
+                    g[0].direction
+                );
+                assert!((g[0].stiffness - 400.0).abs() < 1e-9);
+                assert!((g[0].mass - 2.0).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
+        // No damping at all: both directions gain.
+        match energy_growth(&diag(&[400.0, 900.0]), &diag(&[0.0, 0.0]), &m, 1e-3) {
+            Growth::Modes(g) => assert_eq!(g.len(), 2),
+            other => panic!("{other:?}"),
+        }
+        // Free and undamped along x: it coasts, nothing sampled gains.
+        assert_eq!(
+            energy_growth(&diag(&[0.0, 500.0]), &diag(&[0.0, 40.0]), &m, 1e-3),
+            Growth::None
+        );
+        // Undamped along y, which a full stiffness couples to the damped x.
+        let coupled = vec![vec![400.0, 100.0], vec![100.0, 400.0]];
+        assert!(matches!(
+            energy_growth(&coupled, &diag(&[40.0, 0.0]), &m, 1e-3),
+            Growth::Coupled(_)
+        ));
     }
 }

@@ -144,13 +144,17 @@ struct AngularExit {
     region: Vec<(Vec<f64>, f64)>,
 }
 
-/// An active source that leaves a phase without a speed bound.
+/// An active source that leaves a phase without a speed bound, or a valley
+/// whose sampled spring does (`sampled`).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Blame {
     /// The primitive.
     pub source: String,
     /// The phase it injects energy in (this one or one before).
     pub phase: String,
+    /// Why, where the primitive is not an active source but a valley that the
+    /// controller's sampling makes one ([`Sampling::Unbounded`]).
+    pub sampled: Option<String>,
 }
 
 impl Exit {
@@ -728,6 +732,11 @@ fn fixed_valleys(lowered: &[Lowered<'_>]) -> Vec<(String, FixedValley)> {
 /// end-point reach). The smallest bound is the phase's, and its rule says
 /// which held and for which start. With world noise every bound is for the
 /// fields alone: white noise has no bound, and its force is not counted.
+///
+/// The controller samples: along a stiff direction with no damping the held
+/// spring gains energy every period, so there every energy above is multiplied
+/// by the growth [`sampling`] proves over the phase's duration, and a phase
+/// with no duration has no bound (W0541).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn speed_bound(
     phase: &Phase,
@@ -785,6 +794,9 @@ pub(crate) fn speed_bound(
         } => coupling.coupled(),
         _ => false,
     });
+    // The controller's sampling: a stiff direction with no damping gains energy
+    // every period, which the continuous argument below does not count.
+    let sampling = sampling(phase, lowered, endpoint, n, dt);
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
     let m_max = endpoint.mass.iter().copied().fold(0.0, f64::max);
     let anywhere: Vec<(String, f64)> = lowered
@@ -800,30 +812,43 @@ pub(crate) fn speed_bound(
     let total: f64 = anywhere.iter().map(|p| p.1).sum();
     // Where the phase couples the linear motion and the spin, the energy of both
     // falls only as a whole: each linear candidate adds the spin's.
+    let sampled_holds = !matches!(sampling, Sampling::Unbounded { .. });
     let (shared, energy_holds) = match (coupling.coupled(), spin_energy) {
-        (false, _) => (0.0, unbounded.is_none() && m_min > 0.0),
-        (true, Some(e)) => (e, unbounded.is_none() && m_min > 0.0),
+        (false, _) => (0.0, unbounded.is_none() && m_min > 0.0 && sampled_holds),
+        (true, Some(e)) => (e, unbounded.is_none() && m_min > 0.0 && sampled_holds),
         (true, None) => (0.0, false),
     };
     let speed_of = |e: f64| (2.0 * e / m_min).sqrt();
     let mut candidates: Vec<Candidate> = Vec::new();
     let push_energy =
         |candidates: &mut Vec<Candidate>, e: f64, parts: &[(String, f64)], rule: String| {
-            let e = e + shared;
+            let rule = if coupling.coupled() {
+                format!(
+                    "{rule}, with {} the spin can hold at the start ({})",
+                    quantity(shared, "J"),
+                    coupling.why()
+                )
+            } else {
+                rule
+            };
+            // The sampled spring's growth multiplies the energy at the start.
+            let (e, rule) = match &sampling {
+                Sampling::Grows { factor, rule: why } => (
+                    (e + shared) * factor,
+                    format!(
+                        "{rule}, times G = {} = {} at most: {why}",
+                        crate::number::number(*factor),
+                        quantity((e + shared) * factor, "J")
+                    ),
+                ),
+                _ => (e + shared, rule),
+            };
             if energy_holds && e.is_finite() {
                 candidates.push(Candidate {
                     speed: speed_of(e),
                     energy: Some(e),
                     dominant: dominant(parts),
-                    rule: if coupling.coupled() {
-                        format!(
-                            "{rule}, with {} the spin can hold at the start ({})",
-                            quantity(shared, "J"),
-                            coupling.why()
-                        )
-                    } else {
-                        rule
-                    },
+                    rule,
                 });
             }
         };
@@ -1052,6 +1077,15 @@ pub(crate) fn speed_bound(
         .map(|u| Blame {
             source: u.primitive.name.clone(),
             phase: phase.name.clone(),
+            sampled: None,
+        })
+        .or(match &sampling {
+            Sampling::Unbounded { source, why } => Some(Blame {
+                source: source.clone(),
+                phase: phase.name.clone(),
+                sampled: Some(why.clone()),
+            }),
+            _ => None,
         })
         .or(match &entry {
             Entry::After(exit) => exit.blame.clone(),
@@ -1107,6 +1141,24 @@ pub(crate) fn speed_bound(
                     "`{}` is an active source that keeps injecting energy",
                     b.source
                 ),
+                (
+                    Some(Blame {
+                        phase: at,
+                        sampled: Some(why),
+                        ..
+                    }),
+                    None,
+                ) if *at == phase.name => why.clone(),
+                (
+                    Some(Blame {
+                        source,
+                        phase: at,
+                        sampled: Some(_),
+                    }),
+                    None,
+                ) => format!(
+                    "`{source}`, sampled with no damping in phase `{at}` before, leaves the speed this phase begins with unbounded",
+                ),
                 (Some(b), None) => format!(
                     "`{}`, an active source in phase `{}` before, leaves the speed this phase begins with unbounded",
                     b.source, b.phase
@@ -1118,6 +1170,140 @@ pub(crate) fn speed_bound(
         },
     };
     (bound, exit)
+}
+
+/// What the controller's sampling does to a phase's energy bound.
+enum Sampling {
+    /// Nothing the continuous argument misses: no stiff direction is without
+    /// damping (where one is damped too little for the hold, E0570 refuses it).
+    Kept,
+    /// The energy at the phase's start grows by at most `factor` over the
+    /// phase; `rule` says how, for `--explain`.
+    Grows { factor: f64, rule: String },
+    /// The energy has no bound: `source` is the valley that contributes most
+    /// stiffness along the direction, `why` says why in words.
+    Unbounded { source: String, why: String },
+}
+
+/// The sampled spring's gain of a phase (`sampled::energy_growth`).
+///
+/// Along a stiff direction with no damping the held spring gains energy every
+/// period, and the energy ½ vᵀMv + Σ Ũ that the continuous argument of
+/// [`speed_bound`] holds constant grows instead: by at most κ·Dⁿ after n
+/// periods along each such mode, the closed form derived at
+/// `sampled::energy_growth`. Those modes move by themselves (their span is
+/// invariant under the summed stiffness and damping), so the energy splits into
+/// theirs and the rest's, and with G the largest κ·Dᴺ over them the whole
+/// energy over the phase is at most max(G, 1) times its start. N is the periods
+/// the phase can last: the supervisor ends a phase of duration T at the first
+/// tick with t + dt/2 ≥ T (`imp_runtime::sim`), after at most ⌈T/dt⌉ periods;
+/// N = ⌈T/dt⌉ + 1 leaves one to spare. A phase with no duration can last as
+/// long as the run, which `imp run --duration` chooses: its energy has no bound.
+/// Covered as `sampled`'s checks: the valleys' linear stiffness and the linear
+/// damping; a phase with a nonlinear damper is left to the continuous argument
+/// (its damping is not counted, and W0501 settles whether it damps).
+fn sampling(
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    endpoint: &Endpoint,
+    n: usize,
+    dt: f64,
+) -> Sampling {
+    use super::sampled::{Growth, energy_growth, linear_gains};
+    let (k, d, nonlinear) = linear_gains(lowered, n);
+    if nonlinear {
+        return Sampling::Kept;
+    }
+    // The valley with the most stiffness along a direction.
+    let along = |direction: &[f64]| -> String {
+        lowered
+            .iter()
+            .filter_map(|l| match &l.primitive.field {
+                Field::Valley { stiffness, .. } => {
+                    let s: f64 = (0..n)
+                        .map(|i| {
+                            (0..n)
+                                .map(|j| {
+                                    direction[i]
+                                        * stiffness
+                                            .get(i)
+                                            .and_then(|r| r.get(j))
+                                            .copied()
+                                            .unwrap_or(0.0)
+                                        * direction[j]
+                                })
+                                .sum::<f64>()
+                        })
+                        .sum();
+                    Some((l.primitive.name.clone(), s))
+                }
+                _ => None,
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|p| p.0)
+            .unwrap_or_default()
+    };
+    let modes = match energy_growth(&k, &d, &endpoint.mass, dt) {
+        Growth::None => return Sampling::Kept,
+        Growth::Coupled(direction) => {
+            return Sampling::Unbounded {
+                source: along(&direction),
+                why: format!(
+                    "no damping along {}, which the stiffness couples to damped directions: the sampled loop's energy along it has no closed form here, so the speed is not bounded",
+                    vector(&direction, "")
+                ),
+            };
+        }
+        Growth::Modes(modes) => modes,
+    };
+    // The mode that gains most per period names the phase's growth.
+    let Some(worst) = modes
+        .iter()
+        .reduce(|a, b| if b.theta > a.theta { b } else { a })
+    else {
+        return Sampling::Kept;
+    };
+    let held = format!(
+        "`{}` is sampled with no damping along {}: the held spring gains energy every period, by D = 1 + k dt^2/2m = 1 + {} (k = {}, m = {}, dt = {})",
+        along(&worst.direction),
+        vector(&worst.direction, ""),
+        crate::number::number(worst.per_period() - 1.0),
+        quantity(worst.stiffness, "N/m"),
+        quantity(worst.mass, "kg"),
+        quantity(dt, "s")
+    );
+    let unbounded = |why: String| Sampling::Unbounded {
+        source: along(&worst.direction),
+        why,
+    };
+    let Some(duration) = phase.duration else {
+        return unbounded(format!(
+            "{held}, and the phase has no duration to end it, so its energy and speed have no bound"
+        ));
+    };
+    let periods = (duration / dt).ceil() + 1.0;
+    let factor = modes
+        .iter()
+        .map(|g| g.over(periods))
+        .try_fold(1.0f64, |a, g| g.map(|g| a.max(g)));
+    match factor {
+        Some(factor) => Sampling::Grows {
+            factor,
+            rule: format!(
+                "{held}, which compounds over the phase's N = {} periods to kappa D^N, kappa = (1 + w dt/4)/(1 - w dt/4) = {}",
+                crate::number::number(periods),
+                crate::number::number(worst.spread().unwrap_or(f64::INFINITY))
+            ),
+        },
+        None if worst.spread().is_none() => unbounded(format!(
+            "{held}, and with w dt = {} >= 4 the sampled loop has real eigenvalues: its growth has no closed form here, so the speed is not bounded",
+            crate::number::number(worst.theta)
+        )),
+        None => unbounded(format!(
+            "{held}, which over the phase's {} periods passes any finite number, so the speed is not bounded",
+            crate::number::number(periods)
+        )),
+    }
 }
 
 /// How a phase's linear motion and its spin share their energy (issue 12).
