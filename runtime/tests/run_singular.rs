@@ -393,14 +393,6 @@ fn dense_solve(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>) -> nalgeb
         .expect("positive definite by construction")
 }
 
-/// μ² of a dimensionless symmetric matrix by the rule of `DAMPING_THRESHOLD` (the
-/// smallest eigenvalue lifted to 10⁻⁴ of the largest), from nalgebra's eigenvalues.
-fn lifted_shift(a: &nalgebra::DMatrix<f64>) -> f64 {
-    let e = a.clone().symmetric_eigen().eigenvalues;
-    let (lo, hi) = (e.min(), e.max());
-    (1e-4 * hi - lo.max(0.0)).max(0.0)
-}
-
 /// At an exactly singular configuration of each built-in arm (the 2-link arm stretched
 /// and folded, the spherical arm's boom vertical, the redundant 3-link arm's links on
 /// one line, and the same arm commanding its end angle), eq. (12)'s `J⁻¹` does not
@@ -408,8 +400,8 @@ fn lifted_shift(a: &nalgebra::DMatrix<f64>) -> f64 {
 /// The controller instead takes the damped, passive treatment (issue 11 §5) there:
 /// at rest its torque is that treatment's, computed here from the definitions with
 /// dense matrices — (R) `I (Jᵀ M J + ε I)⁻¹ Jᵀ F + S` for a square arm with ε = ε_max,
-/// (R') with `B = Jᵀ (M − Λ_μ) J + (1 + ε) I` for the redundant one, and
-/// `J_dᵀ M^½ (Ŵ + μ²)⁻¹ M^½ a + S` for the pose task — which is not the gravity torque
+/// (R') with `B = Jᵀ (M − Λ_μ) J + (1 + ε) I` for the redundant one, and (R) with
+/// `J → J_d`, `M = diag(m, m, I)` for the square pose task (x, y, φ) — which is not the gravity torque
 /// alone, and moving through the configuration it stays finite and regularised, with
 /// no fault.
 #[test]
@@ -567,36 +559,16 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
             jt_f.norm() > 1.0,
             "{name}: the test force must move the joints"
         );
-        let accel = if case.pose {
-            // τ = J_dᵀ M^½ (Ŵ + μ²)⁻¹ M^½ a with a = M⁻¹ F_d, Ŵ = M^½ J I⁻¹ Jᵀ M^½.
-            let root =
-                DMatrix::from_diagonal(&DVector::from_iterator(d, masses.iter().map(|x| x.sqrt())));
-            let i_inv_jt = DMatrix::from_columns(
-                &(0..d)
-                    .map(|r| dense_solve(&i_q, &j.row(r).transpose()))
-                    .collect::<Vec<_>>(),
-            );
-            let scaled = &root * &j * &i_inv_jt * &root;
-            let mu2 = lifted_shift(&scaled);
-            assert!(mu2 > 0.0, "{name}: not singular");
-            assert!(
-                (report.damping_shift - mu2).abs() <= 1e-9 * mu2.max(1e-300) + 1e-15,
-                "{name}: μ² {} against {mu2}",
-                report.damping_shift
-            );
-            let a = m.clone().try_inverse().unwrap() * &f;
-            let shifted = &scaled + DMatrix::identity(d, d) * mu2;
-            let force = &root * dense_solve(&shifted, &(&root * a));
-            // The torque is Jᵀ f; as an acceleration, I⁻¹ Jᵀ f.
-            dense_solve(&i_q, &(j.transpose() * force))
-        } else {
+        let accel = {
             let epsilon = report.added_inertia;
             assert!(
                 epsilon > 0.99 * SINGULAR_INERTIA,
                 "{name}: ε = {epsilon}: not regularised"
             );
+            // The pose task's (R) in the scaled coordinates Ĵ = M^½ J_d is this with
+            // Ĵᵀ Ĵ = J_dᵀ M J_d and Ĵᵀ F̂ = J_dᵀ F_d (`controller::singular`).
             let task = j.transpose() * &m * &j;
-            let b = if n == space {
+            let b = if n == d {
                 task + &i_q * epsilon
             } else {
                 // W = J I⁻¹ Jᵀ, Λ_μ = (W + μ²)⁻¹, μ² = ρ λ_max(W) (1 − r/ρ)², r ≈ 0.
@@ -631,15 +603,11 @@ fn exactly_singular_configurations_are_regularised_never_a_zero_command() {
 
         // Moving through it: finite, regularised, no fault, not the safe command.
         let (report, torque) = tick(&mut controller, &case.qd);
-        if case.pose {
-            assert!(report.damping_shift > 0.0, "{name}: moving, not damped");
-        } else {
-            assert!(
-                report.added_inertia > 0.99 * SINGULAR_INERTIA,
-                "{name}: moving, ε = {}",
-                report.added_inertia
-            );
-        }
+        assert!(
+            report.added_inertia > 0.99 * SINGULAR_INERTIA,
+            "{name}: moving, ε = {}",
+            report.added_inertia
+        );
         assert!(
             (&torque - &gravity).amax() > 1e-3,
             "{name}: moving, {torque:?}"

@@ -1,7 +1,7 @@
 //! Damped inversion of the small symmetric matrices of the controller (J Jᵀ and the
 //! end-point mobility W), so that a singular configuration never produces NaN.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector};
 
 /// Damping starts when the smallest eigenvalue of J Jᵀ (or of W) falls below this
 /// fraction of the largest: a condition number of J above 100.
@@ -95,6 +95,60 @@ pub fn pad_unused(a: &mut Matrix3<f64>, space: usize) {
     let mean = (0..space).map(|i| a[(i, i)]).sum::<f64>() / space as f64;
     for i in space..3 {
         for j in 0..3 {
+            a[(i, j)] = 0.0;
+            a[(j, i)] = 0.0;
+        }
+        a[(i, i)] = mean;
+    }
+}
+
+/// The smallest and largest eigenvalues of a symmetric `D × D` matrix (`D ≤ 6`): the
+/// closed form of [`eigenvalue_range`] for `D = 3` (the position task, and the planar
+/// task (x, y, φ)), nalgebra's symmetric eigenvalues otherwise (the 6-D pose task),
+/// padded into 6 × 6 with the mean of the diagonal, which lies inside the spectrum.
+/// No allocation.
+pub fn symmetric_range<const D: usize>(a: &SMatrix<f64, D, D>) -> (f64, f64) {
+    if D == 3 {
+        return eigenvalue_range(&Matrix3::from_fn(|i, j| a[(i, j)]));
+    }
+    let mean = (0..D).map(|i| a[(i, i)]).sum::<f64>() / D as f64;
+    let padded = Matrix6::from_fn(|i, j| {
+        if i < D && j < D {
+            a[(i, j)]
+        } else if i == j {
+            mean
+        } else {
+            0.0
+        }
+    });
+    let e = padded.symmetric_eigenvalues();
+    (e.min(), e.max())
+}
+
+/// [`shifted_solve`] for a `D × D` task matrix: `(a + μ² 1)⁻¹ b`, NaN (never a silent
+/// zero) when the shifted matrix cannot be inverted or the solution is not finite.
+/// For `D = 3` it is [`shifted_solve`] itself (the same closed-form inverse).
+pub fn shifted_solve_of<const D: usize>(
+    a: &SMatrix<f64, D, D>,
+    shift: f64,
+    b: &SVector<f64, D>,
+) -> SVector<f64, D> {
+    let shifted = a + SMatrix::<f64, D, D>::identity() * shift;
+    shifted
+        .try_inverse()
+        .map(|inverse| inverse * b)
+        .filter(|x| x.iter().all(|v| v.is_finite()))
+        .unwrap_or_else(|| SVector::repeat(f64::NAN))
+}
+
+/// [`pad_unused`] for a `D × D` task matrix whose coordinates from `dim` on are unused.
+pub fn pad_unused_of<const D: usize>(a: &mut SMatrix<f64, D, D>, dim: usize) {
+    if dim >= D {
+        return;
+    }
+    let mean = (0..dim).map(|i| a[(i, i)]).sum::<f64>() / dim as f64;
+    for i in dim..D {
+        for j in 0..D {
             a[(i, j)] = 0.0;
             a[(j, i)] = 0.0;
         }

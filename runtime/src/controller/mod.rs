@@ -160,10 +160,9 @@ pub struct Controller {
     force_sensing: bool,
     // Per-tick buffers.
     jacobian: OMatrix<f64, U3, Dyn>,
-    /// Scratch for the rate of the singular regularisation: a second workspace and
-    /// the probed joint state.
-    probe: Workspace,
-    probe_q: Vec<f64>,
+    /// Scratch for the rates of the singular regularisation and the prediction: a
+    /// second workspace, the probed joint state and a column.
+    probe: singular::Probe,
     /// A redundant arm's joint velocity split: `J̄ v` and `q̇ − J̄ v`, rad/s; the joint
     /// fields' elastic torque (at q̇ = 0) and a zero velocity to evaluate it at.
     consistent_qd: Vec<f64>,
@@ -203,8 +202,11 @@ pub struct Controller {
     /// pose form, not eq. (12) as written: near a singular configuration.
     regularised: bool,
     /// The tick's inverse condition number r of the singular regularisation
-    /// (dimensionless; 1 for the pose task, which the prediction does not cover).
+    /// (dimensionless; for the pose task per block, see
+    /// [`singular::Layout::conditioning`]).
     conditioning: f64,
+    /// The threshold ρ of the tick's task layout ([`singular::Layout::threshold`]).
+    threshold: f64,
     /// The end-point force whose power the closed loop takes as `vᵀ F` (N): the task
     /// fields' for a square arm (its joint fields act as τ_j), the field force with the
     /// guards' share for a redundant arm.
@@ -257,8 +259,7 @@ impl Controller {
             mass: Vector3::from_fn(|i, _| mass.get(i).copied().unwrap_or(1.0)),
             force_sensing,
             jacobian: OMatrix::<f64, U3, Dyn>::zeros(n),
-            probe: Workspace::new(&chain),
-            probe_q: vec![0.0; n],
+            probe: singular::Probe::new(&chain),
             consistent_qd: vec![0.0; n],
             null_qd: vec![0.0; n],
             mobility: Matrix3::identity(),
@@ -281,6 +282,7 @@ impl Controller {
             period: 0.0,
             regularised: false,
             conditioning: 1.0,
+            threshold: singular::SINGULAR_THRESHOLD,
             loop_force: Vector3::zeros(),
             predictor: prediction::Predictor::new(n),
             hold_exchange: hold::HoldExchange::new(n),
@@ -783,9 +785,12 @@ impl Controller {
         }
         self.report.joint_kinetic_energy = 0.0;
         self.conditioning = 1.0;
+        self.threshold = match &self.pose {
+            Some(pose) if pose.dim == 6 => singular::POSE_THRESHOLD,
+            _ => singular::SINGULAR_THRESHOLD,
+        };
         if self.pose.is_some() {
-            self.pose_torque(qd, sensed)?;
-            self.regularised = self.report.damping_shift > 0.0;
+            self.pose_torque(q, qd, sensed)?;
         } else if n == space {
             self.square_torque(q, qd, sensed, drift)?;
         } else {
@@ -837,14 +842,13 @@ impl Controller {
         let task_force = self.report.field_force;
         self.loop_force = task_force;
         let regularisation = singular::regularisation(
+            &singular::Layout::position(space),
             &self.chain,
             &mut self.ws,
             &mut self.probe,
-            &mut self.probe_q,
             q,
             qd,
             &self.mass,
-            space,
             self.period,
         )?;
         // The joint-space fields as an end-point force f_j = J⁻ᵀ τ_joint: the commanded
@@ -936,6 +940,7 @@ impl Controller {
             *t = j + g;
         }
         let tick = singular::RedundantTick {
+            layout: singular::Layout::position(self.space),
             q,
             qd,
             jacobian: &self.jacobian,
@@ -946,7 +951,6 @@ impl Controller {
             force: self.report.field_force + sensed,
             tau_joint: &self.joint_and_guard_torque,
             drift,
-            space: self.space,
             period: self.period,
         };
         let result = self.redundant.acceleration(
@@ -1005,7 +1009,7 @@ impl Controller {
     /// joint motion and rotation, the fields' potentials), the power supplied
     /// through the port (`vᵀ F_int` when sensed, the priority power of a redundant
     /// arm), the hold exchange, and near a singular configuration (regularised this
-    /// tick or the last, or `r < 2ρ`; not for the pose task) the generation of the
+    /// tick or the last, or `r < 2ρ`; the position and the pose task alike) the generation of the
     /// period about to be held, predicted on the model with the torque of stage 3
     /// ([`prediction`]); when the storage exceeds its smallest value of the phase by
     /// more than a passive sampled loop exchanges, or is predicted to, the tick adds
@@ -1030,46 +1034,52 @@ impl Controller {
         let redundant = self.n_joints() > self.space;
         // The held period predicted on the model ([`prediction`]), near a singular
         // configuration: where the loop is regularised (this tick or the last one) or
-        // within twice the threshold of it. Not for the pose task.
+        // within twice the threshold of it; for the position and the pose task alike.
         let near = self.regularised
             || self.passivity.was_regularised()
-            || self.conditioning < 2.0 * singular::SINGULAR_THRESHOLD;
+            || self.conditioning < 2.0 * self.threshold;
         // A torque the check after this stage will refuse (E1010) is not predicted
         // from; nor is a period the model cannot integrate (a number that overflows
         // on the way): the prediction is then absent, the observer falls back on the
         // last period's generation, and the torque check still guards the command.
         let admissible = safety::first_inadmissible(&self.torque, TORQUE_LIMIT).is_none();
-        let predicted = if near && admissible && self.pose.is_none() && self.period > 0.0 {
-            let mut sensed = Vector3::zeros();
-            if self.force_sensing {
-                for i in 0..self.space {
-                    sensed[i] = input.interface_force[i];
+        let predicted = if near && admissible && self.period > 0.0 {
+            if self.pose.is_some() {
+                self.pose_prediction(input, kinetic)
+            } else {
+                let mut sensed = Vector3::zeros();
+                if self.force_sensing {
+                    for i in 0..self.space {
+                        sensed[i] = input.interface_force[i];
+                    }
                 }
+                let mobility = (self.mobility, self.mobility_shift);
+                let command = prediction::HeldCommand {
+                    layout: singular::Layout::position(self.space),
+                    q: input.q,
+                    qd: input.qd,
+                    torque: &self.torque,
+                    effort: &self.effort,
+                    sensed,
+                    force: self.loop_force,
+                    joint_torque: if redundant {
+                        &self.joint_and_guard_torque
+                    } else {
+                        &self.joint_field_torque
+                    },
+                    x: self.report.x,
+                    orientation: nalgebra::UnitQuaternion::identity(),
+                    kinetic,
+                    mobility: redundant.then_some((&mobility.0, mobility.1)),
+                    mass: &self.mass,
+                    base: self.base,
+                    period: self.period,
+                };
+                self.predictor
+                    .held_generation(&self.chain, &mut self.ws, &mut self.probe, &command)
+                    .ok()
+                    .filter(|g| g.is_finite())
             }
-            let command = prediction::HeldCommand {
-                q: input.q,
-                qd: input.qd,
-                torque: &self.torque,
-                effort: &self.effort,
-                sensed,
-                force: self.loop_force,
-                joint_torque: if redundant {
-                    &self.joint_and_guard_torque
-                } else {
-                    &self.joint_field_torque
-                },
-                x: self.report.x,
-                kinetic,
-                mobility: redundant.then_some((&self.mobility, self.mobility_shift)),
-                mass: &self.mass,
-                space: self.space,
-                base: self.base,
-                period: self.period,
-            };
-            self.predictor
-                .held_generation(&self.chain, &mut self.ws, &mut self.probe, &command)
-                .ok()
-                .filter(|g| g.is_finite())
         } else {
             None
         };

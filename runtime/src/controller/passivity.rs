@@ -38,7 +38,7 @@
 //! what the coming period, the one the tick's output is held over, will generate,
 //! `G_k`: Hannaford and Ryu's observer likewise counts the energy of the interval the
 //! output is about to be held over. Where the controller formed the prediction of
-//! [`super::prediction`] (near a singular configuration, not for the pose task),
+//! [`super::prediction`] (near a singular configuration, position and pose task),
 //! `G_k` is that prediction: the held command's own generation over the coming
 //! period, on the model, before it happens. Elsewhere `G_k` is what the last period
 //! generated, `E_k − E_k−1 + R_k−1` (the storage's change plus what the damper held
@@ -93,7 +93,7 @@
 //! verdict judges and acts only where it exceeds what a passive sampled loop
 //! exchanges, and only near a singular configuration.
 //!
-//! **What it cannot do.** Without the prediction (the pose task) it acts after the
+//! **What it cannot do.** Without the prediction it acts after the
 //! fact and takes the coming period to generate what the last one did: where the
 //! generation grows several-fold from one period to the next (the redundant 3-link
 //! arm's regularisation switching on at 30 rad/s: +0.035, +0.21, +0.42 J in three

@@ -25,12 +25,17 @@
 //!   `Controller::stage_impedance`).
 //!
 //! W mixes units (1/kg for the position block, 1/(kg·m²) for the rotation block), so
-//! its conditioning is judged on the dimensionless `Ŵ = M^½ W M^½`, and near a singular
-//! configuration `Ŵ` is inverted with the diagonal shift of
-//! [`DAMPING_THRESHOLD`](super::DAMPING_THRESHOLD): `W⁻¹ ≈ M^½ (Ŵ + μ²)⁻¹ M^½`. A
-//! square arm near a singular configuration falls back to that damped mobility form;
-//! the passive regularisation of [`singular`](super::singular) is derived for the
-//! position task and is not yet extended to orientation.
+//! the task is formed in the mass-scaled coordinates `Ĵ = M^½ J_d`, with the
+//! dimensionless `Ŵ = M^½ W M^½`, and near a singular configuration (r of
+//! [`singular::Layout::conditioning`] below its threshold) the pose task runs the
+//! passive closed loops of [`singular`] (its "The pose task" derives them from eq. 12
+//! with M = diag(m, m, m, I, I, I)): (R) for a square arm, (R') for a redundant one
+//! with `Λ_μ = M^½ (Ŵ + μ²)⁻¹ M^½`; the same code as the position task's over the
+//! task dimension, with the held rates, the prediction of the held period
+//! ([`prediction`]) and the passivity observer. Elsewhere a square arm runs eq. (12)
+//! as written; a redundant arm runs (R') at μ = ε = 0, `J_dᵀ W⁻¹ a + N (τ_j − c)`
+//! with the workless κ of (R'). (The shift of [`DAMPING_THRESHOLD`] is kept for a
+//! square arm's report of its joint fields' wrench only.)
 //!
 //! **Energy.** With an exact model the closed loop is `M (v̇, ω̇) = F_d + F_int`. The
 //! rotational part `I ω̇ = τ` is commanded with a constant I in world axes (scalar, or
@@ -43,7 +48,8 @@
 
 use nalgebra::{Cholesky, Dyn, Matrix6, OMatrix, U6, UnitQuaternion, Vector3, Vector6};
 
-use super::{Controller, ControllerError, DAMPING_THRESHOLD};
+use super::singular::{self, Layout, TaskJacobian, TaskMatrix, TaskVector};
+use super::{Controller, ControllerError, DAMPING_THRESHOLD, prediction};
 use crate::program::{Inertia, Program};
 use crate::robot::{self, Chain, RobotError, Workspace};
 
@@ -69,8 +75,20 @@ pub(super) struct Pose {
     column: Vec<f64>,
     /// The Cholesky factor of `Ŵ + μ²`, padded to 6 × 6.
     factor: Option<Cholesky<f64, U6>>,
-    /// The diagonal shift μ² of Ŵ (dimensionless); zero away from singularities.
+    /// The diagonal shift μ² of Ŵ (dimensionless); zero away from singularities: for a
+    /// redundant arm (R')'s `μ² = ρ λ_max(Ŵ) (1 − r/ρ)²` of
+    /// [`singular::null_space_shift`], for a square arm the damping of
+    /// [`DAMPING_THRESHOLD`] (used only to report the joint fields' wrench).
     pub(super) shift: f64,
+    /// `Ŵ = M^½ W M^½`, padded to 6 × 6 (dimensionless).
+    scaled: Matrix6<f64>,
+    /// The task Jacobian in the mass-scaled coordinates, `Ĵ = M^½ J_d`, for the planar
+    /// task (x, y, φ) and the pose in space (the one of the task's dimension is used).
+    scaled_jacobian3: TaskJacobian<3>,
+    scaled_jacobian6: TaskJacobian<6>,
+    /// The task fields' wrench of the tick (F, τ) in task order, N and N·m, whose power
+    /// on the loop is `V_dᵀ F` (the prediction's held force).
+    loop_wrench: Vector6<f64>,
     /// The interface torque on the end-point for this tick, N·m, world axes (the
     /// world's noise torque; see [`Controller::sense_interface_torque`]).
     sensed_torque: Vector3<f64>,
@@ -110,6 +128,10 @@ impl Pose {
             column: vec![0.0; n],
             factor: None,
             shift: 0.0,
+            scaled: Matrix6::identity(),
+            scaled_jacobian3: TaskJacobian::<3>::zeros(n),
+            scaled_jacobian6: TaskJacobian::<6>::zeros(n),
+            loop_wrench: Vector6::zeros(),
             sensed_torque: Vector3::zeros(),
             velocity: Vector6::zeros(),
             orientation: UnitQuaternion::identity(),
@@ -220,9 +242,61 @@ impl Pose {
         for k in self.dim..6 {
             scaled[(k, k)] = mean;
         }
-        self.shift = scaled_shift(&scaled);
+        self.scaled = scaled;
+        self.shift = if n > self.dim {
+            // (R')'s damped task inertia, over the task's own dimension.
+            match self.dim {
+                3 => self
+                    .layout::<3>()
+                    .null_space_shift(&self.scaled_mobility::<3>(), &TaskVector::<3>::repeat(1.0)),
+                _ => self
+                    .layout::<6>()
+                    .null_space_shift(&self.scaled_mobility::<6>(), &TaskVector::<6>::repeat(1.0)),
+            }
+        } else {
+            scaled_shift(&scaled)
+        };
         self.factor = Cholesky::new(scaled + Matrix6::identity() * self.shift);
         Ok(())
+    }
+
+    /// The task layout in the mass-scaled coordinates ([`singular::Layout::pose`]):
+    /// the task rows, each scaled by √M.
+    fn layout<const D: usize>(&self) -> Layout<D> {
+        Layout::pose(
+            std::array::from_fn(|k| self.rows[k]),
+            TaskVector::<D>::from_fn(|k, _| self.scale[k]),
+            self.dim.min(D),
+        )
+    }
+
+    /// Ŵ as a `D × D` task matrix (`D` the task's dimension).
+    fn scaled_mobility<const D: usize>(&self) -> TaskMatrix<D> {
+        TaskMatrix::<D>::from_fn(|a, b| self.scaled[(a, b)])
+    }
+}
+
+/// The buffer of the scaled task Jacobian `Ĵ` for the task dimension `D`.
+trait ScaledJacobian<const D: usize> {
+    fn take(pose: &mut Pose) -> TaskJacobian<D>;
+    fn put(pose: &mut Pose, jacobian: TaskJacobian<D>);
+}
+
+impl ScaledJacobian<3> for Pose {
+    fn take(pose: &mut Pose) -> TaskJacobian<3> {
+        std::mem::replace(&mut pose.scaled_jacobian3, TaskJacobian::<3>::zeros(0))
+    }
+    fn put(pose: &mut Pose, jacobian: TaskJacobian<3>) {
+        pose.scaled_jacobian3 = jacobian;
+    }
+}
+
+impl ScaledJacobian<6> for Pose {
+    fn take(pose: &mut Pose) -> TaskJacobian<6> {
+        std::mem::replace(&mut pose.scaled_jacobian6, TaskJacobian::<6>::zeros(0))
+    }
+    fn put(pose: &mut Pose, jacobian: TaskJacobian<6>) {
+        pose.scaled_jacobian6 = jacobian;
     }
 }
 
@@ -341,10 +415,15 @@ impl Controller {
     /// `τ = J_dᵀ W⁻¹ a + N (τ_j − c)` (see [`pose`](self)).
     pub(super) fn pose_torque(
         &mut self,
+        q: &[f64],
         qd: &[f64],
         sensed: Vector3<f64>,
     ) -> Result<(), RobotError> {
-        self.pose_torque_without_interface_torque(qd, sensed)?;
+        match self.pose.as_ref().map_or(0, |p| p.dim) {
+            3 => self.pose_loop::<3>(q, qd, sensed)?,
+            6 => self.pose_loop::<6>(q, qd, sensed)?,
+            _ => return Ok(()),
+        }
         // − J_ωᵀ τ_int, the rotational half of eq. (12)'s − Jᵀ F_int.
         let Some(pose) = self.pose.as_ref() else {
             return Ok(());
@@ -384,23 +463,141 @@ impl Controller {
         }
     }
 
-    /// [`Controller::pose_torque`] up to its `− J_ωᵀ τ_int`.
-    fn pose_torque_without_interface_torque(
+    /// [`Controller::pose_torque`] up to its `− J_ωᵀ τ_int`, over the task's dimension
+    /// `D` (3: the plane's (x, y, φ); 6: the pose in space): eq. (12) as written where
+    /// the task is well conditioned, else the passive closed loops (R) and (R') of
+    /// [`singular`] in the mass-scaled task coordinates (see its "The pose task").
+    fn pose_loop<const D: usize>(
         &mut self,
+        q: &[f64],
         qd: &[f64],
         sensed: Vector3<f64>,
-    ) -> Result<(), RobotError> {
-        let Some(pose) = self.pose.as_ref() else {
+    ) -> Result<(), RobotError>
+    where
+        Pose: ScaledJacobian<D>,
+    {
+        let force_sensing = self.force_sensing();
+        let Some(pose) = self.pose.as_mut() else {
             return Ok(());
         };
         let n = self.chain.n_joints();
         let dim = pose.dim;
-        let drift = {
-            let full = self.ws.jdot_qd();
-            Vector6::from_fn(|k, _| if k < dim { full[pose.rows[k]] } else { 0.0 })
-        };
+        let layout = pose.layout::<D>();
+        let ones = TaskVector::<D>::repeat(1.0);
+        // Ĵ = M^½ J_d and Ĝ = M^½ J̇_d q̇, in the scaled coordinates.
+        let mut scaled_jacobian = <Pose as ScaledJacobian<D>>::take(pose);
+        for k in 0..dim {
+            for j in 0..n {
+                scaled_jacobian[(k, j)] = pose.scale[k] * pose.jacobian[(k, j)];
+            }
+        }
+        let full_drift = *self.ws.jdot_qd();
+        let drift = Vector6::from_fn(|k, _| {
+            if k < dim {
+                full_drift[pose.rows[k]]
+            } else {
+                0.0
+            }
+        });
+        let scaled_drift = TaskVector::<D>::from_fn(|k, _| pose.scale[k] * drift[k]);
         let square = n == dim;
+        // The task fields' wrench, before a square arm's joint fields join it.
+        pose.loop_wrench = pose.task_vector(&self.report.field_force, &self.report.field_torque);
+        let sensed_torque = if force_sensing {
+            pose.sensed_torque
+        } else {
+            Vector3::zeros()
+        };
+        let sensed_wrench = pose.task_vector(&sensed, &sensed_torque);
+        let mobility = pose.scaled_mobility::<D>();
+        let result = if square {
+            let regularisation = singular::regularisation_at(
+                &mobility,
+                &layout,
+                &self.chain,
+                &mut self.probe,
+                q,
+                qd,
+                &ones,
+                self.period,
+            );
+            match regularisation {
+                Ok(regularisation) => {
+                    self.square_pose_torque::<D>(
+                        qd,
+                        &scaled_jacobian,
+                        &regularisation,
+                        sensed_wrench,
+                        drift,
+                        scaled_drift,
+                    );
+                    Ok(())
+                }
+                Err(e) => Err(e),
+            }
+        } else {
+            let pose = self.pose.as_ref().expect("the pose task");
+            let force = TaskVector::<D>::from_fn(|k, _| {
+                (pose.loop_wrench[k] + sensed_wrench[k]) / pose.scale[k]
+            });
+            let shift = pose.shift;
+            let tick = singular::RedundantTick {
+                layout,
+                q,
+                qd,
+                jacobian: &scaled_jacobian,
+                mobility: &mobility,
+                shift,
+                null_qd: &self.null_qd,
+                mass: &ones,
+                force,
+                tau_joint: &self.joint_field_torque,
+                drift: scaled_drift,
+                period: self.period,
+            };
+            match self.redundant.acceleration(
+                &self.chain,
+                &mut self.ws,
+                &mut self.probe,
+                &tick,
+                &mut self.scratch,
+            ) {
+                Ok(result) => {
+                    super::inertia_times(self.ws.mass_matrix(), &self.scratch, &mut self.torque);
+                    self.report.joint_kinetic_energy = result.joint_kinetic_energy;
+                    self.report.damping_shift = shift;
+                    self.report.added_inertia = result.regularisation.epsilon;
+                    self.conditioning = result.regularisation.conditioning;
+                    self.regularised = shift > 0.0 || result.regularisation.active();
+                    Ok(())
+                }
+                Err(e) => Err(e),
+            }
+        };
+        if let Some(pose) = self.pose.as_mut() {
+            <Pose as ScaledJacobian<D>>::put(pose, scaled_jacobian);
+        }
+        result
+    }
 
+    /// A square arm's pose torque `τ = I q̈` (before `+ C + V + S`): eq. (12) as written
+    /// (`q̈ = J_d⁻¹ (M⁻¹ (F_d + J_d⁻ᵀ τ_j + F_int) − J̇_d q̇)`, an LU solve) where the
+    /// regularisation is off, else (R) with `J → Ĵ`, M = 1 ([`singular`]); the joint
+    /// fields' wrench `J_d⁻ᵀ τ_j` joins the reported field force and torque.
+    fn square_pose_torque<const D: usize>(
+        &mut self,
+        qd: &[f64],
+        scaled_jacobian: &TaskJacobian<D>,
+        regularisation: &singular::Regularisation,
+        sensed_wrench: Vector6<f64>,
+        drift: Vector6<f64>,
+        scaled_drift: TaskVector<D>,
+    ) {
+        let Some(pose) = self.pose.as_ref() else {
+            return;
+        };
+        let n = self.chain.n_joints();
+        let dim = pose.dim;
         // The joint fields of a square arm act as the wrench J_d⁻ᵀ τ_joint (= J̄ᵀ τ_joint,
         // which is what the damped form computes near a singular configuration).
         let mut padded = Matrix6::<f64>::identity();
@@ -409,7 +606,7 @@ impl Controller {
                 padded[(k, j)] = pose.jacobian[(k, j)];
             }
         }
-        if square && self.joint_field_torque.iter().any(|t| *t != 0.0) {
+        if self.joint_field_torque.iter().any(|t| *t != 0.0) {
             let tau = Vector6::from_fn(|j, _| {
                 if j < n {
                     self.joint_field_torque[j]
@@ -432,69 +629,101 @@ impl Controller {
             self.report.field_force += force;
             self.report.field_torque += torque;
         }
+        self.report.damping_shift = 0.0;
+        self.report.added_inertia = regularisation.epsilon;
+        self.conditioning = regularisation.conditioning;
+        self.regularised = regularisation.active();
+        if !self.regularised {
+            // Eq. (12) as written: a = M⁻¹ (F_d + F_int) − J̇_d q̇, τ = I J_d⁻¹ a. Here
+            // r ≥ ρ, so J_d is invertible; at a singular configuration r = 0 and ε =
+            // ε_max, and (R) below is taken.
+            let wrench = pose.task_vector(&self.report.field_force, &self.report.field_torque)
+                + sensed_wrench;
+            let accel = wrench.component_div(&pose.mass) - drift;
+            let y = super::exact_or_nan(padded.lu().solve(&accel));
+            super::inertia_times(self.ws.mass_matrix(), &y, &mut self.torque);
+            self.report.joint_kinetic_energy = 0.0;
+            return;
+        }
+        // (R) in the scaled coordinates: B = Ĵᵀ Ĵ + ε I, the task fields' F̂ and the
+        // joint fields' τ_j whole.
+        let jp = TaskMatrix::<D>::from_fn(|k, j| scaled_jacobian[(k, j)]);
+        let force = TaskVector::<D>::from_fn(|k, _| {
+            (pose.loop_wrench[k] + sensed_wrench[k]) / pose.scale[k]
+        });
+        let tau_joint = TaskVector::<D>::from_fn(|j, _| self.joint_field_torque[j]);
+        let y = singular::regularised_acceleration(
+            &jp,
+            self.ws.mass_matrix(),
+            self.ws.coriolis(),
+            qd,
+            &TaskVector::<D>::repeat(1.0),
+            force,
+            tau_joint,
+            scaled_drift,
+            regularisation,
+            dim,
+        );
+        super::inertia_times(self.ws.mass_matrix(), &y, &mut self.torque);
+        self.report.joint_kinetic_energy = regularisation.kinetic_energy(self.ws.mass_matrix(), qd);
+    }
 
-        // a = M⁻¹ (F_d + F_int) − J̇_d q̇.
+    /// The prediction of the held period ([`prediction`]) for the pose task, in its
+    /// mass-scaled coordinates: the task fields' wrench and the sensed interface wrench
+    /// held, the rotational coordinates' displacement the rotation vector.
+    pub(super) fn pose_prediction(
+        &mut self,
+        input: &super::ControlInput,
+        kinetic: f64,
+    ) -> Option<f64> {
+        match self.pose.as_ref()?.dim {
+            3 => self.pose_prediction_of::<3>(input, kinetic),
+            6 => self.pose_prediction_of::<6>(input, kinetic),
+            _ => None,
+        }
+    }
+
+    fn pose_prediction_of<const D: usize>(
+        &mut self,
+        input: &super::ControlInput,
+        kinetic: f64,
+    ) -> Option<f64> {
+        let pose = self.pose.as_ref()?;
+        let n = self.chain.n_joints();
+        let dim = pose.dim;
+        let layout = pose.layout::<D>();
         let sensed_torque = if self.force_sensing() {
             pose.sensed_torque
         } else {
             Vector3::zeros()
         };
-        let wrench = pose.task_vector(
-            &(self.report.field_force + sensed),
-            &(self.report.field_torque + sensed_torque),
-        );
-        let accel = wrench.component_div(&pose.mass) - drift;
-        if square && pose.shift == 0.0 {
-            // Eq. (12) as written: τ = I J_d⁻¹ a. Here μ² = 0, so J_d is invertible; at
-            // a singular configuration μ² > 0 and the damped form below is taken.
-            let y = super::exact_or_nan(padded.lu().solve(&accel));
-            super::inertia_times(self.ws.mass_matrix(), &y, &mut self.torque);
-            self.report.damping_shift = 0.0;
-            return Ok(());
-        }
-
-        // τ = J_dᵀ W⁻¹ a.
-        let f = pose.mobility_solve(&accel);
-        for i in 0..n {
-            let mut t = 0.0;
-            for k in 0..dim {
-                t += pose.jacobian[(k, i)] * f[k];
-            }
-            self.torque[i] = t;
-        }
-        self.report.damping_shift = pose.shift;
-        if square {
-            return Ok(());
-        }
-        // + N z with z = τ_j − c: N z = z − J_dᵀ W⁻¹ J_d I⁻¹ z, and J_d I⁻¹ z is
-        // (I⁻¹ J_dᵀ)ᵀ z.
-        let coriolis = self.ws.coriolis();
-        let mut projected = Vector6::zeros();
-        for j in 0..n {
-            let z = self.joint_field_torque[j] - coriolis[j];
-            self.scratch[j] = z;
-            for k in 0..dim {
-                projected[k] += pose.mobility_columns[(j, k)] * z;
-            }
-        }
-        let lambda = pose.mobility_solve(&projected);
-        for i in 0..n {
-            let mut back = 0.0;
-            for k in 0..dim {
-                back += pose.jacobian[(k, i)] * lambda[k];
-            }
-            self.torque[i] += self.scratch[i] - back;
-        }
-        // The null-space kinetic energy ½ q̇ᵀ I q̇ − ½ (v, ω)ᵀ W⁻¹ (v, ω).
-        let task_kinetic = 0.5 * pose.velocity.dot(&pose.mobility_solve(&pose.velocity));
-        let inertia = self.ws.mass_matrix();
-        let mut joint_kinetic = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                joint_kinetic += 0.5 * qd[i] * inertia[(i, j)] * qd[j];
-            }
-        }
-        self.report.joint_kinetic_energy = (joint_kinetic - task_kinetic).max(0.0);
-        Ok(())
+        let sensed_force = if self.force_sensing() {
+            input.interface_force
+        } else {
+            Vector3::zeros()
+        };
+        let sensed = pose.task_vector(&sensed_force, &sensed_torque);
+        let mobility = pose.scaled_mobility::<D>();
+        let command = prediction::HeldCommand {
+            layout,
+            q: input.q,
+            qd: input.qd,
+            torque: &self.torque,
+            effort: &self.effort,
+            sensed: TaskVector::<D>::from_fn(|k, _| sensed[k]),
+            force: TaskVector::<D>::from_fn(|k, _| pose.loop_wrench[k]),
+            joint_torque: &self.joint_field_torque,
+            x: self.report.x,
+            orientation: pose.orientation,
+            kinetic,
+            mobility: (n > dim).then_some((&mobility, pose.shift)),
+            mass: &TaskVector::<D>::repeat(1.0),
+            base: self.base,
+            period: self.period,
+        };
+        self.predictor
+            .held_generation(&self.chain, &mut self.ws, &mut self.probe, &command)
+            .ok()
+            .filter(|g| g.is_finite())
     }
 }

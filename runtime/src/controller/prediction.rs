@@ -47,15 +47,19 @@
 //! generation, and damps it in the same tick, instead of waiting for the period to
 //! have generated it. The prediction allocates nothing.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
-use super::damped::shifted_solve;
-use super::singular::{conditioning, epsilon_of, null_space_shift, task_mobility};
+use super::damped::shifted_solve_of;
+use super::singular::{Layout, Probe, TaskMatrix, TaskVector};
 use crate::robot::{self, Chain, RobotError, Workspace};
 
-/// The held command of one tick, as the prediction needs it (controller model values).
+/// The held command of one tick, as the prediction needs it (controller model values),
+/// for the task `layout` ([`super::singular::Layout`]: the position task, or the pose
+/// task in its mass-scaled coordinates).
 #[derive(Clone, Copy, Debug)]
-pub struct HeldCommand<'a> {
+pub struct HeldCommand<'a, const D: usize> {
+    /// The task coordinates.
+    pub layout: Layout<D>,
     /// The state at the tick.
     pub q: &'a [f64],
     pub qd: &'a [f64],
@@ -63,23 +67,26 @@ pub struct HeldCommand<'a> {
     pub torque: &'a [f64],
     /// The effort limits, N·m or N.
     pub effort: &'a [f64],
-    /// The sensed interface force, N (zero with force sensing off), on the task axes.
-    pub sensed: Vector3<f64>,
-    /// The commanded end-point force whose power on the loop is `vᵀ F`, N.
-    pub force: Vector3<f64>,
+    /// The sensed interface force (and torque), N (N·m), on the task coordinates in
+    /// their own units, not scaled (zero with force sensing off).
+    pub sensed: TaskVector<D>,
+    /// The commanded task force (and torque) whose power on the loop is `V_dᵀ F`, N
+    /// (N·m), not scaled.
+    pub force: TaskVector<D>,
     /// The joint fields' torque the loop takes whole (square arm) or in its null space
     /// (redundant arm), N·m or N.
     pub joint_torque: &'a [f64],
-    /// The end-point at the tick, m (model, base included), and the loop's kinetic
-    /// storage K there, J.
+    /// The end-point at the tick, m (model, base included), its orientation, and the
+    /// loop's kinetic storage K there, J.
     pub x: Vector3<f64>,
+    pub orientation: UnitQuaternion<f64>,
     pub kinetic: f64,
     /// For a redundant arm, the task mobility and its damping shift at the tick (for
     /// `J̄_μ`); `None` for a square arm.
-    pub mobility: Option<(&'a nalgebra::Matrix3<f64>, f64)>,
-    /// The commanded masses, kg, the task axes and the end-point's base offset, m.
-    pub mass: &'a Vector3<f64>,
-    pub space: usize,
+    pub mobility: Option<(&'a TaskMatrix<D>, f64)>,
+    /// The commanded masses of the layout's coordinates (kg; 1 for the pose layout)
+    /// and the end-point's base offset, m.
+    pub mass: &'a TaskVector<D>,
     pub base: Vector3<f64>,
     /// The control period, s.
     pub period: f64,
@@ -111,81 +118,93 @@ impl Predictor {
 
     /// G, J: the generation of the held period `cmd` describes (see the module
     /// documentation), with `ws` the model's workspace at the tick's state and `probe`
-    /// scratch. Not finite when a number on the way is not.
+    /// scratch. Not finite when a number on the way is not. For the pose task the
+    /// displacement of the rotational coordinates is the rotation vector from the
+    /// tick's orientation to the period's end (world axes), the held rotational
+    /// fields' work `τ · Δθ`, and K⁺ includes `½ ω⁺ᵀ I ω⁺`.
     ///
     /// # Errors
     ///
     /// As [`robot::forward_dynamics`] at the predicted states.
-    pub fn held_generation(
+    pub fn held_generation<const D: usize>(
         &mut self,
         chain: &Chain,
         ws: &mut Workspace,
-        probe: &mut Workspace,
-        cmd: &HeldCommand,
+        probe: &mut Probe,
+        cmd: &HeldCommand<D>,
     ) -> Result<f64, RobotError> {
         let n = cmd.q.len();
         let dt = cmd.period;
+        let layout = &cmd.layout;
+        let dim = layout.dim();
         // The held joint force: the torque at the effort limits, plus Jᵀ F_int at the
         // tick (the torque holds −Jᵀ F_int; the plant adds the interface force back).
         let jacobian = ws.jacobian();
         for i in 0..n {
             let mut jt_f = 0.0;
-            for r in 0..cmd.space {
-                jt_f += jacobian[(r, i)] * cmd.sensed[r];
+            for k in 0..dim {
+                jt_f += jacobian[(layout.row(k).0, i)] * cmd.sensed[k];
             }
             self.tau[i] = cmd.torque[i].clamp(-cmd.effort[i], cmd.effort[i]) + jt_f;
         }
         // The midpoint step of eq. (11) under the held force.
-        let start = robot::forward_dynamics(chain, probe, cmd.q, cmd.qd, &self.tau)?;
+        let start = robot::forward_dynamics(chain, &mut probe.ws, cmd.q, cmd.qd, &self.tau)?;
         for i in 0..n {
             self.q_mid[i] = cmd.q[i] + 0.5 * dt * cmd.qd[i];
             self.qd_mid[i] = cmd.qd[i] + 0.5 * dt * start[i];
         }
-        let middle = robot::forward_dynamics(chain, probe, &self.q_mid, &self.qd_mid, &self.tau)?;
+        let middle =
+            robot::forward_dynamics(chain, &mut probe.ws, &self.q_mid, &self.qd_mid, &self.tau)?;
         for i in 0..n {
             self.q_next[i] = cmd.q[i] + dt * self.qd_mid[i];
             self.qd_next[i] = cmd.qd[i] + dt * middle[i];
         }
         // K⁺ at the end of the period, formed as the tick forms K.
-        let w = task_mobility(chain, probe, &self.q_next, cmd.space)?;
-        let epsilon = epsilon_of(conditioning(&w, cmd.mass, cmd.space));
-        let null_shift = cmd
-            .mobility
-            .map(|_| null_space_shift(&w, cmd.mass, cmd.space));
-        let full = robot::jacobian(chain, probe, &self.q_next)?;
-        let mut v = Vector3::zeros();
-        for (j, rate) in self.qd_next.iter().enumerate() {
-            for i in 0..cmd.space {
-                v[i] += full[(i, j)] * rate;
-            }
-        }
-        let mut x_next = probe.tip_position() + cmd.base;
-        for i in cmd.space..3 {
-            x_next[i] = 0.0;
+        let w = layout.mobility(chain, &mut probe.ws, &self.q_next, &mut probe.column)?;
+        let epsilon = layout.epsilon(layout.conditioning(&w, cmd.mass));
+        let null_shift = cmd.mobility.map(|_| layout.null_space_shift(&w, cmd.mass));
+        let full = robot::jacobian(chain, &mut probe.ws, &self.q_next)?;
+        let v = layout.velocity(full, &self.qd_next);
+        // The task displacement over the period, in the coordinates' own units.
+        let x_next = probe.ws.tip_position() + cmd.base;
+        let turn = if (0..dim).any(|k| layout.row(k).0 >= 3) {
+            (probe.ws.tip_orientation().quaternion * cmd.orientation.inverse()).scaled_axis()
+        } else {
+            Vector3::zeros()
+        };
+        let mut dx = TaskVector::<D>::zeros();
+        for k in 0..dim {
+            let row = layout.row(k).0;
+            dx[k] = if row < 3 {
+                x_next[row] - cmd.x[row]
+            } else {
+                turn[row - 3]
+            };
         }
         let twice_joint = quadratic(
-            robot::mass_matrix(chain, probe, &self.q_next)?,
+            robot::mass_matrix(chain, &mut probe.ws, &self.q_next)?,
             &self.qd_next,
         );
         let mut kinetic = 0.5 * v.dot(&v.component_mul(cmd.mass)) + 0.5 * epsilon * twice_joint;
         if let Some(shift) = null_shift {
-            let lambda_v = shifted_solve(&w, shift, &v);
+            let lambda_v = shifted_solve_of(&w, shift, &v);
             kinetic += 0.5 * (twice_joint - v.dot(&lambda_v)).max(0.0);
         }
         // The held fields' and port's work: F·Δx + F_int·Δx + τ_j·Δq_n.
-        let dx = x_next - cmd.x;
         let mut work = (cmd.force + cmd.sensed).dot(&dx);
         for i in 0..n {
             self.null_step[i] = 0.0;
         }
         if let Some((mobility, shift)) = cmd.mobility {
-            // J̄_μ Δx = I⁻¹ Jᵀ (W + μ²)⁻¹ Δx at the tick.
-            let momentum = shifted_solve(mobility, shift, &dx);
+            // J̄_μ Δx = I⁻¹ Ĵᵀ (W + μ²)⁻¹ Δx̂ at the tick (Δx̂ the layout's scaled Δx).
+            let scaled = TaskVector::<D>::from_fn(|k, _| layout.row(k).1 * dx[k]);
+            let momentum = shifted_solve_of(mobility, shift, &scaled);
             let jacobian = ws.jacobian();
             for i in 0..n {
                 let mut t = 0.0;
-                for r in 0..cmd.space {
-                    t += jacobian[(r, i)] * momentum[r];
+                for k in 0..dim {
+                    let (row, scale) = layout.row(k);
+                    t += scale * jacobian[(row, i)] * momentum[k];
                 }
                 self.null_step[i] = t;
             }
@@ -265,9 +284,13 @@ mod tests {
     /// storage of eq. (12) as written, away from the regularisation.
     fn end_point(chain: &Chain, q: &[f64], qd: &[f64], m: f64) -> (Vector3<f64>, f64) {
         let mut ws = Workspace::new(chain);
-        let w = task_mobility(chain, &mut ws, q, 2).unwrap();
-        let r = conditioning(&w, &Vector3::repeat(m), 2);
-        assert_eq!(epsilon_of(r), 0.0, "r = {r}: regularised at {q:?}");
+        let w = crate::controller::singular::task_mobility(chain, &mut ws, q, 2).unwrap();
+        let r = crate::controller::singular::conditioning(&w, &Vector3::repeat(m), 2);
+        assert_eq!(
+            crate::controller::singular::epsilon_of(r),
+            0.0,
+            "r = {r}: regularised at {q:?}"
+        );
         let j = robot::jacobian(chain, &mut ws, q).unwrap();
         let v = Vector3::new(
             j[(0, 0)] * qd[0] + j[(0, 1)] * qd[1],
@@ -320,13 +343,14 @@ mod tests {
         let predict = |dt: f64| {
             let mut ws = Workspace::new(&chain);
             robot::tick(&chain, &mut ws, &q, &qd).unwrap();
-            let mut probe = Workspace::new(&chain);
+            let mut probe = Probe::new(&chain);
             Predictor::new(2)
                 .held_generation(
                     &chain,
                     &mut ws,
                     &mut probe,
                     &HeldCommand {
+                        layout: Layout::position(2),
                         q: &q,
                         qd: &qd,
                         torque: &tau,
@@ -335,10 +359,10 @@ mod tests {
                         force,
                         joint_torque: &[0.0, 0.0],
                         x,
+                        orientation: UnitQuaternion::identity(),
                         kinetic,
                         mobility: None,
                         mass: &mass,
-                        space: 2,
                         base: Vector3::zeros(),
                         period: dt,
                     },

@@ -134,12 +134,55 @@
 //! verdict tolerates; every run of the sweep stays within its tolerance
 //! (`run_singular.rs`).
 //!
+//! **The pose task.** With the orientation commanded ([`super::pose`]) the task has
+//! `d = space + r` coordinates, the velocity `(v, ω) = J_d q̇` and the apparent inertia
+//! `M = diag(m, m, m, I, I, I)` of eq. (4) (`diag(m, m, I)` for the plane's (x, y, φ)),
+//! constant in world axes. Nothing above used that `x` is a position: the storage's
+//! rate needs only `d/dt (½ V_dᵀ M V_d) = V_dᵀ M (J_d q̈ + J̇_d q̇)`, true for any
+//! `V_d = J_d q̇` and constant M, holonomic or not (ω is not the rate of any three
+//! coordinates, and `J_ω` is no coordinate's Jacobian; `½ ωᵀ I ω` has no gyroscopic
+//! term because I is commanded constant in world axes, see [`super::pose`]). So (R)
+//! and (R') hold as written with `J → J_d`, `G → J̇_d q̇`, `F → (F, τ)` (the fields'
+//! force and torque) and `F_int → (f_int, τ_int)`, and the same derivation gives
+//! `dE/dt ≤ V_dᵀ F_int,d` with the storage
+//! `E = ½ vᵀ M v + ½ ωᵀ I ω + ½ q̇ᵀ P_μ q̇ + ½ ε q̇ᵀ I q̇ + U(x) + U_r(R) + U_j(q)`,
+//! the rotational fields' potential `U_r` included (their elastic torque is `−∂U_r`
+//! along ω, so `U̇_r = −ωᵀ τ_elastic`).
+//!
+//! W mixes units in the pose task (1/kg, 1/(kg·m), 1/(kg·m²)), and so would `W + μ² 1`
+//! and the eigenvalues of W. Both tasks are therefore formed in mass-scaled task
+//! coordinates, `V̂ = M^½ V_d`: the Jacobian `Ĵ = M^½ J_d`, the commanded inertia 1,
+//! the force `F̂ = M^-½ F_d`, the drift `Ĝ = M^½ J̇_d q̇` and the mobility
+//! `Ŵ = Ĵ I⁻¹ Ĵᵀ = M^½ W M^½`, dimensionless. Then `Ĵᵀ Ĵ = J_dᵀ M J_d`,
+//! `Ĵᵀ F̂ = J_dᵀ F_d`, `Ĵᵀ Ĝ = J_dᵀ M J̇_d q̇`, `½ V̂ᵀ V̂ = ½ V_dᵀ M V_d`, so (R) is
+//! unchanged, and (R')'s `Λ_μ = M^½ (Ŵ + μ² 1)⁻¹ M^½` with `μ² = ρ λ_max(Ŵ) (1 − r/ρ)²`
+//! (dimensionless) is the damped task inertia in the pose's units. r is taken per
+//! block of Ŵ (translation and rotation, [`Layout::conditioning`]), and the pose
+//! task in space switches on at its own [`POSE_THRESHOLD`]. The position task is the layout
+//! with `M^½` kept out of the Jacobian (its masses enter as `mass`, its W is
+//! `robot::mobility`'s and its shift in 1/kg, as before); the pose task is the layout
+//! of the task rows scaled by `√M` with `mass = 1` ([`Layout`]). One implementation
+//! serves both, over the task dimension `D` (3 for the position task and the plane's
+//! (x, y, φ), 6 for the pose in space).
+//!
+//! Near the wrist singularity of a 6-joint arm (the UR5's θ₅ = 0, two wrist axes on
+//! one line) the rotation block loses rank, at the elbow stretched and the shoulder
+//! over the base the translation block does: every one is a zero of r and gets ε and
+//! its held rate, the prediction and the passivity observer as the position task's
+//! do (`run_singular_pose.rs`).
+//!
 //! [`TickReport::joint_kinetic_energy`]: super::TickReport::joint_kinetic_energy
 
-use nalgebra::{DMatrix, DVector, Dyn, Matrix3, OMatrix, U3, Vector3};
+use nalgebra::{Const, DMatrix, DVector, Dyn, Matrix6xX, OMatrix, SMatrix, SVector};
 
-use super::damped::{eigenvalue_range, pad_unused, shifted_solve};
+use super::damped::{pad_unused_of, shifted_solve_of, symmetric_range};
 use crate::robot::{self, Chain, RobotError, Workspace, cholesky};
+
+/// A task matrix (`D × D`: the mobility, the closed loop's task block), a task vector
+/// and the task rows of the Jacobian (`D × n`), over the task dimension `D`.
+pub type TaskMatrix<const D: usize> = SMatrix<f64, D, D>;
+pub type TaskVector<const D: usize> = SVector<f64, D>;
+pub type TaskJacobian<const D: usize> = OMatrix<f64, Const<D>, Dyn>;
 
 /// ρ: the regularisation starts where the inverse condition number r of the
 /// mass-weighted mobility `M^½ W M^½` falls below 0.1 (the arm's apparent end-point
@@ -148,6 +191,17 @@ use crate::robot::{self, Chain, RobotError, Workspace, cholesky};
 /// as written spins the joints up (q̇ ~ v/σ_min(J)) before ε engages, and a 1 ms
 /// sample-and-hold then injects energy (`run_singular.rs`).
 pub const SINGULAR_THRESHOLD: f64 = 0.1;
+
+/// ρ for the pose task in space (6 coordinates; the plane's (x, y, φ) takes
+/// [`SINGULAR_THRESHOLD`]): r (see [`Layout::conditioning`]) of a 6-joint arm's
+/// rotation block is anisotropic in ordinary configurations, its three wrist joints
+/// moving very different inertias (measured: the UR5 at `ur5_carry.imp`'s start
+/// r = 0.068, at (0.3, −1.2, 1.5, −1.6, −1.4, 0.4) 0.067; the Panda at
+/// `panda_down.imp`'s and `panda_insert.imp`'s starts 0.16, the plane's 1:2:3 arm at
+/// `planar_end_angle.imp`'s 0.43), and ρ = 0.1 would regularise the UR5 everywhere.
+/// With ρ = 0.03 the UR5's ordinary configurations lie above 2ρ, where nothing is
+/// formed; its wrist at θ₅ = 0.1 rad has r = 0.010 (regularised), at 0.3 rad 0.015.
+pub const POSE_THRESHOLD: f64 = 0.03;
 
 /// ε at the singular configuration itself (r = 0): the closed loop has the arm's
 /// whole inertia in its singular direction, so that the end-point momentum the
@@ -158,6 +212,204 @@ pub const SINGULAR_INERTIA: f64 = 1.0;
 /// The joint-space step along q̇, rad (or m), of the central differences for ε̇ and
 /// `q̇ᵀ Ṗ_μ q̇`.
 const RATE_STEP: f64 = 1e-5;
+
+/// The task coordinates the regularisation acts on, over the task dimension `D`
+/// (see the module documentation, "The pose task"): for each coordinate the row of
+/// the spatial Jacobian behind it (0–2 linear, 3–5 angular) and its scale, and how
+/// many are used (`dim ≤ D`; the rest is padding).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout<const D: usize> {
+    rows: [usize; D],
+    scale: TaskVector<D>,
+    dim: usize,
+    /// The position task: W is `robot::mobility`'s, unscaled (the masses enter as
+    /// `mass`).
+    translational: bool,
+    /// ρ, where the regularisation starts: [`SINGULAR_THRESHOLD`] for the position
+    /// task, [`POSE_THRESHOLD`] for the pose task.
+    threshold: f64,
+}
+
+impl Layout<3> {
+    /// The position task in `space` (2 or 3) coordinates: the linear rows, unscaled.
+    pub fn position(space: usize) -> Self {
+        Self {
+            rows: [0, 1, 2],
+            scale: TaskVector::<3>::repeat(1.0),
+            dim: space,
+            translational: true,
+            threshold: SINGULAR_THRESHOLD,
+        }
+    }
+}
+
+impl<const D: usize> Layout<D> {
+    /// The pose task: the Jacobian rows `rows` (the first `dim` used), each scaled by
+    /// `scale` (√M: √kg for a linear row, √(kg·m²) for an angular one), the commanded
+    /// inertia then 1.
+    pub fn pose(rows: [usize; D], scale: TaskVector<D>, dim: usize) -> Self {
+        Self {
+            rows,
+            scale,
+            dim,
+            translational: false,
+            threshold: if dim == 6 {
+                POSE_THRESHOLD
+            } else {
+                SINGULAR_THRESHOLD
+            },
+        }
+    }
+
+    /// The task coordinates used.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// r, the inverse condition number the regularisation switches on by, of the task
+    /// mobility `w` ([`Layout::mobility`]) with commanded masses `mass`: for the
+    /// position task [`conditioning`]; for the pose task the smaller of the inverse
+    /// condition numbers of its two diagonal blocks, the rotational mobility `Ŵ_ωω`
+    /// and the Schur complement `S_v = Ŵ_vv − Ŵ_vω Ŵ_ωω⁻¹ Ŵ_ωv` (the inverse of the
+    /// task inertia's translational block, `S_v = (Λ̂_vv)⁻¹`).
+    ///
+    /// **Why not the whole Ŵ's.** The whole Ŵ's eigenvalues mix translation and
+    /// rotation: they depend on the ratio of the commanded m to the commanded I, and on
+    /// the point the linear velocity is taken at, through the coupling `v = v_c + ω ×
+    /// p`; a real arm's tool offset makes Ŵ ill-conditioned in ordinary
+    /// configurations (the UR5 at `ur5_carry.imp`'s start: 0.054 with the blocks each
+    /// divided by its mean diagonal, 0.046 at (0.3, −1.2, 1.5, −1.6, −1.4, 0.4); the
+    /// Panda 0.011), and ρ = 0.1 would regularise every tick of every pose task. Moving
+    /// the point by p transforms `W` as `T W Tᵀ` with `T = [1, −[p]×; 0, 1]`, which
+    /// leaves `W_ωω` and `(Λ_vv)⁻¹` unchanged; each block is in one unit, and the
+    /// commanded inertia, isotropic per block, scales it without changing its
+    /// conditioning. And `det W = det S_v · det W_ωω`, so r is zero exactly where J_d
+    /// loses rank: the rotation block at a wrist singularity, `S_v` at the elbow's and
+    /// the shoulder's. So r is the arm's, as the position task's is (for which it is
+    /// the same number, with no rotation block), scale-free and dimensionless; the
+    /// plane's (x, y, φ) switches on at the position task's ρ, the pose in space at
+    /// [`POSE_THRESHOLD`].
+    pub fn conditioning(&self, w: &TaskMatrix<D>, mass: &TaskVector<D>) -> f64 {
+        if self.translational {
+            return conditioning(w, mass, self.dim);
+        }
+        let (mut linear, mut angular) = ([0usize; 3], [0usize; 3]);
+        let (mut n_linear, mut n_angular) = (0, 0);
+        for k in 0..self.dim {
+            if self.rows[k] < 3 {
+                linear[n_linear] = k;
+                n_linear += 1;
+            } else {
+                angular[n_angular] = k;
+                n_angular += 1;
+            }
+        }
+        let block = |rows: &[usize], cols: &[usize]| {
+            nalgebra::Matrix3::from_fn(|i, j| {
+                if i < rows.len() && j < cols.len() {
+                    w[(rows[i], cols[j])]
+                } else {
+                    0.0
+                }
+            })
+        };
+        let (linear, angular) = (&linear[..n_linear], &angular[..n_angular]);
+        let mut rotation = block(angular, angular);
+        super::damped::pad_unused(&mut rotation, angular.len());
+        let Some(inverse) = rotation.try_inverse() else {
+            return 0.0;
+        };
+        let coupling = block(linear, angular);
+        let mut schur = block(linear, linear) - coupling * inverse * coupling.transpose();
+        super::damped::pad_unused(&mut schur, linear.len());
+        let ratio = |a: &nalgebra::Matrix3<f64>| {
+            let (smallest, largest) = super::damped::eigenvalue_range(a);
+            let r = smallest.max(0.0) / largest;
+            if r.is_finite() { r.min(1.0) } else { 0.0 }
+        };
+        ratio(&schur).min(ratio(&rotation))
+    }
+
+    /// μ² of (R') for the task mobility `w` and commanded masses `mass`:
+    /// [`null_space_shift`] with the layout's r and ρ.
+    pub fn null_space_shift(&self, w: &TaskMatrix<D>, mass: &TaskVector<D>) -> f64 {
+        shift_for(w, self.conditioning(w, mass), self.threshold)
+    }
+
+    /// ε for the inverse condition number r: `ε_max (1 − r/ρ)²` below the layout's ρ.
+    pub fn epsilon(&self, r: f64) -> f64 {
+        epsilon_below(r, self.threshold)
+    }
+
+    /// The layout's ρ.
+    pub fn threshold(&self) -> f64 {
+        self.threshold
+    }
+
+    /// The row of the spatial Jacobian behind coordinate `k`, and its scale.
+    pub fn row(&self, k: usize) -> (usize, f64) {
+        (self.rows[k], self.scale[k])
+    }
+
+    /// `Ĵ x` on the used coordinates, from the spatial Jacobian `full`.
+    pub fn velocity(&self, full: &Matrix6xX<f64>, x: &[f64]) -> TaskVector<D> {
+        let mut v = TaskVector::<D>::zeros();
+        for (j, x) in x.iter().enumerate() {
+            for k in 0..self.dim {
+                v[k] += self.scale[k] * full[(self.rows[k], j)] * x;
+            }
+        }
+        v
+    }
+
+    /// The task mobility at `q`, padded on unused coordinates so it stays invertible:
+    /// the translational `W = J I⁻¹ Jᵀ` (1/kg) of the position task, or the scaled
+    /// `Ŵ = Ĵ I⁻¹ Ĵᵀ` of the pose task (dimensionless; `column` holds n scratch values).
+    ///
+    /// # Errors
+    ///
+    /// As [`robot::mobility`].
+    pub fn mobility(
+        &self,
+        chain: &Chain,
+        ws: &mut Workspace,
+        q: &[f64],
+        column: &mut [f64],
+    ) -> Result<TaskMatrix<D>, RobotError> {
+        let mut w = TaskMatrix::<D>::zeros();
+        if self.translational {
+            let full = robot::mobility(chain, ws, q)?;
+            for i in 0..self.dim {
+                for j in 0..self.dim {
+                    w[(i, j)] = full[(i, j)];
+                }
+            }
+            pad_unused_of(&mut w, self.dim);
+            return Ok(w);
+        }
+        let n = chain.n_joints();
+        for b in 0..self.dim {
+            {
+                let full = robot::jacobian(chain, ws, q)?;
+                for j in 0..n {
+                    column[j] = self.scale[b] * full[(self.rows[b], j)];
+                }
+            }
+            robot::solve_mass_matrix(chain, ws, q, &mut column[..n])?;
+            let full = ws.jacobian();
+            for a in 0..=b {
+                let mut value = 0.0;
+                for j in 0..n {
+                    value += self.scale[a] * full[(self.rows[a], j)] * column[j];
+                }
+                w[(a, b)] = value;
+                w[(b, a)] = value;
+            }
+        }
+        pad_unused_of(&mut w, self.dim);
+        Ok(w)
+    }
+}
 
 /// The regularisation of one tick: ε (dimensionless) and its rate ε̇ (1/s), and the
 /// inverse condition number r it was formed from (dimensionless, see [`conditioning`]).
@@ -176,10 +428,15 @@ impl Regularisation {
         }
         0.5 * self.epsilon * quadratic(inertia, qd)
     }
+
+    /// Whether the loop is regularised: ε or its rate positive.
+    pub fn active(&self) -> bool {
+        self.epsilon > 0.0 || self.rate > 0.0
+    }
 }
 
 /// `xᵀ A x`.
-fn quadratic(a: &DMatrix<f64>, x: &[f64]) -> f64 {
+pub(super) fn quadratic(a: &DMatrix<f64>, x: &[f64]) -> f64 {
     let n = x.len();
     let mut e = 0.0;
     for i in 0..n {
@@ -190,9 +447,9 @@ fn quadratic(a: &DMatrix<f64>, x: &[f64]) -> f64 {
     e
 }
 
-/// The mobility W = J I⁻¹ Jᵀ (eq. 12's inverse end-point inertia, 1/kg) restricted
-/// to the first `space` task axes: rows and columns of unused axes cleared, then
-/// padded so W stays invertible.
+/// The position task's mobility W = J I⁻¹ Jᵀ (eq. 12's inverse end-point inertia,
+/// 1/kg) restricted to the first `space` task axes: rows and columns of unused axes
+/// cleared, then padded so W stays invertible ([`Layout::position`]).
 ///
 /// # Errors
 ///
@@ -202,30 +459,23 @@ pub fn task_mobility(
     ws: &mut Workspace,
     q: &[f64],
     space: usize,
-) -> Result<Matrix3<f64>, RobotError> {
-    let mut w = *robot::mobility(chain, ws, q)?;
-    for i in space..3 {
-        for j in 0..3 {
-            w[(i, j)] = 0.0;
-            w[(j, i)] = 0.0;
-        }
-    }
-    pad_unused(&mut w, space);
-    Ok(w)
+) -> Result<TaskMatrix<3>, RobotError> {
+    Layout::position(space).mobility(chain, ws, q, &mut [])
 }
 
 /// r = λ_min / λ_max of `M^½ W M^½` for a task mobility `w` (padded, see
-/// [`task_mobility`]) and commanded masses `mass`, kg: dimensionless, in [0, 1],
-/// zero at a singular configuration and unchanged when the arm is scaled.
-pub fn conditioning(w: &Matrix3<f64>, mass: &Vector3<f64>, space: usize) -> f64 {
-    let mut scaled = Matrix3::zeros();
-    for i in 0..space {
-        for j in 0..space {
+/// [`Layout::mobility`]) and commanded masses `mass` (kg; 1 for the pose layout,
+/// whose Ŵ is scaled already): dimensionless, in [0, 1], zero at a singular
+/// configuration and unchanged when the arm is scaled.
+pub fn conditioning<const D: usize>(w: &TaskMatrix<D>, mass: &TaskVector<D>, dim: usize) -> f64 {
+    let mut scaled = TaskMatrix::<D>::zeros();
+    for i in 0..dim {
+        for j in 0..dim {
             scaled[(i, j)] = mass[i].sqrt() * w[(i, j)] * mass[j].sqrt();
         }
     }
-    pad_unused(&mut scaled, space);
-    let (smallest, largest) = eigenvalue_range(&scaled);
+    pad_unused_of(&mut scaled, dim);
+    let (smallest, largest) = symmetric_range(&scaled);
     let r = smallest.max(0.0) / largest;
     if r.is_finite() { r.min(1.0) } else { 0.0 }
 }
@@ -233,33 +483,85 @@ pub fn conditioning(w: &Matrix3<f64>, mass: &Vector3<f64>, space: usize) -> f64 
 /// ε for the inverse condition number r: `ε_max (1 − r/ρ)²` below ρ, zero above
 /// (continuous, with a continuous slope, at ρ).
 pub fn epsilon_of(r: f64) -> f64 {
-    let below = (1.0 - r / SINGULAR_THRESHOLD).max(0.0);
+    epsilon_below(r, SINGULAR_THRESHOLD)
+}
+
+/// `ε_max (1 − r/ρ)²` below `threshold` = ρ, zero above.
+fn epsilon_below(r: f64, threshold: f64) -> f64 {
+    let below = (1.0 - r / threshold).max(0.0);
     SINGULAR_INERTIA * below * below
 }
 
-/// μ², 1/kg: the diagonal shift a redundant arm's task mobility W is inverted with,
+/// μ²: the diagonal shift a redundant arm's task mobility W is inverted with (1/kg
+/// for the position task, dimensionless for the pose task's Ŵ),
 /// `μ² = ρ λ_max(W) (1 − r/ρ)²` below the threshold and zero above (continuous, with a
 /// continuous slope), so that `Λ_μ = (W + μ²)⁻¹` and with it the closed loop's
 /// inertia `P_μ` change as smoothly as ε does, over the same configurations: a
 /// narrower onset makes `Ṗ_μ` too fast for the control period.
-pub fn null_space_shift(w: &Matrix3<f64>, mass: &Vector3<f64>, space: usize) -> f64 {
-    let r = conditioning(w, mass, space);
-    let (_, largest) = eigenvalue_range(w);
-    let below = (1.0 - r / SINGULAR_THRESHOLD).max(0.0);
-    let shift = SINGULAR_THRESHOLD * largest * below * below;
+pub fn null_space_shift<const D: usize>(
+    w: &TaskMatrix<D>,
+    mass: &TaskVector<D>,
+    dim: usize,
+) -> f64 {
+    shift_for(w, conditioning(w, mass, dim), SINGULAR_THRESHOLD)
+}
+
+/// `ρ λ_max(W) (1 − r/ρ)²` for the inverse condition number r and ρ = `threshold`.
+fn shift_for<const D: usize>(w: &TaskMatrix<D>, r: f64, threshold: f64) -> f64 {
+    let (_, largest) = symmetric_range(w);
+    let below = (1.0 - r / threshold).max(0.0);
+    let shift = threshold * largest * below * below;
     if shift.is_finite() { shift } else { 1.0 }
 }
 
-/// ε at `q`.
-fn epsilon_at(
-    chain: &Chain,
-    ws: &mut Workspace,
-    q: &[f64],
-    mass: &Vector3<f64>,
-    space: usize,
-) -> Result<f64, RobotError> {
-    let w = task_mobility(chain, ws, q, space)?;
-    Ok(epsilon_of(conditioning(&w, mass, space)))
+/// The scratch the probes of the regularisation's rates use: a second workspace, the
+/// probed joint state and one joint-space column.
+#[derive(Clone, Debug)]
+pub struct Probe {
+    pub ws: Workspace,
+    pub q: Vec<f64>,
+    pub column: Vec<f64>,
+}
+
+impl Probe {
+    /// Scratch for `chain`.
+    pub fn new(chain: &Chain) -> Self {
+        let n = chain.n_joints();
+        Self {
+            ws: Workspace::new(chain),
+            q: vec![0.0; n],
+            column: vec![0.0; n],
+        }
+    }
+
+    /// ε at `q` (the probed state is `q` itself, not [`Probe::q`]).
+    fn epsilon_at<const D: usize>(
+        &mut self,
+        layout: &Layout<D>,
+        chain: &Chain,
+        q: &[f64],
+        mass: &TaskVector<D>,
+    ) -> Result<f64, RobotError> {
+        let w = layout.mobility(chain, &mut self.ws, q, &mut self.column)?;
+        Ok(layout.epsilon(layout.conditioning(&w, mass)))
+    }
+
+    /// ε at `q + step q̇`.
+    fn epsilon_along<const D: usize>(
+        &mut self,
+        layout: &Layout<D>,
+        chain: &Chain,
+        q: &[f64],
+        qd: &[f64],
+        step: f64,
+        mass: &TaskVector<D>,
+    ) -> Result<f64, RobotError> {
+        let mut probe_q = std::mem::take(&mut self.q);
+        probe_state(&mut probe_q, q, qd, step);
+        let epsilon = self.epsilon_at(layout, chain, &probe_q, mass);
+        self.q = probe_q;
+        epsilon
+    }
 }
 
 /// The step h (s) of a central difference along `qd`: [`RATE_STEP`] over the fastest
@@ -276,41 +578,59 @@ fn probe_state(probe_q: &mut [f64], q: &[f64], qd: &[f64], step: f64) {
     }
 }
 
-/// ε and ε̇ at the state (`q`, `qd`); ε̇ by a central difference along `qd`, formed
-/// only near the threshold, with `probe` and `probe_q` as scratch. With the control
-/// period known (`period > 0`, s), ε̇ is at least the held rate
-/// [`held_epsilon_rate`]: what ε grows by over the period the torque is held.
+/// ε and ε̇ at the state (`q`, `qd`) for the task `layout` with commanded masses
+/// `mass` (1 for the pose layout); ε̇ by a central difference along `qd`, formed only
+/// near the threshold, with `probe` as scratch. With the control period known
+/// (`period > 0`, s), ε̇ is at least the held rate [`held_epsilon_rate`]: what ε grows
+/// by over the period the torque is held.
 ///
 /// # Errors
 ///
 /// As [`robot::mobility`].
 #[allow(clippy::too_many_arguments)]
-pub fn regularisation(
+pub fn regularisation<const D: usize>(
+    layout: &Layout<D>,
     chain: &Chain,
     ws: &mut Workspace,
-    probe: &mut Workspace,
-    probe_q: &mut [f64],
+    probe: &mut Probe,
     q: &[f64],
     qd: &[f64],
-    mass: &Vector3<f64>,
-    space: usize,
+    mass: &TaskVector<D>,
     period: f64,
 ) -> Result<Regularisation, RobotError> {
-    let w = task_mobility(chain, ws, q, space)?;
-    let r = conditioning(&w, mass, space);
-    let epsilon = epsilon_of(r);
-    let held = held_epsilon_rate(chain, probe, probe_q, q, qd, mass, space, period, epsilon)?;
-    let Some(h) = rate_step(qd).filter(|_| r < 2.0 * SINGULAR_THRESHOLD) else {
+    let w = layout.mobility(chain, ws, q, &mut probe.column)?;
+    regularisation_at(&w, layout, chain, probe, q, qd, mass, period)
+}
+
+/// [`regularisation`] with the task mobility `w` at `q` already formed (the pose
+/// task forms it in its kinematics stage).
+///
+/// # Errors
+///
+/// As [`robot::mobility`].
+#[allow(clippy::too_many_arguments)]
+pub fn regularisation_at<const D: usize>(
+    w: &TaskMatrix<D>,
+    layout: &Layout<D>,
+    chain: &Chain,
+    probe: &mut Probe,
+    q: &[f64],
+    qd: &[f64],
+    mass: &TaskVector<D>,
+    period: f64,
+) -> Result<Regularisation, RobotError> {
+    let r = layout.conditioning(w, mass);
+    let epsilon = layout.epsilon(r);
+    let held = held_epsilon_rate(layout, chain, probe, q, qd, mass, period, epsilon)?;
+    let Some(h) = rate_step(qd).filter(|_| r < 2.0 * layout.threshold) else {
         return Ok(Regularisation {
             epsilon,
             rate: held,
             conditioning: r,
         });
     };
-    probe_state(probe_q, q, qd, h);
-    let ahead = epsilon_at(chain, probe, probe_q, mass, space)?;
-    probe_state(probe_q, q, qd, -h);
-    let behind = epsilon_at(chain, probe, probe_q, mass, space)?;
+    let ahead = probe.epsilon_along(layout, chain, q, qd, h, mass)?;
+    let behind = probe.epsilon_along(layout, chain, q, qd, -h, mass)?;
     Ok(Regularisation {
         epsilon,
         rate: ((ahead - behind) / (2.0 * h)).max(held),
@@ -333,56 +653,56 @@ pub fn regularisation(
 /// forward difference over the held period pays for the period's whole growth; as
 /// dt → 0 it is the instantaneous rate, so (R) in continuous time is unchanged.
 #[allow(clippy::too_many_arguments)]
-fn held_epsilon_rate(
+fn held_epsilon_rate<const D: usize>(
+    layout: &Layout<D>,
     chain: &Chain,
-    probe: &mut Workspace,
-    probe_q: &mut [f64],
+    probe: &mut Probe,
     q: &[f64],
     qd: &[f64],
-    mass: &Vector3<f64>,
-    space: usize,
+    mass: &TaskVector<D>,
     period: f64,
     epsilon: f64,
 ) -> Result<f64, RobotError> {
     if !(period.is_finite() && period > 0.0) || qd.iter().all(|v| *v == 0.0) {
         return Ok(0.0);
     }
-    probe_state(probe_q, q, qd, period);
-    let later = epsilon_at(chain, probe, probe_q, mass, space)?;
+    let later = probe.epsilon_along(layout, chain, q, qd, period, mass)?;
     Ok(((later - epsilon) / period).max(0.0))
 }
 
 /// q̈ of (R): `B⁻¹ (Jᵀ force + τ_j − Jᵀ M G − ε c − ½ ε̇⁺ I q̇)` with
-/// `B = Jᵀ M J + ε I`; `jp` is J padded on unused axes (3 × 3), `force` the
-/// end-point force F + F_int (N), `tau_joint` the joint fields' torque.
+/// `B = Jᵀ M J + ε I`; `jp` is the task Jacobian padded to `D × D` (unused
+/// coordinates and joints padded with the identity; the pose layout's Ĵ, its masses
+/// 1), `force` the end-point force F + F_int (N; the pose layout's F̂),
+/// `tau_joint` the joint fields' torque, `dim` the task coordinates used.
 #[allow(clippy::too_many_arguments)]
-pub fn regularised_acceleration(
-    jp: &Matrix3<f64>,
+pub fn regularised_acceleration<const D: usize>(
+    jp: &TaskMatrix<D>,
     inertia: &DMatrix<f64>,
     coriolis: &DVector<f64>,
     qd: &[f64],
-    mass: &Vector3<f64>,
-    force: Vector3<f64>,
-    tau_joint: Vector3<f64>,
-    drift: Vector3<f64>,
+    mass: &TaskVector<D>,
+    force: TaskVector<D>,
+    tau_joint: TaskVector<D>,
+    drift: TaskVector<D>,
     regularisation: &Regularisation,
-    space: usize,
-) -> Vector3<f64> {
+    dim: usize,
+) -> TaskVector<D> {
     let n = qd.len();
     let epsilon = regularisation.epsilon;
     let damping = 0.5 * regularisation.rate.max(0.0);
-    let mut b = Matrix3::identity();
-    let mut rhs = Vector3::zeros();
+    let mut b = TaskMatrix::<D>::identity();
+    let mut rhs = TaskVector::<D>::zeros();
     for i in 0..n {
         for j in 0..n {
             let mut task = 0.0;
-            for r in 0..space {
+            for r in 0..dim {
                 task += jp[(r, i)] * mass[r] * jp[(r, j)];
             }
             b[(i, j)] = task + epsilon * inertia[(i, j)];
         }
         let mut t = tau_joint[i] - epsilon * coriolis[i];
-        for r in 0..space {
+        for r in 0..dim {
             t += jp[(r, i)] * (force[r] - mass[r] * drift[r]);
         }
         for j in 0..n {
@@ -390,28 +710,29 @@ pub fn regularised_acceleration(
         }
         rhs[i] = t;
     }
-    shifted_solve(&b, 0.0, &rhs)
+    shifted_solve_of(&b, 0.0, &rhs)
 }
 
 /// What the redundant arm's closed loop (R') needs of a tick, besides the model's
-/// workspace at the state: the state, the task-space Jacobian (rows beyond the task
-/// space zero), the task mobility W and its damping shift μ² (as the velocity split
-/// used them), the null-space velocity `q̇_n = q̇ − J̄_μ v`, the commanded masses (kg),
-/// the end-point force `F + F_int` (N), the joint fields' torque (at `q̇_n`) and the
-/// drift `G = J̇ q̇` (m/s²).
+/// workspace at the state: the task `layout`, the state, the task Jacobian (the
+/// layout's rows, rows beyond its `dim` zero), the task mobility W and its damping
+/// shift μ² (as the velocity split used them), the null-space velocity
+/// `q̇_n = q̇ − J̄_μ v`, the commanded masses (kg; 1 for the pose layout), the
+/// end-point force `F + F_int` (N; F̂ for the pose layout), the joint fields' torque
+/// (at `q̇_n`) and the drift `G = J̇ q̇` (m/s²; Ĝ for the pose layout).
 #[derive(Clone, Copy, Debug)]
-pub struct RedundantTick<'a> {
+pub struct RedundantTick<'a, const D: usize> {
+    pub layout: Layout<D>,
     pub q: &'a [f64],
     pub qd: &'a [f64],
-    pub jacobian: &'a OMatrix<f64, U3, Dyn>,
-    pub mobility: &'a Matrix3<f64>,
+    pub jacobian: &'a TaskJacobian<D>,
+    pub mobility: &'a TaskMatrix<D>,
     pub shift: f64,
     pub null_qd: &'a [f64],
-    pub mass: &'a Vector3<f64>,
-    pub force: Vector3<f64>,
+    pub mass: &'a TaskVector<D>,
+    pub force: TaskVector<D>,
     pub tau_joint: &'a [f64],
-    pub drift: Vector3<f64>,
-    pub space: usize,
+    pub drift: TaskVector<D>,
     /// The control period, s (zero when not known): ε̇ is at least its held rate
     /// ([`held_epsilon_rate`]).
     pub period: f64,
@@ -431,7 +752,6 @@ pub struct RedundantLoop {
     b: DMatrix<f64>,
     rhs: Vec<f64>,
     z: Vec<f64>,
-    probe_q: Vec<f64>,
 }
 
 impl RedundantLoop {
@@ -441,7 +761,6 @@ impl RedundantLoop {
             b: DMatrix::zeros(n_joints, n_joints),
             rhs: vec![0.0; n_joints],
             z: vec![0.0; n_joints],
-            probe_q: vec![0.0; n_joints],
         }
     }
 
@@ -454,56 +773,47 @@ impl RedundantLoop {
     /// construction: only numbers that are not finite fail) gives a NaN `qdd`, which
     /// the tick's torque check refuses; so does a rate or a κ that is not finite (it is
     /// not replaced by zero, which would drop its term from the torque silently).
-    pub fn acceleration(
+    pub fn acceleration<const D: usize>(
         &mut self,
         chain: &Chain,
         ws: &mut Workspace,
-        probe: &mut Workspace,
-        tick: &RedundantTick,
+        probe: &mut Probe,
+        tick: &RedundantTick<D>,
         qdd: &mut [f64],
     ) -> Result<RedundantResult, RobotError> {
         let n = tick.q.len();
-        let space = tick.space;
+        let dim = tick.layout.dim;
         let jac = tick.jacobian;
         let lambda = damped_inverse(tick.mobility, tick.shift);
-        let r = conditioning(tick.mobility, tick.mass, space);
-        let epsilon = epsilon_of(r);
+        let r = tick.layout.conditioning(tick.mobility, tick.mass);
+        let epsilon = tick.layout.epsilon(r);
         let inertia = ws.mass_matrix();
         // 2 T_n = q̇ᵀ P_μ q̇ = q̇ᵀ I q̇ − vᵀ Λ_μ v at the state, and the rates of it and
         // of ε along q̇ by central differences.
-        let v = velocity(jac, tick.qd, space);
+        let v = velocity(jac, tick.qd, dim);
         let kinetic = quadratic(inertia, tick.qd);
         let null_twice = (kinetic - v.dot(&(lambda * v))).max(0.0);
         let (mut p_rate, mut epsilon_rate) = (0.0, 0.0);
         if let Some(h) = rate_step(tick.qd) {
-            probe_state(&mut self.probe_q, tick.q, tick.qd, h);
-            let ahead = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
-            probe_state(&mut self.probe_q, tick.q, tick.qd, -h);
-            let behind = probe_values(chain, probe, &self.probe_q, tick.qd, tick.mass, space)?;
+            let ahead = probe_values(chain, probe, tick, h)?;
+            let behind = probe_values(chain, probe, tick, -h)?;
             p_rate = (ahead.0 - behind.0) / (2.0 * h);
             epsilon_rate = (ahead.1 - behind.1) / (2.0 * h);
         }
         epsilon_rate = epsilon_rate.max(held_epsilon_rate(
+            &tick.layout,
             chain,
             probe,
-            &mut self.probe_q,
             tick.q,
             tick.qd,
             tick.mass,
-            space,
             tick.period,
             epsilon,
         )?);
         // The held rate of the null-space inertia (see [`held_null_space_rate`]): the
         // part of the period's growth of ½ q̇ᵀ P_μ q̇ that κ's rate at the tick does not
         // pay for is paid by the joint damper of ε̇, like ε's own growth.
-        let null_rate = held_null_space_rate(
-            chain,
-            probe,
-            &mut self.probe_q,
-            tick,
-            kinetic - v.dot(&(lambda * v)),
-        )?;
+        let null_rate = held_null_space_rate(chain, probe, tick, kinetic - v.dot(&(lambda * v)))?;
         if let Some(held) = null_rate
             && kinetic > 0.0
         {
@@ -535,7 +845,7 @@ impl RedundantLoop {
         }
         self.rhs.copy_from_slice(&self.z);
         robot::solve_mass_matrix(chain, ws, tick.q, &mut self.rhs)?;
-        let jz = velocity(jac, &self.rhs, space);
+        let jz = velocity(jac, &self.rhs, dim);
         let back = lambda * jz;
         let inertia = ws.mass_matrix();
         let coriolis = ws.coriolis();
@@ -544,8 +854,8 @@ impl RedundantLoop {
         for i in 0..n {
             for j in 0..n {
                 let mut task = 0.0;
-                for a in 0..space {
-                    for c in 0..space {
+                for a in 0..dim {
+                    for c in 0..dim {
                         let m = if a == c { tick.mass[a] } else { 0.0 };
                         task += jac[(a, i)] * (m - lambda[(a, c)]) * jac[(c, j)];
                     }
@@ -553,7 +863,7 @@ impl RedundantLoop {
                 self.b[(i, j)] = task + (1.0 + epsilon) * inertia[(i, j)];
             }
             let mut t = self.z[i] - epsilon * coriolis[i];
-            for a in 0..space {
+            for a in 0..dim {
                 t += jac[(a, i)] * (tick.force[a] - tick.mass[a] * tick.drift[a] - back[a]);
             }
             for j in 0..n {
@@ -585,18 +895,18 @@ impl RedundantLoop {
 /// `(W + μ² 1)⁻¹`, or NaN if it cannot be formed (never for a finite padded mobility:
 /// μ² > 0 wherever W is singular), which the tick's torque check refuses with a coded
 /// fault; never a silent zero.
-fn damped_inverse(w: &Matrix3<f64>, shift: f64) -> Matrix3<f64> {
-    (w + Matrix3::identity() * shift)
+pub(super) fn damped_inverse<const D: usize>(w: &TaskMatrix<D>, shift: f64) -> TaskMatrix<D> {
+    (w + TaskMatrix::<D>::identity() * shift)
         .try_inverse()
         .filter(|m| m.iter().all(|x| x.is_finite()))
-        .unwrap_or_else(|| Matrix3::repeat(f64::NAN))
+        .unwrap_or_else(|| TaskMatrix::<D>::repeat(f64::NAN))
 }
 
-/// `J x` on the task axes.
-fn velocity(jac: &OMatrix<f64, U3, Dyn>, x: &[f64], space: usize) -> Vector3<f64> {
-    let mut v = Vector3::zeros();
+/// `J x` on the task coordinates used.
+fn velocity<const D: usize>(jac: &TaskJacobian<D>, x: &[f64], dim: usize) -> TaskVector<D> {
+    let mut v = TaskVector::<D>::zeros();
     for (j, x) in x.iter().enumerate() {
-        for i in 0..space {
+        for i in 0..dim {
             v[i] += jac[(i, j)] * x;
         }
     }
@@ -624,58 +934,50 @@ fn velocity(jac: &OMatrix<f64, U3, Dyn>, x: &[f64], space: usize) -> Vector3<f64
 /// in continuous time is unchanged. Damping rather than a larger κ: κ acts along
 /// `I q̇_n` alone and cannot remove the energy where the null-space velocity is
 /// small, which is where `P_μ` grows fastest (q̇ᵀ P_μ(q') q̇ has its minimum at q).
-fn held_null_space_rate(
+fn held_null_space_rate<const D: usize>(
     chain: &Chain,
-    probe: &mut Workspace,
-    probe_q: &mut [f64],
-    tick: &RedundantTick,
+    probe: &mut Probe,
+    tick: &RedundantTick<D>,
     at_tick: f64,
 ) -> Result<Option<f64>, RobotError> {
     let period = tick.period;
     if !(period.is_finite() && period > 0.0) || tick.qd.iter().all(|v| *v == 0.0) {
         return Ok(None);
     }
-    probe_state(probe_q, tick.q, tick.qd, period);
-    let (later, _, shift) =
-        probe_values_with_shift(chain, probe, probe_q, tick.qd, tick.mass, tick.space)?;
+    let (later, _, shift) = probe_values_with_shift(chain, probe, tick, period)?;
     if tick.shift <= 0.0 && shift <= 0.0 {
         return Ok(None);
     }
     Ok(Some((later - at_tick) / period))
 }
 
-/// At a probed configuration `q'`: `q̇ᵀ P_μ(q') q̇` (with its own μ²) and ε(q').
-fn probe_values(
+/// At the probed configuration `q' = q + step q̇`: `q̇ᵀ P_μ(q') q̇` (with its own μ²)
+/// and ε(q').
+fn probe_values<const D: usize>(
     chain: &Chain,
-    probe: &mut Workspace,
-    q: &[f64],
-    qd: &[f64],
-    mass: &Vector3<f64>,
-    space: usize,
+    probe: &mut Probe,
+    tick: &RedundantTick<D>,
+    step: f64,
 ) -> Result<(f64, f64), RobotError> {
-    probe_values_with_shift(chain, probe, q, qd, mass, space).map(|(p, e, _)| (p, e))
+    probe_values_with_shift(chain, probe, tick, step).map(|(p, e, _)| (p, e))
 }
 
 /// [`probe_values`] and the μ² at `q'`.
-fn probe_values_with_shift(
+fn probe_values_with_shift<const D: usize>(
     chain: &Chain,
-    probe: &mut Workspace,
-    q: &[f64],
-    qd: &[f64],
-    mass: &Vector3<f64>,
-    space: usize,
+    probe: &mut Probe,
+    tick: &RedundantTick<D>,
+    step: f64,
 ) -> Result<(f64, f64, f64), RobotError> {
-    let w = task_mobility(chain, probe, q, space)?;
-    let shift = null_space_shift(&w, mass, space);
+    let layout = &tick.layout;
+    probe_state(&mut probe.q, tick.q, tick.qd, step);
+    let w = layout.mobility(chain, &mut probe.ws, &probe.q, &mut probe.column)?;
+    let r = layout.conditioning(&w, tick.mass);
+    let shift = shift_for(&w, r, layout.threshold);
     let lambda = damped_inverse(&w, shift);
-    let epsilon = epsilon_of(conditioning(&w, mass, space));
-    let full = robot::jacobian(chain, probe, q)?;
-    let mut v = Vector3::zeros();
-    for (j, x) in qd.iter().enumerate() {
-        for i in 0..space {
-            v[i] += full[(i, j)] * x;
-        }
-    }
-    let kinetic = quadratic(robot::mass_matrix(chain, probe, q)?, qd);
+    let epsilon = layout.epsilon(r);
+    let full = robot::jacobian(chain, &mut probe.ws, &probe.q)?;
+    let v = layout.velocity(full, tick.qd);
+    let kinetic = quadratic(robot::mass_matrix(chain, &mut probe.ws, &probe.q)?, tick.qd);
     Ok((kinetic - v.dot(&(lambda * v)), epsilon, shift))
 }
