@@ -14,14 +14,33 @@ const EXAMPLES: &[(&str, &[&str])] = &[
     ),
     ("moving_invader", &["home", "ball_keepout"]),
     ("obstacle_avoidance", &["obstacle"]),
+    ("panda_down", &["grasp"]),
+    ("panda_place", &["above", "post", "set", "fixture"]),
     ("panda_reach", &["grasp", "fixture"]),
     ("panda_insert", &["peg"]),
+    (
+        "peg_in_hole",
+        &[
+            "above",
+            "down",
+            "guide",
+            "home",
+            "keep",
+            "left",
+            "right",
+            "bottom",
+            "bevel_left",
+            "bevel_right",
+        ],
+    ),
     ("pick_and_place", &["over_part", "at_part", "below", "post"]),
+    ("planar_end_angle", &["hold"]),
     ("redundant_arm", &["target"]),
     ("spherical_arm", &["drop", "post"]),
     ("target_acquisition", &["target"]),
     ("target_and_obstacle", &["goal", "rock"]),
     ("tolerance_gains", &["hold"]),
+    ("ur5_carry", &["tool"]),
     ("wiping", &["top", "down", "hold"]),
 ];
 
@@ -199,9 +218,9 @@ fn gyration_draws_ellipses_and_the_self_motion_of_the_redundant_arm() {
         let doc = parse(&svg);
         let ellipses = count(&doc, "polyline", ELLIPSE);
         let texts = texts(&doc);
-        if *name == "redundant_arm" {
-            // Six along the motion (0 … 0.5 s) and Fig. 5 b–d: three
-            // configurations, one end-point.
+        if matches!(*name, "redundant_arm" | "planar_end_angle") {
+            // The 1:2:3 arms: six along the motion (0 … 0.5 s) and Fig. 5 b–d:
+            // three configurations, one end-point.
             assert_eq!(ellipses, 6 + 3, "{name}");
             for panel in ["(b) q = (", "(c) q = (", "(d) q = ("] {
                 assert!(texts.iter().any(|t| t.starts_with(panel)), "{texts:?}");

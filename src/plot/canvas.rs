@@ -322,12 +322,10 @@ fn crosses(p: (f64, f64), q: (f64, f64), b: &PixelBox) -> bool {
     true
 }
 
-/// The names of a chart, placed together: none leaves the plotting area, overlaps
-/// another or covers a marked point, and each keeps off the drawn data (contour
-/// lines, arms, paths, outlines) where any place near its point allows. Each is
-/// tried at positions around its point; one that crosses no data line wins over any
-/// that does, then fewer light marks (arrows) and nearness decide; a name set away
-/// from its point gets a thin leader line to it.
+/// The names of a chart, placed together by [`place`]: no name leaves the plotting
+/// area, overlaps another name or covers a marked point, no name lies over a drawn
+/// line (contour lines, arms, paths, outlines, leaders) and no leader crosses a name.
+/// A name set away from its point gets a thin leader line to it.
 #[derive(Default)]
 pub struct Labels {
     pending: Vec<(String, Point, RGBColor)>,
@@ -346,8 +344,9 @@ impl Labels {
         }
     }
 
-    /// A drawn polyline (m) that labels should keep off; `weight` is what crossing
-    /// one of its segments costs (an arm more than a contour line).
+    /// A drawn polyline (m) that labels must keep off; `weight` is what crossing one
+    /// of its segments costs: 1 or more for a data line (never crossed), less for a
+    /// light mark (an arrow, crossed only to break a tie, see [`place`]).
     pub fn avoid(&mut self, line: &[Point], weight: f64) {
         if line.len() > 1 {
             self.data.push((line.to_vec(), weight));
@@ -375,7 +374,7 @@ impl Labels {
                 (x - 5.0, y - 5.0, x + 5.0, y + 5.0)
             })
             .collect();
-        let mut segments: Vec<Segment> = self
+        let segments: Vec<Segment> = self
             .data
             .iter()
             .flat_map(|(line, weight)| {
@@ -386,109 +385,35 @@ impl Labels {
                 p.0.is_finite() && p.1.is_finite() && q.0.is_finite() && q.1.is_finite()
             })
             .collect();
-        let mut taken: Vec<PixelBox> = Vec::new();
-        let mut placed: Vec<(String, PixelBox, RGBColor)> = Vec::new();
-        let mut leaders: Vec<(Pixel, Pixel, RGBColor)> = Vec::new();
-        for (name, at, colour) in std::mem::take(&mut self.pending) {
-            let (w, h) = text_box(&name, LABEL_SIZE);
-            let (x, y) = pixel(at);
-            let free = |b: &PixelBox| {
-                b.0 >= area.0
-                    && b.1 >= area.1
-                    && b.2 <= area.2
-                    && b.3 <= area.3
-                    && !taken.iter().any(|t| overlaps(t, b))
-                    && !marks.iter().any(|m| overlaps(m, b))
-            };
-            // Only the segments that can reach a candidate are looked at.
-            let reach = RING_STEP * f64::from(RINGS) + w + h;
-            let near: Vec<&Segment> = segments
-                .iter()
-                .filter(|(p, q, _)| {
-                    p.0.min(q.0) <= x + reach
-                        && p.0.max(q.0) >= x - reach
-                        && p.1.min(q.1) <= y + reach
-                        && p.1.max(q.1) >= y - reach
-                })
-                .collect();
-            // The weights of the data lines a box crosses: (data, light marks).
-            let cost = |b: &PixelBox| -> (f64, f64) {
-                let grown = (b.0 - 1.0, b.1 - 1.0, b.2 + 1.0, b.3 + 1.0);
-                near.iter()
-                    .filter(|(p, q, _)| crosses(*p, *q, &grown))
-                    .fold((0.0, 0.0), |(hard, soft), (_, _, weight)| {
-                        if *weight >= 1.0 {
-                            (hard + weight, soft)
-                        } else {
-                            (hard, soft + weight)
-                        }
-                    })
-            };
-            // Rings of candidate corners about the point, nearest first. Crossing a
-            // data line (weight 1 or more) rules a place out unless every place
-            // crosses one; light marks (arrows) and distance only break ties, a
-            // tenth of a crossing per 7 px.
-            let mut best: Option<(f64, PixelBox, u32)> = None;
-            for ring in 1..=RINGS {
-                let d = RING_STEP * f64::from(ring);
-                // Sixteen directions; the box's corner or edge nearest the point
-                // sits at distance d from it.
-                for k in 0..16 {
-                    let angle = std::f64::consts::TAU * f64::from(k) / 16.0;
-                    let (cx, cy) = (d * angle.cos(), -d * angle.sin());
-                    let dx = if cx > 0.5 {
-                        cx
-                    } else if cx < -0.5 {
-                        cx - w
-                    } else {
-                        -w / 2.0
-                    };
-                    let dy = if cy > 0.5 {
-                        cy
-                    } else if cy < -0.5 {
-                        cy - h
-                    } else {
-                        -h / 2.0
-                    };
-                    let candidate = (x + dx, y + dy, x + dx + w, y + dy + h);
-                    if !free(&candidate) {
-                        continue;
-                    }
-                    let (mut hard, soft) = cost(&candidate);
-                    // Its leader must not cross a name already placed.
-                    if let Some((start, end)) = leader(x, y, &candidate, ring) {
-                        hard += taken.iter().filter(|t| crosses(start, end, t)).count() as f64;
-                    }
-                    let c = 1000.0 * hard + soft + 0.1 * d / 7.0;
-                    if best.is_none_or(|(b, _, _)| c < b) {
-                        best = Some((c, candidate, ring));
-                    }
-                }
-            }
-            // A name with no free place is left out rather than drawn over another.
-            if let Some((_, b, ring)) = best {
-                taken.push(b);
-                if let Some((start, end)) = leader(x, y, &b, ring) {
-                    // The arm's colour marks arms alone (tests count them by it).
-                    let shade = if colour == ARM { ARM_LEADER } else { colour };
-                    leaders.push((start, end, shade));
-                    // Later names keep off this leader as off any data line.
-                    segments.push((start, end, 1.0));
-                }
-                placed.push((name, b, colour));
-            }
-        }
+        let pending = std::mem::take(&mut self.pending);
+        let names: Vec<(Pixel, (f64, f64))> = pending
+            .iter()
+            .map(|(name, at, _)| (pixel(*at), text_box(name, LABEL_SIZE)))
+            .collect();
+        let placements = place(&names, &marks, &segments, area);
         let spec = chart.as_coord_spec().clone();
         let at = |p: (f64, f64)| spec.reverse_translate((p.0.round() as i32, p.1.round() as i32));
-        for (from, to, colour) in leaders {
-            if let (Some(from), Some(to)) = (at(from), at(to)) {
+        for ((_, _, colour), placement) in pending.iter().zip(&placements) {
+            let Some(Placement {
+                leader: Some((from, to)),
+                ..
+            }) = placement
+            else {
+                continue;
+            };
+            // The arm's colour marks arms alone (tests count them by it).
+            let shade = if *colour == ARM { ARM_LEADER } else { *colour };
+            if let (Some(from), Some(to)) = (at(*from), at(*to)) {
                 chart.draw_series(std::iter::once(PathElement::new(
                     vec![from, to],
-                    colour.mix(0.7).stroke_width(1),
+                    shade.mix(0.7).stroke_width(1),
                 )))?;
             }
         }
-        for (name, b, colour) in placed {
+        for ((name, _, colour), placement) in pending.into_iter().zip(placements) {
+            let Some(Placement { name_box: b, .. }) = placement else {
+                continue;
+            };
             // Each name sits on a backing that sets it off from what lies under it
             // (a wall's grey name on a dark level of a map was hard to read): light
             // under dark text, dark under white text.
@@ -520,10 +445,148 @@ impl Labels {
     }
 }
 
-/// The leader from a point (px) to its name's box placed on `ring`: `None` when the
+/// Where a name goes: its box, px, and the leader from its point to it, if any.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Placement {
+    name_box: PixelBox,
+    leader: Option<(Pixel, Pixel)>,
+}
+
+/// Places names (each its point and its text's width and height, px), in order, in
+/// the plotting `area` (px), among the `marks` (boxes of points to keep clear) and
+/// the drawn `segments`.
+///
+/// The rule: a place is *clear* when its box lies inside the area, overlaps no name
+/// already placed and no mark, crosses (within a pixel) no drawn segment of weight 1
+/// or more — data lines, and the leaders of names already placed — and when its own
+/// leader crosses no name already placed. A name goes to the clear place that
+/// crosses the fewest light marks (weight under 1, such as arrows), nearest its point
+/// on a tie (a tenth of a crossing per 7 px). Places are tried first on [`RINGS`]
+/// rings of sixteen around the point, then, when none of those is clear, on a grid
+/// over the whole area with a leader back to the point. A name that has no clear
+/// place anywhere is left out: it is never drawn over a line or another name.
+fn place(
+    names: &[(Pixel, (f64, f64))],
+    marks: &[PixelBox],
+    segments: &[Segment],
+    area: PixelBox,
+) -> Vec<Option<Placement>> {
+    let mut segments = segments.to_vec();
+    let mut taken: Vec<PixelBox> = Vec::new();
+    let mut out = Vec::with_capacity(names.len());
+    for &((x, y), (w, h)) in names {
+        // The cost of a candidate box at distance `d` from the point: `None` when
+        // the place is not clear, else the light marks it crosses and its distance.
+        let judge = |b: &PixelBox, d: f64, near: &[&Segment]| -> Option<(f64, Placement)> {
+            let inside = b.0 >= area.0 && b.1 >= area.1 && b.2 <= area.2 && b.3 <= area.3;
+            if !inside
+                || taken.iter().any(|t| overlaps(t, b))
+                || marks.iter().any(|m| overlaps(m, b))
+            {
+                return None;
+            }
+            let leader = leader(x, y, b, d);
+            if let Some((start, end)) = leader
+                && taken.iter().any(|t| crosses(start, end, t))
+            {
+                return None;
+            }
+            let grown = (b.0 - 1.0, b.1 - 1.0, b.2 + 1.0, b.3 + 1.0);
+            let mut soft = 0.0;
+            for (p, q, weight) in near {
+                if crosses(*p, *q, &grown) {
+                    if *weight >= 1.0 {
+                        return None;
+                    }
+                    soft += weight;
+                }
+            }
+            let placement = Placement {
+                name_box: *b,
+                leader,
+            };
+            Some((soft + 0.1 * d / 7.0, placement))
+        };
+        let mut best: Option<(f64, Placement)> = None;
+        let consider = |best: &mut Option<(f64, Placement)>,
+                        candidate: Option<(f64, Placement)>| {
+            if let Some((c, p)) = candidate
+                && best.is_none_or(|(b, _)| c < b)
+            {
+                *best = Some((c, p));
+            }
+        };
+        // Rings of candidate corners about the point, nearest first; only the
+        // segments that can reach a candidate are looked at.
+        let reach = RING_STEP * f64::from(RINGS) + w + h;
+        let near: Vec<&Segment> = segments
+            .iter()
+            .filter(|(p, q, _)| {
+                p.0.min(q.0) <= x + reach
+                    && p.0.max(q.0) >= x - reach
+                    && p.1.min(q.1) <= y + reach
+                    && p.1.max(q.1) >= y - reach
+            })
+            .collect();
+        for ring in 1..=RINGS {
+            let d = RING_STEP * f64::from(ring);
+            // Sixteen directions; the box's corner or edge nearest the point sits
+            // at distance d from it.
+            for k in 0..16 {
+                let angle = std::f64::consts::TAU * f64::from(k) / 16.0;
+                let (cx, cy) = (d * angle.cos(), -d * angle.sin());
+                let dx = if cx > 0.5 {
+                    cx
+                } else if cx < -0.5 {
+                    cx - w
+                } else {
+                    -w / 2.0
+                };
+                let dy = if cy > 0.5 {
+                    cy
+                } else if cy < -0.5 {
+                    cy - h
+                } else {
+                    -h / 2.0
+                };
+                let candidate = (x + dx, y + dy, x + dx + w, y + dy + h);
+                consider(&mut best, judge(&candidate, d, &near));
+            }
+        }
+        // No clear place near the point: anywhere in the area, with a leader.
+        if best.is_none() {
+            let all: Vec<&Segment> = segments.iter().collect();
+            let mut top = area.1;
+            while top + h <= area.3 {
+                let mut left = area.0;
+                while left + w <= area.2 {
+                    let candidate = (left, top, left + w, top + h);
+                    let gap = (x - x.clamp(left, left + w)).hypot(y - y.clamp(top, top + h));
+                    consider(
+                        &mut best,
+                        judge(&candidate, gap.max(RING_STEP * f64::from(RINGS)), &all),
+                    );
+                    left += GRID_STEP;
+                }
+                top += GRID_STEP;
+            }
+        }
+        if let Some((_, placement)) = best {
+            taken.push(placement.name_box);
+            if let Some((start, end)) = placement.leader {
+                // Later names keep off this leader as off any data line.
+                segments.push((start, end, 1.0));
+            }
+        }
+        out.push(best.map(|(_, p)| p));
+    }
+    out
+}
+
+/// The leader from a point (px) to its name's box set `d` px away: `None` when the
 /// name sits close enough to need none.
-fn leader(x: f64, y: f64, b: &PixelBox, ring: u32) -> Option<((f64, f64), (f64, f64))> {
-    if RING_STEP * f64::from(ring) <= 14.0 {
+fn leader(x: f64, y: f64, b: &PixelBox, d: f64) -> Option<((f64, f64), (f64, f64))> {
+    if d <= 14.0 {
         return None;
     }
     let near = (x.clamp(b.0, b.2), y.clamp(b.1, b.3));
@@ -542,6 +605,8 @@ fn leader(x: f64, y: f64, b: &PixelBox, ring: u32) -> Option<((f64, f64), (f64, 
 /// Rings of candidate places a label is tried at, [`RING_STEP`] px apart.
 const RINGS: u32 = 40;
 const RING_STEP: f64 = 4.0;
+/// The spacing of the places tried over the whole area when no ring has a clear one, px.
+const GRID_STEP: f64 = 6.0;
 
 /// A hill or wall: its reach shaded lightly, its body strongly, its edge stroked and,
 /// when `labelled`, its name at its centre with a cross.
@@ -702,4 +767,150 @@ pub fn legend<DB: DrawingBackend>(
         ))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Whether a segment passes through the inside of a box (shrunk by half a pixel),
+    /// sampled every half pixel: a check independent of [`crosses`].
+    fn touches(p: Pixel, q: Pixel, b: &PixelBox) -> bool {
+        let steps = ((q.0 - p.0).hypot(q.1 - p.1) * 2.0).ceil().max(1.0) as usize;
+        (0..=steps).any(|i| {
+            let t = i as f64 / steps as f64;
+            let (x, y) = (p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1));
+            x > b.0 + 0.5 && x < b.2 - 0.5 && y > b.1 + 0.5 && y < b.3 - 0.5
+        })
+    }
+
+    /// Every rule of [`place`], checked on its result.
+    fn assert_clear(
+        names: &[(Pixel, (f64, f64))],
+        marks: &[PixelBox],
+        segments: &[Segment],
+        area: PixelBox,
+        placed: &[Option<Placement>],
+    ) {
+        let boxes: Vec<PixelBox> = placed.iter().flatten().map(|p| p.name_box).collect();
+        let leaders: Vec<(Pixel, Pixel)> =
+            placed.iter().flatten().filter_map(|p| p.leader).collect();
+        for (i, (placement, (_, (w, h)))) in placed.iter().zip(names).enumerate() {
+            let Some(placement) = placement else { continue };
+            let b = placement.name_box;
+            assert!((b.2 - b.0 - w).abs() < 1e-9 && (b.3 - b.1 - h).abs() < 1e-9);
+            assert!(b.0 >= area.0 && b.1 >= area.1 && b.2 <= area.2 && b.3 <= area.3);
+            for m in marks {
+                assert!(!overlaps(m, &b), "name {i} covers a mark");
+            }
+            for (j, other) in boxes.iter().enumerate() {
+                assert!(
+                    *other == b || !overlaps(other, &b),
+                    "names {i} and {j} overlap"
+                );
+            }
+            for (p, q, weight) in segments {
+                assert!(
+                    *weight < 1.0 || !touches(*p, *q, &b),
+                    "name {i} lies over a line"
+                );
+            }
+            for (p, q) in &leaders {
+                assert!(!touches(*p, *q, &b), "name {i} lies over a leader");
+            }
+        }
+    }
+
+    /// A small linear congruential generator: scenes that differ but never change.
+    struct Scenes(u64);
+
+    impl Scenes {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn no_name_lies_over_a_line_or_a_name_and_no_leader_crosses_a_name() {
+        let area = (0.0, 0.0, 400.0, 300.0);
+        let mut rng = Scenes(22);
+        let mut placed_any = 0;
+        for _ in 0..60 {
+            // A crowd of lines (long and short) and of names close together, as the
+            // peg-in-hole map has: five boxes within a few tens of pixels.
+            let segments: Vec<Segment> = (0..40)
+                .map(|_| {
+                    let p = (400.0 * rng.next(), 300.0 * rng.next());
+                    let length = 10.0 + 150.0 * rng.next();
+                    let angle = std::f64::consts::TAU * rng.next();
+                    let q = (p.0 + length * angle.cos(), p.1 + length * angle.sin());
+                    (p, q, if rng.next() < 0.2 { 0.05 } else { 1.0 })
+                })
+                .collect();
+            let centre = (100.0 + 200.0 * rng.next(), 80.0 + 140.0 * rng.next());
+            let names: Vec<(Pixel, (f64, f64))> = (0..6)
+                .map(|_| {
+                    let at = (
+                        centre.0 + 60.0 * (rng.next() - 0.5),
+                        centre.1 + 40.0 * (rng.next() - 0.5),
+                    );
+                    (
+                        at,
+                        text_box(&"n".repeat(3 + (8.0 * rng.next()) as usize), LABEL_SIZE),
+                    )
+                })
+                .collect();
+            let marks: Vec<PixelBox> = names
+                .iter()
+                .map(|((x, y), _)| (x - 5.0, y - 5.0, x + 5.0, y + 5.0))
+                .collect();
+            let placed = place(&names, &marks, &segments, area);
+            assert_clear(&names, &marks, &segments, area, &placed);
+            placed_any += placed.iter().flatten().count();
+        }
+        // Not a rule that holds by leaving everything out.
+        assert!(placed_any > 300, "only {placed_any} of 360 names placed");
+    }
+
+    #[test]
+    fn a_name_caged_by_lines_goes_further_with_a_leader_or_is_left_out() {
+        // A point inside a square cage of side 400 px: no ring (at most 160 px out)
+        // has a clear place, the grid outside the cage does.
+        let area = (0.0, 0.0, 800.0, 600.0);
+        let cage = |half: f64| -> Vec<Segment> {
+            let (cx, cy) = (300.0, 300.0);
+            let corners = [
+                (cx - half, cy - half),
+                (cx + half, cy - half),
+                (cx + half, cy + half),
+                (cx - half, cy + half),
+            ];
+            let mut segments: Vec<Segment> = (0..4)
+                .map(|i| (corners[i], corners[(i + 1) % 4], 1.0))
+                .collect();
+            // Bars every 8 px across the inside: no 12 px tall name fits between.
+            let mut y = cy - half + 8.0;
+            while y < cy + half {
+                segments.push(((cx - half, y), (cx + half, y), 1.0));
+                y += 8.0;
+            }
+            segments
+        };
+        let names = [((300.0, 300.0), text_box("caged", LABEL_SIZE))];
+        let segments = cage(200.0);
+        let placed = place(&names, &[], &segments, area);
+        assert_clear(&names, &[], &segments, area, &placed);
+        let placement = placed[0].expect("a place outside the cage");
+        let b = placement.name_box;
+        assert!(b.0 >= 500.0 || b.2 <= 100.0 || b.3 <= 100.0, "{b:?}");
+        assert!(placement.leader.is_some());
+        // A cage that fills the area leaves no clear place: the name is left out.
+        let segments = cage(400.0);
+        let placed = place(&names, &[], &segments, (0.0, 0.0, 700.0, 700.0));
+        assert_eq!(placed, vec![None]);
+    }
 }
