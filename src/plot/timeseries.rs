@@ -1,12 +1,15 @@
 //! `imp plot --kind timeseries`: a run against time, in stacked panels on one time
-//! axis — each valley's position error, each orientation valley's angle from its
-//! target (tasks with orientation), the interface force with its components, the
-//! speed with the compiler's bound for each phase, the distance to each hill with its
-//! radius (and each guard's clearance from the nearest hill), and the total energy. Phases are shaded in every panel and named in a strip
-//! above them; legends sit beside the panels, outside the data.
+//! axis — each valley's position error (in the directions its stiffness constrains:
+//! a press's normal, a valley's axes that are not free), each orientation valley's
+//! angle from its target (tasks with orientation), the interface force with its
+//! components, the speed with the compiler's bound for each phase, the distance to
+//! each hill with its radius (and each guard's clearance from the nearest hill), and
+//! the total energy. Phases are shaded in every panel and named in a strip above
+//! them; legends sit beside the panels, outside the data.
 
 use imp_runtime::field::{FieldState, GuardPoint, Hill};
 use imp_runtime::sim::RunResult;
+use nalgebra::{Matrix3, Vector3};
 use plotters::coord::ReverseCoordTranslate;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -97,7 +100,8 @@ pub struct Figure {
     task: String,
     /// Every sample time, s.
     pub t: Vec<f64>,
-    /// The panels, top to bottom: position error per valley and phase, orientation
+    /// The panels, top to bottom: position error per valley and phase (in the
+    /// directions the valley constrains, see [`Constrained`]), orientation
     /// error per orientation valley and phase (tasks with orientation), interface
     /// force and its components, speed with the compiler's bound for each phase and
     /// the declared limit, distance to each hill with its radius (when there are
@@ -169,6 +173,93 @@ fn orientations(
             })
             .collect())
     }
+}
+
+/// The directions a valley's stiffness K constrains (its range; the rest are free):
+/// the position error is plotted in these alone, `|P e|` with P the orthogonal
+/// projector onto them. A press (K = k n nᵀ) constrains its normal only: the motion
+/// across it is the other primitives' (issue 13 §2), so its full distance to the
+/// target, which grows as they drag the end-point along, is not its error.
+struct Constrained {
+    /// P, onto the range of K, world axes.
+    projector: Matrix3<f64>,
+    /// How the legend says which directions these are: `along (nx, ny)` for one,
+    /// `across (fx, fy, fz)` for all but one free direction, `None` when every axis
+    /// of the task's space is constrained.
+    said: Option<String>,
+    /// How many directions are constrained.
+    rank: usize,
+}
+
+impl Constrained {
+    /// The constrained directions of `stiffness` (N/m, world axes) among the first
+    /// `space` axes: the eigenvectors whose eigenvalue exceeds 1e-9 of the largest.
+    /// `None` when K constrains nothing.
+    fn of(stiffness: &Matrix3<f64>, space: usize) -> Option<Self> {
+        let mut k = Matrix3::zeros();
+        k.view_mut((0, 0), (space, space))
+            .copy_from(&stiffness.view((0, 0), (space, space)));
+        let eigen = nalgebra::SymmetricEigen::new(k);
+        let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
+        if largest <= 0.0 {
+            return None;
+        }
+        // The task's axes, split by their eigenvalue (the unused axes of a planar
+        // task have zero rows and columns, so their eigenvectors are the z axis).
+        let mut stiff = Vec::new();
+        let mut free = Vec::new();
+        for (i, value) in eigen.eigenvalues.iter().enumerate() {
+            let direction: Vector3<f64> = eigen.eigenvectors.column(i).into_owned();
+            if direction.rows(space, 3 - space).norm() > 0.5 {
+                continue;
+            }
+            if *value > 1e-9 * largest {
+                stiff.push(direction);
+            } else {
+                free.push(direction);
+            }
+        }
+        let projector = stiff.iter().map(|u| u * u.transpose()).sum();
+        let said = match (stiff.as_slice(), free.as_slice()) {
+            (_, []) => None,
+            ([along], _) => Some(format!("along {}", direction(along, space))),
+            (_, [across]) => Some(format!("across {}", direction(across, space))),
+            _ => None,
+        };
+        Some(Self {
+            projector,
+            said,
+            rank: stiff.len(),
+        })
+    }
+}
+
+/// A unit direction as the legend writes it, `(0, 1)`: the task's axes, its sign
+/// chosen so that its first component that is not zero is positive (a direction's
+/// line, not its sense).
+fn direction(u: &Vector3<f64>, space: usize) -> String {
+    let first = u
+        .iter()
+        .take(space)
+        .copied()
+        .find(|c| c.abs() > 1e-9)
+        .unwrap_or(0.0);
+    let sign = if first < 0.0 { -1.0 } else { 1.0 };
+    let components: Vec<f64> = (0..space).map(|i| sign * u[i]).collect();
+    written(&components)
+}
+
+/// Components as the legend writes them, each in the one number style to three
+/// digits, with no `-0` and no digits that are only rounding noise.
+fn written(components: &[f64]) -> String {
+    let parts: Vec<String> = components
+        .iter()
+        .map(|&c| {
+            let c = if c.abs() < 1e-9 { 0.0 } else { c };
+            imp_compiler::number::number_with(c, 3)
+        })
+        .collect();
+    format!("({})", parts.join(", "))
 }
 
 /// Curves with every value multiplied by `factor`.
@@ -245,16 +336,37 @@ impl Figure {
                 continue;
             };
             for (name, valley) in scene.fields[k].valleys() {
+                // Only the directions the valley's stiffness constrains: a press's
+                // normal, a valley's axes that are not free (issue 13 §1–§2).
+                let Some(constrained) = Constrained::of(&valley.stiffness, scene.program.space)
+                else {
+                    continue;
+                };
                 let points: Vec<(f64, f64)> = in_phase(summary.start, summary.end)
                     .map(|r| {
                         let target = valley.target_at(t[r] - summary.start).0;
-                        (t[r], (position(r) - target).norm())
+                        (
+                            t[r],
+                            (constrained.projector * (position(r) - target)).norm(),
+                        )
                     })
                     .collect();
                 if points.is_empty() {
                     continue;
                 }
-                errors.push((label(name, &summary.name), points));
+                // A press's one direction is written as its normal, as the source has it.
+                let press = scene.program.presses.iter().find(|p| p.primitive == *name);
+                let said = match press {
+                    Some(press) if constrained.rank == 1 => {
+                        Some(format!("along {}", written(&press.direction)))
+                    }
+                    _ => constrained.said,
+                };
+                let name = match said {
+                    Some(said) => format!("{name} {said}"),
+                    None => name.to_string(),
+                };
+                errors.push((label(&name, &summary.name), points));
             }
         }
 
@@ -724,4 +836,109 @@ enum Mark {
     Dashed,
     Tick,
     None,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imp_runtime::sim::RunOptions;
+
+    /// The wiping example's figure, run to its end with a trace.
+    fn wiping() -> (imp_runtime::program::Program, RunResult) {
+        let source = include_str!("../../examples/wiping.imp");
+        let compiled = imp_compiler::compile(source, "wiping.imp", &crate::FsFiles);
+        assert!(!compiled.has_errors(), "{:?}", compiled.diags);
+        let program = compiled.programs.into_iter().next().expect("one task");
+        let options = RunOptions {
+            duration: None,
+            dt: None,
+            seed: None,
+            trace: true,
+            trace_every: 1,
+            urdf: None,
+            max_steps: None,
+        };
+        let result = imp_runtime::sim::run(&program, &options).expect("the run");
+        (program, result)
+    }
+
+    #[test]
+    fn a_press_error_is_along_its_normal_and_stays_at_its_depth_while_sliding() {
+        let (program, result) = wiping();
+        let scene = Scene::new(&program, None, None).expect("scene");
+        let phases: Vec<usize> = (0..program.phases.len()).collect();
+        let figure = Figure::new(&scene, &result, &phases).expect("figure");
+        let panel = &figure.panels[0];
+        assert_eq!(panel.quantity, "position error (mm)");
+        let names: Vec<&str> = panel.curves.iter().map(|(n, _)| n.as_str()).collect();
+        // The press constrains the table's normal, the drag valleys the table's
+        // direction (they are free along the normal).
+        for wanted in [
+            "down along (0, -1) (touch)",
+            "down along (0, -1) (drag)",
+            "hold along (1, 0) (touch)",
+            "slide along (1, 0) (drag)",
+        ] {
+            assert!(names.contains(&wanted), "{wanted}: {names:?}");
+        }
+        // The example's numbers: the press asks for F = 10 N at k = 2 kN/m, so its
+        // target lies F/k = 5 mm below the table; the table is a spring of
+        // k_w = 100 kN/m. In series, the end-point sinks p = k d / (k + k_w) into the
+        // table and stays e = d − p = d k_w / (k + k_w) = 4.902 mm from the target
+        // along the normal, whatever the drag does along the table.
+        let (force, k, k_wall) = (10.0, 2000.0, 100e3);
+        let depth = force / k;
+        let expected = depth * k_wall / (k + k_wall);
+        // Issue 13 §8 holds the contact force to ±0.5 N after the first 0.5 s of
+        // contact, which is ±0.5 N / k = 0.25 mm of the press's error.
+        let band = 0.5 / k;
+        let (_, drag) = panel
+            .curves
+            .iter()
+            .find(|(n, _)| n == "down along (0, -1) (drag)")
+            .expect("the drag curve");
+        let (start, end) = (drag[0].0, drag[drag.len() - 1].0);
+        assert!(end - start > 1.9, "the drag lasts its 2 s: {start} … {end}");
+        for (t, e_mm) in drag {
+            let e = e_mm / 1000.0;
+            assert!(
+                (e - expected).abs() < band,
+                "t = {t} s: the press's error {e} m, not {expected} ± {band} m"
+            );
+        }
+        // The full distance to the press's target grows with the drag (0.2 m along
+        // the table over the phase): the plotted error is not that distance.
+        let x_end = result
+            .trace
+            .as_ref()
+            .expect("trace")
+            .column("x")
+            .expect("x")
+            .last()
+            .expect("x");
+        assert!(x_end - 0.4 > 0.15, "the end-point slid to x = {x_end} m");
+    }
+
+    #[test]
+    fn constrained_directions_are_the_range_of_the_stiffness() {
+        // Full rank: the whole error, nothing said.
+        let full = Constrained::of(&Matrix3::from_diagonal(&Vector3::new(300.0, 500.0, 0.0)), 2)
+            .expect("constrained");
+        assert_eq!(full.said, None);
+        assert!(
+            (full.projector - Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0))).norm() < 1e-12
+        );
+        // A press along (0.6, -0.8): K = k n nᵀ.
+        let n = Vector3::new(0.6, -0.8, 0.0);
+        let press = Constrained::of(&(2000.0 * n * n.transpose()), 2).expect("constrained");
+        assert_eq!(press.said.as_deref(), Some("along (0.6, -0.8)"));
+        let e = Vector3::new(0.3, 0.1, 0.0);
+        assert!(((press.projector * e).norm() - n.dot(&e).abs()).abs() < 1e-12);
+        // Three axes, one free: across the free one.
+        let free_z = Constrained::of(&Matrix3::from_diagonal(&Vector3::new(400.0, 400.0, 0.0)), 3)
+            .expect("constrained");
+        assert_eq!(free_z.said.as_deref(), Some("across (0, 0, 1)"));
+        // Nothing constrained: no curve.
+        assert!(Constrained::of(&Matrix3::zeros(), 3).is_none());
+    }
 }
