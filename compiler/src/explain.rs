@@ -163,9 +163,17 @@ pub fn explain(p: &Program) -> String {
         }
     }
     for i in &c.impacts {
+        // A finite surface is named by the statement that declared it (`box`,
+        // `patch`), an infinite plane as a `wall`.
+        let kind = p
+            .world
+            .surfaces
+            .iter()
+            .find(|s| s.name == i.wall)
+            .map_or("wall", |s| imp_runtime::program::surface_head(&s.shape));
         let _ = writeln!(
             out,
-            "  impact on wall `{}` in phase `{}`: at most {}, {}",
+            "  impact on {kind} `{}` in phase `{}`: at most {}, {}",
             i.wall,
             i.phase,
             quantity(i.speed, "m/s"),

@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 
 use super::{FieldError, FieldState, vector};
-use crate::program::{Anchor, Shape};
+use crate::program::{Anchor, Shape, SurfaceShape};
+use crate::world::Solid;
 
 /// The shape a hill repels from, resolved: invaders by index.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,7 +22,7 @@ pub enum HillShape {
         to: Vector3<f64>,
     },
     /// δ = signed distance to the axis-aligned box: the distance outside, minus the
-    /// distance to the nearest face inside, m.
+    /// distance to the nearest face inside, m; computed by the box's [`Solid`].
     Box {
         center: Vector3<f64>,
         half_size: Vector3<f64>,
@@ -65,6 +66,9 @@ pub struct Hill {
     pub height: f64,
     /// Whether the shape has an inside ([`Shape::has_inside`]): which profile.
     pub inside: bool,
+    /// A box's solid (`world/surface.rs`): the one signed distance from a box in the
+    /// runtime, which contact surfaces use too. `None` for the other shapes.
+    solid: Option<Solid>,
 }
 
 /// The largest force a hill of `height` h (J) and `radius` r (m) around `shape`
@@ -138,11 +142,27 @@ impl Hill {
                 through: vector(through),
             },
         };
+        // A box is a solid with sharp edges and its own axes along the world's. A
+        // planar program's box has two edges: a prism along z, which the end-point
+        // (at z = 0) meets only through its rectangle, as a planar surface box does.
+        let solid = match program_shape {
+            Shape::Box { center, size } => Some(Solid::new(
+                &SurfaceShape::Box {
+                    center: center.clone(),
+                    size: size.clone(),
+                    orientation: [1.0, 0.0, 0.0, 0.0],
+                    radius: 0.0,
+                },
+                size.len(),
+            )),
+            _ => None,
+        };
         Ok(Self {
             shape,
             radius,
             height,
             inside: program_shape.has_inside(),
+            solid,
         })
     }
 
@@ -214,33 +234,13 @@ impl Hill {
                 let n = r.norm();
                 (n, if n > 0.0 { r / n } else { Vector3::zeros() })
             }
-            HillShape::Box { center, half_size } => {
-                let local = x - center;
-                let nearest = Vector3::from_fn(|i, _| local[i].clamp(-half_size[i], half_size[i]));
-                let r = local - nearest;
-                let n = r.norm();
-                if n > 0.0 {
-                    return (n, r / n);
-                }
-                // Inside (or on the surface): the nearest face, of the axes the box
-                // has extent along (a planar program's box is padded with a zero
-                // height, and its inside is the rectangle).
-                let mut axis = 0;
-                let mut depth = f64::INFINITY;
-                for i in 0..3 {
-                    let to_face = half_size[i] - local[i].abs();
-                    if half_size[i] > 0.0 && to_face < depth {
-                        depth = to_face;
-                        axis = i;
-                    }
-                }
-                if depth == f64::INFINITY {
-                    return (0.0, Vector3::zeros());
-                }
-                let mut gradient = Vector3::zeros();
-                gradient[axis] = if local[axis] < 0.0 { -1.0 } else { 1.0 };
-                (-depth, gradient)
-            }
+            // The solid's signed distance: outside, the distance from the box and the
+            // unit vector from its nearest point; inside, minus the distance to the
+            // nearest face and that face's normal (the first of x, y, z on a tie).
+            HillShape::Box { .. } => match &self.solid {
+                Some(solid) => solid.distance(&x),
+                None => (0.0, Vector3::zeros()),
+            },
             HillShape::HalfSpace { normal, through } => (normal.dot(&(x - through)), *normal),
         }
     }
@@ -419,6 +419,62 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    #[test]
+    fn a_box_hill_is_the_closed_form_signed_distance_of_its_box() {
+        // The signed distance of a box of half sizes h about c, written out: with
+        // q = |x − c| − h componentwise, |max(q, 0)| outside and max_i q_i inside;
+        // the gradient is the unit vector from the nearest point outside and the
+        // nearest face's outward normal inside. A planar box (two edges) is the
+        // rectangle in the plane z = 0.
+        let cases = [
+            (vec![0.02, -0.01, 0.03], vec![0.3, 0.2, 0.1]),
+            (vec![0.02, -0.01], vec![0.3, 0.2]),
+        ];
+        for (center, size) in cases {
+            let planar = size.len() == 2;
+            let hill = Hill::new(
+                &Shape::Box {
+                    center: center.clone(),
+                    size: size.clone(),
+                },
+                0.05,
+                0.8,
+                &[],
+            )
+            .unwrap();
+            let c = vector(&center);
+            let h = vector(&size) / 2.0;
+            let axes = if planar { 2 } else { 3 };
+            let mut inside = 0;
+            for x in points(4000, planar) {
+                let q = Vector3::from_fn(|i, _| {
+                    if i < axes {
+                        (x[i] - c[i]).abs() - h[i]
+                    } else {
+                        0.0
+                    }
+                });
+                let outside = q.map(|v| v.max(0.0));
+                let (d, gradient) = hill.signed_distance(&at(x));
+                if outside.norm() > 0.0 {
+                    assert!((d - outside.norm()).abs() < 1e-15, "{x:?}: {d}");
+                    let away = Vector3::from_fn(|i, _| outside[i] * (x[i] - c[i]).signum());
+                    assert!((gradient - away / away.norm()).norm() < 1e-12, "{x:?}");
+                } else {
+                    inside += 1;
+                    let (axis, deepest) = (0..axes)
+                        .map(|i| (i, q[i]))
+                        .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+                    assert!((d - deepest).abs() < 1e-15, "{x:?}: {d} vs {deepest}");
+                    let mut normal = Vector3::zeros();
+                    normal[axis] = (x[axis] - c[axis]).signum();
+                    assert_eq!(gradient, normal, "{x:?}");
+                }
+            }
+            assert!(inside > 200, "{inside} samples inside");
+        }
     }
 
     /// The push along the outward normal at `depth` radii outside the surface

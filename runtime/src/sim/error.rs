@@ -147,19 +147,24 @@ pub enum RuntimeError {
         what: String,
     },
 
-    /// The start state puts the end-point inside a wall: the first step would meet a
-    /// contact force the task never asked for (the world preflight, `world::preflight`).
+    /// The start state puts the end-point inside a wall, a patch or a box: the first
+    /// step would meet a contact force the task never asked for (the world preflight,
+    /// `world::preflight`). `kind` is the world statement that declared it.
     #[error(
-        "the end-point starts {} inside wall `{wall}`",
+        "the end-point starts {} inside {kind} `{wall}`",
         number::quantity(*.depth_mm / 1e3, "m")
     )]
     #[diagnostic(
         code(E1013),
         help(
-            "choose a `start q` whose end-point is on the free side of the wall (its normal points into free space), or move the wall"
+            "choose a `start q` whose end-point is on the free side of the {kind} (where its surface's normal points, into free space), or move the {kind}"
         )
     )]
-    StartInsideWall { wall: String, depth_mm: f64 },
+    StartInsideWall {
+        kind: &'static str,
+        wall: String,
+        depth_mm: f64,
+    },
 
     /// The start state puts the end-point inside the shape of a hill of the first
     /// phase, where its force is at its peak and its potential undefined in meaning.
@@ -180,10 +185,10 @@ pub enum RuntimeError {
     )]
     ModelErrorRange { what: &'static str, percent: f64 },
 
-    /// A wall too stiff to integrate faithfully at the control step and the most
-    /// sub-steps the plant takes.
+    /// A wall, patch or box (`kind`) too stiff to integrate faithfully at the control
+    /// step and the most sub-steps the plant takes.
     #[error(
-        "wall `{wall}` of {} cannot be integrated at dt = {}: it needs {} sub-steps, more than {max}",
+        "{kind} `{wall}` of {} cannot be integrated at dt = {}: it needs {} sub-steps, more than {max}",
         number::quantity(*.stiffness, "N/m"),
         number::quantity(*.dt, "s"),
         number::number(*.needed)
@@ -191,10 +196,11 @@ pub enum RuntimeError {
     #[diagnostic(
         code(E1016),
         help(
-            "the plant resolves a contact of stiffness k when ω·h ≤ 0.1 with ω = √(2 k λ_max(W)) and h = dt / sub-steps; use a smaller `--dt` or a softer wall"
+            "the plant resolves a contact of stiffness k when ω·h ≤ 0.1 with ω = √(2 k λ_max(W)) and h = dt / sub-steps; use a smaller `--dt` or a softer {kind}"
         )
     )]
     WallTooStiff {
+        kind: &'static str,
         wall: String,
         stiffness: f64,
         dt: f64,
@@ -356,6 +362,7 @@ mod tests {
     #[test]
     fn a_wall_too_stiff_is_described_in_short_numbers() {
         let message = super::RuntimeError::WallTooStiff {
+            kind: "wall",
             wall: "floor".to_string(),
             stiffness: 1e300,
             dt: 1e-300,
@@ -368,6 +375,7 @@ mod tests {
             "wall `floor` of 1e300 N/m cannot be integrated at dt = 1e-300 s: it needs 1.2e150 sub-steps, more than 64"
         );
         let usual = super::RuntimeError::WallTooStiff {
+            kind: "wall",
             wall: "floor".to_string(),
             stiffness: 1e9,
             dt: 0.001,
@@ -378,6 +386,19 @@ mod tests {
         assert_eq!(
             usual,
             "wall `floor` of 1 GN/m cannot be integrated at dt = 1 ms: it needs 451 sub-steps, more than 64"
+        ); // A finite surface is named by the statement that declared it.
+        let boxed = super::RuntimeError::WallTooStiff {
+            kind: "box",
+            wall: "left".to_string(),
+            stiffness: 1e9,
+            dt: 0.001,
+            needed: 451.0,
+            max: 64,
+        }
+        .to_string();
+        assert_eq!(
+            boxed,
+            "box `left` of 1 GN/m cannot be integrated at dt = 1 ms: it needs 451 sub-steps, more than 64"
         );
     }
 
@@ -388,6 +409,7 @@ mod tests {
     fn lengths_in_run_messages_are_written_in_the_one_number_style() {
         let inside = |depth_mm: f64| {
             super::RuntimeError::StartInsideWall {
+                kind: "wall",
                 wall: "floor".to_string(),
                 depth_mm,
             }

@@ -583,6 +583,7 @@ impl Simulation {
                 .iter()
                 .max_by(|a, b| a.stiffness.total_cmp(&b.stiffness));
             return Err(RuntimeError::WallTooStiff {
+                kind: stiffest.map_or("wall", |w| w.kind),
                 wall: stiffest.map_or_else(String::new, |w| w.name.clone()),
                 stiffness: env.max_wall_stiffness(),
                 dt,

@@ -60,6 +60,7 @@ pub fn check_start(
         let depth = wall.penetration(&x);
         if depth > 0.0 {
             return Err(RuntimeError::StartInsideWall {
+                kind: wall.kind,
                 wall: wall.name.clone(),
                 depth_mm: 1000.0 * depth,
             });

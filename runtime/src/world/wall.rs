@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 
 use super::surface::Solid;
 use crate::field::vector;
-use crate::program::{Surface, Wall as WallSpec};
+use crate::program::{Surface, Wall as WallSpec, surface_head};
 
 /// The speed that regularises Coulomb friction, m/s: the friction force is
 /// `μ N v_t / √(|v_t|² + ε²)`, which is μ N within 0.2 % once the end-point
@@ -31,6 +31,9 @@ pub const FRICTION_SPEED: f64 = 5e-3;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wall {
     pub name: String,
+    /// The world statement that declared it, `wall`, `patch` or `box`: how messages
+    /// name it.
+    pub kind: &'static str,
     pub geometry: Geometry,
     /// N/m.
     pub stiffness: f64,
@@ -59,6 +62,7 @@ impl Wall {
     pub fn new(spec: &WallSpec) -> Self {
         Self {
             name: spec.name.clone(),
+            kind: "wall",
             geometry: Geometry::Plane {
                 normal: vector(&spec.normal)
                     .try_normalize(0.0)
@@ -76,6 +80,7 @@ impl Wall {
     pub fn from_surface(spec: &Surface, space: usize) -> Self {
         Self {
             name: spec.name.clone(),
+            kind: surface_head(&spec.shape),
             geometry: Geometry::Solid(Solid::new(&spec.shape, space)),
             stiffness: spec.stiffness,
             damping: spec.damping,
@@ -145,6 +150,35 @@ mod tests {
             friction,
             viscous,
         })
+    }
+
+    #[test]
+    fn a_contact_is_named_by_the_statement_that_declared_it() {
+        // Messages (E1013, E1016) say `box `left``, not `wall `left``.
+        assert_eq!(table(0.0, 0.0).kind, "wall");
+        let surface = |shape| Surface {
+            name: "s".to_string(),
+            shape,
+            stiffness: 1e4,
+            damping: 0.0,
+            friction: 0.0,
+            viscous: 0.0,
+        };
+        let boxed = surface(crate::program::SurfaceShape::Box {
+            center: vec![0.0, 0.0],
+            size: vec![0.1, 0.1],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+            radius: 0.0,
+        });
+        assert_eq!(Wall::from_surface(&boxed, 2).kind, "box");
+        let patch = surface(crate::program::SurfaceShape::Patch {
+            center: vec![0.0, 0.0],
+            normal: vec![0.0, 1.0],
+            along: vec![1.0, 0.0],
+            size: vec![0.1],
+            radius: 0.0,
+        });
+        assert_eq!(Wall::from_surface(&patch, 2).kind, "patch");
     }
 
     #[test]
