@@ -195,3 +195,45 @@ fn the_reserved_words_listed_in_e0102_are_the_grammars() {
         assert!(listed.contains(word), "E0102.md does not list `{word}`");
     }
 }
+
+/// The run errors whose explanation shows a whole task file and `imp run` on it
+/// exactly as the binary prints it (the others elide the file or have drifted; each
+/// joins this list once its example is whole and true).
+const RUN_EXAMPLES_AS_PRINTED: &[&str] = &["E1013", "E1050"];
+
+#[test]
+fn run_error_examples_are_what_imp_run_prints() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("explain-run-examples");
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    for code in RUN_EXAMPLES_AS_PRINTED {
+        let text = explanation(code).expect("an explanation");
+        // ```text, `$ cat FILE`, the file, `$ imp run FILE`, what it prints, ```.
+        let block = text
+            .split("```text\n")
+            .nth(1)
+            .and_then(|b| b.split("```").next())
+            .unwrap_or_else(|| panic!("{code}: no text example"));
+        let (cat, rest) = block
+            .strip_prefix("$ cat ")
+            .and_then(|b| b.split_once('\n'))
+            .unwrap_or_else(|| panic!("{code}: the example does not open with `$ cat FILE`"));
+        let command = format!("$ imp run {cat}\n");
+        let (file, shown) = rest
+            .split_once(command.as_str())
+            .unwrap_or_else(|| panic!("{code}: no `{}`", command.trim()));
+        std::fs::write(dir.join(cat), file).expect("write the example");
+        let out = Command::new(env!("CARGO_BIN_EXE_imp"))
+            .args(["run", cat])
+            .current_dir(&dir)
+            .env_remove("COLUMNS")
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("imp runs");
+        assert_eq!(out.status.code(), Some(1), "{code}: a run error");
+        let printed = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            printed == shown,
+            "{code}: the explanation shows\n{shown}\nbut `imp run` prints\n{printed}"
+        );
+    }
+}

@@ -12,7 +12,9 @@
 //! - every `.imp` under `examples/` and `tests/run/`: `imp run --json` gives the
 //!   summary in `tests/run/NAME.json`, every number rounded to 4 significant
 //!   digits (so the goldens pin behaviour, not the last bits of libm); the
-//!   exit status is 3 exactly when the summary's `result` is `failed`.
+//!   exit status is 3 exactly when the summary's `result` is `failed`. A run
+//!   that ends in a run error instead has its rendered error in
+//!   `tests/run/NAME.stderr` (exit status 1, no summary).
 //! - every `.imp` under `examples/` and `tests/ui/`: formatting is idempotent
 //!   and the formatted file parses to the same AST.
 //!
@@ -218,6 +220,25 @@ fn run_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
     let out = imp(&["run", file, "--json"]);
     let mut problems = Vec::new();
+    // A run that ends in a run error (such as E1050, a grasp where the workpiece is
+    // not) has its rendered error in `tests/run/NAME.stderr` instead of a summary:
+    // exit status 1, nothing on stdout.
+    let error = Path::new("tests/run").join(format!("{stem}.stderr"));
+    if error.exists() {
+        if out.status.code() != Some(1) || !out.stdout.is_empty() {
+            problems.push(format!(
+                "a run error was expected (status 1, no summary), got status {:?}",
+                out.status.code()
+            ));
+        }
+        let stderr = String::from_utf8_lossy(&out.stderr).replace('\\', "/");
+        golden(&error, &stderr, &mut problems);
+        return if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("{file}:\n  {}", problems.join("\n  ")).into())
+        };
+    }
     // A task that ended in `fail` ran as it should and exits with status 3
     // (issue 13 §6): exactly when its summary says so.
     let failed = out.status.code() == Some(3);
