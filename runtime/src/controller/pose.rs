@@ -11,8 +11,9 @@
 //! drift `J̇_d q̇` the same rows of J̇q̇. The commanded end-point acceleration is
 //! `a = M⁻¹ (F_d + F_int) − J̇_d q̇` with `F_d = (F, τ)`: the summed field force and
 //! the summed field torque (world axes), and `F_int = (f_int, τ_int)` the sensed
-//! interface wrench when force sensing is on: the interface torque is the world's
-//! noise torque (walls and workpieces exert none), given each tick by
+//! interface wrench when force sensing is on: the interface torque is, in `imp run`,
+//! the world's noise torque (walls and workpieces exert none) and, in `imp serve`
+//! protocol version 2, the client's `tau_int`, given each tick by
 //! [`Controller::sense_interface_torque`], and `− J_ωᵀ τ_int` joins `− Jᵀ f_int`, so
 //! the closed loop is `I ω̇ = τ + τ_int` (the rotational Appendix III).
 //!
@@ -90,7 +91,8 @@ pub(super) struct Pose {
     /// on the loop is `V_dᵀ F` (the prediction's held force).
     loop_wrench: Vector6<f64>,
     /// The interface torque on the end-point for this tick, N·m, world axes (the
-    /// world's noise torque; see [`Controller::sense_interface_torque`]).
+    /// world's noise torque, or a served client's `tau_int`; see
+    /// [`Controller::sense_interface_torque`]).
     sensed_torque: Vector3<f64>,
     /// The task velocity `J_d q̇` in task order.
     velocity: Vector6<f64>,
