@@ -86,6 +86,27 @@ pub(crate) enum Bound {
     Damper,
 }
 
+/// `1/√mᵢ` for each of `n` directions (a missing mass reads 1): the scaling of
+/// the mass-scaled coordinates both the sampled-data limits and the energy growth
+/// judge.
+fn inverse_root_masses(mass: &[f64], n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| 1.0 / mass.get(i).copied().unwrap_or(1.0).sqrt())
+        .collect()
+}
+
+/// `M^-½ A M^-½`, symmetrised, with `inv_sqrt` from [`inverse_root_masses`].
+fn mass_scaled(a: &Matrix, inv_sqrt: &[f64]) -> Matrix {
+    let n = a.len();
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| 0.5 * (a[i][j] + a[j][i]) * inv_sqrt[i] * inv_sqrt[j])
+                .collect()
+        })
+        .collect()
+}
+
 /// The sampled-loop conditions of the module documentation for summed
 /// stiffness `k` (N/m) and damping `d` (N·s/m) matrices, the commanded mass
 /// per axis `mass` (kg) and the period `dt` (s). `spring_checked` is false
@@ -100,20 +121,8 @@ pub(crate) fn sampled_limits(
     spring_checked: bool,
 ) -> Vec<Violation> {
     let n = k.len();
-    let inv_sqrt: Vec<f64> = (0..n)
-        .map(|i| 1.0 / mass.get(i).copied().unwrap_or(1.0).sqrt())
-        .collect();
-    // M^-1/2 A M^-1/2, symmetrised.
-    let scaled = |a: &Matrix| -> Matrix {
-        (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| 0.5 * (a[i][j] + a[j][i]) * inv_sqrt[i] * inv_sqrt[j])
-                    .collect()
-            })
-            .collect()
-    };
-    let (ks, ds) = (scaled(k), scaled(d));
+    let inv_sqrt = inverse_root_masses(mass, n);
+    let (ks, ds) = (mass_scaled(k, &inv_sqrt), mass_scaled(d, &inv_sqrt));
     let quad = |a: &Matrix, u: &[f64]| -> f64 {
         (0..n)
             .map(|i| (0..n).map(|j| u[i] * a[i][j] * u[j]).sum::<f64>())
@@ -273,19 +282,8 @@ pub(crate) fn energy_growth(k: &Matrix, d: &Matrix, mass: &[f64], dt: f64) -> Gr
     if !(dt.is_finite() && dt > 0.0) || n == 0 {
         return Growth::None;
     }
-    let inv_sqrt: Vec<f64> = (0..n)
-        .map(|i| 1.0 / mass.get(i).copied().unwrap_or(1.0).sqrt())
-        .collect();
-    let scaled = |a: &Matrix| -> Matrix {
-        (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| 0.5 * (a[i][j] + a[j][i]) * inv_sqrt[i] * inv_sqrt[j])
-                    .collect()
-            })
-            .collect()
-    };
-    let (ks, ds) = (scaled(k), scaled(d));
+    let inv_sqrt = inverse_root_masses(mass, n);
+    let (ks, ds) = (mass_scaled(k, &inv_sqrt), mass_scaled(d, &inv_sqrt));
     let k_scale = eigen(&ks).iter().fold(0.0f64, |a, p| a.max(p.0.abs()));
     if k_scale <= 0.0 {
         return Growth::None;
