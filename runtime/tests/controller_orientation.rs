@@ -121,18 +121,7 @@ fn fields(
         ),
     ];
     primitives.extend(more);
-    let phase = Phase {
-        name: "p".to_string(),
-        primitives,
-        duration: None,
-        until: None,
-        location: Location::default(),
-        grasp: None,
-        release: None,
-        on_condition: None,
-        on_duration: None,
-        timeout: false,
-    };
+    let phase = Phase::new("p", primitives);
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()
 }
@@ -547,18 +536,7 @@ fn spherical_arm_cannot_command_orientation() {
 
 /// The fields of one phase of `primitives`.
 fn phase_fields(primitives: Vec<Primitive>, n_joints: usize) -> FieldSet {
-    let phase = Phase {
-        name: "p".to_string(),
-        primitives,
-        duration: None,
-        until: None,
-        location: Location::default(),
-        grasp: None,
-        release: None,
-        on_condition: None,
-        on_duration: None,
-        timeout: false,
-    };
+    let phase = Phase::new("p", primitives);
     let limits = vec![(f64::NEG_INFINITY, f64::INFINITY); n_joints];
     FieldSet::new(&phase, &[], &limits).unwrap()
 }
