@@ -417,6 +417,21 @@ fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
 /// stated); for a phase with active sources, the rise and the peak, not judged. The
 /// line's energies share one unit, chosen from the values it prints.
 fn energy_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
+    // The stops that touched did work the controller does not sense (W0560): the
+    // verdict counts it as supplied, and names each stop with its work.
+    let stops: String = p
+        .stops
+        .iter()
+        .map(|s| {
+            let warning = imp_runtime::sim::RunWarning::unsensed_stop(&s.joint, s.work);
+            format!("; {warning}, counted as supplied (W0560)")
+        })
+        .collect();
+    format!("{}{stops}", judged_verdict(p))
+}
+
+/// [`energy_verdict`] without its stops.
+fn judged_verdict(p: &imp_runtime::sim::PhaseSummary) -> String {
     let judged = |values: &[f64]| Scale::for_values("J", values);
     match p.energy_never_rose {
         Some(within) => {
@@ -857,6 +872,7 @@ mod tests {
             damped_ticks: 0,
             passivity_ticks: 0,
             passivity_excess: 0.0,
+            stops: Vec::new(),
             contacts: Vec::new(),
             payload: None,
         }

@@ -103,6 +103,11 @@ fn every_explanation_is_of_a_declared_code() {
     }
 }
 
+/// The warnings of a run's summary (runtime/src/sim/error.rs, `RunWarning`): in the
+/// compiler's range of codes, but raised by `imp run`; their examples show the run
+/// and are tested by the hostile suite (`tests/hostile/plant.rs`).
+const RUN_WARNINGS: &[&str] = &["W0560"];
+
 #[test]
 fn erroneous_examples_produce_their_code_and_fixes_do_not() {
     let mut problems = Vec::new();
@@ -113,7 +118,8 @@ fn erroneous_examples_produce_their_code_and_fixes_do_not() {
         let blocks = imp_blocks(&text);
         // Codes raised by the compiler have a task file as their example;
         // robot, program and run errors show a command and its output.
-        let compiler_code = matches!(&code[1..3], "01" | "02" | "03" | "04" | "05");
+        let compiler_code = matches!(&code[1..3], "01" | "02" | "03" | "04" | "05")
+            && !RUN_WARNINGS.contains(&code.as_str());
         let Some(bad) = blocks.first() else {
             if compiler_code {
                 problems.push(format!("{code}: no ```imp example"));

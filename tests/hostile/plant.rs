@@ -1,6 +1,7 @@
 //! The plant's and the energy verdict's reproductions of issue 11, through the built
 //! `imp`: the paper's step against an independent RK4 reference (shared with
-//! `runtime/tests/run_plant.rs`), a joint `range` the plant enforces, a trace that
+//! `runtime/tests/run_plant.rs`), a joint `range` the plant enforces and whose stop
+//! the verdict names with its work (W0560, whose example is tested here), a trace that
 //! ends with the final state, a verdict that does not depend on where a potential's
 //! zero lies nor reads a lightly damped valley's sample-and-hold as a violation, and
 //! the violent passage through the base.
@@ -180,10 +181,12 @@ fn the_papers_step_follows_the_rk4_reference_through_the_binary() {
 /// target that needs the elbow at 100° is refused before anything moves (E0507,
 /// naming the joint).
 ///
-/// (Not asserted: this run's verdict reads a rise of about 30 J. The stop is a plant
-/// force the controller does not sense, and eq. (12) shapes the arm's inertia to M
-/// for the fields' forces only, so ½ vᵀMv + U is not the storage of a loop pushed by
-/// an unsensed stop, as for an unsensed workpiece.)
+/// The verdict names the stop with its work (W0560): the stop is a plant force the
+/// controller does not sense, and eq. (12) shapes the arm's inertia to M for the
+/// fields' forces only, so the stop feeds the loop's storage through a port that is
+/// not passive. The trace's energy (that storage, from the state) rises beyond the
+/// tolerance; the verdict, which counts the stop's measured work as supplied, is
+/// passive, and the text never says "no active source".
 #[test]
 fn a_joint_range_is_enforced_by_the_plant_through_the_binary() {
     let tip = |q: [f64; 2]| TwoLink::tip([q[0].to_radians(), q[1].to_radians()]);
@@ -200,18 +203,60 @@ fn a_joint_range_is_enforced_by_the_plant_through_the_binary() {
         let q2 = trace.column("q2");
         assert_eq!(q2.len(), 2001, "a row per tick and the end");
         let peak = q2.iter().fold(0.0f64, |a, q| a.max(q.abs())).to_degrees();
-        eprintln!("elbow range {fore:?}: |q2| peak {peak:.3}°");
-        peak
+        let (mut low, mut storage_rise) = (f64::INFINITY, 0.0f64);
+        for e in trace.column("energy") {
+            low = low.min(e);
+            storage_rise = storage_rise.max(e - low);
+        }
+        eprintln!(
+            "elbow range {fore:?}: |q2| peak {peak:.3}°, storage rise {storage_rise:.3} J, verdict {}",
+            summary["phases"][0]
+        );
+        (peak, summary, storage_rise)
     };
-    let free = elbow("");
+    let (free, summary, _) = elbow("");
     assert!(
         free > 60.0,
         "without the range the path needs the elbow: {free}°"
     );
-    let held = elbow(range);
+    assert_eq!(summary["phases"][0].get("stops"), None, "{summary}");
+    let (held, summary, storage_rise) = elbow(range);
     assert!(
         held <= 31.0,
         "the elbow reached {held}° against its stop at 30°"
+    );
+    let phase = &summary["phases"][0];
+    let stops = phase["stops"].as_array().expect("the stop is named");
+    assert_eq!(stops.len(), 1, "{phase}");
+    assert_eq!(stops[0]["joint"], serde_json::json!("fore"), "{phase}");
+    let work = stops[0]["work"].as_f64().expect("its work");
+    let tolerance = number(&summary, "energy_tolerance");
+    assert!(
+        storage_rise > tolerance,
+        "the storage rose by {storage_rise} J only (tolerance {tolerance} J)"
+    );
+    assert!(
+        work > storage_rise - tolerance,
+        "the stop's work {work} J does not account for the storage's rise {storage_rise} J"
+    );
+    assert_eq!(
+        phase["energy_never_rose"],
+        serde_json::json!(true),
+        "{phase}"
+    );
+    let text = run_file(
+        "range_text.imp",
+        &source("", range, &valley, world),
+        &["run"],
+    );
+    assert_eq!(text.code(), Some(0), "{}", text.stderr);
+    assert!(
+        text.stdout.contains("energy: passive")
+            && text.stdout.contains("the stop of `fore` did ")
+            && text.stdout.contains("(W0560)")
+            && !text.stdout.contains("no active source"),
+        "{}",
+        text.stdout
     );
 
     let far = tip([0.0, 100.0]);
@@ -229,6 +274,39 @@ fn a_joint_range_is_enforced_by_the_plant_through_the_binary() {
         outcome.stderr.contains("E0507") && outcome.stderr.contains("`fore` at ±100°"),
         "{}",
         outcome.stderr
+    );
+}
+
+/// W0560's explanation (docs/diagnostics/W0560.md) shows a task file and `imp run` on
+/// it exactly as the binary prints it.
+#[test]
+fn w0560s_example_is_what_imp_run_prints() {
+    let text = std::fs::read_to_string("docs/diagnostics/W0560.md").expect("W0560.md");
+    let block = text
+        .split("```text\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a text example");
+    let (file, shown) = block
+        .strip_prefix("$ cat range.imp\n")
+        .and_then(|b| b.split_once("$ imp run range.imp\n"))
+        .expect("`$ cat range.imp`, the file, `$ imp run range.imp`");
+    let dir = temp("w0560");
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    std::fs::write(dir.join("range.imp"), file).expect("write the example");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_imp"))
+        .args(["run", "range.imp"])
+        .current_dir(&dir)
+        .env_remove("COLUMNS")
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("imp runs");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(out.status.code(), Some(0));
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        printed == shown,
+        "W0560.md shows\n{shown}\nbut `imp run` prints\n{printed}"
     );
 }
 

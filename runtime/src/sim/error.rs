@@ -352,6 +352,36 @@ pub(crate) fn describe(value: f64, limit: f64, unit: &str) -> String {
     }
 }
 
+/// What a run's summary warns of beside a phase's energy verdict (codes W0560–W0569).
+#[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
+pub enum RunWarning {
+    /// A joint stop did work on the closed loop that the controller does not sense
+    /// (`sim::plant`, "the stop's unsensed work"): the verdict counts it as supplied.
+    #[error("the stop of `{joint}` did {work} of work the controller does not sense")]
+    #[diagnostic(
+        code(W0560),
+        severity(Warning),
+        help(
+            "the verdict counts that work as supplied by the stop; keep the task's path inside the joint's `range` (a valley whose straight path needs the joint beyond it, or a `posture` that holds it off the stop), or widen the range"
+        )
+    )]
+    UnsensedStop {
+        joint: String,
+        /// The work, written by the number style with its unit (J, mJ, …).
+        work: String,
+    },
+}
+
+impl RunWarning {
+    /// The warning for the stop of `joint` having done `work` J of unsensed work.
+    pub fn unsensed_stop(joint: &str, work: f64) -> Self {
+        RunWarning::UnsensedStop {
+            joint: joint.to_string(),
+            work: Scale::for_values("J", &[work]).quantity(work),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::describe;

@@ -44,12 +44,12 @@ mod summary;
 mod supervisor;
 mod trace;
 
-pub use error::{RuntimeError, SafeTorque};
+pub use error::{RunWarning, RuntimeError, SafeTorque};
 pub use plant::Plant;
 pub use summary::{
     ContactSummary, ENERGY_FLOOR, GuardSummary, HillSummary, PayloadChange, PayloadSummary,
     PhaseEnd, PhaseSummary, RunSummary, SETTLING_FLOOR, SETTLING_FRACTION, SETTLING_HOLD,
-    SPEED_BOUND_SLACK, TaskResult, ValleySummary,
+    SPEED_BOUND_SLACK, StopSummary, TaskResult, ValleySummary,
 };
 pub use supervisor::DistanceFrom;
 pub use supervisor::{Observation, Until};
@@ -352,6 +352,28 @@ impl PhaseRule {
     }
 }
 
+/// The task rows of the loop eq. (12) shapes, for the plant's measure of a stop's
+/// unsensed work ([`Plant::with_loop`]): per task coordinate, its row of the 6 × n
+/// Jacobian, the commanded mass or inertia, and the scale of the coordinates the
+/// controller's damping shift is in (1 for the position task, √M for the pose task,
+/// `controller::singular`).
+fn loop_rows(program: &Program, space: usize, orientation: bool) -> Vec<(usize, f64, f64)> {
+    let mass = |i: usize| program.endpoint.mass.get(i).copied().unwrap_or(1.0);
+    if !orientation {
+        return (0..space).map(|i| (i, mass(i), 1.0)).collect();
+    }
+    let inertia = program.endpoint.inertia.map_or([f64::NAN; 3], |i| i.axes());
+    let angular: &[usize] = if space == 2 { &[2] } else { &[0, 1, 2] };
+    (0..space)
+        .map(|i| (i, mass(i), mass(i).sqrt()))
+        .chain(
+            angular
+                .iter()
+                .map(|a| (3 + a, inertia[*a], inertia[*a].sqrt())),
+        )
+        .collect()
+}
+
 /// A run in progress: step it with [`Simulation::step`], end it with [`Simulation::finish`].
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -393,6 +415,11 @@ pub struct Simulation {
     /// at the last sample, W.
     priority_work: f64,
     last_priority_power: f64,
+    /// The joints with a range (indices), the unsensed work their stops did over the
+    /// last plant step (per joint, J, pending for the next sample's phase) and so far.
+    ranged: Vec<usize>,
+    pending_stop_work: Vec<f64>,
+    stop_work: f64,
     trace: Option<Trace>,
     trace_every: u64,
     /// Whether samples are taken (for the trace or a stream), into `sample`.
@@ -567,7 +594,25 @@ impl Simulation {
             &world.start_q,
             &world.start_qd,
         )
-        .with_limits(&plant_arm.limits);
+        .with_limits(&plant_arm.limits)
+        .with_loop(&loop_rows(
+            program,
+            space,
+            controller.controls_orientation(),
+        ));
+        let ranged: Vec<usize> = plant_arm
+            .limits
+            .iter()
+            .enumerate()
+            .filter(|(_, (lower, upper))| lower.is_finite() || upper.is_finite())
+            .map(|(j, _)| j)
+            .collect();
+        // A planar arm's joints go by their links' names, as the compiler's
+        // diagnostics name them; the others by the chain's joints.
+        let joint_names: Vec<String> = match &program.robot {
+            RobotSpec::Planar { links, .. } => links.iter().map(|l| l.name.clone()).collect(),
+            _ => plant.chain().joint_names().map(str::to_string).collect(),
+        };
         let mut env = Environment::new(world, dt, space, gravity, options.seed);
         env.workpiece_mass = if held_at_start { workpiece } else { 0.0 };
         plant
@@ -691,6 +736,14 @@ impl Simulation {
                 passivity_ticks: 0,
                 passivity_excess: 0.0,
                 // The presses active in the phase (issue 13 §2).
+                stops: ranged
+                    .iter()
+                    .map(|j| StopSummary {
+                        joint: joint_names.get(*j).cloned().unwrap_or_default(),
+                        work: 0.0,
+                        touched: false,
+                    })
+                    .collect(),
                 contacts: program
                     .presses
                     .iter()
@@ -776,6 +829,9 @@ impl Simulation {
             pending_error: 0.0,
             priority_work: 0.0,
             last_priority_power: 0.0,
+            pending_stop_work: vec![0.0; n],
+            ranged,
+            stop_work: 0.0,
             trace,
             trace_every,
             sampling: options.trace,
@@ -1139,7 +1195,10 @@ impl Simulation {
                 0.5 * (self.last_priority_power + report.priority_power) * self.dt;
         }
         self.last_priority_power = report.priority_power;
-        let judged = energy - self.priority_work;
+        // And less the work the joint stops did on the loop through the port the
+        // controller does not sense (`plant`, "the stop's unsensed work"): energy the
+        // stops supply, named in the summary (W0560).
+        let judged = energy - self.priority_work - self.stop_work;
         // The phase's summary takes the sample, unless the task ended at this
         // tick and closed it.
         if !finishing {
@@ -1150,6 +1209,7 @@ impl Simulation {
             if hold.is_finite() {
                 accumulator.hold_peak = accumulator.hold_peak.max(hold);
             }
+            accumulator.record_stops(&self.ranged, &self.pending_stop_work);
             accumulator.record(
                 t,
                 fields
@@ -1258,10 +1318,22 @@ impl Simulation {
         self.plant.copy_results_from(self.controller.workspace());
         let torque = self.controller.torque();
         self.plant.external_torque = noise_torque;
+        self.plant.set_loop(
+            report.added_inertia,
+            report.damping_shift,
+            self.env.workpiece_mass,
+        );
         self.plant
             .step(self.dt, torque, &self.env, noise)
             .map_err(model_error)?;
         self.step_index += 1;
+        self.pending_stop_work
+            .copy_from_slice(self.plant.stop_work());
+        self.stop_work += self
+            .pending_stop_work
+            .iter()
+            .filter(|w| w.is_finite())
+            .sum::<f64>();
         let t_next = self.time();
         if !self
             .plant

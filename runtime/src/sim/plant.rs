@@ -22,12 +22,39 @@
 //! with `Ω = STOP_OMEGA_STEP`, critically damped, `c = 2 √(k I_jj)`, so that the stop
 //! is as stiff as RK4 integrates faithfully at that step (RK4 is stable to ωh ≈ 2.8).
 //!
+//! **The stop's unsensed work.** The controller does not sense a stop's torque τ_s.
+//! Eq. (12) shapes the arm to the commanded inertia for the forces it senses only
+//! (the fields' F, the interface force F_int); a torque it does not sense reaches the
+//! arm through the arm's own inertia, `q̈ = … + I⁻¹ τ_s`. The loop's storage is
+//! `E = ½ q̇ᵀ B q̇ + U` with the loop's inertia B (`controller::singular`: `Jᵀ M J + ε I`
+//! for a square arm, (R); `Jᵀ Λ̂ J`'s complement `Jᵀ M J + P_μ + ε I` with
+//! `P_μ = I − Jᵀ Λ_μ J` for a redundant arm, (R')), so the stop changes it at the rate
+//! `q̇ᵀ B I⁻¹ τ_s`, and its own elastic energy `½ k δ²` at `−q̇ᵀ τ_s` less its
+//! dissipation `c q̇²`. What is left,
+//!
+//! ```text
+//! P_s = q̇ᵀ (B I⁻¹ − 1) τ_s
+//!     = vᵀ M (J a_s) − vᵀ Λ_μ (J a_s) + ε q̇ᵀ τ_s,     a_s = I⁻¹ τ_s,
+//! ```
+//!
+//! is the power the stop exchanges with the loop through a port that is not passive
+//! (for a square arm `vᵀ Λ J a_s = q̇ᵀ τ_s` exactly, and `P_s = vᵀ M J a_s + (ε − 1)
+//! q̇ᵀ τ_s`): it is zero only where the loop's inertia is the arm's (`B = I`). The plant
+//! integrates `P_s` per joint over every sub-step by the RK4 weights of its stages
+//! ([`Plant::stop_work`]), from its own I and J and the loop's M, ε and μ² of the
+//! last tick ([`Plant::with_loop`], [`Plant::set_loop`]); the energy verdict counts
+//! that work as supplied by the stop and names it (W0560). With the orientation
+//! commanded the task rows are the pose's and M its `diag(m, I)`, with Λ_μ formed in
+//! the mass-scaled coordinates of `controller::singular`. Assumed: the controller's
+//! model is the plant's arm (a model error is an active source anyway); a held
+//! workpiece's mass joins the kinetic term but not the controller's Λ_μ.
+//!
 //! **Error estimate.** Each sub-step also forms the second-order midpoint solution
 //! `y + h k₂` from the same stages; the difference to the RK4 result, mapped to the
 //! end-point by J (`δx = J δq`, `δv = J δq̇`), is an upper estimate of the step's
 //! error (it is O(h³), RK4's is O(h⁵)), which the energy verdict turns into joules.
 
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::robot::{self, Chain, Gyration, RobotError, Workspace};
 use crate::world::Environment;
@@ -72,7 +99,34 @@ pub struct Plant {
     /// An external torque on the end-point held over the next step (the world's
     /// noise torque), N·m, world frame; it reaches the joints as `J_ωᵀ τ_ext`.
     pub external_torque: Vector3<f64>,
+    /// The loop the stop's unsensed work is measured against (module documentation).
+    shape: LoopShape,
+    /// Per joint: the stop's torque at the current stage, N·m or N; the stop's
+    /// unsensed work over the last step, J; a column of I⁻¹ (scratch).
+    stop_torque: Vec<f64>,
+    stop_work: Vec<f64>,
+    column: Vec<f64>,
+    /// The sub-step of the step being taken, s.
+    h: f64,
 }
+
+/// The closed loop as the stop's port reads it (see the module documentation).
+#[derive(Clone, Debug, Default)]
+struct LoopShape {
+    /// Per task coordinate: its row of the plant's 6 × n Jacobian (0–2 position,
+    /// 3–5 angular velocity), the commanded mass (kg) or inertia (kg·m²), and the
+    /// scale of the coordinates the damping shift μ² is in (1 for the position task,
+    /// whose μ² is in 1/kg; √M for the pose task, whose μ² is dimensionless).
+    rows: Vec<(usize, f64, f64)>,
+    /// The regulariser's ε and the damping shift μ² of the last tick, and the mass of
+    /// a held workpiece, kg (it joins the position rows' kinetic term).
+    epsilon: f64,
+    shift: f64,
+    workpiece: f64,
+}
+
+/// The most task coordinates (the pose in space).
+const TASK_ROWS: usize = 6;
 
 impl Plant {
     /// The plant `chain` at state (`q`, `qd`), without joint stops (see
@@ -100,7 +154,51 @@ impl Plant {
             substeps: 1,
             substeps_needed: 1.0,
             external_torque: Vector3::zeros(),
+            shape: LoopShape::default(),
+            stop_torque: zeros(),
+            stop_work: zeros(),
+            column: zeros(),
+            h: 0.0,
         }
+    }
+
+    /// Gives the plant the loop its stops' unsensed work is measured against (module
+    /// documentation): per task coordinate, its row of the 6 × n Jacobian, the
+    /// commanded mass or inertia and the scale of the damping shift's coordinates. At
+    /// most six rows are kept; without any the work is not measured (zero).
+    pub fn with_loop(mut self, rows: &[(usize, f64, f64)]) -> Self {
+        self.shape.rows = rows
+            .iter()
+            .copied()
+            .filter(|(row, _, _)| *row < TASK_ROWS)
+            .take(TASK_ROWS)
+            .collect();
+        self
+    }
+
+    /// The loop's regulariser ε, damping shift μ² (`TickReport::added_inertia`,
+    /// `TickReport::damping_shift`) and held workpiece mass (kg) for the next step.
+    pub fn set_loop(&mut self, epsilon: f64, shift: f64, workpiece: f64) {
+        self.shape.epsilon = epsilon;
+        self.shape.shift = shift;
+        self.shape.workpiece = workpiece;
+    }
+
+    /// Per joint, the work its stop did on the loop over the last [`Plant::step`]
+    /// through the port the controller does not sense, J (module documentation);
+    /// zero for a joint whose stop did not touch.
+    pub fn stop_work(&self) -> &[f64] {
+        &self.stop_work
+    }
+
+    /// The real arm.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The joint ranges (lower, upper), rad or m; infinite where a joint has none.
+    pub fn limits(&self) -> &[(f64, f64)] {
+        &self.limits
     }
 
     /// Gives the joints their ranges (lower, upper), rad or m, enforced as stops once
@@ -329,12 +427,14 @@ impl Plant {
             let (lower, upper) = self.limits[c];
             let (stiffness, damping) = self.stops[c];
             let (q, qd) = (self.stage_q[c], self.stage_qd[c]);
-            if q > upper {
-                t -= (stiffness * (q - upper) + damping * qd).max(0.0);
+            self.stop_torque[c] = if q > upper {
+                -(stiffness * (q - upper) + damping * qd).max(0.0)
             } else if q < lower {
-                t += (stiffness * (lower - q) - damping * qd).max(0.0);
-            }
-            self.total_torque[c] = t;
+                (stiffness * (lower - q) - damping * qd).max(0.0)
+            } else {
+                0.0
+            };
+            self.total_torque[c] = t + self.stop_torque[c];
         }
         let qdd = robot::forward_dynamics(
             &self.chain,
@@ -345,6 +445,99 @@ impl Plant {
         )?;
         self.kq[k].copy_from_slice(&self.stage_qd);
         self.kv[k].copy_from_slice(qdd.as_slice());
+        if self.stop_torque.iter().any(|t| *t != 0.0) && !self.shape.rows.is_empty() {
+            // RK4's weights 1, 2, 2, 1 (over 6) of the stages' powers.
+            let weight = [1.0, 2.0, 2.0, 1.0][k] * self.h / 6.0;
+            self.add_stop_work(weight)?;
+        }
+        Ok(())
+    }
+
+    /// Adds `weight` (s) times each stop's unsensed power `P_s` at the stage state
+    /// (module documentation) to [`Plant::stop_work`]. Allocates nothing: the task
+    /// rows are padded to six, with the identity in the unused ones.
+    fn add_stop_work(&mut self, weight: f64) -> Result<(), RobotError> {
+        let n = self.q.len();
+        let d = self.shape.rows.len();
+        let (epsilon, shift) = (self.shape.epsilon, self.shape.shift);
+        let mass_of = |row: usize, mass: f64, workpiece: f64| {
+            if row < 3 { mass + workpiece } else { mass }
+        };
+        // The task velocity V = J_d q̇, and for a redundant arm the loop's damped task
+        // inertia in the shift's coordinates, (Ŵ + μ²)⁻¹ with Ŵ = Ĵ I⁻¹ Ĵᵀ, Ĵ = S J_d.
+        let mut velocity = SVector::<f64, TASK_ROWS>::zeros();
+        for (k, (row, _, _)) in self.shape.rows.iter().enumerate() {
+            let j = self.ws.jacobian();
+            velocity[k] = (0..n).map(|c| j[(*row, c)] * self.stage_qd[c]).sum();
+        }
+        let redundant = n > d;
+        let mut inertia = SMatrix::<f64, TASK_ROWS, TASK_ROWS>::identity();
+        if redundant {
+            let mut mobility = SMatrix::<f64, TASK_ROWS, TASK_ROWS>::identity();
+            for a in 0..d {
+                let (row_a, _, scale_a) = self.shape.rows[a];
+                for c in 0..n {
+                    self.column[c] = scale_a * self.ws.jacobian()[(row_a, c)];
+                }
+                robot::solve_mass_matrix(
+                    &self.chain,
+                    &mut self.ws,
+                    &self.stage_q,
+                    &mut self.column,
+                )?;
+                for b in 0..d {
+                    let (row_b, _, scale_b) = self.shape.rows[b];
+                    let j = self.ws.jacobian();
+                    mobility[(b, a)] =
+                        scale_b * (0..n).map(|c| j[(row_b, c)] * self.column[c]).sum::<f64>();
+                }
+            }
+            for a in 0..d {
+                mobility[(a, a)] += shift;
+            }
+            let mobility = 0.5 * (mobility + mobility.transpose());
+            inertia = mobility
+                .cholesky()
+                .map_or_else(|| SMatrix::from_element(f64::NAN), |c| c.inverse());
+        }
+        for joint in 0..n {
+            let torque = self.stop_torque[joint];
+            if torque == 0.0 {
+                continue;
+            }
+            // a_s = I⁻¹ e_joint τ_s and its task image J_d a_s.
+            self.column.iter_mut().for_each(|a| *a = 0.0);
+            self.column[joint] = torque;
+            robot::solve_mass_matrix(&self.chain, &mut self.ws, &self.stage_q, &mut self.column)?;
+            let mut image = SVector::<f64, TASK_ROWS>::zeros();
+            let j = self.ws.jacobian();
+            for (k, (row, _, _)) in self.shape.rows.iter().enumerate() {
+                image[k] = (0..n).map(|c| j[(*row, c)] * self.column[c]).sum();
+            }
+            let kinetic: f64 = self
+                .shape
+                .rows
+                .iter()
+                .enumerate()
+                .map(|(k, (row, mass, _))| {
+                    mass_of(*row, *mass, self.shape.workpiece) * velocity[k] * image[k]
+                })
+                .sum();
+            let own = torque * self.stage_qd[joint];
+            let power = if redundant {
+                let scale = SVector::<f64, TASK_ROWS>::from_fn(|k, _| {
+                    self.shape.rows.get(k).map_or(0.0, |(_, _, s)| *s)
+                });
+                let scaled_v = velocity.component_mul(&scale);
+                let scaled_image = image.component_mul(&scale);
+                kinetic - scaled_v.dot(&(inertia * scaled_image)) + epsilon * own
+            } else {
+                kinetic + (epsilon - 1.0) * own
+            };
+            if power.is_finite() {
+                self.stop_work[joint] += weight * power;
+            }
+        }
         Ok(())
     }
 
@@ -363,7 +556,9 @@ impl Plant {
         extra: Vector3<f64>,
     ) -> Result<(), RobotError> {
         let h = dt / self.substeps as f64;
+        self.h = h;
         let n = self.q.len();
+        self.stop_work.iter_mut().for_each(|w| *w = 0.0);
         self.error_q.iter_mut().for_each(|e| *e = 0.0);
         self.error_qd.iter_mut().for_each(|e| *e = 0.0);
         for _ in 0..self.substeps {

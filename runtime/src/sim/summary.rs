@@ -153,6 +153,12 @@ pub struct PhaseSummary {
     /// generation. Absent (zero) when it never acted.
     #[serde(skip_serializing_if = "is_zero_energy")]
     pub passivity_excess: f64,
+    /// Per joint whose stop touched in the phase, the work the stop did on the loop
+    /// through the port the controller does not sense (`sim::plant`, "the stop's
+    /// unsensed work"; W0560); the verdict counts it as supplied by the stop. Absent
+    /// when no stop touched.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stops: Vec<StopSummary>,
     /// Per press of the phase (issue 13 §2); absent when it has none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactSummary>,
@@ -160,6 +166,19 @@ pub struct PhaseSummary {
     /// §5); absent for a program without `grasp` or `release`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload: Option<PayloadSummary>,
+}
+
+/// A joint's stop in a phase.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StopSummary {
+    /// The joint.
+    pub joint: String,
+    /// The work the stop did on the loop through the port the controller does not
+    /// sense, J: positive where it fed the loop's storage.
+    pub work: f64,
+    /// Whether the stop touched in the phase (the summary keeps only those).
+    #[serde(skip)]
+    pub touched: bool,
 }
 
 /// What the hand holds in a phase of a program that grasps or releases.
@@ -379,6 +398,18 @@ impl PhaseAccumulator {
         self.entered = true;
     }
 
+    /// Adds a step's unsensed stop work per joint, J (in the order of the plant's
+    /// joints; the summary holds one entry per joint with a range, `joints` its index).
+    pub fn record_stops(&mut self, joints: &[usize], work: &[f64]) {
+        for (stop, joint) in self.summary.stops.iter_mut().zip(joints) {
+            let w = work.get(*joint).copied().unwrap_or(0.0);
+            if w != 0.0 && w.is_finite() {
+                stop.work += w;
+                stop.touched = true;
+            }
+        }
+    }
+
     /// Records one sample's clearance of each guard from the nearest hill of the
     /// phase, m, in the order of the summary's `guards`. No allocation.
     pub fn record_guards(&mut self, clearances: impl Iterator<Item = f64>) {
@@ -411,6 +442,8 @@ impl PhaseAccumulator {
             // which JSON writes as null).
             s.energy_peak = 0.0;
         }
+        // Only the stops that touched are reported (in place: no allocation).
+        s.stops.retain(|stop| stop.touched);
         s.energy_tolerance = self.energy_error + self.hold_peak + ENERGY_FLOOR;
         s.energy_never_rose = s
             .active_sources
