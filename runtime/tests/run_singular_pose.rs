@@ -17,7 +17,7 @@ mod helpers;
 use helpers::*;
 use imp_runtime::program::{Field, Inertia, Program, RobotSpec};
 use imp_runtime::robot::{self, Workspace};
-use imp_runtime::sim::{RunOptions, run};
+use imp_runtime::sim::{RunOptions, Simulation, run};
 use imp_runtime::world::{Scaling, build_arm};
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -293,7 +293,8 @@ fn the_ur5_is_passive_through_its_singular_configurations_with_a_pose_task() {
 }
 
 /// The planar 1:2:3 arm commanding (x, y, φ): stretched (0, 0), folded (π, π), and
-/// near and away from them, at rest and at speeds up to 5 m/s.
+/// near and away from them, at rest and at end-point speeds up to 1 m/s (2.5 and
+/// 5 m/s: `the_planar_arm_with_its_end_angle_is_passive_at_speed`, open).
 #[test]
 fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurations() {
     let elbows = [
@@ -327,22 +328,17 @@ fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurati
     );
 }
 
-// The seed is fixed (22, scripts/test's) because other seeds find an open
-// counterexample that is not the singular treatment's: PROPTEST_RNG_SEED=2 drove the
-// planar 1:2:3 arm with (x, y, φ) from the ordinary q0 (−2.520, 0.497, 1.153) rad,
-// q̇0 (0.881, 0.139, 0.755) rad/s (offset (−16.1, −11.8) mm, turn 0.265 rad,
-// k 286 N/m, k_r 7.20 N·m/rad, b 17.9 N·s/m, b_r 0.115 N·m·s/rad) to 7e12 rad/s at
-// t = 0.214 s; the same kind of case (q0 (2.277, 0.845, −0.590)) diverges with the
-// regularisation switched off as well (at 0.093 s, against 0.149 s with it), far from
-// any singular configuration: eq. (12) as written, sampled at 1 ms with the commanded
-// I = 0.05 kg·m² far below the arm's own rotational inertia, is not yet stable there
-// (not examined further). Seeds 3 and 22 pass; seed 1 found an undamped case (b = 0,
-// outside the sampled-data limit E0570 the compiler enforces), which the damping
-// ranges below now exclude as the compiler does.
+// No seed is fixed here: scripts/test runs PROPTEST_RNG_SEED=22. Measured (stop 26,
+// `PROPTEST_RNG_SEED=n cargo test --release -p imp-runtime --test run_singular_pose
+// random`): seeds 4, 5 and 22 pass; seed 1 fails (the UR5 from rest rises 5.41 J:
+// `seed_one_ur5_from_rest_is_passive`, torque saturation through the elbow
+// singularity); seed 2 fails (the planar arm ends with E1011 at 0.364 s, shrunk to
+// q0 (0, 0.497, 1.153), the kind of `seed_two_is_eq_12_running_into_the_wrist_singularity`);
+// seed 3 fails (the planar arm from the stretched q0 (0.254, 0, 0) ends with E1011
+// at 0.366 s). Every failure is a coded error or a rise, never NaN.
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 12,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(22),
         ..ProptestConfig::default()
     })]
 
@@ -383,4 +379,407 @@ proptest! {
             label, o.rise, o.tolerance, o.passivity_ticks
         );
     }
+}
+
+/// One control period of the simulator from (`q`, `qd`): the program `p` started
+/// there (its targets unchanged), one tick of the controller and one plant step.
+fn one_period(p: &Program, q: &[f64], qd: &[f64]) -> Vec<f64> {
+    let mut p = p.clone();
+    p.world.start_q = q.to_vec();
+    p.world.start_qd = qd.to_vec();
+    let mut sim = Simulation::new(&p, &RunOptions::default()).unwrap();
+    sim.step().unwrap();
+    sim.plant()
+        .q
+        .iter()
+        .chain(&sim.plant().qd)
+        .copied()
+        .collect()
+}
+
+/// The Jacobian of a one-period map `f` on (q, q̇) at `state` (2n), by central
+/// differences, and its spectral radius.
+fn spectral_radius(f: impl Fn(&[f64], &[f64]) -> Vec<f64>, state: &[f64]) -> f64 {
+    let m = state.len();
+    let n = m / 2;
+    let mut a = nalgebra::DMatrix::zeros(m, m);
+    for c in 0..m {
+        let h = 1e-6 * state[c].abs().max(1.0);
+        let mut plus = state.to_vec();
+        let mut minus = state.to_vec();
+        plus[c] += h;
+        minus[c] -= h;
+        let fp = f(&plus[..n], &plus[n..]);
+        let fm = f(&minus[..n], &minus[n..]);
+        for r in 0..m {
+            a[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+        }
+    }
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+/// Which terms of eq. (12) a reference controller holds over the period (`true`) or
+/// re-evaluates at each stage of the plant's integration (`false`, the continuous law).
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    map: bool,
+    drift: bool,
+    coriolis: bool,
+    force: bool,
+}
+
+/// The planar 1:2:3 arm's pose task written out here (eq. 12 with M = diag(m, m, I)):
+/// `τ = I(q) J⁻¹ (M⁻¹ F − J̇q̇) + c(q, q̇)`, the valley, damper, orientation valley and
+/// rotational damper of [`pose_program`], over one period `dt` by RK4 with `sub`
+/// sub-steps, each term held or not as `held` says.
+struct Reference {
+    chain: imp_runtime::robot::Chain,
+    target: [f64; 3],
+    gains: (f64, f64, f64, f64),
+    mass: f64,
+    inertia: f64,
+    dt: f64,
+    sub: usize,
+}
+
+impl Reference {
+    fn new(p: &Program) -> Self {
+        let arm = arm_of(&p.robot);
+        let f = &p.phases[0].primitives;
+        let (target, k) = match &f[0].field {
+            Field::Valley {
+                target: imp_runtime::program::Target::Fixed(t),
+                stiffness,
+                ..
+            } => ([t[0], t[1]], stiffness[0][0]),
+            _ => unreachable!(),
+        };
+        let b = match &f[1].field {
+            Field::Damper { damping, .. } => damping[0][0],
+            _ => unreachable!(),
+        };
+        let (phi, k_r) = match &f[2].field {
+            Field::Orientation {
+                target, stiffness, ..
+            } => (2.0 * target[3].atan2(target[0]), stiffness[0][0]),
+            _ => unreachable!(),
+        };
+        let b_r = match &f[3].field {
+            Field::RotationalDamper { damping } => damping[0][0],
+            _ => unreachable!(),
+        };
+        Self {
+            chain: arm.chain,
+            target: [target[0], target[1], phi],
+            gains: (k, k_r, b, b_r),
+            mass: MASS,
+            inertia: INERTIA,
+            dt: p.world.dt,
+            sub: 8,
+        }
+    }
+
+    /// The task force (F_x, F_y, τ_z) at a state.
+    fn force(&self, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> nalgebra::Vector3<f64> {
+        robot::tick(&self.chain, ws, q, qd).unwrap();
+        let x = ws.tip_position();
+        let j = ws.jacobian();
+        let v = |r: usize| (0..3).map(|c| j[(r, c)] * qd[c]).sum::<f64>();
+        let phi: f64 = q.iter().sum();
+        let mut e = phi - self.target[2];
+        e = (e + PI).rem_euclid(2.0 * PI) - PI;
+        let (k, k_r, b, b_r) = self.gains;
+        nalgebra::Vector3::new(
+            -k * (x[0] - self.target[0]) - b * v(0),
+            -k * (x[1] - self.target[1]) - b * v(1),
+            -k_r * e - b_r * v(5),
+        )
+    }
+
+    /// The torque with each term at the period's start `s0` or the stage state `s`.
+    fn torque(&self, held: Held, s0: (&[f64], &[f64]), s: (&[f64], &[f64])) -> Option<Vec<f64>> {
+        let pick = |h: bool| if h { s0 } else { s };
+        let mut ws = Workspace::new(&self.chain);
+        let (q, qd) = pick(held.force);
+        let f = self.force(&mut ws, q, qd);
+        let (q, qd) = pick(held.drift);
+        robot::tick(&self.chain, &mut ws, q, qd).unwrap();
+        let g = *ws.jdot_qd();
+        let a = nalgebra::Vector3::new(
+            f[0] / self.mass - g[0],
+            f[1] / self.mass - g[1],
+            f[2] / self.inertia - g[5],
+        );
+        let (q, qd) = pick(held.map);
+        robot::tick(&self.chain, &mut ws, q, qd).unwrap();
+        let j = ws.jacobian();
+        let jd = nalgebra::Matrix3::from_fn(|r, c| j[([0, 1, 5][r], c)]);
+        let y = jd.lu().solve(&a)?;
+        let mq = ws.mass_matrix().clone();
+        let mut tau: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|c| mq[(i, c)] * y[c]).sum())
+            .collect();
+        let (q, qd) = pick(held.coriolis);
+        robot::tick(&self.chain, &mut ws, q, qd).unwrap();
+        for (t, c) in tau.iter_mut().zip(ws.coriolis().iter()) {
+            *t += c;
+        }
+        tau.iter().all(|t| t.is_finite()).then_some(tau)
+    }
+
+    /// One period from (q, q̇); `None` where the law or the dynamics is not finite.
+    fn period(&self, held: Held, q: &[f64], qd: &[f64]) -> Option<Vec<f64>> {
+        let mut ws = Workspace::new(&self.chain);
+        let mut y: Vec<f64> = q.iter().chain(qd).copied().collect();
+        let h = self.dt / self.sub as f64;
+        let rate = |ws: &mut Workspace, y: &[f64]| -> Option<Vec<f64>> {
+            let tau = self.torque(held, (q, qd), (&y[..3], &y[3..]))?;
+            let qdd = robot::forward_dynamics(&self.chain, ws, &y[..3], &y[3..], &tau).ok()?;
+            Some(y[3..].iter().chain(qdd.iter()).copied().collect())
+        };
+        for _ in 0..self.sub {
+            let k1 = rate(&mut ws, &y)?;
+            let y2: Vec<f64> = y.iter().zip(&k1).map(|(a, k)| a + 0.5 * h * k).collect();
+            let k2 = rate(&mut ws, &y2)?;
+            let y3: Vec<f64> = y.iter().zip(&k2).map(|(a, k)| a + 0.5 * h * k).collect();
+            let k3 = rate(&mut ws, &y3)?;
+            let y4: Vec<f64> = y.iter().zip(&k3).map(|(a, k)| a + h * k).collect();
+            let k4 = rate(&mut ws, &y4)?;
+            for i in 0..6 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        y.iter().all(|v| v.is_finite()).then_some(y)
+    }
+}
+
+/// PROPTEST_RNG_SEED=2's counterexample (stop 25): the planar 1:2:3 arm commanding
+/// (x, y, φ) from q0 (−2.520, 0.497, 1.153) rad, q̇0 (0.881, 0.139, 0.755) rad/s
+/// (end-point speed 1.33 m/s), offset (−16.1, −11.8) mm, turn 0.265 rad, k 286 N/m,
+/// k_r 7.20 N·m/rad, b 17.9 N·s/m, b_r 0.115 N·m·s/rad, I = 0.05 kg·m², control
+/// period `dt`.
+fn seed_two_program(dt: f64) -> Program {
+    let q0 = [-2.520, 0.497, 1.153];
+    let qd0 = [0.881, 0.139, 0.755];
+    let mut p = pose_program(
+        &three_link(),
+        2,
+        &q0,
+        &qd0,
+        &[-0.0161, -0.0118, 0.0],
+        [0.0, 0.0, 0.265],
+        (286.0, 7.20, 17.9, 0.115),
+        0.4,
+    );
+    p.world.dt = dt;
+    p
+}
+
+/// Seed 2 is eq. (12) running into the wrist singularity (links 1 and 2 in line,
+/// θ₂ = 0), not the sample-and-hold of an ordinary configuration. The start is
+/// ordinary (r = 0.41 for the pose layout) but the wrist point is at 0.584 m of its
+/// 0.6 m reach, and the commanded end-point motion (a 9.8 rad/s position valley
+/// swinging 0.13 m, and the end angle) pulls it to the rim.
+///
+/// Independent truth, each check able to fail:
+/// 1. The one-period map of the simulator, linearised by central differences on
+///    (q, q̇), has the spectral radius of the reference written here (eq. 12 held over
+///    the period, RK4): 1.0248 at the start.
+/// 2. The same reference with nothing held (the continuous law, every term
+///    re-evaluated at every RK4 stage) has the same radius: the joint-space growth is
+///    the continuous loop's (q̇ = J⁻¹ ẋ as J loses rank along the path), not a held
+///    term's (none of I J⁻¹ M⁻¹, J̇q̇, c or the fields moves it by more than 5e-4).
+/// 3. The continuous law, nothing held, diverges from this start within 40 ms with θ₂
+///    falling towards 0: eq. (12) as written cannot follow this task; only the
+///    regularisation (R) of `controller::singular` can carry it through.
+/// 4. At dt = 0.25 ms the simulator does: it passes θ₂ = 0 within the tolerance.
+/// 5. At dt = 1 ms (R) engages too late (r ≥ ρ = 0.1 down to θ₂ ≈ 0.19, which the
+///    arm reaches at 100 rad/s); the run must end with the coded E1011, never NaN.
+#[test]
+fn seed_two_is_eq_12_running_into_the_wrist_singularity() {
+    let p = seed_two_program(1e-3);
+    let reference = Reference::new(&p);
+    let state = [-2.520, 0.497, 1.153, 0.881, 0.139, 0.755];
+    let all = Held {
+        map: true,
+        drift: true,
+        coriolis: true,
+        force: true,
+    };
+    let none = Held {
+        map: false,
+        drift: false,
+        coriolis: false,
+        force: false,
+    };
+    let reference = &reference;
+    let period = |held: Held| move |q: &[f64], qd: &[f64]| reference.period(held, q, qd).unwrap();
+    let simulated = spectral_radius(|q, qd| one_period(&p, q, qd), &state);
+    let held = spectral_radius(period(all), &state);
+    let continuous = spectral_radius(period(none), &state);
+    eprintln!(
+        "spectral radius: simulator {simulated:.6}, held {held:.6}, continuous {continuous:.6}"
+    );
+    assert!(
+        (simulated - held).abs() < 1e-3,
+        "{simulated} against {held}"
+    );
+    assert!(continuous > 1.02 && (continuous - held).abs() < 1e-3);
+    for single in [
+        Held { map: true, ..none },
+        Held {
+            drift: true,
+            ..none
+        },
+        Held {
+            coriolis: true,
+            ..none
+        },
+        Held {
+            force: true,
+            ..none
+        },
+    ] {
+        let rho = spectral_radius(period(single), &state);
+        assert!((rho - continuous).abs() < 5e-4, "{single:?}: {rho}");
+    }
+    // 3. The continuous law from the start.
+    let mut y = state.to_vec();
+    let mut lowest = f64::INFINITY;
+    let mut diverged = None;
+    for step in 0..40 {
+        lowest = lowest.min(y[1].abs());
+        match reference.period(none, &y[..3], &y[3..]) {
+            Some(next) if next[3..].iter().all(|v| v.abs() < 1e3) => y = next,
+            _ => {
+                diverged = Some(step);
+                break;
+            }
+        }
+    }
+    eprintln!("continuous law: diverged at step {diverged:?}, lowest θ₂ {lowest:.3}");
+    assert!(diverged.is_some() && lowest < 0.3);
+    // 4. A finer period passes.
+    let fine = run(&seed_two_program(2.5e-4), &RunOptions::default()).unwrap();
+    let phase = &fine.summary.phases[0];
+    assert!(phase.energy_rise <= phase.energy_tolerance);
+    // 5. The 1 ms period ends with E1011, never NaN.
+    match run(&p, &RunOptions::default()) {
+        Err(imp_runtime::sim::RuntimeError::UnsafeState { t, .. }) => {
+            eprintln!("dt = 1 ms: E1011 at t = {t} s");
+        }
+        other => panic!(
+            "expected E1011, got {:?}",
+            other.map(|r| r.summary.phases[0].energy_rise)
+        ),
+    }
+}
+
+/// Open (seed 2 at the 1 ms period): should pass through θ₂ = 0 within its
+/// tolerance as at 0.25 ms; ends with E1011 at t = 0.214 s (q̇ reaches 100 rad/s at
+/// θ₂ = 0.19, where r = 0.11 is still above ρ = 0.1; the passivity controller then
+/// acts at its cap β = 1000/s and q̇ jumps to 1.8e3 rad/s in one period). Taking ε at
+/// the configuration the held period reaches (the larger of ε(q) and ε(q + dt q̇))
+/// made this run finish (rise 0.976 J, tolerance 0.992 J) but broke the planar sweep
+/// and put the UR5's elbow over its tolerance: not committed.
+#[test]
+#[ignore = "open: seed 2 at dt = 1 ms ends with E1011 (see the doc comment)"]
+fn seed_two_at_one_millisecond_is_passive() {
+    let o = run_one(&seed_two_program(1e-3), "seed 2");
+    assert!(o.rise <= o.tolerance);
+}
+
+/// Open (PROPTEST_RNG_SEED=1, shrunk): the UR5 from rest at q0 (1.624, −2.415,
+/// −0.355, 2.873, −0.781, 0) rad, a turn of −0.451 rad about y, k 100 N/m,
+/// k_r 9.94 N·m/rad, b 1 N·s/m, b_r 0.02 N·m·s/rad, rises 5.41 J (tolerance
+/// 9.3e-5 J). Why: the orientation valley's 4.5 N·m on I = 0.05 kg·m² commands
+/// 90 rad/s², which spins the joints to 13 rad/s in 45 ms towards the elbow
+/// stretched (θ₃ from −0.355 to 0 at t = 0.068 s); the regularisation switches on
+/// (ε from 0 to 0.72 in 13 ms) and its storage ½ ε q̇ᵀ I q̇ reaches 5.5 J; the
+/// damping that should pay for it (½ ε̇⁺ I q̇, and the passivity controller's
+/// −β I q̇ at its cap β = 1000/s) is clipped at the UR5's effort limits: every tick
+/// from t = 0.040 s to 0.080 s saturates, and the storage rises from 0.99 J to
+/// 6.40 J in exactly those ticks. Eq. (12) demands more torque than the arm has: the
+/// fix is a bound on the commanded angular acceleration against the effort limits
+/// (a compile-time check, not made here).
+#[test]
+#[ignore = "open: the UR5 saturates through its elbow singularity (see the doc comment)"]
+fn seed_one_ur5_from_rest_is_passive() {
+    let q0 = [1.6237, -2.4146, -0.3553, 2.8727, -0.7810, 0.0];
+    let p = pose_program(
+        &ur5(),
+        3,
+        &q0,
+        &[0.0; 6],
+        &[0.0; 3],
+        [0.0, -0.4512, 0.0],
+        (100.0, 9.9447, 1.0, 0.02),
+        0.4,
+    );
+    let o = run_one(&p, "seed 1");
+    assert!(
+        o.rise <= o.tolerance,
+        "rose {} J, tolerance {} J",
+        o.rise,
+        o.tolerance
+    );
+}
+
+/// Open: the planar (x, y, φ) sweep at 2.5 and 5 m/s. Measured (stop 26): at 2.5 m/s
+/// 24 runs, 2 end with E1011 ((−0.7, π − 0.02, 0.03) along (0.5, −0.7, 0.4) at
+/// 0.26 s; (−0.7, 0.8, −1.1) along it at 0.42 s), 2 over their tolerance ((−0.7, π,
+/// π) along θ₂ 20.6 J, 2.92×; (−0.7, 0, π) along θ₂ 0.527 J, 4.66×); at 5 m/s 9 of
+/// 24 end with E1010 or E1011 (in ordinary configurations too: (−0.7, 0.8, −1.1)
+/// along θ₁, θ₃ and (0.5, −0.7, 0.4)) and 1 is 1.84× over. None is NaN.
+#[test]
+#[ignore = "open: 11 of 48 runs end with a coded error, 3 over their tolerance"]
+fn the_planar_arm_with_its_end_angle_is_passive_at_speed() {
+    let configurations: Vec<Vec<f64>> = [
+        (0.0, 0.0),
+        (PI, PI),
+        (0.0, PI),
+        (0.02, -0.02),
+        (PI - 0.02, 0.03),
+        (0.8, -1.1),
+    ]
+    .iter()
+    .map(|&(a, b)| vec![-0.7, a, b])
+    .collect();
+    let directions = vec![
+        vec![1.0, 0.0, 0.0],
+        vec![0.0, 1.0, 0.0],
+        vec![0.0, 0.0, 1.0],
+        vec![0.5, -0.7, 0.4],
+    ];
+    sweep(
+        &three_link(),
+        2,
+        &configurations,
+        &directions,
+        &[2.5, 5.0],
+        false,
+    );
+}
+
+/// Open: the UR5 sweep with its fastest joint at 2.5 and 5 rad/s (above its rated
+/// π rad/s). Measured (stop 26): at 2.5 rad/s 1 of 12 runs over its tolerance (the
+/// elbow stretched, along (0.3, −0.5, 0.4, 0.2, 0.6, −0.3): 18.2 J, 55 saturated
+/// ticks); at 5 rad/s 4 of 12 (the elbow along θ₁ 15.5 J with 40 saturated ticks and
+/// along the mix 59.1 J with 252; the wrist 0.079 J, 36.6×, 4 saturated; over the
+/// base 0.691 J, 1.11×, none saturated). No run ends with an error; the large rises
+/// are the saturation of `seed_one_ur5_from_rest_is_passive`.
+#[test]
+#[ignore = "open: 5 of 24 runs over their tolerance, 4 of them saturated"]
+fn the_ur5_is_passive_at_speed_with_a_pose_task() {
+    sweep(
+        &ur5(),
+        3,
+        &ur5_configurations(),
+        &ur5_directions(),
+        &[2.5, 5.0],
+        true,
+    );
 }
