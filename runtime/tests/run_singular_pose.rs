@@ -702,15 +702,28 @@ fn seed_two_at_one_millisecond_is_passive() {
 /// damping that should pay for it (½ ε̇⁺ I q̇, and the passivity controller's
 /// −β I q̇ at its cap β = 1000/s) is clipped at the UR5's effort limits: every tick
 /// from t = 0.040 s to 0.080 s saturates, and the storage rises from 0.99 J to
-/// 6.40 J in exactly those ticks. Eq. (12) demands more torque than the arm has: the
-/// fix is a bound on the commanded angular acceleration against the effort limits
-/// (a compile-time check, not made here).
+/// 6.40 J within those ticks. With the effort limits raised to 1e6 N·m the same run
+/// saturates nowhere and rises 7.9e-9 J (`seed_one_rises_only_where_the_ur5_saturates`).
+/// Eq. (12) demands more torque than the arm has: the fix is a bound on the commanded
+/// angular acceleration against the effort limits, or a saturation that keeps the
+/// damping's sign (not made here).
 #[test]
 #[ignore = "open: the UR5 saturates through its elbow singularity (see the doc comment)"]
 fn seed_one_ur5_from_rest_is_passive() {
+    let o = run_one(&seed_one_program(&ur5()), "seed 1");
+    assert!(
+        o.rise <= o.tolerance,
+        "rose {} J, tolerance {} J",
+        o.rise,
+        o.tolerance
+    );
+}
+
+/// Seed 1's task (`seed_one_ur5_from_rest_is_passive`) on `spec`.
+fn seed_one_program(spec: &RobotSpec) -> Program {
     let q0 = [1.6237, -2.4146, -0.3553, 2.8727, -0.7810, 0.0];
-    let p = pose_program(
-        &ur5(),
+    pose_program(
+        spec,
         3,
         &q0,
         &[0.0; 6],
@@ -718,14 +731,59 @@ fn seed_one_ur5_from_rest_is_passive() {
         [0.0, -0.4512, 0.0],
         (100.0, 9.9447, 1.0, 0.02),
         0.4,
+    )
+}
+
+/// Seed 1's rise is the effort limits': the same task on the UR5 with every joint's
+/// effort limit raised from 150 and 28 N·m to 1e6 N·m (the URDF otherwise
+/// unchanged) saturates nowhere and stays within its tolerance, while on the real
+/// UR5 it saturates and rises beyond it.
+#[test]
+fn seed_one_rises_only_where_the_ur5_saturates() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/robots/ur5.urdf"
+    ))
+    .unwrap();
+    let unlimited = text
+        .replace("effort=\"150.0\"", "effort=\"1e6\"")
+        .replace("effort=\"28.0\"", "effort=\"1e6\"");
+    assert_ne!(unlimited, text);
+    let path = std::env::temp_dir().join(format!("imp-ur5-unlimited-{}.urdf", std::process::id()));
+    std::fs::write(&path, unlimited).unwrap();
+    let RobotSpec::Urdf {
+        name,
+        tip,
+        base,
+        gravity,
+        ..
+    } = ur5()
+    else {
+        unreachable!()
+    };
+    let spec = RobotSpec::Urdf {
+        name,
+        path: path.to_string_lossy().into_owned(),
+        tip,
+        base,
+        gravity,
+    };
+    let limited = run(&seed_one_program(&ur5()), &RunOptions::default()).unwrap();
+    let free = run(&seed_one_program(&spec), &RunOptions::default());
+    std::fs::remove_file(&path).ok();
+    let free = free.unwrap();
+    let (l, f) = (&limited.summary.phases[0], &free.summary.phases[0]);
+    eprintln!(
+        "limited: rise {:.3e} J, tolerance {:.3e} J, {} saturated ticks; unlimited: rise {:.3e} J, tolerance {:.3e} J, {} saturated ticks",
+        l.energy_rise,
+        l.energy_tolerance,
+        l.saturated_ticks,
+        f.energy_rise,
+        f.energy_tolerance,
+        f.saturated_ticks
     );
-    let o = run_one(&p, "seed 1");
-    assert!(
-        o.rise <= o.tolerance,
-        "rose {} J, tolerance {} J",
-        o.rise,
-        o.tolerance
-    );
+    assert!(l.saturated_ticks > 0 && l.energy_rise > l.energy_tolerance);
+    assert!(f.saturated_ticks == 0 && f.energy_rise <= f.energy_tolerance);
 }
 
 /// Open: the planar (x, y, φ) sweep at 2.5 and 5 m/s. Measured (stop 26): at 2.5 m/s
