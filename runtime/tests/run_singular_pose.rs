@@ -292,29 +292,42 @@ fn the_ur5_is_passive_through_its_singular_configurations_with_a_pose_task() {
     );
 }
 
-/// The planar 1:2:3 arm commanding (x, y, φ): stretched (0, 0), folded (π, π), and
-/// near and away from them, at rest and at end-point speeds up to 1 m/s (2.5 and
-/// 5 m/s: `the_planar_arm_with_its_end_angle_is_passive_at_speed`, open).
-#[test]
-fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurations() {
-    let elbows = [
+/// The planar arm's configurations (θ₁ = −0.7): stretched (0, 0), folded (π, π),
+/// (0, π), near the first two, and ordinary.
+fn planar_configurations() -> Vec<Vec<f64>> {
+    [
         (0.0, 0.0),
         (PI, PI),
         (0.0, PI),
         (0.02, -0.02),
         (PI - 0.02, 0.03),
         (0.8, -1.1),
-    ];
-    let configurations: Vec<Vec<f64>> = elbows.iter().map(|&(a, b)| vec![-0.7, a, b]).collect();
-    for q in &configurations[..3] {
-        assert!(jacobian_conditioning(&three_link(), 2, q) < 1e-9, "{q:?}");
-    }
-    let directions = vec![
+    ]
+    .iter()
+    .map(|&(a, b)| vec![-0.7, a, b])
+    .collect()
+}
+
+/// The planar arm's directions of q̇0: each joint, and a mix.
+fn planar_directions() -> Vec<Vec<f64>> {
+    vec![
         vec![1.0, 0.0, 0.0],
         vec![0.0, 1.0, 0.0],
         vec![0.0, 0.0, 1.0],
         vec![0.5, -0.7, 0.4],
-    ];
+    ]
+}
+
+/// The planar 1:2:3 arm commanding (x, y, φ): stretched (0, 0), folded (π, π), and
+/// near and away from them, at rest and at end-point speeds up to 1 m/s (2.5 and
+/// 5 m/s: `the_planar_arm_with_its_end_angle_is_passive_at_speed`, open).
+#[test]
+fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurations() {
+    let configurations = planar_configurations();
+    for q in &configurations[..3] {
+        assert!(jacobian_conditioning(&three_link(), 2, q) < 1e-9, "{q:?}");
+    }
+    let directions = planar_directions();
     let (rise, ratio, runs, acted) = sweep(
         &three_link(),
         2,
@@ -795,23 +808,7 @@ fn seed_one_rises_only_where_the_ur5_saturates() {
 #[test]
 #[ignore = "open: 11 of 48 runs end with a coded error, 3 over their tolerance"]
 fn the_planar_arm_with_its_end_angle_is_passive_at_speed() {
-    let configurations: Vec<Vec<f64>> = [
-        (0.0, 0.0),
-        (PI, PI),
-        (0.0, PI),
-        (0.02, -0.02),
-        (PI - 0.02, 0.03),
-        (0.8, -1.1),
-    ]
-    .iter()
-    .map(|&(a, b)| vec![-0.7, a, b])
-    .collect();
-    let directions = vec![
-        vec![1.0, 0.0, 0.0],
-        vec![0.0, 1.0, 0.0],
-        vec![0.0, 0.0, 1.0],
-        vec![0.5, -0.7, 0.4],
-    ];
+    let (configurations, directions) = (planar_configurations(), planar_directions());
     sweep(
         &three_link(),
         2,
