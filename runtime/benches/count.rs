@@ -136,6 +136,7 @@ fn names() -> Vec<String> {
     for robot in ["planar2", "panda"] {
         names.push(format!("bundle_{robot}"));
         names.push(format!("tick_{robot}"));
+        names.push(format!("tick_{robot}_observed"));
         names.push(format!("tick_{robot}_no_fields"));
         for p in &program(robot).phases[0].primitives {
             names.push(format!("tick_{robot}_only_{}", p.name));
@@ -183,8 +184,15 @@ fn main() {
                 }
                 "tick" => {
                     let (mut controller, limits) = controller(&program);
+                    if variant == "observed" {
+                        // The tick as the simulator runs it in an observed phase:
+                        // stage 4's passivity observer on, at the program's period,
+                        // with the held-period prediction near a singular
+                        // configuration (`controller::prediction`).
+                        controller.begin_passivity_phase(true, program.world.dt);
+                    }
                     let phase = match variant {
-                        "" => program.phases[0].clone(),
+                        "" | "observed" => program.phases[0].clone(),
                         "no_fields" => phase_with(&program, |_| false),
                         only => {
                             let wanted = only.strip_prefix("only_").expect("only_NAME");

@@ -170,8 +170,10 @@ impl Workspace {
             return false;
         }
         self.fresh = source.fresh;
-        self.q.copy_from(&source.q);
-        self.qd.copy_from(&source.qd);
+        // The nalgebra buffers are copied as slices, one `memcpy` each (their
+        // `copy_from` loops over the elements; the simulator copies twice a step).
+        self.q.as_mut_slice().copy_from_slice(source.q.as_slice());
+        self.qd.as_mut_slice().copy_from_slice(source.qd.as_slice());
         self.rotation.copy_from_slice(&source.rotation);
         self.origin.copy_from_slice(&source.origin);
         self.axis.copy_from_slice(&source.axis);
@@ -182,15 +184,31 @@ impl Workspace {
         self.omega.copy_from_slice(&source.omega);
         self.omega_dot.copy_from_slice(&source.omega_dot);
         self.acceleration.copy_from_slice(&source.acceleration);
-        self.jacobian.copy_from(&source.jacobian);
+        self.jacobian
+            .as_mut_slice()
+            .copy_from_slice(source.jacobian.as_slice());
         self.jdot_qd = source.jdot_qd;
-        self.mass_matrix.copy_from(&source.mass_matrix);
-        self.cholesky.copy_from(&source.cholesky);
-        self.coriolis.copy_from(&source.coriolis);
-        self.gravity.copy_from(&source.gravity);
-        self.friction.copy_from(&source.friction);
-        self.inverse_dynamics.copy_from(&source.inverse_dynamics);
-        self.qdd.copy_from(&source.qdd);
+        self.mass_matrix
+            .as_mut_slice()
+            .copy_from_slice(source.mass_matrix.as_slice());
+        self.cholesky
+            .as_mut_slice()
+            .copy_from_slice(source.cholesky.as_slice());
+        self.coriolis
+            .as_mut_slice()
+            .copy_from_slice(source.coriolis.as_slice());
+        self.gravity
+            .as_mut_slice()
+            .copy_from_slice(source.gravity.as_slice());
+        self.friction
+            .as_mut_slice()
+            .copy_from_slice(source.friction.as_slice());
+        self.inverse_dynamics
+            .as_mut_slice()
+            .copy_from_slice(source.inverse_dynamics.as_slice());
+        self.qdd
+            .as_mut_slice()
+            .copy_from_slice(source.qdd.as_slice());
         self.mobility = source.mobility;
         self.gyration = source.gyration;
         // Scratch that later stages may read as the intermediate of an earlier one.
@@ -205,7 +223,9 @@ impl Workspace {
         self.motion_linear.copy_from_slice(&source.motion_linear);
         self.scratch_acceleration
             .copy_from_slice(&source.scratch_acceleration);
-        self.mobility_factor.copy_from(&source.mobility_factor);
+        self.mobility_factor
+            .as_mut_slice()
+            .copy_from_slice(source.mobility_factor.as_slice());
         true
     }
 
@@ -330,4 +350,85 @@ pub(crate) fn same_values(values: &[f64], cached: &DVector<f64>) -> bool {
             .iter()
             .zip(cached.iter())
             .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{self, PlanarLink};
+
+    fn bits(values: &[f64]) -> Vec<u64> {
+        values.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// A workspace that copied another's results holds the source's numbers to the bit,
+    /// and its cache then serves forward dynamics at the source's state exactly as a
+    /// workspace that computed everything afresh: every buffer a served stage reads
+    /// was copied with its flag. Another chain's results are not copied.
+    #[test]
+    fn copied_results_are_the_sources_to_the_bit() {
+        let chain = Chain::from_urdf_str(
+            include_str!("../../../examples/robots/panda.urdf"),
+            "panda_hand_tcp",
+            None,
+        )
+        .unwrap();
+        let q = [0.1, -0.4, 0.2, -2.0, 0.1, 1.7, 0.8];
+        let qd = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.6];
+        let tau = [1.0, -2.0, 0.5, 3.0, -0.1, 0.2, 0.05];
+        let mut source = Workspace::new(&chain);
+        robot::tick(&chain, &mut source, &q, &qd).unwrap();
+        robot::forward_dynamics(&chain, &mut source, &q, &qd, &tau).unwrap();
+        robot::mobility(&chain, &mut source, &q).unwrap();
+        // The copy was last evaluated elsewhere.
+        let mut copy = Workspace::new(&chain);
+        robot::tick(&chain, &mut copy, &[0.0; 7], &[0.0; 7]).unwrap();
+        assert!(copy.copy_results_from(&source));
+        assert_eq!(copy.fresh, source.fresh);
+        for (copied, original) in [
+            (copy.jacobian().as_slice(), source.jacobian().as_slice()),
+            (copy.jdot_qd().as_slice(), source.jdot_qd().as_slice()),
+            (
+                copy.mass_matrix().as_slice(),
+                source.mass_matrix().as_slice(),
+            ),
+            (copy.cholesky.as_slice(), source.cholesky.as_slice()),
+            (copy.coriolis().as_slice(), source.coriolis().as_slice()),
+            (copy.gravity().as_slice(), source.gravity().as_slice()),
+            (copy.friction().as_slice(), source.friction().as_slice()),
+            (copy.qdd().as_slice(), source.qdd().as_slice()),
+            (copy.mobility().as_slice(), source.mobility().as_slice()),
+            (
+                copy.mobility_factor.as_slice(),
+                source.mobility_factor.as_slice(),
+            ),
+            (
+                copy.tip_position().as_slice(),
+                source.tip_position().as_slice(),
+            ),
+        ] {
+            assert_eq!(bits(copied), bits(original));
+        }
+        let other_tau = [0.5, 1.0, -1.5, 0.3, 0.2, -0.4, 0.1];
+        let mut afresh = Workspace::new(&chain);
+        let expected = bits(
+            robot::forward_dynamics(&chain, &mut afresh, &q, &qd, &other_tau)
+                .unwrap()
+                .as_slice(),
+        );
+        let served = bits(
+            robot::forward_dynamics(&chain, &mut copy, &q, &qd, &other_tau)
+                .unwrap()
+                .as_slice(),
+        );
+        assert_eq!(served, expected);
+
+        let planar = Chain::planar(
+            &[PlanarLink::uniform(0.5, 2.0), PlanarLink::uniform(0.4, 1.5)],
+            Vector3::zeros(),
+        )
+        .unwrap();
+        let mut unrelated = Workspace::new(&planar);
+        assert!(!unrelated.copy_results_from(&source));
+    }
 }
