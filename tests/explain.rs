@@ -1,6 +1,8 @@
-//! Every diagnostic code has a long explanation, `imp explain` prints it, and
-//! the explanation's examples are themselves tests: the first ```imp block
-//! must produce the code, the second (the fix) must not.
+//! Every diagnostic code has a long explanation, listed in
+//! docs/diagnostics/README.md, `imp explain` prints it, and the explanation's
+//! examples are themselves tests: the first ```imp block must produce the code,
+//! the second (the fix) must not, and a run error's shell sessions print what
+//! the page shows.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -80,6 +82,19 @@ fn every_declared_code_is_explained() {
     assert!(
         missing.is_empty(),
         "no docs/diagnostics/CODE.md for {missing:?}"
+    );
+}
+
+#[test]
+fn every_declared_code_is_in_the_index() {
+    let index = std::fs::read_to_string("docs/diagnostics/README.md").expect("the index");
+    let missing: Vec<String> = declared_codes()
+        .into_iter()
+        .filter(|c| !index.contains(&format!("| [{c}]({c}.md) |")))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "docs/diagnostics/README.md does not list {missing:?}"
     );
 }
 
@@ -202,44 +217,229 @@ fn the_reserved_words_listed_in_e0102_are_the_grammars() {
     }
 }
 
-/// The run errors whose explanation shows a whole task file and `imp run` on it
-/// exactly as the binary prints it (the others elide the file or have drifted; each
-/// joins this list once its example is whole and true).
-const RUN_EXAMPLES_AS_PRINTED: &[&str] = &["E1013", "E1050"];
+/// Run errors that no input produces any more: their page says since when and
+/// what refuses the input now, and shows no `imp run` that would print them.
+/// (Codes are never renumbered or reused, so the code and its page stay.)
+const RETIRED_RUN_CODES: &[&str] = &[];
+
+/// Run errors that remain in the simulator as a last guard but that no known
+/// input reaches, because an earlier check stops every input found so far; the
+/// page says which check, in a sentence with "no known input".
+const GUARD_RUN_CODES: &[&str] = &["E1006"];
+
+/// One step of a shell session shown in an explanation's ```text block.
+#[derive(Debug)]
+enum Step {
+    /// `$ cat FILE` and the file: the test writes it.
+    Cat { file: String, text: String },
+    /// `$ imp serve …`, the `> ` lines it is sent and the `< ` lines it answers
+    /// (a serve that stops before reading is a [`Step::Command`]).
+    Serve {
+        command: String,
+        input: Vec<String>,
+        shown: Vec<String>,
+    },
+    /// Any other command and what it prints (stdout and stderr as a terminal
+    /// shows them).
+    Command { command: String, shown: String },
+}
+
+/// The shell sessions of a markdown text: every ```text block that opens with a
+/// `$ ` line, split into its steps.
+fn sessions(markdown: &str) -> Vec<Vec<Step>> {
+    let mut out = Vec::new();
+    for block in markdown.split("```text\n").skip(1) {
+        let Some(block) = block.split("```").next() else {
+            continue;
+        };
+        if !block.starts_with("$ ") {
+            continue;
+        }
+        let mut steps = Vec::new();
+        for part in block[2..].split("\n$ ") {
+            let (command, body) = part.split_once('\n').unwrap_or((part, ""));
+            let body = if body.is_empty() || body.ends_with('\n') {
+                body.to_string()
+            } else {
+                format!("{body}\n")
+            };
+            if let Some(file) = command.strip_prefix("cat ") {
+                steps.push(Step::Cat {
+                    file: file.to_string(),
+                    text: body,
+                });
+            } else if command.starts_with("imp serve ") && body.lines().any(|l| l.starts_with("> "))
+            {
+                let lines = || body.lines();
+                steps.push(Step::Serve {
+                    command: command.to_string(),
+                    input: lines()
+                        .filter_map(|l| l.strip_prefix("> "))
+                        .map(str::to_string)
+                        .collect(),
+                    shown: lines()
+                        .filter_map(|l| l.strip_prefix("< "))
+                        .map(str::to_string)
+                        .collect(),
+                });
+            } else {
+                steps.push(Step::Command {
+                    command: command.to_string(),
+                    shown: body,
+                });
+            }
+        }
+        out.push(steps);
+    }
+    out
+}
+
+/// Whether `printed` is what `shown` shows, where each `…` of `shown` stands for
+/// any text (an elided summary, the rest of a long JSON line).
+fn shows(shown: &str, printed: &str) -> bool {
+    let parts: Vec<&str> = shown.split('…').collect();
+    let (first, rest) = parts.split_first().expect("split yields a part");
+    let Some(mut tail) = printed.strip_prefix(first) else {
+        return false;
+    };
+    let Some((last, middle)) = rest.split_last() else {
+        return tail.is_empty();
+    };
+    for part in middle {
+        match tail.find(part) {
+            Some(at) => tail = &tail[at + part.len()..],
+            None => return false,
+        }
+    }
+    tail.ends_with(last)
+}
+
+/// Whether a command's output reports an error: a line that is a code alone, as
+/// miette prints one.
+fn reports_an_error(printed: &str) -> bool {
+    printed
+        .lines()
+        .any(|l| l.len() == 5 && l.starts_with('E') && l[1..].bytes().all(|b| b.is_ascii_digit()))
+}
 
 #[test]
-fn run_error_examples_are_what_imp_run_prints() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("explain-run-examples");
-    std::fs::create_dir_all(&dir).expect("a scratch folder");
-    for code in RUN_EXAMPLES_AS_PRINTED {
-        let text = explanation(code).expect("an explanation");
-        // ```text, `$ cat FILE`, the file, `$ imp run FILE`, what it prints, ```.
-        let block = text
-            .split("```text\n")
-            .nth(1)
-            .and_then(|b| b.split("```").next())
-            .unwrap_or_else(|| panic!("{code}: no text example"));
-        let (cat, rest) = block
-            .strip_prefix("$ cat ")
-            .and_then(|b| b.split_once('\n'))
-            .unwrap_or_else(|| panic!("{code}: the example does not open with `$ cat FILE`"));
-        let command = format!("$ imp run {cat}\n");
-        let (file, shown) = rest
-            .split_once(command.as_str())
-            .unwrap_or_else(|| panic!("{code}: no `{}`", command.trim()));
-        std::fs::write(dir.join(cat), file).expect("write the example");
-        let out = Command::new(env!("CARGO_BIN_EXE_imp"))
-            .args(["run", cat])
-            .current_dir(&dir)
-            .env_remove("COLUMNS")
-            .env("NO_COLOR", "1")
-            .output()
-            .expect("imp runs");
-        assert_eq!(out.status.code(), Some(1), "{code}: a run error");
-        let printed = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            printed == shown,
-            "{code}: the explanation shows\n{shown}\nbut `imp run` prints\n{printed}"
-        );
+fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
+    let bin = Path::new(env!("CARGO_BIN_EXE_imp"));
+    let path = std::env::join_paths(
+        std::iter::once(bin.parent().expect("the binary's folder").to_path_buf()).chain(
+            std::env::var_os("PATH")
+                .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+                .unwrap_or_default(),
+        ),
+    )
+    .expect("a PATH");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut problems = Vec::new();
+    for code in declared_codes()
+        .into_iter()
+        .filter(|c| c.starts_with("E10"))
+    {
+        let text = explanation(&code).expect("every code is explained");
+        let retired = RETIRED_RUN_CODES.contains(&code.as_str());
+        let guard = GUARD_RUN_CODES.contains(&code.as_str());
+        if retired && !text.contains("no longer emitted") {
+            problems.push(format!("{code}: retired, but its page does not say so"));
+        }
+        if guard && !text.to_lowercase().contains("no known input") {
+            problems.push(format!(
+                "{code}: reached by no known input, but its page does not say so"
+            ));
+        }
+        // Each page's sessions run in order in one fresh folder, beside the examples.
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join("explain-sessions")
+            .join(&code);
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("a scratch folder");
+        std::os::unix::fs::symlink(root.join("examples"), dir.join("examples"))
+            .expect("link the examples");
+        let sh = |command: &str| {
+            let mut c = Command::new("sh");
+            c.arg("-c")
+                .arg(command)
+                .current_dir(&dir)
+                .env("PATH", &path)
+                .env("NO_COLOR", "1")
+                .env_remove("COLUMNS");
+            c
+        };
+        let mut shows_code = false;
+        for step in sessions(&text).into_iter().flatten() {
+            match step {
+                Step::Cat { file, text } => {
+                    if text.contains('…') {
+                        problems.push(format!("{code}: `$ cat {file}` elides the file"));
+                    }
+                    std::fs::write(dir.join(&file), text).expect("write the example file");
+                }
+                Step::Command { command, shown } => {
+                    let out = sh(&format!("exec 2>&1; {command}"))
+                        .stdin(std::process::Stdio::null())
+                        .output()
+                        .expect("sh runs");
+                    let printed = String::from_utf8_lossy(&out.stdout);
+                    if !shows(&shown, &printed) {
+                        problems.push(format!(
+                            "{code}: for `$ {command}` the page shows\n{shown}\nbut it prints\n{printed}"
+                        ));
+                    }
+                    if out.status.success() == reports_an_error(&printed) {
+                        problems.push(format!(
+                            "{code}: `$ {command}` exits with {} and prints\n{printed}",
+                            out.status
+                        ));
+                    }
+                    let runs = command.starts_with("imp run ") || command.starts_with("imp serve ");
+                    shows_code |= runs && printed.contains(code.as_str());
+                }
+                Step::Serve {
+                    command,
+                    input,
+                    shown,
+                } => {
+                    use std::io::Write;
+                    let mut child = sh(&command)
+                        .stdin(std::process::Stdio::piped())
+                        .stdout(std::process::Stdio::piped())
+                        .stderr(std::process::Stdio::null())
+                        .spawn()
+                        .expect("imp serve starts");
+                    let mut stdin = child.stdin.take().expect("a stdin");
+                    for line in &input {
+                        writeln!(stdin, "{line}").expect("send a state");
+                    }
+                    drop(stdin);
+                    let out = child.wait_with_output().expect("imp serve ends");
+                    let printed = String::from_utf8_lossy(&out.stdout);
+                    // Line by line: an elision stands for part of one answer.
+                    let answers: Vec<&str> = printed.lines().collect();
+                    let same = answers.len() == shown.len()
+                        && shown.iter().zip(&answers).all(|(s, p)| shows(s, p));
+                    if !out.status.success() || !same {
+                        let shown = shown.join("\n");
+                        problems.push(format!(
+                            "{code}: for `$ {command}` the page shows\n{shown}\nbut it answers ({})\n{printed}",
+                            out.status
+                        ));
+                    }
+                    shows_code |= printed.contains(&format!("\"error\":\"{code}\""));
+                }
+            }
+        }
+        match (shows_code, retired || guard) {
+            (false, false) => problems.push(format!(
+                "{code}: no `$ imp run` or `$ imp serve` on its page reports it"
+            )),
+            (true, true) => problems.push(format!(
+                "{code}: listed as reached by no input, but its page's session reports it"
+            )),
+            _ => {}
+        }
     }
+    assert!(problems.is_empty(), "{}", problems.join("\n\n"));
 }
