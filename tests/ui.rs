@@ -8,7 +8,10 @@
 //!   the input. All mismatches of a file are reported together.
 //! - `tests/fmt/*.imp`: `imp fmt` output equals `NAME.fmt`, and is idempotent.
 //! - `tests/compile/*.imp`: `imp compile --explain` writes `NAME.ron` (the
-//!   program) and prints `NAME.explain` (derived values and certificates).
+//!   program) and prints `NAME.explain` (derived values and certificates). The
+//!   examples of `COMPILED_EXAMPLES` are compiled from `examples/` itself, against
+//!   goldens of the same names in `tests/compile/`; no copy of an example is kept
+//!   there.
 //! - every `.imp` under `examples/` and `tests/run/`: `imp run --json` gives the
 //!   summary in `tests/run/NAME.json`, every number rounded to 4 significant
 //!   digits (so the goldens pin behaviour, not the last bits of libm); the
@@ -147,7 +150,33 @@ fn fmt_case(path: &Path, source: String) -> datatest_stable::Result<()> {
     }
 }
 
+/// The examples whose compile goldens are kept in `tests/compile/` (`NAME.ron`,
+/// `NAME.explain`), compiled from `examples/NAME.imp` itself: a copy beside the
+/// goldens could drift from the example it stands for.
+const COMPILED_EXAMPLES: &str =
+    r"^(panda_insert|peg_in_hole|pick_and_place|tolerance_gains|wiping)\.imp$";
+
 fn compile_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
+    if Path::new("examples").join(format!("{stem}.imp")).exists() {
+        return Err(format!(
+            "{}: a copy of examples/{stem}.imp; compile the example itself (COMPILED_EXAMPLES)",
+            path.display()
+        )
+        .into());
+    }
+    compile_against(path, path)
+}
+
+/// An example of `COMPILED_EXAMPLES`, against its goldens in `tests/compile/`.
+fn compile_example(path: &Path, _source: String) -> datatest_stable::Result<()> {
+    let name = path.file_name().expect("a file name");
+    compile_against(path, &Path::new("tests/compile").join(name))
+}
+
+/// `imp compile --explain` on `path`, against the goldens `GOLDENS.ron` and
+/// `GOLDENS.explain`.
+fn compile_against(path: &Path, goldens: &Path) -> datatest_stable::Result<()> {
     let file = path.to_str().expect("UTF-8 path");
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("case");
     let out = std::env::temp_dir().join(format!("imp-compile-{}-{stem}.ron", std::process::id()));
@@ -167,9 +196,9 @@ fn compile_case(path: &Path, _source: String) -> datatest_stable::Result<()> {
     } else {
         let program = std::fs::read_to_string(&out)?;
         let _ = std::fs::remove_file(&out);
-        golden(&path.with_extension("ron"), &program, &mut problems);
+        golden(&goldens.with_extension("ron"), &program, &mut problems);
         golden(
-            &path.with_extension("explain"),
+            &goldens.with_extension("explain"),
             &String::from_utf8_lossy(&run.stdout),
             &mut problems,
         );
@@ -325,6 +354,7 @@ datatest_stable::harness! {
     { test = ui, root = "tests/ui", pattern = r"\.imp$" },
     { test = fmt_case, root = "tests/fmt", pattern = r"\.imp$" },
     { test = compile_case, root = "tests/compile", pattern = r"\.imp$" },
+    { test = compile_example, root = "examples", pattern = COMPILED_EXAMPLES },
     { test = run_case, root = "examples", pattern = r"\.imp$" },
     { test = run_case, root = "tests/run", pattern = r"\.imp$" },
     { test = fmt_idempotent, root = "examples", pattern = r"\.imp$" },
