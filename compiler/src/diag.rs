@@ -984,7 +984,9 @@ pub enum Diag {
         how: String,
         #[label("an impact on {wall} can exceed this")]
         span: Span,
-        #[label("the wall")]
+        /// "wall", "patch" or "box".
+        kind: &'static str,
+        #[label("the {kind}")]
         wall_span: Option<Span>,
     },
     #[error("{what}: {problem}")]

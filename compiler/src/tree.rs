@@ -124,6 +124,8 @@ pub(crate) struct WorldNode {
     pub walls: Vec<Wall>,
     /// Finite contact surfaces: patches and boxes (issue 13 §5).
     pub surfaces: Vec<imp_runtime::program::Surface>,
+    /// Where each surface is declared (its head and name), by its name.
+    pub surface_spans: Vec<(String, Span)>,
     pub workpiece: Option<Workpiece>,
     pub noise: Option<Noise>,
     pub invaders: Vec<Invader>,

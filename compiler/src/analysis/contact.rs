@@ -92,6 +92,8 @@ pub(crate) struct ImpactContext<'a> {
     pub limit: Option<(f64, Span)>,
     /// The span of the world's wall statement, when there is one wall.
     pub wall_span: Option<Span>,
+    /// The span of each finite surface's declaration, in the world's order.
+    pub surface_spans: Vec<Option<Span>>,
 }
 
 /// The approach into each wall, phase by phase (issue 13 §3): the fastest
@@ -210,6 +212,7 @@ pub(crate) fn check_impacts(
                     stiffness: wall.stiffness,
                     damping: wall.damping,
                     bounded_by,
+                    kind: "wall",
                     wall_span: ctx.wall_span,
                 },
             );
@@ -223,8 +226,9 @@ pub(crate) fn check_impacts(
         }
         impacts.extend(found.into_iter().flatten());
     }
-    for surface in &world.surfaces {
-        impacts.extend(surface_impacts(lw, ctx, phases, surface, &payloads));
+    for (i, surface) in world.surfaces.iter().enumerate() {
+        let span = ctx.surface_spans.get(i).copied().flatten();
+        impacts.extend(surface_impacts(lw, ctx, phases, surface, span, &payloads));
     }
     impacts
 }
@@ -242,6 +246,7 @@ fn surface_impacts(
     ctx: &ImpactContext<'_>,
     phases: &[(&Phase, Vec<Lowered<'_>>)],
     surface: &Surface,
+    span: Option<Span>,
     payloads: &[f64],
 ) -> Vec<Impact> {
     let program = ctx.program;
@@ -280,7 +285,8 @@ fn surface_impacts(
                     "the phase's speed bound (a {} pushes along the direction from its nearest point, not one normal)",
                     surface_head(&surface.shape)
                 ),
-                wall_span: None,
+                kind: surface_head(&surface.shape),
+                wall_span: span,
             },
         );
         impacts.push(Impact {
@@ -308,6 +314,8 @@ struct Hit<'a> {
     damping: f64,
     /// What bounds the speed, as E0572's help says it.
     bounded_by: String,
+    /// "wall", "patch" or "box", and where it is declared (E0572's second label).
+    kind: &'static str,
     wall_span: Option<Span>,
 }
 
@@ -336,6 +344,7 @@ fn impact_force(lw: &mut Sink, ctx: &ImpactContext<'_>, hit: Hit<'_>) -> f64 {
                 hit.bounded_by
             ),
             span: limit_span,
+            kind: hit.kind,
             wall_span: hit.wall_span,
         });
     }

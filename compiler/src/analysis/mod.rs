@@ -668,6 +668,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             wall_span: (world.walls.len() == 1)
                 .then(|| task.items.get("world.wall").copied())
                 .flatten(),
+            surface_spans: world
+                .surfaces
+                .iter()
+                .map(|s| task.items.get(&format!("surface.{}", s.name)).copied())
+                .collect(),
         },
         &phases,
     );

@@ -317,6 +317,12 @@ impl<'a> Checker<'a> {
                 }
                 "patch" | "box" => {
                     if let Some(surface) = self.surface(&mut c, name) {
+                        // Its head and name, `box block`: where it is declared.
+                        let declared =
+                            c.s.name
+                                .as_ref()
+                                .map_or(c.s.head.span, |n| c.s.head.span.to(n.span));
+                        world.surface_spans.push((surface.name.clone(), declared));
                         world.surfaces.push(surface);
                     }
                 }

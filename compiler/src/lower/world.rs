@@ -83,10 +83,14 @@ impl Lowerer<'_> {
             duration,
             dt,
             spans,
+            surface_spans,
         } = node;
         self.items.insert("world".to_string(), *span);
         for (head, span) in spans {
             self.items.insert(format!("world.{head}"), *span);
+        }
+        for (name, span) in surface_spans {
+            self.items.insert(format!("surface.{name}"), *span);
         }
         // The checker knows the joints of built-in arms; a URDF arm's are
         // known only now.
