@@ -59,7 +59,7 @@ use crate::world::{Scaling, build_arm};
 #[derive(Clone, Debug, PartialEq, Error, Diagnostic)]
 pub enum SessionError {
     /// A vector with the wrong number of values.
-    #[error("expected {expected} values in `{what}`, got {got}")]
+    #[error("expected {expected} {} in `{what}`, got {got}", if *.expected == 1 { "value" } else { "values" })]
     #[diagnostic(
         code(E1102),
         help(
@@ -778,5 +778,25 @@ fn check_finite(what: &'static str, values: &[f64]) -> Result<(), SessionError> 
             what,
             index: Some(index),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SessionError;
+
+    #[test]
+    fn a_wrong_length_counts_its_values_in_the_singular_and_the_plural() {
+        let text = |expected| {
+            SessionError::WrongLength {
+                what: "tau_int",
+                expected,
+                got: 3,
+            }
+            .to_string()
+        };
+        // A planar task has one rotational coordinate (its `tau_int`).
+        assert_eq!(text(1), "expected 1 value in `tau_int`, got 3");
+        assert_eq!(text(2), "expected 2 values in `tau_int`, got 3");
     }
 }
