@@ -185,7 +185,11 @@ pub fn run(args: RunArgs) -> ExitCode {
     let started = Instant::now();
     let show_bar = std::io::stderr().is_terminal();
     let mut bar: Option<indicatif::ProgressBar> = None;
+    // The duration the run was asked for (`--duration`, the world's, or the
+    // phases'), as the simulator resolved it: the last progress says.
+    let mut asked: Option<f64> = None;
     let mut progress = |p: Progress| {
+        asked = Some(p.duration);
         let elapsed = started.elapsed();
         if !show_bar || elapsed < Duration::from_secs(1) {
             return;
@@ -224,7 +228,7 @@ pub fn run(args: RunArgs) -> ExitCode {
         s.push('\n');
         s
     } else {
-        human_summary(&result.summary)
+        human_summary(&result.summary, asked)
     };
     match crate::report::out(&text) {
         // A task that ended in `fail` (issue 13 §6) ran as it should have, and says
@@ -345,20 +349,46 @@ fn progress_text(t: f64, duration: f64, wall: f64) -> String {
 }
 
 /// The summary as a readable report: every phase in order with how it ended, each
-/// line's quantities in one unit (see [`imp_compiler::number`]).
-fn human_summary(s: &imp_runtime::sim::RunSummary) -> String {
+/// line's quantities in one unit (see [`imp_compiler::number`]). `asked` is the
+/// duration the run was asked for: the simulator runs the whole number of steps
+/// nearest it (`--duration 2 --dt 0.0007` is 2857 steps, 1.9999 s), and where that
+/// is not what was asked the report prints both, with enough digits to differ, and
+/// says why.
+fn human_summary(s: &imp_runtime::sim::RunSummary, asked: Option<f64>) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     let time = Scale::for_values("s", &[s.duration, s.dt]);
-    let _ = writeln!(
-        out,
-        "task `{}`: {} simulated at dt = {} ({} steps, {} plant sub-steps per step)",
-        s.task,
-        time.quantity(s.duration),
-        time.quantity(s.dt),
-        s.steps,
-        s.substeps
-    );
+    // Off by at most half a step: the rounding, not a task that ended early (and
+    // not the last bit of `steps × dt`).
+    let rounded = asked.filter(|a| {
+        let off = (a - s.duration).abs();
+        off > 1e-9 * s.dt && off <= 0.5 * s.dt * (1.0 + 1e-9)
+    });
+    match rounded {
+        Some(asked) => {
+            let (ran, asked) = number::apart(s.duration / time.factor(), asked / time.factor());
+            let unit = time.unit();
+            let _ = writeln!(
+                out,
+                "task `{}`: {ran} {unit} simulated ({} steps of dt = {}, the whole number nearest the {asked} {unit} asked; {} plant sub-steps per step)",
+                s.task,
+                s.steps,
+                time.quantity(s.dt),
+                s.substeps
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "task `{}`: {} simulated at dt = {} ({} steps, {} plant sub-steps per step)",
+                s.task,
+                time.quantity(s.duration),
+                time.quantity(s.dt),
+                s.steps,
+                s.substeps
+            );
+        }
+    }
     let count = s.phases.len();
     for (i, p) in s.phases.iter().enumerate() {
         let _ = writeln!(out);
@@ -653,7 +683,7 @@ mod tests {
         }
         .options(false, None);
         let result = imp_runtime::sim::run(&program, &options).expect("the run");
-        let text = human_summary(&result.summary);
+        let text = human_summary(&result.summary, Some(result.summary.duration));
         (result.summary, text)
     }
 

@@ -128,3 +128,49 @@ fn a_task_with_errors_is_not_run() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("E0301"));
     assert!(out.stdout.is_empty());
 }
+
+#[test]
+fn a_duration_that_is_no_whole_number_of_steps_prints_the_one_run_and_why() {
+    // 0.2 s at 0.7 ms is 285.7 steps: the simulator runs the nearest whole number,
+    // 286 steps, 0.2002 s, and the report says so rather than "0.2 s".
+    let out = imp(&[
+        "run",
+        "examples/target_acquisition.imp",
+        "--duration",
+        "0.2",
+        "--dt",
+        "0.0007",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    let steps = (0.2f64 / 0.0007).round();
+    assert_eq!(steps, 286.0);
+    let ran = steps * 0.0007;
+    assert!(
+        first.contains(&format!(
+            "{ran:.4} s simulated ({steps} steps of dt = 0.7 ms, the whole number nearest the 0.2 s asked;"
+        )),
+        "{first}"
+    );
+
+    // A duration that is a whole number of steps prints as before.
+    let out = imp(&[
+        "run",
+        "examples/target_acquisition.imp",
+        "--duration",
+        "0.21",
+        "--dt",
+        "0.0007",
+    ]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    assert!(
+        first.contains(": 0.21 s simulated at dt = 0.7 ms (300 steps,"),
+        "{first}"
+    );
+}
