@@ -668,20 +668,35 @@ pub enum Diag {
         #[label("the workspace the proofs cover")]
         span: Span,
     },
+    /// The position's (E0506 where a `limit speed` is declared) or the spin's (E0563
+    /// where a `limit rotational speed` is), one finding for both motions whose
+    /// words [`Diag::sampled_unbounded`] chooses.
     #[error(
-        "phase `{phase}` has no speed bound: sampled with no damping, the loop gains energy along a stiff direction"
+        "phase `{phase}` has no {what} bound: sampled with no {damping}, the loop gains energy {along} a stiff {direction}"
     )]
     #[diagnostic(
         code(W0541),
         severity(Warning),
         help(
-            "{why}: damp that direction (a `damper`, a valley's `damping`, or a `tolerance` that derives it, eq. 33), or give the phase a duration (`for`, `after`) so its growth is bounded"
+            "{why}: damp that {direction} ({fix}, or a `tolerance` that derives it, eq. 33), or give the phase a duration (`for`, `after`) so its growth is bounded"
         )
     )]
     SampledUnbounded {
         phase: String,
         why: String,
-        #[label("sampled with no damping along a direction it is stiff in")]
+        /// "speed" or "angular speed".
+        what: &'static str,
+        /// "damping" or "rotational damping".
+        damping: &'static str,
+        /// "along" or "about".
+        along: &'static str,
+        /// "direction" or "axis".
+        direction: &'static str,
+        /// The dampings that would damp it.
+        fix: &'static str,
+        /// "a direction" or "an axis".
+        one: &'static str,
+        #[label("sampled with no {damping} {along} {one} it is stiff in")]
         span: Span,
     },
     #[error(
@@ -1459,6 +1474,39 @@ impl Diag {
                 | Diag::StartOutsideWorkspace { .. }
                 | Diag::SampledUnbounded { .. }
         )
+    }
+}
+
+impl Diag {
+    /// W0541 for `motion`: phase `phase` has no speed bound (angular speed bound)
+    /// because its sampled spring gains energy, `why` in words, labelled at the
+    /// valley `span`.
+    pub(crate) fn sampled_unbounded(
+        motion: Motion,
+        phase: String,
+        why: String,
+        span: Span,
+    ) -> Self {
+        let linear = motion == Motion::Linear;
+        Diag::SampledUnbounded {
+            phase,
+            why,
+            what: if linear { "speed" } else { "angular speed" },
+            damping: if linear {
+                "damping"
+            } else {
+                "rotational damping"
+            },
+            along: if linear { "along" } else { "about" },
+            direction: if linear { "direction" } else { "axis" },
+            one: if linear { "a direction" } else { "an axis" },
+            fix: if linear {
+                "a `damper`, a valley's `damping`"
+            } else {
+                "a rotational `damper`, a valley's `rotational damping`"
+            },
+            span,
+        }
     }
 }
 

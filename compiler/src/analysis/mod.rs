@@ -345,6 +345,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut bounds: Vec<Option<SpeedBound>> = vec![None; phases.len()];
     let mut exits: Vec<Option<speed::Exits>> = (0..phases.len()).map(|_| None).collect();
     let mut blames: Vec<Option<speed::Blame>> = vec![None; phases.len()];
+    let mut angular_blames: Vec<Option<speed::Blame>> = vec![None; phases.len()];
     // The weight m_w g of the workpiece a phase holds (issue 13 §5) pushes the
     // end-point like a bias force (eq. 10; the controller compensates the arm's own
     // weight only): the speed bound counts the energy and force it adds, as the
@@ -416,6 +417,7 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
         );
         bounds[i] = Some(bound);
         blames[i] = next.by_duration.blame().cloned();
+        angular_blames[i] = next.by_duration.angular_blame().cloned();
         exits[i] = Some(next);
     }
     // A phase the supervisor never enters (E0454), or one on a cycle (E0455),
@@ -500,10 +502,11 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
     let mut damped: Vec<stability::Damped> = Vec::new();
     let mut rest_searched = true;
     let payloads = program.payloads();
-    for (((((phase, lowered), bound), blame), payload), entered) in phases
+    for ((((((phase, lowered), bound), blame), angular_blame), payload), entered) in phases
         .iter()
         .zip(bounds)
         .zip(blames)
+        .zip(angular_blames)
         .zip(&payloads)
         .zip(entered.iter().copied())
     {
@@ -545,11 +548,25 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             && let Some(why) = &b.sampled
             && b.phase == phase.name
         {
-            lw.diags.push(Diag::SampledUnbounded {
-                phase: phase.name.clone(),
-                why: why.clone(),
-                span: head_of(&b.source).unwrap_or(task.body),
-            });
+            lw.diags.push(Diag::sampled_unbounded(
+                Motion::Linear,
+                phase.name.clone(),
+                why.clone(),
+                head_of(&b.source).unwrap_or(task.body),
+            ));
+        }
+        // The same of the spin, with no `limit rotational speed` (E0563 says so
+        // where there is one).
+        if let (None, true, Some(b)) = (limits.angular_speed, entered, &angular_blame)
+            && dampers_valid
+            && let Some(why) = &b.sampled
+        {
+            lw.diags.push(Diag::sampled_unbounded(
+                Motion::Angular,
+                phase.name.clone(),
+                why.clone(),
+                head_of(&b.source).unwrap_or(task.body),
+            ));
         }
         if let (Some(limit), None, true) = (limits.speed, bound.speed, entered) {
             // No bound: an active source keeps injecting energy (in this
@@ -635,7 +652,15 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 .get("limit.rotational speed")
                 .copied()
                 .unwrap_or(task.body);
-            orientation::check_angular_limit(lw, &phase.name, &bound, limit, at, &head_of);
+            orientation::check_angular_limit(
+                lw,
+                &phase.name,
+                &bound,
+                limit,
+                at,
+                &head_of,
+                angular_blame.is_some(),
+            );
         }
         if let Some(limit) = limits.force {
             let at = task.items.get("limit.force").copied().unwrap_or(task.body);

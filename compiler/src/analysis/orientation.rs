@@ -170,6 +170,17 @@ impl SpinInertia {
         }
     }
 
+    /// The inertia about each axis a task with `space` coordinates turns, in the
+    /// order of [`world_damping`]'s rows: about z for a planar task, x, y, z
+    /// otherwise.
+    pub(crate) fn per_axis(&self, space: usize) -> Vec<f64> {
+        if rotation_size(space) == 1 {
+            vec![self.axes[2]]
+        } else {
+            self.axes.to_vec()
+        }
+    }
+
     /// `0.05 kg*m^2`, or `diag(0.04, 0.05, 0.06) kg*m^2` per world axis.
     pub(crate) fn text(&self) -> String {
         if self.isotropic {
@@ -325,23 +336,61 @@ pub(crate) fn rotational_stability(
 /// world-axis D of every rotational damper: 3 × 3, or 1 × 1 (about z) for a planar
 /// task. What W0501 and the angular speed bound read.
 pub(super) fn world_damping(lowered: &[Lowered<'_>], space: usize) -> Matrix {
+    world_sum(lowered, space, Gain::Damping)
+}
+
+/// The summed rotational stiffness of a phase in world axes, `Σ R₀ K R₀ᵀ` over its
+/// orientation valleys: the linear part of their potential `2 εᵀ K ε ≈ ½ θᵀ K θ`
+/// about each target, which the sampled loop's energy growth reads
+/// (`sampled::energy_growth`). A turning target's is taken at its start: its
+/// phase has no energy bound for the spin anyway (`sources::turning_target`).
+pub(super) fn world_stiffness(lowered: &[Lowered<'_>], space: usize) -> Matrix {
+    world_sum(lowered, space, Gain::Stiffness)
+}
+
+/// One orientation valley's stiffness in world axes, `R₀ K R₀ᵀ`, as
+/// [`world_stiffness`] sums it (`None` for another primitive).
+pub(super) fn valley_world_stiffness(l: &Lowered<'_>, space: usize) -> Option<Matrix> {
+    matches!(l.primitive.field, Field::Orientation { .. })
+        .then(|| world_sum(std::slice::from_ref(l), space, Gain::Stiffness))
+}
+
+/// Which gain [`world_sum`] sums.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Gain {
+    Stiffness,
+    Damping,
+}
+
+/// The sum [`world_damping`] and [`world_stiffness`] share: each gain turned from
+/// its target's axes into the world's.
+fn world_sum(lowered: &[Lowered<'_>], space: usize, gain: Gain) -> Matrix {
     let r = rotation_size(space);
     let mut sum = Matrix3::<f64>::zeros();
     for l in lowered {
         // A rotational damper's D is in world axes already (the identity turn).
-        let (target, damping, turning) = match &l.primitive.field {
-            Field::Orientation {
-                target,
-                damping,
-                schedule,
-                ..
-            } => (target.as_slice(), damping.as_ref(), schedule.is_some()),
-            Field::RotationalDamper { damping } => {
+        let (target, matrix, turning) = match (&l.primitive.field, gain) {
+            (
+                Field::Orientation {
+                    target,
+                    damping,
+                    schedule,
+                    ..
+                },
+                Gain::Damping,
+            ) => (target.as_slice(), damping.as_ref(), schedule.is_some()),
+            (
+                Field::Orientation {
+                    target, stiffness, ..
+                },
+                Gain::Stiffness,
+            ) => (target.as_slice(), Some(stiffness), false),
+            (Field::RotationalDamper { damping }, Gain::Damping) => {
                 (&[1.0, 0.0, 0.0, 0.0][..], Some(damping), false)
             }
             _ => continue,
         };
-        let Some(d) = damping else { continue };
+        let Some(d) = matrix else { continue };
         if r == 1 {
             sum[(2, 2)] += d[0][0];
             continue;
@@ -371,7 +420,8 @@ pub(super) fn world_damping(lowered: &[Lowered<'_>], space: usize) -> Matrix {
 
 /// A declared `limit rotational speed` against a phase's angular speed bound: above
 /// the bound is E0562, labelled at the primitive that contributes most; no bound
-/// (a bias torque on an undamped axis, or a phase before without one) is E0563.
+/// (a bias torque on an undamped axis, a phase before without one, or, `sampled`,
+/// this phase's sampled spring with no rotational damping) is E0563.
 pub(super) fn check_angular_limit(
     lw: &mut Sink,
     phase: &str,
@@ -379,6 +429,7 @@ pub(super) fn check_angular_limit(
     limit: f64,
     limit_span: imp_grammar::ast::Span,
     head_of: &dyn Fn(&str) -> Option<imp_grammar::ast::Span>,
+    sampled: bool,
 ) {
     let Some(angular) = &bound.angular else {
         return;
@@ -406,7 +457,11 @@ pub(super) fn check_angular_limit(
             place: format!(" in phase `{phase}`"),
             limit: number(limit),
             why: angular.rule.clone(),
-            help: "a bias torque's work grows with the angle turned, so only dissipation bounds the spin: damp every axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or remove the limit".to_string(),
+            help: if sampled {
+                "the controller holds each torque for one period, and about an axis with no rotational damping the held spring gains energy every period (W0501): damp that axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or give the phase a duration (`for`, `after`) so its growth is bounded".to_string()
+            } else {
+                "a bias torque's work grows with the angle turned, so only dissipation bounds the spin: damp every axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or remove the limit".to_string()
+            },
             span: limit_span,
         }),
     }

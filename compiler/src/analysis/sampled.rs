@@ -53,7 +53,12 @@
 //! sampled by the controller. A direction with no damping at all is W0501's,
 //! and there the loop gains energy every period by the determinant
 //! D = 1 + k·dt²/2m: [`energy_growth`] finds such directions and the factor
-//! that the speed bound puts on the stored energy (`speed.rs`).
+//! that the speed bound puts on the stored energy (`speed.rs`). The spin's
+//! loop I ω̇ = τ holds its torque the same way, so the same growth, with the
+//! orientation valleys' stiffness Σ R₀ K R₀ᵀ and the rotational damping for k
+//! and b and the inertia I for m, is what the angular speed bound puts on the
+//! spin's energy (`speed.rs`'s `SampledLoop::angular`). E0570 and E0571 check
+//! the position's loop only.
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;

@@ -14,6 +14,7 @@ use super::common::{Region, distance, motion_speed, norm};
 use super::definiteness::{largest_eigenvalue, matrix};
 use super::force::ForceBounds;
 use super::reach::target_points;
+use crate::diag::Motion;
 use crate::number::{quantity, vector};
 use crate::prove::{self, Budget, PolyObjective};
 use crate::task::RobotInfo;
@@ -142,6 +143,9 @@ struct AngularExit {
     /// orientation `[w, x, y, z]` (every one holds), the targets of the phase's
     /// orientation valleys as far as its energy lets the orientation go.
     region: Vec<(Vec<f64>, f64)>,
+    /// The valley whose sampled spring left this phase's spin without a bound
+    /// (W0541 about the spin), if one did.
+    blame: Option<Blame>,
 }
 
 /// An active source that leaves a phase without a speed bound, or a valley
@@ -162,6 +166,13 @@ impl Exit {
     /// did (`None` also when it has a bound).
     pub(crate) fn blame(&self) -> Option<&Blame> {
         self.blame.as_ref()
+    }
+
+    /// The valley whose sampled spring left this phase's angular speed without a
+    /// bound, if one did (a phase that couples the spin to the linear motion says
+    /// so in [`Exit::blame`]).
+    pub(crate) fn angular_blame(&self) -> Option<&Blame> {
+        self.angular.as_ref().and_then(|a| a.blame.as_ref())
     }
 
     /// The phases it ends, as the rules name them: "`a`" or "`a` or `b`".
@@ -227,6 +238,7 @@ impl Exit {
                                 .map(|(_, other)| (q, angle.max(*other)))
                         })
                         .collect(),
+                    blame: a.blame.or_else(|| b.blame.clone()),
                 }),
                 _ => None,
             };
@@ -736,7 +748,8 @@ fn fixed_valleys(lowered: &[Lowered<'_>]) -> Vec<(String, FixedValley)> {
 /// The controller samples: along a stiff direction with no damping the held
 /// spring gains energy every period, so there every energy above is multiplied
 /// by the growth [`sampling`] proves over the phase's duration, and a phase
-/// with no duration has no bound (W0541).
+/// with no duration has no bound (W0541); where the phase couples the linear
+/// motion and the spin, by the larger of the two motions' growths.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn speed_bound(
     phase: &Phase,
@@ -795,8 +808,15 @@ pub(crate) fn speed_bound(
         _ => false,
     });
     // The controller's sampling: a stiff direction with no damping gains energy
-    // every period, which the continuous argument below does not count.
-    let sampling = sampling(phase, lowered, endpoint, n, dt);
+    // every period, which the continuous argument below does not count; the
+    // spin's likewise, and where the phase couples the two the whole storage
+    // grows by the larger.
+    let spin_sampling = inertia.map(|i| sampling(phase, &SampledLoop::angular(lowered, i, n), dt));
+    let linear_sampling = sampling(phase, &SampledLoop::linear(lowered, endpoint, n), dt);
+    let sampling = match (&spin_sampling, coupling.coupled()) {
+        (Some(spin), true) => linear_sampling.worse(spin.clone()),
+        _ => linear_sampling,
+    };
     let m_min = endpoint.mass.iter().copied().fold(f64::INFINITY, f64::min);
     let m_max = endpoint.mass.iter().copied().fold(0.0, f64::max);
     let anywhere: Vec<(String, f64)> = lowered
@@ -1093,7 +1113,18 @@ pub(crate) fn speed_bound(
         });
     let (angular, angular_exit) = match (inertia, spin) {
         (Some(inertia), Some(spin)) => {
-            let (a, e) = angular_bound(lowered, &ctx, inertia, &spin, &coupling, budget, noise);
+            let spin_sampling = spin_sampling.unwrap_or(Sampling::Kept);
+            let (a, e) = angular_bound(
+                lowered,
+                &ctx,
+                inertia,
+                &spin,
+                &coupling,
+                budget,
+                noise,
+                &spin_sampling,
+                &phase.name,
+            );
             (Some(a), Some(e))
         }
         _ => (None, None),
@@ -1173,6 +1204,7 @@ pub(crate) fn speed_bound(
 }
 
 /// What the controller's sampling does to a phase's energy bound.
+#[derive(Clone)]
 enum Sampling {
     /// Nothing the continuous argument misses: no stiff direction is without
     /// damping (where one is damped too little for the hold, E0570 refuses it).
@@ -1185,11 +1217,139 @@ enum Sampling {
     Unbounded { source: String, why: String },
 }
 
-/// The sampled spring's gain of a phase (`sampled::energy_growth`).
+impl Sampling {
+    /// The growth of a storage that holds both `self`'s energy and `other`'s (a
+    /// phase that couples the linear motion and the spin, [`Coupling`]): their
+    /// modes are each other's too (M, the summed stiffness and the summed damping
+    /// are block diagonal in (v, ω)), so the larger growth, and no bound where
+    /// either has none.
+    fn worse(self, other: Sampling) -> Sampling {
+        let factor = |s: &Sampling| match s {
+            Sampling::Kept => 1.0,
+            Sampling::Grows { factor, .. } => *factor,
+            Sampling::Unbounded { .. } => f64::INFINITY,
+        };
+        if factor(&self) >= factor(&other) {
+            self
+        } else {
+            other
+        }
+    }
+}
+
+/// The linear part of one motion's sampled loop in a phase, as [`sampling`]
+/// reads it: the end-point's position (N/m, N·s/m, kg) or its spin (N·m/rad,
+/// N·m·s/rad, kg·m², world axes).
+struct SampledLoop {
+    motion: Motion,
+    /// The summed stiffness and damping.
+    k: Matrix,
+    d: Matrix,
+    /// The commanded mass or inertia per axis.
+    mass: Vec<f64>,
+    /// Each valley's stiffness, by name: the one with the most along a direction
+    /// is blamed for it.
+    valleys: Vec<(String, Matrix)>,
+    /// Whether the phase has a damping the sums do not count.
+    nonlinear: bool,
+}
+
+impl SampledLoop {
+    /// The position's loop: the valleys' linear stiffness and the linear damping
+    /// (`sampled::linear_gains`) on the commanded mass M.
+    fn linear(lowered: &[Lowered<'_>], endpoint: &Endpoint, n: usize) -> Self {
+        let (k, d, nonlinear) = super::sampled::linear_gains(lowered, n);
+        let valleys = lowered
+            .iter()
+            .filter_map(|l| match &l.primitive.field {
+                Field::Valley { stiffness, .. } => {
+                    Some((l.primitive.name.clone(), stiffness.clone()))
+                }
+                _ => None,
+            })
+            .collect();
+        Self {
+            motion: Motion::Linear,
+            k,
+            d,
+            mass: endpoint.mass.clone(),
+            valleys,
+            nonlinear,
+        }
+    }
+
+    /// The spin's loop: the orientation valleys' stiffness `Σ R₀ K R₀ᵀ` (their
+    /// potential 2 εᵀ K ε is ½ θᵀ K θ to second order about each target) and the
+    /// rotational damping `Σ R₀ D R₀ᵀ + D_dampers`, in world axes, on the
+    /// commanded inertia I about each axis the task turns. The closed loop
+    /// `I ω̇ = τ` (eq. 4 with M = diag(m, m, m, I, I, I)) holds each torque over a
+    /// period as the position's holds each force, so the recursion of
+    /// `sampled::energy_growth` is the same with I for m.
+    fn angular(
+        lowered: &[Lowered<'_>],
+        inertia: super::orientation::SpinInertia,
+        space: usize,
+    ) -> Self {
+        use super::orientation::{valley_world_stiffness, world_damping, world_stiffness};
+        Self {
+            motion: Motion::Angular,
+            k: world_stiffness(lowered, space),
+            d: world_damping(lowered, space),
+            mass: inertia.per_axis(space),
+            valleys: lowered
+                .iter()
+                .filter_map(|l| Some((l.primitive.name.clone(), valley_world_stiffness(l, space)?)))
+                .collect(),
+            nonlinear: false,
+        }
+    }
+
+    /// The valley with the most stiffness along `direction`.
+    fn along(&self, direction: &[f64]) -> String {
+        let n = direction.len();
+        self.valleys
+            .iter()
+            .map(|(name, stiffness)| {
+                let s: f64 = (0..n)
+                    .map(|i| {
+                        (0..n)
+                            .map(|j| {
+                                direction[i]
+                                    * stiffness
+                                        .get(i)
+                                        .and_then(|r| r.get(j))
+                                        .copied()
+                                        .unwrap_or(0.0)
+                                    * direction[j]
+                            })
+                            .sum::<f64>()
+                    })
+                    .sum();
+                (name, s)
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|p| p.0.clone())
+            .unwrap_or_default()
+    }
+
+    /// "along (1, 0)" for the position, "about z" or "about (0, 0, 1)" for the
+    /// spin.
+    fn direction(&self, direction: &[f64]) -> String {
+        match self.motion {
+            Motion::Linear => format!("along {}", vector(direction, "")),
+            Motion::Angular if direction.len() == 1 => "about z".to_string(),
+            Motion::Angular => format!("about {}", vector(direction, "")),
+        }
+    }
+}
+
+/// The sampled spring's gain of a phase (`sampled::energy_growth`), for its
+/// position or its spin (`SampledLoop`: one argument for both).
 ///
 /// Along a stiff direction with no damping the held spring gains energy every
 /// period, and the energy ½ vᵀMv + Σ Ũ that the continuous argument of
-/// [`speed_bound`] holds constant grows instead: by at most κ·Dⁿ after n
+/// [`speed_bound`] holds constant grows instead (½ I |ω|² + Σ Ũ_r of
+/// [`angular_bound`] likewise): by at most κ·Dⁿ after n
 /// periods along each such mode, the closed form derived at
 /// `sampled::energy_growth`. Those modes move by themselves (their span is
 /// invariant under the summed stiffness and damping), so the energy splits into
@@ -1202,55 +1362,28 @@ enum Sampling {
 /// Covered as `sampled`'s checks: the valleys' linear stiffness and the linear
 /// damping; a phase with a nonlinear damper is left to the continuous argument
 /// (its damping is not counted, and W0501 settles whether it damps).
-fn sampling(
-    phase: &Phase,
-    lowered: &[Lowered<'_>],
-    endpoint: &Endpoint,
-    n: usize,
-    dt: f64,
-) -> Sampling {
-    use super::sampled::{Growth, energy_growth, linear_gains};
-    let (k, d, nonlinear) = linear_gains(lowered, n);
-    if nonlinear {
+fn sampling(phase: &Phase, sampled: &SampledLoop, dt: f64) -> Sampling {
+    use super::sampled::{Growth, energy_growth};
+    if sampled.nonlinear {
         return Sampling::Kept;
     }
-    // The valley with the most stiffness along a direction.
-    let along = |direction: &[f64]| -> String {
-        lowered
-            .iter()
-            .filter_map(|l| match &l.primitive.field {
-                Field::Valley { stiffness, .. } => {
-                    let s: f64 = (0..n)
-                        .map(|i| {
-                            (0..n)
-                                .map(|j| {
-                                    direction[i]
-                                        * stiffness
-                                            .get(i)
-                                            .and_then(|r| r.get(j))
-                                            .copied()
-                                            .unwrap_or(0.0)
-                                        * direction[j]
-                                })
-                                .sum::<f64>()
-                        })
-                        .sum();
-                    Some((l.primitive.name.clone(), s))
-                }
-                _ => None,
-            })
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|p| p.0)
-            .unwrap_or_default()
+    let (m, k_unit, m_unit, damping) = match sampled.motion {
+        Motion::Linear => ("m", "N/m", "kg", "damping"),
+        Motion::Angular => ("I", "N*m/rad", "kg*m^2", "rotational damping"),
     };
-    let modes = match energy_growth(&k, &d, &endpoint.mass, dt) {
+    let modes = match energy_growth(&sampled.k, &sampled.d, &sampled.mass, dt) {
         Growth::None => return Sampling::Kept,
         Growth::Coupled(direction) => {
             return Sampling::Unbounded {
-                source: along(&direction),
+                source: sampled.along(&direction),
                 why: format!(
-                    "no damping along {}, which the stiffness couples to damped directions: the sampled loop's energy along it has no closed form here, so the speed is not bounded",
-                    vector(&direction, "")
+                    "no {damping} {}, which the stiffness couples to damped directions: the sampled loop's energy {} has no closed form here, so the {} is not bounded",
+                    sampled.direction(&direction),
+                    match sampled.motion {
+                        Motion::Linear => "along it",
+                        Motion::Angular => "about it",
+                    },
+                    speed_word(sampled.motion)
                 ),
             };
         }
@@ -1264,21 +1397,22 @@ fn sampling(
         return Sampling::Kept;
     };
     let held = format!(
-        "`{}` is sampled with no damping along {}: the held spring gains energy every period, by D = 1 + k dt^2/2m = 1 + {} (k = {}, m = {}, dt = {})",
-        along(&worst.direction),
-        vector(&worst.direction, ""),
+        "`{}` is sampled with no {damping} {}: the held spring gains energy every period, by D = 1 + k dt^2/2{m} = 1 + {} (k = {}, {m} = {}, dt = {})",
+        sampled.along(&worst.direction),
+        sampled.direction(&worst.direction),
         crate::number::number(worst.per_period() - 1.0),
-        quantity(worst.stiffness, "N/m"),
-        quantity(worst.mass, "kg"),
+        quantity(worst.stiffness, k_unit),
+        quantity(worst.mass, m_unit),
         quantity(dt, "s")
     );
+    let speed = speed_word(sampled.motion);
     let unbounded = |why: String| Sampling::Unbounded {
-        source: along(&worst.direction),
+        source: sampled.along(&worst.direction),
         why,
     };
     let Some(duration) = phase.duration else {
         return unbounded(format!(
-            "{held}, and the phase has no duration to end it, so its energy and speed have no bound"
+            "{held}, and the phase has no duration to end it, so its energy and {speed} have no bound"
         ));
     };
     let periods = (duration / dt).ceil() + 1.0;
@@ -1296,13 +1430,21 @@ fn sampling(
             ),
         },
         None if worst.spread().is_none() => unbounded(format!(
-            "{held}, and with w dt = {} >= 4 the sampled loop has real eigenvalues: its growth has no closed form here, so the speed is not bounded",
+            "{held}, and with w dt = {} >= 4 the sampled loop has real eigenvalues: its growth has no closed form here, so the {speed} is not bounded",
             crate::number::number(worst.theta)
         )),
         None => unbounded(format!(
-            "{held}, which over the phase's {} periods passes any finite number, so the speed is not bounded",
+            "{held}, which over the phase's {} periods passes any finite number, so the {speed} is not bounded",
             crate::number::number(periods)
         )),
+    }
+}
+
+/// "speed" or "angular speed".
+fn speed_word(motion: Motion) -> &'static str {
+    match motion {
+        Motion::Linear => "speed",
+        Motion::Angular => "angular speed",
     }
 }
 
@@ -1600,6 +1742,13 @@ fn spin_entry(
 ///   |ω| ≤ max(|ω₀|, T/λ_r); or the sampled loop's where dt λmax > I ([`settle`], the
 ///   one argument of both). A coupled phase has no dissipation bound: the wrench of
 ///   its joint fields or guards is not counted.
+///
+/// The controller holds each torque over a period as it holds each force: about a
+/// stiff axis with no rotational damping the spin's storage grows, and `sampling`
+/// (the spin's [`sampling`], W0541) multiplies every energy above by its κ·Dᴺ, or
+/// leaves the spin without an energy bound in a phase with no duration. A coupled
+/// phase's energy is the linear bound's, which already counts the larger growth of
+/// the two.
 #[allow(clippy::too_many_arguments)]
 fn angular_bound(
     lowered: &[Lowered<'_>],
@@ -1609,6 +1758,8 @@ fn angular_bound(
     coupling: &Coupling,
     linear_budget: Option<f64>,
     noise: &str,
+    sampling: &Sampling,
+    phase: &str,
 ) -> (AngularBound, AngularExit) {
     let speed_of = |e: f64| (2.0 * e / inertia.min).sqrt();
     let whom = &spin.whom;
@@ -1632,12 +1783,25 @@ fn angular_bound(
         }
     } else if spin.unbounded.is_none() {
         for (e, parts, rule) in &spin.candidates {
+            // The sampled spring's growth multiplies the energy at the start.
+            let (e, rule) = match sampling {
+                Sampling::Kept => (*e, rule.clone()),
+                Sampling::Grows { factor, rule: why } => (
+                    e * factor,
+                    format!(
+                        "{rule}, times G = {} = {} at most: {why}",
+                        crate::number::number(*factor),
+                        quantity(e * factor, "J")
+                    ),
+                ),
+                Sampling::Unbounded { .. } => continue,
+            };
             if e.is_finite() {
                 candidates.push(Candidate {
-                    speed: speed_of(*e),
-                    energy: Some(*e),
+                    speed: speed_of(e),
+                    energy: Some(e),
                     dominant: dominant(parts),
-                    rule: rule.clone(),
+                    rule,
                 });
             }
         }
@@ -1731,10 +1895,23 @@ fn angular_bound(
             })
             .collect()
     });
+    // This phase's own sampled spring, where it leaves the spin without a bound
+    // (in a coupled phase the linear bound's blame says so).
+    let blame = match sampling {
+        Sampling::Unbounded { source, why } if best.is_none() && !coupling.coupled() => {
+            Some(Blame {
+                source: source.clone(),
+                phase: phase.to_string(),
+                sampled: Some(why.clone()),
+            })
+        }
+        _ => None,
+    };
     let exit = AngularExit {
         speed: best.as_ref().map(|c| c.speed),
         energy: budget,
         region,
+        blame: blame.clone(),
     };
     let bound = match best {
         Some(c) => AngularBound {
@@ -1746,8 +1923,17 @@ fn angular_bound(
         None => AngularBound {
             speed: None,
             energy: None,
-            dominant: spin.unbounded.clone(),
+            dominant: spin
+                .unbounded
+                .clone()
+                .or_else(|| blame.as_ref().map(|b| b.source.clone())),
             rule: match (&spin.unbounded, &spin.unbounded_before) {
+                _ if let Some(Blame {
+                    sampled: Some(why), ..
+                }) = &blame =>
+                {
+                    why.clone()
+                }
                 (Some(source), _) => format!(
                     "`{source}` keeps injecting energy into the spin, and the rotational damping does not damp every axis"
                 ),
