@@ -153,7 +153,7 @@ fn a_duration_that_is_no_whole_number_of_steps_prints_the_one_run_and_why() {
     let ran = steps * 0.0007;
     assert!(
         first.contains(&format!(
-            "{ran:.4} s simulated ({steps} steps of dt = 0.7 ms, the whole number nearest the 0.2 s asked;"
+            "{ran:.4} s simulated ({steps} steps of dt = 700e-6 s, the whole number nearest the 0.2 s asked;"
         )),
         "{first}"
     );
@@ -170,7 +170,7 @@ fn a_duration_that_is_no_whole_number_of_steps_prints_the_one_run_and_why() {
     let text = String::from_utf8(out.stdout).unwrap();
     let first = text.lines().next().unwrap();
     assert!(
-        first.contains(": 0.21 s simulated at dt = 0.7 ms (300 steps,"),
+        first.contains(": 0.21 s simulated at dt = 700e-6 s (300 steps,"),
         "{first}"
     );
 }
