@@ -10,16 +10,13 @@
 //! of the regularisation, the prediction of the held period
 //! (`controller::prediction`) and the passivity controller (`controller::passivity`)
 //! treat at the period itself. Every arm must stay within the run's own tolerance in
-//! every run of the default grid. The whole grid (ignored) is judged by the
-//! discretisation rule: a run beyond its tolerance must fall at least threefold when
-//! repeated with a step four times shorter (an injection by the continuous control
-//! law would not); stop 24, 10 of its 256 3-link runs are beyond their tolerance
-//! (see `the_whole_grid_of_every_arm_is_passive`).
+//! every run, of the default grid and of the whole grid (ignored).
 //!
 //! The default suite sweeps part of the grid (half of it for the square arms, a
 //! quarter for the 3-link arm; about two minutes in a debug build on a loaded
 //! machine); the whole grid runs with
-//! `cargo test -p imp-runtime --test run_singular -- --ignored --nocapture`.
+//! `cargo test --release -p imp-runtime --test run_singular -- --ignored --nocapture`
+//! (8 s in release; in a debug build minutes).
 
 #[path = "run_helpers.rs"]
 mod helpers;
@@ -34,32 +31,28 @@ use imp_runtime::world::{Scaling, build_arm};
 /// The end-point speeds of the sweep, m/s.
 const SPEEDS: [f64; 4] = [0.0, 1.0, 2.5, 5.0];
 
-/// Runs `spec` from every configuration of `configurations`, moving along every
-/// joint direction of `directions` at each speed of [`SPEEDS`], held by a valley at
-/// the starting end-point (400 N/m, undamped) and a light damper: the end-point
-/// swings about its start at up to the starting speed. With `strict`, every run's
-/// rise must be within the run's own tolerance; without, a run beyond it must fall
-/// at least threefold at dt/4. Returns the largest energy rise, its largest ratio to
-/// the run's tolerance, the number of runs and the number of runs beyond the
-/// tolerance.
-fn sweep(
+/// The programs of the sweep, each with its label: `spec` started from every
+/// configuration of `configurations`, moving along every joint direction of
+/// `directions` at each speed of [`SPEEDS`], held by a valley at the starting
+/// end-point (400 N/m, undamped) and a light damper (3 N·s/m): the end-point swings
+/// about its start at up to the starting speed. Along a singular direction (the tip
+/// does not move) the joints turn at `speed` rad/s.
+fn sweep_programs(
     spec: &RobotSpec,
     space: usize,
     mass: f64,
     configurations: &[Vec<f64>],
     directions: &[Vec<f64>],
-    strict: bool,
-) -> (f64, f64, usize, usize) {
+) -> Vec<(String, imp_runtime::program::Program)> {
     let arm = build_arm(spec, Scaling::default(), 0.0, None).unwrap();
     let mut ws = Workspace::new(&arm.chain);
-    let (mut worst_rise, mut worst_ratio, mut runs, mut beyond) = (0.0f64, 0.0f64, 0, 0);
+    let mut programs = vec![];
     for q0 in configurations {
         let jacobian = robot::jacobian(&arm.chain, &mut ws, q0).unwrap().clone();
         let tip = ws.tip_position() + arm.base;
         let target: Vec<f64> = tip.iter().take(space).copied().collect();
         for direction in directions {
-            // The tip speed of a unit joint rate along `direction`; along a singular
-            // direction (the tip does not move) the joints turn at 5 rad/s.
+            // The tip speed of a unit joint rate along `direction`.
             let mut tip = 0.0;
             for r in 0..space {
                 let v: f64 = (0..direction.len())
@@ -85,58 +78,56 @@ fn sweep(
                     )],
                     w,
                 );
-                let label = format!("q0 {q0:?}, q̇0 {:?}", p.world.start_qd);
-                let r = run(
-                    &p,
-                    &RunOptions {
-                        trace: true,
-                        ..Default::default()
-                    },
-                )
-                .unwrap_or_else(|e| panic!("{label}: {e}"));
-                let trace = r.trace.unwrap();
-                assert!(
-                    trace.data().iter().all(|v| v.is_finite()),
-                    "{label}: a number is not finite"
-                );
-                let phase = &r.summary.phases[0];
-                assert!(phase.active_sources.is_empty());
-                let ratio = phase.energy_rise / phase.energy_tolerance.max(1e-300);
-                assert!(
-                    !strict || ratio <= 1.0,
-                    "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
-                    phase.energy_rise,
-                    phase.energy_tolerance,
-                    phase.passivity_ticks
-                );
-                if ratio > 1.0 {
-                    // Beyond the estimate: the same run with a step four times shorter.
-                    let mut finer = p.clone();
-                    finer.world.dt /= 4.0;
-                    let fine = run(&finer, &RunOptions::default())
-                        .unwrap_or_else(|e| panic!("{label} at dt/4: {e}"));
-                    let fine_rise = fine.summary.phases[0].energy_rise;
-                    eprintln!(
-                        "{label}: energy rose {:.3e} J, {ratio:.2} times the estimate; at dt/4 {fine_rise:.3e} J",
-                        phase.energy_rise
-                    );
-                    assert!(
-                        fine_rise <= phase.energy_rise / 3.0,
-                        "{label}: the rise of {} J fell only to {fine_rise} J at dt/4",
-                        phase.energy_rise
-                    );
-                    beyond += 1;
-                }
-                worst_rise = worst_rise.max(phase.energy_rise);
-                worst_ratio = worst_ratio.max(ratio);
-                runs += 1;
+                programs.push((format!("q0 {q0:?}, q̇0 {:?}", p.world.start_qd), p));
             }
         }
     }
-    (worst_rise, worst_ratio, runs, beyond)
+    programs
 }
 
-fn two_link_sweep(dense: bool, strict: bool) {
+/// Runs every program of [`sweep_programs`]; every run's rise must be within the
+/// run's own tolerance. Returns the largest energy rise, its largest ratio to the
+/// run's tolerance and the number of runs.
+fn sweep(
+    spec: &RobotSpec,
+    space: usize,
+    mass: f64,
+    configurations: &[Vec<f64>],
+    directions: &[Vec<f64>],
+) -> (f64, f64, usize) {
+    let (mut worst_rise, mut worst_ratio, mut runs) = (0.0f64, 0.0f64, 0);
+    for (label, p) in sweep_programs(spec, space, mass, configurations, directions) {
+        let r = run(
+            &p,
+            &RunOptions {
+                trace: true,
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{label}: {e}"));
+        let trace = r.trace.unwrap();
+        assert!(
+            trace.data().iter().all(|v| v.is_finite()),
+            "{label}: a number is not finite"
+        );
+        let phase = &r.summary.phases[0];
+        assert!(phase.active_sources.is_empty());
+        let ratio = phase.energy_rise / phase.energy_tolerance.max(1e-300);
+        assert!(
+            ratio <= 1.0,
+            "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
+            phase.energy_rise,
+            phase.energy_tolerance,
+            phase.passivity_ticks
+        );
+        worst_rise = worst_rise.max(phase.energy_rise);
+        worst_ratio = worst_ratio.max(ratio);
+        runs += 1;
+    }
+    (worst_rise, worst_ratio, runs)
+}
+
+fn two_link_sweep(dense: bool) {
     use std::f64::consts::PI;
     let elbows = [0.0, 0.02, -0.1, 0.3, 1.2, PI - 0.3, PI - 0.02, PI];
     let configurations: Vec<Vec<f64>> = [-1.0, 0.4, 2.0]
@@ -147,20 +138,19 @@ fn two_link_sweep(dense: bool, strict: bool) {
         .map(|(_, q)| q)
         .collect();
     let directions = vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![0.6, -0.8]];
-    let (rise, ratio, runs, beyond) = sweep(
+    let (rise, ratio, runs) = sweep(
         &two_link([0.0, -9.81, 0.0]),
         2,
         2.0,
         &configurations,
         &directions,
-        strict,
     );
     eprintln!(
-        "2-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
+        "2-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its tolerance"
     );
 }
 
-fn spherical_sweep(dense: bool, strict: bool) {
+fn spherical_sweep(dense: bool) {
     use std::f64::consts::FRAC_PI_2;
     let mut configurations = vec![];
     for pitch in [
@@ -186,14 +176,15 @@ fn spherical_sweep(dense: bool, strict: bool) {
         vec![0.0, 1.0, 0.0],
         vec![0.5, -0.5, 0.3],
     ];
-    let (rise, ratio, runs, beyond) =
-        sweep(&spherical(), 3, 4.0, &configurations, &directions, strict);
+    let (rise, ratio, runs) = sweep(&spherical(), 3, 4.0, &configurations, &directions);
     eprintln!(
-        "spherical: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
+        "spherical: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its tolerance"
     );
 }
 
-fn three_link_sweep(dense: bool, strict: bool) {
+/// The 3-link arm's grid (every configuration when `dense`, a quarter of them
+/// otherwise) and its joint directions.
+fn three_link_grid(dense: bool) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     use std::f64::consts::PI;
     // Every singular configuration of the planar 3-link arm has all three links on
     // one line: elbows (q2, q3) in {0, π}²; beside them, near-singular and ordinary
@@ -221,10 +212,14 @@ fn three_link_sweep(dense: bool, strict: bool) {
         vec![0.0, 0.0, 1.0],
         vec![0.5, -0.7, 0.4],
     ];
-    let (rise, ratio, runs, beyond) =
-        sweep(&three_link(), 2, 3.0, &configurations, &directions, strict);
+    (configurations, directions)
+}
+
+fn three_link_sweep(dense: bool) {
+    let (configurations, directions) = three_link_grid(dense);
+    let (rise, ratio, runs) = sweep(&three_link(), 2, 3.0, &configurations, &directions);
     eprintln!(
-        "3-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its estimate, {beyond} beyond it"
+        "3-link: {runs} runs, largest rise {rise:.3e} J, at most {ratio:.3} times its tolerance"
     );
 }
 
@@ -233,14 +228,14 @@ fn three_link_sweep(dense: bool, strict: bool) {
 /// passivity controller, 0.60 J and 58 times).
 #[test]
 fn the_two_link_arm_is_passive_through_its_singular_configurations() {
-    two_link_sweep(false, true);
+    two_link_sweep(false);
 }
 
 /// Within the run's own tolerance at the 1 ms period, every run (stop 22: at most 0.15
 /// times its tolerance; before, 102 times).
 #[test]
 fn the_spherical_arm_is_passive_through_its_singular_configurations() {
-    spherical_sweep(false, true);
+    spherical_sweep(false);
 }
 
 /// Within the run's own tolerance at the 1 ms period, every run (stop 24: largest rise
@@ -257,24 +252,47 @@ fn the_spherical_arm_is_passive_through_its_singular_configurations() {
 /// same tick. (Stop 22: 9.0 times, 0.84 J; stop 21: 70.5 times, 6.99 J.)
 #[test]
 fn the_redundant_arm_is_passive_through_its_singular_configurations() {
-    three_link_sweep(false, true);
+    three_link_sweep(false);
 }
 
-/// The whole grid: `cargo test -p imp-runtime --test run_singular -- --ignored`.
-/// Judged by the discretisation rule only (a run beyond its tolerance falls at
-/// least threefold at dt/4): the strict rule is proved on the default grid. Stop 24
-/// (release): 2-link 288 runs, at most 0.011 times the tolerance; spherical 144, at
-/// most 0.148; 3-link 246 of 256 within, the 10 beyond (5 configurations, each at
-/// q1 = −0.7 and 1.1) at the folded configuration (q2, q3) = (π, π) (up to 15.2 times,
-/// 57 mJ against 3.8 mJ; 1.43 J against 0.54 J with the elbow at 25 rad/s) and
-/// at 27 rad/s from (1.5, 0.4) (1.58 times) and 2.4 rad/s from (0.8, −1.1) (1.10
-/// times): not examined yet.
+/// The whole grid, every run within its own tolerance: `cargo test --release -p
+/// imp-runtime --test run_singular -- --ignored --nocapture the_whole_grid` (stop 26:
+/// 8.0 s in release on a loaded 2-core machine; 2-link 288 runs, at most 0.011 times
+/// the tolerance; spherical 144, at most 0.148; 3-link 256, at most 0.962).
+///
+/// Stop 24 judged it by a discretisation rule only (a run beyond its tolerance must
+/// fall threefold at dt/4): 10 of the 256 3-link runs were beyond, the same five
+/// starts at q1 = −0.7 and 1.1. What rose, each period split into the held command's
+/// change on the exact plant (the period integrated finely under the held torque)
+/// and the plant's integration error, over the window of the largest rise
+/// ([`the_formerly_failing_runs_are_the_held_commands_and_within_their_tolerance`]):
+///
+/// | start (q2, q3), q̇0 | rise / tolerance | window | held command | integration error (estimate) | G predicted in |
+/// |---|---|---|---|---|---|
+/// | (π, π), (0, 25, 0) | 1.427 / 0.543 J | 26 periods | 1.427 J | −0.27 mJ (85 mJ) | 11 of 26 |
+/// | (π, π), (4.2, −5.8, 3.3) | 57.4 / 3.78 mJ | 56 | 57.4 mJ | −0.1 µJ (1.4 mJ) | 25 of 56 |
+/// | (π, π), (8.3, −11.7, 6.7) | 0.196 / 0.173 J | 24 | 0.196 J | −6 µJ (7.0 mJ) | 21 of 24 |
+/// | (0.8, −1.1), (2.4, 0, 0) | 4.90 / 4.46 mJ | 34 | 4.90 mJ | 25 nJ (0.69 mJ) | 1 of 34 |
+/// | (1.5, 0.4), (19, −27, 15) | 0.222 / 0.140 J | 71 | 0.222 J | −0.5 µJ (1.2 mJ) | 0 of 71 |
+///
+/// ε and μ² were zero in every period of every window: not the regulariser's growth,
+/// and not integration error the estimate misses (it is below a thousandth of the
+/// rise, and the estimate covers it). It was the held torque of eq. (12) as written,
+/// the redundant arm's `Jᵀ W⁻¹`, with the joints at 2–30 rad/s beyond twice the
+/// threshold (`r ≥ 2ρ`), where no prediction was formed: from (π, π) at
+/// (4.2, −5.8, 3.3) the prediction matched the fine generation G to 1 % and the
+/// passivity controller held the storage flat while r < 2ρ; from period 391 on, past
+/// 2ρ, 6.1 mJ a period, falling, went unpredicted and accumulated the whole rise in
+/// 30 periods. Stop 26 predicts at every observed tick of the position task: 8 of the
+/// 10 then stayed within; the other two (the elbow at 25 rad/s, 0.549 J against
+/// 0.542 J) were the midpoint step's own error (G mispredicted by up to 45 %, 11 mJ
+/// against 20 mJ), which the RK4 step removes (now 1 mJ of 4.96 J over the window).
 #[test]
-#[ignore = "minutes in a debug build; the default suite runs part of the grid"]
+#[ignore = "the whole grid; 8 s in release, minutes in a debug build"]
 fn the_whole_grid_of_every_arm_is_passive() {
-    two_link_sweep(true, false);
-    spherical_sweep(true, false);
-    three_link_sweep(true, false);
+    two_link_sweep(true);
+    spherical_sweep(true);
+    three_link_sweep(true);
 }
 
 /// The added inertia each configuration of `grid` gets at rest, from the controller's
@@ -751,4 +769,220 @@ fn a_session_observes_and_damps_like_the_simulator() {
         expected.summary.phases[0].passivity_ticks
     );
     assert!(acted > 0, "the session's passivity controller never acted");
+}
+
+/// The judged energy of a tick's report, J: the kinetic storage (½ vᵀ M v and the
+/// loop's joint kinetic energy) and, with the fields' potential, the storage.
+fn storage_of(report: &imp_runtime::controller::TickReport, mass: f64) -> (f64, f64) {
+    let kinetic = 0.5 * mass * report.v.norm_squared() + report.joint_kinetic_energy;
+    (kinetic, kinetic + report.field_potential)
+}
+
+/// The held period integrated finely: RK4 of eq. (11) with 200 sub-steps under the
+/// held torque `tau` (no interface force, no gravity on the planar arm), from (q, q̇).
+fn fine_period(
+    chain: &imp_runtime::robot::Chain,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    dt: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut ws = Workspace::new(chain);
+    let steps = 200;
+    let h = dt / steps as f64;
+    let (mut q, mut qd) = (q.to_vec(), qd.to_vec());
+    let mut accel = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+        robot::forward_dynamics(chain, &mut ws, q, qd, tau)
+            .unwrap()
+            .as_slice()
+            .to_vec()
+    };
+    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(k).map(|(a, b)| a + s * b).collect()
+    };
+    for _ in 0..steps {
+        let (k1q, k1v) = (qd.clone(), accel(&q, &qd));
+        let (q2, v2) = (add(&q, &k1q, h / 2.0), add(&qd, &k1v, h / 2.0));
+        let (k2q, k2v) = (v2.clone(), accel(&q2, &v2));
+        let (q3, v3) = (add(&q, &k2q, h / 2.0), add(&qd, &k2v, h / 2.0));
+        let (k3q, k3v) = (v3.clone(), accel(&q3, &v3));
+        let (q4, v4) = (add(&q, &k3q, h), add(&qd, &k3v, h));
+        let (k4q, k4v) = (v4.clone(), accel(&q4, &v4));
+        for i in 0..q.len() {
+            q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
+            qd[i] += h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+        }
+    }
+    (q, qd)
+}
+
+/// One period of a run, decomposed: the judged energy at the tick, at the end of the
+/// held period integrated finely, the held command's generation G before the
+/// passivity controller's damping (fine), its prediction, β, ε, μ² and the plant's
+/// error estimate for the step (the simulator's formula).
+struct Period {
+    energy: f64,
+    exact_end: f64,
+    generation: f64,
+    predicted: Option<f64>,
+    beta: f64,
+    epsilon: f64,
+    shift: f64,
+    estimate: f64,
+}
+
+/// Every period of the 3-link run `p`, stepped by the simulator itself, each held
+/// period also integrated finely from the plant's state under the torque the
+/// controller held, and under that torque less the passivity controller's damping.
+fn decompose(p: &imp_runtime::program::Program) -> (Vec<Period>, imp_runtime::sim::RunResult) {
+    use imp_runtime::sim::Simulation;
+    let mass = 3.0;
+    let arm = build_arm(&p.robot, Scaling::default(), 0.0, None).unwrap();
+    let chain = arm.chain.clone();
+    let fields = FieldSet::new(&p.phases[0], &[], &arm.limits).unwrap();
+    let dt = p.world.dt;
+    let mut sim = Simulation::new(p, &RunOptions::default()).unwrap();
+    let mut periods = vec![];
+    let (mut priority, mut last_power) = (0.0, f64::NAN);
+    let mut ws = Workspace::new(&chain);
+    loop {
+        let (q, qd) = (sim.plant().q.clone(), sim.plant().qd.clone());
+        let t = sim.time();
+        if !sim.step().unwrap() {
+            break;
+        }
+        let report = *sim.controller().report();
+        let tau = sim.controller().torque().to_vec();
+        let (kinetic, storage) = storage_of(&report, mass);
+        if last_power.is_finite() {
+            priority += 0.5 * (last_power + report.priority_power) * dt;
+        }
+        last_power = report.priority_power;
+        // The judged storage at the end of a held period under `torque`, and its
+        // kinetic storage and end-point, from a clone of the controller.
+        let end = |torque: &[f64]| {
+            let (q1, qd1) = fine_period(&chain, &q, &qd, torque, dt);
+            let mut probe = sim.controller().clone();
+            let input = ControlInput {
+                q: &q1,
+                qd: &qd1,
+                interface_force: nalgebra::Vector3::zeros(),
+                phase_time: t + dt,
+                invaders: &[],
+            };
+            *probe.tick(&fields, &input).unwrap()
+        };
+        let held = end(&tau);
+        let exact_end = storage_of(&held, mass).1
+            - priority
+            - 0.5 * (report.priority_power + held.priority_power) * dt;
+        // Before β: the held torque without the passivity controller's −β I q̇.
+        let beta = report.passivity_damping;
+        let inertia = robot::mass_matrix(&chain, &mut ws, &q).unwrap().clone();
+        let undamped: Vec<f64> = (0..q.len())
+            .map(|i| tau[i] + beta * (0..q.len()).map(|j| inertia[(i, j)] * qd[j]).sum::<f64>())
+            .collect();
+        let free = end(&undamped);
+        let generation =
+            storage_of(&free, mass).0 - kinetic - report.field_force.dot(&(free.x - report.x));
+        let mut plant = sim.plant().clone();
+        let (dx, dv) = plant.error_estimate().unwrap();
+        let (_, v) = sim.end_point();
+        periods.push(Period {
+            energy: storage - priority,
+            exact_end,
+            generation,
+            predicted: report.predicted_generation,
+            beta,
+            epsilon: report.added_inertia,
+            shift: report.damping_shift,
+            estimate: report.field_force.dot(&dx).abs() + (v * mass).dot(&dv).abs(),
+        });
+    }
+    (periods, sim.finish())
+}
+
+/// What made the five 3-link starts of the whole grid beyond their tolerance before
+/// stop 26 rise (see [`the_whole_grid_of_every_arm_is_passive`]), and that they no
+/// longer do: `cargo test --release -p imp-runtime --test run_singular -- --ignored
+/// --nocapture the_formerly_failing` (about a minute in release). Each period's change
+/// of the judged energy splits exactly into the held command's change on the exact
+/// plant (the period integrated finely from the plant's state under the torque the
+/// controller held) and the plant's integration error (the plant's end against the
+/// fine one); over the window from the energy's minimum to its largest rise, the
+/// integration error stays within the verdict's own estimate, the held command's
+/// generation G (before β) is predicted to 1e-3 of it in every period, and the rise
+/// is within the run's tolerance.
+#[test]
+#[ignore = "a fine integration of every period; run with --release"]
+fn the_formerly_failing_runs_are_the_held_commands_and_within_their_tolerance() {
+    use std::f64::consts::PI;
+    let (configurations, directions) = three_link_grid(true);
+    // (q0, the index of the direction, of the speed).
+    let starts: [(&[f64], usize, usize); 5] = [
+        (&[-0.7, PI, PI], 1, 3),
+        (&[-0.7, PI, PI], 3, 2),
+        (&[-0.7, PI, PI], 3, 3),
+        (&[-0.7, 0.8, -1.1], 0, 2),
+        (&[-0.7, 1.5, 0.4], 3, 2),
+    ];
+    let programs = sweep_programs(&three_link(), 2, 3.0, &configurations, &directions);
+    for (q0, direction, speed) in starts {
+        let index = configurations
+            .iter()
+            .position(|q| q.as_slice() == q0)
+            .unwrap();
+        let (label, p) = &programs[(index * directions.len() + direction) * SPEEDS.len() + speed];
+        let (periods, result) = decompose(p);
+        let phase = &result.summary.phases[0];
+        // The window of the largest rise.
+        let (mut low, mut from, mut to, mut rise) = ((f64::INFINITY, 0), 0, 0, 0.0);
+        for (k, period) in periods.iter().enumerate() {
+            if period.energy < low.0 {
+                low = (period.energy, k);
+            }
+            if period.energy - low.0 > rise {
+                (rise, from, to) = (period.energy - low.0, low.1, k);
+            }
+        }
+        let window = &periods[from..to];
+        let held: f64 = window.iter().map(|p| p.exact_end - p.energy).sum();
+        let error: f64 = (from..to)
+            .map(|k| periods[k + 1].energy - periods[k].exact_end)
+            .sum();
+        let estimate: f64 = window.iter().map(|p| p.estimate).sum();
+        let generation: f64 = window.iter().map(|p| p.generation).sum();
+        let mispredicted: f64 = window
+            .iter()
+            .map(|p| (p.predicted.unwrap_or(0.0) - p.generation).abs())
+            .sum();
+        let acted = window.iter().filter(|p| p.beta > 0.0).count();
+        let epsilon = window.iter().fold(0.0f64, |m, p| m.max(p.epsilon));
+        let shift = window.iter().fold(0.0f64, |m, p| m.max(p.shift));
+        eprintln!(
+            "{label}: rise {:.3e} J (tolerance {:.3e} J), periods {from}..{to}: held command {held:.3e} J, integration error {error:.3e} J (estimate {estimate:.3e} J); G {generation:.3e} J, mispredicted by {mispredicted:.3e} J; β in {acted} periods; ε ≤ {epsilon:.3}, μ² ≤ {shift:.3e}",
+            phase.energy_rise, phase.energy_tolerance
+        );
+        assert!(
+            (held + error - rise).abs() <= 1e-9 * (1.0 + rise),
+            "{label}: the split"
+        );
+        assert!(
+            error.abs() <= estimate,
+            "{label}: integration error {error} J"
+        );
+        assert!(
+            window.iter().all(|p| p.predicted.is_some()),
+            "{label}: a period not predicted"
+        );
+        assert!(
+            mispredicted <= 1e-3 * window.iter().map(|p| p.generation.abs()).sum::<f64>(),
+            "{label}: mispredicted by {mispredicted} J of {generation} J"
+        );
+        assert!(
+            phase.energy_rise <= phase.energy_tolerance,
+            "{label}: rise {} J",
+            phase.energy_rise
+        );
+    }
 }

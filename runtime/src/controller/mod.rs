@@ -11,10 +11,10 @@
 //!    `M dV/dt = F + F_int` (eq. 8 with the paper's sign of `F_int` in eq. 12);
 //! 4. [`Controller::stage_passivity`]: in a passive phase, the time-domain passivity
 //!    observer and controller of [`passivity`] (Hannaford and Ryu 2002), which adds a
-//!    variable joint damper only when the sampled loop's storage has risen, or near a
-//!    singular configuration is predicted on the model to rise over the period about
-//!    to be held ([`prediction`]), beyond what a passive sampled loop exchanges (never
-//!    on the examples' tasks); before it, what the last period's hold exchanged with
+//!    variable joint damper only when the sampled loop's storage has risen near a
+//!    singular configuration, or is predicted on the model to rise over the period
+//!    about to be held ([`prediction`]), beyond what a passive sampled loop exchanges
+//!    (never on the examples' tasks); before it, what the last period's hold exchanged with
 //!    the fields ([`hold`]), which the verdict's tolerance reads too;
 //! 5. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
 //!
@@ -138,6 +138,11 @@ pub struct TickReport {
     /// J (the storage's excess over the observer's allowance plus the last period's
     /// generation); zero when it did not act.
     pub passivity_excess: f64,
+    /// The generation of the coming held period predicted on the model
+    /// ([`prediction`]), J, before the passivity controller's damping, where the tick
+    /// formed one (near a singular configuration, in an observed phase); `None`
+    /// elsewhere.
+    pub predicted_generation: Option<f64>,
     /// Whether any joint torque was clamped at its effort limit this tick.
     pub saturated: bool,
     /// The number this tick refused, if any: the torque is then the safe command of
@@ -396,6 +401,7 @@ impl Controller {
         self.report.fault = None;
         self.report.passivity_damping = 0.0;
         self.report.passivity_excess = 0.0;
+        self.report.predicted_generation = None;
         self.report.hold_exchange = 0.0;
         let n = self.n_joints();
         for (what, values) in [("q", input.q), ("q̇", input.qd)] {
@@ -1008,16 +1014,17 @@ impl Controller {
     /// end-point's kinetic energy `½ vᵀ M v`, the kinetic energy the loop keeps in
     /// joint motion and rotation, the fields' potentials), the power supplied
     /// through the port (`vᵀ F_int` when sensed, the priority power of a redundant
-    /// arm), the hold exchange, and near a singular configuration (regularised this
-    /// tick or the last, or `r < 2ρ`; the position and the pose task alike) the generation of the
-    /// period about to be held, predicted on the model with the torque of stage 3
-    /// ([`prediction`]); when the storage exceeds its smallest value of the phase by
+    /// arm), the hold exchange, and the generation of the period about to be held,
+    /// predicted on the model with the torque of stage 3 ([`prediction`]): at every
+    /// tick for the position task, near a singular configuration (regularised this
+    /// tick or the last, or `r < 2ρ`) for the pose task; when the storage exceeds its smallest value of the phase by
     /// more than a passive sampled loop exchanges, or is predicted to, the tick adds
     /// `τ_pc = −β I(q) q̇`, whose power on the closed loop is `−2 β T` (see
     /// [`passivity`]). Outside observed phases it does nothing.
     pub fn stage_passivity(&mut self, input: &ControlInput) {
         self.report.passivity_damping = 0.0;
         self.report.passivity_excess = 0.0;
+        self.report.predicted_generation = None;
         if !self.passivity.enabled() {
             return;
         }
@@ -1032,10 +1039,13 @@ impl Controller {
             }
         }
         let redundant = self.n_joints() > self.space;
-        // The held period predicted on the model ([`prediction`]), near a singular
-        // configuration: where the loop is regularised (this tick or the last one) or
-        // within twice the threshold of it; for the position and the pose task alike.
-        let near = self.regularised
+        // The held period predicted on the model ([`prediction`]): for the position
+        // task at every observed tick (eq. 12 as written generates too, wherever the
+        // joints are fast: `run_singular.rs`, the folded 3-link arm); for the pose task
+        // near a singular configuration, where the loop is regularised (this tick or
+        // the last one) or within twice the threshold of it.
+        let near = self.pose.is_none()
+            || self.regularised
             || self.passivity.was_regularised()
             || self.conditioning < 2.0 * self.threshold;
         // A torque the check after this stage will refuse (E1010) is not predicted
@@ -1083,6 +1093,7 @@ impl Controller {
         } else {
             None
         };
+        self.report.predicted_generation = predicted;
         let seen = passivity::Observation {
             predicted,
             storage: kinetic + self.report.field_potential,

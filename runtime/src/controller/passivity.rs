@@ -57,26 +57,31 @@
 //! rest in one period, well inside the held damper's stability limit `β dt < 2`).
 //!
 //! **Where.** The controller acts on `R_k = X_k + G_k` only in ticks that take the
-//! regularised loop (or follow one): near a singular configuration. Within twice the
-//! regularisation's threshold (`ρ ≤ r < 2ρ`, [`super::singular`]), where eq. (12)
-//! runs as written but a fast approach or departure makes the held command generate
-//! energy period after period (0.32 J over seven periods at 30 rad/s, and the
-//! periods just after the regularisation lets go, `run_singular.rs`), it acts on the
-//! predicted generation alone: `R_k = min(G_k, X_k + G_k)`, the part of what the
-//! coming period is predicted to generate that would carry the storage beyond its
-//! allowance, and only when `G_k` exceeds [`OBSERVER_FLOOR`]. An excess the held
-//! command is not predicted to generate is not acted on there: away from the
-//! regularised loop a rise the observer sees is the integration error, the port's
-//! quadrature (a stiff wall giving energy back through the sensed force) or the
-//! allowance lagging the phase's final tolerance, not energy to take out (acting on
-//! it, as an earlier version did, damped `tests/run/pick_and_place_timeout.imp`'s
-//! `back_off` for one tick on 0.39 µJ). Farther away (`r ≥ 2ρ`) the held loop of
-//! eq. (12) exchanges no more than the hold's share, which the compiler's
-//! sampled-data limits (E0570, E0571) keep from accumulating and the verdict
-//! tolerates, and nothing is predicted or acted on. So on every task of the examples
-//! and `tests/run/` eq. (12) is unchanged; where it does act, the run's summary says so
-//! (`passivity_ticks`, `passivity_excess`, and a line of `imp run`). Phases with an
-//! active source (a moving target or invader, a bias force, noise, model error, a
+//! regularised loop (or follow one): near a singular configuration. Elsewhere, where
+//! eq. (12) runs as written, it acts on the predicted generation alone:
+//! `R_k = min(G_k, X_k + G_k)`, the part of what the coming period is predicted to
+//! generate that would carry the storage beyond its allowance, and only when `G_k`
+//! exceeds [`OBSERVER_FLOOR`]. The held command of eq. (12) as written generates too
+//! where the joints are fast: within twice the regularisation's threshold
+//! (`ρ ≤ r < 2ρ`, [`super::singular`]) on a fast approach or departure (0.32 J over
+//! seven periods at 30 rad/s, and the periods just after the regularisation lets go),
+//! and farther away as well: the redundant 3-link arm leaving its folded
+//! configuration with its joints at 4–7 rad/s generated up to 6 mJ a period at
+//! `r ≥ 2ρ` with ε = μ² = 0, 57 mJ against a 3.8 mJ tolerance over 30 periods
+//! (`run_singular.rs`, `the_whole_grid_of_every_arm_is_passive`). So for the position
+//! task the generation is predicted at every observed tick; the pose task predicts
+//! within 2ρ only ([`super::pose`]). An excess the held command is not predicted to
+//! generate is not acted on there: away from the regularised loop a rise the observer
+//! sees is the integration error, the port's quadrature (a stiff wall giving energy
+//! back through the sensed force) or the allowance lagging the phase's final
+//! tolerance, not energy to take out (acting on it, as an earlier version did, damped
+//! `tests/run/pick_and_place_timeout.imp`'s `back_off` for one tick on 0.39 µJ). A
+//! slow task's held command generates far less than its allowance (the hold's own
+//! share, which the compiler's sampled-data limits E0570 and E0571 keep from
+//! accumulating and the verdict tolerates), so nothing is acted on: on every task of
+//! the examples and `tests/run/` eq. (12) is unchanged; where it does act, the run's
+//! summary says so (`passivity_ticks`, `passivity_excess`, and a line of `imp run`).
+//! Phases with an active source (a moving target or invader, a bias force, noise, model error, a
 //! workpiece's weight) are not observed: their energy may rightly rise, and the
 //! verdict does not judge them either. `imp serve` observes as `imp run` does, by the
 //! same controller path (`Session` begins each phase's observation by
@@ -170,8 +175,9 @@ pub struct PassivityObserver {
 #[derive(Clone, Copy, Debug)]
 pub struct Observation {
     /// The generation of the coming held period predicted on the model
-    /// ([`super::prediction`]), J, where the controller formed it (near a singular
-    /// configuration); `None` elsewhere.
+    /// ([`super::prediction`]), J, where the controller formed it (every observed tick
+    /// of the position task; near a singular configuration for the pose task); `None`
+    /// elsewhere.
     pub predicted: Option<f64>,
     /// The closed loop's storage E_k, J.
     pub storage: f64,
@@ -295,7 +301,7 @@ impl PassivityObserver {
             // generation, predicted where the controller formed it, else taken to be
             // the last period's.
             (true, predicted) => excess + predicted.map_or(generated, |g| g.max(0.0)),
-            // Eq. (12) as written within twice the threshold: only what the held period
+            // Eq. (12) as written: only what the held period
             // is predicted to generate itself, where the storage it is predicted to
             // reach (the excess, the generation, and the rest of the last period's
             // change) lies beyond the allowance.

@@ -35,13 +35,17 @@
 //!
 //! **How.** On the controller's model, with the torque the tick is about to hold
 //! (clamped at the effort limits, as the plant will get it) and the sensed interface
-//! force held: one midpoint step of the model's forward dynamics (eq. 11),
-//! `q̈(0) = I⁻¹ (τ + Jᵀ F_int − c − S − V)` at the tick, the state at the half period
-//! `(q + ½ dt q̇, q̇ + ½ dt q̈(0))`, `q̈(½)` there, and the end of the period
-//! `q⁺ = q + dt q̇(½)`, `q̇⁺ = q̇ + dt q̈(½)`. There `K⁺` is formed as the tick forms it
-//! (`v⁺ = J(q⁺) q̇⁺`, ε(q⁺), and for a redundant arm μ²(q⁺) and `P_μ(q⁺)`), and
-//! `Δx = L(q⁺) − L(q)`, `Δq_n = Δq − J̄_μ Δx` (J̄_μ at the tick). The midpoint step's
-//! own error is of order `dt³` per period, below the generation it predicts.
+//! force held: one classical RK4 step of the model's forward dynamics (eq. 11),
+//! `q̈ = I⁻¹ (τ + Jᵀ F_int − c − S − V)` under the held force, the plant's own
+//! integrator with one sub-step, to the end of the period (q⁺, q̇⁺). There `K⁺` is
+//! formed as the tick forms it (`v⁺ = J(q⁺) q̇⁺`, ε(q⁺), and for a redundant arm
+//! μ²(q⁺) and `P_μ(q⁺)`), and `Δx = L(q⁺) − L(q)`, `Δq_n = Δq − J̄_μ Δx` (J̄_μ at the
+//! tick). G is a small difference of large numbers (K⁺ − K against the work), so the
+//! step's own error, times the momentum, must stay below it: a midpoint step (error
+//! of order `dt³` per period, as an earlier version took) mispredicted G by up to 45 %
+//! with the joints at 25 rad/s (11 mJ against 20 mJ, the folded 3-link arm of
+//! `run_singular.rs`), enough to carry a run 1 % beyond its tolerance; RK4's `dt⁵`
+//! does not (`the_predicted_generation_is_the_held_periods_against_an_rk4_reference`).
 //!
 //! The passivity controller ([`super::passivity`]) takes `G` as the coming period's
 //! generation, and damps it in the same tick, instead of waiting for the period to
@@ -147,17 +151,32 @@ impl Predictor {
             }
             self.tau[i] = cmd.torque[i].clamp(-cmd.effort[i], cmd.effort[i]) + jt_f;
         }
-        // The midpoint step of eq. (11) under the held force.
-        let start = robot::forward_dynamics(chain, &mut probe.ws, cmd.q, cmd.qd, &self.tau)?;
+        // The classical RK4 step of eq. (11) under the held force (the plant's own
+        // integrator, one sub-step), stage k at `(q + a_k dt q̇_{k−1}, q̇ + a_k dt q̈_{k−1})`
+        // with a = (½, ½, 1), weighted (1, 2, 2, 1)/6.
+        let first = robot::forward_dynamics(chain, &mut probe.ws, cmd.q, cmd.qd, &self.tau)?;
         for i in 0..n {
+            self.q_next[i] = cmd.q[i] + dt / 6.0 * cmd.qd[i];
+            self.qd_next[i] = cmd.qd[i] + dt / 6.0 * first[i];
             self.q_mid[i] = cmd.q[i] + 0.5 * dt * cmd.qd[i];
-            self.qd_mid[i] = cmd.qd[i] + 0.5 * dt * start[i];
+            self.qd_mid[i] = cmd.qd[i] + 0.5 * dt * first[i];
         }
-        let middle =
-            robot::forward_dynamics(chain, &mut probe.ws, &self.q_mid, &self.qd_mid, &self.tau)?;
-        for i in 0..n {
-            self.q_next[i] = cmd.q[i] + dt * self.qd_mid[i];
-            self.qd_next[i] = cmd.qd[i] + dt * middle[i];
+        for (a, weight) in [(0.5, 2.0), (1.0, 2.0), (0.0, 1.0)] {
+            let rate = robot::forward_dynamics(
+                chain,
+                &mut probe.ws,
+                &self.q_mid,
+                &self.qd_mid,
+                &self.tau,
+            )?;
+            for i in 0..n {
+                let (dq, dv) = (self.qd_mid[i], rate[i]);
+                self.q_next[i] += weight * dt / 6.0 * dq;
+                self.qd_next[i] += weight * dt / 6.0 * dv;
+                // The next stage's state (unused after the last).
+                self.q_mid[i] = cmd.q[i] + a * dt * dq;
+                self.qd_mid[i] = cmd.qd[i] + a * dt * dv;
+            }
         }
         // K⁺ at the end of the period, formed as the tick forms K.
         let w = layout.mobility(chain, &mut probe.ws, &self.q_next, &mut probe.column)?;
@@ -307,8 +326,10 @@ mod tests {
     /// functions, the loop in continuous time has `dK/dt = vᵀ F` exactly, so
     /// `G = K⁺ − K − F·Δx` is the hold's own generation: second order in dt (halving
     /// the period quarters it, so it vanishes in continuous time against the period's
-    /// work), and the prediction matches the reference to a few per cent at the 1 ms
-    /// period, at a fast state near (not in) the regularised region.
+    /// work), and the prediction matches the reference to 1e-5 of G at the 1 ms and the
+    /// 0.5 ms period, at a fast state near (not in) the regularised region (stop 26:
+    /// 3.6e-8 and 4.5e-9 with the RK4 step; the midpoint step before it, a few per
+    /// cent).
     #[test]
     fn the_predicted_generation_is_the_held_periods_against_an_rk4_reference() {
         let chain = arm();
@@ -372,7 +393,7 @@ mod tests {
         for (dt, truth) in [(1e-3, g), (5e-4, g_half)] {
             let predicted = predict(dt);
             assert!(
-                (predicted - truth).abs() <= 0.05 * truth.abs(),
+                (predicted - truth).abs() <= 1e-5 * truth.abs(),
                 "dt {dt}: predicted {predicted} J, the reference {truth} J"
             );
         }
