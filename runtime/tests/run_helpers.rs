@@ -351,3 +351,47 @@ pub fn planar_ten_program() -> Program {
         world(&q0, 10.0),
     )
 }
+
+/// What [`run_passive`] saw of a passive run: its energy rise and the verdict's
+/// tolerance (J), and the ticks the passivity controller acted in.
+#[derive(Clone, Copy, Debug)]
+pub struct PassiveOutcome {
+    pub rise: f64,
+    pub tolerance: f64,
+    pub passivity_ticks: u64,
+}
+
+impl PassiveOutcome {
+    /// The rise over the tolerance (1 at the tolerance).
+    pub fn ratio(&self) -> f64 {
+        self.rise / self.tolerance.max(1e-300)
+    }
+}
+
+/// Runs the one-phase program `p` with its trace, asserting (by `label`) that it
+/// runs, that every number of the trace is finite and that its phase is passive (no
+/// active source): the run loop the singular sweeps share (`run_singular.rs`,
+/// `run_singular_pose.rs`).
+pub fn run_passive(p: &Program, label: &str) -> PassiveOutcome {
+    use imp_runtime::sim::{RunOptions, run};
+    let r = run(
+        p,
+        &RunOptions {
+            trace: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{label}: {e}"));
+    let trace = r.trace.unwrap();
+    assert!(
+        trace.data().iter().all(|v| v.is_finite()),
+        "{label}: a number is not finite"
+    );
+    let phase = &r.summary.phases[0];
+    assert!(phase.active_sources.is_empty(), "{label}: not passive");
+    PassiveOutcome {
+        rise: phase.energy_rise,
+        tolerance: phase.energy_tolerance,
+        passivity_ticks: phase.passivity_ticks,
+    }
+}

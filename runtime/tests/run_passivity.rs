@@ -249,8 +249,10 @@ proptest! {
 /// property test (any start, elbow included at 0 and π, joint speeds up to 3 rad/s):
 /// `cargo test --release -p imp-runtime --test run_passivity -- --ignored --nocapture`
 /// (87 s in the release profile on a loaded 2-core machine, stop 22: largest rise
-/// 1.836 J within its 17.0 J tolerance, none beyond; a debug build does not finish
-/// there in half an hour). Prints the largest energy rise.
+/// 1.836 J within its 17.0 J tolerance, none beyond; stop 26, with the held period
+/// predicted at every tick: 0.516 J within its 29.9 J tolerance (task 275), none
+/// beyond, about 2 minutes; a debug build does not finish there in half an hour).
+/// Prints the largest energy rise.
 #[test]
 #[ignore = "a thousand 2 s runs; run with --ignored"]
 fn a_thousand_random_passive_tasks_never_gain_energy() {
@@ -373,7 +375,8 @@ fn a_violent_passage_through_the_base_stays_passive() {
     assert!(phase.damped_ticks > 0, "the regularisation never engaged");
     // At 17 m/s the 1 ms sample-and-hold adds more than the run's estimate; the
     // continuous closed loop adds nothing, so a step four times shorter must cut the
-    // rise at least threefold (`run_singular.rs` applies the same rule).
+    // rise at least threefold (the rule `run_singular.rs`'s whole grid was judged by
+    // before stop 26; it is strict now).
     if phase.energy_rise > phase.energy_tolerance {
         let mut finer = p.clone();
         finer.world.dt /= 4.0;

@@ -97,30 +97,16 @@ fn sweep(
 ) -> (f64, f64, usize) {
     let (mut worst_rise, mut worst_ratio, mut runs) = (0.0f64, 0.0f64, 0);
     for (label, p) in sweep_programs(spec, space, mass, configurations, directions) {
-        let r = run(
-            &p,
-            &RunOptions {
-                trace: true,
-                ..Default::default()
-            },
-        )
-        .unwrap_or_else(|e| panic!("{label}: {e}"));
-        let trace = r.trace.unwrap();
-        assert!(
-            trace.data().iter().all(|v| v.is_finite()),
-            "{label}: a number is not finite"
-        );
-        let phase = &r.summary.phases[0];
-        assert!(phase.active_sources.is_empty());
-        let ratio = phase.energy_rise / phase.energy_tolerance.max(1e-300);
+        let outcome = run_passive(&p, &label);
+        let ratio = outcome.ratio();
         assert!(
             ratio <= 1.0,
             "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
-            phase.energy_rise,
-            phase.energy_tolerance,
-            phase.passivity_ticks
+            outcome.rise,
+            outcome.tolerance,
+            outcome.passivity_ticks
         );
-        worst_rise = worst_rise.max(phase.energy_rise);
+        worst_rise = worst_rise.max(outcome.rise);
         worst_ratio = worst_ratio.max(ratio);
         runs += 1;
     }
@@ -239,7 +225,8 @@ fn the_spherical_arm_is_passive_through_its_singular_configurations() {
 }
 
 /// Within the run's own tolerance at the 1 ms period, every run (stop 24: largest rise
-/// 0.136 J, at most 0.94 times its tolerance). Before the prediction of the held
+/// 0.136 J, at most 0.94 times its tolerance; stop 26, the held period predicted at
+/// every tick by an RK4 step: 0.136 J, 0.936 times). Before the prediction of the held
 /// period (`controller::prediction`), 20 of these 64 runs were beyond their tolerance,
 /// up to 5.3 times it (0.70 J): where the redundant loop's regularisation switches on
 /// at 30 rad/s, the sampled loop's generation grows several-fold from one period to
