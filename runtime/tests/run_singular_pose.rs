@@ -118,37 +118,6 @@ fn pose_program(
     p
 }
 
-/// What one run gave: its rise, tolerance, passivity ticks and the label.
-struct Outcome {
-    rise: f64,
-    tolerance: f64,
-    passivity_ticks: u64,
-}
-
-/// Runs `p` with its trace, asserting every number finite and the phase passive.
-fn run_one(p: &Program, label: &str) -> Outcome {
-    let r = run(
-        p,
-        &RunOptions {
-            trace: true,
-            ..Default::default()
-        },
-    )
-    .unwrap_or_else(|e| panic!("{label}: {e}"));
-    let trace = r.trace.unwrap();
-    assert!(
-        trace.data().iter().all(|v| v.is_finite()),
-        "{label}: a number is not finite"
-    );
-    let phase = &r.summary.phases[0];
-    assert!(phase.active_sources.is_empty(), "{label}");
-    Outcome {
-        rise: phase.energy_rise,
-        tolerance: phase.energy_tolerance,
-        passivity_ticks: phase.passivity_ticks,
-    }
-}
-
 /// The ratio of the smallest to the largest singular value of the task rows of the
 /// Jacobian at `q` (x, y, ωz for a planar arm; all six otherwise), by nalgebra's SVD.
 fn jacobian_conditioning(spec: &RobotSpec, space: usize, q: &[f64]) -> f64 {
@@ -213,7 +182,7 @@ fn sweep(
                     0.6,
                 );
                 let label = format!("q0 {q0:?}, q̇0 {qd0:?}");
-                let o = run_one(&p, &label);
+                let o = run_passive(&p, &label);
                 let ratio = o.rise / o.tolerance.max(1e-300);
                 assert!(
                     ratio <= 1.0,
@@ -385,7 +354,7 @@ proptest! {
         };
         let p = pose_program(&spec, space, &q0, &qd0, &offset, turn, (k, k_r, b, b_r), 0.4);
         let label = format!("q0 {q0:?}, q̇0 {qd0:?}, offset {offset:?}, turn {turn:?}, k {k}, k_r {k_r}, b {b}, b_r {b_r}");
-        let o = run_one(&p, &label);
+        let o = run_passive(&p, &label);
         prop_assert!(
             o.rise <= o.tolerance,
             "{}: energy rose {} J, tolerance {} J ({} passivity ticks)",
@@ -701,7 +670,7 @@ fn seed_two_is_eq_12_running_into_the_wrist_singularity() {
 #[test]
 #[ignore = "open: seed 2 at dt = 1 ms ends with E1011 (see the doc comment)"]
 fn seed_two_at_one_millisecond_is_passive() {
-    let o = run_one(&seed_two_program(1e-3), "seed 2");
+    let o = run_passive(&seed_two_program(1e-3), "seed 2");
     assert!(o.rise <= o.tolerance);
 }
 
@@ -723,7 +692,7 @@ fn seed_two_at_one_millisecond_is_passive() {
 #[test]
 #[ignore = "open: the UR5 saturates through its elbow singularity (see the doc comment)"]
 fn seed_one_ur5_from_rest_is_passive() {
-    let o = run_one(&seed_one_program(&ur5()), "seed 1");
+    let o = run_passive(&seed_one_program(&ur5()), "seed 1");
     assert!(
         o.rise <= o.tolerance,
         "rose {} J, tolerance {} J",
