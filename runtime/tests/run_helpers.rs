@@ -366,6 +366,19 @@ impl PassiveOutcome {
     pub fn ratio(&self) -> f64 {
         self.rise / self.tolerance.max(1e-300)
     }
+
+    /// Asserts (by `label`) that the rise is within the run's tolerance; the ratio.
+    pub fn assert_within_tolerance(&self, label: &str) -> f64 {
+        let ratio = self.ratio();
+        assert!(
+            ratio <= 1.0,
+            "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
+            self.rise,
+            self.tolerance,
+            self.passivity_ticks
+        );
+        ratio
+    }
 }
 
 /// Runs the one-phase program `p` with its trace, asserting (by `label`) that it

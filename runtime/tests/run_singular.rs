@@ -98,14 +98,7 @@ fn sweep(
     let (mut worst_rise, mut worst_ratio, mut runs) = (0.0f64, 0.0f64, 0);
     for (label, p) in sweep_programs(spec, space, mass, configurations, directions) {
         let outcome = run_passive(&p, &label);
-        let ratio = outcome.ratio();
-        assert!(
-            ratio <= 1.0,
-            "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
-            outcome.rise,
-            outcome.tolerance,
-            outcome.passivity_ticks
-        );
+        let ratio = outcome.assert_within_tolerance(&label);
         worst_rise = worst_rise.max(outcome.rise);
         worst_ratio = worst_ratio.max(ratio);
         runs += 1;

@@ -183,14 +183,7 @@ fn sweep(
                 );
                 let label = format!("q0 {q0:?}, q̇0 {qd0:?}");
                 let o = run_passive(&p, &label);
-                let ratio = o.rise / o.tolerance.max(1e-300);
-                assert!(
-                    ratio <= 1.0,
-                    "{label}: energy rose {} J, {ratio:.2} times the tolerance {} J ({} ticks of the passivity controller)",
-                    o.rise,
-                    o.tolerance,
-                    o.passivity_ticks
-                );
+                let ratio = o.assert_within_tolerance(&label);
                 worst_rise = worst_rise.max(o.rise);
                 worst_ratio = worst_ratio.max(ratio);
                 runs += 1;
