@@ -267,11 +267,14 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         }
         let tau = as_vec(&reply["tau"]);
         let row = trace.row(k);
-        for j in (0..n).filter(|_| first_action.is_none()) {
-            worst = worst
-                .max((row[q0 + j] - plant.q[j]).abs())
-                .max((row[qd0 + j] - plant.qd[j]).abs())
-                .max((row[tau0 + j] - tau[j]).abs());
+        // Compared until the session's passivity controller first acts (below).
+        if first_action.is_none() {
+            for j in 0..n {
+                worst = worst
+                    .max((row[q0 + j] - plant.q[j]).abs())
+                    .max((row[qd0 + j] - plant.qd[j]).abs())
+                    .max((row[tau0 + j] - tau[j]).abs());
+            }
         }
         for event in reply["events"].as_array().expect("events") {
             changes.push((event["event"].clone(), event["t"].as_f64().expect("t")));
