@@ -900,48 +900,59 @@ pub enum Diag {
         span: Span,
     },
     #[error(
-        "in phase `{phase}` the damping along {direction} is {damping}, at or below k·dt/2 = {limit}: the sampled spring gains energy every swing"
+        "in phase `{phase}` the {what} is {damping}, at or below k·dt/2 = {limit}: the sampled spring gains energy every swing"
     )]
     #[diagnostic(
         code(E0570),
         help(
-            "the controller holds its force over each period dt = {dt}, which lags the spring of stiffness {stiffness} by half a period and gives it a negative damping k·dt/2; the sampled loop is stable only for k·dt/2 < b: raise the damping above {limit}, lower the stiffness below {stiffness_max}, or lower `dt` below {dt_max}"
+            "the controller holds its {held} over each period dt = {dt}, which lags the spring of stiffness {stiffness} by half a period and gives it a negative damping k·dt/2; the sampled loop is stable only for k·dt/2 < b: raise the {gain} above {limit}, lower the stiffness below {stiffness_max}, or lower `dt` below {dt_max}"
         )
     )]
     SampledSpring {
         phase: String,
-        direction: String,
+        /// "damping along (1, 0)", or "rotational damping about z" for the spin.
+        what: String,
+        /// "force", or "torque" for the spin.
+        held: &'static str,
+        /// "damping", or "rotational damping".
+        gain: &'static str,
         damping: String,
         limit: String,
         stiffness: String,
         stiffness_max: String,
         dt: String,
         dt_max: String,
-        name: String,
-        #[label("`{name}` is the stiffest along {direction}")]
+        label: String,
+        #[label("{label}")]
         span: Span,
         #[label("the control period")]
         dt_span: Option<Span>,
     },
     #[error(
-        "in phase `{phase}` the damping along {direction} is {damping}, at or above 2·m/dt = {limit}: the sampled damper overshoots every period"
+        "in phase `{phase}` the {what} is {damping}, at or above 2·{m}/dt = {limit}: the sampled damper overshoots every period"
     )]
     #[diagnostic(
         code(E0571),
         help(
-            "held over each period dt = {dt}, a damping b takes b·dt/m of the velocity away each period, and beyond 2 it reverses the velocity by more than it had (m = {mass}); the sampled loop is stable only for b < 2·m/dt: lower the damping below {limit}, or lower `dt` below {dt_max}"
+            "held over each period dt = {dt}, a damping b takes b·dt/{m} of the {velocity} away each period, and beyond 2 it reverses the {velocity} by more than it had ({m} = {mass}); the sampled loop is stable only for b < 2·{m}/dt: lower the {gain} below {limit}, or lower `dt` below {dt_max}"
         )
     )]
     SampledDamper {
         phase: String,
-        direction: String,
+        /// As E0570's.
+        what: String,
+        /// "m", or "I" for the spin.
+        m: &'static str,
+        /// "velocity", or "angular velocity".
+        velocity: &'static str,
+        gain: &'static str,
         damping: String,
         limit: String,
         mass: String,
         dt: String,
         dt_max: String,
-        name: String,
-        #[label("`{name}` damps most along {direction}")]
+        label: String,
+        #[label("{label}")]
         span: Span,
         #[label("the control period")]
         dt_span: Option<Span>,

@@ -526,6 +526,20 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
                 world.dt,
                 task.items.get("world.dt").copied(),
             );
+            // The spin's loop, on the commanded inertia alone (a workpiece adds
+            // no rotational inertia to the controller's model).
+            if let Some(inertia) = program.endpoint.inertia {
+                let per_axis = orientation::SpinInertia::of(inertia, space).per_axis(space);
+                sampled::check_spin(
+                    lw,
+                    phase,
+                    lowered,
+                    &per_axis,
+                    space,
+                    world.dt,
+                    task.items.get("world.dt").copied(),
+                );
+            }
         }
         let searched = !lw.diags.iter().any(Diag::is_error)
             && rest::rest_points(lw, phase, lowered, world, space, &region);

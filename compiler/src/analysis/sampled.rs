@@ -58,7 +58,9 @@
 //! orientation valleys' stiffness Σ R₀ K R₀ᵀ and the rotational damping for k
 //! and b and the inertia I for m, is what the angular speed bound puts on the
 //! spin's energy (`speed.rs`'s `SampledLoop::angular`). E0570 and E0571 check
-//! the position's loop only.
+//! both loops with one function ([`sampled_limits`]): the position's
+//! `k·dt/2 < b < 2·m/dt` ([`check_phase`]) and the spin's
+//! `k_r·dt/2 < b_r < 2·I/dt` about each principal axis ([`check_spin`]).
 
 use imp_grammar::ast::Span;
 use imp_runtime::program::*;
@@ -66,7 +68,7 @@ use imp_runtime::program::*;
 use super::common::vector;
 use super::definiteness::eigen;
 use super::{Lowered, Sink};
-use crate::diag::Diag;
+use crate::diag::{Diag, Motion};
 use crate::number::Scale;
 
 /// One direction of a phase where the sampled loop is unstable, as found by
@@ -390,10 +392,11 @@ pub(crate) fn linear_gains(lowered: &[Lowered<'_>], n: usize) -> (Matrix, Matrix
     (k, d, nonlinear)
 }
 
-/// Checks one phase: sums its valleys' stiffness and its linear damping, and
-/// reports E0570 or E0571 for a direction that breaks `k·dt/2 < b < 2·m/dt`,
-/// labelled at the primitive that contributes most along it and at the
-/// world's `dt` when it was written (`dt_span`).
+/// Checks the position's loop of one phase: sums its valleys' stiffness and its
+/// linear damping, and reports E0570 or E0571 for a direction that breaks
+/// `k·dt/2 < b < 2·m/dt`, labelled at the primitive that contributes most along
+/// it (its stiffness for the spring's bound, its damping for the damper's) and
+/// at the world's `dt` when it was written (`dt_span`).
 pub(crate) fn check_phase(
     lw: &mut Sink,
     phase: &Phase,
@@ -404,12 +407,96 @@ pub(crate) fn check_phase(
 ) {
     let n = mass.len();
     let (k, d, nonlinear) = linear_gains(lowered, n);
+    let contribution = |l: &Lowered<'_>, bound: Bound| -> Option<Matrix> {
+        match (&l.primitive.field, bound) {
+            (Field::Valley { stiffness, .. }, Bound::Spring) => Some(stiffness.clone()),
+            (
+                Field::Valley {
+                    damping: Some(m), ..
+                },
+                Bound::Damper,
+            )
+            | (Field::Damper { damping: m, .. }, Bound::Damper) => Some(m.clone()),
+            _ => None,
+        }
+    };
+    let held = Held {
+        motion: Motion::Linear,
+        k,
+        d,
+        mass: mass.to_vec(),
+        spring_checked: !nonlinear,
+        contribution: &contribution,
+    };
+    report(lw, phase, lowered, &held, dt, dt_span);
+}
+
+/// Checks the spin's loop of one phase (a task with orientation): the
+/// orientation valleys' stiffness `Σ R₀ K R₀ᵀ` and the rotational damping
+/// `Σ R₀ D R₀ᵀ + D_dampers` in world axes (`orientation::world_stiffness`,
+/// `orientation::world_damping`) on the commanded inertia I about each axis
+/// (`per_axis`, kg·m²). The loop `I ω̇ = τ` holds its torque over each period as
+/// the position's holds its force, so the conditions are the same with I for m:
+/// `k_r·dt/2 < b_r < 2·I/dt` about each principal axis, reported as E0570 and
+/// E0571 with the spin's numbers and labelled, for both bounds, at the damping
+/// of the primitive that damps most about the axis.
+pub(crate) fn check_spin(
+    lw: &mut Sink,
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    per_axis: &[f64],
+    space: usize,
+    dt: f64,
+    dt_span: Option<Span>,
+) {
+    use super::orientation::{world_damping, world_stiffness};
+    let contribution = |l: &Lowered<'_>, _: Bound| -> Option<Matrix> {
+        matches!(
+            l.primitive.field,
+            Field::Orientation { .. } | Field::RotationalDamper { .. }
+        )
+        .then(|| world_damping(std::slice::from_ref(l), space))
+    };
+    let held = Held {
+        motion: Motion::Angular,
+        k: world_stiffness(lowered, space),
+        d: world_damping(lowered, space),
+        mass: per_axis.to_vec(),
+        spring_checked: true,
+        contribution: &contribution,
+    };
+    report(lw, phase, lowered, &held, dt, dt_span);
+}
+
+/// One loop of a phase as [`report`] checks it: the summed stiffness and damping
+/// and the mass (or inertia) per axis, and each primitive's share of the gain a
+/// bound's label points at (`None`: it has none).
+struct Held<'a> {
+    motion: Motion,
+    k: Matrix,
+    d: Matrix,
+    mass: Vec<f64>,
+    spring_checked: bool,
+    contribution: &'a dyn Fn(&Lowered<'_>, Bound) -> Option<Matrix>,
+}
+
+/// E0570 and E0571 for one loop of a phase: [`sampled_limits`] over its gains,
+/// each violation labelled at the primitive with the most of
+/// [`Held::contribution`] along its direction.
+fn report(
+    lw: &mut Sink,
+    phase: &Phase,
+    lowered: &[Lowered<'_>],
+    held: &Held<'_>,
+    dt: f64,
+    dt_span: Option<Span>,
+) {
     if !(dt.is_finite() && dt > 0.0) {
         return;
     }
-    for v in sampled_limits(&k, &d, mass, dt, !nonlinear) {
-        // The primitive that contributes most along the direction: stiffness
-        // for the spring's bound, damping for the damper's.
+    let n = held.mass.len();
+    let spin = held.motion == Motion::Angular;
+    for v in sampled_limits(&held.k, &held.d, &held.mass, dt, held.spring_checked) {
         let along = |m: &Matrix| -> f64 {
             (0..n)
                 .map(|i| {
@@ -423,53 +510,76 @@ pub(crate) fn check_phase(
                 })
                 .sum()
         };
-        let contribution = |l: &Lowered<'_>| -> f64 {
-            match (&l.primitive.field, v.bound) {
-                (Field::Valley { stiffness, .. }, Bound::Spring) => along(stiffness),
-                (
-                    Field::Valley {
-                        damping: Some(m), ..
-                    },
-                    Bound::Damper,
-                )
-                | (Field::Damper { damping: m, .. }, Bound::Damper) => along(m),
-                _ => f64::NEG_INFINITY,
-            }
+        let share = |l: &Lowered<'_>| -> f64 {
+            (held.contribution)(l, v.bound).map_or(f64::NEG_INFINITY, |m| along(&m))
         };
         let Some(dominant) = lowered
             .iter()
-            .max_by(|a, b| contribution(a).total_cmp(&contribution(b)))
+            .filter(|l| (held.contribution)(l, v.bound).is_some())
+            .max_by(|a, b| share(a).total_cmp(&share(b)))
         else {
             continue;
         };
-        let slot = match v.bound {
-            Bound::Spring => "stiffness",
-            Bound::Damper => "damping",
+        // The span of the gain the label names: the position's stiffness or
+        // damping; the spin's rotational damping (a valley's, or a rotational
+        // damper's), or the tolerance it was derived from.
+        let slots: &[&str] = match (held.motion, v.bound) {
+            (Motion::Linear, Bound::Spring) => &["stiffness", ""],
+            (Motion::Linear, Bound::Damper) => &["damping", ""],
+            (Motion::Angular, _) => &["rotational damping", "rotational", "tolerance", ""],
         };
-        let span = dominant
-            .props
-            .get(slot)
-            .or_else(|| dominant.props.get(""))
+        let span = slots
+            .iter()
+            .find_map(|slot| dominant.props.get(slot))
             .copied()
             .unwrap_or(dominant.head);
-        let direction = vector(&v.direction, "");
+        let name = &dominant.primitive.name;
+        let direction = match (held.motion, n) {
+            (Motion::Linear, _) => format!("along {}", vector(&v.direction, "")),
+            (Motion::Angular, 1) => "about z".to_string(),
+            (Motion::Angular, _) => format!("about {}", vector(&v.direction, "")),
+        };
+        let (k_unit, b_unit, m_unit) = if spin {
+            ("N*m/rad", "N*m*s/rad", "kg*m^2")
+        } else {
+            ("N/m", "N*s/m", "kg")
+        };
+        let (what, gain) = if spin {
+            (
+                format!("rotational damping {direction}"),
+                "rotational damping",
+            )
+        } else {
+            (format!("damping {direction}"), "damping")
+        };
         let time = |s: f64| Scale::for_values("s", &[s]).quantity(s);
-        let damping = |values: &[f64]| Scale::for_values("N*s/m", values);
+        let damping = |values: &[f64]| Scale::for_values(b_unit, values);
+        let mass = format!("{} {m_unit}", crate::number::number(v.mass));
         match v.bound {
             Bound::Spring => {
                 let limit = 0.5 * v.stiffness * dt;
                 let b = damping(&[v.damping, limit]);
-                let stiffness = Scale::for_values("N/m", &[v.stiffness, 2.0 * v.damping / dt]);
+                let stiffness = Scale::for_values(k_unit, &[v.stiffness, 2.0 * v.damping / dt]);
+                let label = if spin {
+                    format!(
+                        "`{name}` damps the spin most {direction} (k = {}, I = {mass})",
+                        stiffness.quantity(v.stiffness)
+                    )
+                } else {
+                    format!("`{name}` is the stiffest {direction}")
+                };
                 lw.diags.push(Diag::SampledSpring {
                     phase: phase.name.clone(),
-                    direction,
+                    what,
+                    held: if spin { "torque" } else { "force" },
+                    gain,
                     damping: b.quantity(v.damping),
                     limit: b.quantity(limit),
                     stiffness: stiffness.quantity(v.stiffness),
                     stiffness_max: stiffness.quantity(2.0 * v.damping / dt),
                     dt: time(dt),
                     dt_max: time(2.0 * v.damping / v.stiffness),
-                    name: dominant.primitive.name.clone(),
+                    label,
                     span,
                     dt_span,
                 });
@@ -477,15 +587,23 @@ pub(crate) fn check_phase(
             Bound::Damper => {
                 let limit = 2.0 * v.mass / dt;
                 let b = damping(&[v.damping, limit]);
+                let label = if spin {
+                    format!("`{name}` damps the spin most {direction} (I = {mass})")
+                } else {
+                    format!("`{name}` damps most {direction}")
+                };
                 lw.diags.push(Diag::SampledDamper {
                     phase: phase.name.clone(),
-                    direction,
+                    what,
+                    m: if spin { "I" } else { "m" },
+                    velocity: if spin { "angular velocity" } else { "velocity" },
+                    gain,
                     damping: b.quantity(v.damping),
                     limit: b.quantity(limit),
-                    mass: format!("{} kg", crate::number::number(v.mass)),
+                    mass,
                     dt: time(dt),
                     dt_max: time(2.0 * v.mass / v.damping),
-                    name: dominant.primitive.name.clone(),
+                    label,
                     span,
                     dt_span,
                 });
