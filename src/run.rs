@@ -370,22 +370,22 @@ fn human_summary(s: &imp_runtime::sim::RunSummary, asked: Option<f64>) -> String
             let unit = time.unit();
             let _ = writeln!(
                 out,
-                "task `{}`: {ran} {unit} simulated ({} steps of dt = {}, the whole number nearest the {asked} {unit} asked; {} plant sub-steps per step)",
+                "task `{}`: {ran} {unit} simulated ({} of dt = {}, the whole number nearest the {asked} {unit} asked; {} per step)",
                 s.task,
-                s.steps,
+                counted(s.steps, "step"),
                 time.quantity(s.dt),
-                s.substeps
+                counted(s.substeps as u64, "plant sub-step")
             );
         }
         None => {
             let _ = writeln!(
                 out,
-                "task `{}`: {} simulated at dt = {} ({} steps, {} plant sub-steps per step)",
+                "task `{}`: {} simulated at dt = {} ({}, {} per step)",
                 s.task,
                 time.quantity(s.duration),
                 time.quantity(s.dt),
-                s.steps,
-                s.substeps
+                counted(s.steps, "step"),
+                counted(s.substeps as u64, "plant sub-step")
             );
         }
     }
@@ -414,13 +414,12 @@ fn human_summary(s: &imp_runtime::sim::RunSummary, asked: Option<f64>) -> String
             Some(end @ ("done" | "fail")) => format!(", then {end}"),
             Some(name) => format!(", then `{name}`"),
         };
-        let time = Scale::for_values("s", &[p.start, p.end]);
         let _ = writeln!(
             out,
             "{heading}: {} → {} ({}), ended: {ended}{next}",
-            time.quantity(p.start),
-            time.quantity(p.end),
-            time.quantity(p.end - p.start),
+            instant(p.start),
+            instant(p.end),
+            number::quantity(p.end - p.start, "s"),
         );
         if p.samples == 0 {
             let _ = writeln!(out, "  no step ran in this phase: nothing was measured");
@@ -439,6 +438,25 @@ fn human_summary(s: &imp_runtime::sim::RunSummary, asked: Option<f64>) -> String
         );
     }
     out
+}
+
+/// `1 step`, `3000 steps`: a count with its noun agreeing.
+fn counted(n: u64, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// An instant on the run's clock in a phase line (a phase's start and end, when a
+/// valley settled, when the hand grasped or released): in seconds with the
+/// run-time digits of [`number::seconds`], as the trace's `t` column writes it, so
+/// that it names its control tick (`1.2345 s` at 1 ms, which four significant
+/// digits would print as `1.235 s`, a tick the run never had). Durations (a
+/// phase's length, how long a valley held) keep four digits.
+fn instant(t: f64) -> String {
+    number::seconds(t)
 }
 
 /// The energy verdict of a phase (DESIGN §4, "energy monotonicity"): for a passive
@@ -532,11 +550,10 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
         let settle = match v.settling_time {
             Some(t) => {
                 let held = p.end - p.start - t;
-                let time = Scale::for_values("s", &[t, held]);
                 format!(
                     "settled after {}: within the band {band} for the last {}",
-                    time.quantity(t),
-                    time.quantity(held)
+                    instant(t),
+                    number::quantity(held, "s")
                 )
             }
             None => format!(
@@ -610,14 +627,14 @@ fn phase_lines(out: &mut String, p: &imp_runtime::sim::PhaseSummary) {
             Some(c) if c.kind == "grasp" => format!(
                 "grasped `{}` at {} moving at {}: holds {held}; the capture took {} of kinetic energy",
                 c.workpiece,
-                number::quantity(c.t, "s"),
+                instant(c.t),
                 number::quantity(c.speed, "m/s"),
                 number::quantity(c.energy_lost, "J")
             ),
             Some(c) => format!(
                 "released `{}` at {} moving at {}: holds {held}; it took {} of kinetic energy with it",
                 c.workpiece,
-                number::quantity(c.t, "s"),
+                instant(c.t),
                 number::quantity(c.speed, "m/s"),
                 number::quantity(c.energy_lost, "J")
             ),
@@ -688,6 +705,26 @@ mod tests {
     }
 
     const ARM: &str = "robot arm = planar {\n    link upper length 0.5 m, mass 2 kg\n    link fore length 0.4 m, mass 1.5 kg\n}\nendpoint {\n    mass 2 kg\n}\n";
+
+    #[test]
+    fn counts_agree_and_instants_name_their_tick() {
+        assert_eq!(counted(1, "plant sub-step"), "1 plant sub-step");
+        assert_eq!(counted(4, "plant sub-step"), "4 plant sub-steps");
+        assert_eq!(counted(0, "step"), "0 steps");
+        // Four significant digits would print 1.235 s, a tick a 1 ms run never had.
+        assert_eq!(instant(1.2345), "1.2345 s");
+        assert_eq!(instant(123.4567), "123.4567 s");
+        assert_eq!(instant(0.0), "0 s");
+        let (_, text) = report(&format!(
+            "{ARM}task t {{\n    valley v at (0.5 m, 0.3 m) stiffness 100 N/m damping 20 N*s/m\n}}\nworld {{\n    start q (40 deg, 60 deg)\n    duration 0.0123 s\n}}\n"
+        ));
+        let first = text.lines().next().expect("a header");
+        assert!(
+            first.ends_with("(12 steps, 1 plant sub-step per step)"),
+            "{first}"
+        );
+        assert!(text.contains(": 0 s → 0.012 s (12 ms), ended"), "{text}");
+    }
 
     #[test]
     fn a_refused_flag_is_echoed_as_typed_in_few_digits() {
