@@ -202,3 +202,64 @@ fn each_task_is_bounded_by_the_rule_it_exercises() {
     assert!(rule(SPINNING_START, 0).contains("|omega0| = 3 rad/s"));
     assert!(rule(TURN_TWICE, 1).contains("where phase `first` ends"));
 }
+
+/// Pose tasks on the 1:2:3 arm from q = (20°, 30°, 60°) (stop 27): a valley that pulls
+/// the end-point 0.17 m out, where the pose (0.3, 1.1) m at 110° puts the wrist 0.74 m
+/// from the base, beyond l1 + l2 = 0.6 m, so the elbow straightens (q₂ crosses 0) and
+/// the runtime regularises (R) about the singular pose; one that pulls it 0.71 m
+/// across at 100°; and one that turns it 20° in place, away from any singular pose.
+/// Each is (target, orientation and rotational gains).
+const POSES: &[(&str, &str)] = &[
+    (
+        "0.3 m, 1.1 m",
+        "110 deg rotational stiffness 5 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    (
+        "0.8 m, 0.5 m",
+        "100 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+    (
+        "0.24 m, 0.94 m",
+        "90 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
+];
+
+/// The compiler's angular bound rests on the spin's storage falling by itself, which
+/// holds while the runtime commands eq. (12) as written, M V̇ = W. Near a singular pose
+/// (r < 0.1 of the task inertia's blocks) the runtime's regularisation (R) adds a
+/// share ε of the arm's own inertia, which moves and turns the end-point at once: only
+/// the whole storage ½ VᵀMV + ½ ε q̇ᵀIq̇ + Σ U falls (`runtime/src/controller/
+/// singular.rs`). So through a singular pose the spin is bounded by the whole pose's
+/// energy, the linear bound's and the angular bound's together, and not by the
+/// angular bound alone: measured (stop 27, 1 s at 1 ms), the first task prints an
+/// angular bound of 5.6e-16 rad/s (its orientation starts at its target) and turns at
+/// up to 0.44 rad/s as the elbow straightens; the second prints 1.743 rad/s and
+/// peaks at 1.13 rad/s; the third prints 3.473 rad/s and peaks at 2.24 rad/s. The
+/// whole pose's energy bounds every one of them, and the linear speed too.
+#[test]
+fn through_a_singular_pose_the_whole_pose_energy_bounds_both_speeds() {
+    for (target, orientation) in POSES {
+        let source = format!(
+            "{ARM}\ntask pose {{\n    valley hold at ({target}) stiffness 500 N/m damping 80 N*s/m bound 20 N orientation {orientation}\n}}\n\nworld {{\n    start q (20 deg, 30 deg, 60 deg)\n    duration 1 s\n}}\n"
+        );
+        let compiled = compile(&source, "task.imp", &Disk);
+        assert!(!compiled.has_errors(), "{target}: {:?}", compiled.diags);
+        let program = &compiled.programs[0];
+        let bound = &program.certificates.speed_bounds[0];
+        let angular = bound.angular.as_ref().expect("an angular bound");
+        let whole = bound.energy.expect("a linear energy") + angular.energy.expect("a spin energy");
+        let result = run_program(target, program, true);
+        let phase = &result.summary.phases[0];
+        let trace = result.trace.expect("a trace");
+        let spin = peak_in_phase(&trace, phase, &["wz"]);
+        let speed = peak_in_phase(&trace, phase, &["vx", "vy"]);
+        let slack = 1.0 + imp_runtime::sim::SPEED_BOUND_SLACK;
+        let (omega_max, v_max) = ((2.0 * whole / 0.05).sqrt(), (2.0 * whole / 3.0).sqrt());
+        eprintln!(
+            "{target}: peak |omega| {spin:.4} rad/s against the printed {:?} rad/s and the whole pose's {omega_max:.4} rad/s; peak |v| {speed:.4} m/s against the printed {:?} m/s and the whole pose's {v_max:.4} m/s",
+            angular.speed, bound.speed
+        );
+        assert!(spin <= omega_max * slack, "{target}: {spin} > {omega_max}");
+        assert!(speed <= v_max * slack, "{target}: {speed} > {v_max}");
+    }
+}
