@@ -42,12 +42,7 @@ fn task(k: f64, damping: &str, timing: &str, duration: f64, offset: f64) -> Stri
     }
     let target = q.iter().sum::<f64>() + offset;
     format!(
-        "robot triple = planar {{
-    link l1 length 0.2 m, mass 1 kg
-    link l2 length 0.4 m, mass 2 kg
-    link l3 length 0.6 m, mass 3 kg
-}}
-
+        "{robot}
 endpoint {{
     mass 3 kg
     inertia {INERTIA} kg*m^2
@@ -64,7 +59,8 @@ world {{
     start q (0 deg, 90 deg, 90 deg)
     duration {duration} s
 }}
-"
+",
+        robot = common::TRIPLE_ROBOT
     )
 }
 

@@ -137,12 +137,7 @@ fn the_damper_bound_by_simulation_on_both_sides() {
 /// damping `b` on I = 0.05 kg·m², at control period `dt` (s).
 fn spin_task(k: &str, b: &str, dt: f64, duration: f64) -> String {
     format!(
-        "robot triple = planar {{
-    link l1 length 0.2 m, mass 1 kg
-    link l2 length 0.4 m, mass 2 kg
-    link l3 length 0.6 m, mass 3 kg
-}}
-
+        "{robot}
 endpoint {{
     mass 2 kg
     inertia 0.05 kg*m^2
@@ -158,6 +153,7 @@ world {{
     duration {duration} s
 }}
 ",
+        robot = common::TRIPLE_ROBOT,
         ms = dt * 1e3
     )
 }

@@ -7,7 +7,7 @@
 mod preamble;
 pub mod ratios;
 
-pub use preamble::PLANAR_ARM;
+pub use preamble::{PLANAR_ARM, TRIPLE_ROBOT};
 
 use imp_compiler::{NoFiles, compile};
 use imp_runtime::program::Program;

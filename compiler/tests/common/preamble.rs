@@ -15,3 +15,13 @@ endpoint {
     mass 2 kg
 }
 ";
+
+/// The paper's 1:2:3 planar arm of Figs. 2b and 5 (links of 0.2, 0.4 and 0.6 m, of 1,
+/// 2 and 3 kg; no gravity), square in (x, y, φ) for a task with orientation: its
+/// `robot` block alone, each test writing its own end-point.
+pub const TRIPLE_ROBOT: &str = "robot triple = planar {
+    link l1 length 0.2 m, mass 1 kg
+    link l2 length 0.4 m, mass 2 kg
+    link l3 length 0.6 m, mass 3 kg
+}
+";
