@@ -18,7 +18,9 @@ endpoint {
 
 /// The paper's 1:2:3 planar arm of Figs. 2b and 5 (links of 0.2, 0.4 and 0.6 m, of 1,
 /// 2 and 3 kg; no gravity), square in (x, y, φ) for a task with orientation: its
-/// `robot` block alone, each test writing its own end-point.
+/// `robot` block alone, each test writing its own end-point. (The crate's unit
+/// tests, which include this file too, use only [`PLANAR_ARM`].)
+#[allow(dead_code)]
 pub const TRIPLE_ROBOT: &str = "robot triple = planar {
     link l1 length 0.2 m, mass 1 kg
     link l2 length 0.4 m, mass 2 kg
