@@ -169,8 +169,34 @@ fn state(t: f64) -> String {
 /// with the trace of `imp_runtime::sim::run`.
 fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     let (program, urdf) = compile(file);
+    reference_client_matches(file, &program, urdf, duration);
+}
+
+/// The ticks of a reference client's run at which the passivity controller acted:
+/// the session's (its replies with `passivity_damping`, up to where `imp run` stopped)
+/// and `imp run`'s (its summary's `passivity_ticks`).
+struct Acted {
+    served: u64,
+    run: u64,
+}
+
+/// [`reference_client_matches_imp_run`] for a program already compiled from `file`
+/// (a `.imp` or `.ron` file `imp serve` loads). The client speaks protocol version 2
+/// and declares with each state its plant's energy error over the last period
+/// (`energy_error`), computed as `Simulation::step` computes the error allowance it
+/// hands to its passivity observer: `|(F + F_walls) · δx| + |p · δv|` with the
+/// plant's error estimate `(δx, δv)` at the end-point, the commanded force `F` the
+/// period was held with and the momentum `p` of the end-point mass and the workpiece.
+/// So the session observes as `imp run` does, with the same allowance, and the two
+/// agree over the whole run, where the passivity controller acts too.
+fn reference_client_matches(
+    file: &str,
+    program: &Program,
+    urdf: Option<String>,
+    duration: Option<f64>,
+) -> Acted {
     let expected = imp_runtime::sim::run(
-        &program,
+        program,
         &RunOptions {
             duration,
             trace: true,
@@ -179,6 +205,8 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         },
     )
     .expect("imp run");
+    let endpoint_mass =
+        Vector3::from_fn(|i, _| program.endpoint.mass.get(i).copied().unwrap_or(0.0));
     let trace = expected.trace.as_ref().expect("a trace");
 
     // imp's plant and world, built as the simulator builds them.
@@ -205,8 +233,9 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         .choose_substeps(dt, env.max_wall_stiffness())
         .expect("substeps");
 
-    let mut server = Server::start(file, &[]);
+    let mut server = Server::start(file, &["--protocol", "2"]);
     assert_eq!(server.hello["protocol"], "imp-serve");
+    assert_eq!(server.hello["version"], 2);
     assert_eq!(server.hello["joints"].as_array().map(Vec::len), Some(n));
     assert_eq!(server.hello["dt"].as_f64(), Some(dt));
 
@@ -215,8 +244,11 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     let (mut x, mut v) = plant.end_point().expect("end-point");
     let mut acceleration = Vector3::zeros();
     let mut worst = 0.0_f64;
-    // The first reply in which the session's passivity controller acted.
-    let mut first_action: Option<usize> = None;
+    // The replies in which the session's passivity controller acted, before `imp run`
+    // stopped.
+    let mut acted = 0;
+    // The plant's energy error over the last period (none before the first step).
+    let mut energy_error: Option<f64> = None;
     let mut changes = Vec::new();
     let mut changes_to: Vec<String> = Vec::new();
     // The task ended (into `done` or `fail`, issue 13 §6) before the run's duration.
@@ -239,18 +271,19 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         if env.workpiece_mass > 0.0 {
             f_int += -(acceleration - env.gravity) * env.workpiece_mass;
         }
-        let reply = server.send(
-            &json!({
-                "t": t,
-                "q": plant.q,
-                "qd": plant.qd,
-                "f_int": f_int.as_slice()[..space],
-            })
-            .to_string(),
-        );
+        let mut state = json!({
+            "t": t,
+            "q": plant.q,
+            "qd": plant.qd,
+            "f_int": f_int.as_slice()[..space],
+        });
+        if let Some(error) = energy_error {
+            state["energy_error"] = json!(error);
+        }
+        let reply = server.send(&state.to_string());
         assert!(reply.get("error").is_none(), "{file}: step {k}: {reply}");
-        if reply.get("passivity_damping").is_some() {
-            first_action.get_or_insert(k);
+        if reply.get("passivity_damping").is_some() && k < stop {
+            acted += 1;
         }
         if k == stop {
             // `imp run` stopped here: its last phase ended (the session goes on).
@@ -267,14 +300,16 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         }
         let tau = as_vec(&reply["tau"]);
         let row = trace.row(k);
-        // Compared until the session's passivity controller first acts (below).
-        if first_action.is_none() {
-            for j in 0..n {
-                worst = worst
-                    .max((row[q0 + j] - plant.q[j]).abs())
-                    .max((row[qd0 + j] - plant.qd[j]).abs())
-                    .max((row[tau0 + j] - tau[j]).abs());
-            }
+        for j in 0..n {
+            worst = worst
+                .max((row[q0 + j] - plant.q[j]).abs())
+                .max((row[qd0 + j] - plant.qd[j]).abs())
+                .max((row[tau0 + j] - tau[j]).abs());
+        }
+        // The commanded force this period is held with (the reply's `f`).
+        let mut force = Vector3::zeros();
+        for (i, value) in as_vec(&reply["f"]).iter().enumerate() {
+            force[i] = *value;
         }
         for event in reply["events"].as_array().expect("events") {
             changes.push((event["event"].clone(), event["t"].as_f64().expect("t")));
@@ -284,31 +319,29 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
         }
         plant.step(dt, &tau, &env, noise).expect("plant step");
         let (x_next, v_next) = plant.end_point().expect("end-point");
+        let (dx, dv) = plant.error_estimate().expect("error estimate");
+        let momentum = v_next.component_mul(&endpoint_mass) + v_next * env.workpiece_mass;
+        let walls = env.wall_force(&x_next, &v_next);
+        energy_error = Some((force + walls).dot(&dx).abs() + momentum.dot(&dv).abs());
         acceleration = (v_next - v) / dt;
         (x, v) = (x_next, v_next);
     }
-    // A session observes every passive phase: it cannot know the world's own active
-    // sources (noise), whose phases `imp run`'s observer leaves alone (session.rs).
-    // Where its passivity controller acts the two paths part; until then they agree,
-    // and in a phase `imp run` observes too it must not act where `imp run` did not.
-    let unobserved = expected
+    let run_acted: u64 = expected
         .summary
         .phases
         .iter()
-        .any(|p| !p.active_sources.is_empty());
-    if let Some(k) = first_action {
-        assert!(
-            unobserved,
-            "{file}: the session's passivity controller acted at step {k}, in a phase `imp run` observes"
-        );
-    }
+        .map(|p| p.passivity_ticks)
+        .sum();
     eprintln!(
-        "{file}: largest difference from `imp run` {worst:e} (compared up to {:?})",
-        first_action
+        "{file}: largest difference from `imp run` {worst:e}; the passivity controller acted in {acted} served ticks, {run_acted} of `imp run`"
     );
     assert!(
         worst <= 1e-9,
         "{file}: served trajectory differs from `imp run` by {worst:e}"
+    );
+    assert_eq!(
+        acted, run_acted,
+        "{file}: ticks the passivity controller acted"
     );
 
     // The phases began when `imp run` began them, to the bit.
@@ -335,6 +368,10 @@ fn reference_client_matches_imp_run(file: &str, duration: Option<f64>) {
     let (status, log, rest) = server.finish();
     assert!(status.success(), "{file}: {status}\n{log}");
     assert!(rest.is_empty(), "nothing after the last answer: {rest:?}");
+    Acted {
+        served: acted,
+        run: run_acted,
+    }
 }
 
 #[test]
@@ -718,7 +755,7 @@ fn the_explanations_of_the_serve_codes_show_real_exchanges() {
     let mut checked = 0;
     // E1040's page, an E10xx one, is run and compared by tests/explain.rs's session
     // check (with its elisions and the server's hello), not here.
-    for code in ["E1101", "E1102", "E1103", "E1104"] {
+    for code in ["E1101", "E1102", "E1103", "E1104", "E1106"] {
         let text =
             std::fs::read_to_string(format!("docs/diagnostics/{code}.md")).expect("an explanation");
         let examples = serve_examples(&text);
@@ -758,11 +795,34 @@ fn the_explanations_of_the_serve_codes_show_real_exchanges() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 8);
+    assert_eq!(checked, 10);
 }
 
 #[path = "../runtime/tests/run_helpers.rs"]
 mod run_helpers;
+
+/// The redundant 3-link arm stretched at q (−0.7, 0, 0), turning as a whole at 5 m/s
+/// at the tip, held by a valley at its start (400 N/m) and an air damper (3 N·s/m)
+/// over 0.6 s: one phase, or with `split` two of the same fields, the first `split`
+/// s long.
+fn fast_passage(split: Option<f64>) -> Program {
+    use run_helpers::{damper, phase, program, three_link, valley, world};
+    let q0 = [-0.7, 0.0, 0.0];
+    let reach = 1.2;
+    let mut w = world(&q0, 0.6);
+    w.start_qd = vec![5.0 / reach, 0.0, 0.0];
+    let tip = [reach * (-0.7f64).cos(), reach * (-0.7f64).sin()];
+    let fields = || vec![valley("goal", &tip, 400.0, 0.0), damper("air", 2, 3.0)];
+    let phases = match split {
+        None => vec![phase("sweep", fields())],
+        Some(first) => {
+            let mut start = phase("start", fields());
+            start.duration = Some(first);
+            vec![start, phase("sweep", fields())]
+        }
+    };
+    program(three_link(), 2, 3.0, phases, w)
+}
 
 /// `imp serve` runs the passivity observer and controller of `imp run`
 /// (runtime/src/controller/passivity.rs) and says when it acted: the redundant 3-link
@@ -772,22 +832,7 @@ mod run_helpers;
 /// the singular configuration and none elsewhere, and the log counts them.
 #[test]
 fn serve_runs_the_passivity_controller_and_reports_it_in_the_reply() {
-    use run_helpers::{damper, phase, program, three_link, valley, world};
-    let q0 = [-0.7, 0.0, 0.0];
-    let reach = 1.2;
-    let mut w = world(&q0, 0.6);
-    w.start_qd = vec![5.0 / reach, 0.0, 0.0];
-    let tip = [reach * (-0.7f64).cos(), reach * (-0.7f64).sin()];
-    let p = program(
-        three_link(),
-        2,
-        3.0,
-        vec![phase(
-            "sweep",
-            vec![valley("goal", &tip, 400.0, 0.0), damper("air", 2, 3.0)],
-        )],
-        w,
-    );
+    let p = fast_passage(None);
     let file = std::env::temp_dir().join(format!("imp-serve-passivity-{}.ron", std::process::id()));
     std::fs::write(&file, p.to_ron()).expect("write the program");
     let arm = build_arm(&p.robot, Scaling::default(), 0.0, None).expect("plant arm");
@@ -831,6 +876,32 @@ fn serve_runs_the_passivity_controller_and_reports_it_in_the_reply() {
         )),
         "{log}"
     );
+}
+
+/// The served passivity observer and controller are `imp run`'s, act where they act
+/// and nowhere else, with the same damping: the reference client (which declares its
+/// plant's energy error, as `imp run` hands its own to its observer) closes the loop
+/// on the fast passage of `serve_runs_the_passivity_controller_and_reports_it_in_the_reply`,
+/// where `imp run`'s controller acts, and the served q, q̇ and τ equal `imp run`'s to
+/// 1e-9 at every step, in as many acting ticks. The passage is split into two phases
+/// of the same fields (the first 50 ms long), so that the allowance starts over with
+/// the second, as `imp run`'s does. A session that observed otherwise than the
+/// simulator (another phase, period, allowance or rule) would part from it at the
+/// first tick where the controller acts differently (stop 27: breaking the session's
+/// observer on purpose, by not handing it the declared allowance, by not starting
+/// the allowance over at a phase change, or by observing no phase, fails this test).
+#[test]
+fn a_session_observes_and_damps_like_the_simulator() {
+    let p = fast_passage(Some(0.05));
+    let file = std::env::temp_dir().join(format!("imp-serve-observes-{}.ron", std::process::id()));
+    std::fs::write(&file, p.to_ron()).expect("write the program");
+    let acted = reference_client_matches(file.to_str().expect("utf-8"), &p, None, None);
+    let _ = std::fs::remove_file(&file);
+    assert!(
+        acted.run > 0,
+        "imp run's passivity controller acts on this passage"
+    );
+    assert_eq!(acted.served, acted.run);
 }
 
 // ---------------------------------------------------------------------------------

@@ -25,18 +25,53 @@
 //!    and controller of `controller::passivity`, saturation) give the torque.
 //!
 //! The controller is the simulator's, built and driven the same way: each phase's
-//! passivity observation begins with the phase (observed when its fields are passive,
-//! `passivity::active_fields`, at the session's `dt`, which also gives the singular
-//! regularisation its held rates). What a session cannot know is the client plant's
-//! integration error and the world's own active sources, so the observer's allowance
-//! is the hold exchange and the floor; where it acts, [`TickOutput::passivity_damping`]
-//! says so.
+//! passivity observation begins with the phase, at the session's `dt` (which also gives
+//! the singular regularisation its held rates), and the phases observed are exactly
+//! those `imp run` observes, by the one rule `passivity::active_sources`: no active
+//! field, and no active source in the world the program describes (noise, a model
+//! error, a held workpiece's weight). A served world is the client's; a program that
+//! names such a source says its world has one, and the verdict of `imp run` would not
+//! judge the phase either.
+//!
+//! **The observer's allowance.** The observer of `controller::passivity` tolerates
+//! `E_k − E_min ≤ A_k`, `A_k` = the largest hold exchange of the phase + the
+//! measurement's error allowance + the floor (1 nJ). Of these the session computes the
+//! first and the last on its model. The second is the error with which the storage `E`
+//! is known: `E_k` is evaluated at the measured state `(q_k, q̇_k)`, and a plant whose
+//! integrator (or whose sensors) put that state off the true trajectory by
+//! `(δq, δq̇)` shifts `E_k` by `∂E/∂x · δx + ∂E/∂v · δv` to first order, with
+//! `∂E/∂x = −F` (the commanded force, `−∂U/∂x`) and `∂E/∂v = M v` (the momentum). Over a
+//! phase these add up, because `E_min` may be taken before them and `E_k` after:
+//! `A_k = Σ_{j ≤ k} |F_{j−1} · δx_j| + |M v_j · δv_j|`, the sum over the phase's
+//! periods, the current one included. The simulator computes exactly this sum from its
+//! plant's error estimate (`sim::Plant::error_estimate`) and hands it to the observer.
+//! A session cannot: only the client knows its plant's integration error. So the client
+//! may declare it, one period at a time: a state's `energy_error` (docs/protocol.md,
+//! [`Measured::energy_error`]) is the error of the period that ended at that state, J,
+//! and the session sums the declarations of the phase, from the phase's first tick
+//! (where the sum starts at that tick's declaration, as the simulator's does) and
+//! hands `A_k` to the observer before the controller's passivity stage. A client
+//! that declares nothing gets `A_k` = hold exchange + floor, the strictest
+//! allowance: the observer may act sooner than `imp run`'s would on the same plant.
+//! A client running imp's own plant (`tests/serve.rs`'s reference client) declares
+//! what the simulator computes, and the served torques equal `imp run`'s to the bit,
+//! where the passivity controller acts too. A declaration is refused (the line
+//! changes nothing) when it is not finite (E1103) or negative (E1106): an error
+//! allowance is a magnitude.
+//!
+//! What the session does not do is read noise in the measured state as generation
+//! and subtract it: a disturbance the client's sensor reports in `f_int` does work
+//! through the port, which the observer subtracts when force sensing is on (the
+//! port's `vᵀ F_int`); unsensed, it is indistinguishable from the loop's own
+//! generation, which is why a program that names noise is not observed at all.
+//! Where the controller acts, [`TickOutput::passivity_damping`] says so.
 //!
 //! What a session takes from the program: the robot (the controller's model, with
 //! no model error: the client's plant is the real arm), the end-point mass, force
 //! sensing, the control step, the phases and the invaders' prescribed motions.
 //! What it leaves: the start state, walls, noise, workpiece, model error and
-//! duration, which describe imp's own simulated plant and world.
+//! duration, which describe imp's own simulated plant and world (noise, a model
+//! error and a held workpiece's weight only say which phases are observed).
 //!
 //! After the last phase ends, its fields stay commanded (an arm must not go limp
 //! because a task finished); the client decides when to stop. A tick allocates
@@ -132,6 +167,16 @@ pub enum SessionError {
         /// Why: the task commands no orientation, or force sensing is off.
         reason: &'static str,
     },
+
+    /// A declared energy error that is negative: an error allowance is a magnitude.
+    #[error("`energy_error` is negative: {}", crate::number::quantity(*.joules, "J"))]
+    #[diagnostic(
+        code(E1106),
+        help(
+            "send the size of your plant's energy error over the period since the last state, in joules (zero or more), or leave `energy_error` out"
+        )
+    )]
+    NegativeEnergyError { joules: f64 },
 
     /// The controller's robot model failed on the received state.
     #[error("the controller's robot model failed: {error}")]
@@ -288,6 +333,26 @@ impl TickOutput {
     }
 }
 
+/// What a client measured at one tick ([`Session::tick_measured`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Measured<'a> {
+    /// The plant's time, s.
+    pub t: f64,
+    /// Joint positions (rad or m) and velocities (rad/s or m/s), in chain order.
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    /// The measured interface force on the end-point, N, world frame (zero when
+    /// `None`).
+    pub f_int: Option<&'a [f64]>,
+    /// The measured interface torque, N·m, world axes (zero when `None`); read only
+    /// with orientation commanded and force sensing on (E1040 otherwise).
+    pub tau_int: Option<&'a [f64]>,
+    /// The energy error of the client's plant over the period that ended at this
+    /// state, J, ≥ 0: `|F · δx| + |M v · δv|` for its integration error `(δx, δv)` at
+    /// the end-point (module documentation); zero when `None`.
+    pub energy_error: Option<f64>,
+}
+
 /// A program's controller, waiting for measured states. Build it once with
 /// [`Session::new`], then call [`Session::tick`] at every control period.
 #[derive(Clone, Debug)]
@@ -298,6 +363,12 @@ pub struct Session {
     joint_names: Vec<String>,
     phase_names: Vec<String>,
     phases: Vec<PhaseRule>,
+    /// Per phase, whether its passivity is observed (no active source,
+    /// `passivity::active_sources`).
+    observed: Vec<bool>,
+    /// The energy errors the client declared over the active phase's ticks so far, J
+    /// (the observer's error allowance, see the module documentation).
+    phase_error: f64,
     invaders: Vec<MovingPoint>,
     invader_positions: Vec<Vector3<f64>>,
     /// The active phase, when it began (client time, s) and whether it has ticked.
@@ -361,6 +432,15 @@ impl Session {
                 PhaseRule::new(p, &invader_names, &arm.limits).map(|r| r.with_steps(program, i))
             })
             .collect::<Result<Vec<_>, _>>()?;
+        let payloads = program.payloads();
+        let observed: Vec<bool> = phases
+            .iter()
+            .zip(&payloads)
+            .map(|(rule, payload)| {
+                crate::controller::passivity::active_sources(program, &rule.fields, *payload)
+                    .is_empty()
+            })
+            .collect();
         let joint_names = arm.chain.joint_names().map(str::to_string).collect();
         let n = arm.chain.n_joints();
         let controller = Controller::new(
@@ -386,7 +466,7 @@ impl Session {
         })?;
         // The first phase's passivity observation, as the simulator begins it.
         let mut controller = controller;
-        controller.begin_passivity_phase(passive(&phases[0]), dt);
+        controller.begin_passivity_phase(observed[0], dt);
         let rotational = match (controller.controls_orientation(), program.space) {
             (false, _) => 0,
             (true, 2) => 1,
@@ -408,6 +488,8 @@ impl Session {
             joint_names,
             phase_names: program.phases.iter().map(|p| p.name.clone()).collect(),
             phases,
+            observed,
+            phase_error: 0.0,
             invader_positions: vec![Vector3::zeros(); invaders.len()],
             invaders,
             phase: 0,
@@ -558,6 +640,36 @@ impl Session {
         f_int: Option<&[f64]>,
         tau_int: Option<&[f64]>,
     ) -> Result<&TickOutput, SessionError> {
+        self.tick_measured(&Measured {
+            t,
+            q,
+            qd,
+            f_int,
+            tau_int,
+            energy_error: None,
+        })
+    }
+
+    /// One control tick with everything a client measured ([`Measured`]): the state of
+    /// [`Session::tick_with_interface_torque`] and, optionally, the energy error of its
+    /// plant over the period since the last tick, which the passivity observer's
+    /// allowance sums over the phase (module documentation). Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// As [`Session::tick_with_interface_torque`], and for `energy_error`:
+    /// [`SessionError::NotFinite`] (E1103) when it is not finite,
+    /// [`SessionError::NegativeEnergyError`] (E1106) when it is negative (nothing
+    /// changes).
+    pub fn tick_measured(&mut self, measured: &Measured) -> Result<&TickOutput, SessionError> {
+        let Measured {
+            t,
+            q,
+            qd,
+            f_int,
+            tau_int,
+            energy_error,
+        } = *measured;
         // 1. The state.
         let n = self.n_joints();
         let space = self.space();
@@ -592,6 +704,18 @@ impl Session {
         }
         if let Some(tau) = tau_int {
             check_finite("tau_int", tau)?;
+        }
+        let energy_error = energy_error.unwrap_or(0.0);
+        if !energy_error.is_finite() {
+            return Err(SessionError::NotFinite {
+                what: "energy_error",
+                index: None,
+            });
+        }
+        if energy_error < 0.0 {
+            return Err(SessionError::NegativeEnergyError {
+                joules: energy_error,
+            });
         }
         if t.abs() > TIME_LIMIT {
             return Err(SessionError::TimeOutOfRange {
@@ -687,7 +811,8 @@ impl Session {
                         self.phase_start = t;
                         self.phases[to].begin();
                         self.controller
-                            .begin_passivity_phase(passive(&self.phases[to]), self.dt);
+                            .begin_passivity_phase(self.observed[to], self.dt);
+                        self.phase_error = 0.0;
                         self.entered = false;
                     }
                     end => {
@@ -703,7 +828,11 @@ impl Session {
             }
         }
 
-        // 5. Fields, eq. (12) and saturation (`Controller::finish_tick`).
+        // 5. Fields, eq. (12), the passivity observer (its error allowance: the
+        // phase's declared energy errors, this period's included, as the simulator
+        // hands over its own) and saturation (`Controller::finish_tick`).
+        self.phase_error = (self.phase_error + energy_error).min(f64::MAX);
+        self.controller.allow_passivity_error(self.phase_error);
         let fields = &self.phases[self.phase].fields;
         let input = ControlInput {
             phase_time: t - self.phase_start,
@@ -749,14 +878,6 @@ impl Session {
         self.output.passivity_damping = 0.0;
         SessionError::Unsafe(self.phases[self.phase].fault_error(fault, t))
     }
-}
-
-/// Whether a phase's fields are passive (no active source among them), so that its
-/// passivity is observed ([`crate::controller::passivity::active_fields`]).
-fn passive(rule: &PhaseRule) -> bool {
-    crate::controller::passivity::active_fields(&rule.fields)
-        .next()
-        .is_none()
 }
 
 fn check_length(what: &'static str, values: &[f64], expected: usize) -> Result<(), SessionError> {

@@ -142,13 +142,7 @@ fn answer(
         return Ok(Answered::Hello(asked));
     }
     state.parse(text, version)?;
-    session.tick_with_interface_torque(
-        state.t,
-        &state.q,
-        &state.qd,
-        state.f_int(),
-        state.tau_int(),
-    )?;
+    session.tick_measured(&state.measured())?;
     Ok(Answered::Tick)
 }
 

@@ -6,7 +6,7 @@
 use std::fmt;
 use std::io::{self, BufRead};
 
-use imp_runtime::session::{Event, Session, SessionError, TickOutput};
+use imp_runtime::session::{Event, Measured, Session, SessionError, TickOutput};
 use imp_runtime::sim::PhaseEnd;
 use miette::Diagnostic;
 use serde::de::{self, DeserializeSeed, MapAccess, SeqAccess, Visitor};
@@ -34,7 +34,7 @@ pub enum ProtocolError {
     #[diagnostic(
         code(E1101),
         help(
-            "send one JSON object per line with `t` (s), `q` and `qd` (one number per joint) and optionally `f_int` (N) and, in protocol version 2, `tau_int` (N*m); a client's hello `{{\"protocol\": \"imp-serve\", \"version\": 2}}` is read as the first line only"
+            "send one JSON object per line with `t` (s), `q` and `qd` (one number per joint) and optionally `f_int` (N) and, in protocol version 2, `tau_int` (N*m) and `energy_error` (J); a client's hello `{{\"protocol\": \"imp-serve\", \"version\": 2}}` is read as the first line only"
         )
     )]
     Malformed { message: String },
@@ -66,6 +66,9 @@ pub struct State {
     /// The measured interface torque, N·m, world axes, when `has_tau_int` (version 2).
     pub tau_int: Vec<f64>,
     pub has_tau_int: bool,
+    /// The plant's energy error over the period since the last state, J, when the
+    /// line declared one (version 2).
+    pub energy_error: Option<f64>,
     /// The line with bare `NaN`/`Infinity` tokens quoted.
     quoted: String,
 }
@@ -93,8 +96,21 @@ impl State {
         self.has_tau_int.then_some(self.tau_int.as_slice())
     }
 
+    /// The state as the session's [`Measured`].
+    pub fn measured(&self) -> Measured<'_> {
+        Measured {
+            t: self.t,
+            q: &self.q,
+            qd: &self.qd,
+            f_int: self.f_int(),
+            tau_int: self.tau_int(),
+            energy_error: self.energy_error,
+        }
+    }
+
     /// Parses `line`, a state message of protocol `version`, into the buffers.
-    /// Version 1 knows `t`, `q`, `qd` and `f_int`; version 2 also `tau_int`.
+    /// Version 1 knows `t`, `q`, `qd` and `f_int`; version 2 also `tau_int` and
+    /// `energy_error`.
     ///
     /// # Errors
     ///
@@ -115,7 +131,8 @@ impl State {
             qd: &mut self.qd,
             f_int: &mut self.f_int,
             tau_int: &mut self.tau_int,
-            seen: [false; 5],
+            energy_error: None,
+            seen: [false; 6],
             has_f_int: false,
             has_tau_int: false,
             version,
@@ -153,6 +170,7 @@ impl State {
         self.t = fields.t.unwrap_or(f64::NAN);
         self.has_f_int = fields.has_f_int;
         self.has_tau_int = fields.has_tau_int;
+        self.energy_error = fields.energy_error;
         Ok(())
     }
 }
@@ -197,8 +215,9 @@ struct Fields<'a> {
     qd: &'a mut Vec<f64>,
     f_int: &'a mut Vec<f64>,
     tau_int: &'a mut Vec<f64>,
-    /// `t`, `q`, `qd`, `f_int`, `tau_int` seen.
-    seen: [bool; 5],
+    energy_error: Option<f64>,
+    /// `t`, `q`, `qd`, `f_int`, `tau_int`, `energy_error` seen.
+    seen: [bool; 6],
     has_f_int: bool,
     has_tau_int: bool,
     /// The protocol version whose fields are known.
@@ -213,14 +232,16 @@ enum Key {
     Qd,
     FInt,
     TauInt,
+    EnergyError,
 }
 
 /// The fields of a state message in version 1, in the order an unknown field's
 /// message lists them (as it always has), and in version 2.
 const FIELDS_1: &[&str] = &["t", "q", "qd", "f_int"];
-const FIELDS_2: &[&str] = &["t", "q", "qd", "f_int", "tau_int"];
+const FIELDS_2: &[&str] = &["t", "q", "qd", "f_int", "tau_int", "energy_error"];
 
-/// Reads a field name known to protocol `version` (`tau_int` from version 2 on).
+/// Reads a field name known to protocol `version` (`tau_int` and `energy_error` from
+/// version 2 on).
 struct KeySeed(u32);
 
 impl<'de> DeserializeSeed<'de> for KeySeed {
@@ -246,6 +267,7 @@ impl Visitor<'_> for KeySeed {
             "qd" => Ok(Key::Qd),
             "f_int" => Ok(Key::FInt),
             "tau_int" if v2 => Ok(Key::TauInt),
+            "energy_error" if v2 => Ok(Key::EnergyError),
             _ => Err(de::Error::unknown_field(
                 v,
                 if v2 { FIELDS_2 } else { FIELDS_1 },
@@ -280,6 +302,7 @@ impl<'de> Visitor<'de> for StateSeed<'_, '_> {
                 Key::Qd => (2, "qd"),
                 Key::FInt => (3, "f_int"),
                 Key::TauInt => (4, "tau_int"),
+                Key::EnergyError => (5, "energy_error"),
             };
             if std::mem::replace(&mut fields.seen[slot], true) {
                 return Err(de::Error::duplicate_field(name));
@@ -293,6 +316,9 @@ impl<'de> Visitor<'de> for StateSeed<'_, '_> {
                 }
                 Key::TauInt => {
                     fields.has_tau_int = map.next_value_seed(OptionalNumbers(fields.tau_int))?;
+                }
+                Key::EnergyError => {
+                    fields.energy_error = map.next_value::<Option<Number>>()?.map(|n| n.0);
                 }
             }
         }
@@ -800,6 +826,37 @@ mod tests {
             )
             .expect_err("repeated");
         assert!(e.to_string().contains("duplicate field `tau_int`"), "{e}");
+    }
+
+    #[test]
+    fn energy_error_is_a_number_of_version_2_and_unknown_to_version_1() {
+        let mut s = State::default();
+        let line = r#"{"t": 0, "q": [0], "qd": [0], "energy_error": 2.5e-9}"#;
+        let e = s.parse(line, 1).expect_err("unknown in version 1");
+        assert_eq!(e.code(), "E1101");
+        assert!(s.parse(line, 2).is_ok());
+        assert_eq!(s.measured().energy_error, Some(2.5e-9));
+        // `null` is absent, as for `f_int`; a bare NaN reaches the session (E1103).
+        assert!(
+            s.parse(r#"{"t": 0, "q": [0], "qd": [0], "energy_error": null}"#, 2)
+                .is_ok()
+        );
+        assert_eq!(s.measured().energy_error, None);
+        assert!(
+            s.parse(r#"{"t": 0, "q": [0], "qd": [0], "energy_error": NaN}"#, 2)
+                .is_ok()
+        );
+        assert!(s.measured().energy_error.is_some_and(f64::is_nan));
+        // The next line without it declares none: never the last one's.
+        assert!(s.parse(r#"{"t": 0, "q": [0], "qd": [0]}"#, 2).is_ok());
+        assert_eq!(s.measured().energy_error, None);
+        for bad in [
+            r#"{"t": 0, "q": [0], "qd": [0], "energy_error": [1]}"#,
+            r#"{"t": 0, "q": [0], "qd": [0], "energy_error": "1"}"#,
+            r#"{"t": 0, "q": [0], "qd": [0], "energy_error": 1, "energy_error": 2}"#,
+        ] {
+            assert_eq!(s.parse(bad, 2).expect_err(bad).code(), "E1101", "{bad}");
+        }
     }
 
     #[test]

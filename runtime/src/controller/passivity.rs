@@ -83,14 +83,13 @@
 //! summary says so (`passivity_ticks`, `passivity_excess`, and a line of `imp run`).
 //! Phases with an active source (a moving target or invader, a bias force, noise, model error, a
 //! workpiece's weight) are not observed: their energy may rightly rise, and the
-//! verdict does not judge them either. `imp serve` observes as `imp run` does, by the
-//! same controller path (`Session` begins each phase's observation by
-//! [`active_fields`] at its `dt`), with two differences it cannot avoid: it knows no
-//! integration error of the client's plant (the allowance is the hold exchange and
-//! the floor only), and it cannot know the world's active sources (noise, a model
-//! error, a workpiece's weight), so a phase whose fields are passive is observed;
-//! where the controller acts, the reply says so (`passivity_damping`,
-//! docs/protocol.md).
+//! verdict does not judge them either. `imp serve` observes exactly the phases `imp run`
+//! observes, by the same rule ([`active_sources`]: the fields' and the world's the
+//! program describes) and the same controller path (`Session` begins each phase's
+//! observation at its `dt`); the integration error of the client's plant, which the
+//! session cannot compute, the client may declare with each state (`energy_error`,
+//! docs/protocol.md), and the allowance is then the simulator's; where the controller
+//! acts, the reply says so (`passivity_damping`).
 //!
 //! **Why an observer and not an energy tank.** A tank would route every field's
 //! power through a stored budget and change the commanded impedance whenever the
@@ -115,11 +114,7 @@
 
 /// The active sources among a phase's fields, by name: the task and rotational
 /// fields that supply energy (a moving target or invader, a bias force or torque).
-/// A phase with none, and no active source in the world (noise, model error, a
-/// workpiece's weight, which only the simulator knows of), is passive: the verdict
-/// judges it and the observer watches it. The one rule for `imp run` (the
-/// simulator's phase summaries) and `imp serve` (`Session`, whose world is the
-/// client's).
+/// The fields' half of [`active_sources`], the one rule for what is observed.
 pub fn active_fields(fields: &crate::field::FieldSet) -> impl Iterator<Item = &str> {
     let task = fields
         .task
@@ -132,6 +127,44 @@ pub fn active_fields(fields: &crate::field::FieldSet) -> impl Iterator<Item = &s
         .filter(|(_, f)| f.is_active())
         .map(|(name, _)| name.as_str());
     task.chain(rotation)
+}
+
+/// The active sources of a phase, by name: its fields' ([`active_fields`] of `fields`,
+/// the phase's fields as built) and those of the world `program` describes, which
+/// only its `world` block names: a white-noise force or torque (`noise`), a model
+/// error (`model error`), and the workpiece's weight while the phase holds it
+/// (`payload`, kg) under gravity (`workpiece weight`). A phase with none is passive:
+/// the verdict judges it and the observer watches it. The one rule for `imp run`
+/// (the simulator's phase summaries, `PhaseSummary::active_sources`) and `imp serve`
+/// (`Session`, which serves the program's world as the task's author described it).
+pub fn active_sources(
+    program: &crate::program::Program,
+    fields: &crate::field::FieldSet,
+    payload: f64,
+) -> Vec<String> {
+    let mut sources: Vec<String> = active_fields(fields).map(str::to_string).collect();
+    let world = &program.world;
+    // A white-noise force or torque (the torque may come alone, issue 12).
+    if world
+        .noise
+        .as_ref()
+        .is_some_and(|n| n.strength > 0.0 || n.torque.is_some_and(|t| t > 0.0))
+    {
+        sources.push("noise".to_string());
+    }
+    let e = &world.model_error;
+    if e.mass != 0.0 || e.length != 0.0 || e.friction != 0.0 {
+        sources.push("model error".to_string());
+    }
+    let gravity = match &program.robot {
+        crate::program::RobotSpec::Planar { gravity, .. }
+        | crate::program::RobotSpec::Spherical { gravity, .. }
+        | crate::program::RobotSpec::Urdf { gravity, .. } => *gravity,
+    };
+    if payload > 0.0 && gravity != [0.0; 3] {
+        sources.push("workpiece weight".to_string());
+    }
+    sources
 }
 
 /// The smallest excess the controller acts on, J: the verdict's own floor.

@@ -646,25 +646,10 @@ impl Simulation {
             let rule = PhaseRule::new(phase, &invader_names, &plant_arm.limits)?
                 .with_steps(program, index);
             let fields = &rule.fields;
-            let mut active_sources: Vec<String> =
-                crate::controller::passivity::active_fields(fields)
-                    .map(str::to_string)
-                    .collect();
-            // A white-noise force or torque (the torque may come alone, issue 12).
-            if world
-                .noise
-                .as_ref()
-                .is_some_and(|n| n.strength > 0.0 || n.torque.is_some_and(|t| t > 0.0))
-            {
-                active_sources.push("noise".to_string());
-            }
-            let e = &world.model_error;
-            if e.mass != 0.0 || e.length != 0.0 || e.friction != 0.0 {
-                active_sources.push("model error".to_string());
-            }
-            if *payload > 0.0 && gravity != Vector3::zeros() {
-                active_sources.push("workpiece weight".to_string());
-            }
+            // Its fields' and the world's (noise, model error, the workpiece's weight):
+            // the one rule `imp serve` observes by too.
+            let active_sources =
+                crate::controller::passivity::active_sources(program, fields, *payload);
             let speed_bound = program
                 .certificates
                 .speed_bounds
