@@ -587,6 +587,20 @@ fn end_of_input_before_any_state_exits_zero() {
     assert!(log.contains("end of input after 0 lines"), "{log}");
 }
 
+/// The counts serve prints agree with their nouns: one line, one refused.
+#[test]
+fn the_counts_in_the_log_agree_with_their_nouns() {
+    let mut server = Server::start("examples/bearing_insertion.imp", &[]);
+    assert!(server.send("nonsense").get("error").is_some());
+    let (status, log, _) = server.finish();
+    assert!(status.success(), "{log}");
+    assert!(log.contains("2 joints, 2 task coordinates"), "{log}");
+    assert!(
+        log.contains("end of input after 1 line (1 refused)\n"),
+        "{log}"
+    );
+}
+
 #[test]
 fn a_bad_program_or_flag_stops_before_the_hello() {
     let out = Command::new(env!("CARGO_BIN_EXE_imp"))
@@ -869,9 +883,10 @@ fn serve_runs_the_passivity_controller_and_reports_it_in_the_reply() {
         later.first().is_some_and(|&k| k > 100),
         "acted at steps {acted:?}"
     );
+    let replies = if acted.len() == 1 { "reply" } else { "replies" };
     assert!(
         log.contains(&format!(
-            "the passivity controller acted in {} replies",
+            "the passivity controller acted in {} {replies} ",
             acted.len()
         )),
         "{log}"

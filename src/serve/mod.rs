@@ -57,10 +57,14 @@ pub fn run(args: ServeArgs) -> ExitCode {
         Err(e) => return crate::report::fail_with(&e, 1),
     };
     crate::report::err(&format!(
-        "imp serve: task `{}`, {} joints, {} task coordinates, dt = {}, protocol {} {}; reading states from stdin\n",
+        "imp serve: task `{}`, {}, {}, dt = {}, protocol {} {}; reading states from stdin\n",
         session.task(),
-        session.n_joints(),
-        session.space(),
+        counted(session.n_joints() as u64, "joint", "joints"),
+        counted(
+            session.space() as u64,
+            "task coordinate",
+            "task coordinates"
+        ),
         imp_compiler::number::quantity(session.dt(), "s"),
         protocol::PROTOCOL,
         args.protocol.unwrap_or(1),
@@ -72,14 +76,15 @@ pub fn run(args: ServeArgs) -> ExitCode {
         Ok(stats) => {
             let _ = writeln!(
                 log,
-                "imp serve: end of input after {} lines ({} refused)",
-                stats.lines, stats.errors
+                "imp serve: end of input after {} ({} refused)",
+                counted(stats.lines, "line", "lines"),
+                stats.errors
             );
             if stats.passivity > 0 {
                 let _ = writeln!(
                     log,
-                    "imp serve: the passivity controller acted in {} replies (near a singular configuration; see `passivity_damping`)",
-                    stats.passivity
+                    "imp serve: the passivity controller acted in {} (near a singular configuration; see `passivity_damping`)",
+                    counted(stats.passivity, "reply", "replies")
                 );
             }
             ExitCode::SUCCESS
@@ -89,4 +94,9 @@ pub fn run(args: ServeArgs) -> ExitCode {
         Err(Stop::Write(e)) => crate::report::stdout_failed(&e),
         Err(Stop::Read(e)) => crate::report::fail(&CliError::read(STDIN, &e)),
     }
+}
+
+/// `n` and the noun that agrees with it: `1 line`, `2 lines`, `0 lines`.
+fn counted(n: u64, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
