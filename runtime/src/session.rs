@@ -315,9 +315,10 @@ impl TickOutput {
     }
 
     /// The damping β (1/s) of `−β I(q) q̇` that the passivity controller added to
-    /// this tick's torque (`controller::passivity`): zero unless the observed
-    /// storage rose beyond what a passive sampled loop exchanges near a singular
-    /// configuration.
+    /// this tick's torque (`controller::passivity`): zero unless, in an observed
+    /// phase, the storage rose or is predicted to rise beyond the observer's
+    /// allowance (what a passive sampled loop exchanges, and the declared energy
+    /// errors of the phase: [`Measured::energy_error`]).
     pub fn passivity_damping(&self) -> f64 {
         self.passivity_damping
     }
