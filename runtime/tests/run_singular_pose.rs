@@ -136,8 +136,11 @@ fn jacobian_conditioning(spec: &RobotSpec, space: usize, q: &[f64]) -> f64 {
 
 /// Sweeps `configurations` × `directions` × `speeds`, every run strict. A speed is
 /// the end-point's (m/s; along a direction the end-point does not follow, the joints
-/// turn at the speed in rad/s), or with `joint_rates` the fastest joint's (rad/s). Returns (largest rise, largest ratio to the tolerance, runs,
-/// runs where the passivity controller acted).
+/// turn at the speed in rad/s), or with `joint_rates` the fastest joint's (rad/s).
+/// Every run is made; a run that fails (an error, a number not finite, a rise over
+/// its tolerance) is collected and the sweep panics at the end with all of them.
+/// Returns (largest rise, largest ratio to the tolerance, runs, runs where the
+/// passivity controller acted) of the runs that passed.
 fn sweep(
     spec: &RobotSpec,
     space: usize,
@@ -149,6 +152,7 @@ fn sweep(
     let arm = arm_of(spec);
     let mut ws = Workspace::new(&arm.chain);
     let (mut worst_rise, mut worst_ratio, mut runs, mut acted) = (0.0f64, 0.0f64, 0, 0);
+    let mut failures = Vec::new();
     for q0 in configurations {
         let jacobian = robot::jacobian(&arm.chain, &mut ws, q0).unwrap().clone();
         for direction in directions {
@@ -181,16 +185,33 @@ fn sweep(
                     (400.0, 5.0, 3.0, 0.05),
                     0.6,
                 );
-                let label = format!("q0 {q0:?}, q̇0 {qd0:?}");
-                let o = run_passive(&p, &label);
-                let ratio = o.assert_within_tolerance(&label);
-                worst_rise = worst_rise.max(o.rise);
-                worst_ratio = worst_ratio.max(ratio);
+                let label = format!("q0 {q0:?}, q̇0 {qd0:?} ({speed})");
+                let outcome = std::panic::catch_unwind(|| {
+                    let o = run_passive(&p, &label);
+                    (o, o.assert_within_tolerance(&label))
+                });
                 runs += 1;
-                acted += usize::from(o.passivity_ticks > 0);
+                match outcome {
+                    Ok((o, ratio)) => {
+                        worst_rise = worst_rise.max(o.rise);
+                        worst_ratio = worst_ratio.max(ratio);
+                        acted += usize::from(o.passivity_ticks > 0);
+                    }
+                    Err(e) => failures.push(
+                        e.downcast_ref::<String>()
+                            .cloned()
+                            .unwrap_or_else(|| label.clone()),
+                    ),
+                }
             }
         }
     }
+    assert!(
+        failures.is_empty(),
+        "{} of {runs} runs failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     (worst_rise, worst_ratio, runs, acted)
 }
 
@@ -303,14 +324,19 @@ fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurati
     );
 }
 
-// No seed is fixed here: scripts/test runs PROPTEST_RNG_SEED=22. Measured (stop 26,
-// `PROPTEST_RNG_SEED=n cargo test --release -p imp-runtime --test run_singular_pose
-// random`): seeds 4, 5 and 22 pass; seed 1 fails (the UR5 from rest rises 5.41 J:
-// `seed_one_ur5_from_rest_is_passive`, torque saturation through the elbow
-// singularity); seed 2 fails (the planar arm ends with E1011 at 0.364 s, shrunk to
-// q0 (0, 0.497, 1.153), the kind of `seed_two_is_eq_12_running_into_the_wrist_singularity`);
-// seed 3 fails (the planar arm from the stretched q0 (0.254, 0, 0) ends with E1011
-// at 0.366 s). Every failure is a coded error or a rise, never NaN.
+// No seed is fixed here: scripts/test runs PROPTEST_RNG_SEED=22. Measured (stop 27,
+// ε looking ahead over 2 dt; `PROPTEST_RNG_SEED=n cargo test --release -p imp-runtime
+// --test run_singular_pose random`, with no run_singular_pose.proptest-regressions
+// left from an earlier run): seeds 2, 3, 4, 5 and 22 pass (largest rise over
+// tolerance 0.48, 0.28, 0.000, 0.000, 0.000); seed 1 fails (the UR5 from rest rises
+// 4.52 J: `seed_one_ur5_from_rest_is_passive`, torque saturation through the elbow
+// singularity). Stop 26, ε at q alone: seed 2 ended with E1011
+// (`seed_two_at_one_millisecond_is_passive`), seed 3 too
+// (`seed_three_from_the_stretched_arm_is_passive`). A random seed found one more UR5
+// start from rest, q0 (−2.089, 0, 0.459, 0, −0.706, 0), offset (−28.4, −8.4, 0) mm,
+// k 705 N/m, k_r 0.5, b 1, b_r 0.02, rising 0.069 J (tolerance 8.1e-5 J) towards the
+// elbow stretched with 14 saturated ticks: seed 1's kind. Every failure is a coded
+// error or a rise, never NaN.
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 12,
@@ -348,6 +374,7 @@ proptest! {
         let p = pose_program(&spec, space, &q0, &qd0, &offset, turn, (k, k_r, b, b_r), 0.4);
         let label = format!("q0 {q0:?}, q̇0 {qd0:?}, offset {offset:?}, turn {turn:?}, k {k}, k_r {k_r}, b {b}, b_r {b_r}");
         let o = run_passive(&p, &label);
+        eprintln!("case {label}: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks", o.rise, o.tolerance, o.rise / o.tolerance, o.passivity_ticks);
         prop_assert!(
             o.rise <= o.tolerance,
             "{}: energy rose {} J, tolerance {} J ({} passivity ticks)",
@@ -571,8 +598,11 @@ fn seed_two_program(dt: f64) -> Program {
 ///    falling towards 0: eq. (12) as written cannot follow this task; only the
 ///    regularisation (R) of `controller::singular` can carry it through.
 /// 4. At dt = 0.25 ms the simulator does: it passes θ₂ = 0 within the tolerance.
-/// 5. At dt = 1 ms (R) engages too late (r ≥ ρ = 0.1 down to θ₂ ≈ 0.19, which the
-///    arm reaches at 100 rad/s); the run must end with the coded E1011, never NaN.
+///
+/// At dt = 1 ms (R) taken at q alone engaged too late (r ≥ ρ = 0.1 down to θ₂ ≈ 0.19,
+/// which the arm reached at 100 rad/s) and the run ended with E1011; with the
+/// look-ahead of `controller::singular` ("When, at speed") it passes too
+/// (`seed_two_at_one_millisecond_is_passive`).
 #[test]
 fn seed_two_is_eq_12_running_into_the_wrist_singularity() {
     let p = seed_two_program(1e-3);
@@ -641,29 +671,58 @@ fn seed_two_is_eq_12_running_into_the_wrist_singularity() {
     let fine = run(&seed_two_program(2.5e-4), &RunOptions::default()).unwrap();
     let phase = &fine.summary.phases[0];
     assert!(phase.energy_rise <= phase.energy_tolerance);
-    // 5. The 1 ms period ends with E1011, never NaN.
-    match run(&p, &RunOptions::default()) {
-        Err(imp_runtime::sim::RuntimeError::UnsafeState { t, .. }) => {
-            eprintln!("dt = 1 ms: E1011 at t = {t} s");
-        }
-        other => panic!(
-            "expected E1011, got {:?}",
-            other.map(|r| r.summary.phases[0].energy_rise)
-        ),
-    }
 }
 
-/// Open (seed 2 at the 1 ms period): should pass through θ₂ = 0 within its
-/// tolerance as at 0.25 ms; ends with E1011 at t = 0.214 s (q̇ reaches 100 rad/s at
-/// θ₂ = 0.19, where r = 0.11 is still above ρ = 0.1; the passivity controller then
-/// acts at its cap β = 1000/s and q̇ jumps to 1.8e3 rad/s in one period). Taking ε at
-/// the configuration the held period reaches (the larger of ε(q) and ε(q + dt q̇))
-/// made this run finish (rise 0.976 J, tolerance 0.992 J) but broke the planar sweep
-/// and put the UR5's elbow over its tolerance: not committed.
+/// Seed 2 at the 1 ms period passes through θ₂ = 0 within its tolerance, as at
+/// 0.25 ms. It ended with E1011 at t = 0.214 s while ε was taken at q alone (q̇
+/// reached 100 rad/s at θ₂ = 0.19, where r = 0.11 was still above ρ = 0.1; the
+/// passivity controller then acted at its cap β = 1000/s and q̇ jumped to
+/// 1.8e3 rad/s in one period). With ε looking ahead over H = 2 dt
+/// (`controller::singular`, "When, at speed") it rises nothing (measured, stop 27:
+/// 0 J, tolerance 0.028 J); over H = dt the run survives but rises 58 J (its
+/// tolerance, 117 J, grown with the wild motion), over 3 dt 0.78 J of 1.8 J. The
+/// tolerance is asserted small as well, so that a wild run cannot pass on the
+/// tolerance it inflated.
 #[test]
-#[ignore = "open: seed 2 at dt = 1 ms ends with E1011 (see the doc comment)"]
 fn seed_two_at_one_millisecond_is_passive() {
     let o = run_passive(&seed_two_program(1e-3), "seed 2");
+    eprintln!(
+        "seed 2 at 1 ms: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks",
+        o.rise,
+        o.tolerance,
+        o.rise / o.tolerance,
+        o.passivity_ticks
+    );
+    assert!(o.rise <= o.tolerance);
+    assert!(o.tolerance < 0.1, "tolerance {} J", o.tolerance);
+}
+
+/// PROPTEST_RNG_SEED=3's counterexample (stop 26, shrunk): the planar 1:2:3 arm
+/// from the stretched q0 (0.254, 0, 0) rad at q̇0 (−0.568, 0.622, 0) rad/s, offset
+/// (−42.4, 0) mm, turn −0.476 rad, k 679 N/m, k_r 5.23 N·m/rad, b 1 N·s/m,
+/// b_r 0.02 N·m·s/rad. With ε taken at q alone it ended with E1011 (stop 26 at
+/// 0.366 s; at stop 27's tip, shrunk to this input, at 0.337 s, `q[0]` at −1.9e7 rad);
+/// with the look-ahead it stays within its tolerance.
+#[test]
+fn seed_three_from_the_stretched_arm_is_passive() {
+    let p = pose_program(
+        &three_link(),
+        2,
+        &[0.25381881702900644, 0.0, 0.0],
+        &[-0.5680778325225523, 0.6222323000655159, 0.0],
+        &[-0.04240901001498592, 0.0, 0.0],
+        [0.0, 0.0, -0.47611108145509373],
+        (679.4540009286741, 5.22748178210043, 1.0, 0.02),
+        0.4,
+    );
+    let o = run_passive(&p, "seed 3");
+    eprintln!(
+        "seed 3: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks",
+        o.rise,
+        o.tolerance,
+        o.rise / o.tolerance,
+        o.passivity_ticks
+    );
     assert!(o.rise <= o.tolerance);
 }
 
@@ -761,14 +820,16 @@ fn seed_one_rises_only_where_the_ur5_saturates() {
     assert!(f.saturated_ticks == 0 && f.energy_rise <= f.energy_tolerance);
 }
 
-/// Open: the planar (x, y, φ) sweep at 2.5 and 5 m/s. Measured (stop 26): at 2.5 m/s
-/// 24 runs, 2 end with E1011 ((−0.7, π − 0.02, 0.03) along (0.5, −0.7, 0.4) at
-/// 0.26 s; (−0.7, 0.8, −1.1) along it at 0.42 s), 2 over their tolerance ((−0.7, π,
-/// π) along θ₂ 20.6 J, 2.92×; (−0.7, 0, π) along θ₂ 0.527 J, 4.66×); at 5 m/s 9 of
-/// 24 end with E1010 or E1011 (in ordinary configurations too: (−0.7, 0.8, −1.1)
-/// along θ₁, θ₃ and (0.5, −0.7, 0.4)) and 1 is 1.84× over. None is NaN.
+/// Open: the planar (x, y, φ) sweep at 2.5 and 5 m/s. Measured (stop 27, ε looking
+/// ahead over 2 dt, `controller::singular`): 7 of 48 runs fail, none NaN. At 2.5 m/s
+/// 1 of 24: (−0.7, π − 0.02, 0.03) along (0.5, −0.7, 0.4) ends with E1011 at 0.11 s.
+/// At 5 m/s 6 of 24: E1011 from (−0.7, π − 0.02, 0.03) along the mix at 0.055 s and
+/// from the ordinary (−0.7, 0.8, −1.1) along θ₃ at 0.41 s; the folded (−0.7, π, π)
+/// along θ₂ commands 1.8e9 N·m at 0.10 s (refused); over their tolerance the folded
+/// arm along θ₁ (736 J, 3.69×) and (−0.7, 0.8, −1.1) along θ₂ (3.87 J, 1.16×) and the
+/// mix (401 J, 4.70×). (Stop 26, ε at q alone: 14 of 48, 11 with E1010 or E1011.)
 #[test]
-#[ignore = "open: 11 of 48 runs end with a coded error, 3 over their tolerance"]
+#[ignore = "open: 7 of 48 runs fail, 4 with a coded error, 3 over their tolerance"]
 fn the_planar_arm_with_its_end_angle_is_passive_at_speed() {
     let (configurations, directions) = (planar_configurations(), planar_directions());
     sweep(
@@ -782,14 +843,15 @@ fn the_planar_arm_with_its_end_angle_is_passive_at_speed() {
 }
 
 /// Open: the UR5 sweep with its fastest joint at 2.5 and 5 rad/s (above its rated
-/// π rad/s). Measured (stop 26): at 2.5 rad/s 1 of 12 runs over its tolerance (the
-/// elbow stretched, along (0.3, −0.5, 0.4, 0.2, 0.6, −0.3): 18.2 J, 55 saturated
-/// ticks); at 5 rad/s 4 of 12 (the elbow along θ₁ 15.5 J with 40 saturated ticks and
-/// along the mix 59.1 J with 252; the wrist 0.079 J, 36.6×, 4 saturated; over the
-/// base 0.691 J, 1.11×, none saturated). No run ends with an error; the large rises
-/// are the saturation of `seed_one_ur5_from_rest_is_passive`.
+/// π rad/s). Measured (stop 27, ε looking ahead over 2 dt): 4 of 24 runs over their
+/// tolerance, no error. At 2.5 rad/s the elbow stretched along (0.3, −0.5, 0.4, 0.2,
+/// 0.6, −0.3) rises 17.4 J; at 5 rad/s the elbow along θ₁ 10.5 J and along the mix
+/// 57.7 J, the wrist along the mix 0.054 J (25.1×). The elbow's rises are the
+/// saturation of `seed_one_ur5_from_rest_is_passive` (stop 26 counted 55, 40 and 252
+/// saturated ticks in them). (Stop 26, ε at q alone: 5 of 24, the elbow 18.2, 15.5 and
+/// 59.1 J, the wrist 0.079 J, 36.6×, over the base 0.691 J, 1.11×, which passes now.)
 #[test]
-#[ignore = "open: 5 of 24 runs over their tolerance, 4 of them saturated"]
+#[ignore = "open: 4 of 24 runs over their tolerance, 3 of them the elbow's saturation"]
 fn the_ur5_is_passive_at_speed_with_a_pose_task() {
     sweep(
         &ur5(),

@@ -38,7 +38,8 @@
 //! force held: one classical RK4 step of the model's forward dynamics (eq. 11),
 //! `q̈ = I⁻¹ (τ + Jᵀ F_int − c − S − V)` under the held force, the plant's own
 //! integrator with one sub-step, to the end of the period (q⁺, q̇⁺). There `K⁺` is
-//! formed as the tick forms it (`v⁺ = J(q⁺) q̇⁺`, ε(q⁺), and for a redundant arm
+//! formed as the tick forms it (`v⁺ = J(q⁺) q̇⁺`, ε by the tick's own rule
+//! `super::singular::held_epsilon` at (q⁺, q̇⁺), looking ahead from there, and for a redundant arm
 //! μ²(q⁺) and `P_μ(q⁺)`), and `Δx = L(q⁺) − L(q)`, `Δq_n = Δq − J̄_μ Δx` (J̄_μ at the
 //! tick). G is a small difference of large numbers (K⁺ − K against the work), so the
 //! step's own error, times the momentum, must stay below it: a midpoint step (error
@@ -54,7 +55,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::damped::shifted_solve_of;
-use super::singular::{Layout, Probe, TaskMatrix, TaskVector};
+use super::singular::{Layout, Probe, TaskMatrix, TaskVector, held_epsilon};
 use crate::robot::{self, Chain, RobotError, Workspace};
 
 /// The held command of one tick, as the prediction needs it (controller model values),
@@ -180,8 +181,21 @@ impl Predictor {
         }
         // K⁺ at the end of the period, formed as the tick forms K.
         let w = layout.mobility(chain, &mut probe.ws, &self.q_next, &mut probe.column)?;
-        let epsilon = layout.epsilon(layout.conditioning(&w, cmd.mass));
         let null_shift = cmd.mobility.map(|_| layout.null_space_shift(&w, cmd.mass));
+        // ε by the tick's own rule at (q⁺, q̇⁺): the next tick's storage, looking
+        // ahead over its own period (this probes other configurations with
+        // `probe.ws`, so it comes before the kinematics at q⁺ below).
+        let at_next = layout.epsilon(layout.conditioning(&w, cmd.mass));
+        let epsilon = held_epsilon(
+            layout,
+            chain,
+            probe,
+            &self.q_next,
+            &self.qd_next,
+            cmd.mass,
+            dt,
+            at_next,
+        )?;
         let full = robot::jacobian(chain, &mut probe.ws, &self.q_next)?;
         let v = layout.velocity(full, &self.qd_next);
         // The task displacement over the period, in the coordinates' own units.

@@ -68,6 +68,57 @@
 //! dynamics (`−c`) plus the joint fields. Away from singular configurations
 //! (`r ≥ ρ`) nothing changes. `ε̇` is a central difference of `ε` along `q̇`.
 //!
+//! **When, at speed.** The controller forms its torque at the tick and holds it over
+//! the control period `dt`, and the bound `B ⪰ (r λ_max + ε) I` holds only for the
+//! configuration the tick formed B at. A tick with `ε = 0` commands eq. (12) as
+//! written, `q̈ = J⁻¹ (M⁻¹ (F + F_int) − G)`, whose size is `|G| / σ_min(J)` with
+//! `|G| ~ |q̇|²`; approaching a singular configuration eq. (12) itself spins the joints
+//! up (`q̇ = J⁻¹ ẋ`), so the step of one period grows as the distance to the onset
+//! shrinks. Taken at `q` alone, the last unregularised tick is the one whose own
+//! period crosses into `r < ρ`: the next tick finds the arm inside, fast, with ε
+//! jumping from 0 in one period and the held eq. (12) having done work no damping of
+//! that tick paid for (measured, seed 2 of `run_singular_pose.rs` at 1 ms: q̇ at
+//! 100 rad/s where θ₂ = 0.19 and r = 0.11 ≥ ρ, then 1.8·10³ rad/s one period later
+//! and E1011). So (R) must be engaged *before* the period in which the arm can cross
+//! into `r < ρ`, and that depends on speed. The tick takes
+//!
+//! ```text
+//! ε_k = max(ε(q_k), ε(q_k + H q̇_k)),        H = 2 dt            ([`held_epsilon`])
+//! ```
+//!
+//! Why `2 dt`: the period ends at `q_{k+1} = q_k + dt q̄` with `q̄ = q̇_k + ½ dt q̈_k`
+//! its average rate. A tick left unregularised has `r ≥ ρ` at `q_k` and at
+//! `q_k + H q̇_k`, so its period ends on that segment whenever `q̄` is along `q̇_k` and
+//! `dt |q̄| ≤ H |q̇_k|`: with `H = dt` only periods that do not speed up are covered,
+//! and the spin-up that precedes a singular configuration is exactly a period that
+//! does; `H = 2 dt` covers every period whose average rate is up to twice the tick's
+//! (the joints at most tripling their rate within it), and the period after it starts
+//! regularised. A longer horizon regularises more ordinary configurations for no gain
+//! (measured on seed 2 at 1 ms: `H = dt` rises 58 J, `2 dt` nothing, `3 dt` 0.78 J).
+//! In effect the threshold is speed-dependent, `r(q + H q̇) < ρ`, i.e. about
+//! `r < ρ + H |ṙ|` with `ṙ` the rate of r along q̇; at rest and as dt → 0 it is
+//! `r < ρ`, so (R) in continuous time, and the derivation above (any `ε(t) ≥ 0` whose
+//! growth is paid), are unchanged. ε depends on the tick's q̇ as well as q; the
+//! storage is `½ ε_k q̇ᵀ I q̇` at the tick, and the controller reports that.
+//!
+//! **Paying for ε's growth over the period.** From tick k to k + 1 the storage's ε
+//! goes from `ε_k` to `ε_{k+1} = max(ε(q_{k+1}), ε(q_{k+1} + H q̇_{k+1}))`. With the
+//! tick's q̇ held (`q_{k+1} ≈ q_k + dt q̇_k`) that is
+//! `max(ε(q_k + dt q̇_k), ε(q_k + (dt + H) q̇_k))`, and the tick takes
+//! `ε̇ ≥ (that − ε_k)⁺ / dt` ([`held_epsilon_rate`]), so the joint damping
+//! `−½ ε̇⁺ I q̇` of (R), held over the period, removes `½ (ε_{k+1} − ε_k)⁺ q̇ᵀ I q̇`,
+//! the storage's growth at the tick's speed. What q̇'s change within the period adds
+//! (ε at `q_{k+1} + H q̇_{k+1}` instead of `+ H q̇_k`, of order `dt H |q̈| |∇ε|`)
+//! needs the q̈ the tick is solving for; the prediction of the held period
+//! ([`super::prediction`]) forms ε at its predicted `(q⁺, q̇⁺)` by the same
+//! [`held_epsilon`], so its K⁺ is the next tick's storage and the passivity controller
+//! takes out what the period would gain beyond it. One rule in both places: a
+//! look-ahead in the law but not in the prediction mispredicts K⁺ by
+//! `½ (ε_{k+1} − ε(q⁺)) q̇⁺ᵀ I q̇⁺` at every tick near the onset (stop 26 tried
+//! `H = dt` in the law alone: the planar sweep and the UR5's elbow went over their
+//! tolerances; with the rule in both, the same `H = dt` keeps both sweeps within
+//! theirs).
+//!
 //! **Redundant arms.** With more joints than task coordinates, eq. (12) becomes
 //! `Jᵀ W⁻¹` (see `Controller::stage_impedance`) and the joint fields act through the
 //! projector `N = 1 − Jᵀ Λ J I⁻¹`. That law is the motion of a mechanism whose
@@ -122,7 +173,8 @@
 //!
 //! Discretisation: the torque is held over the control period, as everywhere; the
 //! regularisation keeps `q̈` bounded so that the hold stays faithful. Where the
-//! period is known (the simulator says it), ε̇ is at least the held rate, ε's growth
+//! period is known (the simulator says it), ε looks ahead over it ("When, at
+//! speed") and ε̇ is at least the held rate, ε's growth
 //! over the period the torque is held ([`held_epsilon_rate`]): near the onset ε grows
 //! convexly, and the rate at the tick alone leaves most of a fast approach's growth
 //! unpaid; likewise a redundant arm pays for the null-space inertia's growth over
@@ -189,7 +241,8 @@ pub type TaskJacobian<const D: usize> = OMatrix<f64, Const<D>, Dyn>;
 /// mass in its heaviest direction more than ten times that in its lightest). The
 /// onset is wide on purpose: approaching a singular configuration at speed, eq. (12)
 /// as written spins the joints up (q̇ ~ v/σ_min(J)) before ε engages, and a 1 ms
-/// sample-and-hold then injects energy (`run_singular.rs`).
+/// sample-and-hold then injects energy (`run_singular.rs`). At speed the onset is
+/// also looked ahead over [`LOOK_AHEAD`] control periods ([`held_epsilon`]).
 pub const SINGULAR_THRESHOLD: f64 = 0.1;
 
 /// ρ for the pose task in space (6 coordinates; the plane's (x, y, φ) takes
@@ -208,6 +261,13 @@ pub const POSE_THRESHOLD: f64 = 0.03;
 /// singular direction takes over moves the joints no faster than it would move the
 /// arm itself.
 pub const SINGULAR_INERTIA: f64 = 1.0;
+
+/// The look-ahead of the start of (R), in control periods: ε of a tick is
+/// `max(ε(q), ε(q + H q̇))` with `H = 2 dt`, the shortest horizon that covers a
+/// period in which the joints speed up (see the module documentation, "When, at
+/// speed"; measured: with `H = dt` seed 2 of `run_singular_pose.rs` at 1 ms rises
+/// 58 J, with `H = 3 dt` 0.78 J, with `H = 2 dt` nothing).
+pub const LOOK_AHEAD: f64 = 2.0;
 
 /// The joint-space step along q̇, rad (or m), of the central differences for ε̇ and
 /// `q̇ᵀ Ṗ_μ q̇`.
@@ -620,17 +680,36 @@ pub fn regularisation_at<const D: usize>(
     period: f64,
 ) -> Result<Regularisation, RobotError> {
     let r = layout.conditioning(w, mass);
-    let epsilon = layout.epsilon(r);
-    let held = held_epsilon_rate(layout, chain, probe, q, qd, mass, period, epsilon)?;
-    let Some(h) = rate_step(qd).filter(|_| r < 2.0 * layout.threshold) else {
+    let at_q = layout.epsilon(r);
+    let Some(dt) = held_period(period, qd) else {
+        // No period to look ahead over: ε is ε(q), its rate the central difference.
+        let Some(h) = rate_step(qd).filter(|_| r < 2.0 * layout.threshold) else {
+            return Ok(Regularisation {
+                epsilon: at_q,
+                rate: 0.0,
+                conditioning: r,
+            });
+        };
+        let ahead = probe.epsilon_along(layout, chain, q, qd, h, mass)?;
+        let behind = probe.epsilon_along(layout, chain, q, qd, -h, mass)?;
+        return Ok(Regularisation {
+            epsilon: at_q,
+            rate: (ahead - behind) / (2.0 * h),
+            conditioning: r,
+        });
+    };
+    // The rule at the tick looks ahead over the horizon H.
+    let epsilon = held_epsilon_along(layout, chain, probe, q, qd, mass, dt, 0.0, Some(at_q))?;
+    let held = held_epsilon_rate(layout, chain, probe, q, qd, mass, dt, epsilon)?;
+    let Some(h) = rate_step(qd).filter(|_| r < 2.0 * layout.threshold || epsilon > 0.0) else {
         return Ok(Regularisation {
             epsilon,
             rate: held,
             conditioning: r,
         });
     };
-    let ahead = probe.epsilon_along(layout, chain, q, qd, h, mass)?;
-    let behind = probe.epsilon_along(layout, chain, q, qd, -h, mass)?;
+    let ahead = held_epsilon_along(layout, chain, probe, q, qd, mass, dt, h, None)?;
+    let behind = held_epsilon_along(layout, chain, probe, q, qd, mass, dt, -h, None)?;
     Ok(Regularisation {
         epsilon,
         rate: ((ahead - behind) / (2.0 * h)).max(held),
@@ -638,9 +717,69 @@ pub fn regularisation_at<const D: usize>(
     })
 }
 
-/// The held rate of ε, 1/s: `(ε(q + dt q̇) − ε(q)) / dt` over the control period
-/// `dt = period` when that is positive, zero otherwise (and when `period` is not
-/// known, zero or not finite).
+/// The control period `period` when ε looks ahead from it: positive and finite, and
+/// the arm moving (`qd` not all zero); `None` otherwise, where ε is ε(q).
+fn held_period(period: f64, qd: &[f64]) -> Option<f64> {
+    (period.is_finite() && period > 0.0 && qd.iter().any(|v| *v != 0.0)).then_some(period)
+}
+
+/// The ε of a tick, the one rule [`regularisation`], (R') and the prediction of the
+/// held period ([`super::prediction`]) all take: `max(ε(q), ε(q + H q̇))` with the
+/// horizon `H =` [`LOOK_AHEAD`]` · dt`, `at_q = ε(q)` already formed and
+/// `dt = period` the control period (ε(q) alone where the period is not known or the
+/// arm is at rest). See the module documentation, "When, at speed".
+///
+/// # Errors
+///
+/// As [`robot::mobility`].
+#[allow(clippy::too_many_arguments)]
+pub fn held_epsilon<const D: usize>(
+    layout: &Layout<D>,
+    chain: &Chain,
+    probe: &mut Probe,
+    q: &[f64],
+    qd: &[f64],
+    mass: &TaskVector<D>,
+    period: f64,
+    at_q: f64,
+) -> Result<f64, RobotError> {
+    match held_period(period, qd) {
+        Some(dt) => held_epsilon_along(layout, chain, probe, q, qd, mass, dt, 0.0, Some(at_q)),
+        None => Ok(at_q),
+    }
+}
+
+/// [`held_epsilon`] at `q + step q̇` with the tick's q̇ held: `max(ε(q + step q̇),
+/// ε(q + (step + H) q̇))`, `dt > 0` the control period; `here` is ε(q + step q̇) when
+/// it is formed already.
+#[allow(clippy::too_many_arguments)]
+fn held_epsilon_along<const D: usize>(
+    layout: &Layout<D>,
+    chain: &Chain,
+    probe: &mut Probe,
+    q: &[f64],
+    qd: &[f64],
+    mass: &TaskVector<D>,
+    dt: f64,
+    step: f64,
+    here: Option<f64>,
+) -> Result<f64, RobotError> {
+    let here = match here {
+        Some(here) => here,
+        None => probe.epsilon_along(layout, chain, q, qd, step, mass)?,
+    };
+    Ok(here.max(probe.epsilon_along(layout, chain, q, qd, step + horizon(dt), mass)?))
+}
+
+/// The look-ahead horizon `H = LOOK_AHEAD dt` of [`held_epsilon`] for the control
+/// period `dt`, s.
+fn horizon(dt: f64) -> f64 {
+    LOOK_AHEAD * dt
+}
+
+/// The held rate of ε, 1/s: over the control period `dt`, the growth of the rule
+/// [`held_epsilon`] from the tick's `epsilon` to the configuration the period
+/// reaches at the tick's q̇, `(max(ε(q + dt q̇), ε(q + (dt + H) q̇)) − epsilon)⁺ / dt`.
 ///
 /// **Why.** (R) pays for a growing regulariser with the joint damping `½ ε̇⁺ I q̇`:
 /// the regulariser's kinetic energy `½ ε q̇ᵀ I q̇` grows by `½ Δε q̇ᵀ I q̇` as ε grows,
@@ -650,8 +789,9 @@ pub fn regularisation_at<const D: usize>(
 /// 0.001 to 0.024 in one 1 ms period, and the instantaneous rate at the tick pays for
 /// a small part of it. The sampled loop then gains the rest, up to 0.75 J in one
 /// period (`run_passivity.rs`, the case a random seed found). Taking ε̇ at least the
-/// forward difference over the held period pays for the period's whole growth; as
-/// dt → 0 it is the instantaneous rate, so (R) in continuous time is unchanged.
+/// forward difference over the held period pays for the period's whole growth at the
+/// tick's q̇ (the rest, of order `dt² |q̈|`, is in the prediction); as dt → 0 it is
+/// the instantaneous rate, so (R) in continuous time is unchanged.
 #[allow(clippy::too_many_arguments)]
 fn held_epsilon_rate<const D: usize>(
     layout: &Layout<D>,
@@ -660,14 +800,11 @@ fn held_epsilon_rate<const D: usize>(
     q: &[f64],
     qd: &[f64],
     mass: &TaskVector<D>,
-    period: f64,
+    dt: f64,
     epsilon: f64,
 ) -> Result<f64, RobotError> {
-    if !(period.is_finite() && period > 0.0) || qd.iter().all(|v| *v == 0.0) {
-        return Ok(0.0);
-    }
-    let later = probe.epsilon_along(layout, chain, q, qd, period, mass)?;
-    Ok(((later - epsilon) / period).max(0.0))
+    let end = held_epsilon_along(layout, chain, probe, q, qd, mass, dt, dt, None)?;
+    Ok((end - epsilon).max(0.0) / dt)
 }
 
 /// q̈ of (R): `B⁻¹ (Jᵀ force + τ_j − Jᵀ M G − ε c − ½ ε̇⁺ I q̇)` with
@@ -786,7 +923,18 @@ impl RedundantLoop {
         let jac = tick.jacobian;
         let lambda = damped_inverse(tick.mobility, tick.shift);
         let r = tick.layout.conditioning(tick.mobility, tick.mass);
-        let epsilon = tick.layout.epsilon(r);
+        let at_q = tick.layout.epsilon(r);
+        let held = held_period(tick.period, tick.qd);
+        let epsilon = held_epsilon(
+            &tick.layout,
+            chain,
+            probe,
+            tick.q,
+            tick.qd,
+            tick.mass,
+            tick.period,
+            at_q,
+        )?;
         let inertia = ws.mass_matrix();
         // 2 T_n = q̇ᵀ P_μ q̇ = q̇ᵀ I q̇ − vᵀ Λ_μ v at the state, and the rates of it and
         // of ε along q̇ by central differences.
@@ -800,16 +948,18 @@ impl RedundantLoop {
             p_rate = (ahead.0 - behind.0) / (2.0 * h);
             epsilon_rate = (ahead.1 - behind.1) / (2.0 * h);
         }
-        epsilon_rate = epsilon_rate.max(held_epsilon_rate(
-            &tick.layout,
-            chain,
-            probe,
-            tick.q,
-            tick.qd,
-            tick.mass,
-            tick.period,
-            epsilon,
-        )?);
+        if let Some(dt) = held {
+            epsilon_rate = epsilon_rate.max(held_epsilon_rate(
+                &tick.layout,
+                chain,
+                probe,
+                tick.q,
+                tick.qd,
+                tick.mass,
+                dt,
+                epsilon,
+            )?);
+        }
         // The held rate of the null-space inertia (see [`held_null_space_rate`]): the
         // part of the period's growth of ½ q̇ᵀ P_μ q̇ that κ's rate at the tick does not
         // pay for is paid by the joint damper of ε̇, like ε's own growth.
@@ -952,14 +1102,32 @@ fn held_null_space_rate<const D: usize>(
 }
 
 /// At the probed configuration `q' = q + step q̇`: `q̇ᵀ P_μ(q') q̇` (with its own μ²)
-/// and ε(q').
+/// and the tick's ε rule there ([`held_epsilon`] at q', the tick's q̇ held).
 fn probe_values<const D: usize>(
     chain: &Chain,
     probe: &mut Probe,
     tick: &RedundantTick<D>,
     step: f64,
 ) -> Result<(f64, f64), RobotError> {
-    probe_values_with_shift(chain, probe, tick, step).map(|(p, e, _)| (p, e))
+    let (p, at, _) = probe_values_with_shift(chain, probe, tick, step)?;
+    let epsilon = match held_period(tick.period, tick.qd) {
+        Some(dt) => {
+            let (layout, mass) = (&tick.layout, tick.mass);
+            held_epsilon_along(
+                layout,
+                chain,
+                probe,
+                tick.q,
+                tick.qd,
+                mass,
+                dt,
+                step,
+                Some(at),
+            )?
+        }
+        None => at,
+    };
+    Ok((p, epsilon))
 }
 
 /// [`probe_values`] and the μ² at `q'`.
