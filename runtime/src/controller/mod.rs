@@ -432,7 +432,8 @@ impl Controller {
             self.torque.copy_from_slice(&self.hold);
             self.hold_exchange.reset();
             self.report.fault = Some(fault);
-            self.stage_saturate();
+            // The refused state's velocity is not used: the held torque is clamped.
+            self.stage_saturate(None);
             return Ok(false);
         }
         self.stage_kinematics(input.q, input.qd)?;
@@ -471,7 +472,7 @@ impl Controller {
             self.command_safe(input.qd, Fault::Torque { joint, value });
             return Ok(());
         }
-        self.stage_saturate();
+        self.stage_saturate(Some(input.qd));
         Ok(())
     }
 
@@ -548,7 +549,7 @@ impl Controller {
         self.report.hold_exchange = 0.0;
         self.hold_exchange.reset();
         self.report.fault = Some(fault);
-        self.stage_saturate();
+        self.stage_saturate(Some(qd));
     }
 
     /// Stage 1: X = L(q), V = J q̇, J, G = J̇ q̇, I, C q̇, S and V(q̇) on the model.
@@ -1120,8 +1121,9 @@ impl Controller {
 
     /// Stage 5: clamps each torque to ±its effort limit and records the clamping.
     /// The checks of [`Controller::finish_tick`] run before it, so every torque it
-    /// sees is finite.
-    pub fn stage_saturate(&mut self) {
+    /// sees is finite. `qd` is the measured joint velocity the torque will be held
+    /// at, `None` when the measured state was refused.
+    pub fn stage_saturate(&mut self, _qd: Option<&[f64]>) {
         let mut saturated = false;
         for i in 0..self.torque.len() {
             let limit = self.effort[i];
