@@ -16,7 +16,8 @@
 //!    about to be held ([`prediction`]), beyond what a passive sampled loop exchanges
 //!    (never on the examples' tasks); before it, what the last period's hold exchanged with
 //!    the fields ([`hold`]), which the verdict's tolerance reads too;
-//! 5. [`Controller::stage_saturate`]: clamping at the effort limits, recorded.
+//! 5. [`Controller::stage_saturate`]: the effort limits, without making a passive
+//!    command active ([`saturate`]), recorded.
 //!
 //! Between the stages the tick checks every number it is about to use (the measured
 //! state, the field force, the torque): a value that is not finite or absurdly large
@@ -34,6 +35,7 @@ pub mod passivity;
 pub mod pose;
 pub mod prediction;
 pub mod safety;
+pub mod saturate;
 pub mod singular;
 
 pub use damped::{DAMPING_THRESHOLD, damping_shift, eigenvalue_range};
@@ -143,7 +145,8 @@ pub struct TickReport {
     /// formed one (near a singular configuration, in an observed phase); `None`
     /// elsewhere.
     pub predicted_generation: Option<f64>,
-    /// Whether any joint torque was clamped at its effort limit this tick.
+    /// Whether the effort limits changed any joint torque this tick (clamped at its
+    /// limit, or moved to keep the command passive: [`saturate`]).
     pub saturated: bool,
     /// The number this tick refused, if any: the torque is then the safe command of
     /// [`safety`], not eq. (12).
@@ -187,6 +190,8 @@ pub struct Controller {
     /// the command held when a measured state is refused.
     hold: Vec<f64>,
     saturation_count: Vec<u64>,
+    /// The buffers of stage 5 ([`saturate`]).
+    saturation: saturate::Buffers,
     report: TickReport,
     /// The task with orientation, when commanded ([`Controller::with_orientation`]).
     pose: Option<pose::Pose>,
@@ -277,6 +282,7 @@ impl Controller {
             torque: vec![0.0; n],
             hold: vec![0.0; n],
             saturation_count: vec![0; n],
+            saturation: saturate::Buffers::new(n),
             report: TickReport::default(),
             pose: None,
             guards: Vec::new(),
@@ -360,7 +366,8 @@ impl Controller {
         &self.joint_field_torque
     }
 
-    /// Per joint, the number of ticks in which its torque was clamped.
+    /// Per joint, the number of ticks in which the effort limits changed its torque
+    /// ([`Controller::stage_saturate`]).
     pub fn saturation_count(&self) -> &[u64] {
         &self.saturation_count
     }
@@ -1119,23 +1126,15 @@ impl Controller {
         }
     }
 
-    /// Stage 5: clamps each torque to ±its effort limit and records the clamping.
-    /// The checks of [`Controller::finish_tick`] run before it, so every torque it
-    /// sees is finite. `qd` is the measured joint velocity the torque will be held
-    /// at, `None` when the measured state was refused.
-    pub fn stage_saturate(&mut self, _qd: Option<&[f64]>) {
-        let mut saturated = false;
-        for i in 0..self.torque.len() {
-            let limit = self.effort[i];
-            let t = self.torque[i];
-            let clamped = t.clamp(-limit, limit);
-            if clamped != t {
-                saturated = true;
-                self.saturation_count[i] += 1;
-            }
-            self.torque[i] = clamped;
-        }
-        self.report.saturated = saturated;
+    /// Stage 5: the effort limits ([`saturate`]): the nearest torque to the command
+    /// within `|τ_i| ≤` the joint's effort limit whose power on the closed loop (at the
+    /// loop's velocity `w = I⁻¹ B q̇`, from the measured joint velocity `qd`) is at
+    /// most the command's, so saturation never makes a passive command active; with
+    /// `qd` `None` (the measured state was refused) each torque is clamped on its own.
+    /// Records the joints whose torque it changed. The checks of
+    /// [`Controller::finish_tick`] run before it, so every torque it sees is finite.
+    pub fn stage_saturate(&mut self, qd: Option<&[f64]>) {
+        self.saturate(qd);
     }
 
     /// Starts observing a phase with the passivity observer of [`passivity`] when it
