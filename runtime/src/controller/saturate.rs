@@ -103,7 +103,7 @@ use crate::robot;
 /// documentation), `+∞` where the box cannot hold the command's power.
 ///
 /// The velocity it is given (`rate`) is the one the power is taken with: the loop's
-/// `w = I⁻¹ B q̇` ([`Controller::saturation_rate`]), or the joint velocity `q̇` for the
+/// `w = I⁻¹ B q̇` (the stage computes it from the loop), or the joint velocity `q̇` for the
 /// physical power.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Saturation {
