@@ -6,6 +6,8 @@
 mod helpers;
 use helpers::*;
 use imp_runtime::controller::saturate::Saturation;
+use imp_runtime::controller::{ControlInput, Controller};
+use imp_runtime::field::FieldSet;
 use imp_runtime::program::{Field, Inertia, Program, RobotSpec};
 use imp_runtime::robot::{self, Workspace};
 use imp_runtime::sim::{RunOptions, run};
@@ -308,6 +310,117 @@ fn a_two_link_arm_under_a_coupled_damper_gains_energy_clipped_and_none_saturated
     // there, 2.5e-2 J: the projection brakes joint 2 at up to its 10 N·m, and the held
     // brake overshoots within periods where q̇₂ is small).
     assert!(passive.0 < 1e-2 * clipped.0);
+}
+
+/// The loop's storage, not only the arm's: on the square 2-link arm and the redundant
+/// 3-link arm (no gravity), a valley and a damper with a commanded mass of 2 kg (not
+/// the arm's own inertia, so the loop's B is not I), at states near and away from
+/// their singular configurations (the regulariser or the damping shift on at two),
+/// the controller's saturated torque changes the rate of the loop's kinetic storage T
+/// (the report's `½ vᵀ M v` plus `joint_kinetic_energy`, quadratic in q̇ at fixed q)
+/// by `∂T/∂q̇ · I⁻¹ Δ ≤ 0`, `Δ = τ_sat − τ_cmd`, measured by central differences of
+/// T along `I⁻¹ Δ` (the robot crate's `solve_mass_matrix`), with τ_cmd from the same
+/// controller without effort limits. Clamped joint by joint, two of the same states
+/// raise it (by 24 and 114 W; measured, where the saturated torque's is −1e-13 W).
+#[test]
+fn the_saturated_torque_never_raises_the_loops_storage_faster_than_the_command() {
+    let (mut clipped_raised, mut judged, mut regularised_states) = (0, 0, 0);
+    for (spec, states) in [
+        (
+            two_link([0.0; 3]),
+            vec![
+                (vec![0.3, 0.8], vec![1.0, -0.5]),
+                (vec![0.3, 0.05], vec![-0.7, 2.0]),
+                (vec![-0.4, 1.9], vec![2.5, 1.0]),
+            ],
+        ),
+        (
+            three_link(),
+            vec![
+                (vec![0.3, 0.8, -0.6], vec![1.0, -0.5, 0.8]),
+                (vec![0.3, 0.02, 0.03], vec![-0.7, 2.0, -1.5]),
+                (vec![-0.4, 1.9, -2.2], vec![2.5, 1.0, -2.0]),
+            ],
+        ),
+    ] {
+        let arm = build_arm(&spec, Scaling::default(), 0.0, None).unwrap();
+        let n = arm.chain.n_joints();
+        let primitives = vec![
+            valley("goal", &[0.2, 0.7], 400.0, 0.0),
+            damper("air", 2, 30.0),
+        ];
+        let fields = FieldSet::new(&phase("p", primitives), &[], &arm.limits).unwrap();
+        let make = |effort: Vec<f64>| {
+            Controller::new(arm.chain.clone(), 2, arm.base, effort, &[2.0, 2.0], false).unwrap()
+        };
+        let mut free = make(vec![f64::INFINITY; n]);
+        let tick = |c: &mut Controller, q: &[f64], qd: &[f64]| -> (Vec<f64>, f64, f64) {
+            let input = ControlInput {
+                q,
+                qd,
+                interface_force: nalgebra::Vector3::zeros(),
+                phase_time: 0.0,
+                invaders: &[],
+            };
+            let r = *c.tick(&fields, &input).unwrap();
+            assert!(r.fault.is_none());
+            let t = 0.5 * 2.0 * r.v.norm_squared() + r.joint_kinetic_energy;
+            let saturated = if r.saturated { 1.0 } else { 0.0 };
+            (
+                c.torque().to_vec(),
+                t,
+                r.added_inertia.max(r.damping_shift) + saturated,
+            )
+        };
+        for (q, qd) in &states {
+            let (command, _, regularised) = tick(&mut free, q, qd);
+            regularised_states += usize::from(regularised > 0.0);
+            // Limits a third of some joints' commanded torque, above the others'.
+            let effort: Vec<f64> = command
+                .iter()
+                .enumerate()
+                .map(|(i, t)| t.abs() * if i % 2 == 0 { 0.3 } else { 1.5 } + 1e-3)
+                .collect();
+            let mut limited = make(effort.clone());
+            let (applied, _, saturated) = tick(&mut limited, q, qd);
+            assert!(saturated >= 1.0);
+            let clamp: Vec<f64> = (0..n)
+                .map(|i| command[i].clamp(-effort[i], effort[i]))
+                .collect();
+            let mut ws = Workspace::new(&arm.chain);
+            // The rate of T along the plant's q̈ change I⁻¹ Δ, by central differences.
+            let mut rate = |torque: &[f64]| -> f64 {
+                let mut u: Vec<f64> = (0..n).map(|i| torque[i] - command[i]).collect();
+                robot::solve_mass_matrix(&arm.chain, &mut ws, q, &mut u).unwrap();
+                let h = 1e-4;
+                let at =
+                    |sign: f64| -> Vec<f64> { (0..n).map(|i| qd[i] + sign * h * u[i]).collect() };
+                (tick(&mut free, q, &at(1.0)).1 - tick(&mut free, q, &at(-1.0)).1) / (2.0 * h)
+            };
+            let (ours, theirs) = (rate(&applied), rate(&clamp));
+            let inside = (0..n).any(|i| applied[i].abs() < effort[i] * (1.0 - 1e-9));
+            eprintln!(
+                "{q:?} {qd:?}: saturated {ours:.3e} W, clamped {theirs:.3e} W, a joint inside: {inside}"
+            );
+            if inside {
+                // Reachable (module documentation of `controller::saturate`).
+                judged += 1;
+                assert!(
+                    ours <= 1e-6 * (1.0 + theirs.abs()),
+                    "{ours} W at {q:?}, {qd:?}"
+                );
+            }
+            if theirs > 1e-6 {
+                clipped_raised += 1;
+            }
+        }
+    }
+    eprintln!("the regulariser or the damping shift on at {regularised_states} states");
+    assert!(regularised_states >= 1);
+    assert!(
+        judged >= 3 && clipped_raised >= 1,
+        "judged {judged}, clamped raised {clipped_raised}"
+    );
 }
 
 /// Random commands, joint velocities and limits (some joints without one): the
