@@ -147,8 +147,9 @@ pub enum RobotError {
         joints: String,
     },
 
-    /// A joint value that is NaN or infinite.
-    #[error("{what} value {index} is not finite")]
+    /// A joint value that is NaN or infinite: `q[1] (zero-based; joint 2 from the base)`,
+    /// so that the index cannot be read as the value.
+    #[error("{what}[{index}] (zero-based; joint {} from the base) is not finite", .index + 1)]
     #[diagnostic(
         code(E0810),
         help("joint positions and velocities must be finite numbers")
@@ -172,4 +173,31 @@ pub enum RobotError {
         /// Which decomposition.
         what: &'static str,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RobotError;
+
+    /// E0810 names the entry by its index, zero-based as in the code and counted from
+    /// the base as in the command line's "joint 2", never as "value 1".
+    #[test]
+    fn a_non_finite_entry_is_named_by_its_index_not_read_as_a_value() {
+        let second = RobotError::NonFinite {
+            what: "q",
+            index: 1,
+        };
+        assert_eq!(
+            second.to_string(),
+            "q[1] (zero-based; joint 2 from the base) is not finite"
+        );
+        let first = RobotError::NonFinite {
+            what: "q̇",
+            index: 0,
+        };
+        assert_eq!(
+            first.to_string(),
+            "q̇[0] (zero-based; joint 1 from the base) is not finite"
+        );
+    }
 }
