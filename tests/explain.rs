@@ -1,8 +1,9 @@
 //! Every diagnostic code has a long explanation, listed in
 //! docs/diagnostics/README.md, `imp explain` prints it, and the explanation's
 //! examples are themselves tests: the first ```imp block must produce the code,
-//! the second (the fix) must not, and a run error's shell sessions print what
-//! the page shows.
+//! the second (the fix) must not, and the shell sessions of the robot, program,
+//! run, serve, command-line and study errors (E08xx–E13xx), the fix's too, print
+//! what the page shows.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -217,15 +218,40 @@ fn the_reserved_words_listed_in_e0102_are_the_grammars() {
     }
 }
 
-/// Run errors that no input produces any more: their page says since when and
-/// what refuses the input now, and shows no `imp run` that would print them.
-/// (Codes are never renumbered or reused, so the code and its page stay.)
-const RETIRED_RUN_CODES: &[&str] = &[];
+/// The families of codes whose pages show a shell session, run by
+/// [`the_sessions_shown_for_command_errors_are_what_imp_prints`]: robot (E08xx),
+/// program (E09xx), run (E10xx), serve (E11xx), command-line (E12xx) and study
+/// (E13xx) errors. (The compiler's codes, E01xx–E05xx and the warnings, have a
+/// task file as their example instead.)
+const SESSION_FAMILIES: &[&str] = &["E08", "E09", "E10", "E11", "E12", "E13"];
 
-/// Run errors that remain in the simulator as a last guard but that no known
-/// input reaches, because an earlier check stops every input found so far; the
-/// page says which check, in a sentence with "no known input".
-const GUARD_RUN_CODES: &[&str] = &["E1006"];
+/// Codes of those families that no input produces any more: their page says since
+/// when and what refuses the input now ("no longer emitted"), and shows no
+/// session that would print them. (Codes are never renumbered or reused, so the
+/// code and its page stay.)
+const RETIRED_CODES: &[&str] = &[];
+
+/// Codes that remain as a last guard but that no known input reaches, because an
+/// earlier check stops every input found so far; the page says which check, in
+/// a sentence with "no known input", and its sessions (if any) do not print it.
+/// - E1006: a run state that stops being finite; the plant's checks stop first.
+/// - E0908: a compiled program the validator refuses; the compiler's checks
+///   refuse every such task first.
+const GUARD_CODES: &[&str] = &["E1006", "E0908"];
+
+/// Codes whose example cannot be a shell session of the `imp` binary, each with
+/// the reason; their page shows the message without a `$` command (its other
+/// sessions, run like any, do not print it), and a test of the library produces
+/// it (named here).
+/// - E0808: a `Workspace` used with another chain is a misuse of the runtime
+///   library's API that no `imp` command can commit (runtime/tests/robot_urdf.rs).
+/// - E0810: a non-finite joint value reaches the robot library only through its
+///   API: `imp inspect` refuses it as a flag's value first (E1210), a program
+///   as E0904, `imp serve` as E1103 (runtime/tests/robot_urdf.rs,
+///   runtime/src/robot/error.rs for the message).
+/// - E0907: an expression 385 levels deep is a program too large to show on a
+///   page (runtime/tests/program_validate.rs writes and refuses one).
+const NO_SESSION_CODES: &[&str] = &["E0808", "E0810", "E0907"];
 
 /// One step of a shell session shown in an explanation's ```text block.
 #[derive(Debug)]
@@ -323,7 +349,7 @@ fn reports_an_error(printed: &str) -> bool {
 }
 
 #[test]
-fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
+fn the_sessions_shown_for_command_errors_are_what_imp_prints() {
     let bin = Path::new(env!("CARGO_BIN_EXE_imp"));
     let path = std::env::join_paths(
         std::iter::once(bin.parent().expect("the binary's folder").to_path_buf()).chain(
@@ -337,11 +363,17 @@ fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
     let mut problems = Vec::new();
     for code in declared_codes()
         .into_iter()
-        .filter(|c| c.starts_with("E10"))
+        .filter(|c| SESSION_FAMILIES.iter().any(|f| c.starts_with(f)))
     {
         let text = explanation(&code).expect("every code is explained");
-        let retired = RETIRED_RUN_CODES.contains(&code.as_str());
-        let guard = GUARD_RUN_CODES.contains(&code.as_str());
+        let retired = RETIRED_CODES.contains(&code.as_str());
+        let guard = GUARD_CODES.contains(&code.as_str());
+        // A compiler's code in these ranges (a guard's link, E0813–E0818) has a
+        // task file as its example, run by the test above.
+        if !imp_blocks(&text).is_empty() {
+            continue;
+        }
+        let no_session = NO_SESSION_CODES.contains(&code.as_str());
         if retired && !text.contains("no longer emitted") {
             problems.push(format!("{code}: retired, but its page does not say so"));
         }
@@ -350,14 +382,17 @@ fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
                 "{code}: reached by no known input, but its page does not say so"
             ));
         }
-        // Each page's sessions run in order in one fresh folder, beside the examples.
+        // Each page's sessions run in order in one fresh folder, beside the examples
+        // and the test inputs (read only: every session writes in its folder).
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
             .join("explain-sessions")
             .join(&code);
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("a scratch folder");
-        std::os::unix::fs::symlink(root.join("examples"), dir.join("examples"))
-            .expect("link the examples");
+        for shared in ["examples", "tests"] {
+            std::os::unix::fs::symlink(root.join(shared), dir.join(shared))
+                .expect("link the examples");
+        }
         let sh = |command: &str| {
             let mut c = Command::new("sh");
             c.arg("-c")
@@ -394,8 +429,7 @@ fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
                             out.status
                         ));
                     }
-                    let runs = command.starts_with("imp run ") || command.starts_with("imp serve ");
-                    shows_code |= runs && printed.contains(code.as_str());
+                    shows_code |= command.starts_with("imp ") && printed.contains(code.as_str());
                 }
                 Step::Serve {
                     command,
@@ -431,9 +465,9 @@ fn the_sessions_shown_for_run_errors_are_what_imp_prints() {
                 }
             }
         }
-        match (shows_code, retired || guard) {
+        match (shows_code, retired || guard || no_session) {
             (false, false) => problems.push(format!(
-                "{code}: no `$ imp run` or `$ imp serve` on its page reports it"
+                "{code}: no `$ imp …` session on its page reports it"
             )),
             (true, true) => problems.push(format!(
                 "{code}: listed as reached by no input, but its page's session reports it"
