@@ -586,7 +586,7 @@ impl Program {
             .world
             .walls
             .iter()
-            .any(|w| w.friction != 0.0 || w.viscous != 0.0)
+            .any(|w| w.gains.friction != 0.0 || w.gains.viscous != 0.0)
         {
             Some("wall friction")
         } else if !self.world.surfaces.is_empty() {
@@ -928,44 +928,99 @@ pub struct World {
     pub dt: f64,
 }
 
-/// A stiff spring–damper surface acting on the end-point.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Wall {
-    pub name: String,
-    /// Unit normal, pointing out of the wall into free space.
-    pub normal: Vec<f64>,
-    pub through: Vec<f64>,
+/// The gains of a contact, a [`Wall`] or a [`Surface`]: a spring–damper along
+/// the push direction and friction along the surface while in contact. One
+/// definition and one validation for both; in the RON they are written inline,
+/// after the contact's own fields (see [`contact_layout`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactGains {
     /// N/m.
     pub stiffness: f64,
     /// N·s/m.
     pub damping: f64,
     /// Coulomb friction coefficient μ along the surface (issue 13 §5);
-    /// zero (absent) for a frictionless wall.
-    #[serde(default, skip_serializing_if = "is_zero")]
+    /// zero (absent) for a frictionless contact.
     pub friction: f64,
     /// Viscous friction along the surface while in contact, N·s/m; zero
     /// (absent) for none.
-    #[serde(default, skip_serializing_if = "is_zero")]
     pub viscous: f64,
+}
+
+/// A stiff spring–damper surface acting on the end-point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "contact_layout::Wall", into = "contact_layout::Wall")]
+pub struct Wall {
+    pub name: String,
+    /// Unit normal, pointing out of the wall into free space.
+    pub normal: Vec<f64>,
+    pub through: Vec<f64>,
+    pub gains: ContactGains,
 }
 
 /// A finite contact surface (issue 13 §5): a spring–damper contact like a
 /// [`Wall`], whose penetration and push direction come from the nearest point
 /// of a finite solid (`world/surface.rs`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "contact_layout::Surface", into = "contact_layout::Surface")]
 pub struct Surface {
     pub name: String,
     pub shape: SurfaceShape,
-    /// N/m.
-    pub stiffness: f64,
-    /// N·s/m.
-    pub damping: f64,
-    /// Coulomb friction coefficient μ along the surface; zero (absent) for none.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub friction: f64,
-    /// Viscous friction along the surface while in contact, N·s/m; zero (absent).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub viscous: f64,
+    pub gains: ContactGains,
+}
+
+/// The RON layout of [`Wall`] and [`Surface`] (program version 2): the fields
+/// of the contact, then its [`ContactGains`] inline (`stiffness`, `damping`,
+/// and `friction` and `viscous` absent when zero), as they were written before
+/// the gains had a struct of their own. serde's `flatten` would write a RON map
+/// instead of a struct, so each contact converts through a struct of this
+/// layout, declared by one macro that lists the gains once.
+mod contact_layout {
+    use super::{ContactGains, SurfaceShape, is_zero};
+    use serde::{Deserialize, Serialize};
+
+    macro_rules! contact {
+        ($name:ident { $($field:ident: $ty:ty),* $(,)? }) => {
+            #[derive(Clone, Serialize, Deserialize)]
+            pub struct $name {
+                $($field: $ty,)*
+                stiffness: f64,
+                damping: f64,
+                #[serde(default, skip_serializing_if = "is_zero")]
+                friction: f64,
+                #[serde(default, skip_serializing_if = "is_zero")]
+                viscous: f64,
+            }
+
+            impl From<super::$name> for $name {
+                fn from(contact: super::$name) -> Self {
+                    let ContactGains { stiffness, damping, friction, viscous } = contact.gains;
+                    Self { $($field: contact.$field,)* stiffness, damping, friction, viscous }
+                }
+            }
+
+            impl From<$name> for super::$name {
+                fn from(layout: $name) -> Self {
+                    let gains = ContactGains {
+                        stiffness: layout.stiffness,
+                        damping: layout.damping,
+                        friction: layout.friction,
+                        viscous: layout.viscous,
+                    };
+                    Self { $($field: layout.$field,)* gains }
+                }
+            }
+        };
+    }
+
+    contact!(Wall {
+        name: String,
+        normal: Vec<f64>,
+        through: Vec<f64>,
+    });
+    contact!(Surface {
+        name: String,
+        shape: SurfaceShape,
+    });
 }
 
 /// The solid of a [`Surface`], m, task-space coordinates (world frame).
@@ -1761,11 +1816,16 @@ impl Validator {
                 Problem::Size("more than half its smallest edge".to_string()),
             );
         }
+        self.contact_gains(place, &what, &surface.gains);
+    }
+
+    /// The gains of a wall or a surface: none negative.
+    fn contact_gains(&mut self, place: Place, what: &str, gains: &ContactGains) {
         for (name, x) in [
-            ("stiffness", surface.stiffness),
-            ("damping", surface.damping),
-            ("friction coefficient", surface.friction),
-            ("viscous friction", surface.viscous),
+            ("stiffness", gains.stiffness),
+            ("damping", gains.damping),
+            ("friction coefficient", gains.friction),
+            ("viscous friction", gains.viscous),
         ] {
             self.not_negative(place.clone(), &format!("the {name} of {what}"), x);
         }
@@ -2119,26 +2179,7 @@ impl Validator {
                 &wall.normal,
             );
             self.vector(place("wall"), &what, &wall.through);
-            self.not_negative(
-                place("wall"),
-                &format!("the stiffness of {what}"),
-                wall.stiffness,
-            );
-            self.not_negative(
-                place("wall"),
-                &format!("the damping of {what}"),
-                wall.damping,
-            );
-            self.not_negative(
-                place("wall"),
-                &format!("the friction coefficient of {what}"),
-                wall.friction,
-            );
-            self.not_negative(
-                place("wall"),
-                &format!("the viscous friction of {what}"),
-                wall.viscous,
-            );
+            self.contact_gains(place("wall"), &what, &wall.gains);
         }
         for surface in &w.surfaces {
             self.surface(place(surface_head(&surface.shape)), surface);
@@ -2396,5 +2437,104 @@ impl Validator {
         self.n = if space == 2 { 1 } else { 3 };
         self.matrix(place, what, m, strict);
         self.n = space;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ContactGains, Program, Surface, Wall};
+
+    /// Every shipped program (the compiled goldens and the fuzzer's program
+    /// seeds) loads, validates, and is written back byte for byte: the gains of
+    /// walls and surfaces ([`ContactGains`]) keep the RON layout of version 2.
+    #[test]
+    fn every_shipped_program_loads_and_is_written_back_unchanged() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let mut contacts = 0;
+        let mut files = 0;
+        for dir in ["tests/compile", "fuzz/seeds_program"] {
+            for entry in std::fs::read_dir(root.join(dir)).expect("a program folder") {
+                let path = entry.expect("an entry").path();
+                if path.extension().is_none_or(|e| e != "ron") {
+                    continue;
+                }
+                let text = std::fs::read_to_string(&path).expect("a program");
+                let program =
+                    Program::from_ron(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert_eq!(
+                    program.to_ron().trim_end(),
+                    text.trim_end(),
+                    "{} is not written back unchanged",
+                    path.display()
+                );
+                contacts += program.world.walls.len() + program.world.surfaces.len();
+                files += 1;
+            }
+        }
+        // The goldens include walls (wiping, press) and surfaces (peg_in_hole).
+        assert!(
+            files > 10 && contacts >= 4,
+            "{files} programs, {contacts} contacts"
+        );
+    }
+
+    /// A contact's gains are read from the contact's own fields, friction and
+    /// viscous friction absent when zero, and a negative one of a wall or a
+    /// surface is refused by the one validation of [`ContactGains`] with the same
+    /// message for both.
+    #[test]
+    fn a_contacts_gains_are_inline_and_checked_once_for_walls_and_surfaces() {
+        let wall: Wall = ron::from_str(
+            "Wall(name: \"top\", normal: [0.0, 1.0], through: [0.0, 0.3], stiffness: 1000.0, damping: 5.0)",
+        )
+        .expect("a wall");
+        let gains = ContactGains {
+            stiffness: 1000.0,
+            damping: 5.0,
+            friction: 0.0,
+            viscous: 0.0,
+        };
+        assert_eq!(wall.gains, gains);
+        let written = ron::to_string(&wall).expect("a wall serialises");
+        assert_eq!(
+            written,
+            "(name:\"top\",normal:[0.0,1.0],through:[0.0,0.3],stiffness:1000.0,damping:5.0)"
+        );
+        let surface: Surface = ron::from_str(
+            "Surface(name: \"ledge\", shape: Patch(center: [0.5, 0.2], normal: [0.0, 1.0], along: [1.0, 0.0], size: [0.1]), stiffness: 1000.0, damping: 5.0, viscous: 2.0)",
+        )
+        .expect("a surface");
+        assert_eq!(
+            surface.gains,
+            ContactGains {
+                viscous: 2.0,
+                ..gains
+            }
+        );
+        let golden =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/compile/wiping.ron");
+        let program = Program::from_ron(&std::fs::read_to_string(golden).expect("wiping.ron"))
+            .expect("wiping loads");
+        let mut bad_wall = program.clone();
+        bad_wall.world.walls[0].gains.damping = -1.0;
+        let mut bad_surface = program;
+        bad_surface.world.walls.clear();
+        bad_surface.world.surfaces.push(Surface {
+            gains: ContactGains {
+                damping: -1.0,
+                ..gains
+            },
+            ..surface
+        });
+        for (program, message) in [
+            (&bad_wall, "the damping of wall `top` must not be negative"),
+            (
+                &bad_surface,
+                "the damping of patch `ledge` must not be negative",
+            ),
+        ] {
+            let messages: Vec<String> = program.violations().iter().map(|v| v.message()).collect();
+            assert!(messages.iter().any(|m| m.contains(message)), "{messages:?}");
+        }
     }
 }

@@ -275,10 +275,12 @@ fn program() -> impl Strategy<Value = Program> {
                         name: "floor".to_string(),
                         normal: vec![0.0, 1.0],
                         through: vec![0.0, x],
-                        stiffness: 5e4,
-                        damping: 100.0,
-                        friction: 0.3,
-                        viscous: x,
+                        gains: ContactGains {
+                            stiffness: 5e4,
+                            damping: 100.0,
+                            friction: 0.3,
+                            viscous: x,
+                        },
                     }],
                     surfaces: vec![
                         Surface {
@@ -290,10 +292,12 @@ fn program() -> impl Strategy<Value = Program> {
                                 size: vec![0.1],
                                 radius: x,
                             },
-                            stiffness: 5e4,
-                            damping: 100.0,
-                            friction: x,
-                            viscous: 0.0,
+                            gains: ContactGains {
+                                stiffness: 5e4,
+                                damping: 100.0,
+                                friction: x,
+                                viscous: 0.0,
+                            },
                         },
                         Surface {
                             name: "jaw".to_string(),
@@ -303,10 +307,12 @@ fn program() -> impl Strategy<Value = Program> {
                                 orientation: [0.5f64.sqrt(), 0.0, 0.0, 0.5f64.sqrt()],
                                 radius: 0.0,
                             },
-                            stiffness: 2e4,
-                            damping: x,
-                            friction: 0.0,
-                            viscous: x,
+                            gains: ContactGains {
+                                stiffness: 2e4,
+                                damping: x,
+                                friction: 0.0,
+                                viscous: x,
+                            },
                         },
                     ],
                     workpiece: Some(Workpiece {
@@ -505,10 +511,10 @@ fn version_1_reads_without_the_contact_fields_and_is_refused_with_them() {
     impacts.presses.clear();
     let mut friction = impacts.clone();
     friction.certificates.impacts.clear();
-    friction.world.walls[0].friction = 0.3;
+    friction.world.walls[0].gains.friction = 0.3;
     let mut viscous = friction.clone();
-    viscous.world.walls[0].friction = 0.0;
-    viscous.world.walls[0].viscous = 20.0;
+    viscous.world.walls[0].gains.friction = 0.0;
+    viscous.world.walls[0].gains.viscous = 20.0;
     for (program, what) in [
         (&press, "presses"),
         (&impacts, "impact certificates"),

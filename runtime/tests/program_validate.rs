@@ -276,10 +276,12 @@ fn a_wall_or_half_space_normal_of_zero_or_unrepresentable_length_is_refused() {
             name: "floor".to_string(),
             normal: normal.to_vec(),
             through: vec![0.0, -0.5],
-            stiffness: 1e4,
-            damping: 10.0,
-            friction: 0.0,
-            viscous: 0.0,
+            gains: ContactGains {
+                stiffness: 1e4,
+                damping: 10.0,
+                friction: 0.0,
+                viscous: 0.0,
+            },
         });
         let what: Vec<String> = p.violations().iter().map(|v| v.message()).collect();
         match code {

@@ -67,10 +67,12 @@ fn busy_planar() -> Program {
         name: "floor".into(),
         normal: vec![0.0, 1.0],
         through: vec![0.0, x0[1] - 0.05],
-        stiffness: 2.0e4,
-        damping: 20.0,
-        friction: 0.3,
-        viscous: 2.0,
+        gains: ContactGains {
+            stiffness: 2.0e4,
+            damping: 20.0,
+            friction: 0.3,
+            viscous: 2.0,
+        },
     });
     w.invaders.push(Invader {
         name: "ball".into(),

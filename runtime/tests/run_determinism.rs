@@ -5,7 +5,8 @@
 mod helpers;
 use helpers::*;
 use imp_runtime::program::{
-    Anchor, Comparison, Condition, Invader, Metric, Motion, Noise, Path, Wall, Workpiece,
+    Anchor, Comparison, Condition, ContactGains, Invader, Metric, Motion, Noise, Path, Wall,
+    Workpiece,
 };
 use imp_runtime::sim::{PhaseEnd, RunOptions, run};
 
@@ -28,10 +29,12 @@ fn busy_program() -> imp_runtime::program::Program {
         name: "floor".into(),
         normal: vec![0.0, 1.0],
         through: vec![0.0, x0[1] - 0.05],
-        stiffness: 2.0e4,
-        damping: 20.0,
-        friction: 0.3,
-        viscous: 2.0,
+        gains: ContactGains {
+            stiffness: 2.0e4,
+            damping: 20.0,
+            friction: 0.3,
+            viscous: 2.0,
+        },
     });
     w.invaders.push(Invader {
         name: "ball".into(),

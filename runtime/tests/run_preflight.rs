@@ -4,7 +4,7 @@
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::{Anchor, Program, Wall};
+use imp_runtime::program::{Anchor, ContactGains, Program, Wall};
 use imp_runtime::sim::{RunOptions, RuntimeError, run};
 use miette::Diagnostic;
 
@@ -33,10 +33,12 @@ fn wall(through: [f64; 2], stiffness: f64) -> Wall {
         name: "floor".into(),
         normal: vec![0.0, 1.0],
         through: through.to_vec(),
-        stiffness,
-        damping: 0.0,
-        friction: 0.0,
-        viscous: 0.0,
+        gains: ContactGains {
+            stiffness,
+            damping: 0.0,
+            friction: 0.0,
+            viscous: 0.0,
+        },
     }
 }
 

@@ -7,7 +7,7 @@
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::Wall;
+use imp_runtime::program::{ContactGains, Wall};
 use imp_runtime::sim::{RunOptions, run};
 
 #[test]
@@ -26,10 +26,12 @@ fn valley_behind_a_wall_presses_with_k_times_depth() {
             name: "table".into(),
             normal: vec![0.0, 1.0],
             through: vec![0.0, surface],
-            stiffness: k_wall,
-            damping: 50.0,
-            friction: 0.0,
-            viscous: 0.0,
+            gains: ContactGains {
+                stiffness: k_wall,
+                damping: 50.0,
+                friction: 0.0,
+                viscous: 0.0,
+            },
         });
         let p = program(
             two_link([0.0, -9.81, 0.0]),

@@ -3,7 +3,7 @@
 //! rounded edge and corner, the exact negative gradient of the penalty energy
 //! ½ k δ² (finite differences), and the energy balance of a bounce.
 
-use imp_runtime::program::{Surface, SurfaceShape};
+use imp_runtime::program::{ContactGains, Surface, SurfaceShape};
 use imp_runtime::world::Wall;
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -13,10 +13,12 @@ fn surface(shape: SurfaceShape, damping: f64, friction: f64) -> Surface {
     Surface {
         name: "s".to_string(),
         shape,
-        stiffness: K,
-        damping,
-        friction,
-        viscous: 0.0,
+        gains: ContactGains {
+            stiffness: K,
+            damping,
+            friction,
+            viscous: 0.0,
+        },
     }
 }
 

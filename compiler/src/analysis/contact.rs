@@ -209,8 +209,8 @@ pub(crate) fn check_impacts(
                     wall: format!("wall `{}`", wall.name),
                     speed,
                     mass,
-                    stiffness: wall.stiffness,
-                    damping: wall.damping,
+                    stiffness: wall.gains.stiffness,
+                    damping: wall.gains.damping,
                     bounded_by,
                     kind: "wall",
                     wall_span: ctx.wall_span,
@@ -279,8 +279,8 @@ fn surface_impacts(
                 wall: format!("{} `{}`", surface_head(&surface.shape), surface.name),
                 speed,
                 mass,
-                stiffness: surface.stiffness,
-                damping: surface.damping,
+                stiffness: surface.gains.stiffness,
+                damping: surface.gains.damping,
                 bounded_by: format!(
                     "the phase's speed bound (a {} pushes along the direction from its nearest point, not one normal)",
                     surface_head(&surface.shape)

@@ -3,7 +3,7 @@
 //! takes every property its statement was given; a value the schema requires
 //! is there unless its error is already reported.
 
-use imp_runtime::program::{Invader, ModelError, Motion, Noise, Wall, Workpiece};
+use imp_runtime::program::{ContactGains, Invader, ModelError, Motion, Noise, Wall, Workpiece};
 
 use super::*;
 use crate::tree::{EndpointNode, LinkNode, RobotKind, WorldNode};
@@ -307,11 +307,13 @@ impl<'a> Checker<'a> {
                             name,
                             normal,
                             through,
-                            stiffness,
-                            // No damping written: a purely elastic surface.
-                            damping: damping.unwrap_or(0.0),
-                            friction: coulomb,
-                            viscous,
+                            gains: ContactGains {
+                                stiffness,
+                                // No damping written: a purely elastic surface.
+                                damping: damping.unwrap_or(0.0),
+                                friction: coulomb,
+                                viscous,
+                            },
                         });
                     }
                 }

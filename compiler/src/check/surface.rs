@@ -2,7 +2,7 @@
 //! finite surfaces, `patch` and `box`, resolved to the program's
 //! [`Surface`] with their shapes checked (E0459).
 
-use imp_runtime::program::{Surface, SurfaceShape};
+use imp_runtime::program::{ContactGains, Surface, SurfaceShape};
 
 use super::resolve::unit;
 use super::*;
@@ -223,10 +223,12 @@ impl Checker<'_> {
         ok.then_some(Surface {
             name,
             shape,
-            stiffness,
-            damping,
-            friction,
-            viscous,
+            gains: ContactGains {
+                stiffness,
+                damping,
+                friction,
+                viscous,
+            },
         })
     }
 }

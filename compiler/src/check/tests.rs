@@ -216,7 +216,7 @@ fn the_robot_and_world_resolve() {
     let world = tree.world.expect("a world");
     let q = world.start_q.expect("a start").0;
     assert!((q[0] - 40f64.to_radians()).abs() < 1e-15 && (q[1] - 60f64.to_radians()).abs() < 1e-15);
-    assert_eq!(world.walls[0].stiffness, 50_000.0);
+    assert_eq!(world.walls[0].gains.stiffness, 50_000.0);
     assert_eq!(world.model_error.map(|m| m.mass), Some(0.2));
     assert_eq!((world.dt, world.duration), (Some(0.002), None));
 }

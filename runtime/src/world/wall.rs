@@ -69,10 +69,10 @@ impl Wall {
                     .unwrap_or_else(Vector3::zeros),
                 through: vector(&spec.through),
             },
-            stiffness: spec.stiffness,
-            damping: spec.damping,
-            friction: spec.friction,
-            viscous: spec.viscous,
+            stiffness: spec.gains.stiffness,
+            damping: spec.gains.damping,
+            friction: spec.gains.friction,
+            viscous: spec.gains.viscous,
         }
     }
 
@@ -82,10 +82,10 @@ impl Wall {
             name: spec.name.clone(),
             kind: surface_head(&spec.shape),
             geometry: Geometry::Solid(Solid::new(&spec.shape, space)),
-            stiffness: spec.stiffness,
-            damping: spec.damping,
-            friction: spec.friction,
-            viscous: spec.viscous,
+            stiffness: spec.gains.stiffness,
+            damping: spec.gains.damping,
+            friction: spec.gains.friction,
+            viscous: spec.gains.viscous,
         }
     }
 
@@ -139,16 +139,19 @@ impl Wall {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::program::ContactGains;
 
     fn table(friction: f64, viscous: f64) -> Wall {
         Wall::new(&WallSpec {
             name: "table".to_string(),
             normal: vec![0.0, 1.0],
             through: vec![0.0, 0.3],
-            stiffness: 5e4,
-            damping: 50.0,
-            friction,
-            viscous,
+            gains: ContactGains {
+                stiffness: 5e4,
+                damping: 50.0,
+                friction,
+                viscous,
+            },
         })
     }
 
@@ -159,10 +162,10 @@ mod tests {
         let surface = |shape| Surface {
             name: "s".to_string(),
             shape,
-            stiffness: 1e4,
-            damping: 0.0,
-            friction: 0.0,
-            viscous: 0.0,
+            gains: ContactGains {
+                stiffness: 1e4,
+                ..ContactGains::default()
+            },
         };
         let boxed = surface(crate::program::SurfaceShape::Box {
             center: vec![0.0, 0.0],
