@@ -1063,6 +1063,12 @@ pub fn surface_head(shape: &SurfaceShape) -> &'static str {
 }
 
 /// Whether a value is zero, for fields written only when set.
+/// "s" when `n` is not one: the plural of a counted noun in a message
+/// ("1 value", "2 values").
+pub fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
@@ -1382,7 +1388,7 @@ impl Program {
             v.push(
                 Place::Program,
                 "the task space",
-                Problem::Size(format!("{} coordinates", self.space)),
+                Problem::Size(format!("{} coordinate{}", self.space, plural(self.space))),
             );
             return v.out;
         }
@@ -1734,8 +1740,9 @@ impl Validator {
                     place(),
                     &what,
                     Problem::Size(format!(
-                        "body {} of an arm of {n} bodies (numbered from 0)",
-                        guard.body
+                        "body {} of an arm of {n} {} (numbered from 0)",
+                        guard.body,
+                        if n == 1 { "body" } else { "bodies" }
                     )),
                 );
             }
@@ -1875,8 +1882,9 @@ impl Validator {
                 place,
                 what,
                 Problem::Size(format!(
-                    "{} components in a {}-coordinate task",
+                    "{} component{} in a {}-coordinate task",
                     v.len(),
+                    plural(v.len()),
                     self.n
                 )),
             );
@@ -1979,8 +1987,9 @@ impl Validator {
                 place,
                 what,
                 Problem::Size(format!(
-                    "{} components in a {}-coordinate task",
+                    "{} component{} in a {}-coordinate task",
                     force.len(),
+                    plural(force.len()),
                     self.n
                 )),
             );
@@ -2164,8 +2173,10 @@ impl Validator {
                 place("start"),
                 "the start state",
                 Problem::Size(format!(
-                    "{} joint positions for {n} joints",
-                    w.start_q.len()
+                    "{} joint position{} for {n} joint{}",
+                    w.start_q.len(),
+                    plural(w.start_q.len()),
+                    plural(n)
                 )),
             );
         }
@@ -2347,7 +2358,12 @@ impl Validator {
                         self.push(
                             at(slot),
                             &what(slot),
-                            Problem::Size(format!("{} values for {n} joints", v.len())),
+                            Problem::Size(format!(
+                                "{} value{} for {n} joint{}",
+                                v.len(),
+                                plural(v.len()),
+                                plural(n)
+                            )),
                         );
                     }
                 }
@@ -2412,7 +2428,11 @@ impl Validator {
     /// planar task a turn about z.
     fn quaternion(&mut self, place: Place, what: &str, q: &[f64]) {
         if q.len() != 4 {
-            let found = format!("{} components, not the 4 of a quaternion", q.len());
+            let found = format!(
+                "{} component{}, not the 4 of a quaternion",
+                q.len(),
+                plural(q.len())
+            );
             self.push(place, what, Problem::Size(found));
             return;
         }
@@ -2536,5 +2556,26 @@ mod tests {
             let messages: Vec<String> = program.violations().iter().map(|v| v.message()).collect();
             assert!(messages.iter().any(|m| m.contains(message)), "{messages:?}");
         }
+    }
+
+    /// A count of one takes the singular ("1 joint position", not "1 joint
+    /// positions"); other counts the plural.
+    #[test]
+    fn counted_nouns_agree_with_their_count() {
+        let golden =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/compile/wiping.ron");
+        let mut program = Program::from_ron(&std::fs::read_to_string(golden).expect("wiping.ron"))
+            .expect("wiping loads");
+        program.world.start_q.truncate(1);
+        let messages: Vec<String> = program.violations().iter().map(|v| v.message()).collect();
+        assert!(
+            messages
+                .iter()
+                .any(|m| m.contains("1 joint position for 2 joints")),
+            "{messages:?}"
+        );
+        assert_eq!(super::plural(1), "");
+        assert_eq!(super::plural(0), "s");
+        assert_eq!(super::plural(2), "s");
     }
 }
