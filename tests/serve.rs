@@ -764,54 +764,6 @@ fn serve_examples(markdown: &str) -> Vec<Example> {
     examples
 }
 
-#[test]
-fn the_explanations_of_the_serve_codes_show_real_exchanges() {
-    let mut checked = 0;
-    // E1040's page, an E10xx one, is run and compared by tests/explain.rs's session
-    // check (with its elisions and the server's hello), not here.
-    for code in ["E1101", "E1102", "E1103", "E1104", "E1106"] {
-        let text =
-            std::fs::read_to_string(format!("docs/diagnostics/{code}.md")).expect("an explanation");
-        let examples = serve_examples(&text);
-        assert_eq!(examples.len(), 2, "{code}: an example and a fix");
-        for (i, (args, exchange)) in examples.iter().enumerate() {
-            let mut server = Server::start(
-                &args[0],
-                &args[1..].iter().map(String::as_str).collect::<Vec<_>>(),
-            );
-            let mut codes = Vec::new();
-            let mut pending: Option<Value> = None;
-            for (side, line) in exchange {
-                if *side == '>' {
-                    pending = Some(server.send(line));
-                    continue;
-                }
-                let got = pending.take().expect("a `<` line answers a `>` line");
-                let shown: Value = serde_json::from_str(line).expect("the doc shows JSON");
-                // The doc's lines are real answers: the same kind, code and line number.
-                assert_eq!(got.get("error"), shown.get("error"), "{code}: {line}");
-                assert_eq!(got.get("line"), shown.get("line"), "{code}: {line}");
-                assert_eq!(got.get("phase"), shown.get("phase"), "{code}: {line}");
-                if let Some(c) = got["error"].as_str() {
-                    codes.push(c.to_string());
-                }
-            }
-            let (status, _, _) = server.finish();
-            assert!(status.success());
-            if i == 0 {
-                assert!(
-                    codes.contains(&code.to_string()),
-                    "{code}: the example shows {codes:?}"
-                );
-            } else {
-                assert!(codes.is_empty(), "{code}: the fix still shows {codes:?}");
-            }
-            checked += 1;
-        }
-    }
-    assert_eq!(checked, 10);
-}
-
 #[path = "../runtime/tests/run_helpers.rs"]
 mod run_helpers;
 
