@@ -100,7 +100,8 @@ fn pose_program(
 /// Eq. (12) demands more torque than the arm has. Clamped joint by joint that made the
 /// held command active (5.41 J); saturated by `controller::saturate`, which keeps the
 /// loop's power no higher than the command's wherever the box allows it, the run rises
-/// 0.598 J (tolerance 1.9e-4 J): in 25 ticks no torque within the UR5's limits is as
+/// 0.425 J (tolerance 1.8e-4 J; 0.429 J while the prediction still clamped joint by
+/// joint): in 25 ticks no torque within the UR5's limits is as
 /// passive as the command (its damping asks up to 5 kN·m of joints rated 150 N·m), and
 /// the stage brakes with all the arm has (`saturate`, "When the box cannot hold it").
 /// Still open: the fix is upstream of the saturation, a commanded acceleration the

@@ -1062,6 +1062,8 @@ impl Controller {
         // last period's generation, and the torque check still guards the command.
         let admissible = safety::first_inadmissible(&self.torque, TORQUE_LIMIT).is_none();
         let predicted = if near && admissible && self.period > 0.0 {
+            // The velocity stage 5 will take the saturation's power with.
+            self.saturation_rate(input.qd);
             if self.pose.is_some() {
                 self.pose_prediction(input, kinetic)
             } else {
@@ -1078,6 +1080,7 @@ impl Controller {
                     qd: input.qd,
                     torque: &self.torque,
                     effort: &self.effort,
+                    rate: &self.saturation.rate,
                     sensed,
                     force: self.loop_force,
                     joint_torque: if redundant {

@@ -712,6 +712,7 @@ impl Controller {
             qd: input.qd,
             torque: &self.torque,
             effort: &self.effort,
+            rate: &self.saturation.rate,
             sensed: TaskVector::<D>::from_fn(|k, _| sensed[k]),
             force: TaskVector::<D>::from_fn(|k, _| pose.loop_wrench[k]),
             joint_torque: &self.joint_field_torque,

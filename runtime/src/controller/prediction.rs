@@ -34,7 +34,9 @@
 //! (`run_singular.rs`).
 //!
 //! **How.** On the controller's model, with the torque the tick is about to hold
-//! (clamped at the effort limits, as the plant will get it) and the sensed interface
+//! (saturated at the effort limits by stage 5's own [`super::saturate::Saturation`], at
+//! the loop's velocity `w` the stage takes the power with, as the plant will get it;
+//! the passivity damper this prediction decides is not in it) and the sensed interface
 //! force held: one classical RK4 step of the model's forward dynamics (eq. 11),
 //! `q̈ = I⁻¹ (τ + Jᵀ F_int − c − S − V)` under the held force, the plant's own
 //! integrator with one sub-step, to the end of the period (q⁺, q̇⁺). There `K⁺` is
@@ -55,6 +57,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::damped::shifted_solve_of;
+use super::saturate::Saturation;
 use super::singular::{Layout, Probe, TaskMatrix, TaskVector, held_epsilon};
 use crate::robot::{self, Chain, RobotError, Workspace};
 
@@ -72,6 +75,9 @@ pub struct HeldCommand<'a, const D: usize> {
     pub torque: &'a [f64],
     /// The effort limits, N·m or N.
     pub effort: &'a [f64],
+    /// The joint velocity stage 5 takes the saturation's power with, rad/s or m/s
+    /// (the loop's `w = I⁻¹ B q̇` of [`super::saturate`], or `q̇`).
+    pub rate: &'a [f64],
     /// The sensed interface force (and torque), N (N·m), on the task coordinates in
     /// their own units, not scaled (zero with force sensing off).
     pub sensed: TaskVector<D>,
@@ -142,15 +148,22 @@ impl Predictor {
         let dt = cmd.period;
         let layout = &cmd.layout;
         let dim = layout.dim();
-        // The held joint force: the torque at the effort limits, plus Jᵀ F_int at the
-        // tick (the torque holds −Jᵀ F_int; the plant adds the interface force back).
+        // The held joint force: the torque saturated as stage 5 saturates it, plus
+        // Jᵀ F_int at the tick (the torque holds −Jᵀ F_int; the plant adds the
+        // interface force back).
+        let saturation = if cmd.rate.len() == n {
+            Saturation::new(cmd.torque, cmd.effort, cmd.rate)
+        } else {
+            Saturation::clamped()
+        };
         let jacobian = ws.jacobian();
         for i in 0..n {
             let mut jt_f = 0.0;
             for k in 0..dim {
                 jt_f += jacobian[(layout.row(k).0, i)] * cmd.sensed[k];
             }
-            self.tau[i] = cmd.torque[i].clamp(-cmd.effort[i], cmd.effort[i]) + jt_f;
+            let rate = cmd.rate.get(i).copied().unwrap_or(0.0);
+            self.tau[i] = saturation.torque(cmd.torque[i], cmd.effort[i], rate) + jt_f;
         }
         // The classical RK4 step of eq. (11) under the held force (the plant's own
         // integrator, one sub-step), stage k at `(q + a_k dt q̇_{k−1}, q̇ + a_k dt q̈_{k−1})`
@@ -390,6 +403,7 @@ mod tests {
                         qd: &qd,
                         torque: &tau,
                         effort: &effort,
+                        rate: &qd,
                         sensed: Vector3::zeros(),
                         force,
                         joint_torque: &[0.0, 0.0],

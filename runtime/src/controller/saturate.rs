@@ -77,7 +77,7 @@
 //! the regulariser switching on at 13 rad/s through the elbow singularity demands
 //! the damping `½ ε̇⁺ I q̇` and the passivity controller's `−β I q̇`, up to 5 kN·m on
 //! a joint rated 150 N·m, and in 25 of its saturated ticks no torque in the box is
-//! as passive as that; it rises 0.598 J (tolerance 1.9e-4 J), from 5.41 J clamped
+//! as passive as that; it rises 0.425 J (tolerance 1.8e-4 J), from 5.41 J clamped
 //! joint by joint, and 1.47 J with the power taken at `q̇` instead of `w`. The cure
 //! is upstream: a commanded acceleration the effort limits can carry, or a
 //! regulariser that grows no faster than the limits can pay for.
@@ -87,9 +87,9 @@
 //! of the torque (every number here is finite). The torque the controller reports
 //! ([`super::Controller::torque`]), the plant applies and the simulator's energy
 //! verdict judges is the saturated one; the observer measures the storage on the
-//! measured state, so at the next tick it sees what the applied torque did. (The
-//! prediction of [`super::prediction`] still holds the command clamped joint by
-//! joint: a follow-up is to hold it saturated by [`Saturation`].) A joint counts as
+//! measured state, so at the next tick it sees what the applied torque did. The
+//! prediction of [`super::prediction`] holds the command saturated by the same
+//! [`Saturation`], at the same `w`. A joint counts as
 //! saturated in a tick when its applied torque differs from the commanded one:
 //! clamped at its limit, or moved along `−w` because another joint was.
 
@@ -214,7 +214,7 @@ fn clamp(t: f64, limit: f64) -> f64 {
 /// The stage's buffers: the velocity the power is taken with, and the tick's q.
 #[derive(Clone, Debug)]
 pub(super) struct Buffers {
-    rate: Vec<f64>,
+    pub(super) rate: Vec<f64>,
     q: Vec<f64>,
 }
 
@@ -237,7 +237,7 @@ impl Controller {
     /// task, and for the safe command of a refused number (which is no closed loop of
     /// eq. 12), it is `q̇` itself: the arm's physical power. `q̇` too where the solve
     /// fails, which the torque check has already ruled out for a finite model.
-    fn saturation_rate(&mut self, qd: &[f64]) -> &[f64] {
+    pub(super) fn saturation_rate(&mut self, qd: &[f64]) -> &[f64] {
         let n = self.n_joints();
         let task_dim = self.task_dim();
         let redundant = n > task_dim;
