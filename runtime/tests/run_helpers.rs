@@ -2,6 +2,8 @@
 #![allow(dead_code)]
 
 use imp_runtime::program::*;
+use imp_runtime::robot::{self, Workspace};
+use imp_runtime::world::{Scaling, build_arm};
 
 /// A planar arm of uniform rods (length m, mass kg), effort unlimited.
 pub fn planar_robot(links: &[(f64, f64)], gravity: [f64; 3]) -> RobotSpec {
@@ -407,4 +409,103 @@ pub fn run_passive(p: &Program, label: &str) -> PassiveOutcome {
         tolerance: phase.energy_tolerance,
         passivity_ticks: phase.passivity_ticks,
     }
+}
+
+/// The UR5 of `examples/robots/ur5.urdf`, tip `tool0`, gravity on.
+pub fn ur5() -> RobotSpec {
+    RobotSpec::Urdf {
+        name: "ur5".into(),
+        path: concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/ur5.urdf").into(),
+        tip: "tool0".into(),
+        base: None,
+        gravity: [0.0, 0.0, -9.81],
+    }
+}
+
+/// The URDF text of a spec, for `build_arm` (the simulator reads it itself).
+pub fn urdf_text(spec: &RobotSpec) -> Option<String> {
+    match spec {
+        RobotSpec::Urdf { path, .. } => Some(std::fs::read_to_string(path).unwrap()),
+        _ => None,
+    }
+}
+
+/// The arm of `spec`.
+pub fn arm_of(spec: &RobotSpec) -> imp_runtime::world::Arm {
+    build_arm(spec, Scaling::default(), 0.0, urdf_text(spec).as_deref()).unwrap()
+}
+
+/// The commanded inertia of the pose tasks of `run_singular_pose.rs` and
+/// `run_saturation.rs`: m = 3 kg, I = 0.05 kg·m² (as `ur5_carry.imp`).
+pub const POSE_MASS: f64 = 3.0;
+pub const POSE_INERTIA: f64 = 0.05;
+
+/// A passive pose task (in `space` 2, the planar (x, y, φ), or 3) held at the end-point's pose at `q0` (position valley `k` N/m,
+/// orientation valley `k_r` N·m/rad, both undamped; a damper `b` N·s/m and a
+/// rotational damper `b_r` N·m·s/rad), the position target offset by `offset` m and
+/// the orientation turned by `turn` (rad, a scaled axis, world frame; about z only in
+/// the plane), started at `qd0`, for `duration` s.
+#[allow(clippy::too_many_arguments)]
+pub fn pose_program(
+    spec: &RobotSpec,
+    space: usize,
+    q0: &[f64],
+    qd0: &[f64],
+    offset: &[f64],
+    turn: [f64; 3],
+    (k, k_r, b, b_r): (f64, f64, f64, f64),
+    duration: f64,
+) -> Program {
+    let arm = arm_of(spec);
+    let mut ws = Workspace::new(&arm.chain);
+    robot::jacobian(&arm.chain, &mut ws, q0).unwrap();
+    let tip = ws.tip_position() + arm.base;
+    let start = ws.tip_orientation().quaternion;
+    let target: Vec<f64> = (0..space).map(|i| tip[i] + offset[i]).collect();
+    let turn = if space == 2 {
+        nalgebra::Vector3::new(0.0, 0.0, turn[2])
+    } else {
+        nalgebra::Vector3::from(turn)
+    };
+    let goal = nalgebra::UnitQuaternion::from_scaled_axis(turn) * start;
+    let goal = if space == 2 {
+        // A planar target is a turn about z.
+        let phi = 2.0 * goal.k.atan2(goal.w);
+        vec![(phi / 2.0).cos(), 0.0, 0.0, (phi / 2.0).sin()]
+    } else {
+        vec![goal.w, goal.i, goal.j, goal.k]
+    };
+    let r = if space == 2 { 1 } else { 3 };
+    let mut w = world(q0, duration);
+    w.start_qd = qd0.to_vec();
+    let mut p = program(
+        spec.clone(),
+        space,
+        POSE_MASS,
+        vec![phase(
+            "sweep",
+            vec![
+                valley("goal", &target, k, 0.0),
+                damper("air", space, b),
+                prim(
+                    "hand",
+                    Field::Orientation {
+                        target: goal,
+                        stiffness: diag(&vec![k_r; r]),
+                        damping: None,
+                        schedule: None,
+                    },
+                ),
+                prim(
+                    "spin",
+                    Field::RotationalDamper {
+                        damping: diag(&vec![b_r; r]),
+                    },
+                ),
+            ],
+        )],
+        w,
+    );
+    p.endpoint.inertia = Some(Inertia::Isotropic(POSE_INERTIA));
+    p
 }

@@ -27,7 +27,7 @@
 #[path = "run_helpers.rs"]
 mod helpers;
 use helpers::*;
-use imp_runtime::program::{Field, Noise, RobotSpec};
+use imp_runtime::program::{Field, Noise};
 use imp_runtime::robot::{self, Chain, Workspace};
 use imp_runtime::sim::{self, RunOptions, Simulation};
 use nalgebra::{DVector, Rotation3};
@@ -132,17 +132,6 @@ fn rotational_stationary_variances_match_appendix_three_over_2000_seconds() {
     }
 }
 
-/// The UR5 of `examples/robots/ur5.urdf` (six joints, tip `tool0`): a square 6-D task.
-fn ur5_robot() -> RobotSpec {
-    RobotSpec::Urdf {
-        name: "ur5".into(),
-        path: concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/ur5.urdf").into(),
-        tip: "tool0".into(),
-        base: None,
-        gravity: [0.0, 0.0, -9.81],
-    }
-}
-
 /// Appendix III per axis on a spatial arm: the UR5 (square, eq. 12 with J⁻¹ and
 /// M = diag(m, m, m, I, I, I)) holds its tool's position in a valley and its
 /// orientation in an isotropic rotational valley with k_r and b_r = √(2 k_r I), under
@@ -194,7 +183,7 @@ fn spatial_measured_over_predicted(duration: f64, seeds: &[u64]) -> Vec<(u64, [f
             },
         );
         let mut p = program(
-            ur5_robot(),
+            ur5(),
             3,
             m,
             vec![phase(

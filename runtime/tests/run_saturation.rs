@@ -8,82 +8,10 @@ use helpers::*;
 use imp_runtime::controller::saturate::Saturation;
 use imp_runtime::controller::{ControlInput, Controller};
 use imp_runtime::field::FieldSet;
-use imp_runtime::program::{Field, Inertia, Program, RobotSpec};
+use imp_runtime::program::{Program, RobotSpec};
 use imp_runtime::robot::{self, Workspace};
 use imp_runtime::sim::{RunOptions, run};
 use imp_runtime::world::{Scaling, build_arm};
-
-/// The UR5 of `examples/robots/ur5.urdf`, tip `tool0`, gravity on.
-fn ur5() -> RobotSpec {
-    RobotSpec::Urdf {
-        name: "ur5".into(),
-        path: concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/ur5.urdf").into(),
-        tip: "tool0".into(),
-        base: None,
-        gravity: [0.0, 0.0, -9.81],
-    }
-}
-
-/// The commanded inertia of `run_singular_pose.rs`'s sweep: m = 3 kg, I = 0.05 kg·m².
-const MASS: f64 = 3.0;
-const INERTIA: f64 = 0.05;
-
-/// `run_singular_pose.rs`'s passive pose task for a URDF arm in 3-D, held at the
-/// end-point's position at `q0` and at its orientation turned by `turn` (rad, a
-/// scaled axis, world frame): a position valley `k` N/m and an orientation valley
-/// `k_r` N·m/rad, both undamped, a damper `b` N·s/m and a rotational damper
-/// `b_r` N·m·s/rad, started at `qd0`, for `duration` s.
-fn pose_program(
-    spec: &RobotSpec,
-    q0: &[f64],
-    qd0: &[f64],
-    turn: [f64; 3],
-    (k, k_r, b, b_r): (f64, f64, f64, f64),
-    duration: f64,
-) -> Program {
-    let RobotSpec::Urdf { path, .. } = spec else {
-        panic!("a URDF arm")
-    };
-    let text = std::fs::read_to_string(path).unwrap();
-    let arm = build_arm(spec, Scaling::default(), 0.0, Some(&text)).unwrap();
-    let mut ws = Workspace::new(&arm.chain);
-    robot::jacobian(&arm.chain, &mut ws, q0).unwrap();
-    let tip = ws.tip_position() + arm.base;
-    let goal = nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::from(turn))
-        * ws.tip_orientation().quaternion;
-    let mut w = world(q0, duration);
-    w.start_qd = qd0.to_vec();
-    let mut p = program(
-        spec.clone(),
-        3,
-        MASS,
-        vec![phase(
-            "sweep",
-            vec![
-                valley("goal", &[tip[0], tip[1], tip[2]], k, 0.0),
-                damper("air", 3, b),
-                prim(
-                    "hand",
-                    Field::Orientation {
-                        target: vec![goal.w, goal.i, goal.j, goal.k],
-                        stiffness: diag(&[k_r; 3]),
-                        damping: None,
-                        schedule: None,
-                    },
-                ),
-                prim(
-                    "spin",
-                    Field::RotationalDamper {
-                        damping: diag(&[b_r; 3]),
-                    },
-                ),
-            ],
-        )],
-        w,
-    );
-    p.endpoint.inertia = Some(Inertia::Isotropic(INERTIA));
-    p
-}
 
 /// Open (PROPTEST_RNG_SEED=1, shrunk): the UR5 from rest at q0 (1.624, −2.415,
 /// −0.355, 2.873, −0.781, 0) rad, a turn of −0.451 rad about y, k 100 N/m,
@@ -124,8 +52,10 @@ fn seed_one_program(spec: &RobotSpec) -> Program {
     let q0 = [1.6237, -2.4146, -0.3553, 2.8727, -0.7810, 0.0];
     pose_program(
         spec,
+        3,
         &q0,
         &[0.0; 6],
+        &[0.0; 3],
         [0.0, -0.4512, 0.0],
         (100.0, 9.9447, 1.0, 0.02),
         0.4,
