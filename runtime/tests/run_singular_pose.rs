@@ -230,10 +230,11 @@ fn the_planar_arm_with_its_end_angle_is_passive_through_its_singular_configurati
 // No seed is fixed here: scripts/test runs PROPTEST_RNG_SEED=22. Measured (stop 27,
 // ε looking ahead over 2 dt; `PROPTEST_RNG_SEED=n cargo test --release -p imp-runtime
 // --test run_singular_pose random`, with no run_singular_pose.proptest-regressions
-// left from an earlier run): seeds 2, 3, 4, 5 and 22 pass (largest rise over
-// tolerance 0.48, 0.28, 0.000, 0.000, 0.000); seed 1 fails (the UR5 from rest rises
-// 4.52 J: `seed_one_ur5_from_rest_is_passive`, torque saturation through the elbow
-// singularity). Stop 26, ε at q alone: seed 2 ended with E1011
+// left from an earlier run; a failing seed writes one, delete it before the next):
+// seeds 2, 3, 4, 5 and 22 pass; seed 1 fails, the UR5 from rest rising 0.426 J with
+// the passive saturation of `controller::saturate` (5.41 J clamped joint by joint):
+// `run_saturation.rs`'s `seed_one_ur5_from_rest_is_passive`, whose doc comment says
+// why it cannot pass inside the UR5's effort limits. Stop 26, ε at q alone: seed 2 ended with E1011
 // (`seed_two_at_one_millisecond_is_passive`), seed 3 too
 // (`seed_three_from_the_stretched_arm_is_passive`). A random seed found one more UR5
 // start from rest, q0 (−2.089, 0, 0.459, 0, −0.706, 0), offset (−28.4, −8.4, 0) mm,
