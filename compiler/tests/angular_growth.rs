@@ -98,11 +98,9 @@ fn an_undamped_spin_is_bounded_by_the_held_springs_closed_form_growth() {
         assert!(!codes.contains(&"W0541".to_string()), "{codes:?}");
         let program = program.expect("accepted with a warning");
         let proved = bound(&program).expect("a timed phase has a bound");
-        let rule = &program.certificates.speed_bounds[0]
-            .angular
-            .as_ref()
-            .unwrap()
-            .rule;
+        // Only the whole pose's energy bounds the spin (`Coupling`): the linear
+        // bound's, which carries the larger sampled growth G.
+        let rule = &program.certificates.speed_bounds[0].rule;
         assert!(rule.contains("times G"), "{rule}");
         let (peak, angle, steps) = simulate(&program);
 
@@ -120,10 +118,8 @@ fn an_undamped_spin_is_bounded_by_the_held_springs_closed_form_growth() {
             "k = {k} N*m/rad: bound {proved:.6} rad/s (closed form {want:.6}), peak {peak:.6} rad/s, continuous bound {w0:.6} rad/s, bound/peak {:.5}",
             proved / peak
         );
-        assert!(
-            (proved / want - 1.0).abs() < 1e-6,
-            "{proved} against {want}"
-        );
+        // The whole energy holds the spin's closed form and the linear storage's.
+        assert!(proved >= want * (1.0 - 1e-9), "{proved} against {want}");
 
         // The run passes the continuous bound by the growth (so the old
         // certificate was false), and stays within the new one.
@@ -174,8 +170,9 @@ fn an_undamped_spin_with_no_duration_has_no_bound() {
     assert!(codes.contains(&"W0541".to_string()), "{codes:?}");
     let program = program.expect("accepted with warnings");
     assert_eq!(bound(&program), None);
-    // The linear motion is damped: its bound stands.
-    assert!(program.certificates.speed_bounds[0].speed.is_some());
+    // The linear motion is damped, but only the whole pose's energy bounds it
+    // (`Coupling`), and that has no bound: the linear bound goes too.
+    assert!(program.certificates.speed_bounds[0].speed.is_none());
     let rule = &program.certificates.speed_bounds[0]
         .angular
         .as_ref()

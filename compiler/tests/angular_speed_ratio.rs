@@ -6,13 +6,13 @@
 //! checked: below 1 would be a false certificate; the goal is at most 3, as for the
 //! linear bound (`speed_ratio.rs`).
 //!
-//! Ratios measured now (bound / peak): Panda down 1.54, Panda insert 1.46, planar end
-//! angle 1.55, UR5 carry 1.48, spin up 1.05, spinning start 1.00, turn twice 1.55 and
-//! 3.85 (see `EXCEPTIONS`), stiff spin
-//! 2.50 (its run peaks at dt τ/I = 0.16 rad/s in the first period, above the continuous
-//! bound τ/λ = 0.1 rad/s, which the sampled loop's bound holds); the table is printed
-//! with `--nocapture`. When the angular bound counted every orientation valley's whole
-//! 2 λmax(K) in a second phase, turn twice's second phase was 11.9.
+//! Ratios measured now (bound / peak), where only the whole pose's energy bounds the
+//! spin (`Coupling` in `analysis::speed`): Panda down 9.03, planar end angle 2.19,
+//! spinning start 4.76, turn twice 2.20 and 6.51 (the ones above 3 in `EXCEPTIONS`);
+//! Panda insert, UR5 carry, spin up and stiff spin have no bound (`UNCERTIFIED`: a
+//! moving target or a bias torque keeps injecting energy, and the rotational
+//! dissipation bounds they had, 1.46–2.50, assumed the position's wrench zero). The
+//! table is printed with `--nocapture`.
 
 mod common;
 
@@ -95,11 +95,43 @@ world {
 ";
 
 /// Why a phase may stay above 3×, by `task:phase`, with the largest ratio allowed.
-const EXCEPTIONS: &[(&str, f64, &str)] = &[(
-    "turn_twice:second",
-    4.0,
-    "the first phase ends by its duration, so only its energy (0.60 J, what `turn` held at the start) says where the orientation is then: within 20 deg of 90 deg, so up to 35 deg from `back`, which can hold 1.81 J there; the run settles to 0.001 deg before the switch and turns 15 deg",
-)];
+const EXCEPTIONS: &[(&str, f64, &str)] = &[
+    (
+        "turn_twice:second",
+        7.0,
+        "the first phase ends by its duration, so only its energy says where the orientation is then, and only the whole pose's energy (the position's and the spin's, `Coupling`) bounds the spin: up to 35 deg from `back`, which can hold 1.81 J there, beside the position valley's; the run settles to 0.001 deg before the switch and turns 15 deg",
+    ),
+    (
+        "panda_down:reach",
+        10.0,
+        "only the whole pose's energy bounds the spin (`Coupling`): the position valley's energy counts beside the orientation valley's on the small inertia, and the rotational dissipation bound (which assumed the position's wrench zero) is not used",
+    ),
+    (
+        "spinning_start:catch",
+        5.0,
+        "as panda_down:reach: the valley's energy from the declared start counts beside ½ I ω₀², and the run never turns faster than its start's 3 rad/s",
+    ),
+];
+
+/// Phases with no angular bound, by `task:phase`, and why. Only the whole pose's
+/// energy bounds the spin (`Coupling` in `analysis::speed`), so a source that keeps
+/// injecting energy leaves both speeds unbounded, and the rotational dissipation
+/// bound, which assumed the position's wrench zero, is not used.
+const UNCERTIFIED: &[(&str, &str)] = &[
+    (
+        "panda_insert:insert",
+        "the moving peg target keeps injecting energy: the old 5.512 rad/s was rotational dissipation",
+    ),
+    (
+        "ur5_carry:carry",
+        "its tool path moves the target: as panda_insert:insert",
+    ),
+    (
+        "spin_up:spin",
+        "a bias torque keeps injecting energy: the old τ/λ = 0.2 rad/s was rotational dissipation",
+    ),
+    ("stiff_spin:stiff", "a bias torque: as spin_up:spin"),
+];
 
 /// (name, phase, bound rad/s, peak |ω| rad/s) of every phase of a source.
 fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
@@ -123,11 +155,20 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
                 .angular
                 .as_ref()
                 .unwrap_or_else(|| panic!("{name}:{} has an angular bound", phase.name));
-            let proved = angular
-                .speed
-                .unwrap_or_else(|| panic!("{name}:{} has a proved bound", phase.name));
+            let at = format!("{name}:{}", phase.name);
+            let Some(proved) = angular.speed else {
+                assert!(
+                    UNCERTIFIED.iter().any(|u| u.0 == at),
+                    "{at} has a proved bound"
+                );
+                continue;
+            };
+            assert!(
+                UNCERTIFIED.iter().all(|u| u.0 != at),
+                "{at} is bounded now: take it off UNCERTIFIED"
+            );
             let peak = peak_in_phase(&trace, phase, &["wx", "wy", "wz"]);
-            out.push((format!("{name}:{}", phase.name), proved, peak));
+            out.push((at, proved, peak));
         }
     }
     out
@@ -197,8 +238,16 @@ fn each_task_is_bounded_by_the_rule_it_exercises() {
             .expect("an angular bound")
             .rule
     };
-    assert!(rule(STIFF_SPIN, 0).starts_with("rotational dissipation of the sampled loop"));
-    assert!(rule(SPIN_UP, 0).starts_with("rotational dissipation, for the declared start"));
+    for biased in [STIFF_SPIN, SPIN_UP] {
+        assert!(
+            rule(biased, 0).contains(
+                "keeps injecting energy into the spin, and only the whole pose's energy bounds it"
+            ),
+            "{}",
+            rule(biased, 0)
+        );
+    }
+    assert!(rule(SPINNING_START, 0).starts_with("energy of the whole pose"));
     assert!(rule(SPINNING_START, 0).contains("|omega0| = 3 rad/s"));
     assert!(rule(TURN_TWICE, 1).contains("where phase `first` ends"));
 }
@@ -222,20 +271,25 @@ const POSES: &[(&str, &str)] = &[
         "0.24 m, 0.94 m",
         "90 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
     ),
+    (
+        "0.24 m, 0.94 m",
+        "105 deg rotational stiffness 10 N*m/rad rotational damping 1 N*m*s/rad",
+    ),
 ];
 
-/// The compiler's angular bound rests on the spin's storage falling by itself, which
-/// holds while the runtime commands eq. (12) as written, M V̇ = W. Near a singular pose
-/// (r < 0.1 of the task inertia's blocks) the runtime's regularisation (R) adds a
-/// share ε of the arm's own inertia, which moves and turns the end-point at once: only
-/// the whole storage ½ VᵀMV + ½ ε q̇ᵀIq̇ + Σ U falls (`runtime/src/controller/
-/// singular.rs`). So through a singular pose the spin is bounded by the whole pose's
-/// energy, the linear bound's and the angular bound's together, and not by the
-/// angular bound alone: measured (stop 27, 1 s at 1 ms), the first task prints an
-/// angular bound of 5.6e-16 rad/s (its orientation starts at its target) and turns at
-/// up to 0.44 rad/s as the elbow straightens; the second prints 1.743 rad/s and
-/// peaks at 1.13 rad/s; the third prints 3.473 rad/s and peaks at 2.24 rad/s. The
-/// whole pose's energy bounds every one of them, and the linear speed too.
+/// The runtime does not command eq. (12) as written: near a singular pose (r < 0.1 of
+/// the task inertia's blocks) its regularisation (R) adds a share ε of the arm's own
+/// inertia, which moves and turns the end-point at once, so only the whole storage
+/// ½ VᵀMV + ½ ε q̇ᵀIq̇ + Σ U falls (`runtime/src/controller/singular.rs`); and the
+/// torque held over each period leaks spin into position at any pose. So the compiler
+/// bounds both speeds by the whole pose's energy, and this test holds the printed
+/// bounds themselves against the run's peaks. Measured (1 s at 1 ms), printed against
+/// peak: the first task 11.03 rad/s against 0.44 rad/s and 1.425 m/s against
+/// 0.237 m/s (before, the split spin storage printed 5.6e-16 rad/s: its orientation
+/// starts at its target); the second 23.65 against 1.13 rad/s and 3.053 against
+/// 0.250 m/s; the 20° turn 4.913 against 2.24 rad/s and 0.634 m/s against 6.6 mm/s;
+/// the 5° turn 1.241 against 0.565 rad/s and 0.160 m/s against 6.4 mm/s (before, its
+/// split linear bound was 0.34 mm/s).
 #[test]
 fn through_a_singular_pose_the_whole_pose_energy_bounds_both_speeds() {
     for (target, orientation) in POSES {
@@ -261,5 +315,16 @@ fn through_a_singular_pose_the_whole_pose_energy_bounds_both_speeds() {
         );
         assert!(spin <= omega_max * slack, "{target}: {spin} > {omega_max}");
         assert!(speed <= v_max * slack, "{target}: {speed} > {v_max}");
+        // The printed bounds themselves hold, not only the whole energy.
+        let printed_omega = angular.speed.expect("a printed angular bound");
+        let printed_v = bound.speed.expect("a printed speed bound");
+        assert!(
+            spin <= printed_omega * slack,
+            "{target} {orientation}: peak |omega| {spin} rad/s above the printed {printed_omega} rad/s"
+        );
+        assert!(
+            speed <= printed_v * slack,
+            "{target} {orientation}: peak |v| {speed} m/s above the printed {printed_v} m/s"
+        );
     }
 }

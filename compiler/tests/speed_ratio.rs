@@ -5,12 +5,13 @@
 //! most 3. Where a phase cannot get within 3× without weakening the proof,
 //! its ceiling and the reason are written beside it.
 //!
-//! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`):
+//! Ratios measured now (bound / peak; the ones above 3 are in `EXCEPTIONS`, the
+//! phases with no bound in `UNCERTIFIED`):
 //! bearing insertion 6.91 and 6.54, moving invader 3.63, obstacle avoidance
-//! 1.25, Panda down 1.21, Panda insert 1.54, Panda place 1.74 and 3.62, Panda
+//! 1.25, Panda down 3.70, Panda place 1.74 and 3.62, Panda
 //! reach 4.28, pick and place 1.26–2.41 and 9.29 in its grasp (15.33 and 3.09 in its lift when
 //! phases were chained in program order with one exit over both endings),
-//! planar end angle 1.53,
+//! planar end angle 56.05,
 //! redundant arm 1.35, spherical arm 2.59, target acquisition 1.00, target
 //! and obstacle 2.62, tolerance gains 1.51 (against its run without the
 //! noise), wiping 15.64 and 8.40, peg in hole 1.57 and 2.23, a stiff damper
@@ -166,6 +167,16 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
         "an invader is an active source: no energy bound exists, so nothing keeps the end-point from the moving hill, whose peak force (15.4 N against the valley's 4 N) the dissipation bound must count; the run meets it only in passing",
     ),
     (
+        "panda_down:reach",
+        4.0,
+        "a task with orientation: only the whole pose's energy bounds the speed (the runtime's regularisation near a singular pose and the torque held over each period move and turn the end-point at once), so the spin's storage counts beside the position's and the dissipation bound (0.46 m/s, which assumed the spin's wrench zero) is not used",
+    ),
+    (
+        "planar_end_angle:turn",
+        60.0,
+        "as panda_down:reach: the whole pose's energy (the valley's and the orientation valley's, for any start at rest in the workspace) bounds the speed at 1.075 m/s; the split dissipation bound of 29 mm/s assumed the spin's wrench zero, which the runtime's regularisation and sampling break",
+    ),
+    (
         "panda_place:down",
         6.0,
         "the energy the phase can begin with (the 20 N valley 0.25 m from where the phase before ends: 5 J) lets the end-point reach the table's hill, so the dissipation bound counts its peak force of 77 N beside the valley's 20 N; the run moves straight down, 60 mm above the hill's reach",
@@ -197,6 +208,19 @@ const EXCEPTIONS: &[(&str, f64, &str)] = &[
     ),
 ];
 
+/// Phases with no speed bound, by `file:phase`, and why: no certificate is honest
+/// where the only one was not sound.
+const UNCERTIFIED: &[(&str, &str)] = &[
+    (
+        "panda_insert:insert",
+        "the moving peg target is an active source, so only a dissipation bound held (0.1218 m/s); in a task with orientation the spin's wrench is not counted in its force, so it is not sound, and no energy bound holds",
+    ),
+    (
+        "ur5_carry:carry",
+        "as panda_insert:insert: its dissipation bound (0.2142 m/s) assumed the spin's wrench zero",
+    ),
+];
+
 /// (name, phase, bound, peak) of every phase of a source.
 fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
     let compiled = compile(source, path, &Disk);
@@ -213,10 +237,19 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
             if phase.samples == 0 {
                 continue;
             }
-            let bound = phase
-                .speed_bound
-                .unwrap_or_else(|| panic!("{name}:{} has a proved bound", phase.name));
-            out.push((format!("{name}:{}", phase.name), bound, phase.peak_speed));
+            let at = format!("{name}:{}", phase.name);
+            let Some(bound) = phase.speed_bound else {
+                assert!(
+                    UNCERTIFIED.iter().any(|u| u.0 == at),
+                    "{at} has a proved bound"
+                );
+                continue;
+            };
+            assert!(
+                UNCERTIFIED.iter().all(|u| u.0 != at),
+                "{at} is bounded now: take it off UNCERTIFIED"
+            );
+            out.push((at, bound, phase.peak_speed));
         }
     }
     out

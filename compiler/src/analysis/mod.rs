@@ -561,6 +561,9 @@ pub(crate) fn analyse(task: &LoweredTask, info: &RobotInfo) -> (Vec<Diag>, Certi
             && dampers_valid
             && let Some(why) = &b.sampled
             && b.phase == phase.name
+            // A coupled phase's spin that leaves both bounds unbounded is named once,
+            // about the spin, below.
+            && angular_blame.as_ref().is_none_or(|a| a.source != b.source)
         {
             lw.diags.push(Diag::sampled_unbounded(
                 Motion::Linear,

@@ -460,7 +460,7 @@ pub(super) fn check_angular_limit(
             help: if sampled {
                 "the controller holds each torque for one period, and about an axis with no rotational damping the held spring gains energy every period (W0501): damp that axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or give the phase a duration (`for`, `after`) so its growth is bounded".to_string()
             } else {
-                "a bias torque's work grows with the angle turned, so only dissipation bounds the spin: damp every axis (`damper spin rotational 0.5 N*m*s/rad`, or a valley's `rotational damping`), or remove the limit".to_string()
+                "a bias torque's or a turning target's work grows with the angle turned, and only the whole pose's energy bounds the spin (the runtime's regularisation and its sampling move and turn the end-point at once): hold the orientation still, or remove the limit".to_string()
             },
             span: limit_span,
         }),

@@ -739,9 +739,11 @@ fn fixed_valleys(lowered: &[Lowered<'_>]) -> Vec<(String, FixedValley)> {
 ///   this phase can release there ([`released_in`]; anywhere in the
 ///   workspace when the condition that ended it says nothing of where).
 ///
-/// When every direction is damped, also |v| ≤ √(m_max/m_min) max(|v₀|, F/λ)
-/// ([`dissipation_bound`], with F over the positions the energy lets the
-/// end-point reach). The smallest bound is the phase's, and its rule says
+/// When every direction is damped, in a task with no orientation, also |v| ≤
+/// √(m_max/m_min) max(|v₀|, F/λ) ([`dissipation_bound`], with F over the positions
+/// the energy lets the end-point reach); a task with orientation couples the
+/// linear motion and the spin ([`Coupling`]), whose wrench F does not count, so
+/// only the whole energy bounds it. The smallest bound is the phase's, and its rule says
 /// which held and for which start. With world noise every bound is for the
 /// fields alone: white noise has no bound, and its force is not counted.
 ///
@@ -1026,7 +1028,10 @@ pub(crate) fn speed_bound(
         .iter()
         .filter_map(|c| c.energy)
         .fold(None, |a: Option<f64>, e| Some(a.map_or(e, |a| a.min(e))));
-    if let Some(v0) = v0
+    // Where the phase couples the two, the spin's wrench is not counted in F: only
+    // the whole energy bounds the speed.
+    if !coupling.coupled()
+        && let Some(v0) = v0
         && let Some(d) = dissipation_bound(lowered, &ctx, m_min, m_max, v0, budget)
     {
         let stored = if d.stores.is_empty() {
@@ -1450,21 +1455,29 @@ fn speed_word(motion: Motion) -> &'static str {
 
 /// How a phase's linear motion and its spin share their energy (issue 12).
 ///
-/// With an exact model the closed loop is M V̇ = W with M = diag(m, m, m, I, I, I)
-/// (eq. 4; `imp_runtime::controller::pose`). The task's linear fields read only x and
-/// v and push only the position; its rotational fields (orientation valleys,
-/// rotational dampers, bias torques) read only the orientation and ω and turn only
-/// the orientation; and with a scalar I the spin has no gyroscopic term. Each part's
-/// storage then falls by itself: d/dt (½ vᵀMv + Σ Ũ) = v · F_damping ≤ 0 and
-/// d/dt (½ I |ω|² + Σ Ũ_r) = ω · τ_damping + ω · τ_bias. Two things push on both parts
-/// with one wrench, and there only the whole storage falls: the joint-space fields of
-/// a square arm (the wrench J_d⁻ᵀ τ_joint) and guards (hills pushing on points of the
-/// links through their own Jacobians).
+/// With an exact model the closed loop would be M V̇ = W with M = diag(m, m, m, I, I,
+/// I) (eq. 4; `imp_runtime::controller::pose`), and where the task's linear fields
+/// push only the position and its rotational fields only the orientation, each part's
+/// storage would fall by itself. The runtime does not command eq. (12) as written, so
+/// it does not: near a singular pose (r < 0.1 of the task inertia's blocks) its
+/// regularisation (R) adds a share ε of the arm's own inertia, which moves and turns
+/// the end-point at once, and its passivity argument (`imp_runtime::controller::
+/// singular`) keeps only the whole ½ VᵀMV + ½ ε q̇ᵀIq̇ + Σ U from rising; and at any
+/// pose the torque held over each period leaks spin into position (a 5° turn on the
+/// 1:2:3 arm moved the end-point at 3.7 mm/s against a split bound of 0.34 mm/s, a leak
+/// that halves with dt). ½ VᵀMV is at most that whole storage, so only the whole
+/// energy (the linear storage's and the spin's, with the larger sampled growth of the
+/// two) bounds either speed: every phase of a task with orientation is
+/// [`Coupling::Shared`], and neither motion has a dissipation bound of its own (each
+/// would assume the other's wrench is zero). Further reasons that only name the
+/// coupling more precisely: the joint-space fields of a square arm (the wrench J_d⁻ᵀ
+/// τ_joint) and guards (hills pushing on points of the links through their own
+/// Jacobians). A task with no orientation ([`Coupling::Position`]) keeps its linear
+/// bound, dissipation bound included; whether the regularisation's share of the arm's
+/// inertia breaks that one too is not yet settled (docs/language.md).
 pub(crate) enum Coupling {
     /// The task has no orientation: the spin is not controlled and has no bound.
     Position,
-    /// Each part's storage falls by itself.
-    Separate,
     /// Only the whole storage falls, for this reason.
     Shared(&'static str),
 }
@@ -1486,7 +1499,9 @@ impl Coupling {
                 "the joint-space fields of a square arm push on the pose with one wrench",
             )
         } else {
-            Coupling::Separate
+            Coupling::Shared(
+                "the runtime's regularisation near a singular pose and the torque held over each period move and turn the end-point at once",
+            )
         }
     }
 
@@ -1731,17 +1746,20 @@ fn spin_entry(
 /// inertia I for M (a per-axis inertia's I_min where an energy bounds the speed and
 /// I_max where a speed bounds the energy, as the linear bound takes m_min and m_max):
 ///
-/// * energy: ½ I |ω|² never exceeds the spin's storage as the phase begins
-///   ([`spin_entry`]), in a phase without a bias torque; where the phase couples the
-///   linear motion and the spin ([`Coupling`]), the whole storage, the linear
-///   bound's energy;
+/// * energy: ½ I |ω|² never exceeds the whole storage, the linear bound's energy,
+///   which holds the spin's ([`spin_entry`]): every phase of a task with orientation
+///   couples the linear motion and the spin ([`Coupling`]); the spin's storage alone
+///   would bound it only under eq. (12) as written, which the runtime does not
+///   command;
 /// * dissipation, when the phase's rotational damping `Σ R₀ D R₀ᵀ + D_dampers`
 ///   damps every axis with smallest eigenvalue λ_r: d/dt ½ I |ω|² ≤ |ω| T − λ_r |ω|²
 ///   with T the largest elastic and bias torque ([`super::orientation::largest_torque`]
 ///   of each valley within the energy bound, |τ_b| of each bias torque), so
 ///   |ω| ≤ max(|ω₀|, T/λ_r); or the sampled loop's where dt λmax > I ([`settle`], the
-///   one argument of both). A coupled phase has no dissipation bound: the wrench of
-///   its joint fields or guards is not counted.
+///   one argument of both), where the phase does not couple the two. A coupled
+///   phase has no dissipation bound: the position's wrench on the spin is not
+///   counted. (Every phase with orientation is coupled now; the split arguments
+///   stay for a runtime that commands eq. (12) as written.)
 ///
 /// The controller holds each torque over a period as it holds each force: about a
 /// stiff axis with no rotational damping the spin's storage grows, and `sampling`
@@ -1896,15 +1914,13 @@ fn angular_bound(
             .collect()
     });
     // This phase's own sampled spring, where it leaves the spin without a bound
-    // (in a coupled phase the linear bound's blame says so).
+    // (W0541 names it about the spin, not the linear bound, which shares it).
     let blame = match sampling {
-        Sampling::Unbounded { source, why } if best.is_none() && !coupling.coupled() => {
-            Some(Blame {
-                source: source.clone(),
-                phase: phase.to_string(),
-                sampled: Some(why.clone()),
-            })
-        }
+        Sampling::Unbounded { source, why } if best.is_none() => Some(Blame {
+            source: source.clone(),
+            phase: phase.to_string(),
+            sampled: Some(why.clone()),
+        }),
         _ => None,
     };
     let exit = AngularExit {
@@ -1934,6 +1950,10 @@ fn angular_bound(
                 {
                     why.clone()
                 }
+                (Some(source), _) if coupling.coupled() => format!(
+                    "`{source}` keeps injecting energy into the spin, and only the whole pose's energy bounds it ({})",
+                    coupling.why()
+                ),
                 (Some(source), _) => format!(
                     "`{source}` keeps injecting energy into the spin, and the rotational damping does not damp every axis"
                 ),
