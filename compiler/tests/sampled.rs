@@ -188,10 +188,11 @@ fn the_spins_spring_bound_by_simulation_on_both_sides() {
     );
 
     // Outside, the same task swings wider: the energy rises, though by less than
-    // the envelope (the recursion says 4.5× in 3 s; the run's peak is 1.8×: on
-    // this arm the runtime's regularisation (R) is on, r ≈ 0.01 < 0.1, and lets the
-    // damped position take a share of the spin's motion), and the last second's
-    // swing is wider than the start's 5° (measured 6.2°).
+    // the envelope (the recursion says 4.5× in 3 s; the run's peak was 1.8× in stop
+    // 27 before the look-ahead start of (R), 1.33× after: on this arm the runtime's
+    // regularisation (R) is on, r ≈ 0.01 < 0.1, and lets the damped position take a
+    // share of the spin's motion), and the last second's swing is wider than the
+    // start's 5°.
     let options = RunOptions {
         dt: Some(outside),
         trace: true,
@@ -202,7 +203,7 @@ fn the_spins_spring_bound_by_simulation_on_both_sides() {
     let predicted = envelope(outside);
     let growth = s.energy_peak / start_energy;
     assert!(
-        growth > 1.5 && growth < predicted,
+        growth > 1.2 && growth < predicted,
         "energy grew {growth}×, the held-torque recursion says {predicted}×"
     );
     let trace = result.trace.expect("a trace");
