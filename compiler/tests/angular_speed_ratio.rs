@@ -16,7 +16,7 @@
 
 mod common;
 
-use common::ratios::{Disk, examples, peak_in_phase, run_program};
+use common::ratios::{Disk, examples, peak_in_phase, proved_or_listed, run_program};
 use imp_compiler::compile;
 
 /// The 1:2:3 arm of the planar end-angle example, square in (x, y, φ).
@@ -156,17 +156,9 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
                 .as_ref()
                 .unwrap_or_else(|| panic!("{name}:{} has an angular bound", phase.name));
             let at = format!("{name}:{}", phase.name);
-            let Some(proved) = angular.speed else {
-                assert!(
-                    UNCERTIFIED.iter().any(|u| u.0 == at),
-                    "{at} has a proved bound"
-                );
+            let Some(proved) = proved_or_listed(&at, angular.speed, UNCERTIFIED) else {
                 continue;
             };
-            assert!(
-                UNCERTIFIED.iter().all(|u| u.0 != at),
-                "{at} is bounded now: take it off UNCERTIFIED"
-            );
             let peak = peak_in_phase(&trace, phase, &["wx", "wy", "wz"]);
             out.push((at, proved, peak));
         }

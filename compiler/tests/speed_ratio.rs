@@ -29,7 +29,7 @@
 
 mod common;
 
-use common::ratios::{Disk, examples, run_program};
+use common::ratios::{Disk, examples, proved_or_listed, run_program};
 use imp_compiler::compile;
 
 /// A peg held by tolerance-derived gains (eqs. 32–33), brought above a hole
@@ -238,17 +238,9 @@ fn ratios(name: &str, source: &str, path: &str) -> Vec<(String, f64, f64)> {
                 continue;
             }
             let at = format!("{name}:{}", phase.name);
-            let Some(bound) = phase.speed_bound else {
-                assert!(
-                    UNCERTIFIED.iter().any(|u| u.0 == at),
-                    "{at} has a proved bound"
-                );
+            let Some(bound) = proved_or_listed(&at, phase.speed_bound, UNCERTIFIED) else {
                 continue;
             };
-            assert!(
-                UNCERTIFIED.iter().all(|u| u.0 != at),
-                "{at} is bounded now: take it off UNCERTIFIED"
-            );
             out.push((at, bound, phase.peak_speed));
         }
     }

@@ -1,6 +1,7 @@
 //! What the two ratio tests (`speed_ratio.rs`, `angular_speed_ratio.rs`) share:
 //! the shipped examples read from disk in name order, a run of a program (with a
-//! trace of every step), and the peak of a speed over one phase of that trace.
+//! trace of every step), the peak of a speed over one phase of that trace, and the
+//! check of a phase's bound against the test's list of uncertified phases.
 
 use imp_compiler::Files;
 use imp_runtime::program::Program;
@@ -66,4 +67,20 @@ pub fn peak_in_phase(trace: &Trace, phase: &PhaseSummary, columns: &[&str]) -> f
         .filter(|row| row[t] >= phase.start && row[t] <= phase.end)
         .map(|row| axes.iter().map(|&k| row[k] * row[k]).sum::<f64>().sqrt())
         .fold(0.0, f64::max)
+}
+
+/// The proved bound of the phase `at` (`example:phase`), checked against the test's
+/// list of phases known to have none (`uncertified`, `(at, why)`): a phase without a
+/// bound must be listed, and a listed phase must have none (else the list is stale).
+pub fn proved_or_listed(
+    at: &str,
+    proved: Option<f64>,
+    uncertified: &[(&str, &str)],
+) -> Option<f64> {
+    let listed = uncertified.iter().any(|u| u.0 == at);
+    match proved {
+        None => assert!(listed, "{at} has a proved bound"),
+        Some(_) => assert!(!listed, "{at} is bounded now: take it off UNCERTIFIED"),
+    }
+    proved
 }
