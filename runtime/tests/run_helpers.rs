@@ -363,6 +363,20 @@ pub struct PassiveOutcome {
     pub passivity_ticks: u64,
 }
 
+/// `rise … J, tolerance … J, ratio …, N passivity ticks`, as the sweeps print it.
+impl std::fmt::Display for PassiveOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks",
+            self.rise,
+            self.tolerance,
+            self.ratio(),
+            self.passivity_ticks
+        )
+    }
+}
+
 impl PassiveOutcome {
     /// The rise over the tolerance (1 at the tolerance).
     pub fn ratio(&self) -> f64 {

@@ -278,7 +278,7 @@ proptest! {
         let p = pose_program(&spec, space, &q0, &qd0, &offset, turn, (k, k_r, b, b_r), 0.4);
         let label = format!("q0 {q0:?}, q̇0 {qd0:?}, offset {offset:?}, turn {turn:?}, k {k}, k_r {k_r}, b {b}, b_r {b_r}");
         let o = run_passive(&p, &label);
-        eprintln!("case {label}: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks", o.rise, o.tolerance, o.rise / o.tolerance, o.passivity_ticks);
+        eprintln!("case {label}: {o}");
         prop_assert!(
             o.rise <= o.tolerance,
             "{}: energy rose {} J, tolerance {} J ({} passivity ticks)",
@@ -590,13 +590,7 @@ fn seed_two_is_eq_12_running_into_the_wrist_singularity() {
 #[test]
 fn seed_two_at_one_millisecond_is_passive() {
     let o = run_passive(&seed_two_program(1e-3), "seed 2");
-    eprintln!(
-        "seed 2 at 1 ms: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks",
-        o.rise,
-        o.tolerance,
-        o.rise / o.tolerance,
-        o.passivity_ticks
-    );
+    eprintln!("seed 2 at 1 ms: {o}");
     assert!(o.rise <= o.tolerance);
     assert!(o.tolerance < 0.1, "tolerance {} J", o.tolerance);
 }
@@ -620,13 +614,7 @@ fn seed_three_from_the_stretched_arm_is_passive() {
         0.4,
     );
     let o = run_passive(&p, "seed 3");
-    eprintln!(
-        "seed 3: rise {:.3e} J, tolerance {:.3e} J, ratio {:.3}, {} passivity ticks",
-        o.rise,
-        o.tolerance,
-        o.rise / o.tolerance,
-        o.passivity_ticks
-    );
+    eprintln!("seed 3: {o}");
     assert!(o.rise <= o.tolerance);
 }
 
